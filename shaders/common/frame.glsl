@@ -1,0 +1,20 @@
+// Per-frame data, set 0 binding 0, shared by every pass. Mirrors `render::frame::FrameUniforms`.
+#ifndef FRAME_GLSL
+#define FRAME_GLSL
+layout(set = 0, binding = 0, std140) uniform Frame {
+    mat4 view;
+    mat4 proj;
+    mat4 inv_proj;
+    vec4 ambient;      // rgb: ambient radiance
+    vec4 sun_dir;      // xyz: view-space direction towards the light
+    vec4 sun_color;    // rgb: radiance; w > 0 when a directional light exists
+    vec4 viewport;     // xy: size in pixels, zw: 1 / size
+} frame;
+
+// View-space position from a reverse-Z depth value and the pixel centre.
+vec3 view_position_from_depth(vec2 frag_coord, float depth) {
+    vec2 ndc = frag_coord * frame.viewport.zw * 2.0 - 1.0;
+    vec4 p = frame.inv_proj * vec4(ndc, depth, 1.0);
+    return p.xyz / p.w;
+}
+#endif

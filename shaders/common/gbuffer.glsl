@@ -1,0 +1,155 @@
+// Encode and decode of every G-buffer preset. build.rs compiles each shader that
+// includes this file once per preset with GBUFFER_<PRESET> defined. The target
+// lists mirror `render::gbuffer::Preset::targets` (same order, same formats).
+//
+// Geometry shaders call gbuffer_write(); lighting shaders call gbuffer_read(),
+// which reads the targets (and depth) through input attachments, set 1.
+#ifndef GBUFFER_GLSL
+#define GBUFFER_GLSL
+#include "lighting.glsl"
+
+// Everything the geometry pass knows about a visible surface.
+struct GeometrySample {
+    vec3 position;   // view space
+    vec3 normal;     // view space geometric (interpolated) normal, unit
+    vec3 tangent;    // view space, unit
+    vec3 bitangent;  // view space, unit
+    vec3 normal_map; // tangent-space normal, unit ((0,0,1) when the material has none)
+    vec3 albedo;
+    vec3 specular;
+    float shininess;
+};
+
+vec3 perturbed_normal(vec3 n, vec3 t, vec3 b, vec3 nm) {
+    return normalize(mat3(t, b, n) * nm);
+}
+
+// Octahedral normal encoding into [0,1]^2.
+vec2 oct_encode(vec3 n) {
+    n /= abs(n.x) + abs(n.y) + abs(n.z);
+    vec2 p = n.xy;
+    if (n.z < 0.0) {
+        p = (1.0 - abs(n.yx)) * vec2(n.x >= 0.0 ? 1.0 : -1.0, n.y >= 0.0 ? 1.0 : -1.0);
+    }
+    return p * 0.5 + 0.5;
+}
+vec3 oct_decode(vec2 e) {
+    vec2 f = e * 2.0 - 1.0;
+    vec3 n = vec3(f, 1.0 - abs(f.x) - abs(f.y));
+    float t = clamp(-n.z, 0.0, 1.0);
+    n.xy += vec2(n.x >= 0.0 ? -t : t, n.y >= 0.0 ? -t : t);
+    return normalize(n);
+}
+
+// Shininess 1..2048 on a log scale in [0,1].
+float shininess_encode(float s) { return clamp(log2(max(s, 1.0)) / 11.0, 0.0, 1.0); }
+float shininess_decode(float e) { return exp2(e * 11.0); }
+
+#if defined(GBUFFER_COMPACT)
+// 0: R8G8B8A8_SRGB        albedo.rgb, specular intensity (grey)
+// 1: A2B10G10R10_UNORM    octahedral normal.xy, log shininess, unused
+#define GBUFFER_TARGETS 2
+#elif defined(GBUFFER_WIDE)
+// 0: R16G16B16A16_SFLOAT  view position.xyz
+// 1: R16G16B16A16_SFLOAT  normal.xyz, shininess
+// 2: R8G8B8A8_SRGB        albedo.rgb, specular intensity
+#define GBUFFER_TARGETS 3
+#elif defined(GBUFFER_REPORT)
+// The original report's prototype: seven RGBA32F targets; normal mapping in the lighting pass.
+// 0 position, 1 colour, 2 normal (w: shininess), 3 specular, 4 tangent, 5 binormal, 6 normal map
+#define GBUFFER_TARGETS 7
+#else
+#error "no GBUFFER_<PRESET> defined"
+#endif
+
+#ifdef GBUFFER_WRITE
+#if defined(GBUFFER_COMPACT)
+layout(location = 0) out vec4 gb0;
+layout(location = 1) out vec4 gb1;
+void gbuffer_write(GeometrySample g) {
+    vec3 n = perturbed_normal(g.normal, g.tangent, g.bitangent, g.normal_map);
+    float spec = dot(g.specular, vec3(1.0 / 3.0));
+    gb0 = vec4(g.albedo, spec);
+    gb1 = vec4(oct_encode(n), shininess_encode(g.shininess), 0.0);
+}
+#elif defined(GBUFFER_WIDE)
+layout(location = 0) out vec4 gb0;
+layout(location = 1) out vec4 gb1;
+layout(location = 2) out vec4 gb2;
+void gbuffer_write(GeometrySample g) {
+    vec3 n = perturbed_normal(g.normal, g.tangent, g.bitangent, g.normal_map);
+    gb0 = vec4(g.position, 1.0);
+    gb1 = vec4(n, g.shininess);
+    gb2 = vec4(g.albedo, dot(g.specular, vec3(1.0 / 3.0)));
+}
+#elif defined(GBUFFER_REPORT)
+layout(location = 0) out vec4 gb0;
+layout(location = 1) out vec4 gb1;
+layout(location = 2) out vec4 gb2;
+layout(location = 3) out vec4 gb3;
+layout(location = 4) out vec4 gb4;
+layout(location = 5) out vec4 gb5;
+layout(location = 6) out vec4 gb6;
+void gbuffer_write(GeometrySample g) {
+    gb0 = vec4(g.position, 1.0);
+    gb1 = vec4(g.albedo, 1.0);
+    gb2 = vec4(g.normal, g.shininess);
+    gb3 = vec4(g.specular, 1.0);
+    gb4 = vec4(g.tangent, 0.0);
+    gb5 = vec4(g.bitangent, 0.0);
+    gb6 = vec4(g.normal_map, 0.0);
+}
+#endif
+#endif // GBUFFER_WRITE
+
+#ifdef GBUFFER_READ
+layout(input_attachment_index = 0, set = 1, binding = 0) uniform subpassInput gb_in0;
+#if GBUFFER_TARGETS > 1
+layout(input_attachment_index = 1, set = 1, binding = 1) uniform subpassInput gb_in1;
+#endif
+#if GBUFFER_TARGETS > 2
+layout(input_attachment_index = 2, set = 1, binding = 2) uniform subpassInput gb_in2;
+#endif
+#if GBUFFER_TARGETS > 3
+layout(input_attachment_index = 3, set = 1, binding = 3) uniform subpassInput gb_in3;
+layout(input_attachment_index = 4, set = 1, binding = 4) uniform subpassInput gb_in4;
+layout(input_attachment_index = 5, set = 1, binding = 5) uniform subpassInput gb_in5;
+layout(input_attachment_index = 6, set = 1, binding = 6) uniform subpassInput gb_in6;
+#endif
+// Depth aspect of the depth/stencil attachment, always the binding after the targets.
+layout(input_attachment_index = GBUFFER_TARGETS, set = 1, binding = GBUFFER_TARGETS) uniform subpassInput gb_depth;
+
+float gbuffer_depth() { return subpassLoad(gb_depth).r; }
+
+Surface gbuffer_read(vec2 frag_coord) {
+    Surface s;
+#if defined(GBUFFER_COMPACT)
+    vec4 a = subpassLoad(gb_in0);
+    vec4 b = subpassLoad(gb_in1);
+    s.position = view_position_from_depth(frag_coord, gbuffer_depth());
+    s.normal = oct_decode(b.xy);
+    s.albedo = a.rgb;
+    s.specular = vec3(a.a);
+    s.shininess = shininess_decode(b.z);
+#elif defined(GBUFFER_WIDE)
+    vec4 p = subpassLoad(gb_in0);
+    vec4 n = subpassLoad(gb_in1);
+    vec4 c = subpassLoad(gb_in2);
+    s.position = p.xyz;
+    s.normal = normalize(n.xyz);
+    s.albedo = c.rgb;
+    s.specular = vec3(c.a);
+    s.shininess = n.w;
+#elif defined(GBUFFER_REPORT)
+    vec4 n = subpassLoad(gb_in2);
+    s.position = subpassLoad(gb_in0).xyz;
+    s.albedo = subpassLoad(gb_in1).rgb;
+    s.specular = subpassLoad(gb_in3).rgb;
+    s.shininess = n.w;
+    s.normal = perturbed_normal(normalize(n.xyz), normalize(subpassLoad(gb_in4).xyz),
+                                normalize(subpassLoad(gb_in5).xyz), normalize(subpassLoad(gb_in6).xyz));
+#endif
+    return s;
+}
+#endif // GBUFFER_READ
+#endif

@@ -1,0 +1,17 @@
+// Tonemapping operators. Mirrors `render::post::Tonemap` (and its CPU twin used by tests).
+#ifndef TONEMAP_GLSL
+#define TONEMAP_GLSL
+#define TONEMAP_NONE 0u
+#define TONEMAP_REINHARD 1u
+#define TONEMAP_ACES 2u
+vec3 tonemap(vec3 c, uint op) {
+    c = max(c, vec3(0.0));
+    if (op == TONEMAP_REINHARD) {
+        return c / (1.0 + c);
+    } else if (op == TONEMAP_ACES) {
+        // Narkowicz 2015 fit of the ACES filmic curve.
+        return clamp((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14), 0.0, 1.0);
+    }
+    return clamp(c, 0.0, 1.0);
+}
+#endif

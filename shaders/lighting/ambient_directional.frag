@@ -1,0 +1,17 @@
+#version 460
+// Ambient plus the directional light, one full-screen pass over the G-buffer.
+layout(early_fragment_tests) in;
+#include "frame.glsl"
+#define GBUFFER_READ
+#include "gbuffer.glsl"
+
+layout(location = 0) out vec4 out_accum;
+
+void main() {
+    Surface s = gbuffer_read(gl_FragCoord.xy);
+    vec3 c = ambient_term(s, frame.ambient.rgb);
+    if (frame.sun_color.w > 0.0) {
+        c += blinn_phong(s, normalize(frame.sun_dir.xyz), frame.sun_color.rgb);
+    }
+    out_accum = vec4(c, 1.0);
+}
