@@ -1,1 +1,169 @@
-fn main(){}
+//! The `vkdefer` command line: render, devices (and demo, bench, profile as they land).
+
+use anyhow::{bail, Context as _, Result};
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+use vkdefer::render::{LightVolumes, Preset, Renderer, RendererKind, Settings, Tonemap};
+use vkdefer::scene::builtin;
+use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc};
+
+#[derive(Parser)]
+#[command(name = "vkdefer", version, about = "Deferred shading renderer on raw Vulkan: G-buffer subpasses, stencil-marked light volumes, input attachments.")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render the scene offscreen (no display needed) and write a PNG.
+    Render(RenderArgs),
+    /// List the Vulkan devices vkdefer can use (indices and names for --device).
+    Devices(GpuArgs),
+}
+
+#[derive(Args, Clone)]
+struct GpuArgs {
+    /// Enable VK_LAYER_KHRONOS_validation with synchronization validation (also VKDEFER_VALIDATION=1);
+    /// any message makes the command fail.
+    #[arg(long)]
+    validation: bool,
+    /// Physical device: index or part of the name, as `vkdefer devices` lists them (default: discrete > integrated > virtual > CPU).
+    #[arg(long, value_name = "NAME-or-INDEX", default_value = "auto")]
+    device: DeviceChoice,
+}
+
+#[derive(Args, Clone)]
+struct RenderArgs {
+    #[command(flatten)]
+    gpu: GpuArgs,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 1280)]
+    width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 720)]
+    height: u32,
+    /// Output PNG file.
+    #[arg(long, short, default_value = "frame.png")]
+    out: PathBuf,
+    /// Renderer: deferred (G-buffer + light volumes) or forward (reference, all lights per fragment).
+    #[arg(long, value_enum, default_value_t = RendererKind::Deferred)]
+    renderer: RendererKind,
+    /// G-buffer layout.
+    #[arg(long, value_enum, default_value_t = Preset::Compact)]
+    gbuffer: Preset,
+    /// How point and spot lights find their pixels.
+    #[arg(long, value_enum, default_value_t = LightVolumes::Stencil)]
+    light_volumes: LightVolumes,
+    /// Add N seeded random point and spot lights to the scene.
+    #[arg(long, default_value_t = 0)]
+    lights: usize,
+    /// Seed of --lights.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Tonemapping operator.
+    #[arg(long, value_enum, default_value_t = Tonemap::Aces)]
+    tonemap: Tonemap,
+    /// Exposure multiplier applied before tonemapping.
+    #[arg(long, default_value_t = 1.0)]
+    exposure: f32,
+    /// Write per-pass GPU times and pipeline statistics of the frame to this JSON file.
+    #[arg(long, value_name = "FILE.json")]
+    stats: Option<PathBuf>,
+    /// Print progress and timings to stderr.
+    #[arg(long, short)]
+    verbose: bool,
+}
+
+fn open_device(gpu: &GpuArgs) -> Result<std::sync::Arc<Device>> {
+    let validation = InstanceDesc::validation_from_env(gpu.validation);
+    let instance = Instance::new(&InstanceDesc { validation, extensions: vec![] })?;
+    Ok(Device::new(instance, &gpu.device, &[])?)
+}
+
+/// Fails when validation recorded anything.
+fn check_validation(device: &Device) -> Result<()> {
+    let msgs = device.instance().messages().messages();
+    if !msgs.is_empty() {
+        for m in &msgs {
+            eprintln!("validation: {m}");
+        }
+        bail!("validation reported {} message(s)", msgs.len());
+    }
+    Ok(())
+}
+
+fn render(args: &RenderArgs) -> Result<()> {
+    if args.width == 0 || args.height == 0 {
+        bail!("--width and --height must be at least 1 (got {}x{})", args.width, args.height);
+    }
+    if !args.exposure.is_finite() || args.exposure <= 0.0 {
+        bail!("--exposure must be a positive number (got {})", args.exposure);
+    }
+    // Fail on an unwritable output before spending time on the GPU.
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&args.out)
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let t0 = std::time::Instant::now();
+    let device = open_device(&args.gpu)?;
+    let max = device.caps.max_image_dimension_2d;
+    if args.width > max || args.height > max {
+        bail!("{}x{} exceeds the maximum image dimension {max} of {}", args.width, args.height, device.info.name);
+    }
+    let mut scene = builtin::default_scene();
+    scene.lights.extend(builtin::random_lights(args.lights, args.seed));
+    let settings = Settings {
+        renderer: args.renderer,
+        gbuffer: args.gbuffer,
+        light_volumes: args.light_volumes,
+        tonemap: args.tonemap,
+        exposure: args.exposure,
+        capture: false,
+        stats: args.stats.is_some(),
+    };
+    let result = (|| -> Result<()> {
+        let mut renderer = Renderer::new(&device, &settings, &scene)?;
+        let frame = renderer.render(args.width, args.height)?;
+        frame.image.save(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
+        if let (Some(path), Some(stats)) = (&args.stats, &frame.stats) {
+            let json = serde_json::to_string_pretty(stats)?;
+            std::fs::write(path, json).with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        Ok(())
+    })();
+    if args.verbose {
+        eprintln!("rendered on {} in {:.0} ms", device.info.name, t0.elapsed().as_secs_f64() * 1e3);
+    }
+    check_validation(&device)?;
+    result?;
+    println!("wrote {} ({}x{}, {} lights, {:?}, {:?})", args.out.display(), args.width, args.height, scene.lights.len(), args.renderer, args.gbuffer);
+    Ok(())
+}
+
+fn devices(args: &GpuArgs) -> Result<()> {
+    let instance = Instance::new(&InstanceDesc { validation: InstanceDesc::validation_from_env(args.validation), extensions: vec![] })?;
+    let list = Device::enumerate(&instance)?;
+    if list.is_empty() {
+        bail!("the Vulkan loader reports no physical device");
+    }
+    for d in list {
+        println!("{d}");
+    }
+    Ok(())
+}
+
+fn main() {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).format_timestamp(None).init();
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Render(a) => render(a),
+        Command::Devices(a) => devices(a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}

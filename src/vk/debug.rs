@@ -81,13 +81,6 @@ unsafe extern "system" fn callback(
     if std::thread::panicking() || data.is_null() || user_data.is_null() {
         return vk::FALSE;
     }
-    // Loader chatter at INFO level is not a validation finding.
-    let is_validation = kind.intersects(
-        vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
-    );
-    if severity == vk::DebugUtilsMessageSeverityFlagsEXT::INFO && !is_validation {
-        return vk::FALSE;
-    }
     // SAFETY: the loader passes a valid callback-data struct for the duration of the call.
     let data = unsafe { &*data };
     let cstr = |p: *const std::ffi::c_char| {
@@ -106,8 +99,12 @@ unsafe extern "system" fn callback(
     };
     if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
         log::error!("{msg}");
-    } else {
+    } else if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING) {
         log::warn!("{msg}");
+    } else {
+        // Status lines (layer settings, cache files): not findings, not recorded.
+        log::debug!("{msg}");
+        return vk::FALSE;
     }
     // SAFETY: see the function's safety note.
     let log = unsafe { &*(user_data as *const MessageLog) };

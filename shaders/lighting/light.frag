@@ -1,0 +1,18 @@
+#version 460
+// Shades one point/spot/directional light over the G-buffer, added to the accumulation.
+layout(early_fragment_tests) in;
+#include "frame.glsl"
+#include "lights.glsl"
+#define GBUFFER_READ
+#include "gbuffer.glsl"
+
+layout(location = 0) flat in uint v_light;
+layout(location = 0) out vec4 out_accum;
+
+void main() {
+    if (gbuffer_depth() <= 0.0) {
+        discard; // sky: no surface here
+    }
+    Surface s = gbuffer_read(gl_FragCoord.xy);
+    out_accum = vec4(light_contribution(s, lights[v_light]), 0.0);
+}

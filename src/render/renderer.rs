@@ -1,0 +1,776 @@
+//! The renderer: owns the render pass, pipelines, scene buffers and per-frame data,
+//! records a frame of the deferred or forward plan, and reads frames back.
+
+use super::frame::{frame_uniforms, pack_light, GpuLight};
+use super::plan::{self, Plan, PlanSettings, RendererKind};
+use super::readback::{Capture, RenderedFrame};
+use super::targets::Targets;
+use super::{LightVolumes, Settings};
+use crate::scene::{LightKind, Scene, Vertex, VolumeMesh};
+use crate::vk::{
+    self as gpu, BlendMode, Buffer, CommandContext, DepthMode, DescriptorPool, DescriptorSetLayout, Device, Framebuffer,
+    GraphicsPipelineDesc, Pipeline, PipelineLayout, QueryPool, RenderPass, ShaderModule, StencilMode, VertexLayout,
+};
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
+
+/// Per-draw push constants; mirrors `shaders/common/draw.glsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+struct DrawPush {
+    model: [[f32; 4]; 4],
+    albedo: [f32; 4],
+    specular: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+struct PostPush {
+    exposure: f32,
+    op: u32,
+}
+
+struct Draw {
+    first_index: u32,
+    index_count: u32,
+    vertex_offset: i32,
+    push: DrawPush,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct Range {
+    first_index: u32,
+    index_count: u32,
+    vertex_offset: i32,
+}
+
+/// GPU time and counters of one frame (`--stats`).
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct FrameStats {
+    /// (pass or subpass name, GPU milliseconds)
+    pub gpu_ms: Vec<(String, f64)>,
+    pub gpu_total_ms: f64,
+    /// Fragment-shader invocations per pass: geometry, ambient+directional, point/spot lights, extra directional lights (forward: the one pass).
+    pub fragment_invocations: Vec<(String, u64)>,
+    /// Samples that passed the depth test while marking light volumes (stencil method; occlusion query).
+    pub mark_samples_passed: u64,
+    pub lights: usize,
+}
+
+struct Pipelines {
+    geometry: Option<Pipeline>,
+    ambient: Option<Pipeline>,
+    light_fullscreen: Option<Pipeline>,
+    mark: Option<Pipeline>,
+    shade_stencil: Option<Pipeline>,
+    shade_backface: Option<Pipeline>,
+    forward: Option<Pipeline>,
+    resolve: Pipeline,
+}
+
+struct Sized {
+    framebuffer: Framebuffer,
+    _pool: DescriptorPool,
+    inputs_set: vk::DescriptorSet,
+    resolve_set: vk::DescriptorSet,
+    readback: Buffer,
+    captures: Vec<(u32, Buffer)>,
+    targets: Targets,
+}
+
+struct Queries {
+    timestamps: QueryPool,
+    fragments: Option<QueryPool>,
+    occlusion: QueryPool,
+}
+
+const TS_COUNT: u32 = 4;
+const FRAG_QUERIES: u32 = 4;
+
+/// Order of lights in the GPU array: points, spots, then extra directional lights.
+#[derive(Clone, Copy, Debug, Default)]
+struct LightCounts {
+    points: u32,
+    spots: u32,
+    directional: u32,
+}
+
+pub struct Renderer {
+    sized: Option<Sized>,
+    queries: Option<Queries>,
+    ctx: CommandContext,
+    pipelines: Pipelines,
+    frame_set: vk::DescriptorSet,
+    _static_pool: DescriptorPool,
+    frame_ubo: Buffer,
+    lights_buf: Buffer,
+    light_capacity: usize,
+    counts: LightCounts,
+    vertices: Buffer,
+    indices: Buffer,
+    draws: Vec<Draw>,
+    volume_vertices: Buffer,
+    volume_indices: Buffer,
+    sphere: Range,
+    cone: Range,
+    scene_layout: PipelineLayout,
+    lighting_layout: PipelineLayout,
+    resolve_layout: PipelineLayout,
+    frame_set_layout: DescriptorSetLayout,
+    inputs_set_layout: DescriptorSetLayout,
+    resolve_set_layout: DescriptorSetLayout,
+    render_pass: RenderPass,
+    plan: Plan,
+    settings: Settings,
+    scene: Scene,
+    device: Arc<Device>,
+}
+
+const LIGHT_HEADER: usize = 16;
+
+fn stage_all() -> vk::ShaderStageFlags {
+    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT
+}
+
+impl Renderer {
+    pub fn new(device: &Arc<Device>, settings: &Settings, scene: &Scene) -> gpu::Result<Renderer> {
+        let plan = Plan::new(&PlanSettings {
+            renderer: settings.renderer,
+            gbuffer: settings.gbuffer,
+            output_format: vk::Format::R8G8B8A8_SRGB,
+            output_final_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            depth_format: device.depth_format,
+            accum_format: vk::Format::R16G16B16A16_SFLOAT,
+            capture: settings.capture,
+        });
+        let targets = settings.gbuffer.targets().len() as u32;
+        if settings.renderer == RendererKind::Deferred {
+            if targets + 1 > device.caps.max_color_attachments.min(device.caps.max_input_attachments) {
+                return Err(gpu::Error::Unsupported(format!(
+                    "G-buffer preset {} needs {} colour and {} input attachments; {} allows {} and {}",
+                    settings.gbuffer.name(),
+                    targets,
+                    targets + 1,
+                    device.info.name,
+                    device.caps.max_color_attachments,
+                    device.caps.max_input_attachments
+                )));
+            }
+            for t in settings.gbuffer.targets() {
+                let need = vk::FormatFeatureFlags::COLOR_ATTACHMENT;
+                if !device.format_features(t.format).contains(need) {
+                    return Err(gpu::Error::Unsupported(format!("G-buffer target {} format {:?} is not a colour attachment format on {}", t.name, t.format, device.info.name)));
+                }
+            }
+        }
+        let render_pass = plan.create_render_pass(device)?;
+
+        // Descriptor set layouts: each holds exactly the bindings its passes use.
+        let frame_set_layout = DescriptorSetLayout::new(
+            device,
+            &[
+                vk::DescriptorSetLayoutBinding::default().binding(0).descriptor_type(vk::DescriptorType::UNIFORM_BUFFER).descriptor_count(1).stage_flags(stage_all()),
+                vk::DescriptorSetLayoutBinding::default().binding(1).descriptor_type(vk::DescriptorType::STORAGE_BUFFER).descriptor_count(1).stage_flags(stage_all()),
+            ],
+            "frame set layout",
+        )?;
+        let input_bindings: Vec<_> = (0..=targets)
+            .map(|i| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(i)
+                    .descriptor_type(vk::DescriptorType::INPUT_ATTACHMENT)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+            })
+            .collect();
+        let inputs_set_layout = DescriptorSetLayout::new(device, &input_bindings, "G-buffer inputs set layout")?;
+        let resolve_set_layout = DescriptorSetLayout::new(
+            device,
+            &[vk::DescriptorSetLayoutBinding::default().binding(0).descriptor_type(vk::DescriptorType::INPUT_ATTACHMENT).descriptor_count(1).stage_flags(vk::ShaderStageFlags::FRAGMENT)],
+            "resolve set layout",
+        )?;
+        let draw_push = [vk::PushConstantRange::default().stage_flags(stage_all()).size(std::mem::size_of::<DrawPush>() as u32)];
+        let scene_layout = PipelineLayout::new(device, &[frame_set_layout.raw], &draw_push, "scene pipeline layout")?;
+        let lighting_layout = PipelineLayout::new(device, &[frame_set_layout.raw, inputs_set_layout.raw], &[], "lighting pipeline layout")?;
+        let post_push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(std::mem::size_of::<PostPush>() as u32)];
+        let resolve_layout = PipelineLayout::new(device, &[resolve_set_layout.raw], &post_push, "resolve pipeline layout")?;
+
+        let pipelines = build_pipelines(device, &plan, settings, render_pass.raw, &scene_layout, &lighting_layout, &resolve_layout)?;
+
+        // Scene geometry in one vertex and one index buffer.
+        let mut vertices: Vec<Vertex> = Vec::new();
+        let mut indices: Vec<u32> = Vec::new();
+        let mut ranges = Vec::new();
+        for m in &scene.meshes {
+            ranges.push(Range { first_index: indices.len() as u32, index_count: m.indices.len() as u32, vertex_offset: vertices.len() as i32 });
+            vertices.extend_from_slice(&m.vertices);
+            indices.extend_from_slice(&m.indices);
+        }
+        if vertices.is_empty() {
+            vertices.push(Vertex::default());
+            indices.extend_from_slice(&[0, 0, 0]);
+        }
+        let draws = scene
+            .objects
+            .iter()
+            .filter(|o| o.mesh < ranges.len() && ranges[o.mesh].index_count > 0)
+            .map(|o| {
+                let r = ranges[o.mesh];
+                Draw {
+                    first_index: r.first_index,
+                    index_count: r.index_count,
+                    vertex_offset: r.vertex_offset,
+                    push: DrawPush {
+                        model: o.transform.to_cols_array_2d(),
+                        albedo: o.material.albedo.extend(1.0).into(),
+                        specular: o.material.specular.extend(o.material.shininess).into(),
+                    },
+                }
+            })
+            .collect();
+        let vbuf = Buffer::with_data(device, vk::BufferUsageFlags::VERTEX_BUFFER, bytemuck::cast_slice(&vertices), "scene vertices")?;
+        let ibuf = Buffer::with_data(device, vk::BufferUsageFlags::INDEX_BUFFER, bytemuck::cast_slice(&indices), "scene indices")?;
+
+        // Light volumes: icosphere then cone, one buffer pair.
+        let sphere_mesh = VolumeMesh::enclosing_icosphere(2);
+        let cone_mesh = VolumeMesh::enclosing_cone(32);
+        let sphere = Range { first_index: 0, index_count: sphere_mesh.indices.len() as u32, vertex_offset: 0 };
+        let cone = Range { first_index: sphere.index_count, index_count: cone_mesh.indices.len() as u32, vertex_offset: sphere_mesh.positions.len() as i32 };
+        let vol_pos: Vec<[f32; 3]> = sphere_mesh.positions.iter().chain(&cone_mesh.positions).copied().collect();
+        let vol_idx: Vec<u32> = sphere_mesh.indices.iter().chain(&cone_mesh.indices).copied().collect();
+        let volume_vertices = Buffer::with_data(device, vk::BufferUsageFlags::VERTEX_BUFFER, bytemuck::cast_slice(&vol_pos), "light volume vertices")?;
+        let volume_indices = Buffer::with_data(device, vk::BufferUsageFlags::INDEX_BUFFER, bytemuck::cast_slice(&vol_idx), "light volume indices")?;
+
+        let frame_ubo = Buffer::new(device, std::mem::size_of::<super::frame::FrameUniforms>() as u64, vk::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu, "frame uniforms")?;
+        let light_capacity = scene.lights.len().max(16);
+        let lights_buf = Buffer::new(device, (LIGHT_HEADER + light_capacity * std::mem::size_of::<GpuLight>()) as u64, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu, "lights")?;
+        let static_pool = DescriptorPool::new(
+            device,
+            1,
+            &[
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 1 },
+            ],
+            "frame descriptor pool",
+        )?;
+        let frame_set = static_pool.allocate(&[frame_set_layout.raw])?[0];
+        let ctx = CommandContext::new(device, "frame")?;
+        let queries = if settings.stats {
+            let fragments = if device.caps.pipeline_statistics {
+                Some(QueryPool::new(device, vk::QueryType::PIPELINE_STATISTICS, FRAG_QUERIES, vk::QueryPipelineStatisticFlags::FRAGMENT_SHADER_INVOCATIONS, "fragment invocations")?)
+            } else {
+                None
+            };
+            Some(Queries {
+                timestamps: QueryPool::new(device, vk::QueryType::TIMESTAMP, TS_COUNT, vk::QueryPipelineStatisticFlags::empty(), "pass timestamps")?,
+                fragments,
+                occlusion: QueryPool::new(device, vk::QueryType::OCCLUSION, 1, vk::QueryPipelineStatisticFlags::empty(), "mark samples")?,
+            })
+        } else {
+            None
+        };
+        let mut r = Renderer {
+            sized: None,
+            queries,
+            ctx,
+            pipelines,
+            frame_set,
+            _static_pool: static_pool,
+            frame_ubo,
+            lights_buf,
+            light_capacity,
+            counts: LightCounts::default(),
+            vertices: vbuf,
+            indices: ibuf,
+            draws,
+            volume_vertices,
+            volume_indices,
+            sphere,
+            cone,
+            scene_layout,
+            lighting_layout,
+            resolve_layout,
+            frame_set_layout,
+            inputs_set_layout,
+            resolve_set_layout,
+            render_pass,
+            plan,
+            settings: settings.clone(),
+            scene: scene.clone(),
+            device: device.clone(),
+        };
+        r.write_frame_set();
+        Ok(r)
+    }
+
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+    /// The scene's camera and lights may change between frames (meshes may not).
+    pub fn scene_mut(&mut self) -> &mut Scene {
+        &mut self.scene
+    }
+    pub fn device(&self) -> &Arc<Device> {
+        &self.device
+    }
+
+    fn write_frame_set(&self) {
+        let ubo = [vk::DescriptorBufferInfo::default().buffer(self.frame_ubo.raw).range(vk::WHOLE_SIZE)];
+        let ssbo = [vk::DescriptorBufferInfo::default().buffer(self.lights_buf.raw).range(vk::WHOLE_SIZE)];
+        let writes = [
+            vk::WriteDescriptorSet::default().dst_set(self.frame_set).dst_binding(0).descriptor_type(vk::DescriptorType::UNIFORM_BUFFER).buffer_info(&ubo),
+            vk::WriteDescriptorSet::default().dst_set(self.frame_set).dst_binding(1).descriptor_type(vk::DescriptorType::STORAGE_BUFFER).buffer_info(&ssbo),
+        ];
+        // SAFETY: the set is not in use by a pending command buffer (callers wait first).
+        unsafe { self.device.raw().update_descriptor_sets(&writes, &[]) };
+    }
+
+    /// Creates (or re-creates) the size-dependent attachments and sets.
+    fn ensure_size(&mut self, extent: vk::Extent2D) -> gpu::Result<()> {
+        if self.sized.as_ref().is_some_and(|s| s.targets.extent == extent) {
+            return Ok(());
+        }
+        self.sized = None;
+        let device = &self.device;
+        let targets = Targets::new(device, &self.plan, extent, true)?;
+        let framebuffer = targets.framebuffer(device, self.render_pass.raw, vk::ImageView::null())?;
+        let n_inputs = self.plan.settings.gbuffer.targets().len() as u32 + 1;
+        let pool = DescriptorPool::new(device, 2, &[vk::DescriptorPoolSize { ty: vk::DescriptorType::INPUT_ATTACHMENT, descriptor_count: n_inputs + 1 }], "attachment descriptor pool")?;
+        let sets = pool.allocate(&[self.inputs_set_layout.raw, self.resolve_set_layout.raw])?;
+        let (inputs_set, resolve_set) = (sets[0], sets[1]);
+        // Every binding of every set is written (lavapipe requires it even for unused bindings).
+        let mut infos: Vec<[vk::DescriptorImageInfo; 1]> = Vec::new();
+        if self.settings.renderer == RendererKind::Deferred {
+            for i in 0..n_inputs - 1 {
+                let img = targets.image(plan::FIRST_GBUFFER + i).expect("owned");
+                infos.push([vk::DescriptorImageInfo::default().image_view(img.view.raw).image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]);
+            }
+        } else {
+            // The forward plan has no G-buffer; bind the accumulation view so the set is complete.
+            let accum = targets.image(plan::ACCUM).expect("owned");
+            for _ in 0..n_inputs - 1 {
+                infos.push([vk::DescriptorImageInfo::default().image_view(accum.view.raw).image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]);
+            }
+        }
+        infos.push([vk::DescriptorImageInfo::default().image_view(targets.depth_input.raw).image_layout(vk::ImageLayout::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL)]);
+        let accum_info = [vk::DescriptorImageInfo::default().image_view(targets.image(plan::ACCUM).expect("owned").view.raw).image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
+        let mut writes: Vec<_> = infos
+            .iter()
+            .enumerate()
+            .map(|(i, info)| vk::WriteDescriptorSet::default().dst_set(inputs_set).dst_binding(i as u32).descriptor_type(vk::DescriptorType::INPUT_ATTACHMENT).image_info(info))
+            .collect();
+        writes.push(vk::WriteDescriptorSet::default().dst_set(resolve_set).dst_binding(0).descriptor_type(vk::DescriptorType::INPUT_ATTACHMENT).image_info(&accum_info));
+        // SAFETY: fresh sets, valid views.
+        unsafe { device.raw().update_descriptor_sets(&writes, &[]) };
+
+        let readback = Buffer::new(device, extent.width as u64 * extent.height as u64 * 4, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, "output readback")?;
+        let mut captures = Vec::new();
+        if self.settings.capture {
+            for (i, a) in self.plan.attachments.iter().enumerate() {
+                if matches!(a.slot, plan::Slot::GBuffer(_) | plan::Slot::Depth) {
+                    let bpp = if a.slot == plan::Slot::Depth { 4 } else { super::gbuffer::format_bytes(a.format) as u64 };
+                    let b = Buffer::new(device, extent.width as u64 * extent.height as u64 * bpp, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, &format!("{} readback", a.name))?;
+                    captures.push((i as u32, b));
+                }
+            }
+        }
+        self.sized = Some(Sized { framebuffer, _pool: pool, inputs_set, resolve_set, readback, captures, targets });
+        Ok(())
+    }
+
+    /// Writes the frame uniforms and the light array for this frame.
+    fn update_frame_data(&mut self, extent: vk::Extent2D) -> gpu::Result<()> {
+        let u = frame_uniforms(&self.scene, &self.scene.camera, extent.width, extent.height);
+        self.frame_ubo.write(0, &[u])?;
+        let view = self.scene.camera.view();
+        let first_dir = self.scene.lights.iter().position(|l| matches!(l.kind, LightKind::Directional { .. }));
+        let mut points = Vec::new();
+        let mut spots = Vec::new();
+        let mut dirs = Vec::new();
+        for (i, l) in self.scene.lights.iter().enumerate() {
+            match l.kind {
+                LightKind::Point { .. } => points.push(pack_light(l, &view)),
+                LightKind::Spot { .. } => spots.push(pack_light(l, &view)),
+                LightKind::Directional { .. } if Some(i) != first_dir => dirs.push(pack_light(l, &view)),
+                LightKind::Directional { .. } => {}
+            }
+        }
+        self.counts = LightCounts { points: points.len() as u32, spots: spots.len() as u32, directional: dirs.len() as u32 };
+        let all: Vec<GpuLight> = points.into_iter().chain(spots).chain(dirs).collect();
+        if all.len() > self.light_capacity {
+            self.device.wait_idle()?;
+            self.light_capacity = all.len().next_power_of_two();
+            self.lights_buf = Buffer::new(
+                &self.device,
+                (LIGHT_HEADER + self.light_capacity * std::mem::size_of::<GpuLight>()) as u64,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::CpuToGpu,
+                "lights",
+            )?;
+            self.write_frame_set();
+        }
+        self.lights_buf.write(0, &[all.len() as u32, 0, 0, 0])?;
+        self.lights_buf.write(LIGHT_HEADER, &all)?;
+        Ok(())
+    }
+
+    /// Renders one frame offscreen at `width × height` and reads it back.
+    pub fn render(&mut self, width: u32, height: u32) -> gpu::Result<RenderedFrame> {
+        let max = self.device.caps.max_image_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(gpu::Error::Unsupported(format!("image size {width}x{height} is outside 1..={max} (the device's maximum image dimension)")));
+        }
+        let extent = vk::Extent2D { width, height };
+        self.ensure_size(extent)?;
+        self.update_frame_data(extent)?;
+        let cmd = self.ctx.begin()?;
+        if let Some(q) = &self.queries {
+            q.timestamps.cmd_reset(cmd);
+            q.occlusion.cmd_reset(cmd);
+            if let Some(f) = &q.fragments {
+                f.cmd_reset(cmd);
+            }
+        }
+        let sized = self.sized.as_ref().expect("ensure_size");
+        self.record(cmd, sized.framebuffer.raw, extent, sized.inputs_set, sized.resolve_set);
+        self.record_readback(cmd, sized);
+        self.ctx.submit_and_wait()?;
+
+        let sized = self.sized.as_ref().expect("ensure_size");
+        let bytes = sized.readback.mapped().ok_or_else(|| gpu::Error::Unsupported("readback memory is not host-visible".into()))?;
+        let image = image::RgbaImage::from_raw(width, height, bytes[..(width * height * 4) as usize].to_vec())
+            .ok_or_else(|| gpu::Error::Unsupported("readback size mismatch".into()))?;
+        let mut captures = Vec::new();
+        for (i, b) in &sized.captures {
+            let a = &self.plan.attachments[*i as usize];
+            captures.push(Capture {
+                name: a.name.clone(),
+                format: a.format,
+                width,
+                height,
+                bytes: b.mapped().map(|m| m.to_vec()).unwrap_or_default(),
+            });
+        }
+        let stats = self.read_stats()?;
+        Ok(RenderedFrame { image, captures, stats })
+    }
+
+    fn read_stats(&self) -> gpu::Result<Option<FrameStats>> {
+        let Some(q) = &self.queries else { return Ok(None) };
+        let ts = q.timestamps.results(TS_COUNT)?;
+        let period = self.device.caps.timestamp_period_ns as f64 * 1e-6;
+        let names: &[&str] = match self.settings.renderer {
+            RendererKind::Deferred => &["geometry", "lighting", "resolve"],
+            RendererKind::Forward => &["forward", "resolve", "-"],
+        };
+        let mut stats = FrameStats::default();
+        for (i, n) in names.iter().enumerate() {
+            if *n != "-" {
+                stats.gpu_ms.push((n.to_string(), ts[i + 1].saturating_sub(ts[i]) as f64 * period));
+            }
+        }
+        let last = if self.settings.renderer == RendererKind::Deferred { 3 } else { 2 };
+        stats.gpu_total_ms = ts[last].saturating_sub(ts[0]) as f64 * period;
+        if let Some(f) = &q.fragments {
+            let v = f.results(FRAG_QUERIES)?;
+            let names: &[&str] = match self.settings.renderer {
+                RendererKind::Deferred => &["geometry", "ambient_directional", "point_spot_lights", "extra_directional"],
+                RendererKind::Forward => &["forward", "-", "-", "-"],
+            };
+            for (n, v) in names.iter().zip(v) {
+                if *n != "-" {
+                    stats.fragment_invocations.push((n.to_string(), v));
+                }
+            }
+        }
+        stats.mark_samples_passed = q.occlusion.results(1)?[0];
+        stats.lights = self.scene.lights.len();
+        Ok(Some(stats))
+    }
+
+    fn timestamp(&self, cmd: vk::CommandBuffer, index: u32) {
+        if let Some(q) = &self.queries {
+            // SAFETY: cmd is recording; the query was reset in this command buffer.
+            unsafe { self.device.raw().cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, q.timestamps.raw, index) };
+        }
+    }
+
+    fn begin_fragments(&self, cmd: vk::CommandBuffer, index: u32) {
+        if let Some(f) = self.queries.as_ref().and_then(|q| q.fragments.as_ref()) {
+            // SAFETY: cmd is recording; the query was reset in this command buffer.
+            unsafe { self.device.raw().cmd_begin_query(cmd, f.raw, index, vk::QueryControlFlags::empty()) };
+        }
+    }
+
+    fn end_fragments(&self, cmd: vk::CommandBuffer, index: u32) {
+        if let Some(f) = self.queries.as_ref().and_then(|q| q.fragments.as_ref()) {
+            // SAFETY: matches begin_fragments in the same subpass.
+            unsafe { self.device.raw().cmd_end_query(cmd, f.raw, index) };
+        }
+    }
+
+    /// Records the scene render pass into `cmd` (which must be recording).
+    pub(crate) fn record(&self, cmd: vk::CommandBuffer, framebuffer: vk::Framebuffer, extent: vk::Extent2D, inputs_set: vk::DescriptorSet, resolve_set: vk::DescriptorSet) {
+        let d = self.device.raw();
+        let bg = self.scene.background;
+        let clears: Vec<vk::ClearValue> = self
+            .plan
+            .attachments
+            .iter()
+            .map(|a| match a.slot {
+                plan::Slot::Accum => vk::ClearValue { color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] } },
+                plan::Slot::Depth => vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } },
+                _ => vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } },
+            })
+            .collect();
+        let area = vk::Rect2D { offset: vk::Offset2D::default(), extent };
+        let begin = vk::RenderPassBeginInfo::default().render_pass(self.render_pass.raw).framebuffer(framebuffer).render_area(area).clear_values(&clears);
+        let viewport = vk::Viewport { x: 0.0, y: 0.0, width: extent.width as f32, height: extent.height as f32, min_depth: 0.0, max_depth: 1.0 };
+        let _frame_label = self.device.label(cmd, "scene render pass");
+        self.timestamp(cmd, 0);
+        // SAFETY (whole block): cmd is recording; every bound object is alive and owned by self.
+        unsafe {
+            d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+            d.cmd_set_viewport(cmd, 0, &[viewport]);
+            d.cmd_set_scissor(cmd, 0, &[area]);
+        }
+        match self.settings.renderer {
+            RendererKind::Deferred => {
+                {
+                    let _l = self.device.label(cmd, "geometry subpass");
+                    self.begin_fragments(cmd, 0);
+                    self.draw_scene(cmd, self.pipelines.geometry.as_ref().expect("deferred"));
+                    self.end_fragments(cmd, 0);
+                }
+                self.timestamp(cmd, 1);
+                // SAFETY: see above.
+                unsafe { d.cmd_next_subpass(cmd, vk::SubpassContents::INLINE) };
+                {
+                    let _l = self.device.label(cmd, "lighting subpass");
+                    self.record_lighting(cmd, inputs_set);
+                }
+                self.timestamp(cmd, 2);
+            }
+            RendererKind::Forward => {
+                {
+                    let _l = self.device.label(cmd, "forward subpass");
+                    self.begin_fragments(cmd, 0);
+                    self.draw_scene(cmd, self.pipelines.forward.as_ref().expect("forward"));
+                    self.end_fragments(cmd, 0);
+                }
+                self.timestamp(cmd, 1);
+            }
+        }
+        // SAFETY: see above.
+        unsafe { d.cmd_next_subpass(cmd, vk::SubpassContents::INLINE) };
+        {
+            let _l = self.device.label(cmd, "resolve subpass (tonemap)");
+            let push = PostPush { exposure: self.settings.exposure, op: self.settings.tonemap as u32 };
+            // SAFETY: see above.
+            unsafe {
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.resolve.raw);
+                d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.resolve_layout.raw, 0, &[resolve_set], &[]);
+                d.cmd_push_constants(cmd, self.resolve_layout.raw, vk::ShaderStageFlags::FRAGMENT, 0, bytemuck::bytes_of(&push));
+                d.cmd_draw(cmd, 3, 1, 0, 0);
+            }
+        }
+        self.timestamp(cmd, if self.settings.renderer == RendererKind::Deferred { 3 } else { 2 });
+        // SAFETY: see above.
+        unsafe { d.cmd_end_render_pass(cmd) };
+    }
+
+    fn draw_scene(&self, cmd: vk::CommandBuffer, pipeline: &Pipeline) {
+        let d = self.device.raw();
+        // SAFETY: cmd is recording inside the scene render pass; all objects alive.
+        unsafe {
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
+            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.scene_layout.raw, 0, &[self.frame_set], &[]);
+            d.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw], &[0]);
+            d.cmd_bind_index_buffer(cmd, self.indices.raw, 0, vk::IndexType::UINT32);
+            for draw in &self.draws {
+                d.cmd_push_constants(cmd, self.scene_layout.raw, stage_all(), 0, bytemuck::bytes_of(&draw.push));
+                d.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, draw.vertex_offset, 0);
+            }
+        }
+    }
+
+    fn record_lighting(&self, cmd: vk::CommandBuffer, inputs_set: vk::DescriptorSet) {
+        let d = self.device.raw();
+        let p = &self.pipelines;
+        let c = self.counts;
+        let volumes = c.points + c.spots;
+        // SAFETY (whole function): cmd is recording in the lighting subpass; all objects alive.
+        unsafe {
+            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.lighting_layout.raw, 0, &[self.frame_set, inputs_set], &[]);
+            self.begin_fragments(cmd, 1);
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.ambient.as_ref().expect("deferred").raw);
+            d.cmd_draw(cmd, 3, 1, 0, 0);
+            self.end_fragments(cmd, 1);
+
+            self.begin_fragments(cmd, 2);
+            if volumes > 0 {
+                let _l = self.device.label(cmd, "point and spot lights");
+                d.cmd_bind_vertex_buffers(cmd, 0, &[self.volume_vertices.raw], &[0]);
+                d.cmd_bind_index_buffer(cmd, self.volume_indices.raw, 0, vk::IndexType::UINT32);
+                let mesh_of = |i: u32| if i < c.points { self.sphere } else { self.cone };
+                match self.settings.light_volumes {
+                    LightVolumes::Stencil => {
+                        let (mark, shade) = (p.mark.as_ref().expect("deferred").raw, p.shade_stencil.as_ref().expect("deferred").raw);
+                        let occlusion = self.queries.as_ref().map(|q| q.occlusion.raw);
+                        for i in 0..volumes {
+                            let m = mesh_of(i);
+                            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, mark);
+                            if let Some(o) = occlusion {
+                                d.cmd_begin_query(cmd, o, 0, vk::QueryControlFlags::empty());
+                            }
+                            d.cmd_draw_indexed(cmd, m.index_count, 1, m.first_index, m.vertex_offset, i);
+                            if let Some(o) = occlusion {
+                                d.cmd_end_query(cmd, o, 0);
+                            }
+                            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, shade);
+                            d.cmd_draw_indexed(cmd, m.index_count, 1, m.first_index, m.vertex_offset, i);
+                        }
+                    }
+                    LightVolumes::Backface => {
+                        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.shade_backface.as_ref().expect("deferred").raw);
+                        if c.points > 0 {
+                            d.cmd_draw_indexed(cmd, self.sphere.index_count, c.points, self.sphere.first_index, self.sphere.vertex_offset, 0);
+                        }
+                        if c.spots > 0 {
+                            d.cmd_draw_indexed(cmd, self.cone.index_count, c.spots, self.cone.first_index, self.cone.vertex_offset, c.points);
+                        }
+                    }
+                    LightVolumes::Fullscreen => {
+                        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.light_fullscreen.as_ref().expect("deferred").raw);
+                        d.cmd_draw(cmd, 3, volumes, 0, 0);
+                    }
+                }
+            }
+            self.end_fragments(cmd, 2);
+            self.begin_fragments(cmd, 3);
+            if c.directional > 0 {
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.light_fullscreen.as_ref().expect("deferred").raw);
+                d.cmd_draw(cmd, 3, c.directional, 0, volumes);
+            }
+            self.end_fragments(cmd, 3);
+        }
+    }
+
+    fn record_readback(&self, cmd: vk::CommandBuffer, sized: &Sized) {
+        let d = self.device.raw();
+        let extent = sized.targets.extent;
+        let copy = |image: vk::Image, aspect: vk::ImageAspectFlags, buffer: vk::Buffer| {
+            let region = vk::BufferImageCopy::default()
+                .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(aspect).layer_count(1))
+                .image_extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 });
+            // SAFETY: the image is in TRANSFER_SRC_OPTIMAL (render pass final layout); buffer is large enough.
+            unsafe { d.cmd_copy_image_to_buffer(cmd, image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer, &[region]) };
+        };
+        let _l = self.device.label(cmd, "readback");
+        let out = sized.targets.image(plan::OUTPUT).expect("offscreen output");
+        copy(out.raw, vk::ImageAspectFlags::COLOR, sized.readback.raw);
+        for (i, b) in &sized.captures {
+            let img = sized.targets.image(*i).expect("owned");
+            let aspect = if img.aspect.contains(vk::ImageAspectFlags::DEPTH) { vk::ImageAspectFlags::DEPTH } else { vk::ImageAspectFlags::COLOR };
+            copy(img.raw, aspect, b.raw);
+        }
+        let barrier = vk::MemoryBarrier::default().src_access_mask(vk::AccessFlags::TRANSFER_WRITE).dst_access_mask(vk::AccessFlags::HOST_READ);
+        // SAFETY: cmd is recording outside a render pass.
+        unsafe { d.cmd_pipeline_barrier(cmd, vk::PipelineStageFlags::TRANSFER, vk::PipelineStageFlags::HOST, vk::DependencyFlags::empty(), &[barrier], &[], &[]) };
+    }
+}
+
+impl Drop for Renderer {
+    fn drop(&mut self) {
+        // Nothing may be destroyed while the GPU still uses it.
+        let _ = self.device.wait_idle();
+    }
+}
+
+fn build_pipelines(
+    device: &Arc<Device>,
+    plan: &Plan,
+    settings: &Settings,
+    pass: vk::RenderPass,
+    scene_layout: &PipelineLayout,
+    lighting_layout: &PipelineLayout,
+    resolve_layout: &PipelineLayout,
+) -> gpu::Result<Pipelines> {
+    let vertex = VertexLayout {
+        stride: std::mem::size_of::<Vertex>() as u32,
+        attributes: vec![(vk::Format::R32G32B32_SFLOAT, 0), (vk::Format::R32G32B32_SFLOAT, 12), (vk::Format::R32G32_SFLOAT, 24), (vk::Format::R32G32B32A32_SFLOAT, 32)],
+    };
+    let volume_vertex = VertexLayout { stride: 12, attributes: vec![(vk::Format::R32G32B32_SFLOAT, 0)] };
+    let fullscreen = ShaderModule::new(device, "lighting/fullscreen.vert")?;
+    let resolve_fs = ShaderModule::new(device, "post/tonemap.frag")?;
+    let resolve_sub = plan.subpass_index("resolve").expect("plan has resolve");
+    let resolve = Pipeline::graphics(device, &GraphicsPipelineDesc::new("resolve (tonemap)", resolve_layout.raw, pass, resolve_sub, fullscreen.raw, Some(resolve_fs.raw)))?;
+    let mut p = Pipelines { geometry: None, ambient: None, light_fullscreen: None, mark: None, shade_stencil: None, shade_backface: None, forward: None, resolve };
+    match settings.renderer {
+        RendererKind::Forward => {
+            let vs = ShaderModule::new(device, &settings.gbuffer.shader("gbuffer/geometry.vert")).or_else(|_| ShaderModule::new(device, "gbuffer/geometry.vert"))?;
+            let fs = ShaderModule::new(device, "forward/forward.frag")?;
+            let mut d = GraphicsPipelineDesc::new("forward", scene_layout.raw, pass, plan::forward::SHADE, vs.raw, Some(fs.raw));
+            d.vertex = Some(vertex);
+            d.cull = vk::CullModeFlags::BACK;
+            d.depth = DepthMode::REVERSE_Z_WRITE;
+            p.forward = Some(Pipeline::graphics(device, &d)?);
+        }
+        RendererKind::Deferred => {
+            let preset = settings.gbuffer;
+            let vs = ShaderModule::new(device, "gbuffer/geometry.vert")?;
+            let fs = ShaderModule::new(device, &preset.shader("gbuffer/geometry.frag"))?;
+            let mut d = GraphicsPipelineDesc::new("geometry", scene_layout.raw, pass, plan::deferred::GEOMETRY, vs.raw, Some(fs.raw));
+            d.vertex = Some(vertex);
+            d.cull = vk::CullModeFlags::BACK;
+            d.depth = DepthMode::REVERSE_Z_WRITE;
+            d.color_attachments = preset.targets().len() as u32;
+            p.geometry = Some(Pipeline::graphics(device, &d)?);
+
+            let lighting = plan::deferred::LIGHTING;
+            // Ambient + sun: full screen, depth LESS against the far clear value = geometry pixels only.
+            let amb_fs = ShaderModule::new(device, &preset.shader("lighting/ambient_directional.frag"))?;
+            let mut d = GraphicsPipelineDesc::new("ambient+directional", lighting_layout.raw, pass, lighting, fullscreen.raw, Some(amb_fs.raw));
+            d.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS };
+            p.ambient = Some(Pipeline::graphics(device, &d)?);
+
+            let light_fs = ShaderModule::new(device, &preset.shader("lighting/light.frag"))?;
+            let light_full_vs = ShaderModule::new(device, "lighting/light_fullscreen.vert")?;
+            let mut d = GraphicsPipelineDesc::new("light (full screen)", lighting_layout.raw, pass, lighting, light_full_vs.raw, Some(light_fs.raw));
+            d.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS };
+            d.blend = BlendMode::Additive;
+            p.light_fullscreen = Some(Pipeline::graphics(device, &d)?);
+
+            let volume_vs = ShaderModule::new(device, "lighting/volume.vert")?;
+            // Mark: no colour, no culling, depth test on without writes, depth-fail inc/dec.
+            let mut d = GraphicsPipelineDesc::new("light volume mark", lighting_layout.raw, pass, lighting, volume_vs.raw, None);
+            d.vertex = Some(volume_vertex.clone());
+            d.depth = DepthMode::REVERSE_Z_READ;
+            d.stencil = StencilMode::MarkVolume;
+            d.blend = BlendMode::NoColor;
+            p.mark = Some(Pipeline::graphics(device, &d)?);
+            // Shade: stencil != 0 (then zeroed), front faces culled, no depth test, additive.
+            let mut d = GraphicsPipelineDesc::new("light volume shade (stencil)", lighting_layout.raw, pass, lighting, volume_vs.raw, Some(light_fs.raw));
+            d.vertex = Some(volume_vertex.clone());
+            d.cull = vk::CullModeFlags::FRONT;
+            d.stencil = StencilMode::ShadeMarked;
+            d.blend = BlendMode::Additive;
+            p.shade_stencil = Some(Pipeline::graphics(device, &d)?);
+            // Backface: front faces culled, back face behind the surface (reverse-Z: LESS_OR_EQUAL).
+            let mut d = GraphicsPipelineDesc::new("light volume shade (backface)", lighting_layout.raw, pass, lighting, volume_vs.raw, Some(light_fs.raw));
+            d.vertex = Some(volume_vertex);
+            d.cull = vk::CullModeFlags::FRONT;
+            d.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS_OR_EQUAL };
+            d.blend = BlendMode::Additive;
+            p.shade_backface = Some(Pipeline::graphics(device, &d)?);
+        }
+    }
+    Ok(p)
+}

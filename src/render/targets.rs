@@ -1,0 +1,51 @@
+//! Size-dependent attachments of a plan: images, views and the framebuffer.
+
+use super::plan::{Plan, Slot};
+use crate::vk::{self as gpu, Device, Framebuffer, Image, ImageDesc, ImageView};
+use ash::vk;
+use std::sync::Arc;
+
+/// The attachments of one plan at one size. The output image is owned here when
+/// rendering offscreen; a swapchain supplies its own views instead.
+pub struct Targets {
+    pub extent: vk::Extent2D,
+    /// One image per plan attachment, `None` for an external output.
+    pub images: Vec<Option<Image>>,
+    /// Depth-only view of the depth/stencil image, for the input attachment.
+    pub depth_input: ImageView,
+}
+
+impl Targets {
+    pub fn new(device: &Arc<Device>, plan: &Plan, extent: vk::Extent2D, own_output: bool) -> gpu::Result<Targets> {
+        let mut images = Vec::with_capacity(plan.attachments.len());
+        for a in &plan.attachments {
+            if a.slot == Slot::Output && !own_output {
+                images.push(None);
+                continue;
+            }
+            images.push(Some(Image::new(device, &ImageDesc { name: &a.name, extent, format: a.format, usage: a.usage, mip_levels: 1 })?));
+        }
+        let depth = images[super::plan::DEPTH as usize].as_ref().expect("depth is always owned");
+        let depth_input = depth.aspect_view(vk::ImageAspectFlags::DEPTH, "depth input view")?;
+        Ok(Targets { extent, images, depth_input })
+    }
+
+    pub fn image(&self, index: u32) -> Option<&Image> {
+        self.images.get(index as usize).and_then(|i| i.as_ref())
+    }
+
+    /// A framebuffer over these targets with `output` as the output attachment.
+    pub fn framebuffer(&self, device: &Arc<Device>, pass: vk::RenderPass, output: vk::ImageView) -> gpu::Result<Framebuffer> {
+        let views: Vec<vk::ImageView> = self
+            .images
+            .iter()
+            .enumerate()
+            .map(|(i, img)| match img {
+                Some(img) if i != super::plan::OUTPUT as usize => img.view.raw,
+                Some(img) => if output == vk::ImageView::null() { img.view.raw } else { output },
+                None => output,
+            })
+            .collect();
+        Framebuffer::new(device, pass, &views, self.extent, "scene framebuffer")
+    }
+}

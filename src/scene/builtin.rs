@@ -1,0 +1,120 @@
+//! The built-in scene, generated in code: a ground plane, boxes and spheres, a directional light.
+
+use super::{Attenuation, Camera, Light, Material, MeshData, Scene};
+use glam::{Mat4, Quat, Vec3};
+
+/// Direction the built-in sun travels (world space).
+pub const SUN_DIRECTION: Vec3 = Vec3::new(-0.4, -1.0, -0.3);
+
+/// The ground, boxes and spheres with one directional light; no point or spot lights.
+pub fn basic_scene() -> Scene {
+    let mut s = Scene {
+        camera: Camera { position: Vec3::new(0.0, 3.0, 8.0), target: Vec3::new(0.0, 0.5, 0.0), ..Default::default() },
+        ambient: Vec3::splat(0.06),
+        background: Vec3::new(0.02, 0.025, 0.04),
+        ..Default::default()
+    };
+    let plane = s.add_mesh(MeshData::plane(40.0, 20.0));
+    let cube = s.add_mesh(MeshData::cube());
+    let sphere = s.add_mesh(MeshData::sphere(48, 24));
+    let ground = Material { albedo: Vec3::new(0.55, 0.55, 0.5), specular: Vec3::splat(0.15), shininess: 16.0 };
+    s.add_object(plane, ground, Mat4::IDENTITY);
+    let boxes = [
+        (Vec3::new(-2.5, 0.75, -1.0), Vec3::new(1.5, 1.5, 1.5), 0.4, Vec3::new(0.7, 0.2, 0.15)),
+        (Vec3::new(2.2, 0.5, -2.0), Vec3::new(1.0, 1.0, 2.0), -0.3, Vec3::new(0.2, 0.45, 0.7)),
+        (Vec3::new(0.5, 1.5, -4.0), Vec3::new(2.0, 3.0, 1.0), 0.1, Vec3::new(0.6, 0.6, 0.6)),
+    ];
+    for (pos, size, yaw, albedo) in boxes {
+        let m = Mat4::from_scale_rotation_translation(size, Quat::from_rotation_y(yaw), pos);
+        s.add_object(cube, Material { albedo, specular: Vec3::splat(0.3), shininess: 24.0 }, m);
+    }
+    let spheres = [
+        (Vec3::new(0.0, 0.8, 0.5), 0.8, Vec3::new(0.85, 0.75, 0.3), 96.0),
+        (Vec3::new(-1.0, 0.4, 2.0), 0.4, Vec3::new(0.3, 0.75, 0.35), 48.0),
+        (Vec3::new(1.8, 0.6, 1.2), 0.6, Vec3::new(0.75, 0.75, 0.8), 256.0),
+    ];
+    for (pos, r, albedo, shininess) in spheres {
+        let m = Mat4::from_scale_rotation_translation(Vec3::splat(r), Quat::IDENTITY, pos);
+        s.add_object(sphere, Material { albedo, specular: Vec3::splat(0.6), shininess }, m);
+    }
+    s.lights.push(Light::directional(SUN_DIRECTION, Vec3::new(1.0, 0.95, 0.85), 1.6));
+    s
+}
+
+/// The default scene: the basic scene plus a few coloured point lights.
+pub fn default_scene() -> Scene {
+    let mut s = basic_scene();
+    let att = Attenuation { constant: 1.0, linear: 0.35, quadratic: 0.44 };
+    for (p, c) in [
+        (Vec3::new(-1.2, 0.6, 1.2), Vec3::new(1.0, 0.35, 0.1)),
+        (Vec3::new(1.4, 0.5, 2.6), Vec3::new(0.2, 0.5, 1.0)),
+        (Vec3::new(0.8, 1.2, -2.6), Vec3::new(0.3, 1.0, 0.4)),
+    ] {
+        s.lights.push(Light::point(p, c, 3.0, att));
+    }
+    s
+}
+
+/// A small, stable PCG32 generator: `--seed` gives the same lights on every platform and version.
+pub struct Pcg32(u64);
+
+impl Pcg32 {
+    pub fn new(seed: u64) -> Pcg32 {
+        let mut p = Pcg32(seed.wrapping_add(0x853c_49e6_748f_ea9b));
+        p.next_u32();
+        p
+    }
+    pub fn next_u32(&mut self) -> u32 {
+        let old = self.0;
+        self.0 = old.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
+        let rot = (old >> 59) as u32;
+        xorshifted.rotate_right(rot)
+    }
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * (self.next_u32() >> 8) as f32 / (1u32 << 24) as f32
+    }
+}
+
+/// `n` seeded point and spot lights (about one in four a spot) of varied colours and
+/// radii over the built-in stage.
+pub fn random_lights(n: usize, seed: u64) -> Vec<Light> {
+    let mut rng = Pcg32::new(seed);
+    let extent = 9.0 + (n as f32).sqrt() * 0.25;
+    (0..n)
+        .map(|_| {
+            let hue = rng.range(0.0, 6.0);
+            let color = hue_to_rgb(hue);
+            let position = Vec3::new(rng.range(-extent, extent), rng.range(0.15, 2.5), rng.range(-extent, extent));
+            let radius = rng.range(0.8, 3.0);
+            // Attenuation that reaches 1/256 at `radius`: c=1, l=0, q=255/r².
+            let attenuation = Attenuation { constant: 1.0, linear: 0.0, quadratic: 255.0 / (radius * radius) };
+            let intensity = rng.range(1.5, 4.0);
+            if rng.next_u32() % 4 == 0 {
+                let direction = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, -0.3), rng.range(-1.0, 1.0)).normalize();
+                let outer = rng.range(20.0, 45.0);
+                Light {
+                    kind: super::LightKind::Spot { position, direction, attenuation, radius: Some(radius * 1.5), inner_deg: outer * 0.7, outer_deg: outer },
+                    color,
+                    intensity: intensity * 1.5,
+                }
+            } else {
+                Light { kind: super::LightKind::Point { position, attenuation, radius: Some(radius) }, color, intensity }
+            }
+        })
+        .collect()
+}
+
+fn hue_to_rgb(h: f32) -> Vec3 {
+    let x = 1.0 - ((h % 2.0) - 1.0).abs();
+    let (r, g, b) = match h as u32 {
+        0 => (1.0, x, 0.0),
+        1 => (x, 1.0, 0.0),
+        2 => (0.0, 1.0, x),
+        3 => (0.0, x, 1.0),
+        4 => (x, 0.0, 1.0),
+        _ => (1.0, 0.0, x),
+    };
+    Vec3::new(r, g, b) * 0.8 + Vec3::splat(0.2)
+}
