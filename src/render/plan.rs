@@ -27,7 +27,8 @@ pub struct PlanSettings {
     pub output_final_layout: vk::ImageLayout,
     pub depth_format: vk::Format,
     pub accum_format: vk::Format,
-    /// Keep the G-buffer targets and depth after the pass (STORE, TRANSFER_SRC) for readback.
+    /// Keep the G-buffer targets, the HDR accumulation and depth after the pass (STORE,
+    /// TRANSFER_SRC) for readback.
     pub capture: bool,
 }
 
@@ -140,12 +141,12 @@ impl Plan {
                 slot: Slot::Accum,
                 name: "accum".into(),
                 format: s.accum_format,
-                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::INPUT_ATTACHMENT | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::INPUT_ATTACHMENT | capture_usage,
                 load: vk::AttachmentLoadOp::CLEAR,
-                store: vk::AttachmentStoreOp::DONT_CARE,
+                store: keep,
                 stencil_load: vk::AttachmentLoadOp::DONT_CARE,
                 stencil_store: vk::AttachmentStoreOp::DONT_CARE,
-                final_layout: L::SHADER_READ_ONLY_OPTIMAL,
+                final_layout: kept_layout(L::SHADER_READ_ONLY_OPTIMAL),
             },
             AttachmentPlan {
                 slot: Slot::Depth,

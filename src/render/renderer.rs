@@ -53,8 +53,13 @@ pub struct FrameStats {
     pub gpu_total_ms: f64,
     /// Fragment-shader invocations per pass: geometry, ambient+directional, point/spot lights, extra directional lights (forward: the one pass).
     pub fragment_invocations: Vec<(String, u64)>,
-    /// Samples that passed the depth test while marking light volumes (stencil method; occlusion query).
+    /// Samples that passed the depth test while marking light volumes (stencil method; occlusion queries).
     pub mark_samples_passed: u64,
+    /// Fragments that passed every test in the point/spot shading draws (occlusion queries):
+    /// the pixels actually shaded, summed over lights.
+    pub shaded_fragments: u64,
+    /// Shaded fragments per point/spot light, in the GPU order (points, then spots); stencil method only.
+    pub shaded_per_light: Vec<u64>,
     pub lights: usize,
 }
 
@@ -265,7 +270,7 @@ impl Renderer {
             Some(Queries {
                 timestamps: QueryPool::new(device, vk::QueryType::TIMESTAMP, TS_COUNT, vk::QueryPipelineStatisticFlags::empty(), "pass timestamps")?,
                 fragments,
-                occlusion: QueryPool::new(device, vk::QueryType::OCCLUSION, 1, vk::QueryPipelineStatisticFlags::empty(), "mark samples")?,
+                occlusion: occlusion_pool(device, scene.lights.len())?,
             })
         } else {
             None
@@ -374,7 +379,7 @@ impl Renderer {
         let mut captures = Vec::new();
         if self.settings.capture {
             for (i, a) in self.plan.attachments.iter().enumerate() {
-                if matches!(a.slot, plan::Slot::GBuffer(_) | plan::Slot::Depth) {
+                if matches!(a.slot, plan::Slot::GBuffer(_) | plan::Slot::Depth | plan::Slot::Accum) {
                     let bpp = if a.slot == plan::Slot::Depth { 4 } else { super::gbuffer::format_bytes(a.format) as u64 };
                     let b = Buffer::new(device, extent.width as u64 * extent.height as u64 * bpp, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, &format!("{} readback", a.name))?;
                     captures.push((i as u32, b));
@@ -415,6 +420,12 @@ impl Renderer {
                 "lights",
             )?;
             self.write_frame_set();
+        }
+        let needed = 2 * all.len().max(1) as u32;
+        if self.queries.as_ref().is_some_and(|q| q.occlusion.count < needed) {
+            self.device.wait_idle()?;
+            let pool = occlusion_pool(&self.device, all.len())?;
+            self.queries.as_mut().expect("checked").occlusion = pool;
         }
         self.lights_buf.write(0, &[all.len() as u32, 0, 0, 0])?;
         self.lights_buf.write(LIGHT_HEADER, &all)?;
@@ -490,9 +501,27 @@ impl Renderer {
                 }
             }
         }
-        stats.mark_samples_passed = q.occlusion.results(1)?[0];
+        let volumes = self.counts.points + self.counts.spots;
+        if self.settings.renderer == RendererKind::Deferred && volumes > 0 {
+            if self.settings.light_volumes == LightVolumes::Stencil {
+                let v = q.occlusion.results(2 * volumes)?;
+                stats.mark_samples_passed = v.iter().step_by(2).sum();
+                stats.shaded_per_light = v.iter().skip(1).step_by(2).copied().collect();
+                stats.shaded_fragments = stats.shaded_per_light.iter().sum();
+            } else {
+                stats.shaded_fragments = q.occlusion.results(1)?[0];
+            }
+        }
         stats.lights = self.scene.lights.len();
         Ok(Some(stats))
+    }
+
+    fn precise_flag(&self) -> vk::QueryControlFlags {
+        if self.device.caps.occlusion_precise {
+            vk::QueryControlFlags::PRECISE
+        } else {
+            vk::QueryControlFlags::empty()
+        }
     }
 
     fn timestamp(&self, cmd: vk::CommandBuffer, index: u32) {
@@ -624,20 +653,54 @@ impl Renderer {
                     LightVolumes::Stencil => {
                         let (mark, shade) = (p.mark.as_ref().expect("deferred").raw, p.shade_stencil.as_ref().expect("deferred").raw);
                         let occlusion = self.queries.as_ref().map(|q| q.occlusion.raw);
+                        let precise = self.precise_flag();
+                        let counted = |q: u32, draw: &dyn Fn()| match occlusion {
+                            Some(o) => {
+                                d.cmd_begin_query(cmd, o, q, precise);
+                                draw();
+                                d.cmd_end_query(cmd, o, q);
+                            }
+                            None => draw(),
+                        };
                         for i in 0..volumes {
                             let m = mesh_of(i);
+                            let draw = || d.cmd_draw_indexed(cmd, m.index_count, 1, m.first_index, m.vertex_offset, i);
                             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, mark);
-                            if let Some(o) = occlusion {
-                                d.cmd_begin_query(cmd, o, 0, vk::QueryControlFlags::empty());
-                            }
-                            d.cmd_draw_indexed(cmd, m.index_count, 1, m.first_index, m.vertex_offset, i);
-                            if let Some(o) = occlusion {
-                                d.cmd_end_query(cmd, o, 0);
-                            }
+                            counted(2 * i, &draw);
                             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, shade);
-                            d.cmd_draw_indexed(cmd, m.index_count, 1, m.first_index, m.vertex_offset, i);
+                            counted(2 * i + 1, &draw);
                         }
                     }
+                    LightVolumes::Backface | LightVolumes::Fullscreen => {
+                        if let Some(q) = &self.queries {
+                            d.cmd_begin_query(cmd, q.occlusion.raw, 0, self.precise_flag());
+                        }
+                        self.record_unmarked_lights(cmd);
+                        if let Some(q) = &self.queries {
+                            d.cmd_end_query(cmd, q.occlusion.raw, 0);
+                        }
+                    }
+                }
+            }
+            self.end_fragments(cmd, 2);
+            self.begin_fragments(cmd, 3);
+            if c.directional > 0 {
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.light_fullscreen.as_ref().expect("deferred").raw);
+                d.cmd_draw(cmd, 3, c.directional, 0, volumes);
+            }
+            self.end_fragments(cmd, 3);
+        }
+    }
+
+    /// Point and spot lights without stencil marking: back faces with a depth test, or full screen.
+    fn record_unmarked_lights(&self, cmd: vk::CommandBuffer) {
+        let d = self.device.raw();
+        let p = &self.pipelines;
+        let c = self.counts;
+        // SAFETY: cmd is recording in the lighting subpass; all objects alive.
+        unsafe {
+                match self.settings.light_volumes {
+                    LightVolumes::Stencil => unreachable!("marked lights are recorded by record_lighting"),
                     LightVolumes::Backface => {
                         d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.shade_backface.as_ref().expect("deferred").raw);
                         if c.points > 0 {
@@ -649,17 +712,9 @@ impl Renderer {
                     }
                     LightVolumes::Fullscreen => {
                         d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.light_fullscreen.as_ref().expect("deferred").raw);
-                        d.cmd_draw(cmd, 3, volumes, 0, 0);
+                        d.cmd_draw(cmd, 3, c.points + c.spots, 0, 0);
                     }
                 }
-            }
-            self.end_fragments(cmd, 2);
-            self.begin_fragments(cmd, 3);
-            if c.directional > 0 {
-                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.light_fullscreen.as_ref().expect("deferred").raw);
-                d.cmd_draw(cmd, 3, c.directional, 0, volumes);
-            }
-            self.end_fragments(cmd, 3);
         }
     }
 
@@ -692,6 +747,10 @@ impl Drop for Renderer {
         // Nothing may be destroyed while the GPU still uses it.
         let _ = self.device.wait_idle();
     }
+}
+
+fn occlusion_pool(device: &Arc<Device>, lights: usize) -> gpu::Result<QueryPool> {
+    QueryPool::new(device, vk::QueryType::OCCLUSION, 2 * lights.max(1) as u32, vk::QueryPipelineStatisticFlags::empty(), "light occlusion queries")
 }
 
 fn build_pipelines(

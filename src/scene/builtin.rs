@@ -17,7 +17,7 @@ pub fn basic_scene() -> Scene {
     let plane = s.add_mesh(MeshData::plane(40.0, 20.0));
     let cube = s.add_mesh(MeshData::cube());
     let sphere = s.add_mesh(MeshData::sphere(48, 24));
-    let ground = Material { albedo: Vec3::new(0.55, 0.55, 0.5), specular: Vec3::splat(0.15), shininess: 16.0 };
+    let ground = Material { albedo: Vec3::new(0.35, 0.35, 0.32), specular: Vec3::splat(0.15), shininess: 16.0 };
     s.add_object(plane, ground, Mat4::IDENTITY);
     let boxes = [
         (Vec3::new(-2.5, 0.75, -1.0), Vec3::new(1.5, 1.5, 1.5), 0.4, Vec3::new(0.7, 0.2, 0.15)),
@@ -37,7 +37,7 @@ pub fn basic_scene() -> Scene {
         let m = Mat4::from_scale_rotation_translation(Vec3::splat(r), Quat::IDENTITY, pos);
         s.add_object(sphere, Material { albedo, specular: Vec3::splat(0.6), shininess }, m);
     }
-    s.lights.push(Light::directional(SUN_DIRECTION, Vec3::new(1.0, 0.95, 0.85), 1.6));
+    s.lights.push(Light::directional(SUN_DIRECTION, Vec3::new(1.0, 0.95, 0.85), 0.9));
     s
 }
 

@@ -74,6 +74,8 @@ fn rank(kind: vk::PhysicalDeviceType) -> u32 {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Capabilities {
     pub pipeline_statistics: bool,
+    /// Occlusion queries return exact sample counts.
+    pub occlusion_precise: bool,
     pub fill_mode_non_solid: bool,
     pub sampler_anisotropy: bool,
     pub timestamp_period_ns: f32,
@@ -173,6 +175,7 @@ impl Device {
         let qprops = unsafe { instance.raw.get_physical_device_queue_family_properties(physical) };
         let caps = Capabilities {
             pipeline_statistics: feats.pipeline_statistics_query == vk::TRUE,
+            occlusion_precise: feats.occlusion_query_precise == vk::TRUE,
             fill_mode_non_solid: feats.fill_mode_non_solid == vk::TRUE,
             sampler_anisotropy: feats.sampler_anisotropy == vk::TRUE,
             timestamp_period_ns: props.limits.timestamp_period,
@@ -187,6 +190,7 @@ impl Device {
         };
         let enabled = vk::PhysicalDeviceFeatures::default()
             .pipeline_statistics_query(caps.pipeline_statistics)
+            .occlusion_query_precise(caps.occlusion_precise)
             .fill_mode_non_solid(caps.fill_mode_non_solid)
             .sampler_anisotropy(caps.sampler_anisotropy);
 
