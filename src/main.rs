@@ -7,8 +7,14 @@ use vkdefer::render::{LightVolumes, Preset, Renderer, RendererKind, Settings, To
 use vkdefer::scene::builtin;
 use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc};
 
+mod bench;
+
 #[derive(Parser)]
-#[command(name = "vkdefer", version, about = "Deferred shading renderer on raw Vulkan: G-buffer subpasses, stencil-marked light volumes, input attachments.")]
+#[command(
+    name = "vkdefer",
+    version,
+    about = "Deferred shading renderer on raw Vulkan: G-buffer subpasses, stencil-marked light volumes, input attachments."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -18,8 +24,44 @@ struct Cli {
 enum Command {
     /// Render the scene offscreen (no display needed) and write a PNG.
     Render(RenderArgs),
+    /// Measure frame times: median/min/max GPU and CPU time and per-pass GPU time;
+    /// `--sweep lights=1,64,256` compares every light-volume method and the forward renderer.
+    Bench(BenchArgs),
     /// List the Vulkan devices vkdefer can use (indices and names for --device).
     Devices(GpuArgs),
+}
+
+#[derive(Args, Clone)]
+struct BenchArgs {
+    #[command(flatten)]
+    gpu: GpuArgs,
+    #[arg(long, default_value_t = 1280)]
+    width: u32,
+    #[arg(long, default_value_t = 720)]
+    height: u32,
+    /// Timed frames per configuration (the median is reported).
+    #[arg(long, default_value_t = 10)]
+    frames: usize,
+    /// Untimed frames first.
+    #[arg(long, default_value_t = 2)]
+    warmup: usize,
+    /// Random point and spot lights added to the default scene.
+    #[arg(long, default_value_t = 0)]
+    lights: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    #[arg(long, value_enum, default_value_t = LightVolumes::Stencil)]
+    light_volumes: LightVolumes,
+    #[arg(long, value_enum, default_value_t = RendererKind::Deferred)]
+    renderer: RendererKind,
+    #[arg(long, value_enum, default_value_t = Preset::Compact)]
+    gbuffer: Preset,
+    /// Series over light counts, every method: `lights=1,64,256,1024`.
+    #[arg(long, value_name = "lights=N,N,...")]
+    sweep: Option<String>,
+    /// Also write the rows as CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    csv: Option<PathBuf>,
 }
 
 #[derive(Args, Clone)]
@@ -77,7 +119,10 @@ struct RenderArgs {
 
 fn open_device(gpu: &GpuArgs) -> Result<std::sync::Arc<Device>> {
     let validation = InstanceDesc::validation_from_env(gpu.validation);
-    let instance = Instance::new(&InstanceDesc { validation, extensions: vec![] })?;
+    let instance = Instance::new(&InstanceDesc {
+        validation,
+        extensions: vec![],
+    })?;
     Ok(Device::new(instance, &gpu.device, &[])?)
 }
 
@@ -95,10 +140,17 @@ fn check_validation(device: &Device) -> Result<()> {
 
 fn render(args: &RenderArgs) -> Result<()> {
     if args.width == 0 || args.height == 0 {
-        bail!("--width and --height must be at least 1 (got {}x{})", args.width, args.height);
+        bail!(
+            "--width and --height must be at least 1 (got {}x{})",
+            args.width,
+            args.height
+        );
     }
     if !args.exposure.is_finite() || args.exposure <= 0.0 {
-        bail!("--exposure must be a positive number (got {})", args.exposure);
+        bail!(
+            "--exposure must be a positive number (got {})",
+            args.exposure
+        );
     }
     // Fail on an unwritable output before spending time on the GPU.
     std::fs::OpenOptions::new()
@@ -111,10 +163,17 @@ fn render(args: &RenderArgs) -> Result<()> {
     let device = open_device(&args.gpu)?;
     let max = device.caps.max_image_dimension_2d;
     if args.width > max || args.height > max {
-        bail!("{}x{} exceeds the maximum image dimension {max} of {}", args.width, args.height, device.info.name);
+        bail!(
+            "{}x{} exceeds the maximum image dimension {max} of {}",
+            args.width,
+            args.height,
+            device.info.name
+        );
     }
     let mut scene = builtin::default_scene();
-    scene.lights.extend(builtin::random_lights(args.lights, args.seed));
+    scene
+        .lights
+        .extend(builtin::random_lights(args.lights, args.seed));
     let settings = Settings {
         renderer: args.renderer,
         gbuffer: args.gbuffer,
@@ -123,28 +182,103 @@ fn render(args: &RenderArgs) -> Result<()> {
         exposure: args.exposure,
         capture: false,
         stats: args.stats.is_some(),
+        counters: args.stats.is_some(),
     };
     let result = (|| -> Result<()> {
         let mut renderer = Renderer::new(&device, &settings, &scene)?;
         let frame = renderer.render(args.width, args.height)?;
-        frame.image.save(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
+        frame
+            .image
+            .save(&args.out)
+            .with_context(|| format!("cannot write {}", args.out.display()))?;
         if let (Some(path), Some(stats)) = (&args.stats, &frame.stats) {
             let json = serde_json::to_string_pretty(stats)?;
-            std::fs::write(path, json).with_context(|| format!("cannot write {}", path.display()))?;
+            std::fs::write(path, json)
+                .with_context(|| format!("cannot write {}", path.display()))?;
         }
         Ok(())
     })();
     if args.verbose {
-        eprintln!("rendered on {} in {:.0} ms", device.info.name, t0.elapsed().as_secs_f64() * 1e3);
+        eprintln!(
+            "rendered on {} in {:.0} ms",
+            device.info.name,
+            t0.elapsed().as_secs_f64() * 1e3
+        );
     }
     check_validation(&device)?;
     result?;
-    println!("wrote {} ({}x{}, {} lights, {:?}, {:?})", args.out.display(), args.width, args.height, scene.lights.len(), args.renderer, args.gbuffer);
+    println!(
+        "wrote {} ({}x{}, {} lights, {:?}, {:?})",
+        args.out.display(),
+        args.width,
+        args.height,
+        scene.lights.len(),
+        args.renderer,
+        args.gbuffer
+    );
     Ok(())
 }
 
+fn bench_cmd(args: &BenchArgs) -> Result<()> {
+    if args.width == 0 || args.height == 0 {
+        bail!("--width and --height must be at least 1");
+    }
+    let device = open_device(&args.gpu)?;
+    let base_scene = builtin::default_scene();
+    let base = Settings {
+        renderer: args.renderer,
+        gbuffer: args.gbuffer,
+        light_volumes: args.light_volumes,
+        ..Default::default()
+    };
+    let cfg = bench::BenchConfig {
+        width: args.width,
+        height: args.height,
+        frames: args.frames,
+        warmup: args.warmup,
+    };
+    let runs: Vec<(Settings, usize)> = match &args.sweep {
+        Some(s) => bench::parse_sweep(s)?
+            .into_iter()
+            .flat_map(|n| bench::sweep_methods(&base).into_iter().map(move |m| (m, n)))
+            .collect(),
+        None => vec![(base.clone(), args.lights)],
+    };
+    eprintln!(
+        "bench: {} configuration(s) on {}, {}x{}, {} frames each",
+        runs.len(),
+        device.info.name,
+        args.width,
+        args.height,
+        args.frames
+    );
+    let mut rows = Vec::new();
+    for (i, (settings, n)) in runs.iter().enumerate() {
+        let scene = bench::scene_with_lights(&base_scene, *n, args.seed);
+        let row = bench::measure(&device, settings, &scene, &cfg)?;
+        eprintln!(
+            "[{}/{}] {} with {} lights: {:.1} ms",
+            i + 1,
+            runs.len(),
+            row.method,
+            row.lights,
+            row.gpu_median_ms
+        );
+        rows.push(row);
+    }
+    print!("{}", bench::table(&rows));
+    if let Some(path) = &args.csv {
+        std::fs::write(path, bench::csv(&rows))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    check_validation(&device)
+}
+
 fn devices(args: &GpuArgs) -> Result<()> {
-    let instance = Instance::new(&InstanceDesc { validation: InstanceDesc::validation_from_env(args.validation), extensions: vec![] })?;
+    let instance = Instance::new(&InstanceDesc {
+        validation: InstanceDesc::validation_from_env(args.validation),
+        extensions: vec![],
+    })?;
     let list = Device::enumerate(&instance)?;
     if list.is_empty() {
         bail!("the Vulkan loader reports no physical device");
@@ -156,10 +290,13 @@ fn devices(args: &GpuArgs) -> Result<()> {
 }
 
 fn main() {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).format_timestamp(None).init();
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
+        .format_timestamp(None)
+        .init();
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Render(a) => render(a),
+        Command::Bench(a) => bench_cmd(a),
         Command::Devices(a) => devices(a),
     };
     if let Err(e) = result {

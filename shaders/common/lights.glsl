@@ -14,6 +14,7 @@ struct GpuLight {
     vec4 radiance_type;          // rgb radiance, type
     vec4 direction_cos_outer;    // view-space direction the light shines, cos(outer)
     vec4 attenuation_cos_inner;  // constant, linear, quadratic, cos(inner)
+    vec4 spot;                   // x: exponent of the report's spot model, 0: smooth inner/outer
 };
 
 layout(set = 0, binding = 1, std430) readonly buffer Lights {
@@ -49,7 +50,9 @@ vec3 light_contribution(Surface s, GpuLight l) {
         if (c <= cos_outer) {
             return vec3(0.0);
         }
-        att *= smoothstep(cos_outer, max(l.attenuation_cos_inner.w, cos_outer + 1e-4), c);
+        float exponent = l.spot.x;
+        att *= exponent > 0.0 ? pow(c, exponent)
+                              : smoothstep(cos_outer, max(l.attenuation_cos_inner.w, cos_outer + 1e-4), c);
     }
     return blinn_phong(s, L, l.radiance_type.rgb * att);
 }

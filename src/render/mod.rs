@@ -11,10 +11,12 @@ pub mod targets;
 pub use gbuffer::Preset;
 pub use plan::{Plan, PlanSettings, RendererKind};
 pub use readback::{Capture, RenderedFrame};
-pub use renderer::{FrameStats, Renderer};
+pub use renderer::{FrameStats, Output, Renderer};
 
 /// How point and spot lights find their pixels.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum LightVolumes {
     /// Two-sided stencil marking of the volume, then shade marked pixels once.
@@ -26,7 +28,9 @@ pub enum LightVolumes {
 }
 
 /// Tonemapping operator of the resolve subpass.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Tonemap {
     None = 0,
@@ -41,7 +45,9 @@ impl Tonemap {
         match self {
             Tonemap::None => c.min(1.0),
             Tonemap::Reinhard => c / (1.0 + c),
-            Tonemap::Aces => ((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14)).clamp(0.0, 1.0),
+            Tonemap::Aces => {
+                ((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14)).clamp(0.0, 1.0)
+            }
         }
     }
 }
@@ -56,8 +62,11 @@ pub struct Settings {
     pub exposure: f32,
     /// Keep G-buffer and depth for readback.
     pub capture: bool,
-    /// Collect GPU timestamps and pipeline statistics.
+    /// Collect GPU timestamps per subpass.
     pub stats: bool,
+    /// Also count fragments: pipeline statistics and one occlusion query per light draw
+    /// (these cost time, so benchmarks time frames without them).
+    pub counters: bool,
 }
 
 impl Default for Settings {
@@ -70,6 +79,7 @@ impl Default for Settings {
             exposure: 1.0,
             capture: false,
             stats: false,
+            counters: false,
         }
     }
 }

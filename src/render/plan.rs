@@ -9,7 +9,9 @@ use ash::vk;
 use std::sync::Arc;
 
 /// Which renderer a frame uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum RendererKind {
     /// G-buffer, stencil-marked light volumes, tonemap: one render pass, three subpasses.
@@ -57,7 +59,8 @@ pub struct AttachmentPlan {
 impl AttachmentPlan {
     /// Transient: never leaves the render pass (lazily-allocated memory where available).
     pub fn transient(&self) -> bool {
-        self.usage.contains(vk::ImageUsageFlags::TRANSIENT_ATTACHMENT)
+        self.usage
+            .contains(vk::ImageUsageFlags::TRANSIENT_ATTACHMENT)
     }
 }
 
@@ -98,11 +101,19 @@ pub mod forward {
 
 const COLOR_OUT: vk::PipelineStageFlags = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT;
 const TESTS: vk::PipelineStageFlags = vk::PipelineStageFlags::from_raw(
-    vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS.as_raw() | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS.as_raw(),
+    vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS.as_raw()
+        | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS.as_raw(),
 );
 const FRAG: vk::PipelineStageFlags = vk::PipelineStageFlags::FRAGMENT_SHADER;
 
-fn dep(src: u32, dst: u32, src_stage: vk::PipelineStageFlags, src_access: vk::AccessFlags, dst_stage: vk::PipelineStageFlags, dst_access: vk::AccessFlags) -> vk::SubpassDependency2<'static> {
+fn dep(
+    src: u32,
+    dst: u32,
+    src_stage: vk::PipelineStageFlags,
+    src_access: vk::AccessFlags,
+    dst_stage: vk::PipelineStageFlags,
+    dst_access: vk::AccessFlags,
+) -> vk::SubpassDependency2<'static> {
     let by_region = if src != vk::SUBPASS_EXTERNAL && dst != vk::SUBPASS_EXTERNAL {
         vk::DependencyFlags::BY_REGION
     } else {
@@ -122,9 +133,23 @@ impl Plan {
     pub fn new(s: &PlanSettings) -> Plan {
         use vk::AccessFlags as A;
         use vk::ImageLayout as L;
-        let capture_usage = if s.capture { vk::ImageUsageFlags::TRANSFER_SRC } else { vk::ImageUsageFlags::TRANSIENT_ATTACHMENT };
-        let keep = if s.capture { vk::AttachmentStoreOp::STORE } else { vk::AttachmentStoreOp::DONT_CARE };
-        let kept_layout = |l: L| if s.capture { L::TRANSFER_SRC_OPTIMAL } else { l };
+        let capture_usage = if s.capture {
+            vk::ImageUsageFlags::TRANSFER_SRC
+        } else {
+            vk::ImageUsageFlags::TRANSIENT_ATTACHMENT
+        };
+        let keep = if s.capture {
+            vk::AttachmentStoreOp::STORE
+        } else {
+            vk::AttachmentStoreOp::DONT_CARE
+        };
+        let kept_layout = |l: L| {
+            if s.capture {
+                L::TRANSFER_SRC_OPTIMAL
+            } else {
+                l
+            }
+        };
         let mut attachments = vec![
             AttachmentPlan {
                 slot: Slot::Output,
@@ -141,7 +166,9 @@ impl Plan {
                 slot: Slot::Accum,
                 name: "accum".into(),
                 format: s.accum_format,
-                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::INPUT_ATTACHMENT | capture_usage,
+                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
+                    | vk::ImageUsageFlags::INPUT_ATTACHMENT
+                    | capture_usage,
                 load: vk::AttachmentLoadOp::CLEAR,
                 store: keep,
                 stencil_load: vk::AttachmentLoadOp::DONT_CARE,
@@ -152,7 +179,9 @@ impl Plan {
                 slot: Slot::Depth,
                 name: "depth".into(),
                 format: s.depth_format,
-                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::INPUT_ATTACHMENT | capture_usage,
+                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+                    | vk::ImageUsageFlags::INPUT_ATTACHMENT
+                    | capture_usage,
                 load: vk::AttachmentLoadOp::CLEAR,
                 store: keep,
                 stencil_load: vk::AttachmentLoadOp::CLEAR,
@@ -169,7 +198,9 @@ impl Plan {
                         slot: Slot::GBuffer(i),
                         name: format!("gbuffer.{}", t.name),
                         format: t.format,
-                        usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::INPUT_ATTACHMENT | capture_usage,
+                        usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
+                            | vk::ImageUsageFlags::INPUT_ATTACHMENT
+                            | capture_usage,
                         load: vk::AttachmentLoadOp::DONT_CARE,
                         store: keep,
                         stencil_load: vk::AttachmentLoadOp::DONT_CARE,
@@ -177,38 +208,94 @@ impl Plan {
                         final_layout: kept_layout(L::SHADER_READ_ONLY_OPTIMAL),
                     });
                 }
-                let gb: Vec<u32> = (0..targets.len() as u32).map(|i| FIRST_GBUFFER + i).collect();
-                let mut lighting_inputs: Vec<_> = gb.iter().map(|&a| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)).collect();
+                let gb: Vec<u32> = (0..targets.len() as u32)
+                    .map(|i| FIRST_GBUFFER + i)
+                    .collect();
+                let mut lighting_inputs: Vec<_> = gb
+                    .iter()
+                    .map(|&a| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR))
+                    .collect();
                 lighting_inputs.push((DEPTH, ds_read, vk::ImageAspectFlags::DEPTH));
                 let subpasses = vec![
                     SubpassPlan {
                         name: "geometry",
-                        colors: gb.iter().map(|&a| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect(),
+                        colors: gb
+                            .iter()
+                            .map(|&a| (a, L::COLOR_ATTACHMENT_OPTIMAL))
+                            .collect(),
                         inputs: vec![],
                         depth: Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)),
                     },
-                    SubpassPlan { name: "lighting", colors: vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)], inputs: lighting_inputs, depth: Some((DEPTH, ds_read)) },
+                    SubpassPlan {
+                        name: "lighting",
+                        colors: vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)],
+                        inputs: lighting_inputs,
+                        depth: Some((DEPTH, ds_read)),
+                    },
                     SubpassPlan {
                         name: "resolve",
                         colors: vec![(OUTPUT, L::COLOR_ATTACHMENT_OPTIMAL)],
-                        inputs: vec![(ACCUM, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)],
+                        inputs: vec![(
+                            ACCUM,
+                            L::SHADER_READ_ONLY_OPTIMAL,
+                            vk::ImageAspectFlags::COLOR,
+                        )],
                         depth: None,
                     },
                 ];
                 let ext = vk::SUBPASS_EXTERNAL;
                 let all_writes = A::COLOR_ATTACHMENT_WRITE | A::DEPTH_STENCIL_ATTACHMENT_WRITE;
-                let all_att = A::COLOR_ATTACHMENT_WRITE | A::COLOR_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_WRITE | A::INPUT_ATTACHMENT_READ;
+                let all_att = A::COLOR_ATTACHMENT_WRITE
+                    | A::COLOR_ATTACHMENT_READ
+                    | A::DEPTH_STENCIL_ATTACHMENT_READ
+                    | A::DEPTH_STENCIL_ATTACHMENT_WRITE
+                    | A::INPUT_ATTACHMENT_READ;
                 let (g, l, r) = (deferred::GEOMETRY, deferred::LIGHTING, deferred::RESOLVE);
                 let deps = vec![
                     // Previous frame's attachment writes, input reads and readback copies.
-                    dep(ext, g, COLOR_OUT | TESTS | FRAG | vk::PipelineStageFlags::TRANSFER, all_writes, COLOR_OUT | TESTS | FRAG, all_att),
+                    dep(
+                        ext,
+                        g,
+                        COLOR_OUT | TESTS | FRAG | vk::PipelineStageFlags::TRANSFER,
+                        all_writes,
+                        COLOR_OUT | TESTS | FRAG,
+                        all_att,
+                    ),
                     // G-buffer and depth written -> read as input attachments; stencil marked, depth tested.
-                    dep(g, l, COLOR_OUT | TESTS, all_writes, FRAG | TESTS | COLOR_OUT, all_att),
+                    dep(
+                        g,
+                        l,
+                        COLOR_OUT | TESTS,
+                        all_writes,
+                        FRAG | TESTS | COLOR_OUT,
+                        all_att,
+                    ),
                     // Accumulation written -> read by the tonemap.
-                    dep(l, r, COLOR_OUT | TESTS, all_writes, FRAG | COLOR_OUT, A::INPUT_ATTACHMENT_READ | A::COLOR_ATTACHMENT_WRITE),
+                    dep(
+                        l,
+                        r,
+                        COLOR_OUT | TESTS,
+                        all_writes,
+                        FRAG | COLOR_OUT,
+                        A::INPUT_ATTACHMENT_READ | A::COLOR_ATTACHMENT_WRITE,
+                    ),
                     // Output (and captured targets) -> readback copy.
-                    dep(l, ext, COLOR_OUT | TESTS, all_writes, vk::PipelineStageFlags::TRANSFER, A::TRANSFER_READ),
-                    dep(r, ext, COLOR_OUT, A::COLOR_ATTACHMENT_WRITE, vk::PipelineStageFlags::TRANSFER, A::TRANSFER_READ),
+                    dep(
+                        l,
+                        ext,
+                        COLOR_OUT | TESTS,
+                        all_writes,
+                        vk::PipelineStageFlags::TRANSFER,
+                        A::TRANSFER_READ,
+                    ),
+                    dep(
+                        r,
+                        ext,
+                        COLOR_OUT,
+                        A::COLOR_ATTACHMENT_WRITE,
+                        vk::PipelineStageFlags::TRANSFER,
+                        A::TRANSFER_READ,
+                    ),
                 ];
                 (subpasses, deps)
             }
@@ -223,7 +310,11 @@ impl Plan {
                     SubpassPlan {
                         name: "resolve",
                         colors: vec![(OUTPUT, L::COLOR_ATTACHMENT_OPTIMAL)],
-                        inputs: vec![(ACCUM, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)],
+                        inputs: vec![(
+                            ACCUM,
+                            L::SHADER_READ_ONLY_OPTIMAL,
+                            vk::ImageAspectFlags::COLOR,
+                        )],
                         depth: None,
                     },
                 ];
@@ -231,19 +322,59 @@ impl Plan {
                 let all_writes = A::COLOR_ATTACHMENT_WRITE | A::DEPTH_STENCIL_ATTACHMENT_WRITE;
                 let (f, r) = (forward::SHADE, forward::RESOLVE);
                 let deps = vec![
-                    dep(ext, f, COLOR_OUT | TESTS | FRAG | vk::PipelineStageFlags::TRANSFER, all_writes, COLOR_OUT | TESTS | FRAG, A::COLOR_ATTACHMENT_WRITE | A::COLOR_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_WRITE | A::INPUT_ATTACHMENT_READ),
-                    dep(f, r, COLOR_OUT | TESTS, all_writes, FRAG | COLOR_OUT, A::INPUT_ATTACHMENT_READ | A::COLOR_ATTACHMENT_WRITE),
-                    dep(f, ext, COLOR_OUT | TESTS, all_writes, vk::PipelineStageFlags::TRANSFER, A::TRANSFER_READ),
-                    dep(r, ext, COLOR_OUT, A::COLOR_ATTACHMENT_WRITE, vk::PipelineStageFlags::TRANSFER, A::TRANSFER_READ),
+                    dep(
+                        ext,
+                        f,
+                        COLOR_OUT | TESTS | FRAG | vk::PipelineStageFlags::TRANSFER,
+                        all_writes,
+                        COLOR_OUT | TESTS | FRAG,
+                        A::COLOR_ATTACHMENT_WRITE
+                            | A::COLOR_ATTACHMENT_READ
+                            | A::DEPTH_STENCIL_ATTACHMENT_READ
+                            | A::DEPTH_STENCIL_ATTACHMENT_WRITE
+                            | A::INPUT_ATTACHMENT_READ,
+                    ),
+                    dep(
+                        f,
+                        r,
+                        COLOR_OUT | TESTS,
+                        all_writes,
+                        FRAG | COLOR_OUT,
+                        A::INPUT_ATTACHMENT_READ | A::COLOR_ATTACHMENT_WRITE,
+                    ),
+                    dep(
+                        f,
+                        ext,
+                        COLOR_OUT | TESTS,
+                        all_writes,
+                        vk::PipelineStageFlags::TRANSFER,
+                        A::TRANSFER_READ,
+                    ),
+                    dep(
+                        r,
+                        ext,
+                        COLOR_OUT,
+                        A::COLOR_ATTACHMENT_WRITE,
+                        vk::PipelineStageFlags::TRANSFER,
+                        A::TRANSFER_READ,
+                    ),
                 ];
                 (subpasses, deps)
             }
         };
-        Plan { settings: s.clone(), attachments, subpasses, dependencies }
+        Plan {
+            settings: s.clone(),
+            attachments,
+            subpasses,
+            dependencies,
+        }
     }
 
     pub fn subpass_index(&self, name: &str) -> Option<u32> {
-        self.subpasses.iter().position(|s| s.name == name).map(|i| i as u32)
+        self.subpasses
+            .iter()
+            .position(|s| s.name == name)
+            .map(|i| i as u32)
     }
 
     /// Builds the `VkRenderPass` with `vkCreateRenderPass2`.
@@ -263,18 +394,39 @@ impl Plan {
                     .final_layout(a.final_layout)
             })
             .collect();
-        let refs: Vec<(Vec<vk::AttachmentReference2>, Vec<vk::AttachmentReference2>, Option<vk::AttachmentReference2>)> = self
+        let refs: Vec<(
+            Vec<vk::AttachmentReference2>,
+            Vec<vk::AttachmentReference2>,
+            Option<vk::AttachmentReference2>,
+        )> = self
             .subpasses
             .iter()
             .map(|s| {
                 let colors = s
                     .colors
                     .iter()
-                    .map(|&(a, l)| vk::AttachmentReference2::default().attachment(a).layout(l).aspect_mask(vk::ImageAspectFlags::COLOR))
+                    .map(|&(a, l)| {
+                        vk::AttachmentReference2::default()
+                            .attachment(a)
+                            .layout(l)
+                            .aspect_mask(vk::ImageAspectFlags::COLOR)
+                    })
                     .collect();
-                let inputs = s.inputs.iter().map(|&(a, l, asp)| vk::AttachmentReference2::default().attachment(a).layout(l).aspect_mask(asp)).collect();
+                let inputs = s
+                    .inputs
+                    .iter()
+                    .map(|&(a, l, asp)| {
+                        vk::AttachmentReference2::default()
+                            .attachment(a)
+                            .layout(l)
+                            .aspect_mask(asp)
+                    })
+                    .collect();
                 let depth = s.depth.map(|(a, l)| {
-                    vk::AttachmentReference2::default().attachment(a).layout(l).aspect_mask(vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL)
+                    vk::AttachmentReference2::default()
+                        .attachment(a)
+                        .layout(l)
+                        .aspect_mask(vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL)
                 });
                 (colors, inputs, depth)
             })
@@ -292,9 +444,14 @@ impl Plan {
                 d
             })
             .collect();
-        let info = vk::RenderPassCreateInfo2::default().attachments(&attachments).subpasses(&subpasses).dependencies(&self.dependencies);
+        let info = vk::RenderPassCreateInfo2::default()
+            .attachments(&attachments)
+            .subpasses(&subpasses)
+            .dependencies(&self.dependencies);
         let name = match self.settings.renderer {
-            RendererKind::Deferred => format!("deferred render pass ({})", self.settings.gbuffer.name()),
+            RendererKind::Deferred => {
+                format!("deferred render pass ({})", self.settings.gbuffer.name())
+            }
             RendererKind::Forward => "forward render pass".to_string(),
         };
         RenderPass::new(device, &info, &name)

@@ -8,8 +8,9 @@ use super::targets::Targets;
 use super::{LightVolumes, Settings};
 use crate::scene::{LightKind, Scene, Vertex, VolumeMesh};
 use crate::vk::{
-    self as gpu, BlendMode, Buffer, CommandContext, DepthMode, DescriptorPool, DescriptorSetLayout, Device, Framebuffer,
-    GraphicsPipelineDesc, Pipeline, PipelineLayout, QueryPool, RenderPass, ShaderModule, StencilMode, VertexLayout,
+    self as gpu, BlendMode, Buffer, CommandContext, DepthMode, DescriptorPool, DescriptorSetLayout,
+    Device, Framebuffer, GraphicsPipelineDesc, Pipeline, PipelineLayout, QueryPool, RenderPass,
+    ShaderModule, StencilMode, VertexLayout,
 };
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -74,20 +75,39 @@ struct Pipelines {
     resolve: Pipeline,
 }
 
+/// Where frames go.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Output {
+    /// An image the renderer owns, read back after each frame.
+    Offscreen,
+    /// Swapchain images of this format, left in PRESENT_SRC_KHR.
+    Swapchain { format: vk::Format },
+}
+
+/// Per-frame-in-flight data the CPU writes while the GPU may read another slot's.
+struct FrameSlot {
+    ubo: Buffer,
+    lights: Buffer,
+    capacity: usize,
+    set: vk::DescriptorSet,
+}
+
 struct Sized {
-    framebuffer: Framebuffer,
+    /// One per output view (offscreen: one).
+    framebuffers: Vec<Framebuffer>,
     _pool: DescriptorPool,
     inputs_set: vk::DescriptorSet,
     resolve_set: vk::DescriptorSet,
-    readback: Buffer,
+    readback: Option<Buffer>,
     captures: Vec<(u32, Buffer)>,
     targets: Targets,
 }
 
 struct Queries {
     timestamps: QueryPool,
+    /// Pipeline statistics and per-light occlusion queries (`Settings::counters`).
     fragments: Option<QueryPool>,
-    occlusion: QueryPool,
+    occlusion: Option<QueryPool>,
 }
 
 const TS_COUNT: u32 = 4;
@@ -106,12 +126,10 @@ pub struct Renderer {
     queries: Option<Queries>,
     ctx: CommandContext,
     pipelines: Pipelines,
-    frame_set: vk::DescriptorSet,
+    slots: Vec<FrameSlot>,
     _static_pool: DescriptorPool,
-    frame_ubo: Buffer,
-    lights_buf: Buffer,
-    light_capacity: usize,
     counts: LightCounts,
+    output: Output,
     vertices: Buffer,
     indices: Buffer,
     draws: Vec<Draw>,
@@ -122,7 +140,7 @@ pub struct Renderer {
     scene_layout: PipelineLayout,
     lighting_layout: PipelineLayout,
     resolve_layout: PipelineLayout,
-    frame_set_layout: DescriptorSetLayout,
+    _frame_set_layout: DescriptorSetLayout,
     inputs_set_layout: DescriptorSetLayout,
     resolve_set_layout: DescriptorSetLayout,
     render_pass: RenderPass,
@@ -139,19 +157,43 @@ fn stage_all() -> vk::ShaderStageFlags {
 }
 
 impl Renderer {
+    /// An offscreen renderer (one frame in flight, read back with [`Renderer::render`]).
     pub fn new(device: &Arc<Device>, settings: &Settings, scene: &Scene) -> gpu::Result<Renderer> {
+        Renderer::with_output(device, settings, scene, Output::Offscreen, 1)
+    }
+
+    /// A renderer for `output` with `frames_in_flight` sets of per-frame buffers.
+    pub fn with_output(
+        device: &Arc<Device>,
+        settings: &Settings,
+        scene: &Scene,
+        output: Output,
+        frames_in_flight: usize,
+    ) -> gpu::Result<Renderer> {
+        let (output_format, output_final_layout) = match output {
+            Output::Offscreen => (
+                vk::Format::R8G8B8A8_SRGB,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            ),
+            Output::Swapchain { format } => (format, vk::ImageLayout::PRESENT_SRC_KHR),
+        };
         let plan = Plan::new(&PlanSettings {
             renderer: settings.renderer,
             gbuffer: settings.gbuffer,
-            output_format: vk::Format::R8G8B8A8_SRGB,
-            output_final_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            output_format,
+            output_final_layout,
             depth_format: device.depth_format,
             accum_format: vk::Format::R16G16B16A16_SFLOAT,
             capture: settings.capture,
         });
         let targets = settings.gbuffer.targets().len() as u32;
         if settings.renderer == RendererKind::Deferred {
-            if targets + 1 > device.caps.max_color_attachments.min(device.caps.max_input_attachments) {
+            if targets + 1
+                > device
+                    .caps
+                    .max_color_attachments
+                    .min(device.caps.max_input_attachments)
+            {
                 return Err(gpu::Error::Unsupported(format!(
                     "G-buffer preset {} needs {} colour and {} input attachments; {} allows {} and {}",
                     settings.gbuffer.name(),
@@ -165,7 +207,10 @@ impl Renderer {
             for t in settings.gbuffer.targets() {
                 let need = vk::FormatFeatureFlags::COLOR_ATTACHMENT;
                 if !device.format_features(t.format).contains(need) {
-                    return Err(gpu::Error::Unsupported(format!("G-buffer target {} format {:?} is not a colour attachment format on {}", t.name, t.format, device.info.name)));
+                    return Err(gpu::Error::Unsupported(format!(
+                        "G-buffer target {} format {:?} is not a colour attachment format on {}",
+                        t.name, t.format, device.info.name
+                    )));
                 }
             }
         }
@@ -175,8 +220,16 @@ impl Renderer {
         let frame_set_layout = DescriptorSetLayout::new(
             device,
             &[
-                vk::DescriptorSetLayoutBinding::default().binding(0).descriptor_type(vk::DescriptorType::UNIFORM_BUFFER).descriptor_count(1).stage_flags(stage_all()),
-                vk::DescriptorSetLayoutBinding::default().binding(1).descriptor_type(vk::DescriptorType::STORAGE_BUFFER).descriptor_count(1).stage_flags(stage_all()),
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(0)
+                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                    .descriptor_count(1)
+                    .stage_flags(stage_all()),
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(1)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .descriptor_count(1)
+                    .stage_flags(stage_all()),
             ],
             "frame set layout",
         )?;
@@ -189,26 +242,62 @@ impl Renderer {
                     .stage_flags(vk::ShaderStageFlags::FRAGMENT)
             })
             .collect();
-        let inputs_set_layout = DescriptorSetLayout::new(device, &input_bindings, "G-buffer inputs set layout")?;
+        let inputs_set_layout =
+            DescriptorSetLayout::new(device, &input_bindings, "G-buffer inputs set layout")?;
         let resolve_set_layout = DescriptorSetLayout::new(
             device,
-            &[vk::DescriptorSetLayoutBinding::default().binding(0).descriptor_type(vk::DescriptorType::INPUT_ATTACHMENT).descriptor_count(1).stage_flags(vk::ShaderStageFlags::FRAGMENT)],
+            &[vk::DescriptorSetLayoutBinding::default()
+                .binding(0)
+                .descriptor_type(vk::DescriptorType::INPUT_ATTACHMENT)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::FRAGMENT)],
             "resolve set layout",
         )?;
-        let draw_push = [vk::PushConstantRange::default().stage_flags(stage_all()).size(std::mem::size_of::<DrawPush>() as u32)];
-        let scene_layout = PipelineLayout::new(device, &[frame_set_layout.raw], &draw_push, "scene pipeline layout")?;
-        let lighting_layout = PipelineLayout::new(device, &[frame_set_layout.raw, inputs_set_layout.raw], &[], "lighting pipeline layout")?;
-        let post_push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(std::mem::size_of::<PostPush>() as u32)];
-        let resolve_layout = PipelineLayout::new(device, &[resolve_set_layout.raw], &post_push, "resolve pipeline layout")?;
+        let draw_push = [vk::PushConstantRange::default()
+            .stage_flags(stage_all())
+            .size(std::mem::size_of::<DrawPush>() as u32)];
+        let scene_layout = PipelineLayout::new(
+            device,
+            &[frame_set_layout.raw],
+            &draw_push,
+            "scene pipeline layout",
+        )?;
+        let lighting_layout = PipelineLayout::new(
+            device,
+            &[frame_set_layout.raw, inputs_set_layout.raw],
+            &[],
+            "lighting pipeline layout",
+        )?;
+        let post_push = [vk::PushConstantRange::default()
+            .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+            .size(std::mem::size_of::<PostPush>() as u32)];
+        let resolve_layout = PipelineLayout::new(
+            device,
+            &[resolve_set_layout.raw],
+            &post_push,
+            "resolve pipeline layout",
+        )?;
 
-        let pipelines = build_pipelines(device, &plan, settings, render_pass.raw, &scene_layout, &lighting_layout, &resolve_layout)?;
+        let pipelines = build_pipelines(
+            device,
+            &plan,
+            settings,
+            render_pass.raw,
+            &scene_layout,
+            &lighting_layout,
+            &resolve_layout,
+        )?;
 
         // Scene geometry in one vertex and one index buffer.
         let mut vertices: Vec<Vertex> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
         let mut ranges = Vec::new();
         for m in &scene.meshes {
-            ranges.push(Range { first_index: indices.len() as u32, index_count: m.indices.len() as u32, vertex_offset: vertices.len() as i32 });
+            ranges.push(Range {
+                first_index: indices.len() as u32,
+                index_count: m.indices.len() as u32,
+                vertex_offset: vertices.len() as i32,
+            });
             vertices.extend_from_slice(&m.vertices);
             indices.extend_from_slice(&m.indices);
         }
@@ -234,58 +323,134 @@ impl Renderer {
                 }
             })
             .collect();
-        let vbuf = Buffer::with_data(device, vk::BufferUsageFlags::VERTEX_BUFFER, bytemuck::cast_slice(&vertices), "scene vertices")?;
-        let ibuf = Buffer::with_data(device, vk::BufferUsageFlags::INDEX_BUFFER, bytemuck::cast_slice(&indices), "scene indices")?;
+        let vbuf = Buffer::with_data(
+            device,
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            bytemuck::cast_slice(&vertices),
+            "scene vertices",
+        )?;
+        let ibuf = Buffer::with_data(
+            device,
+            vk::BufferUsageFlags::INDEX_BUFFER,
+            bytemuck::cast_slice(&indices),
+            "scene indices",
+        )?;
 
         // Light volumes: icosphere then cone, one buffer pair.
         let sphere_mesh = VolumeMesh::enclosing_icosphere(2);
         let cone_mesh = VolumeMesh::enclosing_cone(32);
-        let sphere = Range { first_index: 0, index_count: sphere_mesh.indices.len() as u32, vertex_offset: 0 };
-        let cone = Range { first_index: sphere.index_count, index_count: cone_mesh.indices.len() as u32, vertex_offset: sphere_mesh.positions.len() as i32 };
-        let vol_pos: Vec<[f32; 3]> = sphere_mesh.positions.iter().chain(&cone_mesh.positions).copied().collect();
-        let vol_idx: Vec<u32> = sphere_mesh.indices.iter().chain(&cone_mesh.indices).copied().collect();
-        let volume_vertices = Buffer::with_data(device, vk::BufferUsageFlags::VERTEX_BUFFER, bytemuck::cast_slice(&vol_pos), "light volume vertices")?;
-        let volume_indices = Buffer::with_data(device, vk::BufferUsageFlags::INDEX_BUFFER, bytemuck::cast_slice(&vol_idx), "light volume indices")?;
+        let sphere = Range {
+            first_index: 0,
+            index_count: sphere_mesh.indices.len() as u32,
+            vertex_offset: 0,
+        };
+        let cone = Range {
+            first_index: sphere.index_count,
+            index_count: cone_mesh.indices.len() as u32,
+            vertex_offset: sphere_mesh.positions.len() as i32,
+        };
+        let vol_pos: Vec<[f32; 3]> = sphere_mesh
+            .positions
+            .iter()
+            .chain(&cone_mesh.positions)
+            .copied()
+            .collect();
+        let vol_idx: Vec<u32> = sphere_mesh
+            .indices
+            .iter()
+            .chain(&cone_mesh.indices)
+            .copied()
+            .collect();
+        let volume_vertices = Buffer::with_data(
+            device,
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            bytemuck::cast_slice(&vol_pos),
+            "light volume vertices",
+        )?;
+        let volume_indices = Buffer::with_data(
+            device,
+            vk::BufferUsageFlags::INDEX_BUFFER,
+            bytemuck::cast_slice(&vol_idx),
+            "light volume indices",
+        )?;
 
-        let frame_ubo = Buffer::new(device, std::mem::size_of::<super::frame::FrameUniforms>() as u64, vk::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu, "frame uniforms")?;
-        let light_capacity = scene.lights.len().max(16);
-        let lights_buf = Buffer::new(device, (LIGHT_HEADER + light_capacity * std::mem::size_of::<GpuLight>()) as u64, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu, "lights")?;
+        let n_slots = frames_in_flight.max(1) as u32;
         let static_pool = DescriptorPool::new(
             device,
-            1,
+            n_slots,
             &[
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 1 },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::UNIFORM_BUFFER,
+                    descriptor_count: n_slots,
+                },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::STORAGE_BUFFER,
+                    descriptor_count: n_slots,
+                },
             ],
             "frame descriptor pool",
         )?;
-        let frame_set = static_pool.allocate(&[frame_set_layout.raw])?[0];
+        let mut slots = Vec::new();
+        for i in 0..n_slots {
+            let ubo = Buffer::new(
+                device,
+                std::mem::size_of::<super::frame::FrameUniforms>() as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                MemoryLocation::CpuToGpu,
+                &format!("frame uniforms {i}"),
+            )?;
+            let capacity = scene.lights.len().max(16);
+            let lights = lights_buffer(device, capacity, i)?;
+            let set = static_pool.allocate(&[frame_set_layout.raw])?[0];
+            let slot = FrameSlot {
+                ubo,
+                lights,
+                capacity,
+                set,
+            };
+            write_frame_set(device, &slot);
+            slots.push(slot);
+        }
         let ctx = CommandContext::new(device, "frame")?;
-        let queries = if settings.stats {
-            let fragments = if device.caps.pipeline_statistics {
-                Some(QueryPool::new(device, vk::QueryType::PIPELINE_STATISTICS, FRAG_QUERIES, vk::QueryPipelineStatisticFlags::FRAGMENT_SHADER_INVOCATIONS, "fragment invocations")?)
+        let queries = if settings.stats || settings.counters {
+            let fragments = if device.caps.pipeline_statistics && settings.counters {
+                Some(QueryPool::new(
+                    device,
+                    vk::QueryType::PIPELINE_STATISTICS,
+                    FRAG_QUERIES,
+                    vk::QueryPipelineStatisticFlags::FRAGMENT_SHADER_INVOCATIONS,
+                    "fragment invocations",
+                )?)
             } else {
                 None
             };
             Some(Queries {
-                timestamps: QueryPool::new(device, vk::QueryType::TIMESTAMP, TS_COUNT, vk::QueryPipelineStatisticFlags::empty(), "pass timestamps")?,
+                timestamps: QueryPool::new(
+                    device,
+                    vk::QueryType::TIMESTAMP,
+                    TS_COUNT,
+                    vk::QueryPipelineStatisticFlags::empty(),
+                    "pass timestamps",
+                )?,
                 fragments,
-                occlusion: occlusion_pool(device, scene.lights.len())?,
+                occlusion: if settings.counters {
+                    Some(occlusion_pool(device, scene.lights.len())?)
+                } else {
+                    None
+                },
             })
         } else {
             None
         };
-        let mut r = Renderer {
+        Ok(Renderer {
             sized: None,
             queries,
             ctx,
             pipelines,
-            frame_set,
+            slots,
             _static_pool: static_pool,
-            frame_ubo,
-            lights_buf,
-            light_capacity,
             counts: LightCounts::default(),
+            output,
             vertices: vbuf,
             indices: ibuf,
             draws,
@@ -296,7 +461,7 @@ impl Renderer {
             scene_layout,
             lighting_layout,
             resolve_layout,
-            frame_set_layout,
+            _frame_set_layout: frame_set_layout,
             inputs_set_layout,
             resolve_set_layout,
             render_pass,
@@ -304,9 +469,7 @@ impl Renderer {
             settings: settings.clone(),
             scene: scene.clone(),
             device: device.clone(),
-        };
-        r.write_frame_set();
-        Ok(r)
+        })
     }
 
     pub fn settings(&self) -> &Settings {
@@ -326,28 +489,52 @@ impl Renderer {
         &self.device
     }
 
-    fn write_frame_set(&self) {
-        let ubo = [vk::DescriptorBufferInfo::default().buffer(self.frame_ubo.raw).range(vk::WHOLE_SIZE)];
-        let ssbo = [vk::DescriptorBufferInfo::default().buffer(self.lights_buf.raw).range(vk::WHOLE_SIZE)];
-        let writes = [
-            vk::WriteDescriptorSet::default().dst_set(self.frame_set).dst_binding(0).descriptor_type(vk::DescriptorType::UNIFORM_BUFFER).buffer_info(&ubo),
-            vk::WriteDescriptorSet::default().dst_set(self.frame_set).dst_binding(1).descriptor_type(vk::DescriptorType::STORAGE_BUFFER).buffer_info(&ssbo),
-        ];
-        // SAFETY: the set is not in use by a pending command buffer (callers wait first).
-        unsafe { self.device.raw().update_descriptor_sets(&writes, &[]) };
-    }
-
-    /// Creates (or re-creates) the size-dependent attachments and sets.
+    /// Creates (or re-creates) the size-dependent attachments and sets for an offscreen frame.
     fn ensure_size(&mut self, extent: vk::Extent2D) -> gpu::Result<()> {
-        if self.sized.as_ref().is_some_and(|s| s.targets.extent == extent) {
+        if self
+            .sized
+            .as_ref()
+            .is_some_and(|s| s.targets.extent == extent)
+        {
             return Ok(());
         }
+        self.build_sized(extent, &[])
+    }
+
+    /// Rebuilds the size-dependent resources for swapchain images `views` of size `extent`.
+    /// The caller makes sure the GPU no longer uses the old ones (it waits for idle).
+    pub fn attach_swapchain(
+        &mut self,
+        extent: vk::Extent2D,
+        views: &[vk::ImageView],
+    ) -> gpu::Result<()> {
+        self.device.wait_idle()?;
+        self.build_sized(extent, views)
+    }
+
+    fn build_sized(&mut self, extent: vk::Extent2D, views: &[vk::ImageView]) -> gpu::Result<()> {
         self.sized = None;
         let device = &self.device;
-        let targets = Targets::new(device, &self.plan, extent, true)?;
-        let framebuffer = targets.framebuffer(device, self.render_pass.raw, vk::ImageView::null())?;
+        let offscreen = self.output == Output::Offscreen;
+        let targets = Targets::new(device, &self.plan, extent, offscreen)?;
+        let framebuffers = if offscreen {
+            vec![targets.framebuffer(device, self.render_pass.raw, vk::ImageView::null())?]
+        } else {
+            views
+                .iter()
+                .map(|&v| targets.framebuffer(device, self.render_pass.raw, v))
+                .collect::<gpu::Result<Vec<_>>>()?
+        };
         let n_inputs = self.plan.settings.gbuffer.targets().len() as u32 + 1;
-        let pool = DescriptorPool::new(device, 2, &[vk::DescriptorPoolSize { ty: vk::DescriptorType::INPUT_ATTACHMENT, descriptor_count: n_inputs + 1 }], "attachment descriptor pool")?;
+        let pool = DescriptorPool::new(
+            device,
+            2,
+            &[vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::INPUT_ATTACHMENT,
+                descriptor_count: n_inputs + 1,
+            }],
+            "attachment descriptor pool",
+        )?;
         let sets = pool.allocate(&[self.inputs_set_layout.raw, self.resolve_set_layout.raw])?;
         let (inputs_set, resolve_set) = (sets[0], sets[1]);
         // Every binding of every set is written (lavapipe requires it even for unused bindings).
@@ -355,47 +542,102 @@ impl Renderer {
         if self.settings.renderer == RendererKind::Deferred {
             for i in 0..n_inputs - 1 {
                 let img = targets.image(plan::FIRST_GBUFFER + i).expect("owned");
-                infos.push([vk::DescriptorImageInfo::default().image_view(img.view.raw).image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]);
+                infos.push([vk::DescriptorImageInfo::default()
+                    .image_view(img.view.raw)
+                    .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]);
             }
         } else {
             // The forward plan has no G-buffer; bind the accumulation view so the set is complete.
             let accum = targets.image(plan::ACCUM).expect("owned");
             for _ in 0..n_inputs - 1 {
-                infos.push([vk::DescriptorImageInfo::default().image_view(accum.view.raw).image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]);
+                infos.push([vk::DescriptorImageInfo::default()
+                    .image_view(accum.view.raw)
+                    .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]);
             }
         }
-        infos.push([vk::DescriptorImageInfo::default().image_view(targets.depth_input.raw).image_layout(vk::ImageLayout::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL)]);
-        let accum_info = [vk::DescriptorImageInfo::default().image_view(targets.image(plan::ACCUM).expect("owned").view.raw).image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
+        infos.push([vk::DescriptorImageInfo::default()
+            .image_view(targets.depth_input.raw)
+            .image_layout(vk::ImageLayout::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL)]);
+        let accum_info = [vk::DescriptorImageInfo::default()
+            .image_view(targets.image(plan::ACCUM).expect("owned").view.raw)
+            .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
         let mut writes: Vec<_> = infos
             .iter()
             .enumerate()
-            .map(|(i, info)| vk::WriteDescriptorSet::default().dst_set(inputs_set).dst_binding(i as u32).descriptor_type(vk::DescriptorType::INPUT_ATTACHMENT).image_info(info))
+            .map(|(i, info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(inputs_set)
+                    .dst_binding(i as u32)
+                    .descriptor_type(vk::DescriptorType::INPUT_ATTACHMENT)
+                    .image_info(info)
+            })
             .collect();
-        writes.push(vk::WriteDescriptorSet::default().dst_set(resolve_set).dst_binding(0).descriptor_type(vk::DescriptorType::INPUT_ATTACHMENT).image_info(&accum_info));
+        writes.push(
+            vk::WriteDescriptorSet::default()
+                .dst_set(resolve_set)
+                .dst_binding(0)
+                .descriptor_type(vk::DescriptorType::INPUT_ATTACHMENT)
+                .image_info(&accum_info),
+        );
         // SAFETY: fresh sets, valid views.
         unsafe { device.raw().update_descriptor_sets(&writes, &[]) };
 
-        let readback = Buffer::new(device, extent.width as u64 * extent.height as u64 * 4, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, "output readback")?;
+        let readback = if offscreen {
+            Some(Buffer::new(
+                device,
+                extent.width as u64 * extent.height as u64 * 4,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+                "output readback",
+            )?)
+        } else {
+            None
+        };
         let mut captures = Vec::new();
-        if self.settings.capture {
+        if self.settings.capture && offscreen {
             for (i, a) in self.plan.attachments.iter().enumerate() {
-                if matches!(a.slot, plan::Slot::GBuffer(_) | plan::Slot::Depth | plan::Slot::Accum) {
-                    let bpp = if a.slot == plan::Slot::Depth { 4 } else { super::gbuffer::format_bytes(a.format) as u64 };
-                    let b = Buffer::new(device, extent.width as u64 * extent.height as u64 * bpp, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, &format!("{} readback", a.name))?;
+                if matches!(
+                    a.slot,
+                    plan::Slot::GBuffer(_) | plan::Slot::Depth | plan::Slot::Accum
+                ) {
+                    let bpp = if a.slot == plan::Slot::Depth {
+                        4
+                    } else {
+                        super::gbuffer::format_bytes(a.format) as u64
+                    };
+                    let b = Buffer::new(
+                        device,
+                        extent.width as u64 * extent.height as u64 * bpp,
+                        vk::BufferUsageFlags::TRANSFER_DST,
+                        MemoryLocation::GpuToCpu,
+                        &format!("{} readback", a.name),
+                    )?;
                     captures.push((i as u32, b));
                 }
             }
         }
-        self.sized = Some(Sized { framebuffer, _pool: pool, inputs_set, resolve_set, readback, captures, targets });
+        self.sized = Some(Sized {
+            framebuffers,
+            _pool: pool,
+            inputs_set,
+            resolve_set,
+            readback,
+            captures,
+            targets,
+        });
         Ok(())
     }
 
-    /// Writes the frame uniforms and the light array for this frame.
-    fn update_frame_data(&mut self, extent: vk::Extent2D) -> gpu::Result<()> {
+    /// Writes the frame uniforms and the light array of frame slot `slot`.
+    fn update_frame_data(&mut self, slot: usize, extent: vk::Extent2D) -> gpu::Result<()> {
         let u = frame_uniforms(&self.scene, &self.scene.camera, extent.width, extent.height);
-        self.frame_ubo.write(0, &[u])?;
+        self.slots[slot].ubo.write(0, &[u])?;
         let view = self.scene.camera.view();
-        let first_dir = self.scene.lights.iter().position(|l| matches!(l.kind, LightKind::Directional { .. }));
+        let first_dir = self
+            .scene
+            .lights
+            .iter()
+            .position(|l| matches!(l.kind, LightKind::Directional { .. }));
         let mut points = Vec::new();
         let mut spots = Vec::new();
         let mut dirs = Vec::new();
@@ -403,32 +645,40 @@ impl Renderer {
             match l.kind {
                 LightKind::Point { .. } => points.push(pack_light(l, &view)),
                 LightKind::Spot { .. } => spots.push(pack_light(l, &view)),
-                LightKind::Directional { .. } if Some(i) != first_dir => dirs.push(pack_light(l, &view)),
+                LightKind::Directional { .. } if Some(i) != first_dir => {
+                    dirs.push(pack_light(l, &view))
+                }
                 LightKind::Directional { .. } => {}
             }
         }
-        self.counts = LightCounts { points: points.len() as u32, spots: spots.len() as u32, directional: dirs.len() as u32 };
+        self.counts = LightCounts {
+            points: points.len() as u32,
+            spots: spots.len() as u32,
+            directional: dirs.len() as u32,
+        };
         let all: Vec<GpuLight> = points.into_iter().chain(spots).chain(dirs).collect();
-        if all.len() > self.light_capacity {
+        if all.len() > self.slots[slot].capacity {
             self.device.wait_idle()?;
-            self.light_capacity = all.len().next_power_of_two();
-            self.lights_buf = Buffer::new(
-                &self.device,
-                (LIGHT_HEADER + self.light_capacity * std::mem::size_of::<GpuLight>()) as u64,
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-                MemoryLocation::CpuToGpu,
-                "lights",
-            )?;
-            self.write_frame_set();
+            let capacity = all.len().next_power_of_two();
+            let s = &mut self.slots[slot];
+            s.lights = lights_buffer(&self.device, capacity, slot as u32)?;
+            s.capacity = capacity;
+            write_frame_set(&self.device, s);
         }
         let needed = 2 * all.len().max(1) as u32;
-        if self.queries.as_ref().is_some_and(|q| q.occlusion.count < needed) {
+        if self
+            .queries
+            .as_ref()
+            .and_then(|q| q.occlusion.as_ref())
+            .is_some_and(|o| o.count < needed)
+        {
             self.device.wait_idle()?;
             let pool = occlusion_pool(&self.device, all.len())?;
-            self.queries.as_mut().expect("checked").occlusion = pool;
+            self.queries.as_mut().expect("checked").occlusion = Some(pool);
         }
-        self.lights_buf.write(0, &[all.len() as u32, 0, 0, 0])?;
-        self.lights_buf.write(LIGHT_HEADER, &all)?;
+        let lights = &mut self.slots[slot].lights;
+        lights.write(0, &[all.len() as u32, 0, 0, 0])?;
+        lights.write(LIGHT_HEADER, &all)?;
         Ok(())
     }
 
@@ -438,26 +688,32 @@ impl Renderer {
         if width == 0 || height == 0 || width > max || height > max {
             return Err(gpu::Error::Unsupported(format!("image size {width}x{height} is outside 1..={max} (the device's maximum image dimension)")));
         }
+        if self.output != Output::Offscreen {
+            return Err(gpu::Error::Unsupported(
+                "render() needs an offscreen renderer".into(),
+            ));
+        }
         let extent = vk::Extent2D { width, height };
         self.ensure_size(extent)?;
-        self.update_frame_data(extent)?;
+        self.update_frame_data(0, extent)?;
         let cmd = self.ctx.begin()?;
-        if let Some(q) = &self.queries {
-            q.timestamps.cmd_reset(cmd);
-            q.occlusion.cmd_reset(cmd);
-            if let Some(f) = &q.fragments {
-                f.cmd_reset(cmd);
-            }
-        }
+        self.record_frame(cmd, 0, 0);
         let sized = self.sized.as_ref().expect("ensure_size");
-        self.record(cmd, sized.framebuffer.raw, extent, sized.inputs_set, sized.resolve_set);
         self.record_readback(cmd, sized);
         self.ctx.submit_and_wait()?;
 
         let sized = self.sized.as_ref().expect("ensure_size");
-        let bytes = sized.readback.mapped().ok_or_else(|| gpu::Error::Unsupported("readback memory is not host-visible".into()))?;
-        let image = image::RgbaImage::from_raw(width, height, bytes[..(width * height * 4) as usize].to_vec())
-            .ok_or_else(|| gpu::Error::Unsupported("readback size mismatch".into()))?;
+        let bytes = sized
+            .readback
+            .as_ref()
+            .and_then(|b| b.mapped())
+            .ok_or_else(|| gpu::Error::Unsupported("readback memory is not host-visible".into()))?;
+        let image = image::RgbaImage::from_raw(
+            width,
+            height,
+            bytes[..(width * height * 4) as usize].to_vec(),
+        )
+        .ok_or_else(|| gpu::Error::Unsupported("readback size mismatch".into()))?;
         let mut captures = Vec::new();
         for (i, b) in &sized.captures {
             let a = &self.plan.attachments[*i as usize];
@@ -470,11 +726,59 @@ impl Renderer {
             });
         }
         let stats = self.read_stats()?;
-        Ok(RenderedFrame { image, captures, stats })
+        Ok(RenderedFrame {
+            image,
+            captures,
+            stats,
+        })
+    }
+
+    /// Prepares frame slot `slot` for a swapchain frame: writes its uniforms and lights.
+    /// The caller has waited for the slot's previous frame.
+    pub fn prepare_frame(&mut self, slot: usize) -> gpu::Result<()> {
+        let extent = self
+            .sized
+            .as_ref()
+            .map(|s| s.targets.extent)
+            .ok_or_else(|| gpu::Error::Unsupported("attach_swapchain first".into()))?;
+        self.update_frame_data(slot, extent)
+    }
+
+    /// Records one frame into `cmd` (recording): queries reset, the scene render pass with
+    /// frame slot `slot`'s data, into framebuffer `image` (0 offscreen, else the swapchain image).
+    pub fn record_frame(&self, cmd: vk::CommandBuffer, slot: usize, image: usize) {
+        if let Some(q) = &self.queries {
+            q.timestamps.cmd_reset(cmd);
+            if let Some(o) = &q.occlusion {
+                o.cmd_reset(cmd);
+            }
+            if let Some(f) = &q.fragments {
+                f.cmd_reset(cmd);
+            }
+        }
+        let sized = self
+            .sized
+            .as_ref()
+            .expect("attach_swapchain / ensure_size first");
+        self.record(
+            cmd,
+            sized.framebuffers[image].raw,
+            sized.targets.extent,
+            self.slots[slot].set,
+            sized.inputs_set,
+            sized.resolve_set,
+        );
+    }
+
+    /// GPU times of the last completed frame (when built with `stats`).
+    pub fn last_stats(&self) -> gpu::Result<Option<FrameStats>> {
+        self.read_stats()
     }
 
     fn read_stats(&self) -> gpu::Result<Option<FrameStats>> {
-        let Some(q) = &self.queries else { return Ok(None) };
+        let Some(q) = &self.queries else {
+            return Ok(None);
+        };
         let ts = q.timestamps.results(TS_COUNT)?;
         let period = self.device.caps.timestamp_period_ns as f64 * 1e-6;
         let names: &[&str] = match self.settings.renderer {
@@ -484,15 +788,27 @@ impl Renderer {
         let mut stats = FrameStats::default();
         for (i, n) in names.iter().enumerate() {
             if *n != "-" {
-                stats.gpu_ms.push((n.to_string(), ts[i + 1].saturating_sub(ts[i]) as f64 * period));
+                stats.gpu_ms.push((
+                    n.to_string(),
+                    ts[i + 1].saturating_sub(ts[i]) as f64 * period,
+                ));
             }
         }
-        let last = if self.settings.renderer == RendererKind::Deferred { 3 } else { 2 };
+        let last = if self.settings.renderer == RendererKind::Deferred {
+            3
+        } else {
+            2
+        };
         stats.gpu_total_ms = ts[last].saturating_sub(ts[0]) as f64 * period;
         if let Some(f) = &q.fragments {
             let v = f.results(FRAG_QUERIES)?;
             let names: &[&str] = match self.settings.renderer {
-                RendererKind::Deferred => &["geometry", "ambient_directional", "point_spot_lights", "extra_directional"],
+                RendererKind::Deferred => &[
+                    "geometry",
+                    "ambient_directional",
+                    "point_spot_lights",
+                    "extra_directional",
+                ],
                 RendererKind::Forward => &["forward", "-", "-", "-"],
             };
             for (n, v) in names.iter().zip(v) {
@@ -502,14 +818,17 @@ impl Renderer {
             }
         }
         let volumes = self.counts.points + self.counts.spots;
-        if self.settings.renderer == RendererKind::Deferred && volumes > 0 {
+        if let (Some(occlusion), true) = (
+            &q.occlusion,
+            self.settings.renderer == RendererKind::Deferred && volumes > 0,
+        ) {
             if self.settings.light_volumes == LightVolumes::Stencil {
-                let v = q.occlusion.results(2 * volumes)?;
+                let v = occlusion.results(2 * volumes)?;
                 stats.mark_samples_passed = v.iter().step_by(2).sum();
                 stats.shaded_per_light = v.iter().skip(1).step_by(2).copied().collect();
                 stats.shaded_fragments = stats.shaded_per_light.iter().sum();
             } else {
-                stats.shaded_fragments = q.occlusion.results(1)?[0];
+                stats.shaded_fragments = occlusion.results(1)?[0];
             }
         }
         stats.lights = self.scene.lights.len();
@@ -527,14 +846,25 @@ impl Renderer {
     fn timestamp(&self, cmd: vk::CommandBuffer, index: u32) {
         if let Some(q) = &self.queries {
             // SAFETY: cmd is recording; the query was reset in this command buffer.
-            unsafe { self.device.raw().cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, q.timestamps.raw, index) };
+            unsafe {
+                self.device.raw().cmd_write_timestamp(
+                    cmd,
+                    vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                    q.timestamps.raw,
+                    index,
+                )
+            };
         }
     }
 
     fn begin_fragments(&self, cmd: vk::CommandBuffer, index: u32) {
         if let Some(f) = self.queries.as_ref().and_then(|q| q.fragments.as_ref()) {
             // SAFETY: cmd is recording; the query was reset in this command buffer.
-            unsafe { self.device.raw().cmd_begin_query(cmd, f.raw, index, vk::QueryControlFlags::empty()) };
+            unsafe {
+                self.device
+                    .raw()
+                    .cmd_begin_query(cmd, f.raw, index, vk::QueryControlFlags::empty())
+            };
         }
     }
 
@@ -546,7 +876,15 @@ impl Renderer {
     }
 
     /// Records the scene render pass into `cmd` (which must be recording).
-    pub(crate) fn record(&self, cmd: vk::CommandBuffer, framebuffer: vk::Framebuffer, extent: vk::Extent2D, inputs_set: vk::DescriptorSet, resolve_set: vk::DescriptorSet) {
+    fn record(
+        &self,
+        cmd: vk::CommandBuffer,
+        framebuffer: vk::Framebuffer,
+        extent: vk::Extent2D,
+        frame_set: vk::DescriptorSet,
+        inputs_set: vk::DescriptorSet,
+        resolve_set: vk::DescriptorSet,
+    ) {
         let d = self.device.raw();
         let bg = self.scene.background;
         let clears: Vec<vk::ClearValue> = self
@@ -554,14 +892,39 @@ impl Renderer {
             .attachments
             .iter()
             .map(|a| match a.slot {
-                plan::Slot::Accum => vk::ClearValue { color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] } },
-                plan::Slot::Depth => vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } },
-                _ => vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } },
+                plan::Slot::Accum => vk::ClearValue {
+                    color: vk::ClearColorValue {
+                        float32: [bg.x, bg.y, bg.z, 1.0],
+                    },
+                },
+                plan::Slot::Depth => vk::ClearValue {
+                    depth_stencil: vk::ClearDepthStencilValue {
+                        depth: 0.0,
+                        stencil: 0,
+                    },
+                },
+                _ => vk::ClearValue {
+                    color: vk::ClearColorValue { float32: [0.0; 4] },
+                },
             })
             .collect();
-        let area = vk::Rect2D { offset: vk::Offset2D::default(), extent };
-        let begin = vk::RenderPassBeginInfo::default().render_pass(self.render_pass.raw).framebuffer(framebuffer).render_area(area).clear_values(&clears);
-        let viewport = vk::Viewport { x: 0.0, y: 0.0, width: extent.width as f32, height: extent.height as f32, min_depth: 0.0, max_depth: 1.0 };
+        let area = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent,
+        };
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(self.render_pass.raw)
+            .framebuffer(framebuffer)
+            .render_area(area)
+            .clear_values(&clears);
+        let viewport = vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: extent.width as f32,
+            height: extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
         let _frame_label = self.device.label(cmd, "scene render pass");
         self.timestamp(cmd, 0);
         // SAFETY (whole block): cmd is recording; every bound object is alive and owned by self.
@@ -575,7 +938,11 @@ impl Renderer {
                 {
                     let _l = self.device.label(cmd, "geometry subpass");
                     self.begin_fragments(cmd, 0);
-                    self.draw_scene(cmd, self.pipelines.geometry.as_ref().expect("deferred"));
+                    self.draw_scene(
+                        cmd,
+                        self.pipelines.geometry.as_ref().expect("deferred"),
+                        frame_set,
+                    );
                     self.end_fragments(cmd, 0);
                 }
                 self.timestamp(cmd, 1);
@@ -583,7 +950,7 @@ impl Renderer {
                 unsafe { d.cmd_next_subpass(cmd, vk::SubpassContents::INLINE) };
                 {
                     let _l = self.device.label(cmd, "lighting subpass");
-                    self.record_lighting(cmd, inputs_set);
+                    self.record_lighting(cmd, frame_set, inputs_set);
                 }
                 self.timestamp(cmd, 2);
             }
@@ -591,7 +958,11 @@ impl Renderer {
                 {
                     let _l = self.device.label(cmd, "forward subpass");
                     self.begin_fragments(cmd, 0);
-                    self.draw_scene(cmd, self.pipelines.forward.as_ref().expect("forward"));
+                    self.draw_scene(
+                        cmd,
+                        self.pipelines.forward.as_ref().expect("forward"),
+                        frame_set,
+                    );
                     self.end_fragments(cmd, 0);
                 }
                 self.timestamp(cmd, 1);
@@ -601,45 +972,113 @@ impl Renderer {
         unsafe { d.cmd_next_subpass(cmd, vk::SubpassContents::INLINE) };
         {
             let _l = self.device.label(cmd, "resolve subpass (tonemap)");
-            let push = PostPush { exposure: self.settings.exposure, op: self.settings.tonemap as u32 };
+            let push = PostPush {
+                exposure: self.settings.exposure,
+                op: self.settings.tonemap as u32,
+            };
             // SAFETY: see above.
             unsafe {
-                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.resolve.raw);
-                d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.resolve_layout.raw, 0, &[resolve_set], &[]);
-                d.cmd_push_constants(cmd, self.resolve_layout.raw, vk::ShaderStageFlags::FRAGMENT, 0, bytemuck::bytes_of(&push));
+                d.cmd_bind_pipeline(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    self.pipelines.resolve.raw,
+                );
+                d.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    self.resolve_layout.raw,
+                    0,
+                    &[resolve_set],
+                    &[],
+                );
+                d.cmd_push_constants(
+                    cmd,
+                    self.resolve_layout.raw,
+                    vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    bytemuck::bytes_of(&push),
+                );
                 d.cmd_draw(cmd, 3, 1, 0, 0);
             }
         }
-        self.timestamp(cmd, if self.settings.renderer == RendererKind::Deferred { 3 } else { 2 });
+        self.timestamp(
+            cmd,
+            if self.settings.renderer == RendererKind::Deferred {
+                3
+            } else {
+                2
+            },
+        );
         // SAFETY: see above.
         unsafe { d.cmd_end_render_pass(cmd) };
     }
 
-    fn draw_scene(&self, cmd: vk::CommandBuffer, pipeline: &Pipeline) {
+    fn draw_scene(
+        &self,
+        cmd: vk::CommandBuffer,
+        pipeline: &Pipeline,
+        frame_set: vk::DescriptorSet,
+    ) {
         let d = self.device.raw();
         // SAFETY: cmd is recording inside the scene render pass; all objects alive.
         unsafe {
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
-            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.scene_layout.raw, 0, &[self.frame_set], &[]);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.scene_layout.raw,
+                0,
+                &[frame_set],
+                &[],
+            );
             d.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw], &[0]);
             d.cmd_bind_index_buffer(cmd, self.indices.raw, 0, vk::IndexType::UINT32);
             for draw in &self.draws {
-                d.cmd_push_constants(cmd, self.scene_layout.raw, stage_all(), 0, bytemuck::bytes_of(&draw.push));
-                d.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, draw.vertex_offset, 0);
+                d.cmd_push_constants(
+                    cmd,
+                    self.scene_layout.raw,
+                    stage_all(),
+                    0,
+                    bytemuck::bytes_of(&draw.push),
+                );
+                d.cmd_draw_indexed(
+                    cmd,
+                    draw.index_count,
+                    1,
+                    draw.first_index,
+                    draw.vertex_offset,
+                    0,
+                );
             }
         }
     }
 
-    fn record_lighting(&self, cmd: vk::CommandBuffer, inputs_set: vk::DescriptorSet) {
+    fn record_lighting(
+        &self,
+        cmd: vk::CommandBuffer,
+        frame_set: vk::DescriptorSet,
+        inputs_set: vk::DescriptorSet,
+    ) {
         let d = self.device.raw();
         let p = &self.pipelines;
         let c = self.counts;
         let volumes = c.points + c.spots;
         // SAFETY (whole function): cmd is recording in the lighting subpass; all objects alive.
         unsafe {
-            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.lighting_layout.raw, 0, &[self.frame_set, inputs_set], &[]);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.lighting_layout.raw,
+                0,
+                &[frame_set, inputs_set],
+                &[],
+            );
             self.begin_fragments(cmd, 1);
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.ambient.as_ref().expect("deferred").raw);
+            d.cmd_bind_pipeline(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                p.ambient.as_ref().expect("deferred").raw,
+            );
             d.cmd_draw(cmd, 3, 1, 0, 0);
             self.end_fragments(cmd, 1);
 
@@ -651,8 +1090,15 @@ impl Renderer {
                 let mesh_of = |i: u32| if i < c.points { self.sphere } else { self.cone };
                 match self.settings.light_volumes {
                     LightVolumes::Stencil => {
-                        let (mark, shade) = (p.mark.as_ref().expect("deferred").raw, p.shade_stencil.as_ref().expect("deferred").raw);
-                        let occlusion = self.queries.as_ref().map(|q| q.occlusion.raw);
+                        let (mark, shade) = (
+                            p.mark.as_ref().expect("deferred").raw,
+                            p.shade_stencil.as_ref().expect("deferred").raw,
+                        );
+                        let occlusion = self
+                            .queries
+                            .as_ref()
+                            .and_then(|q| q.occlusion.as_ref())
+                            .map(|o| o.raw);
                         let precise = self.precise_flag();
                         let counted = |q: u32, draw: &dyn Fn()| match occlusion {
                             Some(o) => {
@@ -664,7 +1110,16 @@ impl Renderer {
                         };
                         for i in 0..volumes {
                             let m = mesh_of(i);
-                            let draw = || d.cmd_draw_indexed(cmd, m.index_count, 1, m.first_index, m.vertex_offset, i);
+                            let draw = || {
+                                d.cmd_draw_indexed(
+                                    cmd,
+                                    m.index_count,
+                                    1,
+                                    m.first_index,
+                                    m.vertex_offset,
+                                    i,
+                                )
+                            };
                             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, mark);
                             counted(2 * i, &draw);
                             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, shade);
@@ -672,12 +1127,13 @@ impl Renderer {
                         }
                     }
                     LightVolumes::Backface | LightVolumes::Fullscreen => {
-                        if let Some(q) = &self.queries {
-                            d.cmd_begin_query(cmd, q.occlusion.raw, 0, self.precise_flag());
+                        let occlusion = self.queries.as_ref().and_then(|q| q.occlusion.as_ref());
+                        if let Some(o) = occlusion {
+                            d.cmd_begin_query(cmd, o.raw, 0, self.precise_flag());
                         }
                         self.record_unmarked_lights(cmd);
-                        if let Some(q) = &self.queries {
-                            d.cmd_end_query(cmd, q.occlusion.raw, 0);
+                        if let Some(o) = occlusion {
+                            d.cmd_end_query(cmd, o.raw, 0);
                         }
                     }
                 }
@@ -685,7 +1141,11 @@ impl Renderer {
             self.end_fragments(cmd, 2);
             self.begin_fragments(cmd, 3);
             if c.directional > 0 {
-                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.light_fullscreen.as_ref().expect("deferred").raw);
+                d.cmd_bind_pipeline(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    p.light_fullscreen.as_ref().expect("deferred").raw,
+                );
                 d.cmd_draw(cmd, 3, c.directional, 0, volumes);
             }
             self.end_fragments(cmd, 3);
@@ -699,22 +1159,46 @@ impl Renderer {
         let c = self.counts;
         // SAFETY: cmd is recording in the lighting subpass; all objects alive.
         unsafe {
-                match self.settings.light_volumes {
-                    LightVolumes::Stencil => unreachable!("marked lights are recorded by record_lighting"),
-                    LightVolumes::Backface => {
-                        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.shade_backface.as_ref().expect("deferred").raw);
-                        if c.points > 0 {
-                            d.cmd_draw_indexed(cmd, self.sphere.index_count, c.points, self.sphere.first_index, self.sphere.vertex_offset, 0);
-                        }
-                        if c.spots > 0 {
-                            d.cmd_draw_indexed(cmd, self.cone.index_count, c.spots, self.cone.first_index, self.cone.vertex_offset, c.points);
-                        }
+            match self.settings.light_volumes {
+                LightVolumes::Stencil => {
+                    unreachable!("marked lights are recorded by record_lighting")
+                }
+                LightVolumes::Backface => {
+                    d.cmd_bind_pipeline(
+                        cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        p.shade_backface.as_ref().expect("deferred").raw,
+                    );
+                    if c.points > 0 {
+                        d.cmd_draw_indexed(
+                            cmd,
+                            self.sphere.index_count,
+                            c.points,
+                            self.sphere.first_index,
+                            self.sphere.vertex_offset,
+                            0,
+                        );
                     }
-                    LightVolumes::Fullscreen => {
-                        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.light_fullscreen.as_ref().expect("deferred").raw);
-                        d.cmd_draw(cmd, 3, c.points + c.spots, 0, 0);
+                    if c.spots > 0 {
+                        d.cmd_draw_indexed(
+                            cmd,
+                            self.cone.index_count,
+                            c.spots,
+                            self.cone.first_index,
+                            self.cone.vertex_offset,
+                            c.points,
+                        );
                     }
                 }
+                LightVolumes::Fullscreen => {
+                    d.cmd_bind_pipeline(
+                        cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        p.light_fullscreen.as_ref().expect("deferred").raw,
+                    );
+                    d.cmd_draw(cmd, 3, c.points + c.spots, 0, 0);
+                }
+            }
         }
     }
 
@@ -723,22 +1207,58 @@ impl Renderer {
         let extent = sized.targets.extent;
         let copy = |image: vk::Image, aspect: vk::ImageAspectFlags, buffer: vk::Buffer| {
             let region = vk::BufferImageCopy::default()
-                .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(aspect).layer_count(1))
-                .image_extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 });
+                .image_subresource(
+                    vk::ImageSubresourceLayers::default()
+                        .aspect_mask(aspect)
+                        .layer_count(1),
+                )
+                .image_extent(vk::Extent3D {
+                    width: extent.width,
+                    height: extent.height,
+                    depth: 1,
+                });
             // SAFETY: the image is in TRANSFER_SRC_OPTIMAL (render pass final layout); buffer is large enough.
-            unsafe { d.cmd_copy_image_to_buffer(cmd, image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer, &[region]) };
+            unsafe {
+                d.cmd_copy_image_to_buffer(
+                    cmd,
+                    image,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    buffer,
+                    &[region],
+                )
+            };
         };
         let _l = self.device.label(cmd, "readback");
-        let out = sized.targets.image(plan::OUTPUT).expect("offscreen output");
-        copy(out.raw, vk::ImageAspectFlags::COLOR, sized.readback.raw);
+        let (Some(out), Some(readback)) =
+            (sized.targets.image(plan::OUTPUT), sized.readback.as_ref())
+        else {
+            return;
+        };
+        copy(out.raw, vk::ImageAspectFlags::COLOR, readback.raw);
         for (i, b) in &sized.captures {
             let img = sized.targets.image(*i).expect("owned");
-            let aspect = if img.aspect.contains(vk::ImageAspectFlags::DEPTH) { vk::ImageAspectFlags::DEPTH } else { vk::ImageAspectFlags::COLOR };
+            let aspect = if img.aspect.contains(vk::ImageAspectFlags::DEPTH) {
+                vk::ImageAspectFlags::DEPTH
+            } else {
+                vk::ImageAspectFlags::COLOR
+            };
             copy(img.raw, aspect, b.raw);
         }
-        let barrier = vk::MemoryBarrier::default().src_access_mask(vk::AccessFlags::TRANSFER_WRITE).dst_access_mask(vk::AccessFlags::HOST_READ);
+        let barrier = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(vk::AccessFlags::HOST_READ);
         // SAFETY: cmd is recording outside a render pass.
-        unsafe { d.cmd_pipeline_barrier(cmd, vk::PipelineStageFlags::TRANSFER, vk::PipelineStageFlags::HOST, vk::DependencyFlags::empty(), &[barrier], &[], &[]) };
+        unsafe {
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &[barrier],
+                &[],
+                &[],
+            )
+        };
     }
 }
 
@@ -749,8 +1269,49 @@ impl Drop for Renderer {
     }
 }
 
+fn lights_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<Buffer> {
+    let size = (LIGHT_HEADER + capacity * std::mem::size_of::<GpuLight>()) as u64;
+    Buffer::new(
+        device,
+        size,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        MemoryLocation::CpuToGpu,
+        &format!("lights {slot}"),
+    )
+}
+
+/// Points a frame slot's descriptor set at its buffers (both bindings, always).
+fn write_frame_set(device: &Device, slot: &FrameSlot) {
+    let ubo = [vk::DescriptorBufferInfo::default()
+        .buffer(slot.ubo.raw)
+        .range(vk::WHOLE_SIZE)];
+    let ssbo = [vk::DescriptorBufferInfo::default()
+        .buffer(slot.lights.raw)
+        .range(vk::WHOLE_SIZE)];
+    let writes = [
+        vk::WriteDescriptorSet::default()
+            .dst_set(slot.set)
+            .dst_binding(0)
+            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+            .buffer_info(&ubo),
+        vk::WriteDescriptorSet::default()
+            .dst_set(slot.set)
+            .dst_binding(1)
+            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .buffer_info(&ssbo),
+    ];
+    // SAFETY: the set is not in use by a pending command buffer (callers wait first).
+    unsafe { device.raw().update_descriptor_sets(&writes, &[]) };
+}
+
 fn occlusion_pool(device: &Arc<Device>, lights: usize) -> gpu::Result<QueryPool> {
-    QueryPool::new(device, vk::QueryType::OCCLUSION, 2 * lights.max(1) as u32, vk::QueryPipelineStatisticFlags::empty(), "light occlusion queries")
+    QueryPool::new(
+        device,
+        vk::QueryType::OCCLUSION,
+        2 * lights.max(1) as u32,
+        vk::QueryPipelineStatisticFlags::empty(),
+        "light occlusion queries",
+    )
 }
 
 fn build_pipelines(
@@ -764,19 +1325,54 @@ fn build_pipelines(
 ) -> gpu::Result<Pipelines> {
     let vertex = VertexLayout {
         stride: std::mem::size_of::<Vertex>() as u32,
-        attributes: vec![(vk::Format::R32G32B32_SFLOAT, 0), (vk::Format::R32G32B32_SFLOAT, 12), (vk::Format::R32G32_SFLOAT, 24), (vk::Format::R32G32B32A32_SFLOAT, 32)],
+        attributes: vec![
+            (vk::Format::R32G32B32_SFLOAT, 0),
+            (vk::Format::R32G32B32_SFLOAT, 12),
+            (vk::Format::R32G32_SFLOAT, 24),
+            (vk::Format::R32G32B32A32_SFLOAT, 32),
+        ],
     };
-    let volume_vertex = VertexLayout { stride: 12, attributes: vec![(vk::Format::R32G32B32_SFLOAT, 0)] };
+    let volume_vertex = VertexLayout {
+        stride: 12,
+        attributes: vec![(vk::Format::R32G32B32_SFLOAT, 0)],
+    };
     let fullscreen = ShaderModule::new(device, "lighting/fullscreen.vert")?;
     let resolve_fs = ShaderModule::new(device, "post/tonemap.frag")?;
     let resolve_sub = plan.subpass_index("resolve").expect("plan has resolve");
-    let resolve = Pipeline::graphics(device, &GraphicsPipelineDesc::new("resolve (tonemap)", resolve_layout.raw, pass, resolve_sub, fullscreen.raw, Some(resolve_fs.raw)))?;
-    let mut p = Pipelines { geometry: None, ambient: None, light_fullscreen: None, mark: None, shade_stencil: None, shade_backface: None, forward: None, resolve };
+    let resolve = Pipeline::graphics(
+        device,
+        &GraphicsPipelineDesc::new(
+            "resolve (tonemap)",
+            resolve_layout.raw,
+            pass,
+            resolve_sub,
+            fullscreen.raw,
+            Some(resolve_fs.raw),
+        ),
+    )?;
+    let mut p = Pipelines {
+        geometry: None,
+        ambient: None,
+        light_fullscreen: None,
+        mark: None,
+        shade_stencil: None,
+        shade_backface: None,
+        forward: None,
+        resolve,
+    };
     match settings.renderer {
         RendererKind::Forward => {
-            let vs = ShaderModule::new(device, &settings.gbuffer.shader("gbuffer/geometry.vert")).or_else(|_| ShaderModule::new(device, "gbuffer/geometry.vert"))?;
+            let vs = ShaderModule::new(device, &settings.gbuffer.shader("gbuffer/geometry.vert"))
+                .or_else(|_| ShaderModule::new(device, "gbuffer/geometry.vert"))?;
             let fs = ShaderModule::new(device, "forward/forward.frag")?;
-            let mut d = GraphicsPipelineDesc::new("forward", scene_layout.raw, pass, plan::forward::SHADE, vs.raw, Some(fs.raw));
+            let mut d = GraphicsPipelineDesc::new(
+                "forward",
+                scene_layout.raw,
+                pass,
+                plan::forward::SHADE,
+                vs.raw,
+                Some(fs.raw),
+            );
             d.vertex = Some(vertex);
             d.cull = vk::CullModeFlags::BACK;
             d.depth = DepthMode::REVERSE_Z_WRITE;
@@ -786,7 +1382,14 @@ fn build_pipelines(
             let preset = settings.gbuffer;
             let vs = ShaderModule::new(device, "gbuffer/geometry.vert")?;
             let fs = ShaderModule::new(device, &preset.shader("gbuffer/geometry.frag"))?;
-            let mut d = GraphicsPipelineDesc::new("geometry", scene_layout.raw, pass, plan::deferred::GEOMETRY, vs.raw, Some(fs.raw));
+            let mut d = GraphicsPipelineDesc::new(
+                "geometry",
+                scene_layout.raw,
+                pass,
+                plan::deferred::GEOMETRY,
+                vs.raw,
+                Some(fs.raw),
+            );
             d.vertex = Some(vertex);
             d.cull = vk::CullModeFlags::BACK;
             d.depth = DepthMode::REVERSE_Z_WRITE;
@@ -795,38 +1398,86 @@ fn build_pipelines(
 
             let lighting = plan::deferred::LIGHTING;
             // Ambient + sun: full screen, depth LESS against the far clear value = geometry pixels only.
-            let amb_fs = ShaderModule::new(device, &preset.shader("lighting/ambient_directional.frag"))?;
-            let mut d = GraphicsPipelineDesc::new("ambient+directional", lighting_layout.raw, pass, lighting, fullscreen.raw, Some(amb_fs.raw));
-            d.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS };
+            let amb_fs =
+                ShaderModule::new(device, &preset.shader("lighting/ambient_directional.frag"))?;
+            let mut d = GraphicsPipelineDesc::new(
+                "ambient+directional",
+                lighting_layout.raw,
+                pass,
+                lighting,
+                fullscreen.raw,
+                Some(amb_fs.raw),
+            );
+            d.depth = DepthMode {
+                test: true,
+                write: false,
+                compare: vk::CompareOp::LESS,
+            };
             p.ambient = Some(Pipeline::graphics(device, &d)?);
 
             let light_fs = ShaderModule::new(device, &preset.shader("lighting/light.frag"))?;
             let light_full_vs = ShaderModule::new(device, "lighting/light_fullscreen.vert")?;
-            let mut d = GraphicsPipelineDesc::new("light (full screen)", lighting_layout.raw, pass, lighting, light_full_vs.raw, Some(light_fs.raw));
-            d.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS };
+            let mut d = GraphicsPipelineDesc::new(
+                "light (full screen)",
+                lighting_layout.raw,
+                pass,
+                lighting,
+                light_full_vs.raw,
+                Some(light_fs.raw),
+            );
+            d.depth = DepthMode {
+                test: true,
+                write: false,
+                compare: vk::CompareOp::LESS,
+            };
             d.blend = BlendMode::Additive;
             p.light_fullscreen = Some(Pipeline::graphics(device, &d)?);
 
             let volume_vs = ShaderModule::new(device, "lighting/volume.vert")?;
             // Mark: no colour, no culling, depth test on without writes, depth-fail inc/dec.
-            let mut d = GraphicsPipelineDesc::new("light volume mark", lighting_layout.raw, pass, lighting, volume_vs.raw, None);
+            let mut d = GraphicsPipelineDesc::new(
+                "light volume mark",
+                lighting_layout.raw,
+                pass,
+                lighting,
+                volume_vs.raw,
+                None,
+            );
             d.vertex = Some(volume_vertex.clone());
             d.depth = DepthMode::REVERSE_Z_READ;
             d.stencil = StencilMode::MarkVolume;
             d.blend = BlendMode::NoColor;
             p.mark = Some(Pipeline::graphics(device, &d)?);
             // Shade: stencil != 0 (then zeroed), front faces culled, no depth test, additive.
-            let mut d = GraphicsPipelineDesc::new("light volume shade (stencil)", lighting_layout.raw, pass, lighting, volume_vs.raw, Some(light_fs.raw));
+            let mut d = GraphicsPipelineDesc::new(
+                "light volume shade (stencil)",
+                lighting_layout.raw,
+                pass,
+                lighting,
+                volume_vs.raw,
+                Some(light_fs.raw),
+            );
             d.vertex = Some(volume_vertex.clone());
             d.cull = vk::CullModeFlags::FRONT;
             d.stencil = StencilMode::ShadeMarked;
             d.blend = BlendMode::Additive;
             p.shade_stencil = Some(Pipeline::graphics(device, &d)?);
             // Backface: front faces culled, back face behind the surface (reverse-Z: LESS_OR_EQUAL).
-            let mut d = GraphicsPipelineDesc::new("light volume shade (backface)", lighting_layout.raw, pass, lighting, volume_vs.raw, Some(light_fs.raw));
+            let mut d = GraphicsPipelineDesc::new(
+                "light volume shade (backface)",
+                lighting_layout.raw,
+                pass,
+                lighting,
+                volume_vs.raw,
+                Some(light_fs.raw),
+            );
             d.vertex = Some(volume_vertex);
             d.cull = vk::CullModeFlags::FRONT;
-            d.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS_OR_EQUAL };
+            d.depth = DepthMode {
+                test: true,
+                write: false,
+                compare: vk::CompareOp::LESS_OR_EQUAL,
+            };
             d.blend = BlendMode::Additive;
             p.shade_backface = Some(Pipeline::graphics(device, &d)?);
         }

@@ -16,18 +16,38 @@ pub struct Targets {
 }
 
 impl Targets {
-    pub fn new(device: &Arc<Device>, plan: &Plan, extent: vk::Extent2D, own_output: bool) -> gpu::Result<Targets> {
+    pub fn new(
+        device: &Arc<Device>,
+        plan: &Plan,
+        extent: vk::Extent2D,
+        own_output: bool,
+    ) -> gpu::Result<Targets> {
         let mut images = Vec::with_capacity(plan.attachments.len());
         for a in &plan.attachments {
             if a.slot == Slot::Output && !own_output {
                 images.push(None);
                 continue;
             }
-            images.push(Some(Image::new(device, &ImageDesc { name: &a.name, extent, format: a.format, usage: a.usage, mip_levels: 1 })?));
+            images.push(Some(Image::new(
+                device,
+                &ImageDesc {
+                    name: &a.name,
+                    extent,
+                    format: a.format,
+                    usage: a.usage,
+                    mip_levels: 1,
+                },
+            )?));
         }
-        let depth = images[super::plan::DEPTH as usize].as_ref().expect("depth is always owned");
+        let depth = images[super::plan::DEPTH as usize]
+            .as_ref()
+            .expect("depth is always owned");
         let depth_input = depth.aspect_view(vk::ImageAspectFlags::DEPTH, "depth input view")?;
-        Ok(Targets { extent, images, depth_input })
+        Ok(Targets {
+            extent,
+            images,
+            depth_input,
+        })
     }
 
     pub fn image(&self, index: u32) -> Option<&Image> {
@@ -35,14 +55,25 @@ impl Targets {
     }
 
     /// A framebuffer over these targets with `output` as the output attachment.
-    pub fn framebuffer(&self, device: &Arc<Device>, pass: vk::RenderPass, output: vk::ImageView) -> gpu::Result<Framebuffer> {
+    pub fn framebuffer(
+        &self,
+        device: &Arc<Device>,
+        pass: vk::RenderPass,
+        output: vk::ImageView,
+    ) -> gpu::Result<Framebuffer> {
         let views: Vec<vk::ImageView> = self
             .images
             .iter()
             .enumerate()
             .map(|(i, img)| match img {
                 Some(img) if i != super::plan::OUTPUT as usize => img.view.raw,
-                Some(img) => if output == vk::ImageView::null() { img.view.raw } else { output },
+                Some(img) => {
+                    if output == vk::ImageView::null() {
+                        img.view.raw
+                    } else {
+                        output
+                    }
+                }
                 None => output,
             })
             .collect();

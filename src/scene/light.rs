@@ -12,7 +12,11 @@ pub struct Attenuation {
 
 impl Default for Attenuation {
     fn default() -> Self {
-        Attenuation { constant: 1.0, linear: 0.0, quadratic: 1.0 }
+        Attenuation {
+            constant: 1.0,
+            linear: 0.0,
+            quadratic: 1.0,
+        }
     }
 }
 
@@ -25,10 +29,14 @@ impl Attenuation {
 /// Intensity below which a light is cut off: 1/256 of its brightest channel.
 pub const CUTOFF_FRACTION: f32 = 1.0 / 256.0;
 
-/// Distance where `radiance_max · att(d) = radiance_max · CUTOFF_FRACTION`, i.e. where
-/// `c + l·d + q·d² = 1 / CUTOFF_FRACTION`. Returns `fallback` when the light never fades.
-pub fn radius_from_attenuation(a: &Attenuation, fallback: f32) -> f32 {
-    let target = 1.0 / CUTOFF_FRACTION;
+/// Distance where the brightest radiance channel `peak` has fallen to `CUTOFF_FRACTION` (1/256), i.e.
+/// where `c + l·d + q·d² = peak / CUTOFF_FRACTION`. Returns `fallback` when the light never
+/// fades (no linear or quadratic term), 0 when it is never that bright.
+pub fn radius_from_attenuation(a: &Attenuation, peak: f32, fallback: f32) -> f32 {
+    let target = peak / CUTOFF_FRACTION;
+    if target <= a.constant {
+        return 0.0; // never as bright as the cutoff
+    }
     let (c, l, q) = (a.constant - target, a.linear, a.quadratic);
     if q > 0.0 {
         let disc = l * l - 4.0 * q * c;
@@ -62,6 +70,9 @@ pub enum LightKind {
         /// Full intensity inside `inner_deg`, smooth falloff to zero at `outer_deg` (half angles).
         inner_deg: f32,
         outer_deg: f32,
+        /// The original report's model instead: `cos(angle)^exponent` inside the cutoff
+        /// (`outer_deg`), as OpenGL's spotExponent/spotCutoff; `inner_deg` is then unused.
+        exponent: Option<f32>,
     },
 }
 
@@ -75,10 +86,24 @@ pub struct Light {
 
 impl Light {
     pub fn directional(direction: Vec3, color: Vec3, intensity: f32) -> Light {
-        Light { kind: LightKind::Directional { direction: direction.normalize() }, color, intensity }
+        Light {
+            kind: LightKind::Directional {
+                direction: direction.normalize(),
+            },
+            color,
+            intensity,
+        }
     }
     pub fn point(position: Vec3, color: Vec3, intensity: f32, attenuation: Attenuation) -> Light {
-        Light { kind: LightKind::Point { position, attenuation, radius: None }, color, intensity }
+        Light {
+            kind: LightKind::Point {
+                position,
+                attenuation,
+                radius: None,
+            },
+            color,
+            intensity,
+        }
     }
 
     pub fn radiance(&self) -> Vec3 {
@@ -89,9 +114,50 @@ impl Light {
     pub fn range(&self) -> f32 {
         match self.kind {
             LightKind::Directional { .. } => f32::INFINITY,
-            LightKind::Point { attenuation, radius, .. } | LightKind::Spot { attenuation, radius, .. } => {
-                radius.unwrap_or_else(|| radius_from_attenuation(&attenuation, 100.0))
+            LightKind::Point {
+                attenuation,
+                radius,
+                ..
+            }
+            | LightKind::Spot {
+                attenuation,
+                radius,
+                ..
+            } => {
+                let peak = self.radiance().max_element();
+                radius.unwrap_or_else(|| radius_from_attenuation(&attenuation, peak, 100.0))
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_radius_is_where_the_brightest_channel_reaches_1_256() {
+        let a = Attenuation {
+            constant: 1.0,
+            linear: 0.35,
+            quadratic: 0.44,
+        };
+        let l = Light::point(Vec3::ZERO, Vec3::new(1.0, 0.5, 0.2), 3.0, a);
+        let r = l.range();
+        // The brightest channel (3.0) has fallen to 1/256 at the range: 3 · att(r) = 1/256.
+        assert!((3.0 * a.at(r) - 1.0 / 256.0).abs() < 1e-6, "r = {r}");
+        let linear_only = Attenuation {
+            constant: 1.0,
+            linear: 0.5,
+            quadratic: 0.0,
+        };
+        assert!((radius_from_attenuation(&linear_only, 1.0, 9.0) - 510.0).abs() < 1e-3);
+        let never = Attenuation {
+            constant: 1.0,
+            linear: 0.0,
+            quadratic: 0.0,
+        };
+        assert_eq!(radius_from_attenuation(&never, 1.0, 9.0), 9.0);
+        assert_eq!(radius_from_attenuation(&a, 0.001, 9.0), 0.0);
     }
 }

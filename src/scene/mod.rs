@@ -23,7 +23,11 @@ pub struct Material {
 
 impl Default for Material {
     fn default() -> Self {
-        Material { albedo: Vec3::splat(0.8), specular: Vec3::splat(0.5), shininess: 32.0 }
+        Material {
+            albedo: Vec3::splat(0.8),
+            specular: Vec3::splat(0.5),
+            shininess: 32.0,
+        }
     }
 }
 
@@ -54,6 +58,10 @@ impl Scene {
         self.meshes.len() - 1
     }
     pub fn add_object(&mut self, mesh: usize, material: Material, transform: Mat4) {
-        self.objects.push(Object { mesh, material, transform });
+        self.objects.push(Object {
+            mesh,
+            material,
+            transform,
+        });
     }
 }

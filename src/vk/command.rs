@@ -13,16 +13,29 @@ pub struct Fence {
 
 impl Fence {
     pub fn new(device: &Arc<Device>, signaled: bool, name: &str) -> Result<Fence> {
-        let flags = if signaled { vk::FenceCreateFlags::SIGNALED } else { vk::FenceCreateFlags::empty() };
+        let flags = if signaled {
+            vk::FenceCreateFlags::SIGNALED
+        } else {
+            vk::FenceCreateFlags::empty()
+        };
         // SAFETY: valid create info.
-        let raw = unsafe { device.raw.create_fence(&vk::FenceCreateInfo::default().flags(flags), None) }.ctx("vkCreateFence")?;
+        let raw = unsafe {
+            device
+                .raw
+                .create_fence(&vk::FenceCreateInfo::default().flags(flags), None)
+        }
+        .ctx("vkCreateFence")?;
         device.name(raw, name);
-        Ok(Fence { device: device.clone(), raw })
+        Ok(Fence {
+            device: device.clone(),
+            raw,
+        })
     }
 
     pub fn wait(&self) -> Result<()> {
         // SAFETY: valid fence of this device.
-        unsafe { self.device.raw.wait_for_fences(&[self.raw], true, u64::MAX) }.ctx("vkWaitForFences")
+        unsafe { self.device.raw.wait_for_fences(&[self.raw], true, u64::MAX) }
+            .ctx("vkWaitForFences")
     }
 
     pub fn reset(&self) -> Result<()> {
@@ -53,31 +66,51 @@ impl CommandContext {
             .queue_family_index(device.queue_family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
         // SAFETY: valid create info.
-        let pool = unsafe { device.raw.create_command_pool(&info, None) }.ctx("vkCreateCommandPool")?;
+        let pool =
+            unsafe { device.raw.create_command_pool(&info, None) }.ctx("vkCreateCommandPool")?;
         device.name(pool, &format!("{name} pool"));
-        let alloc = vk::CommandBufferAllocateInfo::default().command_pool(pool).level(vk::CommandBufferLevel::PRIMARY).command_buffer_count(1);
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
         // SAFETY: valid pool.
         let cmd = match unsafe { device.raw.allocate_command_buffers(&alloc) } {
             Ok(c) => c[0],
             Err(r) => {
                 // SAFETY: nothing allocated from the pool.
                 unsafe { device.raw.destroy_command_pool(pool, None) };
-                return Err(super::Error::Call { what: "vkAllocateCommandBuffers".into(), result: r });
+                return Err(super::Error::Call {
+                    what: "vkAllocateCommandBuffers".into(),
+                    result: r,
+                });
             }
         };
         device.name(cmd, name);
         let fence = Fence::new(device, false, &format!("{name} fence"))?;
-        Ok(CommandContext { device: device.clone(), pool, cmd, fence, pending: false })
+        Ok(CommandContext {
+            device: device.clone(),
+            pool,
+            cmd,
+            fence,
+            pending: false,
+        })
     }
 
     /// Begins recording (one-time submit).
     pub fn begin(&self) -> Result<vk::CommandBuffer> {
         // SAFETY: the command buffer is not pending (submit_and_wait waits).
         unsafe {
-            self.device.raw.reset_command_buffer(self.cmd, vk::CommandBufferResetFlags::empty()).ctx("vkResetCommandBuffer")?;
             self.device
                 .raw
-                .begin_command_buffer(self.cmd, &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT))
+                .reset_command_buffer(self.cmd, vk::CommandBufferResetFlags::empty())
+                .ctx("vkResetCommandBuffer")?;
+            self.device
+                .raw
+                .begin_command_buffer(
+                    self.cmd,
+                    &vk::CommandBufferBeginInfo::default()
+                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                )
                 .ctx("vkBeginCommandBuffer")?;
         }
         Ok(self.cmd)
@@ -125,28 +158,60 @@ pub struct QueryPool {
 }
 
 impl QueryPool {
-    pub fn new(device: &Arc<Device>, kind: vk::QueryType, count: u32, stats: vk::QueryPipelineStatisticFlags, name: &str) -> Result<QueryPool> {
-        let info = vk::QueryPoolCreateInfo::default().query_type(kind).query_count(count).pipeline_statistics(stats);
+    pub fn new(
+        device: &Arc<Device>,
+        kind: vk::QueryType,
+        count: u32,
+        stats: vk::QueryPipelineStatisticFlags,
+        name: &str,
+    ) -> Result<QueryPool> {
+        let info = vk::QueryPoolCreateInfo::default()
+            .query_type(kind)
+            .query_count(count)
+            .pipeline_statistics(stats);
         // SAFETY: valid create info; pipeline statistics enabled on the device when used.
-        let raw = unsafe { device.raw.create_query_pool(&info, None) }.ctx(format!("vkCreateQueryPool {name}"))?;
+        let raw = unsafe { device.raw.create_query_pool(&info, None) }
+            .ctx(format!("vkCreateQueryPool {name}"))?;
         device.name(raw, name);
-        let values_per_query = if kind == vk::QueryType::PIPELINE_STATISTICS { stats.as_raw().count_ones() } else { 1 };
-        Ok(QueryPool { device: device.clone(), raw, count, kind, values_per_query })
+        let values_per_query = if kind == vk::QueryType::PIPELINE_STATISTICS {
+            stats.as_raw().count_ones()
+        } else {
+            1
+        };
+        Ok(QueryPool {
+            device: device.clone(),
+            raw,
+            count,
+            kind,
+            values_per_query,
+        })
     }
 
     /// Resets all queries (record before use in the same command buffer).
     pub fn cmd_reset(&self, cmd: vk::CommandBuffer) {
         // SAFETY: cmd is recording outside a render pass.
-        unsafe { self.device.raw.cmd_reset_query_pool(cmd, self.raw, 0, self.count) };
+        unsafe {
+            self.device
+                .raw
+                .cmd_reset_query_pool(cmd, self.raw, 0, self.count)
+        };
     }
 
     /// Reads `n` queries' results (64-bit, waiting for availability).
     pub fn results(&self, n: u32) -> Result<Vec<u64>> {
-        debug_assert_eq!(self.values_per_query, 1, "one counter per pipeline-statistics pool");
+        debug_assert_eq!(
+            self.values_per_query, 1,
+            "one counter per pipeline-statistics pool"
+        );
         let mut out = vec![0u64; n as usize];
         // SAFETY: out has room for n queries x values; the queries were written by a completed submission.
         unsafe {
-            self.device.raw.get_query_pool_results(self.raw, 0, &mut out, vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT)
+            self.device.raw.get_query_pool_results(
+                self.raw,
+                0,
+                &mut out,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )
         }
         .ctx("vkGetQueryPoolResults")?;
         Ok(out)

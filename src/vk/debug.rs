@@ -16,9 +16,15 @@ pub struct ValidationMessage {
 
 impl std::fmt::Display for ValidationMessage {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let sev = if self.severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
+        let sev = if self
+            .severity
+            .contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR)
+        {
             "error"
-        } else if self.severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING) {
+        } else if self
+            .severity
+            .contains(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING)
+        {
             "warning"
         } else {
             "info"
@@ -35,11 +41,17 @@ pub struct MessageLog {
 
 impl MessageLog {
     pub fn push(&self, m: ValidationMessage) {
-        self.entries.lock().unwrap_or_else(|e| e.into_inner()).push(m);
+        self.entries
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(m);
     }
     /// All messages so far.
     pub fn messages(&self) -> Vec<ValidationMessage> {
-        self.entries.lock().unwrap_or_else(|e| e.into_inner()).clone()
+        self.entries
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
     }
     /// Removes and returns all messages so far.
     pub fn take(&self) -> Vec<ValidationMessage> {

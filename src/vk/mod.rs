@@ -28,6 +28,7 @@ mod instance;
 mod memory;
 mod pipeline;
 pub mod shaders;
+mod swapchain;
 
 pub use command::{CommandContext, Fence, QueryPool};
 pub use debug::{Label, MessageLog, ValidationMessage};
@@ -36,6 +37,8 @@ pub use error::{Error, Result};
 pub use instance::{Instance, InstanceDesc};
 pub use memory::{Buffer, Image, ImageDesc};
 pub use pipeline::{
-    BlendMode, DepthMode, GraphicsPipelineDesc, Pipeline, PipelineLayout, RenderPass, Sampler,
-    ShaderModule, StencilMode, VertexLayout, DescriptorSetLayout, DescriptorPool, Framebuffer, ImageView,
+    BlendMode, DepthMode, DescriptorPool, DescriptorSetLayout, Framebuffer, GraphicsPipelineDesc,
+    ImageView, Pipeline, PipelineLayout, RenderPass, Sampler, ShaderModule, StencilMode,
+    VertexLayout,
 };
+pub use swapchain::{Acquired, Surface, Swapchain};

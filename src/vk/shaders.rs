@@ -11,7 +11,12 @@ pub fn get(key: &str) -> super::Result<&'static [u8]> {
         .iter()
         .find(|(k, _)| *k == key)
         .map(|(_, b)| *b)
-        .ok_or_else(|| super::Error::Shader(key.into(), "not compiled by build.rs (no such file under shaders/)".into()))
+        .ok_or_else(|| {
+            super::Error::Shader(
+                key.into(),
+                "not compiled by build.rs (no such file under shaders/)".into(),
+            )
+        })
 }
 
 /// Every embedded shader key.

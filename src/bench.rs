@@ -1,0 +1,238 @@
+//! `vkdefer bench`: GPU and CPU frame times, per-pass GPU time, and light-count sweeps.
+
+use anyhow::{bail, Context as _, Result};
+use std::fmt::Write as _;
+use std::sync::Arc;
+use vkdefer::render::{LightVolumes, Renderer, RendererKind, Settings};
+use vkdefer::scene::{builtin, Scene};
+use vkdefer::vk::Device;
+
+/// One measured configuration.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Row {
+    pub method: String,
+    pub lights: usize,
+    pub width: u32,
+    pub height: u32,
+    pub frames: usize,
+    pub gpu_median_ms: f64,
+    pub gpu_min_ms: f64,
+    pub gpu_max_ms: f64,
+    pub cpu_median_ms: f64,
+    /// (pass, median GPU ms)
+    pub passes: Vec<(String, f64)>,
+    /// Pixels shaded by point/spot lights (occlusion queries, one extra frame).
+    pub shaded_fragments: u64,
+    /// Fragment-shader invocations of the point/spot light draws (pipeline statistics).
+    pub light_fs_invocations: u64,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    if v.is_empty() {
+        0.0
+    } else if v.len() % 2 == 1 {
+        v[v.len() / 2]
+    } else {
+        (v[v.len() / 2 - 1] + v[v.len() / 2]) / 2.0
+    }
+}
+
+pub struct BenchConfig {
+    pub width: u32,
+    pub height: u32,
+    pub frames: usize,
+    pub warmup: usize,
+}
+
+/// The method name of a settings combination, as tables print it.
+pub fn method_name(s: &Settings) -> String {
+    match s.renderer {
+        RendererKind::Forward => "forward".into(),
+        RendererKind::Deferred => format!("{:?}", s.light_volumes).to_lowercase(),
+    }
+}
+
+pub fn measure(
+    device: &Arc<Device>,
+    base: &Settings,
+    scene: &Scene,
+    cfg: &BenchConfig,
+) -> Result<Row> {
+    let timed = Settings {
+        stats: true,
+        counters: false,
+        capture: false,
+        ..base.clone()
+    };
+    let mut r = Renderer::new(device, &timed, scene)?;
+    for _ in 0..cfg.warmup {
+        r.render(cfg.width, cfg.height)?;
+    }
+    let mut gpu = Vec::new();
+    let mut cpu = Vec::new();
+    let mut passes: Vec<(String, Vec<f64>)> = Vec::new();
+    for _ in 0..cfg.frames.max(1) {
+        let t = std::time::Instant::now();
+        let f = r.render(cfg.width, cfg.height)?;
+        cpu.push(t.elapsed().as_secs_f64() * 1e3);
+        let s = f.stats.context("no stats")?;
+        gpu.push(s.gpu_total_ms);
+        for (i, (name, ms)) in s.gpu_ms.into_iter().enumerate() {
+            if passes.len() <= i {
+                passes.push((name, Vec::new()));
+            }
+            passes[i].1.push(ms);
+        }
+    }
+    drop(r);
+    // One more frame with the counters on, for the fragment counts behind the times.
+    let mut counted = Renderer::new(
+        device,
+        &Settings {
+            counters: true,
+            ..timed.clone()
+        },
+        scene,
+    )?;
+    let stats = counted
+        .render(cfg.width, cfg.height)?
+        .stats
+        .context("no stats")?;
+    let light_fs = stats
+        .fragment_invocations
+        .iter()
+        .filter(|(n, _)| n == "point_spot_lights" || n == "forward")
+        .map(|(_, v)| *v)
+        .sum();
+    let (lo, hi) = gpu
+        .iter()
+        .fold((f64::MAX, 0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    Ok(Row {
+        method: method_name(base),
+        lights: scene.lights.len(),
+        width: cfg.width,
+        height: cfg.height,
+        frames: gpu.len(),
+        gpu_median_ms: median(&mut gpu),
+        gpu_min_ms: lo,
+        gpu_max_ms: hi,
+        cpu_median_ms: median(&mut cpu),
+        passes: passes
+            .into_iter()
+            .map(|(n, mut v)| (n, median(&mut v)))
+            .collect(),
+        shaded_fragments: stats.shaded_fragments,
+        light_fs_invocations: light_fs,
+    })
+}
+
+/// Parses `lights=1,64,256`.
+pub fn parse_sweep(s: &str) -> Result<Vec<usize>> {
+    let Some(list) = s.strip_prefix("lights=") else {
+        bail!("--sweep expects lights=N,N,... (got {s:?})")
+    };
+    list.split(',')
+        .map(|n| {
+            n.trim()
+                .parse::<usize>()
+                .with_context(|| format!("--sweep: {n:?} is not a light count"))
+        })
+        .collect()
+}
+
+/// The scene of a benchmark: the default scene with `extra` random lights.
+pub fn scene_with_lights(base: &Scene, extra: usize, seed: u64) -> Scene {
+    let mut s = base.clone();
+    s.lights.extend(builtin::random_lights(extra, seed));
+    s
+}
+
+pub fn table(rows: &[Row]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{:<11} {:>6} {:>10} {:>9} {:>9} {:>10}  {:<40} {:>13} {:>13}",
+        "method",
+        "lights",
+        "gpu med ms",
+        "min",
+        "max",
+        "cpu med ms",
+        "per pass (median ms)",
+        "shaded frags",
+        "light FS inv"
+    );
+    for r in rows {
+        let passes = r
+            .passes
+            .iter()
+            .map(|(n, v)| format!("{n} {v:.1}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let _ = writeln!(
+            out,
+            "{:<11} {:>6} {:>10.2} {:>9.2} {:>9.2} {:>10.2}  {:<40} {:>13} {:>13}",
+            r.method,
+            r.lights,
+            r.gpu_median_ms,
+            r.gpu_min_ms,
+            r.gpu_max_ms,
+            r.cpu_median_ms,
+            passes,
+            r.shaded_fragments,
+            r.light_fs_invocations
+        );
+    }
+    out
+}
+
+pub fn csv(rows: &[Row]) -> String {
+    let mut out = String::from("method,lights,width,height,frames,gpu_median_ms,gpu_min_ms,gpu_max_ms,cpu_median_ms,passes,shaded_fragments,light_fs_invocations\n");
+    for r in rows {
+        let passes = r
+            .passes
+            .iter()
+            .map(|(n, v)| format!("{n}={v:.3}"))
+            .collect::<Vec<_>>()
+            .join(";");
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{},{},{}",
+            r.method,
+            r.lights,
+            r.width,
+            r.height,
+            r.frames,
+            r.gpu_median_ms,
+            r.gpu_min_ms,
+            r.gpu_max_ms,
+            r.cpu_median_ms,
+            passes,
+            r.shaded_fragments,
+            r.light_fs_invocations
+        );
+    }
+    out
+}
+
+/// All methods of a sweep: the three light-volume methods and the forward renderer.
+pub fn sweep_methods(base: &Settings) -> Vec<Settings> {
+    let mut v: Vec<Settings> = [
+        LightVolumes::Stencil,
+        LightVolumes::Backface,
+        LightVolumes::Fullscreen,
+    ]
+    .into_iter()
+    .map(|m| Settings {
+        renderer: RendererKind::Deferred,
+        light_volumes: m,
+        ..base.clone()
+    })
+    .collect();
+    v.push(Settings {
+        renderer: RendererKind::Forward,
+        ..base.clone()
+    });
+    v
+}
