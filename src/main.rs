@@ -7,6 +7,7 @@ use vkdefer::render::{LightVolumes, Preset, Renderer, RendererKind, Settings, To
 use vkdefer::scene::builtin;
 use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc};
 
+mod app;
 mod bench;
 
 #[derive(Parser)]
@@ -22,6 +23,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Open the windowed demo: fly camera, animated lights, screenshots.
+    #[command(after_help = app::KEYS)]
+    Demo(DemoArgs),
     /// Render the scene offscreen (no display needed) and write a PNG.
     Render(RenderArgs),
     /// Measure frame times: median/min/max GPU and CPU time and per-pass GPU time;
@@ -29,6 +33,45 @@ enum Command {
     Bench(BenchArgs),
     /// List the Vulkan devices vkdefer can use (indices and names for --device).
     Devices(GpuArgs),
+}
+
+#[derive(Args, Clone)]
+struct DemoArgs {
+    #[command(flatten)]
+    gpu: GpuArgs,
+    /// Window width in pixels.
+    #[arg(long, default_value_t = 1280)]
+    width: u32,
+    /// Window height in pixels.
+    #[arg(long, default_value_t = 720)]
+    height: u32,
+    #[arg(long, value_enum, default_value_t = Preset::Compact)]
+    gbuffer: Preset,
+    #[arg(long, value_enum, default_value_t = LightVolumes::Stencil)]
+    light_volumes: LightVolumes,
+    /// Random point and spot lights added to the default scene.
+    #[arg(long, default_value_t = 0)]
+    lights: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// on: FIFO (capped to the display); off: MAILBOX or IMMEDIATE where available.
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    vsync: OnOff,
+    /// Exit after N frames.
+    #[arg(long)]
+    frames: Option<u64>,
+    /// With --frames: write a PNG of the view after the last frame.
+    #[arg(long, requires = "frames")]
+    screenshot: Option<PathBuf>,
+    /// Scripted resizes (down to 1x1) and a minimize/restore, for tests.
+    #[arg(long, hide = true)]
+    resize_script: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum OnOff {
+    On,
+    Off,
 }
 
 #[derive(Args, Clone)]
@@ -274,6 +317,29 @@ fn bench_cmd(args: &BenchArgs) -> Result<()> {
     check_validation(&device)
 }
 
+fn demo(args: &DemoArgs) -> Result<()> {
+    let mut scene = builtin::default_scene();
+    scene
+        .lights
+        .extend(builtin::random_lights(args.lights, args.seed));
+    app::run(app::DemoOptions {
+        validation: args.gpu.validation,
+        device: args.gpu.device.clone(),
+        width: args.width.max(1),
+        height: args.height.max(1),
+        settings: Settings {
+            gbuffer: args.gbuffer,
+            light_volumes: args.light_volumes,
+            ..Default::default()
+        },
+        scene,
+        vsync: args.vsync == OnOff::On,
+        frames: args.frames,
+        screenshot: args.screenshot.clone(),
+        resize_script: args.resize_script,
+    })
+}
+
 fn devices(args: &GpuArgs) -> Result<()> {
     let instance = Instance::new(&InstanceDesc {
         validation: InstanceDesc::validation_from_env(args.validation),
@@ -295,6 +361,7 @@ fn main() {
         .init();
     let cli = Cli::parse();
     let result = match &cli.command {
+        Command::Demo(a) => demo(a),
         Command::Render(a) => render(a),
         Command::Bench(a) => bench_cmd(a),
         Command::Devices(a) => devices(a),

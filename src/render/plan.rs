@@ -270,6 +270,15 @@ impl Plan {
                         FRAG | TESTS | COLOR_OUT,
                         all_att,
                     ),
+                    // The output (a swapchain image after its acquire semaphore) is first used here.
+                    dep(
+                        ext,
+                        r,
+                        COLOR_OUT,
+                        A::empty(),
+                        COLOR_OUT,
+                        A::COLOR_ATTACHMENT_WRITE,
+                    ),
                     // Accumulation written -> read by the tonemap.
                     dep(
                         l,

@@ -129,6 +129,37 @@ impl CommandContext {
         self.fence.reset()
     }
 
+    /// Ends recording and submits without waiting: waits on `wait` (semaphore, stage) and
+    /// signals `signal`. Call [`CommandContext::wait`] before recording again.
+    pub fn submit(
+        &mut self,
+        wait: &[(vk::Semaphore, vk::PipelineStageFlags)],
+        signal: &[vk::Semaphore],
+    ) -> Result<()> {
+        // SAFETY: the command buffer is recording.
+        unsafe { self.device.raw.end_command_buffer(self.cmd) }.ctx("vkEndCommandBuffer")?;
+        let cmds = [self.cmd];
+        let (sems, stages): (Vec<_>, Vec<_>) = wait.iter().copied().unzip();
+        let submit = vk::SubmitInfo::default()
+            .command_buffers(&cmds)
+            .wait_semaphores(&sems)
+            .wait_dst_stage_mask(&stages)
+            .signal_semaphores(signal);
+        self.device.submit(&[submit], self.fence.raw)?;
+        self.pending = true;
+        Ok(())
+    }
+
+    /// Waits for the last [`CommandContext::submit`] to finish (no-op when none is pending).
+    pub fn wait(&mut self) -> Result<()> {
+        if self.pending {
+            self.fence.wait()?;
+            self.fence.reset()?;
+            self.pending = false;
+        }
+        Ok(())
+    }
+
     /// Records with `f`, submits and waits.
     pub fn run(mut self, f: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
         let cmd = self.begin()?;

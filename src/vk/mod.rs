@@ -39,6 +39,6 @@ pub use memory::{Buffer, Image, ImageDesc};
 pub use pipeline::{
     BlendMode, DepthMode, DescriptorPool, DescriptorSetLayout, Framebuffer, GraphicsPipelineDesc,
     ImageView, Pipeline, PipelineLayout, RenderPass, Sampler, ShaderModule, StencilMode,
-    VertexLayout,
+    Semaphore, VertexLayout,
 };
 pub use swapchain::{Acquired, Surface, Swapchain};

@@ -50,6 +50,20 @@ owned_handle!(
     destroy_descriptor_set_layout
 );
 owned_handle!(DescriptorPool, vk::DescriptorPool, destroy_descriptor_pool);
+owned_handle!(Semaphore, vk::Semaphore, destroy_semaphore);
+
+impl Semaphore {
+    pub fn new(device: &Arc<Device>, name: &str) -> Result<Semaphore> {
+        // SAFETY: valid create info.
+        let raw = unsafe {
+            device
+                .raw
+                .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
+        }
+        .ctx(format!("vkCreateSemaphore {name}"))?;
+        Ok(Semaphore::from_raw(device, raw, name))
+    }
+}
 
 impl ImageView {
     pub fn new(
