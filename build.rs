@@ -19,9 +19,7 @@ fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
     let shader_dir = root.join("shaders");
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").unwrap());
-    let release = std::env::var("PROFILE")
-        .map(|p| p == "release")
-        .unwrap_or(false);
+    let release = std::env::var("PROFILE").map(|p| p == "release").unwrap_or(false);
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed=shaders");
 
@@ -34,11 +32,7 @@ fn main() {
     let mut errors = Vec::new();
     for path in &sources {
         println!("cargo:rerun-if-changed={}", path.display());
-        let rel = path
-            .strip_prefix(&shader_dir)
-            .unwrap()
-            .to_string_lossy()
-            .replace('\\', "/");
+        let rel = path.strip_prefix(&shader_dir).unwrap().to_string_lossy().replace('\\', "/");
         if rel.starts_with("common/") {
             continue; // include files only
         }
@@ -57,10 +51,7 @@ fn main() {
         for variant in variants {
             let included = std::rc::Rc::new(std::cell::RefCell::new(BTreeSet::new()));
             let mut opts = shaderc::CompileOptions::new().unwrap();
-            opts.set_target_env(
-                shaderc::TargetEnv::Vulkan,
-                shaderc::EnvVersion::Vulkan1_2 as u32,
-            );
+            opts.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
             opts.set_target_spirv(shaderc::SpirvVersion::V1_5);
             opts.set_source_language(shaderc::SourceLanguage::GLSL);
             if release {
@@ -75,11 +66,7 @@ fn main() {
             let sd = shader_dir.clone();
             let inc_log = included.clone();
             opts.set_include_callback(move |name, _ty, from, _depth| {
-                let from_dir = sd
-                    .join(from)
-                    .parent()
-                    .map(Path::to_path_buf)
-                    .unwrap_or(sd.clone());
+                let from_dir = sd.join(from).parent().map(Path::to_path_buf).unwrap_or(sd.clone());
                 for dir in [from_dir, common.clone()] {
                     let candidate = dir.join(name);
                     if let Ok(content) = fs::read_to_string(&candidate) {
@@ -88,15 +75,10 @@ fn main() {
                             .strip_prefix(&sd)
                             .map(|p| p.to_string_lossy().replace('\\', "/"))
                             .unwrap_or_else(|_| candidate.to_string_lossy().into_owned());
-                        return Ok(shaderc::ResolvedInclude {
-                            resolved_name: resolved,
-                            content,
-                        });
+                        return Ok(shaderc::ResolvedInclude { resolved_name: resolved, content });
                     }
                 }
-                Err(format!(
-                    "cannot find include \"{name}\" (looked next to {from} and in shaders/common/)"
-                ))
+                Err(format!("cannot find include \"{name}\" (looked next to {from} and in shaders/common/)"))
             });
             let result = compiler.compile_into_spirv(&text, kind, &rel, "main", Some(&opts));
             drop(opts);
@@ -113,17 +95,10 @@ fn main() {
                     };
                     let file = out_dir.join(format!("{}.spv", key.replace(['/', '#'], "_")));
                     fs::write(&file, artifact.as_binary_u8()).unwrap();
-                    writeln!(
-                        table,
-                        "    ({key:?}, include_bytes!({:?})),",
-                        file.display().to_string()
-                    )
-                    .unwrap();
+                    writeln!(table, "    ({key:?}, include_bytes!({:?})),", file.display().to_string()).unwrap();
                 }
                 Err(e) => {
-                    let v = variant
-                        .map(|p| format!(" [preset {p}]"))
-                        .unwrap_or_default();
+                    let v = variant.map(|p| format!(" [preset {p}]")).unwrap_or_default();
                     for line in e.to_string().lines().filter(|l| !l.trim().is_empty()) {
                         errors.push(format!("shaders/{}{v}", line.trim()));
                     }
@@ -167,9 +142,7 @@ fn uses_gbuffer(text: &str, shader_dir: &Path) -> bool {
         for line in t.lines() {
             let l = line.trim();
             if let Some(rest) = l.strip_prefix("#include") {
-                let name = rest
-                    .trim()
-                    .trim_matches(|c| c == '"' || c == '<' || c == '>');
+                let name = rest.trim().trim_matches(|c| c == '"' || c == '<' || c == '>');
                 if name.ends_with("gbuffer.glsl") {
                     return true;
                 }

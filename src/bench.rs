@@ -53,18 +53,8 @@ pub fn method_name(s: &Settings) -> String {
     }
 }
 
-pub fn measure(
-    device: &Arc<Device>,
-    base: &Settings,
-    scene: &Scene,
-    cfg: &BenchConfig,
-) -> Result<Row> {
-    let timed = Settings {
-        stats: true,
-        counters: false,
-        capture: false,
-        ..base.clone()
-    };
+pub fn measure(device: &Arc<Device>, base: &Settings, scene: &Scene, cfg: &BenchConfig) -> Result<Row> {
+    let timed = Settings { stats: true, counters: false, capture: false, ..base.clone() };
     let mut r = Renderer::new(device, &timed, scene)?;
     for _ in 0..cfg.warmup {
         r.render(cfg.width, cfg.height)?;
@@ -87,27 +77,15 @@ pub fn measure(
     }
     drop(r);
     // One more frame with the counters on, for the fragment counts behind the times.
-    let mut counted = Renderer::new(
-        device,
-        &Settings {
-            counters: true,
-            ..timed.clone()
-        },
-        scene,
-    )?;
-    let stats = counted
-        .render(cfg.width, cfg.height)?
-        .stats
-        .context("no stats")?;
+    let mut counted = Renderer::new(device, &Settings { counters: true, ..timed.clone() }, scene)?;
+    let stats = counted.render(cfg.width, cfg.height)?.stats.context("no stats")?;
     let light_fs = stats
         .fragment_invocations
         .iter()
         .filter(|(n, _)| n == "point_spot_lights" || n == "forward")
         .map(|(_, v)| *v)
         .sum();
-    let (lo, hi) = gpu
-        .iter()
-        .fold((f64::MAX, 0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let (lo, hi) = gpu.iter().fold((f64::MAX, 0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
     Ok(Row {
         method: method_name(base),
         lights: scene.lights.len(),
@@ -118,10 +96,7 @@ pub fn measure(
         gpu_min_ms: lo,
         gpu_max_ms: hi,
         cpu_median_ms: median(&mut cpu),
-        passes: passes
-            .into_iter()
-            .map(|(n, mut v)| (n, median(&mut v)))
-            .collect(),
+        passes: passes.into_iter().map(|(n, mut v)| (n, median(&mut v))).collect(),
         shaded_fragments: stats.shaded_fragments,
         light_fs_invocations: light_fs,
     })
@@ -129,15 +104,9 @@ pub fn measure(
 
 /// Parses `lights=1,64,256`.
 pub fn parse_sweep(s: &str) -> Result<Vec<usize>> {
-    let Some(list) = s.strip_prefix("lights=") else {
-        bail!("--sweep expects lights=N,N,... (got {s:?})")
-    };
+    let Some(list) = s.strip_prefix("lights=") else { bail!("--sweep expects lights=N,N,... (got {s:?})") };
     list.split(',')
-        .map(|n| {
-            n.trim()
-                .parse::<usize>()
-                .with_context(|| format!("--sweep: {n:?} is not a light count"))
-        })
+        .map(|n| n.trim().parse::<usize>().with_context(|| format!("--sweep: {n:?} is not a light count")))
         .collect()
 }
 
@@ -164,12 +133,7 @@ pub fn table(rows: &[Row]) -> String {
         "light FS inv"
     );
     for r in rows {
-        let passes = r
-            .passes
-            .iter()
-            .map(|(n, v)| format!("{n} {v:.1}"))
-            .collect::<Vec<_>>()
-            .join(", ");
+        let passes = r.passes.iter().map(|(n, v)| format!("{n} {v:.1}")).collect::<Vec<_>>().join(", ");
         let _ = writeln!(
             out,
             "{:<11} {:>6} {:>10.2} {:>9.2} {:>9.2} {:>10.2}  {:<40} {:>13} {:>13}",
@@ -190,12 +154,7 @@ pub fn table(rows: &[Row]) -> String {
 pub fn csv(rows: &[Row]) -> String {
     let mut out = String::from("method,lights,width,height,frames,gpu_median_ms,gpu_min_ms,gpu_max_ms,cpu_median_ms,passes,shaded_fragments,light_fs_invocations\n");
     for r in rows {
-        let passes = r
-            .passes
-            .iter()
-            .map(|(n, v)| format!("{n}={v:.3}"))
-            .collect::<Vec<_>>()
-            .join(";");
+        let passes = r.passes.iter().map(|(n, v)| format!("{n}={v:.3}")).collect::<Vec<_>>().join(";");
         let _ = writeln!(
             out,
             "{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{},{},{}",
@@ -218,21 +177,10 @@ pub fn csv(rows: &[Row]) -> String {
 
 /// All methods of a sweep: the three light-volume methods and the forward renderer.
 pub fn sweep_methods(base: &Settings) -> Vec<Settings> {
-    let mut v: Vec<Settings> = [
-        LightVolumes::Stencil,
-        LightVolumes::Backface,
-        LightVolumes::Fullscreen,
-    ]
-    .into_iter()
-    .map(|m| Settings {
-        renderer: RendererKind::Deferred,
-        light_volumes: m,
-        ..base.clone()
-    })
-    .collect();
-    v.push(Settings {
-        renderer: RendererKind::Forward,
-        ..base.clone()
-    });
+    let mut v: Vec<Settings> = [LightVolumes::Stencil, LightVolumes::Backface, LightVolumes::Fullscreen]
+        .into_iter()
+        .map(|m| Settings { renderer: RendererKind::Deferred, light_volumes: m, ..base.clone() })
+        .collect();
+    v.push(Settings { renderer: RendererKind::Forward, ..base.clone() });
     v
 }

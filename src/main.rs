@@ -162,10 +162,7 @@ struct RenderArgs {
 
 fn open_device(gpu: &GpuArgs) -> Result<std::sync::Arc<Device>> {
     let validation = InstanceDesc::validation_from_env(gpu.validation);
-    let instance = Instance::new(&InstanceDesc {
-        validation,
-        extensions: vec![],
-    })?;
+    let instance = Instance::new(&InstanceDesc { validation, extensions: vec![] })?;
     Ok(Device::new(instance, &gpu.device, &[])?)
 }
 
@@ -183,17 +180,10 @@ fn check_validation(device: &Device) -> Result<()> {
 
 fn render(args: &RenderArgs) -> Result<()> {
     if args.width == 0 || args.height == 0 {
-        bail!(
-            "--width and --height must be at least 1 (got {}x{})",
-            args.width,
-            args.height
-        );
+        bail!("--width and --height must be at least 1 (got {}x{})", args.width, args.height);
     }
     if !args.exposure.is_finite() || args.exposure <= 0.0 {
-        bail!(
-            "--exposure must be a positive number (got {})",
-            args.exposure
-        );
+        bail!("--exposure must be a positive number (got {})", args.exposure);
     }
     // Fail on an unwritable output before spending time on the GPU.
     std::fs::OpenOptions::new()
@@ -206,17 +196,10 @@ fn render(args: &RenderArgs) -> Result<()> {
     let device = open_device(&args.gpu)?;
     let max = device.caps.max_image_dimension_2d;
     if args.width > max || args.height > max {
-        bail!(
-            "{}x{} exceeds the maximum image dimension {max} of {}",
-            args.width,
-            args.height,
-            device.info.name
-        );
+        bail!("{}x{} exceeds the maximum image dimension {max} of {}", args.width, args.height, device.info.name);
     }
     let mut scene = builtin::default_scene();
-    scene
-        .lights
-        .extend(builtin::random_lights(args.lights, args.seed));
+    scene.lights.extend(builtin::random_lights(args.lights, args.seed));
     let settings = Settings {
         renderer: args.renderer,
         gbuffer: args.gbuffer,
@@ -230,23 +213,15 @@ fn render(args: &RenderArgs) -> Result<()> {
     let result = (|| -> Result<()> {
         let mut renderer = Renderer::new(&device, &settings, &scene)?;
         let frame = renderer.render(args.width, args.height)?;
-        frame
-            .image
-            .save(&args.out)
-            .with_context(|| format!("cannot write {}", args.out.display()))?;
+        frame.image.save(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
         if let (Some(path), Some(stats)) = (&args.stats, &frame.stats) {
             let json = serde_json::to_string_pretty(stats)?;
-            std::fs::write(path, json)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            std::fs::write(path, json).with_context(|| format!("cannot write {}", path.display()))?;
         }
         Ok(())
     })();
     if args.verbose {
-        eprintln!(
-            "rendered on {} in {:.0} ms",
-            device.info.name,
-            t0.elapsed().as_secs_f64() * 1e3
-        );
+        eprintln!("rendered on {} in {:.0} ms", device.info.name, t0.elapsed().as_secs_f64() * 1e3);
     }
     check_validation(&device)?;
     result?;
@@ -274,12 +249,7 @@ fn bench_cmd(args: &BenchArgs) -> Result<()> {
         light_volumes: args.light_volumes,
         ..Default::default()
     };
-    let cfg = bench::BenchConfig {
-        width: args.width,
-        height: args.height,
-        frames: args.frames,
-        warmup: args.warmup,
-    };
+    let cfg = bench::BenchConfig { width: args.width, height: args.height, frames: args.frames, warmup: args.warmup };
     let runs: Vec<(Settings, usize)> = match &args.sweep {
         Some(s) => bench::parse_sweep(s)?
             .into_iter()
@@ -299,39 +269,25 @@ fn bench_cmd(args: &BenchArgs) -> Result<()> {
     for (i, (settings, n)) in runs.iter().enumerate() {
         let scene = bench::scene_with_lights(&base_scene, *n, args.seed);
         let row = bench::measure(&device, settings, &scene, &cfg)?;
-        eprintln!(
-            "[{}/{}] {} with {} lights: {:.1} ms",
-            i + 1,
-            runs.len(),
-            row.method,
-            row.lights,
-            row.gpu_median_ms
-        );
+        eprintln!("[{}/{}] {} with {} lights: {:.1} ms", i + 1, runs.len(), row.method, row.lights, row.gpu_median_ms);
         rows.push(row);
     }
     print!("{}", bench::table(&rows));
     if let Some(path) = &args.csv {
-        std::fs::write(path, bench::csv(&rows))
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        std::fs::write(path, bench::csv(&rows)).with_context(|| format!("cannot write {}", path.display()))?;
     }
     check_validation(&device)
 }
 
 fn demo(args: &DemoArgs) -> Result<()> {
     let mut scene = builtin::default_scene();
-    scene
-        .lights
-        .extend(builtin::random_lights(args.lights, args.seed));
+    scene.lights.extend(builtin::random_lights(args.lights, args.seed));
     app::run(app::DemoOptions {
         validation: args.gpu.validation,
         device: args.gpu.device.clone(),
         width: args.width.max(1),
         height: args.height.max(1),
-        settings: Settings {
-            gbuffer: args.gbuffer,
-            light_volumes: args.light_volumes,
-            ..Default::default()
-        },
+        settings: Settings { gbuffer: args.gbuffer, light_volumes: args.light_volumes, ..Default::default() },
         scene,
         vsync: args.vsync == OnOff::On,
         frames: args.frames,
@@ -356,9 +312,7 @@ fn devices(args: &GpuArgs) -> Result<()> {
 }
 
 fn main() {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
-        .format_timestamp(None)
-        .init();
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).format_timestamp(None).init();
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Demo(a) => demo(a),

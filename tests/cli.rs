@@ -5,9 +5,7 @@ use std::process::{Command, Output};
 
 fn vkdefer(args: &[&str], env: &[(&str, &str)]) -> Output {
     let mut c = Command::new(env!("CARGO_BIN_EXE_vkdefer"));
-    c.args(args)
-        .env("VKDEFER_VALIDATION", "1")
-        .env("RUST_BACKTRACE", "1");
+    c.args(args).env("VKDEFER_VALIDATION", "1").env("RUST_BACKTRACE", "1");
     for (k, v) in env {
         c.env(k, v);
     }
@@ -23,87 +21,42 @@ fn tmp(name: &str) -> String {
 /// Fails unless the command failed with an `error:` line containing `needle` and no panic.
 fn assert_clean_failure(out: &Output, needle: &str) {
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        !out.status.success(),
-        "expected failure, got success; stderr: {stderr}"
-    );
+    assert!(!out.status.success(), "expected failure, got success; stderr: {stderr}");
     assert_eq!(out.status.code(), Some(1), "stderr: {stderr}");
-    assert!(
-        !stderr.contains("panicked") && !stderr.contains("stack backtrace"),
-        "panic: {stderr}"
-    );
-    let line = stderr
-        .lines()
-        .find(|l| l.starts_with("error: "))
-        .unwrap_or_else(|| panic!("no error line in: {stderr}"));
-    assert!(
-        line.contains(needle),
-        "error line {line:?} does not mention {needle:?}"
-    );
+    assert!(!stderr.contains("panicked") && !stderr.contains("stack backtrace"), "panic: {stderr}");
+    let line =
+        stderr.lines().find(|l| l.starts_with("error: ")).unwrap_or_else(|| panic!("no error line in: {stderr}"));
+    assert!(line.contains(needle), "error line {line:?} does not mention {needle:?}");
 }
 
 #[test]
 fn render_writes_png_of_requested_size() {
     let out = tmp("render.png");
-    let o = vkdefer(
-        &[
-            "render", "--width", "200", "--height", "120", "--out", &out, "--lights", "16",
-        ],
-        &[],
-    );
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let o = vkdefer(&["render", "--width", "200", "--height", "120", "--out", &out, "--lights", "16"], &[]);
+    assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
     let img = image::open(&out).expect("PNG written").to_rgba8();
     assert_eq!(img.dimensions(), (200, 120));
     let first = *img.get_pixel(0, 0);
     let distinct: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
     assert!(img.pixels().any(|p| *p != first), "uniform image");
-    assert!(
-        distinct.len() > 500,
-        "only {} distinct colours: not a lit scene",
-        distinct.len()
-    );
+    assert!(distinct.len() > 500, "only {} distinct colours: not a lit scene", distinct.len());
     // The scene is lit: the brightest pixel is well above the background.
-    let max_luma = img
-        .pixels()
-        .map(|p| p[0] as u32 + p[1] as u32 + p[2] as u32)
-        .max()
-        .unwrap();
+    let max_luma = img.pixels().map(|p| p[0] as u32 + p[1] as u32 + p[2] as u32).max().unwrap();
     assert!(max_luma > 300, "brightest pixel {max_luma}/765");
 }
 
 #[test]
 fn render_writes_stats_json() {
     let (png, json) = (tmp("stats.png"), tmp("stats.json"));
-    let o = vkdefer(
-        &[
-            "render", "--width", "96", "--height", "64", "--out", &png, "--lights", "8", "--stats",
-            &json,
-        ],
-        &[],
-    );
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    let passes: Vec<&str> = v["gpu_ms"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| p[0].as_str().unwrap())
-        .collect();
+    let o =
+        vkdefer(&["render", "--width", "96", "--height", "64", "--out", &png, "--lights", "8", "--stats", &json], &[]);
+    assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let passes: Vec<&str> = v["gpu_ms"].as_array().unwrap().iter().map(|p| p[0].as_str().unwrap()).collect();
     assert_eq!(passes, ["geometry", "lighting", "resolve"]);
     assert!(v["gpu_total_ms"].as_f64().unwrap() > 0.0);
     let frags = v["fragment_invocations"].as_array().unwrap();
-    assert!(frags
-        .iter()
-        .any(|f| f[0] == "geometry" && f[1].as_u64().unwrap() > 0));
+    assert!(frags.iter().any(|f| f[0] == "geometry" && f[1].as_u64().unwrap() > 0));
     assert!(v["shaded_fragments"].as_u64().unwrap() > 0);
     // The default scene has 3 point lights; --lights 8 adds eight more.
     assert_eq!(v["shaded_per_light"].as_array().unwrap().len(), 11);
@@ -113,10 +66,7 @@ fn render_writes_stats_json() {
 fn no_vulkan_driver_is_a_clear_error() {
     let o = vkdefer(
         &["render", "--out", &tmp("nodriver.png")],
-        &[
-            ("VK_DRIVER_FILES", "/nonexistent"),
-            ("VK_ICD_FILENAMES", "/nonexistent"),
-        ],
+        &[("VK_DRIVER_FILES", "/nonexistent"), ("VK_ICD_FILENAMES", "/nonexistent")],
     );
     assert_clean_failure(&o, "no Vulkan");
 }
@@ -132,15 +82,9 @@ fn unknown_device_lists_the_available_ones() {
 
 #[test]
 fn bad_sizes_are_rejected() {
+    assert_clean_failure(&vkdefer(&["render", "--width", "0", "--out", &tmp("z.png")], &[]), "at least 1");
     assert_clean_failure(
-        &vkdefer(&["render", "--width", "0", "--out", &tmp("z.png")], &[]),
-        "at least 1",
-    );
-    assert_clean_failure(
-        &vkdefer(
-            &["render", "--height", "999999", "--out", &tmp("z.png")],
-            &[],
-        ),
+        &vkdefer(&["render", "--height", "999999", "--out", &tmp("z.png")], &[]),
         "maximum image dimension",
     );
 }
@@ -155,10 +99,7 @@ fn unwritable_output_is_rejected() {
 
 #[test]
 fn help_explains_every_flag() {
-    let o = Command::new(env!("CARGO_BIN_EXE_vkdefer"))
-        .args(["render", "--help"])
-        .output()
-        .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_vkdefer")).args(["render", "--help"]).output().unwrap();
     let help = String::from_utf8_lossy(&o.stdout);
     for flag in [
         "--width",

@@ -15,28 +15,14 @@ const PLANE_POINT: Vec3 = Vec3::new(0.0, 0.0, -5.0);
 fn plane_scene(normal: Vec3, material: Material) -> Scene {
     let mut s = Scene {
         // Camera at the origin looking down −Z: view space == world space.
-        camera: Camera {
-            position: Vec3::ZERO,
-            target: Vec3::NEG_Z,
-            up: Vec3::Y,
-            fov_y_deg: 50.0,
-            near: 0.1,
-        },
+        camera: Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, up: Vec3::Y, fov_y_deg: 50.0, near: 0.1 },
         ambient: Vec3::splat(0.1),
         ..Default::default()
     };
     let m = s.add_mesh(MeshData::plane(100.0, 1.0));
     let rot = Quat::from_rotation_arc(Vec3::Y, normal.normalize());
-    s.add_object(
-        m,
-        material,
-        Mat4::from_rotation_translation(rot, PLANE_POINT),
-    );
-    s.lights.push(Light::directional(
-        Vec3::new(0.0, 0.0, -1.0),
-        Vec3::ONE,
-        1.0,
-    ));
+    s.add_object(m, material, Mat4::from_rotation_translation(rot, PLANE_POINT));
+    s.lights.push(Light::directional(Vec3::new(0.0, 0.0, -1.0), Vec3::ONE, 1.0));
     s
 }
 
@@ -51,11 +37,7 @@ fn analytic_position(cam: &Camera, n: Vec3, x: u32, y: u32) -> Vec3 {
 fn position_from_depth(cam: &Camera, frame: &RenderedFrame, x: u32, y: u32) -> Vec3 {
     let depth = frame.capture("depth").expect("depth captured").depth(x, y);
     let inv = cam.projection(W as f32 / H as f32).inverse();
-    let ndc = Vec3::new(
-        (x as f32 + 0.5) / W as f32 * 2.0 - 1.0,
-        (y as f32 + 0.5) / H as f32 * 2.0 - 1.0,
-        depth,
-    );
+    let ndc = Vec3::new((x as f32 + 0.5) / W as f32 * 2.0 - 1.0, (y as f32 + 0.5) / H as f32 * 2.0 - 1.0, depth);
     inv.project_point3(ndc)
 }
 
@@ -71,19 +53,11 @@ fn oct_decode(e: [f32; 2]) -> Vec3 {
 const PIXELS: [(u32, u32); 5] = [(32, 24), (3, 3), (60, 5), (10, 44), (50, 40)];
 
 fn normals() -> [Vec3; 3] {
-    [
-        Vec3::Z,
-        Vec3::new(0.3, 0.2, 1.0).normalize(),
-        Vec3::new(-0.5, 0.4, 0.8).normalize(),
-    ]
+    [Vec3::Z, Vec3::new(0.3, 0.2, 1.0).normalize(), Vec3::new(-0.5, 0.4, 0.8).normalize()]
 }
 
 fn material() -> Material {
-    Material {
-        albedo: Vec3::new(0.6, 0.3, 0.1),
-        specular: Vec3::splat(0.4),
-        shininess: 64.0,
-    }
+    Material { albedo: Vec3::new(0.6, 0.3, 0.1), specular: Vec3::splat(0.4), shininess: 64.0, ..Default::default() }
 }
 
 #[test]
@@ -91,54 +65,30 @@ fn compact_normals_albedo_and_depth_positions() {
     let gpu = Gpu::new();
     for n in normals() {
         let scene = plane_scene(n, material());
-        let frame = gpu.render(
-            &Settings {
-                gbuffer: Preset::Compact,
-                capture: true,
-                ..Default::default()
-            },
-            &scene,
-            W,
-            H,
-        );
+        let frame =
+            gpu.render(&Settings { gbuffer: Preset::Compact, capture: true, ..Default::default() }, &scene, W, H);
         let a = frame.capture("gbuffer.albedo_spec").unwrap();
         let b = frame.capture("gbuffer.normal_shininess").unwrap();
         for (x, y) in PIXELS {
             let p = analytic_position(&scene.camera, n, x, y);
             let q = position_from_depth(&scene.camera, &frame, x, y);
-            assert!(
-                (p - q).length() <= 1e-3 * p.length(),
-                "pixel ({x},{y}): position from depth {q} vs analytic {p}"
-            );
+            assert!((p - q).length() <= 1e-3 * p.length(), "pixel ({x},{y}): position from depth {q} vs analytic {p}");
 
             let packed = u32::from_le_bytes(b.texel(x, y).try_into().unwrap());
             let unorm = |shift: u32| ((packed >> shift) & 0x3ff) as f32 / 1023.0;
             let decoded = oct_decode([unorm(0), unorm(10)]);
             // 10-bit octahedral encoding: about 0.1 degree worst case.
-            assert!(
-                decoded.angle_between(n) < 0.003,
-                "pixel ({x},{y}): normal {decoded} vs {n}"
-            );
+            assert!(decoded.angle_between(n) < 0.003, "pixel ({x},{y}): normal {decoded} vs {n}");
             let shininess = (unorm(20) * 11.0).exp2();
-            assert!(
-                (shininess / 64.0 - 1.0).abs() < 0.01,
-                "shininess {shininess}"
-            );
+            assert!((shininess / 64.0 - 1.0).abs() < 0.01, "shininess {shininess}");
 
             let t = a.texel(x, y);
             let m = material();
             for (c, want) in [m.albedo.x, m.albedo.y, m.albedo.z].into_iter().enumerate() {
                 let got = srgb_to_linear(t[c] as f32 / 255.0);
-                assert!(
-                    (got - want).abs() < 0.004,
-                    "albedo channel {c}: {got} vs {want}"
-                );
+                assert!((got - want).abs() < 0.004, "albedo channel {c}: {got} vs {want}");
             }
-            assert!(
-                (t[3] as f32 / 255.0 - 0.4).abs() <= 1.0 / 255.0,
-                "specular intensity {}",
-                t[3]
-            );
+            assert!((t[3] as f32 / 255.0 - 0.4).abs() <= 1.0 / 255.0, "specular intensity {}", t[3]);
         }
     }
     gpu.finish();
@@ -149,38 +99,15 @@ fn wide_and_report_store_positions_and_normals() {
     let gpu = Gpu::new();
     for n in normals() {
         let scene = plane_scene(n, material());
-        let wide = gpu.render(
-            &Settings {
-                gbuffer: Preset::Wide,
-                capture: true,
-                ..Default::default()
-            },
-            &scene,
-            W,
-            H,
-        );
-        let report = gpu.render(
-            &Settings {
-                gbuffer: Preset::Report,
-                capture: true,
-                ..Default::default()
-            },
-            &scene,
-            W,
-            H,
-        );
+        let wide = gpu.render(&Settings { gbuffer: Preset::Wide, capture: true, ..Default::default() }, &scene, W, H);
+        let report =
+            gpu.render(&Settings { gbuffer: Preset::Report, capture: true, ..Default::default() }, &scene, W, H);
         for (x, y) in PIXELS {
             let p = analytic_position(&scene.camera, n, x, y);
             let wp = rgba16f(wide.capture("gbuffer.position").unwrap(), x, y);
-            assert!(
-                (Vec3::new(wp[0], wp[1], wp[2]) - p).length() <= 4e-3 * p.length(),
-                "wide position {wp:?} vs {p}"
-            );
+            assert!((Vec3::new(wp[0], wp[1], wp[2]) - p).length() <= 4e-3 * p.length(), "wide position {wp:?} vs {p}");
             let wn = rgba16f(wide.capture("gbuffer.normal_shininess").unwrap(), x, y);
-            assert!(
-                Vec3::new(wn[0], wn[1], wn[2]).normalize().angle_between(n) < 0.002,
-                "wide normal {wn:?} vs {n}"
-            );
+            assert!(Vec3::new(wn[0], wn[1], wn[2]).normalize().angle_between(n) < 0.002, "wide normal {wn:?} vs {n}");
             assert!((wn[3] - 64.0).abs() < 0.1);
 
             let rp = rgba32f(report.capture("gbuffer.position").unwrap(), x, y);
@@ -189,10 +116,7 @@ fn wide_and_report_store_positions_and_normals() {
                 "report position {rp:?} vs {p}"
             );
             let rn = rgba32f(report.capture("gbuffer.normal").unwrap(), x, y);
-            assert!(
-                Vec3::new(rn[0], rn[1], rn[2]).angle_between(n) < 1e-4,
-                "report normal {rn:?} vs {n}"
-            );
+            assert!(Vec3::new(rn[0], rn[1], rn[2]).angle_between(n) < 1e-4, "report normal {rn:?} vs {n}");
             let t = rgba32f(report.capture("gbuffer.tangent").unwrap(), x, y);
             let b = rgba32f(report.capture("gbuffer.binormal").unwrap(), x, y);
             let (t, b) = (Vec3::new(t[0], t[1], t[2]), Vec3::new(b[0], b[1], b[2]));
@@ -215,34 +139,22 @@ fn sky_pixels_keep_far_depth_and_background() {
     let gpu = Gpu::new();
     let mut scene = plane_scene(Vec3::Z, material());
     // Plane seen edge-on above the camera: the lower half of the image is sky.
-    scene.objects[0].transform = Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0))
-        * Mat4::from_rotation_x(std::f32::consts::PI);
+    scene.objects[0].transform =
+        Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)) * Mat4::from_rotation_x(std::f32::consts::PI);
     scene.background = Vec3::new(0.25, 0.5, 0.75);
     let frame = gpu.render(
-        &Settings {
-            capture: true,
-            tonemap: vkdefer::render::Tonemap::None,
-            ..Default::default()
-        },
+        &Settings { capture: true, tonemap: vkdefer::render::Tonemap::None, ..Default::default() },
         &scene,
         W,
         H,
     );
     let depth = frame.capture("depth").unwrap();
-    assert_eq!(
-        depth.depth(32, 46),
-        0.0,
-        "sky keeps the reverse-Z clear value"
-    );
+    assert_eq!(depth.depth(32, 46), 0.0, "sky keeps the reverse-Z clear value");
     assert!(depth.depth(32, 2) > 0.0, "ceiling plane drawn at the top");
     let px = frame.image.get_pixel(32, 46);
     for (c, want) in [0.25f32, 0.5, 0.75].into_iter().enumerate() {
         let want = (vkdefer::render::linear_to_srgb(want) * 255.0).round();
-        assert!(
-            (px[c] as f32 - want).abs() <= 1.0,
-            "background channel {c}: {} vs {want}",
-            px[c]
-        );
+        assert!((px[c] as f32 - want).abs() <= 1.0, "background channel {c}: {} vs {want}", px[c]);
     }
     gpu.finish();
 }

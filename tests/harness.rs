@@ -15,23 +15,15 @@ fn catches_api_misuse() {
     let d = gpu.device.raw();
     // A sampler with an anisotropy above the device limit and without the feature check:
     // VUID-VkSamplerCreateInfo-anisotropyEnable-01070 / -01071.
-    let info = vk::SamplerCreateInfo::default()
-        .anisotropy_enable(true)
-        .max_anisotropy(1.0e6);
+    let info = vk::SamplerCreateInfo::default().anisotropy_enable(true).max_anisotropy(1.0e6);
     // SAFETY: deliberately invalid parameters; the sampler (if any) is destroyed below.
     if let Ok(s) = unsafe { d.create_sampler(&info, None) } {
         // SAFETY: not in use.
         unsafe { d.destroy_sampler(s, None) };
     }
     let msgs = gpu.log.take();
-    assert!(
-        !msgs.is_empty(),
-        "validation missed an invalid VkSamplerCreateInfo"
-    );
-    assert!(
-        msgs.iter().any(|m| m.id.contains("VkSamplerCreateInfo")),
-        "unexpected messages: {msgs:?}"
-    );
+    assert!(!msgs.is_empty(), "validation missed an invalid VkSamplerCreateInfo");
+    assert!(msgs.iter().any(|m| m.id.contains("VkSamplerCreateInfo")), "unexpected messages: {msgs:?}");
     gpu.finish();
 }
 
@@ -39,22 +31,10 @@ fn catches_api_misuse() {
 fn catches_synchronization_hazard() {
     let gpu = Gpu::new();
     let dev = &gpu.device;
-    let src = Buffer::new(
-        dev,
-        4096,
-        vk::BufferUsageFlags::TRANSFER_SRC,
-        MemoryLocation::GpuOnly,
-        "hazard src",
-    )
-    .unwrap();
-    let dst = Buffer::new(
-        dev,
-        4096,
-        vk::BufferUsageFlags::TRANSFER_DST,
-        MemoryLocation::GpuOnly,
-        "hazard dst",
-    )
-    .unwrap();
+    let src =
+        Buffer::new(dev, 4096, vk::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::GpuOnly, "hazard src").unwrap();
+    let dst =
+        Buffer::new(dev, 4096, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly, "hazard dst").unwrap();
     let ctx = CommandContext::new(dev, "hazard").unwrap();
     ctx.run(|cmd| {
         let region = vk::BufferCopy::default().size(4096);
@@ -68,8 +48,7 @@ fn catches_synchronization_hazard() {
     .unwrap();
     let msgs = gpu.log.take();
     assert!(
-        msgs.iter()
-            .any(|m| m.id.contains("SYNC-HAZARD-WRITE-AFTER-WRITE")),
+        msgs.iter().any(|m| m.id.contains("SYNC-HAZARD-WRITE-AFTER-WRITE")),
         "synchronization validation missed a WAW hazard: {msgs:?}"
     );
     drop((src, dst));
@@ -80,18 +59,12 @@ fn catches_synchronization_hazard() {
 fn reports_objects_alive_at_device_destruction() {
     let gpu = Gpu::new();
     // SAFETY: valid create info; the fence is leaked on purpose.
-    let _fence = unsafe {
-        gpu.device
-            .raw()
-            .create_fence(&vk::FenceCreateInfo::default(), None)
-    }
-    .unwrap();
+    let _fence = unsafe { gpu.device.raw().create_fence(&vk::FenceCreateInfo::default(), None) }.unwrap();
     let log = gpu.log.clone();
     drop(gpu.device);
     let msgs = log.messages();
     assert!(
-        msgs.iter()
-            .any(|m| m.text.contains("VkFence") || m.text.contains("OBJECT_TYPE_FENCE")),
+        msgs.iter().any(|m| m.text.contains("VkFence") || m.text.contains("OBJECT_TYPE_FENCE")),
         "validation did not report the leaked fence at vkDestroyDevice: {msgs:?}"
     );
 }
@@ -99,14 +72,9 @@ fn reports_objects_alive_at_device_destruction() {
 #[test]
 fn reports_leaked_allocation() {
     let gpu = Gpu::new();
-    let buffer = Buffer::new(
-        &gpu.device,
-        256,
-        vk::BufferUsageFlags::UNIFORM_BUFFER,
-        MemoryLocation::CpuToGpu,
-        "leaked buffer",
-    )
-    .unwrap();
+    let buffer =
+        Buffer::new(&gpu.device, 256, vk::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu, "leaked buffer")
+            .unwrap();
     // Destroy the handle but keep the allocation: the allocator report must name it.
     let (raw, log) = (buffer.raw, gpu.log.clone());
     std::mem::forget(buffer);
@@ -122,8 +90,7 @@ fn reports_leaked_allocation() {
     }
     let msgs = log.messages();
     assert!(
-        msgs.iter()
-            .any(|m| m.id == "vkdefer-allocation-leak" && m.text.contains("leaked buffer")),
+        msgs.iter().any(|m| m.id == "vkdefer-allocation-leak" && m.text.contains("leaked buffer")),
         "allocator leak not reported: {msgs:?}"
     );
 }
@@ -132,12 +99,7 @@ fn reports_leaked_allocation() {
 fn frame_shuts_down_clean() {
     let gpu = Gpu::new();
     let frame = gpu.render(
-        &Settings {
-            stats: true,
-            counters: true,
-            capture: true,
-            ..Default::default()
-        },
+        &Settings { stats: true, counters: true, capture: true, ..Default::default() },
         &builtin::default_scene(),
         96,
         64,

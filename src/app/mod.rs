@@ -19,8 +19,7 @@ use std::time::Instant;
 use vkdefer::render::{Output, Renderer, Settings};
 use vkdefer::scene::{LightKind, Scene};
 use vkdefer::vk::{
-    Acquired, CommandContext, Device, DeviceChoice, Instance, InstanceDesc, Semaphore, Surface,
-    Swapchain,
+    Acquired, CommandContext, Device, DeviceChoice, Instance, InstanceDesc, Semaphore, Surface, Swapchain,
 };
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
@@ -31,7 +30,8 @@ use winit::window::{Window, WindowId};
 
 const FRAMES_IN_FLIGHT: usize = 2;
 
-pub const KEYS: &str = "keys: WASD move, Q/E down/up, right mouse drag look, scroll speed, Shift faster, R reset camera, \
+pub const KEYS: &str =
+    "keys: WASD move, Q/E down/up, right mouse drag look, scroll speed, Shift faster, R reset camera, \
 Space pause lights, F12 screenshot, Esc quit";
 
 pub struct DemoOptions {
@@ -55,20 +55,13 @@ pub fn run(opts: DemoOptions) -> Result<()> {
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
         bail!("no display: neither DISPLAY nor WAYLAND_DISPLAY is set; render headless instead with `vkdefer render --out frame.png`");
     }
-    let event_loop = EventLoop::new().map_err(|e| anyhow!("cannot open the display ({e}); render headless instead with `vkdefer render --out frame.png`"))?;
+    let event_loop = EventLoop::new().map_err(|e| {
+        anyhow!("cannot open the display ({e}); render headless instead with `vkdefer render --out frame.png`")
+    })?;
     event_loop.set_control_flow(ControlFlow::Poll);
-    let mut app = App {
-        opts,
-        state: None,
-        error: None,
-    };
-    event_loop
-        .run_app(&mut app)
-        .map_err(|e| anyhow!("event loop: {e}"))?;
-    let validation_messages = app
-        .state
-        .as_ref()
-        .map(|s| s.device.instance().messages().clone());
+    let mut app = App { opts, state: None, error: None };
+    event_loop.run_app(&mut app).map_err(|e| anyhow!("event loop: {e}"))?;
+    let validation_messages = app.state.as_ref().map(|s| s.device.instance().messages().clone());
     drop(app.state.take());
     if let Some(e) = app.error {
         return Err(e);
@@ -123,54 +116,34 @@ struct State {
 impl App {
     fn init(&mut self, el: &ActiveEventLoop) -> Result<()> {
         let o = &self.opts;
-        let attrs = Window::default_attributes()
-            .with_title("vkdefer")
-            .with_inner_size(PhysicalSize::new(o.width, o.height));
-        let window = Arc::new(el.create_window(attrs).map_err(|e| {
-            anyhow!("cannot create a window ({e}); render headless instead with `vkdefer render`")
-        })?);
-        let display = el
-            .display_handle()
-            .map_err(|e| anyhow!("display handle: {e}"))?
-            .as_raw();
-        let exts =
-            ash_window::enumerate_required_extensions(display).context("surface extensions")?;
+        let attrs =
+            Window::default_attributes().with_title("vkdefer").with_inner_size(PhysicalSize::new(o.width, o.height));
+        let window = Arc::new(
+            el.create_window(attrs)
+                .map_err(|e| anyhow!("cannot create a window ({e}); render headless instead with `vkdefer render`"))?,
+        );
+        let display = el.display_handle().map_err(|e| anyhow!("display handle: {e}"))?.as_raw();
+        let exts = ash_window::enumerate_required_extensions(display).context("surface extensions")?;
         // SAFETY: ash-window returns pointers to static NUL-terminated extension names.
-        let exts: Vec<&'static std::ffi::CStr> = exts
-            .iter()
-            .map(|&p| unsafe { std::ffi::CStr::from_ptr(p) })
-            .collect();
+        let exts: Vec<&'static std::ffi::CStr> = exts.iter().map(|&p| unsafe { std::ffi::CStr::from_ptr(p) }).collect();
         let instance = Instance::new(&InstanceDesc {
             validation: InstanceDesc::validation_from_env(o.validation),
             extensions: exts,
         })?;
-        let wh = window
-            .window_handle()
-            .map_err(|e| anyhow!("window handle: {e}"))?
-            .as_raw();
+        let wh = window.window_handle().map_err(|e| anyhow!("window handle: {e}"))?.as_raw();
         // SAFETY: the window outlives the surface (State drops the surface before the window).
         let surface = Arc::new(unsafe { Surface::new(&instance, display, wh) }?);
         let device = Device::new(instance, &o.device, &[ash::khr::swapchain::NAME])?;
         if !surface.supports(&device) {
             bail!("{} cannot present to this window", device.info.name);
         }
-        let probe = Swapchain::new(
-            &device,
-            &surface,
-            vk::Extent2D {
-                width: o.width,
-                height: o.height,
-            },
-            o.vsync,
-            None,
-        )?;
+        let probe =
+            Swapchain::new(&device, &surface, vk::Extent2D { width: o.width, height: o.height }, o.vsync, None)?;
         let renderer = Renderer::with_output(
             &device,
             &o.settings,
             &o.scene,
-            Output::Swapchain {
-                format: probe.format,
-            },
+            Output::Swapchain { format: probe.format },
             FRAMES_IN_FLIGHT,
         )?;
         drop(probe);
@@ -181,11 +154,7 @@ impl App {
                 image_available: Semaphore::new(&device, &format!("image available {i}"))?,
             });
         }
-        eprintln!(
-            "demo: {} on {}; {KEYS}",
-            window.inner_size().width,
-            device.info.name
-        );
+        eprintln!("demo: {} on {}; {KEYS}", window.inner_size().width, device.info.name);
         let camera = FlyCamera::from_camera(&o.scene.camera);
         self.state = Some(State {
             frames,
@@ -223,10 +192,7 @@ impl State {
         let sc = Swapchain::new(
             &self.device,
             &self.surface,
-            vk::Extent2D {
-                width: size.width,
-                height: size.height,
-            },
+            vk::Extent2D { width: size.width, height: size.height },
             vsync,
             old.as_ref(),
         )?;
@@ -249,15 +215,10 @@ impl State {
         let scene = self.renderer.scene_mut();
         for (i, (l, base)) in scene.lights.iter_mut().zip(&self.base_lights).enumerate() {
             let phase = i as f32 * 0.7;
-            let offset =
-                glam::Vec3::new((t * 0.6 + phase).sin(), 0.0, (t * 0.5 + phase).cos()) * 0.6;
+            let offset = glam::Vec3::new((t * 0.6 + phase).sin(), 0.0, (t * 0.5 + phase).cos()) * 0.6;
             match (&mut l.kind, &base.kind) {
-                (LightKind::Point { position, .. }, LightKind::Point { position: p0, .. }) => {
-                    *position = *p0 + offset
-                }
-                (LightKind::Spot { position, .. }, LightKind::Spot { position: p0, .. }) => {
-                    *position = *p0 + offset
-                }
+                (LightKind::Point { position, .. }, LightKind::Point { position: p0, .. }) => *position = *p0 + offset,
+                (LightKind::Spot { position, .. }, LightKind::Spot { position: p0, .. }) => *position = *p0 + offset,
                 _ => {}
             }
         }
@@ -300,10 +261,7 @@ impl State {
         self.renderer.record_frame(cmd, slot, index as usize);
         let sc = self.swapchain.as_ref().expect("recreated");
         f.ctx.submit(
-            &[(
-                f.image_available.raw,
-                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-            )],
+            &[(f.image_available.raw, vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)],
             &[sc.render_finished[index as usize]],
         )?;
         self.needs_recreate |= sc.present(index)?;
@@ -335,24 +293,10 @@ impl State {
     /// Renders the current view offscreen at the window size and writes a PNG.
     fn screenshot(&mut self, path: &std::path::Path) -> Result<()> {
         self.device.wait_idle()?;
-        let size = self
-            .swapchain
-            .as_ref()
-            .map(|s| s.extent)
-            .unwrap_or(vk::Extent2D {
-                width: 1,
-                height: 1,
-            });
-        let mut r = Renderer::new(
-            &self.device,
-            self.renderer.settings(),
-            self.renderer.scene(),
-        )?;
+        let size = self.swapchain.as_ref().map(|s| s.extent).unwrap_or(vk::Extent2D { width: 1, height: 1 });
+        let mut r = Renderer::new(&self.device, self.renderer.settings(), self.renderer.scene())?;
         let frame = r.render(size.width, size.height)?;
-        frame
-            .image
-            .save(path)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        frame.image.save(path).with_context(|| format!("cannot write {}", path.display()))?;
         eprintln!("demo: wrote {}", path.display());
         Ok(())
     }
@@ -368,12 +312,7 @@ impl ApplicationHandler for App {
         }
     }
 
-    fn device_event(
-        &mut self,
-        _el: &ActiveEventLoop,
-        _id: winit::event::DeviceId,
-        event: DeviceEvent,
-    ) {
+    fn device_event(&mut self, _el: &ActiveEventLoop, _id: winit::event::DeviceId, event: DeviceEvent) {
         if let (Some(s), DeviceEvent::MouseMotion { delta }) = (self.state.as_mut(), event) {
             if s.looking {
                 s.camera.look(delta.0 as f32, delta.1 as f32);
@@ -386,15 +325,11 @@ impl ApplicationHandler for App {
         let result: Result<()> = (|| {
             match event {
                 WindowEvent::CloseRequested => el.exit(),
-                WindowEvent::Resized(_) | WindowEvent::ScaleFactorChanged { .. } => {
-                    s.needs_recreate = true
-                }
+                WindowEvent::Resized(_) | WindowEvent::ScaleFactorChanged { .. } => s.needs_recreate = true,
                 WindowEvent::ModifiersChanged(m) => s.shift = m.state().shift_key(),
-                WindowEvent::MouseInput {
-                    state,
-                    button: MouseButton::Right,
-                    ..
-                } => s.looking = state == ElementState::Pressed,
+                WindowEvent::MouseInput { state, button: MouseButton::Right, .. } => {
+                    s.looking = state == ElementState::Pressed
+                }
                 WindowEvent::MouseWheel { delta, .. } => s.camera.scroll(match delta {
                     MouseScrollDelta::LineDelta(_, y) => y,
                     MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
@@ -459,9 +394,7 @@ impl ApplicationHandler for App {
 
     fn about_to_wait(&mut self, _el: &ActiveEventLoop) {
         if let Some(s) = &mut self.state {
-            if s.minimized_at
-                .is_some_and(|t| t.elapsed().as_millis() > 300)
-            {
+            if s.minimized_at.is_some_and(|t| t.elapsed().as_millis() > 300) {
                 s.window.set_minimized(false);
                 s.minimized_at = None;
             }
@@ -472,12 +405,7 @@ impl ApplicationHandler for App {
 
 /// Scripted window changes for the demo test: small, tiny, back, minimize, restore.
 fn script_step(s: &mut State) {
-    let sizes = [
-        (6, (320, 200)),
-        (12, (64, 48)),
-        (18, (1, 1)),
-        (24, (640, 400)),
-    ];
+    let sizes = [(6, (320, 200)), (12, (64, 48)), (18, (1, 1)), (24, (640, 400))];
     for (at, (w, h)) in sizes {
         if s.frame == at {
             let _ = s.window.request_inner_size(PhysicalSize::new(w, h));

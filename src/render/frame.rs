@@ -47,69 +47,35 @@ pub fn pack_light(light: &Light, view: &Mat4) -> GpuLight {
             volume: Mat4::IDENTITY.to_cols_array_2d(),
             position_range: [0.0, 0.0, 0.0, f32::MAX],
             radiance_type: radiance.extend(LIGHT_DIRECTIONAL).into(),
-            direction_cos_outer: view
-                .transform_vector3(direction)
-                .normalize()
-                .extend(-1.0)
-                .into(),
+            direction_cos_outer: view.transform_vector3(direction).normalize().extend(-1.0).into(),
             attenuation_cos_inner: [1.0, 0.0, 0.0, -1.0],
             spot: [0.0; 4],
         },
-        LightKind::Point {
-            position,
-            attenuation,
-            ..
-        } => {
-            let model =
-                Mat4::from_scale_rotation_translation(Vec3::splat(range), Quat::IDENTITY, position);
+        LightKind::Point { position, attenuation, .. } => {
+            let model = Mat4::from_scale_rotation_translation(Vec3::splat(range), Quat::IDENTITY, position);
             GpuLight {
                 volume: (*view * model).to_cols_array_2d(),
                 position_range: view.transform_point3(position).extend(range).into(),
                 radiance_type: radiance.extend(LIGHT_POINT).into(),
                 direction_cos_outer: [0.0, 0.0, -1.0, -1.0],
-                attenuation_cos_inner: [
-                    attenuation.constant,
-                    attenuation.linear,
-                    attenuation.quadratic,
-                    -1.0,
-                ],
+                attenuation_cos_inner: [attenuation.constant, attenuation.linear, attenuation.quadratic, -1.0],
                 spot: [0.0; 4],
             }
         }
-        LightKind::Spot {
-            position,
-            direction,
-            attenuation,
-            inner_deg,
-            outer_deg,
-            exponent,
-            ..
-        } => {
+        LightKind::Spot { position, direction, attenuation, inner_deg, outer_deg, exponent, .. } => {
             let dir = direction.normalize();
             let outer = outer_deg.clamp(0.1, 89.0).to_radians();
-            let inner = inner_deg
-                .clamp(0.0, outer_deg.clamp(0.1, 89.0))
-                .to_radians();
+            let inner = inner_deg.clamp(0.0, outer_deg.clamp(0.1, 89.0)).to_radians();
             // The unit cone opens along −Z: rotate −Z onto the light direction (any direction).
             let rot = Quat::from_rotation_arc(Vec3::NEG_Z, dir);
             let base = range * outer.tan();
-            let model =
-                Mat4::from_scale_rotation_translation(Vec3::new(base, base, range), rot, position);
+            let model = Mat4::from_scale_rotation_translation(Vec3::new(base, base, range), rot, position);
             GpuLight {
                 volume: (*view * model).to_cols_array_2d(),
                 position_range: view.transform_point3(position).extend(range).into(),
                 radiance_type: radiance.extend(LIGHT_SPOT).into(),
-                direction_cos_outer: view
-                    .transform_vector3(dir)
-                    .normalize()
-                    .extend(outer.cos())
-                    .into(),
-                attenuation_cos_inner: [
-                    attenuation.constant,
-                    attenuation.linear,
-                    attenuation.quadratic,
-                    inner.cos(),
-                ],
+                direction_cos_outer: view.transform_vector3(dir).normalize().extend(outer.cos()).into(),
+                attenuation_cos_inner: [attenuation.constant, attenuation.linear, attenuation.quadratic, inner.cos()],
                 spot: [exponent.unwrap_or(0.0).max(0.0), 0.0, 0.0, 0.0],
             }
         }
@@ -125,10 +91,7 @@ pub fn frame_uniforms(scene: &Scene, camera: &Camera, width: u32, height: u32) -
         _ => None,
     });
     let (sun_dir, sun_color) = match sun {
-        Some((d, c)) => (
-            view.transform_vector3(-d).normalize().extend(0.0),
-            c.extend(1.0),
-        ),
+        Some((d, c)) => (view.transform_vector3(-d).normalize().extend(0.0), c.extend(1.0)),
         None => (Vec4::Z, Vec4::ZERO),
     };
     FrameUniforms {
@@ -138,11 +101,6 @@ pub fn frame_uniforms(scene: &Scene, camera: &Camera, width: u32, height: u32) -
         ambient: scene.ambient.extend(0.0).into(),
         sun_dir: sun_dir.into(),
         sun_color: sun_color.into(),
-        viewport: [
-            width as f32,
-            height as f32,
-            1.0 / width as f32,
-            1.0 / height as f32,
-        ],
+        viewport: [width as f32, height as f32, 1.0 / width as f32, 1.0 / height as f32],
     }
 }

@@ -3,9 +3,7 @@
 
 use ash::vk;
 
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Preset {
     /// albedo+spec RGBA8 sRGB, octahedral normal + shininess A2B10G10R10; position from depth (64 bits).
@@ -27,10 +25,8 @@ const fn t(name: &'static str, format: vk::Format) -> Target {
     Target { name, format }
 }
 
-const COMPACT: &[Target] = &[
-    t("albedo_spec", vk::Format::R8G8B8A8_SRGB),
-    t("normal_shininess", vk::Format::A2B10G10R10_UNORM_PACK32),
-];
+const COMPACT: &[Target] =
+    &[t("albedo_spec", vk::Format::R8G8B8A8_SRGB), t("normal_shininess", vk::Format::A2B10G10R10_UNORM_PACK32)];
 const WIDE: &[Target] = &[
     t("position", vk::Format::R16G16B16A16_SFLOAT),
     t("normal_shininess", vk::Format::R16G16B16A16_SFLOAT),
@@ -67,10 +63,7 @@ impl Preset {
 
     /// Colour bits per pixel of the G-buffer targets.
     pub fn bits_per_pixel(self) -> u32 {
-        self.targets()
-            .iter()
-            .map(|t| format_bytes(t.format) * 8)
-            .sum()
+        self.targets().iter().map(|t| format_bytes(t.format) * 8).sum()
     }
 
     /// Shader key of a per-preset shader.

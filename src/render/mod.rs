@@ -14,9 +14,7 @@ pub use readback::{Capture, RenderedFrame};
 pub use renderer::{FrameStats, Output, Renderer};
 
 /// How point and spot lights find their pixels.
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum LightVolumes {
     /// Two-sided stencil marking of the volume, then shade marked pixels once.
@@ -28,9 +26,7 @@ pub enum LightVolumes {
 }
 
 /// Tonemapping operator of the resolve subpass.
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Tonemap {
     None = 0,
@@ -45,9 +41,7 @@ impl Tonemap {
         match self {
             Tonemap::None => c.min(1.0),
             Tonemap::Reinhard => c / (1.0 + c),
-            Tonemap::Aces => {
-                ((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14)).clamp(0.0, 1.0)
-            }
+            Tonemap::Aces => ((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14)).clamp(0.0, 1.0),
         }
     }
 }

@@ -9,9 +9,7 @@ use ash::vk;
 use std::sync::Arc;
 
 /// Which renderer a frame uses.
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum RendererKind {
     /// G-buffer, stencil-marked light volumes, tonemap: one render pass, three subpasses.
@@ -59,8 +57,7 @@ pub struct AttachmentPlan {
 impl AttachmentPlan {
     /// Transient: never leaves the render pass (lazily-allocated memory where available).
     pub fn transient(&self) -> bool {
-        self.usage
-            .contains(vk::ImageUsageFlags::TRANSIENT_ATTACHMENT)
+        self.usage.contains(vk::ImageUsageFlags::TRANSIENT_ATTACHMENT)
     }
 }
 
@@ -101,8 +98,7 @@ pub mod forward {
 
 const COLOR_OUT: vk::PipelineStageFlags = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT;
 const TESTS: vk::PipelineStageFlags = vk::PipelineStageFlags::from_raw(
-    vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS.as_raw()
-        | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS.as_raw(),
+    vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS.as_raw() | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS.as_raw(),
 );
 const FRAG: vk::PipelineStageFlags = vk::PipelineStageFlags::FRAGMENT_SHADER;
 
@@ -133,16 +129,9 @@ impl Plan {
     pub fn new(s: &PlanSettings) -> Plan {
         use vk::AccessFlags as A;
         use vk::ImageLayout as L;
-        let capture_usage = if s.capture {
-            vk::ImageUsageFlags::TRANSFER_SRC
-        } else {
-            vk::ImageUsageFlags::TRANSIENT_ATTACHMENT
-        };
-        let keep = if s.capture {
-            vk::AttachmentStoreOp::STORE
-        } else {
-            vk::AttachmentStoreOp::DONT_CARE
-        };
+        let capture_usage =
+            if s.capture { vk::ImageUsageFlags::TRANSFER_SRC } else { vk::ImageUsageFlags::TRANSIENT_ATTACHMENT };
+        let keep = if s.capture { vk::AttachmentStoreOp::STORE } else { vk::AttachmentStoreOp::DONT_CARE };
         let kept_layout = |l: L| {
             if s.capture {
                 L::TRANSFER_SRC_OPTIMAL
@@ -166,9 +155,7 @@ impl Plan {
                 slot: Slot::Accum,
                 name: "accum".into(),
                 format: s.accum_format,
-                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
-                    | vk::ImageUsageFlags::INPUT_ATTACHMENT
-                    | capture_usage,
+                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::INPUT_ATTACHMENT | capture_usage,
                 load: vk::AttachmentLoadOp::CLEAR,
                 store: keep,
                 stencil_load: vk::AttachmentLoadOp::DONT_CARE,
@@ -208,21 +195,14 @@ impl Plan {
                         final_layout: kept_layout(L::SHADER_READ_ONLY_OPTIMAL),
                     });
                 }
-                let gb: Vec<u32> = (0..targets.len() as u32)
-                    .map(|i| FIRST_GBUFFER + i)
-                    .collect();
-                let mut lighting_inputs: Vec<_> = gb
-                    .iter()
-                    .map(|&a| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR))
-                    .collect();
+                let gb: Vec<u32> = (0..targets.len() as u32).map(|i| FIRST_GBUFFER + i).collect();
+                let mut lighting_inputs: Vec<_> =
+                    gb.iter().map(|&a| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)).collect();
                 lighting_inputs.push((DEPTH, ds_read, vk::ImageAspectFlags::DEPTH));
                 let subpasses = vec![
                     SubpassPlan {
                         name: "geometry",
-                        colors: gb
-                            .iter()
-                            .map(|&a| (a, L::COLOR_ATTACHMENT_OPTIMAL))
-                            .collect(),
+                        colors: gb.iter().map(|&a| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect(),
                         inputs: vec![],
                         depth: Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)),
                     },
@@ -235,11 +215,7 @@ impl Plan {
                     SubpassPlan {
                         name: "resolve",
                         colors: vec![(OUTPUT, L::COLOR_ATTACHMENT_OPTIMAL)],
-                        inputs: vec![(
-                            ACCUM,
-                            L::SHADER_READ_ONLY_OPTIMAL,
-                            vk::ImageAspectFlags::COLOR,
-                        )],
+                        inputs: vec![(ACCUM, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)],
                         depth: None,
                     },
                 ];
@@ -262,23 +238,9 @@ impl Plan {
                         all_att,
                     ),
                     // G-buffer and depth written -> read as input attachments; stencil marked, depth tested.
-                    dep(
-                        g,
-                        l,
-                        COLOR_OUT | TESTS,
-                        all_writes,
-                        FRAG | TESTS | COLOR_OUT,
-                        all_att,
-                    ),
+                    dep(g, l, COLOR_OUT | TESTS, all_writes, FRAG | TESTS | COLOR_OUT, all_att),
                     // The output (a swapchain image after its acquire semaphore) is first used here.
-                    dep(
-                        ext,
-                        r,
-                        COLOR_OUT,
-                        A::empty(),
-                        COLOR_OUT,
-                        A::COLOR_ATTACHMENT_WRITE,
-                    ),
+                    dep(ext, r, COLOR_OUT, A::empty(), COLOR_OUT, A::COLOR_ATTACHMENT_WRITE),
                     // Accumulation written -> read by the tonemap.
                     dep(
                         l,
@@ -289,14 +251,7 @@ impl Plan {
                         A::INPUT_ATTACHMENT_READ | A::COLOR_ATTACHMENT_WRITE,
                     ),
                     // Output (and captured targets) -> readback copy.
-                    dep(
-                        l,
-                        ext,
-                        COLOR_OUT | TESTS,
-                        all_writes,
-                        vk::PipelineStageFlags::TRANSFER,
-                        A::TRANSFER_READ,
-                    ),
+                    dep(l, ext, COLOR_OUT | TESTS, all_writes, vk::PipelineStageFlags::TRANSFER, A::TRANSFER_READ),
                     dep(
                         r,
                         ext,
@@ -319,11 +274,7 @@ impl Plan {
                     SubpassPlan {
                         name: "resolve",
                         colors: vec![(OUTPUT, L::COLOR_ATTACHMENT_OPTIMAL)],
-                        inputs: vec![(
-                            ACCUM,
-                            L::SHADER_READ_ONLY_OPTIMAL,
-                            vk::ImageAspectFlags::COLOR,
-                        )],
+                        inputs: vec![(ACCUM, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)],
                         depth: None,
                     },
                 ];
@@ -351,14 +302,7 @@ impl Plan {
                         FRAG | COLOR_OUT,
                         A::INPUT_ATTACHMENT_READ | A::COLOR_ATTACHMENT_WRITE,
                     ),
-                    dep(
-                        f,
-                        ext,
-                        COLOR_OUT | TESTS,
-                        all_writes,
-                        vk::PipelineStageFlags::TRANSFER,
-                        A::TRANSFER_READ,
-                    ),
+                    dep(f, ext, COLOR_OUT | TESTS, all_writes, vk::PipelineStageFlags::TRANSFER, A::TRANSFER_READ),
                     dep(
                         r,
                         ext,
@@ -371,19 +315,11 @@ impl Plan {
                 (subpasses, deps)
             }
         };
-        Plan {
-            settings: s.clone(),
-            attachments,
-            subpasses,
-            dependencies,
-        }
+        Plan { settings: s.clone(), attachments, subpasses, dependencies }
     }
 
     pub fn subpass_index(&self, name: &str) -> Option<u32> {
-        self.subpasses
-            .iter()
-            .position(|s| s.name == name)
-            .map(|i| i as u32)
+        self.subpasses.iter().position(|s| s.name == name).map(|i| i as u32)
     }
 
     /// Builds the `VkRenderPass` with `vkCreateRenderPass2`.
@@ -424,12 +360,7 @@ impl Plan {
                 let inputs = s
                     .inputs
                     .iter()
-                    .map(|&(a, l, asp)| {
-                        vk::AttachmentReference2::default()
-                            .attachment(a)
-                            .layout(l)
-                            .aspect_mask(asp)
-                    })
+                    .map(|&(a, l, asp)| vk::AttachmentReference2::default().attachment(a).layout(l).aspect_mask(asp))
                     .collect();
                 let depth = s.depth.map(|(a, l)| {
                     vk::AttachmentReference2::default()

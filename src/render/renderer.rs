@@ -8,9 +8,9 @@ use super::targets::Targets;
 use super::{LightVolumes, Settings};
 use crate::scene::{LightKind, Scene, Vertex, VolumeMesh};
 use crate::vk::{
-    self as gpu, BlendMode, Buffer, CommandContext, DepthMode, DescriptorPool, DescriptorSetLayout,
-    Device, Framebuffer, GraphicsPipelineDesc, Pipeline, PipelineLayout, QueryPool, RenderPass,
-    ShaderModule, StencilMode, VertexLayout,
+    self as gpu, BlendMode, Buffer, CommandContext, DepthMode, DescriptorPool, DescriptorSetLayout, Device,
+    Framebuffer, GraphicsPipelineDesc, Pipeline, PipelineLayout, QueryPool, RenderPass, ShaderModule, StencilMode,
+    VertexLayout,
 };
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -171,10 +171,7 @@ impl Renderer {
         frames_in_flight: usize,
     ) -> gpu::Result<Renderer> {
         let (output_format, output_final_layout) = match output {
-            Output::Offscreen => (
-                vk::Format::R8G8B8A8_SRGB,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            ),
+            Output::Offscreen => (vk::Format::R8G8B8A8_SRGB, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
             Output::Swapchain { format } => (format, vk::ImageLayout::PRESENT_SRC_KHR),
         };
         let plan = Plan::new(&PlanSettings {
@@ -188,12 +185,7 @@ impl Renderer {
         });
         let targets = settings.gbuffer.targets().len() as u32;
         if settings.renderer == RendererKind::Deferred {
-            if targets + 1
-                > device
-                    .caps
-                    .max_color_attachments
-                    .min(device.caps.max_input_attachments)
-            {
+            if targets + 1 > device.caps.max_color_attachments.min(device.caps.max_input_attachments) {
                 return Err(gpu::Error::Unsupported(format!(
                     "G-buffer preset {} needs {} colour and {} input attachments; {} allows {} and {}",
                     settings.gbuffer.name(),
@@ -242,8 +234,7 @@ impl Renderer {
                     .stage_flags(vk::ShaderStageFlags::FRAGMENT)
             })
             .collect();
-        let inputs_set_layout =
-            DescriptorSetLayout::new(device, &input_bindings, "G-buffer inputs set layout")?;
+        let inputs_set_layout = DescriptorSetLayout::new(device, &input_bindings, "G-buffer inputs set layout")?;
         let resolve_set_layout = DescriptorSetLayout::new(
             device,
             &[vk::DescriptorSetLayoutBinding::default()
@@ -253,15 +244,9 @@ impl Renderer {
                 .stage_flags(vk::ShaderStageFlags::FRAGMENT)],
             "resolve set layout",
         )?;
-        let draw_push = [vk::PushConstantRange::default()
-            .stage_flags(stage_all())
-            .size(std::mem::size_of::<DrawPush>() as u32)];
-        let scene_layout = PipelineLayout::new(
-            device,
-            &[frame_set_layout.raw],
-            &draw_push,
-            "scene pipeline layout",
-        )?;
+        let draw_push =
+            [vk::PushConstantRange::default().stage_flags(stage_all()).size(std::mem::size_of::<DrawPush>() as u32)];
+        let scene_layout = PipelineLayout::new(device, &[frame_set_layout.raw], &draw_push, "scene pipeline layout")?;
         let lighting_layout = PipelineLayout::new(
             device,
             &[frame_set_layout.raw, inputs_set_layout.raw],
@@ -271,12 +256,8 @@ impl Renderer {
         let post_push = [vk::PushConstantRange::default()
             .stage_flags(vk::ShaderStageFlags::FRAGMENT)
             .size(std::mem::size_of::<PostPush>() as u32)];
-        let resolve_layout = PipelineLayout::new(
-            device,
-            &[resolve_set_layout.raw],
-            &post_push,
-            "resolve pipeline layout",
-        )?;
+        let resolve_layout =
+            PipelineLayout::new(device, &[resolve_set_layout.raw], &post_push, "resolve pipeline layout")?;
 
         let pipelines = build_pipelines(
             device,
@@ -339,28 +320,14 @@ impl Renderer {
         // Light volumes: icosphere then cone, one buffer pair.
         let sphere_mesh = VolumeMesh::enclosing_icosphere(2);
         let cone_mesh = VolumeMesh::enclosing_cone(32);
-        let sphere = Range {
-            first_index: 0,
-            index_count: sphere_mesh.indices.len() as u32,
-            vertex_offset: 0,
-        };
+        let sphere = Range { first_index: 0, index_count: sphere_mesh.indices.len() as u32, vertex_offset: 0 };
         let cone = Range {
             first_index: sphere.index_count,
             index_count: cone_mesh.indices.len() as u32,
             vertex_offset: sphere_mesh.positions.len() as i32,
         };
-        let vol_pos: Vec<[f32; 3]> = sphere_mesh
-            .positions
-            .iter()
-            .chain(&cone_mesh.positions)
-            .copied()
-            .collect();
-        let vol_idx: Vec<u32> = sphere_mesh
-            .indices
-            .iter()
-            .chain(&cone_mesh.indices)
-            .copied()
-            .collect();
+        let vol_pos: Vec<[f32; 3]> = sphere_mesh.positions.iter().chain(&cone_mesh.positions).copied().collect();
+        let vol_idx: Vec<u32> = sphere_mesh.indices.iter().chain(&cone_mesh.indices).copied().collect();
         let volume_vertices = Buffer::with_data(
             device,
             vk::BufferUsageFlags::VERTEX_BUFFER,
@@ -379,14 +346,8 @@ impl Renderer {
             device,
             n_slots,
             &[
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::UNIFORM_BUFFER,
-                    descriptor_count: n_slots,
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::STORAGE_BUFFER,
-                    descriptor_count: n_slots,
-                },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: n_slots },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: n_slots },
             ],
             "frame descriptor pool",
         )?;
@@ -402,12 +363,7 @@ impl Renderer {
             let capacity = scene.lights.len().max(16);
             let lights = lights_buffer(device, capacity, i)?;
             let set = static_pool.allocate(&[frame_set_layout.raw])?[0];
-            let slot = FrameSlot {
-                ubo,
-                lights,
-                capacity,
-                set,
-            };
+            let slot = FrameSlot { ubo, lights, capacity, set };
             write_frame_set(device, &slot);
             slots.push(slot);
         }
@@ -433,11 +389,7 @@ impl Renderer {
                     "pass timestamps",
                 )?,
                 fragments,
-                occlusion: if settings.counters {
-                    Some(occlusion_pool(device, scene.lights.len())?)
-                } else {
-                    None
-                },
+                occlusion: if settings.counters { Some(occlusion_pool(device, scene.lights.len())?) } else { None },
             })
         } else {
             None
@@ -491,11 +443,7 @@ impl Renderer {
 
     /// Creates (or re-creates) the size-dependent attachments and sets for an offscreen frame.
     fn ensure_size(&mut self, extent: vk::Extent2D) -> gpu::Result<()> {
-        if self
-            .sized
-            .as_ref()
-            .is_some_and(|s| s.targets.extent == extent)
-        {
+        if self.sized.as_ref().is_some_and(|s| s.targets.extent == extent) {
             return Ok(());
         }
         self.build_sized(extent, &[])
@@ -503,11 +451,7 @@ impl Renderer {
 
     /// Rebuilds the size-dependent resources for swapchain images `views` of size `extent`.
     /// The caller makes sure the GPU no longer uses the old ones (it waits for idle).
-    pub fn attach_swapchain(
-        &mut self,
-        extent: vk::Extent2D,
-        views: &[vk::ImageView],
-    ) -> gpu::Result<()> {
+    pub fn attach_swapchain(&mut self, extent: vk::Extent2D, views: &[vk::ImageView]) -> gpu::Result<()> {
         self.device.wait_idle()?;
         self.build_sized(extent, views)
     }
@@ -529,10 +473,7 @@ impl Renderer {
         let pool = DescriptorPool::new(
             device,
             2,
-            &[vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::INPUT_ATTACHMENT,
-                descriptor_count: n_inputs + 1,
-            }],
+            &[vk::DescriptorPoolSize { ty: vk::DescriptorType::INPUT_ATTACHMENT, descriptor_count: n_inputs + 1 }],
             "attachment descriptor pool",
         )?;
         let sets = pool.allocate(&[self.inputs_set_layout.raw, self.resolve_set_layout.raw])?;
@@ -596,15 +537,9 @@ impl Renderer {
         let mut captures = Vec::new();
         if self.settings.capture && offscreen {
             for (i, a) in self.plan.attachments.iter().enumerate() {
-                if matches!(
-                    a.slot,
-                    plan::Slot::GBuffer(_) | plan::Slot::Depth | plan::Slot::Accum
-                ) {
-                    let bpp = if a.slot == plan::Slot::Depth {
-                        4
-                    } else {
-                        super::gbuffer::format_bytes(a.format) as u64
-                    };
+                if matches!(a.slot, plan::Slot::GBuffer(_) | plan::Slot::Depth | plan::Slot::Accum) {
+                    let bpp =
+                        if a.slot == plan::Slot::Depth { 4 } else { super::gbuffer::format_bytes(a.format) as u64 };
                     let b = Buffer::new(
                         device,
                         extent.width as u64 * extent.height as u64 * bpp,
@@ -616,15 +551,7 @@ impl Renderer {
                 }
             }
         }
-        self.sized = Some(Sized {
-            framebuffers,
-            _pool: pool,
-            inputs_set,
-            resolve_set,
-            readback,
-            captures,
-            targets,
-        });
+        self.sized = Some(Sized { framebuffers, _pool: pool, inputs_set, resolve_set, readback, captures, targets });
         Ok(())
     }
 
@@ -633,11 +560,7 @@ impl Renderer {
         let u = frame_uniforms(&self.scene, &self.scene.camera, extent.width, extent.height);
         self.slots[slot].ubo.write(0, &[u])?;
         let view = self.scene.camera.view();
-        let first_dir = self
-            .scene
-            .lights
-            .iter()
-            .position(|l| matches!(l.kind, LightKind::Directional { .. }));
+        let first_dir = self.scene.lights.iter().position(|l| matches!(l.kind, LightKind::Directional { .. }));
         let mut points = Vec::new();
         let mut spots = Vec::new();
         let mut dirs = Vec::new();
@@ -645,17 +568,12 @@ impl Renderer {
             match l.kind {
                 LightKind::Point { .. } => points.push(pack_light(l, &view)),
                 LightKind::Spot { .. } => spots.push(pack_light(l, &view)),
-                LightKind::Directional { .. } if Some(i) != first_dir => {
-                    dirs.push(pack_light(l, &view))
-                }
+                LightKind::Directional { .. } if Some(i) != first_dir => dirs.push(pack_light(l, &view)),
                 LightKind::Directional { .. } => {}
             }
         }
-        self.counts = LightCounts {
-            points: points.len() as u32,
-            spots: spots.len() as u32,
-            directional: dirs.len() as u32,
-        };
+        self.counts =
+            LightCounts { points: points.len() as u32, spots: spots.len() as u32, directional: dirs.len() as u32 };
         let all: Vec<GpuLight> = points.into_iter().chain(spots).chain(dirs).collect();
         if all.len() > self.slots[slot].capacity {
             self.device.wait_idle()?;
@@ -666,12 +584,7 @@ impl Renderer {
             write_frame_set(&self.device, s);
         }
         let needed = 2 * all.len().max(1) as u32;
-        if self
-            .queries
-            .as_ref()
-            .and_then(|q| q.occlusion.as_ref())
-            .is_some_and(|o| o.count < needed)
-        {
+        if self.queries.as_ref().and_then(|q| q.occlusion.as_ref()).is_some_and(|o| o.count < needed) {
             self.device.wait_idle()?;
             let pool = occlusion_pool(&self.device, all.len())?;
             self.queries.as_mut().expect("checked").occlusion = Some(pool);
@@ -686,12 +599,12 @@ impl Renderer {
     pub fn render(&mut self, width: u32, height: u32) -> gpu::Result<RenderedFrame> {
         let max = self.device.caps.max_image_dimension_2d;
         if width == 0 || height == 0 || width > max || height > max {
-            return Err(gpu::Error::Unsupported(format!("image size {width}x{height} is outside 1..={max} (the device's maximum image dimension)")));
+            return Err(gpu::Error::Unsupported(format!(
+                "image size {width}x{height} is outside 1..={max} (the device's maximum image dimension)"
+            )));
         }
         if self.output != Output::Offscreen {
-            return Err(gpu::Error::Unsupported(
-                "render() needs an offscreen renderer".into(),
-            ));
+            return Err(gpu::Error::Unsupported("render() needs an offscreen renderer".into()));
         }
         let extent = vk::Extent2D { width, height };
         self.ensure_size(extent)?;
@@ -708,12 +621,8 @@ impl Renderer {
             .as_ref()
             .and_then(|b| b.mapped())
             .ok_or_else(|| gpu::Error::Unsupported("readback memory is not host-visible".into()))?;
-        let image = image::RgbaImage::from_raw(
-            width,
-            height,
-            bytes[..(width * height * 4) as usize].to_vec(),
-        )
-        .ok_or_else(|| gpu::Error::Unsupported("readback size mismatch".into()))?;
+        let image = image::RgbaImage::from_raw(width, height, bytes[..(width * height * 4) as usize].to_vec())
+            .ok_or_else(|| gpu::Error::Unsupported("readback size mismatch".into()))?;
         let mut captures = Vec::new();
         for (i, b) in &sized.captures {
             let a = &self.plan.attachments[*i as usize];
@@ -726,11 +635,7 @@ impl Renderer {
             });
         }
         let stats = self.read_stats()?;
-        Ok(RenderedFrame {
-            image,
-            captures,
-            stats,
-        })
+        Ok(RenderedFrame { image, captures, stats })
     }
 
     /// Prepares frame slot `slot` for a swapchain frame: writes its uniforms and lights.
@@ -756,10 +661,7 @@ impl Renderer {
                 f.cmd_reset(cmd);
             }
         }
-        let sized = self
-            .sized
-            .as_ref()
-            .expect("attach_swapchain / ensure_size first");
+        let sized = self.sized.as_ref().expect("attach_swapchain / ensure_size first");
         self.record(
             cmd,
             sized.framebuffers[image].raw,
@@ -788,27 +690,17 @@ impl Renderer {
         let mut stats = FrameStats::default();
         for (i, n) in names.iter().enumerate() {
             if *n != "-" {
-                stats.gpu_ms.push((
-                    n.to_string(),
-                    ts[i + 1].saturating_sub(ts[i]) as f64 * period,
-                ));
+                stats.gpu_ms.push((n.to_string(), ts[i + 1].saturating_sub(ts[i]) as f64 * period));
             }
         }
-        let last = if self.settings.renderer == RendererKind::Deferred {
-            3
-        } else {
-            2
-        };
+        let last = if self.settings.renderer == RendererKind::Deferred { 3 } else { 2 };
         stats.gpu_total_ms = ts[last].saturating_sub(ts[0]) as f64 * period;
         if let Some(f) = &q.fragments {
             let v = f.results(FRAG_QUERIES)?;
             let names: &[&str] = match self.settings.renderer {
-                RendererKind::Deferred => &[
-                    "geometry",
-                    "ambient_directional",
-                    "point_spot_lights",
-                    "extra_directional",
-                ],
+                RendererKind::Deferred => {
+                    &["geometry", "ambient_directional", "point_spot_lights", "extra_directional"]
+                }
                 RendererKind::Forward => &["forward", "-", "-", "-"],
             };
             for (n, v) in names.iter().zip(v) {
@@ -818,10 +710,8 @@ impl Renderer {
             }
         }
         let volumes = self.counts.points + self.counts.spots;
-        if let (Some(occlusion), true) = (
-            &q.occlusion,
-            self.settings.renderer == RendererKind::Deferred && volumes > 0,
-        ) {
+        if let (Some(occlusion), true) = (&q.occlusion, self.settings.renderer == RendererKind::Deferred && volumes > 0)
+        {
             if self.settings.light_volumes == LightVolumes::Stencil {
                 let v = occlusion.results(2 * volumes)?;
                 stats.mark_samples_passed = v.iter().step_by(2).sum();
@@ -860,11 +750,7 @@ impl Renderer {
     fn begin_fragments(&self, cmd: vk::CommandBuffer, index: u32) {
         if let Some(f) = self.queries.as_ref().and_then(|q| q.fragments.as_ref()) {
             // SAFETY: cmd is recording; the query was reset in this command buffer.
-            unsafe {
-                self.device
-                    .raw()
-                    .cmd_begin_query(cmd, f.raw, index, vk::QueryControlFlags::empty())
-            };
+            unsafe { self.device.raw().cmd_begin_query(cmd, f.raw, index, vk::QueryControlFlags::empty()) };
         }
     }
 
@@ -892,26 +778,14 @@ impl Renderer {
             .attachments
             .iter()
             .map(|a| match a.slot {
-                plan::Slot::Accum => vk::ClearValue {
-                    color: vk::ClearColorValue {
-                        float32: [bg.x, bg.y, bg.z, 1.0],
-                    },
-                },
-                plan::Slot::Depth => vk::ClearValue {
-                    depth_stencil: vk::ClearDepthStencilValue {
-                        depth: 0.0,
-                        stencil: 0,
-                    },
-                },
-                _ => vk::ClearValue {
-                    color: vk::ClearColorValue { float32: [0.0; 4] },
-                },
+                plan::Slot::Accum => vk::ClearValue { color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] } },
+                plan::Slot::Depth => {
+                    vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } }
+                }
+                _ => vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } },
             })
             .collect();
-        let area = vk::Rect2D {
-            offset: vk::Offset2D::default(),
-            extent,
-        };
+        let area = vk::Rect2D { offset: vk::Offset2D::default(), extent };
         let begin = vk::RenderPassBeginInfo::default()
             .render_pass(self.render_pass.raw)
             .framebuffer(framebuffer)
@@ -938,11 +812,7 @@ impl Renderer {
                 {
                     let _l = self.device.label(cmd, "geometry subpass");
                     self.begin_fragments(cmd, 0);
-                    self.draw_scene(
-                        cmd,
-                        self.pipelines.geometry.as_ref().expect("deferred"),
-                        frame_set,
-                    );
+                    self.draw_scene(cmd, self.pipelines.geometry.as_ref().expect("deferred"), frame_set);
                     self.end_fragments(cmd, 0);
                 }
                 self.timestamp(cmd, 1);
@@ -958,11 +828,7 @@ impl Renderer {
                 {
                     let _l = self.device.label(cmd, "forward subpass");
                     self.begin_fragments(cmd, 0);
-                    self.draw_scene(
-                        cmd,
-                        self.pipelines.forward.as_ref().expect("forward"),
-                        frame_set,
-                    );
+                    self.draw_scene(cmd, self.pipelines.forward.as_ref().expect("forward"), frame_set);
                     self.end_fragments(cmd, 0);
                 }
                 self.timestamp(cmd, 1);
@@ -972,17 +838,10 @@ impl Renderer {
         unsafe { d.cmd_next_subpass(cmd, vk::SubpassContents::INLINE) };
         {
             let _l = self.device.label(cmd, "resolve subpass (tonemap)");
-            let push = PostPush {
-                exposure: self.settings.exposure,
-                op: self.settings.tonemap as u32,
-            };
+            let push = PostPush { exposure: self.settings.exposure, op: self.settings.tonemap as u32 };
             // SAFETY: see above.
             unsafe {
-                d.cmd_bind_pipeline(
-                    cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    self.pipelines.resolve.raw,
-                );
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.resolve.raw);
                 d.cmd_bind_descriptor_sets(
                     cmd,
                     vk::PipelineBindPoint::GRAPHICS,
@@ -1001,24 +860,12 @@ impl Renderer {
                 d.cmd_draw(cmd, 3, 1, 0, 0);
             }
         }
-        self.timestamp(
-            cmd,
-            if self.settings.renderer == RendererKind::Deferred {
-                3
-            } else {
-                2
-            },
-        );
+        self.timestamp(cmd, if self.settings.renderer == RendererKind::Deferred { 3 } else { 2 });
         // SAFETY: see above.
         unsafe { d.cmd_end_render_pass(cmd) };
     }
 
-    fn draw_scene(
-        &self,
-        cmd: vk::CommandBuffer,
-        pipeline: &Pipeline,
-        frame_set: vk::DescriptorSet,
-    ) {
+    fn draw_scene(&self, cmd: vk::CommandBuffer, pipeline: &Pipeline, frame_set: vk::DescriptorSet) {
         let d = self.device.raw();
         // SAFETY: cmd is recording inside the scene render pass; all objects alive.
         unsafe {
@@ -1034,31 +881,13 @@ impl Renderer {
             d.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw], &[0]);
             d.cmd_bind_index_buffer(cmd, self.indices.raw, 0, vk::IndexType::UINT32);
             for draw in &self.draws {
-                d.cmd_push_constants(
-                    cmd,
-                    self.scene_layout.raw,
-                    stage_all(),
-                    0,
-                    bytemuck::bytes_of(&draw.push),
-                );
-                d.cmd_draw_indexed(
-                    cmd,
-                    draw.index_count,
-                    1,
-                    draw.first_index,
-                    draw.vertex_offset,
-                    0,
-                );
+                d.cmd_push_constants(cmd, self.scene_layout.raw, stage_all(), 0, bytemuck::bytes_of(&draw.push));
+                d.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, draw.vertex_offset, 0);
             }
         }
     }
 
-    fn record_lighting(
-        &self,
-        cmd: vk::CommandBuffer,
-        frame_set: vk::DescriptorSet,
-        inputs_set: vk::DescriptorSet,
-    ) {
+    fn record_lighting(&self, cmd: vk::CommandBuffer, frame_set: vk::DescriptorSet, inputs_set: vk::DescriptorSet) {
         let d = self.device.raw();
         let p = &self.pipelines;
         let c = self.counts;
@@ -1074,11 +903,7 @@ impl Renderer {
                 &[],
             );
             self.begin_fragments(cmd, 1);
-            d.cmd_bind_pipeline(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                p.ambient.as_ref().expect("deferred").raw,
-            );
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.ambient.as_ref().expect("deferred").raw);
             d.cmd_draw(cmd, 3, 1, 0, 0);
             self.end_fragments(cmd, 1);
 
@@ -1090,15 +915,9 @@ impl Renderer {
                 let mesh_of = |i: u32| if i < c.points { self.sphere } else { self.cone };
                 match self.settings.light_volumes {
                     LightVolumes::Stencil => {
-                        let (mark, shade) = (
-                            p.mark.as_ref().expect("deferred").raw,
-                            p.shade_stencil.as_ref().expect("deferred").raw,
-                        );
-                        let occlusion = self
-                            .queries
-                            .as_ref()
-                            .and_then(|q| q.occlusion.as_ref())
-                            .map(|o| o.raw);
+                        let (mark, shade) =
+                            (p.mark.as_ref().expect("deferred").raw, p.shade_stencil.as_ref().expect("deferred").raw);
+                        let occlusion = self.queries.as_ref().and_then(|q| q.occlusion.as_ref()).map(|o| o.raw);
                         let precise = self.precise_flag();
                         let counted = |q: u32, draw: &dyn Fn()| match occlusion {
                             Some(o) => {
@@ -1110,16 +929,7 @@ impl Renderer {
                         };
                         for i in 0..volumes {
                             let m = mesh_of(i);
-                            let draw = || {
-                                d.cmd_draw_indexed(
-                                    cmd,
-                                    m.index_count,
-                                    1,
-                                    m.first_index,
-                                    m.vertex_offset,
-                                    i,
-                                )
-                            };
+                            let draw = || d.cmd_draw_indexed(cmd, m.index_count, 1, m.first_index, m.vertex_offset, i);
                             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, mark);
                             counted(2 * i, &draw);
                             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, shade);
@@ -1207,31 +1017,13 @@ impl Renderer {
         let extent = sized.targets.extent;
         let copy = |image: vk::Image, aspect: vk::ImageAspectFlags, buffer: vk::Buffer| {
             let region = vk::BufferImageCopy::default()
-                .image_subresource(
-                    vk::ImageSubresourceLayers::default()
-                        .aspect_mask(aspect)
-                        .layer_count(1),
-                )
-                .image_extent(vk::Extent3D {
-                    width: extent.width,
-                    height: extent.height,
-                    depth: 1,
-                });
+                .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(aspect).layer_count(1))
+                .image_extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 });
             // SAFETY: the image is in TRANSFER_SRC_OPTIMAL (render pass final layout); buffer is large enough.
-            unsafe {
-                d.cmd_copy_image_to_buffer(
-                    cmd,
-                    image,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    buffer,
-                    &[region],
-                )
-            };
+            unsafe { d.cmd_copy_image_to_buffer(cmd, image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer, &[region]) };
         };
         let _l = self.device.label(cmd, "readback");
-        let (Some(out), Some(readback)) =
-            (sized.targets.image(plan::OUTPUT), sized.readback.as_ref())
-        else {
+        let (Some(out), Some(readback)) = (sized.targets.image(plan::OUTPUT), sized.readback.as_ref()) else {
             return;
         };
         copy(out.raw, vk::ImageAspectFlags::COLOR, readback.raw);
@@ -1271,23 +1063,13 @@ impl Drop for Renderer {
 
 fn lights_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<Buffer> {
     let size = (LIGHT_HEADER + capacity * std::mem::size_of::<GpuLight>()) as u64;
-    Buffer::new(
-        device,
-        size,
-        vk::BufferUsageFlags::STORAGE_BUFFER,
-        MemoryLocation::CpuToGpu,
-        &format!("lights {slot}"),
-    )
+    Buffer::new(device, size, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu, &format!("lights {slot}"))
 }
 
 /// Points a frame slot's descriptor set at its buffers (both bindings, always).
 fn write_frame_set(device: &Device, slot: &FrameSlot) {
-    let ubo = [vk::DescriptorBufferInfo::default()
-        .buffer(slot.ubo.raw)
-        .range(vk::WHOLE_SIZE)];
-    let ssbo = [vk::DescriptorBufferInfo::default()
-        .buffer(slot.lights.raw)
-        .range(vk::WHOLE_SIZE)];
+    let ubo = [vk::DescriptorBufferInfo::default().buffer(slot.ubo.raw).range(vk::WHOLE_SIZE)];
+    let ssbo = [vk::DescriptorBufferInfo::default().buffer(slot.lights.raw).range(vk::WHOLE_SIZE)];
     let writes = [
         vk::WriteDescriptorSet::default()
             .dst_set(slot.set)
@@ -1332,10 +1114,7 @@ fn build_pipelines(
             (vk::Format::R32G32B32A32_SFLOAT, 32),
         ],
     };
-    let volume_vertex = VertexLayout {
-        stride: 12,
-        attributes: vec![(vk::Format::R32G32B32_SFLOAT, 0)],
-    };
+    let volume_vertex = VertexLayout { stride: 12, attributes: vec![(vk::Format::R32G32B32_SFLOAT, 0)] };
     let fullscreen = ShaderModule::new(device, "lighting/fullscreen.vert")?;
     let resolve_fs = ShaderModule::new(device, "post/tonemap.frag")?;
     let resolve_sub = plan.subpass_index("resolve").expect("plan has resolve");
@@ -1398,8 +1177,7 @@ fn build_pipelines(
 
             let lighting = plan::deferred::LIGHTING;
             // Ambient + sun: full screen, depth LESS against the far clear value = geometry pixels only.
-            let amb_fs =
-                ShaderModule::new(device, &preset.shader("lighting/ambient_directional.frag"))?;
+            let amb_fs = ShaderModule::new(device, &preset.shader("lighting/ambient_directional.frag"))?;
             let mut d = GraphicsPipelineDesc::new(
                 "ambient+directional",
                 lighting_layout.raw,
@@ -1408,11 +1186,7 @@ fn build_pipelines(
                 fullscreen.raw,
                 Some(amb_fs.raw),
             );
-            d.depth = DepthMode {
-                test: true,
-                write: false,
-                compare: vk::CompareOp::LESS,
-            };
+            d.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS };
             p.ambient = Some(Pipeline::graphics(device, &d)?);
 
             let light_fs = ShaderModule::new(device, &preset.shader("lighting/light.frag"))?;
@@ -1425,11 +1199,7 @@ fn build_pipelines(
                 light_full_vs.raw,
                 Some(light_fs.raw),
             );
-            d.depth = DepthMode {
-                test: true,
-                write: false,
-                compare: vk::CompareOp::LESS,
-            };
+            d.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS };
             d.blend = BlendMode::Additive;
             p.light_fullscreen = Some(Pipeline::graphics(device, &d)?);
 
@@ -1473,11 +1243,7 @@ fn build_pipelines(
             );
             d.vertex = Some(volume_vertex);
             d.cull = vk::CullModeFlags::FRONT;
-            d.depth = DepthMode {
-                test: true,
-                write: false,
-                compare: vk::CompareOp::LESS_OR_EQUAL,
-            };
+            d.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS_OR_EQUAL };
             d.blend = BlendMode::Additive;
             p.shade_backface = Some(Pipeline::graphics(device, &d)?);
         }

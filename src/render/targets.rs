@@ -16,12 +16,7 @@ pub struct Targets {
 }
 
 impl Targets {
-    pub fn new(
-        device: &Arc<Device>,
-        plan: &Plan,
-        extent: vk::Extent2D,
-        own_output: bool,
-    ) -> gpu::Result<Targets> {
+    pub fn new(device: &Arc<Device>, plan: &Plan, extent: vk::Extent2D, own_output: bool) -> gpu::Result<Targets> {
         let mut images = Vec::with_capacity(plan.attachments.len());
         for a in &plan.attachments {
             if a.slot == Slot::Output && !own_output {
@@ -30,24 +25,12 @@ impl Targets {
             }
             images.push(Some(Image::new(
                 device,
-                &ImageDesc {
-                    name: &a.name,
-                    extent,
-                    format: a.format,
-                    usage: a.usage,
-                    mip_levels: 1,
-                },
+                &ImageDesc { name: &a.name, extent, format: a.format, usage: a.usage, mip_levels: 1 },
             )?));
         }
-        let depth = images[super::plan::DEPTH as usize]
-            .as_ref()
-            .expect("depth is always owned");
+        let depth = images[super::plan::DEPTH as usize].as_ref().expect("depth is always owned");
         let depth_input = depth.aspect_view(vk::ImageAspectFlags::DEPTH, "depth input view")?;
-        Ok(Targets {
-            extent,
-            images,
-            depth_input,
-        })
+        Ok(Targets { extent, images, depth_input })
     }
 
     pub fn image(&self, index: u32) -> Option<&Image> {

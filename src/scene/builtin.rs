@@ -9,11 +9,7 @@ pub const SUN_DIRECTION: Vec3 = Vec3::new(-0.4, -1.0, -0.3);
 /// The ground, boxes and spheres with one directional light; no point or spot lights.
 pub fn basic_scene() -> Scene {
     let mut s = Scene {
-        camera: Camera {
-            position: Vec3::new(0.0, 3.0, 8.0),
-            target: Vec3::new(0.0, 0.5, 0.0),
-            ..Default::default()
-        },
+        camera: Camera { position: Vec3::new(0.0, 3.0, 8.0), target: Vec3::new(0.0, 0.5, 0.0), ..Default::default() },
         ambient: Vec3::splat(0.06),
         background: Vec3::new(0.02, 0.025, 0.04),
         ..Default::default()
@@ -25,88 +21,35 @@ pub fn basic_scene() -> Scene {
         albedo: Vec3::new(0.35, 0.35, 0.32),
         specular: Vec3::splat(0.15),
         shininess: 16.0,
+        ..Default::default()
     };
     s.add_object(plane, ground, Mat4::IDENTITY);
     let boxes = [
-        (
-            Vec3::new(-2.5, 0.75, -1.0),
-            Vec3::new(1.5, 1.5, 1.5),
-            0.4,
-            Vec3::new(0.7, 0.2, 0.15),
-        ),
-        (
-            Vec3::new(2.2, 0.5, -2.0),
-            Vec3::new(1.0, 1.0, 2.0),
-            -0.3,
-            Vec3::new(0.2, 0.45, 0.7),
-        ),
-        (
-            Vec3::new(0.5, 1.5, -4.0),
-            Vec3::new(2.0, 3.0, 1.0),
-            0.1,
-            Vec3::new(0.6, 0.6, 0.6),
-        ),
+        (Vec3::new(-2.5, 0.75, -1.0), Vec3::new(1.5, 1.5, 1.5), 0.4, Vec3::new(0.7, 0.2, 0.15)),
+        (Vec3::new(2.2, 0.5, -2.0), Vec3::new(1.0, 1.0, 2.0), -0.3, Vec3::new(0.2, 0.45, 0.7)),
+        (Vec3::new(0.5, 1.5, -4.0), Vec3::new(2.0, 3.0, 1.0), 0.1, Vec3::new(0.6, 0.6, 0.6)),
     ];
     for (pos, size, yaw, albedo) in boxes {
         let m = Mat4::from_scale_rotation_translation(size, Quat::from_rotation_y(yaw), pos);
-        s.add_object(
-            cube,
-            Material {
-                albedo,
-                specular: Vec3::splat(0.3),
-                shininess: 24.0,
-            },
-            m,
-        );
+        s.add_object(cube, Material { albedo, specular: Vec3::splat(0.3), shininess: 24.0, ..Default::default() }, m);
     }
     let spheres = [
-        (
-            Vec3::new(0.0, 0.8, 0.5),
-            0.8,
-            Vec3::new(0.85, 0.75, 0.3),
-            96.0,
-        ),
-        (
-            Vec3::new(-1.0, 0.4, 2.0),
-            0.4,
-            Vec3::new(0.3, 0.75, 0.35),
-            48.0,
-        ),
-        (
-            Vec3::new(1.8, 0.6, 1.2),
-            0.6,
-            Vec3::new(0.75, 0.75, 0.8),
-            256.0,
-        ),
+        (Vec3::new(0.0, 0.8, 0.5), 0.8, Vec3::new(0.85, 0.75, 0.3), 96.0),
+        (Vec3::new(-1.0, 0.4, 2.0), 0.4, Vec3::new(0.3, 0.75, 0.35), 48.0),
+        (Vec3::new(1.8, 0.6, 1.2), 0.6, Vec3::new(0.75, 0.75, 0.8), 256.0),
     ];
     for (pos, r, albedo, shininess) in spheres {
         let m = Mat4::from_scale_rotation_translation(Vec3::splat(r), Quat::IDENTITY, pos);
-        s.add_object(
-            sphere,
-            Material {
-                albedo,
-                specular: Vec3::splat(0.6),
-                shininess,
-            },
-            m,
-        );
+        s.add_object(sphere, Material { albedo, specular: Vec3::splat(0.6), shininess, ..Default::default() }, m);
     }
-    s.lights.push(Light::directional(
-        SUN_DIRECTION,
-        Vec3::new(1.0, 0.95, 0.85),
-        0.9,
-    ));
+    s.lights.push(Light::directional(SUN_DIRECTION, Vec3::new(1.0, 0.95, 0.85), 0.9));
     s
 }
 
 /// The default scene: the basic scene plus a few coloured point lights.
 pub fn default_scene() -> Scene {
     let mut s = basic_scene();
-    let att = Attenuation {
-        constant: 1.0,
-        linear: 0.35,
-        quadratic: 0.44,
-    };
+    let att = Attenuation { constant: 1.0, linear: 0.35, quadratic: 0.44 };
     for (p, c) in [
         (Vec3::new(-1.2, 0.6, 1.2), Vec3::new(1.0, 0.35, 0.1)),
         (Vec3::new(1.4, 0.5, 2.6), Vec3::new(0.2, 0.5, 1.0)),
@@ -128,9 +71,7 @@ impl Pcg32 {
     }
     pub fn next_u32(&mut self) -> u32 {
         let old = self.0;
-        self.0 = old
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
+        self.0 = old.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
         let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
         let rot = (old >> 59) as u32;
         xorshifted.rotate_right(rot)
@@ -150,26 +91,14 @@ pub fn random_lights(n: usize, seed: u64) -> Vec<Light> {
         .map(|_| {
             let hue = rng.range(0.0, 6.0);
             let color = hue_to_rgb(hue);
-            let position = Vec3::new(
-                rng.range(-extent, extent),
-                rng.range(0.15, 2.5),
-                rng.range(-extent, extent),
-            );
+            let position = Vec3::new(rng.range(-extent, extent), rng.range(0.15, 2.5), rng.range(-extent, extent));
             let radius = rng.range(0.8, 3.0);
             // Attenuation that reaches 1/256 at `radius`: c=1, l=0, q=255/r².
-            let attenuation = Attenuation {
-                constant: 1.0,
-                linear: 0.0,
-                quadratic: 255.0 / (radius * radius),
-            };
+            let attenuation = Attenuation { constant: 1.0, linear: 0.0, quadratic: 255.0 / (radius * radius) };
             let intensity = rng.range(1.5, 4.0);
             if rng.next_u32() % 4 == 0 {
-                let direction = Vec3::new(
-                    rng.range(-1.0, 1.0),
-                    rng.range(-1.0, -0.3),
-                    rng.range(-1.0, 1.0),
-                )
-                .normalize();
+                let direction =
+                    Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, -0.3), rng.range(-1.0, 1.0)).normalize();
                 let outer = rng.range(20.0, 45.0);
                 Light {
                     kind: super::LightKind::Spot {
@@ -186,11 +115,7 @@ pub fn random_lights(n: usize, seed: u64) -> Vec<Light> {
                 }
             } else {
                 Light {
-                    kind: super::LightKind::Point {
-                        position,
-                        attenuation,
-                        radius: Some(radius),
-                    },
+                    kind: super::LightKind::Point { position, attenuation, radius: Some(radius) },
                     color,
                     intensity,
                 }

@@ -15,13 +15,7 @@ pub struct Camera {
 
 impl Default for Camera {
     fn default() -> Self {
-        Camera {
-            position: Vec3::new(0.0, 2.0, 6.0),
-            target: Vec3::ZERO,
-            up: Vec3::Y,
-            fov_y_deg: 60.0,
-            near: 0.05,
-        }
+        Camera { position: Vec3::new(0.0, 2.0, 6.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 60.0, near: 0.05 }
     }
 }
 
@@ -32,8 +26,7 @@ impl Camera {
 
     /// Reverse-Z (near → 1, infinity → 0) with Y pointing down in clip space, as Vulkan wants.
     pub fn projection(&self, aspect: f32) -> Mat4 {
-        let mut p =
-            Mat4::perspective_infinite_reverse_rh(self.fov_y_deg.to_radians(), aspect, self.near);
+        let mut p = Mat4::perspective_infinite_reverse_rh(self.fov_y_deg.to_radians(), aspect, self.near);
         p.y_axis.y = -p.y_axis.y;
         p
     }

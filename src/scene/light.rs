@@ -12,11 +12,7 @@ pub struct Attenuation {
 
 impl Default for Attenuation {
     fn default() -> Self {
-        Attenuation {
-            constant: 1.0,
-            linear: 0.0,
-            quadratic: 1.0,
-        }
+        Attenuation { constant: 1.0, linear: 0.0, quadratic: 1.0 }
     }
 }
 
@@ -86,24 +82,10 @@ pub struct Light {
 
 impl Light {
     pub fn directional(direction: Vec3, color: Vec3, intensity: f32) -> Light {
-        Light {
-            kind: LightKind::Directional {
-                direction: direction.normalize(),
-            },
-            color,
-            intensity,
-        }
+        Light { kind: LightKind::Directional { direction: direction.normalize() }, color, intensity }
     }
     pub fn point(position: Vec3, color: Vec3, intensity: f32, attenuation: Attenuation) -> Light {
-        Light {
-            kind: LightKind::Point {
-                position,
-                attenuation,
-                radius: None,
-            },
-            color,
-            intensity,
-        }
+        Light { kind: LightKind::Point { position, attenuation, radius: None }, color, intensity }
     }
 
     pub fn radiance(&self) -> Vec3 {
@@ -114,16 +96,7 @@ impl Light {
     pub fn range(&self) -> f32 {
         match self.kind {
             LightKind::Directional { .. } => f32::INFINITY,
-            LightKind::Point {
-                attenuation,
-                radius,
-                ..
-            }
-            | LightKind::Spot {
-                attenuation,
-                radius,
-                ..
-            } => {
+            LightKind::Point { attenuation, radius, .. } | LightKind::Spot { attenuation, radius, .. } => {
                 let peak = self.radiance().max_element();
                 radius.unwrap_or_else(|| radius_from_attenuation(&attenuation, peak, 100.0))
             }
@@ -137,26 +110,14 @@ mod tests {
 
     #[test]
     fn default_radius_is_where_the_brightest_channel_reaches_1_256() {
-        let a = Attenuation {
-            constant: 1.0,
-            linear: 0.35,
-            quadratic: 0.44,
-        };
+        let a = Attenuation { constant: 1.0, linear: 0.35, quadratic: 0.44 };
         let l = Light::point(Vec3::ZERO, Vec3::new(1.0, 0.5, 0.2), 3.0, a);
         let r = l.range();
         // The brightest channel (3.0) has fallen to 1/256 at the range: 3 · att(r) = 1/256.
         assert!((3.0 * a.at(r) - 1.0 / 256.0).abs() < 1e-6, "r = {r}");
-        let linear_only = Attenuation {
-            constant: 1.0,
-            linear: 0.5,
-            quadratic: 0.0,
-        };
+        let linear_only = Attenuation { constant: 1.0, linear: 0.5, quadratic: 0.0 };
         assert!((radius_from_attenuation(&linear_only, 1.0, 9.0) - 510.0).abs() < 1e-3);
-        let never = Attenuation {
-            constant: 1.0,
-            linear: 0.0,
-            quadratic: 0.0,
-        };
+        let never = Attenuation { constant: 1.0, linear: 0.0, quadratic: 0.0 };
         assert_eq!(radius_from_attenuation(&never, 1.0, 9.0), 9.0);
         assert_eq!(radius_from_attenuation(&a, 0.001, 9.0), 0.0);
     }

@@ -21,12 +21,7 @@ pub struct MeshData {
 }
 
 fn v(p: Vec3, n: Vec3, uv: Vec2, t: Vec4) -> Vertex {
-    Vertex {
-        position: p.into(),
-        normal: n.into(),
-        uv: uv.into(),
-        tangent: t.into(),
-    }
+    Vertex { position: p.into(), normal: n.into(), uv: uv.into(), tangent: t.into() }
 }
 
 impl MeshData {
@@ -41,19 +36,12 @@ impl MeshData {
             v(Vec3::new(h, 0.0, -h), n, Vec2::new(tiles, tiles), t),
             v(Vec3::new(-h, 0.0, -h), n, Vec2::new(0.0, tiles), t),
         ];
-        MeshData {
-            name: "plane".into(),
-            vertices,
-            indices: vec![0, 1, 2, 0, 2, 3],
-        }
+        MeshData { name: "plane".into(), vertices, indices: vec![0, 1, 2, 0, 2, 3] }
     }
 
     /// An axis-aligned unit cube centred at the origin (side 1), flat-shaded faces.
     pub fn cube() -> MeshData {
-        let mut m = MeshData {
-            name: "cube".into(),
-            ..Default::default()
-        };
+        let mut m = MeshData { name: "cube".into(), ..Default::default() };
         // (normal, tangent) per face; bitangent = n x t.
         let faces = [
             (Vec3::X, Vec3::NEG_Z),
@@ -68,41 +56,23 @@ impl MeshData {
             let base = m.vertices.len() as u32;
             for (du, dv) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
                 let p = (n + t * du + b * dv) * 0.5;
-                m.vertices.push(v(
-                    p,
-                    n,
-                    Vec2::new((du + 1.0) * 0.5, (dv + 1.0) * 0.5),
-                    t.extend(1.0),
-                ));
+                m.vertices.push(v(p, n, Vec2::new((du + 1.0) * 0.5, (dv + 1.0) * 0.5), t.extend(1.0)));
             }
-            m.indices
-                .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+            m.indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
         }
         m
     }
 
     /// A UV sphere of radius 1.
     pub fn sphere(segments: u32, rings: u32) -> MeshData {
-        let mut m = MeshData {
-            name: "sphere".into(),
-            ..Default::default()
-        };
+        let mut m = MeshData { name: "sphere".into(), ..Default::default() };
         for r in 0..=rings {
             let theta = std::f32::consts::PI * r as f32 / rings as f32;
             for s in 0..=segments {
                 let phi = std::f32::consts::TAU * s as f32 / segments as f32;
-                let n = Vec3::new(
-                    theta.sin() * phi.cos(),
-                    theta.cos(),
-                    -theta.sin() * phi.sin(),
-                );
+                let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin());
                 let t = Vec3::new(-phi.sin(), 0.0, -phi.cos());
-                m.vertices.push(v(
-                    n,
-                    n,
-                    Vec2::new(s as f32 / segments as f32, r as f32 / rings as f32),
-                    t.extend(1.0),
-                ));
+                m.vertices.push(v(n, n, Vec2::new(s as f32 / segments as f32, r as f32 / rings as f32), t.extend(1.0)));
             }
         }
         let row = segments + 1;
@@ -120,8 +90,7 @@ impl MeshData {
     pub fn compute_normals(&mut self) {
         let mut acc = vec![Vec3::ZERO; self.vertices.len()];
         for t in self.indices.chunks_exact(3) {
-            let [a, b, c] =
-                [t[0], t[1], t[2]].map(|i| Vec3::from(self.vertices[i as usize].position));
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| Vec3::from(self.vertices[i as usize].position));
             let n = (b - a).cross(c - a);
             for &i in t {
                 acc[i as usize] += n;
@@ -134,13 +103,10 @@ impl MeshData {
 
     /// Bounds (min, max) of the positions.
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        self.vertices.iter().fold(
-            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-            |(lo, hi), v| {
-                let p = Vec3::from(v.position);
-                (lo.min(p), hi.max(p))
-            },
-        )
+        self.vertices.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), v| {
+            let p = Vec3::from(v.position);
+            (lo.min(p), hi.max(p))
+        })
     }
 }
 

@@ -11,14 +11,37 @@ pub use mesh::{MeshData, Vertex, VolumeMesh};
 
 use glam::{Mat4, Vec3};
 
-/// Blinn-Phong material constants.
+/// Blinn-Phong material: constants, optionally modulated by maps (indices into
+/// [`Scene::textures`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
-    /// Linear albedo.
+    /// Linear albedo (multiplies `albedo_map`).
     pub albedo: Vec3,
-    /// Linear specular colour × intensity.
+    /// Linear specular colour × intensity (multiplies `specular_map`).
     pub specular: Vec3,
     pub shininess: f32,
+    /// Opacity `d` (1 opaque). Below 1 the material is translucent.
+    pub opacity: f32,
+    /// sRGB colour map (`map_Kd`).
+    pub albedo_map: Option<usize>,
+    /// Specular colour/intensity map (`map_Ks`), linear.
+    pub specular_map: Option<usize>,
+    /// Tangent-space normal map (`map_bump`/`bump`/`norm`), linear, RGB = (n + 1) / 2.
+    pub normal_map: Option<usize>,
+    /// Alpha map (`map_d`): texels with alpha below 0.5 are cut out in the geometry pass.
+    pub alpha_map: Option<usize>,
+}
+
+/// A decoded texture, tightly packed RGBA8.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextureData {
+    /// Where it came from (file path or a procedural name), for messages and caching.
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    pub rgba: Vec<u8>,
+    /// Colour data (sampled through an `_SRGB` format) rather than linear data.
+    pub srgb: bool,
 }
 
 impl Default for Material {
@@ -27,6 +50,11 @@ impl Default for Material {
             albedo: Vec3::splat(0.8),
             specular: Vec3::splat(0.5),
             shininess: 32.0,
+            opacity: 1.0,
+            albedo_map: None,
+            specular_map: None,
+            normal_map: None,
+            alpha_map: None,
         }
     }
 }
@@ -50,6 +78,8 @@ pub struct Scene {
     pub ambient: Vec3,
     /// Linear HDR colour of pixels with no geometry.
     pub background: Vec3,
+    /// Textures the materials refer to.
+    pub textures: Vec<TextureData>,
 }
 
 impl Scene {
@@ -58,10 +88,6 @@ impl Scene {
         self.meshes.len() - 1
     }
     pub fn add_object(&mut self, mesh: usize, material: Material, transform: Mat4) {
-        self.objects.push(Object {
-            mesh,
-            material,
-            transform,
-        });
+        self.objects.push(Object { mesh, material, transform });
     }
 }

@@ -13,29 +13,17 @@ pub struct Fence {
 
 impl Fence {
     pub fn new(device: &Arc<Device>, signaled: bool, name: &str) -> Result<Fence> {
-        let flags = if signaled {
-            vk::FenceCreateFlags::SIGNALED
-        } else {
-            vk::FenceCreateFlags::empty()
-        };
+        let flags = if signaled { vk::FenceCreateFlags::SIGNALED } else { vk::FenceCreateFlags::empty() };
         // SAFETY: valid create info.
-        let raw = unsafe {
-            device
-                .raw
-                .create_fence(&vk::FenceCreateInfo::default().flags(flags), None)
-        }
-        .ctx("vkCreateFence")?;
+        let raw = unsafe { device.raw.create_fence(&vk::FenceCreateInfo::default().flags(flags), None) }
+            .ctx("vkCreateFence")?;
         device.name(raw, name);
-        Ok(Fence {
-            device: device.clone(),
-            raw,
-        })
+        Ok(Fence { device: device.clone(), raw })
     }
 
     pub fn wait(&self) -> Result<()> {
         // SAFETY: valid fence of this device.
-        unsafe { self.device.raw.wait_for_fences(&[self.raw], true, u64::MAX) }
-            .ctx("vkWaitForFences")
+        unsafe { self.device.raw.wait_for_fences(&[self.raw], true, u64::MAX) }.ctx("vkWaitForFences")
     }
 
     pub fn reset(&self) -> Result<()> {
@@ -66,8 +54,7 @@ impl CommandContext {
             .queue_family_index(device.queue_family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
         // SAFETY: valid create info.
-        let pool =
-            unsafe { device.raw.create_command_pool(&info, None) }.ctx("vkCreateCommandPool")?;
+        let pool = unsafe { device.raw.create_command_pool(&info, None) }.ctx("vkCreateCommandPool")?;
         device.name(pool, &format!("{name} pool"));
         let alloc = vk::CommandBufferAllocateInfo::default()
             .command_pool(pool)
@@ -79,21 +66,12 @@ impl CommandContext {
             Err(r) => {
                 // SAFETY: nothing allocated from the pool.
                 unsafe { device.raw.destroy_command_pool(pool, None) };
-                return Err(super::Error::Call {
-                    what: "vkAllocateCommandBuffers".into(),
-                    result: r,
-                });
+                return Err(super::Error::Call { what: "vkAllocateCommandBuffers".into(), result: r });
             }
         };
         device.name(cmd, name);
         let fence = Fence::new(device, false, &format!("{name} fence"))?;
-        Ok(CommandContext {
-            device: device.clone(),
-            pool,
-            cmd,
-            fence,
-            pending: false,
-        })
+        Ok(CommandContext { device: device.clone(), pool, cmd, fence, pending: false })
     }
 
     /// Begins recording (one-time submit).
@@ -108,8 +86,7 @@ impl CommandContext {
                 .raw
                 .begin_command_buffer(
                     self.cmd,
-                    &vk::CommandBufferBeginInfo::default()
-                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                    &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
                 )
                 .ctx("vkBeginCommandBuffer")?;
         }
@@ -131,11 +108,7 @@ impl CommandContext {
 
     /// Ends recording and submits without waiting: waits on `wait` (semaphore, stage) and
     /// signals `signal`. Call [`CommandContext::wait`] before recording again.
-    pub fn submit(
-        &mut self,
-        wait: &[(vk::Semaphore, vk::PipelineStageFlags)],
-        signal: &[vk::Semaphore],
-    ) -> Result<()> {
+    pub fn submit(&mut self, wait: &[(vk::Semaphore, vk::PipelineStageFlags)], signal: &[vk::Semaphore]) -> Result<()> {
         // SAFETY: the command buffer is recording.
         unsafe { self.device.raw.end_command_buffer(self.cmd) }.ctx("vkEndCommandBuffer")?;
         let cmds = [self.cmd];
@@ -196,44 +169,23 @@ impl QueryPool {
         stats: vk::QueryPipelineStatisticFlags,
         name: &str,
     ) -> Result<QueryPool> {
-        let info = vk::QueryPoolCreateInfo::default()
-            .query_type(kind)
-            .query_count(count)
-            .pipeline_statistics(stats);
+        let info = vk::QueryPoolCreateInfo::default().query_type(kind).query_count(count).pipeline_statistics(stats);
         // SAFETY: valid create info; pipeline statistics enabled on the device when used.
-        let raw = unsafe { device.raw.create_query_pool(&info, None) }
-            .ctx(format!("vkCreateQueryPool {name}"))?;
+        let raw = unsafe { device.raw.create_query_pool(&info, None) }.ctx(format!("vkCreateQueryPool {name}"))?;
         device.name(raw, name);
-        let values_per_query = if kind == vk::QueryType::PIPELINE_STATISTICS {
-            stats.as_raw().count_ones()
-        } else {
-            1
-        };
-        Ok(QueryPool {
-            device: device.clone(),
-            raw,
-            count,
-            kind,
-            values_per_query,
-        })
+        let values_per_query = if kind == vk::QueryType::PIPELINE_STATISTICS { stats.as_raw().count_ones() } else { 1 };
+        Ok(QueryPool { device: device.clone(), raw, count, kind, values_per_query })
     }
 
     /// Resets all queries (record before use in the same command buffer).
     pub fn cmd_reset(&self, cmd: vk::CommandBuffer) {
         // SAFETY: cmd is recording outside a render pass.
-        unsafe {
-            self.device
-                .raw
-                .cmd_reset_query_pool(cmd, self.raw, 0, self.count)
-        };
+        unsafe { self.device.raw.cmd_reset_query_pool(cmd, self.raw, 0, self.count) };
     }
 
     /// Reads `n` queries' results (64-bit, waiting for availability).
     pub fn results(&self, n: u32) -> Result<Vec<u64>> {
-        debug_assert_eq!(
-            self.values_per_query, 1,
-            "one counter per pipeline-statistics pool"
-        );
+        debug_assert_eq!(self.values_per_query, 1, "one counter per pipeline-statistics pool");
         let mut out = vec![0u64; n as usize];
         // SAFETY: out has room for n queries x values; the queries were written by a completed submission.
         unsafe {

@@ -16,15 +16,9 @@ pub struct ValidationMessage {
 
 impl std::fmt::Display for ValidationMessage {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let sev = if self
-            .severity
-            .contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR)
-        {
+        let sev = if self.severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
             "error"
-        } else if self
-            .severity
-            .contains(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING)
-        {
+        } else if self.severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING) {
             "warning"
         } else {
             "info"
@@ -41,17 +35,11 @@ pub struct MessageLog {
 
 impl MessageLog {
     pub fn push(&self, m: ValidationMessage) {
-        self.entries
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .push(m);
+        self.entries.lock().unwrap_or_else(|e| e.into_inner()).push(m);
     }
     /// All messages so far.
     pub fn messages(&self) -> Vec<ValidationMessage> {
-        self.entries
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .clone()
+        self.entries.lock().unwrap_or_else(|e| e.into_inner()).clone()
     }
     /// Removes and returns all messages so far.
     pub fn take(&self) -> Vec<ValidationMessage> {
@@ -103,12 +91,7 @@ unsafe extern "system" fn callback(
             unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
         }
     };
-    let msg = ValidationMessage {
-        severity,
-        kind,
-        id: cstr(data.p_message_id_name),
-        text: cstr(data.p_message),
-    };
+    let msg = ValidationMessage { severity, kind, id: cstr(data.p_message_id_name), text: cstr(data.p_message) };
     if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
         log::error!("{msg}");
     } else if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING) {
@@ -131,11 +114,7 @@ pub struct Label<'a> {
 }
 
 impl<'a> Label<'a> {
-    pub(crate) fn begin(
-        utils: Option<&'a ash::ext::debug_utils::Device>,
-        cmd: vk::CommandBuffer,
-        name: &str,
-    ) -> Self {
+    pub(crate) fn begin(utils: Option<&'a ash::ext::debug_utils::Device>, cmd: vk::CommandBuffer, name: &str) -> Self {
         if let Some(u) = utils {
             let name = CString::new(name).unwrap_or_default();
             let info = vk::DebugUtilsLabelEXT::default().label_name(&name);

@@ -26,10 +26,7 @@ impl std::str::FromStr for DeviceChoice {
     fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
         Ok(match s.trim() {
             "" | "auto" => DeviceChoice::Auto,
-            t => t
-                .parse::<usize>()
-                .map(DeviceChoice::Index)
-                .unwrap_or_else(|_| DeviceChoice::Name(t.to_owned())),
+            t => t.parse::<usize>().map(DeviceChoice::Index).unwrap_or_else(|_| DeviceChoice::Name(t.to_owned())),
         })
     }
 }
@@ -108,8 +105,7 @@ impl Device {
     /// Lists the physical devices that can run vkdefer (Vulkan 1.2, a graphics queue).
     pub fn enumerate(instance: &Instance) -> Result<Vec<PhysicalDeviceInfo>> {
         // SAFETY: valid instance.
-        let list = unsafe { instance.raw.enumerate_physical_devices() }
-            .ctx("vkEnumeratePhysicalDevices")?;
+        let list = unsafe { instance.raw.enumerate_physical_devices() }.ctx("vkEnumeratePhysicalDevices")?;
         Ok(list
             .iter()
             .enumerate()
@@ -118,10 +114,7 @@ impl Device {
                 let p = unsafe { instance.raw.get_physical_device_properties(pd) };
                 PhysicalDeviceInfo {
                     index,
-                    name: p
-                        .device_name_as_c_str()
-                        .map(|c| c.to_string_lossy().into_owned())
-                        .unwrap_or_default(),
+                    name: p.device_name_as_c_str().map(|c| c.to_string_lossy().into_owned()).unwrap_or_default(),
                     kind: p.device_type,
                     api_version: p.api_version,
                 }
@@ -130,32 +123,21 @@ impl Device {
     }
 
     /// Picks a physical device and opens it. `extensions`: extra device extensions (swapchain).
-    pub fn new(
-        instance: Arc<Instance>,
-        choice: &DeviceChoice,
-        extensions: &[&'static CStr],
-    ) -> Result<Arc<Device>> {
+    pub fn new(instance: Arc<Instance>, choice: &DeviceChoice, extensions: &[&'static CStr]) -> Result<Arc<Device>> {
         // SAFETY: valid instance.
-        let physicals = unsafe { instance.raw.enumerate_physical_devices() }
-            .ctx("vkEnumeratePhysicalDevices")?;
+        let physicals = unsafe { instance.raw.enumerate_physical_devices() }.ctx("vkEnumeratePhysicalDevices")?;
         let infos = Device::enumerate(&instance)?;
         if infos.is_empty() {
             return Err(Error::NoDevice("the Vulkan loader reports no physical device (is mesa-vulkan-drivers or a GPU driver installed? is VK_DRIVER_FILES/VK_ICD_FILENAMES set to a missing file?)".into()));
         }
         let usable = |i: &PhysicalDeviceInfo| -> bool {
-            i.api_version >= vk::API_VERSION_1_2
-                && graphics_family(&instance, physicals[i.index]).is_some()
+            i.api_version >= vk::API_VERSION_1_2 && graphics_family(&instance, physicals[i.index]).is_some()
         };
-        let available = infos
-            .iter()
-            .map(|i| i.to_string())
-            .collect::<Vec<_>>()
-            .join("; ");
+        let available = infos.iter().map(|i| i.to_string()).collect::<Vec<_>>().join("; ");
         let chosen = match choice {
-            DeviceChoice::Auto => infos
-                .iter()
-                .filter(|i| usable(i))
-                .max_by_key(|i| (rank(i.kind), std::cmp::Reverse(i.index))),
+            DeviceChoice::Auto => {
+                infos.iter().filter(|i| usable(i)).max_by_key(|i| (rank(i.kind), std::cmp::Reverse(i.index)))
+            }
             DeviceChoice::Index(n) => infos.get(*n),
             DeviceChoice::Name(s) => {
                 let s = s.to_lowercase();
@@ -179,9 +161,7 @@ impl Device {
             }
         };
         if !usable(&info) {
-            return Err(Error::NoDevice(format!(
-                "{info} does not support Vulkan 1.2 with a graphics queue"
-            )));
+            return Err(Error::NoDevice(format!("{info} does not support Vulkan 1.2 with a graphics queue")));
         }
         let physical = physicals[info.index];
         let queue_family = graphics_family(&instance, physical).unwrap_or(0);
@@ -195,11 +175,7 @@ impl Device {
             )
         };
         // SAFETY: as above.
-        let qprops = unsafe {
-            instance
-                .raw
-                .get_physical_device_queue_family_properties(physical)
-        };
+        let qprops = unsafe { instance.raw.get_physical_device_queue_family_properties(physical) };
         let caps = Capabilities {
             pipeline_statistics: feats.pipeline_statistics_query == vk::TRUE,
             occlusion_precise: feats.occlusion_query_precise == vk::TRUE,
@@ -211,13 +187,9 @@ impl Device {
             max_color_attachments: props.limits.max_color_attachments,
             max_input_attachments: props.limits.max_per_stage_descriptor_input_attachments,
             max_anisotropy: props.limits.max_sampler_anisotropy,
-            lazily_allocated_memory: memory_props.memory_types
-                [..memory_props.memory_type_count as usize]
+            lazily_allocated_memory: memory_props.memory_types[..memory_props.memory_type_count as usize]
                 .iter()
-                .any(|t| {
-                    t.property_flags
-                        .contains(vk::MemoryPropertyFlags::LAZILY_ALLOCATED)
-                }),
+                .any(|t| t.property_flags.contains(vk::MemoryPropertyFlags::LAZILY_ALLOCATED)),
         };
         let enabled = vk::PhysicalDeviceFeatures::default()
             .pipeline_statistics_query(caps.pipeline_statistics)
@@ -229,28 +201,20 @@ impl Device {
         let dev_exts = unsafe { instance.raw.enumerate_device_extension_properties(physical) }
             .ctx("vkEnumerateDeviceExtensionProperties")?;
         for e in extensions {
-            if !dev_exts
-                .iter()
-                .any(|d| d.extension_name_as_c_str() == Ok(*e))
-            {
-                return Err(Error::Unsupported(format!(
-                    "{} lacks device extension {e:?}",
-                    info.name
-                )));
+            if !dev_exts.iter().any(|d| d.extension_name_as_c_str() == Ok(*e)) {
+                return Err(Error::Unsupported(format!("{} lacks device extension {e:?}", info.name)));
             }
         }
         let ext_names: Vec<*const c_char> = extensions.iter().map(|e| e.as_ptr()).collect();
         let priorities = [1.0f32];
-        let queues = [vk::DeviceQueueCreateInfo::default()
-            .queue_family_index(queue_family)
-            .queue_priorities(&priorities)];
+        let queues =
+            [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
         let dinfo = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queues)
             .enabled_extension_names(&ext_names)
             .enabled_features(&enabled);
         // SAFETY: pointers in dinfo outlive the call.
-        let raw =
-            unsafe { instance.raw.create_device(physical, &dinfo, None) }.ctx("vkCreateDevice")?;
+        let raw = unsafe { instance.raw.create_device(physical, &dinfo, None) }.ctx("vkCreateDevice")?;
         // SAFETY: family/index were requested above.
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
 
@@ -258,10 +222,7 @@ impl Device {
             instance: instance.raw.clone(),
             device: raw.clone(),
             physical_device: physical,
-            debug_settings: gpu_allocator::AllocatorDebugSettings {
-                log_leaks_on_shutdown: true,
-                ..Default::default()
-            },
+            debug_settings: gpu_allocator::AllocatorDebugSettings { log_leaks_on_shutdown: true, ..Default::default() },
             buffer_device_address: false,
             allocation_sizes: Default::default(),
         });
@@ -270,33 +231,20 @@ impl Device {
             Err(e) => {
                 // SAFETY: nothing was created from the device yet.
                 unsafe { raw.destroy_device(None) };
-                return Err(Error::Alloc {
-                    name: "allocator".into(),
-                    source: e,
-                });
+                return Err(Error::Alloc { name: "allocator".into(), source: e });
             }
         };
-        let debug_utils = instance
-            .debug_utils
-            .as_ref()
-            .map(|_| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
+        let debug_utils =
+            instance.debug_utils.as_ref().map(|_| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
 
-        let depth_format = [
-            vk::Format::D32_SFLOAT_S8_UINT,
-            vk::Format::D24_UNORM_S8_UINT,
-        ]
-        .into_iter()
-        .find(|&f| {
-            // SAFETY: valid physical device.
-            let p = unsafe {
-                instance
-                    .raw
-                    .get_physical_device_format_properties(physical, f)
-            };
-            p.optimal_tiling_features
-                .contains(vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)
-        })
-        .unwrap_or(vk::Format::D32_SFLOAT_S8_UINT);
+        let depth_format = [vk::Format::D32_SFLOAT_S8_UINT, vk::Format::D24_UNORM_S8_UINT]
+            .into_iter()
+            .find(|&f| {
+                // SAFETY: valid physical device.
+                let p = unsafe { instance.raw.get_physical_device_format_properties(physical, f) };
+                p.optimal_tiling_features.contains(vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)
+            })
+            .unwrap_or(vk::Format::D32_SFLOAT_S8_UINT);
 
         let device = Arc::new(Device {
             instance,
@@ -340,9 +288,7 @@ impl Device {
     pub fn name<H: vk::Handle>(&self, handle: H, name: &str) {
         if let Some(du) = &self.debug_utils {
             let name = CString::new(name).unwrap_or_default();
-            let info = vk::DebugUtilsObjectNameInfoEXT::default()
-                .object_handle(handle)
-                .object_name(&name);
+            let info = vk::DebugUtilsObjectNameInfoEXT::default().object_handle(handle).object_name(&name);
             // SAFETY: handle belongs to this device.
             let _ = unsafe { du.set_debug_utils_object_name(&info) };
         }
@@ -355,12 +301,8 @@ impl Device {
 
     pub fn format_features(&self, format: vk::Format) -> vk::FormatFeatureFlags {
         // SAFETY: valid physical device.
-        unsafe {
-            self.instance
-                .raw
-                .get_physical_device_format_properties(self.physical, format)
-        }
-        .optimal_tiling_features
+        unsafe { self.instance.raw.get_physical_device_format_properties(self.physical, format) }
+            .optimal_tiling_features
     }
 
     pub fn wait_idle(&self) -> Result<()> {
@@ -379,9 +321,7 @@ impl Device {
 fn graphics_family(instance: &Instance, pd: vk::PhysicalDevice) -> Option<u32> {
     // SAFETY: pd comes from this instance.
     let q = unsafe { instance.raw.get_physical_device_queue_family_properties(pd) };
-    q.iter()
-        .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
-        .map(|i| i as u32)
+    q.iter().position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS)).map(|i| i as u32)
 }
 
 impl Drop for Device {
@@ -396,10 +336,7 @@ impl Drop for Device {
                 severity: vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
                 kind: vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION,
                 id: "vkdefer-allocation-leak".into(),
-                text: format!(
-                    "allocation {:?} ({} bytes) still alive at device destruction",
-                    a.name, a.size
-                ),
+                text: format!("allocation {:?} ({} bytes) still alive at device destruction", a.name, a.size),
             });
         }
         // SAFETY: dropped exactly once, before the device it allocates from.

@@ -34,9 +34,6 @@ pub(crate) trait Context<T> {
 
 impl<T> Context<T> for std::result::Result<T, vk::Result> {
     fn ctx(self, what: impl Into<String>) -> Result<T> {
-        self.map_err(|result| Error::Call {
-            what: what.into(),
-            result,
-        })
+        self.map_err(|result| Error::Call { what: what.into(), result })
     }
 }

@@ -20,9 +20,7 @@ pub struct InstanceDesc {
 impl InstanceDesc {
     /// Validation on when asked for, or when `VKDEFER_VALIDATION=1`.
     pub fn validation_from_env(flag: bool) -> bool {
-        flag || std::env::var("VKDEFER_VALIDATION")
-            .map(|v| v == "1" || v == "true")
-            .unwrap_or(false)
+        flag || std::env::var("VKDEFER_VALIDATION").map(|v| v == "1" || v == "true").unwrap_or(false)
     }
 }
 
@@ -41,8 +39,8 @@ impl Instance {
         // SAFETY: loading the system loader library; no Vulkan calls are made yet.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::Loader(e.to_string()))?;
         // SAFETY: valid entry.
-        let layers = unsafe { entry.enumerate_instance_layer_properties() }
-            .ctx("vkEnumerateInstanceLayerProperties")?;
+        let layers =
+            unsafe { entry.enumerate_instance_layer_properties() }.ctx("vkEnumerateInstanceLayerProperties")?;
         // SAFETY: valid entry.
         let exts = unsafe { entry.enumerate_instance_extension_properties(None) }
             .ctx("vkEnumerateInstanceExtensionProperties")?;
@@ -51,26 +49,18 @@ impl Instance {
 
         let mut layer_names: Vec<*const c_char> = Vec::new();
         if desc.validation {
-            if !layers
-                .iter()
-                .any(|l| l.layer_name_as_c_str() == Ok(VALIDATION_LAYER))
-            {
+            if !layers.iter().any(|l| l.layer_name_as_c_str() == Ok(VALIDATION_LAYER)) {
                 return Err(Error::NoValidationLayer);
             }
             if !has_debug_utils {
-                return Err(Error::Unsupported(
-                    "validation needs VK_EXT_debug_utils".into(),
-                ));
+                return Err(Error::Unsupported("validation needs VK_EXT_debug_utils".into()));
             }
             layer_names.push(VALIDATION_LAYER.as_ptr());
         }
-        let mut ext_names: Vec<*const c_char> =
-            desc.extensions.iter().map(|e| e.as_ptr()).collect();
+        let mut ext_names: Vec<*const c_char> = desc.extensions.iter().map(|e| e.as_ptr()).collect();
         for e in &desc.extensions {
             if !has_ext(e) {
-                return Err(Error::Unsupported(format!(
-                    "instance extension {e:?} is not available"
-                )));
+                return Err(Error::Unsupported(format!("instance extension {e:?} is not available")));
             }
         }
         if has_debug_utils {
@@ -87,8 +77,7 @@ impl Instance {
             .engine_name(c"vkdefer")
             .api_version(vk::API_VERSION_1_2);
         let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
-        let mut features =
-            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
+        let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
         // Chained so that messages from vkCreateInstance/vkDestroyInstance are caught too.
         let mut chained = messenger_info(&log);
         let mut info = vk::InstanceCreateInfo::default()
@@ -103,16 +92,12 @@ impl Instance {
         }
         // SAFETY: all pointers in `info` outlive the call.
         let raw = unsafe { entry.create_instance(&info, None) }.map_err(|r| match r {
-            vk::Result::ERROR_INCOMPATIBLE_DRIVER => Error::NoDevice(
-                "no Vulkan driver (ICD) found; install mesa-vulkan-drivers or a GPU driver".into(),
-            ),
-            r => Error::Call {
-                what: "vkCreateInstance".into(),
-                result: r,
-            },
+            vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
+                Error::NoDevice("no Vulkan driver (ICD) found; install mesa-vulkan-drivers or a GPU driver".into())
+            }
+            r => Error::Call { what: "vkCreateInstance".into(), result: r },
         })?;
-        let debug_utils =
-            has_debug_utils.then(|| ash::ext::debug_utils::Instance::new(&entry, &raw));
+        let debug_utils = has_debug_utils.then(|| ash::ext::debug_utils::Instance::new(&entry, &raw));
         let mut messenger = vk::DebugUtilsMessengerEXT::null();
         if desc.validation {
             if let Some(du) = &debug_utils {
@@ -122,22 +107,12 @@ impl Instance {
                     Err(r) => {
                         // SAFETY: no child objects exist yet.
                         unsafe { raw.destroy_instance(None) };
-                        return Err(Error::Call {
-                            what: "vkCreateDebugUtilsMessengerEXT".into(),
-                            result: r,
-                        });
+                        return Err(Error::Call { what: "vkCreateDebugUtilsMessengerEXT".into(), result: r });
                     }
                 }
             }
         }
-        Ok(Arc::new(Instance {
-            entry,
-            raw,
-            debug_utils,
-            messenger,
-            log,
-            validation: desc.validation,
-        }))
+        Ok(Arc::new(Instance { entry, raw, debug_utils, messenger, log, validation: desc.validation }))
     }
 
     /// The validation message log (empty when validation is off).

@@ -26,13 +26,10 @@ impl Buffer {
         location: MemoryLocation,
         name: &str,
     ) -> Result<Buffer> {
-        let info = vk::BufferCreateInfo::default()
-            .size(size.max(1))
-            .usage(usage)
-            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        let info =
+            vk::BufferCreateInfo::default().size(size.max(1)).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
         // SAFETY: valid create info.
-        let raw = unsafe { device.raw.create_buffer(&info, None) }
-            .ctx(format!("vkCreateBuffer {name}"))?;
+        let raw = unsafe { device.raw.create_buffer(&info, None) }.ctx(format!("vkCreateBuffer {name}"))?;
         // SAFETY: raw was just created on this device.
         let requirements = unsafe { device.raw.get_buffer_memory_requirements(raw) };
         let allocation = device.allocator().allocate(&AllocationCreateDesc {
@@ -47,19 +44,10 @@ impl Buffer {
             Err(e) => {
                 // SAFETY: not bound or used yet.
                 unsafe { device.raw.destroy_buffer(raw, None) };
-                return Err(Error::Alloc {
-                    name: name.into(),
-                    source: e,
-                });
+                return Err(Error::Alloc { name: name.into(), source: e });
             }
         };
-        let buffer = Buffer {
-            device: device.clone(),
-            raw,
-            allocation: Some(allocation),
-            size,
-            name: name.into(),
-        };
+        let buffer = Buffer { device: device.clone(), raw, allocation: Some(allocation), size, name: name.into() };
         let a = buffer.allocation.as_ref().expect("just set");
         // SAFETY: memory and offset come from an allocation made for these requirements.
         unsafe { device.raw.bind_buffer_memory(raw, a.memory(), a.offset()) }
@@ -70,12 +58,7 @@ impl Buffer {
 
     /// A GPU buffer holding `data`: written directly when the memory is host-visible
     /// (lavapipe, integrated GPUs), otherwise through a staging buffer and a copy.
-    pub fn with_data(
-        device: &Arc<Device>,
-        usage: vk::BufferUsageFlags,
-        data: &[u8],
-        name: &str,
-    ) -> Result<Buffer> {
+    pub fn with_data(device: &Arc<Device>, usage: vk::BufferUsageFlags, data: &[u8], name: &str) -> Result<Buffer> {
         let mut buffer = Buffer::new(
             device,
             data.len() as u64,
@@ -94,20 +77,14 @@ impl Buffer {
             MemoryLocation::CpuToGpu,
             &format!("{name} staging"),
         )?;
-        staging
-            .mapped_mut()
-            .ok_or_else(|| Error::Unsupported("staging memory is not host-visible".into()))?
+        staging.mapped_mut().ok_or_else(|| Error::Unsupported("staging memory is not host-visible".into()))?
             [..data.len()]
             .copy_from_slice(data);
         let ctx = CommandContext::new(device, "upload")?;
         ctx.run(|cmd| {
             let region = vk::BufferCopy::default().size(data.len() as u64);
             // SAFETY: both buffers are valid and large enough; cmd is recording.
-            unsafe {
-                device
-                    .raw
-                    .cmd_copy_buffer(cmd, staging.raw, buffer.raw, &[region])
-            };
+            unsafe { device.raw.cmd_copy_buffer(cmd, staging.raw, buffer.raw, &[region]) };
             let barrier = vk::MemoryBarrier::default()
                 .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
                 .dst_access_mask(vk::AccessFlags::MEMORY_READ);
@@ -140,16 +117,12 @@ impl Buffer {
     pub fn write<T: bytemuck::Pod>(&mut self, offset: usize, data: &[T]) -> Result<()> {
         let bytes: &[u8] = bytemuck::cast_slice(data);
         let name = self.name.clone();
-        let slice = self
-            .mapped_mut()
-            .ok_or_else(|| Error::Unsupported(format!("buffer {name} is not host-visible")))?;
+        let slice =
+            self.mapped_mut().ok_or_else(|| Error::Unsupported(format!("buffer {name} is not host-visible")))?;
         slice
             .get_mut(offset..offset + bytes.len())
             .ok_or_else(|| {
-                Error::Unsupported(format!(
-                    "write of {} bytes at {offset} overflows buffer {name}",
-                    bytes.len()
-                ))
+                Error::Unsupported(format!("write of {} bytes at {offset} overflows buffer {name}", bytes.len()))
             })?
             .copy_from_slice(bytes);
         Ok(())
@@ -191,14 +164,10 @@ pub struct Image {
 
 pub fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
     match format {
-        vk::Format::D32_SFLOAT_S8_UINT
-        | vk::Format::D24_UNORM_S8_UINT
-        | vk::Format::D16_UNORM_S8_UINT => {
+        vk::Format::D32_SFLOAT_S8_UINT | vk::Format::D24_UNORM_S8_UINT | vk::Format::D16_UNORM_S8_UINT => {
             vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
         }
-        vk::Format::D32_SFLOAT | vk::Format::D16_UNORM | vk::Format::X8_D24_UNORM_PACK32 => {
-            vk::ImageAspectFlags::DEPTH
-        }
+        vk::Format::D32_SFLOAT | vk::Format::D16_UNORM | vk::Format::X8_D24_UNORM_PACK32 => vk::ImageAspectFlags::DEPTH,
         _ => vk::ImageAspectFlags::COLOR,
     }
 }
@@ -209,11 +178,7 @@ impl Image {
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(desc.format)
-            .extent(vk::Extent3D {
-                width: desc.extent.width,
-                height: desc.extent.height,
-                depth: 1,
-            })
+            .extent(vk::Extent3D { width: desc.extent.width, height: desc.extent.height, depth: 1 })
             .mip_levels(desc.mip_levels.max(1))
             .array_layers(1)
             .samples(vk::SampleCountFlags::TYPE_1)
@@ -222,8 +187,7 @@ impl Image {
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
         // SAFETY: valid create info.
-        let raw =
-            unsafe { device.raw.create_image(&info, None) }.ctx(format!("vkCreateImage {name}"))?;
+        let raw = unsafe { device.raw.create_image(&info, None) }.ctx(format!("vkCreateImage {name}"))?;
         // SAFETY: raw was just created on this device.
         let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
         let allocation = match device.allocator().allocate(&AllocationCreateDesc {
@@ -237,44 +201,28 @@ impl Image {
             Err(e) => {
                 // SAFETY: not bound or used yet.
                 unsafe { device.raw.destroy_image(raw, None) };
-                return Err(Error::Alloc {
-                    name: name.into(),
-                    source: e,
-                });
+                return Err(Error::Alloc { name: name.into(), source: e });
             }
         };
         // SAFETY: memory and offset come from an allocation made for these requirements.
-        if let Err(r) = unsafe {
-            device
-                .raw
-                .bind_image_memory(raw, allocation.memory(), allocation.offset())
-        } {
+        if let Err(r) = unsafe { device.raw.bind_image_memory(raw, allocation.memory(), allocation.offset()) } {
             // SAFETY: not used yet.
             unsafe { device.raw.destroy_image(raw, None) };
             let _ = device.allocator().free(allocation);
-            return Err(Error::Call {
-                what: format!("vkBindImageMemory {name}"),
-                result: r,
-            });
+            return Err(Error::Call { what: format!("vkBindImageMemory {name}"), result: r });
         }
         device.name(raw, name);
         let aspect = aspect_of(desc.format);
-        let view = match ImageView::new(
-            device,
-            raw,
-            desc.format,
-            aspect,
-            desc.mip_levels.max(1),
-            &format!("{name} view"),
-        ) {
-            Ok(v) => v,
-            Err(e) => {
-                // SAFETY: not used yet.
-                unsafe { device.raw.destroy_image(raw, None) };
-                let _ = device.allocator().free(allocation);
-                return Err(e);
-            }
-        };
+        let view =
+            match ImageView::new(device, raw, desc.format, aspect, desc.mip_levels.max(1), &format!("{name} view")) {
+                Ok(v) => v,
+                Err(e) => {
+                    // SAFETY: not used yet.
+                    unsafe { device.raw.destroy_image(raw, None) };
+                    let _ = device.allocator().free(allocation);
+                    return Err(e);
+                }
+            };
         Ok(Image {
             device: device.clone(),
             raw,
@@ -290,21 +238,11 @@ impl Image {
 
     /// A view of one aspect (e.g. the depth aspect of a depth/stencil image for an input attachment).
     pub fn aspect_view(&self, aspect: vk::ImageAspectFlags, name: &str) -> Result<ImageView> {
-        ImageView::new(
-            &self.device,
-            self.raw,
-            self.format,
-            aspect,
-            self.mip_levels,
-            name,
-        )
+        ImageView::new(&self.device, self.raw, self.format, aspect, self.mip_levels, name)
     }
 
     pub fn full_range(&self) -> vk::ImageSubresourceRange {
-        vk::ImageSubresourceRange::default()
-            .aspect_mask(self.aspect)
-            .level_count(self.mip_levels)
-            .layer_count(1)
+        vk::ImageSubresourceRange::default().aspect_mask(self.aspect).level_count(self.mip_levels).layer_count(1)
     }
 }
 

@@ -37,8 +37,7 @@ pub use error::{Error, Result};
 pub use instance::{Instance, InstanceDesc};
 pub use memory::{Buffer, Image, ImageDesc};
 pub use pipeline::{
-    BlendMode, DepthMode, DescriptorPool, DescriptorSetLayout, Framebuffer, GraphicsPipelineDesc,
-    ImageView, Pipeline, PipelineLayout, RenderPass, Sampler, ShaderModule, StencilMode,
-    Semaphore, VertexLayout,
+    BlendMode, DepthMode, DescriptorPool, DescriptorSetLayout, Framebuffer, GraphicsPipelineDesc, ImageView, Pipeline,
+    PipelineLayout, RenderPass, Sampler, Semaphore, ShaderModule, StencilMode, VertexLayout,
 };
 pub use swapchain::{Acquired, Surface, Swapchain};

@@ -44,23 +44,15 @@ owned_handle!(Sampler, vk::Sampler, destroy_sampler);
 owned_handle!(ShaderModule, vk::ShaderModule, destroy_shader_module);
 owned_handle!(PipelineLayout, vk::PipelineLayout, destroy_pipeline_layout);
 owned_handle!(Pipeline, vk::Pipeline, destroy_pipeline);
-owned_handle!(
-    DescriptorSetLayout,
-    vk::DescriptorSetLayout,
-    destroy_descriptor_set_layout
-);
+owned_handle!(DescriptorSetLayout, vk::DescriptorSetLayout, destroy_descriptor_set_layout);
 owned_handle!(DescriptorPool, vk::DescriptorPool, destroy_descriptor_pool);
 owned_handle!(Semaphore, vk::Semaphore, destroy_semaphore);
 
 impl Semaphore {
     pub fn new(device: &Arc<Device>, name: &str) -> Result<Semaphore> {
         // SAFETY: valid create info.
-        let raw = unsafe {
-            device
-                .raw
-                .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
-        }
-        .ctx(format!("vkCreateSemaphore {name}"))?;
+        let raw = unsafe { device.raw.create_semaphore(&vk::SemaphoreCreateInfo::default(), None) }
+            .ctx(format!("vkCreateSemaphore {name}"))?;
         Ok(Semaphore::from_raw(device, raw, name))
     }
 }
@@ -79,14 +71,10 @@ impl ImageView {
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(format)
             .subresource_range(
-                vk::ImageSubresourceRange::default()
-                    .aspect_mask(aspect)
-                    .level_count(levels)
-                    .layer_count(1),
+                vk::ImageSubresourceRange::default().aspect_mask(aspect).level_count(levels).layer_count(1),
             );
         // SAFETY: valid image of this device.
-        let raw = unsafe { device.raw.create_image_view(&info, None) }
-            .ctx(format!("vkCreateImageView {name}"))?;
+        let raw = unsafe { device.raw.create_image_view(&info, None) }.ctx(format!("vkCreateImageView {name}"))?;
         Ok(ImageView::from_raw(device, raw, name))
     }
 }
@@ -99,18 +87,13 @@ impl ShaderModule {
             .map_err(|e| Error::Shader(key.into(), e.to_string()))?;
         let info = vk::ShaderModuleCreateInfo::default().code(&words);
         // SAFETY: words is valid SPIR-V produced by build.rs.
-        let raw = unsafe { device.raw.create_shader_module(&info, None) }
-            .ctx(format!("vkCreateShaderModule {key}"))?;
+        let raw = unsafe { device.raw.create_shader_module(&info, None) }.ctx(format!("vkCreateShaderModule {key}"))?;
         Ok(ShaderModule::from_raw(device, raw, key))
     }
 }
 
 impl DescriptorSetLayout {
-    pub fn new(
-        device: &Arc<Device>,
-        bindings: &[vk::DescriptorSetLayoutBinding<'_>],
-        name: &str,
-    ) -> Result<Self> {
+    pub fn new(device: &Arc<Device>, bindings: &[vk::DescriptorSetLayoutBinding<'_>], name: &str) -> Result<Self> {
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(bindings);
         // SAFETY: valid create info.
         let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
@@ -126,37 +109,26 @@ impl PipelineLayout {
         push: &[vk::PushConstantRange],
         name: &str,
     ) -> Result<Self> {
-        let info = vk::PipelineLayoutCreateInfo::default()
-            .set_layouts(sets)
-            .push_constant_ranges(push);
+        let info = vk::PipelineLayoutCreateInfo::default().set_layouts(sets).push_constant_ranges(push);
         // SAFETY: valid create info.
-        let raw = unsafe { device.raw.create_pipeline_layout(&info, None) }
-            .ctx(format!("vkCreatePipelineLayout {name}"))?;
+        let raw =
+            unsafe { device.raw.create_pipeline_layout(&info, None) }.ctx(format!("vkCreatePipelineLayout {name}"))?;
         Ok(Self::from_raw(device, raw, name))
     }
 }
 
 impl DescriptorPool {
-    pub fn new(
-        device: &Arc<Device>,
-        max_sets: u32,
-        sizes: &[vk::DescriptorPoolSize],
-        name: &str,
-    ) -> Result<Self> {
-        let info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(max_sets)
-            .pool_sizes(sizes);
+    pub fn new(device: &Arc<Device>, max_sets: u32, sizes: &[vk::DescriptorPoolSize], name: &str) -> Result<Self> {
+        let info = vk::DescriptorPoolCreateInfo::default().max_sets(max_sets).pool_sizes(sizes);
         // SAFETY: valid create info.
-        let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }
-            .ctx(format!("vkCreateDescriptorPool {name}"))?;
+        let raw =
+            unsafe { device.raw.create_descriptor_pool(&info, None) }.ctx(format!("vkCreateDescriptorPool {name}"))?;
         Ok(Self::from_raw(device, raw, name))
     }
 
     /// Allocates one set per layout (freed with the pool).
     pub fn allocate(&self, layouts: &[vk::DescriptorSetLayout]) -> Result<Vec<vk::DescriptorSet>> {
-        let info = vk::DescriptorSetAllocateInfo::default()
-            .descriptor_pool(self.raw)
-            .set_layouts(layouts);
+        let info = vk::DescriptorSetAllocateInfo::default().descriptor_pool(self.raw).set_layouts(layouts);
         // SAFETY: pool and layouts are valid.
         unsafe { self.device.raw.allocate_descriptor_sets(&info) }.ctx("vkAllocateDescriptorSets")
     }
@@ -177,8 +149,7 @@ impl Framebuffer {
             .height(extent.height)
             .layers(1);
         // SAFETY: valid create info.
-        let raw = unsafe { device.raw.create_framebuffer(&info, None) }
-            .ctx(format!("vkCreateFramebuffer {name}"))?;
+        let raw = unsafe { device.raw.create_framebuffer(&info, None) }.ctx(format!("vkCreateFramebuffer {name}"))?;
         Ok(Self::from_raw(device, raw, name))
     }
 }
@@ -198,22 +169,11 @@ pub struct DepthMode {
 }
 
 impl DepthMode {
-    pub const OFF: DepthMode = DepthMode {
-        test: false,
-        write: false,
-        compare: vk::CompareOp::ALWAYS,
-    };
+    pub const OFF: DepthMode = DepthMode { test: false, write: false, compare: vk::CompareOp::ALWAYS };
     /// Reverse-Z: nearer is greater.
-    pub const REVERSE_Z_WRITE: DepthMode = DepthMode {
-        test: true,
-        write: true,
-        compare: vk::CompareOp::GREATER,
-    };
-    pub const REVERSE_Z_READ: DepthMode = DepthMode {
-        test: true,
-        write: false,
-        compare: vk::CompareOp::GREATER_OR_EQUAL,
-    };
+    pub const REVERSE_Z_WRITE: DepthMode = DepthMode { test: true, write: true, compare: vk::CompareOp::GREATER };
+    pub const REVERSE_Z_READ: DepthMode =
+        DepthMode { test: true, write: false, compare: vk::CompareOp::GREATER_OR_EQUAL };
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -301,9 +261,7 @@ fn stencil_state(mode: StencilMode) -> (bool, vk::StencilOpState, vk::StencilOpS
             base.depth_fail_op(vk::StencilOp::INCREMENT_AND_WRAP),
         ),
         StencilMode::ShadeMarked => {
-            let s = base
-                .compare_op(vk::CompareOp::NOT_EQUAL)
-                .pass_op(vk::StencilOp::ZERO);
+            let s = base.compare_op(vk::CompareOp::NOT_EQUAL).pass_op(vk::StencilOp::ZERO);
             (true, s, s)
         }
     }
@@ -348,18 +306,15 @@ impl Pipeline {
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&bindings)
             .vertex_attribute_descriptions(&attributes);
-        let input_assembly =
-            vk::PipelineInputAssemblyStateCreateInfo::default().topology(d.topology);
-        let viewport = vk::PipelineViewportStateCreateInfo::default()
-            .viewport_count(1)
-            .scissor_count(1);
+        let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(d.topology);
+        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
         let raster = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(d.polygon_mode)
             .cull_mode(d.cull)
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
             .line_width(1.0);
-        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let multisample =
+            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
         let (stencil_on, front, back) = stencil_state(d.stencil);
         let depth_stencil = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(d.depth.test)
@@ -369,10 +324,12 @@ impl Pipeline {
             .front(front)
             .back(back);
         let blend_one = match d.blend {
-            BlendMode::Replace => vk::PipelineColorBlendAttachmentState::default()
-                .color_write_mask(vk::ColorComponentFlags::RGBA),
-            BlendMode::NoColor => vk::PipelineColorBlendAttachmentState::default()
-                .color_write_mask(vk::ColorComponentFlags::empty()),
+            BlendMode::Replace => {
+                vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)
+            }
+            BlendMode::NoColor => {
+                vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::empty())
+            }
             BlendMode::Additive => vk::PipelineColorBlendAttachmentState::default()
                 .blend_enable(true)
                 .src_color_blend_factor(vk::BlendFactor::ONE)
@@ -410,41 +367,24 @@ impl Pipeline {
             .render_pass(d.render_pass)
             .subpass(d.subpass);
         // SAFETY: all referenced state outlives the call.
-        let raw = unsafe {
-            device
-                .raw
-                .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
-        }
-        .map_err(|(_, r)| Error::Call {
-            what: format!("vkCreateGraphicsPipelines {}", d.name),
-            result: r,
-        })?;
+        let raw = unsafe { device.raw.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }
+            .map_err(|(_, r)| Error::Call { what: format!("vkCreateGraphicsPipelines {}", d.name), result: r })?;
         Ok(Pipeline::from_raw(device, raw[0], d.name))
     }
 }
 
 impl Sampler {
-    pub fn new(
-        device: &Arc<Device>,
-        info: &vk::SamplerCreateInfo<'_>,
-        name: &str,
-    ) -> Result<Sampler> {
+    pub fn new(device: &Arc<Device>, info: &vk::SamplerCreateInfo<'_>, name: &str) -> Result<Sampler> {
         // SAFETY: valid create info.
-        let raw = unsafe { device.raw.create_sampler(info, None) }
-            .ctx(format!("vkCreateSampler {name}"))?;
+        let raw = unsafe { device.raw.create_sampler(info, None) }.ctx(format!("vkCreateSampler {name}"))?;
         Ok(Sampler::from_raw(device, raw, name))
     }
 }
 
 impl RenderPass {
-    pub fn new(
-        device: &Arc<Device>,
-        info: &vk::RenderPassCreateInfo2<'_>,
-        name: &str,
-    ) -> Result<RenderPass> {
+    pub fn new(device: &Arc<Device>, info: &vk::RenderPassCreateInfo2<'_>, name: &str) -> Result<RenderPass> {
         // SAFETY: valid create info.
-        let raw = unsafe { device.raw.create_render_pass2(info, None) }
-            .ctx(format!("vkCreateRenderPass2 {name}"))?;
+        let raw = unsafe { device.raw.create_render_pass2(info, None) }.ctx(format!("vkCreateRenderPass2 {name}"))?;
         Ok(RenderPass::from_raw(device, raw, name))
     }
 }

@@ -7,16 +7,9 @@ include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
 
 /// The SPIR-V bytes of one shader.
 pub fn get(key: &str) -> super::Result<&'static [u8]> {
-    SHADERS
-        .iter()
-        .find(|(k, _)| *k == key)
-        .map(|(_, b)| *b)
-        .ok_or_else(|| {
-            super::Error::Shader(
-                key.into(),
-                "not compiled by build.rs (no such file under shaders/)".into(),
-            )
-        })
+    SHADERS.iter().find(|(k, _)| *k == key).map(|(_, b)| *b).ok_or_else(|| {
+        super::Error::Shader(key.into(), "not compiled by build.rs (no such file under shaders/)".into())
+    })
 }
 
 /// Every embedded shader key.

@@ -27,28 +27,16 @@ impl Surface {
         window: raw_window_handle::RawWindowHandle,
     ) -> Result<Surface> {
         // SAFETY: the caller guarantees the handles are valid for the surface's lifetime.
-        let raw = unsafe {
-            ash_window::create_surface(&instance.entry, &instance.raw, display, window, None)
-        }
-        .ctx("vkCreate*SurfaceKHR")?;
+        let raw = unsafe { ash_window::create_surface(&instance.entry, &instance.raw, display, window, None) }
+            .ctx("vkCreate*SurfaceKHR")?;
         let loader = ash::khr::surface::Instance::new(&instance.entry, &instance.raw);
-        Ok(Surface {
-            instance: instance.clone(),
-            loader,
-            raw,
-        })
+        Ok(Surface { instance: instance.clone(), loader, raw })
     }
 
     pub fn supports(&self, device: &Device) -> bool {
         // SAFETY: valid physical device and surface of the same instance.
-        unsafe {
-            self.loader.get_physical_device_surface_support(
-                device.physical,
-                device.queue_family,
-                self.raw,
-            )
-        }
-        .unwrap_or(false)
+        unsafe { self.loader.get_physical_device_surface_support(device.physical, device.queue_family, self.raw) }
+            .unwrap_or(false)
     }
 }
 
@@ -113,15 +101,8 @@ impl Swapchain {
         };
         let format = formats
             .iter()
-            .find(|f| {
-                f.format == vk::Format::B8G8R8A8_SRGB
-                    && f.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR
-            })
-            .or_else(|| {
-                formats
-                    .iter()
-                    .find(|f| f.format == vk::Format::R8G8B8A8_SRGB)
-            })
+            .find(|f| f.format == vk::Format::B8G8R8A8_SRGB && f.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR)
+            .or_else(|| formats.iter().find(|f| f.format == vk::Format::R8G8B8A8_SRGB))
             .copied()
             .ok_or_else(|| Error::Unsupported("the surface offers no sRGB format".into()))?;
         let present_mode = if vsync {
@@ -136,20 +117,16 @@ impl Swapchain {
             caps.current_extent
         } else {
             vk::Extent2D {
-                width: wanted
-                    .width
-                    .clamp(caps.min_image_extent.width, caps.max_image_extent.width),
-                height: wanted
-                    .height
-                    .clamp(caps.min_image_extent.height, caps.max_image_extent.height),
+                width: wanted.width.clamp(caps.min_image_extent.width, caps.max_image_extent.width),
+                height: wanted.height.clamp(caps.min_image_extent.height, caps.max_image_extent.height),
             }
         };
         let mut count = caps.min_image_count + 1;
         if caps.max_image_count > 0 {
             count = count.min(caps.max_image_count);
         }
-        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
-            | (caps.supported_usage_flags & vk::ImageUsageFlags::TRANSFER_SRC);
+        let usage =
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | (caps.supported_usage_flags & vk::ImageUsageFlags::TRANSFER_SRC);
         let info = vk::SwapchainCreateInfoKHR::default()
             .surface(s)
             .min_image_count(count)
@@ -192,12 +169,8 @@ impl Swapchain {
                 &format!("swapchain image {i}"),
             )?);
             // SAFETY: valid create info.
-            let sem = unsafe {
-                device
-                    .raw
-                    .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
-            }
-            .ctx("vkCreateSemaphore")?;
+            let sem = unsafe { device.raw.create_semaphore(&vk::SemaphoreCreateInfo::default(), None) }
+                .ctx("vkCreateSemaphore")?;
             device.name(sem, &format!("render finished {i}"));
             sc.render_finished.push(sem);
         }
@@ -206,16 +179,10 @@ impl Swapchain {
 
     pub fn acquire(&self, signal: vk::Semaphore) -> Result<Acquired> {
         // SAFETY: valid swapchain and unsignalled semaphore.
-        match unsafe {
-            self.loader
-                .acquire_next_image(self.raw, u64::MAX, signal, vk::Fence::null())
-        } {
+        match unsafe { self.loader.acquire_next_image(self.raw, u64::MAX, signal, vk::Fence::null()) } {
             Ok((index, suboptimal)) => Ok(Acquired::Image { index, suboptimal }),
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(Acquired::Outdated),
-            Err(r) => Err(Error::Call {
-                what: "vkAcquireNextImageKHR".into(),
-                result: r,
-            }),
+            Err(r) => Err(Error::Call { what: "vkAcquireNextImageKHR".into(), result: r }),
         }
     }
 
@@ -224,19 +191,14 @@ impl Swapchain {
         let waits = [self.render_finished[index as usize]];
         let swapchains = [self.raw];
         let indices = [index];
-        let info = vk::PresentInfoKHR::default()
-            .wait_semaphores(&waits)
-            .swapchains(&swapchains)
-            .image_indices(&indices);
+        let info =
+            vk::PresentInfoKHR::default().wait_semaphores(&waits).swapchains(&swapchains).image_indices(&indices);
         let q = self.device.queue();
         // SAFETY: the queue is locked; index was acquired and rendered.
         match unsafe { self.loader.queue_present(*q, &info) } {
             Ok(suboptimal) => Ok(suboptimal),
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(true),
-            Err(r) => Err(Error::Call {
-                what: "vkQueuePresentKHR".into(),
-                result: r,
-            }),
+            Err(r) => Err(Error::Call { what: "vkQueuePresentKHR".into(), result: r }),
         }
     }
 }

@@ -18,16 +18,11 @@ pub struct Gpu {
 impl Gpu {
     pub fn new() -> Gpu {
         let _ = env_logger::builder().is_test(true).try_init();
-        let instance = Instance::new(&InstanceDesc {
-            validation: true,
-            extensions: vec![],
-        })
-        .expect("Vulkan instance with validation");
+        let instance = Instance::new(&InstanceDesc { validation: true, extensions: vec![] })
+            .expect("Vulkan instance with validation");
         let log = instance.messages().clone();
-        let choice = std::env::var("VKDEFER_TEST_DEVICE")
-            .ok()
-            .map(|s| s.parse().unwrap())
-            .unwrap_or(DeviceChoice::Auto);
+        let choice =
+            std::env::var("VKDEFER_TEST_DEVICE").ok().map(|s| s.parse().unwrap()).unwrap_or(DeviceChoice::Auto);
         let device = Device::new(instance, &choice, &[]).expect("Vulkan device");
         Gpu { device, log }
     }
@@ -44,11 +39,7 @@ impl Gpu {
     /// Drops the device (and instance, if nothing else holds it) and checks the log.
     pub fn finish(self) {
         let Gpu { device, log } = self;
-        assert_eq!(
-            Arc::strong_count(&device),
-            1,
-            "something still holds the device"
-        );
+        assert_eq!(Arc::strong_count(&device), 1, "something still holds the device");
         drop(device);
         let msgs = log.messages();
         if !msgs.is_empty() {
@@ -137,16 +128,8 @@ pub fn diff(a: &image::RgbaImage, b: &image::RgbaImage, mask: impl Fn(u32, u32) 
         max = max.max(px_max);
     }
     let mse = se / n.max(1) as f64;
-    let psnr = if mse == 0.0 {
-        f64::INFINITY
-    } else {
-        10.0 * (255.0f64 * 255.0 / mse).log10()
-    };
-    Diff {
-        psnr,
-        max,
-        differing,
-    }
+    let psnr = if mse == 0.0 { f64::INFINITY } else { 10.0 * (255.0f64 * 255.0 / mse).log10() };
+    Diff { psnr, max, differing }
 }
 
 /// Saves a, b and |a − b| × 16 under the test output folder; returns the folder.
@@ -179,11 +162,7 @@ pub fn rim_mask(edge: &[bool], w: u32, h: u32, r: i32) -> Vec<bool> {
             let e = edge[i];
             let boundary = [(1, 0), (0, 1), (-1, 0), (0, -1)].iter().any(|(dx, dy)| {
                 let (nx, ny) = (x + dx, y + dy);
-                nx >= 0
-                    && ny >= 0
-                    && nx < w as i32
-                    && ny < h as i32
-                    && edge[(ny * w as i32 + nx) as usize] != e
+                nx >= 0 && ny >= 0 && nx < w as i32 && ny < h as i32 && edge[(ny * w as i32 + nx) as usize] != e
             });
             if boundary {
                 for oy in -r..=r {
