@@ -3,7 +3,7 @@
 use anyhow::{bail, Context as _, Result};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
-use vkdefer::render::{LightVolumes, Preset, Renderer, RendererKind, Settings, Tonemap};
+use vkdefer::render::{DebugView, LightVolumes, Preset, Renderer, RendererKind, Settings, Tonemap};
 use vkdefer::scene::builtin;
 use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc};
 
@@ -66,6 +66,12 @@ struct DemoArgs {
     /// Scripted resizes (down to 1x1) and a minimize/restore, for tests.
     #[arg(long, hide = true)]
     resize_script: bool,
+    /// Start with the light animation paused (Space toggles it).
+    #[arg(long)]
+    paused: bool,
+    /// With --frames: afterwards show every debug view once and write DIR/<view>.png of each.
+    #[arg(long, value_name = "DIR", requires = "frames")]
+    view_screenshots: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -152,6 +158,9 @@ struct RenderArgs {
     /// Exposure multiplier applied before tonemapping.
     #[arg(long, default_value_t = 1.0)]
     exposure: f32,
+    /// What to show: the final image, a decoded G-buffer target or a light debug view.
+    #[arg(long, value_enum, default_value_t = DebugView::Final)]
+    view: DebugView,
     /// Write per-pass GPU times and pipeline statistics of the frame to this JSON file.
     #[arg(long, value_name = "FILE.json")]
     stats: Option<PathBuf>,
@@ -207,6 +216,7 @@ fn render(args: &RenderArgs) -> Result<()> {
         tonemap: args.tonemap,
         exposure: args.exposure,
         capture: false,
+        debug_view: args.view,
         stats: args.stats.is_some(),
         counters: args.stats.is_some(),
     };
@@ -293,6 +303,8 @@ fn demo(args: &DemoArgs) -> Result<()> {
         frames: args.frames,
         screenshot: args.screenshot.clone(),
         resize_script: args.resize_script,
+        paused: args.paused,
+        view_screenshots: args.view_screenshots.clone(),
     })
 }
 

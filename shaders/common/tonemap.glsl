@@ -4,8 +4,17 @@
 #define TONEMAP_NONE 0u
 #define TONEMAP_REINHARD 1u
 #define TONEMAP_ACES 2u
+// Not tonemaps: debug display of the accumulation.
+#define DISPLAY_RAW 10u   // values as they are, no exposure, clamped
+#define DISPLAY_HEAT 11u  // red channel = lights per pixel / 32, shown as a colour ramp
 vec3 tonemap(vec3 c, uint op) {
     c = max(c, vec3(0.0));
+    if (op == DISPLAY_HEAT) {
+        // black (no light) -> blue (1) -> red -> yellow -> white (32 lights)
+        float h = clamp(c.r, 0.0, 1.0);
+        vec3 ramp = clamp(vec3(h * 3.0, h * 3.0 - 1.0, h * 3.0 - 2.0), 0.0, 1.0);
+        return h > 0.0 ? max(ramp, vec3(0.0, 0.0, 0.05 * (1.0 - h * 3.0))) : vec3(0.0);
+    }
     if (op == TONEMAP_REINHARD) {
         return c / (1.0 + c);
     } else if (op == TONEMAP_ACES) {

@@ -10,5 +10,6 @@ layout(location = 0) out vec4 out_color;
 
 void main() {
     vec3 hdr = subpassLoad(accum).rgb;
-    out_color = vec4(tonemap(hdr * post.exposure, post.op), 1.0);
+    float exposure = post.op >= DISPLAY_RAW ? 1.0 : post.exposure;
+    out_color = vec4(tonemap(hdr * exposure, post.op), 1.0);
 }

@@ -16,9 +16,10 @@ use std::collections::HashSet;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
-use vkdefer::render::{Output, Renderer, Settings};
+use gpu_allocator::MemoryLocation;
+use vkdefer::render::{DebugView, LightVolumes, Output, Preset, Renderer, Settings};
 use vkdefer::scene::{LightKind, Scene};
-use vkdefer::vk::{
+use vkdefer::vk::{Buffer, 
     Acquired, CommandContext, Device, DeviceChoice, Instance, InstanceDesc, Semaphore, Surface, Swapchain,
 };
 use winit::application::ApplicationHandler;
@@ -30,9 +31,10 @@ use winit::window::{Window, WindowId};
 
 const FRAMES_IN_FLIGHT: usize = 2;
 
-pub const KEYS: &str =
-    "keys: WASD move, Q/E down/up, right mouse drag look, scroll speed, Shift faster, R reset camera, \
-Space pause lights, F12 screenshot, Esc quit";
+pub const KEYS: &str = "keys: WASD move, Q/E down/up, right mouse drag look, scroll speed, Shift faster, R reset camera,
+  1 final image, 2 albedo, 3 normal, 4 specular, 5 depth (linear), 6 position, 7 light accumulation (before tonemap),
+  8 light volumes (wireframe), 9 light heat map (lights per pixel), Tab next view,
+  G next G-buffer preset, V next light-volume method, Space pause lights, F12 screenshot, Esc quit";
 
 pub struct DemoOptions {
     pub validation: bool,
@@ -48,6 +50,10 @@ pub struct DemoOptions {
     pub screenshot: Option<PathBuf>,
     /// Scripted resizes and a minimize/restore (for tests).
     pub resize_script: bool,
+    /// Start with the light animation paused.
+    pub paused: bool,
+    /// After the last frame, show every debug view once and write each to DIR/<view>.png.
+    pub view_screenshots: Option<PathBuf>,
 }
 
 /// Runs the demo until the window closes (or `frames` have been drawn).
@@ -111,6 +117,10 @@ struct State {
     base_lights: Vec<vkdefer::scene::Light>,
     /// Set by the resize script while the window is minimized.
     minimized_at: Option<Instant>,
+    /// Copy the next presented image to this PNG.
+    pending_shot: Option<PathBuf>,
+    /// Debug views still to capture (with `view_screenshots`).
+    view_queue: Vec<DebugView>,
 }
 
 impl App {
@@ -176,7 +186,12 @@ impl App {
             light_time: 0.0,
             base_lights: o.scene.lights.clone(),
             minimized_at: None,
+            pending_shot: None,
+            view_queue: if o.view_screenshots.is_some() { DebugView::ALL.to_vec() } else { Vec::new() },
         });
+        if let Some(s) = &mut self.state {
+            s.paused = self.opts.paused;
+        }
         Ok(())
     }
 }
@@ -215,7 +230,8 @@ impl State {
         let scene = self.renderer.scene_mut();
         for (i, (l, base)) in scene.lights.iter_mut().zip(&self.base_lights).enumerate() {
             let phase = i as f32 * 0.7;
-            let offset = glam::Vec3::new((t * 0.6 + phase).sin(), 0.0, (t * 0.5 + phase).cos()) * 0.6;
+            // Zero at t = 0: a paused demo shows the scene exactly as given.
+            let offset = glam::Vec3::new((t * 0.6 + phase).sin() - phase.sin(), 0.0, (t * 0.5 + phase).cos() - phase.cos()) * 0.6;
             match (&mut l.kind, &base.kind) {
                 (LightKind::Point { position, .. }, LightKind::Point { position: p0, .. }) => *position = *p0 + offset,
                 (LightKind::Spot { position, .. }, LightKind::Spot { position: p0, .. }) => *position = *p0 + offset,
@@ -260,20 +276,30 @@ impl State {
         let cmd = f.ctx.begin()?;
         self.renderer.record_frame(cmd, slot, index as usize);
         let sc = self.swapchain.as_ref().expect("recreated");
+        let shot = match self.pending_shot.take() {
+            Some(path) => Some((path, record_image_copy(&self.device, cmd, sc, index)?)),
+            None => None,
+        };
         f.ctx.submit(
             &[(f.image_available.raw, vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)],
             &[sc.render_finished[index as usize]],
         )?;
         self.needs_recreate |= sc.present(index)?;
+        if let Some((path, buffer)) = shot {
+            f.ctx.wait()?;
+            save_bgra_or_rgba(&buffer, sc.format, sc.extent, &path)?;
+            eprintln!("demo: wrote {}", path.display());
+        }
         self.frame += 1;
         self.title_frames += 1;
         let elapsed = self.title_at.elapsed().as_secs_f32();
         if elapsed >= 0.5 {
             let s = self.renderer.settings();
             self.window.set_title(&format!(
-                "vkdefer | {:.1} fps, {:.1} ms | {} | {:?} | {} lights | {}x{}",
+                "vkdefer | {:.1} fps, {:.1} ms | view {:?} | {} | {:?} | {} lights | {}x{}",
                 self.title_frames as f32 / elapsed,
                 elapsed * 1e3 / self.title_frames as f32,
+                s.debug_view,
                 s.gbuffer.name(),
                 s.light_volumes,
                 self.renderer.scene().lights.len(),
@@ -290,14 +316,15 @@ impl State {
         self.keys.contains(&k) as u8 as f32
     }
 
-    /// Renders the current view offscreen at the window size and writes a PNG.
-    fn screenshot(&mut self, path: &std::path::Path) -> Result<()> {
+    /// Rebuilds the renderer with another G-buffer preset, keeping scene, camera and view.
+    fn switch_preset(&mut self, preset: Preset) -> Result<()> {
         self.device.wait_idle()?;
-        let size = self.swapchain.as_ref().map(|s| s.extent).unwrap_or(vk::Extent2D { width: 1, height: 1 });
-        let mut r = Renderer::new(&self.device, self.renderer.settings(), self.renderer.scene())?;
-        let frame = r.render(size.width, size.height)?;
-        frame.image.save(path).with_context(|| format!("cannot write {}", path.display()))?;
-        eprintln!("demo: wrote {}", path.display());
+        let settings = Settings { gbuffer: preset, ..self.renderer.settings().clone() };
+        let format = self.swapchain.as_ref().map(|s| s.format).unwrap_or(vk::Format::B8G8R8A8_SRGB);
+        let scene = self.renderer.scene().clone();
+        self.renderer = Renderer::with_output(&self.device, &settings, &scene, Output::Swapchain { format }, FRAMES_IN_FLIGHT)?;
+        self.needs_recreate = true;
+        eprintln!("demo: G-buffer preset {}", preset.name());
         Ok(())
     }
 }
@@ -343,16 +370,35 @@ impl ApplicationHandler for App {
                                 KeyCode::KeyR => s.camera.reset(),
                                 KeyCode::Space => s.paused = !s.paused,
                                 KeyCode::F12 if !event.repeat => {
-                                    let name = format!(
-                                        "vkdefer-{}.png",
-                                        std::time::SystemTime::now()
-                                            .duration_since(std::time::UNIX_EPOCH)
-                                            .map(|d| d.as_secs())
-                                            .unwrap_or(0)
-                                    );
-                                    s.screenshot(std::path::Path::new(&name))?;
+                                    let secs = std::time::SystemTime::now()
+                                        .duration_since(std::time::UNIX_EPOCH)
+                                        .map(|d| d.as_secs())
+                                        .unwrap_or(0);
+                                    s.pending_shot = Some(PathBuf::from(format!("vkdefer-{secs}.png")));
                                 }
-                                _ => {}
+                                KeyCode::Tab => {
+                                    let v = s.renderer.settings().debug_view.next();
+                                    s.renderer.set_debug_view(v);
+                                }
+                                KeyCode::KeyV => {
+                                    let m = match s.renderer.settings().light_volumes {
+                                        LightVolumes::Stencil => LightVolumes::Backface,
+                                        LightVolumes::Backface => LightVolumes::Fullscreen,
+                                        LightVolumes::Fullscreen => LightVolumes::Stencil,
+                                    };
+                                    s.renderer.set_light_volumes(m);
+                                    eprintln!("demo: light volumes {m:?}");
+                                }
+                                KeyCode::KeyG if !event.repeat => {
+                                    let all = Preset::ALL;
+                                    let i = all.iter().position(|p| *p == s.renderer.settings().gbuffer).unwrap_or(0);
+                                    s.switch_preset(all[(i + 1) % all.len()])?;
+                                }
+                                code => {
+                                    if let Some(v) = digit_view(code) {
+                                        s.renderer.set_debug_view(v);
+                                    }
+                                }
                             }
                         } else {
                             s.keys.remove(&code);
@@ -374,11 +420,17 @@ impl ApplicationHandler for App {
                         script_step(s);
                     }
                     if let Some(n) = self.opts.frames {
-                        if s.frame >= n {
-                            if let Some(p) = &self.opts.screenshot {
-                                s.screenshot(p)?;
+                        if s.frame + 1 == n {
+                            // The next frame is the last one: capture what it presents.
+                            s.pending_shot = self.opts.screenshot.clone();
+                        } else if s.frame >= n {
+                            match (s.view_queue.pop(), &self.opts.view_screenshots) {
+                                (Some(v), Some(dir)) => {
+                                    s.renderer.set_debug_view(v);
+                                    s.pending_shot = Some(dir.join(format!("{}.png", view_name(v))));
+                                }
+                                _ => el.exit(),
                             }
-                            el.exit();
                         }
                     }
                 }
@@ -415,4 +467,81 @@ fn script_step(s: &mut State) {
         s.window.set_minimized(true);
         s.minimized_at = Some(Instant::now());
     }
+}
+
+fn digit_view(code: KeyCode) -> Option<DebugView> {
+    let digits = [
+        KeyCode::Digit1,
+        KeyCode::Digit2,
+        KeyCode::Digit3,
+        KeyCode::Digit4,
+        KeyCode::Digit5,
+        KeyCode::Digit6,
+        KeyCode::Digit7,
+        KeyCode::Digit8,
+        KeyCode::Digit9,
+    ];
+    digits.iter().position(|d| *d == code).map(|i| DebugView::ALL[i])
+}
+
+/// The view's command-line name (`light-volumes`), used for file names.
+pub fn view_name(v: DebugView) -> String {
+    use clap::ValueEnum;
+    v.to_possible_value().map(|p| p.get_name().to_owned()).unwrap_or_else(|| format!("{v:?}"))
+}
+
+/// Records a copy of swapchain image `index` (which the scene render pass left in
+/// PRESENT_SRC_KHR) into a new host-visible buffer, and puts the image back for present.
+fn record_image_copy(device: &Arc<Device>, cmd: vk::CommandBuffer, sc: &Swapchain, index: u32) -> Result<Buffer> {
+    let (w, h) = (sc.extent.width, sc.extent.height);
+    let size = w as u64 * h as u64 * 4;
+    let buffer = Buffer::new(device, size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, "screenshot")?;
+    let image = sc.images[index as usize];
+    let range =
+        vk::ImageSubresourceRange::default().aspect_mask(vk::ImageAspectFlags::COLOR).level_count(1).layer_count(1);
+    let to_src = vk::ImageMemoryBarrier::default()
+        .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+        .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
+        .old_layout(vk::ImageLayout::PRESENT_SRC_KHR)
+        .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(image)
+        .subresource_range(range);
+    let back = to_src
+        .src_access_mask(vk::AccessFlags::TRANSFER_READ)
+        .dst_access_mask(vk::AccessFlags::empty())
+        .old_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+        .new_layout(vk::ImageLayout::PRESENT_SRC_KHR);
+    let region = vk::BufferImageCopy::default()
+        .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::COLOR).layer_count(1))
+        .image_extent(vk::Extent3D { width: w, height: h, depth: 1 });
+    let host = vk::MemoryBarrier::default()
+        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+        .dst_access_mask(vk::AccessFlags::HOST_READ);
+    let d = device.raw();
+    let color = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::TRANSFER;
+    let after = vk::PipelineStageFlags::BOTTOM_OF_PIPE | vk::PipelineStageFlags::HOST;
+    // SAFETY: cmd is recording outside a render pass; the image was rendered by this command
+    // buffer and is presented only after it completes; the swapchain has TRANSFER_SRC usage.
+    unsafe {
+        let none = vk::DependencyFlags::empty();
+        d.cmd_pipeline_barrier(cmd, color, vk::PipelineStageFlags::TRANSFER, none, &[], &[], &[to_src]);
+        d.cmd_copy_image_to_buffer(cmd, image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.raw, &[region]);
+        d.cmd_pipeline_barrier(cmd, vk::PipelineStageFlags::TRANSFER, after, none, &[host], &[], &[back]);
+    }
+    Ok(buffer)
+}
+
+/// Writes a copied swapchain image as an RGBA PNG.
+fn save_bgra_or_rgba(buffer: &Buffer, format: vk::Format, extent: vk::Extent2D, path: &std::path::Path) -> Result<()> {
+    let bytes = buffer.mapped().context("screenshot memory is not host-visible")?;
+    let mut rgba = bytes[..(extent.width * extent.height * 4) as usize].to_vec();
+    if matches!(format, vk::Format::B8G8R8A8_SRGB | vk::Format::B8G8R8A8_UNORM) {
+        for px in rgba.chunks_exact_mut(4) {
+            px.swap(0, 2);
+        }
+    }
+    let img = image::RgbaImage::from_raw(extent.width, extent.height, rgba).context("screenshot size")?;
+    img.save(path).with_context(|| format!("cannot write {}", path.display()))
 }

@@ -3,6 +3,7 @@
 
 pub mod frame;
 pub mod gbuffer;
+pub mod pipelines;
 pub mod plan;
 pub mod readback;
 mod renderer;
@@ -23,6 +24,52 @@ pub enum LightVolumes {
     Backface,
     /// Every light shades every pixel.
     Fullscreen,
+}
+
+/// What the frame shows: the image, a decoded G-buffer target, or a light debug view.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DebugView {
+    /// The lit, tonemapped image.
+    #[default]
+    Final = 0,
+    Albedo = 1,
+    /// View-space normal × 0.5 + 0.5.
+    Normal = 2,
+    Specular = 3,
+    /// Linear view distance: white at the eye, black at 30 units.
+    Depth = 4,
+    /// View-space position reconstructed from the G-buffer: 0.05 per unit around 0.5.
+    Position = 5,
+    /// The HDR light accumulation before tonemapping (clamped to 1).
+    Accumulation = 6,
+    /// The final image with every light volume drawn as a wireframe.
+    LightVolumes = 7,
+    /// How many lights shade each pixel (0 black, 64 white).
+    LightHeat = 8,
+}
+
+impl DebugView {
+    pub const ALL: [DebugView; 9] = [
+        DebugView::Final,
+        DebugView::Albedo,
+        DebugView::Normal,
+        DebugView::Specular,
+        DebugView::Depth,
+        DebugView::Position,
+        DebugView::Accumulation,
+        DebugView::LightVolumes,
+        DebugView::LightHeat,
+    ];
+
+    /// Views that replace lighting by a decoded G-buffer target.
+    pub fn shows_gbuffer(self) -> bool {
+        matches!(self, DebugView::Albedo | DebugView::Normal | DebugView::Specular | DebugView::Depth | DebugView::Position)
+    }
+
+    pub fn next(self) -> DebugView {
+        DebugView::ALL[(self as usize + 1) % DebugView::ALL.len()]
+    }
 }
 
 /// Tonemapping operator of the resolve subpass.
@@ -56,6 +103,8 @@ pub struct Settings {
     pub exposure: f32,
     /// Keep G-buffer and depth for readback.
     pub capture: bool,
+    /// What the frame shows (deferred renderer only).
+    pub debug_view: DebugView,
     /// Collect GPU timestamps per subpass.
     pub stats: bool,
     /// Also count fragments: pipeline statistics and one occlusion query per light draw
@@ -72,6 +121,7 @@ impl Default for Settings {
             tonemap: Tonemap::Aces,
             exposure: 1.0,
             capture: false,
+            debug_view: DebugView::Final,
             stats: false,
             counters: false,
         }

@@ -5,12 +5,12 @@ use super::frame::{frame_uniforms, pack_light, GpuLight};
 use super::plan::{self, Plan, PlanSettings, RendererKind};
 use super::readback::{Capture, RenderedFrame};
 use super::targets::Targets;
-use super::{LightVolumes, Settings};
+use super::pipelines::{build_pipelines, DeferredPipelines, LightPipelines, Pipelines};
+use super::{DebugView, LightVolumes, Settings};
 use crate::scene::{LightKind, Scene, Vertex, VolumeMesh};
 use crate::vk::{
-    self as gpu, BlendMode, Buffer, CommandContext, DepthMode, DescriptorPool, DescriptorSetLayout, Device,
-    Framebuffer, GraphicsPipelineDesc, Pipeline, PipelineLayout, QueryPool, RenderPass, ShaderModule, StencilMode,
-    VertexLayout,
+    self as gpu, Buffer, CommandContext, DescriptorPool, DescriptorSetLayout, Device, Framebuffer, Pipeline,
+    PipelineLayout, QueryPool, RenderPass,
 };
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -64,16 +64,6 @@ pub struct FrameStats {
     pub lights: usize,
 }
 
-struct Pipelines {
-    geometry: Option<Pipeline>,
-    ambient: Option<Pipeline>,
-    light_fullscreen: Option<Pipeline>,
-    mark: Option<Pipeline>,
-    shade_stencil: Option<Pipeline>,
-    shade_backface: Option<Pipeline>,
-    forward: Option<Pipeline>,
-    resolve: Pipeline,
-}
 
 /// Where frames go.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -111,6 +101,9 @@ struct Queries {
 }
 
 const TS_COUNT: u32 = 4;
+/// Resolve ops beyond the tonemaps; mirror `shaders/common/tonemap.glsl`.
+const DISPLAY_RAW: u32 = 10;
+const DISPLAY_HEAT: u32 = 11;
 const FRAG_QUERIES: u32 = 4;
 
 /// Order of lights in the GPU array: points, spots, then extra directional lights.
@@ -247,10 +240,11 @@ impl Renderer {
         let draw_push =
             [vk::PushConstantRange::default().stage_flags(stage_all()).size(std::mem::size_of::<DrawPush>() as u32)];
         let scene_layout = PipelineLayout::new(device, &[frame_set_layout.raw], &draw_push, "scene pipeline layout")?;
+        let view_push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(4)];
         let lighting_layout = PipelineLayout::new(
             device,
             &[frame_set_layout.raw, inputs_set_layout.raw],
-            &[],
+            &view_push,
             "lighting pipeline layout",
         )?;
         let post_push = [vk::PushConstantRange::default()
@@ -426,6 +420,16 @@ impl Renderer {
 
     pub fn settings(&self) -> &Settings {
         &self.settings
+    }
+
+    /// Changes what the next frames show (no pipelines are rebuilt).
+    pub fn set_debug_view(&mut self, view: DebugView) {
+        self.settings.debug_view = view;
+    }
+
+    /// Changes the light-volume method of the next frames (every method's pipelines exist).
+    pub fn set_light_volumes(&mut self, method: LightVolumes) {
+        self.settings.light_volumes = method;
     }
     pub fn plan(&self) -> &Plan {
         &self.plan
@@ -772,7 +776,10 @@ impl Renderer {
         resolve_set: vk::DescriptorSet,
     ) {
         let d = self.device.raw();
-        let bg = self.scene.background;
+        let bg = match self.settings.debug_view {
+            DebugView::Final | DebugView::LightVolumes | DebugView::Accumulation => self.scene.background,
+            _ => glam::Vec3::ZERO,
+        };
         let clears: Vec<vk::ClearValue> = self
             .plan
             .attachments
@@ -812,7 +819,8 @@ impl Renderer {
                 {
                     let _l = self.device.label(cmd, "geometry subpass");
                     self.begin_fragments(cmd, 0);
-                    self.draw_scene(cmd, self.pipelines.geometry.as_ref().expect("deferred"), frame_set);
+                    let geometry = &self.pipelines.deferred.as_ref().expect("deferred plan").geometry;
+                    self.draw_scene(cmd, geometry, frame_set);
                     self.end_fragments(cmd, 0);
                 }
                 self.timestamp(cmd, 1);
@@ -838,7 +846,12 @@ impl Renderer {
         unsafe { d.cmd_next_subpass(cmd, vk::SubpassContents::INLINE) };
         {
             let _l = self.device.label(cmd, "resolve subpass (tonemap)");
-            let push = PostPush { exposure: self.settings.exposure, op: self.settings.tonemap as u32 };
+            let op = match self.settings.debug_view {
+                DebugView::Final | DebugView::LightVolumes => self.settings.tonemap as u32,
+                DebugView::LightHeat => DISPLAY_HEAT,
+                _ => DISPLAY_RAW,
+            };
+            let push = PostPush { exposure: self.settings.exposure, op };
             // SAFETY: see above.
             unsafe {
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.resolve.raw);
@@ -889,125 +902,111 @@ impl Renderer {
 
     fn record_lighting(&self, cmd: vk::CommandBuffer, frame_set: vk::DescriptorSet, inputs_set: vk::DescriptorSet) {
         let d = self.device.raw();
-        let p = &self.pipelines;
+        let p = self.pipelines.deferred.as_ref().expect("deferred plan has deferred pipelines");
         let c = self.counts;
-        let volumes = c.points + c.spots;
+        let view = self.settings.debug_view;
+        let push = |v: DebugView| {
+            // SAFETY: cmd is recording; the lighting layout has a 4-byte fragment push range.
+            unsafe {
+                d.cmd_push_constants(cmd, self.lighting_layout.raw, vk::ShaderStageFlags::FRAGMENT, 0, &(v as u32).to_le_bytes())
+            }
+        };
+        push(view);
         // SAFETY (whole function): cmd is recording in the lighting subpass; all objects alive.
         unsafe {
-            d.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.lighting_layout.raw,
-                0,
-                &[frame_set, inputs_set],
-                &[],
-            );
+            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.lighting_layout.raw, 0, &[frame_set, inputs_set], &[]);
             self.begin_fragments(cmd, 1);
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.ambient.as_ref().expect("deferred").raw);
+            if view.shows_gbuffer() || view == DebugView::LightHeat {
+                // G-buffer views, or a zero base for the heat map (view 8 decodes to black).
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.debug_view.raw);
+            } else {
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.ambient.raw);
+            }
             d.cmd_draw(cmd, 3, 1, 0, 0);
             self.end_fragments(cmd, 1);
-
-            self.begin_fragments(cmd, 2);
-            if volumes > 0 {
-                let _l = self.device.label(cmd, "point and spot lights");
-                d.cmd_bind_vertex_buffers(cmd, 0, &[self.volume_vertices.raw], &[0]);
-                d.cmd_bind_index_buffer(cmd, self.volume_indices.raw, 0, vk::IndexType::UINT32);
-                let mesh_of = |i: u32| if i < c.points { self.sphere } else { self.cone };
-                match self.settings.light_volumes {
-                    LightVolumes::Stencil => {
-                        let (mark, shade) =
-                            (p.mark.as_ref().expect("deferred").raw, p.shade_stencil.as_ref().expect("deferred").raw);
-                        let occlusion = self.queries.as_ref().and_then(|q| q.occlusion.as_ref()).map(|o| o.raw);
-                        let precise = self.precise_flag();
-                        let counted = |q: u32, draw: &dyn Fn()| match occlusion {
-                            Some(o) => {
-                                d.cmd_begin_query(cmd, o, q, precise);
-                                draw();
-                                d.cmd_end_query(cmd, o, q);
-                            }
-                            None => draw(),
-                        };
-                        for i in 0..volumes {
-                            let m = mesh_of(i);
-                            let draw = || d.cmd_draw_indexed(cmd, m.index_count, 1, m.first_index, m.vertex_offset, i);
-                            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, mark);
-                            counted(2 * i, &draw);
-                            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, shade);
-                            counted(2 * i + 1, &draw);
-                        }
-                    }
-                    LightVolumes::Backface | LightVolumes::Fullscreen => {
-                        let occlusion = self.queries.as_ref().and_then(|q| q.occlusion.as_ref());
-                        if let Some(o) = occlusion {
-                            d.cmd_begin_query(cmd, o.raw, 0, self.precise_flag());
-                        }
-                        self.record_unmarked_lights(cmd);
-                        if let Some(o) = occlusion {
-                            d.cmd_end_query(cmd, o.raw, 0);
-                        }
-                    }
-                }
+            if view.shows_gbuffer() {
+                return;
             }
+            let shading = if view == DebugView::LightHeat { &p.heat } else { &p.shade };
+            self.begin_fragments(cmd, 2);
+            self.record_volume_lights(cmd, p, shading);
             self.end_fragments(cmd, 2);
             self.begin_fragments(cmd, 3);
             if c.directional > 0 {
-                d.cmd_bind_pipeline(
-                    cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    p.light_fullscreen.as_ref().expect("deferred").raw,
-                );
-                d.cmd_draw(cmd, 3, c.directional, 0, volumes);
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, shading.fullscreen.raw);
+                d.cmd_draw(cmd, 3, c.directional, 0, c.points + c.spots);
             }
             self.end_fragments(cmd, 3);
+            if let (DebugView::LightVolumes, Some(wire)) = (view, &p.wireframe) {
+                let _l = self.device.label(cmd, "light volume wireframes");
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, wire.raw);
+                self.draw_volumes_instanced(cmd);
+            }
         }
     }
 
-    /// Point and spot lights without stencil marking: back faces with a depth test, or full screen.
-    fn record_unmarked_lights(&self, cmd: vk::CommandBuffer) {
+    /// Point and spot lights with the configured method, counted by occlusion queries when asked.
+    fn record_volume_lights(&self, cmd: vk::CommandBuffer, p: &DeferredPipelines, shading: &LightPipelines) {
         let d = self.device.raw();
-        let p = &self.pipelines;
         let c = self.counts;
-        // SAFETY: cmd is recording in the lighting subpass; all objects alive.
+        let volumes = c.points + c.spots;
+        if volumes == 0 {
+            return;
+        }
+        let _l = self.device.label(cmd, "point and spot lights");
+        let occlusion = self.queries.as_ref().and_then(|q| q.occlusion.as_ref()).map(|o| o.raw);
+        let precise = self.precise_flag();
+        let counted = |q: u32, draw: &dyn Fn()| match occlusion {
+            // SAFETY: cmd is recording; queries were reset in this command buffer.
+            Some(o) => unsafe {
+                d.cmd_begin_query(cmd, o, q, precise);
+                draw();
+                d.cmd_end_query(cmd, o, q);
+            },
+            None => draw(),
+        };
+        // SAFETY (whole function): cmd is recording in the lighting subpass; all objects alive.
         unsafe {
+            d.cmd_bind_vertex_buffers(cmd, 0, &[self.volume_vertices.raw], &[0]);
+            d.cmd_bind_index_buffer(cmd, self.volume_indices.raw, 0, vk::IndexType::UINT32);
             match self.settings.light_volumes {
                 LightVolumes::Stencil => {
-                    unreachable!("marked lights are recorded by record_lighting")
+                    for i in 0..volumes {
+                        let m = if i < c.points { self.sphere } else { self.cone };
+                        let draw = || d.cmd_draw_indexed(cmd, m.index_count, 1, m.first_index, m.vertex_offset, i);
+                        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.mark.raw);
+                        counted(2 * i, &draw);
+                        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, shading.stencil.raw);
+                        counted(2 * i + 1, &draw);
+                    }
                 }
                 LightVolumes::Backface => {
-                    d.cmd_bind_pipeline(
-                        cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        p.shade_backface.as_ref().expect("deferred").raw,
-                    );
-                    if c.points > 0 {
-                        d.cmd_draw_indexed(
-                            cmd,
-                            self.sphere.index_count,
-                            c.points,
-                            self.sphere.first_index,
-                            self.sphere.vertex_offset,
-                            0,
-                        );
-                    }
-                    if c.spots > 0 {
-                        d.cmd_draw_indexed(
-                            cmd,
-                            self.cone.index_count,
-                            c.spots,
-                            self.cone.first_index,
-                            self.cone.vertex_offset,
-                            c.points,
-                        );
-                    }
+                    d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, shading.backface.raw);
+                    counted(0, &|| self.draw_volumes_instanced(cmd));
                 }
                 LightVolumes::Fullscreen => {
-                    d.cmd_bind_pipeline(
-                        cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        p.light_fullscreen.as_ref().expect("deferred").raw,
-                    );
-                    d.cmd_draw(cmd, 3, c.points + c.spots, 0, 0);
+                    d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, shading.fullscreen.raw);
+                    counted(0, &|| d.cmd_draw(cmd, 3, volumes, 0, 0));
                 }
+            }
+        }
+    }
+
+    /// Every point light's sphere and every spot light's cone, one instanced draw each.
+    fn draw_volumes_instanced(&self, cmd: vk::CommandBuffer) {
+        let d = self.device.raw();
+        let c = self.counts;
+        // SAFETY: cmd is recording with a volume pipeline bound; buffers alive.
+        unsafe {
+            d.cmd_bind_vertex_buffers(cmd, 0, &[self.volume_vertices.raw], &[0]);
+            d.cmd_bind_index_buffer(cmd, self.volume_indices.raw, 0, vk::IndexType::UINT32);
+            if c.points > 0 {
+                let m = self.sphere;
+                d.cmd_draw_indexed(cmd, m.index_count, c.points, m.first_index, m.vertex_offset, 0);
+            }
+            if c.spots > 0 {
+                let m = self.cone;
+                d.cmd_draw_indexed(cmd, m.index_count, c.spots, m.first_index, m.vertex_offset, c.points);
             }
         }
     }
@@ -1096,157 +1095,3 @@ fn occlusion_pool(device: &Arc<Device>, lights: usize) -> gpu::Result<QueryPool>
     )
 }
 
-fn build_pipelines(
-    device: &Arc<Device>,
-    plan: &Plan,
-    settings: &Settings,
-    pass: vk::RenderPass,
-    scene_layout: &PipelineLayout,
-    lighting_layout: &PipelineLayout,
-    resolve_layout: &PipelineLayout,
-) -> gpu::Result<Pipelines> {
-    let vertex = VertexLayout {
-        stride: std::mem::size_of::<Vertex>() as u32,
-        attributes: vec![
-            (vk::Format::R32G32B32_SFLOAT, 0),
-            (vk::Format::R32G32B32_SFLOAT, 12),
-            (vk::Format::R32G32_SFLOAT, 24),
-            (vk::Format::R32G32B32A32_SFLOAT, 32),
-        ],
-    };
-    let volume_vertex = VertexLayout { stride: 12, attributes: vec![(vk::Format::R32G32B32_SFLOAT, 0)] };
-    let fullscreen = ShaderModule::new(device, "lighting/fullscreen.vert")?;
-    let resolve_fs = ShaderModule::new(device, "post/tonemap.frag")?;
-    let resolve_sub = plan.subpass_index("resolve").expect("plan has resolve");
-    let resolve = Pipeline::graphics(
-        device,
-        &GraphicsPipelineDesc::new(
-            "resolve (tonemap)",
-            resolve_layout.raw,
-            pass,
-            resolve_sub,
-            fullscreen.raw,
-            Some(resolve_fs.raw),
-        ),
-    )?;
-    let mut p = Pipelines {
-        geometry: None,
-        ambient: None,
-        light_fullscreen: None,
-        mark: None,
-        shade_stencil: None,
-        shade_backface: None,
-        forward: None,
-        resolve,
-    };
-    match settings.renderer {
-        RendererKind::Forward => {
-            let vs = ShaderModule::new(device, &settings.gbuffer.shader("gbuffer/geometry.vert"))
-                .or_else(|_| ShaderModule::new(device, "gbuffer/geometry.vert"))?;
-            let fs = ShaderModule::new(device, "forward/forward.frag")?;
-            let mut d = GraphicsPipelineDesc::new(
-                "forward",
-                scene_layout.raw,
-                pass,
-                plan::forward::SHADE,
-                vs.raw,
-                Some(fs.raw),
-            );
-            d.vertex = Some(vertex);
-            d.cull = vk::CullModeFlags::BACK;
-            d.depth = DepthMode::REVERSE_Z_WRITE;
-            p.forward = Some(Pipeline::graphics(device, &d)?);
-        }
-        RendererKind::Deferred => {
-            let preset = settings.gbuffer;
-            let vs = ShaderModule::new(device, "gbuffer/geometry.vert")?;
-            let fs = ShaderModule::new(device, &preset.shader("gbuffer/geometry.frag"))?;
-            let mut d = GraphicsPipelineDesc::new(
-                "geometry",
-                scene_layout.raw,
-                pass,
-                plan::deferred::GEOMETRY,
-                vs.raw,
-                Some(fs.raw),
-            );
-            d.vertex = Some(vertex);
-            d.cull = vk::CullModeFlags::BACK;
-            d.depth = DepthMode::REVERSE_Z_WRITE;
-            d.color_attachments = preset.targets().len() as u32;
-            p.geometry = Some(Pipeline::graphics(device, &d)?);
-
-            let lighting = plan::deferred::LIGHTING;
-            // Ambient + sun: full screen, depth LESS against the far clear value = geometry pixels only.
-            let amb_fs = ShaderModule::new(device, &preset.shader("lighting/ambient_directional.frag"))?;
-            let mut d = GraphicsPipelineDesc::new(
-                "ambient+directional",
-                lighting_layout.raw,
-                pass,
-                lighting,
-                fullscreen.raw,
-                Some(amb_fs.raw),
-            );
-            d.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS };
-            p.ambient = Some(Pipeline::graphics(device, &d)?);
-
-            let light_fs = ShaderModule::new(device, &preset.shader("lighting/light.frag"))?;
-            let light_full_vs = ShaderModule::new(device, "lighting/light_fullscreen.vert")?;
-            let mut d = GraphicsPipelineDesc::new(
-                "light (full screen)",
-                lighting_layout.raw,
-                pass,
-                lighting,
-                light_full_vs.raw,
-                Some(light_fs.raw),
-            );
-            d.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS };
-            d.blend = BlendMode::Additive;
-            p.light_fullscreen = Some(Pipeline::graphics(device, &d)?);
-
-            let volume_vs = ShaderModule::new(device, "lighting/volume.vert")?;
-            // Mark: no colour, no culling, depth test on without writes, depth-fail inc/dec.
-            let mut d = GraphicsPipelineDesc::new(
-                "light volume mark",
-                lighting_layout.raw,
-                pass,
-                lighting,
-                volume_vs.raw,
-                None,
-            );
-            d.vertex = Some(volume_vertex.clone());
-            d.depth = DepthMode::REVERSE_Z_READ;
-            d.stencil = StencilMode::MarkVolume;
-            d.blend = BlendMode::NoColor;
-            p.mark = Some(Pipeline::graphics(device, &d)?);
-            // Shade: stencil != 0 (then zeroed), front faces culled, no depth test, additive.
-            let mut d = GraphicsPipelineDesc::new(
-                "light volume shade (stencil)",
-                lighting_layout.raw,
-                pass,
-                lighting,
-                volume_vs.raw,
-                Some(light_fs.raw),
-            );
-            d.vertex = Some(volume_vertex.clone());
-            d.cull = vk::CullModeFlags::FRONT;
-            d.stencil = StencilMode::ShadeMarked;
-            d.blend = BlendMode::Additive;
-            p.shade_stencil = Some(Pipeline::graphics(device, &d)?);
-            // Backface: front faces culled, back face behind the surface (reverse-Z: LESS_OR_EQUAL).
-            let mut d = GraphicsPipelineDesc::new(
-                "light volume shade (backface)",
-                lighting_layout.raw,
-                pass,
-                lighting,
-                volume_vs.raw,
-                Some(light_fs.raw),
-            );
-            d.vertex = Some(volume_vertex);
-            d.cull = vk::CullModeFlags::FRONT;
-            d.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS_OR_EQUAL };
-            d.blend = BlendMode::Additive;
-            p.shade_backface = Some(Pipeline::graphics(device, &d)?);
-        }
-    }
-    Ok(p)
-}
