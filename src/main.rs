@@ -161,6 +161,10 @@ struct RenderArgs {
     /// What to show: the final image, a decoded G-buffer target or a light debug view.
     #[arg(long, value_enum, default_value_t = DebugView::Final)]
     view: DebugView,
+    /// Also write every G-buffer attribute decoded to a viewable PNG in DIR (albedo, normal,
+    /// specular, depth linearized, position), decoded on the CPU from the stored targets.
+    #[arg(long, value_name = "DIR")]
+    dump_gbuffer: Option<PathBuf>,
     /// Write per-pass GPU times and pipeline statistics of the frame to this JSON file.
     #[arg(long, value_name = "FILE.json")]
     stats: Option<PathBuf>,
@@ -215,7 +219,7 @@ fn render(args: &RenderArgs) -> Result<()> {
         light_volumes: args.light_volumes,
         tonemap: args.tonemap,
         exposure: args.exposure,
-        capture: false,
+        capture: args.dump_gbuffer.is_some(),
         debug_view: args.view,
         stats: args.stats.is_some(),
         counters: args.stats.is_some(),
@@ -224,6 +228,18 @@ fn render(args: &RenderArgs) -> Result<()> {
         let mut renderer = Renderer::new(&device, &settings, &scene)?;
         let frame = renderer.render(args.width, args.height)?;
         frame.image.save(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
+        if let Some(dir) = &args.dump_gbuffer {
+            if args.renderer != RendererKind::Deferred {
+                bail!("--dump-gbuffer needs --renderer deferred");
+            }
+            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+            for view in vkdefer::render::decode::gbuffer_views() {
+                let img = vkdefer::render::decode::decode_view(&frame, args.gbuffer, &scene.camera, view)
+                    .context("the frame has no captured G-buffer")?;
+                let path = dir.join(format!("{}.png", app::view_name(view)));
+                img.save(&path).with_context(|| format!("cannot write {}", path.display()))?;
+            }
+        }
         if let (Some(path), Some(stats)) = (&args.stats, &frame.stats) {
             let json = serde_json::to_string_pretty(stats)?;
             std::fs::write(path, json).with_context(|| format!("cannot write {}", path.display()))?;

@@ -11,16 +11,16 @@ mod camera;
 use anyhow::{anyhow, bail, Context as _, Result};
 use ash::vk;
 use camera::{FlyCamera, Moves};
+use gpu_allocator::MemoryLocation;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use std::collections::HashSet;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
-use gpu_allocator::MemoryLocation;
 use vkdefer::render::{DebugView, LightVolumes, Output, Preset, Renderer, Settings};
 use vkdefer::scene::{LightKind, Scene};
-use vkdefer::vk::{Buffer, 
-    Acquired, CommandContext, Device, DeviceChoice, Instance, InstanceDesc, Semaphore, Surface, Swapchain,
+use vkdefer::vk::{
+    Acquired, Buffer, CommandContext, Device, DeviceChoice, Instance, InstanceDesc, Semaphore, Surface, Swapchain,
 };
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
@@ -31,7 +31,8 @@ use winit::window::{Window, WindowId};
 
 const FRAMES_IN_FLIGHT: usize = 2;
 
-pub const KEYS: &str = "keys: WASD move, Q/E down/up, right mouse drag look, scroll speed, Shift faster, R reset camera,
+pub const KEYS: &str =
+    "keys: WASD move, Q/E down/up, right mouse drag look, scroll speed, Shift faster, R reset camera,
   1 final image, 2 albedo, 3 normal, 4 specular, 5 depth (linear), 6 position, 7 light accumulation (before tonemap),
   8 light volumes (wireframe), 9 light heat map (lights per pixel), Tab next view,
   G next G-buffer preset, V next light-volume method, Space pause lights, F12 screenshot, Esc quit";
@@ -231,7 +232,9 @@ impl State {
         for (i, (l, base)) in scene.lights.iter_mut().zip(&self.base_lights).enumerate() {
             let phase = i as f32 * 0.7;
             // Zero at t = 0: a paused demo shows the scene exactly as given.
-            let offset = glam::Vec3::new((t * 0.6 + phase).sin() - phase.sin(), 0.0, (t * 0.5 + phase).cos() - phase.cos()) * 0.6;
+            let offset =
+                glam::Vec3::new((t * 0.6 + phase).sin() - phase.sin(), 0.0, (t * 0.5 + phase).cos() - phase.cos())
+                    * 0.6;
             match (&mut l.kind, &base.kind) {
                 (LightKind::Point { position, .. }, LightKind::Point { position: p0, .. }) => *position = *p0 + offset,
                 (LightKind::Spot { position, .. }, LightKind::Spot { position: p0, .. }) => *position = *p0 + offset,
@@ -322,7 +325,8 @@ impl State {
         let settings = Settings { gbuffer: preset, ..self.renderer.settings().clone() };
         let format = self.swapchain.as_ref().map(|s| s.format).unwrap_or(vk::Format::B8G8R8A8_SRGB);
         let scene = self.renderer.scene().clone();
-        self.renderer = Renderer::with_output(&self.device, &settings, &scene, Output::Swapchain { format }, FRAMES_IN_FLIGHT)?;
+        self.renderer =
+            Renderer::with_output(&self.device, &settings, &scene, Output::Swapchain { format }, FRAMES_IN_FLIGHT)?;
         self.needs_recreate = true;
         eprintln!("demo: G-buffer preset {}", preset.name());
         Ok(())
@@ -514,7 +518,9 @@ fn record_image_copy(device: &Arc<Device>, cmd: vk::CommandBuffer, sc: &Swapchai
         .old_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
         .new_layout(vk::ImageLayout::PRESENT_SRC_KHR);
     let region = vk::BufferImageCopy::default()
-        .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::COLOR).layer_count(1))
+        .image_subresource(
+            vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::COLOR).layer_count(1),
+        )
         .image_extent(vk::Extent3D { width: w, height: h, depth: 1 });
     let host = vk::MemoryBarrier::default()
         .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)

@@ -1,6 +1,7 @@
 //! The renderer: settings, the scene on the GPU, and frame recording for the
 //! deferred plan (G-buffer → stencil-marked lights → tonemap) and the forward reference.
 
+pub mod decode;
 pub mod frame;
 pub mod gbuffer;
 pub mod pipelines;
@@ -64,7 +65,10 @@ impl DebugView {
 
     /// Views that replace lighting by a decoded G-buffer target.
     pub fn shows_gbuffer(self) -> bool {
-        matches!(self, DebugView::Albedo | DebugView::Normal | DebugView::Specular | DebugView::Depth | DebugView::Position)
+        matches!(
+            self,
+            DebugView::Albedo | DebugView::Normal | DebugView::Specular | DebugView::Depth | DebugView::Position
+        )
     }
 
     pub fn next(self) -> DebugView {

@@ -102,12 +102,26 @@ pub(super) fn build_pipelines(
     let resolve_sub = plan.subpass_index("resolve").expect("every plan resolves");
     let resolve = Pipeline::graphics(
         device,
-        &GraphicsPipelineDesc::new("resolve (tonemap)", resolve_layout.raw, pass, resolve_sub, fullscreen.raw, Some(resolve_fs.raw)),
+        &GraphicsPipelineDesc::new(
+            "resolve (tonemap)",
+            resolve_layout.raw,
+            pass,
+            resolve_sub,
+            fullscreen.raw,
+            Some(resolve_fs.raw),
+        ),
     )?;
     let geometry_vs = ShaderModule::new(device, "gbuffer/geometry.vert")?;
     if settings.renderer == RendererKind::Forward {
         let fs = ShaderModule::new(device, "forward/forward.frag")?;
-        let mut d = GraphicsPipelineDesc::new("forward", scene_layout.raw, pass, plan::forward::SHADE, geometry_vs.raw, Some(fs.raw));
+        let mut d = GraphicsPipelineDesc::new(
+            "forward",
+            scene_layout.raw,
+            pass,
+            plan::forward::SHADE,
+            geometry_vs.raw,
+            Some(fs.raw),
+        );
         d.vertex = Some(scene_vertex());
         d.cull = vk::CullModeFlags::BACK;
         d.depth = DepthMode::REVERSE_Z_WRITE;
@@ -117,7 +131,14 @@ pub(super) fn build_pipelines(
     let preset = settings.gbuffer;
     let lighting = plan::deferred::LIGHTING;
     let geometry_fs = ShaderModule::new(device, &preset.shader("gbuffer/geometry.frag"))?;
-    let mut d = GraphicsPipelineDesc::new("geometry", scene_layout.raw, pass, plan::deferred::GEOMETRY, geometry_vs.raw, Some(geometry_fs.raw));
+    let mut d = GraphicsPipelineDesc::new(
+        "geometry",
+        scene_layout.raw,
+        pass,
+        plan::deferred::GEOMETRY,
+        geometry_vs.raw,
+        Some(geometry_fs.raw),
+    );
     d.vertex = Some(scene_vertex());
     d.cull = vk::CullModeFlags::BACK;
     d.depth = DepthMode::REVERSE_Z_WRITE;
@@ -164,11 +185,28 @@ pub(super) fn build_pipelines(
             d
         }
     };
-    let shade = light_pipelines(device, ["light shade (stencil)", "light shade (backface)", "light shade (full screen)"], shaded(light_fs.raw), &m)?;
-    let heat = light_pipelines(device, ["light heat (stencil)", "light heat (backface)", "light heat (full screen)"], shaded(flat_fs.raw), &m)?;
+    let shade = light_pipelines(
+        device,
+        ["light shade (stencil)", "light shade (backface)", "light shade (full screen)"],
+        shaded(light_fs.raw),
+        &m,
+    )?;
+    let heat = light_pipelines(
+        device,
+        ["light heat (stencil)", "light heat (backface)", "light heat (full screen)"],
+        shaded(flat_fs.raw),
+        &m,
+    )?;
 
     let wireframe = if device.caps.fill_mode_non_solid {
-        let mut d = GraphicsPipelineDesc::new("light volume wireframe", lighting_layout.raw, pass, lighting, m.volume.raw, Some(flat_fs.raw));
+        let mut d = GraphicsPipelineDesc::new(
+            "light volume wireframe",
+            lighting_layout.raw,
+            pass,
+            lighting,
+            m.volume.raw,
+            Some(flat_fs.raw),
+        );
         d.vertex = Some(volume_vertex());
         d.polygon_mode = vk::PolygonMode::LINE;
         d.depth = DepthMode::REVERSE_Z_READ; // lines hidden behind surfaces

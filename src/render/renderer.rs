@@ -2,10 +2,10 @@
 //! records a frame of the deferred or forward plan, and reads frames back.
 
 use super::frame::{frame_uniforms, pack_light, GpuLight};
+use super::pipelines::{build_pipelines, DeferredPipelines, LightPipelines, Pipelines};
 use super::plan::{self, Plan, PlanSettings, RendererKind};
 use super::readback::{Capture, RenderedFrame};
 use super::targets::Targets;
-use super::pipelines::{build_pipelines, DeferredPipelines, LightPipelines, Pipelines};
 use super::{DebugView, LightVolumes, Settings};
 use crate::scene::{LightKind, Scene, Vertex, VolumeMesh};
 use crate::vk::{
@@ -63,7 +63,6 @@ pub struct FrameStats {
     pub shaded_per_light: Vec<u64>,
     pub lights: usize,
 }
-
 
 /// Where frames go.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -908,13 +907,26 @@ impl Renderer {
         let push = |v: DebugView| {
             // SAFETY: cmd is recording; the lighting layout has a 4-byte fragment push range.
             unsafe {
-                d.cmd_push_constants(cmd, self.lighting_layout.raw, vk::ShaderStageFlags::FRAGMENT, 0, &(v as u32).to_le_bytes())
+                d.cmd_push_constants(
+                    cmd,
+                    self.lighting_layout.raw,
+                    vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    &(v as u32).to_le_bytes(),
+                )
             }
         };
         push(view);
         // SAFETY (whole function): cmd is recording in the lighting subpass; all objects alive.
         unsafe {
-            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.lighting_layout.raw, 0, &[frame_set, inputs_set], &[]);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.lighting_layout.raw,
+                0,
+                &[frame_set, inputs_set],
+                &[],
+            );
             self.begin_fragments(cmd, 1);
             if view.shows_gbuffer() || view == DebugView::LightHeat {
                 // G-buffer views, or a zero base for the heat map (view 8 decodes to black).
@@ -1094,4 +1106,3 @@ fn occlusion_pool(device: &Arc<Device>, lights: usize) -> gpu::Result<QueryPool>
         "light occlusion queries",
     )
 }
-

@@ -1,0 +1,163 @@
+//! The windowed demo under Xvfb with validation on: scripted resizes (down to 1x1 and back),
+//! a minimize/restore, every debug view, a swapchain screenshot that matches a headless render,
+//! and G-buffer views that match the CPU-decoded `render --dump-gbuffer` output.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+/// An Xvfb server started for the test (or the session's own display when one is set).
+struct Display {
+    name: String,
+    server: Option<Child>,
+}
+
+impl Display {
+    fn open() -> Display {
+        if let Ok(d) = std::env::var("DISPLAY") {
+            if !d.is_empty() {
+                return Display { name: d, server: None };
+            }
+        }
+        for n in 70..99 {
+            if Path::new(&format!("/tmp/.X{n}-lock")).exists() {
+                continue;
+            }
+            let server = Command::new("Xvfb")
+                .args([format!(":{n}").as_str(), "-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .expect("Xvfb (installed by tools/setup)");
+            for _ in 0..100 {
+                if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists() {
+                    return Display { name: format!(":{n}"), server: Some(server) };
+                }
+                std::thread::sleep(std::time::Duration::from_millis(50));
+            }
+        }
+        panic!("could not start Xvfb");
+    }
+}
+
+impl Drop for Display {
+    fn drop(&mut self) {
+        if let Some(s) = &mut self.server {
+            let _ = s.kill();
+            let _ = s.wait();
+        }
+    }
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("demo").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn vkdefer(args: &[&str], display: Option<&str>) -> std::process::Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_vkdefer"));
+    c.args(args).env("VKDEFER_VALIDATION", "1").env_remove("WAYLAND_DISPLAY");
+    match display {
+        Some(d) => c.env("DISPLAY", d),
+        None => c.env_remove("DISPLAY"),
+    };
+    c.output().expect("run vkdefer")
+}
+
+fn load(p: &Path) -> image::RgbaImage {
+    image::open(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())).to_rgba8()
+}
+
+/// (largest channel difference, fraction of pixels differing by more than `tol`)
+fn compare(a: &image::RgbaImage, b: &image::RgbaImage, tol: u8) -> (u8, f64) {
+    assert_eq!(a.dimensions(), b.dimensions(), "image sizes differ");
+    let mut max = 0;
+    let mut over = 0usize;
+    for (pa, pb) in a.pixels().zip(b.pixels()) {
+        let d = (0..3).map(|c| pa[c].abs_diff(pb[c])).max().unwrap();
+        max = max.max(d);
+        over += (d > tol) as usize;
+    }
+    (max, over as f64 / (a.width() * a.height()) as f64)
+}
+
+#[test]
+fn demo_survives_resizes_and_matches_headless_renders() {
+    let display = Display::open();
+    let dir = tmp("run");
+    let shot = dir.join("shot.png");
+    let views = dir.join("views");
+    std::fs::create_dir_all(&views).unwrap();
+    let out = vkdefer(
+        &[
+            "demo",
+            "--width",
+            "320",
+            "--height",
+            "200",
+            "--frames",
+            "40",
+            "--resize-script",
+            "--paused",
+            "--lights",
+            "16",
+            "--screenshot",
+            shot.to_str().unwrap(),
+            "--view-screenshots",
+            views.to_str().unwrap(),
+        ],
+        Some(&display.name),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "demo failed: {stderr}");
+    assert!(!stderr.contains("validation"), "validation messages: {stderr}");
+
+    // The presented image equals a headless render of the same scene and camera.
+    let presented = load(&shot);
+    let (w, h) = presented.dimensions();
+    assert_eq!((w, h), (640, 400), "the last scripted size");
+    let headless = dir.join("headless.png");
+    let dump = dir.join("dump");
+    let r = vkdefer(
+        &[
+            "render",
+            "--width",
+            &w.to_string(),
+            "--height",
+            &h.to_string(),
+            "--lights",
+            "16",
+            "--out",
+            headless.to_str().unwrap(),
+            "--dump-gbuffer",
+            dump.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(r.status.success(), "render failed: {}", String::from_utf8_lossy(&r.stderr));
+    let (max, frac) = compare(&presented, &load(&headless), 1);
+    assert!(max <= 2 && frac < 0.001, "screenshot vs headless: max diff {max}, {:.3}% pixels > 1/255", frac * 100.0);
+
+    // Each G-buffer debug view (decoded on the GPU) equals the CPU-decoded dump.
+    for v in ["albedo", "normal", "specular", "depth", "position"] {
+        let (max, frac) = compare(&load(&views.join(format!("{v}.png"))), &load(&dump.join(format!("{v}.png"))), 2);
+        assert!(frac < 0.002 && max <= 8, "view {v}: max diff {max}, {:.3}% pixels > 2/255", frac * 100.0);
+    }
+    // The other views show something else than the final image.
+    let fin = load(&views.join("final.png"));
+    assert!(compare(&fin, &presented, 1).0 <= 2, "the final view is the presented image");
+    for v in ["accumulation", "light-volumes", "light-heat"] {
+        let img = load(&views.join(format!("{v}.png")));
+        assert!(compare(&img, &fin, 8).1 > 0.01, "view {v} looks like the final image");
+    }
+}
+
+#[test]
+fn demo_without_display_says_so() {
+    let out = vkdefer(&["demo", "--frames", "1"], None);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("error: no display") && stderr.contains("vkdefer render"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
