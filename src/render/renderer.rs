@@ -684,7 +684,8 @@ impl Renderer {
         let Some(q) = &self.queries else {
             return Ok(None);
         };
-        let ts = q.timestamps.results(TS_COUNT)?;
+        let written = if self.settings.renderer == RendererKind::Deferred { TS_COUNT } else { TS_COUNT - 1 };
+        let ts = q.timestamps.results(written)?;
         let period = self.device.caps.timestamp_period_ns as f64 * 1e-6;
         let names: &[&str] = match self.settings.renderer {
             RendererKind::Deferred => &["geometry", "lighting", "resolve"],
@@ -699,7 +700,8 @@ impl Renderer {
         let last = if self.settings.renderer == RendererKind::Deferred { 3 } else { 2 };
         stats.gpu_total_ms = ts[last].saturating_sub(ts[0]) as f64 * period;
         if let Some(f) = &q.fragments {
-            let v = f.results(FRAG_QUERIES)?;
+            let used = if self.settings.renderer == RendererKind::Deferred { FRAG_QUERIES } else { 1 };
+            let v = f.results(used)?;
             let names: &[&str] = match self.settings.renderer {
                 RendererKind::Deferred => {
                     &["geometry", "ambient_directional", "point_spot_lights", "extra_directional"]
