@@ -1,10 +1,11 @@
-//! The `vkdefer` command line: render, devices (and demo, bench, profile as they land).
+//! The `vkdefer` command line: demo, render, bench, devices.
 
 use anyhow::{bail, Context as _, Result};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
+use vkdefer::render::gbuffer::FormatOverride;
 use vkdefer::render::{DebugView, LightVolumes, Preset, Renderer, RendererKind, Settings, Tonemap};
-use vkdefer::scene::builtin;
+use vkdefer::scene::{builtin, Scene};
 use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc};
 
 mod app;
@@ -23,7 +24,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Open the windowed demo: fly camera, animated lights, screenshots.
+    /// Open the windowed demo: fly camera, animated lights, debug views, screenshots.
     #[command(after_help = app::KEYS)]
     Demo(DemoArgs),
     /// Render the scene offscreen (no display needed) and write a PNG.
@@ -36,31 +37,131 @@ enum Command {
 }
 
 #[derive(Args, Clone)]
-struct DemoArgs {
+struct GpuArgs {
+    /// Enable VK_LAYER_KHRONOS_validation with synchronization validation (also VKDEFER_VALIDATION=1);
+    /// any message makes the command fail.
+    #[arg(long)]
+    validation: bool,
+    /// Physical device: index or part of the name, as `vkdefer devices` lists them
+    /// (default: discrete > integrated > virtual > CPU).
+    #[arg(long, value_name = "NAME-or-INDEX", default_value = "auto")]
+    device: DeviceChoice,
+}
+
+/// What every rendering subcommand accepts: size, scene lights and renderer settings.
+#[derive(Args, Clone)]
+struct FrameArgs {
     #[command(flatten)]
     gpu: GpuArgs,
-    /// Window width in pixels.
+    /// Width in pixels.
     #[arg(long, default_value_t = 1280)]
     width: u32,
-    /// Window height in pixels.
+    /// Height in pixels.
     #[arg(long, default_value_t = 720)]
     height: u32,
+    /// Renderer: deferred (G-buffer + light volumes) or forward (reference, all lights per fragment).
+    #[arg(long, value_enum, default_value_t = RendererKind::Deferred)]
+    renderer: RendererKind,
+    /// G-buffer layout (see --list-gbuffers of `render`).
     #[arg(long, value_enum, default_value_t = Preset::Compact)]
     gbuffer: Preset,
+    /// Override one G-buffer target's format, e.g. `normal=R16G16B16A16_UNORM` (repeatable);
+    /// checked against what the target stores and what the device supports.
+    #[arg(long = "gbuffer-format", value_name = "TARGET=FORMAT")]
+    gbuffer_formats: Vec<FormatOverride>,
+    /// How point and spot lights find their pixels.
     #[arg(long, value_enum, default_value_t = LightVolumes::Stencil)]
     light_volumes: LightVolumes,
-    /// Random point and spot lights added to the default scene.
+    /// Add N seeded random point and spot lights to the scene.
     #[arg(long, default_value_t = 0)]
     lights: usize,
+    /// Seed of --lights.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Tonemapping operator.
+    #[arg(long, value_enum, default_value_t = Tonemap::Aces)]
+    tonemap: Tonemap,
+    /// Exposure multiplier applied before tonemapping.
+    #[arg(long, default_value_t = 1.0)]
+    exposure: f32,
+}
+
+impl FrameArgs {
+    fn check(&self) -> Result<()> {
+        if self.width == 0 || self.height == 0 {
+            bail!("--width and --height must be at least 1 (got {}x{})", self.width, self.height);
+        }
+        if !self.exposure.is_finite() || self.exposure <= 0.0 {
+            bail!("--exposure must be a positive number (got {})", self.exposure);
+        }
+        Ok(())
+    }
+
+    fn settings(&self) -> Settings {
+        Settings {
+            renderer: self.renderer,
+            gbuffer: self.gbuffer,
+            gbuffer_formats: self.gbuffer_formats.clone(),
+            light_volumes: self.light_volumes,
+            tonemap: self.tonemap,
+            exposure: self.exposure,
+            ..Default::default()
+        }
+    }
+
+    fn scene(&self) -> Scene {
+        let mut scene = builtin::default_scene();
+        scene.lights.extend(builtin::random_lights(self.lights, self.seed));
+        scene
+    }
+
+    /// Opens the device and checks the size against it.
+    fn device(&self) -> Result<std::sync::Arc<Device>> {
+        let device = open_device(&self.gpu)?;
+        let max = device.caps.max_image_dimension_2d;
+        if self.width > max || self.height > max {
+            bail!("{}x{} exceeds the maximum image dimension {max} of {}", self.width, self.height, device.info.name);
+        }
+        Ok(device)
+    }
+}
+
+#[derive(Args, Clone)]
+struct RenderArgs {
+    #[command(flatten)]
+    frame: FrameArgs,
+    /// Output PNG file.
+    #[arg(long, short, default_value = "frame.png")]
+    out: PathBuf,
+    /// What to show: the final image, a decoded G-buffer target or a light debug view.
+    #[arg(long, value_enum, default_value_t = DebugView::Final)]
+    view: DebugView,
+    /// Also write every G-buffer attribute decoded to a viewable PNG in DIR (albedo, normal,
+    /// specular, depth linearized, position), decoded on the CPU from the stored targets.
+    #[arg(long, value_name = "DIR")]
+    dump_gbuffer: Option<PathBuf>,
+    /// Write per-pass GPU times and pipeline statistics of the frame to this JSON file.
+    #[arg(long, value_name = "FILE.json")]
+    stats: Option<PathBuf>,
+    /// Print each G-buffer preset's targets, formats and bits per pixel, and exit.
+    #[arg(long)]
+    list_gbuffers: bool,
+    /// Print progress and timings to stderr.
+    #[arg(long, short)]
+    verbose: bool,
+}
+
+#[derive(Args, Clone)]
+struct DemoArgs {
+    #[command(flatten)]
+    frame: FrameArgs,
     /// on: FIFO (capped to the display); off: MAILBOX or IMMEDIATE where available.
     #[arg(long, value_enum, default_value_t = OnOff::On)]
     vsync: OnOff,
     /// Exit after N frames.
     #[arg(long)]
     frames: Option<u64>,
-    /// With --frames: write a PNG of the view after the last frame.
+    /// With --frames: write a PNG of the presented image of the last frame.
     #[arg(long, requires = "frames")]
     screenshot: Option<PathBuf>,
     /// Scripted resizes (down to 1x1) and a minimize/restore, for tests.
@@ -83,94 +184,19 @@ enum OnOff {
 #[derive(Args, Clone)]
 struct BenchArgs {
     #[command(flatten)]
-    gpu: GpuArgs,
-    #[arg(long, default_value_t = 1280)]
-    width: u32,
-    #[arg(long, default_value_t = 720)]
-    height: u32,
+    frame: FrameArgs,
     /// Timed frames per configuration (the median is reported).
     #[arg(long, default_value_t = 10)]
     frames: usize,
     /// Untimed frames first.
     #[arg(long, default_value_t = 2)]
     warmup: usize,
-    /// Random point and spot lights added to the default scene.
-    #[arg(long, default_value_t = 0)]
-    lights: usize,
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    #[arg(long, value_enum, default_value_t = LightVolumes::Stencil)]
-    light_volumes: LightVolumes,
-    #[arg(long, value_enum, default_value_t = RendererKind::Deferred)]
-    renderer: RendererKind,
-    #[arg(long, value_enum, default_value_t = Preset::Compact)]
-    gbuffer: Preset,
     /// Series over light counts, every method: `lights=1,64,256,1024`.
     #[arg(long, value_name = "lights=N,N,...")]
     sweep: Option<String>,
     /// Also write the rows as CSV.
     #[arg(long, value_name = "FILE.csv")]
     csv: Option<PathBuf>,
-}
-
-#[derive(Args, Clone)]
-struct GpuArgs {
-    /// Enable VK_LAYER_KHRONOS_validation with synchronization validation (also VKDEFER_VALIDATION=1);
-    /// any message makes the command fail.
-    #[arg(long)]
-    validation: bool,
-    /// Physical device: index or part of the name, as `vkdefer devices` lists them (default: discrete > integrated > virtual > CPU).
-    #[arg(long, value_name = "NAME-or-INDEX", default_value = "auto")]
-    device: DeviceChoice,
-}
-
-#[derive(Args, Clone)]
-struct RenderArgs {
-    #[command(flatten)]
-    gpu: GpuArgs,
-    /// Image width in pixels.
-    #[arg(long, default_value_t = 1280)]
-    width: u32,
-    /// Image height in pixels.
-    #[arg(long, default_value_t = 720)]
-    height: u32,
-    /// Output PNG file.
-    #[arg(long, short, default_value = "frame.png")]
-    out: PathBuf,
-    /// Renderer: deferred (G-buffer + light volumes) or forward (reference, all lights per fragment).
-    #[arg(long, value_enum, default_value_t = RendererKind::Deferred)]
-    renderer: RendererKind,
-    /// G-buffer layout.
-    #[arg(long, value_enum, default_value_t = Preset::Compact)]
-    gbuffer: Preset,
-    /// How point and spot lights find their pixels.
-    #[arg(long, value_enum, default_value_t = LightVolumes::Stencil)]
-    light_volumes: LightVolumes,
-    /// Add N seeded random point and spot lights to the scene.
-    #[arg(long, default_value_t = 0)]
-    lights: usize,
-    /// Seed of --lights.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// Tonemapping operator.
-    #[arg(long, value_enum, default_value_t = Tonemap::Aces)]
-    tonemap: Tonemap,
-    /// Exposure multiplier applied before tonemapping.
-    #[arg(long, default_value_t = 1.0)]
-    exposure: f32,
-    /// What to show: the final image, a decoded G-buffer target or a light debug view.
-    #[arg(long, value_enum, default_value_t = DebugView::Final)]
-    view: DebugView,
-    /// Also write every G-buffer attribute decoded to a viewable PNG in DIR (albedo, normal,
-    /// specular, depth linearized, position), decoded on the CPU from the stored targets.
-    #[arg(long, value_name = "DIR")]
-    dump_gbuffer: Option<PathBuf>,
-    /// Write per-pass GPU times and pipeline statistics of the frame to this JSON file.
-    #[arg(long, value_name = "FILE.json")]
-    stats: Option<PathBuf>,
-    /// Print progress and timings to stderr.
-    #[arg(long, short)]
-    verbose: bool,
 }
 
 fn open_device(gpu: &GpuArgs) -> Result<std::sync::Arc<Device>> {
@@ -192,12 +218,12 @@ fn check_validation(device: &Device) -> Result<()> {
 }
 
 fn render(args: &RenderArgs) -> Result<()> {
-    if args.width == 0 || args.height == 0 {
-        bail!("--width and --height must be at least 1 (got {}x{})", args.width, args.height);
+    if args.list_gbuffers {
+        print!("{}", vkdefer::render::gbuffer::describe_presets());
+        return Ok(());
     }
-    if !args.exposure.is_finite() || args.exposure <= 0.0 {
-        bail!("--exposure must be a positive number (got {})", args.exposure);
-    }
+    let f = &args.frame;
+    f.check()?;
     // Fail on an unwritable output before spending time on the GPU.
     std::fs::OpenOptions::new()
         .write(true)
@@ -206,35 +232,26 @@ fn render(args: &RenderArgs) -> Result<()> {
         .open(&args.out)
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     let t0 = std::time::Instant::now();
-    let device = open_device(&args.gpu)?;
-    let max = device.caps.max_image_dimension_2d;
-    if args.width > max || args.height > max {
-        bail!("{}x{} exceeds the maximum image dimension {max} of {}", args.width, args.height, device.info.name);
-    }
-    let mut scene = builtin::default_scene();
-    scene.lights.extend(builtin::random_lights(args.lights, args.seed));
+    let device = f.device()?;
+    let scene = f.scene();
     let settings = Settings {
-        renderer: args.renderer,
-        gbuffer: args.gbuffer,
-        light_volumes: args.light_volumes,
-        tonemap: args.tonemap,
-        exposure: args.exposure,
         capture: args.dump_gbuffer.is_some(),
         debug_view: args.view,
         stats: args.stats.is_some(),
         counters: args.stats.is_some(),
+        ..f.settings()
     };
     let result = (|| -> Result<()> {
         let mut renderer = Renderer::new(&device, &settings, &scene)?;
-        let frame = renderer.render(args.width, args.height)?;
+        let frame = renderer.render(f.width, f.height)?;
         frame.image.save(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
         if let Some(dir) = &args.dump_gbuffer {
-            if args.renderer != RendererKind::Deferred {
+            if f.renderer != RendererKind::Deferred {
                 bail!("--dump-gbuffer needs --renderer deferred");
             }
             std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
             for view in vkdefer::render::decode::gbuffer_views() {
-                let img = vkdefer::render::decode::decode_view(&frame, args.gbuffer, &scene.camera, view)
+                let img = vkdefer::render::decode::decode_view(&frame, f.gbuffer, &scene.camera, view)
                     .context("the frame has no captured G-buffer")?;
                 let path = dir.join(format!("{}.png", app::view_name(view)));
                 img.save(&path).with_context(|| format!("cannot write {}", path.display()))?;
@@ -252,48 +269,42 @@ fn render(args: &RenderArgs) -> Result<()> {
     check_validation(&device)?;
     result?;
     println!(
-        "wrote {} ({}x{}, {} lights, {:?}, {:?})",
+        "wrote {} ({}x{}, {} lights, {:?}, {})",
         args.out.display(),
-        args.width,
-        args.height,
+        f.width,
+        f.height,
         scene.lights.len(),
-        args.renderer,
-        args.gbuffer
+        f.renderer,
+        f.gbuffer.name()
     );
     Ok(())
 }
 
 fn bench_cmd(args: &BenchArgs) -> Result<()> {
-    if args.width == 0 || args.height == 0 {
-        bail!("--width and --height must be at least 1");
-    }
-    let device = open_device(&args.gpu)?;
+    let f = &args.frame;
+    f.check()?;
+    let device = f.device()?;
     let base_scene = builtin::default_scene();
-    let base = Settings {
-        renderer: args.renderer,
-        gbuffer: args.gbuffer,
-        light_volumes: args.light_volumes,
-        ..Default::default()
-    };
-    let cfg = bench::BenchConfig { width: args.width, height: args.height, frames: args.frames, warmup: args.warmup };
+    let base = f.settings();
+    let cfg = bench::BenchConfig { width: f.width, height: f.height, frames: args.frames, warmup: args.warmup };
     let runs: Vec<(Settings, usize)> = match &args.sweep {
         Some(s) => bench::parse_sweep(s)?
             .into_iter()
             .flat_map(|n| bench::sweep_methods(&base).into_iter().map(move |m| (m, n)))
             .collect(),
-        None => vec![(base.clone(), args.lights)],
+        None => vec![(base.clone(), f.lights)],
     };
     eprintln!(
         "bench: {} configuration(s) on {}, {}x{}, {} frames each",
         runs.len(),
         device.info.name,
-        args.width,
-        args.height,
+        f.width,
+        f.height,
         args.frames
     );
     let mut rows = Vec::new();
     for (i, (settings, n)) in runs.iter().enumerate() {
-        let scene = bench::scene_with_lights(&base_scene, *n, args.seed);
+        let scene = bench::scene_with_lights(&base_scene, *n, f.seed);
         let row = bench::measure(&device, settings, &scene, &cfg)?;
         eprintln!("[{}/{}] {} with {} lights: {:.1} ms", i + 1, runs.len(), row.method, row.lights, row.gpu_median_ms);
         rows.push(row);
@@ -306,15 +317,15 @@ fn bench_cmd(args: &BenchArgs) -> Result<()> {
 }
 
 fn demo(args: &DemoArgs) -> Result<()> {
-    let mut scene = builtin::default_scene();
-    scene.lights.extend(builtin::random_lights(args.lights, args.seed));
+    let f = &args.frame;
+    f.check()?;
     app::run(app::DemoOptions {
-        validation: args.gpu.validation,
-        device: args.gpu.device.clone(),
-        width: args.width.max(1),
-        height: args.height.max(1),
-        settings: Settings { gbuffer: args.gbuffer, light_volumes: args.light_volumes, ..Default::default() },
-        scene,
+        validation: f.gpu.validation,
+        device: f.gpu.device.clone(),
+        width: f.width,
+        height: f.height,
+        settings: f.settings(),
+        scene: f.scene(),
         vsync: args.vsync == OnOff::On,
         frames: args.frames,
         screenshot: args.screenshot.clone(),

@@ -62,7 +62,10 @@ fn render_writes_stats_json() {
     assert_eq!(v["shaded_per_light"].as_array().unwrap().len(), 11);
 
     // The forward renderer has two passes and one counted pass.
-    let o = vkdefer(&["render", "--width", "96", "--height", "64", "--out", &png, "--renderer", "forward", "--stats", &json], &[]);
+    let o = vkdefer(
+        &["render", "--width", "96", "--height", "64", "--out", &png, "--renderer", "forward", "--stats", &json],
+        &[],
+    );
     assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let passes: Vec<&str> = v["gpu_ms"].as_array().unwrap().iter().map(|p| p[0].as_str().unwrap()).collect();

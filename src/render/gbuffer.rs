@@ -1,5 +1,6 @@
-//! G-buffer presets: which colour targets the geometry pass writes, in which formats.
-//! The encode/decode of each lives in `shaders/common/gbuffer.glsl` (same order).
+//! G-buffer presets: which colour targets the geometry pass writes, in which formats, and
+//! per-target format overrides (`--gbuffer-format normal=R16G16B16A16_SFLOAT`).
+//! The encode/decode of each preset lives in `shaders/common/gbuffer.glsl` (same order).
 
 use ash::vk;
 
@@ -14,32 +15,49 @@ pub enum Preset {
     Report,
 }
 
-/// One colour target of a preset.
+/// The values a target holds, which decides the formats that can store it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ValueRange {
+    /// 0..1 (UNORM, sRGB, float).
+    Unit,
+    /// −1..1 (SNORM or float).
+    Signed,
+    /// Any value (float only).
+    Unbounded,
+}
+
+/// One colour target of a G-buffer layout.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Target {
     pub name: &'static str,
     pub format: vk::Format,
+    /// Components the encoder writes (a format needs at least this many).
+    pub channels: u32,
+    pub range: ValueRange,
 }
 
-const fn t(name: &'static str, format: vk::Format) -> Target {
-    Target { name, format }
+const fn t(name: &'static str, format: vk::Format, channels: u32, range: ValueRange) -> Target {
+    Target { name, format, channels, range }
 }
 
-const COMPACT: &[Target] =
-    &[t("albedo_spec", vk::Format::R8G8B8A8_SRGB), t("normal_shininess", vk::Format::A2B10G10R10_UNORM_PACK32)];
+use ValueRange::{Signed, Unbounded, Unit};
+const COMPACT: &[Target] = &[
+    t("albedo_spec", vk::Format::R8G8B8A8_SRGB, 4, Unit),
+    t("normal_shininess", vk::Format::A2B10G10R10_UNORM_PACK32, 3, Unit),
+];
 const WIDE: &[Target] = &[
-    t("position", vk::Format::R16G16B16A16_SFLOAT),
-    t("normal_shininess", vk::Format::R16G16B16A16_SFLOAT),
-    t("albedo_spec", vk::Format::R8G8B8A8_SRGB),
+    t("position", vk::Format::R16G16B16A16_SFLOAT, 3, Unbounded),
+    t("normal_shininess", vk::Format::R16G16B16A16_SFLOAT, 4, Unbounded),
+    t("albedo_spec", vk::Format::R8G8B8A8_SRGB, 4, Unit),
 ];
 const REPORT: &[Target] = &[
-    t("position", vk::Format::R32G32B32A32_SFLOAT),
-    t("colour", vk::Format::R32G32B32A32_SFLOAT),
-    t("normal", vk::Format::R32G32B32A32_SFLOAT),
-    t("specular", vk::Format::R32G32B32A32_SFLOAT),
-    t("tangent", vk::Format::R32G32B32A32_SFLOAT),
-    t("binormal", vk::Format::R32G32B32A32_SFLOAT),
-    t("normal_map", vk::Format::R32G32B32A32_SFLOAT),
+    t("position", vk::Format::R32G32B32A32_SFLOAT, 3, Unbounded),
+    t("colour", vk::Format::R32G32B32A32_SFLOAT, 3, Unit),
+    t("normal", vk::Format::R32G32B32A32_SFLOAT, 4, Unbounded),
+    t("specular", vk::Format::R32G32B32A32_SFLOAT, 3, Unit),
+    t("tangent", vk::Format::R32G32B32A32_SFLOAT, 3, Signed),
+    t("binormal", vk::Format::R32G32B32A32_SFLOAT, 3, Signed),
+    t("normal_map", vk::Format::R32G32B32A32_SFLOAT, 3, Signed),
 ];
 
 impl Preset {
@@ -53,6 +71,7 @@ impl Preset {
         }
     }
 
+    /// The preset's default targets.
     pub fn targets(self) -> &'static [Target] {
         match self {
             Preset::Compact => COMPACT,
@@ -61,7 +80,7 @@ impl Preset {
         }
     }
 
-    /// Colour bits per pixel of the G-buffer targets.
+    /// Colour bits per pixel of the default targets.
     pub fn bits_per_pixel(self) -> u32 {
         self.targets().iter().map(|t| format_bytes(t.format) * 8).sum()
     }
@@ -72,22 +91,156 @@ impl Preset {
     }
 }
 
+/// Formats a G-buffer target may be overridden to: (name, format, channels, range it stores).
+const OVERRIDE_FORMATS: &[(&str, vk::Format, u32, ValueRange)] = &[
+    ("R8G8B8A8_UNORM", vk::Format::R8G8B8A8_UNORM, 4, Unit),
+    ("R8G8B8A8_SRGB", vk::Format::R8G8B8A8_SRGB, 4, Unit),
+    ("R8G8B8A8_SNORM", vk::Format::R8G8B8A8_SNORM, 4, Signed),
+    ("A2B10G10R10_UNORM_PACK32", vk::Format::A2B10G10R10_UNORM_PACK32, 4, Unit),
+    ("B10G11R11_UFLOAT_PACK32", vk::Format::B10G11R11_UFLOAT_PACK32, 3, Unit),
+    ("R16G16_UNORM", vk::Format::R16G16_UNORM, 2, Unit),
+    ("R16G16_SNORM", vk::Format::R16G16_SNORM, 2, Signed),
+    ("R16G16_SFLOAT", vk::Format::R16G16_SFLOAT, 2, Unbounded),
+    ("R16G16B16A16_UNORM", vk::Format::R16G16B16A16_UNORM, 4, Unit),
+    ("R16G16B16A16_SNORM", vk::Format::R16G16B16A16_SNORM, 4, Signed),
+    ("R16G16B16A16_SFLOAT", vk::Format::R16G16B16A16_SFLOAT, 4, Unbounded),
+    ("R32G32_SFLOAT", vk::Format::R32G32_SFLOAT, 2, Unbounded),
+    ("R32G32B32A32_SFLOAT", vk::Format::R32G32B32A32_SFLOAT, 4, Unbounded),
+];
+
+fn can_store(format_range: ValueRange, needed: ValueRange) -> bool {
+    match needed {
+        Unit => true,
+        Signed => format_range != Unit,
+        Unbounded => format_range == Unbounded,
+    }
+}
+
+/// `TARGET=FORMAT`, e.g. `normal=R16G16B16A16_SFLOAT`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FormatOverride {
+    pub target: String,
+    pub format: vk::Format,
+}
+
+impl std::str::FromStr for FormatOverride {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (target, name) = s.split_once('=').ok_or_else(|| format!("expected TARGET=FORMAT, got {s:?}"))?;
+        let name = name.trim().to_uppercase();
+        let format = OVERRIDE_FORMATS.iter().find(|f| f.0 == name).map(|f| f.1).ok_or_else(|| {
+            let names: Vec<&str> = OVERRIDE_FORMATS.iter().map(|f| f.0).collect();
+            format!("unknown format {name:?}; one of {}", names.join(", "))
+        })?;
+        Ok(FormatOverride { target: target.trim().to_lowercase(), format })
+    }
+}
+
+/// The targets of a preset after overrides.
+pub fn layout(preset: Preset, overrides: &[FormatOverride]) -> Result<Vec<Target>, String> {
+    let mut targets = preset.targets().to_vec();
+    for o in overrides {
+        // Exact name first, then the name before the first '_' (normal → normal_shininess).
+        let i = targets
+            .iter()
+            .position(|t| t.name == o.target)
+            .or_else(|| targets.iter().position(|t| t.name.split('_').next() == Some(o.target.as_str())))
+            .ok_or_else(|| {
+                let names: Vec<&str> = targets.iter().map(|t| t.name).collect();
+                format!("preset {} has no target {:?}; its targets are {}", preset.name(), o.target, names.join(", "))
+            })?;
+        let t = &mut targets[i];
+        let &(fname, _, channels, range) =
+            OVERRIDE_FORMATS.iter().find(|f| f.1 == o.format).expect("parsed from the table");
+        if channels < t.channels {
+            return Err(format!(
+                "target {} of {} needs {} channels; {fname} has {channels}",
+                t.name,
+                preset.name(),
+                t.channels
+            ));
+        }
+        if !can_store(range, t.range) {
+            return Err(format!(
+                "target {} of {} holds {:?} values; {fname} cannot store them",
+                t.name,
+                preset.name(),
+                t.range
+            ));
+        }
+        t.format = o.format;
+    }
+    Ok(targets)
+}
+
 /// Bytes per texel of the formats the renderer uses.
 pub fn format_bytes(format: vk::Format) -> u32 {
     match format {
         vk::Format::R8G8B8A8_SRGB
         | vk::Format::R8G8B8A8_UNORM
+        | vk::Format::R8G8B8A8_SNORM
         | vk::Format::B8G8R8A8_SRGB
         | vk::Format::B8G8R8A8_UNORM
         | vk::Format::A2B10G10R10_UNORM_PACK32
         | vk::Format::B10G11R11_UFLOAT_PACK32
         | vk::Format::R16G16_SNORM
+        | vk::Format::R16G16_UNORM
         | vk::Format::R16G16_SFLOAT
-        | vk::Format::R32_SFLOAT => 4,
-        vk::Format::R16G16B16A16_SFLOAT => 8,
+        | vk::Format::R32_SFLOAT
+        | vk::Format::D24_UNORM_S8_UINT => 4,
+        vk::Format::R16G16B16A16_SFLOAT
+        | vk::Format::R16G16B16A16_UNORM
+        | vk::Format::R16G16B16A16_SNORM
+        | vk::Format::R32G32_SFLOAT => 8,
         vk::Format::R32G32B32A32_SFLOAT => 16,
         vk::Format::D32_SFLOAT_S8_UINT => 5,
-        vk::Format::D24_UNORM_S8_UINT => 4,
         _ => 4,
+    }
+}
+
+/// The format's name as Vulkan spells it (without `VK_FORMAT_`).
+pub fn format_name(format: vk::Format) -> String {
+    OVERRIDE_FORMATS.iter().find(|f| f.1 == format).map(|f| f.0.to_owned()).unwrap_or_else(|| format!("{format:?}"))
+}
+
+/// `render --list-gbuffers`: each preset's targets, formats and bits per pixel.
+pub fn describe_presets() -> String {
+    let mut out = String::new();
+    for p in Preset::ALL {
+        out += &format!("{} ({} colour bits per pixel, plus depth/stencil)\n", p.name(), p.bits_per_pixel());
+        for t in p.targets() {
+            out += &format!("  {:<18} {:<26} {:>3} bits\n", t.name, format_name(t.format), format_bytes(t.format) * 8);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_have_the_documented_sizes() {
+        assert_eq!(Preset::Compact.bits_per_pixel(), 64);
+        assert_eq!(Preset::Wide.bits_per_pixel(), 160);
+        assert_eq!(Preset::Report.bits_per_pixel(), 896);
+    }
+
+    #[test]
+    fn overrides_are_validated() {
+        let o = |s: &str| s.parse::<FormatOverride>().unwrap();
+        let wide = layout(Preset::Wide, &[o("position=R32G32B32A32_SFLOAT")]).unwrap();
+        assert_eq!(wide[0].format, vk::Format::R32G32B32A32_SFLOAT);
+        // Prefix match: normal → normal_shininess.
+        let compact = layout(Preset::Compact, &[o("normal=R16G16B16A16_UNORM")]).unwrap();
+        assert_eq!(compact[1].format, vk::Format::R16G16B16A16_UNORM);
+        let e = layout(Preset::Compact, &[o("normal=R16G16_SNORM")]).unwrap_err();
+        assert!(e.contains("needs 3 channels"), "{e}");
+        let e = layout(Preset::Wide, &[o("position=R8G8B8A8_UNORM")]).unwrap_err();
+        assert!(e.contains("cannot store"), "{e}");
+        let e = layout(Preset::Compact, &[o("depth=R8G8B8A8_UNORM")]).unwrap_err();
+        assert!(e.contains("no target \"depth\""), "{e}");
+        assert!("normal=R5G6B5".parse::<FormatOverride>().unwrap_err().contains("unknown format"));
+        assert!("normal".parse::<FormatOverride>().is_err());
     }
 }

@@ -102,6 +102,8 @@ impl Tonemap {
 pub struct Settings {
     pub renderer: RendererKind,
     pub gbuffer: Preset,
+    /// Per-target format overrides of the preset.
+    pub gbuffer_formats: Vec<gbuffer::FormatOverride>,
     pub light_volumes: LightVolumes,
     pub tonemap: Tonemap,
     pub exposure: f32,
@@ -121,6 +123,7 @@ impl Default for Settings {
         Settings {
             renderer: RendererKind::Deferred,
             gbuffer: Preset::Compact,
+            gbuffer_formats: Vec::new(),
             light_volumes: LightVolumes::Stencil,
             tonemap: Tonemap::Aces,
             exposure: 1.0,

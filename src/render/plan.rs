@@ -3,7 +3,7 @@
 //! Rendering builds its `VkRenderPass` from a [`Plan`] (see [`Plan::create_render_pass`]);
 //! the traffic profiler reads the same plan, so both always agree.
 
-use super::gbuffer::Preset;
+use super::gbuffer::{Preset, Target};
 use crate::vk::{self as gpu, Device, RenderPass};
 use ash::vk;
 use std::sync::Arc;
@@ -23,6 +23,8 @@ pub enum RendererKind {
 pub struct PlanSettings {
     pub renderer: RendererKind,
     pub gbuffer: Preset,
+    /// The preset's targets after format overrides (`gbuffer::layout`).
+    pub gbuffer_targets: Vec<Target>,
     pub output_format: vk::Format,
     pub output_final_layout: vk::ImageLayout,
     pub depth_format: vk::Format,
@@ -179,7 +181,7 @@ impl Plan {
         let ds_read = L::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL;
         let (subpasses, dependencies) = match s.renderer {
             RendererKind::Deferred => {
-                let targets = s.gbuffer.targets();
+                let targets = &s.gbuffer_targets;
                 for (i, t) in targets.iter().enumerate() {
                     attachments.push(AttachmentPlan {
                         slot: Slot::GBuffer(i),

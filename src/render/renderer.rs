@@ -166,16 +166,19 @@ impl Renderer {
             Output::Offscreen => (vk::Format::R8G8B8A8_SRGB, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
             Output::Swapchain { format } => (format, vk::ImageLayout::PRESENT_SRC_KHR),
         };
+        let gbuffer_targets =
+            super::gbuffer::layout(settings.gbuffer, &settings.gbuffer_formats).map_err(gpu::Error::Unsupported)?;
         let plan = Plan::new(&PlanSettings {
             renderer: settings.renderer,
             gbuffer: settings.gbuffer,
+            gbuffer_targets: gbuffer_targets.clone(),
             output_format,
             output_final_layout,
             depth_format: device.depth_format,
             accum_format: vk::Format::R16G16B16A16_SFLOAT,
             capture: settings.capture,
         });
-        let targets = settings.gbuffer.targets().len() as u32;
+        let targets = gbuffer_targets.len() as u32;
         if settings.renderer == RendererKind::Deferred {
             if targets + 1 > device.caps.max_color_attachments.min(device.caps.max_input_attachments) {
                 return Err(gpu::Error::Unsupported(format!(
@@ -188,12 +191,14 @@ impl Renderer {
                     device.caps.max_input_attachments
                 )));
             }
-            for t in settings.gbuffer.targets() {
+            for t in &gbuffer_targets {
                 let need = vk::FormatFeatureFlags::COLOR_ATTACHMENT;
                 if !device.format_features(t.format).contains(need) {
                     return Err(gpu::Error::Unsupported(format!(
-                        "G-buffer target {} format {:?} is not a colour attachment format on {}",
-                        t.name, t.format, device.info.name
+                        "G-buffer target {} format {} is not a colour attachment format on {}",
+                        t.name,
+                        super::gbuffer::format_name(t.format),
+                        device.info.name
                     )));
                 }
             }
@@ -472,7 +477,7 @@ impl Renderer {
                 .map(|&v| targets.framebuffer(device, self.render_pass.raw, v))
                 .collect::<gpu::Result<Vec<_>>>()?
         };
-        let n_inputs = self.plan.settings.gbuffer.targets().len() as u32 + 1;
+        let n_inputs = self.plan.settings.gbuffer_targets.len() as u32 + 1;
         let pool = DescriptorPool::new(
             device,
             2,
@@ -985,13 +990,28 @@ impl Renderer {
             d.cmd_bind_index_buffer(cmd, self.volume_indices.raw, 0, vk::IndexType::UINT32);
             match self.settings.light_volumes {
                 LightVolumes::Stencil => {
-                    for i in 0..volumes {
-                        let m = if i < c.points { self.sphere } else { self.cone };
-                        let draw = || d.cmd_draw_indexed(cmd, m.index_count, 1, m.first_index, m.vertex_offset, i);
+                    // Batches of 8 lights, one stencil bit each: mark all 8, then shade all 8
+                    // (two pipeline binds per batch instead of two per light).
+                    let both = vk::StencilFaceFlags::FRONT_AND_BACK;
+                    for batch in (0..volumes).step_by(8) {
+                        let lights = batch..(batch + 8).min(volumes);
+                        let draw = |i: u32| {
+                            let m = if i < c.points { self.sphere } else { self.cone };
+                            d.cmd_draw_indexed(cmd, m.index_count, 1, m.first_index, m.vertex_offset, i)
+                        };
                         d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.mark.raw);
-                        counted(2 * i, &draw);
+                        d.cmd_set_stencil_compare_mask(cmd, both, 0xff);
+                        for i in lights.clone() {
+                            d.cmd_set_stencil_write_mask(cmd, both, 1 << (i - batch));
+                            counted(2 * i, &|| draw(i));
+                        }
                         d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, shading.stencil.raw);
-                        counted(2 * i + 1, &draw);
+                        for i in lights {
+                            let bit = 1 << (i - batch);
+                            d.cmd_set_stencil_compare_mask(cmd, both, bit);
+                            d.cmd_set_stencil_write_mask(cmd, both, bit);
+                            counted(2 * i + 1, &|| draw(i));
+                        }
                     }
                 }
                 LightVolumes::Backface => {

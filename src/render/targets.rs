@@ -25,7 +25,14 @@ impl Targets {
             }
             images.push(Some(Image::new(
                 device,
-                &ImageDesc { name: &a.name, extent, format: a.format, usage: a.usage, mip_levels: 1 },
+                &ImageDesc {
+                    name: &a.name,
+                    extent,
+                    format: a.format,
+                    usage: a.usage,
+                    mip_levels: 1,
+                    lazy: a.transient(),
+                },
             )?));
         }
         let depth = images[super::plan::DEPTH as usize].as_ref().expect("depth is always owned");

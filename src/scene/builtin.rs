@@ -55,7 +55,13 @@ pub fn default_scene() -> Scene {
         (Vec3::new(1.4, 0.5, 2.6), Vec3::new(0.2, 0.5, 1.0)),
         (Vec3::new(0.8, 1.2, -2.6), Vec3::new(0.3, 1.0, 0.4)),
     ] {
-        s.lights.push(Light::point(p, c, 3.0, att));
+        // The 1/256 rule would give these a 40 m range; 4.5 m (with the shader's smooth
+        // window) keeps each a local pool of light.
+        let mut l = Light::point(p, c, 3.0, att);
+        if let super::LightKind::Point { radius, .. } = &mut l.kind {
+            *radius = Some(4.5);
+        }
+        s.lights.push(l);
     }
     s
 }

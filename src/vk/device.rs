@@ -99,6 +99,7 @@ pub struct Device {
     pub info: PhysicalDeviceInfo,
     pub caps: Capabilities,
     pub depth_format: vk::Format,
+    pub(crate) memory_props: vk::PhysicalDeviceMemoryProperties,
 }
 
 impl Device {
@@ -257,6 +258,7 @@ impl Device {
             info,
             caps,
             depth_format,
+            memory_props,
         });
         device.name(queue, "graphics queue");
         Ok(device)
@@ -303,6 +305,13 @@ impl Device {
         // SAFETY: valid physical device.
         unsafe { self.instance.raw.get_physical_device_format_properties(self.physical, format) }
             .optimal_tiling_features
+    }
+
+    /// A memory type allowed by `bits` with all of `flags`.
+    pub(crate) fn memory_type(&self, bits: u32, flags: vk::MemoryPropertyFlags) -> Option<u32> {
+        let p = &self.memory_props;
+        (0..p.memory_type_count)
+            .find(|&i| bits & (1 << i) != 0 && p.memory_types[i as usize].property_flags.contains(flags))
     }
 
     pub fn wait_idle(&self) -> Result<()> {

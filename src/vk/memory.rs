@@ -147,13 +147,24 @@ pub struct ImageDesc<'a> {
     pub format: vk::Format,
     pub usage: vk::ImageUsageFlags,
     pub mip_levels: u32,
+    /// Back a TRANSIENT_ATTACHMENT image with lazily-allocated memory when the device has it
+    /// (tile-based GPUs: the memory may never be committed). gpu-allocator has no location for
+    /// it, so such images get a dedicated `vkAllocateMemory`.
+    pub lazy: bool,
+}
+
+/// Where an image's memory came from.
+enum ImageMemory {
+    Allocator(Allocation),
+    /// Dedicated lazily-allocated memory.
+    Lazy(vk::DeviceMemory),
 }
 
 /// A 2D image, its memory and a view of all its aspects and levels.
 pub struct Image {
     device: Arc<Device>,
     pub raw: vk::Image,
-    allocation: Option<Allocation>,
+    memory: Option<ImageMemory>,
     pub view: ImageView,
     pub format: vk::Format,
     pub extent: vk::Extent2D,
@@ -188,27 +199,24 @@ impl Image {
             .initial_layout(vk::ImageLayout::UNDEFINED);
         // SAFETY: valid create info.
         let raw = unsafe { device.raw.create_image(&info, None) }.ctx(format!("vkCreateImage {name}"))?;
-        // SAFETY: raw was just created on this device.
-        let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
-        let allocation = match device.allocator().allocate(&AllocationCreateDesc {
-            name,
-            requirements,
-            location: MemoryLocation::GpuOnly,
-            linear: false,
-            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-        }) {
-            Ok(a) => a,
+        let memory = match allocate_image_memory(device, raw, desc) {
+            Ok(m) => m,
             Err(e) => {
                 // SAFETY: not bound or used yet.
                 unsafe { device.raw.destroy_image(raw, None) };
-                return Err(Error::Alloc { name: name.into(), source: e });
+                return Err(e);
             }
         };
-        // SAFETY: memory and offset come from an allocation made for these requirements.
-        if let Err(r) = unsafe { device.raw.bind_image_memory(raw, allocation.memory(), allocation.offset()) } {
+        let (mem, offset) = match &memory {
+            // SAFETY: the allocation stays alive as long as the image (freed after destroy).
+            ImageMemory::Allocator(a) => (unsafe { a.memory() }, a.offset()),
+            ImageMemory::Lazy(m) => (*m, 0),
+        };
+        // SAFETY: memory and offset come from an allocation made for this image's requirements.
+        if let Err(r) = unsafe { device.raw.bind_image_memory(raw, mem, offset) } {
             // SAFETY: not used yet.
             unsafe { device.raw.destroy_image(raw, None) };
-            let _ = device.allocator().free(allocation);
+            free_image_memory(device, memory);
             return Err(Error::Call { what: format!("vkBindImageMemory {name}"), result: r });
         }
         device.name(raw, name);
@@ -219,14 +227,14 @@ impl Image {
                 Err(e) => {
                     // SAFETY: not used yet.
                     unsafe { device.raw.destroy_image(raw, None) };
-                    let _ = device.allocator().free(allocation);
+                    free_image_memory(device, memory);
                     return Err(e);
                 }
             };
         Ok(Image {
             device: device.clone(),
             raw,
-            allocation: Some(allocation),
+            memory: Some(memory),
             view,
             format: desc.format,
             extent: desc.extent,
@@ -252,8 +260,45 @@ impl Drop for Image {
         self.view.destroy_now();
         // SAFETY: the owner guarantees the GPU no longer uses this image.
         unsafe { self.device.raw.destroy_image(self.raw, None) };
-        if let Some(a) = self.allocation.take() {
-            let _ = self.device.allocator().free(a);
+        if let Some(m) = self.memory.take() {
+            free_image_memory(&self.device, m);
         }
+    }
+}
+
+fn allocate_image_memory(device: &Arc<Device>, image: vk::Image, desc: &ImageDesc<'_>) -> Result<ImageMemory> {
+    // SAFETY: image was just created on this device.
+    let requirements = unsafe { device.raw.get_image_memory_requirements(image) };
+    if desc.lazy && desc.usage.contains(vk::ImageUsageFlags::TRANSIENT_ATTACHMENT) {
+        let lazy = vk::MemoryPropertyFlags::LAZILY_ALLOCATED;
+        if let Some(index) = device.memory_type(requirements.memory_type_bits, lazy) {
+            let info = vk::MemoryAllocateInfo::default().allocation_size(requirements.size).memory_type_index(index);
+            // SAFETY: valid allocate info for a memory type of this device.
+            let mem = unsafe { device.raw.allocate_memory(&info, None) }
+                .ctx(format!("vkAllocateMemory (lazy) {}", desc.name))?;
+            device.name(mem, &format!("{} (lazily allocated)", desc.name));
+            return Ok(ImageMemory::Lazy(mem));
+        }
+    }
+    device
+        .allocator()
+        .allocate(&AllocationCreateDesc {
+            name: desc.name,
+            requirements,
+            location: MemoryLocation::GpuOnly,
+            linear: false,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })
+        .map(ImageMemory::Allocator)
+        .map_err(|e| Error::Alloc { name: desc.name.into(), source: e })
+}
+
+fn free_image_memory(device: &Device, memory: ImageMemory) {
+    match memory {
+        ImageMemory::Allocator(a) => {
+            let _ = device.allocator().free(a);
+        }
+        // SAFETY: the image bound to it is destroyed (callers destroy the image first).
+        ImageMemory::Lazy(m) => unsafe { device.raw.free_memory(m, None) },
     }
 }

@@ -179,9 +179,14 @@ impl DepthMode {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum StencilMode {
     Off,
-    /// Two-sided depth-fail marking: back faces increment, front faces decrement (wrapping).
+    /// Two-sided depth-fail marking of one stencil bit: a face that fails the depth test
+    /// inverts the bit (write mask set per draw). For a convex volume a pixel's surface is
+    /// inside exactly when one face (the back face) fails, so the bit ends at 1 there and at
+    /// 0 in front of or behind the volume. It equals the classic back-increment /
+    /// front-decrement count, but one bit per light lets 8 lights be marked per batch.
     MarkVolume,
-    /// Passes where stencil != 0 and writes zero (no clear needed for the next light).
+    /// Passes where the masked stencil bit is set and zeroes it (no clear needed for the next
+    /// batch); compare and write masks set per draw.
     ShadeMarked,
 }
 
@@ -255,11 +260,10 @@ fn stencil_state(mode: StencilMode) -> (bool, vk::StencilOpState, vk::StencilOpS
         .reference(0);
     match mode {
         StencilMode::Off => (false, base, base),
-        StencilMode::MarkVolume => (
-            true,
-            base.depth_fail_op(vk::StencilOp::DECREMENT_AND_WRAP),
-            base.depth_fail_op(vk::StencilOp::INCREMENT_AND_WRAP),
-        ),
+        StencilMode::MarkVolume => {
+            let s = base.depth_fail_op(vk::StencilOp::INVERT);
+            (true, s, s)
+        }
         StencilMode::ShadeMarked => {
             let s = base.compare_op(vk::CompareOp::NOT_EQUAL).pass_op(vk::StencilOp::ZERO);
             (true, s, s)
@@ -351,7 +355,11 @@ impl Pipeline {
         };
         let blends = vec![blend_one; d.color_attachments as usize];
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blends);
-        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let mut dynamic_states = vec![vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        if stencil_on {
+            // Which stencil bit a draw marks or tests.
+            dynamic_states.extend([vk::DynamicState::STENCIL_COMPARE_MASK, vk::DynamicState::STENCIL_WRITE_MASK]);
+        }
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
         let info = vk::GraphicsPipelineCreateInfo::default()
             .stages(&stages)
