@@ -6,6 +6,7 @@
 use super::readback::{Capture, RenderedFrame};
 use super::{linear_to_srgb, srgb_to_linear, DebugView, Preset};
 use crate::scene::Camera;
+use ash::vk;
 use glam::{Vec3, Vec4};
 
 /// Everything the lighting pass knows about a pixel, decoded.
@@ -28,14 +29,37 @@ fn f16(bits: u16) -> f32 {
     }
 }
 
-fn vec4_f16(c: &Capture, x: u32, y: u32) -> Vec4 {
+/// A texel as the shader reads it (UNORM/SNORM normalized, sRGB linearized), for every
+/// format a G-buffer target can have.
+pub fn texel(c: &Capture, x: u32, y: u32) -> Option<Vec4> {
     let t = c.texel(x, y);
-    Vec4::from_array([0, 1, 2, 3].map(|i| f16(u16::from_le_bytes([t[2 * i], t[2 * i + 1]]))))
-}
-
-fn vec4_f32(c: &Capture, x: u32, y: u32) -> Vec4 {
-    let t = c.texel(x, y);
-    Vec4::from_array([0, 1, 2, 3].map(|i| f32::from_le_bytes([t[4 * i], t[4 * i + 1], t[4 * i + 2], t[4 * i + 3]])))
+    let u16s = |i: usize| u16::from_le_bytes([t[2 * i], t[2 * i + 1]]);
+    let f32s = |i: usize| f32::from_le_bytes([t[4 * i], t[4 * i + 1], t[4 * i + 2], t[4 * i + 3]]);
+    let snorm = |v: f32, max: f32| (v / max).max(-1.0);
+    Some(match c.format {
+        vk::Format::R8G8B8A8_UNORM => Vec4::from_array([0, 1, 2, 3].map(|i| t[i] as f32 / 255.0)),
+        vk::Format::R8G8B8A8_SRGB => {
+            let rgb = [0, 1, 2].map(|i| srgb_to_linear(t[i] as f32 / 255.0));
+            Vec4::new(rgb[0], rgb[1], rgb[2], t[3] as f32 / 255.0)
+        }
+        vk::Format::R8G8B8A8_SNORM => Vec4::from_array([0, 1, 2, 3].map(|i| snorm(t[i] as i8 as f32, 127.0))),
+        vk::Format::A2B10G10R10_UNORM_PACK32 => {
+            let p = u32::from_le_bytes([t[0], t[1], t[2], t[3]]);
+            let u = |shift: u32, bits: u32| ((p >> shift) & ((1 << bits) - 1)) as f32 / ((1 << bits) - 1) as f32;
+            Vec4::new(u(0, 10), u(10, 10), u(20, 10), u(30, 2))
+        }
+        vk::Format::R16G16_UNORM => Vec4::new(u16s(0) as f32 / 65535.0, u16s(1) as f32 / 65535.0, 0.0, 1.0),
+        vk::Format::R16G16_SNORM => {
+            Vec4::new(snorm(u16s(0) as i16 as f32, 32767.0), snorm(u16s(1) as i16 as f32, 32767.0), 0.0, 1.0)
+        }
+        vk::Format::R16G16_SFLOAT => Vec4::new(f16(u16s(0)), f16(u16s(1)), 0.0, 1.0),
+        vk::Format::R16G16B16A16_UNORM => Vec4::from_array([0, 1, 2, 3].map(|i| u16s(i) as f32 / 65535.0)),
+        vk::Format::R16G16B16A16_SNORM => Vec4::from_array([0, 1, 2, 3].map(|i| snorm(u16s(i) as i16 as f32, 32767.0))),
+        vk::Format::R16G16B16A16_SFLOAT => Vec4::from_array([0, 1, 2, 3].map(|i| f16(u16s(i)))),
+        vk::Format::R32G32_SFLOAT => Vec4::new(f32s(0), f32s(1), 0.0, 1.0),
+        vk::Format::R32G32B32A32_SFLOAT => Vec4::from_array([0, 1, 2, 3].map(f32s)),
+        _ => return None,
+    })
 }
 
 /// Octahedral decode of a [0,1]² encoding.
@@ -57,33 +81,30 @@ pub fn decode_pixel(frame: &RenderedFrame, preset: Preset, camera: &Camera, x: u
     }
     let (w, h) = (depth.width, depth.height);
     let get = |name: &str| frame.capture(&format!("gbuffer.{name}"));
+    let get = |name: &str| get(name).and_then(|c| texel(c, x, y));
     match preset {
         Preset::Compact => {
-            let a = get("albedo_spec")?.texel(x, y);
-            let packed = u32::from_le_bytes(get("normal_shininess")?.texel(x, y).try_into().ok()?);
-            let unorm = |shift: u32| ((packed >> shift) & 0x3ff) as f32 / 1023.0;
+            let (a, n) = (get("albedo_spec")?, get("normal_shininess")?);
             let inv = camera.projection(w as f32 / h as f32).inverse();
             let ndc = Vec3::new((x as f32 + 0.5) / w as f32 * 2.0 - 1.0, (y as f32 + 0.5) / h as f32 * 2.0 - 1.0, d);
             Some(DecodedSurface {
                 position: inv.project_point3(ndc),
-                normal: oct_decode(unorm(0), unorm(10)),
-                albedo: srgb8_to_linear(a),
-                specular: Vec3::splat(a[3] as f32 / 255.0),
+                normal: oct_decode(n.x, n.y),
+                albedo: a.truncate(),
+                specular: Vec3::splat(a.w),
             })
         }
         Preset::Wide => {
-            let p = vec4_f16(get("position")?, x, y);
-            let n = vec4_f16(get("normal_shininess")?, x, y);
-            let a = get("albedo_spec")?.texel(x, y);
+            let (p, n, a) = (get("position")?, get("normal_shininess")?, get("albedo_spec")?);
             Some(DecodedSurface {
                 position: p.truncate(),
                 normal: n.truncate().normalize(),
-                albedo: srgb8_to_linear(a),
-                specular: Vec3::splat(a[3] as f32 / 255.0),
+                albedo: a.truncate(),
+                specular: Vec3::splat(a.w),
             })
         }
         Preset::Report => {
-            let v = |name: &str| get(name).map(|c| vec4_f32(c, x, y).truncate());
+            let v = |name: &str| get(name).map(|c| c.truncate());
             let (n, t, b, nm) = (
                 v("normal")?.normalize(),
                 v("tangent")?.normalize(),
@@ -135,9 +156,4 @@ pub fn decode_view(
         }
     }
     Some(img)
-}
-
-/// The RGB of an sRGB8 texel, linearized.
-fn srgb8_to_linear(t: &[u8]) -> Vec3 {
-    Vec3::new(t[0] as f32, t[1] as f32, t[2] as f32).map(|c| srgb_to_linear(c / 255.0))
 }
