@@ -1,0 +1,13 @@
+//! `vkdefer profile`: how many bytes a frame moves, and the report of it.
+//!
+//! * [`traffic`]: the memory-traffic model. From the render pass [`Plan`](crate::render::Plan)
+//!   (the same one the renderer builds its `VkRenderPass` from), a resolution and the fragment
+//!   counts the renderer measured with queries ([`FrameCounts`]), it estimates the bytes each
+//!   attachment moves per frame under an immediate-mode and a tile-based GPU model. Its doc
+//!   comments are the project's definition of "bytes moved per frame".
+//!
+//! Pure CPU code: the GPU queries that fill [`FrameCounts`] and the timings live in the renderer.
+
+pub mod traffic;
+
+pub use traffic::{estimate, AttachmentTraffic, FrameCounts, Model, Traffic, DEFAULT_TILE_BITS};

@@ -1,0 +1,491 @@
+//! The memory-traffic model: the project's definition of "bytes moved per frame".
+//!
+//! [`estimate`] walks the render pass [`Plan`] (attachments with their formats, load/store
+//! ops and usages; subpasses with the attachments they write, read as input attachments and
+//! test against) and charges each attachment the bytes a frame moves between the GPU and
+//! memory. Fragment counts come from GPU queries ([`FrameCounts`]), never from guesses.
+//! Every byte count is `count × bytes per texel`, with saturating arithmetic (absurd counts
+//! give `u64::MAX`, not a panic).
+//!
+//! # Bytes per texel
+//!
+//! [`format_bytes`] of the format, split by aspect for depth/stencil formats:
+//! `D32_SFLOAT_S8_UINT` is 4 depth bytes + 1 stencil byte (40 bits per pixel),
+//! `D24_UNORM_S8_UINT` 3 + 1 (32 bits). The depth (or colour) load/store ops apply to the
+//! depth (or colour) bytes, the stencil ops to the stencil byte.
+//!
+//! # Immediate model ([`Model::Immediate`]: desktop GPUs, lavapipe)
+//!
+//! Every access goes to memory. Per attachment, with `pixels = width × height`:
+//!
+//! * **clear**: load op `CLEAR` writes every pixel once: `pixels × bytes`.
+//! * **load**: load op `LOAD` reads every pixel once: `pixels × bytes`.
+//! * **store**: store op `STORE` writes every pixel once: `pixels × bytes` (a convention: it
+//!   stands for the final contents reaching memory, counted even where the fragment writes
+//!   below already put them there). `DONT_CARE` (and `NONE`) cost nothing.
+//! * Per subpass, by the name the plan gives it:
+//!   * `geometry`: each colour attachment (the G-buffer) is **written** once per fragment
+//!     that passed the depth test: `geometry_fragments × bytes`. The depth test is charged
+//!     one depth **read** and one depth **write** per such fragment
+//!     (`geometry_fragments × depth bytes × 2`). This is an estimate: fragments that fail the
+//!     depth test also read depth and are not counted, and early-Z/compression hardware
+//!     moves less.
+//!   * `lighting`: each input attachment is **read** once per lighting fragment,
+//!     `(ambient_fragments + light_fragments) × bytes` (the depth input reads only the depth
+//!     aspect). The accumulation colour attachment is **written** by the ambient/sun pass
+//!     (`ambient_fragments × bytes`) and **blended** by every light fragment, a read plus a
+//!     write: `light_fragments × bytes × 2`. Stencil marking charges the depth/stencil
+//!     attachment, per `mark_fragments`, one depth **read** (the depth test; depth writes are
+//!     off) and one stencil **read** plus one stencil **write** (the increment/decrement).
+//!     Not modelled: the stencil test of the shading draw (it touches the bytes the mark
+//!     just wrote, and `light_fragments` also counts full-screen lights without one).
+//!   * `forward` (the forward reference): each colour attachment (the accumulation) is
+//!     **written** once per `forward_fragments`; the depth test as in `geometry`, with
+//!     `forward_fragments` in place of `geometry_fragments`.
+//!   * `resolve`: each input attachment (the accumulation) is **read** once per
+//!     `resolve_fragments`, each colour attachment (the output) **written** once per
+//!     `resolve_fragments`.
+//!   * A subpass with another name moves no per-fragment bytes (only its attachments'
+//!     clears, loads and stores count).
+//!
+//! # Tiled model ([`Model::Tiled`]: tile-based GPUs with subpass merging)
+//!
+//! The whole render pass runs tile by tile in on-chip memory when the colour state of a
+//! pixel fits the tile budget: G-buffer colour bits per pixel + accumulation bits per pixel
+//! `<= tile_bits` (default [`DEFAULT_TILE_BITS`] = 128; depth/stencil has its own on-chip
+//! storage and does not count). Then only the `LOAD`s and `STORE`s of **non-transient**
+//! attachments leave the chip; clears happen on chip (no clear is left unmerged in these
+//! plans), fragment reads, writes and blends cost nothing, and transient attachments cost
+//! nothing at all. When the budget is exceeded the pass spills, and the whole frame is
+//! counted as in the immediate model ([`Traffic::fits_tile`] is then `false`).
+//!
+//! # Allocation
+//!
+//! `allocation_bytes = pixels × bytes per texel`, or 0 for a transient attachment when the
+//! device has lazily-allocated memory (its tiles never get backing memory). Driver padding,
+//! alignment and compression metadata are not counted.
+
+use crate::render::gbuffer::format_bytes;
+use crate::render::plan::{Plan, Slot};
+use ash::vk;
+use serde::{Deserialize, Serialize};
+
+/// The default tile budget of [`Model::Tiled`], in colour bits per pixel.
+pub const DEFAULT_TILE_BITS: u32 = 128;
+
+/// Fragment counts of one frame, measured by the renderer with queries.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FrameCounts {
+    /// width × height (informative: [`estimate`] takes the resolution from its arguments).
+    pub pixels: u64,
+    /// Fragments that passed the depth test in the geometry subpass (occlusion query).
+    pub geometry_fragments: u64,
+    /// Pixels covered by geometry (final depth != clear value). Informative.
+    pub geometry_pixels: u64,
+    /// Fragments of the full-screen ambient/sun pass (the geometry pixels).
+    pub ambient_fragments: u64,
+    /// Point/spot/extra-directional light fragments shaded, summed over lights.
+    pub light_fragments: u64,
+    /// Stencil-mark fragments rasterized (each tests depth and updates stencil).
+    pub mark_fragments: u64,
+    /// Tonemap fragments (= pixels).
+    pub resolve_fragments: u64,
+    /// Forward renderer: fragments that passed the depth test.
+    pub forward_fragments: u64,
+}
+
+/// Which GPU memory model [`estimate`] applies (see the module documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Model {
+    /// Every access goes to memory (desktop GPUs, lavapipe).
+    Immediate,
+    /// Tile-based with subpass merging: on-chip while the colour state fits `tile_bits` per pixel.
+    Tiled { tile_bits: u32 },
+}
+
+impl Model {
+    /// [`Model::Tiled`] with the default budget of 128 bits per pixel.
+    pub const TILED: Model = Model::Tiled { tile_bits: DEFAULT_TILE_BITS };
+
+    /// `"immediate"` or `"tiled"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Immediate => "immediate",
+            Model::Tiled { .. } => "tiled",
+        }
+    }
+}
+
+/// Bytes one attachment moves per frame, by cause. `total_bytes` is their sum.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct AttachmentTraffic {
+    /// The plan's attachment name (`output`, `accum`, `depth`, `gbuffer.<target>`).
+    pub name: String,
+    /// The Vulkan format, e.g. `R8G8B8A8_SRGB`.
+    pub format: String,
+    /// Bits per pixel of the format (40 for `D32_SFLOAT_S8_UINT`).
+    pub bits_per_pixel: u32,
+    /// Memory the image needs: `pixels × bytes per texel`, 0 if transient and lazily allocated.
+    pub allocation_bytes: u64,
+    /// The image never leaves the render pass (`TRANSIENT_ATTACHMENT`).
+    pub transient: bool,
+    /// Load op `CLEAR`: one write per pixel.
+    pub clear_bytes: u64,
+    /// Load op `LOAD`: one read per pixel.
+    pub load_bytes: u64,
+    /// Store op `STORE`: one write per pixel.
+    pub store_bytes: u64,
+    /// Fragment writes (colour output, depth writes, stencil updates).
+    pub write_bytes: u64,
+    /// Fragment reads (input attachments, depth tests, stencil reads).
+    pub read_bytes: u64,
+    /// Additive blending: one read plus one write per blended fragment.
+    pub blend_bytes: u64,
+    /// Sum of the six causes above.
+    pub total_bytes: u64,
+}
+
+/// Bytes moved per frame by one plan at one resolution under one [`Model`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Traffic {
+    /// `"immediate"` or `"tiled"`.
+    pub model: String,
+    /// The tile budget of the tiled model; `None` for the immediate model.
+    pub tile_bits: Option<u32>,
+    /// One entry per plan attachment, in plan order.
+    pub per_attachment: Vec<AttachmentTraffic>,
+    /// Sum of the attachments' `total_bytes`.
+    pub total_bytes: u64,
+    /// Colour bits per pixel of the G-buffer targets (0 for the forward plan).
+    pub gbuffer_bits_per_pixel: u32,
+    /// Tiled model: G-buffer + accumulation bits fit the tile budget, so the pass stays on
+    /// chip. Always `false` for the immediate model.
+    pub fits_tile: bool,
+    /// `total_bytes` × 60 frames / 2^20: the bandwidth in MiB/s at 60 frames per second.
+    pub mib_per_s_at_60: f64,
+}
+
+impl Traffic {
+    /// The entry of the attachment called `name`.
+    pub fn attachment(&self, name: &str) -> Option<&AttachmentTraffic> {
+        self.per_attachment.iter().find(|a| a.name == name)
+    }
+}
+
+/// Bytes per texel of the (depth or colour, stencil) aspects of a format.
+fn aspect_bytes(format: vk::Format) -> (u64, u64) {
+    match format {
+        vk::Format::D32_SFLOAT_S8_UINT => (4, 1),
+        vk::Format::D24_UNORM_S8_UINT => (3, 1),
+        vk::Format::S8_UINT => (0, 1),
+        f => (u64::from(format_bytes(f)), 0),
+    }
+}
+
+/// Bits per pixel of a format.
+fn bits(format: vk::Format) -> u32 {
+    format_bytes(format).saturating_mul(8)
+}
+
+fn times(count: u64, bytes: u64) -> u64 {
+    count.saturating_mul(bytes)
+}
+
+/// Bytes a load op moves for `pixels` pixels of `bytes` each: (clear, load).
+fn load_op(op: vk::AttachmentLoadOp, pixels: u64, bytes: u64) -> (u64, u64) {
+    match op {
+        vk::AttachmentLoadOp::CLEAR => (times(pixels, bytes), 0),
+        vk::AttachmentLoadOp::LOAD => (0, times(pixels, bytes)),
+        _ => (0, 0),
+    }
+}
+
+fn store_op(op: vk::AttachmentStoreOp, pixels: u64, bytes: u64) -> u64 {
+    if op == vk::AttachmentStoreOp::STORE {
+        times(pixels, bytes)
+    } else {
+        0
+    }
+}
+
+/// The immediate-model traffic of every attachment of `plan`.
+fn immediate(plan: &Plan, pixels: u64, counts: &FrameCounts, lazy_memory: bool) -> Vec<AttachmentTraffic> {
+    let mut rows: Vec<AttachmentTraffic> = plan
+        .attachments
+        .iter()
+        .map(|a| {
+            let (main, stencil) = aspect_bytes(a.format);
+            let (clear_main, load_main) = load_op(a.load, pixels, main);
+            let (clear_stencil, load_stencil) = load_op(a.stencil_load, pixels, stencil);
+            let transient = a.transient();
+            AttachmentTraffic {
+                name: a.name.clone(),
+                format: format!("{:?}", a.format),
+                bits_per_pixel: bits(a.format),
+                allocation_bytes: if transient && lazy_memory {
+                    0
+                } else {
+                    times(pixels, u64::from(format_bytes(a.format)))
+                },
+                transient,
+                clear_bytes: clear_main.saturating_add(clear_stencil),
+                load_bytes: load_main.saturating_add(load_stencil),
+                store_bytes: store_op(a.store, pixels, main).saturating_add(store_op(a.stencil_store, pixels, stencil)),
+                ..Default::default()
+            }
+        })
+        .collect();
+
+    // Per-fragment traffic, subpass by subpass. Indices outside the plan are ignored.
+    let lighting_fragments = counts.ambient_fragments.saturating_add(counts.light_fragments);
+    for subpass in &plan.subpasses {
+        // (fragments writing each colour attachment, fragments testing depth, fragments reading inputs)
+        let (color_writes, depth_tests, input_reads) = match subpass.name {
+            "geometry" => (counts.geometry_fragments, counts.geometry_fragments, 0),
+            "forward" => (counts.forward_fragments, counts.forward_fragments, 0),
+            "lighting" => (counts.ambient_fragments, 0, lighting_fragments),
+            "resolve" => (counts.resolve_fragments, 0, counts.resolve_fragments),
+            _ => continue,
+        };
+        let lighting = subpass.name == "lighting";
+        let bytes_of = |i: u32| plan.attachments.get(i as usize).map(|a| aspect_bytes(a.format));
+        for &(i, _) in &subpass.colors {
+            let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
+            row.write_bytes = row.write_bytes.saturating_add(times(color_writes, bytes));
+            if lighting {
+                row.blend_bytes =
+                    row.blend_bytes.saturating_add(times(counts.light_fragments, bytes).saturating_mul(2));
+            }
+        }
+        for &(i, _, aspect) in &subpass.inputs {
+            let (Some((main, stencil)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
+            let bytes = if aspect == vk::ImageAspectFlags::STENCIL {
+                stencil
+            } else if aspect == vk::ImageAspectFlags::DEPTH {
+                main
+            } else {
+                // COLOR, or DEPTH|STENCIL read together.
+                main.saturating_add(stencil)
+            };
+            row.read_bytes = row.read_bytes.saturating_add(times(input_reads, bytes));
+        }
+        if let Some((i, _)) = subpass.depth {
+            let (Some((depth, stencil)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
+            // Depth test: read + write per fragment that passed it.
+            let tested = times(depth_tests, depth);
+            row.read_bytes = row.read_bytes.saturating_add(tested);
+            row.write_bytes = row.write_bytes.saturating_add(tested);
+            if lighting {
+                // Stencil marking: depth read, stencil read + write.
+                let marked = times(counts.mark_fragments, stencil);
+                row.read_bytes =
+                    row.read_bytes.saturating_add(times(counts.mark_fragments, depth)).saturating_add(marked);
+                row.write_bytes = row.write_bytes.saturating_add(marked);
+            }
+        }
+    }
+    rows
+}
+
+/// Tiled model while the pass fits the tile: only LOAD/STORE of non-transient attachments.
+fn on_chip(row: AttachmentTraffic) -> AttachmentTraffic {
+    let (load_bytes, store_bytes) = if row.transient { (0, 0) } else { (row.load_bytes, row.store_bytes) };
+    AttachmentTraffic { clear_bytes: 0, load_bytes, store_bytes, write_bytes: 0, read_bytes: 0, blend_bytes: 0, ..row }
+}
+
+/// Estimates the bytes `plan` moves per frame at `width × height` with the measured
+/// `counts`, under `model`; `lazy_memory` says whether the device has lazily-allocated
+/// memory for transient attachments. The rules are in the module documentation.
+pub fn estimate(
+    plan: &Plan,
+    width: u32,
+    height: u32,
+    counts: &FrameCounts,
+    model: Model,
+    lazy_memory: bool,
+) -> Traffic {
+    let pixels = u64::from(width) * u64::from(height);
+    let slot_bits = |pred: fn(Slot) -> bool| -> u32 {
+        plan.attachments.iter().filter(|a| pred(a.slot)).fold(0u32, |s, a| s.saturating_add(bits(a.format)))
+    };
+    let gbuffer_bits_per_pixel = slot_bits(|s| matches!(s, Slot::GBuffer(_)));
+    let accum_bits = slot_bits(|s| s == Slot::Accum);
+    let rows = immediate(plan, pixels, counts, lazy_memory);
+    let (tile_bits, fits_tile, rows) = match model {
+        Model::Immediate => (None, false, rows),
+        Model::Tiled { tile_bits } => {
+            let fits = gbuffer_bits_per_pixel.saturating_add(accum_bits) <= tile_bits;
+            let rows = if fits { rows.into_iter().map(on_chip).collect() } else { rows };
+            (Some(tile_bits), fits, rows)
+        }
+    };
+    let per_attachment: Vec<AttachmentTraffic> = rows
+        .into_iter()
+        .map(|mut r| {
+            r.total_bytes = [r.clear_bytes, r.load_bytes, r.store_bytes, r.write_bytes, r.read_bytes, r.blend_bytes]
+                .iter()
+                .fold(0u64, |s, &b| s.saturating_add(b));
+            r
+        })
+        .collect();
+    let total_bytes = per_attachment.iter().fold(0u64, |s, a| s.saturating_add(a.total_bytes));
+    Traffic {
+        model: model.name().to_string(),
+        tile_bits,
+        per_attachment,
+        total_bytes,
+        gbuffer_bits_per_pixel,
+        fits_tile,
+        mib_per_s_at_60: total_bytes as f64 * 60.0 / (1024.0 * 1024.0),
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::render::{PlanSettings, Preset, RendererKind};
+
+    /// The plan the renderer builds for an offscreen frame (see `Renderer::new`).
+    pub(crate) fn plan(renderer: RendererKind, gbuffer: Preset) -> Plan {
+        Plan::new(&PlanSettings {
+            renderer,
+            gbuffer,
+            output_format: vk::Format::R8G8B8A8_SRGB,
+            output_final_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            depth_format: vk::Format::D32_SFLOAT_S8_UINT,
+            accum_format: vk::Format::R16G16B16A16_SFLOAT,
+            capture: false,
+        })
+    }
+
+    /// A 4×2 frame: 6 pixels covered with 10 depth-passing fragments (overdraw), 5 light
+    /// fragments, 7 stencil-mark fragments.
+    pub(crate) const COUNTS: FrameCounts = FrameCounts {
+        pixels: 8,
+        geometry_fragments: 10,
+        geometry_pixels: 6,
+        ambient_fragments: 6,
+        light_fragments: 5,
+        mark_fragments: 7,
+        resolve_fragments: 8,
+        forward_fragments: 9,
+    };
+
+    /// (clear, load, store, write, read, blend, total) of an attachment.
+    fn bytes(t: &Traffic, name: &str) -> [u64; 7] {
+        let a = t.attachment(name).unwrap_or_else(|| panic!("no attachment {name}"));
+        [a.clear_bytes, a.load_bytes, a.store_bytes, a.write_bytes, a.read_bytes, a.blend_bytes, a.total_bytes]
+    }
+
+    #[test]
+    fn compact_deferred_by_hand() {
+        let p = plan(RendererKind::Deferred, Preset::Compact);
+        let t = estimate(&p, 4, 2, &COUNTS, Model::Immediate, false);
+        assert_eq!(t.model, "immediate");
+        assert_eq!(t.gbuffer_bits_per_pixel, 64);
+        assert!(!t.fits_tile);
+        // output RGBA8 (4 B): resolve writes 8×4, STORE 8×4.
+        assert_eq!(bytes(&t, "output"), [0, 0, 32, 32, 0, 0, 64]);
+        // accum RGBA16F (8 B): CLEAR 8×8, ambient writes 6×8, light blends 5×8×2, resolve reads 8×8.
+        assert_eq!(bytes(&t, "accum"), [64, 0, 0, 48, 64, 80, 256]);
+        // depth D32S8 (4+1 B): CLEAR 8×5; geometry test 10×4 read + 10×4 write;
+        // lighting input (6+5)×4 read; marks 7×4 depth read + 7×1 stencil read + 7×1 write.
+        assert_eq!(bytes(&t, "depth"), [40, 0, 0, 40 + 7, 40 + 44 + 28 + 7, 0, 206]);
+        // G-buffer 4 B targets: geometry writes 10×4, lighting reads (6+5)×4.
+        assert_eq!(bytes(&t, "gbuffer.albedo_spec"), [0, 0, 0, 40, 44, 0, 84]);
+        assert_eq!(bytes(&t, "gbuffer.normal_shininess"), [0, 0, 0, 40, 44, 0, 84]);
+        assert_eq!(t.total_bytes, 64 + 256 + 206 + 84 + 84);
+        assert!((t.mib_per_s_at_60 - 694.0 * 60.0 / 1048576.0).abs() < 1e-12);
+        let depth = t.attachment("depth").unwrap();
+        assert_eq!(
+            (depth.bits_per_pixel, depth.allocation_bytes, depth.format.as_str()),
+            (40, 40, "D32_SFLOAT_S8_UINT")
+        );
+
+        // 64 G-buffer + 64 accumulation bits fit 128: only the output's STORE leaves the chip.
+        let tiled = estimate(&p, 4, 2, &COUNTS, Model::TILED, false);
+        assert_eq!((tiled.model.as_str(), tiled.tile_bits, tiled.fits_tile), ("tiled", Some(128), true));
+        assert_eq!(bytes(&tiled, "output"), [0, 0, 32, 0, 0, 0, 32]);
+        for name in ["accum", "depth", "gbuffer.albedo_spec", "gbuffer.normal_shininess"] {
+            assert_eq!(bytes(&tiled, name), [0; 7], "{name}");
+        }
+        assert_eq!(tiled.total_bytes, 32);
+    }
+
+    #[test]
+    fn allocation_with_and_without_lazy_memory() {
+        let p = plan(RendererKind::Deferred, Preset::Compact);
+        let alloc = |lazy| -> Vec<u64> {
+            estimate(&p, 4, 2, &COUNTS, Model::Immediate, lazy)
+                .per_attachment
+                .iter()
+                .map(|a| a.allocation_bytes)
+                .collect()
+        };
+        // output, accum, depth, albedo_spec, normal_shininess
+        assert_eq!(alloc(false), vec![32, 64, 40, 32, 32]);
+        assert_eq!(alloc(true), vec![32, 0, 0, 0, 0]);
+    }
+
+    #[test]
+    fn report_spills_compact_fits() {
+        let report = plan(RendererKind::Deferred, Preset::Report);
+        let imm = estimate(&report, 4, 2, &COUNTS, Model::Immediate, false);
+        let tiled = estimate(&report, 4, 2, &COUNTS, Model::TILED, false);
+        assert_eq!(tiled.gbuffer_bits_per_pixel, 896);
+        assert!(!tiled.fits_tile);
+        // A spilled pass is counted as immediate.
+        assert_eq!(tiled.per_attachment, imm.per_attachment);
+        assert_eq!(tiled.total_bytes, imm.total_bytes);
+        assert!(imm.attachment("gbuffer.position").is_some());
+
+        let compact = estimate(&plan(RendererKind::Deferred, Preset::Compact), 4, 2, &COUNTS, Model::TILED, false);
+        assert!(compact.fits_tile);
+        assert!(compact.total_bytes < tiled.total_bytes);
+
+        // wide: 160 + 64 bits spills at 128 and fits a 256-bit tile.
+        let wide = plan(RendererKind::Deferred, Preset::Wide);
+        assert!(!estimate(&wide, 4, 2, &COUNTS, Model::TILED, false).fits_tile);
+        assert!(estimate(&wide, 4, 2, &COUNTS, Model::Tiled { tile_bits: 256 }, false).fits_tile);
+    }
+
+    #[test]
+    fn forward_plan() {
+        let p = plan(RendererKind::Forward, Preset::Compact);
+        let t = estimate(&p, 4, 2, &COUNTS, Model::Immediate, false);
+        assert_eq!(t.per_attachment.len(), 3);
+        assert_eq!(t.gbuffer_bits_per_pixel, 0);
+        assert_eq!(bytes(&t, "output"), [0, 0, 32, 32, 0, 0, 64]);
+        // CLEAR 8×8, forward writes 9×8, resolve reads 8×8.
+        assert_eq!(bytes(&t, "accum"), [64, 0, 0, 72, 64, 0, 200]);
+        // CLEAR 8×5, depth test 9×4 read + 9×4 write.
+        assert_eq!(bytes(&t, "depth"), [40, 0, 0, 36, 36, 0, 112]);
+        assert_eq!(t.total_bytes, 376);
+        let tiled = estimate(&p, 4, 2, &COUNTS, Model::TILED, false);
+        assert!(tiled.fits_tile);
+        assert_eq!(tiled.total_bytes, 32);
+    }
+
+    #[test]
+    fn captured_targets_are_stored() {
+        let mut settings = plan(RendererKind::Deferred, Preset::Compact).settings;
+        settings.capture = true;
+        let p = Plan::new(&settings);
+        let tiled = estimate(&p, 4, 2, &COUNTS, Model::TILED, true);
+        // Not transient any more: allocated, and their STOREs leave the chip (depth: 4 + 0 stencil bytes).
+        assert_eq!(bytes(&tiled, "gbuffer.albedo_spec"), [0, 0, 32, 0, 0, 0, 32]);
+        assert_eq!(bytes(&tiled, "depth"), [0, 0, 32, 0, 0, 0, 32]);
+        assert_eq!(tiled.attachment("accum").unwrap().allocation_bytes, 64);
+    }
+
+    #[test]
+    fn huge_counts_saturate() {
+        let p = plan(RendererKind::Deferred, Preset::Report);
+        let counts = FrameCounts { geometry_fragments: u64::MAX, light_fragments: u64::MAX, ..COUNTS };
+        let t = estimate(&p, u32::MAX, u32::MAX, &counts, Model::Immediate, false);
+        assert_eq!(t.total_bytes, u64::MAX);
+        let t = estimate(&p, 0, 0, &FrameCounts::default(), Model::TILED, false);
+        assert_eq!(t.total_bytes, 0);
+    }
+}
