@@ -10,6 +10,7 @@ use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc};
 
 mod app;
 mod bench;
+mod profile_cmd;
 
 #[derive(Parser)]
 #[command(
@@ -32,8 +33,42 @@ enum Command {
     /// Measure frame times: median/min/max GPU and CPU time and per-pass GPU time;
     /// `--sweep lights=1,64,256` compares every light-volume method and the forward renderer.
     Bench(BenchArgs),
+    /// Memory traffic per G-buffer format: the same scene with each preset; bytes moved per
+    /// frame per attachment (immediate and tiled models), GPU time per pass, PSNR against
+    /// `report`; writes profile.csv, profile.json and profile.svg.
+    Profile(ProfileArgs),
     /// List the Vulkan devices vkdefer can use (indices and names for --device).
     Devices(GpuArgs),
+}
+
+#[derive(Args, Clone)]
+struct ProfileArgs {
+    #[command(flatten)]
+    gpu: GpuArgs,
+    #[arg(long, default_value_t = 1280)]
+    width: u32,
+    #[arg(long, default_value_t = 720)]
+    height: u32,
+    /// Presets to profile: `all` or a list such as `compact,wide`.
+    #[arg(long, default_value = "all")]
+    gbuffer: String,
+    /// Timed frames per preset (GPU times are medians).
+    #[arg(long, default_value_t = 5)]
+    frames: usize,
+    /// On-chip tile budget of the tiled model, in colour bits per pixel.
+    #[arg(long, default_value_t = vkdefer::profile::DEFAULT_TILE_BITS)]
+    tile_bits: u32,
+    /// Folder for profile.csv, profile.json and profile.svg.
+    #[arg(long, default_value = ".")]
+    out_dir: PathBuf,
+    /// How point and spot lights find their pixels.
+    #[arg(long, value_enum, default_value_t = LightVolumes::Stencil)]
+    light_volumes: LightVolumes,
+    /// Random point and spot lights added to the scene.
+    #[arg(long, default_value_t = 0)]
+    lights: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
 }
 
 #[derive(Args, Clone)]
@@ -335,6 +370,31 @@ fn demo(args: &DemoArgs) -> Result<()> {
     })
 }
 
+fn profile(args: &ProfileArgs) -> Result<()> {
+    if args.width == 0 || args.height == 0 {
+        bail!("--width and --height must be at least 1 (got {}x{})", args.width, args.height);
+    }
+    if args.tile_bits == 0 {
+        bail!("--tile-bits must be at least 1");
+    }
+    let presets = profile_cmd::parse_presets(&args.gbuffer)?;
+    let device = open_device(&args.gpu)?;
+    let mut scene = builtin::default_scene();
+    scene.lights.extend(builtin::random_lights(args.lights, args.seed));
+    let base = Settings { light_volumes: args.light_volumes, ..Default::default() };
+    let cfg = profile_cmd::ProfileConfig {
+        width: args.width,
+        height: args.height,
+        frames: args.frames,
+        tile_bits: args.tile_bits,
+    };
+    let results = profile_cmd::run(&device, &base, &scene, &presets, &cfg, &args.out_dir)?;
+    check_validation(&device)?;
+    print!("{}", vkdefer::profile::table(&results));
+    eprintln!("profile: wrote profile.csv, profile.json and profile.svg in {}", args.out_dir.display());
+    Ok(())
+}
+
 fn devices(args: &GpuArgs) -> Result<()> {
     let instance = Instance::new(&InstanceDesc {
         validation: InstanceDesc::validation_from_env(args.validation),
@@ -357,6 +417,7 @@ fn main() {
         Command::Demo(a) => demo(a),
         Command::Render(a) => render(a),
         Command::Bench(a) => bench_cmd(a),
+        Command::Profile(a) => profile(a),
         Command::Devices(a) => devices(a),
     };
     if let Err(e) = result {

@@ -351,6 +351,7 @@ pub(crate) mod tests {
         Plan::new(&PlanSettings {
             renderer,
             gbuffer,
+            gbuffer_targets: gbuffer.targets().to_vec(),
             output_format: vk::Format::R8G8B8A8_SRGB,
             output_final_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
             depth_format: vk::Format::D32_SFLOAT_S8_UINT,

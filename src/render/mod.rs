@@ -12,7 +12,7 @@ pub mod targets;
 
 pub use gbuffer::Preset;
 pub use plan::{Plan, PlanSettings, RendererKind};
-pub use readback::{Capture, RenderedFrame};
+pub use readback::{psnr, Capture, RenderedFrame};
 pub use renderer::{FrameStats, Output, Renderer};
 
 /// How point and spot lights find their pixels.

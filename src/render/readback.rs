@@ -41,3 +41,19 @@ impl RenderedFrame {
         self.captures.iter().find(|c| c.name == name)
     }
 }
+
+/// PSNR in dB of two same-sized RGBA images over the RGB channels (infinity when identical).
+pub fn psnr(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
+    let mut se = 0f64;
+    let mut n = 0u64;
+    for (pa, pb) in a.pixels().zip(b.pixels()) {
+        for c in 0..3 {
+            se += (pa[c] as f64 - pb[c] as f64).powi(2);
+            n += 1;
+        }
+    }
+    if se == 0.0 || n == 0 {
+        return f64::INFINITY;
+    }
+    10.0 * (255.0f64 * 255.0 / (se / n as f64)).log10()
+}

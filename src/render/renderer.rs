@@ -61,6 +61,12 @@ pub struct FrameStats {
     pub shaded_fragments: u64,
     /// Shaded fragments per point/spot light, in the GPU order (points, then spots); stencil method only.
     pub shaded_per_light: Vec<u64>,
+    /// Fragments that passed the depth test in the geometry subpass (or the forward pass).
+    pub geometry_samples: u64,
+    /// Pixels covered by geometry (the ambient pass's depth test against the far clear).
+    pub geometry_pixels: u64,
+    /// Directional lights beyond the first (each shades every geometry pixel).
+    pub extra_directional: u32,
     pub lights: usize,
 }
 
@@ -97,6 +103,8 @@ struct Queries {
     /// Pipeline statistics and per-light occlusion queries (`Settings::counters`).
     fragments: Option<QueryPool>,
     occlusion: Option<QueryPool>,
+    /// Occlusion queries of the geometry (or forward) subpass and of the ambient pass.
+    passes: Option<QueryPool>,
 }
 
 const TS_COUNT: u32 = 4;
@@ -388,6 +396,17 @@ impl Renderer {
                 )?,
                 fragments,
                 occlusion: if settings.counters { Some(occlusion_pool(device, scene.lights.len())?) } else { None },
+                passes: if settings.counters {
+                    Some(QueryPool::new(
+                        device,
+                        vk::QueryType::OCCLUSION,
+                        2,
+                        vk::QueryPipelineStatisticFlags::empty(),
+                        "pass occlusion queries",
+                    )?)
+                } else {
+                    None
+                },
             })
         } else {
             None
@@ -665,6 +684,9 @@ impl Renderer {
             if let Some(o) = &q.occlusion {
                 o.cmd_reset(cmd);
             }
+            if let Some(o) = &q.passes {
+                o.cmd_reset(cmd);
+            }
             if let Some(f) = &q.fragments {
                 f.cmd_reset(cmd);
             }
@@ -731,6 +753,13 @@ impl Renderer {
                 stats.shaded_fragments = occlusion.results(1)?[0];
             }
         }
+        if let Some(p) = &q.passes {
+            let used = if self.settings.renderer == RendererKind::Deferred { 2 } else { 1 };
+            let v = p.results(used)?;
+            stats.geometry_samples = v[0];
+            stats.geometry_pixels = v.get(1).copied().unwrap_or(0);
+        }
+        stats.extra_directional = self.counts.directional;
         stats.lights = self.scene.lights.len();
         Ok(Some(stats))
     }
@@ -758,6 +787,10 @@ impl Renderer {
     }
 
     fn begin_fragments(&self, cmd: vk::CommandBuffer, index: u32) {
+        if let Some(p) = self.queries.as_ref().and_then(|q| q.passes.as_ref()).filter(|_| index < 2) {
+            // SAFETY: cmd is recording; the query was reset in this command buffer.
+            unsafe { self.device.raw().cmd_begin_query(cmd, p.raw, index, self.precise_flag()) };
+        }
         if let Some(f) = self.queries.as_ref().and_then(|q| q.fragments.as_ref()) {
             // SAFETY: cmd is recording; the query was reset in this command buffer.
             unsafe { self.device.raw().cmd_begin_query(cmd, f.raw, index, vk::QueryControlFlags::empty()) };
@@ -765,6 +798,10 @@ impl Renderer {
     }
 
     fn end_fragments(&self, cmd: vk::CommandBuffer, index: u32) {
+        if let Some(p) = self.queries.as_ref().and_then(|q| q.passes.as_ref()).filter(|_| index < 2) {
+            // SAFETY: matches the begin in begin_fragments.
+            unsafe { self.device.raw().cmd_end_query(cmd, p.raw, index) };
+        }
         if let Some(f) = self.queries.as_ref().and_then(|q| q.fragments.as_ref()) {
             // SAFETY: matches begin_fragments in the same subpass.
             unsafe { self.device.raw().cmd_end_query(cmd, f.raw, index) };

@@ -1,0 +1,149 @@
+//! `vkdefer profile`: the same scene rendered with each G-buffer preset; bytes moved per
+//! frame per attachment under the immediate and tiled models, GPU time per pass, PSNR
+//! against the `report` preset; a table, CSV, JSON and an SVG chart.
+
+use crate::bench::median;
+use anyhow::{bail, Context as _, Result};
+use std::path::Path;
+use std::sync::Arc;
+use vkdefer::profile::{self, FrameCounts, Model, PresetProfile};
+use vkdefer::render::{psnr, FrameStats, Preset, Renderer, RendererKind, Settings};
+use vkdefer::scene::Scene;
+use vkdefer::vk::Device;
+
+pub struct ProfileConfig {
+    pub width: u32,
+    pub height: u32,
+    pub frames: usize,
+    pub tile_bits: u32,
+}
+
+/// `all` or a comma-separated list of preset names.
+pub fn parse_presets(s: &str) -> Result<Vec<Preset>> {
+    if s == "all" {
+        return Ok(Preset::ALL.to_vec());
+    }
+    s.split(',')
+        .map(|n| {
+            Preset::ALL
+                .into_iter()
+                .find(|p| p.name() == n.trim())
+                .with_context(|| format!("unknown G-buffer preset {n:?}; use all or a list of compact, wide, report"))
+        })
+        .collect()
+}
+
+/// The fragment counts of a frame measured with queries (`Settings::counters`).
+pub fn frame_counts(s: &FrameStats, width: u32, height: u32, renderer: RendererKind) -> FrameCounts {
+    let pixels = width as u64 * height as u64;
+    let forward = renderer == RendererKind::Forward;
+    FrameCounts {
+        pixels,
+        geometry_fragments: if forward { 0 } else { s.geometry_samples },
+        geometry_pixels: s.geometry_pixels,
+        ambient_fragments: s.geometry_pixels,
+        light_fragments: s.shaded_fragments + s.extra_directional as u64 * s.geometry_pixels,
+        // Occlusion queries count the mark fragments that pass the depth test; the ones
+        // that fail (and update the stencil) are not counted, so this is a lower bound.
+        mark_fragments: s.mark_samples_passed,
+        resolve_fragments: pixels,
+        forward_fragments: if forward { s.geometry_samples } else { 0 },
+    }
+}
+
+/// Profiles one preset: timed frames, then one counted frame for the traffic model.
+fn profile_preset(
+    device: &Arc<Device>,
+    base: &Settings,
+    scene: &Scene,
+    cfg: &ProfileConfig,
+    tick: &dyn Fn(),
+) -> Result<(PresetProfile, image::RgbaImage)> {
+    let mut timed = Renderer::new(device, &Settings { stats: true, ..base.clone() }, scene)?;
+    timed.render(cfg.width, cfg.height)?; // warm-up
+    let mut per_pass: Vec<(String, Vec<f64>)> = Vec::new();
+    for _ in 0..cfg.frames.max(1) {
+        let stats = timed.render(cfg.width, cfg.height)?.stats.context("no timestamps")?;
+        for (i, (name, ms)) in stats.gpu_ms.into_iter().enumerate() {
+            if per_pass.len() <= i {
+                per_pass.push((name, Vec::new()));
+            }
+            per_pass[i].1.push(ms);
+        }
+        tick();
+    }
+    drop(timed);
+    let mut counted = Renderer::new(device, &Settings { stats: true, counters: true, ..base.clone() }, scene)?;
+    let frame = counted.render(cfg.width, cfg.height)?;
+    let stats = frame.stats.as_ref().context("no counters")?;
+    let counts = frame_counts(stats, cfg.width, cfg.height, base.renderer);
+    let plan = counted.plan();
+    let lazy = device.caps.lazily_allocated_memory;
+    let est = |m| profile::estimate(plan, cfg.width, cfg.height, &counts, m, lazy);
+    let name = match base.renderer {
+        RendererKind::Forward => "forward".to_string(),
+        RendererKind::Deferred => base.gbuffer.name().to_string(),
+    };
+    let p = PresetProfile {
+        preset: name,
+        traffic_immediate: est(Model::Immediate),
+        traffic_tiled: est(Model::Tiled { tile_bits: cfg.tile_bits }),
+        gpu_ms: per_pass.into_iter().map(|(n, mut v)| (n, median(&mut v))).collect(),
+        psnr_vs_report: None,
+    };
+    Ok((p, frame.image))
+}
+
+pub fn run(
+    device: &Arc<Device>,
+    base: &Settings,
+    scene: &Scene,
+    presets: &[Preset],
+    cfg: &ProfileConfig,
+    out_dir: &Path,
+) -> Result<Vec<PresetProfile>> {
+    if presets.is_empty() {
+        bail!("no G-buffer preset to profile");
+    }
+    std::fs::create_dir_all(out_dir).with_context(|| format!("cannot create {}", out_dir.display()))?;
+    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::new((presets.len() * cfg.frames.max(1)) as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg:>10} [{bar:30}] {pos}/{len} frames")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut results = Vec::new();
+    let mut images = Vec::new();
+    for &preset in presets {
+        bar.set_message(preset.name());
+        let settings =
+            Settings { renderer: RendererKind::Deferred, gbuffer: preset, gbuffer_formats: Vec::new(), ..base.clone() };
+        let (p, img) = profile_preset(device, &settings, scene, cfg, &|| bar.inc(1))?;
+        results.push(p);
+        images.push((preset, img));
+    }
+    bar.finish_and_clear();
+    // PSNR against the report preset (rendered for reference if it was not in the list).
+    let reference = match images.iter().find(|(p, _)| *p == Preset::Report) {
+        Some((_, img)) => img.clone(),
+        None => {
+            let s = Settings { renderer: RendererKind::Deferred, gbuffer: Preset::Report, ..base.clone() };
+            Renderer::new(device, &s, scene)?.render(cfg.width, cfg.height)?.image
+        }
+    };
+    for (p, (_, img)) in results.iter_mut().zip(&images) {
+        p.psnr_vs_report = Some(psnr(img, &reference));
+    }
+    let write = |name: &str, text: String| -> Result<()> {
+        let path = out_dir.join(name);
+        std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
+    };
+    write("profile.csv", profile::csv(&results))?;
+    write("profile.json", serde_json::to_string_pretty(&profile::json(&results))?)?;
+    let svg = out_dir.join("profile.svg");
+    profile::svg_chart(&results, &svg).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", svg.display()))?;
+    Ok(results)
+}

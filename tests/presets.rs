@@ -1,0 +1,117 @@
+//! G-buffer presets and the render pass plan: every preset shades the same image within
+//! its precision, format overrides keep the image, the merged plan keeps everything but the
+//! output transient, and `vkdefer profile` reports traffic that follows the formats.
+
+mod common;
+use common::{diff, save_diff, Gpu};
+use vkdefer::render::gbuffer::FormatOverride;
+use vkdefer::render::{plan::Slot, Preset, Renderer, Settings};
+use vkdefer::scene::builtin;
+
+const W: u32 = 160;
+const H: u32 = 96;
+
+fn scene() -> vkdefer::scene::Scene {
+    let mut s = builtin::default_scene();
+    s.lights.extend(builtin::random_lights(64, 5));
+    s
+}
+
+#[test]
+fn every_preset_matches_the_report_preset() {
+    let gpu = Gpu::new();
+    let s = scene();
+    let reference = gpu.render(&Settings { gbuffer: Preset::Report, ..Default::default() }, &s, W, H);
+    for preset in [Preset::Compact, Preset::Wide] {
+        let f = gpu.render(&Settings { gbuffer: preset, ..Default::default() }, &s, W, H);
+        let d = diff(&f.image, &reference.image, |_, _| true);
+        println!("{}: PSNR {:.1} dB, max {}/255, {} pixels differ", preset.name(), d.psnr, d.max, d.differing);
+        // 8-bit albedo and 10-bit octahedral normals (compact) or half floats (wide) against
+        // 32-bit floats: small differences, largest in tight specular highlights.
+        if d.psnr < 50.0 || d.max > 3 {
+            let dir = save_diff(preset.name(), &f.image, &reference.image);
+            panic!("{} vs report: PSNR {:.1} dB, max {} (images in {})", preset.name(), d.psnr, d.max, dir.display());
+        }
+    }
+    gpu.finish();
+}
+
+#[test]
+fn format_overrides_keep_the_image() {
+    let gpu = Gpu::new();
+    let s = scene();
+    let base = gpu.render(&Settings::default(), &s, W, H);
+    let o: FormatOverride = "normal=R16G16B16A16_UNORM".parse().unwrap();
+    let settings = Settings { gbuffer_formats: vec![o], capture: true, ..Default::default() };
+    let f = gpu.render(&settings, &s, W, H);
+    assert_eq!(f.capture("gbuffer.normal_shininess").unwrap().format, ash::vk::Format::R16G16B16A16_UNORM);
+    let d = diff(&f.image, &base.image, |_, _| true);
+    assert!(d.psnr > 45.0 && d.max <= 6, "16-bit normals vs 10-bit: PSNR {:.1}, max {}", d.psnr, d.max);
+    // A format that cannot hold the target is refused with a message naming both.
+    let bad = Settings { gbuffer_formats: vec!["normal=R16G16_SNORM".parse().unwrap()], ..Default::default() };
+    let err = Renderer::new(&gpu.device, &bad, &s).err().expect("refused").to_string();
+    assert!(err.contains("normal_shininess") && err.contains("R16G16_SNORM"), "{err}");
+    gpu.finish();
+}
+
+#[test]
+fn merged_plan_keeps_only_the_output() {
+    let gpu = Gpu::new();
+    let s = scene();
+    for preset in Preset::ALL {
+        let r = Renderer::new(&gpu.device, &Settings { gbuffer: preset, ..Default::default() }, &s).unwrap();
+        for a in &r.plan().attachments {
+            if a.slot == Slot::Output {
+                assert_eq!(a.store, ash::vk::AttachmentStoreOp::STORE);
+                assert!(!a.transient());
+            } else {
+                assert!(a.transient(), "{} is not transient", a.name);
+                assert_eq!(a.store, ash::vk::AttachmentStoreOp::DONT_CARE, "{} is stored", a.name);
+            }
+        }
+        assert_eq!(
+            r.plan().attachments.iter().filter(|a| matches!(a.slot, Slot::GBuffer(_))).count(),
+            preset.targets().len()
+        );
+        // Capture switches the G-buffer and depth to STORE for readback.
+        let c =
+            Renderer::new(&gpu.device, &Settings { gbuffer: preset, capture: true, ..Default::default() }, &s).unwrap();
+        for a in c.plan().attachments.iter().filter(|a| matches!(a.slot, Slot::GBuffer(_) | Slot::Depth)) {
+            assert_eq!(a.store, ash::vk::AttachmentStoreOp::STORE, "{} not stored with capture", a.name);
+            assert!(!a.transient());
+        }
+    }
+    gpu.finish();
+}
+
+#[test]
+fn profile_reports_traffic_per_preset() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("profile");
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_vkdefer"))
+        .args(["profile", "--width", "96", "--height", "64", "--frames", "2", "--lights", "16", "--out-dir"])
+        .arg(&dir)
+        .env("VKDEFER_VALIDATION", "1")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let table = String::from_utf8_lossy(&out.stdout);
+    for name in ["compact", "wide", "report", "gbuffer.normal_shininess", "gbuffer.binormal", "PSNR"] {
+        assert!(table.contains(name), "table lacks {name}:\n{table}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("profile.json")).unwrap()).unwrap();
+    let by = |p: &str| json.as_array().unwrap().iter().find(|e| e["preset"] == p).unwrap().clone();
+    let (compact, report) = (by("compact"), by("report"));
+    assert_eq!(compact["traffic_tiled"]["fits_tile"], true);
+    assert_eq!(report["traffic_tiled"]["fits_tile"], false);
+    let total = |e: &serde_json::Value, m: &str| e[m]["total_bytes"].as_u64().unwrap();
+    assert!(total(&report, "traffic_immediate") > 2 * total(&compact, "traffic_immediate"));
+    // Tiled: a compact frame only stores the output (96 x 64 x 4 bytes).
+    assert_eq!(total(&compact, "traffic_tiled"), 96 * 64 * 4);
+    assert!(compact["psnr_vs_report"].as_f64().unwrap() > 40.0);
+    let csv = std::fs::read_to_string(dir.join("profile.csv")).unwrap();
+    assert!(csv.lines().count() > 20);
+    assert!(std::fs::read_to_string(dir.join("profile.svg")).unwrap().contains("<svg"));
+}
