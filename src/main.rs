@@ -232,6 +232,9 @@ struct BenchArgs {
     /// Also write the rows as CSV.
     #[arg(long, value_name = "FILE.csv")]
     csv: Option<PathBuf>,
+    /// With --sweep: the chart of frame time against light count.
+    #[arg(long, value_name = "FILE.svg", default_value = "bench-sweep.svg")]
+    chart: PathBuf,
 }
 
 fn open_device(gpu: &GpuArgs) -> Result<std::sync::Arc<Device>> {
@@ -347,6 +350,10 @@ fn bench_cmd(args: &BenchArgs) -> Result<()> {
     print!("{}", bench::table(&rows));
     if let Some(path) = &args.csv {
         std::fs::write(path, bench::csv(&rows)).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if args.sweep.is_some() {
+        bench::sweep_chart(&rows, &args.chart)?;
+        eprintln!("bench: wrote {}", args.chart.display());
     }
     check_validation(&device)
 }
