@@ -218,8 +218,11 @@ pub fn sweep_chart(rows: &[Row], path: &std::path::Path) -> Result<()> {
         .map_err(|e| err(&e))?;
     for (i, m) in methods.iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
-        let points: Vec<(f64, f64)> =
-            rows.iter().filter(|r| r.method == *m).map(|r| (r.lights.max(1) as f64, r.gpu_median_ms.max(1e-3))).collect();
+        let points: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| r.method == *m)
+            .map(|r| (r.lights.max(1) as f64, r.gpu_median_ms.max(1e-3)))
+            .collect();
         chart
             .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
             .map_err(|e| err(&e))?

@@ -126,7 +126,7 @@ fn wide_and_report_store_positions_and_normals() {
             );
             assert!((t.length() - 1.0).abs() < 1e-4 && (b.length() - 1.0).abs() < 1e-4);
             let nm = rgba32f(report.capture("gbuffer.normal_map").unwrap(), x, y);
-            assert_eq!(&nm[..3], &[0.0, 0.0, 1.0], "flat normal map");
+            assert!((Vec3::new(nm[0], nm[1], nm[2]) - Vec3::Z).length() < 1e-5, "flat normal map: {nm:?}");
             let c = rgba32f(report.capture("gbuffer.colour").unwrap(), x, y);
             assert!((Vec3::new(c[0], c[1], c[2]) - material().albedo).length() < 1e-6);
         }

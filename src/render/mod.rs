@@ -4,11 +4,13 @@
 pub mod decode;
 pub mod frame;
 pub mod gbuffer;
+pub mod materials;
 pub mod pipelines;
 pub mod plan;
 pub mod readback;
 mod renderer;
 pub mod targets;
+pub mod textures;
 
 pub use gbuffer::Preset;
 pub use plan::{Plan, PlanSettings, RendererKind};

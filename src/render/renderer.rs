@@ -2,6 +2,7 @@
 //! records a frame of the deferred or forward plan, and reads frames back.
 
 use super::frame::{frame_uniforms, pack_light, GpuLight};
+use super::materials::Materials;
 use super::pipelines::{build_pipelines, DeferredPipelines, LightPipelines, Pipelines};
 use super::plan::{self, Plan, PlanSettings, RendererKind};
 use super::readback::{Capture, RenderedFrame};
@@ -33,6 +34,8 @@ struct PostPush {
 }
 
 struct Draw {
+    /// Index into `Materials::sets`; draws are sorted by it, then by mesh.
+    material: usize,
     first_index: u32,
     index_count: u32,
     vertex_offset: i32,
@@ -133,6 +136,7 @@ pub struct Renderer {
     vertices: Buffer,
     indices: Buffer,
     draws: Vec<Draw>,
+    materials: Materials,
     volume_vertices: Buffer,
     volume_indices: Buffer,
     sphere: Range,
@@ -251,7 +255,13 @@ impl Renderer {
         )?;
         let draw_push =
             [vk::PushConstantRange::default().stage_flags(stage_all()).size(std::mem::size_of::<DrawPush>() as u32)];
-        let scene_layout = PipelineLayout::new(device, &[frame_set_layout.raw], &draw_push, "scene pipeline layout")?;
+        let materials = Materials::new(device, scene)?;
+        let scene_layout = PipelineLayout::new(
+            device,
+            &[frame_set_layout.raw, materials.layout.raw],
+            &draw_push,
+            "scene pipeline layout",
+        )?;
         let view_push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(4)];
         let lighting_layout = PipelineLayout::new(
             device,
@@ -292,24 +302,28 @@ impl Renderer {
             vertices.push(Vertex::default());
             indices.extend_from_slice(&[0, 0, 0]);
         }
-        let draws = scene
+        let mut draws: Vec<Draw> = scene
             .objects
             .iter()
             .filter(|o| o.mesh < ranges.len() && ranges[o.mesh].index_count > 0)
             .map(|o| {
                 let r = ranges[o.mesh];
+                let alpha_test = if o.material.alpha_map.is_some() { 1.0 } else { 0.0 };
                 Draw {
+                    material: materials.index_of(&o.material),
                     first_index: r.first_index,
                     index_count: r.index_count,
                     vertex_offset: r.vertex_offset,
                     push: DrawPush {
                         model: o.transform.to_cols_array_2d(),
-                        albedo: o.material.albedo.extend(1.0).into(),
+                        albedo: o.material.albedo.extend(alpha_test).into(),
                         specular: o.material.specular.extend(o.material.shininess).into(),
                     },
                 }
             })
             .collect();
+        // State-sorted submission: one pipeline per pass, then material, then mesh.
+        draws.sort_by_key(|d| (d.material, d.first_index));
         let vbuf = Buffer::with_data(
             device,
             vk::BufferUsageFlags::VERTEX_BUFFER,
@@ -423,6 +437,7 @@ impl Renderer {
             vertices: vbuf,
             indices: ibuf,
             draws,
+            materials,
             volume_vertices,
             volume_indices,
             sphere,
@@ -936,7 +951,20 @@ impl Renderer {
             );
             d.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw], &[0]);
             d.cmd_bind_index_buffer(cmd, self.indices.raw, 0, vk::IndexType::UINT32);
+            let mut bound = usize::MAX;
             for draw in &self.draws {
+                if draw.material != bound {
+                    let set = [self.materials.sets[draw.material]];
+                    d.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        self.scene_layout.raw,
+                        1,
+                        &set,
+                        &[],
+                    );
+                    bound = draw.material;
+                }
                 d.cmd_push_constants(cmd, self.scene_layout.raw, stage_all(), 0, bytemuck::bytes_of(&draw.push));
                 d.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, draw.vertex_offset, 0);
             }

@@ -1,0 +1,41 @@
+// Material maps of the scene pipelines, set 1 (mirrors `render::materials`), sampled the same
+// way by the geometry pass and the forward renderer.
+#ifndef MATERIAL_GLSL
+#define MATERIAL_GLSL
+#include "draw.glsl"
+
+layout(set = 1, binding = 0) uniform sampler2D albedo_map;   // sRGB: sampled linear
+layout(set = 1, binding = 1) uniform sampler2D specular_map; // linear, multiplies Ks
+layout(set = 1, binding = 2) uniform sampler2D normal_map;   // tangent space, 128 = 0
+layout(set = 1, binding = 3) uniform sampler2D alpha_map;    // alpha: cut-out below 0.5
+
+struct MaterialSample {
+    vec3 albedo;
+    vec3 specular;
+    float shininess;
+    vec3 normal_ts; // unit tangent-space normal
+};
+
+// draw.albedo.w > 0.5: the material has an alpha map (alpha-tested cut-outs).
+MaterialSample sample_material(vec2 uv) {
+    if (draw.albedo.w > 0.5 && texture(alpha_map, uv).a < 0.5) {
+        discard;
+    }
+    MaterialSample m;
+    m.albedo = draw.albedo.rgb * texture(albedo_map, uv).rgb;
+    m.specular = draw.specular.rgb * texture(specular_map, uv).rgb;
+    m.shininess = draw.specular.a;
+    // 8-bit normal maps: 128 is zero (so the flat 128,128,255 is exactly +Z), 255 is +1.
+    vec3 n = (texture(normal_map, uv).xyz * 255.0 - 128.0) / 127.0;
+    m.normal_ts = length(n) > 1e-4 ? normalize(n) : vec3(0.0, 0.0, 1.0);
+    return m;
+}
+
+// Unit tangent frame from interpolated vertex data (Gram-Schmidt), bitangent by handedness.
+void tangent_frame(vec3 normal, vec4 tangent, out vec3 n, out vec3 t, out vec3 b) {
+    n = normalize(normal);
+    vec3 tt = tangent.xyz - n * dot(n, tangent.xyz);
+    t = length(tt) > 1e-6 ? normalize(tt) : normalize(cross(abs(n.y) < 0.99 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0), n));
+    b = cross(n, t) * (tangent.w < 0.0 ? -1.0 : 1.0);
+}
+#endif

@@ -1,0 +1,111 @@
+//! Materials on the GPU: one descriptor set per distinct material (albedo, specular, normal
+//! and alpha maps, defaults where absent), built once per scene.
+
+use super::textures::{DefaultTexture, TextureSet};
+use crate::scene::{Material, Scene, TextureData};
+use crate::vk::{self as gpu, DescriptorPool, DescriptorSetLayout, Device};
+use ash::vk;
+use std::sync::Arc;
+
+/// Bindings of set 1 of the scene pipelines; mirrors `shaders/common/material.glsl`.
+const BINDINGS: u32 = 4;
+
+pub struct Materials {
+    /// The distinct materials of the scene, in first-use order.
+    pub table: Vec<Material>,
+    pub sets: Vec<vk::DescriptorSet>,
+    _pool: DescriptorPool,
+    pub layout: DescriptorSetLayout,
+    _textures: TextureSet,
+}
+
+/// Alpha maps given as grey images carry the cut-out in their colour channels: move it to alpha.
+fn alpha_ready(t: &TextureData) -> TextureData {
+    let mut t = t.clone();
+    if t.rgba.chunks_exact(4).all(|p| p[3] == 255) {
+        for p in t.rgba.chunks_exact_mut(4) {
+            p[3] = p[0];
+        }
+    }
+    t
+}
+
+impl Materials {
+    pub fn new(device: &Arc<Device>, scene: &Scene) -> gpu::Result<Materials> {
+        let mut table: Vec<Material> = Vec::new();
+        for o in &scene.objects {
+            if !table.contains(&o.material) {
+                table.push(o.material);
+            }
+        }
+        if table.is_empty() {
+            table.push(Material::default());
+        }
+        let alpha_maps: Vec<usize> = table.iter().filter_map(|m| m.alpha_map).collect();
+        let textures: Vec<TextureData> = scene
+            .textures
+            .iter()
+            .enumerate()
+            .map(|(i, t)| if alpha_maps.contains(&i) { alpha_ready(t) } else { t.clone() })
+            .collect();
+        let textures = TextureSet::new(device, &textures)?;
+        let bindings: Vec<_> = (0..BINDINGS)
+            .map(|b| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+            })
+            .collect();
+        let layout = DescriptorSetLayout::new(device, &bindings, "material set layout")?;
+        let n = table.len() as u32;
+        let pool = DescriptorPool::new(
+            device,
+            n,
+            &[vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                descriptor_count: n * BINDINGS,
+            }],
+            "material descriptor pool",
+        )?;
+        let sets = pool.allocate(&vec![layout.raw; n as usize])?;
+        for (m, &set) in table.iter().zip(&sets) {
+            // Every binding is written (lavapipe requires it): defaults where a map is absent.
+            let views = [
+                textures.view(m.albedo_map, DefaultTexture::White),
+                textures.view(m.specular_map, DefaultTexture::White),
+                textures.view(m.normal_map, DefaultTexture::FlatNormal),
+                textures.view(m.alpha_map, DefaultTexture::White),
+            ];
+            let infos: Vec<[vk::DescriptorImageInfo; 1]> = views
+                .iter()
+                .map(|&v| {
+                    [vk::DescriptorImageInfo::default()
+                        .sampler(textures.sampler.raw)
+                        .image_view(v)
+                        .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
+                })
+                .collect();
+            let writes: Vec<_> = infos
+                .iter()
+                .enumerate()
+                .map(|(b, info)| {
+                    vk::WriteDescriptorSet::default()
+                        .dst_set(set)
+                        .dst_binding(b as u32)
+                        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                        .image_info(info)
+                })
+                .collect();
+            // SAFETY: fresh sets; views and sampler live as long as `Materials`.
+            unsafe { device.raw().update_descriptor_sets(&writes, &[]) };
+        }
+        Ok(Materials { table, sets, _pool: pool, layout, _textures: textures })
+    }
+
+    /// Index of `m` in the table.
+    pub fn index_of(&self, m: &Material) -> usize {
+        self.table.iter().position(|t| t == m).unwrap_or(0)
+    }
+}
