@@ -275,3 +275,58 @@ mod tests {
         assert_eq!(d, vec![128, 128, 128, 255]);
     }
 }
+
+/// Reads mip `level` of a sampled RGBA8 texture back (tightly packed), e.g. to check mipmaps.
+/// The image is in SHADER_READ_ONLY_OPTIMAL before and after.
+pub fn read_level(device: &Arc<Device>, image: &Image, level: u32) -> gpu::Result<Vec<u8>> {
+    let (w, h) = ((image.extent.width >> level).max(1), (image.extent.height >> level).max(1));
+    let buffer = Buffer::new(
+        device,
+        w as u64 * h as u64 * 4,
+        vk::BufferUsageFlags::TRANSFER_DST,
+        MemoryLocation::GpuToCpu,
+        "mip readback",
+    )?;
+    let range = vk::ImageSubresourceRange::default()
+        .aspect_mask(vk::ImageAspectFlags::COLOR)
+        .base_mip_level(level)
+        .level_count(1)
+        .layer_count(1);
+    let to_src = vk::ImageMemoryBarrier::default()
+        .image(image.raw)
+        .subresource_range(range)
+        .old_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+        .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+        .src_access_mask(vk::AccessFlags::SHADER_READ)
+        .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED);
+    let back = to_src
+        .old_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+        .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+        .src_access_mask(vk::AccessFlags::TRANSFER_READ)
+        .dst_access_mask(vk::AccessFlags::SHADER_READ);
+    let region = vk::BufferImageCopy::default()
+        .image_subresource(
+            vk::ImageSubresourceLayers::default()
+                .aspect_mask(vk::ImageAspectFlags::COLOR)
+                .mip_level(level)
+                .layer_count(1),
+        )
+        .image_extent(vk::Extent3D { width: w, height: h, depth: 1 });
+    let host = vk::MemoryBarrier::default()
+        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+        .dst_access_mask(vk::AccessFlags::HOST_READ);
+    let d = device.raw();
+    CommandContext::new(device, "mip readback")?.run(|cmd| {
+        let (frag, transfer, none) =
+            (vk::PipelineStageFlags::FRAGMENT_SHADER, vk::PipelineStageFlags::TRANSFER, vk::DependencyFlags::empty());
+        // SAFETY: cmd is recording outside a render pass; image and buffer are alive.
+        unsafe {
+            d.cmd_pipeline_barrier(cmd, frag, transfer, none, &[], &[], &[to_src]);
+            d.cmd_copy_image_to_buffer(cmd, image.raw, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.raw, &[region]);
+            d.cmd_pipeline_barrier(cmd, transfer, frag | vk::PipelineStageFlags::HOST, none, &[host], &[], &[back]);
+        }
+    })?;
+    Ok(buffer.mapped().map(|m| m[..(w * h * 4) as usize].to_vec()).unwrap_or_default())
+}

@@ -1,0 +1,141 @@
+//! Material maps: the GPU mip chain keeps each level's average colour, a known normal map
+//! perturbs the stored normal as the analytic tangent frame says, alpha maps cut out.
+
+mod common;
+use common::Gpu;
+use glam::{Mat4, Quat, Vec3};
+use vkdefer::render::decode::oct_decode;
+use vkdefer::render::textures::{read_level, TextureSet};
+use vkdefer::render::{srgb_to_linear, Settings};
+use vkdefer::scene::{Camera, Light, Material, MeshData, Scene, TextureData};
+
+fn checker(size: u32, srgb: bool) -> TextureData {
+    let mut rgba = Vec::new();
+    for y in 0..size {
+        for x in 0..size {
+            let on = ((x / 4) + (y / 4)) % 2 == 0;
+            rgba.extend_from_slice(if on { &[230, 40, 20, 255] } else { &[20, 90, 200, 255] });
+        }
+    }
+    TextureData { name: format!("checker {size}"), width: size, height: size, rgba, srgb }
+}
+
+fn average(rgba: &[u8], srgb: bool) -> [f32; 4] {
+    let n = (rgba.len() / 4) as f32;
+    let mut acc = [0f32; 4];
+    for p in rgba.chunks_exact(4) {
+        for c in 0..4 {
+            let v = p[c] as f32 / 255.0;
+            acc[c] += if srgb && c < 3 { srgb_to_linear(v) } else { v };
+        }
+    }
+    acc.map(|a| a / n)
+}
+
+#[test]
+fn every_mip_level_keeps_the_average_colour() {
+    let gpu = Gpu::new();
+    for srgb in [false, true] {
+        let t = checker(64, srgb);
+        let set = TextureSet::new(&gpu.device, std::slice::from_ref(&t)).unwrap();
+        let img = &set.images[0];
+        assert_eq!(img.mip_levels, 7, "64 → 1 is 7 levels");
+        let base = average(&t.rgba, srgb);
+        for level in 0..img.mip_levels {
+            let data = read_level(&gpu.device, img, level).unwrap();
+            let size = (64 >> level).max(1);
+            assert_eq!(data.len() as u32, size * size * 4);
+            let avg = average(&data, srgb);
+            for c in 0..4 {
+                assert!(
+                    (avg[c] - base[c]).abs() <= 2.5 / 255.0,
+                    "srgb={srgb} level {level} channel {c}: {} vs {}",
+                    avg[c],
+                    base[c]
+                );
+            }
+        }
+        // The last level is one texel: the average itself, not a sample of one square.
+        assert_eq!(read_level(&gpu.device, img, 6).unwrap().len(), 4);
+        drop(set);
+    }
+    gpu.assert_clean();
+    gpu.finish();
+}
+
+/// A plane facing the camera (view space = world space) with one uniform normal-map texel.
+fn normal_mapped_plane(texel: [u8; 3], tangent_rot: f32) -> Scene {
+    let mut s = Scene {
+        camera: Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, up: Vec3::Y, fov_y_deg: 50.0, near: 0.1 },
+        ambient: Vec3::splat(0.05),
+        ..Default::default()
+    };
+    s.textures.push(TextureData {
+        name: "normal map".into(),
+        width: 4,
+        height: 4,
+        rgba: [texel[0], texel[1], texel[2], 255].repeat(16),
+        srgb: false,
+    });
+    let m = s.add_mesh(MeshData::plane(40.0, 1.0));
+    // Face +Z, and spin the plane about its normal so the tangent is not an axis.
+    let rot = Quat::from_rotation_z(tangent_rot) * Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
+    let material = Material { normal_map: Some(0), ..Default::default() };
+    s.add_object(m, material, Mat4::from_rotation_translation(rot, Vec3::new(0.0, 0.0, -5.0)));
+    s.lights.push(Light::directional(Vec3::new(0.3, -0.2, -1.0), Vec3::ONE, 1.0));
+    s
+}
+
+#[test]
+fn normal_map_perturbs_the_normal_analytically() {
+    let gpu = Gpu::new();
+    for (texel, spin) in [([200u8, 128, 200], 0.0f32), ([128, 60, 220], 0.7), ([90, 170, 230], -1.9)] {
+        let scene = normal_mapped_plane(texel, spin);
+        let frame = gpu.render(&Settings { capture: true, ..Default::default() }, &scene, 64, 48);
+        // Tangent space: plane mesh tangent +X, bitangent = n × t, rotated with the plane.
+        let rot = Quat::from_rotation_z(spin) * Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
+        let (n, t) = (rot * Vec3::Y, rot * Vec3::X);
+        let b = n.cross(t);
+        let ts = Vec3::new(texel[0] as f32, texel[1] as f32, texel[2] as f32).map(|v| (v - 128.0) / 127.0).normalize();
+        let expected = (t * ts.x + b * ts.y + n * ts.z).normalize();
+        let g = frame.capture("gbuffer.normal_shininess").unwrap();
+        let packed = u32::from_le_bytes(g.texel(32, 24).try_into().unwrap());
+        let unorm = |shift: u32| ((packed >> shift) & 0x3ff) as f32 / 1023.0;
+        let got = oct_decode(unorm(0), unorm(10));
+        assert!(got.angle_between(expected) < 0.004, "texel {texel:?} spin {spin}: normal {got} vs {expected}");
+        assert!(got.angle_between(n) > 0.1, "the map must actually tilt the normal");
+    }
+    gpu.finish();
+}
+
+#[test]
+fn alpha_map_cuts_out_geometry() {
+    let gpu = Gpu::new();
+    let mut scene = normal_mapped_plane([128, 128, 255], 0.0);
+    // Left half transparent (grey alpha map: black = cut), right half opaque.
+    let mut rgba = Vec::new();
+    for _y in 0..2 {
+        for x in 0..2 {
+            let v = if x == 0 { 0 } else { 255 };
+            rgba.extend_from_slice(&[v, v, v, 255]);
+        }
+    }
+    scene.textures.push(TextureData { name: "cut-out".into(), width: 2, height: 2, rgba, srgb: false });
+    scene.objects[0].material.alpha_map = Some(1);
+    // Plane of 40 units at 5 units: one texel covers far more than the view; make it 4 units.
+    scene.meshes[0] = MeshData::plane(4.0, 1.0);
+    let frame = gpu.render(&Settings { capture: true, ..Default::default() }, &scene, 64, 48);
+    let depth = frame.capture("depth").unwrap();
+    // The plane spans x ≈ 11..53 of 64 pixels (±2 units at 5 units, 50° fov); uv.x is 0 at
+    // world −X, so its left half (x ≈ 11..32) is cut out and its right half kept.
+    let (mut cut, mut kept, mut n) = (0, 0, 0);
+    for y in 12..36 {
+        for x in 14..28 {
+            cut += (depth.depth(x, y) == 0.0) as u32;
+            kept += (depth.depth(x + 22, y) > 0.0) as u32;
+            n += 1;
+        }
+    }
+    assert_eq!((cut, kept), (n, n), "cut {cut} and kept {kept} of {n} pixels each");
+    gpu.finish();
+}
