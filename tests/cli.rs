@@ -128,3 +128,14 @@ fn help_explains_every_flag() {
         assert!(help.contains(flag), "render --help lacks {flag}");
     }
 }
+
+#[test]
+fn renders_4096_lights() {
+    let out = tmp("4096.png");
+    let o = vkdefer(&["render", "--width", "128", "--height", "72", "--lights", "4096", "--out", &out], &[]);
+    assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("4100 lights"));
+    let img = image::open(&out).unwrap().to_rgba8();
+    let distinct: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
+    assert!(distinct.len() > 200, "{} colours", distinct.len());
+}
