@@ -115,3 +115,69 @@ fn profile_reports_traffic_per_preset() {
     assert!(csv.lines().count() > 20);
     assert!(std::fs::read_to_string(dir.join("profile.svg")).unwrap().contains("<svg"));
 }
+
+/// Two screen-filling planes: with `far_first` both pass the depth test (overdraw 2).
+fn two_planes(far_first: bool) -> vkdefer::scene::Scene {
+    use glam::{Mat4, Quat, Vec3};
+    use vkdefer::scene::{Camera, Light, Material, MeshData, Scene};
+    let mut s = Scene {
+        camera: Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, up: Vec3::Y, fov_y_deg: 50.0, near: 0.1 },
+        ..Default::default()
+    };
+    let (a, b) = (s.add_mesh(MeshData::plane(100.0, 1.0)), s.add_mesh(MeshData::plane(100.0, 1.0)));
+    let facing = Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
+    let (first, second) = if far_first { (-5.0, -4.0) } else { (-4.0, -5.0) };
+    // Draws are sorted by material, then mesh: mesh `a` is drawn first.
+    s.add_object(a, Material::default(), Mat4::from_rotation_translation(facing, Vec3::new(0.0, 0.0, first)));
+    s.add_object(b, Material::default(), Mat4::from_rotation_translation(facing, Vec3::new(0.0, 0.0, second)));
+    s.lights.push(Light::directional(Vec3::NEG_Z, Vec3::ONE, 1.0));
+    s
+}
+
+#[test]
+fn query_counts_and_traffic_for_a_known_overdraw() {
+    use vkdefer::profile::{estimate, FrameCounts, Model};
+    let gpu = Gpu::new();
+    let (w, h) = (8u32, 4u32);
+    let px = (w * h) as u64;
+    for (far_first, overdraw) in [(true, 2), (false, 1)] {
+        let s = two_planes(far_first);
+        let mut r =
+            Renderer::new(&gpu.device, &Settings { stats: true, counters: true, ..Default::default() }, &s).unwrap();
+        let st = r.render(w, h).unwrap().stats.unwrap();
+        assert_eq!(st.geometry_samples, overdraw * px, "geometry fragments (far first: {far_first})");
+        assert_eq!(st.geometry_pixels, px);
+        // Pipeline statistics count every shader invocation the driver makes (lavapipe runs
+        // whole 2x2 quads and more), so only a lower bound holds there.
+        assert!(st.fragment_invocations[0].1 >= overdraw * px, "geometry fragment-shader invocations");
+    }
+    // Bytes per frame for overdraw 2 (G = 64 fragments, A = 32 ambient fragments, no point
+    // lights), worked out from the rules in src/profile/traffic.rs:
+    //   output  RGBA8:   STORE 32×4 + resolve writes 32×4                         =   256
+    //   accum   RGBA16F: CLEAR 32×8 + ambient writes 32×8 + resolve reads 32×8    =   768
+    //   depth   D32S8:   CLEAR 32×5 + depth test 64×4 read + 64×4 write + 32×4 input reads = 800
+    //   each G-buffer target of b bytes: writes 64×b + lighting reads 32×b        = 96·b
+    let counts = FrameCounts {
+        pixels: px,
+        geometry_fragments: 2 * px,
+        geometry_pixels: px,
+        ambient_fragments: px,
+        light_fragments: 0,
+        mark_fragments: 0,
+        resolve_fragments: px,
+        forward_fragments: 0,
+    };
+    for (preset, gbuffer_bytes, fits) in
+        [(Preset::Compact, 4 + 4, true), (Preset::Wide, 8 + 8 + 4, false), (Preset::Report, 7 * 16, false)]
+    {
+        let r =
+            Renderer::new(&gpu.device, &Settings { gbuffer: preset, ..Default::default() }, &two_planes(true)).unwrap();
+        let imm = estimate(r.plan(), w, h, &counts, Model::Immediate, false);
+        let want = 256 + 768 + 800 + 96 * gbuffer_bytes;
+        assert_eq!(imm.total_bytes, want, "{} immediate", preset.name());
+        let tiled = estimate(r.plan(), w, h, &counts, Model::TILED, false);
+        assert_eq!(tiled.fits_tile, fits, "{} fits a 128-bit tile", preset.name());
+        assert_eq!(tiled.total_bytes, if fits { 32 * 4 } else { want }, "{} tiled", preset.name());
+    }
+    gpu.finish();
+}
