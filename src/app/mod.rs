@@ -122,6 +122,10 @@ struct State {
     pending_shot: Option<PathBuf>,
     /// Debug views still to capture (with `view_screenshots`).
     view_queue: Vec<DebugView>,
+    /// Whether each frame slot has a submitted frame whose timestamps can be read.
+    slot_written: [bool; FRAMES_IN_FLIGHT],
+    /// GPU milliseconds summed since the title was last updated, and their frame count.
+    gpu_ms: (f64, u32),
 }
 
 impl App {
@@ -188,6 +192,8 @@ impl App {
             base_lights: o.scene.lights.clone(),
             minimized_at: None,
             pending_shot: None,
+            slot_written: [false; FRAMES_IN_FLIGHT],
+            gpu_ms: (0.0, 0),
             view_queue: if o.view_screenshots.is_some() { DebugView::ALL.to_vec() } else { Vec::new() },
         });
         if let Some(s) = &mut self.state {
@@ -247,6 +253,13 @@ impl State {
     fn draw(&mut self, vsync: bool) -> Result<bool> {
         let slot = (self.frame % FRAMES_IN_FLIGHT as u64) as usize;
         self.frames[slot].ctx.wait()?;
+        if self.slot_written[slot] {
+            // The slot's previous frame is complete: its timestamps are ready.
+            if let Some(st) = self.renderer.slot_stats(slot)? {
+                self.gpu_ms.0 += st.gpu_total_ms;
+                self.gpu_ms.1 += 1;
+            }
+        }
         if self.needs_recreate && !self.recreate(vsync)? {
             return Ok(false);
         }
@@ -283,6 +296,7 @@ impl State {
             Some(path) => Some((path, record_image_copy(&self.device, cmd, sc, index)?)),
             None => None,
         };
+        self.slot_written[slot] = true;
         f.ctx.submit(
             &[(f.image_available.raw, vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)],
             &[sc.render_finished[index as usize]],
@@ -299,9 +313,9 @@ impl State {
         if elapsed >= 0.5 {
             let s = self.renderer.settings();
             self.window.set_title(&format!(
-                "vkdefer | {:.1} fps, {:.1} ms | view {:?} | {} | {:?} | {} lights | {}x{}",
+                "vkdefer | {:.1} fps | GPU {:.1} ms | view {:?} | {} | {:?} | {} lights | {}x{}",
                 self.title_frames as f32 / elapsed,
-                elapsed * 1e3 / self.title_frames as f32,
+                self.gpu_ms.0 / self.gpu_ms.1.max(1) as f64,
                 s.debug_view,
                 s.gbuffer.name(),
                 s.light_volumes,
@@ -311,6 +325,7 @@ impl State {
             ));
             self.title_at = Instant::now();
             self.title_frames = 0;
+            self.gpu_ms = (0.0, 0);
         }
         Ok(true)
     }
@@ -327,6 +342,7 @@ impl State {
         let scene = self.renderer.scene().clone();
         self.renderer =
             Renderer::with_output(&self.device, &settings, &scene, Output::Swapchain { format }, FRAMES_IN_FLIGHT)?;
+        self.slot_written = [false; FRAMES_IN_FLIGHT];
         self.needs_recreate = true;
         eprintln!("demo: G-buffer preset {}", preset.name());
         Ok(())

@@ -126,7 +126,10 @@ struct LightCounts {
 
 pub struct Renderer {
     sized: Option<Sized>,
-    queries: Option<Queries>,
+    /// One set of queries per frame slot (empty without stats/counters).
+    queries: Vec<Queries>,
+    /// The frame slot being recorded (selects the queries).
+    recording: std::cell::Cell<usize>,
     ctx: CommandContext,
     pipelines: Pipelines,
     slots: Vec<FrameSlot>,
@@ -388,7 +391,7 @@ impl Renderer {
             slots.push(slot);
         }
         let ctx = CommandContext::new(device, "frame")?;
-        let queries = if settings.stats || settings.counters {
+        let make_queries = || -> gpu::Result<Queries> {
             let fragments = if device.caps.pipeline_statistics && settings.counters {
                 Some(QueryPool::new(
                     device,
@@ -400,7 +403,7 @@ impl Renderer {
             } else {
                 None
             };
-            Some(Queries {
+            Ok(Queries {
                 timestamps: QueryPool::new(
                     device,
                     vk::QueryType::TIMESTAMP,
@@ -422,12 +425,16 @@ impl Renderer {
                     None
                 },
             })
+        };
+        let queries = if settings.stats || settings.counters {
+            (0..n_slots).map(|_| make_queries()).collect::<gpu::Result<Vec<_>>>()?
         } else {
-            None
+            Vec::new()
         };
         Ok(Renderer {
             sized: None,
             queries,
+            recording: std::cell::Cell::new(0),
             ctx,
             pipelines,
             slots,
@@ -626,10 +633,11 @@ impl Renderer {
             write_frame_set(&self.device, s);
         }
         let needed = 2 * all.len().max(1) as u32;
-        if self.queries.as_ref().and_then(|q| q.occlusion.as_ref()).is_some_and(|o| o.count < needed) {
+        if self.queries.iter().any(|q| q.occlusion.as_ref().is_some_and(|o| o.count < needed)) {
             self.device.wait_idle()?;
-            let pool = occlusion_pool(&self.device, all.len())?;
-            self.queries.as_mut().expect("checked").occlusion = Some(pool);
+            for q in &mut self.queries {
+                q.occlusion = Some(occlusion_pool(&self.device, all.len())?);
+            }
         }
         let lights = &mut self.slots[slot].lights;
         lights.write(0, &[all.len() as u32, 0, 0, 0])?;
@@ -694,7 +702,8 @@ impl Renderer {
     /// Records one frame into `cmd` (recording): queries reset, the scene render pass with
     /// frame slot `slot`'s data, into framebuffer `image` (0 offscreen, else the swapchain image).
     pub fn record_frame(&self, cmd: vk::CommandBuffer, slot: usize, image: usize) {
-        if let Some(q) = &self.queries {
+        self.recording.set(slot);
+        if let Some(q) = self.q() {
             q.timestamps.cmd_reset(cmd);
             if let Some(o) = &q.occlusion {
                 o.cmd_reset(cmd);
@@ -717,13 +726,20 @@ impl Renderer {
         );
     }
 
-    /// GPU times of the last completed frame (when built with `stats`).
-    pub fn last_stats(&self) -> gpu::Result<Option<FrameStats>> {
+    /// GPU times and counts of the last frame recorded with slot `slot`, which must have
+    /// completed (the caller waited for its fence). `None` without stats.
+    pub fn slot_stats(&self, slot: usize) -> gpu::Result<Option<FrameStats>> {
+        self.recording.set(slot);
         self.read_stats()
     }
 
+    /// The queries of the slot being recorded or read.
+    fn q(&self) -> Option<&Queries> {
+        self.queries.get(self.recording.get())
+    }
+
     fn read_stats(&self) -> gpu::Result<Option<FrameStats>> {
-        let Some(q) = &self.queries else {
+        let Some(q) = self.q() else {
             return Ok(None);
         };
         let written = if self.settings.renderer == RendererKind::Deferred { TS_COUNT } else { TS_COUNT - 1 };
@@ -788,7 +804,7 @@ impl Renderer {
     }
 
     fn timestamp(&self, cmd: vk::CommandBuffer, index: u32) {
-        if let Some(q) = &self.queries {
+        if let Some(q) = self.q() {
             // SAFETY: cmd is recording; the query was reset in this command buffer.
             unsafe {
                 self.device.raw().cmd_write_timestamp(
@@ -802,22 +818,22 @@ impl Renderer {
     }
 
     fn begin_fragments(&self, cmd: vk::CommandBuffer, index: u32) {
-        if let Some(p) = self.queries.as_ref().and_then(|q| q.passes.as_ref()).filter(|_| index < 2) {
+        if let Some(p) = self.q().and_then(|q| q.passes.as_ref()).filter(|_| index < 2) {
             // SAFETY: cmd is recording; the query was reset in this command buffer.
             unsafe { self.device.raw().cmd_begin_query(cmd, p.raw, index, self.precise_flag()) };
         }
-        if let Some(f) = self.queries.as_ref().and_then(|q| q.fragments.as_ref()) {
+        if let Some(f) = self.q().and_then(|q| q.fragments.as_ref()) {
             // SAFETY: cmd is recording; the query was reset in this command buffer.
             unsafe { self.device.raw().cmd_begin_query(cmd, f.raw, index, vk::QueryControlFlags::empty()) };
         }
     }
 
     fn end_fragments(&self, cmd: vk::CommandBuffer, index: u32) {
-        if let Some(p) = self.queries.as_ref().and_then(|q| q.passes.as_ref()).filter(|_| index < 2) {
+        if let Some(p) = self.q().and_then(|q| q.passes.as_ref()).filter(|_| index < 2) {
             // SAFETY: matches the begin in begin_fragments.
             unsafe { self.device.raw().cmd_end_query(cmd, p.raw, index) };
         }
-        if let Some(f) = self.queries.as_ref().and_then(|q| q.fragments.as_ref()) {
+        if let Some(f) = self.q().and_then(|q| q.fragments.as_ref()) {
             // SAFETY: matches begin_fragments in the same subpass.
             unsafe { self.device.raw().cmd_end_query(cmd, f.raw, index) };
         }
@@ -1038,7 +1054,7 @@ impl Renderer {
             return;
         }
         let _l = self.device.label(cmd, "point and spot lights");
-        let occlusion = self.queries.as_ref().and_then(|q| q.occlusion.as_ref()).map(|o| o.raw);
+        let occlusion = self.q().and_then(|q| q.occlusion.as_ref()).map(|o| o.raw);
         let precise = self.precise_flag();
         let counted = |q: u32, draw: &dyn Fn()| match occlusion {
             // SAFETY: cmd is recording; queries were reset in this command buffer.
