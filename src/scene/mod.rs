@@ -2,10 +2,13 @@
 
 pub mod builtin;
 pub mod camera;
+pub mod error;
 pub mod light;
 pub mod mesh;
+pub mod texture;
 
 pub use camera::Camera;
+pub use error::SceneError;
 pub use light::{Attenuation, Light, LightKind};
 pub use mesh::{MeshData, Vertex, VolumeMesh};
 
