@@ -5,12 +5,14 @@ pub mod camera;
 pub mod error;
 pub mod light;
 pub mod mesh;
+pub mod obj;
 pub mod texture;
 
 pub use camera::Camera;
 pub use error::SceneError;
 pub use light::{Attenuation, Light, LightKind};
 pub use mesh::{MeshData, Vertex, VolumeMesh};
+pub use obj::{load_obj, LoadOptions, Model};
 
 use glam::{Mat4, Vec3};
 
