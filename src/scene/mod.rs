@@ -3,6 +3,7 @@
 pub mod builtin;
 pub mod camera;
 pub mod error;
+pub mod file;
 pub mod light;
 pub mod mesh;
 pub mod obj;
@@ -10,6 +11,7 @@ pub mod texture;
 
 pub use camera::Camera;
 pub use error::SceneError;
+pub use file::{load_scene_file, SceneSettings};
 pub use light::{Attenuation, Light, LightKind};
 pub use mesh::{MeshData, Vertex, VolumeMesh};
 pub use obj::{load_obj, LoadOptions, Model};
