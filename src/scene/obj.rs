@@ -125,9 +125,10 @@ struct Prepared {
 }
 
 /// Removes a UTF-8 byte order mark, reads lines that are not UTF-8 as Latin-1 (old exporters
-/// write material names that way), blanks polyline (`l`) statements and drops vertex colours
+/// write material names that way), blanks polyline (`l`) statements, drops vertex colours
 /// (`v x y z r g b` → `v x y z`: unused here, and `tobj` rejects files that colour only some
-/// vertices). Line breaks are kept, so line numbers stay those of the file.
+/// vertices) and completes one-value texture coordinates (`vt u` → `vt u 0`, as OBJ defines
+/// them; `tobj` rejects them). Line breaks are kept, so line numbers stay those of the file.
 fn prepare_obj(bytes: &[u8]) -> Prepared {
     let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
     let mut p = Prepared { text: Vec::with_capacity(bytes.len()), polylines: 0, latin1: None };
@@ -142,6 +143,10 @@ fn prepare_obj(bytes: &[u8]) -> Prepared {
             }
             Some(b"v") if words.len() == 7 => {
                 p.text.extend_from_slice(&words[..4].join(&b' '));
+                p.text.extend_from_slice(eol);
+            }
+            Some(b"vt") if words.len() == 2 => {
+                p.text.extend_from_slice(&[words[0], words[1], b"0"].join(&b' '));
                 p.text.extend_from_slice(eol);
             }
             _ => p.text.extend_from_slice(&line),
@@ -1054,6 +1059,15 @@ mod tests {
         assert_eq!(m.material_names, ["gr\u{fc}n"]);
         assert_eq!(m.materials[0].albedo, Vec3::Y);
         assert!(m.warnings.iter().any(|w| w.contains("Latin-1")));
+    }
+
+    #[test]
+    fn one_value_texture_coordinates_default_v_to_0() {
+        let d = dir("vt");
+        let p = write(&d, "vt.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.5\nvt 1 1\nf 1/1 2/2 3/2\n");
+        let m = load_obj(&p, &LoadOptions::default()).unwrap();
+        let v0 = m.meshes[0].vertices.iter().find(|v| v.position == [0.0; 3]).unwrap();
+        assert_eq!(v0.uv, [0.5, 1.0]);
     }
 
     fn quad_mesh(uvs: [[f32; 2]; 4]) -> MeshData {
