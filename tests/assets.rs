@@ -5,7 +5,7 @@
 use glam::{Vec2, Vec3};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
-use vkdefer::scene::{load_obj, LoadOptions, MeshData, Model, SceneError};
+use vkdefer::scene::{load_obj, load_scene_file, LoadOptions, MeshData, Model, SceneError};
 
 const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/assets");
 
@@ -155,6 +155,39 @@ fn a_hand_built_quad_has_tangents_that_follow_its_uv_winding() {
         signs.push(a.tangent[3]);
     }
     assert_eq!(signs[0], -signs[1], "mirroring the UVs flips the handedness");
+}
+
+#[test]
+fn a_scene_file_places_real_assets() {
+    let Some(assets) = assets() else { return };
+    let dir = std::env::temp_dir().join(format!("vkdefer-assets-scene-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let a = assets.display();
+    let text = format!(
+        "[camera]\nposition = [0, 2, 6]\ntarget = [0, 0.5, 0]\nfov = 60\n\n\
+         [[model]]\npath = \"{a}/spot/spot_textured.obj\"\nrotation = [0, 90, 0]\n\n\
+         [[model]]\npath = \"{a}/spot/spot_textured.obj\"\ntranslation = [2, 0, 0]\n\n\
+         [[model]]\npath = \"{a}/viking-room/viking_room.obj\"\nup = \"z\"\nscale = 2\n\n\
+         [[model]]\npath = \"{a}/stanford-dragon-100k/dragon.obj\"\nscale = 0.1\n\n\
+         [[light]]\ntype = \"point\"\nposition = [1, 2, 3]\nattenuation = [1, 0.35, 0.44]\n"
+    );
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, text).unwrap();
+    let (scene, settings) = load_scene_file(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    // Spot is loaded once for its two placements.
+    assert_eq!((scene.meshes.len(), scene.objects.len(), scene.textures.len()), (3, 4, 2));
+    assert!(scene.objects.iter().all(|o| o.mesh < scene.meshes.len()));
+    let maps: Vec<_> = scene.objects.iter().map(|o| o.material.albedo_map).collect();
+    assert_eq!(maps, [Some(0), Some(0), Some(1), None]);
+    assert!(settings.warnings.iter().any(|w| w.contains("dragon.obj") && w.contains("wal67ar_small.jpg")));
+    // Strict mode turns the dragon's missing texture into an error pointing at its path value.
+    match load_scene_file(&path, &LoadOptions { strict: true }) {
+        Err(SceneError::SceneFile { line, column, message, .. }) => {
+            assert_eq!((line, column), (20, 8), "{message}");
+            assert!(message.contains("wal67ar_small.jpg"), "{message}");
+        }
+        other => panic!("expected a scene-file error, got {:?}", other.map(|(s, _)| s.objects.len())),
+    }
 }
 
 /// Every file in the corpora through `load_obj` (not only the .obj files: MTL, image and
