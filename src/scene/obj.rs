@@ -69,7 +69,7 @@ impl Model {
         self.parts
             .iter()
             .map(|&(mesh, material)| {
-                let mut m = self.materials[material];
+                let mut m = self.materials.get(material).copied().unwrap_or_default();
                 for map in [&mut m.albedo_map, &mut m.specular_map, &mut m.normal_map, &mut m.alpha_map] {
                     shift(map);
                 }
@@ -544,14 +544,21 @@ fn fix_normals(mesh: &mut MeshData, from_file: bool) {
 }
 
 /// Per-vertex tangents from the UVs: per-triangle ∂p/∂u and ∂p/∂v directions, area weighted
-/// and accumulated, then made orthogonal to the vertex normal (Gram-Schmidt). `w` is +1 when
-/// `cross(normal, tangent)` points along the accumulated ∂p/∂v (counter-clockwise UV winding
-/// seen from the front), −1 for mirrored UVs. Where the UVs give no direction (absent or
-/// degenerate) the tangent is any unit vector perpendicular to the normal, with `w` = +1.
-/// Normals must be unit length.
+/// and accumulated, then made orthogonal to the vertex normal (Gram-Schmidt). `w` is the sign
+/// of `dot(cross(normal, tangent), ∂p/∂v)`: +1 where counter-clockwise (front-facing)
+/// triangles also run counter-clockwise in (u, v), i.e. have a positive signed UV area, −1
+/// where the UVs are mirrored. The bitangent `cross(normal, tangent) · w` thus points along
+/// +v, down the image. (An OBJ's usual layout is mirrored by the top-down flip, so its
+/// tangents get `w` = −1.) Where the UVs give no direction (absent or degenerate) the tangent
+/// is any unit vector perpendicular to the normal, with `w` = +1. Normals must be unit
+/// length; triangles with out-of-range indices are ignored.
 pub fn compute_tangents(mesh: &mut MeshData) {
-    let mut acc = vec![(Vec3::ZERO, Vec3::ZERO); mesh.vertices.len()];
+    let count = mesh.vertices.len();
+    let mut acc = vec![(Vec3::ZERO, Vec3::ZERO); count];
     for t in mesh.indices.chunks_exact(3) {
+        if t.iter().any(|&i| i as usize >= count) {
+            continue;
+        }
         let [a, b, c] = [t[0], t[1], t[2]].map(|i| mesh.vertices[i as usize]);
         if let Some((dpdu, dpdv)) = uv_directions(&a, &b, &c) {
             for &i in t {
@@ -1115,6 +1122,7 @@ mod tests {
         for v in &mut m.vertices {
             v.normal = Vec3::new(1.0, 2.0, 3.0).normalize().into();
         }
+        m.indices.extend_from_slice(&[0, 1, 99]); // out of range: ignored, no panic
         compute_tangents(&mut m);
         for v in &m.vertices {
             let t = Vec3::from_slice(&v.tangent[..3]);
