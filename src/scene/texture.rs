@@ -271,15 +271,26 @@ mod tests {
 
     #[test]
     fn mip_levels_keep_the_average_colour() {
-        for srgb in [false, true] {
-            let t = noisy(64, srgb);
+        for (size, srgb) in [(64, false), (64, true), (512, false), (512, true)] {
+            let t = noisy(size, srgb);
             let chain = mip_chain(&t);
-            assert_eq!(chain.len(), 7);
-            assert_eq!((chain[6].width, chain[6].height), (1, 1));
+            assert_eq!(chain.len() as u32, mip_levels(size, size));
+            assert_eq!((chain.last().unwrap().width, chain.last().unwrap().height), (1, 1));
             let base = average_linear(&t);
             for (i, level) in chain.iter().enumerate() {
                 let d = (average_linear(level) - base).abs().max_element();
-                assert!(d <= 1.0 / 255.0, "srgb {srgb} level {i}: average off by {}", d * 255.0);
+                assert!(d <= 1.0 / 255.0, "{size} srgb {srgb} level {i}: average off by {}/255", d * 255.0);
+            }
+        }
+    }
+
+    #[test]
+    fn procedural_mip_levels_keep_the_average_colour() {
+        let (albedo, normal, specular) = brick(128);
+        for t in [albedo, normal, specular] {
+            let base = average_linear(&t);
+            for level in mip_chain(&t) {
+                assert!((average_linear(&level) - base).abs().max_element() <= 1.0 / 255.0, "{}", level.name);
             }
         }
     }
