@@ -97,7 +97,8 @@ fn normal_map_perturbs_the_normal_analytically() {
         let (n, t) = (rot * Vec3::Y, rot * Vec3::X);
         let b = n.cross(t);
         let ts = Vec3::new(texel[0] as f32, texel[1] as f32, texel[2] as f32).map(|v| (v - 128.0) / 127.0).normalize();
-        let expected = (t * ts.x + b * ts.y + n * ts.z).normalize();
+        // Green points up the image, the bitangent down it (+v): n = T·x − B·y + N·z.
+        let expected = (t * ts.x - b * ts.y + n * ts.z).normalize();
         let g = frame.capture("gbuffer.normal_shininess").unwrap();
         let packed = u32::from_le_bytes(g.texel(32, 24).try_into().unwrap());
         let unorm = |shift: u32| ((packed >> shift) & 0x3ff) as f32 / 1023.0;

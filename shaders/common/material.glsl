@@ -6,7 +6,7 @@
 
 layout(set = 1, binding = 0) uniform sampler2D albedo_map;   // sRGB: sampled linear
 layout(set = 1, binding = 1) uniform sampler2D specular_map; // linear, multiplies Ks
-layout(set = 1, binding = 2) uniform sampler2D normal_map;   // tangent space, 128 = 0
+layout(set = 1, binding = 2) uniform sampler2D normal_map;   // tangent space, 128 = 0, green up
 layout(set = 1, binding = 3) uniform sampler2D alpha_map;    // alpha: cut-out below 0.5
 
 struct MaterialSample {
@@ -26,7 +26,10 @@ MaterialSample sample_material(vec2 uv) {
     m.specular = draw.specular.rgb * texture(specular_map, uv).rgb;
     m.shininess = draw.specular.a;
     // 8-bit normal maps: 128 is zero (so the flat 128,128,255 is exactly +Z), 255 is +1.
+    // Maps follow the OpenGL convention (green points up the image) while the bitangent
+    // points along +v, down the image (UVs are stored top-down): flip green.
     vec3 n = (texture(normal_map, uv).xyz * 255.0 - 128.0) / 127.0;
+    n.y = -n.y;
     m.normal_ts = length(n) > 1e-4 ? normalize(n) : vec3(0.0, 0.0, 1.0);
     return m;
 }

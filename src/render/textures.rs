@@ -23,32 +23,6 @@ pub struct TextureSet {
     pub sampler: Sampler,
 }
 
-fn mip_levels(w: u32, h: u32) -> u32 {
-    32 - w.max(h).max(1).leading_zeros()
-}
-
-/// 2×2 box filter of an RGBA8 level (colour channels filtered in linear light when `srgb`).
-fn downsample(src: &[u8], w: u32, h: u32, srgb: bool) -> (Vec<u8>, u32, u32) {
-    let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
-    let mut out = vec![0u8; (nw * nh * 4) as usize];
-    for y in 0..nh {
-        for x in 0..nw {
-            for c in 0..4 {
-                let mut acc = 0.0;
-                for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                    let (sx, sy) = ((2 * x + dx).min(w - 1), (2 * y + dy).min(h - 1));
-                    let v = src[((sy * w + sx) * 4 + c) as usize] as f32 / 255.0;
-                    acc += if srgb && c < 3 { super::srgb_to_linear(v) } else { v };
-                }
-                let v = acc / 4.0;
-                let v = if srgb && c < 3 { super::linear_to_srgb(v) } else { v };
-                out[((y * nw + x) * 4 + c) as usize] = (v * 255.0).round() as u8;
-            }
-        }
-    }
-    (out, nw, nh)
-}
-
 impl TextureSet {
     pub fn new(device: &Arc<Device>, textures: &[TextureData]) -> gpu::Result<TextureSet> {
         let white = TextureData { name: "default white".into(), width: 1, height: 1, rgba: vec![255; 4], srgb: false };
@@ -105,7 +79,7 @@ impl TextureSet {
 /// staging buffers that must live until the command buffer has run.
 fn upload(device: &Arc<Device>, cmd: vk::CommandBuffer, t: &TextureData) -> gpu::Result<(Image, Vec<Buffer>)> {
     let format = if t.srgb { vk::Format::R8G8B8A8_SRGB } else { vk::Format::R8G8B8A8_UNORM };
-    let levels = mip_levels(t.width, t.height);
+    let levels = crate::scene::texture::mip_levels(t.width, t.height);
     let features = device.format_features(format);
     let blit = features.contains(
         vk::FormatFeatureFlags::BLIT_SRC
@@ -124,13 +98,11 @@ fn upload(device: &Arc<Device>, cmd: vk::CommandBuffer, t: &TextureData) -> gpu:
         },
     )?;
     // Level data: level 0 always; every level on the CPU when the GPU cannot blit the format.
-    let mut cpu_levels = vec![(t.rgba.clone(), t.width, t.height)];
-    if !blit {
-        while cpu_levels.len() < levels as usize {
-            let (d, w, h) = cpu_levels.last().expect("level 0");
-            cpu_levels.push(downsample(d, *w, *h, t.srgb));
-        }
-    }
+    let cpu_levels: Vec<(Vec<u8>, u32, u32)> = if blit {
+        vec![(t.rgba.clone(), t.width, t.height)]
+    } else {
+        crate::scene::texture::mip_chain(t).into_iter().map(|l| (l.rgba, l.width, l.height)).collect()
+    };
     let d = device.raw();
     let range = |base: u32, count: u32| {
         vk::ImageSubresourceRange::default()
@@ -259,21 +231,6 @@ fn upload(device: &Arc<Device>, cmd: vk::CommandBuffer, t: &TextureData) -> gpu:
         }
     }
     Ok((image, staging))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn mip_count_and_box_filter() {
-        assert_eq!(mip_levels(1, 1), 1);
-        assert_eq!(mip_levels(256, 64), 9);
-        assert_eq!(mip_levels(300, 2), 9);
-        let (d, w, h) = downsample(&[0, 0, 0, 255, 255, 255, 255, 255, 0, 0, 0, 255, 255, 255, 255, 255], 2, 2, false);
-        assert_eq!((w, h), (1, 1));
-        assert_eq!(d, vec![128, 128, 128, 255]);
-    }
 }
 
 /// Reads mip `level` of a sampled RGBA8 texture back (tightly packed), e.g. to check mipmaps.

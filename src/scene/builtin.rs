@@ -46,9 +46,36 @@ pub fn basic_scene() -> Scene {
     s
 }
 
-/// The default scene: the basic scene plus a few coloured point lights.
+/// The default scene, the showcase a new user sees first: the basic stage with procedural
+/// brick, tile and checker materials (albedo, tangent-space normal and specular maps), the
+/// sun, three coloured point lights and two spot lights.
 pub fn default_scene() -> Scene {
     let mut s = basic_scene();
+    let mut add_maps = |(albedo, normal, specular): super::texture::MaterialMaps| {
+        let base = s.textures.len();
+        s.textures.extend([albedo, normal, specular]);
+        (base, base + 1, base + 2)
+    };
+    let tiles = add_maps(super::texture::tiles(512));
+    let brick = add_maps(super::texture::brick(512));
+    let checker = add_maps(super::texture::checker(256));
+    let textured = |m: &mut super::Material, (a, n, sp): (usize, usize, usize)| {
+        m.albedo = Vec3::ONE;
+        m.specular = Vec3::ONE;
+        m.albedo_map = Some(a);
+        m.normal_map = Some(n);
+        m.specular_map = Some(sp);
+    };
+    // Ground: tiles; the two front boxes: brick; the big sphere: checker.
+    textured(&mut s.objects[0].material, tiles);
+    s.objects[0].material.albedo = Vec3::splat(0.5);
+    s.objects[0].material.specular = Vec3::splat(0.6);
+    s.objects[0].material.shininess = 64.0;
+    for i in [1, 2] {
+        textured(&mut s.objects[i].material, brick);
+        s.objects[i].material.shininess = 16.0;
+    }
+    textured(&mut s.objects[4].material, checker);
     let att = Attenuation { constant: 1.0, linear: 0.35, quadratic: 0.44 };
     for (p, c) in [
         (Vec3::new(-1.2, 0.6, 1.2), Vec3::new(1.0, 0.35, 0.1)),
@@ -62,6 +89,24 @@ pub fn default_scene() -> Scene {
             *radius = Some(4.5);
         }
         s.lights.push(l);
+    }
+    for (p, d, c) in [
+        (Vec3::new(-4.0, 3.5, 3.0), Vec3::new(0.55, -0.8, -0.4), Vec3::new(1.0, 0.85, 0.6)),
+        (Vec3::new(4.5, 3.0, 1.0), Vec3::new(-0.7, -0.6, -0.5), Vec3::new(0.6, 0.7, 1.0)),
+    ] {
+        s.lights.push(Light {
+            kind: super::LightKind::Spot {
+                position: p,
+                direction: d,
+                attenuation: Attenuation { constant: 1.0, linear: 0.1, quadratic: 0.02 },
+                radius: Some(9.0),
+                inner_deg: 14.0,
+                outer_deg: 22.0,
+                exponent: None,
+            },
+            color: c,
+            intensity: 4.0,
+        });
     }
     s
 }
