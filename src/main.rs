@@ -5,6 +5,8 @@ use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use vkdefer::render::gbuffer::FormatOverride;
 use vkdefer::render::{DebugView, LightVolumes, Preset, Renderer, RendererKind, Settings, Tonemap};
+use vkdefer::scene::file::load_scene_file;
+use vkdefer::scene::obj::{load_obj, LoadOptions};
 use vkdefer::scene::{builtin, Scene};
 use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc};
 
@@ -94,31 +96,57 @@ struct FrameArgs {
     /// Height in pixels.
     #[arg(long, default_value_t = 720)]
     height: u32,
+    /// A TOML scene file (format in README.md); default: the built-in scene.
+    #[arg(long, value_name = "FILE.toml", conflicts_with = "model")]
+    scene: Option<PathBuf>,
+    /// Show one OBJ model on the default stage, framed by its bounds.
+    #[arg(long, value_name = "FILE.obj")]
+    model: Option<PathBuf>,
+    /// With --model: the model is Z-up (converted to Y-up).
+    #[arg(long, requires = "model")]
+    z_up: bool,
+    /// Missing textures and MTL files are errors instead of warnings.
+    #[arg(long)]
+    strict: bool,
+    /// No progress or warnings on stderr.
+    #[arg(long, short)]
+    quiet: bool,
+    /// Print where start-up time goes: loading/decoding, texture upload, buffers, pipelines,
+    /// first frame.
+    #[arg(long)]
+    timings: bool,
     /// Renderer: deferred (G-buffer + light volumes) or forward (reference, all lights per fragment).
     #[arg(long, value_enum, default_value_t = RendererKind::Deferred)]
     renderer: RendererKind,
-    /// G-buffer layout (see --list-gbuffers of `render`).
-    #[arg(long, value_enum, default_value_t = Preset::Compact)]
-    gbuffer: Preset,
+    /// G-buffer layout (see --list-gbuffers of `render`) [default: compact, or the scene file's].
+    #[arg(long, value_enum)]
+    gbuffer: Option<Preset>,
     /// Override one G-buffer target's format, e.g. `normal=R16G16B16A16_UNORM` (repeatable);
     /// checked against what the target stores and what the device supports.
     #[arg(long = "gbuffer-format", value_name = "TARGET=FORMAT")]
     gbuffer_formats: Vec<FormatOverride>,
-    /// How point and spot lights find their pixels.
-    #[arg(long, value_enum, default_value_t = LightVolumes::Stencil)]
-    light_volumes: LightVolumes,
+    /// How point and spot lights find their pixels [default: stencil, or the scene file's].
+    #[arg(long, value_enum)]
+    light_volumes: Option<LightVolumes>,
     /// Add N seeded random point and spot lights to the scene.
     #[arg(long, default_value_t = 0)]
     lights: usize,
     /// Seed of --lights.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Tonemapping operator.
-    #[arg(long, value_enum, default_value_t = Tonemap::Aces)]
-    tonemap: Tonemap,
-    /// Exposure multiplier applied before tonemapping.
-    #[arg(long, default_value_t = 1.0)]
-    exposure: f32,
+    /// Tonemapping operator [default: aces, or the scene file's].
+    #[arg(long, value_enum)]
+    tonemap: Option<Tonemap>,
+    /// Exposure multiplier applied before tonemapping [default: 1, or the scene file's].
+    #[arg(long)]
+    exposure: Option<f32>,
+}
+
+/// A scene ready to render, and what loading it cost.
+struct LoadedScene {
+    scene: Scene,
+    settings: Settings,
+    load_ms: f64,
 }
 
 impl FrameArgs {
@@ -126,28 +154,79 @@ impl FrameArgs {
         if self.width == 0 || self.height == 0 {
             bail!("--width and --height must be at least 1 (got {}x{})", self.width, self.height);
         }
-        if !self.exposure.is_finite() || self.exposure <= 0.0 {
-            bail!("--exposure must be a positive number (got {})", self.exposure);
+        if let Some(e) = self.exposure {
+            if !e.is_finite() || e <= 0.0 {
+                bail!("--exposure must be a positive number (got {e})");
+            }
         }
         Ok(())
     }
 
-    fn settings(&self) -> Settings {
-        Settings {
-            renderer: self.renderer,
-            gbuffer: self.gbuffer,
-            gbuffer_formats: self.gbuffer_formats.clone(),
-            light_volumes: self.light_volumes,
-            tonemap: self.tonemap,
-            exposure: self.exposure,
-            ..Default::default()
+    /// Loads the scene (file, model or built-in) and the settings: defaults, then the scene
+    /// file's, then the command line's.
+    fn load(&self) -> Result<LoadedScene> {
+        let t0 = std::time::Instant::now();
+        let opts = LoadOptions { strict: self.strict };
+        let spinner = self.spinner();
+        let mut settings = Settings::default();
+        let mut scene = if let Some(path) = &self.scene {
+            spinner.set_message(format!("loading {}", path.display()));
+            let (scene, file_settings) = load_scene_file(path, &opts)?;
+            file_settings.apply(&mut settings);
+            self.warn(&file_settings.warnings);
+            scene
+        } else if let Some(path) = &self.model {
+            spinner.set_message(format!("loading {}", path.display()));
+            let model = load_obj(path, &opts)?;
+            let warnings: Vec<String> = model.warnings.iter().map(|w| format!("{}: {w}", path.display())).collect();
+            self.warn(&warnings);
+            builtin::stage_with_model(model, self.z_up)
+        } else {
+            builtin::default_scene()
+        };
+        spinner.finish_and_clear();
+        scene.lights.extend(builtin::random_lights(self.lights, self.seed));
+        settings.renderer = self.renderer;
+        settings.gbuffer = self.gbuffer.unwrap_or(settings.gbuffer);
+        settings.gbuffer_formats = self.gbuffer_formats.clone();
+        settings.light_volumes = self.light_volumes.unwrap_or(settings.light_volumes);
+        settings.tonemap = self.tonemap.unwrap_or(settings.tonemap);
+        settings.exposure = self.exposure.unwrap_or(settings.exposure);
+        Ok(LoadedScene { scene, settings, load_ms: t0.elapsed().as_secs_f64() * 1e3 })
+    }
+
+    fn spinner(&self) -> indicatif::ProgressBar {
+        if self.quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+            return indicatif::ProgressBar::hidden();
+        }
+        let p = indicatif::ProgressBar::new_spinner();
+        p.enable_steady_tick(std::time::Duration::from_millis(100));
+        p
+    }
+
+    fn warn(&self, warnings: &[String]) {
+        if !self.quiet {
+            for w in warnings {
+                eprintln!("warning: {w}");
+            }
         }
     }
 
-    fn scene(&self) -> Scene {
-        let mut scene = builtin::default_scene();
-        scene.lights.extend(builtin::random_lights(self.lights, self.seed));
-        scene
+    fn print_timings(&self, loaded: &LoadedScene, r: &Renderer, first_frame_ms: f64, total_ms: f64) {
+        if self.timings {
+            let b = r.build_timings();
+            eprintln!(
+                "timings: load+decode {:.0} ms, texture upload {:.0} ms, buffers {:.0} ms, pipelines {:.0} ms, first frame {:.0} ms; start to first frame {:.0} ms ({} triangles, {} textures)",
+                loaded.load_ms,
+                b.textures_ms,
+                b.buffers_ms,
+                b.pipelines_ms,
+                first_frame_ms,
+                total_ms,
+                loaded.scene.meshes.iter().map(|m| m.indices.len() / 3).sum::<usize>(),
+                loaded.scene.textures.len()
+            );
+        }
     }
 
     /// Opens the device and checks the size against it.
@@ -270,18 +349,21 @@ fn render(args: &RenderArgs) -> Result<()> {
         .open(&args.out)
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     let t0 = std::time::Instant::now();
+    let loaded = f.load()?;
     let device = f.device()?;
-    let scene = f.scene();
+    let scene = &loaded.scene;
     let settings = Settings {
         capture: args.dump_gbuffer.is_some(),
         debug_view: args.view,
         stats: args.stats.is_some(),
         counters: args.stats.is_some(),
-        ..f.settings()
+        ..loaded.settings.clone()
     };
     let result = (|| -> Result<()> {
-        let mut renderer = Renderer::new(&device, &settings, &scene)?;
+        let mut renderer = Renderer::new(&device, &settings, scene)?;
+        let t1 = std::time::Instant::now();
         let frame = renderer.render(f.width, f.height)?;
+        f.print_timings(&loaded, &renderer, t1.elapsed().as_secs_f64() * 1e3, t0.elapsed().as_secs_f64() * 1e3);
         frame.image.save(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
         if let Some(dir) = &args.dump_gbuffer {
             if f.renderer != RendererKind::Deferred {
@@ -289,7 +371,7 @@ fn render(args: &RenderArgs) -> Result<()> {
             }
             std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
             for view in vkdefer::render::decode::gbuffer_views() {
-                let img = vkdefer::render::decode::decode_view(&frame, f.gbuffer, &scene.camera, view)
+                let img = vkdefer::render::decode::decode_view(&frame, settings.gbuffer, &scene.camera, view)
                     .context("the frame has no captured G-buffer")?;
                 let path = dir.join(format!("{}.png", app::view_name(view)));
                 img.save(&path).with_context(|| format!("cannot write {}", path.display()))?;
@@ -313,7 +395,7 @@ fn render(args: &RenderArgs) -> Result<()> {
         f.height,
         scene.lights.len(),
         f.renderer,
-        f.gbuffer.name()
+        settings.gbuffer.name()
     );
     Ok(())
 }
@@ -321,9 +403,12 @@ fn render(args: &RenderArgs) -> Result<()> {
 fn bench_cmd(args: &BenchArgs) -> Result<()> {
     let f = &args.frame;
     f.check()?;
+    let loaded = f.load()?;
     let device = f.device()?;
-    let base_scene = builtin::default_scene();
-    let base = f.settings();
+    // --lights is swept or added per run below, not to the base scene.
+    let mut base_scene = loaded.scene.clone();
+    base_scene.lights.truncate(base_scene.lights.len() - f.lights);
+    let base = loaded.settings.clone();
     let cfg = bench::BenchConfig { width: f.width, height: f.height, frames: args.frames, warmup: args.warmup };
     let runs: Vec<(Settings, usize)> = match &args.sweep {
         Some(s) => bench::parse_sweep(s)?
@@ -361,13 +446,14 @@ fn bench_cmd(args: &BenchArgs) -> Result<()> {
 fn demo(args: &DemoArgs) -> Result<()> {
     let f = &args.frame;
     f.check()?;
+    let loaded = f.load()?;
     app::run(app::DemoOptions {
         validation: f.gpu.validation,
         device: f.gpu.device.clone(),
         width: f.width,
         height: f.height,
-        settings: f.settings(),
-        scene: f.scene(),
+        settings: Settings { stats: true, ..loaded.settings },
+        scene: loaded.scene,
         vsync: args.vsync == OnOff::On,
         frames: args.frames,
         screenshot: args.screenshot.clone(),

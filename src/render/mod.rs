@@ -15,7 +15,7 @@ pub mod textures;
 pub use gbuffer::Preset;
 pub use plan::{Plan, PlanSettings, RendererKind};
 pub use readback::{psnr, Capture, RenderedFrame};
-pub use renderer::{FrameStats, Output, Renderer};
+pub use renderer::{BuildTimings, FrameStats, Output, Renderer};
 
 /// How point and spot lights find their pixels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize)]

@@ -49,6 +49,17 @@ struct Range {
     vertex_offset: i32,
 }
 
+/// Where [`Renderer::new`] spent its time, in milliseconds.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct BuildTimings {
+    /// Texture upload and mipmap generation (decoding happens while loading the scene).
+    pub textures_ms: f64,
+    /// Shader modules and graphics pipelines.
+    pub pipelines_ms: f64,
+    /// Vertex and index buffers.
+    pub buffers_ms: f64,
+}
+
 /// GPU time and counters of one frame (`--stats`).
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct FrameStats {
@@ -140,6 +151,7 @@ pub struct Renderer {
     indices: Buffer,
     draws: Vec<Draw>,
     materials: Materials,
+    build_timings: BuildTimings,
     volume_vertices: Buffer,
     volume_indices: Buffer,
     sphere: Range,
@@ -258,7 +270,9 @@ impl Renderer {
         )?;
         let draw_push =
             [vk::PushConstantRange::default().stage_flags(stage_all()).size(std::mem::size_of::<DrawPush>() as u32)];
+        let t0 = std::time::Instant::now();
         let materials = Materials::new(device, scene)?;
+        let textures_ms = t0.elapsed().as_secs_f64() * 1e3;
         let scene_layout = PipelineLayout::new(
             device,
             &[frame_set_layout.raw, materials.layout.raw],
@@ -278,6 +292,7 @@ impl Renderer {
         let resolve_layout =
             PipelineLayout::new(device, &[resolve_set_layout.raw], &post_push, "resolve pipeline layout")?;
 
+        let t0 = std::time::Instant::now();
         let pipelines = build_pipelines(
             device,
             &plan,
@@ -327,6 +342,8 @@ impl Renderer {
             .collect();
         // State-sorted submission: one pipeline per pass, then material, then mesh.
         draws.sort_by_key(|d| (d.material, d.first_index));
+        let pipelines_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let t0 = std::time::Instant::now();
         let vbuf = Buffer::with_data(
             device,
             vk::BufferUsageFlags::VERTEX_BUFFER,
@@ -364,6 +381,7 @@ impl Renderer {
             "light volume indices",
         )?;
 
+        let buffers_ms = t0.elapsed().as_secs_f64() * 1e3;
         let n_slots = frames_in_flight.max(1) as u32;
         let static_pool = DescriptorPool::new(
             device,
@@ -445,6 +463,7 @@ impl Renderer {
             indices: ibuf,
             draws,
             materials,
+            build_timings: BuildTimings { textures_ms, pipelines_ms, buffers_ms },
             volume_vertices,
             volume_indices,
             sphere,
@@ -461,6 +480,10 @@ impl Renderer {
             scene: scene.clone(),
             device: device.clone(),
         })
+    }
+
+    pub fn build_timings(&self) -> BuildTimings {
+        self.build_timings
     }
 
     pub fn settings(&self) -> &Settings {

@@ -187,3 +187,38 @@ fn hue_to_rgb(h: f32) -> Vec3 {
     };
     Vec3::new(r, g, b) * 0.8 + Vec3::splat(0.2)
 }
+
+/// The default stage (tiled ground, sun, the default point and spot lights) with `model`
+/// placed on it: rotated from Z-up when `z_up`, scaled to 2 units across, standing on the
+/// ground at the origin, and the camera framing its bounds.
+pub fn stage_with_model(model: super::obj::Model, z_up: bool) -> Scene {
+    let mut s = default_scene();
+    // Keep the ground (object 0) and the lights; drop the boxes and spheres.
+    s.objects.truncate(1);
+    let rot = if z_up { Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2) } else { Quat::IDENTITY };
+    let (lo, hi) = model.bounds;
+    let corners = (0..8).map(|i| {
+        rot * Vec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    });
+    let (rlo, rhi) = corners.fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(a, b), c| (a.min(c), b.max(c)));
+    let extent = (rhi - rlo).max_element().max(1e-6);
+    let scale = 2.0 / extent;
+    let centre = (rlo + rhi) * 0.5;
+    let offset = Vec3::new(-centre.x, -rlo.y, -centre.z) * scale;
+    let transform = Mat4::from_scale_rotation_translation(Vec3::splat(scale), rot, offset);
+    for (mesh, material) in model.append_to(&mut s) {
+        s.add_object(mesh, material, transform);
+    }
+    let size = (rhi - rlo) * scale;
+    let target = Vec3::new(0.0, size.y * 0.5, 0.0);
+    let radius = size.length() * 0.5;
+    let half_fov = s.camera.fov_y_deg.to_radians() * 0.5;
+    let distance = radius / half_fov.sin() * 1.15;
+    s.camera.position = target + Vec3::new(0.0, 0.35, 1.0).normalize() * distance;
+    s.camera.target = target;
+    s
+}
