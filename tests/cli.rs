@@ -58,8 +58,8 @@ fn render_writes_stats_json() {
     let frags = v["fragment_invocations"].as_array().unwrap();
     assert!(frags.iter().any(|f| f[0] == "geometry" && f[1].as_u64().unwrap() > 0));
     assert!(v["shaded_fragments"].as_u64().unwrap() > 0);
-    // The default scene has 3 point lights; --lights 8 adds eight more.
-    assert_eq!(v["shaded_per_light"].as_array().unwrap().len(), 11);
+    // The default scene has 3 point and 2 spot lights; --lights 8 adds eight more.
+    assert_eq!(v["shaded_per_light"].as_array().unwrap().len(), 13);
 
     // The forward renderer has two passes and one counted pass.
     let o = vkdefer(
@@ -134,7 +134,8 @@ fn renders_4096_lights() {
     let out = tmp("4096.png");
     let o = vkdefer(&["render", "--width", "128", "--height", "72", "--lights", "4096", "--out", &out], &[]);
     assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("4100 lights"));
+    // 4096 random lights plus the default scene's sun, 3 point and 2 spot lights.
+    assert!(String::from_utf8_lossy(&o.stdout).contains("4102 lights"));
     let img = image::open(&out).unwrap().to_rgba8();
     let distinct: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
     assert!(distinct.len() > 200, "{} colours", distinct.len());
