@@ -16,21 +16,36 @@ struct MaterialSample {
     vec3 normal_ts; // unit tangent-space normal
 };
 
-// draw.albedo.w > 0.5: the material has an alpha map (alpha-tested cut-outs).
+// draw.albedo.w holds which maps the material has (bits of render::DrawPush): absent maps
+// are not sampled at all (sampling costs, on CPU devices most of all).
+#define MAP_ALPHA 1u
+#define MAP_ALBEDO 2u
+#define MAP_SPECULAR 4u
+#define MAP_NORMAL 8u
 MaterialSample sample_material(vec2 uv) {
-    if (draw.albedo.w > 0.5 && texture(alpha_map, uv).a < 0.5) {
+    uint maps = uint(draw.albedo.w + 0.5);
+    if ((maps & MAP_ALPHA) != 0u && texture(alpha_map, uv).a < 0.5) {
         discard;
     }
     MaterialSample m;
-    m.albedo = draw.albedo.rgb * texture(albedo_map, uv).rgb;
-    m.specular = draw.specular.rgb * texture(specular_map, uv).rgb;
+    m.albedo = draw.albedo.rgb;
+    if ((maps & MAP_ALBEDO) != 0u) {
+        m.albedo *= texture(albedo_map, uv).rgb;
+    }
+    m.specular = draw.specular.rgb;
+    if ((maps & MAP_SPECULAR) != 0u) {
+        m.specular *= texture(specular_map, uv).rgb;
+    }
     m.shininess = draw.specular.a;
-    // 8-bit normal maps: 128 is zero (so the flat 128,128,255 is exactly +Z), 255 is +1.
-    // Maps follow the OpenGL convention (green points up the image) while the bitangent
-    // points along +v, down the image (UVs are stored top-down): flip green.
-    vec3 n = (texture(normal_map, uv).xyz * 255.0 - 128.0) / 127.0;
-    n.y = -n.y;
-    m.normal_ts = length(n) > 1e-4 ? normalize(n) : vec3(0.0, 0.0, 1.0);
+    m.normal_ts = vec3(0.0, 0.0, 1.0);
+    if ((maps & MAP_NORMAL) != 0u) {
+        // 8-bit normal maps: 128 is zero (so the flat 128,128,255 is exactly +Z), 255 is +1.
+        // Maps follow the OpenGL convention (green points up the image) while the bitangent
+        // points along +v, down the image (UVs are stored top-down): flip green.
+        vec3 n = (texture(normal_map, uv).xyz * 255.0 - 128.0) / 127.0;
+        n.y = -n.y;
+        m.normal_ts = length(n) > 1e-4 ? normalize(n) : vec3(0.0, 0.0, 1.0);
+    }
     return m;
 }
 

@@ -326,7 +326,13 @@ impl Renderer {
             .filter(|o| o.mesh < ranges.len() && ranges[o.mesh].index_count > 0)
             .map(|o| {
                 let r = ranges[o.mesh];
-                let alpha_test = if o.material.alpha_map.is_some() { 1.0 } else { 0.0 };
+                let m = &o.material;
+                // Which maps to sample; mirrors MAP_* in shaders/common/material.glsl.
+                let maps = [m.alpha_map, m.albedo_map, m.specular_map, m.normal_map]
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, t)| t.is_some())
+                    .fold(0u32, |bits, (i, _)| bits | (1 << i));
                 Draw {
                     material: materials.index_of(&o.material),
                     first_index: r.first_index,
@@ -334,7 +340,7 @@ impl Renderer {
                     vertex_offset: r.vertex_offset,
                     push: DrawPush {
                         model: o.transform.to_cols_array_2d(),
-                        albedo: o.material.albedo.extend(alpha_test).into(),
+                        albedo: o.material.albedo.extend(maps as f32).into(),
                         specular: o.material.specular.extend(o.material.shininess).into(),
                     },
                 }

@@ -48,7 +48,9 @@ impl TextureSet {
         drop(staging);
         let flat_normal = images.pop().expect("pushed");
         let white = images.pop().expect("pushed");
-        let aniso = device.caps.sampler_anisotropy;
+        // Anisotropic filtering where the device has it, except on CPU devices (lavapipe),
+        // where it multiplies the geometry pass's cost several times over.
+        let aniso = device.caps.sampler_anisotropy && device.info.kind != vk::PhysicalDeviceType::CPU;
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::LINEAR)
             .min_filter(vk::Filter::LINEAR)
