@@ -127,9 +127,37 @@ fn dep(
         .dependency_flags(by_region)
 }
 
+/// Dependencies of a chain of `n` subpasses, each reading (as input attachments, depth or
+/// stencil) what the one before wrote, the last one writing the output:
+/// * EXTERNAL → 0: the previous frame's attachment writes, input reads and readback copies
+///   (write-after-write and write-after-read on the reused attachments);
+/// * EXTERNAL → last: the output, first used there (a swapchain image after its acquire
+///   semaphore, which waits at COLOR_ATTACHMENT_OUTPUT);
+/// * i → i+1: colour and depth/stencil writes (tests included) before input-attachment reads,
+///   depth tests and stencil writes of the next subpass, by region;
+/// * every subpass → EXTERNAL: its writes before the readback copies of captured targets.
+fn chain_dependencies(n: u32) -> Vec<vk::SubpassDependency2<'static>> {
+    use vk::AccessFlags as A;
+    let ext = vk::SUBPASS_EXTERNAL;
+    let last = n - 1;
+    let all_writes = A::COLOR_ATTACHMENT_WRITE | A::DEPTH_STENCIL_ATTACHMENT_WRITE;
+    let all_att = all_writes | A::COLOR_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_READ | A::INPUT_ATTACHMENT_READ;
+    let transfer = vk::PipelineStageFlags::TRANSFER;
+    let mut deps = vec![
+        dep(ext, 0, COLOR_OUT | TESTS | FRAG | transfer, all_writes, COLOR_OUT | TESTS | FRAG, all_att),
+        dep(ext, last, COLOR_OUT, A::empty(), COLOR_OUT, A::COLOR_ATTACHMENT_WRITE),
+    ];
+    for i in 0..last {
+        deps.push(dep(i, i + 1, COLOR_OUT | TESTS, all_writes, FRAG | TESTS | COLOR_OUT, all_att));
+    }
+    for i in 0..n {
+        deps.push(dep(i, ext, COLOR_OUT | TESTS, all_writes, transfer, A::TRANSFER_READ));
+    }
+    deps
+}
+
 impl Plan {
     pub fn new(s: &PlanSettings) -> Plan {
-        use vk::AccessFlags as A;
         use vk::ImageLayout as L;
         let capture_usage =
             if s.capture { vk::ImageUsageFlags::TRANSFER_SRC } else { vk::ImageUsageFlags::TRANSIENT_ATTACHMENT };
@@ -179,7 +207,7 @@ impl Plan {
             },
         ];
         let ds_read = L::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL;
-        let (subpasses, dependencies) = match s.renderer {
+        let mut subpasses = match s.renderer {
             RendererKind::Deferred => {
                 let targets = &s.gbuffer_targets;
                 for (i, t) in targets.iter().enumerate() {
@@ -201,7 +229,7 @@ impl Plan {
                 let mut lighting_inputs: Vec<_> =
                     gb.iter().map(|&a| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)).collect();
                 lighting_inputs.push((DEPTH, ds_read, vk::ImageAspectFlags::DEPTH));
-                let subpasses = vec![
+                vec![
                     SubpassPlan {
                         name: "geometry",
                         colors: gb.iter().map(|&a| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect(),
@@ -214,109 +242,22 @@ impl Plan {
                         inputs: lighting_inputs,
                         depth: Some((DEPTH, ds_read)),
                     },
-                    SubpassPlan {
-                        name: "resolve",
-                        colors: vec![(OUTPUT, L::COLOR_ATTACHMENT_OPTIMAL)],
-                        inputs: vec![(ACCUM, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)],
-                        depth: None,
-                    },
-                ];
-                let ext = vk::SUBPASS_EXTERNAL;
-                let all_writes = A::COLOR_ATTACHMENT_WRITE | A::DEPTH_STENCIL_ATTACHMENT_WRITE;
-                let all_att = A::COLOR_ATTACHMENT_WRITE
-                    | A::COLOR_ATTACHMENT_READ
-                    | A::DEPTH_STENCIL_ATTACHMENT_READ
-                    | A::DEPTH_STENCIL_ATTACHMENT_WRITE
-                    | A::INPUT_ATTACHMENT_READ;
-                let (g, l, r) = (deferred::GEOMETRY, deferred::LIGHTING, deferred::RESOLVE);
-                let deps = vec![
-                    // Previous frame's attachment writes, input reads and readback copies.
-                    dep(
-                        ext,
-                        g,
-                        COLOR_OUT | TESTS | FRAG | vk::PipelineStageFlags::TRANSFER,
-                        all_writes,
-                        COLOR_OUT | TESTS | FRAG,
-                        all_att,
-                    ),
-                    // G-buffer and depth written -> read as input attachments; stencil marked, depth tested.
-                    dep(g, l, COLOR_OUT | TESTS, all_writes, FRAG | TESTS | COLOR_OUT, all_att),
-                    // The output (a swapchain image after its acquire semaphore) is first used here.
-                    dep(ext, r, COLOR_OUT, A::empty(), COLOR_OUT, A::COLOR_ATTACHMENT_WRITE),
-                    // Accumulation written -> read by the tonemap.
-                    dep(
-                        l,
-                        r,
-                        COLOR_OUT | TESTS,
-                        all_writes,
-                        FRAG | COLOR_OUT,
-                        A::INPUT_ATTACHMENT_READ | A::COLOR_ATTACHMENT_WRITE,
-                    ),
-                    // Output (and captured targets) -> readback copy.
-                    dep(l, ext, COLOR_OUT | TESTS, all_writes, vk::PipelineStageFlags::TRANSFER, A::TRANSFER_READ),
-                    dep(
-                        r,
-                        ext,
-                        COLOR_OUT,
-                        A::COLOR_ATTACHMENT_WRITE,
-                        vk::PipelineStageFlags::TRANSFER,
-                        A::TRANSFER_READ,
-                    ),
-                ];
-                (subpasses, deps)
+                ]
             }
-            RendererKind::Forward => {
-                let subpasses = vec![
-                    SubpassPlan {
-                        name: "forward",
-                        colors: vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)],
-                        inputs: vec![],
-                        depth: Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)),
-                    },
-                    SubpassPlan {
-                        name: "resolve",
-                        colors: vec![(OUTPUT, L::COLOR_ATTACHMENT_OPTIMAL)],
-                        inputs: vec![(ACCUM, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)],
-                        depth: None,
-                    },
-                ];
-                let ext = vk::SUBPASS_EXTERNAL;
-                let all_writes = A::COLOR_ATTACHMENT_WRITE | A::DEPTH_STENCIL_ATTACHMENT_WRITE;
-                let (f, r) = (forward::SHADE, forward::RESOLVE);
-                let deps = vec![
-                    dep(
-                        ext,
-                        f,
-                        COLOR_OUT | TESTS | FRAG | vk::PipelineStageFlags::TRANSFER,
-                        all_writes,
-                        COLOR_OUT | TESTS | FRAG,
-                        A::COLOR_ATTACHMENT_WRITE
-                            | A::COLOR_ATTACHMENT_READ
-                            | A::DEPTH_STENCIL_ATTACHMENT_READ
-                            | A::DEPTH_STENCIL_ATTACHMENT_WRITE
-                            | A::INPUT_ATTACHMENT_READ,
-                    ),
-                    dep(
-                        f,
-                        r,
-                        COLOR_OUT | TESTS,
-                        all_writes,
-                        FRAG | COLOR_OUT,
-                        A::INPUT_ATTACHMENT_READ | A::COLOR_ATTACHMENT_WRITE,
-                    ),
-                    dep(f, ext, COLOR_OUT | TESTS, all_writes, vk::PipelineStageFlags::TRANSFER, A::TRANSFER_READ),
-                    dep(
-                        r,
-                        ext,
-                        COLOR_OUT,
-                        A::COLOR_ATTACHMENT_WRITE,
-                        vk::PipelineStageFlags::TRANSFER,
-                        A::TRANSFER_READ,
-                    ),
-                ];
-                (subpasses, deps)
-            }
+            RendererKind::Forward => vec![SubpassPlan {
+                name: "forward",
+                colors: vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)],
+                inputs: vec![],
+                depth: Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)),
+            }],
         };
+        subpasses.push(SubpassPlan {
+            name: "resolve",
+            colors: vec![(OUTPUT, L::COLOR_ATTACHMENT_OPTIMAL)],
+            inputs: vec![(ACCUM, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)],
+            depth: None,
+        });
+        let dependencies = chain_dependencies(subpasses.len() as u32);
         Plan { settings: s.clone(), attachments, subpasses, dependencies }
     }
 
