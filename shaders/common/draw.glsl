@@ -5,5 +5,6 @@ layout(push_constant) uniform Draw {
     mat4 model;
     vec4 albedo;    // rgb linear albedo
     vec4 specular;  // rgb specular colour x intensity, a: shininess
+    vec4 params;    // x: opacity
 } draw;
 #endif

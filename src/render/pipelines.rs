@@ -38,6 +38,8 @@ pub(super) struct DeferredPipelines {
 pub(super) struct Pipelines {
     pub deferred: Option<DeferredPipelines>,
     pub forward: Option<Pipeline>,
+    /// Translucent surfaces: forward-lit, straight alpha, depth test without writes, both faces.
+    pub translucent: Option<Pipeline>,
     pub resolve: Pipeline,
 }
 
@@ -112,6 +114,22 @@ pub(super) fn build_pipelines(
         ),
     )?;
     let geometry_vs = ShaderModule::new(device, "gbuffer/geometry.vert")?;
+    let translucent_sub = match settings.renderer {
+        RendererKind::Forward => Some(plan::forward::SHADE),
+        RendererKind::Deferred => plan.subpass_index("forward"),
+    };
+    let translucent = match translucent_sub {
+        Some(sub) => {
+            let fs = ShaderModule::new(device, "forward/translucent.frag")?;
+            let mut d =
+                GraphicsPipelineDesc::new("translucent", scene_layout.raw, pass, sub, geometry_vs.raw, Some(fs.raw));
+            d.vertex = Some(scene_vertex());
+            d.depth = DepthMode::REVERSE_Z_READ;
+            d.blend = BlendMode::Alpha;
+            Some(Pipeline::graphics(device, &d)?)
+        }
+        None => None,
+    };
     if settings.renderer == RendererKind::Forward {
         let fs = ShaderModule::new(device, "forward/forward.frag")?;
         let mut d = GraphicsPipelineDesc::new(
@@ -125,7 +143,7 @@ pub(super) fn build_pipelines(
         d.vertex = Some(scene_vertex());
         d.cull = vk::CullModeFlags::BACK;
         d.depth = DepthMode::REVERSE_Z_WRITE;
-        return Ok(Pipelines { deferred: None, forward: Some(Pipeline::graphics(device, &d)?), resolve });
+        return Ok(Pipelines { deferred: None, forward: Some(Pipeline::graphics(device, &d)?), translucent, resolve });
     }
 
     let preset = settings.gbuffer;
@@ -218,6 +236,7 @@ pub(super) fn build_pipelines(
     Ok(Pipelines {
         deferred: Some(DeferredPipelines { geometry, ambient, mark, shade, heat, debug_view, wireframe }),
         forward: None,
+        translucent,
         resolve,
     })
 }

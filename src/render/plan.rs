@@ -25,6 +25,9 @@ pub struct PlanSettings {
     pub gbuffer: Preset,
     /// The preset's targets after format overrides (`gbuffer::layout`).
     pub gbuffer_targets: Vec<Target>,
+    /// The scene has translucent surfaces: the deferred plan gets a FORWARD subpass after
+    /// lighting that blends them over the accumulation (depth read-only).
+    pub translucency: bool,
     pub output_format: vk::Format,
     pub output_final_layout: vk::ImageLayout,
     pub depth_format: vk::Format,
@@ -243,6 +246,14 @@ impl Plan {
                         depth: Some((DEPTH, ds_read)),
                     },
                 ]
+                .into_iter()
+                .chain(s.translucency.then(|| SubpassPlan {
+                    name: "forward",
+                    colors: vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)],
+                    inputs: vec![],
+                    depth: Some((DEPTH, ds_read)),
+                }))
+                .collect()
             }
             RendererKind::Forward => vec![SubpassPlan {
                 name: "forward",

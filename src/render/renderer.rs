@@ -24,6 +24,7 @@ struct DrawPush {
     model: [[f32; 4]; 4],
     albedo: [f32; 4],
     specular: [f32; 4],
+    params: [f32; 4],
 }
 
 #[repr(C)]
@@ -36,6 +37,8 @@ struct PostPush {
 struct Draw {
     /// Index into `Materials::sets`; draws are sorted by it, then by mesh.
     material: usize,
+    /// World-space centre of the mesh bounds (translucent draws are sorted by distance).
+    centre: glam::Vec3,
     first_index: u32,
     index_count: u32,
     vertex_offset: i32,
@@ -149,7 +152,10 @@ pub struct Renderer {
     output: Output,
     vertices: Buffer,
     indices: Buffer,
+    /// Opaque and alpha-tested draws (deferred), state-sorted.
     draws: Vec<Draw>,
+    /// Translucent draws, drawn back to front after lighting.
+    translucent: Vec<Draw>,
     materials: Materials,
     build_timings: BuildTimings,
     volume_vertices: Buffer,
@@ -199,6 +205,7 @@ impl Renderer {
             renderer: settings.renderer,
             gbuffer: settings.gbuffer,
             gbuffer_targets: gbuffer_targets.clone(),
+            translucency: scene.objects.iter().any(|o| o.material.opacity < 1.0),
             output_format,
             output_final_layout,
             depth_format: device.depth_format,
@@ -320,7 +327,7 @@ impl Renderer {
             vertices.push(Vertex::default());
             indices.extend_from_slice(&[0, 0, 0]);
         }
-        let mut draws: Vec<Draw> = scene
+        let (mut draws, mut translucent): (Vec<Draw>, Vec<Draw>) = scene
             .objects
             .iter()
             .filter(|o| o.mesh < ranges.len() && ranges[o.mesh].index_count > 0)
@@ -333,8 +340,10 @@ impl Renderer {
                     .enumerate()
                     .filter(|(_, t)| t.is_some())
                     .fold(0u32, |bits, (i, _)| bits | (1 << i));
+                let (lo, hi) = scene.meshes[o.mesh].bounds();
                 Draw {
                     material: materials.index_of(&o.material),
+                    centre: o.transform.transform_point3((lo + hi) * 0.5),
                     first_index: r.first_index,
                     index_count: r.index_count,
                     vertex_offset: r.vertex_offset,
@@ -342,12 +351,14 @@ impl Renderer {
                         model: o.transform.to_cols_array_2d(),
                         albedo: o.material.albedo.extend(maps as f32).into(),
                         specular: o.material.specular.extend(o.material.shininess).into(),
+                        params: [o.material.opacity.clamp(0.0, 1.0), 0.0, 0.0, 0.0],
                     },
                 }
             })
-            .collect();
+            .partition(|d| d.push.params[0] >= 1.0);
         // State-sorted submission: one pipeline per pass, then material, then mesh.
         draws.sort_by_key(|d| (d.material, d.first_index));
+        translucent.sort_by_key(|d| (d.material, d.first_index));
         let pipelines_ms = t0.elapsed().as_secs_f64() * 1e3;
         let t0 = std::time::Instant::now();
         let vbuf = Buffer::with_data(
@@ -468,6 +479,7 @@ impl Renderer {
             vertices: vbuf,
             indices: ibuf,
             draws,
+            translucent,
             materials,
             build_timings: BuildTimings { textures_ms, pipelines_ms, buffers_ms },
             volume_vertices,
@@ -934,6 +946,16 @@ impl Renderer {
                     self.record_lighting(cmd, frame_set, inputs_set);
                 }
                 self.timestamp(cmd, 2);
+                if self.plan.subpass_index("forward").is_some() {
+                    // SAFETY: see above.
+                    unsafe { d.cmd_next_subpass(cmd, vk::SubpassContents::INLINE) };
+                    let _l = self.device.label(cmd, "forward subpass (translucent)");
+                    // G-buffer views and the heat map show what the G-buffer and lights hold.
+                    let view = self.settings.debug_view;
+                    if !view.shows_gbuffer() && view != DebugView::LightHeat {
+                        self.draw_translucent(cmd, frame_set);
+                    }
+                }
             }
             RendererKind::Forward => {
                 {
@@ -941,6 +963,7 @@ impl Renderer {
                     self.begin_fragments(cmd, 0);
                     self.draw_scene(cmd, self.pipelines.forward.as_ref().expect("forward"), frame_set);
                     self.end_fragments(cmd, 0);
+                    self.draw_translucent(cmd, frame_set);
                 }
                 self.timestamp(cmd, 1);
             }
@@ -982,6 +1005,28 @@ impl Renderer {
     }
 
     fn draw_scene(&self, cmd: vk::CommandBuffer, pipeline: &Pipeline, frame_set: vk::DescriptorSet) {
+        self.draw_list(cmd, pipeline, frame_set, &mut self.draws.iter());
+    }
+
+    /// Translucent draws, farthest first (sorted per frame by the distance of their centres).
+    fn draw_translucent(&self, cmd: vk::CommandBuffer, frame_set: vk::DescriptorSet) {
+        let Some(pipeline) = &self.pipelines.translucent else { return };
+        if self.translucent.is_empty() {
+            return;
+        }
+        let eye = self.scene.camera.position;
+        let mut order: Vec<&Draw> = self.translucent.iter().collect();
+        order.sort_by(|a, b| (b.centre - eye).length_squared().total_cmp(&(a.centre - eye).length_squared()));
+        self.draw_list(cmd, pipeline, frame_set, &mut order.into_iter());
+    }
+
+    fn draw_list<'a>(
+        &self,
+        cmd: vk::CommandBuffer,
+        pipeline: &Pipeline,
+        frame_set: vk::DescriptorSet,
+        draws: &mut dyn Iterator<Item = &'a Draw>,
+    ) {
         let d = self.device.raw();
         // SAFETY: cmd is recording inside the scene render pass; all objects alive.
         unsafe {
@@ -997,7 +1042,7 @@ impl Renderer {
             d.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw], &[0]);
             d.cmd_bind_index_buffer(cmd, self.indices.raw, 0, vk::IndexType::UINT32);
             let mut bound = usize::MAX;
-            for draw in &self.draws {
+            for draw in draws {
                 if draw.material != bound {
                     let set = [self.materials.sets[draw.material]];
                     d.cmd_bind_descriptor_sets(

@@ -47,8 +47,8 @@ pub fn basic_scene() -> Scene {
 }
 
 /// The default scene, the showcase a new user sees first: the basic stage with procedural
-/// brick, tile and checker materials (albedo, tangent-space normal and specular maps), the
-/// sun, three coloured point lights and two spot lights.
+/// brick, tile and checker materials (albedo, tangent-space normal and specular maps), a
+/// translucent sphere, the sun, three coloured point lights and two spot lights.
 pub fn default_scene() -> Scene {
     let mut s = basic_scene();
     let mut add_maps = |(albedo, normal, specular): super::texture::MaterialMaps| {
@@ -76,6 +76,9 @@ pub fn default_scene() -> Scene {
         s.objects[i].material.shininess = 16.0;
     }
     textured(&mut s.objects[4].material, checker);
+    // The small green sphere is translucent glass (drawn after lighting, blended).
+    s.objects[5].material.opacity = 0.45;
+    s.objects[5].material.shininess = 128.0;
     let att = Attenuation { constant: 1.0, linear: 0.35, quadratic: 0.44 };
     for (p, c) in [
         (Vec3::new(-1.2, 0.6, 1.2), Vec3::new(1.0, 0.35, 0.1)),

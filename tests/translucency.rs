@@ -1,0 +1,72 @@
+//! Translucent surfaces (opacity < 1) are drawn after lighting, back to front, blended with
+//! straight alpha: a 50% red quad over a white wall gives the blend the forward formula
+//! predicts, and two overlapping quads composite in the right order from both sides.
+
+mod common;
+use common::{rgba16f, Gpu};
+use glam::{Mat4, Quat, Vec3};
+use vkdefer::render::{RendererKind, Settings};
+use vkdefer::scene::{Camera, Material, MeshData, Scene};
+
+/// Ambient light only: a surface's radiance is albedo × ambient, with no view dependence.
+const AMBIENT: f32 = 0.5;
+
+fn quad_scene(eye: Vec3, wall: bool, quads: &[(f32, Vec3, f32)]) -> Scene {
+    let mut s = Scene {
+        camera: Camera { position: eye, target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 40.0, near: 0.1 },
+        ambient: Vec3::splat(AMBIENT),
+        background: Vec3::new(0.0, 0.2, 0.0),
+        ..Default::default()
+    };
+    let plane = s.add_mesh(MeshData::plane(2.0, 1.0));
+    let facing = Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
+    let flat = |albedo: Vec3, opacity: f32| Material { albedo, specular: Vec3::ZERO, opacity, ..Default::default() };
+    if wall {
+        let m = Mat4::from_scale_rotation_translation(Vec3::splat(10.0), facing, Vec3::new(0.0, 0.0, -3.0));
+        s.add_object(plane, flat(Vec3::ONE, 1.0), m);
+    }
+    for &(z, albedo, opacity) in quads {
+        s.add_object(plane, flat(albedo, opacity), Mat4::from_rotation_translation(facing, Vec3::new(0.0, 0.0, z)));
+    }
+    s
+}
+
+fn centre(gpu: &Gpu, scene: &Scene, renderer: RendererKind) -> Vec3 {
+    let f = gpu.render(&Settings { renderer, capture: true, ..Default::default() }, scene, 64, 48);
+    let c = rgba16f(f.capture("accum").unwrap(), 32, 24);
+    Vec3::new(c[0], c[1], c[2])
+}
+
+fn over(src: Vec3, alpha: f32, dst: Vec3) -> Vec3 {
+    src * alpha + dst * (1.0 - alpha)
+}
+
+#[test]
+fn half_transparent_red_over_white_wall() {
+    let gpu = Gpu::new();
+    let scene = quad_scene(Vec3::new(0.0, 0.0, 4.0), true, &[(0.0, Vec3::X, 0.5)]);
+    let want = over(Vec3::X * AMBIENT, 0.5, Vec3::ONE * AMBIENT);
+    for r in [RendererKind::Deferred, RendererKind::Forward] {
+        let got = centre(&gpu, &scene, r);
+        assert!((got - want).abs().max_element() < 2e-3, "{r:?}: {got} vs {want}");
+    }
+    gpu.finish();
+}
+
+#[test]
+fn overlapping_quads_composite_back_to_front_from_both_sides() {
+    let gpu = Gpu::new();
+    let (red, blue) = (Vec3::X, Vec3::Z);
+    // Red at z = 0.5 and blue at z = −0.5, both 60% opaque, over the green background.
+    let quads = [(0.5, red, 0.6), (-0.5, blue, 0.6)];
+    let bg = Vec3::new(0.0, 0.2, 0.0);
+    for (eye, near, far) in [(Vec3::new(0.0, 0.0, 4.0), red, blue), (Vec3::new(0.0, 0.0, -4.0), blue, red)] {
+        let scene = quad_scene(eye, false, &quads);
+        let want = over(near * AMBIENT, 0.6, over(far * AMBIENT, 0.6, bg));
+        for r in [RendererKind::Deferred, RendererKind::Forward] {
+            let got = centre(&gpu, &scene, r);
+            assert!((got - want).abs().max_element() < 2e-3, "eye {eye}, {r:?}: {got} vs {want}");
+        }
+    }
+    gpu.finish();
+}
