@@ -6,7 +6,7 @@ mod common;
 use common::{diff, rgba16f, save_diff, Gpu};
 use glam::{Vec3, Vec4Swizzles};
 use vkdefer::render::{linear_to_srgb, LightVolumes, Preset, RenderedFrame, RendererKind, Settings, Tonemap};
-use vkdefer::scene::{builtin, Attenuation, Camera, Light, LightKind, Scene};
+use vkdefer::scene::{builtin, Attenuation, Light, LightKind, Scene};
 
 const W: u32 = 160;
 const H: u32 = 96;
