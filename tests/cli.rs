@@ -53,7 +53,8 @@ fn render_writes_stats_json() {
     assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let passes: Vec<&str> = v["gpu_ms"].as_array().unwrap().iter().map(|p| p[0].as_str().unwrap()).collect();
-    assert_eq!(passes, ["geometry", "lighting", "resolve"]);
+    // The default scene has a translucent sphere: the FORWARD subpass blends it after lighting.
+    assert_eq!(passes, ["geometry", "lighting", "forward", "resolve"]);
     assert!(v["gpu_total_ms"].as_f64().unwrap() > 0.0);
     let frags = v["fragment_invocations"].as_array().unwrap();
     assert!(frags.iter().any(|f| f[0] == "geometry" && f[1].as_u64().unwrap() > 0));

@@ -68,6 +68,9 @@ pub fn run(opts: DemoOptions) -> Result<()> {
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App { opts, state: None, error: None };
     event_loop.run_app(&mut app).map_err(|e| anyhow!("event loop: {e}"))?;
+    if let Some(s) = &app.state {
+        s.print_summary();
+    }
     let validation_messages = app.state.as_ref().map(|s| s.device.instance().messages().clone());
     drop(app.state.take());
     if let Some(e) = app.error {
@@ -126,6 +129,9 @@ struct State {
     slot_written: [bool; FRAMES_IN_FLIGHT],
     /// GPU milliseconds summed since the title was last updated, and their frame count.
     gpu_ms: (f64, u32),
+    /// Every frame's GPU milliseconds and when the first frame started, for the exit summary.
+    gpu_all: Vec<f64>,
+    started: Option<Instant>,
 }
 
 impl App {
@@ -194,6 +200,8 @@ impl App {
             pending_shot: None,
             slot_written: [false; FRAMES_IN_FLIGHT],
             gpu_ms: (0.0, 0),
+            gpu_all: Vec::new(),
+            started: None,
             view_queue: if o.view_screenshots.is_some() { DebugView::ALL.to_vec() } else { Vec::new() },
         });
         if let Some(s) = &mut self.state {
@@ -258,6 +266,7 @@ impl State {
             if let Some(st) = self.renderer.slot_stats(slot)? {
                 self.gpu_ms.0 += st.gpu_total_ms;
                 self.gpu_ms.1 += 1;
+                self.gpu_all.push(st.gpu_total_ms);
             }
         }
         if self.needs_recreate && !self.recreate(vsync)? {
@@ -297,6 +306,7 @@ impl State {
             None => None,
         };
         self.slot_written[slot] = true;
+        self.started.get_or_insert_with(Instant::now);
         f.ctx.submit(
             &[(f.image_available.raw, vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)],
             &[sc.render_finished[index as usize]],
@@ -328,6 +338,20 @@ impl State {
             self.gpu_ms = (0.0, 0);
         }
         Ok(true)
+    }
+
+    /// One line on exit: frames, frames per second, median GPU frame time.
+    fn print_summary(&self) {
+        let Some(t0) = self.started else { return };
+        let secs = t0.elapsed().as_secs_f64();
+        let mut g = self.gpu_all.clone();
+        g.sort_by(|a, b| a.total_cmp(b));
+        let median = g.get(g.len() / 2).copied().unwrap_or(0.0);
+        eprintln!(
+            "demo: {} frames in {secs:.1} s: {:.2} fps, median GPU frame {median:.1} ms",
+            self.frame,
+            self.frame as f64 / secs.max(1e-9)
+        );
     }
 
     fn key(&self, k: KeyCode) -> f32 {

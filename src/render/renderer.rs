@@ -124,7 +124,8 @@ struct Queries {
     passes: Option<QueryPool>,
 }
 
-const TS_COUNT: u32 = 4;
+/// Timestamps: one at the start and one after each subpass (at most four subpasses).
+const TS_COUNT: u32 = 5;
 /// Resolve ops beyond the tonemaps; mirror `shaders/common/tonemap.glsl`.
 const DISPLAY_RAW: u32 = 10;
 const DISPLAY_HEAT: u32 = 11;
@@ -783,21 +784,15 @@ impl Renderer {
         let Some(q) = self.q() else {
             return Ok(None);
         };
-        let written = if self.settings.renderer == RendererKind::Deferred { TS_COUNT } else { TS_COUNT - 1 };
-        let ts = q.timestamps.results(written)?;
+        // Subpass i runs between timestamps i and i + 1.
+        let n = self.plan.subpasses.len();
+        let ts = q.timestamps.results(n as u32 + 1)?;
         let period = self.device.caps.timestamp_period_ns as f64 * 1e-6;
-        let names: &[&str] = match self.settings.renderer {
-            RendererKind::Deferred => &["geometry", "lighting", "resolve"],
-            RendererKind::Forward => &["forward", "resolve", "-"],
-        };
         let mut stats = FrameStats::default();
-        for (i, n) in names.iter().enumerate() {
-            if *n != "-" {
-                stats.gpu_ms.push((n.to_string(), ts[i + 1].saturating_sub(ts[i]) as f64 * period));
-            }
+        for (i, sp) in self.plan.subpasses.iter().enumerate() {
+            stats.gpu_ms.push((sp.name.to_string(), ts[i + 1].saturating_sub(ts[i]) as f64 * period));
         }
-        let last = if self.settings.renderer == RendererKind::Deferred { 3 } else { 2 };
-        stats.gpu_total_ms = ts[last].saturating_sub(ts[0]) as f64 * period;
+        stats.gpu_total_ms = ts[n].saturating_sub(ts[0]) as f64 * period;
         if let Some(f) = &q.fragments {
             let used = if self.settings.renderer == RendererKind::Deferred { FRAG_QUERIES } else { 1 };
             let v = f.results(used)?;
@@ -946,7 +941,7 @@ impl Renderer {
                     self.record_lighting(cmd, frame_set, inputs_set);
                 }
                 self.timestamp(cmd, 2);
-                if self.plan.subpass_index("forward").is_some() {
+                if let Some(forward) = self.plan.subpass_index("forward") {
                     // SAFETY: see above.
                     unsafe { d.cmd_next_subpass(cmd, vk::SubpassContents::INLINE) };
                     let _l = self.device.label(cmd, "forward subpass (translucent)");
@@ -955,6 +950,7 @@ impl Renderer {
                     if !view.shows_gbuffer() && view != DebugView::LightHeat {
                         self.draw_translucent(cmd, frame_set);
                     }
+                    self.timestamp(cmd, forward + 1);
                 }
             }
             RendererKind::Forward => {
@@ -999,7 +995,7 @@ impl Renderer {
                 d.cmd_draw(cmd, 3, 1, 0, 0);
             }
         }
-        self.timestamp(cmd, if self.settings.renderer == RendererKind::Deferred { 3 } else { 2 });
+        self.timestamp(cmd, self.plan.subpasses.len() as u32);
         // SAFETY: see above.
         unsafe { d.cmd_end_render_pass(cmd) };
     }
