@@ -176,3 +176,43 @@ fn bad_scene_file_is_a_clear_error() {
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("/nonexistent/model.obj"), "{stderr}");
 }
+
+fn obj_files(dir: &std::path::Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            obj_files(&p, out);
+        } else if p.extension().is_some_and(|x| x.eq_ignore_ascii_case("obj")) {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn every_loadable_corpus_model_renders() {
+    let Some(dir) = assets() else { return };
+    let mut files = Vec::new();
+    obj_files(&dir.join("obj-test-corpora"), &mut files);
+    files.sort();
+    let gpu = Gpu::new();
+    let mut rendered = 0;
+    // The stage's procedural textures come first; 1x1 stand-ins keep 70 renderers quick.
+    let stage_textures = vkdefer::scene::builtin::default_scene().textures.len();
+    let tiny = vkdefer::scene::TextureData { name: "tiny".into(), width: 1, height: 1, rgba: vec![200; 4], srgb: true };
+    for f in &files {
+        // Errors (with the file named) are the loader tests' business; here: what loads renders.
+        let Ok(model) = load_obj(f, &LoadOptions::default()) else { continue };
+        let mut scene = stage_with_model(model, false);
+        scene.textures[..stage_textures].fill(tiny.clone());
+        let mut r = vkdefer::render::Renderer::new(&gpu.device, &Settings::default(), &scene)
+            .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        r.render(32, 24).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        drop(r);
+        let msgs = gpu.log.take();
+        assert!(msgs.is_empty(), "{}: {} validation messages, first: {}", f.display(), msgs.len(), msgs[0]);
+        rendered += 1;
+    }
+    assert!(rendered > 50, "only {rendered} corpus models rendered");
+    println!("rendered {rendered} of {} corpus OBJ files", files.len());
+    gpu.finish();
+}
