@@ -63,14 +63,11 @@ struct ProfileArgs {
     /// Folder for profile.csv, profile.json and profile.svg.
     #[arg(long, default_value = ".")]
     out_dir: PathBuf,
-    /// How point and spot lights find their pixels.
-    #[arg(long, value_enum, default_value_t = LightVolumes::Stencil)]
-    light_volumes: LightVolumes,
-    /// Random point and spot lights added to the scene.
-    #[arg(long, default_value_t = 0)]
-    lights: usize,
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
+    /// How point and spot lights find their pixels [default: stencil, or the scene file's].
+    #[arg(long, value_enum)]
+    light_volumes: Option<LightVolumes>,
+    #[command(flatten)]
+    src: SceneArgs,
 }
 
 #[derive(Args, Clone)]
@@ -85,17 +82,9 @@ struct GpuArgs {
     device: DeviceChoice,
 }
 
-/// What every rendering subcommand accepts: size, scene lights and renderer settings.
+/// Where the scene comes from, and the extra random lights.
 #[derive(Args, Clone)]
-struct FrameArgs {
-    #[command(flatten)]
-    gpu: GpuArgs,
-    /// Width in pixels.
-    #[arg(long, default_value_t = 1280)]
-    width: u32,
-    /// Height in pixels.
-    #[arg(long, default_value_t = 720)]
-    height: u32,
+struct SceneArgs {
     /// A TOML scene file (format in README.md); default: the built-in scene.
     #[arg(long, value_name = "FILE.toml", conflicts_with = "model")]
     scene: Option<PathBuf>,
@@ -115,6 +104,27 @@ struct FrameArgs {
     /// first frame.
     #[arg(long)]
     timings: bool,
+    /// Add N seeded random point and spot lights to the scene.
+    #[arg(long, default_value_t = 0)]
+    lights: usize,
+    /// Seed of --lights.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// What every rendering subcommand accepts: size, scene lights and renderer settings.
+#[derive(Args, Clone)]
+struct FrameArgs {
+    #[command(flatten)]
+    gpu: GpuArgs,
+    /// Width in pixels.
+    #[arg(long, default_value_t = 1280)]
+    width: u32,
+    /// Height in pixels.
+    #[arg(long, default_value_t = 720)]
+    height: u32,
+    #[command(flatten)]
+    src: SceneArgs,
     /// Renderer: deferred (G-buffer + light volumes) or forward (reference, all lights per fragment).
     #[arg(long, value_enum, default_value_t = RendererKind::Deferred)]
     renderer: RendererKind,
@@ -128,12 +138,6 @@ struct FrameArgs {
     /// How point and spot lights find their pixels [default: stencil, or the scene file's].
     #[arg(long, value_enum)]
     light_volumes: Option<LightVolumes>,
-    /// Add N seeded random point and spot lights to the scene.
-    #[arg(long, default_value_t = 0)]
-    lights: usize,
-    /// Seed of --lights.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
     /// Tonemapping operator [default: aces, or the scene file's].
     #[arg(long, value_enum)]
     tonemap: Option<Tonemap>,
@@ -162,8 +166,35 @@ impl FrameArgs {
         Ok(())
     }
 
-    /// Loads the scene (file, model or built-in) and the settings: defaults, then the scene
-    /// file's, then the command line's.
+    /// Loads the scene and the settings: defaults, then the scene file's, then the command line's.
+    fn load(&self) -> Result<LoadedScene> {
+        let mut loaded = self.src.load()?;
+        let settings = &mut loaded.settings;
+        settings.renderer = self.renderer;
+        settings.gbuffer = self.gbuffer.unwrap_or(settings.gbuffer);
+        settings.gbuffer_formats = self.gbuffer_formats.clone();
+        settings.light_volumes = self.light_volumes.unwrap_or(settings.light_volumes);
+        settings.tonemap = self.tonemap.unwrap_or(settings.tonemap);
+        settings.exposure = self.exposure.unwrap_or(settings.exposure);
+        Ok(loaded)
+    }
+}
+
+impl FrameArgs {
+    /// Opens the device and checks the size against it.
+    fn device(&self) -> Result<std::sync::Arc<Device>> {
+        let device = open_device(&self.gpu)?;
+        let max = device.caps.max_image_dimension_2d;
+        if self.width > max || self.height > max {
+            bail!("{}x{} exceeds the maximum image dimension {max} of {}", self.width, self.height, device.info.name);
+        }
+        Ok(device)
+    }
+}
+
+impl SceneArgs {
+    /// Loads the scene (file, model or built-in, plus --lights) and the scene file's settings
+    /// over the defaults.
     fn load(&self) -> Result<LoadedScene> {
         let t0 = std::time::Instant::now();
         let opts = LoadOptions { strict: self.strict };
@@ -186,12 +217,6 @@ impl FrameArgs {
         };
         spinner.finish_and_clear();
         scene.lights.extend(builtin::random_lights(self.lights, self.seed));
-        settings.renderer = self.renderer;
-        settings.gbuffer = self.gbuffer.unwrap_or(settings.gbuffer);
-        settings.gbuffer_formats = self.gbuffer_formats.clone();
-        settings.light_volumes = self.light_volumes.unwrap_or(settings.light_volumes);
-        settings.tonemap = self.tonemap.unwrap_or(settings.tonemap);
-        settings.exposure = self.exposure.unwrap_or(settings.exposure);
         Ok(LoadedScene { scene, settings, load_ms: t0.elapsed().as_secs_f64() * 1e3 })
     }
 
@@ -227,16 +252,6 @@ impl FrameArgs {
                 loaded.scene.textures.len()
             );
         }
-    }
-
-    /// Opens the device and checks the size against it.
-    fn device(&self) -> Result<std::sync::Arc<Device>> {
-        let device = open_device(&self.gpu)?;
-        let max = device.caps.max_image_dimension_2d;
-        if self.width > max || self.height > max {
-            bail!("{}x{} exceeds the maximum image dimension {max} of {}", self.width, self.height, device.info.name);
-        }
-        Ok(device)
     }
 }
 
@@ -363,7 +378,7 @@ fn render(args: &RenderArgs) -> Result<()> {
         let mut renderer = Renderer::new(&device, &settings, scene)?;
         let t1 = std::time::Instant::now();
         let frame = renderer.render(f.width, f.height)?;
-        f.print_timings(&loaded, &renderer, t1.elapsed().as_secs_f64() * 1e3, t0.elapsed().as_secs_f64() * 1e3);
+        f.src.print_timings(&loaded, &renderer, t1.elapsed().as_secs_f64() * 1e3, t0.elapsed().as_secs_f64() * 1e3);
         frame.image.save(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
         if let Some(dir) = &args.dump_gbuffer {
             if f.renderer != RendererKind::Deferred {
@@ -407,7 +422,7 @@ fn bench_cmd(args: &BenchArgs) -> Result<()> {
     let device = f.device()?;
     // --lights is swept or added per run below, not to the base scene.
     let mut base_scene = loaded.scene.clone();
-    base_scene.lights.truncate(base_scene.lights.len() - f.lights);
+    base_scene.lights.truncate(base_scene.lights.len() - f.src.lights);
     let base = loaded.settings.clone();
     let cfg = bench::BenchConfig { width: f.width, height: f.height, frames: args.frames, warmup: args.warmup };
     let runs: Vec<(Settings, usize)> = match &args.sweep {
@@ -415,7 +430,7 @@ fn bench_cmd(args: &BenchArgs) -> Result<()> {
             .into_iter()
             .flat_map(|n| bench::sweep_methods(&base).into_iter().map(move |m| (m, n)))
             .collect(),
-        None => vec![(base.clone(), f.lights)],
+        None => vec![(base.clone(), f.src.lights)],
     };
     eprintln!(
         "bench: {} configuration(s) on {}, {}x{}, {} frames each",
@@ -427,7 +442,7 @@ fn bench_cmd(args: &BenchArgs) -> Result<()> {
     );
     let mut rows = Vec::new();
     for (i, (settings, n)) in runs.iter().enumerate() {
-        let scene = bench::scene_with_lights(&base_scene, *n, f.seed);
+        let scene = bench::scene_with_lights(&base_scene, *n, f.src.seed);
         let row = bench::measure(&device, settings, &scene, &cfg)?;
         eprintln!("[{}/{}] {} with {} lights: {:.1} ms", i + 1, runs.len(), row.method, row.lights, row.gpu_median_ms);
         rows.push(row);
@@ -471,10 +486,11 @@ fn profile(args: &ProfileArgs) -> Result<()> {
         bail!("--tile-bits must be at least 1");
     }
     let presets = profile_cmd::parse_presets(&args.gbuffer)?;
+    let loaded = args.src.load()?;
     let device = open_device(&args.gpu)?;
-    let mut scene = builtin::default_scene();
-    scene.lights.extend(builtin::random_lights(args.lights, args.seed));
-    let base = Settings { light_volumes: args.light_volumes, ..Default::default() };
+    let scene = loaded.scene;
+    let mut base = loaded.settings;
+    base.light_volumes = args.light_volumes.unwrap_or(base.light_volumes);
     let cfg = profile_cmd::ProfileConfig {
         width: args.width,
         height: args.height,
