@@ -4,7 +4,7 @@ use anyhow::{bail, Context as _, Result};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use vkdefer::render::gbuffer::FormatOverride;
-use vkdefer::render::{DebugView, LightVolumes, Preset, Renderer, RendererKind, Settings, Tonemap};
+use vkdefer::render::{Antialias, DebugView, LightVolumes, Preset, Renderer, RendererKind, Settings, Tonemap};
 use vkdefer::scene::file::load_scene_file;
 use vkdefer::scene::obj::{load_obj, LoadOptions};
 use vkdefer::scene::{builtin, Scene};
@@ -138,6 +138,9 @@ struct FrameArgs {
     /// How point and spot lights find their pixels [default: stencil, or the scene file's].
     #[arg(long, value_enum)]
     light_volumes: Option<LightVolumes>,
+    /// Anti-aliasing of the tonemapped image: FXAA in a post pass, or none.
+    #[arg(long, value_enum, default_value_t = Antialias::None)]
+    aa: Antialias,
     /// Tonemapping operator [default: aces, or the scene file's].
     #[arg(long, value_enum)]
     tonemap: Option<Tonemap>,
@@ -176,6 +179,7 @@ impl FrameArgs {
         settings.light_volumes = self.light_volumes.unwrap_or(settings.light_volumes);
         settings.tonemap = self.tonemap.unwrap_or(settings.tonemap);
         settings.exposure = self.exposure.unwrap_or(settings.exposure);
+        settings.aa = self.aa;
         Ok(loaded)
     }
 }

@@ -163,3 +163,33 @@ fn demo_without_display_says_so() {
     assert!(stderr.contains("error: no display") && stderr.contains("vkdefer render"), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+#[test]
+fn demo_with_fxaa_post_pass_survives_resizes() {
+    let display = Display::open();
+    let dir = tmp("fxaa");
+    let shot = dir.join("shot.png");
+    let out = vkdefer(
+        &[
+            "demo",
+            "--aa",
+            "fxaa",
+            "--width",
+            "320",
+            "--height",
+            "200",
+            "--frames",
+            "40",
+            "--resize-script",
+            "--paused",
+            "--screenshot",
+            shot.to_str().unwrap(),
+        ],
+        Some(&display.name),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && !stderr.contains("validation"), "demo failed: {stderr}");
+    let img = load(&shot);
+    let distinct: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
+    assert!(distinct.len() > 1000, "{} colours", distinct.len());
+}

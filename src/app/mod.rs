@@ -17,7 +17,7 @@ use std::collections::HashSet;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
-use vkdefer::render::{DebugView, LightVolumes, Output, Preset, Renderer, Settings};
+use vkdefer::render::{Antialias, DebugView, LightVolumes, Output, Preset, Renderer, Settings};
 use vkdefer::scene::{LightKind, Scene};
 use vkdefer::vk::{
     Acquired, Buffer, CommandContext, Device, DeviceChoice, Instance, InstanceDesc, Semaphore, Surface, Swapchain,
@@ -35,7 +35,7 @@ pub const KEYS: &str =
     "keys: WASD move, Q/E down/up, right mouse drag look, scroll speed, Shift faster, R reset camera,
   1 final image, 2 albedo, 3 normal, 4 specular, 5 depth (linear), 6 position, 7 light accumulation (before tonemap),
   8 light volumes (wireframe), 9 light heat map (lights per pixel), Tab next view,
-  G next G-buffer preset, V next light-volume method, Space pause lights, F12 screenshot, Esc quit";
+  G next G-buffer preset, V next light-volume method, F toggles FXAA, Space pause lights, F12 screenshot, Esc quit";
 
 pub struct DemoOptions {
     pub validation: bool,
@@ -359,16 +359,17 @@ impl State {
     }
 
     /// Rebuilds the renderer with another G-buffer preset, keeping scene, camera and view.
-    fn switch_preset(&mut self, preset: Preset) -> Result<()> {
+    /// Rebuilds the renderer with new settings (preset, anti-aliasing), keeping scene, camera
+    /// and view; `what` says what changed.
+    fn rebuild(&mut self, settings: Settings, what: &str) -> Result<()> {
         self.device.wait_idle()?;
-        let settings = Settings { gbuffer: preset, ..self.renderer.settings().clone() };
         let format = self.swapchain.as_ref().map(|s| s.format).unwrap_or(vk::Format::B8G8R8A8_SRGB);
         let scene = self.renderer.scene().clone();
         self.renderer =
             Renderer::with_output(&self.device, &settings, &scene, Output::Swapchain { format }, FRAMES_IN_FLIGHT)?;
         self.slot_written = [false; FRAMES_IN_FLIGHT];
         self.needs_recreate = true;
-        eprintln!("demo: G-buffer preset {}", preset.name());
+        eprintln!("demo: {what}");
         Ok(())
     }
 }
@@ -436,7 +437,17 @@ impl ApplicationHandler for App {
                                 KeyCode::KeyG if !event.repeat => {
                                     let all = Preset::ALL;
                                     let i = all.iter().position(|p| *p == s.renderer.settings().gbuffer).unwrap_or(0);
-                                    s.switch_preset(all[(i + 1) % all.len()])?;
+                                    let preset = all[(i + 1) % all.len()];
+                                    let settings = Settings { gbuffer: preset, ..s.renderer.settings().clone() };
+                                    s.rebuild(settings, &format!("G-buffer preset {}", preset.name()))?;
+                                }
+                                KeyCode::KeyF if !event.repeat => {
+                                    let aa = match s.renderer.settings().aa {
+                                        Antialias::None => Antialias::Fxaa,
+                                        Antialias::Fxaa => Antialias::None,
+                                    };
+                                    let settings = Settings { aa, ..s.renderer.settings().clone() };
+                                    s.rebuild(settings, &format!("anti-aliasing {aa:?}"))?;
                                 }
                                 code => {
                                     if let Some(v) = digit_view(code) {

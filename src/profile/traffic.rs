@@ -353,6 +353,7 @@ pub(crate) mod tests {
             gbuffer,
             gbuffer_targets: gbuffer.targets().to_vec(),
             translucency: false,
+            fxaa: false,
             output_format: vk::Format::R8G8B8A8_SRGB,
             output_final_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
             depth_format: vk::Format::D32_SFLOAT_S8_UINT,

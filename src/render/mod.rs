@@ -78,6 +78,16 @@ impl DebugView {
     }
 }
 
+/// Anti-aliasing of the LDR image.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Antialias {
+    #[default]
+    None,
+    /// FXAA in a post pass over the tonemapped image.
+    Fxaa,
+}
+
 /// Tonemapping operator of the resolve subpass.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -109,6 +119,7 @@ pub struct Settings {
     pub light_volumes: LightVolumes,
     pub tonemap: Tonemap,
     pub exposure: f32,
+    pub aa: Antialias,
     /// Keep G-buffer and depth for readback.
     pub capture: bool,
     /// What the frame shows (deferred renderer only).
@@ -129,6 +140,7 @@ impl Default for Settings {
             light_volumes: LightVolumes::Stencil,
             tonemap: Tonemap::Aces,
             exposure: 1.0,
+            aa: Antialias::None,
             capture: false,
             debug_view: DebugView::Final,
             stats: false,

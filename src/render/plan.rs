@@ -25,6 +25,9 @@ pub struct PlanSettings {
     pub gbuffer: Preset,
     /// The preset's targets after format overrides (`gbuffer::layout`).
     pub gbuffer_targets: Vec<Target>,
+    /// FXAA after the scene pass: the resolve subpass writes a stored, sampled LDR image
+    /// and a post render pass (see [`Plan::post`]) writes the output from it.
+    pub fxaa: bool,
     /// The scene has translucent surfaces: the deferred plan gets a FORWARD subpass after
     /// lighting that blends them over the accumulation (depth read-only).
     pub translucency: bool,
@@ -79,6 +82,8 @@ pub struct SubpassPlan {
 #[derive(Clone, Debug)]
 pub struct Plan {
     pub settings: PlanSettings,
+    /// The post pass after the scene pass (FXAA): its output format and final layout.
+    pub post: Option<(vk::Format, vk::ImageLayout)>,
     pub attachments: Vec<AttachmentPlan>,
     pub subpasses: Vec<SubpassPlan>,
     pub dependencies: Vec<vk::SubpassDependency2<'static>>,
@@ -154,9 +159,45 @@ fn chain_dependencies(n: u32) -> Vec<vk::SubpassDependency2<'static>> {
         deps.push(dep(i, i + 1, COLOR_OUT | TESTS, all_writes, FRAG | TESTS | COLOR_OUT, all_att));
     }
     for i in 0..n {
-        deps.push(dep(i, ext, COLOR_OUT | TESTS, all_writes, transfer, A::TRANSFER_READ));
+        // Readback copies, or a post pass that samples the output.
+        let (dst, access) = (transfer | FRAG, A::TRANSFER_READ | A::SHADER_READ);
+        deps.push(dep(i, ext, COLOR_OUT | TESTS, all_writes, dst, access));
     }
     deps
+}
+
+/// The post render pass: one full-screen subpass writing the output (FXAA).
+pub fn create_post_render_pass(
+    device: &Arc<Device>,
+    format: vk::Format,
+    final_layout: vk::ImageLayout,
+) -> gpu::Result<RenderPass> {
+    use vk::AccessFlags as A;
+    let attachments = [vk::AttachmentDescription2::default()
+        .format(format)
+        .samples(vk::SampleCountFlags::TYPE_1)
+        .load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .final_layout(final_layout)];
+    let color = [vk::AttachmentReference2::default()
+        .attachment(0)
+        .layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+        .aspect_mask(vk::ImageAspectFlags::COLOR)];
+    let subpasses = [vk::SubpassDescription2::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .color_attachments(&color)];
+    let ext = vk::SUBPASS_EXTERNAL;
+    let transfer = vk::PipelineStageFlags::TRANSFER;
+    let deps = [
+        // The previous frame's readback of the output, and this frame's acquire semaphore.
+        dep(ext, 0, COLOR_OUT | transfer, A::empty(), COLOR_OUT, A::COLOR_ATTACHMENT_WRITE),
+        dep(0, ext, COLOR_OUT, A::COLOR_ATTACHMENT_WRITE, transfer, A::TRANSFER_READ),
+    ];
+    let info = vk::RenderPassCreateInfo2::default().attachments(&attachments).subpasses(&subpasses).dependencies(&deps);
+    RenderPass::new(device, &info, "post render pass (FXAA)")
 }
 
 impl Plan {
@@ -173,16 +214,18 @@ impl Plan {
             }
         };
         let mut attachments = vec![
+            // With FXAA the scene pass ends in a stored LDR image that the post pass samples.
             AttachmentPlan {
                 slot: Slot::Output,
-                name: "output".into(),
-                format: s.output_format,
-                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+                name: if s.fxaa { "ldr".into() } else { "output".into() },
+                format: if s.fxaa { vk::Format::R8G8B8A8_SRGB } else { s.output_format },
+                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
+                    | if s.fxaa { vk::ImageUsageFlags::SAMPLED } else { vk::ImageUsageFlags::TRANSFER_SRC },
                 load: vk::AttachmentLoadOp::DONT_CARE,
                 store: vk::AttachmentStoreOp::STORE,
                 stencil_load: vk::AttachmentLoadOp::DONT_CARE,
                 stencil_store: vk::AttachmentStoreOp::DONT_CARE,
-                final_layout: s.output_final_layout,
+                final_layout: if s.fxaa { L::SHADER_READ_ONLY_OPTIMAL } else { s.output_final_layout },
             },
             AttachmentPlan {
                 slot: Slot::Accum,
@@ -269,7 +312,8 @@ impl Plan {
             depth: None,
         });
         let dependencies = chain_dependencies(subpasses.len() as u32);
-        Plan { settings: s.clone(), attachments, subpasses, dependencies }
+        let post = s.fxaa.then_some((s.output_format, s.output_final_layout));
+        Plan { settings: s.clone(), post, attachments, subpasses, dependencies }
     }
 
     pub fn subpass_index(&self, name: &str) -> Option<u32> {

@@ -10,8 +10,8 @@ use super::targets::Targets;
 use super::{DebugView, LightVolumes, Settings};
 use crate::scene::{LightKind, Scene, Vertex, VolumeMesh};
 use crate::vk::{
-    self as gpu, Buffer, CommandContext, DescriptorPool, DescriptorSetLayout, Device, Framebuffer, Pipeline,
-    PipelineLayout, QueryPool, RenderPass,
+    self as gpu, Buffer, CommandContext, DescriptorPool, DescriptorSetLayout, Device, Framebuffer, Image, ImageDesc,
+    Pipeline, PipelineLayout, QueryPool, RenderPass, Sampler,
 };
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -104,9 +104,29 @@ struct FrameSlot {
     set: vk::DescriptorSet,
 }
 
-struct Sized {
-    /// One per output view (offscreen: one).
+/// The FXAA post pass.
+struct Post {
+    render_pass: RenderPass,
+    layout: PipelineLayout,
+    set_layout: DescriptorSetLayout,
+    pipeline: Pipeline,
+    sampler: Sampler,
+}
+
+/// Size-dependent resources of the post pass.
+struct PostSized {
+    /// One per output view.
     framebuffers: Vec<Framebuffer>,
+    _pool: DescriptorPool,
+    set: vk::DescriptorSet,
+    /// The offscreen output image (the scene pass writes the LDR image instead).
+    output: Option<Image>,
+}
+
+struct Sized {
+    /// One per output view (offscreen: one; with FXAA one, into the LDR image).
+    framebuffers: Vec<Framebuffer>,
+    post: Option<PostSized>,
     _pool: DescriptorPool,
     inputs_set: vk::DescriptorSet,
     resolve_set: vk::DescriptorSet,
@@ -155,6 +175,8 @@ pub struct Renderer {
     indices: Buffer,
     /// Opaque and alpha-tested draws (deferred), state-sorted.
     draws: Vec<Draw>,
+    /// The FXAA post pass (`Settings::aa`).
+    post: Option<Post>,
     /// Translucent draws, drawn back to front after lighting.
     translucent: Vec<Draw>,
     materials: Materials,
@@ -206,6 +228,7 @@ impl Renderer {
             renderer: settings.renderer,
             gbuffer: settings.gbuffer,
             gbuffer_targets: gbuffer_targets.clone(),
+            fxaa: settings.aa == super::Antialias::Fxaa,
             translucency: scene.objects.iter().any(|o| o.material.opacity < 1.0),
             output_format,
             output_final_layout,
@@ -239,6 +262,10 @@ impl Renderer {
             }
         }
         let render_pass = plan.create_render_pass(device)?;
+        let post = match plan.post {
+            Some((format, final_layout)) => Some(build_post(device, format, final_layout)?),
+            None => None,
+        };
 
         // Descriptor set layouts: each holds exactly the bindings its passes use.
         let frame_set_layout = DescriptorSetLayout::new(
@@ -480,6 +507,7 @@ impl Renderer {
             vertices: vbuf,
             indices: ibuf,
             draws,
+            post,
             translucent,
             materials,
             build_timings: BuildTimings { textures_ms, pipelines_ms, buffers_ms },
@@ -551,8 +579,12 @@ impl Renderer {
         self.sized = None;
         let device = &self.device;
         let offscreen = self.output == Output::Offscreen;
-        let targets = Targets::new(device, &self.plan, extent, offscreen)?;
-        let framebuffers = if offscreen {
+        let targets = Targets::new(device, &self.plan, extent, offscreen || self.post.is_some())?;
+        let post = match &self.post {
+            Some(p) => Some(build_post_sized(device, p, &targets, extent, views, offscreen)?),
+            None => None,
+        };
+        let framebuffers = if offscreen || self.post.is_some() {
             vec![targets.framebuffer(device, self.render_pass.raw, vk::ImageView::null())?]
         } else {
             views
@@ -642,7 +674,8 @@ impl Renderer {
                 }
             }
         }
-        self.sized = Some(Sized { framebuffers, _pool: pool, inputs_set, resolve_set, readback, captures, targets });
+        self.sized =
+            Some(Sized { framebuffers, post, _pool: pool, inputs_set, resolve_set, readback, captures, targets });
         Ok(())
     }
 
@@ -760,7 +793,8 @@ impl Renderer {
         let sized = self.sized.as_ref().expect("attach_swapchain / ensure_size first");
         self.record(
             cmd,
-            sized.framebuffers[image].raw,
+            sized.framebuffers[image.min(sized.framebuffers.len() - 1)].raw,
+            image,
             sized.targets.extent,
             self.slots[slot].set,
             sized.inputs_set,
@@ -880,6 +914,7 @@ impl Renderer {
         &self,
         cmd: vk::CommandBuffer,
         framebuffer: vk::Framebuffer,
+        image_index: usize,
         extent: vk::Extent2D,
         frame_set: vk::DescriptorSet,
         inputs_set: vk::DescriptorSet,
@@ -998,6 +1033,30 @@ impl Renderer {
         self.timestamp(cmd, self.plan.subpasses.len() as u32);
         // SAFETY: see above.
         unsafe { d.cmd_end_render_pass(cmd) };
+        if let (Some(p), Some(ps)) = (&self.post, self.sized.as_ref().and_then(|s| s.post.as_ref())) {
+            let _l = self.device.label(cmd, "post pass (FXAA)");
+            let fb = &ps.framebuffers[image_index.min(ps.framebuffers.len() - 1)];
+            let begin =
+                vk::RenderPassBeginInfo::default().render_pass(p.render_pass.raw).framebuffer(fb.raw).render_area(area);
+            let texel = [1.0 / extent.width as f32, 1.0 / extent.height as f32];
+            // SAFETY: cmd is recording outside a render pass; all objects alive.
+            unsafe {
+                d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+                d.cmd_set_viewport(cmd, 0, &[viewport]);
+                d.cmd_set_scissor(cmd, 0, &[area]);
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.pipeline.raw);
+                d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, p.layout.raw, 0, &[ps.set], &[]);
+                d.cmd_push_constants(
+                    cmd,
+                    p.layout.raw,
+                    vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    bytemuck::cast_slice(&texel),
+                );
+                d.cmd_draw(cmd, 3, 1, 0, 0);
+                d.cmd_end_render_pass(cmd);
+            }
+        }
     }
 
     fn draw_scene(&self, cmd: vk::CommandBuffer, pipeline: &Pipeline, frame_set: vk::DescriptorSet) {
@@ -1207,7 +1266,11 @@ impl Renderer {
             unsafe { d.cmd_copy_image_to_buffer(cmd, image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer, &[region]) };
         };
         let _l = self.device.label(cmd, "readback");
-        let (Some(out), Some(readback)) = (sized.targets.image(plan::OUTPUT), sized.readback.as_ref()) else {
+        let output = match &sized.post {
+            Some(p) => p.output.as_ref(),
+            None => sized.targets.image(plan::OUTPUT),
+        };
+        let (Some(out), Some(readback)) = (output, sized.readback.as_ref()) else {
             return;
         };
         copy(out.raw, vk::ImageAspectFlags::COLOR, readback.raw);
@@ -1243,6 +1306,83 @@ impl Drop for Renderer {
         // Nothing may be destroyed while the GPU still uses it.
         let _ = self.device.wait_idle();
     }
+}
+
+fn build_post(device: &Arc<Device>, format: vk::Format, final_layout: vk::ImageLayout) -> gpu::Result<Post> {
+    let render_pass = plan::create_post_render_pass(device, format, final_layout)?;
+    let binding = [vk::DescriptorSetLayoutBinding::default()
+        .binding(0)
+        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+        .descriptor_count(1)
+        .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
+    let set_layout = DescriptorSetLayout::new(device, &binding, "post set layout")?;
+    let push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(8)];
+    let layout = PipelineLayout::new(device, &[set_layout.raw], &push, "post pipeline layout")?;
+    let vs = crate::vk::ShaderModule::new(device, "lighting/fullscreen.vert")?;
+    let fs = crate::vk::ShaderModule::new(device, "post/fxaa.frag")?;
+    let desc = crate::vk::GraphicsPipelineDesc::new("fxaa", layout.raw, render_pass.raw, 0, vs.raw, Some(fs.raw));
+    let pipeline = Pipeline::graphics(device, &desc)?;
+    let info = vk::SamplerCreateInfo::default()
+        .mag_filter(vk::Filter::LINEAR)
+        .min_filter(vk::Filter::LINEAR)
+        .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE);
+    let sampler = Sampler::new(device, &info, "post sampler")?;
+    Ok(Post { render_pass, layout, set_layout, pipeline, sampler })
+}
+
+fn build_post_sized(
+    device: &Arc<Device>,
+    p: &Post,
+    targets: &Targets,
+    extent: vk::Extent2D,
+    views: &[vk::ImageView],
+    offscreen: bool,
+) -> gpu::Result<PostSized> {
+    let output = if offscreen {
+        Some(Image::new(
+            device,
+            &ImageDesc {
+                name: "output",
+                extent,
+                format: vk::Format::R8G8B8A8_SRGB,
+                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+                mip_levels: 1,
+                lazy: false,
+            },
+        )?)
+    } else {
+        None
+    };
+    let out_views: Vec<vk::ImageView> = match &output {
+        Some(img) => vec![img.view.raw],
+        None => views.to_vec(),
+    };
+    let framebuffers = out_views
+        .iter()
+        .map(|&v| Framebuffer::new(device, p.render_pass.raw, &[v], extent, "post framebuffer"))
+        .collect::<gpu::Result<Vec<_>>>()?;
+    let pool = DescriptorPool::new(
+        device,
+        1,
+        &[vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 1 }],
+        "post descriptor pool",
+    )?;
+    let set = pool.allocate(&[p.set_layout.raw])?[0];
+    let ldr = targets.image(plan::OUTPUT).expect("the LDR image is owned with FXAA");
+    let info = [vk::DescriptorImageInfo::default()
+        .sampler(p.sampler.raw)
+        .image_view(ldr.view.raw)
+        .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
+    let write = vk::WriteDescriptorSet::default()
+        .dst_set(set)
+        .dst_binding(0)
+        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+        .image_info(&info);
+    // SAFETY: a fresh set; the view and sampler outlive it.
+    unsafe { device.raw().update_descriptor_sets(&[write], &[]) };
+    Ok(PostSized { framebuffers, _pool: pool, set, output })
 }
 
 fn lights_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<Buffer> {
