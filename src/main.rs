@@ -138,9 +138,10 @@ struct FrameArgs {
     /// How point and spot lights find their pixels [default: stencil, or the scene file's].
     #[arg(long, value_enum)]
     light_volumes: Option<LightVolumes>,
-    /// Anti-aliasing of the tonemapped image: FXAA in a post pass, or none.
-    #[arg(long, value_enum, default_value_t = Antialias::None)]
-    aa: Antialias,
+    /// Anti-aliasing of the tonemapped image: FXAA in a post pass, or none [default: none,
+    /// or the scene file's].
+    #[arg(long, value_enum)]
+    aa: Option<Antialias>,
     /// Tonemapping operator [default: aces, or the scene file's].
     #[arg(long, value_enum)]
     tonemap: Option<Tonemap>,
@@ -179,7 +180,7 @@ impl FrameArgs {
         settings.light_volumes = self.light_volumes.unwrap_or(settings.light_volumes);
         settings.tonemap = self.tonemap.unwrap_or(settings.tonemap);
         settings.exposure = self.exposure.unwrap_or(settings.exposure);
-        settings.aa = self.aa;
+        settings.aa = self.aa.unwrap_or(settings.aa);
         Ok(loaded)
     }
 }

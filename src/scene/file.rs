@@ -46,6 +46,7 @@
 //! gbuffer = "compact"         # compact | wide | report
 //! light_volumes = "stencil"   # stencil | backface | fullscreen
 //! tonemap = "aces"            # none | reinhard | aces
+//! aa = "fxaa"                 # none | fxaa
 //! background = [0.02, 0.02, 0.04]
 //! exposure = 1.0
 //! ```
@@ -57,7 +58,7 @@
 use super::error::SceneError;
 use super::obj::{load_obj, LoadOptions};
 use super::{Attenuation, Camera, Light, LightKind, Material, Scene};
-use crate::render::{LightVolumes, Preset, Settings, Tonemap};
+use crate::render::{Antialias, LightVolumes, Preset, Settings, Tonemap};
 use glam::{EulerRot, Mat4, Quat, Vec3};
 use serde::Deserialize;
 use std::collections::HashMap;
@@ -71,6 +72,7 @@ pub struct SceneSettings {
     pub gbuffer: Option<Preset>,
     pub light_volumes: Option<LightVolumes>,
     pub tonemap: Option<Tonemap>,
+    pub aa: Option<Antialias>,
     pub exposure: Option<f32>,
     /// Also stored in [`Scene::background`].
     pub background: Option<Vec3>,
@@ -84,6 +86,7 @@ impl SceneSettings {
         s.gbuffer = self.gbuffer.unwrap_or(s.gbuffer);
         s.light_volumes = self.light_volumes.unwrap_or(s.light_volumes);
         s.tonemap = self.tonemap.unwrap_or(s.tonemap);
+        s.aa = self.aa.unwrap_or(s.aa);
         s.exposure = self.exposure.unwrap_or(s.exposure);
     }
 }
@@ -181,6 +184,7 @@ struct SettingsDef {
     gbuffer: Option<Preset>,
     light_volumes: Option<LightVolumes>,
     tonemap: Option<Tonemap>,
+    aa: Option<Antialias>,
     exposure: Option<Spanned<f32>>,
     background: Option<V3>,
 }
@@ -436,6 +440,7 @@ fn apply_settings(src: &Source, s: &SettingsDef, out: &mut SceneSettings) -> Res
     out.gbuffer = s.gbuffer;
     out.light_volumes = s.light_volumes;
     out.tonemap = s.tonemap;
+    out.aa = s.aa;
     if let Some(e) = &s.exposure {
         let v = src.finite(e, "exposure")?;
         if v <= 0.0 {
@@ -661,6 +666,7 @@ intensity = 0.1
 gbuffer = "wide"
 light_volumes = "backface"
 tonemap = "reinhard"
+aa = "fxaa"
 background = [0.1, 0.2, 0.3]
 exposure = 1.5
 "#;
@@ -685,6 +691,7 @@ exposure = 1.5
         assert_eq!(scene.background, Vec3::new(0.1, 0.2, 0.3));
         assert_eq!(settings.gbuffer, Some(Preset::Wide));
         assert_eq!((settings.light_volumes, settings.tonemap), (Some(LightVolumes::Backface), Some(Tonemap::Reinhard)));
+        assert_eq!(settings.aa, Some(Antialias::Fxaa));
         let mut s = Settings::default();
         settings.apply(&mut s);
         assert_eq!((s.gbuffer, s.exposure, s.light_volumes), (Preset::Wide, 1.5, LightVolumes::Backface));
