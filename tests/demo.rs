@@ -6,34 +6,45 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
 /// An Xvfb server started for the test (or the session's own display when one is set).
+/// Tests of this file run one at a time (`SERIAL`), so two never race for a display number.
 struct Display {
     name: String,
     server: Option<Child>,
+    _serial: std::sync::MutexGuard<'static, ()>,
 }
+
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 impl Display {
     fn open() -> Display {
+        let serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         if let Ok(d) = std::env::var("DISPLAY") {
             if !d.is_empty() {
-                return Display { name: d, server: None };
+                return Display { name: d, server: None, _serial: serial };
             }
         }
         for n in 70..99 {
             if Path::new(&format!("/tmp/.X{n}-lock")).exists() {
                 continue;
             }
-            let server = Command::new("Xvfb")
+            let mut server = Command::new("Xvfb")
                 .args([format!(":{n}").as_str(), "-screen", "0", "1280x1024x24", "-nolisten", "tcp"])
                 .stdout(Stdio::null())
                 .stderr(Stdio::null())
                 .spawn()
                 .expect("Xvfb (installed by tools/setup)");
             for _ in 0..100 {
+                // A server that exited at once lost the display number to another one.
+                if server.try_wait().ok().flatten().is_some() {
+                    break;
+                }
                 if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists() {
-                    return Display { name: format!(":{n}"), server: Some(server) };
+                    return Display { name: format!(":{n}"), server: Some(server), _serial: serial };
                 }
                 std::thread::sleep(std::time::Duration::from_millis(50));
             }
+            let _ = server.kill();
+            let _ = server.wait();
         }
         panic!("could not start Xvfb");
     }
