@@ -24,7 +24,7 @@ impl Display {
             }
         }
         for n in 70..99 {
-            if Path::new(&format!("/tmp/.X{n}-lock")).exists() {
+            if display_in_use(n) {
                 continue;
             }
             let mut server = Command::new("Xvfb")
@@ -43,18 +43,35 @@ impl Display {
                 }
                 std::thread::sleep(std::time::Duration::from_millis(50));
             }
-            let _ = server.kill();
-            let _ = server.wait();
+            stop(&mut server);
         }
         panic!("could not start Xvfb");
     }
 }
 
+/// A display number is in use while its lock file names a live process.
+fn display_in_use(n: u32) -> bool {
+    let Ok(text) = std::fs::read_to_string(format!("/tmp/.X{n}-lock")) else { return false };
+    text.trim().parse::<u32>().is_ok_and(|pid| Path::new(&format!("/proc/{pid}")).exists())
+}
+
+/// SIGTERM, so that Xvfb removes its lock file and socket; SIGKILL only as a last resort.
+fn stop(server: &mut Child) {
+    let _ = Command::new("kill").arg(server.id().to_string()).status();
+    for _ in 0..40 {
+        if server.try_wait().ok().flatten().is_some() {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let _ = server.kill();
+    let _ = server.wait();
+}
+
 impl Drop for Display {
     fn drop(&mut self) {
         if let Some(s) = &mut self.server {
-            let _ = s.kill();
-            let _ = s.wait();
+            stop(s);
         }
     }
 }
