@@ -7,6 +7,7 @@ pub mod gbuffer;
 pub mod materials;
 pub mod pipelines;
 pub mod plan;
+mod post;
 pub mod readback;
 mod renderer;
 pub mod targets;
