@@ -43,14 +43,32 @@ enum Command {
     Devices(GpuArgs),
 }
 
+/// Image or window size.
+#[derive(Args, Clone, Copy)]
+struct SizeArgs {
+    /// Width in pixels.
+    #[arg(long, default_value_t = 1280)]
+    width: u32,
+    /// Height in pixels.
+    #[arg(long, default_value_t = 720)]
+    height: u32,
+}
+
+impl SizeArgs {
+    fn check(&self) -> Result<()> {
+        if self.width == 0 || self.height == 0 {
+            bail!("--width and --height must be at least 1 (got {}x{})", self.width, self.height);
+        }
+        Ok(())
+    }
+}
+
 #[derive(Args, Clone)]
 struct ProfileArgs {
     #[command(flatten)]
     gpu: GpuArgs,
-    #[arg(long, default_value_t = 1280)]
-    width: u32,
-    #[arg(long, default_value_t = 720)]
-    height: u32,
+    #[command(flatten)]
+    size: SizeArgs,
     /// Presets to profile: `all` or a list such as `compact,wide`.
     #[arg(long, default_value = "all")]
     gbuffer: String,
@@ -117,12 +135,8 @@ struct SceneArgs {
 struct FrameArgs {
     #[command(flatten)]
     gpu: GpuArgs,
-    /// Width in pixels.
-    #[arg(long, default_value_t = 1280)]
-    width: u32,
-    /// Height in pixels.
-    #[arg(long, default_value_t = 720)]
-    height: u32,
+    #[command(flatten)]
+    size: SizeArgs,
     #[command(flatten)]
     src: SceneArgs,
     /// Renderer: deferred (G-buffer + light volumes) or forward (reference, all lights per fragment).
@@ -159,9 +173,7 @@ struct LoadedScene {
 
 impl FrameArgs {
     fn check(&self) -> Result<()> {
-        if self.width == 0 || self.height == 0 {
-            bail!("--width and --height must be at least 1 (got {}x{})", self.width, self.height);
-        }
+        self.size.check()?;
         if let Some(e) = self.exposure {
             if !e.is_finite() || e <= 0.0 {
                 bail!("--exposure must be a positive number (got {e})");
@@ -190,8 +202,9 @@ impl FrameArgs {
     fn device(&self) -> Result<std::sync::Arc<Device>> {
         let device = open_device(&self.gpu)?;
         let max = device.caps.max_image_dimension_2d;
-        if self.width > max || self.height > max {
-            bail!("{}x{} exceeds the maximum image dimension {max} of {}", self.width, self.height, device.info.name);
+        let SizeArgs { width, height } = self.size;
+        if width > max || height > max {
+            bail!("{width}x{height} exceeds the maximum image dimension {max} of {}", device.info.name);
         }
         Ok(device)
     }
@@ -382,7 +395,7 @@ fn render(args: &RenderArgs) -> Result<()> {
     let result = (|| -> Result<()> {
         let mut renderer = Renderer::new(&device, &settings, scene)?;
         let t1 = std::time::Instant::now();
-        let frame = renderer.render(f.width, f.height)?;
+        let frame = renderer.render(f.size.width, f.size.height)?;
         f.src.print_timings(&loaded, &renderer, t1.elapsed().as_secs_f64() * 1e3, t0.elapsed().as_secs_f64() * 1e3);
         frame.image.save(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
         if let Some(dir) = &args.dump_gbuffer {
@@ -411,8 +424,8 @@ fn render(args: &RenderArgs) -> Result<()> {
     println!(
         "wrote {} ({}x{}, {} lights, {:?}, {})",
         args.out.display(),
-        f.width,
-        f.height,
+        f.size.width,
+        f.size.height,
         scene.lights.len(),
         f.renderer,
         settings.gbuffer.name()
@@ -429,7 +442,8 @@ fn bench_cmd(args: &BenchArgs) -> Result<()> {
     let mut base_scene = loaded.scene.clone();
     base_scene.lights.truncate(base_scene.lights.len() - f.src.lights);
     let base = loaded.settings.clone();
-    let cfg = bench::BenchConfig { width: f.width, height: f.height, frames: args.frames, warmup: args.warmup };
+    let cfg =
+        bench::BenchConfig { width: f.size.width, height: f.size.height, frames: args.frames, warmup: args.warmup };
     let runs: Vec<(Settings, usize)> = match &args.sweep {
         Some(s) => bench::parse_sweep(s)?
             .into_iter()
@@ -441,8 +455,8 @@ fn bench_cmd(args: &BenchArgs) -> Result<()> {
         "bench: {} configuration(s) on {}, {}x{}, {} frames each",
         runs.len(),
         device.info.name,
-        f.width,
-        f.height,
+        f.size.width,
+        f.size.height,
         args.frames
     );
     let mut rows = Vec::new();
@@ -470,8 +484,8 @@ fn demo(args: &DemoArgs) -> Result<()> {
     app::run(app::DemoOptions {
         validation: f.gpu.validation,
         device: f.gpu.device.clone(),
-        width: f.width,
-        height: f.height,
+        width: f.size.width,
+        height: f.size.height,
         settings: Settings { stats: true, ..loaded.settings },
         scene: loaded.scene,
         vsync: args.vsync == OnOff::On,
@@ -484,9 +498,7 @@ fn demo(args: &DemoArgs) -> Result<()> {
 }
 
 fn profile(args: &ProfileArgs) -> Result<()> {
-    if args.width == 0 || args.height == 0 {
-        bail!("--width and --height must be at least 1 (got {}x{})", args.width, args.height);
-    }
+    args.size.check()?;
     if args.tile_bits == 0 {
         bail!("--tile-bits must be at least 1");
     }
@@ -497,8 +509,8 @@ fn profile(args: &ProfileArgs) -> Result<()> {
     let mut base = loaded.settings;
     base.light_volumes = args.light_volumes.unwrap_or(base.light_volumes);
     let cfg = profile_cmd::ProfileConfig {
-        width: args.width,
-        height: args.height,
+        width: args.size.width,
+        height: args.size.height,
         frames: args.frames,
         tile_bits: args.tile_bits,
     };

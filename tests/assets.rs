@@ -2,23 +2,12 @@
 //! triangle counts, textures, tangent frames, and the parser test corpora, which must give a
 //! model or an error naming the file, never a panic. Pure CPU: no Vulkan needed.
 
+mod common;
+use common::{assets, ASSETS};
 use glam::{Vec2, Vec3};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use vkdefer::scene::{load_obj, load_scene_file, LoadOptions, MeshData, Model, SceneError};
-
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/assets");
-
-/// The assets folder, or `None` (with a message) where this checkout has none.
-fn assets() -> Option<PathBuf> {
-    let dir = PathBuf::from(ASSETS);
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!("skipped: no shared assets at {} (the tests need the ../shared checkout)", dir.display());
-        None
-    }
-}
 
 fn load(rel: &str) -> Model {
     let path = PathBuf::from(ASSETS).join(rel);

@@ -4,13 +4,12 @@
 //! A TOML scene file with several models renders too.
 
 mod common;
-use common::{diff, save_diff, Gpu};
+use common::{assets, diff, save_diff, Gpu};
 use std::path::PathBuf;
 use vkdefer::render::{Preset, RendererKind, Settings};
 use vkdefer::scene::builtin::stage_with_model;
 use vkdefer::scene::{load_obj, load_scene_file, LoadOptions};
 
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/assets");
 const MODELS: &[(&str, bool)] = &[
     ("stanford-bunny/stanford-bunny.obj", false),
     ("utah-teapot/teapot.obj", false),
@@ -19,16 +18,6 @@ const MODELS: &[(&str, bool)] = &[
     ("water-bottle-normalmap/WaterBottle.obj", false),
     ("stanford-dragon-100k/dragon.obj", false),
 ];
-
-fn assets() -> Option<PathBuf> {
-    let dir = PathBuf::from(ASSETS);
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!("skipped: no shared assets at {} (the tests need the ../shared checkout)", dir.display());
-        None
-    }
-}
 
 #[test]
 fn every_model_renders_and_matches_the_forward_reference() {

@@ -59,6 +59,20 @@ impl Gpu {
     }
 }
 
+/// The shared third-party assets (`../shared/assets`, next to the checkout).
+pub const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/assets");
+
+/// The assets folder, or `None` (with a message) where this checkout has none.
+pub fn assets() -> Option<PathBuf> {
+    let dir = PathBuf::from(ASSETS);
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        eprintln!("skipped: no shared assets at {} (the tests need the ../shared checkout)", dir.display());
+        None
+    }
+}
+
 pub fn out_dir() -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("test-images");
     std::fs::create_dir_all(&d).unwrap();
