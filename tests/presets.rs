@@ -60,13 +60,14 @@ fn merged_plan_keeps_only_the_output() {
     let s = scene();
     for preset in Preset::ALL {
         let r = Renderer::new(&gpu.device, &Settings { gbuffer: preset, ..Default::default() }, &s).unwrap();
-        for a in &r.plan().attachments {
+        assert_eq!(r.plan().passes.len(), 1, "one merged render pass");
+        for (i, a) in r.plan().attachments.iter().enumerate() {
             if a.slot == Slot::Output {
-                assert_eq!(a.store, ash::vk::AttachmentStoreOp::STORE);
+                assert!(r.plan().stored(i as u32));
                 assert!(!a.transient());
             } else {
                 assert!(a.transient(), "{} is not transient", a.name);
-                assert_eq!(a.store, ash::vk::AttachmentStoreOp::DONT_CARE, "{} is stored", a.name);
+                assert!(!r.plan().stored(i as u32), "{} is stored", a.name);
             }
         }
         assert_eq!(
@@ -76,9 +77,11 @@ fn merged_plan_keeps_only_the_output() {
         // Capture switches the G-buffer and depth to STORE for readback.
         let c =
             Renderer::new(&gpu.device, &Settings { gbuffer: preset, capture: true, ..Default::default() }, &s).unwrap();
-        for a in c.plan().attachments.iter().filter(|a| matches!(a.slot, Slot::GBuffer(_) | Slot::Depth)) {
-            assert_eq!(a.store, ash::vk::AttachmentStoreOp::STORE, "{} not stored with capture", a.name);
-            assert!(!a.transient());
+        for (i, a) in c.plan().attachments.iter().enumerate() {
+            if matches!(a.slot, Slot::GBuffer(_) | Slot::Depth) {
+                assert!(c.plan().stored(i as u32), "{} not stored with capture", a.name);
+                assert!(!a.transient());
+            }
         }
     }
     gpu.finish();

@@ -62,6 +62,16 @@ float shininess_decode(float e) { return exp2(e * 11.0); }
 #error "no GBUFFER_<PRESET> defined"
 #endif
 
+// The view-space normal stored in the preset's normal target (`Preset::normal_target`),
+// from a sampled texel (SSAO; the report preset's geometric normal, before normal mapping).
+vec3 gbuffer_normal_texel(vec4 t) {
+#if defined(GBUFFER_COMPACT)
+    return oct_decode(t.xy);
+#else
+    return normalize(t.xyz);
+#endif
+}
+
 #ifdef GBUFFER_WRITE
 #if defined(GBUFFER_COMPACT)
 layout(location = 0) out vec4 gb0;
@@ -120,6 +130,11 @@ layout(input_attachment_index = 6, set = 1, binding = 6) uniform subpassInput gb
 layout(input_attachment_index = GBUFFER_TARGETS, set = 1, binding = GBUFFER_TARGETS) uniform subpassInput gb_depth;
 
 float gbuffer_depth() { return subpassLoad(gb_depth).r; }
+
+// Ambient occlusion (the blurred SSAO term; a 1x1 white image with SSAO off), the binding
+// after depth. Needs frame.glsl.
+layout(set = 1, binding = GBUFFER_TARGETS + 1) uniform sampler2D gb_ao;
+float gbuffer_ao(vec2 frag_coord) { return texture(gb_ao, frag_coord * frame.viewport.zw).r; }
 
 Surface gbuffer_read(vec2 frag_coord) {
     Surface s;

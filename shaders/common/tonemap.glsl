@@ -7,6 +7,7 @@
 // Not tonemaps: debug display of the accumulation.
 #define DISPLAY_RAW 10u   // values as they are, no exposure, clamped
 #define DISPLAY_HEAT 11u  // red channel = lights per pixel / 32, shown as a colour ramp
+#define DISPLAY_BLOOM 12u // the bloom term alone (composite.frag)
 vec3 tonemap(vec3 c, uint op) {
     c = max(c, vec3(0.0));
     if (op == DISPLAY_HEAT) {

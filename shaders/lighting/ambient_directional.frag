@@ -1,5 +1,5 @@
 #version 460
-// Ambient plus the directional light, one full-screen pass over the G-buffer.
+// Ambient plus the directional light, one full-screen pass over the G-buffer, times AO.
 layout(early_fragment_tests) in;
 #include "frame.glsl"
 #define GBUFFER_READ
@@ -13,5 +13,6 @@ void main() {
     if (frame.sun_color.w > 0.0) {
         c += blinn_phong(s, normalize(frame.sun_dir.xyz), frame.sun_color.rgb);
     }
-    out_accum = vec4(c, 1.0);
+    // Ambient occlusion darkens the ambient and directional terms (1 with SSAO off).
+    out_accum = vec4(c * gbuffer_ao(gl_FragCoord.xy), 1.0);
 }

@@ -16,6 +16,7 @@ layout(location = 0) out vec4 out_accum;
 #define VIEW_SPECULAR 3u
 #define VIEW_DEPTH 4u
 #define VIEW_POSITION 5u
+#define VIEW_AO 9u
 
 void main() {
     Surface s = gbuffer_read(gl_FragCoord.xy);
@@ -31,6 +32,9 @@ void main() {
     } else if (dbg.view == VIEW_DEPTH) {
         // Linear view distance: 0 white .. 30 units black.
         c = vec3(1.0 - clamp(-s.position.z / 30.0, 0.0, 1.0));
+    } else if (dbg.view == VIEW_AO) {
+        // The blurred SSAO term: white unoccluded.
+        c = vec3(gbuffer_ao(gl_FragCoord.xy));
     } else if (dbg.view == VIEW_POSITION) {
         // View-space position: 0.05 per unit, the eye at 0.5.
         c = clamp(s.position * 0.05 + 0.5, 0.0, 1.0);

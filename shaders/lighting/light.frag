@@ -14,5 +14,8 @@ void main() {
         discard; // sky: no surface here
     }
     Surface s = gbuffer_read(gl_FragCoord.xy);
-    out_accum = vec4(light_contribution(s, lights[v_light]), 0.0);
+    GpuLight l = lights[v_light];
+    // Extra directional lights are occluded like the first one (ambient_directional.frag).
+    float ao = l.radiance_type.w == LIGHT_DIRECTIONAL ? gbuffer_ao(gl_FragCoord.xy) : 1.0;
+    out_accum = vec4(light_contribution(s, l) * ao, 0.0);
 }

@@ -2,7 +2,7 @@
 // FXAA on the tonemapped LDR image (the scene pass stores it; this pass samples neighbours):
 // find the local edge direction from the luma of the 4 diagonal neighbours, blend along it,
 // and keep the wider blend only while it stays within the neighbourhood's luma range.
-layout(set = 0, binding = 0) uniform sampler2D ldr;
+layout(set = 1, binding = 0) uniform sampler2D ldr;
 layout(push_constant) uniform Post {
     vec2 texel; // 1 / size
 } post;

@@ -1,9 +1,9 @@
 //! The memory-traffic model: the project's definition of "bytes moved per frame".
 //!
-//! [`estimate`] walks the render pass [`Plan`] (attachments with their formats, load/store
-//! ops and usages; subpasses with the attachments they write, read as input attachments and
-//! test against) and charges each attachment the bytes a frame moves between the GPU and
-//! memory. Fragment counts come from GPU queries ([`FrameCounts`]), never from guesses.
+//! [`estimate`] walks the frame's [`Plan`] (render passes with each attachment's load/store
+//! ops; attachments with their formats, sizes and usages; subpasses with the attachments they
+//! write, read as input attachments, test against and sample) and charges each attachment the
+//! bytes a frame moves between the GPU and memory. Fragment counts come from GPU queries ([`FrameCounts`]), never from guesses.
 //! Every byte count is `count × bytes per texel`, with saturating arithmetic (absurd counts
 //! give `u64::MAX`, not a panic).
 //!
@@ -16,10 +16,12 @@
 //!
 //! # Immediate model ([`Model::Immediate`]: desktop GPUs, lavapipe)
 //!
-//! Every access goes to memory. Per attachment, with `pixels = width × height`:
+//! Every access goes to memory. Per attachment and per render pass that uses it, with
+//! `pixels` = the attachment's size (`width × height`, halved per level for bloom images):
 //!
 //! * **clear**: load op `CLEAR` writes every pixel once: `pixels × bytes`.
-//! * **load**: load op `LOAD` reads every pixel once: `pixels × bytes`.
+//! * **load**: load op `LOAD` reads every pixel once: `pixels × bytes` (the lighting pass
+//!   loading the G-buffer and depth after SSAO split the frame).
 //! * **store**: store op `STORE` writes every pixel once: `pixels × bytes` (a convention: it
 //!   stands for the final contents reaching memory, counted even where the fragment writes
 //!   below already put them there). `DONT_CARE` (and `NONE`) cost nothing.
@@ -45,23 +47,29 @@
 //!   * `resolve`: each input attachment (the accumulation) is **read** once per
 //!     `resolve_fragments`, each colour attachment (the output) **written** once per
 //!     `resolve_fragments`.
+//!   * a full-screen post subpass (SSAO, its blur, bloom, the tonemap with bloom, FXAA):
+//!     its colour attachment is **written** once per pixel of it, and each image it samples
+//!     is **sampled** once per texel of that image (`sample_bytes`: a lower bound that
+//!     assumes the texture cache absorbs the overlapping taps of neighbouring pixels).
 //!   * A subpass with another name moves no per-fragment bytes (only its attachments'
 //!     clears, loads and stores count).
 //!
 //! # Tiled model ([`Model::Tiled`]: tile-based GPUs with subpass merging)
 //!
-//! The whole render pass runs tile by tile in on-chip memory when the colour state of a
-//! pixel fits the tile budget: G-buffer colour bits per pixel + accumulation bits per pixel
-//! `<= tile_bits` (default [`DEFAULT_TILE_BITS`] = 128; depth/stencil has its own on-chip
-//! storage and does not count). Then only the `LOAD`s and `STORE`s of **non-transient**
-//! attachments leave the chip; clears happen on chip (no clear is left unmerged in these
-//! plans), fragment reads, writes and blends cost nothing, and transient attachments cost
-//! nothing at all. When the budget is exceeded the pass spills, and the whole frame is
-//! counted as in the immediate model ([`Traffic::fits_tile`] is then `false`).
+//! Each render pass runs tile by tile in on-chip memory when the colour state of a pixel
+//! fits the tile budget: the colour bits per pixel of the pass's colour and input
+//! attachments (the merged pass: G-buffer + accumulation) `<= tile_bits` (default
+//! [`DEFAULT_TILE_BITS`] = 128; depth/stencil has its own on-chip storage, and the LDR
+//! result is written once as the pass ends, so neither counts).
+//! Then only the `LOAD`s and `STORE`s of **non-transient** attachments leave the chip, and
+//! sampled reads (textures are in memory); clears happen on chip, fragment reads, writes and
+//! blends cost nothing, and transient attachments cost nothing at all. A pass over the budget
+//! spills and is counted as in the immediate model ([`Traffic::fits_tile`] is `false` when
+//! any pass spills).
 //!
 //! # Allocation
 //!
-//! `allocation_bytes = pixels × bytes per texel`, or 0 for a transient attachment when the
+//! `allocation_bytes = pixels × bytes per texel` (the attachment's own size), or 0 for a transient attachment when the
 //! device has lazily-allocated memory (its tiles never get backing memory). Driver padding,
 //! alignment and compression metadata are not counted.
 
@@ -142,7 +150,10 @@ pub struct AttachmentTraffic {
     pub read_bytes: u64,
     /// Additive blending: one read plus one write per blended fragment.
     pub blend_bytes: u64,
-    /// Sum of the six causes above.
+    /// Reads by post passes that sample the image (once per texel per sampling pass).
+    #[serde(default)]
+    pub sample_bytes: u64,
+    /// Sum of the seven causes above.
     pub total_bytes: u64,
 }
 
@@ -209,16 +220,25 @@ fn store_op(op: vk::AttachmentStoreOp, pixels: u64, bytes: u64) -> u64 {
     }
 }
 
-/// The immediate-model traffic of every attachment of `plan`.
-fn immediate(plan: &Plan, pixels: u64, counts: &FrameCounts, lazy_memory: bool) -> Vec<AttachmentTraffic> {
-    let mut rows: Vec<AttachmentTraffic> = plan
-        .attachments
+/// Pixels of attachment `i` in a frame of `width × height`.
+fn attachment_pixels(plan: &Plan, i: u32, width: u32, height: u32) -> u64 {
+    if width == 0 || height == 0 {
+        return 0;
+    }
+    plan.attachments.get(i as usize).map_or(0, |a| {
+        let e = a.extent(vk::Extent2D { width, height });
+        u64::from(e.width) * u64::from(e.height)
+    })
+}
+
+/// One zeroed row per plan attachment, with its allocation.
+fn empty_rows(plan: &Plan, width: u32, height: u32, lazy_memory: bool) -> Vec<AttachmentTraffic> {
+    plan.attachments
         .iter()
-        .map(|a| {
-            let (main, stencil) = aspect_bytes(a.format);
-            let (clear_main, load_main) = load_op(a.load, pixels, main);
-            let (clear_stencil, load_stencil) = load_op(a.stencil_load, pixels, stencil);
+        .enumerate()
+        .map(|(i, a)| {
             let transient = a.transient();
+            let pixels = attachment_pixels(plan, i as u32, width, height);
             AttachmentTraffic {
                 name: a.name.clone(),
                 format: format!("{:?}", a.format),
@@ -229,19 +249,57 @@ fn immediate(plan: &Plan, pixels: u64, counts: &FrameCounts, lazy_memory: bool) 
                     times(pixels, u64::from(format_bytes(a.format)))
                 },
                 transient,
-                clear_bytes: clear_main.saturating_add(clear_stencil),
-                load_bytes: load_main.saturating_add(load_stencil),
-                store_bytes: store_op(a.store, pixels, main).saturating_add(store_op(a.stencil_store, pixels, stencil)),
                 ..Default::default()
             }
         })
-        .collect();
+        .collect()
+}
+
+/// The immediate-model traffic of render pass `pass` of `plan`, added to `rows`.
+fn pass_traffic(
+    plan: &Plan,
+    pass: usize,
+    width: u32,
+    height: u32,
+    counts: &FrameCounts,
+    rows: &mut [AttachmentTraffic],
+) {
+    let p = &plan.passes[pass];
+    for pa in &p.attachments {
+        let i = pa.attachment;
+        let (Some(a), Some(row)) = (plan.attachments.get(i as usize), rows.get_mut(i as usize)) else { continue };
+        let pixels = attachment_pixels(plan, i, width, height);
+        let (main, stencil) = aspect_bytes(a.format);
+        let (clear_main, load_main) = load_op(pa.load, pixels, main);
+        let (clear_stencil, load_stencil) = load_op(pa.stencil_load, pixels, stencil);
+        row.clear_bytes = row.clear_bytes.saturating_add(clear_main).saturating_add(clear_stencil);
+        row.load_bytes = row.load_bytes.saturating_add(load_main).saturating_add(load_stencil);
+        row.store_bytes = row.store_bytes.saturating_add(store_op(pa.store, pixels, main)).saturating_add(store_op(
+            pa.stencil_store,
+            pixels,
+            stencil,
+        ));
+    }
 
     // Per-fragment traffic, subpass by subpass. Indices outside the plan are ignored.
     let lighting_fragments = counts.ambient_fragments.saturating_add(counts.light_fragments);
-    for subpass in &plan.subpasses {
+    let bytes_of = |i: u32| plan.attachments.get(i as usize).map(|a| aspect_bytes(a.format));
+    for subpass in &plan.subpasses[p.subpasses()] {
+        if subpass.post.is_some() {
+            for &(i, _) in &subpass.colors {
+                let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
+                row.write_bytes =
+                    row.write_bytes.saturating_add(times(attachment_pixels(plan, i, width, height), bytes));
+            }
+            for &i in &subpass.samples {
+                let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
+                row.sample_bytes =
+                    row.sample_bytes.saturating_add(times(attachment_pixels(plan, i, width, height), bytes));
+            }
+            continue;
+        }
         // (fragments writing each colour attachment, fragments testing depth, fragments reading inputs)
-        let (color_writes, depth_tests, input_reads) = match subpass.name {
+        let (color_writes, depth_tests, input_reads) = match subpass.name.as_str() {
             "geometry" => (counts.geometry_fragments, counts.geometry_fragments, 0),
             "forward" => (counts.forward_fragments, counts.forward_fragments, 0),
             "lighting" => (counts.ambient_fragments, 0, lighting_fragments),
@@ -249,7 +307,13 @@ fn immediate(plan: &Plan, pixels: u64, counts: &FrameCounts, lazy_memory: bool) 
             _ => continue,
         };
         let lighting = subpass.name == "lighting";
-        let bytes_of = |i: u32| plan.attachments.get(i as usize).map(|a| aspect_bytes(a.format));
+        if lighting {
+            // The AO texture (SSAO on), read by the ambient pass.
+            for &i in &subpass.samples {
+                let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
+                row.sample_bytes = row.sample_bytes.saturating_add(times(counts.ambient_fragments, bytes));
+            }
+        }
         for &(i, _) in &subpass.colors {
             let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
             row.write_bytes = row.write_bytes.saturating_add(times(color_writes, bytes));
@@ -285,13 +349,25 @@ fn immediate(plan: &Plan, pixels: u64, counts: &FrameCounts, lazy_memory: bool) 
             }
         }
     }
-    rows
 }
 
-/// Tiled model while the pass fits the tile: only LOAD/STORE of non-transient attachments.
+/// Tiled model while the pass fits the tile: only LOAD/STORE of non-transient attachments
+/// and sampled reads.
 fn on_chip(row: AttachmentTraffic) -> AttachmentTraffic {
     let (load_bytes, store_bytes) = if row.transient { (0, 0) } else { (row.load_bytes, row.store_bytes) };
     AttachmentTraffic { clear_bytes: 0, load_bytes, store_bytes, write_bytes: 0, read_bytes: 0, blend_bytes: 0, ..row }
+}
+
+fn add_rows(into: &mut [AttachmentTraffic], from: Vec<AttachmentTraffic>) {
+    for (a, b) in into.iter_mut().zip(from) {
+        a.clear_bytes = a.clear_bytes.saturating_add(b.clear_bytes);
+        a.load_bytes = a.load_bytes.saturating_add(b.load_bytes);
+        a.store_bytes = a.store_bytes.saturating_add(b.store_bytes);
+        a.write_bytes = a.write_bytes.saturating_add(b.write_bytes);
+        a.read_bytes = a.read_bytes.saturating_add(b.read_bytes);
+        a.blend_bytes = a.blend_bytes.saturating_add(b.blend_bytes);
+        a.sample_bytes = a.sample_bytes.saturating_add(b.sample_bytes);
+    }
 }
 
 /// Estimates the bytes `plan` moves per frame at `width × height` with the measured
@@ -305,34 +381,56 @@ pub fn estimate(
     model: Model,
     lazy_memory: bool,
 ) -> Traffic {
-    let pixels = u64::from(width) * u64::from(height);
-    let slot_bits = |pred: fn(Slot) -> bool| -> u32 {
-        plan.attachments.iter().filter(|a| pred(a.slot)).fold(0u32, |s, a| s.saturating_add(bits(a.format)))
-    };
-    let gbuffer_bits_per_pixel = slot_bits(|s| matches!(s, Slot::GBuffer(_)));
-    let accum_bits = slot_bits(|s| s == Slot::Accum);
-    let rows = immediate(plan, pixels, counts, lazy_memory);
-    let (tile_bits, fits_tile, rows) = match model {
-        Model::Immediate => (None, false, rows),
-        Model::Tiled { tile_bits } => {
-            let fits = gbuffer_bits_per_pixel.saturating_add(accum_bits) <= tile_bits;
-            let rows = if fits { rows.into_iter().map(on_chip).collect() } else { rows };
-            (Some(tile_bits), fits, rows)
+    let gbuffer_bits_per_pixel = plan
+        .attachments
+        .iter()
+        .filter(|a| matches!(a.slot, Slot::GBuffer(_)))
+        .fold(0u32, |s, a| s.saturating_add(bits(a.format)));
+    let mut rows = empty_rows(plan, width, height, lazy_memory);
+    let mut fits_tile = matches!(model, Model::Tiled { .. });
+    for (pi, pass) in plan.passes.iter().enumerate() {
+        let mut pass_rows = empty_rows(plan, width, height, lazy_memory);
+        pass_traffic(plan, pi, width, height, counts, &mut pass_rows);
+        if let Model::Tiled { tile_bits } = model {
+            let colour_bits = pass
+                .attachments
+                .iter()
+                .filter_map(|pa| plan.attachments.get(pa.attachment as usize))
+                .filter(|a| !a.usage.contains(vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT))
+                .filter(|a| !matches!(a.slot, Slot::Output | Slot::Ldr))
+                .fold(0u32, |s, a| s.saturating_add(bits(a.format)));
+            if colour_bits <= tile_bits {
+                pass_rows = pass_rows.into_iter().map(on_chip).collect();
+            } else {
+                fits_tile = false;
+            }
         }
-    };
+        add_rows(&mut rows, pass_rows);
+    }
     let per_attachment: Vec<AttachmentTraffic> = rows
         .into_iter()
         .map(|mut r| {
-            r.total_bytes = [r.clear_bytes, r.load_bytes, r.store_bytes, r.write_bytes, r.read_bytes, r.blend_bytes]
-                .iter()
-                .fold(0u64, |s, &b| s.saturating_add(b));
+            r.total_bytes = [
+                r.clear_bytes,
+                r.load_bytes,
+                r.store_bytes,
+                r.write_bytes,
+                r.read_bytes,
+                r.blend_bytes,
+                r.sample_bytes,
+            ]
+            .iter()
+            .fold(0u64, |s, &b| s.saturating_add(b));
             r
         })
         .collect();
     let total_bytes = per_attachment.iter().fold(0u64, |s, a| s.saturating_add(a.total_bytes));
     Traffic {
         model: model.name().to_string(),
-        tile_bits,
+        tile_bits: match model {
+            Model::Tiled { tile_bits } => Some(tile_bits),
+            Model::Immediate => None,
+        },
         per_attachment,
         total_bytes,
         gbuffer_bits_per_pixel,
@@ -354,6 +452,8 @@ pub(crate) mod tests {
             gbuffer_targets: gbuffer.targets().to_vec(),
             translucency: false,
             fxaa: false,
+            ssao: false,
+            bloom_levels: 0,
             output_format: vk::Format::R8G8B8A8_SRGB,
             output_final_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
             depth_format: vk::Format::D32_SFLOAT_S8_UINT,
@@ -462,9 +562,9 @@ pub(crate) mod tests {
         assert_eq!(bytes(&t, "output"), [0, 0, 32, 32, 0, 0, 64]);
         // CLEAR 8×8, forward writes 9×8, resolve reads 8×8.
         assert_eq!(bytes(&t, "accum"), [64, 0, 0, 72, 64, 0, 200]);
-        // CLEAR 8×5, depth test 9×4 read + 9×4 write.
-        assert_eq!(bytes(&t, "depth"), [40, 0, 0, 36, 36, 0, 112]);
-        assert_eq!(t.total_bytes, 376);
+        // CLEAR 8×4 (the forward pass uses no stencil: DONT_CARE), depth test 9×4 read + 9×4 write.
+        assert_eq!(bytes(&t, "depth"), [32, 0, 0, 36, 36, 0, 104]);
+        assert_eq!(t.total_bytes, 368);
         let tiled = estimate(&p, 4, 2, &COUNTS, Model::TILED, false);
         assert!(tiled.fits_tile);
         assert_eq!(tiled.total_bytes, 32);

@@ -85,6 +85,14 @@ impl Preset {
         self.targets().iter().map(|t| format_bytes(t.format) * 8).sum()
     }
 
+    /// The target holding the (geometric) normal, which SSAO samples.
+    pub fn normal_target(self) -> usize {
+        match self {
+            Preset::Compact | Preset::Wide => 1,
+            Preset::Report => 2,
+        }
+    }
+
     /// Shader key of a per-preset shader.
     pub fn shader(self, path: &str) -> String {
         format!("{path}#{}", self.name())

@@ -16,7 +16,7 @@ pub struct Materials {
     pub sets: Vec<vk::DescriptorSet>,
     _pool: DescriptorPool,
     pub layout: DescriptorSetLayout,
-    _textures: TextureSet,
+    pub textures: TextureSet,
 }
 
 /// Alpha maps given as grey images carry the cut-out in their colour channels: move it to alpha.
@@ -101,7 +101,7 @@ impl Materials {
             // SAFETY: fresh sets; views and sampler live as long as `Materials`.
             unsafe { device.raw().update_descriptor_sets(&writes, &[]) };
         }
-        Ok(Materials { table, sets, _pool: pool, layout, _textures: textures })
+        Ok(Materials { table, sets, _pool: pool, layout, textures })
     }
 
     /// Index of `m` in the table.

@@ -2,6 +2,7 @@
 //! deferred plan (G-buffer → stencil-marked lights → tonemap) and the forward reference.
 
 pub mod decode;
+pub mod exposure;
 pub mod frame;
 pub mod gbuffer;
 pub mod materials;
@@ -51,10 +52,14 @@ pub enum DebugView {
     LightVolumes = 7,
     /// How many lights shade each pixel (0 black, 64 white).
     LightHeat = 8,
+    /// The blurred SSAO term (white: unoccluded); needs SSAO on.
+    Ao = 9,
+    /// The bloom term added to the image, before exposure; needs bloom on.
+    Bloom = 10,
 }
 
 impl DebugView {
-    pub const ALL: [DebugView; 9] = [
+    pub const ALL: [DebugView; 11] = [
         DebugView::Final,
         DebugView::Albedo,
         DebugView::Normal,
@@ -64,6 +69,8 @@ impl DebugView {
         DebugView::Accumulation,
         DebugView::LightVolumes,
         DebugView::LightHeat,
+        DebugView::Ao,
+        DebugView::Bloom,
     ];
 
     /// Views that replace lighting by a decoded G-buffer target.
@@ -72,6 +79,22 @@ impl DebugView {
             self,
             DebugView::Albedo | DebugView::Normal | DebugView::Specular | DebugView::Depth | DebugView::Position
         )
+    }
+
+    /// Views drawn by the lighting subpass's debug pipeline instead of the lights.
+    pub fn replaces_lighting(self) -> bool {
+        self.shows_gbuffer() || self == DebugView::Ao
+    }
+
+    /// The setting a view needs, when it is off: a message for the user.
+    pub fn requirement(self, s: &Settings) -> Option<&'static str> {
+        match self {
+            DebugView::Ao if !s.ssao.enabled || s.renderer != RendererKind::Deferred => {
+                Some("the AO view needs SSAO on (--ssao on) and the deferred renderer")
+            }
+            DebugView::Bloom if !s.bloom.enabled => Some("the bloom view needs bloom on (--bloom on)"),
+            _ => None,
+        }
     }
 
     pub fn next(self) -> DebugView {
@@ -110,6 +133,42 @@ impl Tonemap {
     }
 }
 
+/// Screen-space ambient occlusion (deferred renderer).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SsaoSettings {
+    pub enabled: bool,
+    /// Hemisphere samples per pixel.
+    pub samples: u32,
+    /// Hemisphere radius in world units.
+    pub radius: f32,
+    /// Depth bias in world units (against self-occlusion).
+    pub bias: f32,
+    /// Contrast: the occlusion term is raised to this power.
+    pub power: f32,
+}
+
+impl Default for SsaoSettings {
+    fn default() -> Self {
+        SsaoSettings { enabled: false, samples: 16, radius: 0.6, bias: 0.02, power: 1.5 }
+    }
+}
+
+/// HDR bloom: the luminance above `threshold`, blurred by a chain of `levels` half-size
+/// images, added with `intensity` times its energy.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BloomSettings {
+    pub enabled: bool,
+    pub threshold: f32,
+    pub intensity: f32,
+    pub levels: u32,
+}
+
+impl Default for BloomSettings {
+    fn default() -> Self {
+        BloomSettings { enabled: false, threshold: 1.0, intensity: 0.2, levels: plan::BLOOM_LEVELS }
+    }
+}
+
 /// Everything that selects how a frame is rendered.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
@@ -119,7 +178,12 @@ pub struct Settings {
     pub gbuffer_formats: Vec<gbuffer::FormatOverride>,
     pub light_volumes: LightVolumes,
     pub tonemap: Tonemap,
+    /// Exposure; with `auto_exposure`, a compensation factor on the metered exposure.
     pub exposure: f32,
+    /// Exposure from the average log luminance of the previous frame (`render::exposure`).
+    pub auto_exposure: bool,
+    pub ssao: SsaoSettings,
+    pub bloom: BloomSettings,
     pub aa: Antialias,
     /// Keep G-buffer and depth for readback.
     pub capture: bool,
@@ -141,6 +205,9 @@ impl Default for Settings {
             light_volumes: LightVolumes::Stencil,
             tonemap: Tonemap::Aces,
             exposure: 1.0,
+            auto_exposure: false,
+            ssao: SsaoSettings::default(),
+            bloom: BloomSettings::default(),
             aa: Antialias::None,
             capture: false,
             debug_view: DebugView::Final,

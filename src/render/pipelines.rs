@@ -1,6 +1,6 @@
 //! Every graphics pipeline of the renderer, described as data and built in one place.
 
-use super::plan::{self, Plan, RendererKind};
+use super::plan::{Plan, RendererKind};
 use super::Settings;
 use crate::scene::Vertex;
 use crate::vk::{
@@ -40,7 +40,8 @@ pub(super) struct Pipelines {
     pub forward: Option<Pipeline>,
     /// Translucent surfaces: forward-lit, straight alpha, depth test without writes, both faces.
     pub translucent: Option<Pipeline>,
-    pub resolve: Pipeline,
+    /// The resolve subpass's tonemap (`None` when a post stage tonemaps, with bloom).
+    pub resolve: Option<Pipeline>,
 }
 
 fn scene_vertex() -> VertexLayout {
@@ -94,32 +95,33 @@ pub(super) fn build_pipelines(
     device: &Arc<Device>,
     plan: &Plan,
     settings: &Settings,
-    pass: vk::RenderPass,
+    passes: &[vk::RenderPass],
     scene_layout: &PipelineLayout,
     lighting_layout: &PipelineLayout,
     resolve_layout: &PipelineLayout,
 ) -> gpu::Result<Pipelines> {
+    // (render pass, subpass within it) of a named subpass.
+    let at = |name: &str| plan.locate(name).map(|(p, sub)| (passes[p], sub));
     let fullscreen = ShaderModule::new(device, "lighting/fullscreen.vert")?;
-    let resolve_fs = ShaderModule::new(device, "post/tonemap.frag")?;
-    let resolve_sub = plan.subpass_index("resolve").expect("every plan resolves");
-    let resolve = Pipeline::graphics(
-        device,
-        &GraphicsPipelineDesc::new(
-            "resolve (tonemap)",
-            resolve_layout.raw,
-            pass,
-            resolve_sub,
-            fullscreen.raw,
-            Some(resolve_fs.raw),
-        ),
-    )?;
-    let geometry_vs = ShaderModule::new(device, "gbuffer/geometry.vert")?;
-    let translucent_sub = match settings.renderer {
-        RendererKind::Forward => Some(plan::forward::SHADE),
-        RendererKind::Deferred => plan.subpass_index("forward"),
+    // Without a resolve subpass (bloom) the tonemap is a post stage (render::post).
+    let resolve = match at("resolve") {
+        Some((pass, sub)) => {
+            let resolve_fs = ShaderModule::new(device, "post/tonemap.frag")?;
+            let d = GraphicsPipelineDesc::new(
+                "resolve (tonemap)",
+                resolve_layout.raw,
+                pass,
+                sub,
+                fullscreen.raw,
+                Some(resolve_fs.raw),
+            );
+            Some(Pipeline::graphics(device, &d)?)
+        }
+        None => None,
     };
-    let translucent = match translucent_sub {
-        Some(sub) => {
+    let geometry_vs = ShaderModule::new(device, "gbuffer/geometry.vert")?;
+    let translucent = match at("forward") {
+        Some((pass, sub)) => {
             let fs = ShaderModule::new(device, "forward/translucent.frag")?;
             let mut d =
                 GraphicsPipelineDesc::new("translucent", scene_layout.raw, pass, sub, geometry_vs.raw, Some(fs.raw));
@@ -132,14 +134,8 @@ pub(super) fn build_pipelines(
     };
     if settings.renderer == RendererKind::Forward {
         let fs = ShaderModule::new(device, "forward/forward.frag")?;
-        let mut d = GraphicsPipelineDesc::new(
-            "forward",
-            scene_layout.raw,
-            pass,
-            plan::forward::SHADE,
-            geometry_vs.raw,
-            Some(fs.raw),
-        );
+        let (pass, sub) = at("forward").expect("the forward plan has a forward subpass");
+        let mut d = GraphicsPipelineDesc::new("forward", scene_layout.raw, pass, sub, geometry_vs.raw, Some(fs.raw));
         d.vertex = Some(scene_vertex());
         d.cull = vk::CullModeFlags::BACK;
         d.depth = DepthMode::REVERSE_Z_WRITE;
@@ -147,13 +143,13 @@ pub(super) fn build_pipelines(
     }
 
     let preset = settings.gbuffer;
-    let lighting = plan::deferred::LIGHTING;
+    let (pass, geometry_sub) = at("geometry").expect("the deferred plan has a geometry subpass");
     let geometry_fs = ShaderModule::new(device, &preset.shader("gbuffer/geometry.frag"))?;
     let mut d = GraphicsPipelineDesc::new(
         "geometry",
         scene_layout.raw,
         pass,
-        plan::deferred::GEOMETRY,
+        geometry_sub,
         geometry_vs.raw,
         Some(geometry_fs.raw),
     );
@@ -162,6 +158,7 @@ pub(super) fn build_pipelines(
     d.depth = DepthMode::REVERSE_Z_WRITE;
     d.color_attachments = preset.targets().len() as u32;
     let geometry = Pipeline::graphics(device, &d)?;
+    let (pass, lighting) = at("lighting").expect("the deferred plan has a lighting subpass");
 
     let m = Modules {
         fullscreen,

@@ -1,7 +1,15 @@
-//! The render pass plan: settings in, attachments/subpasses/dependencies out, as data.
+//! The render pass plan: settings in, the frame's passes, attachments, subpasses and
+//! dependencies out, as data.
 //!
-//! Rendering builds its `VkRenderPass` from a [`Plan`] (see [`Plan::create_render_pass`]);
-//! the traffic profiler reads the same plan, so both always agree.
+//! A frame is a list of render passes ([`PassPlan`]). Without SSAO or bloom it is one pass
+//! (geometry → lighting → [forward] → resolve), every attachment but the output transient.
+//! Features that read neighbouring pixels split it: SSAO ends a G-buffer pass after the
+//! geometry subpass (G-buffer and depth stored, normal and depth sampled) and runs its own
+//! full-screen passes before the lighting pass loads them; bloom stores the HDR accumulation
+//! and runs a downsample/upsample chain and a tonemap pass; FXAA runs after the tonemap on a
+//! stored LDR image. Load and store ops, layouts and usages are derived from which pass
+//! uses which attachment, so the renderer ([`Plan::create_render_pass`]) and the traffic
+//! profiler always agree.
 
 use super::gbuffer::{Preset, Target};
 use crate::vk::{self as gpu, Device, RenderPass};
@@ -25,18 +33,24 @@ pub struct PlanSettings {
     pub gbuffer: Preset,
     /// The preset's targets after format overrides (`gbuffer::layout`).
     pub gbuffer_targets: Vec<Target>,
-    /// FXAA after the scene pass: the resolve subpass writes a stored, sampled LDR image
-    /// and a post render pass (see [`Plan::post`]) writes the output from it.
+    /// FXAA after the tonemap: the tonemap writes a stored, sampled LDR image and an FXAA
+    /// pass writes the output from it.
     pub fxaa: bool,
     /// The scene has translucent surfaces: the deferred plan gets a FORWARD subpass after
     /// lighting that blends them over the accumulation (depth read-only).
     pub translucency: bool,
+    /// Screen-space ambient occlusion (deferred only): splits the frame after the geometry
+    /// subpass.
+    pub ssao: bool,
+    /// Bloom levels (0: off): the accumulation is stored and a chain of half-size images
+    /// blurs its bright part before a tonemap pass.
+    pub bloom_levels: u32,
     pub output_format: vk::Format,
     pub output_final_layout: vk::ImageLayout,
     pub depth_format: vk::Format,
     pub accum_format: vk::Format,
-    /// Keep the G-buffer targets, the HDR accumulation and depth after the pass (STORE,
-    /// TRANSFER_SRC) for readback.
+    /// Keep the G-buffer targets, the HDR accumulation, depth, AO and bloom images after the
+    /// frame (STORE, TRANSFER_SRC) for readback.
     pub capture: bool,
 }
 
@@ -47,6 +61,16 @@ pub enum Slot {
     Accum,
     Depth,
     GBuffer(usize),
+    /// Raw SSAO term, before the depth-aware blur.
+    AoRaw,
+    /// Blurred ambient occlusion, sampled by the lighting pass.
+    Ao,
+    /// Bloom downsample level `n` (size / 2^n).
+    BloomDown(u32),
+    /// Bloom upsample level `n` (size / 2^n): its own level plus the blurred levels below.
+    BloomUp(u32),
+    /// The tonemapped image FXAA reads.
+    Ldr,
 }
 
 #[derive(Clone, Debug)]
@@ -55,11 +79,8 @@ pub struct AttachmentPlan {
     pub name: String,
     pub format: vk::Format,
     pub usage: vk::ImageUsageFlags,
-    pub load: vk::AttachmentLoadOp,
-    pub store: vk::AttachmentStoreOp,
-    pub stencil_load: vk::AttachmentLoadOp,
-    pub stencil_store: vk::AttachmentStoreOp,
-    pub final_layout: vk::ImageLayout,
+    /// The image is the frame size divided by 2^shift (at least 1 texel).
+    pub shift: u32,
 }
 
 impl AttachmentPlan {
@@ -67,26 +88,86 @@ impl AttachmentPlan {
     pub fn transient(&self) -> bool {
         self.usage.contains(vk::ImageUsageFlags::TRANSIENT_ATTACHMENT)
     }
+    /// Its size for a frame of `extent`.
+    pub fn extent(&self, extent: vk::Extent2D) -> vk::Extent2D {
+        vk::Extent2D { width: (extent.width >> self.shift).max(1), height: (extent.height >> self.shift).max(1) }
+    }
+}
+
+/// A full-screen subpass of a post pass: what its fragment shader does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PostKind {
+    /// Hemisphere occlusion from depth and normals.
+    Ssao,
+    /// Depth-aware 4×4 blur of the raw term.
+    SsaoBlur,
+    /// Bright-pass (level 1) or 13-tap downsample of the level above.
+    BloomDown(u32),
+    /// Tent upsample of the level below plus this level.
+    BloomUp(u32),
+    /// Accumulation plus bloom, exposure, tonemap.
+    Tonemap,
+    Fxaa,
 }
 
 #[derive(Clone, Debug)]
 pub struct SubpassPlan {
-    pub name: &'static str,
+    pub name: String,
+    /// Timing group (`--stats`, bench): geometry, lighting, forward, resolve, ssao, bloom, tonemap, fxaa.
+    pub group: &'static str,
+    /// Index into [`Plan::passes`].
+    pub pass: usize,
     /// (attachment index, layout)
     pub colors: Vec<(u32, vk::ImageLayout)>,
     /// (attachment index, layout, aspect)
     pub inputs: Vec<(u32, vk::ImageLayout, vk::ImageAspectFlags)>,
     pub depth: Option<(u32, vk::ImageLayout)>,
+    /// Attachments of earlier passes this subpass samples (combined image samplers).
+    pub samples: Vec<u32>,
+    pub post: Option<PostKind>,
+}
+
+/// How one render pass uses one attachment.
+#[derive(Clone, Copy, Debug)]
+pub struct PassAttachment {
+    pub attachment: u32,
+    pub load: vk::AttachmentLoadOp,
+    pub store: vk::AttachmentStoreOp,
+    pub stencil_load: vk::AttachmentLoadOp,
+    pub stencil_store: vk::AttachmentStoreOp,
+    pub initial_layout: vk::ImageLayout,
+    pub final_layout: vk::ImageLayout,
+}
+
+#[derive(Clone, Debug)]
+pub struct PassPlan {
+    pub name: String,
+    /// Framebuffer order.
+    pub attachments: Vec<PassAttachment>,
+    /// Its subpasses: `Plan::subpasses[first_subpass..first_subpass + subpass_count]`.
+    pub first_subpass: usize,
+    pub subpass_count: usize,
+    pub dependencies: Vec<vk::SubpassDependency2<'static>>,
+    /// Size shift of its attachments.
+    pub shift: u32,
+}
+
+impl PassPlan {
+    pub fn subpasses(&self) -> std::ops::Range<usize> {
+        self.first_subpass..self.first_subpass + self.subpass_count
+    }
+    /// This pass's framebuffer position of plan attachment `index`.
+    pub fn local(&self, index: u32) -> Option<u32> {
+        self.attachments.iter().position(|a| a.attachment == index).map(|i| i as u32)
+    }
 }
 
 #[derive(Clone, Debug)]
 pub struct Plan {
     pub settings: PlanSettings,
-    /// The post pass after the scene pass (FXAA): its output format and final layout.
-    pub post: Option<(vk::Format, vk::ImageLayout)>,
     pub attachments: Vec<AttachmentPlan>,
     pub subpasses: Vec<SubpassPlan>,
-    pub dependencies: Vec<vk::SubpassDependency2<'static>>,
+    pub passes: Vec<PassPlan>,
 }
 
 pub const OUTPUT: u32 = 0;
@@ -94,17 +175,8 @@ pub const ACCUM: u32 = 1;
 pub const DEPTH: u32 = 2;
 pub const FIRST_GBUFFER: u32 = 3;
 
-/// Subpass indices of the deferred plan.
-pub mod deferred {
-    pub const GEOMETRY: u32 = 0;
-    pub const LIGHTING: u32 = 1;
-    pub const RESOLVE: u32 = 2;
-}
-/// Subpass indices of the forward plan.
-pub mod forward {
-    pub const SHADE: u32 = 0;
-    pub const RESOLVE: u32 = 1;
-}
+/// Bloom levels with `--bloom on`.
+pub const BLOOM_LEVELS: u32 = 5;
 
 const COLOR_OUT: vk::PipelineStageFlags = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT;
 const TESTS: vk::PipelineStageFlags = vk::PipelineStageFlags::from_raw(
@@ -135,15 +207,17 @@ fn dep(
         .dependency_flags(by_region)
 }
 
-/// Dependencies of a chain of `n` subpasses, each reading (as input attachments, depth or
-/// stencil) what the one before wrote, the last one writing the output:
-/// * EXTERNAL → 0: the previous frame's attachment writes, input reads and readback copies
-///   (write-after-write and write-after-read on the reused attachments);
+/// Dependencies of a render pass of `n` subpasses, each reading (as input attachments,
+/// depth or stencil) what the one before wrote:
+/// * EXTERNAL → 0: attachment writes, sampled and input reads and readback copies of earlier
+///   passes and of the previous frame (read-after-write on loaded or sampled images,
+///   write-after-write and write-after-read on reused ones);
 /// * EXTERNAL → last: the output, first used there (a swapchain image after its acquire
 ///   semaphore, which waits at COLOR_ATTACHMENT_OUTPUT);
 /// * i → i+1: colour and depth/stencil writes (tests included) before input-attachment reads,
 ///   depth tests and stencil writes of the next subpass, by region;
-/// * every subpass → EXTERNAL: its writes before the readback copies of captured targets.
+/// * every subpass → EXTERNAL: its writes before later passes load or sample them, and before
+///   the readback copies of captured targets.
 fn chain_dependencies(n: u32) -> Vec<vk::SubpassDependency2<'static>> {
     use vk::AccessFlags as A;
     let ext = vk::SUBPASS_EXTERNAL;
@@ -152,197 +226,346 @@ fn chain_dependencies(n: u32) -> Vec<vk::SubpassDependency2<'static>> {
     let all_att = all_writes | A::COLOR_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_READ | A::INPUT_ATTACHMENT_READ;
     let transfer = vk::PipelineStageFlags::TRANSFER;
     let mut deps = vec![
-        dep(ext, 0, COLOR_OUT | TESTS | FRAG | transfer, all_writes, COLOR_OUT | TESTS | FRAG, all_att),
+        dep(
+            ext,
+            0,
+            COLOR_OUT | TESTS | FRAG | transfer,
+            all_writes,
+            COLOR_OUT | TESTS | FRAG,
+            all_att | A::SHADER_READ,
+        ),
         dep(ext, last, COLOR_OUT, A::empty(), COLOR_OUT, A::COLOR_ATTACHMENT_WRITE),
     ];
     for i in 0..last {
         deps.push(dep(i, i + 1, COLOR_OUT | TESTS, all_writes, FRAG | TESTS | COLOR_OUT, all_att));
     }
     for i in 0..n {
-        // Readback copies, or a post pass that samples the output.
-        let (dst, access) = (transfer | FRAG, A::TRANSFER_READ | A::SHADER_READ);
+        let (dst, access) = (transfer | FRAG | TESTS | COLOR_OUT, A::TRANSFER_READ | A::SHADER_READ | all_att);
         deps.push(dep(i, ext, COLOR_OUT | TESTS, all_writes, dst, access));
     }
     deps
 }
 
-/// The post render pass: one full-screen subpass writing the output (FXAA).
-pub fn create_post_render_pass(
-    device: &Arc<Device>,
-    format: vk::Format,
-    final_layout: vk::ImageLayout,
-) -> gpu::Result<RenderPass> {
-    use vk::AccessFlags as A;
-    let attachments = [vk::AttachmentDescription2::default()
-        .format(format)
-        .samples(vk::SampleCountFlags::TYPE_1)
-        .load_op(vk::AttachmentLoadOp::DONT_CARE)
-        .store_op(vk::AttachmentStoreOp::STORE)
-        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-        .initial_layout(vk::ImageLayout::UNDEFINED)
-        .final_layout(final_layout)];
-    let color = [vk::AttachmentReference2::default()
-        .attachment(0)
-        .layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-        .aspect_mask(vk::ImageAspectFlags::COLOR)];
-    let subpasses = [vk::SubpassDescription2::default()
-        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
-        .color_attachments(&color)];
-    let ext = vk::SUBPASS_EXTERNAL;
-    let transfer = vk::PipelineStageFlags::TRANSFER;
-    let deps = [
-        // The previous frame's readback of the output, and this frame's acquire semaphore.
-        dep(ext, 0, COLOR_OUT | transfer, A::empty(), COLOR_OUT, A::COLOR_ATTACHMENT_WRITE),
-        dep(0, ext, COLOR_OUT, A::COLOR_ATTACHMENT_WRITE, transfer, A::TRANSFER_READ),
-    ];
-    let info = vk::RenderPassCreateInfo2::default().attachments(&attachments).subpasses(&subpasses).dependencies(&deps);
-    RenderPass::new(device, &info, "post render pass (FXAA)")
+/// Collects attachments and subpasses, then derives each pass's ops and layouts.
+struct Builder {
+    attachments: Vec<AttachmentPlan>,
+    subpasses: Vec<SubpassPlan>,
+    /// (name, first subpass) of every pass.
+    passes: Vec<(String, usize)>,
+}
+
+impl Builder {
+    fn att(&mut self, slot: Slot, name: impl Into<String>, format: vk::Format, shift: u32) -> u32 {
+        let usage = vk::ImageUsageFlags::empty();
+        self.attachments.push(AttachmentPlan { slot, name: name.into(), format, usage, shift });
+        self.attachments.len() as u32 - 1
+    }
+
+    /// Starts a new render pass at the next subpass.
+    fn pass(&mut self, name: &str) {
+        self.passes.push((name.to_string(), self.subpasses.len()));
+    }
+
+    fn subpass(&mut self, name: &str, group: &'static str) -> &mut SubpassPlan {
+        self.subpasses.push(SubpassPlan {
+            name: name.to_string(),
+            group,
+            pass: self.passes.len() - 1,
+            colors: vec![],
+            inputs: vec![],
+            depth: None,
+            samples: vec![],
+            post: None,
+        });
+        self.subpasses.last_mut().expect("just pushed")
+    }
+
+    /// A render pass of one full-screen subpass writing `target` from `samples`.
+    fn post(&mut self, name: &str, group: &'static str, kind: PostKind, target: u32, samples: &[u32]) {
+        self.pass(name);
+        let s = self.subpass(name, group);
+        s.colors = vec![(target, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
+        s.samples = samples.to_vec();
+        s.post = Some(kind);
+    }
+
+    fn finish(mut self, s: &PlanSettings) -> Plan {
+        use vk::ImageLayout as L;
+        use vk::ImageUsageFlags as U;
+        let n_passes = self.passes.len();
+        let pass_end = |p: usize, subpasses: usize| self.passes.get(p + 1).map_or(subpasses, |n| n.1);
+        // Passes that use attachment `a` as an attachment, and that sample it.
+        let uses = |sp: &SubpassPlan, a: u32| {
+            sp.colors.iter().any(|c| c.0 == a)
+                || sp.inputs.iter().any(|i| i.0 == a)
+                || sp.depth.is_some_and(|d| d.0 == a)
+        };
+        let n_att = self.attachments.len() as u32;
+        let mut attached: Vec<Vec<usize>> = vec![vec![]; n_att as usize];
+        let mut sampled: Vec<Vec<usize>> = vec![vec![]; n_att as usize];
+        for sp in &self.subpasses {
+            for a in 0..n_att {
+                if uses(sp, a) && attached[a as usize].last() != Some(&sp.pass) {
+                    attached[a as usize].push(sp.pass);
+                }
+                if sp.samples.contains(&a) {
+                    sampled[a as usize].push(sp.pass);
+                }
+            }
+        }
+        let captured = |slot: Slot| s.capture && !matches!(slot, Slot::Output | Slot::Ldr);
+        let mut passes = Vec::with_capacity(n_passes);
+        let mut stored = vec![false; n_att as usize];
+        let mut last_layout = vec![L::UNDEFINED; n_att as usize];
+        for p in 0..n_passes {
+            let range = self.passes[p].1..pass_end(p, self.subpasses.len());
+            let subs = &self.subpasses[range.clone()];
+            let has_lighting = subs.iter().any(|sp| sp.name == "lighting");
+            let mut list = Vec::new();
+            for a in 0..n_att {
+                let ai = a as usize;
+                let Some(pos) = attached[ai].iter().position(|&q| q == p) else { continue };
+                let slot = self.attachments[ai].slot;
+                let is_depth = slot == Slot::Depth;
+                let written_before = pos > 0;
+                let used_after = attached[ai].get(pos + 1).is_some() || sampled[ai].iter().any(|&q| q > p);
+                let last = attached[ai].len() == pos + 1;
+                let load = if written_before {
+                    vk::AttachmentLoadOp::LOAD
+                } else if matches!(slot, Slot::Accum | Slot::Depth) {
+                    vk::AttachmentLoadOp::CLEAR
+                } else {
+                    vk::AttachmentLoadOp::DONT_CARE
+                };
+                let keep = used_after || slot == Slot::Output || (last && captured(slot));
+                let store = if keep { vk::AttachmentStoreOp::STORE } else { vk::AttachmentStoreOp::DONT_CARE };
+                stored[ai] |= keep;
+                // The layout of its last reference in this pass.
+                let in_pass = subs
+                    .iter()
+                    .rev()
+                    .find_map(|sp| {
+                        sp.colors
+                            .iter()
+                            .find(|c| c.0 == a)
+                            .map(|c| c.1)
+                            .or(sp.inputs.iter().find(|i| i.0 == a).map(|i| i.1))
+                            .or(sp.depth.filter(|d| d.0 == a).map(|d| d.1))
+                    })
+                    .expect("used in this pass");
+                let final_layout = if slot == Slot::Output {
+                    s.output_final_layout
+                } else if used_after {
+                    if is_depth {
+                        L::DEPTH_STENCIL_READ_ONLY_OPTIMAL
+                    } else {
+                        L::SHADER_READ_ONLY_OPTIMAL
+                    }
+                } else if captured(slot) {
+                    L::TRANSFER_SRC_OPTIMAL
+                } else {
+                    in_pass
+                };
+                let initial_layout = if written_before { last_layout[ai] } else { L::UNDEFINED };
+                last_layout[ai] = final_layout;
+                let stencil_load = if is_depth && has_lighting {
+                    vk::AttachmentLoadOp::CLEAR
+                } else {
+                    vk::AttachmentLoadOp::DONT_CARE
+                };
+                list.push(PassAttachment {
+                    attachment: a,
+                    load,
+                    store,
+                    stencil_load,
+                    stencil_store: vk::AttachmentStoreOp::DONT_CARE,
+                    initial_layout,
+                    final_layout,
+                });
+            }
+            let shift = list.first().map_or(0, |pa| self.attachments[pa.attachment as usize].shift);
+            passes.push(PassPlan {
+                name: self.passes[p].0.clone(),
+                attachments: list,
+                first_subpass: range.start,
+                subpass_count: range.len(),
+                dependencies: chain_dependencies(range.len() as u32),
+                shift,
+            });
+        }
+        // Usages follow from the references.
+        for (ai, a) in self.attachments.iter_mut().enumerate() {
+            let i = ai as u32;
+            let mut usage = U::empty();
+            for sp in &self.subpasses {
+                if sp.colors.iter().any(|c| c.0 == i) {
+                    usage |= U::COLOR_ATTACHMENT;
+                }
+                if sp.depth.is_some_and(|d| d.0 == i) {
+                    usage |= U::DEPTH_STENCIL_ATTACHMENT;
+                }
+                if sp.inputs.iter().any(|x| x.0 == i) {
+                    usage |= U::INPUT_ATTACHMENT;
+                }
+                if sp.samples.contains(&i) {
+                    usage |= U::SAMPLED;
+                }
+            }
+            if captured(a.slot) || (a.slot == Slot::Output && s.output_final_layout == L::TRANSFER_SRC_OPTIMAL) {
+                usage |= U::TRANSFER_SRC;
+            }
+            if !stored[ai] && !usage.contains(U::SAMPLED) {
+                usage |= U::TRANSIENT_ATTACHMENT;
+            }
+            a.usage = usage;
+        }
+        Plan { settings: s.clone(), attachments: self.attachments, subpasses: self.subpasses, passes }
+    }
 }
 
 impl Plan {
     pub fn new(s: &PlanSettings) -> Plan {
         use vk::ImageLayout as L;
-        let capture_usage =
-            if s.capture { vk::ImageUsageFlags::TRANSFER_SRC } else { vk::ImageUsageFlags::TRANSIENT_ATTACHMENT };
-        let keep = if s.capture { vk::AttachmentStoreOp::STORE } else { vk::AttachmentStoreOp::DONT_CARE };
-        let kept_layout = |l: L| {
-            if s.capture {
-                L::TRANSFER_SRC_OPTIMAL
-            } else {
-                l
-            }
-        };
-        let mut attachments = vec![
-            // With FXAA the scene pass ends in a stored LDR image that the post pass samples.
-            AttachmentPlan {
-                slot: Slot::Output,
-                name: if s.fxaa { "ldr".into() } else { "output".into() },
-                format: if s.fxaa { vk::Format::R8G8B8A8_SRGB } else { s.output_format },
-                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
-                    | if s.fxaa { vk::ImageUsageFlags::SAMPLED } else { vk::ImageUsageFlags::TRANSFER_SRC },
-                load: vk::AttachmentLoadOp::DONT_CARE,
-                store: vk::AttachmentStoreOp::STORE,
-                stencil_load: vk::AttachmentLoadOp::DONT_CARE,
-                stencil_store: vk::AttachmentStoreOp::DONT_CARE,
-                final_layout: if s.fxaa { L::SHADER_READ_ONLY_OPTIMAL } else { s.output_final_layout },
-            },
-            AttachmentPlan {
-                slot: Slot::Accum,
-                name: "accum".into(),
-                format: s.accum_format,
-                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::INPUT_ATTACHMENT | capture_usage,
-                load: vk::AttachmentLoadOp::CLEAR,
-                store: keep,
-                stencil_load: vk::AttachmentLoadOp::DONT_CARE,
-                stencil_store: vk::AttachmentStoreOp::DONT_CARE,
-                final_layout: kept_layout(L::SHADER_READ_ONLY_OPTIMAL),
-            },
-            AttachmentPlan {
-                slot: Slot::Depth,
-                name: "depth".into(),
-                format: s.depth_format,
-                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
-                    | vk::ImageUsageFlags::INPUT_ATTACHMENT
-                    | capture_usage,
-                load: vk::AttachmentLoadOp::CLEAR,
-                store: keep,
-                stencil_load: vk::AttachmentLoadOp::CLEAR,
-                stencil_store: vk::AttachmentStoreOp::DONT_CARE,
-                final_layout: kept_layout(L::DEPTH_STENCIL_READ_ONLY_OPTIMAL),
-            },
-        ];
-        let ds_read = L::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL;
-        let mut subpasses = match s.renderer {
-            RendererKind::Deferred => {
-                let targets = &s.gbuffer_targets;
-                for (i, t) in targets.iter().enumerate() {
-                    attachments.push(AttachmentPlan {
-                        slot: Slot::GBuffer(i),
-                        name: format!("gbuffer.{}", t.name),
-                        format: t.format,
-                        usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
-                            | vk::ImageUsageFlags::INPUT_ATTACHMENT
-                            | capture_usage,
-                        load: vk::AttachmentLoadOp::DONT_CARE,
-                        store: keep,
-                        stencil_load: vk::AttachmentLoadOp::DONT_CARE,
-                        stencil_store: vk::AttachmentStoreOp::DONT_CARE,
-                        final_layout: kept_layout(L::SHADER_READ_ONLY_OPTIMAL),
-                    });
-                }
-                let gb: Vec<u32> = (0..targets.len() as u32).map(|i| FIRST_GBUFFER + i).collect();
-                let mut lighting_inputs: Vec<_> =
-                    gb.iter().map(|&a| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)).collect();
-                lighting_inputs.push((DEPTH, ds_read, vk::ImageAspectFlags::DEPTH));
-                vec![
-                    SubpassPlan {
-                        name: "geometry",
-                        colors: gb.iter().map(|&a| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect(),
-                        inputs: vec![],
-                        depth: Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)),
-                    },
-                    SubpassPlan {
-                        name: "lighting",
-                        colors: vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)],
-                        inputs: lighting_inputs,
-                        depth: Some((DEPTH, ds_read)),
-                    },
-                ]
-                .into_iter()
-                .chain(s.translucency.then(|| SubpassPlan {
-                    name: "forward",
-                    colors: vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)],
-                    inputs: vec![],
-                    depth: Some((DEPTH, ds_read)),
-                }))
+        let deferred = s.renderer == RendererKind::Deferred;
+        let ssao = s.ssao && deferred;
+        let mut b = Builder { attachments: vec![], subpasses: vec![], passes: vec![] };
+        b.att(Slot::Output, "output", s.output_format, 0);
+        b.att(Slot::Accum, "accum", s.accum_format, 0);
+        b.att(Slot::Depth, "depth", s.depth_format, 0);
+        let gb: Vec<u32> = if deferred {
+            s.gbuffer_targets
+                .iter()
+                .enumerate()
+                .map(|(i, t)| b.att(Slot::GBuffer(i), format!("gbuffer.{}", t.name), t.format, 0))
                 .collect()
-            }
-            RendererKind::Forward => vec![SubpassPlan {
-                name: "forward",
-                colors: vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)],
-                inputs: vec![],
-                depth: Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)),
-            }],
+        } else {
+            vec![]
         };
-        subpasses.push(SubpassPlan {
-            name: "resolve",
-            colors: vec![(OUTPUT, L::COLOR_ATTACHMENT_OPTIMAL)],
-            inputs: vec![(ACCUM, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)],
-            depth: None,
+        let ao = ssao.then(|| {
+            (b.att(Slot::AoRaw, "ao.raw", vk::Format::R8_UNORM, 0), b.att(Slot::Ao, "ao", vk::Format::R8_UNORM, 0))
         });
-        let dependencies = chain_dependencies(subpasses.len() as u32);
-        let post = s.fxaa.then_some((s.output_format, s.output_final_layout));
-        Plan { settings: s.clone(), post, attachments, subpasses, dependencies }
+        let levels = s.bloom_levels;
+        let down: Vec<u32> =
+            (1..=levels).map(|k| b.att(Slot::BloomDown(k), format!("bloom.down.{k}"), s.accum_format, k)).collect();
+        // up[k - 1] is level k; the deepest level has no upsample image (its downsample is used).
+        let up: Vec<u32> =
+            (1..levels).map(|k| b.att(Slot::BloomUp(k), format!("bloom.up.{k}"), s.accum_format, k)).collect();
+        let ldr = s.fxaa.then(|| b.att(Slot::Ldr, "ldr", vk::Format::R8G8B8A8_SRGB, 0));
+        let tonemapped = ldr.unwrap_or(OUTPUT);
+        let ds_read = L::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL;
+
+        if deferred {
+            b.pass(if ssao { "gbuffer" } else { "scene" });
+            let g = b.subpass("geometry", "geometry");
+            g.colors = gb.iter().map(|&a| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect();
+            g.depth = Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
+            if let Some((raw, ao)) = ao {
+                let normal = gb[s.gbuffer.normal_target()];
+                b.post("ssao", "ssao", PostKind::Ssao, raw, &[DEPTH, normal]);
+                b.post("ssao_blur", "ssao", PostKind::SsaoBlur, ao, &[raw, DEPTH]);
+                b.pass("lighting");
+            }
+            let l = b.subpass("lighting", "lighting");
+            l.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
+            l.inputs = gb.iter().map(|&a| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)).collect();
+            l.inputs.push((DEPTH, ds_read, vk::ImageAspectFlags::DEPTH));
+            l.depth = Some((DEPTH, ds_read));
+            l.samples = ao.map(|(_, ao)| ao).into_iter().collect();
+            if s.translucency {
+                let f = b.subpass("forward", "forward");
+                f.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
+                f.depth = Some((DEPTH, ds_read));
+            }
+        } else {
+            b.pass("scene");
+            let f = b.subpass("forward", "forward");
+            f.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
+            f.depth = Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
+        }
+        if levels == 0 {
+            let r = b.subpass("resolve", "resolve");
+            r.colors = vec![(tonemapped, L::COLOR_ATTACHMENT_OPTIMAL)];
+            r.inputs = vec![(ACCUM, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)];
+        } else {
+            for k in 1..=levels {
+                let src = if k == 1 { ACCUM } else { down[k as usize - 2] };
+                b.post(&format!("bloom_down_{k}"), "bloom", PostKind::BloomDown(k), down[k as usize - 1], &[src]);
+            }
+            for k in (1..levels).rev() {
+                let below = if k + 1 == levels { down[k as usize] } else { up[k as usize] };
+                let here = [down[k as usize - 1], below];
+                b.post(&format!("bloom_up_{k}"), "bloom", PostKind::BloomUp(k), up[k as usize - 1], &here);
+            }
+            let top = if levels > 1 { up[0] } else { down[0] };
+            b.post("tonemap", "tonemap", PostKind::Tonemap, tonemapped, &[ACCUM, top]);
+        }
+        if let Some(ldr) = ldr {
+            b.post("fxaa", "fxaa", PostKind::Fxaa, OUTPUT, &[ldr]);
+        }
+        b.finish(s)
     }
 
+    /// Global index of the subpass called `name`.
     pub fn subpass_index(&self, name: &str) -> Option<u32> {
         self.subpasses.iter().position(|s| s.name == name).map(|i| i as u32)
     }
 
-    /// Builds the `VkRenderPass` with `vkCreateRenderPass2`.
-    pub fn create_render_pass(&self, device: &Arc<Device>) -> gpu::Result<RenderPass> {
-        let attachments: Vec<_> = self
+    /// (pass index, subpass index within the pass) of the subpass called `name`.
+    pub fn locate(&self, name: &str) -> Option<(usize, u32)> {
+        let i = self.subpass_index(name)? as usize;
+        let pass = self.subpasses[i].pass;
+        Some((pass, (i - self.passes[pass].first_subpass) as u32))
+    }
+
+    /// Index of the attachment with role `slot`.
+    pub fn find(&self, slot: Slot) -> Option<u32> {
+        self.attachments.iter().position(|a| a.slot == slot).map(|i| i as u32)
+    }
+
+    /// True when some pass stores attachment `index`.
+    pub fn stored(&self, index: u32) -> bool {
+        self.passes
+            .iter()
+            .flat_map(|p| &p.attachments)
+            .any(|a| a.attachment == index && a.store == vk::AttachmentStoreOp::STORE)
+    }
+
+    /// The layout attachment `index` is in after the frame (the final layout of the last
+    /// pass that uses it as an attachment).
+    pub fn frame_final_layout(&self, index: u32) -> vk::ImageLayout {
+        self.passes
+            .iter()
+            .flat_map(|p| &p.attachments)
+            .filter(|a| a.attachment == index)
+            .last()
+            .map_or(vk::ImageLayout::UNDEFINED, |a| a.final_layout)
+    }
+
+    /// Builds render pass `pass` with `vkCreateRenderPass2`.
+    pub fn create_render_pass(&self, device: &Arc<Device>, pass: usize) -> gpu::Result<RenderPass> {
+        let p = &self.passes[pass];
+        let attachments: Vec<_> = p
             .attachments
             .iter()
             .map(|a| {
                 vk::AttachmentDescription2::default()
-                    .format(a.format)
+                    .format(self.attachments[a.attachment as usize].format)
                     .samples(vk::SampleCountFlags::TYPE_1)
                     .load_op(a.load)
                     .store_op(a.store)
                     .stencil_load_op(a.stencil_load)
                     .stencil_store_op(a.stencil_store)
-                    .initial_layout(vk::ImageLayout::UNDEFINED)
+                    .initial_layout(a.initial_layout)
                     .final_layout(a.final_layout)
             })
             .collect();
-        let refs: Vec<(
-            Vec<vk::AttachmentReference2>,
-            Vec<vk::AttachmentReference2>,
-            Option<vk::AttachmentReference2>,
-        )> = self
-            .subpasses
+        let local = |a: u32| p.local(a).expect("a subpass references an attachment of its pass");
+        type Refs = (
+            Vec<vk::AttachmentReference2<'static>>,
+            Vec<vk::AttachmentReference2<'static>>,
+            Option<vk::AttachmentReference2<'static>>,
+        );
+        let refs: Vec<Refs> = self.subpasses[p.subpasses()]
             .iter()
             .map(|s| {
                 let colors = s
@@ -350,7 +573,7 @@ impl Plan {
                     .iter()
                     .map(|&(a, l)| {
                         vk::AttachmentReference2::default()
-                            .attachment(a)
+                            .attachment(local(a))
                             .layout(l)
                             .aspect_mask(vk::ImageAspectFlags::COLOR)
                     })
@@ -358,11 +581,13 @@ impl Plan {
                 let inputs = s
                     .inputs
                     .iter()
-                    .map(|&(a, l, asp)| vk::AttachmentReference2::default().attachment(a).layout(l).aspect_mask(asp))
+                    .map(|&(a, l, asp)| {
+                        vk::AttachmentReference2::default().attachment(local(a)).layout(l).aspect_mask(asp)
+                    })
                     .collect();
                 let depth = s.depth.map(|(a, l)| {
                     vk::AttachmentReference2::default()
-                        .attachment(a)
+                        .attachment(local(a))
                         .layout(l)
                         .aspect_mask(vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL)
                 });
@@ -385,12 +610,12 @@ impl Plan {
         let info = vk::RenderPassCreateInfo2::default()
             .attachments(&attachments)
             .subpasses(&subpasses)
-            .dependencies(&self.dependencies);
-        let name = match self.settings.renderer {
-            RendererKind::Deferred => {
-                format!("deferred render pass ({})", self.settings.gbuffer.name())
+            .dependencies(&p.dependencies);
+        let name = match (self.settings.renderer, p.name.as_str()) {
+            (RendererKind::Deferred, "scene" | "gbuffer" | "lighting") => {
+                format!("deferred {} render pass ({})", p.name, self.settings.gbuffer.name())
             }
-            RendererKind::Forward => "forward render pass".to_string(),
+            (_, name) => format!("{name} render pass"),
         };
         RenderPass::new(device, &info, &name)
     }

@@ -1,107 +1,150 @@
-//! The post pass after the scene render pass: FXAA over the stored LDR image, written into
-//! the output (offscreen image or swapchain image).
+//! Full-screen post passes of the plan (SSAO, its blur, the bloom chain, the tonemap with
+//! bloom, FXAA): one pipeline per post subpass, set 0 the frame set, set 1 the images the
+//! subpass samples (in [`SubpassPlan::samples`] order).
 
-use super::plan;
+use super::plan::{self, Plan, PostKind};
 use super::targets::Targets;
-use crate::vk::{
-    self as gpu, DescriptorPool, DescriptorSetLayout, Device, Framebuffer, Image, ImageDesc, Pipeline, PipelineLayout,
-    RenderPass, Sampler,
-};
+use super::Preset;
+use crate::vk::{self as gpu, DescriptorPool, DescriptorSetLayout, Device, Pipeline, PipelineLayout, Sampler};
 use ash::vk;
 use std::sync::Arc;
 
-/// The FXAA post pass.
-pub(super) struct Post {
-    pub render_pass: RenderPass,
+/// Push constants of every post pipeline fit in this many bytes.
+pub(super) const PUSH_BYTES: u32 = 32;
+
+/// One post subpass's pipeline.
+pub(super) struct PostStage {
+    /// Global subpass index in the plan.
+    pub subpass: usize,
     pub layout: PipelineLayout,
     pub set_layout: DescriptorSetLayout,
     pub pipeline: Pipeline,
-    pub sampler: Sampler,
 }
 
-/// Size-dependent resources of the post pass.
-pub(super) struct PostSized {
-    /// One per output view.
-    pub framebuffers: Vec<Framebuffer>,
-    pub _pool: DescriptorPool,
-    pub set: vk::DescriptorSet,
-    /// The offscreen output image (the scene pass writes the LDR image instead).
-    pub output: Option<Image>,
+/// Samplers of the post passes: bilinear for filtered taps, nearest for depth and texel reads.
+pub(super) struct PostSamplers {
+    pub linear: Sampler,
+    pub nearest: Sampler,
 }
 
-pub(super) fn build_post(device: &Arc<Device>, format: vk::Format, final_layout: vk::ImageLayout) -> gpu::Result<Post> {
-    let render_pass = plan::create_post_render_pass(device, format, final_layout)?;
-    let binding = [vk::DescriptorSetLayoutBinding::default()
-        .binding(0)
-        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-        .descriptor_count(1)
-        .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
-    let set_layout = DescriptorSetLayout::new(device, &binding, "post set layout")?;
-    let push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(8)];
-    let layout = PipelineLayout::new(device, &[set_layout.raw], &push, "post pipeline layout")?;
-    let vs = crate::vk::ShaderModule::new(device, "lighting/fullscreen.vert")?;
-    let fs = crate::vk::ShaderModule::new(device, "post/fxaa.frag")?;
-    let desc = crate::vk::GraphicsPipelineDesc::new("fxaa", layout.raw, render_pass.raw, 0, vs.raw, Some(fs.raw));
-    let pipeline = Pipeline::graphics(device, &desc)?;
-    let info = vk::SamplerCreateInfo::default()
-        .mag_filter(vk::Filter::LINEAR)
-        .min_filter(vk::Filter::LINEAR)
-        .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-        .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-        .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE);
-    let sampler = Sampler::new(device, &info, "post sampler")?;
-    Ok(Post { render_pass, layout, set_layout, pipeline, sampler })
+pub(super) fn samplers(device: &Arc<Device>) -> gpu::Result<PostSamplers> {
+    let info = |f: vk::Filter| {
+        vk::SamplerCreateInfo::default()
+            .mag_filter(f)
+            .min_filter(f)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+    };
+    Ok(PostSamplers {
+        linear: Sampler::new(device, &info(vk::Filter::LINEAR), "post sampler (linear)")?,
+        nearest: Sampler::new(device, &info(vk::Filter::NEAREST), "post sampler (nearest)")?,
+    })
 }
 
-pub(super) fn build_post_sized(
+fn shader(kind: PostKind, preset: Preset) -> String {
+    match kind {
+        PostKind::Ssao => preset.shader("post/ssao.frag"),
+        PostKind::SsaoBlur => "post/ssao_blur.frag".into(),
+        PostKind::BloomDown(_) => "post/bloom_down.frag".into(),
+        PostKind::BloomUp(_) => "post/bloom_up.frag".into(),
+        PostKind::Tonemap => "post/composite.frag".into(),
+        PostKind::Fxaa => "post/fxaa.frag".into(),
+    }
+}
+
+/// Pipelines of every post subpass of `plan`; `render_passes[i]` is plan pass `i`.
+pub(super) fn build_stages(
     device: &Arc<Device>,
-    p: &Post,
-    targets: &Targets,
-    extent: vk::Extent2D,
-    views: &[vk::ImageView],
-    offscreen: bool,
-) -> gpu::Result<PostSized> {
-    let output = if offscreen {
-        Some(Image::new(
+    plan: &Plan,
+    render_passes: &[vk::RenderPass],
+    frame_set_layout: vk::DescriptorSetLayout,
+) -> gpu::Result<Vec<PostStage>> {
+    let vs = gpu::ShaderModule::new(device, "lighting/fullscreen.vert")?;
+    let mut stages = Vec::new();
+    for (i, sp) in plan.subpasses.iter().enumerate() {
+        let Some(kind) = sp.post else { continue };
+        let bindings: Vec<_> = (0..sp.samples.len() as u32)
+            .map(|b| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+            })
+            .collect();
+        let set_layout = DescriptorSetLayout::new(device, &bindings, &format!("{} set layout", sp.name))?;
+        let push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(PUSH_BYTES)];
+        let layout = PipelineLayout::new(
             device,
-            &ImageDesc {
-                name: "output",
-                extent,
-                format: vk::Format::R8G8B8A8_SRGB,
-                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-                mip_levels: 1,
-                lazy: false,
-            },
-        )?)
-    } else {
-        None
-    };
-    let out_views: Vec<vk::ImageView> = match &output {
-        Some(img) => vec![img.view.raw],
-        None => views.to_vec(),
-    };
-    let framebuffers = out_views
-        .iter()
-        .map(|&v| Framebuffer::new(device, p.render_pass.raw, &[v], extent, "post framebuffer"))
-        .collect::<gpu::Result<Vec<_>>>()?;
+            &[frame_set_layout, set_layout.raw],
+            &push,
+            &format!("{} pipeline layout", sp.name),
+        )?;
+        let fs = gpu::ShaderModule::new(device, &shader(kind, plan.settings.gbuffer))?;
+        let desc =
+            gpu::GraphicsPipelineDesc::new(&sp.name, layout.raw, render_passes[sp.pass], 0, vs.raw, Some(fs.raw));
+        let pipeline = Pipeline::graphics(device, &desc)?;
+        stages.push(PostStage { subpass: i, layout, set_layout, pipeline });
+    }
+    Ok(stages)
+}
+
+/// Descriptor sets of the post stages for one set of targets (one set per stage).
+pub(super) struct PostSets {
+    _pool: DescriptorPool,
+    pub sets: Vec<vk::DescriptorSet>,
+}
+
+pub(super) fn build_sets(
+    device: &Arc<Device>,
+    plan: &Plan,
+    stages: &[PostStage],
+    targets: &Targets,
+    samplers: &PostSamplers,
+) -> gpu::Result<Option<PostSets>> {
+    if stages.is_empty() {
+        return Ok(None);
+    }
+    let total: u32 = stages.iter().map(|s| plan.subpasses[s.subpass].samples.len() as u32).sum();
     let pool = DescriptorPool::new(
         device,
-        1,
-        &[vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 1 }],
+        stages.len() as u32,
+        &[vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: total.max(1) }],
         "post descriptor pool",
     )?;
-    let set = pool.allocate(&[p.set_layout.raw])?[0];
-    let ldr = targets.image(plan::OUTPUT).expect("the LDR image is owned with FXAA");
-    let info = [vk::DescriptorImageInfo::default()
-        .sampler(p.sampler.raw)
-        .image_view(ldr.view.raw)
-        .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
-    let write = vk::WriteDescriptorSet::default()
-        .dst_set(set)
-        .dst_binding(0)
-        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-        .image_info(&info);
-    // SAFETY: a fresh set; the view and sampler outlive it.
-    unsafe { device.raw().update_descriptor_sets(&[write], &[]) };
-    Ok(PostSized { framebuffers, _pool: pool, set, output })
+    let layouts: Vec<_> = stages.iter().map(|s| s.set_layout.raw).collect();
+    let sets = pool.allocate(&layouts)?;
+    let mut infos = Vec::new();
+    for (stage, &set) in stages.iter().zip(&sets) {
+        for (b, &a) in plan.subpasses[stage.subpass].samples.iter().enumerate() {
+            let depth = a == plan::DEPTH;
+            let nearest = depth || plan.attachments[a as usize].slot == plan::Slot::AoRaw;
+            let layout = if depth {
+                vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL
+            } else {
+                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL
+            };
+            let view = targets.sampled_view(a).expect("sampled attachments are owned");
+            let sampler = if nearest { samplers.nearest.raw } else { samplers.linear.raw };
+            infos.push((
+                set,
+                b as u32,
+                [vk::DescriptorImageInfo::default().sampler(sampler).image_view(view).image_layout(layout)],
+            ));
+        }
+    }
+    let writes: Vec<_> = infos
+        .iter()
+        .map(|(set, b, info)| {
+            vk::WriteDescriptorSet::default()
+                .dst_set(*set)
+                .dst_binding(*b)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(info)
+        })
+        .collect();
+    // SAFETY: fresh sets; every binding of every set is written; views and samplers outlive them.
+    unsafe { device.raw().update_descriptor_sets(&writes, &[]) };
+    Ok(Some(PostSets { _pool: pool, sets }))
 }

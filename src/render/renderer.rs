@@ -4,8 +4,8 @@
 use super::frame::{frame_uniforms, pack_light, GpuLight};
 use super::materials::Materials;
 use super::pipelines::{build_pipelines, DeferredPipelines, LightPipelines, Pipelines};
-use super::plan::{self, Plan, PlanSettings, RendererKind};
-use super::post::{build_post, build_post_sized, Post, PostSized};
+use super::plan::{self, Plan, PlanSettings, PostKind, RendererKind};
+use super::post::{build_sets, build_stages, PostSamplers, PostSets, PostStage};
 use super::readback::{Capture, RenderedFrame};
 use super::targets::Targets;
 use super::{DebugView, LightVolumes, Settings};
@@ -28,11 +28,14 @@ struct DrawPush {
     params: [f32; 4],
 }
 
+/// Push constants of the resolve subpass; mirrors `shaders/post/tonemap.frag`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
-struct PostPush {
+struct ResolvePush {
     exposure: f32,
     op: u32,
+    meter_stride: u32,
+    _pad: u32,
 }
 
 struct Draw {
@@ -101,14 +104,16 @@ pub enum Output {
 struct FrameSlot {
     ubo: Buffer,
     lights: Buffer,
+    /// Auto-exposure meter: (log2 luminance sum in 1/64 stops, samples).
+    meter: Buffer,
     capacity: usize,
     set: vk::DescriptorSet,
 }
 
 struct Sized {
-    /// One per output view (offscreen: one; with FXAA one, into the LDR image).
-    framebuffers: Vec<Framebuffer>,
-    post: Option<PostSized>,
+    /// Per plan pass: one framebuffer, or one per swapchain view for the pass writing the output.
+    framebuffers: Vec<Vec<Framebuffer>>,
+    post_sets: Option<PostSets>,
     _pool: DescriptorPool,
     inputs_set: vk::DescriptorSet,
     resolve_set: vk::DescriptorSet,
@@ -126,11 +131,10 @@ struct Queries {
     passes: Option<QueryPool>,
 }
 
-/// Timestamps: one at the start and one after each subpass (at most four subpasses).
-const TS_COUNT: u32 = 5;
 /// Resolve ops beyond the tonemaps; mirror `shaders/common/tonemap.glsl`.
 const DISPLAY_RAW: u32 = 10;
 const DISPLAY_HEAT: u32 = 11;
+const DISPLAY_BLOOM: u32 = 12;
 const FRAG_QUERIES: u32 = 4;
 
 /// Order of lights in the GPU array: points, spots, then extra directional lights.
@@ -157,8 +161,11 @@ pub struct Renderer {
     indices: Buffer,
     /// Opaque and alpha-tested draws (deferred), state-sorted.
     draws: Vec<Draw>,
-    /// The FXAA post pass (`Settings::aa`).
-    post: Option<Post>,
+    /// Pipelines of the full-screen post subpasses (SSAO, bloom, tonemap, FXAA).
+    post_stages: Vec<PostStage>,
+    post_samplers: PostSamplers,
+    /// The exposure of the next frame with auto exposure (metered, adapted).
+    auto_exposure: Option<f32>,
     /// Translucent draws, drawn back to front after lighting.
     translucent: Vec<Draw>,
     materials: Materials,
@@ -173,7 +180,8 @@ pub struct Renderer {
     _frame_set_layout: DescriptorSetLayout,
     inputs_set_layout: DescriptorSetLayout,
     resolve_set_layout: DescriptorSetLayout,
-    render_pass: RenderPass,
+    /// One per plan pass.
+    render_passes: Vec<RenderPass>,
     plan: Plan,
     settings: Settings,
     scene: Scene,
@@ -212,6 +220,8 @@ impl Renderer {
             gbuffer_targets: gbuffer_targets.clone(),
             fxaa: settings.aa == super::Antialias::Fxaa,
             translucency: scene.objects.iter().any(|o| o.material.opacity < 1.0),
+            ssao: settings.ssao.enabled,
+            bloom_levels: if settings.bloom.enabled { settings.bloom.levels.clamp(1, 8) } else { 0 },
             output_format,
             output_final_layout,
             depth_format: device.depth_format,
@@ -219,6 +229,15 @@ impl Renderer {
             capture: settings.capture,
         });
         let targets = gbuffer_targets.len() as u32;
+        if let Some(why) = settings.debug_view.requirement(settings) {
+            return Err(gpu::Error::Unsupported(why.into()));
+        }
+        if settings.auto_exposure && !device.caps.fragment_stores {
+            return Err(gpu::Error::Unsupported(format!(
+                "auto exposure meters in the fragment shader; {} lacks fragmentStoresAndAtomics",
+                device.info.name
+            )));
+        }
         if settings.renderer == RendererKind::Deferred {
             if targets + 1 > device.caps.max_color_attachments.min(device.caps.max_input_attachments) {
                 return Err(gpu::Error::Unsupported(format!(
@@ -243,11 +262,8 @@ impl Renderer {
                 }
             }
         }
-        let render_pass = plan.create_render_pass(device)?;
-        let post = match plan.post {
-            Some((format, final_layout)) => Some(build_post(device, format, final_layout)?),
-            None => None,
-        };
+        let render_passes =
+            (0..plan.passes.len()).map(|i| plan.create_render_pass(device, i)).collect::<gpu::Result<Vec<_>>>()?;
 
         // Descriptor set layouts: each holds exactly the bindings its passes use.
         let frame_set_layout = DescriptorSetLayout::new(
@@ -263,14 +279,25 @@ impl Renderer {
                     .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                     .descriptor_count(1)
                     .stage_flags(stage_all()),
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(2)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::FRAGMENT),
             ],
             "frame set layout",
         )?;
-        let input_bindings: Vec<_> = (0..=targets)
+        // The G-buffer targets and depth as input attachments, then the AO texture.
+        let input_bindings: Vec<_> = (0..=targets + 1)
             .map(|i| {
+                let ty = if i == targets + 1 {
+                    vk::DescriptorType::COMBINED_IMAGE_SAMPLER
+                } else {
+                    vk::DescriptorType::INPUT_ATTACHMENT
+                };
                 vk::DescriptorSetLayoutBinding::default()
                     .binding(i)
-                    .descriptor_type(vk::DescriptorType::INPUT_ATTACHMENT)
+                    .descriptor_type(ty)
                     .descriptor_count(1)
                     .stage_flags(vk::ShaderStageFlags::FRAGMENT)
             })
@@ -303,22 +330,22 @@ impl Renderer {
             &view_push,
             "lighting pipeline layout",
         )?;
-        let post_push = [vk::PushConstantRange::default()
+        let resolve_push = [vk::PushConstantRange::default()
             .stage_flags(vk::ShaderStageFlags::FRAGMENT)
-            .size(std::mem::size_of::<PostPush>() as u32)];
-        let resolve_layout =
-            PipelineLayout::new(device, &[resolve_set_layout.raw], &post_push, "resolve pipeline layout")?;
+            .size(std::mem::size_of::<ResolvePush>() as u32)];
+        let resolve_layout = PipelineLayout::new(
+            device,
+            &[frame_set_layout.raw, resolve_set_layout.raw],
+            &resolve_push,
+            "resolve pipeline layout",
+        )?;
 
         let t0 = std::time::Instant::now();
-        let pipelines = build_pipelines(
-            device,
-            &plan,
-            settings,
-            render_pass.raw,
-            &scene_layout,
-            &lighting_layout,
-            &resolve_layout,
-        )?;
+        let raw_passes: Vec<vk::RenderPass> = render_passes.iter().map(|r| r.raw).collect();
+        let pipelines =
+            build_pipelines(device, &plan, settings, &raw_passes, &scene_layout, &lighting_layout, &resolve_layout)?;
+        let post_stages = build_stages(device, &plan, &raw_passes, frame_set_layout.raw)?;
+        let post_samplers = super::post::samplers(device)?;
 
         // Scene geometry in one vertex and one index buffer.
         let mut vertices: Vec<Vertex> = Vec::new();
@@ -415,7 +442,7 @@ impl Renderer {
             n_slots,
             &[
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: n_slots },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: n_slots },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 * n_slots },
             ],
             "frame descriptor pool",
         )?;
@@ -430,8 +457,15 @@ impl Renderer {
             )?;
             let capacity = scene.lights.len().max(16);
             let lights = lights_buffer(device, capacity, i)?;
+            let meter = Buffer::new(
+                device,
+                8,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::GpuToCpu,
+                &format!("exposure meter {i}"),
+            )?;
             let set = static_pool.allocate(&[frame_set_layout.raw])?[0];
-            let slot = FrameSlot { ubo, lights, capacity, set };
+            let slot = FrameSlot { ubo, lights, meter, capacity, set };
             write_frame_set(device, &slot);
             slots.push(slot);
         }
@@ -452,7 +486,7 @@ impl Renderer {
                 timestamps: QueryPool::new(
                     device,
                     vk::QueryType::TIMESTAMP,
-                    TS_COUNT,
+                    plan.subpasses.len() as u32 + 1,
                     vk::QueryPipelineStatisticFlags::empty(),
                     "pass timestamps",
                 )?,
@@ -489,7 +523,9 @@ impl Renderer {
             vertices: vbuf,
             indices: ibuf,
             draws,
-            post,
+            post_stages,
+            post_samplers,
+            auto_exposure: None,
             translucent,
             materials,
             build_timings: BuildTimings { textures_ms, pipelines_ms, buffers_ms },
@@ -503,7 +539,7 @@ impl Renderer {
             _frame_set_layout: frame_set_layout,
             inputs_set_layout,
             resolve_set_layout,
-            render_pass,
+            render_passes,
             plan,
             settings: settings.clone(),
             scene: scene.clone(),
@@ -561,55 +597,62 @@ impl Renderer {
         self.sized = None;
         let device = &self.device;
         let offscreen = self.output == Output::Offscreen;
-        let targets = Targets::new(device, &self.plan, extent, offscreen || self.post.is_some())?;
-        let post = match &self.post {
-            Some(p) => Some(build_post_sized(device, p, &targets, extent, views, offscreen)?),
-            None => None,
-        };
-        let framebuffers = if offscreen || self.post.is_some() {
-            vec![targets.framebuffer(device, self.render_pass.raw, vk::ImageView::null())?]
-        } else {
-            views
-                .iter()
-                .map(|&v| targets.framebuffer(device, self.render_pass.raw, v))
-                .collect::<gpu::Result<Vec<_>>>()?
-        };
-        let n_inputs = self.plan.settings.gbuffer_targets.len() as u32 + 1;
+        let plan = &self.plan;
+        let targets = Targets::new(device, plan, extent, offscreen)?;
+        let mut framebuffers = Vec::with_capacity(plan.passes.len());
+        for (i, pass) in plan.passes.iter().enumerate() {
+            let rp = self.render_passes[i].raw;
+            let writes_output = pass.local(plan::OUTPUT).is_some();
+            framebuffers.push(if offscreen || !writes_output {
+                vec![targets.framebuffer(device, plan, i, rp, vk::ImageView::null())?]
+            } else {
+                views.iter().map(|&v| targets.framebuffer(device, plan, i, rp, v)).collect::<gpu::Result<Vec<_>>>()?
+            });
+        }
+        let n_inputs = plan.settings.gbuffer_targets.len() as u32 + 1;
         let pool = DescriptorPool::new(
             device,
             2,
-            &[vk::DescriptorPoolSize { ty: vk::DescriptorType::INPUT_ATTACHMENT, descriptor_count: n_inputs + 1 }],
+            &[
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::INPUT_ATTACHMENT, descriptor_count: n_inputs + 1 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 1 },
+            ],
             "attachment descriptor pool",
         )?;
         let sets = pool.allocate(&[self.inputs_set_layout.raw, self.resolve_set_layout.raw])?;
         let (inputs_set, resolve_set) = (sets[0], sets[1]);
-        // Every binding of every set is written (lavapipe requires it even for unused bindings).
+        // Every binding of every set that is bound is written (lavapipe requires it even for
+        // unused bindings); the forward plan never binds the G-buffer inputs set.
+        let deferred = self.settings.renderer == RendererKind::Deferred;
         let mut infos: Vec<[vk::DescriptorImageInfo; 1]> = Vec::new();
-        if self.settings.renderer == RendererKind::Deferred {
-            for i in 0..n_inputs - 1 {
-                let img = targets.image(plan::FIRST_GBUFFER + i).expect("owned");
+        for i in 0..n_inputs - 1 {
+            if let Some(img) = targets.image(plan::FIRST_GBUFFER + i).filter(|_| deferred) {
                 infos.push([vk::DescriptorImageInfo::default()
                     .image_view(img.view.raw)
-                    .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]);
-            }
-        } else {
-            // The forward plan has no G-buffer; bind the accumulation view so the set is complete.
-            let accum = targets.image(plan::ACCUM).expect("owned");
-            for _ in 0..n_inputs - 1 {
-                infos.push([vk::DescriptorImageInfo::default()
-                    .image_view(accum.view.raw)
                     .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]);
             }
         }
         infos.push([vk::DescriptorImageInfo::default()
             .image_view(targets.depth_input.raw)
             .image_layout(vk::ImageLayout::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL)]);
+        // The blurred AO, or a 1x1 white texture with SSAO off.
+        let ao_info = [match plan.find(plan::Slot::Ao).and_then(|a| targets.image(a)) {
+            Some(ao) => vk::DescriptorImageInfo::default()
+                .sampler(self.post_samplers.nearest.raw)
+                .image_view(ao.view.raw)
+                .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+            None => vk::DescriptorImageInfo::default()
+                .sampler(self.post_samplers.nearest.raw)
+                .image_view(self.materials.textures.white.view.raw)
+                .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+        }];
         let accum_info = [vk::DescriptorImageInfo::default()
             .image_view(targets.image(plan::ACCUM).expect("owned").view.raw)
             .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
         let mut writes: Vec<_> = infos
             .iter()
             .enumerate()
+            .filter(|_| deferred)
             .map(|(i, info)| {
                 vk::WriteDescriptorSet::default()
                     .dst_set(inputs_set)
@@ -618,6 +661,15 @@ impl Renderer {
                     .image_info(info)
             })
             .collect();
+        if deferred {
+            writes.push(
+                vk::WriteDescriptorSet::default()
+                    .dst_set(inputs_set)
+                    .dst_binding(n_inputs)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .image_info(&ao_info),
+            );
+        }
         writes.push(
             vk::WriteDescriptorSet::default()
                 .dst_set(resolve_set)
@@ -627,6 +679,7 @@ impl Renderer {
         );
         // SAFETY: fresh sets, valid views.
         unsafe { device.raw().update_descriptor_sets(&writes, &[]) };
+        let post_sets = build_sets(device, plan, &self.post_stages, &targets, &self.post_samplers)?;
 
         let readback = if offscreen {
             Some(Buffer::new(
@@ -641,13 +694,14 @@ impl Renderer {
         };
         let mut captures = Vec::new();
         if self.settings.capture && offscreen {
-            for (i, a) in self.plan.attachments.iter().enumerate() {
-                if matches!(a.slot, plan::Slot::GBuffer(_) | plan::Slot::Depth | plan::Slot::Accum) {
+            for (i, a) in plan.attachments.iter().enumerate() {
+                if a.slot != plan::Slot::Output && a.usage.contains(vk::ImageUsageFlags::TRANSFER_SRC) {
+                    let e = a.extent(extent);
                     let bpp =
                         if a.slot == plan::Slot::Depth { 4 } else { super::gbuffer::format_bytes(a.format) as u64 };
                     let b = Buffer::new(
                         device,
-                        extent.width as u64 * extent.height as u64 * bpp,
+                        e.width as u64 * e.height as u64 * bpp,
                         vk::BufferUsageFlags::TRANSFER_DST,
                         MemoryLocation::GpuToCpu,
                         &format!("{} readback", a.name),
@@ -657,7 +711,7 @@ impl Renderer {
             }
         }
         self.sized =
-            Some(Sized { framebuffers, post, _pool: pool, inputs_set, resolve_set, readback, captures, targets });
+            Some(Sized { framebuffers, post_sets, _pool: pool, inputs_set, resolve_set, readback, captures, targets });
         Ok(())
     }
 
@@ -699,6 +753,7 @@ impl Renderer {
         let lights = &mut self.slots[slot].lights;
         lights.write(0, &[all.len() as u32, 0, 0, 0])?;
         lights.write(LIGHT_HEADER, &all)?;
+        self.slots[slot].meter.write(0, &[0u32, 0u32])?;
         Ok(())
     }
 
@@ -715,12 +770,23 @@ impl Renderer {
         }
         let extent = vk::Extent2D { width, height };
         self.ensure_size(extent)?;
+        if self.settings.auto_exposure && self.auto_exposure.is_none() {
+            // A metering frame first: a single image has no previous frame to adapt from.
+            self.update_frame_data(0, extent)?;
+            let cmd = self.ctx.begin()?;
+            self.record_frame(cmd, 0, 0);
+            self.ctx.submit_and_wait()?;
+            self.meter_exposure(0, None);
+        }
         self.update_frame_data(0, extent)?;
         let cmd = self.ctx.begin()?;
         self.record_frame(cmd, 0, 0);
         let sized = self.sized.as_ref().expect("ensure_size");
         self.record_readback(cmd, sized);
         self.ctx.submit_and_wait()?;
+        if self.settings.auto_exposure {
+            self.meter_exposure(0, None);
+        }
 
         let sized = self.sized.as_ref().expect("ensure_size");
         let bytes = sized
@@ -733,11 +799,12 @@ impl Renderer {
         let mut captures = Vec::new();
         for (i, b) in &sized.captures {
             let a = &self.plan.attachments[*i as usize];
+            let e = a.extent(extent);
             captures.push(Capture {
                 name: a.name.clone(),
                 format: a.format,
-                width,
-                height,
+                width: e.width,
+                height: e.height,
                 bytes: b.mapped().map(|m| m.to_vec()).unwrap_or_default(),
             });
         }
@@ -756,7 +823,30 @@ impl Renderer {
         self.update_frame_data(slot, extent)
     }
 
-    /// Records one frame into `cmd` (recording): queries reset, the scene render pass with
+    /// The exposure frames use now: the metered (and adapted) one with auto exposure, times
+    /// the exposure setting.
+    pub fn exposure(&self) -> f32 {
+        self.settings.exposure * self.auto_exposure.unwrap_or(1.0)
+    }
+
+    /// With auto exposure: reads frame slot `slot`'s meter (its frame has completed) and
+    /// moves the exposure towards the metered one, over `dt` seconds (`None`: at once).
+    pub fn meter_exposure(&mut self, slot: usize, dt: Option<f32>) {
+        if !self.settings.auto_exposure {
+            return;
+        }
+        let Some(m) = self.slots[slot].meter.mapped() else { return };
+        let log_sum = i32::from_le_bytes([m[0], m[1], m[2], m[3]]);
+        let samples = u32::from_le_bytes([m[4], m[5], m[6], m[7]]);
+        if let Some(target) = super::exposure::from_meter(log_sum, samples) {
+            self.auto_exposure = Some(match (self.auto_exposure, dt) {
+                (Some(current), Some(dt)) => super::exposure::adapt(current, target, dt),
+                _ => target,
+            });
+        }
+    }
+
+    /// Records one frame into `cmd` (recording): queries reset, the plan's render passes with
     /// frame slot `slot`'s data, into framebuffer `image` (0 offscreen, else the swapchain image).
     pub fn record_frame(&self, cmd: vk::CommandBuffer, slot: usize, image: usize) {
         self.recording.set(slot);
@@ -773,15 +863,25 @@ impl Renderer {
             }
         }
         let sized = self.sized.as_ref().expect("attach_swapchain / ensure_size first");
-        self.record(
-            cmd,
-            sized.framebuffers[image.min(sized.framebuffers.len() - 1)].raw,
-            image,
-            sized.targets.extent,
-            self.slots[slot].set,
-            sized.inputs_set,
-            sized.resolve_set,
-        );
+        self.record(cmd, sized, image, self.slots[slot].set);
+        if self.settings.auto_exposure {
+            // The meter's atomics before the CPU reads it (after the slot's fence).
+            let barrier = vk::MemoryBarrier::default()
+                .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+                .dst_access_mask(vk::AccessFlags::HOST_READ);
+            // SAFETY: cmd is recording outside a render pass.
+            unsafe {
+                self.device.raw().cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::FRAGMENT_SHADER,
+                    vk::PipelineStageFlags::HOST,
+                    vk::DependencyFlags::empty(),
+                    &[barrier],
+                    &[],
+                    &[],
+                )
+            };
+        }
     }
 
     /// GPU times and counts of the last frame recorded with slot `slot`, which must have
@@ -805,8 +905,13 @@ impl Renderer {
         let ts = q.timestamps.results(n as u32 + 1)?;
         let period = self.device.caps.timestamp_period_ns as f64 * 1e-6;
         let mut stats = FrameStats::default();
+        // Subpasses summed by group (the bloom chain is one entry).
         for (i, sp) in self.plan.subpasses.iter().enumerate() {
-            stats.gpu_ms.push((sp.name.to_string(), ts[i + 1].saturating_sub(ts[i]) as f64 * period));
+            let ms = ts[i + 1].saturating_sub(ts[i]) as f64 * period;
+            match stats.gpu_ms.iter_mut().find(|(n, _)| n == sp.group) {
+                Some((_, t)) => *t += ms,
+                None => stats.gpu_ms.push((sp.group.to_string(), ms)),
+            }
         }
         stats.gpu_total_ms = ts[n].saturating_sub(ts[0]) as f64 * period;
         if let Some(f) = &q.fragments {
@@ -891,153 +996,200 @@ impl Renderer {
         }
     }
 
-    /// Records the scene render pass into `cmd` (which must be recording).
-    fn record(
-        &self,
-        cmd: vk::CommandBuffer,
-        framebuffer: vk::Framebuffer,
-        image_index: usize,
-        extent: vk::Extent2D,
-        frame_set: vk::DescriptorSet,
-        inputs_set: vk::DescriptorSet,
-        resolve_set: vk::DescriptorSet,
-    ) {
+    /// Records every render pass of the plan into `cmd` (which must be recording).
+    fn record(&self, cmd: vk::CommandBuffer, sized: &Sized, image_index: usize, frame_set: vk::DescriptorSet) {
         let d = self.device.raw();
         let bg = match self.settings.debug_view {
             DebugView::Final | DebugView::LightVolumes | DebugView::Accumulation => self.scene.background,
             _ => glam::Vec3::ZERO,
         };
-        let clears: Vec<vk::ClearValue> = self
-            .plan
-            .attachments
-            .iter()
-            .map(|a| match a.slot {
-                plan::Slot::Accum => vk::ClearValue { color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] } },
-                plan::Slot::Depth => {
-                    vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } }
-                }
-                _ => vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } },
-            })
-            .collect();
-        let area = vk::Rect2D { offset: vk::Offset2D::default(), extent };
-        let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.render_pass.raw)
-            .framebuffer(framebuffer)
-            .render_area(area)
-            .clear_values(&clears);
-        let viewport = vk::Viewport {
-            x: 0.0,
-            y: 0.0,
-            width: extent.width as f32,
-            height: extent.height as f32,
-            min_depth: 0.0,
-            max_depth: 1.0,
-        };
-        let _frame_label = self.device.label(cmd, "scene render pass");
+        let extent = sized.targets.extent;
+        let _frame_label = self.device.label(cmd, "frame");
         self.timestamp(cmd, 0);
-        // SAFETY (whole block): cmd is recording; every bound object is alive and owned by self.
-        unsafe {
-            d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-            d.cmd_set_viewport(cmd, 0, &[viewport]);
-            d.cmd_set_scissor(cmd, 0, &[area]);
-        }
-        match self.settings.renderer {
-            RendererKind::Deferred => {
-                {
-                    let _l = self.device.label(cmd, "geometry subpass");
-                    self.begin_fragments(cmd, 0);
-                    let geometry = &self.pipelines.deferred.as_ref().expect("deferred plan").geometry;
-                    self.draw_scene(cmd, geometry, frame_set);
-                    self.end_fragments(cmd, 0);
-                }
-                self.timestamp(cmd, 1);
-                // SAFETY: see above.
-                unsafe { d.cmd_next_subpass(cmd, vk::SubpassContents::INLINE) };
-                {
-                    let _l = self.device.label(cmd, "lighting subpass");
-                    self.record_lighting(cmd, frame_set, inputs_set);
-                }
-                self.timestamp(cmd, 2);
-                if let Some(forward) = self.plan.subpass_index("forward") {
-                    // SAFETY: see above.
-                    unsafe { d.cmd_next_subpass(cmd, vk::SubpassContents::INLINE) };
-                    let _l = self.device.label(cmd, "forward subpass (translucent)");
-                    // G-buffer views and the heat map show what the G-buffer and lights hold.
-                    let view = self.settings.debug_view;
-                    if !view.shows_gbuffer() && view != DebugView::LightHeat {
-                        self.draw_translucent(cmd, frame_set);
+        for (pi, pass) in self.plan.passes.iter().enumerate() {
+            let clears: Vec<vk::ClearValue> = pass
+                .attachments
+                .iter()
+                .map(|a| match self.plan.attachments[a.attachment as usize].slot {
+                    plan::Slot::Accum => {
+                        vk::ClearValue { color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] } }
                     }
-                    self.timestamp(cmd, forward + 1);
-                }
-            }
-            RendererKind::Forward => {
-                {
-                    let _l = self.device.label(cmd, "forward subpass");
-                    self.begin_fragments(cmd, 0);
-                    self.draw_scene(cmd, self.pipelines.forward.as_ref().expect("forward"), frame_set);
-                    self.end_fragments(cmd, 0);
-                    self.draw_translucent(cmd, frame_set);
-                }
-                self.timestamp(cmd, 1);
-            }
-        }
-        // SAFETY: see above.
-        unsafe { d.cmd_next_subpass(cmd, vk::SubpassContents::INLINE) };
-        {
-            let _l = self.device.label(cmd, "resolve subpass (tonemap)");
-            let op = match self.settings.debug_view {
-                DebugView::Final | DebugView::LightVolumes => self.settings.tonemap as u32,
-                DebugView::LightHeat => DISPLAY_HEAT,
-                _ => DISPLAY_RAW,
+                    plan::Slot::Depth => {
+                        vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } }
+                    }
+                    _ => vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } },
+                })
+                .collect();
+            let pass_extent = vk::Extent2D {
+                width: (extent.width >> pass.shift).max(1),
+                height: (extent.height >> pass.shift).max(1),
             };
-            let push = PostPush { exposure: self.settings.exposure, op };
-            // SAFETY: see above.
-            unsafe {
-                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.resolve.raw);
-                d.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    self.resolve_layout.raw,
-                    0,
-                    &[resolve_set],
-                    &[],
-                );
-                d.cmd_push_constants(
-                    cmd,
-                    self.resolve_layout.raw,
-                    vk::ShaderStageFlags::FRAGMENT,
-                    0,
-                    bytemuck::bytes_of(&push),
-                );
-                d.cmd_draw(cmd, 3, 1, 0, 0);
-            }
-        }
-        self.timestamp(cmd, self.plan.subpasses.len() as u32);
-        // SAFETY: see above.
-        unsafe { d.cmd_end_render_pass(cmd) };
-        if let (Some(p), Some(ps)) = (&self.post, self.sized.as_ref().and_then(|s| s.post.as_ref())) {
-            let _l = self.device.label(cmd, "post pass (FXAA)");
-            let fb = &ps.framebuffers[image_index.min(ps.framebuffers.len() - 1)];
-            let begin =
-                vk::RenderPassBeginInfo::default().render_pass(p.render_pass.raw).framebuffer(fb.raw).render_area(area);
-            let texel = [1.0 / extent.width as f32, 1.0 / extent.height as f32];
-            // SAFETY: cmd is recording outside a render pass; all objects alive.
+            let area = vk::Rect2D { offset: vk::Offset2D::default(), extent: pass_extent };
+            let fbs = &sized.framebuffers[pi];
+            let begin = vk::RenderPassBeginInfo::default()
+                .render_pass(self.render_passes[pi].raw)
+                .framebuffer(fbs[image_index.min(fbs.len() - 1)].raw)
+                .render_area(area)
+                .clear_values(&clears);
+            let viewport = vk::Viewport {
+                x: 0.0,
+                y: 0.0,
+                width: pass_extent.width as f32,
+                height: pass_extent.height as f32,
+                min_depth: 0.0,
+                max_depth: 1.0,
+            };
+            let _pass_label = self.device.label(cmd, &format!("{} render pass", pass.name));
+            // SAFETY (whole loop): cmd is recording; every bound object is alive and owned by self.
             unsafe {
                 d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
                 d.cmd_set_viewport(cmd, 0, &[viewport]);
                 d.cmd_set_scissor(cmd, 0, &[area]);
-                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.pipeline.raw);
-                d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, p.layout.raw, 0, &[ps.set], &[]);
-                d.cmd_push_constants(
-                    cmd,
-                    p.layout.raw,
-                    vk::ShaderStageFlags::FRAGMENT,
-                    0,
-                    bytemuck::cast_slice(&texel),
-                );
-                d.cmd_draw(cmd, 3, 1, 0, 0);
-                d.cmd_end_render_pass(cmd);
             }
+            for si in pass.subpasses() {
+                if si > pass.first_subpass {
+                    // SAFETY: see above.
+                    unsafe { d.cmd_next_subpass(cmd, vk::SubpassContents::INLINE) };
+                }
+                let sp = &self.plan.subpasses[si];
+                let _l = self.device.label(cmd, &format!("{} subpass", sp.name));
+                match (sp.post, sp.name.as_str()) {
+                    (Some(kind), _) => self.record_post(cmd, sized, si, kind, frame_set),
+                    (None, "geometry") => {
+                        self.begin_fragments(cmd, 0);
+                        let geometry = &self.pipelines.deferred.as_ref().expect("deferred plan").geometry;
+                        self.draw_scene(cmd, geometry, frame_set);
+                        self.end_fragments(cmd, 0);
+                    }
+                    (None, "lighting") => self.record_lighting(cmd, frame_set, sized.inputs_set),
+                    (None, "forward") if self.settings.renderer == RendererKind::Forward => {
+                        self.begin_fragments(cmd, 0);
+                        self.draw_scene(cmd, self.pipelines.forward.as_ref().expect("forward"), frame_set);
+                        self.end_fragments(cmd, 0);
+                        self.draw_translucent(cmd, frame_set);
+                    }
+                    (None, "forward") => {
+                        // G-buffer views and the heat map show what the G-buffer and lights hold.
+                        let view = self.settings.debug_view;
+                        if !view.replaces_lighting() && view != DebugView::LightHeat {
+                            self.draw_translucent(cmd, frame_set);
+                        }
+                    }
+                    (None, _) => self.record_resolve(cmd, sized, frame_set),
+                }
+                self.timestamp(cmd, si as u32 + 1);
+            }
+            // SAFETY: see above.
+            unsafe { d.cmd_end_render_pass(cmd) };
+        }
+    }
+
+    /// The tonemap operator (or debug display) and the meter stride of this frame.
+    fn display_op(&self) -> (u32, u32) {
+        let op = match self.settings.debug_view {
+            DebugView::Final | DebugView::LightVolumes => self.settings.tonemap as u32,
+            DebugView::LightHeat => DISPLAY_HEAT,
+            DebugView::Bloom => DISPLAY_BLOOM,
+            _ => DISPLAY_RAW,
+        };
+        let e = self.sized.as_ref().map(|s| s.targets.extent).unwrap_or_default();
+        let meter = if self.settings.auto_exposure && op < DISPLAY_RAW {
+            super::exposure::meter_stride(e.width, e.height)
+        } else {
+            0
+        };
+        (op, meter)
+    }
+
+    /// The resolve subpass: the accumulation tonemapped into the LDR target.
+    fn record_resolve(&self, cmd: vk::CommandBuffer, sized: &Sized, frame_set: vk::DescriptorSet) {
+        let d = self.device.raw();
+        let (op, meter_stride) = self.display_op();
+        let push = ResolvePush { exposure: self.exposure(), op, meter_stride, _pad: 0 };
+        let Some(resolve) = &self.pipelines.resolve else { return };
+        // SAFETY: cmd is recording in the resolve subpass; all objects alive.
+        unsafe {
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, resolve.raw);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.resolve_layout.raw,
+                0,
+                &[frame_set, sized.resolve_set],
+                &[],
+            );
+            d.cmd_push_constants(
+                cmd,
+                self.resolve_layout.raw,
+                vk::ShaderStageFlags::FRAGMENT,
+                0,
+                bytemuck::bytes_of(&push),
+            );
+            d.cmd_draw(cmd, 3, 1, 0, 0);
+        }
+    }
+
+    /// A full-screen post subpass (global subpass `si`).
+    fn record_post(
+        &self,
+        cmd: vk::CommandBuffer,
+        sized: &Sized,
+        si: usize,
+        kind: PostKind,
+        frame_set: vk::DescriptorSet,
+    ) {
+        let d = self.device.raw();
+        let Some((i, stage)) = self.post_stages.iter().enumerate().find(|(_, s)| s.subpass == si) else { return };
+        let sets = sized.post_sets.as_ref().expect("post sets exist with post stages");
+        let extent = sized.targets.extent;
+        let size_of = |a: u32| self.plan.attachments[a as usize].extent(extent);
+        let texel = |a: u32| {
+            let e = size_of(a);
+            [1.0 / e.width as f32, 1.0 / e.height as f32]
+        };
+        let samples = &self.plan.subpasses[si].samples;
+        let target = self.plan.subpasses[si].colors[0].0;
+        let mut push = [0u32; 8];
+        let f = |v: f32| v.to_bits();
+        match kind {
+            PostKind::Ssao => {
+                let s = self.settings.ssao;
+                push[..4].copy_from_slice(&[f(s.radius), f(s.bias), f(s.power), s.samples.clamp(1, 64)]);
+            }
+            PostKind::SsaoBlur => {}
+            PostKind::BloomDown(k) => {
+                let t = texel(samples[0]);
+                push[..4].copy_from_slice(&[f(t[0]), f(t[1]), f(self.settings.bloom.threshold), u32::from(k == 1)]);
+            }
+            PostKind::BloomUp(_) => {
+                let (b, t) = (texel(samples[1]), texel(target));
+                push[..4].copy_from_slice(&[f(b[0]), f(b[1]), f(t[0]), f(t[1])]);
+            }
+            PostKind::Tonemap => {
+                let (op, meter) = self.display_op();
+                let b = &self.settings.bloom;
+                let scale = b.intensity / self.plan.settings.bloom_levels.max(1) as f32;
+                let (bt, t) = (texel(samples[1]), texel(target));
+                push = [f(self.exposure()), op, meter, f(scale), f(bt[0]), f(bt[1]), f(t[0]), f(t[1])];
+            }
+            PostKind::Fxaa => {
+                let t = texel(target);
+                push[..2].copy_from_slice(&[f(t[0]), f(t[1])]);
+            }
+        }
+        // SAFETY: cmd is recording in the post subpass; all objects alive.
+        unsafe {
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, stage.pipeline.raw);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                stage.layout.raw,
+                0,
+                &[frame_set, sets.sets[i]],
+                &[],
+            );
+            d.cmd_push_constants(cmd, stage.layout.raw, vk::ShaderStageFlags::FRAGMENT, 0, bytemuck::cast_slice(&push));
+            d.cmd_draw(cmd, 3, 1, 0, 0);
         }
     }
 
@@ -1127,7 +1279,7 @@ impl Renderer {
                 &[],
             );
             self.begin_fragments(cmd, 1);
-            if view.shows_gbuffer() || view == DebugView::LightHeat {
+            if view.replaces_lighting() || view == DebugView::LightHeat {
                 // G-buffer views, or a zero base for the heat map (view 8 decodes to black).
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.debug_view.raw);
             } else {
@@ -1135,7 +1287,7 @@ impl Renderer {
             }
             d.cmd_draw(cmd, 3, 1, 0, 0);
             self.end_fragments(cmd, 1);
-            if view.shows_gbuffer() {
+            if view.replaces_lighting() {
                 return;
             }
             let shading = if view == DebugView::LightHeat { &p.heat } else { &p.shade };
@@ -1240,22 +1392,57 @@ impl Renderer {
     fn record_readback(&self, cmd: vk::CommandBuffer, sized: &Sized) {
         let d = self.device.raw();
         let extent = sized.targets.extent;
-        let copy = |image: vk::Image, aspect: vk::ImageAspectFlags, buffer: vk::Buffer| {
-            let region = vk::BufferImageCopy::default()
-                .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(aspect).layer_count(1))
-                .image_extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 });
-            // SAFETY: the image is in TRANSFER_SRC_OPTIMAL (render pass final layout); buffer is large enough.
-            unsafe { d.cmd_copy_image_to_buffer(cmd, image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer, &[region]) };
-        };
         let _l = self.device.label(cmd, "readback");
-        let output = match &sized.post {
-            Some(p) => p.output.as_ref(),
-            None => sized.targets.image(plan::OUTPUT),
-        };
-        let (Some(out), Some(readback)) = (output, sized.readback.as_ref()) else {
+        let (Some(out), Some(readback)) = (sized.targets.image(plan::OUTPUT), sized.readback.as_ref()) else {
             return;
         };
-        copy(out.raw, vk::ImageAspectFlags::COLOR, readback.raw);
+        // Captured images that later passes sampled end the frame in a read-only layout.
+        let to_transfer: Vec<vk::ImageMemoryBarrier> = sized
+            .captures
+            .iter()
+            .filter_map(|(i, _)| {
+                let old = self.plan.frame_final_layout(*i);
+                let img = sized.targets.image(*i)?;
+                (old != vk::ImageLayout::TRANSFER_SRC_OPTIMAL).then(|| {
+                    vk::ImageMemoryBarrier::default()
+                        .src_access_mask(vk::AccessFlags::empty())
+                        .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
+                        .old_layout(old)
+                        .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+                        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                        .image(img.raw)
+                        .subresource_range(img.full_range())
+                })
+            })
+            .collect();
+        if !to_transfer.is_empty() {
+            // SAFETY: cmd is recording outside a render pass; the images are owned. The render
+            // passes' dependencies to EXTERNAL made their writes available to FRAGMENT_SHADER
+            // and TRANSFER; this waits for the last sampling reads before the transition.
+            unsafe {
+                d.cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::FRAGMENT_SHADER
+                        | vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
+                        | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::DependencyFlags::empty(),
+                    &[],
+                    &[],
+                    &to_transfer,
+                )
+            };
+        }
+        let copy = |image: vk::Image, aspect: vk::ImageAspectFlags, e: vk::Extent2D, buffer: vk::Buffer| {
+            let region = vk::BufferImageCopy::default()
+                .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(aspect).layer_count(1))
+                .image_extent(vk::Extent3D { width: e.width, height: e.height, depth: 1 });
+            // SAFETY: the image is in TRANSFER_SRC_OPTIMAL (final layout or the barrier above);
+            // the buffer is large enough.
+            unsafe { d.cmd_copy_image_to_buffer(cmd, image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer, &[region]) };
+        };
+        copy(out.raw, vk::ImageAspectFlags::COLOR, extent, readback.raw);
         for (i, b) in &sized.captures {
             let img = sized.targets.image(*i).expect("owned");
             let aspect = if img.aspect.contains(vk::ImageAspectFlags::DEPTH) {
@@ -1263,7 +1450,7 @@ impl Renderer {
             } else {
                 vk::ImageAspectFlags::COLOR
             };
-            copy(img.raw, aspect, b.raw);
+            copy(img.raw, aspect, self.plan.attachments[*i as usize].extent(extent), b.raw);
         }
         let barrier = vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
@@ -1295,10 +1482,11 @@ fn lights_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Resul
     Buffer::new(device, size, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu, &format!("lights {slot}"))
 }
 
-/// Points a frame slot's descriptor set at its buffers (both bindings, always).
+/// Points a frame slot's descriptor set at its buffers (every binding, always).
 fn write_frame_set(device: &Device, slot: &FrameSlot) {
     let ubo = [vk::DescriptorBufferInfo::default().buffer(slot.ubo.raw).range(vk::WHOLE_SIZE)];
     let ssbo = [vk::DescriptorBufferInfo::default().buffer(slot.lights.raw).range(vk::WHOLE_SIZE)];
+    let meter = [vk::DescriptorBufferInfo::default().buffer(slot.meter.raw).range(vk::WHOLE_SIZE)];
     let writes = [
         vk::WriteDescriptorSet::default()
             .dst_set(slot.set)
@@ -1310,6 +1498,11 @@ fn write_frame_set(device: &Device, slot: &FrameSlot) {
             .dst_binding(1)
             .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
             .buffer_info(&ssbo),
+        vk::WriteDescriptorSet::default()
+            .dst_set(slot.set)
+            .dst_binding(2)
+            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .buffer_info(&meter),
     ];
     // SAFETY: the set is not in use by a pending command buffer (callers wait first).
     unsafe { device.raw().update_descriptor_sets(&writes, &[]) };

@@ -1,4 +1,4 @@
-//! Size-dependent attachments of a plan: images, views and the framebuffer.
+//! Size-dependent attachments of a plan: images, views and one framebuffer per pass.
 
 use super::plan::{Plan, Slot};
 use crate::vk::{self as gpu, Device, Framebuffer, Image, ImageDesc, ImageView};
@@ -11,7 +11,7 @@ pub struct Targets {
     pub extent: vk::Extent2D,
     /// One image per plan attachment, `None` for an external output.
     pub images: Vec<Option<Image>>,
-    /// Depth-only view of the depth/stencil image, for the input attachment.
+    /// Depth-only view of the depth/stencil image, for input attachments and sampling.
     pub depth_input: ImageView,
 }
 
@@ -27,7 +27,7 @@ impl Targets {
                 device,
                 &ImageDesc {
                     name: &a.name,
-                    extent,
+                    extent: a.extent(extent),
                     format: a.format,
                     usage: a.usage,
                     mip_levels: 1,
@@ -44,29 +44,40 @@ impl Targets {
         self.images.get(index as usize).and_then(|i| i.as_ref())
     }
 
-    /// A framebuffer over these targets with `output` as the output attachment.
+    /// The view a descriptor uses for attachment `index` (depth: its depth aspect).
+    pub fn sampled_view(&self, index: u32) -> Option<vk::ImageView> {
+        if index == super::plan::DEPTH {
+            return Some(self.depth_input.raw);
+        }
+        self.image(index).map(|i| i.view.raw)
+    }
+
+    /// Framebuffer of render pass `pass` of `plan`, with `output` as the output attachment
+    /// (a swapchain view; null: the owned output image).
     pub fn framebuffer(
         &self,
         device: &Arc<Device>,
-        pass: vk::RenderPass,
+        plan: &Plan,
+        pass: usize,
+        render_pass: vk::RenderPass,
         output: vk::ImageView,
     ) -> gpu::Result<Framebuffer> {
-        let views: Vec<vk::ImageView> = self
-            .images
+        let p = &plan.passes[pass];
+        let views: Vec<vk::ImageView> = p
+            .attachments
             .iter()
-            .enumerate()
-            .map(|(i, img)| match img {
-                Some(img) if i != super::plan::OUTPUT as usize => img.view.raw,
-                Some(img) => {
-                    if output == vk::ImageView::null() {
-                        img.view.raw
-                    } else {
-                        output
-                    }
+            .map(|pa| {
+                let i = pa.attachment;
+                match self.image(i) {
+                    Some(img) if i != super::plan::OUTPUT || output == vk::ImageView::null() => img.view.raw,
+                    _ => output,
                 }
-                None => output,
             })
             .collect();
-        Framebuffer::new(device, pass, &views, self.extent, "scene framebuffer")
+        let extent = vk::Extent2D {
+            width: (self.extent.width >> p.shift).max(1),
+            height: (self.extent.height >> p.shift).max(1),
+        };
+        Framebuffer::new(device, render_pass, &views, extent, &format!("{} framebuffer", p.name))
     }
 }

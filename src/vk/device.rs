@@ -78,6 +78,8 @@ pub struct Capabilities {
     pub occlusion_precise: bool,
     pub fill_mode_non_solid: bool,
     pub sampler_anisotropy: bool,
+    /// Fragment shaders may write storage buffers (the auto-exposure meter).
+    pub fragment_stores: bool,
     pub timestamp_period_ns: f32,
     pub timestamps: bool,
     pub max_image_dimension_2d: u32,
@@ -182,6 +184,7 @@ impl Device {
             occlusion_precise: feats.occlusion_query_precise == vk::TRUE,
             fill_mode_non_solid: feats.fill_mode_non_solid == vk::TRUE,
             sampler_anisotropy: feats.sampler_anisotropy == vk::TRUE,
+            fragment_stores: feats.fragment_stores_and_atomics == vk::TRUE,
             timestamp_period_ns: props.limits.timestamp_period,
             timestamps: qprops[queue_family as usize].timestamp_valid_bits > 0,
             max_image_dimension_2d: props.limits.max_image_dimension2_d,
@@ -196,7 +199,8 @@ impl Device {
             .pipeline_statistics_query(caps.pipeline_statistics)
             .occlusion_query_precise(caps.occlusion_precise)
             .fill_mode_non_solid(caps.fill_mode_non_solid)
-            .sampler_anisotropy(caps.sampler_anisotropy);
+            .sampler_anisotropy(caps.sampler_anisotropy)
+            .fragment_stores_and_atomics(caps.fragment_stores);
 
         // SAFETY: as above.
         let dev_exts = unsafe { instance.raw.enumerate_device_extension_properties(physical) }
