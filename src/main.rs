@@ -159,9 +159,54 @@ struct FrameArgs {
     /// Tonemapping operator [default: aces, or the scene file's].
     #[arg(long, value_enum)]
     tonemap: Option<Tonemap>,
-    /// Exposure multiplier applied before tonemapping [default: 1, or the scene file's].
+    /// Exposure before tonemapping: a multiplier, or `auto` (the frame's geometric-mean
+    /// luminance mapped to 0.18; headless renders meter a first frame) [default: 1, or the
+    /// scene file's].
+    #[arg(long, value_parser = parse_exposure, value_name = "auto|FACTOR")]
+    exposure: Option<ExposureArg>,
+    /// Screen-space ambient occlusion on the ambient and directional light (deferred
+    /// renderer) [default: on in the built-in scene, else the scene file's, else off].
+    #[arg(long, value_enum)]
+    ssao: Option<Toggle>,
+    /// SSAO hemisphere samples per pixel, 1..=64 [default: 16].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
+    ssao_samples: Option<u32>,
+    /// SSAO hemisphere radius in world units [default: 0.6].
     #[arg(long)]
-    exposure: Option<f32>,
+    ssao_radius: Option<f32>,
+    /// HDR bloom of what is brighter than the threshold [default: on in the built-in scene,
+    /// else the scene file's, else off].
+    #[arg(long, value_enum)]
+    bloom: Option<Toggle>,
+    /// Bloom luminance threshold [default: 1].
+    #[arg(long)]
+    bloom_threshold: Option<f32>,
+    /// Fraction of the bright energy the bloom spreads into the halo [default: 0.2].
+    #[arg(long)]
+    bloom_intensity: Option<f32>,
+}
+
+/// `on` or `off`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Toggle {
+    On,
+    Off,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum ExposureArg {
+    Auto,
+    Fixed(f32),
+}
+
+fn parse_exposure(s: &str) -> std::result::Result<ExposureArg, String> {
+    if s == "auto" {
+        return Ok(ExposureArg::Auto);
+    }
+    match s.parse::<f32>() {
+        Ok(e) if e.is_finite() && e > 0.0 => Ok(ExposureArg::Fixed(e)),
+        _ => Err(format!("expected `auto` or a positive number, got {s:?}")),
+    }
 }
 
 /// A scene ready to render, and what loading it cost.
@@ -174,10 +219,16 @@ struct LoadedScene {
 impl FrameArgs {
     fn check(&self) -> Result<()> {
         self.size.check()?;
-        if let Some(e) = self.exposure {
-            if !e.is_finite() || e <= 0.0 {
-                bail!("--exposure must be a positive number (got {e})");
+        for (name, v) in [("--ssao-radius", self.ssao_radius), ("--bloom-intensity", self.bloom_intensity)] {
+            if v.is_some_and(|v| !v.is_finite() || v <= 0.0) {
+                bail!("{name} must be a positive number (got {})", v.unwrap_or_default());
             }
+        }
+        if self.bloom_threshold.is_some_and(|v| !v.is_finite() || v < 0.0) {
+            bail!("--bloom-threshold must be a number >= 0 (got {})", self.bloom_threshold.unwrap_or_default());
+        }
+        if self.ssao == Some(Toggle::On) && self.renderer == RendererKind::Forward {
+            bail!("--ssao on needs the deferred renderer (the forward reference has no G-buffer to sample)");
         }
         Ok(())
     }
@@ -191,8 +242,25 @@ impl FrameArgs {
         settings.gbuffer_formats = self.gbuffer_formats.clone();
         settings.light_volumes = self.light_volumes.unwrap_or(settings.light_volumes);
         settings.tonemap = self.tonemap.unwrap_or(settings.tonemap);
-        settings.exposure = self.exposure.unwrap_or(settings.exposure);
+        match self.exposure {
+            Some(ExposureArg::Auto) => settings.auto_exposure = true,
+            Some(ExposureArg::Fixed(e)) => (settings.exposure, settings.auto_exposure) = (e, false),
+            None => {}
+        }
         settings.aa = self.aa.unwrap_or(settings.aa);
+        if let Some(t) = self.ssao {
+            settings.ssao.enabled = t == Toggle::On;
+        }
+        if settings.renderer == RendererKind::Forward {
+            settings.ssao.enabled = false; // the forward reference has no G-buffer
+        }
+        settings.ssao.samples = self.ssao_samples.unwrap_or(settings.ssao.samples);
+        settings.ssao.radius = self.ssao_radius.unwrap_or(settings.ssao.radius);
+        if let Some(t) = self.bloom {
+            settings.bloom.enabled = t == Toggle::On;
+        }
+        settings.bloom.threshold = self.bloom_threshold.unwrap_or(settings.bloom.threshold);
+        settings.bloom.intensity = self.bloom_intensity.unwrap_or(settings.bloom.intensity);
         Ok(loaded)
     }
 }
@@ -231,6 +299,7 @@ impl SceneArgs {
             self.warn(&warnings);
             builtin::stage_with_model(model, self.z_up)
         } else {
+            builtin::default_settings().apply(&mut settings);
             builtin::default_scene()
         };
         spinner.finish_and_clear();

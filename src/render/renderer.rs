@@ -670,13 +670,16 @@ impl Renderer {
                     .image_info(&ao_info),
             );
         }
-        writes.push(
-            vk::WriteDescriptorSet::default()
-                .dst_set(resolve_set)
-                .dst_binding(0)
-                .descriptor_type(vk::DescriptorType::INPUT_ATTACHMENT)
-                .image_info(&accum_info),
-        );
+        if plan.subpass_index("resolve").is_some() {
+            // Bound only by the resolve subpass (with bloom a post stage tonemaps instead).
+            writes.push(
+                vk::WriteDescriptorSet::default()
+                    .dst_set(resolve_set)
+                    .dst_binding(0)
+                    .descriptor_type(vk::DescriptorType::INPUT_ATTACHMENT)
+                    .image_info(&accum_info),
+            );
+        }
         // SAFETY: fresh sets, valid views.
         unsafe { device.raw().update_descriptor_sets(&writes, &[]) };
         let post_sets = build_sets(device, plan, &self.post_stages, &targets, &self.post_samplers)?;

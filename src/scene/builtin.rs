@@ -46,6 +46,11 @@ pub fn basic_scene() -> Scene {
     s
 }
 
+/// The settings the built-in showcase scene asks for: SSAO and bloom on.
+pub fn default_settings() -> super::file::SceneSettings {
+    super::file::SceneSettings { ssao: Some(true), bloom: Some(true), ..Default::default() }
+}
+
 /// The default scene, the showcase a new user sees first: the basic stage with procedural
 /// brick, tile and checker materials (albedo, tangent-space normal and specular maps), a
 /// translucent sphere, the sun, three coloured point lights and two spot lights.

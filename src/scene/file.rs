@@ -48,7 +48,13 @@
 //! tonemap = "aces"            # none | reinhard | aces
 //! aa = "fxaa"                 # none | fxaa
 //! background = [0.02, 0.02, 0.04]
-//! exposure = 1.0
+//! exposure = 1.0              # or "auto": from the average log luminance
+//! ssao = true                 # screen-space ambient occlusion (deferred renderer)
+//! ssao_samples = 16           # hemisphere samples per pixel (1..=64)
+//! ssao_radius = 0.6           # world units
+//! bloom = true                # HDR bloom of what is brighter than the threshold
+//! bloom_threshold = 1.0       # luminance
+//! bloom_intensity = 0.2       # fraction of the bright energy spread into the halo
 //! ```
 //!
 //! Unknown keys are errors. Every error names the file, line and column (1-based, the column
@@ -74,6 +80,14 @@ pub struct SceneSettings {
     pub tonemap: Option<Tonemap>,
     pub aa: Option<Antialias>,
     pub exposure: Option<f32>,
+    /// `exposure = "auto"`.
+    pub auto_exposure: Option<bool>,
+    pub ssao: Option<bool>,
+    pub ssao_samples: Option<u32>,
+    pub ssao_radius: Option<f32>,
+    pub bloom: Option<bool>,
+    pub bloom_threshold: Option<f32>,
+    pub bloom_intensity: Option<f32>,
     /// Also stored in [`Scene::background`].
     pub background: Option<Vec3>,
     /// The models' loader warnings (missing textures ...), each prefixed with the model file.
@@ -88,6 +102,13 @@ impl SceneSettings {
         s.tonemap = self.tonemap.unwrap_or(s.tonemap);
         s.aa = self.aa.unwrap_or(s.aa);
         s.exposure = self.exposure.unwrap_or(s.exposure);
+        s.auto_exposure = self.auto_exposure.unwrap_or(s.auto_exposure);
+        s.ssao.enabled = self.ssao.unwrap_or(s.ssao.enabled);
+        s.ssao.samples = self.ssao_samples.unwrap_or(s.ssao.samples);
+        s.ssao.radius = self.ssao_radius.unwrap_or(s.ssao.radius);
+        s.bloom.enabled = self.bloom.unwrap_or(s.bloom.enabled);
+        s.bloom.threshold = self.bloom_threshold.unwrap_or(s.bloom.threshold);
+        s.bloom.intensity = self.bloom_intensity.unwrap_or(s.bloom.intensity);
     }
 }
 
@@ -185,8 +206,14 @@ struct SettingsDef {
     light_volumes: Option<LightVolumes>,
     tonemap: Option<Tonemap>,
     aa: Option<Antialias>,
-    exposure: Option<Spanned<f32>>,
+    exposure: Option<Spanned<toml::Value>>,
     background: Option<V3>,
+    ssao: Option<bool>,
+    ssao_samples: Option<Spanned<i64>>,
+    ssao_radius: Option<Spanned<f32>>,
+    bloom: Option<bool>,
+    bloom_threshold: Option<Spanned<f32>>,
+    bloom_intensity: Option<Spanned<f32>>,
 }
 
 // ---------------------------------------------------------------------------------------
@@ -442,11 +469,51 @@ fn apply_settings(src: &Source, s: &SettingsDef, out: &mut SceneSettings) -> Res
     out.tonemap = s.tonemap;
     out.aa = s.aa;
     if let Some(e) = &s.exposure {
-        let v = src.finite(e, "exposure")?;
-        if v <= 0.0 {
-            return Err(src.err(e.span(), "exposure must be positive"));
+        match e.get_ref() {
+            toml::Value::String(a) if a == "auto" => out.auto_exposure = Some(true),
+            toml::Value::Float(_) | toml::Value::Integer(_) => {
+                let v = match e.get_ref() {
+                    toml::Value::Float(f) => *f as f32,
+                    toml::Value::Integer(i) => *i as f32,
+                    _ => unreachable!(),
+                };
+                if !v.is_finite() || v <= 0.0 {
+                    return Err(src.err(e.span(), "exposure must be a positive number or \"auto\""));
+                }
+                out.exposure = Some(v);
+                out.auto_exposure = Some(false);
+            }
+            _ => return Err(src.err(e.span(), "exposure must be a positive number or \"auto\"")),
         }
-        out.exposure = Some(v);
+    }
+    out.ssao = s.ssao;
+    out.bloom = s.bloom;
+    if let Some(n) = &s.ssao_samples {
+        if !(1..=64).contains(n.get_ref()) {
+            return Err(src.err(n.span(), "ssao_samples must be between 1 and 64"));
+        }
+        out.ssao_samples = Some(*n.get_ref() as u32);
+    }
+    let positive = |v: &Option<Spanned<f32>>, name: &str| -> Result<Option<f32>, SceneError> {
+        match v {
+            Some(x) => {
+                let f = src.finite(x, name)?;
+                if f <= 0.0 {
+                    return Err(src.err(x.span(), format!("{name} must be positive")));
+                }
+                Ok(Some(f))
+            }
+            None => Ok(None),
+        }
+    };
+    out.ssao_radius = positive(&s.ssao_radius, "ssao_radius")?;
+    out.bloom_intensity = positive(&s.bloom_intensity, "bloom_intensity")?;
+    if let Some(t) = &s.bloom_threshold {
+        let f = src.finite(t, "bloom_threshold")?;
+        if f < 0.0 {
+            return Err(src.err(t.span(), "bloom_threshold must not be negative"));
+        }
+        out.bloom_threshold = Some(f);
     }
     if let Some(b) = &s.background {
         let v = src.vec3(b, "background")?;
@@ -580,7 +647,9 @@ mod tests {
                 "cannot load model \"nope.obj\"",
             ),
             // Unknown key.
-            ("[settings]\nexposure = 1.0\nbloom = true\n", (3, 1), "unknown field \"bloom\""),
+            ("[settings]\nexposure = 1.0\nglow = true\n", (3, 1), "unknown field \"glow\""),
+            ("[settings]\nexposure = \"bright\"\n", (2, 12), "positive number or \"auto\""),
+            ("[settings]\nssao_samples = 0\n", (2, 16), "between 1 and 64"),
             ("[settings]\ngbuffer = \"huge\"\n", (2, 11), "unknown variant \"huge\""),
             ("[[light]]\ntype = \"point\"\ncolor = [1, 1, 1]\n", (2, 8), "a point light needs \"position\""),
             (
