@@ -84,8 +84,22 @@ struct ProfileArgs {
     /// How point and spot lights find their pixels [default: stencil, or the scene file's].
     #[arg(long, value_enum)]
     light_volumes: Option<LightVolumes>,
+    /// Profile each preset without SSAO, with it (`<preset>+ssao` rows), or both, to show what
+    /// SSAO's split of the frame costs.
+    #[arg(long, value_enum, default_value_t = SsaoProfile::Both)]
+    ssao: SsaoProfile,
+    /// Bloom in the profiled frames [default: the scene's: on in the built-in scene].
+    #[arg(long, value_enum)]
+    bloom: Option<Toggle>,
     #[command(flatten)]
     src: SceneArgs,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum SsaoProfile {
+    Off,
+    On,
+    Both,
 }
 
 #[derive(Args, Clone)]
@@ -577,11 +591,20 @@ fn profile(args: &ProfileArgs) -> Result<()> {
     let scene = loaded.scene;
     let mut base = loaded.settings;
     base.light_volumes = args.light_volumes.unwrap_or(base.light_volumes);
+    if let Some(t) = args.bloom {
+        base.bloom.enabled = t == Toggle::On;
+    }
+    let ssao = match args.ssao {
+        SsaoProfile::Off => vec![false],
+        SsaoProfile::On => vec![true],
+        SsaoProfile::Both => vec![false, true],
+    };
     let cfg = profile_cmd::ProfileConfig {
         width: args.size.width,
         height: args.size.height,
         frames: args.frames,
         tile_bits: args.tile_bits,
+        ssao,
     };
     let results = profile_cmd::run(&device, &base, &scene, &presets, &cfg, &args.out_dir)?;
     check_validation(&device)?;

@@ -16,6 +16,8 @@ pub struct ProfileConfig {
     pub height: u32,
     pub frames: usize,
     pub tile_bits: u32,
+    /// SSAO off and/or on for every preset (rows `<preset>` and `<preset>+ssao`).
+    pub ssao: Vec<bool>,
 }
 
 /// `all` or a comma-separated list of preset names.
@@ -82,6 +84,7 @@ fn profile_preset(
     let est = |m| profile::estimate(plan, cfg.width, cfg.height, &counts, m, lazy);
     let name = match base.renderer {
         RendererKind::Forward => "forward".to_string(),
+        RendererKind::Deferred if base.ssao.enabled => format!("{}+ssao", base.gbuffer.name()),
         RendererKind::Deferred => base.gbuffer.name().to_string(),
     };
     let p = PresetProfile {
@@ -107,7 +110,7 @@ pub fn run(
     }
     std::fs::create_dir_all(out_dir).with_context(|| format!("cannot create {}", out_dir.display()))?;
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        indicatif::ProgressBar::new((presets.len() * cfg.frames.max(1)) as u64)
+        indicatif::ProgressBar::new((presets.len() * cfg.ssao.len() * cfg.frames.max(1)) as u64)
     } else {
         indicatif::ProgressBar::hidden()
     };
@@ -118,24 +121,38 @@ pub fn run(
     let mut results = Vec::new();
     let mut images = Vec::new();
     for &preset in presets {
-        bar.set_message(preset.name());
-        let settings =
-            Settings { renderer: RendererKind::Deferred, gbuffer: preset, gbuffer_formats: Vec::new(), ..base.clone() };
-        let (p, img) = profile_preset(device, &settings, scene, cfg, &|| bar.inc(1))?;
-        results.push(p);
-        images.push((preset, img));
+        for &ssao in &cfg.ssao {
+            bar.set_message(preset.name());
+            let mut settings = Settings {
+                renderer: RendererKind::Deferred,
+                gbuffer: preset,
+                gbuffer_formats: Vec::new(),
+                ..base.clone()
+            };
+            settings.ssao.enabled = ssao;
+            let (p, img) = profile_preset(device, &settings, scene, cfg, &|| bar.inc(1))?;
+            results.push(p);
+            images.push((preset, ssao, img));
+        }
     }
     bar.finish_and_clear();
-    // PSNR against the report preset (rendered for reference if it was not in the list).
-    let reference = match images.iter().find(|(p, _)| *p == Preset::Report) {
-        Some((_, img)) => img.clone(),
-        None => {
-            let s = Settings { renderer: RendererKind::Deferred, gbuffer: Preset::Report, ..base.clone() };
-            Renderer::new(device, &s, scene)?.render(cfg.width, cfg.height)?.image
-        }
-    };
-    for (p, (_, img)) in results.iter_mut().zip(&images) {
-        p.psnr_vs_report = Some(psnr(img, &reference));
+    // PSNR against the report preset with the same SSAO setting (rendered for reference if
+    // it was not in the list).
+    let mut references = Vec::new();
+    for &ssao in &cfg.ssao {
+        let img = match images.iter().find(|(p, s, _)| *p == Preset::Report && *s == ssao) {
+            Some((_, _, img)) => img.clone(),
+            None => {
+                let mut s = Settings { renderer: RendererKind::Deferred, gbuffer: Preset::Report, ..base.clone() };
+                s.ssao.enabled = ssao;
+                Renderer::new(device, &s, scene)?.render(cfg.width, cfg.height)?.image
+            }
+        };
+        references.push((ssao, img));
+    }
+    for (p, (_, ssao, img)) in results.iter_mut().zip(&images) {
+        let reference = &references.iter().find(|(s, _)| s == ssao).expect("one per setting").1;
+        p.psnr_vs_report = Some(psnr(img, reference));
     }
     let write = |name: &str, text: String| -> Result<()> {
         let path = out_dir.join(name);

@@ -92,7 +92,8 @@ fn profile_reports_traffic_per_preset() {
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("profile");
     let _ = std::fs::remove_dir_all(&dir);
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_vkdefer"))
-        .args(["profile", "--width", "96", "--height", "64", "--frames", "2", "--lights", "16", "--out-dir"])
+        .args(["profile", "--width", "96", "--height", "64", "--frames", "2", "--lights", "16", "--bloom", "off"])
+        .arg("--out-dir")
         .arg(&dir)
         .env("VKDEFER_VALIDATION", "1")
         .output()
@@ -106,13 +107,23 @@ fn profile_reports_traffic_per_preset() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("profile.json")).unwrap()).unwrap();
     let by = |p: &str| json.as_array().unwrap().iter().find(|e| e["preset"] == p).unwrap().clone();
-    let (compact, report) = (by("compact"), by("report"));
+    let (compact, report, compact_ssao) = (by("compact"), by("report"), by("compact+ssao"));
     assert_eq!(compact["traffic_tiled"]["fits_tile"], true);
     assert_eq!(report["traffic_tiled"]["fits_tile"], false);
     let total = |e: &serde_json::Value, m: &str| e[m]["total_bytes"].as_u64().unwrap();
     assert!(total(&report, "traffic_immediate") > 2 * total(&compact, "traffic_immediate"));
     // Tiled: a compact frame only stores the output (96 x 64 x 4 bytes).
     assert_eq!(total(&compact, "traffic_tiled"), 96 * 64 * 4);
+    // SSAO splits the frame (tiled, every pass fits the tile; bytes per pixel):
+    //   G-buffer pass stores albedo_spec 4 + normal 4 + depth 4 (stencil is not kept) = 12;
+    //   SSAO samples depth 4 + normal 4 and stores the raw term 1 = 9;
+    //   the blur samples the raw term 1 + depth 4 and stores the AO 1 = 6;
+    //   the lighting pass loads albedo_spec, normal and depth (12) and stores the output (4),
+    //   and the ambient pass samples the AO once per geometry pixel (at most 1).
+    let px = 96 * 64;
+    let tiled_ssao = total(&compact_ssao, "traffic_tiled");
+    assert!((43 * px..=44 * px).contains(&tiled_ssao), "compact+ssao tiled: {tiled_ssao} bytes");
+    assert!(total(&compact_ssao, "traffic_immediate") > total(&compact, "traffic_immediate") + 39 * px);
     assert!(compact["psnr_vs_report"].as_f64().unwrap() > 40.0);
     let csv = std::fs::read_to_string(dir.join("profile.csv")).unwrap();
     assert!(csv.lines().count() > 20);

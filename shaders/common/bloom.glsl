@@ -1,5 +1,5 @@
-// Bloom filters (dual filter: every tap is a bilinear 2x2 average, weights sum to 1, so
-// both filters keep the image's mean: a level's texel sum times its area equals the
+// Bloom filters (every tap is bilinear and the weights sum to 1, so both filters keep the
+// image's mean: a level's texel sum times its area equals the
 // energy of the level above).
 #ifndef BLOOM_GLSL
 #define BLOOM_GLSL
@@ -13,17 +13,15 @@ vec3 bloom_down(sampler2D src, vec2 uv, vec2 t) {
     c += textureLod(src, uv + vec2(t.x, t.y), 0.0).rgb;
     return c / 8.0;
 }
-// Upsample at uv from a source of texel size `t`: a tent over 8 bilinear taps.
+// Upsample at uv from a source of texel size `t`: a 3x3 tent (1 2 1 / 2 4 2 / 1 2 1, /16)
+// of bilinear taps one source texel apart.
 vec3 bloom_up(sampler2D src, vec2 uv, vec2 t) {
-    vec3 c = textureLod(src, uv + vec2(-2.0 * t.x, 0.0), 0.0).rgb;
-    c += textureLod(src, uv + vec2(2.0 * t.x, 0.0), 0.0).rgb;
-    c += textureLod(src, uv + vec2(0.0, -2.0 * t.y), 0.0).rgb;
-    c += textureLod(src, uv + vec2(0.0, 2.0 * t.y), 0.0).rgb;
-    c += textureLod(src, uv + vec2(-t.x, -t.y), 0.0).rgb * 2.0;
-    c += textureLod(src, uv + vec2(t.x, -t.y), 0.0).rgb * 2.0;
-    c += textureLod(src, uv + vec2(-t.x, t.y), 0.0).rgb * 2.0;
-    c += textureLod(src, uv + vec2(t.x, t.y), 0.0).rgb * 2.0;
-    return c / 12.0;
+    vec3 c = textureLod(src, uv, 0.0).rgb * 4.0;
+    c += (textureLod(src, uv + vec2(-t.x, 0.0), 0.0).rgb + textureLod(src, uv + vec2(t.x, 0.0), 0.0).rgb
+          + textureLod(src, uv + vec2(0.0, -t.y), 0.0).rgb + textureLod(src, uv + vec2(0.0, t.y), 0.0).rgb) * 2.0;
+    c += textureLod(src, uv + vec2(-t.x, -t.y), 0.0).rgb + textureLod(src, uv + vec2(t.x, -t.y), 0.0).rgb
+         + textureLod(src, uv + vec2(-t.x, t.y), 0.0).rgb + textureLod(src, uv + vec2(t.x, t.y), 0.0).rgb;
+    return c / 16.0;
 }
 float bloom_luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 #endif

@@ -184,6 +184,8 @@ pub fn layout(preset: Preset, overrides: &[FormatOverride]) -> Result<Vec<Target
 /// Bytes per texel of the formats the renderer uses.
 pub fn format_bytes(format: vk::Format) -> u32 {
     match format {
+        vk::Format::R8_UNORM | vk::Format::R8_SNORM | vk::Format::S8_UINT => 1,
+        vk::Format::R8G8_UNORM | vk::Format::R16_SFLOAT | vk::Format::R16_UNORM | vk::Format::D16_UNORM => 2,
         vk::Format::R8G8B8A8_SRGB
         | vk::Format::R8G8B8A8_UNORM
         | vk::Format::R8G8B8A8_SNORM
@@ -195,6 +197,7 @@ pub fn format_bytes(format: vk::Format) -> u32 {
         | vk::Format::R16G16_UNORM
         | vk::Format::R16G16_SFLOAT
         | vk::Format::R32_SFLOAT
+        | vk::Format::D32_SFLOAT
         | vk::Format::D24_UNORM_S8_UINT => 4,
         vk::Format::R16G16B16A16_SFLOAT
         | vk::Format::R16G16B16A16_UNORM

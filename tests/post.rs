@@ -1,0 +1,260 @@
+//! Effects that read neighbouring pixels and split the frame: SSAO (crease darkening, open
+//! floor at full ambient, the plan it needs), HDR bloom (a bright pixel's halo: symmetric,
+//! with the energy the intensity asks for, nothing below the threshold) and automatic
+//! exposure (the same image whatever the light level).
+
+mod common;
+use ash::vk::ImageUsageFlags as U;
+use common::{rgba16f, Gpu};
+use glam::{Mat4, Quat, Vec3};
+use vkdefer::render::plan::{self, Slot};
+use vkdefer::render::{BloomSettings, Renderer, RendererKind, Settings, SsaoSettings, Tonemap};
+use vkdefer::scene::{Camera, Material, MeshData, Scene};
+
+const AMBIENT: f32 = 0.5;
+const ALBEDO: f32 = 0.8;
+
+/// A floor and two walls meeting in a corner, a unit box in the corner, ambient light only.
+fn corner_scene() -> Scene {
+    let mut s = Scene {
+        camera: Camera {
+            position: Vec3::new(2.5, 2.2, 2.5),
+            target: Vec3::new(-0.6, 0.2, -0.6),
+            up: Vec3::Y,
+            fov_y_deg: 55.0,
+            near: 0.05,
+        },
+        ambient: Vec3::splat(AMBIENT),
+        background: Vec3::ZERO,
+        ..Default::default()
+    };
+    let plane = s.add_mesh(MeshData::plane(1.0, 1.0));
+    let cube = s.add_mesh(MeshData::cube());
+    let m = Material { albedo: Vec3::splat(ALBEDO), specular: Vec3::ZERO, ..Default::default() };
+    let scale = Vec3::splat(12.0);
+    s.add_object(plane, m, Mat4::from_scale(scale));
+    // Back wall (z = -2, facing +Z) and left wall (x = -2, facing +X).
+    let back = Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
+    s.add_object(plane, m, Mat4::from_scale_rotation_translation(scale, back, Vec3::new(0.0, 0.0, -2.0)));
+    let left = Quat::from_rotation_arc(Vec3::Y, Vec3::X);
+    s.add_object(plane, m, Mat4::from_scale_rotation_translation(scale, left, Vec3::new(-2.0, 0.0, 0.0)));
+    s.add_object(cube, m, Mat4::from_translation(Vec3::new(-1.4, 0.5, -1.4)));
+    s
+}
+
+/// The pixel a world point lands on.
+fn pixel(s: &Scene, p: Vec3, w: u32, h: u32) -> (u32, u32) {
+    let clip = s.camera.projection(w as f32 / h as f32) * s.camera.view() * p.extend(1.0);
+    let ndc = clip.truncate() / clip.w;
+    (((ndc.x * 0.5 + 0.5) * w as f32) as u32, ((ndc.y * 0.5 + 0.5) * h as f32) as u32)
+}
+
+fn ssao(enabled: bool) -> Settings {
+    Settings { ssao: SsaoSettings { enabled, ..Default::default() }, capture: true, ..Default::default() }
+}
+
+#[test]
+fn ssao_darkens_creases_and_leaves_the_open_floor_at_full_ambient() {
+    let gpu = Gpu::new();
+    let s = corner_scene();
+    let (w, h) = (160, 120);
+    let off = gpu.render(&ssao(false), &s, w, h);
+    let on = gpu.render(&ssao(true), &s, w, h);
+    assert!(off.capture("ao").is_none(), "SSAO off has no AO image");
+    let ao = on.capture("ao").expect("AO captured");
+    let lum = |f: &vkdefer::render::RenderedFrame, (x, y): (u32, u32)| rgba16f(f.capture("accum").unwrap(), x, y)[1];
+    let ambient = ALBEDO * AMBIENT;
+    // Points on the floor: beside the box's +X face, in the floor/back-wall crease, and in
+    // the open (over 2 radii from every other surface).
+    let crease_box = pixel(&s, Vec3::new(-0.85, 0.0, -1.4), w, h);
+    let crease_wall = pixel(&s, Vec3::new(0.4, 0.0, -1.95), w, h);
+    let open = pixel(&s, Vec3::new(1.0, 0.0, 0.6), w, h);
+    for (name, p) in [("box crease", crease_box), ("wall crease", crease_wall), ("open floor", open)] {
+        // SSAO off: the ambient term is albedo × ambient, as before SSAO existed.
+        let base = lum(&off, p);
+        assert!((base - ambient).abs() < 2e-3, "{name} {p:?}: SSAO off gives {base}, want {ambient}");
+        let occlusion = ao.texel(p.0, p.1)[0] as f32 / 255.0;
+        let lit = lum(&on, p);
+        // The accumulation is the ambient term times the AO texel.
+        assert!((lit - ambient * occlusion).abs() < 4e-3, "{name}: {lit} vs {ambient} x {occlusion}");
+        if name == "open floor" {
+            assert!(occlusion > 0.97, "{name} {p:?} is occluded: {occlusion}");
+        } else {
+            assert!(occlusion < 0.8, "{name} {p:?} is not darkened: {occlusion}");
+        }
+    }
+    gpu.finish();
+}
+
+#[test]
+fn ssao_plan_stores_depth_and_normal_and_adds_its_passes() {
+    let gpu = Gpu::new();
+    let s = corner_scene();
+    let names = |r: &Renderer| r.plan().passes.iter().map(|p| p.name.clone()).collect::<Vec<_>>();
+    let base = Settings { ssao: SsaoSettings { enabled: false, ..Default::default() }, ..Default::default() };
+    let off = Renderer::new(&gpu.device, &base, &s).unwrap();
+    assert_eq!(names(&off), ["scene"]);
+    for (i, a) in off.plan().attachments.iter().enumerate() {
+        assert_eq!(off.plan().stored(i as u32), a.slot == Slot::Output, "{}", a.name);
+    }
+    for preset in vkdefer::render::Preset::ALL {
+        let settings =
+            Settings { gbuffer: preset, ssao: SsaoSettings { enabled: true, ..Default::default() }, ..base.clone() };
+        let on = Renderer::new(&gpu.device, &settings, &s).unwrap();
+        let plan = on.plan();
+        assert_eq!(names(&on), ["gbuffer", "ssao", "ssao_blur", "lighting"]);
+        let normal = plan.find(Slot::GBuffer(preset.normal_target())).unwrap();
+        let depth = plan.find(Slot::Depth).unwrap();
+        for a in [normal, depth] {
+            let att = &plan.attachments[a as usize];
+            assert!(plan.stored(a), "{} stored", att.name);
+            assert!(att.usage.contains(U::SAMPLED) && !att.transient(), "{} sampled", att.name);
+        }
+        let ssao = plan.subpasses.iter().find(|s| s.name == "ssao").unwrap();
+        assert_eq!(ssao.samples, [depth, normal]);
+        // The accumulation never leaves the lighting pass.
+        assert!(!plan.stored(plan::ACCUM) && plan.attachments[plan::ACCUM as usize].transient());
+    }
+    drop(off);
+    gpu.finish();
+}
+
+/// Black background, one white quad of `size_px` pixels centred at pixel-space `centre`
+/// (x, y from the top left), lit by `value` of ambient: the accumulation is `value` there, 0
+/// elsewhere.
+fn bright_quad(w: u32, h: u32, centre: (f32, f32), size_px: f32, value: f32) -> Scene {
+    let camera = Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, up: Vec3::Y, fov_y_deg: 40.0, near: 0.1 };
+    let mut s = Scene { camera, ambient: Vec3::splat(value), background: Vec3::ZERO, ..Default::default() };
+    let plane = s.add_mesh(MeshData::plane(1.0, 1.0));
+    let (origin, dir) = s.camera.ray(centre.0 - 0.5, centre.1 - 0.5, w, h);
+    let at = origin + dir * (5.0 / -dir.z);
+    let pixel_size = 2.0 * 5.0 * (20f32).to_radians().tan() / h as f32;
+    let facing = Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
+    let m = Material { albedo: Vec3::ONE, specular: Vec3::ZERO, ..Default::default() };
+    s.add_object(plane, m, Mat4::from_scale_rotation_translation(Vec3::splat(pixel_size * size_px), facing, at));
+    s
+}
+
+fn bloom(threshold: f32, intensity: f32) -> Settings {
+    Settings {
+        bloom: BloomSettings { enabled: true, threshold, intensity, ..Default::default() },
+        tonemap: Tonemap::None,
+        capture: true,
+        ..Default::default()
+    }
+}
+
+fn sum_rgb(c: &vkdefer::render::Capture) -> f32 {
+    let mut sum = 0.0;
+    for y in 0..c.height {
+        for x in 0..c.width {
+            sum += rgba16f(c, x, y)[1];
+        }
+    }
+    sum
+}
+
+#[test]
+fn bloom_spreads_a_bright_pixel_with_the_intensity_of_its_energy() {
+    let gpu = Gpu::new();
+    // Large enough that the deepest level's halo stays clear of the borders (clamped taps
+    // there would duplicate energy).
+    let (w, h) = (192, 192);
+    let (value, threshold, intensity) = (6.0, 1.0, 0.25);
+    let s = bright_quad(w, h, (90.5, 101.5), 0.6, value);
+    let on = gpu.render(&bloom(threshold, intensity), &s, w, h);
+    let accum = on.capture("accum").unwrap();
+    let lit: Vec<(u32, u32)> =
+        (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).filter(|&(x, y)| rgba16f(accum, x, y)[1] > 0.0).collect();
+    assert_eq!(lit.len(), 1, "one bright pixel: {lit:?}");
+    assert!((rgba16f(accum, lit[0].0, lit[0].1)[1] - value).abs() < 0.01);
+    // The top upsample level holds one copy of the bright energy per level; the tonemap adds
+    // it (tent-upsampled, which keeps the sum) scaled by intensity / levels.
+    let top = on.capture("bloom.up.1").unwrap();
+    let levels = BloomSettings::default().levels as f32;
+    let halo_energy = sum_rgb(top) * 4.0 * intensity / levels;
+    let want = intensity * (value - threshold);
+    assert!((halo_energy - want).abs() < 0.03 * want, "halo energy {halo_energy}, want {want}");
+    // The final image: brighter around the pixel, fading with distance.
+    let off = gpu.render(&Settings { bloom: BloomSettings::default(), ..bloom(threshold, intensity) }, &s, w, h);
+    let (x, y) = lit[0];
+    let gain = |dx: i32| {
+        let p = ((x as i32 + dx) as u32, y);
+        on.image.get_pixel(p.0, p.1)[1] as i32 - off.image.get_pixel(p.0, p.1)[1] as i32
+    };
+    let profile: Vec<i32> = (-12..=12).map(gain).collect();
+    assert!(gain(1) > gain(4) && gain(4) > gain(12) && gain(12) >= 0, "{profile:?}");
+    assert!(gain(2) > 0);
+    gpu.finish();
+}
+
+#[test]
+fn bloom_halo_is_symmetric_and_nothing_below_the_threshold_changes() {
+    let gpu = Gpu::new();
+    let (w, h) = (64, 64);
+    // A 2x2 block at the image centre: every level of the chain is symmetric about it.
+    let s = bright_quad(w, h, (32.0, 32.0), 1.8, 6.0);
+    let on = gpu.render(&bloom(1.0, 0.3), &s, w, h);
+    let top = on.capture("bloom.up.1").unwrap();
+    let g = |x: u32, y: u32| rgba16f(top, x, y)[1];
+    let peak = g(15, 15);
+    assert!(peak > 0.0);
+    for y in 0..32 {
+        for x in 0..32 {
+            let v = g(x, y);
+            for m in [g(31 - x, y), g(x, 31 - y), g(y, x)] {
+                assert!((v - m).abs() <= 2e-3 * peak.max(v), "({x},{y}) {v} vs mirror {m}");
+            }
+        }
+    }
+    // Below the threshold the image is exactly the one without bloom.
+    let dim = bright_quad(w, h, (32.0, 32.0), 1.8, 0.9);
+    let with = gpu.render(&bloom(1.0, 0.3), &dim, w, h);
+    let without = gpu.render(&Settings { bloom: BloomSettings::default(), ..bloom(1.0, 0.3) }, &dim, w, h);
+    assert!(with.image.as_raw() == without.image.as_raw(), "bloom changed a scene below its threshold");
+    assert!(with.image.get_pixel(32, 32)[1] > 200, "the block is there");
+    gpu.finish();
+}
+
+/// A wall filling the view, ambient light only.
+fn wall(ambient: f32) -> Scene {
+    let camera =
+        Camera { position: Vec3::new(0.0, 0.0, 3.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 40.0, near: 0.1 };
+    let mut s = Scene { camera, ambient: Vec3::splat(ambient), background: Vec3::ZERO, ..Default::default() };
+    let plane = s.add_mesh(MeshData::plane(20.0, 1.0));
+    let m = Material { albedo: Vec3::splat(0.5), specular: Vec3::ZERO, ..Default::default() };
+    s.add_object(plane, m, Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2));
+    s
+}
+
+#[test]
+fn auto_exposure_maps_the_mean_luminance_to_middle_grey() {
+    let gpu = Gpu::new();
+    let want = (vkdefer::render::linear_to_srgb(Tonemap::Aces.apply(vkdefer::render::exposure::KEY)) * 255.0).round();
+    let mut fixed = Vec::new();
+    for ambient in [0.3, 4.0] {
+        let s = wall(ambient);
+        for renderer in [RendererKind::Deferred, RendererKind::Forward] {
+            let settings = Settings { renderer, auto_exposure: true, ..Default::default() };
+            let mut r = Renderer::new(&gpu.device, &settings, &s).unwrap();
+            let f = r.render(32, 24).unwrap();
+            let luminance = 0.5 * ambient;
+            let e = r.exposure();
+            assert!((e * luminance / 0.18 - 1.0).abs() < 0.02, "ambient {ambient}: exposure {e}");
+            let got = f.image.get_pixel(16, 12)[1] as f32;
+            assert!((got - want).abs() <= 1.0, "ambient {ambient} {renderer:?}: {got}, want {want}");
+        }
+        // With bloom the tonemap pass meters.
+        let settings = Settings {
+            auto_exposure: true,
+            bloom: BloomSettings { enabled: true, ..Default::default() },
+            ..Default::default()
+        };
+        let f = gpu.render(&settings, &s, 32, 24);
+        assert!((f.image.get_pixel(16, 12)[1] as f32 - want).abs() <= 1.0);
+        fixed.push(gpu.render(&Settings::default(), &s, 32, 24).image.get_pixel(16, 12)[1]);
+    }
+    assert!(fixed[1] > fixed[0] + 50, "fixed exposure follows the light: {fixed:?}");
+    gpu.assert_clean();
+    gpu.finish();
+}
