@@ -34,7 +34,9 @@ const FRAMES_IN_FLIGHT: usize = 2;
 pub const KEYS: &str =
     "keys: WASD move, Q/E down/up, right mouse drag look, scroll speed, Shift faster, R reset camera,
   1 final image, 2 albedo, 3 normal, 4 specular, 5 depth (linear), 6 position, 7 light accumulation (before tonemap),
-  8 light volumes (wireframe), 9 light heat map (lights per pixel), Tab next view,
+  8 light volumes (wireframe), 9 light heat map (lights per pixel), 0 ambient occlusion (SSAO term),
+  - bloom buffer, Tab next view (the AO and bloom views switch their effect on),
+  O toggles SSAO, B toggles bloom, X toggles auto exposure, [ and ] exposure down/up (compensation with auto),
   G next G-buffer preset, V next light-volume method, F toggles FXAA, Space pause lights, F12 screenshot, Esc quit";
 
 pub struct DemoOptions {
@@ -262,7 +264,8 @@ impl State {
         let slot = (self.frame % FRAMES_IN_FLIGHT as u64) as usize;
         self.frames[slot].ctx.wait()?;
         if self.slot_written[slot] {
-            // The slot's previous frame is complete: its timestamps are ready.
+            // The slot's previous frame is complete: its timestamps and meter are ready.
+            self.renderer.meter_exposure(slot, Some((Instant::now() - self.last).as_secs_f32().min(0.1)));
             if let Some(st) = self.renderer.slot_stats(slot)? {
                 self.gpu_ms.0 += st.gpu_total_ms;
                 self.gpu_ms.1 += 1;
@@ -322,14 +325,21 @@ impl State {
         let elapsed = self.title_at.elapsed().as_secs_f32();
         if elapsed >= 0.5 {
             let s = self.renderer.settings();
+            let on = |b: bool| if b { "on" } else { "off" };
             self.window.set_title(&format!(
-                "vkdefer | {:.1} fps | GPU {:.1} ms | view {:?} | {} | {:?} | {} lights | {}x{}",
+                "vkdefer | {:.1} fps | GPU {:.1} ms | view {:?} | {} | {:?} | {} lights | SSAO {} | bloom {} | \
+                 exposure {:.2}{} | {:?} | {}x{}",
                 self.title_frames as f32 / elapsed,
                 self.gpu_ms.0 / self.gpu_ms.1.max(1) as f64,
                 s.debug_view,
                 s.gbuffer.name(),
                 s.light_volumes,
                 self.renderer.scene().lights.len(),
+                on(s.ssao.enabled),
+                on(s.bloom.enabled),
+                self.renderer.exposure(),
+                if s.auto_exposure { " (auto)" } else { "" },
+                s.aa,
                 sc.extent.width,
                 sc.extent.height
             ));
@@ -352,6 +362,38 @@ impl State {
             self.frame,
             self.frame as f64 / secs.max(1e-9)
         );
+    }
+
+    /// Shows debug view `v`, first switching on the effect it shows (SSAO, bloom).
+    fn set_view(&mut self, v: DebugView) -> Result<()> {
+        let mut settings = self.renderer.settings().clone();
+        if v.requirement(&settings).is_some() {
+            match v {
+                DebugView::Ao if settings.renderer == vkdefer::render::RendererKind::Deferred => {
+                    settings.ssao.enabled = true
+                }
+                DebugView::Bloom => settings.bloom.enabled = true,
+                _ => {
+                    eprintln!("demo: {}", v.requirement(&settings).unwrap_or_default());
+                    return Ok(());
+                }
+            }
+            settings.debug_view = v;
+            return self.rebuild(settings, &format!("view {v:?} (its effect switched on)"));
+        }
+        self.renderer.set_debug_view(v);
+        Ok(())
+    }
+
+    /// Rebuilds with one setting changed; a debug view that needs what was switched off
+    /// falls back to the final image.
+    fn toggle(&mut self, change: impl FnOnce(&mut Settings) -> String) -> Result<()> {
+        let mut settings = self.renderer.settings().clone();
+        let what = change(&mut settings);
+        if settings.debug_view.requirement(&settings).is_some() {
+            settings.debug_view = DebugView::Final;
+        }
+        self.rebuild(settings, &what)
     }
 
     fn key(&self, k: KeyCode) -> f32 {
@@ -423,7 +465,36 @@ impl ApplicationHandler for App {
                                 }
                                 KeyCode::Tab => {
                                     let v = s.renderer.settings().debug_view.next();
-                                    s.renderer.set_debug_view(v);
+                                    s.set_view(v)?;
+                                }
+                                KeyCode::KeyO if !event.repeat => {
+                                    if s.renderer.settings().renderer == vkdefer::render::RendererKind::Forward {
+                                        eprintln!("demo: SSAO needs the deferred renderer");
+                                    } else {
+                                        s.toggle(|st| {
+                                            st.ssao.enabled = !st.ssao.enabled;
+                                            format!("SSAO {}", if st.ssao.enabled { "on" } else { "off" })
+                                        })?;
+                                    }
+                                }
+                                KeyCode::KeyB if !event.repeat => s.toggle(|st| {
+                                    st.bloom.enabled = !st.bloom.enabled;
+                                    format!("bloom {}", if st.bloom.enabled { "on" } else { "off" })
+                                })?,
+                                KeyCode::KeyX if !event.repeat => {
+                                    if s.device.caps.fragment_stores {
+                                        s.toggle(|st| {
+                                            st.auto_exposure = !st.auto_exposure;
+                                            format!("auto exposure {}", if st.auto_exposure { "on" } else { "off" })
+                                        })?;
+                                    } else {
+                                        eprintln!("demo: auto exposure needs fragmentStoresAndAtomics");
+                                    }
+                                }
+                                KeyCode::BracketLeft | KeyCode::BracketRight => {
+                                    let f = if code == KeyCode::BracketLeft { 0.8 } else { 1.25 };
+                                    let e = (s.renderer.settings().exposure * f).clamp(1.0 / 64.0, 64.0);
+                                    s.renderer.set_exposure(e);
                                 }
                                 KeyCode::KeyV => {
                                     let m = match s.renderer.settings().light_volumes {
@@ -451,7 +522,7 @@ impl ApplicationHandler for App {
                                 }
                                 code => {
                                     if let Some(v) = digit_view(code) {
-                                        s.renderer.set_debug_view(v);
+                                        s.set_view(v)?;
                                     }
                                 }
                             }
@@ -481,7 +552,7 @@ impl ApplicationHandler for App {
                         } else if s.frame >= n {
                             match (s.view_queue.pop(), &self.opts.view_screenshots) {
                                 (Some(v), Some(dir)) => {
-                                    s.renderer.set_debug_view(v);
+                                    s.set_view(v)?;
                                     s.pending_shot = Some(dir.join(format!("{}.png", view_name(v))));
                                 }
                                 _ => el.exit(),
@@ -535,6 +606,8 @@ fn digit_view(code: KeyCode) -> Option<DebugView> {
         KeyCode::Digit7,
         KeyCode::Digit8,
         KeyCode::Digit9,
+        KeyCode::Digit0,
+        KeyCode::Minus,
     ];
     digits.iter().position(|d| *d == code).map(|i| DebugView::ALL[i])
 }

@@ -560,6 +560,11 @@ impl Renderer {
         self.settings.debug_view = view;
     }
 
+    /// Changes the exposure (with auto exposure: the compensation factor) of the next frames.
+    pub fn set_exposure(&mut self, exposure: f32) {
+        self.settings.exposure = exposure;
+    }
+
     /// Changes the light-volume method of the next frames (every method's pipelines exist).
     pub fn set_light_volumes(&mut self, method: LightVolumes) {
         self.settings.light_volumes = method;
