@@ -144,3 +144,29 @@ fn renders_4096_lights() {
     let distinct: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
     assert!(distinct.len() > 200, "{} colours", distinct.len());
 }
+
+#[test]
+fn post_effect_settings_are_checked() {
+    let out = tmp("post.png");
+    let run = |extra: &[&str]| {
+        let args = [&["render", "--width", "32", "--height", "24", "--out", &out][..], extra].concat();
+        vkdefer(&args, &[])
+    };
+    assert_clean_failure(&run(&["--view", "ao", "--ssao", "off"]), "the AO view needs SSAO on");
+    assert_clean_failure(&run(&["--view", "bloom", "--bloom", "off"]), "the bloom view needs bloom on");
+    assert_clean_failure(&run(&["--ssao", "on", "--renderer", "forward"]), "needs the deferred renderer");
+    assert_clean_failure(&run(&["--bloom-intensity", "0"]), "--bloom-intensity must be a positive number");
+    assert_clean_failure(&run(&["--ssao-radius", "nan"]), "--ssao-radius must be a positive number");
+    // Clap's own errors: usage error status 2, naming what is accepted.
+    let o = run(&["--exposure", "bright"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("expected `auto` or a positive number"), "{stderr}");
+    let o = run(&["--ssao-samples", "65"]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    // The effects' views render when the effect is on.
+    for view in ["ao", "bloom"] {
+        let o = run(&["--view", view, "--ssao", "on", "--bloom", "on"]);
+        assert!(o.status.success(), "--view {view}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+}

@@ -177,9 +177,18 @@ fn demo_survives_resizes_and_matches_headless_renders() {
     // The other views show something else than the final image.
     let fin = load(&views.join("final.png"));
     assert!(compare(&fin, &presented, 1).0 <= 2, "the final view is the presented image");
-    for v in ["accumulation", "light-volumes", "light-heat"] {
+    for v in ["accumulation", "light-volumes", "light-heat", "ao", "bloom"] {
         let img = load(&views.join(format!("{v}.png")));
         assert!(compare(&img, &fin, 8).1 > 0.01, "view {v} looks like the final image");
+    }
+    // The raw AO and bloom views equal their headless renders (the built-in scene has both on).
+    for v in ["ao", "bloom"] {
+        let path = dir.join(format!("headless-{v}.png"));
+        let args = ["render", "--width", &w.to_string(), "--height", &h.to_string(), "--lights", "16", "--view", v];
+        let r = vkdefer(&[&args[..], &["--out", path.to_str().unwrap()]].concat(), None);
+        assert!(r.status.success(), "render --view {v}: {}", String::from_utf8_lossy(&r.stderr));
+        let (max, frac) = compare(&load(&views.join(format!("{v}.png"))), &load(&path), 1);
+        assert!(frac < 0.002, "view {v} vs headless: max diff {max}, {:.3}% pixels > 1/255", frac * 100.0);
     }
 }
 

@@ -738,6 +738,12 @@ tonemap = "reinhard"
 aa = "fxaa"
 background = [0.1, 0.2, 0.3]
 exposure = 1.5
+ssao = true
+ssao_samples = 8
+ssao_radius = 0.25
+bloom = true
+bloom_threshold = 2.0
+bloom_intensity = 0.5
 "#;
         let (scene, settings) = load(&d, text).unwrap();
         assert_eq!(scene.camera.position, Vec3::new(0.0, 2.0, 6.0));
@@ -764,6 +770,17 @@ exposure = 1.5
         let mut s = Settings::default();
         settings.apply(&mut s);
         assert_eq!((s.gbuffer, s.exposure, s.light_volumes), (Preset::Wide, 1.5, LightVolumes::Backface));
+        assert!(!s.auto_exposure);
+        assert_eq!((s.ssao.enabled, s.ssao.samples, s.ssao.radius), (true, 8, 0.25));
+        assert_eq!((s.bloom.enabled, s.bloom.threshold, s.bloom.intensity), (true, 2.0, 0.5));
+        let (_, auto) = load(&d, "[settings]\nexposure = \"auto\"\nssao = false\n").unwrap();
+        let mut s = Settings {
+            ssao: crate::render::SsaoSettings { enabled: true, ..Default::default() },
+            ..Default::default()
+        };
+        auto.apply(&mut s);
+        assert!(s.auto_exposure && !s.ssao.enabled);
+        assert_eq!(s.exposure, 1.0);
     }
 
     #[test]
