@@ -116,13 +116,13 @@ fn profile_reports_traffic_per_preset() {
     assert_eq!(total(&compact, "traffic_tiled"), 96 * 64 * 4);
     // SSAO splits the frame (tiled, every pass fits the tile; bytes per pixel):
     //   G-buffer pass stores albedo_spec 4 + normal 4 + depth 4 (stencil is not kept) = 12;
-    //   SSAO samples depth 4 + normal 4 and stores the raw term 1 = 9;
-    //   the blur samples the raw term 1 + depth 4 and stores the AO 1 = 6;
+    //   SSAO samples depth 4 + normal 4 and stores the half-resolution raw term 1/4;
+    //   the blur samples the raw term 1/4 + depth 4 and stores the AO 1;
     //   the lighting pass loads albedo_spec, normal and depth (12) and stores the output (4),
     //   and the ambient pass samples the AO once per geometry pixel (at most 1).
     let px = 96 * 64;
     let tiled_ssao = total(&compact_ssao, "traffic_tiled");
-    assert!((43 * px..=44 * px).contains(&tiled_ssao), "compact+ssao tiled: {tiled_ssao} bytes");
+    assert!((83 * px / 2..=85 * px / 2).contains(&tiled_ssao), "compact+ssao tiled: {tiled_ssao} bytes");
     assert!(total(&compact_ssao, "traffic_immediate") > total(&compact, "traffic_immediate") + 39 * px);
     assert!(compact["psnr_vs_report"].as_f64().unwrap() > 40.0);
     let csv = std::fs::read_to_string(dir.join("profile.csv")).unwrap();

@@ -4,7 +4,6 @@
 // luminance for auto exposure.
 #include "tonemap.glsl"
 #include "meter.glsl"
-#include "bloom.glsl"
 layout(set = 1, binding = 0) uniform sampler2D accum;
 layout(set = 1, binding = 1) uniform sampler2D bloom;
 layout(push_constant) uniform Post {
@@ -12,13 +11,15 @@ layout(push_constant) uniform Post {
     uint op;
     uint meter_stride;
     float bloom_scale;   // intensity / levels
-    vec2 bloom_texel;    // 1 / size of the top bloom level
+    vec2 bloom_texel;    // 1 / size of the top bloom level (unused)
     vec2 texel;          // 1 / output size
 } post;
 layout(location = 0) out vec4 out_color;
 
 void main() {
-    vec3 b = bloom_up(bloom, gl_FragCoord.xy * post.texel, post.bloom_texel) * post.bloom_scale;
+    // One bilinear tap of the (already tent-filtered) top level: keeps the sum, and costs a
+    // ninth of a tent at full resolution.
+    vec3 b = textureLod(bloom, gl_FragCoord.xy * post.texel, 0.0).rgb * post.bloom_scale;
     if (post.op == DISPLAY_BLOOM) {
         out_color = vec4(clamp(b, 0.0, 1.0), 1.0); // the bloom buffer alone, as it is added
         return;

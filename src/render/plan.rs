@@ -61,7 +61,7 @@ pub enum Slot {
     Accum,
     Depth,
     GBuffer(usize),
-    /// Raw SSAO term, before the depth-aware blur.
+    /// Raw SSAO term at half resolution, before the depth-aware blur and upsample.
     AoRaw,
     /// Blurred ambient occlusion, sampled by the lighting pass.
     Ao,
@@ -97,9 +97,9 @@ impl AttachmentPlan {
 /// A full-screen subpass of a post pass: what its fragment shader does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PostKind {
-    /// Hemisphere occlusion from depth and normals.
+    /// Hemisphere occlusion from depth and normals, at half resolution.
     Ssao,
-    /// Depth-aware 4×4 blur of the raw term.
+    /// Depth-aware 4×4 blur and upsample of the raw term.
     SsaoBlur,
     /// Bright-pass (level 1) or 13-tap downsample of the level above.
     BloomDown(u32),
@@ -442,7 +442,8 @@ impl Plan {
             vec![]
         };
         let ao = ssao.then(|| {
-            (b.att(Slot::AoRaw, "ao.raw", vk::Format::R8_UNORM, 0), b.att(Slot::Ao, "ao", vk::Format::R8_UNORM, 0))
+            // The raw term at half resolution; the blur upsamples it.
+            (b.att(Slot::AoRaw, "ao.raw", vk::Format::R8_UNORM, 1), b.att(Slot::Ao, "ao", vk::Format::R8_UNORM, 0))
         });
         let levels = s.bloom_levels;
         let down: Vec<u32> =
