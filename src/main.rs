@@ -198,6 +198,10 @@ struct FrameArgs {
     /// Fraction of the bright energy the bloom spreads into the halo [default: 0.2].
     #[arg(long)]
     bloom_intensity: Option<f32>,
+    /// Draw each point and spot light as a small sphere emitting its radiance [default: on in
+    /// the built-in scene, else the scene file's, else off].
+    #[arg(long, value_enum)]
+    bulbs: Option<Toggle>,
 }
 
 /// `on` or `off`.
@@ -275,6 +279,9 @@ impl FrameArgs {
         }
         settings.bloom.threshold = self.bloom_threshold.unwrap_or(settings.bloom.threshold);
         settings.bloom.intensity = self.bloom_intensity.unwrap_or(settings.bloom.intensity);
+        if let Some(t) = self.bulbs {
+            settings.bulbs = t == Toggle::On;
+        }
         Ok(loaded)
     }
 }

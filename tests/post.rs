@@ -258,3 +258,33 @@ fn auto_exposure_maps_the_mean_luminance_to_middle_grey() {
     gpu.assert_clean();
     gpu.finish();
 }
+
+#[test]
+fn light_bulbs_emit_the_light_radiance_where_the_light_is() {
+    let gpu = Gpu::new();
+    let (w, h) = (64, 48);
+    // A wall behind a point light; the bulb sits between the camera and the wall.
+    let mut s = wall(0.0);
+    let light = vkdefer::scene::Light::point(
+        Vec3::new(0.4, 0.2, 1.0),
+        Vec3::new(1.0, 0.5, 0.25),
+        2.0,
+        vkdefer::scene::Attenuation::default(),
+    );
+    s.lights.push(light.clone());
+    let at = pixel(&s, Vec3::new(0.4, 0.2, 1.0), w, h);
+    for renderer in [RendererKind::Deferred, RendererKind::Forward] {
+        let with = Settings { renderer, bulbs: true, capture: true, ..Default::default() };
+        let on = gpu.render(&with, &s, w, h);
+        let off = gpu.render(&Settings { bulbs: false, ..with }, &s, w, h);
+        let c = rgba16f(on.capture("accum").unwrap(), at.0, at.1);
+        let want = light.radiance();
+        assert!((Vec3::new(c[0], c[1], c[2]) - want).abs().max_element() < 2e-3, "{renderer:?}: {c:?} vs {want}");
+        let lit = rgba16f(off.capture("accum").unwrap(), at.0, at.1);
+        assert!(Vec3::new(lit[0], lit[1], lit[2]).distance(want) > 0.5, "{renderer:?}: no bulb without bulbs");
+        // Away from the bulb the two frames are the same.
+        let far = (2, 2);
+        assert_eq!(on.image.get_pixel(far.0, far.1), off.image.get_pixel(far.0, far.1));
+    }
+    gpu.finish();
+}

@@ -36,7 +36,7 @@ pub const KEYS: &str =
   1 final image, 2 albedo, 3 normal, 4 specular, 5 depth (linear), 6 position, 7 light accumulation (before tonemap),
   8 light volumes (wireframe), 9 light heat map (lights per pixel), 0 ambient occlusion (SSAO term),
   - bloom buffer, Tab next view (the AO and bloom views switch their effect on),
-  O toggles SSAO, B toggles bloom, X toggles auto exposure, [ and ] exposure down/up (compensation with auto),
+  O toggles SSAO, B toggles bloom, L toggles light bulbs, X toggles auto exposure, [ and ] exposure down/up (compensation with auto),
   G next G-buffer preset, V next light-volume method, F toggles FXAA, Space pause lights, F12 screenshot, Esc quit";
 
 pub struct DemoOptions {
@@ -480,6 +480,10 @@ impl ApplicationHandler for App {
                                 KeyCode::KeyB if !event.repeat => s.toggle(|st| {
                                     st.bloom.enabled = !st.bloom.enabled;
                                     format!("bloom {}", if st.bloom.enabled { "on" } else { "off" })
+                                })?,
+                                KeyCode::KeyL if !event.repeat => s.toggle(|st| {
+                                    st.bulbs = !st.bulbs;
+                                    format!("light bulbs {}", if st.bulbs { "on" } else { "off" })
                                 })?,
                                 KeyCode::KeyX if !event.repeat => {
                                     if s.device.caps.fragment_stores {

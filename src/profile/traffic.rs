@@ -450,7 +450,7 @@ pub(crate) mod tests {
             renderer,
             gbuffer,
             gbuffer_targets: gbuffer.targets().to_vec(),
-            translucency: false,
+            forward_subpass: false,
             fxaa: false,
             ssao: false,
             bloom_levels: 0,

@@ -185,6 +185,8 @@ pub struct Settings {
     pub ssao: SsaoSettings,
     pub bloom: BloomSettings,
     pub aa: Antialias,
+    /// Draw every point and spot light as a small emissive sphere (its radiance).
+    pub bulbs: bool,
     /// Keep G-buffer and depth for readback.
     pub capture: bool,
     /// What the frame shows (deferred renderer only).
@@ -209,6 +211,7 @@ impl Default for Settings {
             ssao: SsaoSettings::default(),
             bloom: BloomSettings::default(),
             aa: Antialias::None,
+            bulbs: false,
             capture: false,
             debug_view: DebugView::Final,
             stats: false,

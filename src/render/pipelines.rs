@@ -40,6 +40,8 @@ pub(super) struct Pipelines {
     pub forward: Option<Pipeline>,
     /// Translucent surfaces: forward-lit, straight alpha, depth test without writes, both faces.
     pub translucent: Option<Pipeline>,
+    /// Light bulbs: emissive spheres at the lights, depth test without writes (forward subpass).
+    pub bulbs: Option<Pipeline>,
     /// The resolve subpass's tonemap (`None` when a post stage tonemaps, with bloom).
     pub resolve: Option<Pipeline>,
 }
@@ -120,6 +122,18 @@ pub(super) fn build_pipelines(
         None => None,
     };
     let geometry_vs = ShaderModule::new(device, "gbuffer/geometry.vert")?;
+    let bulbs = match at("forward") {
+        Some((pass, sub)) => {
+            let vs = ShaderModule::new(device, "forward/bulb.vert")?;
+            let fs = ShaderModule::new(device, "forward/bulb.frag")?;
+            let mut d = GraphicsPipelineDesc::new("light bulbs", scene_layout.raw, pass, sub, vs.raw, Some(fs.raw));
+            d.vertex = Some(volume_vertex());
+            d.cull = vk::CullModeFlags::BACK;
+            d.depth = DepthMode::REVERSE_Z_READ;
+            Some(Pipeline::graphics(device, &d)?)
+        }
+        None => None,
+    };
     let translucent = match at("forward") {
         Some((pass, sub)) => {
             let fs = ShaderModule::new(device, "forward/translucent.frag")?;
@@ -139,7 +153,13 @@ pub(super) fn build_pipelines(
         d.vertex = Some(scene_vertex());
         d.cull = vk::CullModeFlags::BACK;
         d.depth = DepthMode::REVERSE_Z_WRITE;
-        return Ok(Pipelines { deferred: None, forward: Some(Pipeline::graphics(device, &d)?), translucent, resolve });
+        return Ok(Pipelines {
+            deferred: None,
+            forward: Some(Pipeline::graphics(device, &d)?),
+            translucent,
+            bulbs,
+            resolve,
+        });
     }
 
     let preset = settings.gbuffer;
@@ -234,6 +254,7 @@ pub(super) fn build_pipelines(
         deferred: Some(DeferredPipelines { geometry, ambient, mark, shade, heat, debug_view, wireframe }),
         forward: None,
         translucent,
+        bulbs,
         resolve,
     })
 }

@@ -36,9 +36,9 @@ pub struct PlanSettings {
     /// FXAA after the tonemap: the tonemap writes a stored, sampled LDR image and an FXAA
     /// pass writes the output from it.
     pub fxaa: bool,
-    /// The scene has translucent surfaces: the deferred plan gets a FORWARD subpass after
-    /// lighting that blends them over the accumulation (depth read-only).
-    pub translucency: bool,
+    /// The scene has translucent surfaces or light bulbs: the deferred plan gets a FORWARD
+    /// subpass after lighting that draws them over the accumulation (depth read-only).
+    pub forward_subpass: bool,
     /// Screen-space ambient occlusion (deferred only): splits the frame after the geometry
     /// subpass.
     pub ssao: bool,
@@ -472,7 +472,7 @@ impl Plan {
             l.inputs.push((DEPTH, ds_read, vk::ImageAspectFlags::DEPTH));
             l.depth = Some((DEPTH, ds_read));
             l.samples = ao.map(|(_, ao)| ao).into_iter().collect();
-            if s.translucency {
+            if s.forward_subpass {
                 let f = b.subpass("forward", "forward");
                 f.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
                 f.depth = Some((DEPTH, ds_read));

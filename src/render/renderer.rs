@@ -189,6 +189,8 @@ pub struct Renderer {
 }
 
 const LIGHT_HEADER: usize = 16;
+/// Radius of the light bulbs in world units.
+const BULB_RADIUS: f32 = 0.08;
 
 fn stage_all() -> vk::ShaderStageFlags {
     vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT
@@ -219,7 +221,7 @@ impl Renderer {
             gbuffer: settings.gbuffer,
             gbuffer_targets: gbuffer_targets.clone(),
             fxaa: settings.aa == super::Antialias::Fxaa,
-            translucency: scene.objects.iter().any(|o| o.material.opacity < 1.0),
+            forward_subpass: settings.bulbs || scene.objects.iter().any(|o| o.material.opacity < 1.0),
             ssao: settings.ssao.enabled,
             bloom_levels: if settings.bloom.enabled { settings.bloom.levels.clamp(1, 8) } else { 0 },
             output_format,
@@ -1074,12 +1076,14 @@ impl Renderer {
                         self.begin_fragments(cmd, 0);
                         self.draw_scene(cmd, self.pipelines.forward.as_ref().expect("forward"), frame_set);
                         self.end_fragments(cmd, 0);
+                        self.draw_bulbs(cmd, frame_set);
                         self.draw_translucent(cmd, frame_set);
                     }
                     (None, "forward") => {
                         // G-buffer views and the heat map show what the G-buffer and lights hold.
                         let view = self.settings.debug_view;
                         if !view.replaces_lighting() && view != DebugView::LightHeat {
+                            self.draw_bulbs(cmd, frame_set);
                             self.draw_translucent(cmd, frame_set);
                         }
                     }
@@ -1203,6 +1207,34 @@ impl Renderer {
 
     fn draw_scene(&self, cmd: vk::CommandBuffer, pipeline: &Pipeline, frame_set: vk::DescriptorSet) {
         self.draw_list(cmd, pipeline, frame_set, &mut self.draws.iter());
+    }
+
+    /// A small emissive sphere at every point and spot light (`Settings::bulbs`).
+    fn draw_bulbs(&self, cmd: vk::CommandBuffer, frame_set: vk::DescriptorSet) {
+        let (Some(pipeline), true) = (&self.pipelines.bulbs, self.settings.bulbs) else { return };
+        let c = self.counts;
+        if c.points + c.spots == 0 {
+            return;
+        }
+        let d = self.device.raw();
+        let m = self.sphere;
+        // SAFETY: cmd is recording in the forward subpass; all objects alive. The scene layout's
+        // push range starts with the bulb radius for this pipeline.
+        unsafe {
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.scene_layout.raw,
+                0,
+                &[frame_set],
+                &[],
+            );
+            d.cmd_push_constants(cmd, self.scene_layout.raw, stage_all(), 0, &BULB_RADIUS.to_le_bytes());
+            d.cmd_bind_vertex_buffers(cmd, 0, &[self.volume_vertices.raw], &[0]);
+            d.cmd_bind_index_buffer(cmd, self.volume_indices.raw, 0, vk::IndexType::UINT32);
+            d.cmd_draw_indexed(cmd, m.index_count, c.points + c.spots, m.first_index, m.vertex_offset, 0);
+        }
     }
 
     /// Translucent draws, farthest first (sorted per frame by the distance of their centres).

@@ -46,9 +46,16 @@ pub fn basic_scene() -> Scene {
     s
 }
 
-/// The settings the built-in showcase scene asks for: SSAO and bloom on.
+/// The settings the built-in showcase scene asks for: SSAO, bloom (a strong one, so the bulbs
+/// glow) and light bulbs on.
 pub fn default_settings() -> super::file::SceneSettings {
-    super::file::SceneSettings { ssao: Some(true), bloom: Some(true), ..Default::default() }
+    super::file::SceneSettings {
+        ssao: Some(true),
+        bloom: Some(true),
+        bloom_intensity: Some(0.4),
+        bulbs: Some(true),
+        ..Default::default()
+    }
 }
 
 /// The default scene, the showcase a new user sees first: the basic stage with procedural

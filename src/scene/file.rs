@@ -55,6 +55,7 @@
 //! bloom = true                # HDR bloom of what is brighter than the threshold
 //! bloom_threshold = 1.0       # luminance
 //! bloom_intensity = 0.2       # fraction of the bright energy spread into the halo
+//! bulbs = true                # each point and spot light drawn as a small emissive sphere
 //! ```
 //!
 //! Unknown keys are errors. Every error names the file, line and column (1-based, the column
@@ -88,6 +89,7 @@ pub struct SceneSettings {
     pub bloom: Option<bool>,
     pub bloom_threshold: Option<f32>,
     pub bloom_intensity: Option<f32>,
+    pub bulbs: Option<bool>,
     /// Also stored in [`Scene::background`].
     pub background: Option<Vec3>,
     /// The models' loader warnings (missing textures ...), each prefixed with the model file.
@@ -109,6 +111,7 @@ impl SceneSettings {
         s.bloom.enabled = self.bloom.unwrap_or(s.bloom.enabled);
         s.bloom.threshold = self.bloom_threshold.unwrap_or(s.bloom.threshold);
         s.bloom.intensity = self.bloom_intensity.unwrap_or(s.bloom.intensity);
+        s.bulbs = self.bulbs.unwrap_or(s.bulbs);
     }
 }
 
@@ -214,6 +217,7 @@ struct SettingsDef {
     bloom: Option<bool>,
     bloom_threshold: Option<Spanned<f32>>,
     bloom_intensity: Option<Spanned<f32>>,
+    bulbs: Option<bool>,
 }
 
 // ---------------------------------------------------------------------------------------
@@ -488,6 +492,7 @@ fn apply_settings(src: &Source, s: &SettingsDef, out: &mut SceneSettings) -> Res
     }
     out.ssao = s.ssao;
     out.bloom = s.bloom;
+    out.bulbs = s.bulbs;
     if let Some(n) = &s.ssao_samples {
         if !(1..=64).contains(n.get_ref()) {
             return Err(src.err(n.span(), "ssao_samples must be between 1 and 64"));
@@ -744,6 +749,7 @@ ssao_radius = 0.25
 bloom = true
 bloom_threshold = 2.0
 bloom_intensity = 0.5
+bulbs = true
 "#;
         let (scene, settings) = load(&d, text).unwrap();
         assert_eq!(scene.camera.position, Vec3::new(0.0, 2.0, 6.0));
@@ -773,6 +779,7 @@ bloom_intensity = 0.5
         assert!(!s.auto_exposure);
         assert_eq!((s.ssao.enabled, s.ssao.samples, s.ssao.radius), (true, 8, 0.25));
         assert_eq!((s.bloom.enabled, s.bloom.threshold, s.bloom.intensity), (true, 2.0, 0.5));
+        assert!(s.bulbs);
         let (_, auto) = load(&d, "[settings]\nexposure = \"auto\"\nssao = false\n").unwrap();
         let mut s = Settings {
             ssao: crate::render::SsaoSettings { enabled: true, ..Default::default() },
