@@ -49,7 +49,7 @@ pub fn frame_counts(s: &FrameStats, width: u32, height: u32, renderer: RendererK
         // that fail (and update the stencil) are not counted, so this is a lower bound.
         mark_fragments: s.mark_samples_passed,
         resolve_fragments: pixels,
-        forward_fragments: if forward { s.geometry_samples } else { 0 },
+        forward_fragments: if forward { s.geometry_samples } else { s.forward_samples },
     }
 }
 

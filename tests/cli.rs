@@ -61,6 +61,8 @@ fn render_writes_stats_json() {
     let frags = v["fragment_invocations"].as_array().unwrap();
     assert!(frags.iter().any(|f| f[0] == "geometry" && f[1].as_u64().unwrap() > 0));
     assert!(v["shaded_fragments"].as_u64().unwrap() > 0);
+    // The bulbs and the translucent sphere pass the depth test in the FORWARD subpass.
+    assert!(v["forward_samples"].as_u64().unwrap() > 0);
     // The default scene has 3 point and 2 spot lights; --lights 8 adds eight more.
     assert_eq!(v["shaded_per_light"].as_array().unwrap().len(), 13);
 

@@ -41,9 +41,11 @@
 //!     off) and one stencil **read** plus one stencil **write** (the increment/decrement).
 //!     Not modelled: the stencil test of the shading draw (it touches the bytes the mark
 //!     just wrote, and `light_fragments` also counts full-screen lights without one).
-//!   * `forward` (the forward reference): each colour attachment (the accumulation) is
+//!   * `forward` (the forward reference's shading, or the deferred FORWARD subpass with
+//!     light bulbs and translucent surfaces): each colour attachment (the accumulation) is
 //!     **written** once per `forward_fragments`; the depth test as in `geometry`, with
-//!     `forward_fragments` in place of `geometry_fragments`.
+//!     `forward_fragments` in place of `geometry_fragments` (the deferred subpass has depth
+//!     writes off: a read only). Translucent blending's read is not counted.
 //!   * `resolve`: each input attachment (the accumulation) is **read** once per
 //!     `resolve_fragments`, each colour attachment (the output) **written** once per
 //!     `resolve_fragments`.
@@ -98,7 +100,8 @@ pub struct FrameCounts {
     pub mark_fragments: u64,
     /// Tonemap fragments (= pixels).
     pub resolve_fragments: u64,
-    /// Forward renderer: fragments that passed the depth test.
+    /// Fragments that passed the depth test in the `forward` subpass: the forward renderer's
+    /// shading, or the deferred light bulbs and translucent surfaces.
     pub forward_fragments: u64,
 }
 
@@ -339,7 +342,9 @@ fn pass_traffic(
             // Depth test: read + write per fragment that passed it.
             let tested = times(depth_tests, depth);
             row.read_bytes = row.read_bytes.saturating_add(tested);
-            row.write_bytes = row.write_bytes.saturating_add(tested);
+            if subpass.depth.is_some_and(|(_, l)| l == vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL) {
+                row.write_bytes = row.write_bytes.saturating_add(tested);
+            }
             if lighting {
                 // Stencil marking: depth read, stencil read + write.
                 let marked = times(counts.mark_fragments, stencil);

@@ -86,6 +86,9 @@ pub struct FrameStats {
     pub geometry_samples: u64,
     /// Pixels covered by geometry (the ambient pass's depth test against the far clear).
     pub geometry_pixels: u64,
+    /// Fragments that passed the depth test in the deferred FORWARD subpass (light bulbs and
+    /// translucent surfaces).
+    pub forward_samples: u64,
     /// Directional lights beyond the first (each shades every geometry pixel).
     pub extra_directional: u32,
     pub lights: usize,
@@ -498,7 +501,7 @@ impl Renderer {
                     Some(QueryPool::new(
                         device,
                         vk::QueryType::OCCLUSION,
-                        2,
+                        3,
                         vk::QueryPipelineStatisticFlags::empty(),
                         "pass occlusion queries",
                     )?)
@@ -952,10 +955,16 @@ impl Renderer {
             }
         }
         if let Some(p) = &q.passes {
-            let used = if self.settings.renderer == RendererKind::Deferred { 2 } else { 1 };
+            let deferred = self.settings.renderer == RendererKind::Deferred;
+            let used = match (deferred, self.plan.subpass_index("forward").is_some()) {
+                (true, true) => 3,
+                (true, false) => 2,
+                (false, _) => 1,
+            };
             let v = p.results(used)?;
             stats.geometry_samples = v[0];
             stats.geometry_pixels = v.get(1).copied().unwrap_or(0);
+            stats.forward_samples = v.get(2).copied().unwrap_or(0);
         }
         stats.extra_directional = self.counts.directional;
         stats.lights = self.scene.lights.len();
@@ -980,6 +989,21 @@ impl Renderer {
                     q.timestamps.raw,
                     index,
                 )
+            };
+        }
+    }
+
+    /// Occlusion query `index` of the pass queries only (2: the deferred FORWARD subpass).
+    fn pass_query(&self, cmd: vk::CommandBuffer, index: u32, begin: bool) {
+        if let Some(p) = self.q().and_then(|q| q.passes.as_ref()) {
+            // SAFETY: cmd is recording; the query was reset in this command buffer, and begin
+            // and end are recorded in the same subpass.
+            unsafe {
+                if begin {
+                    self.device.raw().cmd_begin_query(cmd, p.raw, index, self.precise_flag())
+                } else {
+                    self.device.raw().cmd_end_query(cmd, p.raw, index)
+                }
             };
         }
     }
@@ -1082,10 +1106,12 @@ impl Renderer {
                     (None, "forward") => {
                         // G-buffer views and the heat map show what the G-buffer and lights hold.
                         let view = self.settings.debug_view;
+                        self.pass_query(cmd, 2, true);
                         if !view.replaces_lighting() && view != DebugView::LightHeat {
                             self.draw_bulbs(cmd, frame_set);
                             self.draw_translucent(cmd, frame_set);
                         }
+                        self.pass_query(cmd, 2, false);
                     }
                     (None, _) => self.record_resolve(cmd, sized, frame_set),
                 }
