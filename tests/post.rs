@@ -73,10 +73,23 @@ fn ssao_darkens_creases_and_leaves_the_open_floor_at_full_ambient() {
         // SSAO off: the ambient term is albedo × ambient, as before SSAO existed.
         let base = lum(&off, p);
         assert!((base - ambient).abs() < 2e-3, "{name} {p:?}: SSAO off gives {base}, want {ambient}");
-        let occlusion = ao.texel(p.0, p.1)[0] as f32 / 255.0;
+        // The AO is half resolution, sampled bilinearly: the accumulation is the ambient term
+        // times a value between the 2x2 AO texels around the pixel.
+        let (qx, qy) = ((p.0 as i32 - 1) / 2, (p.1 as i32 - 1) / 2);
+        let texels: Vec<f32> = [(0, 0), (1, 0), (0, 1), (1, 1)]
+            .iter()
+            .map(|(dx, dy)| {
+                let (x, y) = ((qx + dx).clamp(0, ao.width as i32 - 1), (qy + dy).clamp(0, ao.height as i32 - 1));
+                ao.texel(x as u32, y as u32)[0] as f32 / 255.0
+            })
+            .collect();
+        let (lo, hi) = texels.iter().fold((1.0f32, 0.0f32), |(lo, hi), &t| (lo.min(t), hi.max(t)));
+        let occlusion = (lo + hi) * 0.5;
         let lit = lum(&on, p);
-        // The accumulation is the ambient term times the AO texel.
-        assert!((lit - ambient * occlusion).abs() < 4e-3, "{name}: {lit} vs {ambient} x {occlusion}");
+        assert!(
+            lit >= ambient * lo - 4e-3 && lit <= ambient * hi + 4e-3,
+            "{name}: {lit} not within {ambient} x [{lo}, {hi}]"
+        );
         if name == "open floor" {
             assert!(occlusion > 0.97, "{name} {p:?} is occluded: {occlusion}");
         } else {

@@ -117,13 +117,14 @@ fn profile_reports_traffic_per_preset() {
     // SSAO splits the frame (tiled, every pass fits the tile; bytes per pixel):
     //   G-buffer pass stores albedo_spec 4 + normal 4 + depth 4 (stencil is not kept) = 12;
     //   SSAO samples depth 4 + normal 4 and stores the half-resolution raw term 1/4;
-    //   the blur samples the raw term 1/4 + depth 4 and stores the AO 1;
+    //   the blur samples the raw term 1/4 + depth 4 and stores the half-resolution AO 1/4;
     //   the lighting pass loads albedo_spec, normal and depth (12) and stores the output (4),
     //   and the ambient pass samples the AO once per geometry pixel (at most 1).
     let px = 96 * 64;
     let tiled_ssao = total(&compact_ssao, "traffic_tiled");
-    assert!((83 * px / 2..=85 * px / 2).contains(&tiled_ssao), "compact+ssao tiled: {tiled_ssao} bytes");
-    assert!(total(&compact_ssao, "traffic_immediate") > total(&compact, "traffic_immediate") + 39 * px);
+    assert!((163 * px / 4..=167 * px / 4).contains(&tiled_ssao), "compact+ssao tiled: {tiled_ssao} bytes");
+    // Immediate: the same 36.75 bytes per pixel more, at least (fragment traffic is unchanged).
+    assert!(total(&compact_ssao, "traffic_immediate") >= total(&compact, "traffic_immediate") + 147 * px / 4);
     assert!(compact["psnr_vs_report"].as_f64().unwrap() > 40.0);
     let csv = std::fs::read_to_string(dir.join("profile.csv")).unwrap();
     assert!(csv.lines().count() > 20);

@@ -131,8 +131,8 @@ layout(input_attachment_index = GBUFFER_TARGETS, set = 1, binding = GBUFFER_TARG
 
 float gbuffer_depth() { return subpassLoad(gb_depth).r; }
 
-// Ambient occlusion (the blurred SSAO term; a 1x1 white image with SSAO off), the binding
-// after depth. Needs frame.glsl.
+// Ambient occlusion (the blurred half-resolution SSAO term, sampled bilinearly; a 1x1 white
+// image with SSAO off), the binding after depth. Needs frame.glsl.
 layout(set = 1, binding = GBUFFER_TARGETS + 1) uniform sampler2D gb_ao;
 float gbuffer_ao(vec2 frag_coord) { return texture(gb_ao, frag_coord * frame.viewport.zw).r; }
 

@@ -18,19 +18,29 @@ vec3 bright(ivec2 px) {
     return l > down.threshold ? c * ((l - down.threshold) / l) : vec3(0.0);
 }
 
-// The 2x2 average of bright texels with top-left corner `px`.
-vec3 box(ivec2 px) {
-    return 0.25 * (bright(px) + bright(px + ivec2(1, 0)) + bright(px + ivec2(0, 1)) + bright(px + ivec2(1, 1)));
-}
 
 void main() {
     vec2 uv = gl_FragCoord.xy * 2.0 * down.src_texel;
     if (down.first == 1u) {
-        // bloom_down() with the bright pass applied before filtering.
-        ivec2 tl = ivec2(gl_FragCoord.xy) * 2;
-        vec3 c = box(tl) * 4.0 + box(tl + ivec2(-1, -1)) + box(tl + ivec2(1, -1)) + box(tl + ivec2(-1, 1))
-                 + box(tl + ivec2(1, 1));
-        out_color = vec4(c / 8.0, 1.0);
+        // bloom_down() with the bright pass applied before filtering: its five 2x2 averages
+        // cover the 4x4 texels around the destination, the inner 2x2 with weight 5/32 each
+        // and the outer ring with 1/32 each.
+        ivec2 tl = ivec2(gl_FragCoord.xy) * 2 - 1;
+        vec3 inner = vec3(0.0);
+        vec3 ring = vec3(0.0);
+        for (int y = 0; y < 4; ++y) {
+            for (int x = 0; x < 4; ++x) {
+                vec3 b = bright(tl + ivec2(x, y));
+                if (x == 1 || x == 2) {
+                    if (y == 1 || y == 2) {
+                        inner += b;
+                        continue;
+                    }
+                }
+                ring += b;
+            }
+        }
+        out_color = vec4((inner * 5.0 + ring) / 32.0, 1.0);
     } else {
         out_color = vec4(bloom_down(src, uv, down.src_texel), 1.0);
     }

@@ -63,7 +63,7 @@ pub enum Slot {
     GBuffer(usize),
     /// Raw SSAO term at half resolution, before the depth-aware blur and upsample.
     AoRaw,
-    /// Blurred ambient occlusion, sampled by the lighting pass.
+    /// Blurred ambient occlusion at half resolution, sampled (bilinearly) by the lighting pass.
     Ao,
     /// Bloom downsample level `n` (size / 2^n).
     BloomDown(u32),
@@ -99,7 +99,7 @@ impl AttachmentPlan {
 pub enum PostKind {
     /// Hemisphere occlusion from depth and normals, at half resolution.
     Ssao,
-    /// Depth-aware 4×4 blur and upsample of the raw term.
+    /// Depth-aware 4×4 blur of the raw term.
     SsaoBlur,
     /// Bright-pass (level 1) or 13-tap downsample of the level above.
     BloomDown(u32),
@@ -442,8 +442,8 @@ impl Plan {
             vec![]
         };
         let ao = ssao.then(|| {
-            // The raw term at half resolution; the blur upsamples it.
-            (b.att(Slot::AoRaw, "ao.raw", vk::Format::R8_UNORM, 1), b.att(Slot::Ao, "ao", vk::Format::R8_UNORM, 0))
+            // Both at half resolution; the lighting pass samples the AO bilinearly.
+            (b.att(Slot::AoRaw, "ao.raw", vk::Format::R8_UNORM, 1), b.att(Slot::Ao, "ao", vk::Format::R8_UNORM, 1))
         });
         let levels = s.bloom_levels;
         let down: Vec<u32> =
