@@ -49,16 +49,7 @@ impl Materials {
             .map(|(i, t)| if alpha_maps.contains(&i) { alpha_ready(t) } else { t.clone() })
             .collect();
         let textures = TextureSet::new(device, &textures)?;
-        let bindings: Vec<_> = (0..BINDINGS)
-            .map(|b| {
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(b)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::FRAGMENT)
-            })
-            .collect();
-        let layout = DescriptorSetLayout::new(device, &bindings, "material set layout")?;
+        let layout = DescriptorSetLayout::fragment_samplers(device, BINDINGS, "material set layout")?;
         let n = table.len() as u32;
         let pool = DescriptorPool::new(
             device,

@@ -64,16 +64,11 @@ pub(super) fn build_stages(
     let mut stages = Vec::new();
     for (i, sp) in plan.subpasses.iter().enumerate() {
         let Some(kind) = sp.post else { continue };
-        let bindings: Vec<_> = (0..sp.samples.len() as u32)
-            .map(|b| {
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(b)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::FRAGMENT)
-            })
-            .collect();
-        let set_layout = DescriptorSetLayout::new(device, &bindings, &format!("{} set layout", sp.name))?;
+        let set_layout = DescriptorSetLayout::fragment_samplers(
+            device,
+            sp.samples.len() as u32,
+            &format!("{} set layout", sp.name),
+        )?;
         let push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(PUSH_BYTES)];
         let layout = PipelineLayout::new(
             device,

@@ -1122,6 +1122,16 @@ impl Renderer {
         }
     }
 
+    /// Binds a graphics `pipeline` and `sets` (from set 0) of its `layout`.
+    fn bind(&self, cmd: vk::CommandBuffer, pipeline: &Pipeline, layout: &PipelineLayout, sets: &[vk::DescriptorSet]) {
+        let d = self.device.raw();
+        // SAFETY: cmd is recording; the pipeline, layout and sets are alive and owned by self.
+        unsafe {
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
+            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layout.raw, 0, sets, &[]);
+        }
+    }
+
     /// The tonemap operator (or debug display) and the meter stride of this frame.
     fn display_op(&self) -> (u32, u32) {
         let op = match self.settings.debug_view {
@@ -1145,17 +1155,9 @@ impl Renderer {
         let (op, meter_stride) = self.display_op();
         let push = ResolvePush { exposure: self.exposure(), op, meter_stride, _pad: 0 };
         let Some(resolve) = &self.pipelines.resolve else { return };
+        self.bind(cmd, resolve, &self.resolve_layout, &[frame_set, sized.resolve_set]);
         // SAFETY: cmd is recording in the resolve subpass; all objects alive.
         unsafe {
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, resolve.raw);
-            d.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.resolve_layout.raw,
-                0,
-                &[frame_set, sized.resolve_set],
-                &[],
-            );
             d.cmd_push_constants(
                 cmd,
                 self.resolve_layout.raw,
@@ -1215,17 +1217,9 @@ impl Renderer {
                 push[..2].copy_from_slice(&[f(t[0]), f(t[1])]);
             }
         }
+        self.bind(cmd, &stage.pipeline, &stage.layout, &[frame_set, sets.sets[i]]);
         // SAFETY: cmd is recording in the post subpass; all objects alive.
         unsafe {
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, stage.pipeline.raw);
-            d.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                stage.layout.raw,
-                0,
-                &[frame_set, sets.sets[i]],
-                &[],
-            );
             d.cmd_push_constants(cmd, stage.layout.raw, vk::ShaderStageFlags::FRAGMENT, 0, bytemuck::cast_slice(&push));
             d.cmd_draw(cmd, 3, 1, 0, 0);
         }
@@ -1244,18 +1238,10 @@ impl Renderer {
         }
         let d = self.device.raw();
         let m = self.sphere;
+        self.bind(cmd, pipeline, &self.scene_layout, &[frame_set]);
         // SAFETY: cmd is recording in the forward subpass; all objects alive. The scene layout's
         // push range starts with the bulb radius for this pipeline.
         unsafe {
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
-            d.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.scene_layout.raw,
-                0,
-                &[frame_set],
-                &[],
-            );
             d.cmd_push_constants(cmd, self.scene_layout.raw, stage_all(), 0, &BULB_RADIUS.to_le_bytes());
             d.cmd_bind_vertex_buffers(cmd, 0, &[self.volume_vertices.raw], &[0]);
             d.cmd_bind_index_buffer(cmd, self.volume_indices.raw, 0, vk::IndexType::UINT32);
@@ -1283,17 +1269,9 @@ impl Renderer {
         draws: &mut dyn Iterator<Item = &'a Draw>,
     ) {
         let d = self.device.raw();
+        self.bind(cmd, pipeline, &self.scene_layout, &[frame_set]);
         // SAFETY: cmd is recording inside the scene render pass; all objects alive.
         unsafe {
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
-            d.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.scene_layout.raw,
-                0,
-                &[frame_set],
-                &[],
-            );
             d.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw], &[0]);
             d.cmd_bind_index_buffer(cmd, self.indices.raw, 0, vk::IndexType::UINT32);
             let mut bound = usize::MAX;

@@ -100,6 +100,20 @@ impl DescriptorSetLayout {
             .ctx(format!("vkCreateDescriptorSetLayout {name}"))?;
         Ok(Self::from_raw(device, raw, name))
     }
+
+    /// `count` combined image samplers at bindings 0.., read by fragment shaders.
+    pub fn fragment_samplers(device: &Arc<Device>, count: u32, name: &str) -> Result<Self> {
+        let bindings: Vec<_> = (0..count)
+            .map(|b| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+            })
+            .collect();
+        Self::new(device, &bindings, name)
+    }
 }
 
 impl PipelineLayout {
