@@ -70,3 +70,66 @@ fn overlapping_quads_composite_back_to_front_from_both_sides() {
     }
     gpu.finish();
 }
+
+/// A sphere among many point lights, most of them out of its reach.
+fn sphere_among_lights(opacity: f32) -> Scene {
+    let mut s = Scene {
+        camera: Camera {
+            position: Vec3::new(0.0, 0.5, 5.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y_deg: 40.0,
+            near: 0.1,
+        },
+        ambient: Vec3::splat(0.02),
+        background: Vec3::ZERO,
+        ..Default::default()
+    };
+    let sphere = s.add_mesh(MeshData::sphere(48, 24));
+    let m = Material {
+        albedo: Vec3::new(0.8, 0.7, 0.6),
+        specular: Vec3::splat(0.3),
+        shininess: 32.0,
+        opacity,
+        ..Default::default()
+    };
+    s.add_object(sphere, m, Mat4::IDENTITY);
+    // Lights on a grid 10 x 10 at y = 0.5: range 1.5, so only those near the sphere reach it.
+    for i in 0..100 {
+        let p = Vec3::new((i % 10) as f32 - 4.5, 0.5, (i / 10) as f32 - 4.5) * 1.2;
+        let c = Vec3::new(0.5 + 0.5 * (i as f32 * 0.7).sin(), 0.6, 0.5 + 0.5 * (i as f32 * 1.3).cos());
+        let mut l = vkdefer::scene::Light::point(p, c, 2.0, vkdefer::scene::Attenuation::default());
+        if let vkdefer::scene::LightKind::Point { radius, .. } = &mut l.kind {
+            *radius = Some(1.5);
+        }
+        s.lights.push(l);
+    }
+    s
+}
+
+#[test]
+fn translucent_light_lists_keep_every_light_that_reaches() {
+    // A nearly opaque translucent sphere (forward-lit with its light list) looks like the
+    // opaque one (G-buffer + stencil light volumes): no reaching light is left out.
+    let gpu = Gpu::new();
+    let (w, h) = (96, 72);
+    // The report preset keeps full-precision albedo, specular colour and normals, as forward shading has.
+    let settings = Settings { capture: true, gbuffer: vkdefer::render::Preset::Report, ..Default::default() };
+    let opaque = gpu.render(&settings, &sphere_among_lights(1.0), w, h);
+    let translucent = gpu.render(&settings, &sphere_among_lights(0.999), w, h);
+    let (a, b) = (opaque.capture("accum").unwrap(), translucent.capture("accum").unwrap());
+    let mut lit = 0;
+    for y in 0..h {
+        for x in 0..w {
+            let (p, q) = (rgba16f(a, x, y), rgba16f(b, x, y));
+            let (p, q) = (Vec3::new(p[0], p[1], p[2]), Vec3::new(q[0], q[1], q[2]));
+            if p.max_element() > 0.1 {
+                lit += 1;
+            }
+            // 0.1% of the back face shows through; half floats hold ~3 digits.
+            assert!((p - q).abs().max_element() <= 0.01 * p.max_element().max(0.1), "({x},{y}): {p} vs {q}");
+        }
+    }
+    assert!(lit > 500, "the lights reach the sphere ({lit} lit pixels)");
+    gpu.finish();
+}

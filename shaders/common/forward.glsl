@@ -1,10 +1,16 @@
-// Forward shading of one fragment with every light (the forward renderer, and translucent
-// surfaces in the deferred renderer's FORWARD subpass). Same BRDF as the deferred passes.
+// Forward shading of one fragment: the forward renderer loops over every light; translucent
+// surfaces (LIGHT_LISTS defined) over their draw's light list, the lights whose range reaches
+// the object (indices at params.y, count params.z, as bits). Same BRDF as the deferred passes.
 #ifndef FORWARD_GLSL
 #define FORWARD_GLSL
 #include "frame.glsl"
 #include "material.glsl"
 #include "lights.glsl"
+#ifdef LIGHT_LISTS
+layout(set = 0, binding = 3, std430) readonly buffer LightLists {
+    uint light_list[];
+};
+#endif
 
 vec3 forward_shade(vec3 position, vec3 normal, vec4 tangent, MaterialSample m) {
     vec3 n, t, b;
@@ -19,9 +25,17 @@ vec3 forward_shade(vec3 position, vec3 normal, vec4 tangent, MaterialSample m) {
     if (frame.sun_color.w > 0.0) {
         c += blinn_phong(s, normalize(frame.sun_dir.xyz), frame.sun_color.rgb);
     }
+#ifdef LIGHT_LISTS
+    uint first = floatBitsToUint(draw.params.y);
+    uint count = floatBitsToUint(draw.params.z);
+    for (uint k = 0u; k < count; ++k) {
+        c += light_contribution(s, lights[light_list[first + k]]);
+    }
+#else
     for (uint i = 0u; i < light_count; ++i) {
         c += light_contribution(s, lights[i]);
     }
+#endif
     return c;
 }
 #endif

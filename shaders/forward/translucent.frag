@@ -1,6 +1,7 @@
 #version 460
 // Translucent surfaces (opacity d < 1), drawn back to front after lighting with straight
 // alpha blending; both faces are lit (the normal faces the viewer).
+#define LIGHT_LISTS
 #include "forward.glsl"
 
 layout(location = 0) in vec3 v_position;

@@ -38,8 +38,10 @@ pub(super) struct DeferredPipelines {
 pub(super) struct Pipelines {
     pub deferred: Option<DeferredPipelines>,
     pub forward: Option<Pipeline>,
-    /// Translucent surfaces: forward-lit, straight alpha, depth test without writes, both faces.
-    pub translucent: Option<Pipeline>,
+    /// Translucent surfaces: forward-lit, straight alpha, depth test without writes; back
+    /// faces (front culled), then front faces (back culled), so a closed surface composites its
+    /// far side under its near side whatever the triangle order.
+    pub translucent: Option<[Pipeline; 2]>,
     /// Light bulbs: emissive spheres at the lights, depth test without writes (forward subpass).
     pub bulbs: Option<Pipeline>,
     /// The resolve subpass's tonemap (`None` when a post stage tonemaps, with bloom).
@@ -137,12 +139,18 @@ pub(super) fn build_pipelines(
     let translucent = match at("forward") {
         Some((pass, sub)) => {
             let fs = ShaderModule::new(device, "forward/translucent.frag")?;
-            let mut d =
-                GraphicsPipelineDesc::new("translucent", scene_layout.raw, pass, sub, geometry_vs.raw, Some(fs.raw));
-            d.vertex = Some(scene_vertex());
-            d.depth = DepthMode::REVERSE_Z_READ;
-            d.blend = BlendMode::Alpha;
-            Some(Pipeline::graphics(device, &d)?)
+            let faces = |name: &'static str, cull: vk::CullModeFlags| {
+                let mut d = GraphicsPipelineDesc::new(name, scene_layout.raw, pass, sub, geometry_vs.raw, Some(fs.raw));
+                d.vertex = Some(scene_vertex());
+                d.depth = DepthMode::REVERSE_Z_READ;
+                d.blend = BlendMode::Alpha;
+                d.cull = cull;
+                Pipeline::graphics(device, &d)
+            };
+            Some([
+                faces("translucent back faces", vk::CullModeFlags::FRONT)?,
+                faces("translucent front faces", vk::CullModeFlags::BACK)?,
+            ])
         }
         None => None,
     };

@@ -38,11 +38,14 @@ struct ResolvePush {
     _pad: u32,
 }
 
+#[derive(Clone)]
 struct Draw {
     /// Index into `Materials::sets`; draws are sorted by it, then by mesh.
     material: usize,
     /// World-space centre of the mesh bounds (translucent draws are sorted by distance).
     centre: glam::Vec3,
+    /// World-space radius of a sphere around the bounds (translucent draws' light lists).
+    radius: f32,
     first_index: u32,
     index_count: u32,
     vertex_offset: i32,
@@ -107,6 +110,9 @@ pub enum Output {
 struct FrameSlot {
     ubo: Buffer,
     lights: Buffer,
+    /// Indices into `lights` per translucent draw, concatenated (`Renderer::light_lists`).
+    light_lists: Buffer,
+    list_capacity: usize,
     /// Auto-exposure meter: (log2 luminance sum in 1/64 stops, samples).
     meter: Buffer,
     capacity: usize,
@@ -171,6 +177,9 @@ pub struct Renderer {
     auto_exposure: Option<f32>,
     /// Translucent draws, drawn back to front after lighting.
     translucent: Vec<Draw>,
+    /// (first, count) of each translucent draw's light list in the frame slot's buffer,
+    /// written with the frame data just before the frame is recorded.
+    light_lists: Vec<(u32, u32)>,
     materials: Materials,
     build_timings: BuildTimings,
     volume_vertices: Buffer,
@@ -289,6 +298,11 @@ impl Renderer {
                     .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                     .descriptor_count(1)
                     .stage_flags(vk::ShaderStageFlags::FRAGMENT),
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(3)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::FRAGMENT),
             ],
             "frame set layout",
         )?;
@@ -386,6 +400,13 @@ impl Renderer {
                 Draw {
                     material: materials.index_of(&o.material),
                     centre: o.transform.transform_point3((lo + hi) * 0.5),
+                    radius: {
+                        // The Frobenius norm of the linear part bounds how far it stretches.
+                        let m = glam::Mat3::from_mat4(o.transform);
+                        let stretch =
+                            (m.x_axis.length_squared() + m.y_axis.length_squared() + m.z_axis.length_squared()).sqrt();
+                        (hi - lo).length() * 0.5 * stretch
+                    },
                     first_index: r.first_index,
                     index_count: r.index_count,
                     vertex_offset: r.vertex_offset,
@@ -447,7 +468,7 @@ impl Renderer {
             n_slots,
             &[
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: n_slots },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 * n_slots },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 3 * n_slots },
             ],
             "frame descriptor pool",
         )?;
@@ -469,8 +490,10 @@ impl Renderer {
                 MemoryLocation::GpuToCpu,
                 &format!("exposure meter {i}"),
             )?;
+            let list_capacity = 64;
+            let light_lists = list_buffer(device, list_capacity, i)?;
             let set = static_pool.allocate(&[frame_set_layout.raw])?[0];
-            let slot = FrameSlot { ubo, lights, meter, capacity, set };
+            let slot = FrameSlot { ubo, lights, light_lists, list_capacity, meter, capacity, set };
             write_frame_set(device, &slot);
             slots.push(slot);
         }
@@ -532,6 +555,7 @@ impl Renderer {
             post_samplers,
             auto_exposure: None,
             translucent,
+            light_lists: Vec::new(),
             materials,
             build_timings: BuildTimings { textures_ms, pipelines_ms, buffers_ms },
             volume_vertices,
@@ -734,20 +758,45 @@ impl Renderer {
         self.slots[slot].ubo.write(0, &[u])?;
         let view = self.scene.camera.view();
         let first_dir = self.scene.lights.iter().position(|l| matches!(l.kind, LightKind::Directional { .. }));
+        // (packed light, world-space bounding sphere; directional lights: none)
         let mut points = Vec::new();
         let mut spots = Vec::new();
         let mut dirs = Vec::new();
         for (i, l) in self.scene.lights.iter().enumerate() {
             match l.kind {
-                LightKind::Point { .. } => points.push(pack_light(l, &view)),
-                LightKind::Spot { .. } => spots.push(pack_light(l, &view)),
-                LightKind::Directional { .. } if Some(i) != first_dir => dirs.push(pack_light(l, &view)),
+                LightKind::Point { position, .. } => points.push((pack_light(l, &view), Some((position, l.range())))),
+                LightKind::Spot { position, .. } => spots.push((pack_light(l, &view), Some((position, l.range())))),
+                LightKind::Directional { .. } if Some(i) != first_dir => dirs.push((pack_light(l, &view), None)),
                 LightKind::Directional { .. } => {}
             }
         }
         self.counts =
             LightCounts { points: points.len() as u32, spots: spots.len() as u32, directional: dirs.len() as u32 };
-        let all: Vec<GpuLight> = points.into_iter().chain(spots).chain(dirs).collect();
+        let (all, spheres): (Vec<GpuLight>, Vec<_>) = points.into_iter().chain(spots).chain(dirs).unzip();
+        // Per translucent draw, the lights whose range reaches its bounding sphere (spot
+        // lights by their range sphere; extra directional lights always).
+        let mut lists: Vec<u32> = Vec::new();
+        let mut ranges = Vec::with_capacity(self.translucent.len());
+        for d in &self.translucent {
+            let first = lists.len() as u32;
+            lists.extend(spheres.iter().enumerate().filter_map(|(i, s)| match s {
+                Some((p, range)) if p.distance(d.centre) > range + d.radius => None,
+                _ => Some(i as u32),
+            }));
+            ranges.push((first, lists.len() as u32 - first));
+        }
+        self.light_lists = ranges;
+        if lists.len() > self.slots[slot].list_capacity {
+            self.device.wait_idle()?;
+            let capacity = lists.len().next_power_of_two();
+            let s = &mut self.slots[slot];
+            s.light_lists = list_buffer(&self.device, capacity, slot as u32)?;
+            s.list_capacity = capacity;
+            write_frame_set(&self.device, s);
+        }
+        if !lists.is_empty() {
+            self.slots[slot].light_lists.write(0, &lists)?;
+        }
         if all.len() > self.slots[slot].capacity {
             self.device.wait_idle()?;
             let capacity = all.len().next_power_of_two();
@@ -1249,16 +1298,32 @@ impl Renderer {
         }
     }
 
-    /// Translucent draws, farthest first (sorted per frame by the distance of their centres).
+    /// Translucent draws, farthest first (sorted per frame by the distance of their centres),
+    /// each as its back faces then its front faces.
     fn draw_translucent(&self, cmd: vk::CommandBuffer, frame_set: vk::DescriptorSet) {
-        let Some(pipeline) = &self.pipelines.translucent else { return };
+        let Some([back, front]) = &self.pipelines.translucent else { return };
         if self.translucent.is_empty() {
             return;
         }
         let eye = self.scene.camera.position;
-        let mut order: Vec<&Draw> = self.translucent.iter().collect();
+        // Each draw with its light list (params.y, params.z: first index and count, as bits).
+        let mut order: Vec<Draw> = self
+            .translucent
+            .iter()
+            .enumerate()
+            .map(|(i, d)| {
+                let (first, count) = self.light_lists.get(i).copied().unwrap_or_default();
+                let mut d = d.clone();
+                d.push.params[1] = f32::from_bits(first);
+                d.push.params[2] = f32::from_bits(count);
+                d
+            })
+            .collect();
         order.sort_by(|a, b| (b.centre - eye).length_squared().total_cmp(&(a.centre - eye).length_squared()));
-        self.draw_list(cmd, pipeline, frame_set, &mut order.into_iter());
+        for d in &order {
+            self.draw_list(cmd, back, frame_set, &mut std::iter::once(d));
+            self.draw_list(cmd, front, frame_set, &mut std::iter::once(d));
+        }
     }
 
     fn draw_list<'a>(
@@ -1521,6 +1586,17 @@ impl Drop for Renderer {
     }
 }
 
+fn list_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<Buffer> {
+    let size = (capacity.max(1) * 4) as u64;
+    Buffer::new(
+        device,
+        size,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        MemoryLocation::CpuToGpu,
+        &format!("light lists {slot}"),
+    )
+}
+
 fn lights_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<Buffer> {
     let size = (LIGHT_HEADER + capacity * std::mem::size_of::<GpuLight>()) as u64;
     Buffer::new(device, size, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu, &format!("lights {slot}"))
@@ -1531,6 +1607,7 @@ fn write_frame_set(device: &Device, slot: &FrameSlot) {
     let ubo = [vk::DescriptorBufferInfo::default().buffer(slot.ubo.raw).range(vk::WHOLE_SIZE)];
     let ssbo = [vk::DescriptorBufferInfo::default().buffer(slot.lights.raw).range(vk::WHOLE_SIZE)];
     let meter = [vk::DescriptorBufferInfo::default().buffer(slot.meter.raw).range(vk::WHOLE_SIZE)];
+    let lists = [vk::DescriptorBufferInfo::default().buffer(slot.light_lists.raw).range(vk::WHOLE_SIZE)];
     let writes = [
         vk::WriteDescriptorSet::default()
             .dst_set(slot.set)
@@ -1547,6 +1624,11 @@ fn write_frame_set(device: &Device, slot: &FrameSlot) {
             .dst_binding(2)
             .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
             .buffer_info(&meter),
+        vk::WriteDescriptorSet::default()
+            .dst_set(slot.set)
+            .dst_binding(3)
+            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .buffer_info(&lists),
     ];
     // SAFETY: the set is not in use by a pending command buffer (callers wait first).
     unsafe { device.raw().update_descriptor_sets(&writes, &[]) };
