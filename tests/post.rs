@@ -116,15 +116,16 @@ fn ssao_plan_stores_depth_and_normal_and_adds_its_passes() {
         let on = Renderer::new(&gpu.device, &settings, &s).unwrap();
         let plan = on.plan();
         assert_eq!(names(&on), ["gbuffer", "ssao", "ssao_blur", "lighting"]);
-        let normal = plan.find(Slot::GBuffer(preset.normal_target())).unwrap();
+        let normals: Vec<u32> = preset.normal_targets().iter().map(|&i| plan.find(Slot::GBuffer(i)).unwrap()).collect();
         let depth = plan.find(Slot::Depth).unwrap();
-        for a in [normal, depth] {
+        for &a in normals.iter().chain([&depth]) {
             let att = &plan.attachments[a as usize];
             assert!(plan.stored(a), "{} stored", att.name);
             assert!(att.usage.contains(U::SAMPLED) && !att.transient(), "{} sampled", att.name);
         }
         let ssao = plan.subpasses.iter().find(|s| s.name == "ssao").unwrap();
-        assert_eq!(ssao.samples, [depth, normal]);
+        assert_eq!(ssao.samples, [&[depth][..], &normals].concat());
+        assert!(normals.contains(&plan.find(Slot::GBuffer(preset.normal_target())).unwrap()));
         // The accumulation never leaves the lighting pass.
         assert!(!plan.stored(plan::ACCUM) && plan.attachments[plan::ACCUM as usize].transient());
     }

@@ -21,16 +21,25 @@ fn scene() -> vkdefer::scene::Scene {
 fn every_preset_matches_the_report_preset() {
     let gpu = Gpu::new();
     let s = scene();
-    let reference = gpu.render(&Settings { gbuffer: Preset::Report, ..Default::default() }, &s, W, H);
-    for preset in [Preset::Compact, Preset::Wide] {
-        let f = gpu.render(&Settings { gbuffer: preset, ..Default::default() }, &s, W, H);
-        let d = diff(&f.image, &reference.image, |_, _| true);
-        println!("{}: PSNR {:.1} dB, max {}/255, {} pixels differ", preset.name(), d.psnr, d.max, d.differing);
-        // 8-bit albedo and 10-bit octahedral normals (compact) or half floats (wide) against
-        // 32-bit floats: small differences, largest in tight specular highlights.
-        if d.psnr < 50.0 || d.max > 3 {
-            let dir = save_diff(preset.name(), &f.image, &reference.image);
-            panic!("{} vs report: PSNR {:.1} dB, max {} (images in {})", preset.name(), d.psnr, d.max, dir.display());
+    // With SSAO too: every preset gives it the same shading normal (report rebuilds the
+    // normal-mapped one from its four targets).
+    for ssao in [false, true] {
+        let base = Settings {
+            ssao: vkdefer::render::SsaoSettings { enabled: ssao, ..Default::default() },
+            ..Default::default()
+        };
+        let reference = gpu.render(&Settings { gbuffer: Preset::Report, ..base.clone() }, &s, W, H);
+        for preset in [Preset::Compact, Preset::Wide] {
+            let f = gpu.render(&Settings { gbuffer: preset, ..base.clone() }, &s, W, H);
+            let d = diff(&f.image, &reference.image, |_, _| true);
+            let name = format!("{}{}", preset.name(), if ssao { "+ssao" } else { "" });
+            println!("{name}: PSNR {:.1} dB, max {}/255, {} pixels differ", d.psnr, d.max, d.differing);
+            // 8-bit albedo and 10-bit octahedral normals (compact) or half floats (wide) against
+            // 32-bit floats: small differences, largest in tight specular highlights.
+            if d.psnr < 50.0 || d.max > 3 {
+                let dir = save_diff(&name, &f.image, &reference.image);
+                panic!("{name} vs report: PSNR {:.1} dB, max {} (images in {})", d.psnr, d.max, dir.display());
+            }
         }
     }
     gpu.finish();

@@ -63,7 +63,7 @@ float shininess_decode(float e) { return exp2(e * 11.0); }
 #endif
 
 // The view-space normal stored in the preset's normal target (`Preset::normal_target`),
-// from a sampled texel (SSAO; the report preset's geometric normal, before normal mapping).
+// from a sampled texel (the report preset's geometric normal, before normal mapping).
 vec3 gbuffer_normal_texel(vec4 t) {
 #if defined(GBUFFER_COMPACT)
     return oct_decode(t.xy);

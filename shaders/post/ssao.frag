@@ -7,7 +7,24 @@
 #include "frame.glsl"
 #include "gbuffer.glsl"
 layout(set = 1, binding = 0) uniform sampler2D depth_tex;
+// Bindings 1..: `Preset::normal_targets`.
 layout(set = 1, binding = 1) uniform sampler2D normal_tex;
+#if defined(GBUFFER_REPORT)
+layout(set = 1, binding = 2) uniform sampler2D tangent_tex;
+layout(set = 1, binding = 3) uniform sampler2D binormal_tex;
+layout(set = 1, binding = 4) uniform sampler2D normal_map_tex;
+#endif
+
+// The shading normal the lighting pass uses at pixel px.
+vec3 surface_normal(ivec2 px) {
+#if defined(GBUFFER_REPORT)
+    return perturbed_normal(normalize(texelFetch(normal_tex, px, 0).xyz), normalize(texelFetch(tangent_tex, px, 0).xyz),
+                            normalize(texelFetch(binormal_tex, px, 0).xyz),
+                            normalize(texelFetch(normal_map_tex, px, 0).xyz));
+#else
+    return gbuffer_normal_texel(texelFetch(normal_tex, px, 0));
+#endif
+}
 layout(push_constant) uniform Ssao {
     float radius;  // view-space units
     float bias;    // view-space units
@@ -32,7 +49,7 @@ void main() {
         return;
     }
     vec3 p = view_position_from_depth(vec2(px) + 0.5, d);
-    vec3 n = gbuffer_normal_texel(texelFetch(normal_tex, px, 0));
+    vec3 n = surface_normal(px);
     // 16 rotations on a 4x4 tile, in an order that spreads neighbours apart.
     int cell = (q.x & 3) + 4 * (q.y & 3);
     float angle = 6.2831853 * float((cell * 7) & 15) / 16.0;

@@ -85,11 +85,20 @@ impl Preset {
         self.targets().iter().map(|t| format_bytes(t.format) * 8).sum()
     }
 
-    /// The target holding the (geometric) normal, which SSAO samples.
+    /// The target holding the normal (the geometric one for `report`).
     pub fn normal_target(self) -> usize {
         match self {
             Preset::Compact | Preset::Wide => 1,
             Preset::Report => 2,
+        }
+    }
+
+    /// The targets SSAO samples to rebuild the shading normal: the normal target, and for
+    /// `report` (normal mapping in the lighting pass) also tangent, binormal and normal map.
+    pub fn normal_targets(self) -> &'static [usize] {
+        match self {
+            Preset::Compact | Preset::Wide => &[1],
+            Preset::Report => &[2, 4, 5, 6],
         }
     }
 

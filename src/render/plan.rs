@@ -461,8 +461,9 @@ impl Plan {
             g.colors = gb.iter().map(|&a| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect();
             g.depth = Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
             if let Some((raw, ao)) = ao {
-                let normal = gb[s.gbuffer.normal_target()];
-                b.post("ssao", "ssao", PostKind::Ssao, raw, &[DEPTH, normal]);
+                let normals = s.gbuffer.normal_targets().iter().map(|&i| gb[i]);
+                let samples: Vec<u32> = std::iter::once(DEPTH).chain(normals).collect();
+                b.post("ssao", "ssao", PostKind::Ssao, raw, &samples);
                 b.post("ssao_blur", "ssao", PostKind::SsaoBlur, ao, &[raw, DEPTH]);
                 b.pass("lighting");
             }
