@@ -195,7 +195,8 @@ struct FrameArgs {
     /// Bloom luminance threshold [default: 1].
     #[arg(long)]
     bloom_threshold: Option<f32>,
-    /// Fraction of the bright energy the bloom spreads into the halo [default: 0.2].
+    /// Fraction of the bright energy the bloom spreads into the halo [default: 0.2; 0.4 in the
+    /// built-in scene, or the scene file's].
     #[arg(long)]
     bloom_intensity: Option<f32>,
     /// Draw each point and spot light as a small sphere emitting its radiance [default: on in

@@ -36,7 +36,7 @@ pub const KEYS: &str =
   1 final image, 2 albedo, 3 normal, 4 specular, 5 depth (linear), 6 position, 7 light accumulation (before tonemap),
   8 light volumes (wireframe), 9 light heat map (lights per pixel), 0 ambient occlusion (SSAO term),
   - bloom buffer, Tab next view (the AO and bloom views switch their effect on),
-  O toggles SSAO, B toggles bloom, L toggles light bulbs, X toggles auto exposure, [ and ] exposure down/up (compensation with auto),
+  O toggles SSAO, B toggles bloom, L toggles light bulbs, X toggles auto exposure, T next tonemap operator, [ and ] exposure down/up (compensation with auto),
   G next G-buffer preset, V next light-volume method, F toggles FXAA, Space pause lights, F12 screenshot, Esc quit";
 
 pub struct DemoOptions {
@@ -328,7 +328,7 @@ impl State {
             let on = |b: bool| if b { "on" } else { "off" };
             self.window.set_title(&format!(
                 "vkdefer | {:.1} fps | GPU {:.1} ms | view {:?} | {} | {:?} | {} lights | SSAO {} | bloom {} | \
-                 exposure {:.2}{} | {:?} | {}x{}",
+                 exposure {:.2}{} | {:?} | {:?} | {}x{}",
                 self.title_frames as f32 / elapsed,
                 self.gpu_ms.0 / self.gpu_ms.1.max(1) as f64,
                 s.debug_view,
@@ -339,6 +339,7 @@ impl State {
                 on(s.bloom.enabled),
                 self.renderer.exposure(),
                 if s.auto_exposure { " (auto)" } else { "" },
+                s.tonemap,
                 s.aa,
                 sc.extent.width,
                 sc.extent.height
@@ -494,6 +495,16 @@ impl ApplicationHandler for App {
                                     } else {
                                         eprintln!("demo: auto exposure needs fragmentStoresAndAtomics");
                                     }
+                                }
+                                KeyCode::KeyT if !event.repeat => {
+                                    use vkdefer::render::Tonemap;
+                                    let t = match s.renderer.settings().tonemap {
+                                        Tonemap::Aces => Tonemap::Reinhard,
+                                        Tonemap::Reinhard => Tonemap::None,
+                                        Tonemap::None => Tonemap::Aces,
+                                    };
+                                    s.renderer.set_tonemap(t);
+                                    eprintln!("demo: tonemap {t:?}");
                                 }
                                 KeyCode::BracketLeft | KeyCode::BracketRight => {
                                     let f = if code == KeyCode::BracketLeft { 0.8 } else { 1.25 };

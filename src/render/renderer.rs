@@ -589,6 +589,11 @@ impl Renderer {
         self.settings.debug_view = view;
     }
 
+    /// Changes the tonemapping operator of the next frames (a push constant).
+    pub fn set_tonemap(&mut self, tonemap: super::Tonemap) {
+        self.settings.tonemap = tonemap;
+    }
+
     /// Changes the exposure (with auto exposure: the compensation factor) of the next frames.
     pub fn set_exposure(&mut self, exposure: f32) {
         self.settings.exposure = exposure;
