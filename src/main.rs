@@ -90,7 +90,7 @@ struct ProfileArgs {
     ssao: SsaoProfile,
     /// Bloom in the profiled frames [default: the scene's: on in the built-in scene].
     #[arg(long, value_enum)]
-    bloom: Option<Toggle>,
+    bloom: Option<OnOff>,
     #[command(flatten)]
     src: SceneArgs,
 }
@@ -181,7 +181,7 @@ struct FrameArgs {
     /// Screen-space ambient occlusion on the ambient and directional light (deferred
     /// renderer) [default: on in the built-in scene, else the scene file's, else off].
     #[arg(long, value_enum)]
-    ssao: Option<Toggle>,
+    ssao: Option<OnOff>,
     /// SSAO hemisphere samples per pixel, 1..=64 [default: 16].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
     ssao_samples: Option<u32>,
@@ -191,7 +191,7 @@ struct FrameArgs {
     /// HDR bloom of what is brighter than the threshold [default: on in the built-in scene,
     /// else the scene file's, else off].
     #[arg(long, value_enum)]
-    bloom: Option<Toggle>,
+    bloom: Option<OnOff>,
     /// Bloom luminance threshold [default: 1].
     #[arg(long)]
     bloom_threshold: Option<f32>,
@@ -202,12 +202,12 @@ struct FrameArgs {
     /// Draw each point and spot light as a small sphere emitting its radiance [default: on in
     /// the built-in scene, else the scene file's, else off].
     #[arg(long, value_enum)]
-    bulbs: Option<Toggle>,
+    bulbs: Option<OnOff>,
 }
 
 /// `on` or `off`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-enum Toggle {
+enum OnOff {
     On,
     Off,
 }
@@ -246,7 +246,7 @@ impl FrameArgs {
         if self.bloom_threshold.is_some_and(|v| !v.is_finite() || v < 0.0) {
             bail!("--bloom-threshold must be a number >= 0 (got {})", self.bloom_threshold.unwrap_or_default());
         }
-        if self.ssao == Some(Toggle::On) && self.renderer == RendererKind::Forward {
+        if self.ssao == Some(OnOff::On) && self.renderer == RendererKind::Forward {
             bail!("--ssao on needs the deferred renderer (the forward reference has no G-buffer to sample)");
         }
         Ok(())
@@ -268,7 +268,7 @@ impl FrameArgs {
         }
         settings.aa = self.aa.unwrap_or(settings.aa);
         if let Some(t) = self.ssao {
-            settings.ssao.enabled = t == Toggle::On;
+            settings.ssao.enabled = t == OnOff::On;
         }
         if settings.renderer == RendererKind::Forward {
             settings.ssao.enabled = false; // the forward reference has no G-buffer
@@ -276,12 +276,12 @@ impl FrameArgs {
         settings.ssao.samples = self.ssao_samples.unwrap_or(settings.ssao.samples);
         settings.ssao.radius = self.ssao_radius.unwrap_or(settings.ssao.radius);
         if let Some(t) = self.bloom {
-            settings.bloom.enabled = t == Toggle::On;
+            settings.bloom.enabled = t == OnOff::On;
         }
         settings.bloom.threshold = self.bloom_threshold.unwrap_or(settings.bloom.threshold);
         settings.bloom.intensity = self.bloom_intensity.unwrap_or(settings.bloom.intensity);
         if let Some(t) = self.bulbs {
-            settings.bulbs = t == Toggle::On;
+            settings.bulbs = t == OnOff::On;
         }
         Ok(loaded)
     }
@@ -405,18 +405,15 @@ struct DemoArgs {
     /// Scripted resizes (down to 1x1) and a minimize/restore, for tests.
     #[arg(long, hide = true)]
     resize_script: bool,
+    /// Keys pressed one every 4 frames, e.g. `OBXLTF0-` (letters, digits, `-`, `[`, `]`), for tests.
+    #[arg(long, hide = true, default_value = "")]
+    key_script: String,
     /// Start with the light animation paused (Space toggles it).
     #[arg(long)]
     paused: bool,
     /// With --frames: afterwards show every debug view once and write DIR/<view>.png of each.
     #[arg(long, value_name = "DIR", requires = "frames")]
     view_screenshots: Option<PathBuf>,
-}
-
-#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-enum OnOff {
-    On,
-    Off,
 }
 
 #[derive(Args, Clone)]
@@ -583,6 +580,7 @@ fn demo(args: &DemoArgs) -> Result<()> {
         frames: args.frames,
         screenshot: args.screenshot.clone(),
         resize_script: args.resize_script,
+        key_script: args.key_script.clone(),
         paused: args.paused,
         view_screenshots: args.view_screenshots.clone(),
     })
@@ -600,7 +598,7 @@ fn profile(args: &ProfileArgs) -> Result<()> {
     let mut base = loaded.settings;
     base.light_volumes = args.light_volumes.unwrap_or(base.light_volumes);
     if let Some(t) = args.bloom {
-        base.bloom.enabled = t == Toggle::On;
+        base.bloom.enabled = t == OnOff::On;
     }
     let ssao = match args.ssao {
         SsaoProfile::Off => vec![false],

@@ -230,3 +230,49 @@ fn demo_with_fxaa_post_pass_survives_resizes() {
     let distinct: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
     assert!(distinct.len() > 1000, "{} colours", distinct.len());
 }
+
+#[test]
+fn demo_toggles_every_effect_live() {
+    // Keys one every 4 frames: SSAO off, bloom off, bulbs off, auto exposure on, tonemap,
+    // FXAA on, the AO view (switches SSAO back on), the bloom view (bloom back on), exposure
+    // up, next G-buffer preset; with resizes in between. Every rebuild is validation-clean.
+    let display = Display::open();
+    let dir = tmp("keys");
+    let shot = dir.join("shot.png");
+    let out = vkdefer(
+        &[
+            "demo",
+            "--width",
+            "320",
+            "--height",
+            "200",
+            "--frames",
+            "48",
+            "--resize-script",
+            "--paused",
+            "--key-script",
+            "OBLXTF0-]G1",
+            "--screenshot",
+            shot.to_str().unwrap(),
+        ],
+        Some(&display.name),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && !stderr.contains("validation"), "demo failed: {stderr}");
+    for line in [
+        "demo: SSAO off",
+        "demo: bloom off",
+        "demo: light bulbs off",
+        "demo: auto exposure on",
+        "demo: tonemap Reinhard",
+        "demo: anti-aliasing Fxaa",
+        "demo: view Ao (its effect switched on)",
+        "demo: view Bloom (its effect switched on)",
+        "demo: G-buffer preset wide",
+    ] {
+        assert!(stderr.contains(line), "no {line:?} in: {stderr}");
+    }
+    let img = load(&shot);
+    let distinct: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
+    assert!(distinct.len() > 1000, "{} colours: not a lit frame", distinct.len());
+}

@@ -53,6 +53,8 @@ pub struct DemoOptions {
     pub screenshot: Option<PathBuf>,
     /// Scripted resizes and a minimize/restore (for tests).
     pub resize_script: bool,
+    /// Keys pressed one every 4 frames (for tests).
+    pub key_script: String,
     /// Start with the light animation paused.
     pub paused: bool,
     /// After the last frame, show every debug view once and write each to DIR/<view>.png.
@@ -365,6 +367,98 @@ impl State {
         );
     }
 
+    /// What a pressed key does (`repeat`: held down); Escape is handled by the event loop.
+    fn press(&mut self, code: KeyCode, repeat: bool) -> Result<()> {
+        match code {
+            KeyCode::KeyR => self.camera.reset(),
+            KeyCode::Space => self.paused = !self.paused,
+            KeyCode::F12 if !repeat => {
+                let secs = std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map(|d| d.as_secs())
+                    .unwrap_or(0);
+                self.pending_shot = Some(PathBuf::from(format!("vkdefer-{secs}.png")));
+            }
+            KeyCode::Tab => {
+                let v = self.renderer.settings().debug_view.next();
+                self.set_view(v)?;
+            }
+            KeyCode::KeyO if !repeat => {
+                if self.renderer.settings().renderer == vkdefer::render::RendererKind::Forward {
+                    eprintln!("demo: SSAO needs the deferred renderer");
+                } else {
+                    self.toggle(|st| {
+                        st.ssao.enabled = !st.ssao.enabled;
+                        format!("SSAO {}", if st.ssao.enabled { "on" } else { "off" })
+                    })?;
+                }
+            }
+            KeyCode::KeyB if !repeat => self.toggle(|st| {
+                st.bloom.enabled = !st.bloom.enabled;
+                format!("bloom {}", if st.bloom.enabled { "on" } else { "off" })
+            })?,
+            KeyCode::KeyL if !repeat => self.toggle(|st| {
+                st.bulbs = !st.bulbs;
+                format!("light bulbs {}", if st.bulbs { "on" } else { "off" })
+            })?,
+            KeyCode::KeyX if !repeat => {
+                if self.device.caps.fragment_stores {
+                    self.toggle(|st| {
+                        st.auto_exposure = !st.auto_exposure;
+                        format!("auto exposure {}", if st.auto_exposure { "on" } else { "off" })
+                    })?;
+                } else {
+                    eprintln!("demo: auto exposure needs fragmentStoresAndAtomics");
+                }
+            }
+            KeyCode::KeyT if !repeat => {
+                use vkdefer::render::Tonemap;
+                let t = match self.renderer.settings().tonemap {
+                    Tonemap::Aces => Tonemap::Reinhard,
+                    Tonemap::Reinhard => Tonemap::None,
+                    Tonemap::None => Tonemap::Aces,
+                };
+                self.renderer.set_tonemap(t);
+                eprintln!("demo: tonemap {t:?}");
+            }
+            KeyCode::BracketLeft | KeyCode::BracketRight => {
+                let f = if code == KeyCode::BracketLeft { 0.8 } else { 1.25 };
+                let e = (self.renderer.settings().exposure * f).clamp(1.0 / 64.0, 64.0);
+                self.renderer.set_exposure(e);
+            }
+            KeyCode::KeyV => {
+                let m = match self.renderer.settings().light_volumes {
+                    LightVolumes::Stencil => LightVolumes::Backface,
+                    LightVolumes::Backface => LightVolumes::Fullscreen,
+                    LightVolumes::Fullscreen => LightVolumes::Stencil,
+                };
+                self.renderer.set_light_volumes(m);
+                eprintln!("demo: light volumes {m:?}");
+            }
+            KeyCode::KeyG if !repeat => {
+                let all = Preset::ALL;
+                let i = all.iter().position(|p| *p == self.renderer.settings().gbuffer).unwrap_or(0);
+                let preset = all[(i + 1) % all.len()];
+                let settings = Settings { gbuffer: preset, ..self.renderer.settings().clone() };
+                self.rebuild(settings, &format!("G-buffer preset {}", preset.name()))?;
+            }
+            KeyCode::KeyF if !repeat => {
+                let aa = match self.renderer.settings().aa {
+                    Antialias::None => Antialias::Fxaa,
+                    Antialias::Fxaa => Antialias::None,
+                };
+                let settings = Settings { aa, ..self.renderer.settings().clone() };
+                self.rebuild(settings, &format!("anti-aliasing {aa:?}"))?;
+            }
+            code => {
+                if let Some(v) = digit_view(code) {
+                    self.set_view(v)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Shows debug view `v`, first switching on the effect it shows (SSAO, bloom).
     fn set_view(&mut self, v: DebugView) -> Result<()> {
         let mut settings = self.renderer.settings().clone();
@@ -455,91 +549,7 @@ impl ApplicationHandler for App {
                             s.keys.insert(code);
                             match code {
                                 KeyCode::Escape => el.exit(),
-                                KeyCode::KeyR => s.camera.reset(),
-                                KeyCode::Space => s.paused = !s.paused,
-                                KeyCode::F12 if !event.repeat => {
-                                    let secs = std::time::SystemTime::now()
-                                        .duration_since(std::time::UNIX_EPOCH)
-                                        .map(|d| d.as_secs())
-                                        .unwrap_or(0);
-                                    s.pending_shot = Some(PathBuf::from(format!("vkdefer-{secs}.png")));
-                                }
-                                KeyCode::Tab => {
-                                    let v = s.renderer.settings().debug_view.next();
-                                    s.set_view(v)?;
-                                }
-                                KeyCode::KeyO if !event.repeat => {
-                                    if s.renderer.settings().renderer == vkdefer::render::RendererKind::Forward {
-                                        eprintln!("demo: SSAO needs the deferred renderer");
-                                    } else {
-                                        s.toggle(|st| {
-                                            st.ssao.enabled = !st.ssao.enabled;
-                                            format!("SSAO {}", if st.ssao.enabled { "on" } else { "off" })
-                                        })?;
-                                    }
-                                }
-                                KeyCode::KeyB if !event.repeat => s.toggle(|st| {
-                                    st.bloom.enabled = !st.bloom.enabled;
-                                    format!("bloom {}", if st.bloom.enabled { "on" } else { "off" })
-                                })?,
-                                KeyCode::KeyL if !event.repeat => s.toggle(|st| {
-                                    st.bulbs = !st.bulbs;
-                                    format!("light bulbs {}", if st.bulbs { "on" } else { "off" })
-                                })?,
-                                KeyCode::KeyX if !event.repeat => {
-                                    if s.device.caps.fragment_stores {
-                                        s.toggle(|st| {
-                                            st.auto_exposure = !st.auto_exposure;
-                                            format!("auto exposure {}", if st.auto_exposure { "on" } else { "off" })
-                                        })?;
-                                    } else {
-                                        eprintln!("demo: auto exposure needs fragmentStoresAndAtomics");
-                                    }
-                                }
-                                KeyCode::KeyT if !event.repeat => {
-                                    use vkdefer::render::Tonemap;
-                                    let t = match s.renderer.settings().tonemap {
-                                        Tonemap::Aces => Tonemap::Reinhard,
-                                        Tonemap::Reinhard => Tonemap::None,
-                                        Tonemap::None => Tonemap::Aces,
-                                    };
-                                    s.renderer.set_tonemap(t);
-                                    eprintln!("demo: tonemap {t:?}");
-                                }
-                                KeyCode::BracketLeft | KeyCode::BracketRight => {
-                                    let f = if code == KeyCode::BracketLeft { 0.8 } else { 1.25 };
-                                    let e = (s.renderer.settings().exposure * f).clamp(1.0 / 64.0, 64.0);
-                                    s.renderer.set_exposure(e);
-                                }
-                                KeyCode::KeyV => {
-                                    let m = match s.renderer.settings().light_volumes {
-                                        LightVolumes::Stencil => LightVolumes::Backface,
-                                        LightVolumes::Backface => LightVolumes::Fullscreen,
-                                        LightVolumes::Fullscreen => LightVolumes::Stencil,
-                                    };
-                                    s.renderer.set_light_volumes(m);
-                                    eprintln!("demo: light volumes {m:?}");
-                                }
-                                KeyCode::KeyG if !event.repeat => {
-                                    let all = Preset::ALL;
-                                    let i = all.iter().position(|p| *p == s.renderer.settings().gbuffer).unwrap_or(0);
-                                    let preset = all[(i + 1) % all.len()];
-                                    let settings = Settings { gbuffer: preset, ..s.renderer.settings().clone() };
-                                    s.rebuild(settings, &format!("G-buffer preset {}", preset.name()))?;
-                                }
-                                KeyCode::KeyF if !event.repeat => {
-                                    let aa = match s.renderer.settings().aa {
-                                        Antialias::None => Antialias::Fxaa,
-                                        Antialias::Fxaa => Antialias::None,
-                                    };
-                                    let settings = Settings { aa, ..s.renderer.settings().clone() };
-                                    s.rebuild(settings, &format!("anti-aliasing {aa:?}"))?;
-                                }
-                                code => {
-                                    if let Some(v) = digit_view(code) {
-                                        s.set_view(v)?;
-                                    }
-                                }
+                                code => s.press(code, event.repeat)?,
                             }
                         } else {
                             s.keys.remove(&code);
@@ -559,6 +569,12 @@ impl ApplicationHandler for App {
                     s.draw(self.opts.vsync)?;
                     if self.opts.resize_script {
                         script_step(s);
+                    }
+                    if s.frame % 4 == 0 {
+                        let i = (s.frame / 4) as usize;
+                        if let Some(code) = self.opts.key_script.chars().nth(i.wrapping_sub(1)).and_then(script_key) {
+                            s.press(code, false)?;
+                        }
                     }
                     if let Some(n) = self.opts.frames {
                         if s.frame + 1 == n {
@@ -607,6 +623,49 @@ fn script_step(s: &mut State) {
     if s.frame == 30 && s.minimized_at.is_none() {
         s.window.set_minimized(true);
         s.minimized_at = Some(Instant::now());
+    }
+}
+
+/// The key a `--key-script` character stands for.
+fn script_key(c: char) -> Option<KeyCode> {
+    use KeyCode as K;
+    const LETTERS: [KeyCode; 26] = [
+        K::KeyA,
+        K::KeyB,
+        K::KeyC,
+        K::KeyD,
+        K::KeyE,
+        K::KeyF,
+        K::KeyG,
+        K::KeyH,
+        K::KeyI,
+        K::KeyJ,
+        K::KeyK,
+        K::KeyL,
+        K::KeyM,
+        K::KeyN,
+        K::KeyO,
+        K::KeyP,
+        K::KeyQ,
+        K::KeyR,
+        K::KeyS,
+        K::KeyT,
+        K::KeyU,
+        K::KeyV,
+        K::KeyW,
+        K::KeyX,
+        K::KeyY,
+        K::KeyZ,
+    ];
+    const DIGITS: [KeyCode; 10] =
+        [K::Digit0, K::Digit1, K::Digit2, K::Digit3, K::Digit4, K::Digit5, K::Digit6, K::Digit7, K::Digit8, K::Digit9];
+    match c {
+        'A'..='Z' => Some(LETTERS[c as usize - 'A' as usize]),
+        '0'..='9' => Some(DIGITS[c as usize - '0' as usize]),
+        '-' => Some(K::Minus),
+        '[' => Some(K::BracketLeft),
+        ']' => Some(K::BracketRight),
+        _ => None,
     }
 }
 
