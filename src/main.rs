@@ -480,10 +480,12 @@ fn render(args: &RenderArgs) -> Result<()> {
         counters: args.stats.is_some(),
         ..loaded.settings.clone()
     };
+    let mut exposure = settings.exposure;
     let result = (|| -> Result<()> {
         let mut renderer = Renderer::new(&device, &settings, scene)?;
         let t1 = std::time::Instant::now();
         let frame = renderer.render(f.size.width, f.size.height)?;
+        exposure = renderer.exposure();
         f.src.print_timings(&loaded, &renderer, t1.elapsed().as_secs_f64() * 1e3, t0.elapsed().as_secs_f64() * 1e3);
         frame.image.save(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
         if let Some(dir) = &args.dump_gbuffer {
@@ -509,14 +511,27 @@ fn render(args: &RenderArgs) -> Result<()> {
     }
     check_validation(&device)?;
     result?;
+    let effects: Vec<&str> = [
+        (settings.ssao.enabled && f.renderer == RendererKind::Deferred, "SSAO"),
+        (settings.bloom.enabled, "bloom"),
+        (settings.bulbs, "bulbs"),
+        (settings.aa == Antialias::Fxaa, "FXAA"),
+    ]
+    .iter()
+    .filter_map(|&(on, name)| on.then_some(name))
+    .collect();
     println!(
-        "wrote {} ({}x{}, {} lights, {:?}, {})",
+        "wrote {} ({}x{}, {} lights, {:?}, {}, exposure {:.3}{}{}{})",
         args.out.display(),
         f.size.width,
         f.size.height,
         scene.lights.len(),
         f.renderer,
-        settings.gbuffer.name()
+        settings.gbuffer.name(),
+        exposure,
+        if settings.auto_exposure { " metered" } else { "" },
+        if effects.is_empty() { "" } else { ", " },
+        effects.join(" + ")
     );
     Ok(())
 }
