@@ -3,7 +3,8 @@
 //! * `#include "x.glsl"` resolves against the including file's folder, then `shaders/common/`.
 //! * A shader that includes `gbuffer.glsl` is compiled once per G-buffer preset, with
 //!   `GBUFFER_<PRESET>` defined; its key gets a `#preset` suffix.
-//! * Release builds are optimized; debug builds carry debug info.
+//! * Every profile gets optimized SPIR-V (what the tests validate is what ships); debug
+//!   builds also carry debug info.
 //! * A compile error fails the build with `shaders/<file>:<line>: <message>`.
 //! * `OUT_DIR/shaders.rs` holds a table of `(key, bytes)` the crate embeds.
 
@@ -54,9 +55,11 @@ fn main() {
             opts.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
             opts.set_target_spirv(shaderc::SpirvVersion::V1_5);
             opts.set_source_language(shaderc::SourceLanguage::GLSL);
-            if release {
-                opts.set_optimization_level(shaderc::OptimizationLevel::Performance);
-            } else {
+            // Optimized in every profile, so the tests validate the SPIR-V a release build
+            // ships (the optimizer removes unused interface variables, which validation's
+            // interface checks see); debug builds also carry debug info.
+            opts.set_optimization_level(shaderc::OptimizationLevel::Performance);
+            if !release {
                 opts.set_generate_debug_info();
             }
             if let Some(preset) = variant {

@@ -49,6 +49,7 @@ float shininess_decode(float e) { return exp2(e * 11.0); }
 // 0: R8G8B8A8_SRGB        albedo.rgb, specular intensity (grey)
 // 1: A2B10G10R10_UNORM    octahedral normal.xy, log shininess, unused
 #define GBUFFER_TARGETS 2
+#define GBUFFER_POSITION_FROM_DEPTH
 #elif defined(GBUFFER_WIDE)
 // 0: R16G16B16A16_SFLOAT  view position.xyz
 // 1: R16G16B16A16_SFLOAT  normal.xyz, shininess

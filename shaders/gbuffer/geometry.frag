@@ -4,7 +4,9 @@
 #define GBUFFER_WRITE
 #include "gbuffer.glsl"
 
+#ifndef GBUFFER_POSITION_FROM_DEPTH
 layout(location = 0) in vec3 v_position;
+#endif
 layout(location = 1) in vec3 v_normal;
 layout(location = 2) in vec4 v_tangent;
 layout(location = 3) in vec2 v_uv;
@@ -12,7 +14,11 @@ layout(location = 3) in vec2 v_uv;
 void main() {
     MaterialSample m = sample_material(v_uv);
     GeometrySample g;
+#ifdef GBUFFER_POSITION_FROM_DEPTH
+    g.position = vec3(0.0); // rebuilt from depth by the lighting pass
+#else
     g.position = v_position;
+#endif
     tangent_frame(v_normal, v_tangent, g.normal, g.tangent, g.bitangent);
     g.normal_map = m.normal_ts;
     g.albedo = m.albedo;

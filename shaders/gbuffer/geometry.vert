@@ -1,24 +1,12 @@
 #version 460
-#include "frame.glsl"
-#include "draw.glsl"
-
-layout(location = 0) in vec3 in_position;
-layout(location = 1) in vec3 in_normal;
-layout(location = 2) in vec2 in_uv;
-layout(location = 3) in vec4 in_tangent; // xyz tangent, w handedness
-
-layout(location = 0) out vec3 v_position;
-layout(location = 1) out vec3 v_normal;
-layout(location = 2) out vec4 v_tangent;
-layout(location = 3) out vec2 v_uv;
+// The G-buffer pass's vertex shader, per preset: presets that rebuild the position from
+// depth (GBUFFER_POSITION_FROM_DEPTH) get no position output.
+#include "gbuffer.glsl"
+#ifdef GBUFFER_POSITION_FROM_DEPTH
+#define VERTEX_NO_POSITION
+#endif
+#include "vertex.glsl"
 
 void main() {
-    mat4 model_view = frame.view * draw.model;
-    vec4 p = model_view * vec4(in_position, 1.0);
-    mat3 normal_matrix = transpose(inverse(mat3(model_view)));
-    v_position = p.xyz;
-    v_normal = normal_matrix * in_normal;
-    v_tangent = vec4(mat3(model_view) * in_tangent.xyz, in_tangent.w);
-    v_uv = in_uv;
-    gl_Position = frame.proj * p;
+    scene_vertex();
 }

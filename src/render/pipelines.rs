@@ -123,7 +123,7 @@ pub(super) fn build_pipelines(
         }
         None => None,
     };
-    let geometry_vs = ShaderModule::new(device, "gbuffer/geometry.vert")?;
+    let scene_vs = ShaderModule::new(device, "forward/scene.vert")?;
     let bulbs = match at("forward") {
         Some((pass, sub)) => {
             let vs = ShaderModule::new(device, "forward/bulb.vert")?;
@@ -140,7 +140,7 @@ pub(super) fn build_pipelines(
         Some((pass, sub)) => {
             let fs = ShaderModule::new(device, "forward/translucent.frag")?;
             let faces = |name: &'static str, cull: vk::CullModeFlags| {
-                let mut d = GraphicsPipelineDesc::new(name, scene_layout.raw, pass, sub, geometry_vs.raw, Some(fs.raw));
+                let mut d = GraphicsPipelineDesc::new(name, scene_layout.raw, pass, sub, scene_vs.raw, Some(fs.raw));
                 d.vertex = Some(scene_vertex());
                 d.depth = DepthMode::REVERSE_Z_READ;
                 d.blend = BlendMode::Alpha;
@@ -157,7 +157,7 @@ pub(super) fn build_pipelines(
     if settings.renderer == RendererKind::Forward {
         let fs = ShaderModule::new(device, "forward/forward.frag")?;
         let (pass, sub) = at("forward").expect("the forward plan has a forward subpass");
-        let mut d = GraphicsPipelineDesc::new("forward", scene_layout.raw, pass, sub, geometry_vs.raw, Some(fs.raw));
+        let mut d = GraphicsPipelineDesc::new("forward", scene_layout.raw, pass, sub, scene_vs.raw, Some(fs.raw));
         d.vertex = Some(scene_vertex());
         d.cull = vk::CullModeFlags::BACK;
         d.depth = DepthMode::REVERSE_Z_WRITE;
@@ -172,6 +172,7 @@ pub(super) fn build_pipelines(
 
     let preset = settings.gbuffer;
     let (pass, geometry_sub) = at("geometry").expect("the deferred plan has a geometry subpass");
+    let geometry_vs = ShaderModule::new(device, &preset.shader("gbuffer/geometry.vert"))?;
     let geometry_fs = ShaderModule::new(device, &preset.shader("gbuffer/geometry.frag"))?;
     let mut d = GraphicsPipelineDesc::new(
         "geometry",
