@@ -246,6 +246,18 @@ impl Renderer {
         if let Some(why) = settings.debug_view.requirement(settings) {
             return Err(gpu::Error::Unsupported(why.into()));
         }
+        // Every attachment a post pass samples must be sampleable in its format.
+        for (i, a) in plan.attachments.iter().enumerate() {
+            let sampled = plan.subpasses.iter().any(|s| s.samples.contains(&(i as u32)));
+            if sampled && !device.format_features(a.format).contains(vk::FormatFeatureFlags::SAMPLED_IMAGE) {
+                return Err(gpu::Error::Unsupported(format!(
+                    "{} ({}) is sampled by a post pass, but {} cannot sample that format; turn SSAO, bloom or FXAA off",
+                    a.name,
+                    super::gbuffer::format_name(a.format),
+                    device.info.name
+                )));
+            }
+        }
         if settings.auto_exposure && !device.caps.fragment_stores {
             return Err(gpu::Error::Unsupported(format!(
                 "auto exposure meters in the fragment shader; {} lacks fragmentStoresAndAtomics",
