@@ -73,14 +73,16 @@ fn ssao_darkens_creases_and_leaves_the_open_floor_at_full_ambient() {
         // SSAO off: the ambient term is albedo × ambient, as before SSAO existed.
         let base = lum(&off, p);
         assert!((base - ambient).abs() < 2e-3, "{name} {p:?}: SSAO off gives {base}, want {ambient}");
-        // The AO is half resolution, sampled bilinearly: the accumulation is the ambient term
-        // times a value between the 2x2 AO texels around the pixel.
+        // The AO is half resolution (R16G16: AO, view z), upsampled with bilinear and depth
+        // weights: the accumulation is the ambient term times a value between the 2x2 AO
+        // texels around the pixel.
         let (qx, qy) = ((p.0 as i32 - 1) / 2, (p.1 as i32 - 1) / 2);
         let texels: Vec<f32> = [(0, 0), (1, 0), (0, 1), (1, 1)]
             .iter()
             .map(|(dx, dy)| {
                 let (x, y) = ((qx + dx).clamp(0, ao.width as i32 - 1), (qy + dy).clamp(0, ao.height as i32 - 1));
-                ao.texel(x as u32, y as u32)[0] as f32 / 255.0
+                let t = ao.texel(x as u32, y as u32);
+                common::f16_to_f32(u16::from_le_bytes([t[0], t[1]]))
             })
             .collect();
         let (lo, hi) = texels.iter().fold((1.0f32, 0.0f32), |(lo, hi), &t| (lo.min(t), hi.max(t)));

@@ -132,10 +132,36 @@ layout(input_attachment_index = GBUFFER_TARGETS, set = 1, binding = GBUFFER_TARG
 
 float gbuffer_depth() { return subpassLoad(gb_depth).r; }
 
-// Ambient occlusion (the blurred half-resolution SSAO term, sampled bilinearly; a 1x1 white
-// image with SSAO off), the binding after depth. Needs frame.glsl.
+// Ambient occlusion, the binding after depth: the blurred half-resolution SSAO term (r) with
+// the view z of the pixel each texel stands for (g), upsampled with bilinear weights times
+// depth similarity, so AO does not bleed across depth edges (a 1x1 white image with SSAO
+// off). Needs frame.glsl.
 layout(set = 1, binding = GBUFFER_TARGETS + 1) uniform sampler2D gb_ao;
-float gbuffer_ao(vec2 frag_coord) { return texture(gb_ao, frag_coord * frame.viewport.zw).r; }
+float gbuffer_ao(vec2 frag_coord) {
+    ivec2 size = textureSize(gb_ao, 0);
+    if (size == ivec2(1)) {
+        return texelFetch(gb_ao, ivec2(0), 0).r;
+    }
+    float d = gbuffer_depth();
+    float z = d <= 0.0 ? -65000.0 : -frame.proj[3][2] / d;
+    vec2 t = frag_coord * vec2(size) * frame.viewport.zw - 0.5;
+    ivec2 base = ivec2(floor(t));
+    vec2 f = t - vec2(base);
+    float tolerance = 0.02 + 0.02 * abs(z);
+    float sum = 0.0;
+    float weight = 0.0;
+    float plain = 0.0;
+    for (int i = 0; i < 4; ++i) {
+        ivec2 o = ivec2(i & 1, i >> 1);
+        vec2 s = texelFetch(gb_ao, clamp(base + o, ivec2(0), size - 1), 0).rg;
+        float wb = (o.x == 1 ? f.x : 1.0 - f.x) * (o.y == 1 ? f.y : 1.0 - f.y);
+        float w = wb * max(0.0, 1.0 - abs(s.g - z) / tolerance);
+        sum += s.r * w;
+        weight += w;
+        plain += s.r * wb;
+    }
+    return weight > 1e-4 ? sum / weight : plain;
+}
 
 Surface gbuffer_read(vec2 frag_coord) {
     Surface s;

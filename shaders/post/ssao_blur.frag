@@ -1,7 +1,8 @@
 #version 460
 // Depth-aware blur of the half-resolution SSAO term: a 4x4 window of raw texels (every
 // rotation of the noise tile once); texels whose pixel lies at another depth (across an
-// edge) get no weight. The lighting pass samples the result bilinearly.
+// edge) get no weight. Writes the AO and the texel's view z, which the lighting pass's
+// depth-aware upsample compares (gbuffer_ao).
 #include "frame.glsl"
 layout(set = 1, binding = 0) uniform sampler2D ao_raw;
 layout(set = 1, binding = 1) uniform sampler2D depth_tex;
@@ -19,7 +20,7 @@ void main() {
     ivec2 size = textureSize(ao_raw, 0);
     float zc = view_z(c);
     if (zc < -1e29) {
-        out_ao = vec4(1.0);
+        out_ao = vec4(1.0, -65000.0, 0.0, 0.0); // sky
         return;
     }
     float sum = 0.0;
@@ -33,5 +34,5 @@ void main() {
             weight += w;
         }
     }
-    out_ao = vec4(weight > 0.0 ? sum / weight : texelFetch(ao_raw, c, 0).r);
+    out_ao = vec4(weight > 0.0 ? sum / weight : texelFetch(ao_raw, c, 0).r, zc, 0.0, 0.0);
 }

@@ -63,7 +63,7 @@ pub enum Slot {
     GBuffer(usize),
     /// Raw SSAO term at half resolution, before the depth-aware blur and upsample.
     AoRaw,
-    /// Blurred ambient occlusion at half resolution, sampled (bilinearly) by the lighting pass.
+    /// Blurred ambient occlusion and view z at half resolution, upsampled by the lighting pass.
     Ao,
     /// Bloom downsample level `n` (size / 2^n).
     BloomDown(u32),
@@ -442,8 +442,10 @@ impl Plan {
             vec![]
         };
         let ao = ssao.then(|| {
-            // Both at half resolution; the lighting pass samples the AO bilinearly.
-            (b.att(Slot::AoRaw, "ao.raw", vk::Format::R8_UNORM, 1), b.att(Slot::Ao, "ao", vk::Format::R8_UNORM, 1))
+            // Both at half resolution; the blurred AO keeps each texel's view z for the
+            // lighting pass's depth-aware upsample.
+            let raw = b.att(Slot::AoRaw, "ao.raw", vk::Format::R8_UNORM, 1);
+            (raw, b.att(Slot::Ao, "ao", vk::Format::R16G16_SFLOAT, 1))
         });
         let levels = s.bloom_levels;
         let down: Vec<u32> =

@@ -689,7 +689,7 @@ impl Renderer {
         // The blurred AO, or a 1x1 white texture with SSAO off.
         let ao_info = [match plan.find(plan::Slot::Ao).and_then(|a| targets.image(a)) {
             Some(ao) => vk::DescriptorImageInfo::default()
-                .sampler(self.post_samplers.linear.raw)
+                .sampler(self.post_samplers.nearest.raw)
                 .image_view(ao.view.raw)
                 .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
             None => vk::DescriptorImageInfo::default()
