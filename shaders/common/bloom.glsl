@@ -13,15 +13,14 @@ vec3 bloom_down(sampler2D src, vec2 uv, vec2 t) {
     c += textureLod(src, uv + vec2(t.x, t.y), 0.0).rgb;
     return c / 8.0;
 }
-// Upsample at uv from a source of texel size `t`: a 3x3 tent (1 2 1 / 2 4 2 / 1 2 1, /16)
-// of bilinear taps one source texel apart.
+// Upsample at uv from a source of texel size `t`: four bilinear taps half a texel off on
+// each diagonal. At a texel centre that is exactly the 3x3 tent (1 2 1 / 2 4 2 / 1 2 1, /16);
+// each tap keeps the sum, so the filter does too. Four fetches instead of nine.
 vec3 bloom_up(sampler2D src, vec2 uv, vec2 t) {
-    vec3 c = textureLod(src, uv, 0.0).rgb * 4.0;
-    c += (textureLod(src, uv + vec2(-t.x, 0.0), 0.0).rgb + textureLod(src, uv + vec2(t.x, 0.0), 0.0).rgb
-          + textureLod(src, uv + vec2(0.0, -t.y), 0.0).rgb + textureLod(src, uv + vec2(0.0, t.y), 0.0).rgb) * 2.0;
-    c += textureLod(src, uv + vec2(-t.x, -t.y), 0.0).rgb + textureLod(src, uv + vec2(t.x, -t.y), 0.0).rgb
-         + textureLod(src, uv + vec2(-t.x, t.y), 0.0).rgb + textureLod(src, uv + vec2(t.x, t.y), 0.0).rgb;
-    return c / 16.0;
+    vec2 h = 0.5 * t;
+    vec3 c = textureLod(src, uv + vec2(-h.x, -h.y), 0.0).rgb + textureLod(src, uv + vec2(h.x, -h.y), 0.0).rgb
+             + textureLod(src, uv + vec2(-h.x, h.y), 0.0).rgb + textureLod(src, uv + vec2(h.x, h.y), 0.0).rgb;
+    return c * 0.25;
 }
 float bloom_luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 #endif
