@@ -201,34 +201,38 @@ fn demo_without_display_says_so() {
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
 
-#[test]
-fn demo_with_fxaa_post_pass_survives_resizes() {
+/// Runs the demo at 320x200 for `frames` frames with the resize script, lights paused, and
+/// `extra` flags; fails unless it succeeds without validation messages and its last frame
+/// is a lit image. Returns its stderr.
+fn scripted_demo(name: &str, frames: u32, extra: &[&str]) -> String {
     let display = Display::open();
-    let dir = tmp("fxaa");
+    let dir = tmp(name);
     let shot = dir.join("shot.png");
-    let out = vkdefer(
-        &[
-            "demo",
-            "--aa",
-            "fxaa",
-            "--width",
-            "320",
-            "--height",
-            "200",
-            "--frames",
-            "40",
-            "--resize-script",
-            "--paused",
-            "--screenshot",
-            shot.to_str().unwrap(),
-        ],
-        Some(&display.name),
-    );
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let frames = frames.to_string();
+    let base = [
+        "demo",
+        "--width",
+        "320",
+        "--height",
+        "200",
+        "--frames",
+        &frames,
+        "--resize-script",
+        "--paused",
+        "--screenshot",
+    ];
+    let out = vkdefer(&[&base[..], &[shot.to_str().unwrap()], extra].concat(), Some(&display.name));
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success() && !stderr.contains("validation"), "demo failed: {stderr}");
     let img = load(&shot);
     let distinct: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
-    assert!(distinct.len() > 1000, "{} colours", distinct.len());
+    assert!(distinct.len() > 1000, "{} colours: not a lit frame", distinct.len());
+    stderr
+}
+
+#[test]
+fn demo_with_fxaa_post_pass_survives_resizes() {
+    scripted_demo("fxaa", 40, &["--aa", "fxaa"]);
 }
 
 #[test]
@@ -236,29 +240,7 @@ fn demo_toggles_every_effect_live() {
     // Keys one every 4 frames: SSAO off, bloom off, bulbs off, auto exposure on, tonemap,
     // FXAA on, the AO view (switches SSAO back on), the bloom view (bloom back on), exposure
     // up, next G-buffer preset; with resizes in between. Every rebuild is validation-clean.
-    let display = Display::open();
-    let dir = tmp("keys");
-    let shot = dir.join("shot.png");
-    let out = vkdefer(
-        &[
-            "demo",
-            "--width",
-            "320",
-            "--height",
-            "200",
-            "--frames",
-            "48",
-            "--resize-script",
-            "--paused",
-            "--key-script",
-            "OBLXTF0-]G1",
-            "--screenshot",
-            shot.to_str().unwrap(),
-        ],
-        Some(&display.name),
-    );
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success() && !stderr.contains("validation"), "demo failed: {stderr}");
+    let stderr = scripted_demo("keys", 48, &["--key-script", "OBLXTF0-]G1"]);
     for line in [
         "demo: SSAO off",
         "demo: bloom off",
@@ -272,7 +254,4 @@ fn demo_toggles_every_effect_live() {
     ] {
         assert!(stderr.contains(line), "no {line:?} in: {stderr}");
     }
-    let img = load(&shot);
-    let distinct: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
-    assert!(distinct.len() > 1000, "{} colours: not a lit frame", distinct.len());
 }
