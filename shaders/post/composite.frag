@@ -11,7 +11,6 @@ layout(push_constant) uniform Post {
     uint op;
     uint meter_stride;
     float bloom_scale;   // intensity / levels
-    vec2 bloom_texel;    // 1 / size of the top bloom level (unused)
     vec2 texel;          // 1 / output size
 } post;
 layout(location = 0) out vec4 out_color;

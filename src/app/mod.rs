@@ -387,26 +387,14 @@ impl State {
                 if self.renderer.settings().renderer == vkdefer::render::RendererKind::Forward {
                     eprintln!("demo: SSAO needs the deferred renderer");
                 } else {
-                    self.toggle(|st| {
-                        st.ssao.enabled = !st.ssao.enabled;
-                        format!("SSAO {}", if st.ssao.enabled { "on" } else { "off" })
-                    })?;
+                    self.toggle("SSAO", |st| &mut st.ssao.enabled)?;
                 }
             }
-            KeyCode::KeyB if !repeat => self.toggle(|st| {
-                st.bloom.enabled = !st.bloom.enabled;
-                format!("bloom {}", if st.bloom.enabled { "on" } else { "off" })
-            })?,
-            KeyCode::KeyL if !repeat => self.toggle(|st| {
-                st.bulbs = !st.bulbs;
-                format!("light bulbs {}", if st.bulbs { "on" } else { "off" })
-            })?,
+            KeyCode::KeyB if !repeat => self.toggle("bloom", |st| &mut st.bloom.enabled)?,
+            KeyCode::KeyL if !repeat => self.toggle("light bulbs", |st| &mut st.bulbs)?,
             KeyCode::KeyX if !repeat => {
                 if self.device.caps.fragment_stores {
-                    self.toggle(|st| {
-                        st.auto_exposure = !st.auto_exposure;
-                        format!("auto exposure {}", if st.auto_exposure { "on" } else { "off" })
-                    })?;
+                    self.toggle("auto exposure", |st| &mut st.auto_exposure)?;
                 } else {
                     eprintln!("demo: auto exposure needs fragmentStoresAndAtomics");
                 }
@@ -480,11 +468,13 @@ impl State {
         Ok(())
     }
 
-    /// Rebuilds with one setting changed; a debug view that needs what was switched off
-    /// falls back to the final image.
-    fn toggle(&mut self, change: impl FnOnce(&mut Settings) -> String) -> Result<()> {
+    /// Rebuilds with the on/off setting `flag` (called `name`) flipped; a debug view that
+    /// needs what was switched off falls back to the final image.
+    fn toggle(&mut self, name: &str, flag: fn(&mut Settings) -> &mut bool) -> Result<()> {
         let mut settings = self.renderer.settings().clone();
-        let what = change(&mut settings);
+        let on = flag(&mut settings);
+        *on = !*on;
+        let what = format!("{name} {}", if *on { "on" } else { "off" });
         if settings.debug_view.requirement(&settings).is_some() {
             settings.debug_view = DebugView::Final;
         }

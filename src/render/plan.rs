@@ -90,8 +90,13 @@ impl AttachmentPlan {
     }
     /// Its size for a frame of `extent`.
     pub fn extent(&self, extent: vk::Extent2D) -> vk::Extent2D {
-        vk::Extent2D { width: (extent.width >> self.shift).max(1), height: (extent.height >> self.shift).max(1) }
+        shifted(extent, self.shift)
     }
+}
+
+/// `extent` divided by 2^shift, at least 1 texel each way.
+fn shifted(extent: vk::Extent2D, shift: u32) -> vk::Extent2D {
+    vk::Extent2D { width: (extent.width >> shift).max(1), height: (extent.height >> shift).max(1) }
 }
 
 /// A full-screen subpass of a post pass: what its fragment shader does.
@@ -156,6 +161,11 @@ impl PassPlan {
     pub fn subpasses(&self) -> std::ops::Range<usize> {
         self.first_subpass..self.first_subpass + self.subpass_count
     }
+    /// Its render area (and framebuffer size) for a frame of `extent`.
+    pub fn extent(&self, extent: vk::Extent2D) -> vk::Extent2D {
+        shifted(extent, self.shift)
+    }
+
     /// This pass's framebuffer position of plan attachment `index`.
     pub fn local(&self, index: u32) -> Option<u32> {
         self.attachments.iter().position(|a| a.attachment == index).map(|i| i as u32)

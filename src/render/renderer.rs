@@ -1120,10 +1120,7 @@ impl Renderer {
                     _ => vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } },
                 })
                 .collect();
-            let pass_extent = vk::Extent2D {
-                width: (extent.width >> pass.shift).max(1),
-                height: (extent.height >> pass.shift).max(1),
-            };
+            let pass_extent = pass.extent(extent);
             let area = vk::Rect2D { offset: vk::Offset2D::default(), extent: pass_extent };
             let fbs = &sized.framebuffers[pi];
             let begin = vk::RenderPassBeginInfo::default()
@@ -1275,8 +1272,8 @@ impl Renderer {
                 let (op, meter) = self.display_op();
                 let b = &self.settings.bloom;
                 let scale = b.intensity / self.plan.settings.bloom_levels.max(1) as f32;
-                let (bt, t) = (texel(samples[1]), texel(target));
-                push = [f(self.exposure()), op, meter, f(scale), f(bt[0]), f(bt[1]), f(t[0]), f(t[1])];
+                let t = texel(target);
+                push[..6].copy_from_slice(&[f(self.exposure()), op, meter, f(scale), f(t[0]), f(t[1])]);
             }
             PostKind::Fxaa => {
                 let t = texel(target);

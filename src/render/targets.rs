@@ -74,10 +74,6 @@ impl Targets {
                 }
             })
             .collect();
-        let extent = vk::Extent2D {
-            width: (self.extent.width >> p.shift).max(1),
-            height: (self.extent.height >> p.shift).max(1),
-        };
-        Framebuffer::new(device, render_pass, &views, extent, &format!("{} framebuffer", p.name))
+        Framebuffer::new(device, render_pass, &views, p.extent(self.extent), &format!("{} framebuffer", p.name))
     }
 }
