@@ -123,6 +123,9 @@ struct State {
     title_frames: u32,
     light_time: f32,
     base_lights: Vec<vkdefer::scene::Light>,
+    /// The whole scene (meshes and textures), for rebuilding the renderer with new settings;
+    /// the renderer keeps only its camera and lights.
+    scene: Scene,
     /// Set by the resize script while the window is minimized.
     minimized_at: Option<Instant>,
     /// Copy the next presented image to this PNG.
@@ -200,6 +203,7 @@ impl App {
             title_frames: 0,
             light_time: 0.0,
             base_lights: o.scene.lights.clone(),
+            scene: o.scene.clone(),
             minimized_at: None,
             pending_shot: None,
             slot_written: [false; FRAMES_IN_FLIGHT],
@@ -491,7 +495,9 @@ impl State {
     fn rebuild(&mut self, settings: Settings, what: &str) -> Result<()> {
         self.device.wait_idle()?;
         let format = self.swapchain.as_ref().map(|s| s.format).unwrap_or(vk::Format::B8G8R8A8_SRGB);
-        let scene = self.renderer.scene().clone();
+        let mut scene = self.scene.clone();
+        scene.camera = self.renderer.scene().camera;
+        scene.lights = self.renderer.scene().lights.clone();
         self.renderer =
             Renderer::with_output(&self.device, &settings, &scene, Output::Swapchain { format }, FRAMES_IN_FLIGHT)?;
         self.slot_written = [false; FRAMES_IN_FLIGHT];

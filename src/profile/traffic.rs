@@ -25,7 +25,8 @@
 //! * **store**: store op `STORE` writes every pixel once: `pixels × bytes` (a convention: it
 //!   stands for the final contents reaching memory, counted even where the fragment writes
 //!   below already put them there). `DONT_CARE` (and `NONE`) cost nothing.
-//! * Per subpass, by the name the plan gives it:
+//! * Per subpass, by its kind ([`SubpassKind`](crate::render::plan::SubpassKind), matched
+//!   exhaustively, so a new kind must say what it moves):
 //!   * `geometry`: each colour attachment (the G-buffer) is **written** once per fragment
 //!     that passed the depth test: `geometry_fragments × bytes`. The depth test is charged
 //!     one depth **read** and one depth **write** per such fragment
@@ -41,8 +42,8 @@
 //!     off) and one stencil **read** plus one stencil **write** (the increment/decrement).
 //!     Not modelled: the stencil test of the shading draw (it touches the bytes the mark
 //!     just wrote, and `light_fragments` also counts full-screen lights without one).
-//!   * `forward` (the forward reference's shading, or the deferred FORWARD subpass with
-//!     light bulbs and translucent surfaces): each colour attachment (the accumulation) is
+//!   * `ForwardReference` (the forward reference's shading) and `Translucent` (the deferred
+//!     FORWARD subpass with light bulbs and translucent surfaces): each colour attachment (the accumulation) is
 //!     **written** once per `forward_fragments`; the depth test as in `geometry`, with
 //!     `forward_fragments` in place of `geometry_fragments` (the deferred subpass has depth
 //!     writes off: a read only). Translucent blending's read is not counted.
@@ -53,8 +54,6 @@
 //!     its colour attachment is **written** once per pixel of it, and each image it samples
 //!     is **sampled** once per texel of that image (`sample_bytes`: a lower bound that
 //!     assumes the texture cache absorbs the overlapping taps of neighbouring pixels).
-//!   * A subpass with another name moves no per-fragment bytes (only its attachments'
-//!     clears, loads and stores count).
 //!
 //! # Tiled model ([`Model::Tiled`]: tile-based GPUs with subpass merging)
 //!
@@ -288,7 +287,16 @@ fn pass_traffic(
     let lighting_fragments = counts.ambient_fragments.saturating_add(counts.light_fragments);
     let bytes_of = |i: u32| plan.attachments.get(i as usize).map(|a| aspect_bytes(a.format));
     for subpass in &plan.subpasses[p.subpasses()] {
-        if subpass.post.is_some() {
+        use crate::render::plan::SubpassKind as K;
+        // (fragments writing each colour attachment, fragments testing depth, fragments reading inputs)
+        let (color_writes, depth_tests, input_reads) = match subpass.kind {
+            K::Geometry => (counts.geometry_fragments, counts.geometry_fragments, 0),
+            K::Translucent | K::ForwardReference => (counts.forward_fragments, counts.forward_fragments, 0),
+            K::Lighting => (counts.ambient_fragments, 0, lighting_fragments),
+            K::Resolve => (counts.resolve_fragments, 0, counts.resolve_fragments),
+            K::Post(_) => (0, 0, 0),
+        };
+        if subpass.post().is_some() {
             for &(i, _) in &subpass.colors {
                 let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
                 row.write_bytes =
@@ -301,15 +309,7 @@ fn pass_traffic(
             }
             continue;
         }
-        // (fragments writing each colour attachment, fragments testing depth, fragments reading inputs)
-        let (color_writes, depth_tests, input_reads) = match subpass.name.as_str() {
-            "geometry" => (counts.geometry_fragments, counts.geometry_fragments, 0),
-            "forward" => (counts.forward_fragments, counts.forward_fragments, 0),
-            "lighting" => (counts.ambient_fragments, 0, lighting_fragments),
-            "resolve" => (counts.resolve_fragments, 0, counts.resolve_fragments),
-            _ => continue,
-        };
-        let lighting = subpass.name == "lighting";
+        let lighting = subpass.kind == K::Lighting;
         if lighting {
             // The AO texture (SSAO on), read by the ambient pass.
             for &i in &subpass.samples {

@@ -1,8 +1,17 @@
-//! GPU-side per-frame data: the frame uniform block and the light array.
-//! Layouts mirror `shaders/common/frame.glsl` and `shaders/common/lights.glsl`.
+//! Per-frame data: the frame uniform block and the light array (layouts mirror
+//! `shaders/common/frame.glsl` and `shaders/common/lights.glsl`), and the frame slots that
+//! hold them with everything else that belongs to one frame in flight (light lists,
+//! counts, the settings it was recorded with, its queries and its retire queue).
 
+use super::queries::{FrameQueries, QueryDecl};
+use super::scene_gpu::Draw;
+use super::{DebugView, LightVolumes};
 use crate::scene::{Camera, Light, LightKind, Scene};
+use crate::vk::{self as gpu, Buffer, DescriptorPool, DescriptorSetLayout, Device, RetireQueue};
+use ash::vk;
 use glam::{Mat4, Quat, Vec3, Vec4};
+use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
@@ -82,8 +91,9 @@ pub fn pack_light(light: &Light, view: &Mat4) -> GpuLight {
     }
 }
 
-/// Frame uniforms for a scene seen by `camera` at `width × height`.
-pub fn frame_uniforms(scene: &Scene, camera: &Camera, width: u32, height: u32) -> FrameUniforms {
+/// Frame uniforms for `scene` seen by its camera at `width × height`.
+pub fn frame_uniforms_for(scene: &FrameScene, width: u32, height: u32) -> FrameUniforms {
+    let camera = &scene.camera;
     let view = camera.view();
     let proj = camera.projection(width as f32 / height as f32);
     let sun = scene.lights.iter().find_map(|l| match l.kind {
@@ -103,4 +113,273 @@ pub fn frame_uniforms(scene: &Scene, camera: &Camera, width: u32, height: u32) -
         sun_color: sun_color.into(),
         viewport: [width as f32, height as f32, 1.0 / width as f32, 1.0 / height as f32],
     }
+}
+
+// --- frame slots ------------------------------------------------------------------------
+
+/// The part of the scene a frame needs (the meshes and textures live on the GPU only).
+#[derive(Clone, Debug)]
+pub struct FrameScene {
+    pub camera: Camera,
+    pub lights: Vec<Light>,
+    pub ambient: Vec3,
+    pub background: Vec3,
+}
+
+impl FrameScene {
+    pub fn of(scene: &Scene) -> FrameScene {
+        FrameScene {
+            camera: scene.camera,
+            lights: scene.lights.clone(),
+            ambient: scene.ambient,
+            background: scene.background,
+        }
+    }
+}
+
+/// Order of lights in the GPU array: points, spots, then extra directional lights.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LightCounts {
+    pub points: u32,
+    pub spots: u32,
+    pub directional: u32,
+}
+
+impl LightCounts {
+    /// Point and spot lights: the ones with volumes.
+    pub fn volumes(&self) -> u32 {
+        self.points + self.spots
+    }
+}
+
+/// What a frame was recorded with: the settings that may change between frames, fixed when
+/// the slot is prepared so recording and reading its statistics agree.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameParams {
+    pub debug_view: DebugView,
+    pub light_volumes: LightVolumes,
+    /// Tonemap operator or debug display (`shaders/common/tonemap.glsl`).
+    pub display_op: u32,
+    /// Auto-exposure meter stride (0: no metering).
+    pub meter_stride: u32,
+    pub exposure: f32,
+    pub background: Vec3,
+    pub eye: Vec3,
+    pub extent: vk::Extent2D,
+    /// Lights in the scene (every kind).
+    pub scene_lights: usize,
+}
+
+/// Bytes before the light array in the lights buffer (the count, padded).
+const LIGHT_HEADER: usize = 16;
+
+/// Per-frame-in-flight data: the CPU writes one slot while the GPU may read another's.
+pub struct FrameSlot {
+    index: u32,
+    ubo: Buffer,
+    lights: Buffer,
+    light_capacity: usize,
+    /// Indices into `lights` per translucent draw, concatenated (`list_ranges`).
+    light_lists: Buffer,
+    list_capacity: usize,
+    /// Auto-exposure meter: (log2 luminance sum in 1/64 stops, samples).
+    pub meter: Buffer,
+    pub set: vk::DescriptorSet,
+    _pool: DescriptorPool,
+    pub counts: LightCounts,
+    /// (first, count) of each translucent draw's light list in `light_lists`.
+    pub list_ranges: Vec<(u32, u32)>,
+    pub params: Option<FrameParams>,
+    pub queries: Option<FrameQueries>,
+    /// Objects this slot's last frame may still use; drained after its fence.
+    pub retired: RetireQueue,
+}
+
+impl FrameSlot {
+    /// The frame set layout: uniforms, lights, exposure meter, translucent light lists.
+    pub fn set_layout(device: &Arc<Device>) -> gpu::Result<DescriptorSetLayout> {
+        let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let binding = |i: u32, ty: vk::DescriptorType, stages: vk::ShaderStageFlags| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(i)
+                .descriptor_type(ty)
+                .descriptor_count(1)
+                .stage_flags(stages)
+        };
+        let storage = vk::DescriptorType::STORAGE_BUFFER;
+        DescriptorSetLayout::new(
+            device,
+            &[
+                binding(0, vk::DescriptorType::UNIFORM_BUFFER, all),
+                binding(1, storage, all),
+                binding(2, storage, vk::ShaderStageFlags::FRAGMENT),
+                binding(3, storage, vk::ShaderStageFlags::FRAGMENT),
+            ],
+            "frame set layout",
+        )
+    }
+
+    pub fn new(
+        device: &Arc<Device>,
+        index: u32,
+        layout: &DescriptorSetLayout,
+        lights: usize,
+        queries: Option<(&QueryDecl, usize, bool)>,
+    ) -> gpu::Result<FrameSlot> {
+        let pool = DescriptorPool::new(
+            device,
+            1,
+            &[
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 3 },
+            ],
+            &format!("frame descriptor pool {index}"),
+        )?;
+        let light_capacity = lights.max(16);
+        let list_capacity = 64;
+        let slot = FrameSlot {
+            index,
+            ubo: Buffer::new(
+                device,
+                std::mem::size_of::<FrameUniforms>() as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                MemoryLocation::CpuToGpu,
+                &format!("frame uniforms {index}"),
+            )?,
+            lights: lights_buffer(device, light_capacity, index)?,
+            light_capacity,
+            light_lists: list_buffer(device, list_capacity, index)?,
+            list_capacity,
+            meter: Buffer::new(
+                device,
+                8,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::GpuToCpu,
+                &format!("exposure meter {index}"),
+            )?,
+            set: pool.allocate(&[layout.raw])?[0],
+            _pool: pool,
+            counts: LightCounts::default(),
+            list_ranges: Vec::new(),
+            params: None,
+            queries: match queries {
+                Some((decl, subpasses, counters)) => {
+                    Some(FrameQueries::new(device, decl, subpasses, counters, lights)?)
+                }
+                None => None,
+            },
+            retired: RetireQueue::default(),
+        };
+        slot.write_set(device);
+        Ok(slot)
+    }
+
+    /// Writes the uniforms, the light array and the translucent draws' light lists for a frame
+    /// of `scene` with `params`. The slot's previous frame has completed (its fence was
+    /// waited): what it retired is dropped now, and buffers that must grow are replaced and
+    /// retired.
+    pub fn update(
+        &mut self,
+        device: &Arc<Device>,
+        scene: &FrameScene,
+        translucent: &[Draw],
+        params: FrameParams,
+    ) -> gpu::Result<()> {
+        self.retired.drain();
+        let extent = params.extent;
+        let u = frame_uniforms_for(scene, extent.width, extent.height);
+        self.ubo.write(0, &[u])?;
+        let view = scene.camera.view();
+        let first_dir = scene.lights.iter().position(|l| matches!(l.kind, LightKind::Directional { .. }));
+        // (packed light, world-space bounding sphere; directional lights: none)
+        let mut points = Vec::new();
+        let mut spots = Vec::new();
+        let mut dirs = Vec::new();
+        for (i, l) in scene.lights.iter().enumerate() {
+            match l.kind {
+                LightKind::Point { position, .. } => points.push((pack_light(l, &view), Some((position, l.range())))),
+                LightKind::Spot { position, .. } => spots.push((pack_light(l, &view), Some((position, l.range())))),
+                LightKind::Directional { .. } if Some(i) != first_dir => dirs.push((pack_light(l, &view), None)),
+                LightKind::Directional { .. } => {}
+            }
+        }
+        self.counts =
+            LightCounts { points: points.len() as u32, spots: spots.len() as u32, directional: dirs.len() as u32 };
+        let (all, spheres): (Vec<GpuLight>, Vec<_>) = points.into_iter().chain(spots).chain(dirs).unzip();
+        // Per translucent draw, the lights whose range reaches its bounding sphere (spot
+        // lights by their range sphere; extra directional lights always).
+        let mut lists: Vec<u32> = Vec::new();
+        self.list_ranges.clear();
+        for d in translucent {
+            let first = lists.len() as u32;
+            lists.extend(spheres.iter().enumerate().filter_map(|(i, s)| match s {
+                Some((p, range)) if p.distance(d.centre) > range + d.radius => None,
+                _ => Some(i as u32),
+            }));
+            self.list_ranges.push((first, lists.len() as u32 - first));
+        }
+        let mut rewrite = false;
+        if lists.len() > self.list_capacity {
+            self.list_capacity = lists.len().next_power_of_two();
+            let old = std::mem::replace(&mut self.light_lists, list_buffer(device, self.list_capacity, self.index)?);
+            self.retired.retire(old);
+            rewrite = true;
+        }
+        if all.len() > self.light_capacity {
+            self.light_capacity = all.len().next_power_of_two();
+            let old = std::mem::replace(&mut self.lights, lights_buffer(device, self.light_capacity, self.index)?);
+            self.retired.retire(old);
+            rewrite = true;
+        }
+        if rewrite {
+            // The set is not in use: this slot's last frame has completed.
+            self.write_set(device);
+        }
+        if let Some(q) = &mut self.queries {
+            if let Some(old) = q.grow_lights(device, all.len())? {
+                self.retired.retire(old);
+            }
+        }
+        if !lists.is_empty() {
+            self.light_lists.write(0, &lists)?;
+        }
+        self.lights.write(0, &[all.len() as u32, 0, 0, 0])?;
+        self.lights.write(LIGHT_HEADER, &all)?;
+        self.meter.write(0, &[0u32, 0u32])?;
+        self.params = Some(params);
+        Ok(())
+    }
+
+    /// Points the slot's descriptor set at its buffers (every binding, always).
+    fn write_set(&self, device: &Device) {
+        let info = |b: &Buffer| [vk::DescriptorBufferInfo::default().buffer(b.raw).range(vk::WHOLE_SIZE)];
+        let (ubo, lights, meter, lists) =
+            (info(&self.ubo), info(&self.lights), info(&self.meter), info(&self.light_lists));
+        let storage = vk::DescriptorType::STORAGE_BUFFER;
+        let buffers =
+            [(vk::DescriptorType::UNIFORM_BUFFER, &ubo), (storage, &lights), (storage, &meter), (storage, &lists)];
+        let writes: Vec<_> = buffers
+            .iter()
+            .enumerate()
+            .map(|(binding, (ty, info))| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(self.set)
+                    .dst_binding(binding as u32)
+                    .descriptor_type(*ty)
+                    .buffer_info(&info[..])
+            })
+            .collect();
+        device.update_descriptor_sets(&writes);
+    }
+}
+
+fn list_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<Buffer> {
+    let size = (capacity.max(1) * 4) as u64;
+    let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
+    Buffer::new(device, size, usage, MemoryLocation::CpuToGpu, &format!("light lists {slot}"))
+}
+
+fn lights_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<Buffer> {
+    let size = (LIGHT_HEADER + capacity * std::mem::size_of::<GpuLight>()) as u64;
+    Buffer::new(device, size, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu, &format!("lights {slot}"))
 }

@@ -6,14 +6,16 @@ pub mod exposure;
 pub mod frame;
 pub mod gbuffer;
 pub mod materials;
-pub mod pipelines;
+mod passes;
 pub mod plan;
-mod post;
+mod queries;
 pub mod readback;
 mod renderer;
+pub mod scene_gpu;
 pub mod targets;
 pub mod textures;
 
+pub use frame::FrameScene;
 pub use gbuffer::Preset;
 pub use plan::{Plan, PlanSettings, RendererKind};
 pub use readback::{psnr, Capture, RenderedFrame};

@@ -115,11 +115,48 @@ pub enum PostKind {
     Fxaa,
 }
 
+/// What a subpass does: the renderer builds its pass object, and the traffic profiler
+/// charges its fragments, by this kind (exhaustively; names are labels only).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SubpassKind {
+    /// Meshes into the G-buffer targets and depth/stencil.
+    Geometry,
+    /// Ambient + sun, then point/spot lights in their volumes; reads the G-buffer and depth as
+    /// input attachments, blends into the accumulation.
+    Lighting,
+    /// The deferred FORWARD subpass: light bulbs and translucent surfaces over the
+    /// accumulation, depth read-only.
+    Translucent,
+    /// The forward reference renderer: every light per fragment (plus bulbs and translucency).
+    ForwardReference,
+    /// Tonemap of the accumulation (an input attachment) into the LDR target.
+    Resolve,
+    /// A full-screen post pass sampling earlier passes' images.
+    Post(PostKind),
+}
+
+impl SubpassKind {
+    /// Timing group (`--stats`, bench): geometry, lighting, forward, resolve, ssao, bloom,
+    /// tonemap, fxaa.
+    pub fn group(self) -> &'static str {
+        match self {
+            SubpassKind::Geometry => "geometry",
+            SubpassKind::Lighting => "lighting",
+            SubpassKind::Translucent | SubpassKind::ForwardReference => "forward",
+            SubpassKind::Resolve => "resolve",
+            SubpassKind::Post(PostKind::Ssao | PostKind::SsaoBlur) => "ssao",
+            SubpassKind::Post(PostKind::BloomDown(_) | PostKind::BloomUp(_)) => "bloom",
+            SubpassKind::Post(PostKind::Tonemap) => "tonemap",
+            SubpassKind::Post(PostKind::Fxaa) => "fxaa",
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct SubpassPlan {
+    /// Label for debug markers and reports (never used for dispatch).
     pub name: String,
-    /// Timing group (`--stats`, bench): geometry, lighting, forward, resolve, ssao, bloom, tonemap, fxaa.
-    pub group: &'static str,
+    pub kind: SubpassKind,
     /// Index into [`Plan::passes`].
     pub pass: usize,
     /// (attachment index, layout)
@@ -129,7 +166,16 @@ pub struct SubpassPlan {
     pub depth: Option<(u32, vk::ImageLayout)>,
     /// Attachments of earlier passes this subpass samples (combined image samplers).
     pub samples: Vec<u32>,
-    pub post: Option<PostKind>,
+}
+
+impl SubpassPlan {
+    /// The post effect of a full-screen post subpass.
+    pub fn post(&self) -> Option<PostKind> {
+        match self.kind {
+            SubpassKind::Post(k) => Some(k),
+            _ => None,
+        }
+    }
 }
 
 /// How one render pass uses one attachment.
@@ -276,27 +322,25 @@ impl Builder {
         self.passes.push((name.to_string(), self.subpasses.len()));
     }
 
-    fn subpass(&mut self, name: &str, group: &'static str) -> &mut SubpassPlan {
+    fn subpass(&mut self, name: &str, kind: SubpassKind) -> &mut SubpassPlan {
         self.subpasses.push(SubpassPlan {
             name: name.to_string(),
-            group,
+            kind,
             pass: self.passes.len() - 1,
             colors: vec![],
             inputs: vec![],
             depth: None,
             samples: vec![],
-            post: None,
         });
         self.subpasses.last_mut().expect("just pushed")
     }
 
     /// A render pass of one full-screen subpass writing `target` from `samples`.
-    fn post(&mut self, name: &str, group: &'static str, kind: PostKind, target: u32, samples: &[u32]) {
+    fn post(&mut self, name: &str, kind: PostKind, target: u32, samples: &[u32]) {
         self.pass(name);
-        let s = self.subpass(name, group);
+        let s = self.subpass(name, SubpassKind::Post(kind));
         s.colors = vec![(target, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
         s.samples = samples.to_vec();
-        s.post = Some(kind);
     }
 
     fn finish(mut self, s: &PlanSettings) -> Plan {
@@ -330,7 +374,7 @@ impl Builder {
         for p in 0..n_passes {
             let range = self.passes[p].1..pass_end(p, self.subpasses.len());
             let subs = &self.subpasses[range.clone()];
-            let has_lighting = subs.iter().any(|sp| sp.name == "lighting");
+            let has_lighting = subs.iter().any(|sp| sp.kind == SubpassKind::Lighting);
             let mut list = Vec::new();
             for a in 0..n_att {
                 let ai = a as usize;
@@ -469,66 +513,65 @@ impl Plan {
 
         if deferred {
             b.pass(if ssao { "gbuffer" } else { "scene" });
-            let g = b.subpass("geometry", "geometry");
+            let g = b.subpass("geometry", SubpassKind::Geometry);
             g.colors = gb.iter().map(|&a| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect();
             g.depth = Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
             if let Some((raw, ao)) = ao {
                 let normals = s.gbuffer.normal_targets().iter().map(|&i| gb[i]);
                 let samples: Vec<u32> = std::iter::once(DEPTH).chain(normals).collect();
-                b.post("ssao", "ssao", PostKind::Ssao, raw, &samples);
-                b.post("ssao_blur", "ssao", PostKind::SsaoBlur, ao, &[raw, DEPTH]);
+                b.post("ssao", PostKind::Ssao, raw, &samples);
+                b.post("ssao_blur", PostKind::SsaoBlur, ao, &[raw, DEPTH]);
                 b.pass("lighting");
             }
-            let l = b.subpass("lighting", "lighting");
+            let l = b.subpass("lighting", SubpassKind::Lighting);
             l.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
             l.inputs = gb.iter().map(|&a| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)).collect();
             l.inputs.push((DEPTH, ds_read, vk::ImageAspectFlags::DEPTH));
             l.depth = Some((DEPTH, ds_read));
             l.samples = ao.map(|(_, ao)| ao).into_iter().collect();
             if s.forward_subpass {
-                let f = b.subpass("forward", "forward");
+                let f = b.subpass("forward", SubpassKind::Translucent);
                 f.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
                 f.depth = Some((DEPTH, ds_read));
             }
         } else {
             b.pass("scene");
-            let f = b.subpass("forward", "forward");
+            let f = b.subpass("forward", SubpassKind::ForwardReference);
             f.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
             f.depth = Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
         }
         if levels == 0 {
-            let r = b.subpass("resolve", "resolve");
+            let r = b.subpass("resolve", SubpassKind::Resolve);
             r.colors = vec![(tonemapped, L::COLOR_ATTACHMENT_OPTIMAL)];
             r.inputs = vec![(ACCUM, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)];
         } else {
             for k in 1..=levels {
                 let src = if k == 1 { ACCUM } else { down[k as usize - 2] };
-                b.post(&format!("bloom_down_{k}"), "bloom", PostKind::BloomDown(k), down[k as usize - 1], &[src]);
+                b.post(&format!("bloom_down_{k}"), PostKind::BloomDown(k), down[k as usize - 1], &[src]);
             }
             for k in (1..levels).rev() {
                 let below = if k + 1 == levels { down[k as usize] } else { up[k as usize] };
                 let here = [down[k as usize - 1], below];
-                b.post(&format!("bloom_up_{k}"), "bloom", PostKind::BloomUp(k), up[k as usize - 1], &here);
+                b.post(&format!("bloom_up_{k}"), PostKind::BloomUp(k), up[k as usize - 1], &here);
             }
             let top = if levels > 1 { up[0] } else { down[0] };
-            b.post("tonemap", "tonemap", PostKind::Tonemap, tonemapped, &[ACCUM, top]);
+            b.post("tonemap", PostKind::Tonemap, tonemapped, &[ACCUM, top]);
         }
         if let Some(ldr) = ldr {
-            b.post("fxaa", "fxaa", PostKind::Fxaa, OUTPUT, &[ldr]);
+            b.post("fxaa", PostKind::Fxaa, OUTPUT, &[ldr]);
         }
         b.finish(s)
     }
 
-    /// Global index of the subpass called `name`.
-    pub fn subpass_index(&self, name: &str) -> Option<u32> {
-        self.subpasses.iter().position(|s| s.name == name).map(|i| i as u32)
+    /// Global index of the (first) subpass of kind `kind`.
+    pub fn subpass_of(&self, kind: SubpassKind) -> Option<usize> {
+        self.subpasses.iter().position(|s| s.kind == kind)
     }
 
-    /// (pass index, subpass index within the pass) of the subpass called `name`.
-    pub fn locate(&self, name: &str) -> Option<(usize, u32)> {
-        let i = self.subpass_index(name)? as usize;
-        let pass = self.subpasses[i].pass;
-        Some((pass, (i - self.passes[pass].first_subpass) as u32))
+    /// (pass index, subpass index within the pass) of global subpass `subpass`.
+    pub fn locate(&self, subpass: usize) -> (usize, u32) {
+        let pass = self.subpasses[subpass].pass;
+        (pass, (subpass - self.passes[pass].first_subpass) as u32)
     }
 
     /// Index of the attachment with role `slot`.
@@ -625,11 +668,12 @@ impl Plan {
             .attachments(&attachments)
             .subpasses(&subpasses)
             .dependencies(&p.dependencies);
-        let name = match (self.settings.renderer, p.name.as_str()) {
-            (RendererKind::Deferred, "scene" | "gbuffer" | "lighting") => {
-                format!("deferred {} render pass ({})", p.name, self.settings.gbuffer.name())
-            }
-            (_, name) => format!("{name} render pass"),
+        let gbuffer =
+            p.attachments.iter().any(|a| matches!(self.attachments[a.attachment as usize].slot, Slot::GBuffer(_)));
+        let name = if gbuffer {
+            format!("deferred {} render pass ({})", p.name, self.settings.gbuffer.name())
+        } else {
+            format!("{} render pass", p.name)
         };
         RenderPass::new(device, &info, &name)
     }

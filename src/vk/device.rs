@@ -268,6 +268,13 @@ impl Device {
         Ok(device)
     }
 
+    /// Writes descriptor sets. The caller makes sure no pending command buffer uses them.
+    pub fn update_descriptor_sets(&self, writes: &[vk::WriteDescriptorSet<'_>]) {
+        // SAFETY: the writes name live sets, buffers, views and samplers (the caller's
+        // contract), and the sets are not in use by the GPU.
+        unsafe { self.raw.update_descriptor_sets(writes, &[]) };
+    }
+
     pub fn raw(&self) -> &ash::Device {
         &self.raw
     }

@@ -12,8 +12,15 @@
 //!
 //! # Frames in flight
 //! Headless rendering records one command buffer per frame and waits for its
-//! fence before reading back, so a resource is never destroyed while the GPU
-//! may read it. Size-dependent resources are replaced only after a wait.
+//! fence before reading back. The windowed demo has several frame slots in flight;
+//! a resource a pending frame may still use is never dropped on the frame path:
+//! it is retired into the frame slots' [`RetireQueue`]s and dropped when each of
+//! those slots has passed its fence (growing a light buffer, rebuilding
+//! size-dependent targets). Only rebuilding the whole renderer waits for idle.
+//!
+//! # Recording
+//! [`Encoder`] wraps every `vkCmd*` call the renderer makes, one small `unsafe`
+//! block each, so the render passes (`src/render/passes/`) contain no `unsafe`.
 //!
 //! # Validation
 //! With validation on, `VK_LAYER_KHRONOS_validation` runs with synchronization
@@ -23,16 +30,19 @@
 mod command;
 mod debug;
 mod device;
+mod encoder;
 mod error;
 mod instance;
 mod memory;
 mod pipeline;
+mod retire;
 pub mod shaders;
 mod swapchain;
 
 pub use command::{CommandContext, Fence, QueryPool};
 pub use debug::{Label, MessageLog, ValidationMessage};
 pub use device::{Device, DeviceChoice, PhysicalDeviceInfo};
+pub use encoder::Encoder;
 pub use error::{Error, Result};
 pub use instance::{Instance, InstanceDesc};
 pub use memory::{Buffer, Image, ImageDesc};
@@ -40,4 +50,5 @@ pub use pipeline::{
     BlendMode, DepthMode, DescriptorPool, DescriptorSetLayout, Framebuffer, GraphicsPipelineDesc, ImageView, Pipeline,
     PipelineLayout, RenderPass, Sampler, Semaphore, ShaderModule, StencilMode, VertexLayout,
 };
+pub use retire::{retire_into_all, RetireQueue};
 pub use swapchain::{Acquired, Surface, Swapchain};

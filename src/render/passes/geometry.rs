@@ -1,0 +1,43 @@
+//! GEOMETRY subpass: the opaque meshes into the G-buffer targets and reverse-Z depth.
+
+use super::{desc, BuildCtx, FrameCtx, Pass};
+use crate::render::queries::{Counter, QueryResults};
+use crate::render::scene_gpu::scene_vertex;
+use crate::render::{frame::FrameSlot, FrameStats};
+use crate::vk::{self as gpu, DepthMode, Encoder, Pipeline, ShaderModule};
+use ash::vk;
+
+pub struct Geometry {
+    pipeline: Pipeline,
+    /// Fragment invocations and samples that passed the depth test.
+    counter: Counter,
+}
+
+impl Geometry {
+    pub fn new(ctx: &mut BuildCtx) -> gpu::Result<Geometry> {
+        let preset = ctx.settings.gbuffer;
+        let vs = ShaderModule::new(ctx.device, &preset.shader("gbuffer/geometry.vert"))?;
+        let fs = ShaderModule::new(ctx.device, &preset.shader("gbuffer/geometry.frag"))?;
+        let mut d = desc(ctx, "geometry", ctx.scene.layout.raw, vs.raw, Some(fs.raw));
+        d.vertex = Some(scene_vertex());
+        d.cull = vk::CullModeFlags::BACK;
+        d.depth = DepthMode::REVERSE_Z_WRITE;
+        d.color_attachments = ctx.plan.subpasses[ctx.subpass].colors.len() as u32;
+        Ok(Geometry {
+            pipeline: Pipeline::graphics(ctx.device, &d)?,
+            counter: ctx.queries.counter("geometry", true, true),
+        })
+    }
+}
+
+impl Pass for Geometry {
+    fn record(&self, enc: &Encoder, frame: &FrameCtx) {
+        frame.counted(enc, self.counter, || {
+            frame.scene.draw_list(enc, &self.pipeline, frame.frame_set(), &frame.scene.opaque)
+        });
+    }
+
+    fn stats(&self, results: &QueryResults, _slot: &FrameSlot, stats: &mut FrameStats) {
+        stats.geometry_samples = results.samples(self.counter).unwrap_or(0);
+    }
+}

@@ -1,0 +1,146 @@
+//! The frame's techniques, one type per file, each behind the same small interface
+//! ([`Pass`]): built from the plan and the device ([`build`]), told when the frame size
+//! changes ([`Pass::resize`]), and asked to record its subpass ([`Pass::record`]) and to read
+//! its counters back ([`Pass::stats`]). A pass owns its pipelines, descriptor set layouts
+//! and sets. Recording goes through [`Encoder`]; nothing here is `unsafe`.
+//!
+//! A new technique is a new file here, a new [`SubpassKind`] where the plan lists it, and one
+//! line in [`build`].
+
+mod forward_reference;
+mod geometry;
+mod lighting;
+mod post;
+mod resolve;
+mod translucent;
+
+use super::frame::FrameSlot;
+use super::plan::{Plan, SubpassKind};
+use super::queries::{QueryDecl, QueryResults};
+use super::scene_gpu::SceneGpu;
+use super::targets::Targets;
+use super::{FrameStats, Settings};
+use crate::vk::{self as gpu, DescriptorSetLayout, Device, Encoder, RetireQueue, Sampler};
+use ash::vk;
+use std::sync::Arc;
+
+/// Samplers shared by the passes: bilinear for filtered taps, nearest for depth and texel reads.
+pub struct Samplers {
+    pub linear: Sampler,
+    pub nearest: Sampler,
+}
+
+impl Samplers {
+    pub fn new(device: &Arc<Device>) -> gpu::Result<Samplers> {
+        let info = |f: vk::Filter| {
+            vk::SamplerCreateInfo::default()
+                .mag_filter(f)
+                .min_filter(f)
+                .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+                .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+                .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        };
+        Ok(Samplers {
+            linear: Sampler::new(device, &info(vk::Filter::LINEAR), "post sampler (linear)")?,
+            nearest: Sampler::new(device, &info(vk::Filter::NEAREST), "post sampler (nearest)")?,
+        })
+    }
+}
+
+/// What a pass is built from.
+pub struct BuildCtx<'a> {
+    pub device: &'a Arc<Device>,
+    pub plan: &'a Plan,
+    pub settings: &'a Settings,
+    /// Global index of the subpass in `plan.subpasses`.
+    pub subpass: usize,
+    /// Its render pass and its index within it.
+    pub render_pass: vk::RenderPass,
+    pub index_in_pass: u32,
+    /// Set 0 of every pipeline: the frame slot's uniforms and light buffers.
+    pub frame_layout: &'a DescriptorSetLayout,
+    pub scene: &'a SceneGpu,
+    /// Counters the pass records (declared here, pools per frame slot).
+    pub queries: &'a mut QueryDecl,
+}
+
+/// What a pass is resized with: the new size-dependent attachments.
+pub struct SizeCtx<'a> {
+    pub device: &'a Arc<Device>,
+    pub plan: &'a Plan,
+    pub targets: &'a Targets,
+    pub samplers: &'a Samplers,
+    pub scene: &'a SceneGpu,
+    /// Where the pass puts the size-dependent objects it replaces (a frame in flight may
+    /// still use them).
+    pub retired: &'a mut RetireQueue,
+}
+
+/// What a pass records a frame with.
+pub struct FrameCtx<'a> {
+    pub slot: &'a FrameSlot,
+    pub params: &'a super::frame::FrameParams,
+    pub scene: &'a SceneGpu,
+}
+
+impl FrameCtx<'_> {
+    /// Set 0 of every pipeline.
+    pub fn frame_set(&self) -> vk::DescriptorSet {
+        self.slot.set
+    }
+
+    /// Runs `record` inside the counter `c` (when the frame counts).
+    pub fn counted(&self, enc: &Encoder, c: super::queries::Counter, record: impl FnOnce()) {
+        match &self.slot.queries {
+            Some(q) => {
+                q.begin(enc, c);
+                record();
+                q.end(enc, c);
+            }
+            None => record(),
+        }
+    }
+}
+
+/// One subpass's technique.
+pub trait Pass {
+    /// The frame size changed: rebuild what depends on the attachments (descriptor sets).
+    fn resize(&mut self, _ctx: &mut SizeCtx) -> gpu::Result<()> {
+        Ok(())
+    }
+
+    /// Records the subpass (the render pass and subpass are current).
+    fn record(&self, enc: &Encoder, frame: &FrameCtx);
+
+    /// Per-light occlusion queries the last frame recorded (read back with the counters).
+    fn light_queries(&self, _slot: &FrameSlot) -> u32 {
+        0
+    }
+
+    /// Moves the pass's counters of a completed frame into `stats`.
+    fn stats(&self, _results: &QueryResults, _slot: &FrameSlot, _stats: &mut FrameStats) {}
+}
+
+/// The pass object of subpass `ctx.subpass`, chosen by its kind.
+pub fn build(ctx: &mut BuildCtx) -> gpu::Result<Box<dyn Pass>> {
+    let kind = ctx.plan.subpasses[ctx.subpass].kind;
+    Ok(match kind {
+        SubpassKind::Geometry => Box::new(geometry::Geometry::new(ctx)?),
+        SubpassKind::Lighting => Box::new(lighting::Lighting::new(ctx)?),
+        SubpassKind::Translucent => Box::new(translucent::Translucent::new(ctx)?),
+        SubpassKind::ForwardReference => Box::new(forward_reference::ForwardReference::new(ctx)?),
+        SubpassKind::Resolve => Box::new(resolve::Resolve::new(ctx)?),
+        SubpassKind::Post(post) => Box::new(post::Post::new(ctx, post)?),
+    })
+}
+
+/// A pipeline description for this subpass (its render pass and index).
+pub(super) fn desc<'a>(
+    ctx: &BuildCtx,
+    name: &'a str,
+    layout: vk::PipelineLayout,
+    vs: vk::ShaderModule,
+    fs: Option<vk::ShaderModule>,
+) -> gpu::GraphicsPipelineDesc<'a> {
+    gpu::GraphicsPipelineDesc::new(name, layout, ctx.render_pass, ctx.index_in_pass, vs, fs)
+}

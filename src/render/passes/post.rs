@@ -1,0 +1,169 @@
+//! Full-screen post passes (SSAO, its blur, the bloom chain, the tonemap with bloom, FXAA):
+//! one render pass of one subpass each, writing one image from images earlier passes stored.
+//! Set 0 is the frame set, set 1 the sampled images in [`SubpassPlan::samples`] order; the
+//! push constants say what each effect needs.
+//!
+//! [`SubpassPlan::samples`]: crate::render::plan::SubpassPlan::samples
+
+use super::{desc, BuildCtx, FrameCtx, Pass, SizeCtx};
+use crate::render::plan::{self, PostKind};
+use crate::render::{BloomSettings, SsaoSettings};
+use crate::vk::{self as gpu, DescriptorPool, DescriptorSetLayout, Encoder, Pipeline, PipelineLayout, ShaderModule};
+use ash::vk;
+
+/// Push constants of every post pipeline fit in this many bytes.
+const PUSH_BYTES: u32 = 32;
+
+pub struct Post {
+    kind: PostKind,
+    set_layout: DescriptorSetLayout,
+    layout: PipelineLayout,
+    pipeline: Pipeline,
+    /// Plan attachments sampled (binding order).
+    samples: Vec<u32>,
+    /// Frame-size shifts of those attachments, for texel sizes.
+    shifts: Vec<u32>,
+    target_shift: u32,
+    ssao: SsaoSettings,
+    bloom: BloomSettings,
+    bloom_levels: u32,
+    /// Size-dependent: (pool, set) with the sampled images' views.
+    sampled: Option<(DescriptorPool, vk::DescriptorSet)>,
+}
+
+fn shader(kind: PostKind, preset: crate::render::Preset) -> String {
+    match kind {
+        PostKind::Ssao => preset.shader("post/ssao.frag"),
+        PostKind::SsaoBlur => "post/ssao_blur.frag".into(),
+        PostKind::BloomDown(_) => "post/bloom_down.frag".into(),
+        PostKind::BloomUp(_) => "post/bloom_up.frag".into(),
+        PostKind::Tonemap => "post/composite.frag".into(),
+        PostKind::Fxaa => "post/fxaa.frag".into(),
+    }
+}
+
+impl Post {
+    pub fn new(ctx: &mut BuildCtx, kind: PostKind) -> gpu::Result<Post> {
+        let device = ctx.device;
+        let sp = &ctx.plan.subpasses[ctx.subpass];
+        let set_layout = DescriptorSetLayout::fragment_samplers(
+            device,
+            sp.samples.len() as u32,
+            &format!("{} set layout", sp.name),
+        )?;
+        let push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(PUSH_BYTES)];
+        let layout = PipelineLayout::new(
+            device,
+            &[ctx.frame_layout.raw, set_layout.raw],
+            &push,
+            &format!("{} pipeline layout", sp.name),
+        )?;
+        let vs = ShaderModule::new(device, "lighting/fullscreen.vert")?;
+        let fs = ShaderModule::new(device, &shader(kind, ctx.plan.settings.gbuffer))?;
+        let pipeline = Pipeline::graphics(device, &desc(ctx, &sp.name, layout.raw, vs.raw, Some(fs.raw)))?;
+        let shift = |a: u32| ctx.plan.attachments[a as usize].shift;
+        let target = sp.colors[0].0;
+        Ok(Post {
+            kind,
+            set_layout,
+            layout,
+            pipeline,
+            shifts: sp.samples.iter().map(|&a| shift(a)).collect(),
+            samples: sp.samples.clone(),
+            target_shift: shift(target),
+            ssao: ctx.settings.ssao,
+            bloom: ctx.settings.bloom,
+            bloom_levels: ctx.plan.settings.bloom_levels,
+            sampled: None,
+        })
+    }
+
+    /// The effect's push constants for a frame.
+    fn push(&self, frame: &FrameCtx) -> [u32; 8] {
+        let p = frame.params;
+        let texel = |shift: u32| {
+            let w = (p.extent.width >> shift).max(1);
+            let h = (p.extent.height >> shift).max(1);
+            [1.0 / w as f32, 1.0 / h as f32]
+        };
+        let f = |v: f32| v.to_bits();
+        let mut push = [0u32; 8];
+        match self.kind {
+            PostKind::Ssao => {
+                let s = self.ssao;
+                push[..4].copy_from_slice(&[f(s.radius), f(s.bias), f(s.power), s.samples.clamp(1, 64)]);
+            }
+            PostKind::SsaoBlur => {}
+            PostKind::BloomDown(k) => {
+                let t = texel(self.shifts[0]);
+                push[..4].copy_from_slice(&[f(t[0]), f(t[1]), f(self.bloom.threshold), u32::from(k == 1)]);
+            }
+            PostKind::BloomUp(_) => {
+                let (b, t) = (texel(self.shifts[1]), texel(self.target_shift));
+                push[..4].copy_from_slice(&[f(b[0]), f(b[1]), f(t[0]), f(t[1])]);
+            }
+            PostKind::Tonemap => {
+                let scale = self.bloom.intensity / self.bloom_levels.max(1) as f32;
+                let t = texel(self.target_shift);
+                push[..6].copy_from_slice(&[f(p.exposure), p.display_op, p.meter_stride, f(scale), f(t[0]), f(t[1])]);
+            }
+            PostKind::Fxaa => {
+                let t = texel(self.target_shift);
+                push[..2].copy_from_slice(&[f(t[0]), f(t[1])]);
+            }
+        }
+        push
+    }
+}
+
+impl Pass for Post {
+    fn resize(&mut self, ctx: &mut SizeCtx) -> gpu::Result<()> {
+        let n = self.samples.len() as u32;
+        let pool = DescriptorPool::new(
+            ctx.device,
+            1,
+            &[vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: n.max(1) }],
+            "post descriptor pool",
+        )?;
+        let set = pool.allocate(&[self.set_layout.raw])?[0];
+        let infos: Vec<[vk::DescriptorImageInfo; 1]> = self
+            .samples
+            .iter()
+            .map(|&a| {
+                let depth = a == plan::DEPTH;
+                let nearest = depth || ctx.plan.attachments[a as usize].slot == plan::Slot::AoRaw;
+                let layout = if depth {
+                    vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL
+                } else {
+                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL
+                };
+                let view = ctx.targets.sampled_view(a).expect("sampled attachments are owned");
+                let sampler = if nearest { ctx.samplers.nearest.raw } else { ctx.samplers.linear.raw };
+                [vk::DescriptorImageInfo::default().sampler(sampler).image_view(view).image_layout(layout)]
+            })
+            .collect();
+        let writes: Vec<_> = infos
+            .iter()
+            .enumerate()
+            .map(|(b, info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(b as u32)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .image_info(info)
+            })
+            .collect();
+        ctx.device.update_descriptor_sets(&writes);
+        if let Some(old) = self.sampled.replace((pool, set)) {
+            ctx.retired.retire(old);
+        }
+        Ok(())
+    }
+
+    fn record(&self, enc: &Encoder, frame: &FrameCtx) {
+        let (_, set) = self.sampled.as_ref().expect("resized before the first frame");
+        enc.bind(&self.pipeline, &self.layout, &[frame.frame_set(), *set]);
+        enc.push_bytes(&self.layout, vk::ShaderStageFlags::FRAGMENT, bytemuck::cast_slice(&self.push(frame)));
+        enc.draw(3, 1, 0, 0);
+    }
+}

@@ -1,0 +1,243 @@
+//! The command encoder: every `vkCmd*` call the render passes make, each wrapped in one
+//! small `unsafe` block, so that `src/render/` records without `unsafe` of its own.
+//!
+//! An [`Encoder`] borrows the device and a command buffer in the recording state. Its
+//! safety contract is the caller's when it is created ([`Encoder::new`]): the command buffer
+//! is recording, and every object passed to a method outlives the command buffer's
+//! execution (the renderer owns them and waits for the frame's fence before dropping them,
+//! or retires them to the frame slot's deletion queue). Vulkan's remaining valid-usage
+//! rules (render-pass state, bound layouts) are checked by the validation layer in tests.
+
+use super::{Buffer, Device, Label, Pipeline, PipelineLayout, QueryPool};
+use ash::vk;
+
+/// Records into one command buffer.
+#[derive(Clone, Copy)]
+pub struct Encoder<'a> {
+    device: &'a Device,
+    cmd: vk::CommandBuffer,
+}
+
+impl<'a> Encoder<'a> {
+    /// An encoder for `cmd`, which must be in the recording state for as long as the
+    /// encoder is used.
+    pub fn new(device: &'a Device, cmd: vk::CommandBuffer) -> Encoder<'a> {
+        Encoder { device, cmd }
+    }
+
+    pub fn raw(&self) -> vk::CommandBuffer {
+        self.cmd
+    }
+
+    /// A debug label around what is recorded until the returned guard drops.
+    pub fn label(&self, name: &str) -> Label<'a> {
+        self.device.label(self.cmd, name)
+    }
+
+    // --- render passes --------------------------------------------------------------------
+
+    /// Begins `render_pass` on `framebuffer` over `extent` (inline contents) and sets the
+    /// viewport and scissor to the whole area.
+    pub fn begin_render_pass(
+        &self,
+        render_pass: vk::RenderPass,
+        framebuffer: vk::Framebuffer,
+        extent: vk::Extent2D,
+        clears: &[vk::ClearValue],
+    ) {
+        let area = vk::Rect2D { offset: vk::Offset2D::default(), extent };
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(render_pass)
+            .framebuffer(framebuffer)
+            .render_area(area)
+            .clear_values(clears);
+        let viewport = vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: extent.width as f32,
+            height: extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        let d = self.device.raw();
+        // SAFETY: recording outside a render pass (encoder contract); the pass and
+        // framebuffer are compatible (built from the same plan pass).
+        unsafe { d.cmd_begin_render_pass(self.cmd, &begin, vk::SubpassContents::INLINE) };
+        // SAFETY: inside the render pass just begun; every pipeline uses dynamic viewport/scissor.
+        unsafe { d.cmd_set_viewport(self.cmd, 0, &[viewport]) };
+        // SAFETY: as above.
+        unsafe { d.cmd_set_scissor(self.cmd, 0, &[area]) };
+    }
+
+    pub fn next_subpass(&self) {
+        // SAFETY: inside a render pass with a further subpass (the plan's subpass count).
+        unsafe { self.device.raw().cmd_next_subpass(self.cmd, vk::SubpassContents::INLINE) };
+    }
+
+    pub fn end_render_pass(&self) {
+        // SAFETY: inside a render pass, in its last subpass.
+        unsafe { self.device.raw().cmd_end_render_pass(self.cmd) };
+    }
+
+    // --- state ----------------------------------------------------------------------------
+
+    pub fn bind_pipeline(&self, pipeline: &Pipeline) {
+        // SAFETY: the pipeline is alive (encoder contract).
+        unsafe { self.device.raw().cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw) };
+    }
+
+    /// Binds `sets` of `layout` starting at set `first`.
+    pub fn bind_sets(&self, layout: &PipelineLayout, first: u32, sets: &[vk::DescriptorSet]) {
+        // SAFETY: the layout and sets are alive and every binding of the sets was written.
+        unsafe {
+            self.device.raw().cmd_bind_descriptor_sets(
+                self.cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                layout.raw,
+                first,
+                sets,
+                &[],
+            )
+        };
+    }
+
+    /// Binds `pipeline` and `sets` (from set 0) of its `layout`.
+    pub fn bind(&self, pipeline: &Pipeline, layout: &PipelineLayout, sets: &[vk::DescriptorSet]) {
+        self.bind_pipeline(pipeline);
+        self.bind_sets(layout, 0, sets);
+    }
+
+    /// Push constants at offset 0 of `layout`'s range for `stages`.
+    pub fn push<T: bytemuck::NoUninit>(&self, layout: &PipelineLayout, stages: vk::ShaderStageFlags, value: &T) {
+        self.push_bytes(layout, stages, bytemuck::bytes_of(value));
+    }
+
+    pub fn push_bytes(&self, layout: &PipelineLayout, stages: vk::ShaderStageFlags, bytes: &[u8]) {
+        // SAFETY: the layout has a push range for `stages` covering `bytes` (checked by validation).
+        unsafe { self.device.raw().cmd_push_constants(self.cmd, layout.raw, stages, 0, bytes) };
+    }
+
+    pub fn bind_vertex_buffer(&self, buffer: &Buffer) {
+        // SAFETY: the buffer is alive and has VERTEX_BUFFER usage.
+        unsafe { self.device.raw().cmd_bind_vertex_buffers(self.cmd, 0, &[buffer.raw], &[0]) };
+    }
+
+    /// Binds `buffer` as the 32-bit index buffer.
+    pub fn bind_index_buffer(&self, buffer: &Buffer) {
+        // SAFETY: the buffer is alive and has INDEX_BUFFER usage.
+        unsafe { self.device.raw().cmd_bind_index_buffer(self.cmd, buffer.raw, 0, vk::IndexType::UINT32) };
+    }
+
+    /// Stencil compare and write masks of both faces (dynamic state of the stencil pipelines).
+    pub fn stencil_masks(&self, compare: u32, write: u32) {
+        let both = vk::StencilFaceFlags::FRONT_AND_BACK;
+        // SAFETY: the bound pipeline has dynamic stencil masks.
+        unsafe { self.device.raw().cmd_set_stencil_compare_mask(self.cmd, both, compare) };
+        // SAFETY: as above.
+        unsafe { self.device.raw().cmd_set_stencil_write_mask(self.cmd, both, write) };
+    }
+
+    pub fn stencil_compare_mask(&self, compare: u32) {
+        // SAFETY: the bound pipeline has a dynamic stencil compare mask.
+        unsafe {
+            self.device.raw().cmd_set_stencil_compare_mask(self.cmd, vk::StencilFaceFlags::FRONT_AND_BACK, compare)
+        };
+    }
+
+    pub fn stencil_write_mask(&self, write: u32) {
+        // SAFETY: the bound pipeline has a dynamic stencil write mask.
+        unsafe { self.device.raw().cmd_set_stencil_write_mask(self.cmd, vk::StencilFaceFlags::FRONT_AND_BACK, write) };
+    }
+
+    // --- draws ----------------------------------------------------------------------------
+
+    pub fn draw(&self, vertices: u32, instances: u32, first_vertex: u32, first_instance: u32) {
+        // SAFETY: inside a render pass with a pipeline bound.
+        unsafe { self.device.raw().cmd_draw(self.cmd, vertices, instances, first_vertex, first_instance) };
+    }
+
+    pub fn draw_indexed(
+        &self,
+        indices: u32,
+        instances: u32,
+        first_index: u32,
+        vertex_offset: i32,
+        first_instance: u32,
+    ) {
+        // SAFETY: inside a render pass with a pipeline, vertex and index buffer bound.
+        unsafe {
+            self.device.raw().cmd_draw_indexed(self.cmd, indices, instances, first_index, vertex_offset, first_instance)
+        };
+    }
+
+    // --- queries --------------------------------------------------------------------------
+
+    pub fn reset_queries(&self, pool: &QueryPool) {
+        pool.cmd_reset(self.cmd);
+    }
+
+    pub fn begin_query(&self, pool: &QueryPool, index: u32, flags: vk::QueryControlFlags) {
+        // SAFETY: the query was reset in this command buffer and is not active.
+        unsafe { self.device.raw().cmd_begin_query(self.cmd, pool.raw, index, flags) };
+    }
+
+    pub fn end_query(&self, pool: &QueryPool, index: u32) {
+        // SAFETY: the query is active, begun in the same subpass.
+        unsafe { self.device.raw().cmd_end_query(self.cmd, pool.raw, index) };
+    }
+
+    /// A timestamp once every earlier command has finished.
+    pub fn timestamp(&self, pool: &QueryPool, index: u32) {
+        // SAFETY: the query was reset in this command buffer.
+        unsafe {
+            self.device.raw().cmd_write_timestamp(self.cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, pool.raw, index)
+        };
+    }
+
+    // --- transfers and barriers -----------------------------------------------------------
+
+    /// A pipeline barrier (outside a render pass).
+    pub fn barrier(
+        &self,
+        src: vk::PipelineStageFlags,
+        dst: vk::PipelineStageFlags,
+        memory: &[vk::MemoryBarrier<'_>],
+        images: &[vk::ImageMemoryBarrier<'_>],
+    ) {
+        // SAFETY: outside a render pass; the barriers name live images.
+        unsafe {
+            self.device.raw().cmd_pipeline_barrier(
+                self.cmd,
+                src,
+                dst,
+                vk::DependencyFlags::empty(),
+                memory,
+                &[],
+                images,
+            )
+        };
+    }
+
+    /// Copies one aspect of mip 0 of `image` (in TRANSFER_SRC_OPTIMAL) into `buffer`.
+    pub fn copy_image_to_buffer(
+        &self,
+        image: vk::Image,
+        aspect: vk::ImageAspectFlags,
+        extent: vk::Extent2D,
+        buffer: &Buffer,
+    ) {
+        let region = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(aspect).layer_count(1))
+            .image_extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 });
+        // SAFETY: the image is in TRANSFER_SRC_OPTIMAL and the buffer holds the region.
+        unsafe {
+            self.device.raw().cmd_copy_image_to_buffer(
+                self.cmd,
+                image,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                buffer.raw,
+                &[region],
+            )
+        };
+    }
+}
