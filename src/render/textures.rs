@@ -3,7 +3,9 @@
 //! 1×1 defaults for absent maps (white albedo/specular/alpha, flat normal).
 
 use crate::scene::TextureData;
-use crate::vk::{self as gpu, Buffer, CommandContext, Device, Image, ImageDesc, Sampler};
+use crate::vk::{
+    self as gpu, color_levels, image_barrier, Buffer, CommandContext, Device, Encoder, Image, ImageDesc, Sampler,
+};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use std::sync::Arc;
@@ -82,8 +84,7 @@ impl TextureSet {
 fn upload(device: &Arc<Device>, cmd: vk::CommandBuffer, t: &TextureData) -> gpu::Result<(Image, Vec<Buffer>)> {
     let format = if t.srgb { vk::Format::R8G8B8A8_SRGB } else { vk::Format::R8G8B8A8_UNORM };
     let levels = crate::scene::texture::mip_levels(t.width, t.height);
-    let features = device.format_features(format);
-    let blit = features.contains(
+    let blit = device.format_features(format).contains(
         vk::FormatFeatureFlags::BLIT_SRC
             | vk::FormatFeatureFlags::BLIT_DST
             | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR,
@@ -105,187 +106,81 @@ fn upload(device: &Arc<Device>, cmd: vk::CommandBuffer, t: &TextureData) -> gpu:
     } else {
         crate::scene::texture::mip_chain(t).into_iter().map(|l| (l.rgba, l.width, l.height)).collect()
     };
-    let d = device.raw();
-    let range = |base: u32, count: u32| {
-        vk::ImageSubresourceRange::default()
-            .aspect_mask(vk::ImageAspectFlags::COLOR)
-            .base_mip_level(base)
-            .level_count(count)
-            .layer_count(1)
-    };
-    let barrier = |img: vk::Image,
-                   r: vk::ImageSubresourceRange,
-                   from: vk::ImageLayout,
-                   to: vk::ImageLayout,
-                   src: vk::AccessFlags,
-                   dst: vk::AccessFlags| {
-        vk::ImageMemoryBarrier::default()
-            .image(img)
-            .subresource_range(r)
-            .old_layout(from)
-            .new_layout(to)
-            .src_access_mask(src)
-            .dst_access_mask(dst)
-            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-    };
-    let transfer = vk::PipelineStageFlags::TRANSFER;
-    let none = vk::DependencyFlags::empty();
+    use vk::{AccessFlags as A, ImageLayout as L, PipelineStageFlags as S};
+    let enc = Encoder::new(device, cmd);
+    let all = color_levels(0, levels);
+    let to_dst =
+        image_barrier(image.raw, all, (L::UNDEFINED, L::TRANSFER_DST_OPTIMAL), (A::empty(), A::TRANSFER_WRITE));
+    enc.barrier(S::TOP_OF_PIPE, S::TRANSFER, &[], &[to_dst]);
     let mut staging = Vec::new();
-    // SAFETY (whole block): cmd is recording outside a render pass; image and buffers live
-    // until the submission completes (the caller keeps the staging buffers).
-    unsafe {
-        let to_dst = barrier(
-            image.raw,
-            range(0, levels),
-            vk::ImageLayout::UNDEFINED,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            vk::AccessFlags::empty(),
-            vk::AccessFlags::TRANSFER_WRITE,
-        );
-        d.cmd_pipeline_barrier(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, transfer, none, &[], &[], &[to_dst]);
-        for (level, (data, w, h)) in cpu_levels.iter().enumerate() {
-            let mut buf = Buffer::new(
-                device,
-                data.len() as u64,
-                vk::BufferUsageFlags::TRANSFER_SRC,
-                MemoryLocation::CpuToGpu,
-                &format!("{} staging", t.name),
-            )?;
-            buf.write(0, data)?;
-            let region = vk::BufferImageCopy::default()
-                .image_subresource(
-                    vk::ImageSubresourceLayers::default()
-                        .aspect_mask(vk::ImageAspectFlags::COLOR)
-                        .mip_level(level as u32)
-                        .layer_count(1),
-                )
-                .image_extent(vk::Extent3D { width: *w, height: *h, depth: 1 });
-            d.cmd_copy_buffer_to_image(cmd, buf.raw, image.raw, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &[region]);
-            staging.push(buf);
-        }
-        if blit {
-            let (mut w, mut h) = (t.width as i32, t.height as i32);
-            for level in 1..levels {
-                let src = barrier(
-                    image.raw,
-                    range(level - 1, 1),
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                    vk::AccessFlags::TRANSFER_READ,
-                );
-                d.cmd_pipeline_barrier(cmd, transfer, transfer, none, &[], &[], &[src]);
-                let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
-                let layers = |l: u32| {
-                    vk::ImageSubresourceLayers::default()
-                        .aspect_mask(vk::ImageAspectFlags::COLOR)
-                        .mip_level(l)
-                        .layer_count(1)
-                };
-                let region = vk::ImageBlit::default()
-                    .src_subresource(layers(level - 1))
-                    .src_offsets([vk::Offset3D::default(), vk::Offset3D { x: w, y: h, z: 1 }])
-                    .dst_subresource(layers(level))
-                    .dst_offsets([vk::Offset3D::default(), vk::Offset3D { x: nw, y: nh, z: 1 }]);
-                d.cmd_blit_image(
-                    cmd,
-                    image.raw,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    image.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &[region],
-                    vk::Filter::LINEAR,
-                );
-                (w, h) = (nw, nh);
-            }
-            // Levels 0..n-1 are TRANSFER_SRC, the last one TRANSFER_DST.
-            let mut to_read = Vec::new();
-            if levels > 1 {
-                to_read.push(barrier(
-                    image.raw,
-                    range(0, levels - 1),
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                    vk::AccessFlags::TRANSFER_READ,
-                    vk::AccessFlags::SHADER_READ,
-                ));
-            }
-            to_read.push(barrier(
-                image.raw,
-                range(levels - 1, 1),
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                vk::AccessFlags::TRANSFER_WRITE,
-                vk::AccessFlags::SHADER_READ,
-            ));
-            d.cmd_pipeline_barrier(cmd, transfer, vk::PipelineStageFlags::FRAGMENT_SHADER, none, &[], &[], &to_read);
-        } else {
-            let to_read = barrier(
-                image.raw,
-                range(0, levels),
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                vk::AccessFlags::TRANSFER_WRITE,
-                vk::AccessFlags::SHADER_READ,
-            );
-            d.cmd_pipeline_barrier(cmd, transfer, vk::PipelineStageFlags::FRAGMENT_SHADER, none, &[], &[], &[to_read]);
-        }
+    for (level, (data, w, h)) in cpu_levels.iter().enumerate() {
+        let usage = vk::BufferUsageFlags::TRANSFER_SRC;
+        let mut buf =
+            Buffer::new(device, data.len() as u64, usage, MemoryLocation::CpuToGpu, &format!("{} staging", t.name))?;
+        buf.write(0, data)?;
+        enc.copy_buffer_to_level(&buf, image.raw, level as u32, vk::Extent2D { width: *w, height: *h });
+        staging.push(buf);
     }
+    let to_read = |range, from, access| {
+        image_barrier(image.raw, range, (from, L::SHADER_READ_ONLY_OPTIMAL), (access, A::SHADER_READ))
+    };
+    if !blit {
+        enc.barrier(S::TRANSFER, S::FRAGMENT_SHADER, &[], &[to_read(all, L::TRANSFER_DST_OPTIMAL, A::TRANSFER_WRITE)]);
+        return Ok((image, staging));
+    }
+    // Each level is blitted from the one above, which moves to TRANSFER_SRC first.
+    let mut size = vk::Extent2D { width: t.width, height: t.height };
+    for level in 1..levels {
+        let above = color_levels(level - 1, 1);
+        let src = image_barrier(
+            image.raw,
+            above,
+            (L::TRANSFER_DST_OPTIMAL, L::TRANSFER_SRC_OPTIMAL),
+            (A::TRANSFER_WRITE, A::TRANSFER_READ),
+        );
+        enc.barrier(S::TRANSFER, S::TRANSFER, &[], &[src]);
+        let next = vk::Extent2D { width: (size.width / 2).max(1), height: (size.height / 2).max(1) };
+        enc.blit_mip(image.raw, level, size, next);
+        size = next;
+    }
+    // Levels 0..n-1 are TRANSFER_SRC, the last one TRANSFER_DST.
+    let mut to_shader = Vec::new();
+    if levels > 1 {
+        to_shader.push(to_read(color_levels(0, levels - 1), L::TRANSFER_SRC_OPTIMAL, A::TRANSFER_READ));
+    }
+    to_shader.push(to_read(color_levels(levels - 1, 1), L::TRANSFER_DST_OPTIMAL, A::TRANSFER_WRITE));
+    enc.barrier(S::TRANSFER, S::FRAGMENT_SHADER, &[], &to_shader);
     Ok((image, staging))
 }
 
 /// Reads mip `level` of a sampled RGBA8 texture back (tightly packed), e.g. to check mipmaps.
 /// The image is in SHADER_READ_ONLY_OPTIMAL before and after.
 pub fn read_level(device: &Arc<Device>, image: &Image, level: u32) -> gpu::Result<Vec<u8>> {
-    let (w, h) = ((image.extent.width >> level).max(1), (image.extent.height >> level).max(1));
-    let buffer = Buffer::new(
-        device,
-        w as u64 * h as u64 * 4,
-        vk::BufferUsageFlags::TRANSFER_DST,
-        MemoryLocation::GpuToCpu,
-        "mip readback",
-    )?;
-    let range = vk::ImageSubresourceRange::default()
-        .aspect_mask(vk::ImageAspectFlags::COLOR)
-        .base_mip_level(level)
-        .level_count(1)
-        .layer_count(1);
-    let to_src = vk::ImageMemoryBarrier::default()
-        .image(image.raw)
-        .subresource_range(range)
-        .old_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
-        .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-        .src_access_mask(vk::AccessFlags::SHADER_READ)
-        .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
-        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED);
-    let back = to_src
-        .old_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-        .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
-        .src_access_mask(vk::AccessFlags::TRANSFER_READ)
-        .dst_access_mask(vk::AccessFlags::SHADER_READ);
-    let region = vk::BufferImageCopy::default()
-        .image_subresource(
-            vk::ImageSubresourceLayers::default()
-                .aspect_mask(vk::ImageAspectFlags::COLOR)
-                .mip_level(level)
-                .layer_count(1),
-        )
-        .image_extent(vk::Extent3D { width: w, height: h, depth: 1 });
-    let host = vk::MemoryBarrier::default()
-        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-        .dst_access_mask(vk::AccessFlags::HOST_READ);
-    let d = device.raw();
+    use vk::{AccessFlags as A, ImageLayout as L, PipelineStageFlags as S};
+    let extent =
+        vk::Extent2D { width: (image.extent.width >> level).max(1), height: (image.extent.height >> level).max(1) };
+    let size = extent.width as u64 * extent.height as u64 * 4;
+    let buffer =
+        Buffer::new(device, size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, "mip readback")?;
+    let range = color_levels(level, 1);
+    let to_src = image_barrier(
+        image.raw,
+        range,
+        (L::SHADER_READ_ONLY_OPTIMAL, L::TRANSFER_SRC_OPTIMAL),
+        (A::SHADER_READ, A::TRANSFER_READ),
+    );
+    let back = image_barrier(
+        image.raw,
+        range,
+        (L::TRANSFER_SRC_OPTIMAL, L::SHADER_READ_ONLY_OPTIMAL),
+        (A::TRANSFER_READ, A::SHADER_READ),
+    );
+    let host = vk::MemoryBarrier::default().src_access_mask(A::TRANSFER_WRITE).dst_access_mask(A::HOST_READ);
     CommandContext::new(device, "mip readback")?.run(|cmd| {
-        let (frag, transfer, none) =
-            (vk::PipelineStageFlags::FRAGMENT_SHADER, vk::PipelineStageFlags::TRANSFER, vk::DependencyFlags::empty());
-        // SAFETY: cmd is recording outside a render pass; image and buffer are alive.
-        unsafe {
-            d.cmd_pipeline_barrier(cmd, frag, transfer, none, &[], &[], &[to_src]);
-            d.cmd_copy_image_to_buffer(cmd, image.raw, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.raw, &[region]);
-            d.cmd_pipeline_barrier(cmd, transfer, frag | vk::PipelineStageFlags::HOST, none, &[host], &[], &[back]);
-        }
+        let enc = Encoder::new(device, cmd);
+        enc.barrier(S::FRAGMENT_SHADER, S::TRANSFER, &[], &[to_src]);
+        enc.copy_level_to_buffer(image.raw, vk::ImageAspectFlags::COLOR, level, extent, &buffer);
+        enc.barrier(S::TRANSFER, S::FRAGMENT_SHADER | S::HOST, &[host], &[back]);
     })?;
-    Ok(buffer.mapped().map(|m| m[..(w * h * 4) as usize].to_vec()).unwrap_or_default())
+    Ok(buffer.mapped().map(|m| m[..size as usize].to_vec()).unwrap_or_default())
 }

@@ -226,8 +226,21 @@ impl<'a> Encoder<'a> {
         extent: vk::Extent2D,
         buffer: &Buffer,
     ) {
+        self.copy_level_to_buffer(image, aspect, 0, extent, buffer);
+    }
+
+    /// Copies one aspect of mip `level` (of size `extent`) of `image` (in
+    /// TRANSFER_SRC_OPTIMAL) into `buffer`, tightly packed.
+    pub fn copy_level_to_buffer(
+        &self,
+        image: vk::Image,
+        aspect: vk::ImageAspectFlags,
+        level: u32,
+        extent: vk::Extent2D,
+        buffer: &Buffer,
+    ) {
         let region = vk::BufferImageCopy::default()
-            .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(aspect).layer_count(1))
+            .image_subresource(layers(aspect, level))
             .image_extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 });
         // SAFETY: the image is in TRANSFER_SRC_OPTIMAL and the buffer holds the region.
         unsafe {
@@ -240,4 +253,78 @@ impl<'a> Encoder<'a> {
             )
         };
     }
+
+    /// Copies `buffer` (tightly packed) into colour mip `level` (of size `extent`) of `image`,
+    /// which is in TRANSFER_DST_OPTIMAL.
+    pub fn copy_buffer_to_level(&self, buffer: &Buffer, image: vk::Image, level: u32, extent: vk::Extent2D) {
+        let region = vk::BufferImageCopy::default()
+            .image_subresource(layers(vk::ImageAspectFlags::COLOR, level))
+            .image_extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 });
+        // SAFETY: the image is in TRANSFER_DST_OPTIMAL and the buffer holds the region.
+        unsafe {
+            self.device.raw().cmd_copy_buffer_to_image(
+                self.cmd,
+                buffer.raw,
+                image,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+            )
+        };
+    }
+
+    /// Linearly filtered blit of colour mip `level - 1` (size `from`, TRANSFER_SRC_OPTIMAL) into
+    /// mip `level` (size `to`, TRANSFER_DST_OPTIMAL) of the same image.
+    pub fn blit_mip(&self, image: vk::Image, level: u32, from: vk::Extent2D, to: vk::Extent2D) {
+        let corner = |e: vk::Extent2D| vk::Offset3D { x: e.width as i32, y: e.height as i32, z: 1 };
+        let region = vk::ImageBlit::default()
+            .src_subresource(layers(vk::ImageAspectFlags::COLOR, level - 1))
+            .src_offsets([vk::Offset3D::default(), corner(from)])
+            .dst_subresource(layers(vk::ImageAspectFlags::COLOR, level))
+            .dst_offsets([vk::Offset3D::default(), corner(to)]);
+        // SAFETY: the two levels are in the layouts named; the format supports linear blits
+        // (the caller checked BLIT_SRC | BLIT_DST | SAMPLED_IMAGE_FILTER_LINEAR).
+        unsafe {
+            self.device.raw().cmd_blit_image(
+                self.cmd,
+                image,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                image,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+                vk::Filter::LINEAR,
+            )
+        };
+    }
+}
+
+fn layers(aspect: vk::ImageAspectFlags, level: u32) -> vk::ImageSubresourceLayers {
+    vk::ImageSubresourceLayers::default().aspect_mask(aspect).mip_level(level).layer_count(1)
+}
+
+/// Colour mips `base..base + count` of layer 0.
+pub fn color_levels(base: u32, count: u32) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange::default()
+        .aspect_mask(vk::ImageAspectFlags::COLOR)
+        .base_mip_level(base)
+        .level_count(count)
+        .layer_count(1)
+}
+
+/// The one image barrier builder: a layout transition of `range` of `image` with the access
+/// masks that order it (no queue family transfer).
+pub fn image_barrier(
+    image: vk::Image,
+    range: vk::ImageSubresourceRange,
+    (old, new): (vk::ImageLayout, vk::ImageLayout),
+    (src, dst): (vk::AccessFlags, vk::AccessFlags),
+) -> vk::ImageMemoryBarrier<'static> {
+    vk::ImageMemoryBarrier::default()
+        .image(image)
+        .subresource_range(range)
+        .old_layout(old)
+        .new_layout(new)
+        .src_access_mask(src)
+        .dst_access_mask(dst)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
 }

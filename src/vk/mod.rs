@@ -42,7 +42,7 @@ mod swapchain;
 pub use command::{CommandContext, Fence, QueryPool};
 pub use debug::{Label, MessageLog, ValidationMessage};
 pub use device::{Device, DeviceChoice, PhysicalDeviceInfo};
-pub use encoder::Encoder;
+pub use encoder::{color_levels, image_barrier, Encoder};
 pub use error::{Error, Result};
 pub use instance::{Instance, InstanceDesc};
 pub use memory::{Buffer, Image, ImageDesc};
