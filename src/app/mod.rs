@@ -678,8 +678,7 @@ fn digit_view(code: KeyCode) -> Option<DebugView> {
 
 /// The view's command-line name (`light-volumes`), used for file names.
 pub fn view_name(v: DebugView) -> String {
-    use clap::ValueEnum;
-    v.to_possible_value().map(|p| p.get_name().to_owned()).unwrap_or_else(|| format!("{v:?}"))
+    vkdefer::settings::Choice::name(v).to_owned()
 }
 
 /// Records a copy of swapchain image `index` (which the scene render pass left in

@@ -4,16 +4,7 @@
 
 use ash::vk;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Preset {
-    /// albedo+spec RGBA8 sRGB, octahedral normal + shininess A2B10G10R10; position from depth (64 bits).
-    Compact,
-    /// position RGBA16F, normal+shininess RGBA16F, albedo+spec RGBA8 sRGB (160 bits).
-    Wide,
-    /// The original report: position, colour, normal, specular, tangent, binormal, normal map, all RGBA32F (896 bits).
-    Report,
-}
+pub use crate::settings::{FormatOverride, Preset};
 
 /// The values a target holds, which decides the formats that can store it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -61,16 +52,6 @@ const REPORT: &[Target] = &[
 ];
 
 impl Preset {
-    pub const ALL: [Preset; 3] = [Preset::Compact, Preset::Wide, Preset::Report];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Preset::Compact => "compact",
-            Preset::Wide => "wide",
-            Preset::Report => "report",
-        }
-    }
-
     /// The preset's default targets.
     pub fn targets(self) -> &'static [Target] {
         match self {
@@ -108,21 +89,21 @@ impl Preset {
     }
 }
 
-/// Formats a G-buffer target may be overridden to: (name, format, channels, range it stores).
-const OVERRIDE_FORMATS: &[(&str, vk::Format, u32, ValueRange)] = &[
-    ("R8G8B8A8_UNORM", vk::Format::R8G8B8A8_UNORM, 4, Unit),
-    ("R8G8B8A8_SRGB", vk::Format::R8G8B8A8_SRGB, 4, Unit),
-    ("R8G8B8A8_SNORM", vk::Format::R8G8B8A8_SNORM, 4, Signed),
-    ("A2B10G10R10_UNORM_PACK32", vk::Format::A2B10G10R10_UNORM_PACK32, 4, Unit),
-    ("B10G11R11_UFLOAT_PACK32", vk::Format::B10G11R11_UFLOAT_PACK32, 3, Unit),
-    ("R16G16_UNORM", vk::Format::R16G16_UNORM, 2, Unit),
-    ("R16G16_SNORM", vk::Format::R16G16_SNORM, 2, Signed),
-    ("R16G16_SFLOAT", vk::Format::R16G16_SFLOAT, 2, Unbounded),
-    ("R16G16B16A16_UNORM", vk::Format::R16G16B16A16_UNORM, 4, Unit),
-    ("R16G16B16A16_SNORM", vk::Format::R16G16B16A16_SNORM, 4, Signed),
-    ("R16G16B16A16_SFLOAT", vk::Format::R16G16B16A16_SFLOAT, 4, Unbounded),
-    ("R32G32_SFLOAT", vk::Format::R32G32_SFLOAT, 2, Unbounded),
-    ("R32G32B32A32_SFLOAT", vk::Format::R32G32B32A32_SFLOAT, 4, Unbounded),
+/// What each format of [`crate::settings::OVERRIDE_FORMATS`] stores: (format, channels, range).
+const OVERRIDE_STORES: &[(vk::Format, u32, ValueRange)] = &[
+    (vk::Format::R8G8B8A8_UNORM, 4, Unit),
+    (vk::Format::R8G8B8A8_SRGB, 4, Unit),
+    (vk::Format::R8G8B8A8_SNORM, 4, Signed),
+    (vk::Format::A2B10G10R10_UNORM_PACK32, 4, Unit),
+    (vk::Format::B10G11R11_UFLOAT_PACK32, 3, Unit),
+    (vk::Format::R16G16_UNORM, 2, Unit),
+    (vk::Format::R16G16_SNORM, 2, Signed),
+    (vk::Format::R16G16_SFLOAT, 2, Unbounded),
+    (vk::Format::R16G16B16A16_UNORM, 4, Unit),
+    (vk::Format::R16G16B16A16_SNORM, 4, Signed),
+    (vk::Format::R16G16B16A16_SFLOAT, 4, Unbounded),
+    (vk::Format::R32G32_SFLOAT, 2, Unbounded),
+    (vk::Format::R32G32B32A32_SFLOAT, 4, Unbounded),
 ];
 
 fn can_store(format_range: ValueRange, needed: ValueRange) -> bool {
@@ -130,26 +111,6 @@ fn can_store(format_range: ValueRange, needed: ValueRange) -> bool {
         Unit => true,
         Signed => format_range != Unit,
         Unbounded => format_range == Unbounded,
-    }
-}
-
-/// `TARGET=FORMAT`, e.g. `normal=R16G16B16A16_SFLOAT`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FormatOverride {
-    pub target: String,
-    pub format: vk::Format,
-}
-
-impl std::str::FromStr for FormatOverride {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        let (target, name) = s.split_once('=').ok_or_else(|| format!("expected TARGET=FORMAT, got {s:?}"))?;
-        let name = name.trim().to_uppercase();
-        let format = OVERRIDE_FORMATS.iter().find(|f| f.0 == name).map(|f| f.1).ok_or_else(|| {
-            let names: Vec<&str> = OVERRIDE_FORMATS.iter().map(|f| f.0).collect();
-            format!("unknown format {name:?}; one of {}", names.join(", "))
-        })?;
-        Ok(FormatOverride { target: target.trim().to_lowercase(), format })
     }
 }
 
@@ -167,8 +128,11 @@ pub fn layout(preset: Preset, overrides: &[FormatOverride]) -> Result<Vec<Target
                 format!("preset {} has no target {:?}; its targets are {}", preset.name(), o.target, names.join(", "))
             })?;
         let t = &mut targets[i];
-        let &(fname, _, channels, range) =
-            OVERRIDE_FORMATS.iter().find(|f| f.1 == o.format).expect("parsed from the table");
+        let fname = format_name(o.format);
+        let &(_, channels, range) = OVERRIDE_STORES
+            .iter()
+            .find(|f| f.0 == o.format)
+            .ok_or_else(|| format!("{fname} cannot be a G-buffer target format"))?;
         if channels < t.channels {
             return Err(format!(
                 "target {} of {} needs {} channels; {fname} has {channels}",
@@ -220,7 +184,11 @@ pub fn format_bytes(format: vk::Format) -> u32 {
 
 /// The format's name as Vulkan spells it (without `VK_FORMAT_`).
 pub fn format_name(format: vk::Format) -> String {
-    OVERRIDE_FORMATS.iter().find(|f| f.1 == format).map(|f| f.0.to_owned()).unwrap_or_else(|| format!("{format:?}"))
+    crate::settings::OVERRIDE_FORMATS
+        .iter()
+        .find(|f| f.1 == format)
+        .map(|f| f.0.to_owned())
+        .unwrap_or_else(|| format!("{format:?}"))
 }
 
 /// `render --list-gbuffers`: each preset's targets, formats and bits per pixel.
@@ -262,5 +230,13 @@ mod tests {
         assert!(e.contains("no target \"depth\""), "{e}");
         assert!("normal=R5G6B5".parse::<FormatOverride>().unwrap_err().contains("unknown format"));
         assert!("normal".parse::<FormatOverride>().is_err());
+    }
+
+    #[test]
+    fn every_override_format_says_what_it_stores() {
+        for (name, format) in crate::settings::OVERRIDE_FORMATS {
+            assert!(OVERRIDE_STORES.iter().any(|f| f.0 == *format), "{name}");
+        }
+        assert_eq!(OVERRIDE_STORES.len(), crate::settings::OVERRIDE_FORMATS.len());
     }
 }

@@ -16,15 +16,7 @@ use crate::vk::{self as gpu, Device, RenderPass};
 use ash::vk;
 use std::sync::Arc;
 
-/// Which renderer a frame uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum RendererKind {
-    /// G-buffer, stencil-marked light volumes, tonemap: one render pass, three subpasses.
-    Deferred,
-    /// One pass that loops over every light per fragment: the reference (oracle).
-    Forward,
-}
+pub use crate::settings::RendererKind;
 
 /// What the plan depends on.
 #[derive(Clone, Debug, PartialEq)]

@@ -65,7 +65,7 @@
 use super::error::SceneError;
 use super::obj::{load_obj, LoadOptions};
 use super::{Attenuation, Camera, Light, LightKind, Material, Scene};
-use crate::render::{Antialias, LightVolumes, Preset, Settings, Tonemap};
+use crate::settings::{Antialias, LightVolumes, Preset, Settings, Tonemap};
 use glam::{EulerRot, Mat4, Quat, Vec3};
 use serde::Deserialize;
 use std::collections::HashMap;
@@ -782,7 +782,7 @@ bulbs = true
         assert!(s.bulbs);
         let (_, auto) = load(&d, "[settings]\nexposure = \"auto\"\nssao = false\n").unwrap();
         let mut s = Settings {
-            ssao: crate::render::SsaoSettings { enabled: true, ..Default::default() },
+            ssao: crate::settings::SsaoSettings { enabled: true, ..Default::default() },
             ..Default::default()
         };
         auto.apply(&mut s);

@@ -11,7 +11,7 @@
 //! decodes `n = T·x − B·y + N·z`.
 
 use super::TextureData;
-use crate::render::{linear_to_srgb, srgb_to_linear};
+use crate::color::{linear_to_srgb, srgb_to_linear};
 use glam::{Vec3, Vec4};
 use std::path::Path;
 

@@ -1,7 +1,10 @@
 //! `vkdefer bench`: GPU and CPU frame times, per-pass GPU time, and light-count sweeps.
 
+use super::args::{check_validation, FrameArgs};
 use anyhow::{bail, Context as _, Result};
+use clap::Args;
 use std::fmt::Write as _;
+use std::path::PathBuf;
 use std::sync::Arc;
 use vkdefer::render::{LightVolumes, Renderer, RendererKind, Settings};
 use vkdefer::scene::{builtin, Scene};
@@ -233,4 +236,67 @@ pub fn sweep_chart(rows: &[Row], path: &std::path::Path) -> Result<()> {
     chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw().map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))?;
     Ok(())
+}
+
+#[derive(Args, Clone)]
+pub(crate) struct BenchArgs {
+    #[command(flatten)]
+    pub(crate) frame: FrameArgs,
+    /// Timed frames per configuration (the median is reported).
+    #[arg(long, default_value_t = 10)]
+    pub(crate) frames: usize,
+    /// Untimed frames first.
+    #[arg(long, default_value_t = 2)]
+    pub(crate) warmup: usize,
+    /// Series over light counts, every method: `lights=1,64,256,1024`.
+    #[arg(long, value_name = "lights=N,N,...")]
+    pub(crate) sweep: Option<String>,
+    /// Also write the rows as CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    pub(crate) csv: Option<PathBuf>,
+    /// With --sweep: the chart of frame time against light count.
+    #[arg(long, value_name = "FILE.svg", default_value = "bench-sweep.svg")]
+    pub(crate) chart: PathBuf,
+}
+
+pub(crate) fn bench_cmd(args: &BenchArgs) -> Result<()> {
+    let f = &args.frame;
+    f.check()?;
+    let loaded = f.load()?;
+    let device = f.device()?;
+    // --lights is swept or added per run below, not to the base scene.
+    let mut base_scene = loaded.scene.clone();
+    base_scene.lights.truncate(base_scene.lights.len() - f.src.lights);
+    let base = loaded.settings.clone();
+    let cfg = BenchConfig { width: f.size.width, height: f.size.height, frames: args.frames, warmup: args.warmup };
+    let runs: Vec<(Settings, usize)> = match &args.sweep {
+        Some(s) => {
+            parse_sweep(s)?.into_iter().flat_map(|n| sweep_methods(&base).into_iter().map(move |m| (m, n))).collect()
+        }
+        None => vec![(base.clone(), f.src.lights)],
+    };
+    eprintln!(
+        "bench: {} configuration(s) on {}, {}x{}, {} frames each",
+        runs.len(),
+        device.info.name,
+        f.size.width,
+        f.size.height,
+        args.frames
+    );
+    let mut rows = Vec::new();
+    for (i, (settings, n)) in runs.iter().enumerate() {
+        let scene = scene_with_lights(&base_scene, *n, f.src.seed);
+        let row = measure(&device, settings, &scene, &cfg)?;
+        eprintln!("[{}/{}] {} with {} lights: {:.1} ms", i + 1, runs.len(), row.method, row.lights, row.gpu_median_ms);
+        rows.push(row);
+    }
+    print!("{}", table(&rows));
+    if let Some(path) = &args.csv {
+        std::fs::write(path, csv(&rows)).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if args.sweep.is_some() {
+        sweep_chart(&rows, &args.chart)?;
+        eprintln!("bench: wrote {}", args.chart.display());
+    }
+    check_validation(&device)
 }

@@ -2,13 +2,17 @@
 //! frame per attachment under the immediate and tiled models, GPU time per pass, PSNR
 //! against the `report` preset; a table, CSV, JSON and an SVG chart.
 
-use crate::bench::median;
+use super::args::{check_validation, choice, open_device, GpuArgs, OnOff, SceneArgs, SizeArgs};
+use super::bench::median;
 use anyhow::{bail, Context as _, Result};
+use clap::Args;
 use std::path::Path;
+use std::path::PathBuf;
 use std::sync::Arc;
 use vkdefer::profile::{self, FrameCounts, Model, PresetProfile};
 use vkdefer::render::{psnr, FrameStats, Preset, Renderer, RendererKind, Settings};
 use vkdefer::scene::Scene;
+use vkdefer::settings::LightVolumes;
 use vkdefer::vk::Device;
 
 pub struct ProfileConfig {
@@ -163,4 +167,76 @@ pub fn run(
     let svg = out_dir.join("profile.svg");
     profile::svg_chart(&results, &svg).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", svg.display()))?;
     Ok(results)
+}
+
+#[derive(Args, Clone)]
+pub(crate) struct ProfileArgs {
+    #[command(flatten)]
+    pub(crate) gpu: GpuArgs,
+    #[command(flatten)]
+    pub(crate) size: SizeArgs,
+    /// Presets to profile: `all` or a list such as `compact,wide`.
+    #[arg(long, default_value = "all")]
+    pub(crate) gbuffer: String,
+    /// Timed frames per preset (GPU times are medians).
+    #[arg(long, default_value_t = 5)]
+    pub(crate) frames: usize,
+    /// On-chip tile budget of the tiled model, in colour bits per pixel.
+    #[arg(long, default_value_t = vkdefer::profile::DEFAULT_TILE_BITS)]
+    pub(crate) tile_bits: u32,
+    /// Folder for profile.csv, profile.json and profile.svg.
+    #[arg(long, default_value = ".")]
+    pub(crate) out_dir: PathBuf,
+    /// How point and spot lights find their pixels [default: stencil, or the scene file's].
+    #[arg(long, value_parser = choice::<LightVolumes>())]
+    pub(crate) light_volumes: Option<LightVolumes>,
+    /// Profile each preset without SSAO, with it (`<preset>+ssao` rows), or both, to show what
+    /// SSAO's split of the frame costs.
+    #[arg(long, value_enum, default_value_t = SsaoProfile::Both)]
+    pub(crate) ssao: SsaoProfile,
+    /// Bloom in the profiled frames [default: the scene's: on in the built-in scene].
+    #[arg(long, value_enum)]
+    pub(crate) bloom: Option<OnOff>,
+    #[command(flatten)]
+    pub(crate) src: SceneArgs,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum SsaoProfile {
+    Off,
+    On,
+    Both,
+}
+
+pub(crate) fn profile(args: &ProfileArgs) -> Result<()> {
+    args.size.check()?;
+    if args.tile_bits == 0 {
+        bail!("--tile-bits must be at least 1");
+    }
+    let presets = parse_presets(&args.gbuffer)?;
+    let loaded = args.src.load()?;
+    let device = open_device(&args.gpu)?;
+    let scene = loaded.scene;
+    let mut base = loaded.settings;
+    base.light_volumes = args.light_volumes.unwrap_or(base.light_volumes);
+    if let Some(t) = args.bloom {
+        base.bloom.enabled = t == OnOff::On;
+    }
+    let ssao = match args.ssao {
+        SsaoProfile::Off => vec![false],
+        SsaoProfile::On => vec![true],
+        SsaoProfile::Both => vec![false, true],
+    };
+    let cfg = ProfileConfig {
+        width: args.size.width,
+        height: args.size.height,
+        frames: args.frames,
+        tile_bits: args.tile_bits,
+        ssao,
+    };
+    let results = run(&device, &base, &scene, &presets, &cfg, &args.out_dir)?;
+    check_validation(&device)?;
+    print!("{}", vkdefer::profile::table(&results));
+    eprintln!("profile: wrote profile.csv, profile.json and profile.svg in {}", args.out_dir.display());
+    Ok(())
 }

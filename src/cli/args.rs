@@ -1,0 +1,324 @@
+//! Arguments shared by the subcommands: size, device, scene source and frame settings,
+//! and how they turn into a loaded scene, [`Settings`] and an open device.
+
+use crate::cli::Result;
+use anyhow::bail;
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+use clap::Args;
+use std::path::PathBuf;
+use vkdefer::render::Renderer;
+use vkdefer::scene::file::load_scene_file;
+use vkdefer::scene::obj::{load_obj, LoadOptions};
+use vkdefer::scene::{builtin, Scene};
+use vkdefer::settings::{Antialias, Choice, FormatOverride, LightVolumes, Preset, RendererKind, Settings, Tonemap};
+use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc};
+
+/// The parser of a settings enum: its names are the possible values (listed with their help
+/// by `--help`, and by clap's error for a wrong value).
+pub(crate) fn choice<T: Choice + Send + Sync>() -> impl TypedValueParser<Value = T> {
+    let values = T::VARIANTS.iter().map(|v| match v.help() {
+        "" => PossibleValue::new(v.name()),
+        help => PossibleValue::new(v.name()).help(help),
+    });
+    PossibleValuesParser::new(values).map(|name| T::from_name(&name).expect("clap checked the name"))
+}
+
+/// Image or window size.
+#[derive(Args, Clone, Copy)]
+pub(crate) struct SizeArgs {
+    /// Width in pixels.
+    #[arg(long, default_value_t = 1280)]
+    pub(crate) width: u32,
+    /// Height in pixels.
+    #[arg(long, default_value_t = 720)]
+    pub(crate) height: u32,
+}
+
+impl SizeArgs {
+    pub(crate) fn check(&self) -> Result<()> {
+        if self.width == 0 || self.height == 0 {
+            bail!("--width and --height must be at least 1 (got {}x{})", self.width, self.height);
+        }
+        Ok(())
+    }
+}
+
+#[derive(Args, Clone)]
+pub(crate) struct GpuArgs {
+    /// Enable VK_LAYER_KHRONOS_validation with synchronization validation (also VKDEFER_VALIDATION=1);
+    /// any message makes the command fail.
+    #[arg(long)]
+    pub(crate) validation: bool,
+    /// Physical device: index or part of the name, as `vkdefer devices` lists them
+    /// (default: discrete > integrated > virtual > CPU).
+    #[arg(long, value_name = "NAME-or-INDEX", default_value = "auto")]
+    pub(crate) device: DeviceChoice,
+}
+
+/// Where the scene comes from, and the extra random lights.
+#[derive(Args, Clone)]
+pub(crate) struct SceneArgs {
+    /// A TOML scene file (format in README.md); default: the built-in scene.
+    #[arg(long, value_name = "FILE.toml", conflicts_with = "model")]
+    pub(crate) scene: Option<PathBuf>,
+    /// Show one OBJ model on the default stage, framed by its bounds.
+    #[arg(long, value_name = "FILE.obj")]
+    pub(crate) model: Option<PathBuf>,
+    /// With --model: the model is Z-up (converted to Y-up).
+    #[arg(long, requires = "model")]
+    pub(crate) z_up: bool,
+    /// Missing textures and MTL files are errors instead of warnings.
+    #[arg(long)]
+    pub(crate) strict: bool,
+    /// No progress or warnings on stderr.
+    #[arg(long, short)]
+    pub(crate) quiet: bool,
+    /// Print where start-up time goes: loading/decoding, texture upload, buffers, pipelines,
+    /// first frame.
+    #[arg(long)]
+    pub(crate) timings: bool,
+    /// Add N seeded random point and spot lights to the scene.
+    #[arg(long, default_value_t = 0)]
+    pub(crate) lights: usize,
+    /// Seed of --lights.
+    #[arg(long, default_value_t = 1)]
+    pub(crate) seed: u64,
+}
+
+/// What every rendering subcommand accepts: size, scene lights and renderer settings.
+#[derive(Args, Clone)]
+pub(crate) struct FrameArgs {
+    #[command(flatten)]
+    pub(crate) gpu: GpuArgs,
+    #[command(flatten)]
+    pub(crate) size: SizeArgs,
+    #[command(flatten)]
+    pub(crate) src: SceneArgs,
+    /// Renderer: deferred (G-buffer + light volumes) or forward (reference, all lights per fragment).
+    #[arg(long, value_parser = choice::<RendererKind>(), default_value_t = RendererKind::Deferred)]
+    pub(crate) renderer: RendererKind,
+    /// G-buffer layout (see --list-gbuffers of `render`) [default: compact, or the scene file's].
+    #[arg(long, value_parser = choice::<Preset>())]
+    pub(crate) gbuffer: Option<Preset>,
+    /// Override one G-buffer target's format, e.g. `normal=R16G16B16A16_UNORM` (repeatable);
+    /// checked against what the target stores and what the device supports.
+    #[arg(long = "gbuffer-format", value_name = "TARGET=FORMAT")]
+    pub(crate) gbuffer_formats: Vec<FormatOverride>,
+    /// How point and spot lights find their pixels [default: stencil, or the scene file's].
+    #[arg(long, value_parser = choice::<LightVolumes>())]
+    pub(crate) light_volumes: Option<LightVolumes>,
+    /// Anti-aliasing of the tonemapped image: FXAA in a post pass, or none [default: none,
+    /// or the scene file's].
+    #[arg(long, value_parser = choice::<Antialias>())]
+    pub(crate) aa: Option<Antialias>,
+    /// Tonemapping operator [default: aces, or the scene file's].
+    #[arg(long, value_parser = choice::<Tonemap>())]
+    pub(crate) tonemap: Option<Tonemap>,
+    /// Exposure before tonemapping: a multiplier, or `auto` (the frame's geometric-mean
+    /// luminance mapped to 0.18; headless renders meter a first frame) [default: 1, or the
+    /// scene file's].
+    #[arg(long, value_parser = parse_exposure, value_name = "auto|FACTOR")]
+    pub(crate) exposure: Option<ExposureArg>,
+    /// Screen-space ambient occlusion on the ambient and directional light (deferred
+    /// renderer) [default: on in the built-in scene, else the scene file's, else off].
+    #[arg(long, value_enum)]
+    pub(crate) ssao: Option<OnOff>,
+    /// SSAO hemisphere samples per pixel, 1..=64 [default: 16].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub(crate) ssao_samples: Option<u32>,
+    /// SSAO hemisphere radius in world units [default: 0.6].
+    #[arg(long)]
+    pub(crate) ssao_radius: Option<f32>,
+    /// HDR bloom of what is brighter than the threshold [default: on in the built-in scene,
+    /// else the scene file's, else off].
+    #[arg(long, value_enum)]
+    pub(crate) bloom: Option<OnOff>,
+    /// Bloom luminance threshold [default: 1].
+    #[arg(long)]
+    pub(crate) bloom_threshold: Option<f32>,
+    /// Fraction of the bright energy the bloom spreads into the halo [default: 0.2; 0.4 in the
+    /// built-in scene, or the scene file's].
+    #[arg(long)]
+    pub(crate) bloom_intensity: Option<f32>,
+    /// Draw each point and spot light as a small sphere emitting its radiance [default: on in
+    /// the built-in scene, else the scene file's, else off].
+    #[arg(long, value_enum)]
+    pub(crate) bulbs: Option<OnOff>,
+}
+
+/// `on` or `off`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum OnOff {
+    On,
+    Off,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum ExposureArg {
+    Auto,
+    Fixed(f32),
+}
+
+pub(crate) fn parse_exposure(s: &str) -> std::result::Result<ExposureArg, String> {
+    if s == "auto" {
+        return Ok(ExposureArg::Auto);
+    }
+    match s.parse::<f32>() {
+        Ok(e) if e.is_finite() && e > 0.0 => Ok(ExposureArg::Fixed(e)),
+        _ => Err(format!("expected `auto` or a positive number, got {s:?}")),
+    }
+}
+
+/// A scene ready to render, and what loading it cost.
+pub(crate) struct LoadedScene {
+    pub(crate) scene: Scene,
+    pub(crate) settings: Settings,
+    pub(crate) load_ms: f64,
+}
+
+impl FrameArgs {
+    pub(crate) fn check(&self) -> Result<()> {
+        self.size.check()?;
+        for (name, v) in [("--ssao-radius", self.ssao_radius), ("--bloom-intensity", self.bloom_intensity)] {
+            if v.is_some_and(|v| !v.is_finite() || v <= 0.0) {
+                bail!("{name} must be a positive number (got {})", v.unwrap_or_default());
+            }
+        }
+        if self.bloom_threshold.is_some_and(|v| !v.is_finite() || v < 0.0) {
+            bail!("--bloom-threshold must be a number >= 0 (got {})", self.bloom_threshold.unwrap_or_default());
+        }
+        if self.ssao == Some(OnOff::On) && self.renderer == RendererKind::Forward {
+            bail!("--ssao on needs the deferred renderer (the forward reference has no G-buffer to sample)");
+        }
+        Ok(())
+    }
+
+    /// Loads the scene and the settings: defaults, then the scene file's, then the command line's.
+    pub(crate) fn load(&self) -> Result<LoadedScene> {
+        let mut loaded = self.src.load()?;
+        let settings = &mut loaded.settings;
+        settings.renderer = self.renderer;
+        settings.gbuffer = self.gbuffer.unwrap_or(settings.gbuffer);
+        settings.gbuffer_formats = self.gbuffer_formats.clone();
+        settings.light_volumes = self.light_volumes.unwrap_or(settings.light_volumes);
+        settings.tonemap = self.tonemap.unwrap_or(settings.tonemap);
+        match self.exposure {
+            Some(ExposureArg::Auto) => settings.auto_exposure = true,
+            Some(ExposureArg::Fixed(e)) => (settings.exposure, settings.auto_exposure) = (e, false),
+            None => {}
+        }
+        settings.aa = self.aa.unwrap_or(settings.aa);
+        if let Some(t) = self.ssao {
+            settings.ssao.enabled = t == OnOff::On;
+        }
+        if settings.renderer == RendererKind::Forward {
+            settings.ssao.enabled = false; // the forward reference has no G-buffer
+        }
+        settings.ssao.samples = self.ssao_samples.unwrap_or(settings.ssao.samples);
+        settings.ssao.radius = self.ssao_radius.unwrap_or(settings.ssao.radius);
+        if let Some(t) = self.bloom {
+            settings.bloom.enabled = t == OnOff::On;
+        }
+        settings.bloom.threshold = self.bloom_threshold.unwrap_or(settings.bloom.threshold);
+        settings.bloom.intensity = self.bloom_intensity.unwrap_or(settings.bloom.intensity);
+        if let Some(t) = self.bulbs {
+            settings.bulbs = t == OnOff::On;
+        }
+        Ok(loaded)
+    }
+}
+
+impl FrameArgs {
+    /// Opens the device and checks the size against it.
+    pub(crate) fn device(&self) -> Result<std::sync::Arc<Device>> {
+        let device = open_device(&self.gpu)?;
+        let max = device.caps.max_image_dimension_2d;
+        let SizeArgs { width, height } = self.size;
+        if width > max || height > max {
+            bail!("{width}x{height} exceeds the maximum image dimension {max} of {}", device.info.name);
+        }
+        Ok(device)
+    }
+}
+
+impl SceneArgs {
+    /// Loads the scene (file, model or built-in, plus --lights) and the scene file's settings
+    /// over the defaults.
+    pub(crate) fn load(&self) -> Result<LoadedScene> {
+        let t0 = std::time::Instant::now();
+        let opts = LoadOptions { strict: self.strict };
+        let spinner = self.spinner();
+        let mut settings = Settings::default();
+        let mut scene = if let Some(path) = &self.scene {
+            spinner.set_message(format!("loading {}", path.display()));
+            let (scene, file_settings) = load_scene_file(path, &opts)?;
+            file_settings.apply(&mut settings);
+            self.warn(&file_settings.warnings);
+            scene
+        } else if let Some(path) = &self.model {
+            spinner.set_message(format!("loading {}", path.display()));
+            let model = load_obj(path, &opts)?;
+            let warnings: Vec<String> = model.warnings.iter().map(|w| format!("{}: {w}", path.display())).collect();
+            self.warn(&warnings);
+            builtin::stage_with_model(model, self.z_up)
+        } else {
+            builtin::default_settings().apply(&mut settings);
+            builtin::default_scene()
+        };
+        spinner.finish_and_clear();
+        scene.lights.extend(builtin::random_lights(self.lights, self.seed));
+        Ok(LoadedScene { scene, settings, load_ms: t0.elapsed().as_secs_f64() * 1e3 })
+    }
+
+    pub(crate) fn spinner(&self) -> indicatif::ProgressBar {
+        if self.quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+            return indicatif::ProgressBar::hidden();
+        }
+        let p = indicatif::ProgressBar::new_spinner();
+        p.enable_steady_tick(std::time::Duration::from_millis(100));
+        p
+    }
+
+    pub(crate) fn warn(&self, warnings: &[String]) {
+        if !self.quiet {
+            for w in warnings {
+                eprintln!("warning: {w}");
+            }
+        }
+    }
+
+    pub(crate) fn print_timings(&self, loaded: &LoadedScene, r: &Renderer, first_frame_ms: f64, total_ms: f64) {
+        if self.timings {
+            let b = r.build_timings();
+            eprintln!(
+                "timings: load+decode {:.0} ms, texture upload {:.0} ms, buffers {:.0} ms, pipelines {:.0} ms, first frame {:.0} ms; start to first frame {:.0} ms ({} triangles, {} textures)",
+                loaded.load_ms,
+                b.textures_ms,
+                b.buffers_ms,
+                b.pipelines_ms,
+                first_frame_ms,
+                total_ms,
+                loaded.scene.meshes.iter().map(|m| m.indices.len() / 3).sum::<usize>(),
+                loaded.scene.textures.len()
+            );
+        }
+    }
+}
+
+pub(crate) fn open_device(gpu: &GpuArgs) -> Result<std::sync::Arc<Device>> {
+    let validation = InstanceDesc::validation_from_env(gpu.validation);
+    let instance = Instance::new(&InstanceDesc { validation, extensions: vec![] })?;
+    Ok(Device::new(instance, &gpu.device, &[])?)
+}
+
+/// Fails when validation recorded anything.
+pub(crate) fn check_validation(device: &Device) -> Result<()> {
+    let msgs = device.instance().messages().messages();
+    if !msgs.is_empty() {
+        for m in &msgs {
+            eprintln!("validation: {m}");
+        }
+        bail!("validation reported {} message(s)", msgs.len());
+    }
+    Ok(())
+}

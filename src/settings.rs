@@ -1,0 +1,509 @@
+//! Everything that selects how a frame is rendered: [`Settings`] and the enums it is made of.
+//!
+//! This module sits below both [`crate::scene`] (scene files choose settings) and
+//! [`crate::render`] (which re-exports everything here), and imports neither. The enums
+//! derive serde with the names the command line and scene files use; the command line
+//! (`src/cli/`) builds its parsers from [`Choice`], so no library type derives clap traits.
+
+use ash::vk;
+use serde::{Deserialize, Serialize};
+
+/// A setting chosen by name on the command line or in a scene file: its variants, and the
+/// name and `--help` line of each. `name` is also the serde name.
+pub trait Choice: Copy + PartialEq + 'static {
+    /// Every variant, in the order `--help` lists them.
+    const VARIANTS: &'static [Self];
+    /// What the command line and scene files call the variant.
+    fn name(self) -> &'static str;
+    /// The variant's line in `--help` (empty: none).
+    fn help(self) -> &'static str {
+        ""
+    }
+    /// The variant called `name`.
+    fn from_name(name: &str) -> Option<Self> {
+        Self::VARIANTS.iter().copied().find(|v| v.name() == name)
+    }
+}
+
+/// `Display` and `FromStr` through [`Choice`]'s names.
+macro_rules! choice_str {
+    ($t:ty) => {
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(Choice::name(*self))
+            }
+        }
+        impl std::str::FromStr for $t {
+            type Err = String;
+            fn from_str(s: &str) -> Result<Self, String> {
+                <$t as Choice>::from_name(s).ok_or_else(|| {
+                    let names: Vec<&str> = <$t as Choice>::VARIANTS.iter().map(|v| v.name()).collect();
+                    format!("unknown value {s:?}; one of {}", names.join(", "))
+                })
+            }
+        }
+    };
+}
+
+/// Which renderer a frame uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RendererKind {
+    /// G-buffer, stencil-marked light volumes, tonemap: one render pass, three subpasses.
+    Deferred,
+    /// One pass that loops over every light per fragment: the reference (oracle).
+    Forward,
+}
+
+impl Choice for RendererKind {
+    const VARIANTS: &'static [Self] = &[RendererKind::Deferred, RendererKind::Forward];
+    fn name(self) -> &'static str {
+        match self {
+            RendererKind::Deferred => "deferred",
+            RendererKind::Forward => "forward",
+        }
+    }
+    fn help(self) -> &'static str {
+        match self {
+            RendererKind::Deferred => {
+                "G-buffer, stencil-marked light volumes, tonemap: one render pass, three subpasses"
+            }
+            RendererKind::Forward => "One pass that loops over every light per fragment: the reference (oracle)",
+        }
+    }
+}
+choice_str!(RendererKind);
+
+/// A G-buffer layout. Its targets, formats and sizes are in `render::gbuffer`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// albedo+spec RGBA8 sRGB, octahedral normal + shininess A2B10G10R10; position from depth (64 bits).
+    Compact,
+    /// position RGBA16F, normal+shininess RGBA16F, albedo+spec RGBA8 sRGB (160 bits).
+    Wide,
+    /// The original report: position, colour, normal, specular, tangent, binormal, normal map, all RGBA32F (896 bits).
+    Report,
+}
+
+impl Preset {
+    pub const ALL: [Preset; 3] = [Preset::Compact, Preset::Wide, Preset::Report];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Compact => "compact",
+            Preset::Wide => "wide",
+            Preset::Report => "report",
+        }
+    }
+}
+
+impl Choice for Preset {
+    const VARIANTS: &'static [Self] = &Preset::ALL;
+    fn name(self) -> &'static str {
+        Preset::name(self)
+    }
+    fn help(self) -> &'static str {
+        match self {
+            Preset::Compact => {
+                "albedo+spec RGBA8 sRGB, octahedral normal + shininess A2B10G10R10; position from depth (64 bits)"
+            }
+            Preset::Wide => "position RGBA16F, normal+shininess RGBA16F, albedo+spec RGBA8 sRGB (160 bits)",
+            Preset::Report => {
+                "The original report: position, colour, normal, specular, tangent, binormal, normal map, all RGBA32F (896 bits)"
+            }
+        }
+    }
+}
+choice_str!(Preset);
+
+/// How point and spot lights find their pixels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LightVolumes {
+    /// Two-sided stencil marking of the volume, then shade marked pixels once.
+    Stencil,
+    /// Front-face-culled volume with a depth test; no stencil.
+    Backface,
+    /// Every light shades every pixel.
+    Fullscreen,
+}
+
+impl Choice for LightVolumes {
+    const VARIANTS: &'static [Self] = &[LightVolumes::Stencil, LightVolumes::Backface, LightVolumes::Fullscreen];
+    fn name(self) -> &'static str {
+        match self {
+            LightVolumes::Stencil => "stencil",
+            LightVolumes::Backface => "backface",
+            LightVolumes::Fullscreen => "fullscreen",
+        }
+    }
+    fn help(self) -> &'static str {
+        match self {
+            LightVolumes::Stencil => "Two-sided stencil marking of the volume, then shade marked pixels once",
+            LightVolumes::Backface => "Front-face-culled volume with a depth test; no stencil",
+            LightVolumes::Fullscreen => "Every light shades every pixel",
+        }
+    }
+}
+choice_str!(LightVolumes);
+
+/// What the frame shows: the image, a decoded G-buffer target, or a light debug view.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DebugView {
+    /// The lit, tonemapped image.
+    #[default]
+    Final = 0,
+    Albedo = 1,
+    /// View-space normal × 0.5 + 0.5.
+    Normal = 2,
+    Specular = 3,
+    /// Linear view distance: white at the eye, black at 30 units.
+    Depth = 4,
+    /// View-space position reconstructed from the G-buffer: 0.05 per unit around 0.5.
+    Position = 5,
+    /// The HDR light accumulation before tonemapping (clamped to 1).
+    Accumulation = 6,
+    /// The final image with every light volume drawn as a wireframe.
+    LightVolumes = 7,
+    /// How many lights shade each pixel (0 black, 64 white).
+    LightHeat = 8,
+    /// The blurred SSAO term (white: unoccluded); needs SSAO on.
+    Ao = 9,
+    /// The bloom term added to the image, before exposure; needs bloom on.
+    Bloom = 10,
+}
+
+impl DebugView {
+    pub const ALL: [DebugView; 11] = [
+        DebugView::Final,
+        DebugView::Albedo,
+        DebugView::Normal,
+        DebugView::Specular,
+        DebugView::Depth,
+        DebugView::Position,
+        DebugView::Accumulation,
+        DebugView::LightVolumes,
+        DebugView::LightHeat,
+        DebugView::Ao,
+        DebugView::Bloom,
+    ];
+
+    /// Views that replace lighting by a decoded G-buffer target.
+    pub fn shows_gbuffer(self) -> bool {
+        matches!(
+            self,
+            DebugView::Albedo | DebugView::Normal | DebugView::Specular | DebugView::Depth | DebugView::Position
+        )
+    }
+
+    /// Views drawn by the lighting subpass's debug pipeline instead of the lights.
+    pub fn replaces_lighting(self) -> bool {
+        self.shows_gbuffer() || self == DebugView::Ao
+    }
+
+    /// The setting a view needs, when it is off: a message for the user.
+    pub fn requirement(self, s: &Settings) -> Option<&'static str> {
+        match self {
+            DebugView::Ao if !s.ssao.enabled || s.renderer != RendererKind::Deferred => {
+                Some("the AO view needs SSAO on (--ssao on) and the deferred renderer")
+            }
+            DebugView::Bloom if !s.bloom.enabled => Some("the bloom view needs bloom on (--bloom on)"),
+            _ => None,
+        }
+    }
+
+    pub fn next(self) -> DebugView {
+        DebugView::ALL[(self as usize + 1) % DebugView::ALL.len()]
+    }
+}
+
+impl Choice for DebugView {
+    const VARIANTS: &'static [Self] = &DebugView::ALL;
+    /// The command-line name (`light-volumes`), also used for screenshot file names.
+    fn name(self) -> &'static str {
+        match self {
+            DebugView::Final => "final",
+            DebugView::Albedo => "albedo",
+            DebugView::Normal => "normal",
+            DebugView::Specular => "specular",
+            DebugView::Depth => "depth",
+            DebugView::Position => "position",
+            DebugView::Accumulation => "accumulation",
+            DebugView::LightVolumes => "light-volumes",
+            DebugView::LightHeat => "light-heat",
+            DebugView::Ao => "ao",
+            DebugView::Bloom => "bloom",
+        }
+    }
+    fn help(self) -> &'static str {
+        match self {
+            DebugView::Final => "The lit, tonemapped image",
+            DebugView::Albedo | DebugView::Specular => "",
+            DebugView::Normal => "View-space normal × 0.5 + 0.5",
+            DebugView::Depth => "Linear view distance: white at the eye, black at 30 units",
+            DebugView::Position => "View-space position reconstructed from the G-buffer: 0.05 per unit around 0.5",
+            DebugView::Accumulation => "The HDR light accumulation before tonemapping (clamped to 1)",
+            DebugView::LightVolumes => "The final image with every light volume drawn as a wireframe",
+            DebugView::LightHeat => "How many lights shade each pixel (0 black, 64 white)",
+            DebugView::Ao => "The blurred SSAO term (white: unoccluded); needs SSAO on",
+            DebugView::Bloom => "The bloom term added to the image, before exposure; needs bloom on",
+        }
+    }
+}
+choice_str!(DebugView);
+
+/// Anti-aliasing of the LDR image.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Antialias {
+    #[default]
+    None,
+    /// FXAA in a post pass over the tonemapped image.
+    Fxaa,
+}
+
+impl Choice for Antialias {
+    const VARIANTS: &'static [Self] = &[Antialias::None, Antialias::Fxaa];
+    fn name(self) -> &'static str {
+        match self {
+            Antialias::None => "none",
+            Antialias::Fxaa => "fxaa",
+        }
+    }
+    fn help(self) -> &'static str {
+        match self {
+            Antialias::None => "",
+            Antialias::Fxaa => "FXAA in a post pass over the tonemapped image",
+        }
+    }
+}
+choice_str!(Antialias);
+
+/// Tonemapping operator of the resolve subpass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Tonemap {
+    None = 0,
+    Reinhard = 1,
+    Aces = 2,
+}
+
+impl Tonemap {
+    /// The CPU twin of `shaders/common/tonemap.glsl`.
+    pub fn apply(self, c: f32) -> f32 {
+        let c = c.max(0.0);
+        match self {
+            Tonemap::None => c.min(1.0),
+            Tonemap::Reinhard => c / (1.0 + c),
+            Tonemap::Aces => ((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14)).clamp(0.0, 1.0),
+        }
+    }
+}
+
+impl Choice for Tonemap {
+    const VARIANTS: &'static [Self] = &[Tonemap::None, Tonemap::Reinhard, Tonemap::Aces];
+    fn name(self) -> &'static str {
+        match self {
+            Tonemap::None => "none",
+            Tonemap::Reinhard => "reinhard",
+            Tonemap::Aces => "aces",
+        }
+    }
+}
+choice_str!(Tonemap);
+
+/// Screen-space ambient occlusion (deferred renderer).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SsaoSettings {
+    pub enabled: bool,
+    /// Hemisphere samples per pixel.
+    pub samples: u32,
+    /// Hemisphere radius in world units.
+    pub radius: f32,
+    /// Depth bias in world units (against self-occlusion).
+    pub bias: f32,
+    /// Contrast: the occlusion term is raised to this power.
+    pub power: f32,
+}
+
+impl Default for SsaoSettings {
+    fn default() -> Self {
+        SsaoSettings { enabled: false, samples: 16, radius: 0.6, bias: 0.02, power: 1.5 }
+    }
+}
+
+/// Bloom levels with `--bloom on` (the same number as `render::plan::BLOOM_LEVELS`).
+pub const BLOOM_LEVELS: u32 = 5;
+
+/// HDR bloom: the luminance above `threshold`, blurred by a chain of `levels` half-size
+/// images, added with `intensity` times its energy.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct BloomSettings {
+    pub enabled: bool,
+    pub threshold: f32,
+    pub intensity: f32,
+    pub levels: u32,
+}
+
+impl Default for BloomSettings {
+    fn default() -> Self {
+        BloomSettings { enabled: false, threshold: 1.0, intensity: 0.2, levels: BLOOM_LEVELS }
+    }
+}
+
+/// Formats a G-buffer target may be overridden to, by the name Vulkan gives them (without
+/// `VK_FORMAT_`). `render::gbuffer` knows what each can store.
+pub const OVERRIDE_FORMATS: &[(&str, vk::Format)] = &[
+    ("R8G8B8A8_UNORM", vk::Format::R8G8B8A8_UNORM),
+    ("R8G8B8A8_SRGB", vk::Format::R8G8B8A8_SRGB),
+    ("R8G8B8A8_SNORM", vk::Format::R8G8B8A8_SNORM),
+    ("A2B10G10R10_UNORM_PACK32", vk::Format::A2B10G10R10_UNORM_PACK32),
+    ("B10G11R11_UFLOAT_PACK32", vk::Format::B10G11R11_UFLOAT_PACK32),
+    ("R16G16_UNORM", vk::Format::R16G16_UNORM),
+    ("R16G16_SNORM", vk::Format::R16G16_SNORM),
+    ("R16G16_SFLOAT", vk::Format::R16G16_SFLOAT),
+    ("R16G16B16A16_UNORM", vk::Format::R16G16B16A16_UNORM),
+    ("R16G16B16A16_SNORM", vk::Format::R16G16B16A16_SNORM),
+    ("R16G16B16A16_SFLOAT", vk::Format::R16G16B16A16_SFLOAT),
+    ("R32G32_SFLOAT", vk::Format::R32G32_SFLOAT),
+    ("R32G32B32A32_SFLOAT", vk::Format::R32G32B32A32_SFLOAT),
+];
+
+/// `TARGET=FORMAT`, e.g. `normal=R16G16B16A16_SFLOAT` (serde: that string). Checked against
+/// the preset's targets by `render::gbuffer::layout`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct FormatOverride {
+    pub target: String,
+    pub format: vk::Format,
+}
+
+impl std::str::FromStr for FormatOverride {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (target, name) = s.split_once('=').ok_or_else(|| format!("expected TARGET=FORMAT, got {s:?}"))?;
+        let name = name.trim().to_uppercase();
+        let format = OVERRIDE_FORMATS.iter().find(|f| f.0 == name).map(|f| f.1).ok_or_else(|| {
+            let names: Vec<&str> = OVERRIDE_FORMATS.iter().map(|f| f.0).collect();
+            format!("unknown format {name:?}; one of {}", names.join(", "))
+        })?;
+        Ok(FormatOverride { target: target.trim().to_lowercase(), format })
+    }
+}
+
+impl TryFrom<String> for FormatOverride {
+    type Error = String;
+    fn try_from(s: String) -> Result<Self, String> {
+        s.parse()
+    }
+}
+
+impl From<FormatOverride> for String {
+    fn from(o: FormatOverride) -> String {
+        let name = OVERRIDE_FORMATS.iter().find(|f| f.1 == o.format).map(|f| f.0.to_owned());
+        format!("{}={}", o.target, name.unwrap_or_else(|| format!("{:?}", o.format)))
+    }
+}
+
+/// Everything that selects how a frame is rendered.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Settings {
+    pub renderer: RendererKind,
+    pub gbuffer: Preset,
+    /// Per-target format overrides of the preset.
+    pub gbuffer_formats: Vec<FormatOverride>,
+    pub light_volumes: LightVolumes,
+    pub tonemap: Tonemap,
+    /// Exposure; with `auto_exposure`, a compensation factor on the metered exposure.
+    pub exposure: f32,
+    /// Exposure from the average log luminance of the previous frame (`render::exposure`).
+    pub auto_exposure: bool,
+    pub ssao: SsaoSettings,
+    pub bloom: BloomSettings,
+    pub aa: Antialias,
+    /// Draw every point and spot light as a small emissive sphere (its radiance).
+    pub bulbs: bool,
+    /// Keep G-buffer and depth for readback.
+    pub capture: bool,
+    /// What the frame shows (deferred renderer only).
+    pub debug_view: DebugView,
+    /// Collect GPU timestamps per subpass.
+    pub stats: bool,
+    /// Also count fragments: pipeline statistics and one occlusion query per light draw
+    /// (these cost time, so benchmarks time frames without them).
+    pub counters: bool,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            renderer: RendererKind::Deferred,
+            gbuffer: Preset::Compact,
+            gbuffer_formats: Vec::new(),
+            light_volumes: LightVolumes::Stencil,
+            tonemap: Tonemap::Aces,
+            exposure: 1.0,
+            auto_exposure: false,
+            ssao: SsaoSettings::default(),
+            bloom: BloomSettings::default(),
+            aa: Antialias::None,
+            bulbs: false,
+            capture: false,
+            debug_view: DebugView::Final,
+            stats: false,
+            counters: false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `Choice::name` is the serde name, so the command line and scene files agree.
+    fn names_are_serde_names<T: Choice + Serialize + std::fmt::Debug>() {
+        for &v in T::VARIANTS {
+            assert_eq!(serde_json::to_value(v).unwrap(), serde_json::Value::from(v.name()), "{v:?}");
+            assert_eq!(T::from_name(v.name()), Some(v));
+        }
+    }
+
+    #[test]
+    fn choice_names_match_serde() {
+        names_are_serde_names::<RendererKind>();
+        names_are_serde_names::<Preset>();
+        names_are_serde_names::<LightVolumes>();
+        names_are_serde_names::<DebugView>();
+        names_are_serde_names::<Antialias>();
+        names_are_serde_names::<Tonemap>();
+        assert_eq!(DebugView::VARIANTS.len(), DebugView::ALL.len());
+    }
+
+    #[test]
+    fn settings_round_trip_through_serde() {
+        let s = Settings {
+            gbuffer: Preset::Wide,
+            gbuffer_formats: vec!["normal=r16g16b16a16_sfloat".parse().unwrap()],
+            debug_view: DebugView::LightHeat,
+            ..Settings::default()
+        };
+        let json = serde_json::to_string(&s).unwrap();
+        assert!(json.contains("\"normal=R16G16B16A16_SFLOAT\""), "{json}");
+        assert!(json.contains("\"light-heat\""), "{json}");
+        assert_eq!(serde_json::from_str::<Settings>(&json).unwrap(), s);
+        assert_eq!(serde_json::from_str::<Settings>("{}").unwrap(), Settings::default());
+    }
+
+    #[test]
+    fn format_overrides_parse() {
+        assert!("normal=R5G6B5".parse::<FormatOverride>().unwrap_err().contains("unknown format"));
+        assert!("normal".parse::<FormatOverride>().is_err());
+        assert_eq!("light-volumes".parse::<DebugView>(), Ok(DebugView::LightVolumes));
+        assert!("stencils".parse::<LightVolumes>().unwrap_err().contains("one of stencil, backface, fullscreen"));
+    }
+}
