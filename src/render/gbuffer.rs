@@ -5,6 +5,7 @@
 use ash::vk;
 
 pub use crate::settings::{FormatOverride, Preset};
+pub use crate::vk::format_bytes;
 
 /// The values a target holds, which decides the formats that can store it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -152,34 +153,6 @@ pub fn layout(preset: Preset, overrides: &[FormatOverride]) -> Result<Vec<Target
         t.format = o.format;
     }
     Ok(targets)
-}
-
-/// Bytes per texel of the formats the renderer uses.
-pub fn format_bytes(format: vk::Format) -> u32 {
-    match format {
-        vk::Format::R8_UNORM | vk::Format::R8_SNORM | vk::Format::S8_UINT => 1,
-        vk::Format::R8G8_UNORM | vk::Format::R16_SFLOAT | vk::Format::R16_UNORM | vk::Format::D16_UNORM => 2,
-        vk::Format::R8G8B8A8_SRGB
-        | vk::Format::R8G8B8A8_UNORM
-        | vk::Format::R8G8B8A8_SNORM
-        | vk::Format::B8G8R8A8_SRGB
-        | vk::Format::B8G8R8A8_UNORM
-        | vk::Format::A2B10G10R10_UNORM_PACK32
-        | vk::Format::B10G11R11_UFLOAT_PACK32
-        | vk::Format::R16G16_SNORM
-        | vk::Format::R16G16_UNORM
-        | vk::Format::R16G16_SFLOAT
-        | vk::Format::R32_SFLOAT
-        | vk::Format::D32_SFLOAT
-        | vk::Format::D24_UNORM_S8_UINT => 4,
-        vk::Format::R16G16B16A16_SFLOAT
-        | vk::Format::R16G16B16A16_UNORM
-        | vk::Format::R16G16B16A16_SNORM
-        | vk::Format::R32G32_SFLOAT => 8,
-        vk::Format::R32G32B32A32_SFLOAT => 16,
-        vk::Format::D32_SFLOAT_S8_UINT => 5,
-        _ => 4,
-    }
 }
 
 /// The format's name as Vulkan spells it (without `VK_FORMAT_`).

@@ -20,6 +20,7 @@ pub use crate::settings::{
     Antialias, BloomSettings, DebugView, FormatOverride, LightVolumes, Preset, RendererKind, Settings, SsaoSettings,
     Tonemap,
 };
+pub use crate::vk::{Error, OutOfMemory};
 pub use plan::{Plan, PlanSettings};
 pub use readback::{psnr, Capture, RenderedFrame};
 pub use renderer::{BuildTimings, FrameStats, Output, Renderer};

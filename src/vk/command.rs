@@ -66,7 +66,7 @@ impl CommandContext {
             Err(r) => {
                 // SAFETY: nothing allocated from the pool.
                 unsafe { device.raw.destroy_command_pool(pool, None) };
-                return Err(super::Error::Call { what: "vkAllocateCommandBuffers".into(), result: r });
+                return Err(super::error::map_result("vkAllocateCommandBuffers", r));
             }
         };
         device.name(cmd, name);

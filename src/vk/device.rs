@@ -87,6 +87,8 @@ pub struct Capabilities {
     pub max_input_attachments: u32,
     pub max_anisotropy: f32,
     pub lazily_allocated_memory: bool,
+    /// The largest single memory allocation (`maxMemoryAllocationSize`), in bytes.
+    pub max_memory_allocation_size: u64,
 }
 
 /// The logical device with its one graphics queue and the memory allocator.
@@ -177,6 +179,11 @@ impl Device {
                 instance.raw.get_physical_device_memory_properties(physical),
             )
         };
+        let mut maintenance3 = vk::PhysicalDeviceMaintenance3Properties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut maintenance3);
+        // SAFETY: as above; the device supports Vulkan 1.2 (checked in selection).
+        unsafe { instance.raw.get_physical_device_properties2(physical, &mut props2) };
+        let max_memory_allocation_size = maintenance3.max_memory_allocation_size;
         // SAFETY: as above.
         let qprops = unsafe { instance.raw.get_physical_device_queue_family_properties(physical) };
         let caps = Capabilities {
@@ -194,6 +201,7 @@ impl Device {
             lazily_allocated_memory: memory_props.memory_types[..memory_props.memory_type_count as usize]
                 .iter()
                 .any(|t| t.property_flags.contains(vk::MemoryPropertyFlags::LAZILY_ALLOCATED)),
+            max_memory_allocation_size,
         };
         let enabled = vk::PhysicalDeviceFeatures::default()
             .pipeline_statistics_query(caps.pipeline_statistics)
@@ -316,6 +324,17 @@ impl Device {
         let p = &self.memory_props;
         (0..p.memory_type_count)
             .find(|&i| bits & (1 << i) != 0 && p.memory_types[i as usize].property_flags.contains(flags))
+    }
+
+    /// The memory heaps: (size in bytes, flags).
+    pub fn memory_heaps(&self) -> Vec<(u64, vk::MemoryHeapFlags)> {
+        let p = &self.memory_props;
+        p.memory_heaps[..p.memory_heap_count as usize].iter().map(|h| (h.size, h.flags)).collect()
+    }
+
+    /// The heap of memory type `index`.
+    pub(crate) fn heap_of_type(&self, index: u32) -> u32 {
+        self.memory_props.memory_types[index as usize].heap_index
     }
 
     pub fn wait_idle(&self) -> Result<()> {

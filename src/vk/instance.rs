@@ -1,7 +1,7 @@
 //! Loader, instance, validation layer and debug messenger.
 
 use super::debug::{messenger_info, MessageLog};
-use super::error::{Context, Error, Result};
+use super::error::{map_result, Context, Error, Result};
 use ash::vk;
 use std::ffi::{c_char, CStr};
 use std::sync::Arc;
@@ -95,7 +95,7 @@ impl Instance {
             vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
                 Error::NoDevice("no Vulkan driver (ICD) found; install mesa-vulkan-drivers or a GPU driver".into())
             }
-            r => Error::Call { what: "vkCreateInstance".into(), result: r },
+            r => map_result("vkCreateInstance", r),
         })?;
         let debug_utils = has_debug_utils.then(|| ash::ext::debug_utils::Instance::new(&entry, &raw));
         let mut messenger = vk::DebugUtilsMessengerEXT::null();
@@ -107,7 +107,7 @@ impl Instance {
                     Err(r) => {
                         // SAFETY: no child objects exist yet.
                         unsafe { raw.destroy_instance(None) };
-                        return Err(Error::Call { what: "vkCreateDebugUtilsMessengerEXT".into(), result: r });
+                        return Err(map_result("vkCreateDebugUtilsMessengerEXT", r));
                     }
                 }
             }

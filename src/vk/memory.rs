@@ -2,11 +2,11 @@
 
 use super::command::CommandContext;
 use super::device::Device;
-use super::error::{Context, Error, Result};
+use super::error::{map_result, mib, Context, Error, HeapUse, OutOfMemory, Result};
 use super::pipeline::ImageView;
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
-use gpu_allocator::MemoryLocation;
+use gpu_allocator::{AllocationError, MemoryLocation};
 use std::sync::Arc;
 
 /// A buffer and its memory. Destroyed (handle, then allocation) when dropped.
@@ -32,19 +32,23 @@ impl Buffer {
         let raw = unsafe { device.raw.create_buffer(&info, None) }.ctx(format!("vkCreateBuffer {name}"))?;
         // SAFETY: raw was just created on this device.
         let requirements = unsafe { device.raw.get_buffer_memory_requirements(raw) };
-        let allocation = device.allocator().allocate(&AllocationCreateDesc {
-            name,
-            requirements,
-            location,
-            linear: true,
-            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        let request = Request { name, detail: "buffer", requirements, location };
+        let allocation = request.check(device).and_then(|()| {
+            let allocation = device.allocator().allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location,
+                linear: true,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            });
+            allocation.map_err(|e| request.error(device, e))
         });
         let allocation = match allocation {
             Ok(a) => a,
             Err(e) => {
                 // SAFETY: not bound or used yet.
                 unsafe { device.raw.destroy_buffer(raw, None) };
-                return Err(Error::Alloc { name: name.into(), source: e });
+                return Err(e);
             }
         };
         let buffer = Buffer { device: device.clone(), raw, allocation: Some(allocation), size, name: name.into() };
@@ -77,7 +81,9 @@ impl Buffer {
             MemoryLocation::CpuToGpu,
             &format!("{name} staging"),
         )?;
-        staging.mapped_mut().ok_or_else(|| Error::Unsupported("staging memory is not host-visible".into()))?
+        staging
+            .mapped_mut()
+            .ok_or_else(|| Error::Unsupported(format!("{}: staging memory is not host-visible", device.info.name)))?
             [..data.len()]
             .copy_from_slice(data);
         let ctx = CommandContext::new(device, "upload")?;
@@ -117,12 +123,11 @@ impl Buffer {
     pub fn write<T: bytemuck::Pod>(&mut self, offset: usize, data: &[T]) -> Result<()> {
         let bytes: &[u8] = bytemuck::cast_slice(data);
         let name = self.name.clone();
-        let slice =
-            self.mapped_mut().ok_or_else(|| Error::Unsupported(format!("buffer {name} is not host-visible")))?;
+        let slice = self.mapped_mut().ok_or_else(|| Error::Misuse(format!("buffer {name} is not host-visible")))?;
         slice
             .get_mut(offset..offset + bytes.len())
             .ok_or_else(|| {
-                Error::Unsupported(format!("write of {} bytes at {offset} overflows buffer {name}", bytes.len()))
+                Error::Misuse(format!("write of {} bytes at {offset} overflows buffer {name}", bytes.len()))
             })?
             .copy_from_slice(bytes);
         Ok(())
@@ -197,6 +202,7 @@ impl Image {
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
+        check_image(device, desc)?;
         // SAFETY: valid create info.
         let raw = unsafe { device.raw.create_image(&info, None) }.ctx(format!("vkCreateImage {name}"))?;
         let memory = match allocate_image_memory(device, raw, desc) {
@@ -217,7 +223,7 @@ impl Image {
             // SAFETY: not used yet.
             unsafe { device.raw.destroy_image(raw, None) };
             free_image_memory(device, memory);
-            return Err(Error::Call { what: format!("vkBindImageMemory {name}"), result: r });
+            return Err(map_result(format!("vkBindImageMemory {name}"), r));
         }
         device.name(raw, name);
         let aspect = aspect_of(desc.format);
@@ -269,17 +275,24 @@ impl Drop for Image {
 fn allocate_image_memory(device: &Arc<Device>, image: vk::Image, desc: &ImageDesc<'_>) -> Result<ImageMemory> {
     // SAFETY: image was just created on this device.
     let requirements = unsafe { device.raw.get_image_memory_requirements(image) };
+    let detail = image_detail(desc);
+    let request = Request { name: desc.name, detail: &detail, requirements, location: MemoryLocation::GpuOnly };
     if desc.lazy && desc.usage.contains(vk::ImageUsageFlags::TRANSIENT_ATTACHMENT) {
         let lazy = vk::MemoryPropertyFlags::LAZILY_ALLOCATED;
         if let Some(index) = device.memory_type(requirements.memory_type_bits, lazy) {
             let info = vk::MemoryAllocateInfo::default().allocation_size(requirements.size).memory_type_index(index);
             // SAFETY: valid allocate info for a memory type of this device.
-            let mem = unsafe { device.raw.allocate_memory(&info, None) }
-                .ctx(format!("vkAllocateMemory (lazy) {}", desc.name))?;
+            let mem = unsafe { device.raw.allocate_memory(&info, None) }.map_err(|r| match r {
+                vk::Result::ERROR_OUT_OF_DEVICE_MEMORY => {
+                    request.out_of_memory(device, Some(device.heap_of_type(index)))
+                }
+                r => map_result(format!("vkAllocateMemory (lazy) {}", desc.name), r),
+            })?;
             device.name(mem, &format!("{} (lazily allocated)", desc.name));
             return Ok(ImageMemory::Lazy(mem));
         }
     }
+    request.check(device)?;
     device
         .allocator()
         .allocate(&AllocationCreateDesc {
@@ -290,7 +303,182 @@ fn allocate_image_memory(device: &Arc<Device>, image: vk::Image, desc: &ImageDes
             allocation_scheme: AllocationScheme::GpuAllocatorManaged,
         })
         .map(ImageMemory::Allocator)
-        .map_err(|e| Error::Alloc { name: desc.name.into(), source: e })
+        .map_err(|e| request.error(device, e))
+}
+
+/// `16384x16384 R32G32B32A32_SFLOAT image`, for errors.
+fn image_detail(desc: &ImageDesc<'_>) -> String {
+    let mips = if desc.mip_levels > 1 { format!(", {} mip levels", desc.mip_levels) } else { String::new() };
+    format!("{}x{} {:?} image{mips}", desc.extent.width, desc.extent.height, desc.format)
+}
+
+/// Checks an image against the device before creating it, so that a request the device
+/// cannot hold fails with a clear error instead of inside the driver (or with a validation
+/// message): the format and usage must be supported, the extent and the estimated size
+/// within the format's limits, and the size within the largest device-local heap.
+fn check_image(device: &Device, desc: &ImageDesc<'_>) -> Result<()> {
+    let detail = image_detail(desc);
+    // SAFETY: valid physical device and parameters.
+    let props = unsafe {
+        device.instance.raw.get_physical_device_image_format_properties(
+            device.physical,
+            desc.format,
+            vk::ImageType::TYPE_2D,
+            vk::ImageTiling::OPTIMAL,
+            desc.usage,
+            vk::ImageCreateFlags::empty(),
+        )
+    };
+    let props = match props {
+        Ok(p) => p,
+        Err(vk::Result::ERROR_FORMAT_NOT_SUPPORTED) => {
+            return Err(Error::Unsupported(format!(
+                "{} cannot make {} ({detail}): {:?} images with usage {:?} are not supported",
+                device.info.name, desc.name, desc.format, desc.usage
+            )));
+        }
+        Err(r) => return Err(map_result(format!("vkGetPhysicalDeviceImageFormatProperties {}", desc.name), r)),
+    };
+    let (w, h) = (desc.extent.width, desc.extent.height);
+    if w > props.max_extent.width || h > props.max_extent.height || desc.mip_levels.max(1) > props.max_mip_levels {
+        return Err(Error::Unsupported(format!(
+            "{} ({detail}) is too large: {} makes {:?} images of at most {}x{} with {} mip levels",
+            desc.name,
+            device.info.name,
+            desc.format,
+            props.max_extent.width,
+            props.max_extent.height,
+            props.max_mip_levels
+        )));
+    }
+    let texel = u64::from(format_bytes(desc.format));
+    let bytes: u64 =
+        (0..desc.mip_levels.max(1)).map(|l| texel * u64::from((w >> l).max(1)) * u64::from((h >> l).max(1))).sum();
+    let heaps = device.memory_heaps();
+    let device_local = |i: &usize| heaps[*i].1.contains(vk::MemoryHeapFlags::DEVICE_LOCAL);
+    let largest = (0..heaps.len()).filter(device_local).max_by_key(|&i| heaps[i].0);
+    if let Some(i) = largest.or_else(|| (0..heaps.len()).max_by_key(|&i| heaps[i].0)) {
+        if bytes > heaps[i].0 {
+            let request = Request {
+                name: desc.name,
+                detail: &detail,
+                requirements: vk::MemoryRequirements { size: bytes, ..Default::default() },
+                location: MemoryLocation::GpuOnly,
+            };
+            return Err(request.out_of_memory(device, Some(i as u32)));
+        }
+    }
+    if bytes > props.max_resource_size {
+        return Err(Error::Unsupported(format!(
+            "{} ({detail}) needs {}; {} makes {:?} images of at most {} (maxResourceSize)",
+            desc.name,
+            mib(bytes),
+            device.info.name,
+            desc.format,
+            mib(props.max_resource_size)
+        )));
+    }
+    Ok(())
+}
+
+/// A named request for memory, for the checks before allocating and the errors after.
+struct Request<'a> {
+    name: &'a str,
+    detail: &'a str,
+    requirements: vk::MemoryRequirements,
+    location: MemoryLocation,
+}
+
+impl Request<'_> {
+    /// The heap gpu-allocator takes this request from (that of the memory type it tries
+    /// first: its preferred flags for the location, then the ones it needs).
+    fn heap(&self, device: &Device) -> Option<u32> {
+        use vk::MemoryPropertyFlags as F;
+        let host = F::HOST_VISIBLE | F::HOST_COHERENT;
+        let (preferred, needed) = match self.location {
+            MemoryLocation::GpuOnly => (F::DEVICE_LOCAL, F::empty()),
+            MemoryLocation::CpuToGpu => (host | F::DEVICE_LOCAL, host),
+            MemoryLocation::GpuToCpu => (host | F::HOST_CACHED, host),
+            _ => (F::empty(), F::empty()),
+        };
+        let bits = self.requirements.memory_type_bits;
+        let index = device.memory_type(bits, preferred).or_else(|| device.memory_type(bits, needed))?;
+        Some(device.heap_of_type(index))
+    }
+
+    /// Refuses, before asking the allocator, what no allocation can hold: more than the
+    /// heap (out of memory) or more than `maxMemoryAllocationSize` (a device limit).
+    fn check(&self, device: &Device) -> Result<()> {
+        let size = self.requirements.size;
+        let heap = self.heap(device);
+        if let Some(h) = heap {
+            if size > device.memory_heaps()[h as usize].0 {
+                return Err(self.out_of_memory(device, heap));
+            }
+        }
+        let max = device.caps.max_memory_allocation_size;
+        if max > 0 && size > max {
+            return Err(Error::Unsupported(format!(
+                "{} ({}) needs {} in one allocation; {} allocates at most {} at once (maxMemoryAllocationSize)",
+                self.name,
+                self.detail,
+                mib(size),
+                device.info.name,
+                mib(max)
+            )));
+        }
+        Ok(())
+    }
+
+    /// The error of a failed allocation: out of memory with the sizes, or the allocator's error.
+    fn error(&self, device: &Device, e: AllocationError) -> Error {
+        match e {
+            AllocationError::OutOfMemory => self.out_of_memory(device, self.heap(device)),
+            e => Error::Alloc { name: self.name.into(), source: e },
+        }
+    }
+
+    /// [`Error::OutOfMemory`] for this request from heap `heap`. What the allocator already
+    /// holds is told only on a one-heap device, where it is all in that heap.
+    fn out_of_memory(&self, device: &Device, heap: Option<u32>) -> Error {
+        let heaps = device.memory_heaps();
+        let allocated = || (heaps.len() == 1).then(|| device.allocator().generate_report().total_reserved_bytes);
+        Error::out_of_memory(OutOfMemory {
+            resource: self.name.into(),
+            detail: self.detail.into(),
+            host: false,
+            requested: Some(self.requirements.size),
+            heap: heap.map(|index| HeapUse { index, size: heaps[index as usize].0, allocated: allocated() }),
+        })
+    }
+}
+
+/// Bytes per texel of the formats vkdefer uses (depth/stencil: both aspects; others: 4).
+pub fn format_bytes(format: vk::Format) -> u32 {
+    match format {
+        vk::Format::R8_UNORM | vk::Format::R8_SNORM | vk::Format::S8_UINT => 1,
+        vk::Format::R8G8_UNORM | vk::Format::R16_SFLOAT | vk::Format::R16_UNORM | vk::Format::D16_UNORM => 2,
+        vk::Format::R8G8B8A8_SRGB
+        | vk::Format::R8G8B8A8_UNORM
+        | vk::Format::R8G8B8A8_SNORM
+        | vk::Format::B8G8R8A8_SRGB
+        | vk::Format::B8G8R8A8_UNORM
+        | vk::Format::A2B10G10R10_UNORM_PACK32
+        | vk::Format::B10G11R11_UFLOAT_PACK32
+        | vk::Format::R16G16_SNORM
+        | vk::Format::R16G16_UNORM
+        | vk::Format::R16G16_SFLOAT
+        | vk::Format::R32_SFLOAT
+        | vk::Format::D32_SFLOAT
+        | vk::Format::D24_UNORM_S8_UINT => 4,
+        vk::Format::R16G16B16A16_SFLOAT
+        | vk::Format::R16G16B16A16_UNORM
+        | vk::Format::R16G16B16A16_SNORM
+        | vk::Format::R32G32_SFLOAT => 8,
+        vk::Format::R32G32B32A32_SFLOAT => 16,
+        vk::Format::D32_SFLOAT_S8_UINT => 5,
+        _ => 4,
+    }
 }
 
 fn free_image_memory(device: &Device, memory: ImageMemory) {

@@ -33,9 +33,9 @@ mod swapchain;
 pub use command::{CommandContext, Fence, QueryPool};
 pub use debug::{Label, MessageLog, ValidationMessage};
 pub use device::{Device, DeviceChoice, PhysicalDeviceInfo};
-pub use error::{Error, Result};
+pub use error::{map_result, mib, Error, HeapUse, OutOfMemory, Result};
 pub use instance::{Instance, InstanceDesc};
-pub use memory::{Buffer, Image, ImageDesc};
+pub use memory::{format_bytes, Buffer, Image, ImageDesc};
 pub use pipeline::{
     BlendMode, DepthMode, DescriptorPool, DescriptorSetLayout, Framebuffer, GraphicsPipelineDesc, ImageView, Pipeline,
     PipelineLayout, RenderPass, Sampler, Semaphore, ShaderModule, StencilMode, VertexLayout,

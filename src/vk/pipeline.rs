@@ -1,7 +1,7 @@
 //! Owned wrappers of the small Vulkan objects, and the graphics-pipeline builder.
 
 use super::device::Device;
-use super::error::{Context, Error, Result};
+use super::error::{map_result, Context, Error, Result};
 use ash::vk;
 use std::ffi::CString;
 use std::sync::Arc;
@@ -390,7 +390,7 @@ impl Pipeline {
             .subpass(d.subpass);
         // SAFETY: all referenced state outlives the call.
         let raw = unsafe { device.raw.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }
-            .map_err(|(_, r)| Error::Call { what: format!("vkCreateGraphicsPipelines {}", d.name), result: r })?;
+            .map_err(|(_, r)| map_result(format!("vkCreateGraphicsPipelines {}", d.name), r))?;
         Ok(Pipeline::from_raw(device, raw[0], d.name))
     }
 }

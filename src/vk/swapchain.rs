@@ -5,7 +5,7 @@
 //! same frame slot comes round again, which validation reports as reuse of a semaphore in use.
 
 use super::device::Device;
-use super::error::{Context, Error, Result};
+use super::error::{map_result, Context, Error, Result};
 use super::instance::Instance;
 use super::pipeline::ImageView;
 use ash::vk;
@@ -181,8 +181,10 @@ impl Swapchain {
         // SAFETY: valid swapchain and unsignalled semaphore.
         match unsafe { self.loader.acquire_next_image(self.raw, u64::MAX, signal, vk::Fence::null()) } {
             Ok((index, suboptimal)) => Ok(Acquired::Image { index, suboptimal }),
-            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(Acquired::Outdated),
-            Err(r) => Err(Error::Call { what: "vkAcquireNextImageKHR".into(), result: r }),
+            Err(r) => match map_result("vkAcquireNextImageKHR", r) {
+                e if e.is_outdated() => Ok(Acquired::Outdated),
+                e => Err(e),
+            },
         }
     }
 
@@ -197,8 +199,10 @@ impl Swapchain {
         // SAFETY: the queue is locked; index was acquired and rendered.
         match unsafe { self.loader.queue_present(*q, &info) } {
             Ok(suboptimal) => Ok(suboptimal),
-            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(true),
-            Err(r) => Err(Error::Call { what: "vkQueuePresentKHR".into(), result: r }),
+            Err(r) => match map_result("vkQueuePresentKHR", r) {
+                e if e.is_outdated() => Ok(true),
+                e => Err(e),
+            },
         }
     }
 }
