@@ -6,8 +6,7 @@ use super::args::{check_validation, choice, open_device, GpuArgs, OnOff, SceneAr
 use super::bench::median;
 use anyhow::{bail, Context as _, Result};
 use clap::Args;
-use std::path::Path;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use vkdefer::profile::{self, FrameCounts, Model, PresetProfile};
 use vkdefer::render::{psnr, FrameStats, Preset, Renderer, RendererKind, Settings};
