@@ -16,15 +16,7 @@ use crate::vk::{self as gpu, Device, RenderPass};
 use ash::vk;
 use std::sync::Arc;
 
-/// Which renderer a frame uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum RendererKind {
-    /// G-buffer, stencil-marked light volumes, tonemap: one render pass, three subpasses.
-    Deferred,
-    /// One pass that loops over every light per fragment: the reference (oracle).
-    Forward,
-}
+pub use crate::settings::RendererKind;
 
 /// What the plan depends on.
 #[derive(Clone, Debug, PartialEq)]
@@ -231,8 +223,7 @@ pub const ACCUM: u32 = 1;
 pub const DEPTH: u32 = 2;
 pub const FIRST_GBUFFER: u32 = 3;
 
-/// Bloom levels with `--bloom on`.
-pub const BLOOM_LEVELS: u32 = 5;
+pub use crate::settings::BLOOM_LEVELS;
 
 const COLOR_OUT: vk::PipelineStageFlags = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT;
 const TESTS: vk::PipelineStageFlags = vk::PipelineStageFlags::from_raw(

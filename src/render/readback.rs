@@ -144,7 +144,7 @@ impl Readback {
             .ok_or_else(|| gpu::Error::Unsupported("readback memory is not host-visible".into()))?;
         let (w, h) = (extent.width, extent.height);
         let image = image::RgbaImage::from_raw(w, h, bytes[..(w * h * 4) as usize].to_vec())
-            .ok_or_else(|| gpu::Error::Unsupported("readback size mismatch".into()))?;
+            .ok_or_else(|| gpu::Error::Misuse("readback size mismatch".into()))?;
         let captures = self
             .captures
             .iter()

@@ -114,7 +114,7 @@ pub struct Renderer {
 fn check_device(device: &Device, settings: &Settings, plan: &Plan) -> gpu::Result<()> {
     let unsupported = |m: String| Err(gpu::Error::Unsupported(m));
     if let Some(why) = settings.debug_view.requirement(settings) {
-        return unsupported(why.into());
+        return Err(gpu::Error::Misuse(why.into()));
     }
     // Every attachment a post pass samples must be sampleable in its format.
     for (i, a) in plan.attachments.iter().enumerate() {
@@ -175,7 +175,7 @@ impl Renderer {
             Output::Swapchain { format } => (format, vk::ImageLayout::PRESENT_SRC_KHR),
         };
         let gbuffer_targets =
-            super::gbuffer::layout(settings.gbuffer, &settings.gbuffer_formats).map_err(gpu::Error::Unsupported)?;
+            super::gbuffer::layout(settings.gbuffer, &settings.gbuffer_formats).map_err(gpu::Error::Misuse)?;
         Ok(Plan::new(&PlanSettings {
             renderer: settings.renderer,
             gbuffer: settings.gbuffer,
@@ -370,13 +370,16 @@ impl Renderer {
     /// Renders one frame offscreen at `width × height` and reads it back.
     pub fn render(&mut self, width: u32, height: u32) -> gpu::Result<RenderedFrame> {
         let max = self.device.caps.max_image_dimension_2d;
-        if width == 0 || height == 0 || width > max || height > max {
+        if width == 0 || height == 0 {
+            return Err(gpu::Error::Misuse(format!("image size {width}x{height} is empty")));
+        }
+        if width > max || height > max {
             return Err(gpu::Error::Unsupported(format!(
                 "image size {width}x{height} is outside 1..={max} (the device's maximum image dimension)"
             )));
         }
         if self.output != Output::Offscreen {
-            return Err(gpu::Error::Unsupported("render() needs an offscreen renderer".into()));
+            return Err(gpu::Error::Misuse("render() needs an offscreen renderer".into()));
         }
         let extent = vk::Extent2D { width, height };
         if self.sized.as_ref().map(|s| s.targets.extent) != Some(extent) {
@@ -414,7 +417,7 @@ impl Renderer {
             .sized
             .as_ref()
             .map(|s| s.targets.extent)
-            .ok_or_else(|| gpu::Error::Unsupported("attach_swapchain first".into()))?;
+            .ok_or_else(|| gpu::Error::Misuse("prepare_frame before attach_swapchain".into()))?;
         self.update_frame_data(slot, extent)
     }
 
