@@ -161,6 +161,21 @@ pub struct SubpassPlan {
 }
 
 impl SubpassPlan {
+    /// Whether it uses attachment `a` as a colour, input or depth attachment.
+    pub fn references(&self, a: u32) -> bool {
+        self.layout_of(a).is_some()
+    }
+
+    /// The layout it uses attachment `a` in (colour, else input, else depth reference).
+    pub fn layout_of(&self, a: u32) -> Option<vk::ImageLayout> {
+        self.colors
+            .iter()
+            .find(|c| c.0 == a)
+            .map(|c| c.1)
+            .or(self.inputs.iter().find(|i| i.0 == a).map(|i| i.1))
+            .or(self.depth.filter(|d| d.0 == a).map(|d| d.1))
+    }
+
     /// The post effect of a full-screen post subpass.
     pub fn post(&self) -> Option<PostKind> {
         match self.kind {
@@ -334,23 +349,15 @@ impl Builder {
         s.samples = samples.to_vec();
     }
 
-    fn finish(mut self, s: &PlanSettings) -> Plan {
-        use vk::ImageLayout as L;
-        use vk::ImageUsageFlags as U;
-        let n_passes = self.passes.len();
-        let pass_end = |p: usize, subpasses: usize| self.passes.get(p + 1).map_or(subpasses, |n| n.1);
-        // Passes that use attachment `a` as an attachment, and that sample it.
-        let uses = |sp: &SubpassPlan, a: u32| {
-            sp.colors.iter().any(|c| c.0 == a)
-                || sp.inputs.iter().any(|i| i.0 == a)
-                || sp.depth.is_some_and(|d| d.0 == a)
-        };
-        let n_att = self.attachments.len() as u32;
-        let mut attached: Vec<Vec<usize>> = vec![vec![]; n_att as usize];
-        let mut sampled: Vec<Vec<usize>> = vec![vec![]; n_att as usize];
+    /// Per attachment: the passes that use it as an attachment (in order, once each), and
+    /// the passes that sample it.
+    fn uses(&self) -> (Vec<Vec<usize>>, Vec<Vec<usize>>) {
+        let n_att = self.attachments.len();
+        let mut attached: Vec<Vec<usize>> = vec![vec![]; n_att];
+        let mut sampled: Vec<Vec<usize>> = vec![vec![]; n_att];
         for sp in &self.subpasses {
-            for a in 0..n_att {
-                if uses(sp, a) && attached[a as usize].last() != Some(&sp.pass) {
+            for a in 0..n_att as u32 {
+                if sp.references(a) && attached[a as usize].last() != Some(&sp.pass) {
                     attached[a as usize].push(sp.pass);
                 }
                 if sp.samples.contains(&a) {
@@ -358,75 +365,114 @@ impl Builder {
                 }
             }
         }
-        let captured = |slot: Slot| s.capture && !matches!(slot, Slot::Output | Slot::Ldr);
-        let mut passes = Vec::with_capacity(n_passes);
-        let mut stored = vec![false; n_att as usize];
-        let mut last_layout = vec![L::UNDEFINED; n_att as usize];
-        for p in 0..n_passes {
-            let range = self.passes[p].1..pass_end(p, self.subpasses.len());
+        (attached, sampled)
+    }
+
+    /// Load/store ops and layouts of attachment `a` in pass `p`, its `pos`-th pass among
+    /// `attached` (the passes using it); `initial` is its layout when the pass begins.
+    #[allow(clippy::too_many_arguments)]
+    fn pass_attachment(
+        &self,
+        s: &PlanSettings,
+        a: u32,
+        p: usize,
+        subs: &[SubpassPlan],
+        attached: &[usize],
+        sampled: &[usize],
+        pos: usize,
+        initial: vk::ImageLayout,
+    ) -> PassAttachment {
+        use vk::ImageLayout as L;
+        let slot = self.attachments[a as usize].slot;
+        let is_depth = slot == Slot::Depth;
+        let written_before = pos > 0;
+        let used_after = attached.get(pos + 1).is_some() || sampled.iter().any(|&q| q > p);
+        let captured = s.capture && !matches!(slot, Slot::Output | Slot::Ldr) && attached.len() == pos + 1;
+        let load = if written_before {
+            vk::AttachmentLoadOp::LOAD
+        } else if matches!(slot, Slot::Accum | Slot::Depth) {
+            vk::AttachmentLoadOp::CLEAR
+        } else {
+            vk::AttachmentLoadOp::DONT_CARE
+        };
+        let keep = used_after || slot == Slot::Output || captured;
+        // The layout of its last reference in this pass.
+        let in_pass = subs.iter().rev().find_map(|sp| sp.layout_of(a)).expect("used in this pass");
+        let final_layout = if slot == Slot::Output {
+            s.output_final_layout
+        } else if used_after && is_depth {
+            L::DEPTH_STENCIL_READ_ONLY_OPTIMAL
+        } else if used_after {
+            L::SHADER_READ_ONLY_OPTIMAL
+        } else if captured {
+            L::TRANSFER_SRC_OPTIMAL
+        } else {
+            in_pass
+        };
+        // The stencil is the lighting subpass's scratch: cleared where it runs, never kept.
+        let lighting = subs.iter().any(|sp| sp.kind == SubpassKind::Lighting);
+        PassAttachment {
+            attachment: a,
+            load,
+            store: if keep { vk::AttachmentStoreOp::STORE } else { vk::AttachmentStoreOp::DONT_CARE },
+            stencil_load: if is_depth && lighting {
+                vk::AttachmentLoadOp::CLEAR
+            } else {
+                vk::AttachmentLoadOp::DONT_CARE
+            },
+            stencil_store: vk::AttachmentStoreOp::DONT_CARE,
+            initial_layout: if written_before { initial } else { L::UNDEFINED },
+            final_layout,
+        }
+    }
+
+    /// Image usages follow from the references, captures and stores.
+    fn usage(&self, s: &PlanSettings, a: u32, stored: bool) -> vk::ImageUsageFlags {
+        use vk::ImageUsageFlags as U;
+        let mut usage = U::empty();
+        for sp in &self.subpasses {
+            if sp.colors.iter().any(|c| c.0 == a) {
+                usage |= U::COLOR_ATTACHMENT;
+            }
+            if sp.depth.is_some_and(|d| d.0 == a) {
+                usage |= U::DEPTH_STENCIL_ATTACHMENT;
+            }
+            if sp.inputs.iter().any(|x| x.0 == a) {
+                usage |= U::INPUT_ATTACHMENT;
+            }
+            if sp.samples.contains(&a) {
+                usage |= U::SAMPLED;
+            }
+        }
+        let slot = self.attachments[a as usize].slot;
+        let captured = s.capture && !matches!(slot, Slot::Output | Slot::Ldr);
+        if captured || (slot == Slot::Output && s.output_final_layout == vk::ImageLayout::TRANSFER_SRC_OPTIMAL) {
+            usage |= U::TRANSFER_SRC;
+        }
+        if !stored && !usage.contains(U::SAMPLED) {
+            usage |= U::TRANSIENT_ATTACHMENT;
+        }
+        usage
+    }
+
+    /// Derives every pass's attachment ops and layouts, and every attachment's usage.
+    fn finish(mut self, s: &PlanSettings) -> Plan {
+        let (attached, sampled) = self.uses();
+        let n_att = self.attachments.len();
+        let mut stored = vec![false; n_att];
+        let mut last_layout = vec![vk::ImageLayout::UNDEFINED; n_att];
+        let mut passes = Vec::with_capacity(self.passes.len());
+        for p in 0..self.passes.len() {
+            let end = self.passes.get(p + 1).map_or(self.subpasses.len(), |n| n.1);
+            let range = self.passes[p].1..end;
             let subs = &self.subpasses[range.clone()];
-            let has_lighting = subs.iter().any(|sp| sp.kind == SubpassKind::Lighting);
             let mut list = Vec::new();
             for a in 0..n_att {
-                let ai = a as usize;
-                let Some(pos) = attached[ai].iter().position(|&q| q == p) else { continue };
-                let slot = self.attachments[ai].slot;
-                let is_depth = slot == Slot::Depth;
-                let written_before = pos > 0;
-                let used_after = attached[ai].get(pos + 1).is_some() || sampled[ai].iter().any(|&q| q > p);
-                let last = attached[ai].len() == pos + 1;
-                let load = if written_before {
-                    vk::AttachmentLoadOp::LOAD
-                } else if matches!(slot, Slot::Accum | Slot::Depth) {
-                    vk::AttachmentLoadOp::CLEAR
-                } else {
-                    vk::AttachmentLoadOp::DONT_CARE
-                };
-                let keep = used_after || slot == Slot::Output || (last && captured(slot));
-                let store = if keep { vk::AttachmentStoreOp::STORE } else { vk::AttachmentStoreOp::DONT_CARE };
-                stored[ai] |= keep;
-                // The layout of its last reference in this pass.
-                let in_pass = subs
-                    .iter()
-                    .rev()
-                    .find_map(|sp| {
-                        sp.colors
-                            .iter()
-                            .find(|c| c.0 == a)
-                            .map(|c| c.1)
-                            .or(sp.inputs.iter().find(|i| i.0 == a).map(|i| i.1))
-                            .or(sp.depth.filter(|d| d.0 == a).map(|d| d.1))
-                    })
-                    .expect("used in this pass");
-                let final_layout = if slot == Slot::Output {
-                    s.output_final_layout
-                } else if used_after {
-                    if is_depth {
-                        L::DEPTH_STENCIL_READ_ONLY_OPTIMAL
-                    } else {
-                        L::SHADER_READ_ONLY_OPTIMAL
-                    }
-                } else if captured(slot) {
-                    L::TRANSFER_SRC_OPTIMAL
-                } else {
-                    in_pass
-                };
-                let initial_layout = if written_before { last_layout[ai] } else { L::UNDEFINED };
-                last_layout[ai] = final_layout;
-                let stencil_load = if is_depth && has_lighting {
-                    vk::AttachmentLoadOp::CLEAR
-                } else {
-                    vk::AttachmentLoadOp::DONT_CARE
-                };
-                list.push(PassAttachment {
-                    attachment: a,
-                    load,
-                    store,
-                    stencil_load,
-                    stencil_store: vk::AttachmentStoreOp::DONT_CARE,
-                    initial_layout,
-                    final_layout,
-                });
+                let Some(pos) = attached[a].iter().position(|&q| q == p) else { continue };
+                let pa = self.pass_attachment(s, a as u32, p, subs, &attached[a], &sampled[a], pos, last_layout[a]);
+                stored[a] |= pa.store == vk::AttachmentStoreOp::STORE;
+                last_layout[a] = pa.final_layout;
+                list.push(pa);
             }
             let shift = list.first().map_or(0, |pa| self.attachments[pa.attachment as usize].shift);
             passes.push(PassPlan {
@@ -438,31 +484,8 @@ impl Builder {
                 shift,
             });
         }
-        // Usages follow from the references.
-        for (ai, a) in self.attachments.iter_mut().enumerate() {
-            let i = ai as u32;
-            let mut usage = U::empty();
-            for sp in &self.subpasses {
-                if sp.colors.iter().any(|c| c.0 == i) {
-                    usage |= U::COLOR_ATTACHMENT;
-                }
-                if sp.depth.is_some_and(|d| d.0 == i) {
-                    usage |= U::DEPTH_STENCIL_ATTACHMENT;
-                }
-                if sp.inputs.iter().any(|x| x.0 == i) {
-                    usage |= U::INPUT_ATTACHMENT;
-                }
-                if sp.samples.contains(&i) {
-                    usage |= U::SAMPLED;
-                }
-            }
-            if captured(a.slot) || (a.slot == Slot::Output && s.output_final_layout == L::TRANSFER_SRC_OPTIMAL) {
-                usage |= U::TRANSFER_SRC;
-            }
-            if !stored[ai] && !usage.contains(U::SAMPLED) {
-                usage |= U::TRANSIENT_ATTACHMENT;
-            }
-            a.usage = usage;
+        for a in 0..n_att {
+            self.attachments[a].usage = self.usage(s, a as u32, stored[a]);
         }
         Plan { settings: s.clone(), attachments: self.attachments, subpasses: self.subpasses, passes }
     }
