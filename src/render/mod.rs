@@ -2,6 +2,7 @@
 //! (G-buffer → stencil-marked lights → tonemap) and the forward reference. The settings
 //! it takes live in [`crate::settings`] and are re-exported here.
 
+pub mod caps;
 pub mod decode;
 pub mod exposure;
 pub mod frame;
@@ -13,6 +14,7 @@ mod queries;
 pub mod readback;
 mod renderer;
 pub mod scene_gpu;
+pub mod stats;
 pub mod targets;
 pub mod textures;
 
@@ -25,4 +27,5 @@ pub use crate::vk::{Error, OutOfMemory};
 pub use frame::FrameScene;
 pub use plan::{Plan, PlanSettings};
 pub use readback::{psnr, Capture, RenderedFrame};
-pub use renderer::{BuildTimings, FrameStats, Output, Renderer};
+pub use renderer::{Output, Renderer};
+pub use stats::{BuildTimings, FrameStats};

@@ -4,14 +4,15 @@
 //! plan's render passes and subpasses (a debug label and a timestamp each) and lets each
 //! pass record, then reads the frame back or leaves it for presentation.
 
+use super::caps::check_device;
 use super::frame::{FrameParams, FrameScene, FrameSlot};
 use super::passes::{self, BuildCtx, FrameCtx, Pass, Samplers, SizeCtx};
-use super::plan::{self, Plan, PlanSettings, RendererKind};
+use super::plan::{self, Plan, PlanSettings};
 use super::queries::QueryDecl;
 use super::readback::{Readback, RenderedFrame};
 use super::scene_gpu::SceneGpu;
 use super::targets::Targets;
-use super::{DebugView, LightVolumes, Settings};
+use super::{BuildTimings, DebugView, FrameStats, LightVolumes, Settings};
 use crate::scene::Scene;
 use crate::vk::{
     self as gpu, retire_into_all, CommandContext, DescriptorSetLayout, Device, Encoder, Framebuffer, RenderPass,
@@ -19,44 +20,6 @@ use crate::vk::{
 };
 use ash::vk;
 use std::sync::Arc;
-
-/// Where [`Renderer::new`] spent its time, in milliseconds.
-#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
-pub struct BuildTimings {
-    /// Texture upload and mipmap generation (decoding happens while loading the scene).
-    pub textures_ms: f64,
-    /// Shader modules and graphics pipelines.
-    pub pipelines_ms: f64,
-    /// Vertex and index buffers.
-    pub buffers_ms: f64,
-}
-
-/// GPU time and counters of one frame (`--stats`).
-#[derive(Clone, Debug, Default, serde::Serialize)]
-pub struct FrameStats {
-    /// (pass or subpass name, GPU milliseconds)
-    pub gpu_ms: Vec<(String, f64)>,
-    pub gpu_total_ms: f64,
-    /// Fragment-shader invocations per pass: geometry, ambient+directional, point/spot lights, extra directional lights (forward: the one pass).
-    pub fragment_invocations: Vec<(String, u64)>,
-    /// Samples that passed the depth test while marking light volumes (stencil method; occlusion queries).
-    pub mark_samples_passed: u64,
-    /// Fragments that passed every test in the point/spot shading draws (occlusion queries):
-    /// the pixels actually shaded, summed over lights.
-    pub shaded_fragments: u64,
-    /// Shaded fragments per point/spot light, in the GPU order (points, then spots); stencil method only.
-    pub shaded_per_light: Vec<u64>,
-    /// Fragments that passed the depth test in the geometry subpass (or the forward pass).
-    pub geometry_samples: u64,
-    /// Pixels covered by geometry (the ambient pass's depth test against the far clear).
-    pub geometry_pixels: u64,
-    /// Fragments that passed the depth test in the deferred FORWARD subpass (light bulbs and
-    /// translucent surfaces).
-    pub forward_samples: u64,
-    /// Directional lights beyond the first (each shades every geometry pixel).
-    pub extra_directional: u32,
-    pub lights: usize,
-}
 
 /// Where frames go.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -108,58 +71,6 @@ pub struct Renderer {
     auto_exposure: Option<f32>,
     build_timings: BuildTimings,
     device: Arc<Device>,
-}
-
-/// Refuses settings and plans the device cannot run, naming the limit.
-fn check_device(device: &Device, settings: &Settings, plan: &Plan) -> gpu::Result<()> {
-    let unsupported = |m: String| Err(gpu::Error::Unsupported(m));
-    if let Some(why) = settings.debug_view.requirement(settings) {
-        return Err(gpu::Error::Misuse(why.into()));
-    }
-    // Every attachment a post pass samples must be sampleable in its format.
-    for (i, a) in plan.attachments.iter().enumerate() {
-        let sampled = plan.subpasses.iter().any(|s| s.samples.contains(&(i as u32)));
-        if sampled && !device.format_features(a.format).contains(vk::FormatFeatureFlags::SAMPLED_IMAGE) {
-            return unsupported(format!(
-                "{} ({}) is sampled by a post pass, but {} cannot sample that format; turn SSAO, bloom or FXAA off",
-                a.name,
-                super::gbuffer::format_name(a.format),
-                device.info.name
-            ));
-        }
-    }
-    if settings.auto_exposure && !device.caps.fragment_stores {
-        return unsupported(format!(
-            "auto exposure meters in the fragment shader; {} lacks fragmentStoresAndAtomics",
-            device.info.name
-        ));
-    }
-    if settings.renderer == RendererKind::Deferred {
-        let targets = plan.settings.gbuffer_targets.len() as u32;
-        let caps = &device.caps;
-        if targets + 1 > caps.max_color_attachments.min(caps.max_input_attachments) {
-            return unsupported(format!(
-                "G-buffer preset {} needs {} colour and {} input attachments; {} allows {} and {}",
-                settings.gbuffer.name(),
-                targets,
-                targets + 1,
-                device.info.name,
-                caps.max_color_attachments,
-                caps.max_input_attachments
-            ));
-        }
-        for t in &plan.settings.gbuffer_targets {
-            if !device.format_features(t.format).contains(vk::FormatFeatureFlags::COLOR_ATTACHMENT) {
-                return unsupported(format!(
-                    "G-buffer target {} format {} is not a colour attachment format on {}",
-                    t.name,
-                    super::gbuffer::format_name(t.format),
-                    device.info.name
-                ));
-            }
-        }
-    }
-    Ok(())
 }
 
 impl Renderer {

@@ -1,0 +1,59 @@
+//! What the device must be able to do for a plan: checked once, before anything is built,
+//! with messages that name the limit (or the setting the caller must change).
+
+use super::plan::{Plan, RendererKind};
+use super::Settings;
+use crate::vk::{self as gpu, Device};
+use ash::vk;
+
+/// Refuses settings and plans the device cannot run, naming the limit.
+pub fn check_device(device: &Device, settings: &Settings, plan: &Plan) -> gpu::Result<()> {
+    let unsupported = |m: String| Err(gpu::Error::Unsupported(m));
+    if let Some(why) = settings.debug_view.requirement(settings) {
+        return Err(gpu::Error::Misuse(why.into()));
+    }
+    // Every attachment a post pass samples must be sampleable in its format.
+    for (i, a) in plan.attachments.iter().enumerate() {
+        let sampled = plan.subpasses.iter().any(|s| s.samples.contains(&(i as u32)));
+        if sampled && !device.format_features(a.format).contains(vk::FormatFeatureFlags::SAMPLED_IMAGE) {
+            return unsupported(format!(
+                "{} ({}) is sampled by a post pass, but {} cannot sample that format; turn SSAO, bloom or FXAA off",
+                a.name,
+                super::gbuffer::format_name(a.format),
+                device.info.name
+            ));
+        }
+    }
+    if settings.auto_exposure && !device.caps.fragment_stores {
+        return unsupported(format!(
+            "auto exposure meters in the fragment shader; {} lacks fragmentStoresAndAtomics",
+            device.info.name
+        ));
+    }
+    if settings.renderer == RendererKind::Deferred {
+        let targets = plan.settings.gbuffer_targets.len() as u32;
+        let caps = &device.caps;
+        if targets + 1 > caps.max_color_attachments.min(caps.max_input_attachments) {
+            return unsupported(format!(
+                "G-buffer preset {} needs {} colour and {} input attachments; {} allows {} and {}",
+                settings.gbuffer.name(),
+                targets,
+                targets + 1,
+                device.info.name,
+                caps.max_color_attachments,
+                caps.max_input_attachments
+            ));
+        }
+        for t in &plan.settings.gbuffer_targets {
+            if !device.format_features(t.format).contains(vk::FormatFeatureFlags::COLOR_ATTACHMENT) {
+                return unsupported(format!(
+                    "G-buffer target {} format {} is not a colour attachment format on {}",
+                    t.name,
+                    super::gbuffer::format_name(t.format),
+                    device.info.name
+                ));
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,40 @@
+//! What the renderer reports: where building it spent its time, and a frame's GPU times
+//! and counters (`--stats`, `--timings`, bench and the profiler).
+
+/// Where [`Renderer::new`] spent its time, in milliseconds.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct BuildTimings {
+    /// Texture upload and mipmap generation (decoding happens while loading the scene).
+    pub textures_ms: f64,
+    /// Shader modules and graphics pipelines.
+    pub pipelines_ms: f64,
+    /// Vertex and index buffers.
+    pub buffers_ms: f64,
+}
+
+/// GPU time and counters of one frame (`--stats`).
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct FrameStats {
+    /// (pass or subpass name, GPU milliseconds)
+    pub gpu_ms: Vec<(String, f64)>,
+    pub gpu_total_ms: f64,
+    /// Fragment-shader invocations per pass: geometry, ambient+directional, point/spot lights, extra directional lights (forward: the one pass).
+    pub fragment_invocations: Vec<(String, u64)>,
+    /// Samples that passed the depth test while marking light volumes (stencil method; occlusion queries).
+    pub mark_samples_passed: u64,
+    /// Fragments that passed every test in the point/spot shading draws (occlusion queries):
+    /// the pixels actually shaded, summed over lights.
+    pub shaded_fragments: u64,
+    /// Shaded fragments per point/spot light, in the GPU order (points, then spots); stencil method only.
+    pub shaded_per_light: Vec<u64>,
+    /// Fragments that passed the depth test in the geometry subpass (or the forward pass).
+    pub geometry_samples: u64,
+    /// Pixels covered by geometry (the ambient pass's depth test against the far clear).
+    pub geometry_pixels: u64,
+    /// Fragments that passed the depth test in the deferred FORWARD subpass (light bulbs and
+    /// translucent surfaces).
+    pub forward_samples: u64,
+    /// Directional lights beyond the first (each shades every geometry pixel).
+    pub extra_directional: u32,
+    pub lights: usize,
+}
