@@ -135,74 +135,11 @@ impl Device {
         if infos.is_empty() {
             return Err(Error::NoDevice("the Vulkan loader reports no physical device (is mesa-vulkan-drivers or a GPU driver installed? is VK_DRIVER_FILES/VK_ICD_FILENAMES set to a missing file?)".into()));
         }
-        let usable = |i: &PhysicalDeviceInfo| -> bool {
-            i.api_version >= vk::API_VERSION_1_2 && graphics_family(&instance, physicals[i.index]).is_some()
-        };
-        let available = infos.iter().map(|i| i.to_string()).collect::<Vec<_>>().join("; ");
-        let chosen = match choice {
-            DeviceChoice::Auto => {
-                infos.iter().filter(|i| usable(i)).max_by_key(|i| (rank(i.kind), std::cmp::Reverse(i.index)))
-            }
-            DeviceChoice::Index(n) => infos.get(*n),
-            DeviceChoice::Name(s) => {
-                let s = s.to_lowercase();
-                infos.iter().find(|i| i.name.to_lowercase().contains(&s))
-            }
-        };
-        let info = match chosen {
-            Some(i) => i.clone(),
-            None if *choice == DeviceChoice::Auto => {
-                return Err(Error::NoDevice(format!(
-                    "no device supports Vulkan 1.2 with a graphics queue (found: {available})"
-                )))
-            }
-            None => {
-                let wanted = match choice {
-                    DeviceChoice::Index(n) => n.to_string(),
-                    DeviceChoice::Name(s) => s.clone(),
-                    DeviceChoice::Auto => unreachable!(),
-                };
-                return Err(Error::UnknownDevice { wanted, available });
-            }
-        };
-        if !usable(&info) {
-            return Err(Error::NoDevice(format!("{info} does not support Vulkan 1.2 with a graphics queue")));
-        }
+        let info = choose(&instance, &physicals, &infos, choice)?;
         let physical = physicals[info.index];
         let queue_family = graphics_family(&instance, physical).unwrap_or(0);
 
-        // SAFETY: physical comes from this instance.
-        let (props, feats, memory_props) = unsafe {
-            (
-                instance.raw.get_physical_device_properties(physical),
-                instance.raw.get_physical_device_features(physical),
-                instance.raw.get_physical_device_memory_properties(physical),
-            )
-        };
-        let mut maintenance3 = vk::PhysicalDeviceMaintenance3Properties::default();
-        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut maintenance3);
-        // SAFETY: as above; the device supports Vulkan 1.2 (checked in selection).
-        unsafe { instance.raw.get_physical_device_properties2(physical, &mut props2) };
-        let max_memory_allocation_size = maintenance3.max_memory_allocation_size;
-        // SAFETY: as above.
-        let qprops = unsafe { instance.raw.get_physical_device_queue_family_properties(physical) };
-        let caps = Capabilities {
-            pipeline_statistics: feats.pipeline_statistics_query == vk::TRUE,
-            occlusion_precise: feats.occlusion_query_precise == vk::TRUE,
-            fill_mode_non_solid: feats.fill_mode_non_solid == vk::TRUE,
-            sampler_anisotropy: feats.sampler_anisotropy == vk::TRUE,
-            fragment_stores: feats.fragment_stores_and_atomics == vk::TRUE,
-            timestamp_period_ns: props.limits.timestamp_period,
-            timestamps: qprops[queue_family as usize].timestamp_valid_bits > 0,
-            max_image_dimension_2d: props.limits.max_image_dimension2_d,
-            max_color_attachments: props.limits.max_color_attachments,
-            max_input_attachments: props.limits.max_per_stage_descriptor_input_attachments,
-            max_anisotropy: props.limits.max_sampler_anisotropy,
-            lazily_allocated_memory: memory_props.memory_types[..memory_props.memory_type_count as usize]
-                .iter()
-                .any(|t| t.property_flags.contains(vk::MemoryPropertyFlags::LAZILY_ALLOCATED)),
-            max_memory_allocation_size,
-        };
+        let (caps, memory_props) = capabilities(&instance, physical, queue_family);
         let enabled = vk::PhysicalDeviceFeatures::default()
             .pipeline_statistics_query(caps.pipeline_statistics)
             .occlusion_query_precise(caps.occlusion_precise)
@@ -383,4 +320,89 @@ impl Drop for Device {
         // SAFETY: every child object holds an Arc<Device>, so none is alive now.
         unsafe { self.raw.destroy_device(None) };
     }
+}
+
+/// The physical device `choice` names (or the best usable one), with an error listing the
+/// available devices when there is none.
+fn choose(
+    instance: &Instance,
+    physicals: &[vk::PhysicalDevice],
+    infos: &[PhysicalDeviceInfo],
+    choice: &DeviceChoice,
+) -> Result<PhysicalDeviceInfo> {
+    let usable = |i: &PhysicalDeviceInfo| -> bool {
+        i.api_version >= vk::API_VERSION_1_2 && graphics_family(instance, physicals[i.index]).is_some()
+    };
+    let available = infos.iter().map(|i| i.to_string()).collect::<Vec<_>>().join("; ");
+    let chosen = match choice {
+        DeviceChoice::Auto => {
+            infos.iter().filter(|i| usable(i)).max_by_key(|i| (rank(i.kind), std::cmp::Reverse(i.index)))
+        }
+        DeviceChoice::Index(n) => infos.get(*n),
+        DeviceChoice::Name(s) => {
+            let s = s.to_lowercase();
+            infos.iter().find(|i| i.name.to_lowercase().contains(&s))
+        }
+    };
+    let info = match chosen {
+        Some(i) => i.clone(),
+        None if *choice == DeviceChoice::Auto => {
+            return Err(Error::NoDevice(format!(
+                "no device supports Vulkan 1.2 with a graphics queue (found: {available})"
+            )))
+        }
+        None => {
+            let wanted = match choice {
+                DeviceChoice::Index(n) => n.to_string(),
+                DeviceChoice::Name(s) => s.clone(),
+                DeviceChoice::Auto => unreachable!(),
+            };
+            return Err(Error::UnknownDevice { wanted, available });
+        }
+    };
+    if !usable(&info) {
+        return Err(Error::NoDevice(format!("{info} does not support Vulkan 1.2 with a graphics queue")));
+    }
+    Ok(info)
+}
+
+/// What the renderer needs to know about `physical` (features, limits, memory).
+fn capabilities(
+    instance: &Instance,
+    physical: vk::PhysicalDevice,
+    queue_family: u32,
+) -> (Capabilities, vk::PhysicalDeviceMemoryProperties) {
+    // SAFETY: physical comes from this instance.
+    let (props, feats, memory_props) = unsafe {
+        (
+            instance.raw.get_physical_device_properties(physical),
+            instance.raw.get_physical_device_features(physical),
+            instance.raw.get_physical_device_memory_properties(physical),
+        )
+    };
+    let mut maintenance3 = vk::PhysicalDeviceMaintenance3Properties::default();
+    let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut maintenance3);
+    // SAFETY: as above; the device supports Vulkan 1.2 (checked in selection).
+    unsafe { instance.raw.get_physical_device_properties2(physical, &mut props2) };
+    let max_memory_allocation_size = maintenance3.max_memory_allocation_size;
+    // SAFETY: as above.
+    let qprops = unsafe { instance.raw.get_physical_device_queue_family_properties(physical) };
+    let caps = Capabilities {
+        pipeline_statistics: feats.pipeline_statistics_query == vk::TRUE,
+        occlusion_precise: feats.occlusion_query_precise == vk::TRUE,
+        fill_mode_non_solid: feats.fill_mode_non_solid == vk::TRUE,
+        sampler_anisotropy: feats.sampler_anisotropy == vk::TRUE,
+        fragment_stores: feats.fragment_stores_and_atomics == vk::TRUE,
+        timestamp_period_ns: props.limits.timestamp_period,
+        timestamps: qprops[queue_family as usize].timestamp_valid_bits > 0,
+        max_image_dimension_2d: props.limits.max_image_dimension2_d,
+        max_color_attachments: props.limits.max_color_attachments,
+        max_input_attachments: props.limits.max_per_stage_descriptor_input_attachments,
+        max_anisotropy: props.limits.max_sampler_anisotropy,
+        lazily_allocated_memory: memory_props.memory_types[..memory_props.memory_type_count as usize]
+            .iter()
+            .any(|t| t.property_flags.contains(vk::MemoryPropertyFlags::LAZILY_ALLOCATED)),
+        max_memory_allocation_size,
+    };
+    (caps, memory_props)
 }
