@@ -69,28 +69,10 @@ impl Materials {
                 textures.view(m.normal_map, DefaultTexture::FlatNormal),
                 textures.view(m.alpha_map, DefaultTexture::White),
             ];
-            let infos: Vec<[vk::DescriptorImageInfo; 1]> = views
-                .iter()
-                .map(|&v| {
-                    [vk::DescriptorImageInfo::default()
-                        .sampler(textures.sampler.raw)
-                        .image_view(v)
-                        .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
-                })
-                .collect();
-            let writes: Vec<_> = infos
-                .iter()
-                .enumerate()
-                .map(|(b, info)| {
-                    vk::WriteDescriptorSet::default()
-                        .dst_set(set)
-                        .dst_binding(b as u32)
-                        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                        .image_info(info)
-                })
-                .collect();
-            // SAFETY: fresh sets; views and sampler live as long as `Materials`.
-            unsafe { device.raw().update_descriptor_sets(&writes, &[]) };
+            let (ty, layout) = (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
+            let images = views.map(|v| (ty, v, layout, textures.sampler.raw));
+            // Fresh sets; views and sampler live as long as `Materials`.
+            device.write_image_set(set, &images);
         }
         Ok(Materials { table, sets, _pool: pool, layout, textures })
     }

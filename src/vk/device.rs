@@ -220,6 +220,35 @@ impl Device {
         unsafe { self.raw.update_descriptor_sets(writes, &[]) };
     }
 
+    /// Writes one image descriptor per binding of `set`, binding `i` from `images[i]`
+    /// (descriptor type, view, layout, sampler or null) — every binding, as lavapipe needs.
+    /// The caller makes sure no pending command buffer uses the set.
+    pub fn write_image_set(
+        &self,
+        set: vk::DescriptorSet,
+        images: &[(vk::DescriptorType, vk::ImageView, vk::ImageLayout, vk::Sampler)],
+    ) {
+        let infos: Vec<[vk::DescriptorImageInfo; 1]> = images
+            .iter()
+            .map(|&(_, view, layout, sampler)| {
+                [vk::DescriptorImageInfo::default().image_view(view).image_layout(layout).sampler(sampler)]
+            })
+            .collect();
+        let writes: Vec<_> = images
+            .iter()
+            .zip(&infos)
+            .enumerate()
+            .map(|(b, ((ty, ..), info))| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(b as u32)
+                    .descriptor_type(*ty)
+                    .image_info(info)
+            })
+            .collect();
+        self.update_descriptor_sets(&writes);
+    }
+
     pub fn raw(&self) -> &ash::Device {
         &self.raw
     }

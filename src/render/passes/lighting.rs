@@ -240,44 +240,24 @@ impl Pass for Lighting {
             "G-buffer inputs descriptor pool",
         )?;
         let set = pool.allocate(&[self.set_layout.raw])?[0];
-        let input = |view: vk::ImageView, layout: vk::ImageLayout| {
-            [vk::DescriptorImageInfo::default().image_view(view).image_layout(layout)]
-        };
-        let mut infos: Vec<[vk::DescriptorImageInfo; 1]> = (0..n)
+        let input = vk::DescriptorType::INPUT_ATTACHMENT;
+        let none = vk::Sampler::null();
+        let mut images: Vec<_> = (0..n)
             .map(|i| {
                 let view = targets.image(plan::FIRST_GBUFFER + i).expect("G-buffer targets are owned").view.raw;
-                input(view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+                (input, view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, none)
             })
             .collect();
-        infos.push(input(targets.depth_input.raw, vk::ImageLayout::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL));
+        let depth_layout = vk::ImageLayout::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL;
+        images.push((input, targets.depth_input.raw, depth_layout, none));
         // The blurred AO, or a 1x1 white texture with SSAO off (every binding is written).
         let ao_view = match ctx.plan.find(Slot::Ao).and_then(|a| targets.image(a)) {
             Some(ao) => ao.view.raw,
             None => ctx.scene.materials.textures.white.view.raw,
         };
-        let ao = [vk::DescriptorImageInfo::default()
-            .sampler(ctx.samplers.nearest.raw)
-            .image_view(ao_view)
-            .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
-        let mut writes: Vec<_> = infos
-            .iter()
-            .enumerate()
-            .map(|(i, info)| {
-                vk::WriteDescriptorSet::default()
-                    .dst_set(set)
-                    .dst_binding(i as u32)
-                    .descriptor_type(vk::DescriptorType::INPUT_ATTACHMENT)
-                    .image_info(info)
-            })
-            .collect();
-        writes.push(
-            vk::WriteDescriptorSet::default()
-                .dst_set(set)
-                .dst_binding(n + 1)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .image_info(&ao),
-        );
-        device.update_descriptor_sets(&writes);
+        let sampled = (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
+        images.push((sampled.0, ao_view, sampled.1, ctx.samplers.nearest.raw));
+        device.write_image_set(set, &images);
         if let Some(old) = self.inputs.replace(Inputs { _pool: pool, set }) {
             ctx.retired.retire(old);
         }

@@ -126,7 +126,7 @@ impl Pass for Post {
             "post descriptor pool",
         )?;
         let set = pool.allocate(&[self.set_layout.raw])?[0];
-        let infos: Vec<[vk::DescriptorImageInfo; 1]> = self
+        let images: Vec<_> = self
             .samples
             .iter()
             .map(|&a| {
@@ -139,21 +139,10 @@ impl Pass for Post {
                 };
                 let view = ctx.targets.sampled_view(a).expect("sampled attachments are owned");
                 let sampler = if nearest { ctx.samplers.nearest.raw } else { ctx.samplers.linear.raw };
-                [vk::DescriptorImageInfo::default().sampler(sampler).image_view(view).image_layout(layout)]
+                (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, view, layout, sampler)
             })
             .collect();
-        let writes: Vec<_> = infos
-            .iter()
-            .enumerate()
-            .map(|(b, info)| {
-                vk::WriteDescriptorSet::default()
-                    .dst_set(set)
-                    .dst_binding(b as u32)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .image_info(info)
-            })
-            .collect();
-        ctx.device.update_descriptor_sets(&writes);
+        ctx.device.write_image_set(set, &images);
         if let Some(old) = self.sampled.replace((pool, set)) {
             ctx.retired.retire(old);
         }

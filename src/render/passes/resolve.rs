@@ -59,14 +59,11 @@ impl Pass for Resolve {
         )?;
         let set = pool.allocate(&[self.set_layout.raw])?[0];
         let accum = ctx.targets.image(plan::ACCUM).expect("the accumulation is owned");
-        let info = [vk::DescriptorImageInfo::default()
-            .image_view(accum.view.raw)
-            .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
-        ctx.device.update_descriptor_sets(&[vk::WriteDescriptorSet::default()
-            .dst_set(set)
-            .dst_binding(0)
-            .descriptor_type(vk::DescriptorType::INPUT_ATTACHMENT)
-            .image_info(&info)]);
+        let layout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
+        ctx.device.write_image_set(
+            set,
+            &[(vk::DescriptorType::INPUT_ATTACHMENT, accum.view.raw, layout, vk::Sampler::null())],
+        );
         if let Some(old) = self.input.replace((pool, set)) {
             ctx.retired.retire(old);
         }
