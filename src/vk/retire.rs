@@ -47,3 +47,43 @@ pub fn retire_into_all<'a, T: 'static>(queues: impl IntoIterator<Item = &'a mut 
         q.retire_shared(shared.clone());
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::cell::Cell;
+
+    /// Counts its drops.
+    struct Probe<'a>(&'a Cell<u32>);
+    impl Drop for Probe<'_> {
+        fn drop(&mut self) {
+            self.0.set(self.0.get() + 1);
+        }
+    }
+
+    #[test]
+    fn shared_object_lives_until_every_queue_drained() {
+        // 'static is required by Any: leak one counter for the test.
+        let dropped: &'static Cell<u32> = Box::leak(Box::new(Cell::new(0)));
+        let mut slots = vec![RetireQueue::default(), RetireQueue::default(), RetireQueue::default()];
+        retire_into_all(slots.iter_mut(), Probe(dropped));
+        assert_eq!(slots.iter().map(RetireQueue::len).collect::<Vec<_>>(), [1, 1, 1]);
+        slots[1].drain();
+        slots[0].drain();
+        assert_eq!(dropped.get(), 0, "dropped while a slot may still use it");
+        slots[2].drain();
+        assert_eq!(dropped.get(), 1);
+    }
+
+    #[test]
+    fn retired_object_lives_until_its_queue_drains() {
+        let dropped: &'static Cell<u32> = Box::leak(Box::new(Cell::new(0)));
+        let mut q = RetireQueue::default();
+        q.retire(Probe(dropped));
+        q.retire(Probe(dropped));
+        assert_eq!(dropped.get(), 0);
+        q.drain();
+        assert_eq!(dropped.get(), 2);
+        assert!(q.is_empty());
+    }
+}
