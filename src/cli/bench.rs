@@ -188,54 +188,20 @@ pub fn sweep_methods(base: &Settings) -> Vec<Settings> {
     v
 }
 
-/// Line chart of median GPU frame time against light count, one line per method.
+/// Line chart of median GPU frame time against light count, one line per method
+/// ([`vkdefer::profile::sweep_svg`]).
 pub fn sweep_chart(rows: &[Row], path: &std::path::Path) -> Result<()> {
-    use plotters::prelude::*;
-    let mut methods: Vec<&str> = Vec::new();
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
     for r in rows {
-        if !methods.contains(&r.method.as_str()) {
-            methods.push(&r.method);
+        let point = (r.lights.max(1) as f64, r.gpu_median_ms.max(1e-3));
+        match series.iter_mut().find(|(m, _)| *m == r.method) {
+            Some((_, pts)) => pts.push(point),
+            None => series.push((r.method.clone(), vec![point])),
         }
     }
-    let max_lights = rows.iter().map(|r| r.lights).max().unwrap_or(1).max(2) as f64;
-    let max_ms = rows.iter().map(|r| r.gpu_median_ms).fold(1.0, f64::max);
-    let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
-    let err = |e: &dyn std::fmt::Display| anyhow::anyhow!("chart {}: {e}", path.display());
-    root.fill(&WHITE).map_err(|e| err(&e))?;
     let (w, h) = rows.first().map(|r| (r.width, r.height)).unwrap_or((0, 0));
-    let caption = format!("GPU frame time against light count ({w}x{h}, median)");
-    let mut chart = ChartBuilder::on(&root)
-        .caption(caption, ("sans-serif", 22))
-        .margin(16)
-        .x_label_area_size(44)
-        .y_label_area_size(70)
-        .build_cartesian_2d((1f64..max_lights * 1.2).log_scale(), (1f64..max_ms * 1.5).log_scale())
-        .map_err(|e| err(&e))?;
-    chart
-        .configure_mesh()
-        .light_line_style(WHITE)
-        .bold_line_style(BLACK.mix(0.15))
-        .x_desc("lights in the scene")
-        .y_desc("GPU ms per frame")
-        .draw()
-        .map_err(|e| err(&e))?;
-    for (i, m) in methods.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
-        let points: Vec<(f64, f64)> = rows
-            .iter()
-            .filter(|r| r.method == *m)
-            .map(|r| (r.lights.max(1) as f64, r.gpu_median_ms.max(1e-3)))
-            .collect();
-        chart
-            .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
-            .map_err(|e| err(&e))?
-            .label(*m)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
-        chart.draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled()))).map_err(|e| err(&e))?;
-    }
-    chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw().map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))?;
-    Ok(())
+    let svg = vkdefer::profile::sweep_svg(&format!("GPU frame time against light count ({w}x{h}, median)"), &series);
+    std::fs::write(path, svg).map_err(|e| anyhow::anyhow!("chart {}: {e}", path.display()))
 }
 
 #[derive(Args, Clone)]

@@ -6,12 +6,13 @@
 //!   attachment moves per frame under an immediate-mode and a tile-based GPU model. Its doc
 //!   comments are the project's definition of "bytes moved per frame".
 //! * [`report`]: one [`PresetProfile`] per G-buffer preset, printed as an aligned table,
-//!   CSV, JSON, or an SVG bar chart.
+//!   CSV, JSON, or an SVG chart (written by [`svg`], whose checker tests the layout).
 //!
 //! Pure CPU code: the GPU queries that fill [`FrameCounts`] and the timings live in the renderer.
 
 pub mod report;
+pub mod svg;
 pub mod traffic;
 
-pub use report::{csv, json, svg_chart, table, PresetProfile};
+pub use report::{chart_svg, csv, json, svg_chart, sweep_svg, table, PresetProfile};
 pub use traffic::{estimate, AttachmentTraffic, FrameCounts, Model, Traffic, DEFAULT_TILE_BITS};

@@ -5,8 +5,8 @@
 //! Units: the table uses human units (B, KiB, MiB, GiB, powers of 1024); CSV and JSON use
 //! machine units (bytes, MiB/s at 60 frames per second, milliseconds, decibels).
 
+use super::svg::{self, Anchor, LegendEntry, Svg};
 use super::traffic::{AttachmentTraffic, Traffic};
-use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -263,104 +263,285 @@ pub fn json(profiles: &[PresetProfile]) -> serde_json::Value {
     serde_json::to_value(profiles).unwrap_or(serde_json::Value::Null)
 }
 
-/// Writes an SVG bar chart to `path`: per preset two bars, immediate and tiled, each the
-/// bytes per frame in MiB stacked by attachment, with a legend of the attachments.
+/// The colour ramp (dark, light) of an attachment class: G-buffer targets blue, depth grey,
+/// accumulation orange, the SSAO chain green, the bloom chain purple, the output red, anything
+/// else brown.
+fn attachment_family(name: &str) -> (usize, [u8; 3], [u8; 3]) {
+    if name.starts_with("gbuffer.") {
+        (0, [0x08, 0x30, 0x6b], [0x9e, 0xca, 0xe1])
+    } else if name.starts_with("depth") {
+        (1, [0x40, 0x40, 0x40], [0xb0, 0xb0, 0xb0])
+    } else if name.starts_with("accum") {
+        (2, [0xa6, 0x36, 0x03], [0xfd, 0xae, 0x6b])
+    } else if name == "ao" || name.starts_with("ao.") {
+        (3, [0x00, 0x44, 0x1b], [0x74, 0xc4, 0x76])
+    } else if name.starts_with("bloom") {
+        (4, [0x3f, 0x00, 0x7d], [0xbc, 0xbd, 0xdc])
+    } else if name == "output" {
+        (5, [0x99, 0x00, 0x0d], [0xfb, 0x6a, 0x4a])
+    } else {
+        (6, [0x8c, 0x6d, 0x31], [0xe7, 0xba, 0x52])
+    }
+}
+
+/// One colour per attachment name: a shade of its class's ramp, no two alike.
+pub fn attachment_colors(names: &[&str]) -> Vec<String> {
+    names
+        .iter()
+        .map(|n| {
+            let (family, dark, light) = attachment_family(n);
+            let members: Vec<&&str> = names.iter().filter(|m| attachment_family(m).0 == family).collect();
+            let i = members.iter().position(|m| *m == n).unwrap_or(0);
+            let t = if members.len() > 1 { i as f64 / (members.len() - 1) as f64 } else { 0.4 };
+            let c: Vec<u8> =
+                (0..3).map(|k| (dark[k] as f64 + (light[k] as f64 - dark[k] as f64) * t).round() as u8).collect();
+            format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+        })
+        .collect()
+}
+
+/// Colours of the passes and of the sweep's methods (qualitative; none is on an attachment ramp).
+const CATEGORICAL: [&str; 12] = [
+    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf",
+    "#393b79", "#637939",
+];
+
+const LEFT: f64 = 92.0;
+const LABEL_FONT: f64 = 13.0;
+
+/// A y axis from 0 with round ticks: (top value, ticks).
+fn y_axis(max: f64) -> (f64, Vec<f64>) {
+    let max = if max > 0.0 && max.is_finite() { max } else { 1.0 };
+    let mut ticks = svg::nice_ticks(0.0, max * 1.05, 5);
+    let step = if ticks.len() > 1 { ticks[1] - ticks[0] } else { max };
+    while ticks.last().is_some_and(|t| *t < max * 1.05) {
+        let next = ticks.last().copied().unwrap_or(0.0) + step;
+        ticks.push(next);
+    }
+    (ticks.last().copied().unwrap_or(max), ticks)
+}
+
+/// Draws a value axis on the left of a plot box: grid lines, tick labels, a vertical title.
+fn draw_y_axis(s: &mut Svg, plot: svg::Rect, ticks: &[f64], top: f64, title: &str) {
+    let step = if ticks.len() > 1 { ticks[1] - ticks[0] } else { 1.0 };
+    for &t in ticks {
+        let y = plot.y1 - (t / top) * (plot.y1 - plot.y0);
+        s.line("grid", (plot.x0, y), (plot.x1, y), "#e0e0e0", 1.0);
+        s.text("tick", plot.x0 - 8.0, y, 12.0, Anchor::End, false, &svg::tick_label(t, step));
+    }
+    s.line("axis", (plot.x0, plot.y0), (plot.x0, plot.y1), "#000000", 1.0);
+    s.line("axis", (plot.x0, plot.y1), (plot.x1, plot.y1), "#000000", 1.0);
+    s.text("axis-title", 18.0, (plot.y0 + plot.y1) / 2.0, 14.0, Anchor::Middle, true, title);
+}
+
+/// The profile chart as SVG text: a top panel with, per preset, two bars (immediate and
+/// tiled bytes per frame, stacked by attachment, coloured by attachment class) and a bottom
+/// panel with each preset's median GPU ms stacked by pass; each panel's legend to its right,
+/// outside the plot; x labels on separate lines (model, "spilled", preset).
+pub fn chart_svg(profiles: &[PresetProfile]) -> String {
+    const MIB: f64 = KIB * KIB;
+    // Attachments and passes in order of first appearance.
+    let mut names: Vec<&str> = Vec::new();
+    let mut passes: Vec<&str> = Vec::new();
+    for p in profiles {
+        for t in [&p.traffic_immediate, &p.traffic_tiled] {
+            for a in &t.per_attachment {
+                if !names.contains(&a.name.as_str()) {
+                    names.push(&a.name);
+                }
+            }
+        }
+        for (pass, _) in &p.gpu_ms {
+            if !passes.contains(&pass.as_str()) {
+                passes.push(pass);
+            }
+        }
+    }
+    let colors = attachment_colors(&names);
+    let pass_color = |pass: &str| CATEGORICAL[passes.iter().position(|p| *p == pass).unwrap_or(0) % CATEGORICAL.len()];
+    let model_label = |t: &Traffic| match t.tile_bits {
+        Some(b) => format!("tiled {b}"),
+        None => "immediate".to_string(),
+    };
+    // Bar width: the widest of its labels, and half its preset's name.
+    let mut bar_w: f64 = 64.0;
+    for p in profiles {
+        bar_w = bar_w.max(svg::text_width(&model_label(&p.traffic_tiled), LABEL_FONT) + 14.0);
+        bar_w = bar_w.max(svg::text_width(&p.preset, 14.0) / 2.0 + 8.0);
+    }
+    let (inner_gap, group_gap) = (6.0, 32.0);
+    let group_w = 2.0 * bar_w + inner_gap;
+    let plot_w = profiles.len() as f64 * (group_w + group_gap) + group_gap;
+    let group_x = |i: usize| LEFT + group_gap + i as f64 * (group_w + group_gap);
+
+    let traffic_entries: Vec<LegendEntry> = names
+        .iter()
+        .zip(&colors)
+        .map(|(n, c)| LegendEntry { color: c.clone(), text: n.to_string(), line: false })
+        .collect();
+    let pass_entries: Vec<LegendEntry> =
+        passes.iter().map(|p| LegendEntry { color: pass_color(p).into(), text: p.to_string(), line: false }).collect();
+    let (title1, title2) = ("attachment", "pass");
+    let legend_w = svg::legend_width(title1, &traffic_entries).max(svg::legend_width(title2, &pass_entries));
+    let legend_x = LEFT + plot_w + 28.0;
+    let width = legend_x + legend_w + 16.0;
+    let top1 = 56.0;
+    let h1 = svg::legend_height(traffic_entries.len()).max(300.0);
+    let labels_h = 66.0;
+    let top2 = top1 + h1 + labels_h + 48.0;
+    let h2 = svg::legend_height(pass_entries.len()).max(220.0);
+    let height = top2 + h2 + 40.0;
+
+    let mut s = Svg::new(width, height);
+    s.text("caption", width / 2.0, 22.0, 20.0, Anchor::Middle, false, "Memory traffic per frame and GPU time per pass");
+
+    // Panel 1: bytes per frame.
+    let plot1 = svg::Rect { x0: LEFT, y0: top1, x1: LEFT + plot_w, y1: top1 + h1 };
+    s.rect("plot", plot1.x0, plot1.y0, plot_w, h1, "#fcfcfc", None);
+    let max_mib = profiles
+        .iter()
+        .flat_map(|p| [&p.traffic_immediate, &p.traffic_tiled])
+        .map(|t| t.total_bytes as f64 / MIB)
+        .fold(0.0, f64::max);
+    let (top, ticks) = y_axis(max_mib);
+    draw_y_axis(&mut s, plot1, &ticks, top, "MiB per frame");
+    let y_of = |v: f64, plot: &svg::Rect, top: f64| plot.y1 - (v / top) * (plot.y1 - plot.y0);
+    for (i, p) in profiles.iter().enumerate() {
+        for (k, t) in [&p.traffic_immediate, &p.traffic_tiled].into_iter().enumerate() {
+            let x = group_x(i) + k as f64 * (bar_w + inner_gap);
+            let mut bottom = 0.0;
+            for a in &t.per_attachment {
+                if a.total_bytes == 0 {
+                    continue;
+                }
+                let v = a.total_bytes as f64 / MIB;
+                let color = names.iter().position(|n| *n == a.name).map_or("#000000", |j| colors[j].as_str());
+                let (y0, y1) = (y_of(bottom + v, &plot1, top), y_of(bottom, &plot1, top));
+                s.rect("bar", x, y0, bar_w, y1 - y0, color, None);
+                bottom += v;
+            }
+            let cx = x + bar_w / 2.0;
+            s.text("label", cx, plot1.y1 + 14.0, LABEL_FONT, Anchor::Middle, false, &model_label(t));
+            if k == 1 && !t.fits_tile && t.tile_bits.is_some() {
+                s.text("label", cx, plot1.y1 + 30.0, 12.0, Anchor::Middle, false, "spilled");
+            }
+        }
+        let cx = group_x(i) + group_w / 2.0;
+        s.text("label", cx, plot1.y1 + 50.0, 14.0, Anchor::Middle, false, &p.preset);
+    }
+    s.text(
+        "axis-title",
+        LEFT + plot_w / 2.0,
+        plot1.y1 + labels_h + 4.0,
+        13.0,
+        Anchor::Middle,
+        false,
+        "preset and model (a spilled tile counts as immediate)",
+    );
+    svg::legend(&mut s, legend_x, top1, title1, &traffic_entries);
+
+    // Panel 2: GPU ms per pass.
+    s.text("caption", LEFT + plot_w / 2.0, top2 - 20.0, 16.0, Anchor::Middle, false, "GPU time per pass (median)");
+    let plot2 = svg::Rect { x0: LEFT, y0: top2, x1: LEFT + plot_w, y1: top2 + h2 };
+    s.rect("plot", plot2.x0, plot2.y0, plot_w, h2, "#fcfcfc", None);
+    let max_ms = profiles.iter().map(PresetProfile::gpu_ms_total).fold(0.0, f64::max);
+    let (top, ticks) = y_axis(max_ms);
+    draw_y_axis(&mut s, plot2, &ticks, top, "GPU ms");
+    for (i, p) in profiles.iter().enumerate() {
+        let x = group_x(i) + (group_w - bar_w) / 2.0;
+        let mut bottom = 0.0;
+        for (pass, ms) in &p.gpu_ms {
+            let (y0, y1) = (y_of(bottom + ms, &plot2, top), y_of(bottom, &plot2, top));
+            s.rect("bar", x, y0, bar_w, y1 - y0, pass_color(pass), None);
+            bottom += ms;
+        }
+        let cx = x + bar_w / 2.0;
+        let total = if p.gpu_ms.is_empty() { "not timed".to_string() } else { format!("{bottom:.2} ms") };
+        s.text("value", cx, y_of(bottom, &plot2, top) - 10.0, 12.0, Anchor::Middle, false, &total);
+        s.text("label", cx, plot2.y1 + 14.0, 14.0, Anchor::Middle, false, &p.preset);
+    }
+    svg::legend(&mut s, legend_x, top2, title2, &pass_entries);
+    s.finish()
+}
+
+/// Writes [`chart_svg`] to `path`.
 pub fn svg_chart(profiles: &[PresetProfile], path: &Path) -> Result<(), String> {
     if profiles.is_empty() {
         return Err("no profiles to chart".into());
     }
-    const MIB: f64 = KIB * KIB;
-    // Bars: (label, traffic); a gap after each preset's pair.
-    let mut bars: Vec<Option<(String, &Traffic)>> = Vec::new();
-    for p in profiles {
-        bars.push(Some((format!("{} immediate", p.preset), &p.traffic_immediate)));
-        let tile = p.traffic_tiled.tile_bits.map_or(String::new(), |b| format!(" {b}"));
-        let spilled = if p.traffic_tiled.fits_tile { "" } else { " spilled" };
-        bars.push(Some((format!("{} tiled{tile}{spilled}", p.preset), &p.traffic_tiled)));
-        bars.push(None);
-    }
-    bars.pop();
-    // Attachments in order of first appearance, for the stacking and the legend.
-    let mut names: Vec<&str> = Vec::new();
-    for (_, t) in bars.iter().flatten() {
-        for a in &t.per_attachment {
-            if !names.contains(&a.name.as_str()) {
-                names.push(&a.name);
-            }
+    std::fs::write(path, chart_svg(profiles)).map_err(|e| format!("chart {}: {e}", path.display()))
+}
+
+/// The `bench --sweep` chart as SVG text: median GPU frame time against light count, log-log,
+/// one line per method (`series`: method, (lights, ms) points), the legend right of the plot.
+pub fn sweep_svg(title: &str, series: &[(String, Vec<(f64, f64)>)]) -> String {
+    let entries: Vec<LegendEntry> = series
+        .iter()
+        .enumerate()
+        .map(|(i, (m, _))| LegendEntry {
+            color: CATEGORICAL[i % CATEGORICAL.len()].into(),
+            text: m.clone(),
+            line: true,
+        })
+        .collect();
+    let pts = || series.iter().flat_map(|(_, p)| p.iter());
+    let x_hi = pts().map(|p| p.0).fold(2.0, f64::max) * 1.2;
+    let y_hi = pts().map(|p| p.1).fold(1.0, f64::max) * 1.5;
+    let y_lo = pts().map(|p| p.1).fold(f64::INFINITY, f64::min).min(1.0).max(1e-3) * 0.8;
+    let (x_lo, plot_w, plot_h, top): (f64, f64, f64, f64) = (1.0, 640.0, 400.0, 56.0);
+    let legend_x = LEFT + plot_w + 28.0;
+    let width = legend_x + svg::legend_width("method", &entries) + 16.0;
+    let height = top + plot_h.max(svg::legend_height(entries.len())) + 70.0;
+    let plot = svg::Rect { x0: LEFT, y0: top, x1: LEFT + plot_w, y1: top + plot_h };
+    let xs = |v: f64| plot.x0 + (v.max(x_lo).ln() - x_lo.ln()) / (x_hi.ln() - x_lo.ln()) * plot_w;
+    let ys = |v: f64| plot.y1 - (v.max(y_lo).ln() - y_lo.ln()) / (y_hi.ln() - y_lo.ln()) * plot_h;
+    let mut s = Svg::new(width, height);
+    s.text("caption", width / 2.0, 22.0, 20.0, Anchor::Middle, false, title);
+    s.rect("plot", plot.x0, plot.y0, plot_w, plot_h, "#fcfcfc", None);
+    // Tick labels that would touch the previous one are left out (the grid line stays).
+    let mut last: Option<svg::Rect> = None;
+    for t in svg::log_ticks(x_lo, x_hi) {
+        let x = xs(t);
+        s.line("grid", (x, plot.y0), (x, plot.y1), "#e0e0e0", 1.0);
+        let label = svg::tick_label(t, 1.0);
+        let b = svg::text_box(&label, x, plot.y1 + 14.0, 12.0, Anchor::Middle, false);
+        if last.is_none_or(|l| l.x1 + 4.0 < b.x0) {
+            s.text("tick", x, plot.y1 + 14.0, 12.0, Anchor::Middle, false, &label);
+            last = Some(b);
         }
     }
-    let max_mib = bars.iter().flatten().map(|(_, t)| t.total_bytes as f64 / MIB).fold(0.0, f64::max);
-    let y_max = if max_mib > 0.0 && max_mib.is_finite() { max_mib * 1.15 } else { 1.0 };
-    let decimals = (2.0 - y_max.log10().floor()).clamp(0.0, 8.0) as usize;
-
-    let width = (120 * bars.len() as u32 + 200).clamp(640, 4000);
-    let root = SVGBackend::new(path, (width, 540)).into_drawing_area();
-    let err = |e: &dyn std::fmt::Display| format!("chart {}: {e}", path.display());
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("Memory traffic per frame, stacked by attachment", ("sans-serif", 22))
-        .margin(16)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d((0..bars.len() as i32).into_segmented(), 0.0..y_max)
-        .map_err(|e| err(&e))?;
-    let label_of = |v: &SegmentValue<i32>| match v {
-        SegmentValue::CenterOf(i) | SegmentValue::Exact(i) => usize::try_from(*i)
-            .ok()
-            .and_then(|i| bars.get(i))
-            .and_then(|b| b.as_ref())
-            .map_or(String::new(), |(label, _)| label.clone()),
-        SegmentValue::Last => String::new(),
-    };
-    let y_fmt = |v: &f64| format!("{v:.decimals$}");
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .light_line_style(WHITE)
-        .label_style(("sans-serif", 14))
-        .axis_desc_style(("sans-serif", 16))
-        .x_labels(bars.len() + 1)
-        .x_label_formatter(&label_of)
-        .y_label_formatter(&y_fmt)
-        .x_desc("preset and model (a spilled tile counts as immediate)")
-        .y_desc("MiB per frame")
-        .draw()
-        .map_err(|e| err(&e))?;
-
-    let mut bottoms = vec![0.0f64; bars.len()];
-    for (n, name) in names.iter().enumerate() {
-        let color = Palette99::pick(n).to_rgba();
-        let mut rects = Vec::new();
-        for (i, bar) in bars.iter().enumerate() {
-            let Some((_, t)) = bar else { continue };
-            let Some(a) = t.attachment(name) else { continue };
-            if a.total_bytes == 0 {
-                continue;
-            }
-            let (x, bottom) = (i as i32, bottoms[i]);
-            let top = bottom + a.total_bytes as f64 / MIB;
-            bottoms[i] = top;
-            let mut r =
-                Rectangle::new([(SegmentValue::Exact(x), bottom), (SegmentValue::Exact(x + 1), top)], color.filled());
-            r.set_margin(0, 0, 8, 8);
-            rects.push(r);
+    let mut last: Option<svg::Rect> = None;
+    for t in svg::log_ticks(y_lo, y_hi) {
+        let y = ys(t);
+        s.line("grid", (plot.x0, y), (plot.x1, y), "#e0e0e0", 1.0);
+        let label = svg::tick_label(t, t.min(1.0));
+        let b = svg::text_box(&label, plot.x0 - 8.0, y, 12.0, Anchor::End, false);
+        if last.is_none_or(|l| b.y1 + 2.0 < l.y0) {
+            s.text("tick", plot.x0 - 8.0, y, 12.0, Anchor::End, false, &label);
+            last = Some(b);
         }
-        chart
-            .draw_series(rects)
-            .map_err(|e| err(&e))?
-            .label(*name)
-            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 12, y + 6)], color.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font(("sans-serif", 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))?;
-    Ok(())
+    s.line("axis", (plot.x0, plot.y0), (plot.x0, plot.y1), "#000000", 1.0);
+    s.line("axis", (plot.x0, plot.y1), (plot.x1, plot.y1), "#000000", 1.0);
+    s.text("axis-title", 18.0, (plot.y0 + plot.y1) / 2.0, 14.0, Anchor::Middle, true, "GPU ms per frame (log)");
+    s.text(
+        "axis-title",
+        plot.x0 + plot_w / 2.0,
+        plot.y1 + 40.0,
+        14.0,
+        Anchor::Middle,
+        false,
+        "lights in the scene (log)",
+    );
+    for ((_, points), e) in series.iter().zip(&entries) {
+        let p: Vec<(f64, f64)> = points.iter().map(|&(x, y)| (xs(x), ys(y))).collect();
+        s.polyline("line", &p, &e.color, 2.0);
+        for &q in &p {
+            s.circle("point", q, 3.5, &e.color);
+        }
+    }
+    svg::legend(&mut s, legend_x, top, "method", &entries);
+    s.finish()
 }
 
 #[cfg(test)]
@@ -483,8 +664,57 @@ mod tests {
         let svg = std::fs::read_to_string(&path).unwrap();
         let _ = std::fs::remove_file(&path);
         assert!(svg.contains("<svg"));
-        assert!(svg.contains("MiB per frame") && svg.contains("gbuffer.position") && svg.contains("compact tiled 128"));
+        assert!(svg.contains("MiB per frame") && svg.contains("gbuffer.position") && svg.contains("tiled 128"));
         assert!(svg_chart(&[], &path).is_err());
         assert!(svg_chart(&profiles(), Path::new("/nonexistent/dir/chart.svg")).is_err());
+    }
+
+    /// The profile chart and the sweep chart read cleanly: legends outside the plots, no
+    /// two labels overlapping, every legend colour distinct, attachments coloured by class.
+    #[test]
+    fn charts_have_no_overlaps() {
+        let mut ps = profiles();
+        // Long preset names like the profile's `compact+ssao` variants.
+        ps[0].preset = "compact+ssao".into();
+        let chart = chart_svg(&ps);
+        let problems = svg::layout_problems(&chart);
+        assert!(problems.is_empty(), "{problems:#?}");
+        assert!(chart.contains("GPU time per pass") && chart.contains(">lighting<"));
+        // The legend box lies right of every bar and of the plot.
+        let els = svg::elements(&chart);
+        let legend_x0 = els.iter().filter(|e| e.class == "legend").map(|e| e.rect.x0).fold(f64::MAX, f64::min);
+        let bars_x1 =
+            els.iter().filter(|e| e.class == "bar" || e.class == "plot").map(|e| e.rect.x1).fold(0.0, f64::max);
+        assert!(legend_x0 > bars_x1, "legend at {legend_x0}, bars reach {bars_x1}");
+        // Colour families: output red, G-buffer targets blue.
+        let c = attachment_colors(&["gbuffer.position", "gbuffer.binormal", "output", "accum", "gbuffer.normal_map"]);
+        let rgb =
+            |s: &str| (0..3).map(|k| u8::from_str_radix(&s[1 + 2 * k..3 + 2 * k], 16).unwrap()).collect::<Vec<_>>();
+        for g in [&c[0], &c[1], &c[4]] {
+            let v = rgb(g);
+            assert!(v[2] > v[0], "G-buffer colour {g} is not blue");
+        }
+        let out = rgb(&c[2]);
+        assert!(out[0] > out[1] && out[0] > out[2], "output {} is not red", c[2]);
+        let mut uniq = c.clone();
+        uniq.sort();
+        uniq.dedup();
+        assert_eq!(uniq.len(), c.len());
+
+        let series: Vec<(String, Vec<(f64, f64)>)> = ["stencil", "backface", "fullscreen", "forward"]
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let pts = [1.0, 4.0, 16.0, 64.0, 256.0, 1024.0]
+                    .iter()
+                    .map(|&l| (l, 0.5 + l * 0.01 * (i + 1) as f64))
+                    .collect();
+                (m.to_string(), pts)
+            })
+            .collect();
+        let sweep = sweep_svg("GPU frame time against light count (1280x720, median)", &series);
+        let problems = svg::layout_problems(&sweep);
+        assert!(problems.is_empty(), "{problems:#?}");
+        assert!(sweep.contains(">fullscreen<") && sweep.contains("polyline"));
     }
 }

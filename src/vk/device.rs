@@ -98,7 +98,9 @@ pub struct Device {
     pub(crate) raw: ash::Device,
     queue: Mutex<vk::Queue>,
     pub(crate) queue_family: u32,
-    pub(crate) allocator: ManuallyDrop<Mutex<Allocator>>,
+    /// Shared (`Arc`) so that a UI renderer (egui-ash-renderer) can allocate from it too; its
+    /// clones must be gone before the device drops.
+    pub(crate) allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
     pub(crate) debug_utils: Option<ash::ext::debug_utils::Device>,
     pub info: PhysicalDeviceInfo,
     pub caps: Capabilities,
@@ -231,11 +233,14 @@ impl Device {
         // SAFETY: family/index were requested above.
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
 
+        // Non-exhaustive since gpu-allocator 0.28: start from the defaults.
+        let mut debug_settings = gpu_allocator::AllocatorDebugSettings::default();
+        debug_settings.log_leaks_on_shutdown = true;
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: instance.raw.clone(),
             device: raw.clone(),
             physical_device: physical,
-            debug_settings: gpu_allocator::AllocatorDebugSettings { log_leaks_on_shutdown: true, ..Default::default() },
+            debug_settings,
             buffer_device_address: false,
             allocation_sizes: Default::default(),
         });
@@ -265,7 +270,7 @@ impl Device {
             raw,
             queue: Mutex::new(queue),
             queue_family,
-            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
             debug_utils,
             info,
             caps,
@@ -299,6 +304,12 @@ impl Device {
     /// The queue, locked for a submit or present.
     pub fn queue(&self) -> MutexGuard<'_, vk::Queue> {
         self.queue.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// The memory allocator itself, for a library that allocates through it (the overlay's
+    /// egui renderer). Drop every clone before the device: the device reports one still alive.
+    pub fn shared_allocator(&self) -> Arc<Mutex<Allocator>> {
+        Arc::clone(&self.allocator)
     }
 
     pub(crate) fn allocator(&self) -> MutexGuard<'_, Allocator> {
@@ -376,6 +387,14 @@ impl Drop for Device {
                 kind: vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION,
                 id: "vkdefer-allocation-leak".into(),
                 text: format!("allocation {:?} ({} bytes) still alive at device destruction", a.name, a.size),
+            });
+        }
+        if Arc::strong_count(&self.allocator) > 1 {
+            self.instance.messages().push(super::ValidationMessage {
+                severity: vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+                kind: vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION,
+                id: "vkdefer-allocation-leak".into(),
+                text: "the memory allocator is still shared at device destruction".into(),
             });
         }
         // SAFETY: dropped exactly once, before the device it allocates from.

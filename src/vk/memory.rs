@@ -442,7 +442,7 @@ impl Request<'_> {
     /// holds is told only on a one-heap device, where it is all in that heap.
     fn out_of_memory(&self, device: &Device, heap: Option<u32>) -> Error {
         let heaps = device.memory_heaps();
-        let allocated = || (heaps.len() == 1).then(|| device.allocator().generate_report().total_reserved_bytes);
+        let allocated = || (heaps.len() == 1).then(|| device.allocator().generate_report().total_capacity_bytes);
         Error::out_of_memory(OutOfMemory {
             resource: self.name.into(),
             detail: self.detail.into(),
