@@ -7,17 +7,19 @@
 //! events instead of rendering.
 
 mod camera;
+mod overlay;
 
 use anyhow::{anyhow, bail, Context as _, Result};
 use ash::vk;
 use camera::{FlyCamera, Moves};
+use overlay::{Action, Overlay, Snapshot};
 use gpu_allocator::MemoryLocation;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use std::collections::HashSet;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
-use vkdefer::render::{Antialias, DebugView, LightVolumes, Output, Preset, Renderer, Settings};
+use vkdefer::render::{Antialias, DebugView, FrameStats, LightVolumes, Output, Preset, Renderer, Settings};
 use vkdefer::scene::{LightKind, Scene};
 use vkdefer::vk::{
     Acquired, Buffer, CommandContext, Device, DeviceChoice, Instance, InstanceDesc, Semaphore, Surface, Swapchain,
@@ -37,7 +39,8 @@ pub const KEYS: &str =
   8 light volumes (wireframe), 9 light heat map (lights per pixel), 0 ambient occlusion (SSAO term),
   - bloom buffer, Tab next view (the AO and bloom views switch their effect on),
   O toggles SSAO, B toggles bloom, L toggles light bulbs, X toggles auto exposure, T next tonemap operator, [ and ] exposure down/up (compensation with auto),
-  G next G-buffer preset, V next light-volume method, F toggles FXAA, Space pause lights, F12 screenshot, Esc quit";
+  G next G-buffer preset, V next light-volume method, F toggles FXAA, Space pause lights, F1 shows/hides the overlay,
+  F12 screenshot, Esc quit";
 
 pub struct DemoOptions {
     pub validation: bool,
@@ -59,6 +62,25 @@ pub struct DemoOptions {
     pub paused: bool,
     /// After the last frame, show every debug view once and write each to DIR/<view>.png.
     pub view_screenshots: Option<PathBuf>,
+    /// Show the control and profiling overlay.
+    pub overlay: bool,
+    /// Screenshots include the overlay.
+    pub screenshot_overlay: bool,
+    /// Scripted clicks: (widget label, frame).
+    pub click_script: Vec<(String, u64)>,
+    /// The random lights of `--lights` (count, seed): the overlay's light slider starts there.
+    pub random_lights: (usize, u64),
+}
+
+/// Parses `--click-script`: `LABEL@FRAME` items separated by commas.
+pub fn parse_click_script(text: &str) -> Result<Vec<(String, u64)>> {
+    text.split(',')
+        .filter(|t| !t.trim().is_empty())
+        .map(|t| {
+            let (label, frame) = t.rsplit_once('@').with_context(|| format!("click {t:?}: use LABEL@FRAME"))?;
+            Ok((label.trim().to_string(), frame.trim().parse().with_context(|| format!("click {t:?}: frame"))?))
+        })
+        .collect()
 }
 
 /// Runs the demo until the window closes (or `frames` have been drawn).
@@ -105,6 +127,8 @@ struct FrameSync {
 
 /// Field order is drop order: GPU users first, then the swapchain, surface, device, window.
 struct State {
+    /// The overlay's egui renderer allocates from the device's allocator: dropped first.
+    overlay: Option<Overlay>,
     frames: Vec<FrameSync>,
     renderer: Renderer,
     swapchain: Option<Swapchain>,
@@ -139,6 +163,13 @@ struct State {
     /// Every frame's GPU milliseconds and when the first frame started, for the exit summary.
     gpu_all: Vec<f64>,
     started: Option<Instant>,
+    /// The last completed frame's stats (the overlay shows them).
+    last_stats: Option<FrameStats>,
+    /// Screenshots include the overlay.
+    screenshot_overlay: bool,
+    /// Scene lights without the random ones, and the random lights' count and seed.
+    fixed_lights: Vec<vkdefer::scene::Light>,
+    random_lights: (usize, u64),
 }
 
 impl App {
@@ -174,6 +205,7 @@ impl App {
             Output::Swapchain { format: probe.format },
             FRAMES_IN_FLIGHT,
         )?;
+        let probe_format = probe.format;
         drop(probe);
         let mut frames = Vec::new();
         for i in 0..FRAMES_IN_FLIGHT {
@@ -182,9 +214,17 @@ impl App {
                 image_available: Semaphore::new(&device, &format!("image available {i}"))?,
             });
         }
+        let overlay = if o.overlay {
+            Some(Overlay::new(&device, &window, probe_format, FRAMES_IN_FLIGHT, o.random_lights.0, true)?)
+        } else {
+            None
+        };
         eprintln!("demo: {} on {}; {KEYS}", window.inner_size().width, device.info.name);
+        let mut fixed_lights = o.scene.lights.clone();
+        fixed_lights.truncate(fixed_lights.len().saturating_sub(o.random_lights.0));
         let camera = FlyCamera::from_camera(&o.scene.camera);
         self.state = Some(State {
+            overlay,
             frames,
             renderer,
             swapchain: None,
@@ -210,6 +250,10 @@ impl App {
             gpu_ms: (0.0, 0),
             gpu_all: Vec::new(),
             started: None,
+            last_stats: None,
+            screenshot_overlay: o.screenshot_overlay,
+            fixed_lights,
+            random_lights: o.random_lights,
             view_queue: if o.view_screenshots.is_some() { DebugView::ALL.to_vec() } else { Vec::new() },
         });
         if let Some(s) = &mut self.state {
@@ -240,6 +284,9 @@ impl State {
         }
         let views: Vec<vk::ImageView> = sc.views.iter().map(|v| v.raw).collect();
         self.renderer.attach_swapchain(sc.extent, &views)?;
+        if let Some(o) = &mut self.overlay {
+            o.attach(sc.extent, &views)?;
+        }
         self.swapchain = Some(sc);
         self.needs_recreate = false;
         Ok(true)
@@ -276,7 +323,11 @@ impl State {
                 self.gpu_ms.0 += st.gpu_total_ms;
                 self.gpu_ms.1 += 1;
                 self.gpu_all.push(st.gpu_total_ms);
+                self.last_stats = Some(st);
             }
+        }
+        if let Some(o) = &mut self.overlay {
+            o.after_fence(slot);
         }
         if self.needs_recreate && !self.recreate(vsync)? {
             return Ok(false);
@@ -293,6 +344,19 @@ impl State {
         self.camera.update(m, dt);
         self.animate(dt);
         self.renderer.scene_mut().camera = self.camera.camera();
+        if self.overlay.as_ref().is_some_and(|o| o.visible) {
+            let gpu = self.last_stats.as_ref().map_or(0.0, |s| s.gpu_total_ms as f32);
+            let snap = self.snapshot();
+            let o = self.overlay.as_mut().expect("visible");
+            o.push_frame_time(dt * 1000.0, gpu);
+            let actions = o.build(&self.window, &snap, slot)?;
+            for a in actions {
+                self.apply(a)?;
+            }
+            if self.needs_recreate && !self.recreate(vsync)? {
+                return Ok(false);
+            }
+        }
 
         let sc = self.swapchain.as_ref().expect("recreated");
         let index = match sc.acquire(self.frames[slot].image_available.raw)? {
@@ -310,10 +374,27 @@ impl State {
         let cmd = f.ctx.begin()?;
         self.renderer.record_frame(cmd, slot, index as usize);
         let sc = self.swapchain.as_ref().expect("recreated");
-        let shot = match self.pending_shot.take() {
-            Some(path) => Some((path, record_image_copy(&self.device, cmd, sc, index)?)),
-            None => None,
-        };
+        let overlay = self.overlay.as_mut().filter(|o| o.visible);
+        let with_overlay = self.screenshot_overlay && overlay.is_some();
+        let mut shot = None;
+        if !with_overlay {
+            if let Some(path) = self.pending_shot.take() {
+                shot = Some((path, record_image_copy(&self.device, cmd, sc, index)?));
+            }
+        }
+        if let Some(o) = overlay {
+            o.record(cmd, slot, index as usize)?;
+            if with_overlay {
+                if let Some(path) = self.pending_shot.take() {
+                    shot = Some((path, record_image_copy(&self.device, cmd, sc, index)?));
+                }
+            }
+            if shot.is_some() {
+                if let Some([x0, y0, x1, y1]) = o.panel {
+                    eprintln!("demo: overlay panel {x0} {y0} {x1} {y1}");
+                }
+            }
+        }
         self.slot_written[slot] = true;
         self.started.get_or_insert_with(Instant::now);
         f.ctx.submit(
@@ -357,6 +438,67 @@ impl State {
         Ok(true)
     }
 
+    /// What the overlay shows this frame.
+    fn snapshot(&self) -> Snapshot {
+        let st = self.last_stats.clone().unwrap_or_default();
+        let extent = self.swapchain.as_ref().map_or(vk::Extent2D::default(), |s| s.extent);
+        let s = self.renderer.settings();
+        let traffic = self.last_stats.as_ref().filter(|_| s.counters).map(|st| {
+            use vkdefer::profile::{estimate, Model};
+            let counts = crate::cli::profile::frame_counts(st, extent.width, extent.height, s.renderer);
+            let plan = self.renderer.plan();
+            let imm = estimate(plan, extent.width, extent.height, &counts, Model::Immediate, false);
+            let tiled = estimate(plan, extent.width, extent.height, &counts, Model::TILED, false);
+            (imm.total_bytes, tiled.total_bytes, tiled.fits_tile)
+        });
+        Snapshot {
+            settings: s.clone(),
+            pass_ms: st.gpu_ms.clone(),
+            gpu_total_ms: st.gpu_total_ms,
+            lights: self.renderer.scene().lights.len(),
+            shaded_fragments: st.shaded_fragments,
+            traffic,
+            camera: self.renderer.scene().camera,
+            exposure: self.renderer.exposure(),
+            extent,
+            auto_exposure_supported: self.device.caps.fragment_stores,
+            overlay_ms: self.overlay.as_ref().and_then(Overlay::median_ms),
+        }
+    }
+
+    /// Applies a change asked for in the overlay.
+    fn apply(&mut self, a: Action) -> Result<()> {
+        match a {
+            Action::Settings(settings, what) => self.rebuild(settings, &what)?,
+            Action::View(v) => self.set_view(v)?,
+            Action::Tonemap(t) => {
+                self.renderer.set_tonemap(t);
+                eprintln!("demo: tonemap {t:?}");
+            }
+            Action::Exposure(e) => self.renderer.set_exposure(e),
+            Action::LightVolumes(m) => {
+                self.renderer.set_light_volumes(m);
+                eprintln!("demo: light volumes {m:?}");
+            }
+            Action::RandomLights(n) => {
+                let mut lights = self.fixed_lights.clone();
+                lights.extend(vkdefer::scene::builtin::random_lights(n, self.random_lights.1));
+                self.random_lights.0 = n;
+                self.base_lights = lights.clone();
+                self.renderer.scene_mut().lights = lights;
+                self.animate(0.0);
+                eprintln!("demo: {n} random lights");
+            }
+            Action::CopyCamera => {
+                let c = self.renderer.scene().camera;
+                let v = |p: glam::Vec3| format!("[{:.3}, {:.3}, {:.3}]", p.x, p.y, p.z);
+                println!("[camera]\nposition = {}\ntarget = {}\nfov = {:.1}", v(c.position), v(c.target), c.fov_y_deg);
+                eprintln!("demo: camera printed to stdout");
+            }
+        }
+        Ok(())
+    }
+
     /// One line on exit: frames, frames per second, median GPU frame time.
     fn print_summary(&self) {
         let Some(t0) = self.started else { return };
@@ -369,12 +511,33 @@ impl State {
             self.frame,
             self.frame as f64 / secs.max(1e-9)
         );
+        if let Some(ms) = self.overlay.as_ref().and_then(Overlay::median_ms) {
+            eprintln!("demo: overlay pass median GPU {ms:.3} ms");
+        }
+        let s = self.renderer.settings();
+        eprintln!(
+            "demo: final settings: preset {} ssao {} bloom {} fxaa {} bulbs {} lights {}",
+            s.gbuffer.name(),
+            s.ssao.enabled,
+            s.bloom.enabled,
+            s.aa == Antialias::Fxaa,
+            s.bulbs,
+            self.renderer.scene().lights.len()
+        );
     }
 
     /// What a pressed key does (`repeat`: held down); Escape is handled by the event loop.
     fn press(&mut self, code: KeyCode, repeat: bool) -> Result<()> {
         match code {
             KeyCode::KeyR => self.camera.reset(),
+            KeyCode::F1 if !repeat => {
+                if let Some(o) = &mut self.overlay {
+                    o.visible = !o.visible;
+                    eprintln!("demo: overlay {}", if o.visible { "shown" } else { "hidden" });
+                } else {
+                    eprintln!("demo: the overlay is off (--overlay on)");
+                }
+            }
             KeyCode::Space => self.paused = !self.paused,
             KeyCode::F12 if !repeat => {
                 let secs = std::time::SystemTime::now()
@@ -527,6 +690,16 @@ impl ApplicationHandler for App {
 
     fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
         let Some(s) = self.state.as_mut() else { return };
+        // egui sees every event; the demo skips the ones it wants (pointer over the panel,
+        // a focused text field). F1 always reaches the demo.
+        let f1 = matches!(&event, WindowEvent::KeyboardInput { event: k, .. } if k.physical_key == PhysicalKey::Code(KeyCode::F1));
+        let released = matches!(&event, WindowEvent::KeyboardInput { event: k, .. } if k.state == ElementState::Released)
+            || matches!(&event, WindowEvent::MouseInput { state: ElementState::Released, .. });
+        if let Some(o) = &mut s.overlay {
+            if o.on_event(&s.window, &event) && !f1 && !released {
+                return;
+            }
+        }
         let result: Result<()> = (|| {
             match event {
                 WindowEvent::CloseRequested => el.exit(),
@@ -571,6 +744,9 @@ impl ApplicationHandler for App {
                         if let Some(code) = self.opts.key_script.chars().nth(i.wrapping_sub(1)).and_then(script_key) {
                             s.press(code, false)?;
                         }
+                    }
+                    for (label, at) in &self.opts.click_script {
+                        script_click(s, label, *at)?;
                     }
                     if let Some(n) = self.opts.frames {
                         if s.frame + 1 == n {
@@ -620,6 +796,31 @@ fn script_step(s: &mut State) {
         s.window.set_minimized(true);
         s.minimized_at = Some(Instant::now());
     }
+}
+
+/// A scripted click on the overlay widget `label` at frame `at`: the pointer moves there
+/// and presses, the next frame it releases; egui reads these as it reads winit's events.
+fn script_click(s: &mut State, label: &str, at: u64) -> Result<()> {
+    let Some(o) = s.overlay.as_mut() else { bail!("--click-script needs the overlay") };
+    if s.frame != at && s.frame != at + 1 {
+        return Ok(());
+    }
+    let Some(rect) = o.widgets.iter().find(|(l, _)| l == label).map(|(_, r)| *r) else {
+        bail!("no overlay widget {label:?} (have: {:?})", o.widgets.iter().map(|(l, _)| l).collect::<Vec<_>>())
+    };
+    let pos = rect.left_center() + egui::vec2(8.0, 0.0);
+    let pressed = s.frame == at;
+    if pressed {
+        o.injected.push(egui::Event::PointerMoved(pos));
+        eprintln!("demo: click {label} at {:.0},{:.0}", pos.x, pos.y);
+    }
+    o.injected.push(egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: egui::Modifiers::NONE,
+    });
+    Ok(())
 }
 
 /// The key a `--key-script` character stands for.
@@ -705,9 +906,10 @@ fn record_image_copy(device: &Arc<Device>, cmd: vk::CommandBuffer, sc: &Swapchai
         .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
         .image(image)
         .subresource_range(range);
+    // Back for present, or for the overlay pass, which loads the image at COLOR_ATTACHMENT_OUTPUT.
     let back = to_src
         .src_access_mask(vk::AccessFlags::TRANSFER_READ)
-        .dst_access_mask(vk::AccessFlags::empty())
+        .dst_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_READ | vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
         .old_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
         .new_layout(vk::ImageLayout::PRESENT_SRC_KHR);
     let region = vk::BufferImageCopy::default()
@@ -720,7 +922,7 @@ fn record_image_copy(device: &Arc<Device>, cmd: vk::CommandBuffer, sc: &Swapchai
         .dst_access_mask(vk::AccessFlags::HOST_READ);
     let d = device.raw();
     let color = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::TRANSFER;
-    let after = vk::PipelineStageFlags::BOTTOM_OF_PIPE | vk::PipelineStageFlags::HOST;
+    let after = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::HOST;
     // SAFETY: cmd is recording outside a render pass; the image was rendered by this command
     // buffer and is presented only after it completes; the swapchain has TRANSFER_SRC usage.
     unsafe {

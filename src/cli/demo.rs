@@ -28,6 +28,15 @@ pub(crate) struct DemoArgs {
     /// Start with the light animation paused (Space toggles it).
     #[arg(long)]
     pub(crate) paused: bool,
+    /// The control and profiling overlay (F1 shows/hides it).
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    pub(crate) overlay: OnOff,
+    /// Whether screenshots (F12, --screenshot) include the overlay.
+    #[arg(long, value_enum, default_value_t = OnOff::Off)]
+    pub(crate) screenshot_overlay: OnOff,
+    /// Scripted clicks on overlay widgets, e.g. `SSAO@8,FXAA@16` (widget label @ frame), for tests.
+    #[arg(long, hide = true, default_value = "")]
+    pub(crate) click_script: String,
     /// With --frames: afterwards show every debug view once and write DIR/<view>.png of each.
     #[arg(long, value_name = "DIR", requires = "frames")]
     pub(crate) view_screenshots: Option<PathBuf>,
@@ -42,7 +51,9 @@ pub(crate) fn demo(args: &DemoArgs) -> Result<()> {
         device: f.gpu.device.clone(),
         width: f.size.width,
         height: f.size.height,
-        settings: Settings { stats: true, ..loaded.settings },
+        // Counters (occlusion and pipeline-statistics queries) feed the overlay's shaded
+        // fragments and traffic numbers.
+        settings: Settings { stats: true, counters: args.overlay == OnOff::On, ..loaded.settings },
         scene: loaded.scene,
         vsync: args.vsync == OnOff::On,
         frames: args.frames,
@@ -51,5 +62,9 @@ pub(crate) fn demo(args: &DemoArgs) -> Result<()> {
         key_script: args.key_script.clone(),
         paused: args.paused,
         view_screenshots: args.view_screenshots.clone(),
+        overlay: args.overlay == OnOff::On,
+        screenshot_overlay: args.screenshot_overlay == OnOff::On,
+        click_script: crate::app::parse_click_script(&args.click_script)?,
+        random_lights: (f.src.lights, f.src.seed),
     })
 }

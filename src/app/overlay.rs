@@ -1,0 +1,740 @@
+//! The demo's control and profiling overlay: egui (UI), egui-winit (input) and
+//! egui-ash-renderer (drawing), in a render pass of its own after the renderer's.
+//!
+//! * **Pass.** One colour attachment, the swapchain image: LOAD (the frame under it), STORE,
+//!   PRESENT_SRC_KHR in and out. EXTERNAL → 0 waits for the renderer's colour writes and a
+//!   screenshot's copy (both end in COLOR_ATTACHMENT_OUTPUT or TRANSFER); 0 → EXTERNAL makes
+//!   the UI's writes visible to a later screenshot copy (present waits on the semaphore).
+//!   Hidden, nothing is recorded: no pass, no timestamps, no cost.
+//! * **Frames in flight.** egui-ash-renderer keeps one vertex/index buffer per frame in flight
+//!   and takes the next on each draw; we draw at most once per frame and wait for a slot's
+//!   fence before recording into it, so a buffer is never rewritten while the GPU reads it.
+//!   Textures egui frees, and framebuffers of an old swapchain, are retired into frame
+//!   slots and destroyed after those slots' fences. Texture uploads (the font atlas, once)
+//!   go through the library's own copy, which waits for the queue.
+//! * **Memory.** Through the device's gpu-allocator, with named allocations
+//!   (`overlay.vertices`, `overlay.indices`, `overlay.texture`), so leak reports name them.
+//! * **Cost.** Two timestamps around the pass per slot; [`Overlay::median_ms`] is the median
+//!   over the frames drawn.
+
+use anyhow::{anyhow, Context as _, Result};
+use ash::vk;
+use egui_ash_renderer::{Options, RenderMode, RendererError, RendererResult};
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+use std::collections::VecDeque;
+use std::sync::Arc;
+use vkdefer::vk::Device;
+use winit::window::Window;
+
+/// Frames kept in the frame-time graph.
+const HISTORY: usize = 300;
+
+/// egui-ash-renderer's allocator, on the device's gpu-allocator, naming every allocation and
+/// object, and destroying each handle before freeing its memory.
+pub struct NamedAllocator {
+    device: Arc<Device>,
+}
+
+fn alloc_err(e: gpu_allocator::AllocationError) -> RendererError {
+    RendererError::Allocator(e.to_string())
+}
+
+impl egui_ash_renderer::allocator::Allocator for NamedAllocator {
+    type Allocation = Allocation;
+
+    fn create_buffer(
+        &mut self,
+        device: &ash::Device,
+        size: usize,
+        usage: vk::BufferUsageFlags,
+    ) -> RendererResult<(vk::Buffer, Allocation)> {
+        let name = if usage.contains(vk::BufferUsageFlags::VERTEX_BUFFER) {
+            "overlay.vertices"
+        } else if usage.contains(vk::BufferUsageFlags::INDEX_BUFFER) {
+            "overlay.indices"
+        } else {
+            "overlay.staging"
+        };
+        let info = vk::BufferCreateInfo::default().size(size as u64).usage(usage);
+        // SAFETY: valid device and create info.
+        let buffer = unsafe { device.create_buffer(&info, None) }?;
+        // SAFETY: buffer was created from this device.
+        let requirements = unsafe { device.get_buffer_memory_requirements(buffer) };
+        let desc = AllocationCreateDesc {
+            name,
+            requirements,
+            location: MemoryLocation::CpuToGpu,
+            linear: true,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        };
+        let allocation = match self.device.shared_allocator().lock().map(|mut a| a.allocate(&desc)) {
+            Ok(Ok(a)) => a,
+            Ok(Err(e)) => {
+                // SAFETY: the buffer is unused.
+                unsafe { device.destroy_buffer(buffer, None) };
+                return Err(alloc_err(e));
+            }
+            Err(_) => return Err(RendererError::Allocator("allocator lock poisoned".into())),
+        };
+        // SAFETY: the memory fits the buffer's requirements and is bound once.
+        unsafe { device.bind_buffer_memory(buffer, allocation.memory(), allocation.offset()) }?;
+        self.device.name(buffer, name);
+        Ok((buffer, allocation))
+    }
+
+    fn create_image(&mut self, device: &ash::Device, width: u32, height: u32) -> RendererResult<(vk::Image, Allocation)> {
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .extent(vk::Extent3D { width, height, depth: 1 })
+            .mip_levels(1)
+            .array_layers(1)
+            .format(vk::Format::R8G8B8A8_SRGB)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .initial_layout(vk::ImageLayout::UNDEFINED)
+            .usage(vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED)
+            .samples(vk::SampleCountFlags::TYPE_1);
+        // SAFETY: valid device and create info.
+        let image = unsafe { device.create_image(&info, None) }?;
+        // SAFETY: image was created from this device.
+        let requirements = unsafe { device.get_image_memory_requirements(image) };
+        let desc = AllocationCreateDesc {
+            name: "overlay.texture",
+            requirements,
+            location: MemoryLocation::GpuOnly,
+            linear: false,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        };
+        let allocation = match self.device.shared_allocator().lock().map(|mut a| a.allocate(&desc)) {
+            Ok(Ok(a)) => a,
+            Ok(Err(e)) => {
+                // SAFETY: the image is unused.
+                unsafe { device.destroy_image(image, None) };
+                return Err(alloc_err(e));
+            }
+            Err(_) => return Err(RendererError::Allocator("allocator lock poisoned".into())),
+        };
+        // SAFETY: the memory fits the image's requirements and is bound once.
+        unsafe { device.bind_image_memory(image, allocation.memory(), allocation.offset()) }?;
+        self.device.name(image, "overlay.texture");
+        Ok((image, allocation))
+    }
+
+    fn destroy_buffer(&mut self, device: &ash::Device, buffer: vk::Buffer, memory: Allocation) -> RendererResult<()> {
+        // SAFETY: the library destroys a buffer only once no frame in flight uses it.
+        unsafe { device.destroy_buffer(buffer, None) };
+        let shared = self.device.shared_allocator();
+        let mut a = shared.lock().map_err(|_| RendererError::Allocator("poisoned".into()))?;
+        a.free(memory).map_err(alloc_err)
+    }
+
+    fn destroy_image(&mut self, device: &ash::Device, image: vk::Image, memory: Allocation) -> RendererResult<()> {
+        // SAFETY: images are freed after the frames that sampled them (retired per slot).
+        unsafe { device.destroy_image(image, None) };
+        let shared = self.device.shared_allocator();
+        let mut a = shared.lock().map_err(|_| RendererError::Allocator("poisoned".into()))?;
+        a.free(memory).map_err(alloc_err)
+    }
+
+    fn update_buffer<T: Copy>(&mut self, _device: &ash::Device, memory: &mut Allocation, data: &[T]) -> RendererResult<()> {
+        let bytes_len = std::mem::size_of_val(data);
+        let dst = memory.mapped_slice_mut().ok_or_else(|| RendererError::Allocator("overlay buffer not mapped".into()))?;
+        if dst.len() < bytes_len {
+            return Err(RendererError::Allocator("overlay buffer too small".into()));
+        }
+        // SAFETY: T is Copy plain data (egui vertices and u32 indices); the ranges do not overlap.
+        unsafe { std::ptr::copy_nonoverlapping(data.as_ptr().cast::<u8>(), dst.as_mut_ptr(), bytes_len) };
+        Ok(())
+    }
+}
+
+/// What the panels show, taken from the demo each frame.
+pub struct Snapshot {
+    pub settings: vkdefer::render::Settings,
+    /// Per-pass GPU ms of the last completed frame.
+    pub pass_ms: Vec<(String, f64)>,
+    pub gpu_total_ms: f64,
+    pub lights: usize,
+    pub shaded_fragments: u64,
+    /// Traffic model bytes per frame: (immediate, tiled, tiled fits the tile budget).
+    pub traffic: Option<(u64, u64, bool)>,
+    pub camera: vkdefer::scene::Camera,
+    pub exposure: f32,
+    pub extent: vk::Extent2D,
+    pub auto_exposure_supported: bool,
+    pub overlay_ms: Option<f64>,
+}
+
+/// A change the panels ask for; the demo applies it after the UI frame.
+pub enum Action {
+    /// Rebuild the renderer with these settings (saying `what` changed).
+    Settings(vkdefer::render::Settings, String),
+    View(vkdefer::render::DebugView),
+    Tonemap(vkdefer::render::Tonemap),
+    Exposure(f32),
+    LightVolumes(vkdefer::render::LightVolumes),
+    /// Set the number of seeded random lights added to the scene.
+    RandomLights(usize),
+    CopyCamera,
+}
+
+/// The overlay: egui state, its renderer and render pass, framebuffers, timestamps.
+/// Field order is drop order; `Drop` destroys the raw Vulkan objects after the painter.
+pub struct Overlay {
+    painter: egui_ash_renderer::Renderer<NamedAllocator>,
+    pub ctx: egui::Context,
+    input: egui_winit::State,
+    render_pass: vk::RenderPass,
+    framebuffers: Vec<vk::Framebuffer>,
+    extent: vk::Extent2D,
+    /// Per frame slot: framebuffers and egui textures to destroy after the slot's fence.
+    retired: Vec<(Vec<vk::Framebuffer>, Vec<egui::TextureId>)>,
+    queries: vk::QueryPool,
+    /// Per slot: timestamps written by the frame in flight there.
+    timed: Vec<bool>,
+    /// Overlay pass GPU ms of every drawn frame.
+    costs: Vec<f64>,
+    /// Tessellated UI of the frame being built, and its scale.
+    primitives: Vec<egui::ClippedPrimitive>,
+    pixels_per_point: f32,
+    upload_pool: vk::CommandPool,
+    pub visible: bool,
+    /// Frame times, ms (CPU, between frames), and GPU totals, ms.
+    history: VecDeque<(f32, f32)>,
+    /// The panel's rectangle in physical pixels of the last UI frame.
+    pub panel: Option<[u32; 4]>,
+    /// Rectangles of the named widgets in the last UI frame (points), for scripted clicks.
+    pub widgets: Vec<(String, egui::Rect)>,
+    /// Events to feed egui with the next frame's input (scripted clicks).
+    pub injected: Vec<egui::Event>,
+    random_lights: usize,
+    device: Arc<Device>,
+}
+
+impl Overlay {
+    pub fn new(
+        device: &Arc<Device>,
+        window: &Window,
+        format: vk::Format,
+        frames_in_flight: usize,
+        random_lights: usize,
+        visible: bool,
+    ) -> Result<Overlay> {
+        let d = device.raw();
+        let attachment = vk::AttachmentDescription::default()
+            .format(format)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .load_op(vk::AttachmentLoadOp::LOAD)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .initial_layout(vk::ImageLayout::PRESENT_SRC_KHR)
+            .final_layout(vk::ImageLayout::PRESENT_SRC_KHR);
+        let color = [vk::AttachmentReference::default()
+            .attachment(0)
+            .layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
+        let subpass =
+            vk::SubpassDescription::default().pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS).color_attachments(&color);
+        let color_out = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT;
+        let rw = vk::AccessFlags::COLOR_ATTACHMENT_READ | vk::AccessFlags::COLOR_ATTACHMENT_WRITE;
+        let deps = [
+            // The renderer's output writes and a screenshot's copy before the UI loads the image.
+            vk::SubpassDependency::default()
+                .src_subpass(vk::SUBPASS_EXTERNAL)
+                .dst_subpass(0)
+                .src_stage_mask(color_out | vk::PipelineStageFlags::TRANSFER)
+                .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+                .dst_stage_mask(color_out)
+                .dst_access_mask(rw),
+            // The UI's writes before a screenshot copy of the image.
+            vk::SubpassDependency::default()
+                .src_subpass(0)
+                .dst_subpass(vk::SUBPASS_EXTERNAL)
+                .src_stage_mask(color_out)
+                .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+                .dst_stage_mask(color_out | vk::PipelineStageFlags::TRANSFER)
+                .dst_access_mask(rw | vk::AccessFlags::TRANSFER_READ),
+        ];
+        let attachments = [attachment];
+        let subpasses = [subpass];
+        let info =
+            vk::RenderPassCreateInfo::default().attachments(&attachments).subpasses(&subpasses).dependencies(&deps);
+        // SAFETY: valid device; the arrays outlive the call.
+        let render_pass = unsafe { d.create_render_pass(&info, None) }.context("overlay render pass")?;
+        device.name(render_pass, "overlay render pass");
+        let qinfo = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::TIMESTAMP)
+            .query_count(2 * frames_in_flight as u32);
+        // SAFETY: valid device.
+        let queries = unsafe { d.create_query_pool(&qinfo, None) }.context("overlay query pool")?;
+        device.name(queries, "overlay timestamps");
+        let pinfo = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(device.queue_family())
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: valid device.
+        let upload_pool = unsafe { d.create_command_pool(&pinfo, None) }.context("overlay upload pool")?;
+        device.name(upload_pool, "overlay uploads");
+        let srgb = matches!(format, vk::Format::B8G8R8A8_SRGB | vk::Format::R8G8B8A8_SRGB | vk::Format::A8B8G8R8_SRGB_PACK32);
+        let painter = egui_ash_renderer::Renderer::with_allocator(
+            NamedAllocator { device: device.clone() },
+            d.clone(),
+            RenderMode::RenderPass(render_pass),
+            Options { in_flight_frames: frames_in_flight, srgb_framebuffer: srgb, ..Default::default() },
+        )
+        .map_err(|e| anyhow!("overlay renderer: {e}"))?;
+        let ctx = egui::Context::default();
+        let input = egui_winit::State::new(ctx.clone(), egui::ViewportId::ROOT, window, None, None, None);
+        Ok(Overlay {
+            painter,
+            ctx,
+            input,
+            render_pass,
+            framebuffers: Vec::new(),
+            extent: vk::Extent2D::default(),
+            retired: (0..frames_in_flight).map(|_| (Vec::new(), Vec::new())).collect(),
+            queries,
+            timed: vec![false; frames_in_flight],
+            costs: Vec::new(),
+            primitives: Vec::new(),
+            pixels_per_point: 1.0,
+            upload_pool,
+            visible,
+            history: VecDeque::new(),
+            panel: None,
+            widgets: Vec::new(),
+            injected: Vec::new(),
+            random_lights,
+            device: device.clone(),
+        })
+    }
+
+    /// Framebuffers for swapchain images `views` of size `extent`; the old ones are retired
+    /// into every frame slot.
+    pub fn attach(&mut self, extent: vk::Extent2D, views: &[vk::ImageView]) -> Result<()> {
+        let mut fbs = Vec::with_capacity(views.len());
+        for (i, &v) in views.iter().enumerate() {
+            let att = [v];
+            let info = vk::FramebufferCreateInfo::default()
+                .render_pass(self.render_pass)
+                .attachments(&att)
+                .width(extent.width)
+                .height(extent.height)
+                .layers(1);
+            // SAFETY: the view is a swapchain image view of the pass's format.
+            let fb = unsafe { self.device.raw().create_framebuffer(&info, None) }.context("overlay framebuffer")?;
+            self.device.name(fb, &format!("overlay framebuffer {i}"));
+            fbs.push(fb);
+        }
+        let old = std::mem::replace(&mut self.framebuffers, fbs);
+        // Into the first slot's queue: every slot's frames are drained by then because the
+        // caller waited for the device before recreating the swapchain; one queue is enough.
+        self.retired[0].0.extend(old);
+        self.extent = extent;
+        Ok(())
+    }
+
+    /// Slot `slot`'s previous frame has completed: reads its timestamps, destroys what it retired.
+    pub fn after_fence(&mut self, slot: usize) {
+        let (fbs, textures) = std::mem::take(&mut self.retired[slot]);
+        for fb in fbs {
+            // SAFETY: the frames that used it have completed (this slot's fence, or wait_idle).
+            unsafe { self.device.raw().destroy_framebuffer(fb, None) };
+        }
+        for id in textures {
+            let _ = self.painter.free_texture(id);
+        }
+        if std::mem::take(&mut self.timed[slot]) {
+            let mut ts = [0u64; 2];
+            // SAFETY: both queries were written by the completed frame.
+            let r = unsafe {
+                self.device.raw().get_query_pool_results(
+                    self.queries,
+                    2 * slot as u32,
+                    &mut ts,
+                    vk::QueryResultFlags::TYPE_64,
+                )
+            };
+            if r.is_ok() {
+                let ms = ts[1].saturating_sub(ts[0]) as f64 * self.device.caps.timestamp_period_ns as f64 * 1e-6;
+                self.costs.push(ms);
+            }
+        }
+    }
+
+    /// Median GPU ms of the overlay pass over the frames drawn (`None`: never drawn).
+    pub fn median_ms(&self) -> Option<f64> {
+        let mut c = self.costs.clone();
+        c.sort_by(|a, b| a.total_cmp(b));
+        c.get(c.len() / 2).copied()
+    }
+
+    /// Forwards a window event to egui; true when egui wants it for itself (pointer over
+    /// the panel, a focused text field), so the demo's own handling should skip it.
+    pub fn on_event(&mut self, window: &Window, event: &winit::event::WindowEvent) -> bool {
+        if !self.visible {
+            return false;
+        }
+        let r = self.input.on_window_event(window, event);
+        use winit::event::WindowEvent as W;
+        match event {
+            W::KeyboardInput { .. } => r.consumed && self.ctx.egui_wants_keyboard_input(),
+            W::MouseInput { .. } | W::MouseWheel { .. } => r.consumed || self.ctx.is_pointer_over_egui(),
+            _ => false,
+        }
+    }
+
+    /// Records a frame time (ms) and the last GPU total for the graph.
+    pub fn push_frame_time(&mut self, cpu_ms: f32, gpu_ms: f32) {
+        self.history.push_back((cpu_ms, gpu_ms));
+        while self.history.len() > HISTORY {
+            self.history.pop_front();
+        }
+    }
+
+    /// Runs one UI frame over `snap`, uploads its textures, keeps its primitives for
+    /// [`record`](Self::record); returns what the user changed.
+    pub fn build(&mut self, window: &Window, snap: &Snapshot, slot: usize) -> Result<Vec<Action>> {
+        let mut raw = self.input.take_egui_input(window);
+        raw.events.append(&mut self.injected);
+        let mut actions = Vec::new();
+        let mut panel = None;
+        let mut widgets = Vec::new();
+        let random_lights = &mut self.random_lights;
+        let history = &self.history;
+        let mut out = self.ctx.run_ui(raw, |ui| {
+            let ctx = &ui.ctx().clone();
+            let style = ui.style().clone();
+            let r = egui::Window::new("vkdefer")
+                .default_pos([8.0, 8.0])
+                .default_width(300.0)
+                .frame(egui::Frame::window(&style).shadow(egui::epaint::Shadow::NONE))
+                .show(ctx, |ui| {
+                    egui::ScrollArea::vertical().max_height(ctx.content_rect().height() - 48.0).show(ui, |ui| {
+                        panels(ui, snap, history, random_lights, &mut actions, &mut widgets);
+                    });
+                });
+            panel = r.map(|r| r.response.rect);
+        });
+        self.input.handle_platform_output(window, std::mem::take(&mut out.platform_output));
+        let ppp = out.pixels_per_point;
+        self.pixels_per_point = ppp;
+        self.panel = panel.map(|r| {
+            let r = r.expand(1.0);
+            [
+                (r.min.x * ppp).floor().max(0.0) as u32,
+                (r.min.y * ppp).floor().max(0.0) as u32,
+                (r.max.x * ppp).ceil().max(0.0) as u32,
+                (r.max.y * ppp).ceil().max(0.0) as u32,
+            ]
+        });
+        self.widgets = widgets;
+        {
+            let q = self.device.queue();
+            for (id, deltas) in out.textures_delta.set.drain() {
+                for delta in deltas {
+                    self.painter
+                        .set_texture(*q, self.upload_pool, id, &delta)
+                        .map_err(|e| anyhow!("overlay texture: {e}"))?;
+                }
+            }
+        }
+        self.retired[slot].1.extend(out.textures_delta.free.drain());
+        self.primitives = self.ctx.tessellate(std::mem::take(&mut out.shapes), ppp);
+        Ok(actions)
+    }
+
+    /// Records the overlay pass into `cmd` on swapchain image `image` (in PRESENT_SRC_KHR,
+    /// left there), timed with slot `slot`'s timestamps.
+    pub fn record(&mut self, cmd: vk::CommandBuffer, slot: usize, image: usize) -> Result<()> {
+        let Some(&fb) = self.framebuffers.get(image) else { return Ok(()) };
+        let d = self.device.raw();
+        let q = 2 * slot as u32;
+        let _label = self.device.label(cmd, "overlay render pass");
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(self.render_pass)
+            .framebuffer(fb)
+            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent: self.extent });
+        // SAFETY: cmd is recording outside a render pass; the queries belong to this slot,
+        // whose previous frame has completed.
+        unsafe {
+            d.cmd_reset_query_pool(cmd, self.queries, q, 2);
+            d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, self.queries, q);
+            d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+        }
+        let drawn = self.painter.cmd_draw(cmd, self.extent, self.pixels_per_point, &self.primitives);
+        // SAFETY: inside the render pass begun above.
+        unsafe {
+            d.cmd_end_render_pass(cmd);
+            d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, self.queries, q + 1);
+        }
+        self.timed[slot] = true;
+        drawn.map_err(|e| anyhow!("overlay draw: {e}"))
+    }
+}
+
+impl Drop for Overlay {
+    fn drop(&mut self) {
+        let d = self.device.raw();
+        // SAFETY: nothing may be destroyed while the GPU uses it.
+        let _ = unsafe { d.device_wait_idle() };
+        for (fbs, _) in &mut self.retired {
+            for fb in fbs.drain(..) {
+                // SAFETY: the device is idle.
+                unsafe { d.destroy_framebuffer(fb, None) };
+            }
+        }
+        for fb in self.framebuffers.drain(..) {
+            // SAFETY: the device is idle.
+            unsafe { d.destroy_framebuffer(fb, None) };
+        }
+        // SAFETY: the device is idle; the painter (its pipeline uses the render pass) drops
+        // after this body, and does not use the pass when destroying.
+        unsafe {
+            d.destroy_query_pool(self.queries, None);
+            d.destroy_command_pool(self.upload_pool, None);
+            d.destroy_render_pass(self.render_pass, None);
+        }
+    }
+}
+
+/// The panels: profiling, settings, camera.
+fn panels(
+    ui: &mut egui::Ui,
+    snap: &Snapshot,
+    history: &VecDeque<(f32, f32)>,
+    random_lights: &mut usize,
+    actions: &mut Vec<Action>,
+    widgets: &mut Vec<(String, egui::Rect)>,
+) {
+    use vkdefer::render::{Antialias, DebugView, LightVolumes, Preset, Tonemap};
+    use vkdefer::settings::Choice;
+    egui::CollapsingHeader::new("Profiling").default_open(true).show(ui, |ui| {
+        ui.label(format!(
+            "{}x{}  GPU {:.2} ms  overlay {}",
+            snap.extent.width,
+            snap.extent.height,
+            snap.gpu_total_ms,
+            snap.overlay_ms.map_or("-".into(), |m| format!("{m:.2} ms"))
+        ));
+        pass_bar(ui, &snap.pass_ms);
+        frame_graph(ui, history);
+        ui.label(format!("lights {}   shaded fragments {}", snap.lights, snap.shaded_fragments));
+        match snap.traffic {
+            Some((imm, tiled, fits)) => ui.label(format!(
+                "traffic/frame: immediate {}, tiled {}{}",
+                human_bytes(imm),
+                human_bytes(tiled),
+                if fits { "" } else { " (spills)" }
+            )),
+            None => ui.label("traffic/frame: -"),
+        };
+    });
+    let s = &snap.settings;
+    egui::CollapsingHeader::new("Settings").default_open(true).show(ui, |ui| {
+        let mut preset = s.gbuffer;
+        egui::ComboBox::from_label("G-buffer preset").selected_text(preset.name()).show_ui(ui, |ui| {
+            for p in Preset::ALL {
+                ui.selectable_value(&mut preset, p, p.name());
+            }
+        });
+        if preset != s.gbuffer {
+            actions.push(rebuild(
+                vkdefer::render::Settings { gbuffer: preset, ..s.clone() },
+                format!("G-buffer preset {}", preset.name()),
+            ));
+        }
+        let mut lv = s.light_volumes;
+        egui::ComboBox::from_label("light volumes").selected_text(lv.name()).show_ui(ui, |ui| {
+            for m in LightVolumes::VARIANTS {
+                ui.selectable_value(&mut lv, *m, m.name());
+            }
+        });
+        if lv != s.light_volumes {
+            actions.push(Action::LightVolumes(lv));
+        }
+        let mut view = s.debug_view;
+        egui::ComboBox::from_label("debug view").selected_text(view.name()).show_ui(ui, |ui| {
+            for v in DebugView::ALL {
+                ui.selectable_value(&mut view, v, v.name());
+            }
+        });
+        if view != s.debug_view {
+            actions.push(Action::View(view));
+        }
+        let mut check = |ui: &mut egui::Ui, label: &str, value: bool| -> Option<bool> {
+            let mut v = value;
+            let r = ui.checkbox(&mut v, label);
+            widgets.push((label.to_string(), r.rect));
+            (v != value).then_some(v)
+        };
+        let onoff = |b: bool| if b { "on" } else { "off" };
+        if let Some(v) = check(ui, "SSAO", s.ssao.enabled) {
+            let mut n = s.clone();
+            n.ssao.enabled = v;
+            actions.push(rebuild(n, format!("SSAO {}", onoff(v))));
+        }
+        let mut radius = s.ssao.radius;
+        let r = ui.add(egui::Slider::new(&mut radius, 0.05..=3.0).text("SSAO radius"));
+        if released(&r) && radius != s.ssao.radius {
+            let mut n = s.clone();
+            n.ssao.radius = radius;
+            actions.push(rebuild(n, format!("SSAO radius {radius:.2}")));
+        }
+        let mut samples = s.ssao.samples;
+        let r = ui.add(egui::Slider::new(&mut samples, 4..=64).text("SSAO samples"));
+        if released(&r) && samples != s.ssao.samples {
+            let mut n = s.clone();
+            n.ssao.samples = samples;
+            actions.push(rebuild(n, format!("SSAO samples {samples}")));
+        }
+        if let Some(v) = check(ui, "bloom", s.bloom.enabled) {
+            let mut n = s.clone();
+            n.bloom.enabled = v;
+            actions.push(rebuild(n, format!("bloom {}", onoff(v))));
+        }
+        let mut threshold = s.bloom.threshold;
+        let r = ui.add(egui::Slider::new(&mut threshold, 0.0..=8.0).text("bloom threshold"));
+        if released(&r) && threshold != s.bloom.threshold {
+            let mut n = s.clone();
+            n.bloom.threshold = threshold;
+            actions.push(rebuild(n, format!("bloom threshold {threshold:.2}")));
+        }
+        let mut intensity = s.bloom.intensity;
+        let r = ui.add(egui::Slider::new(&mut intensity, 0.0..=2.0).text("bloom intensity"));
+        if released(&r) && intensity != s.bloom.intensity {
+            let mut n = s.clone();
+            n.bloom.intensity = intensity;
+            actions.push(rebuild(n, format!("bloom intensity {intensity:.2}")));
+        }
+        let mut tm = s.tonemap;
+        egui::ComboBox::from_label("tonemap").selected_text(format!("{tm:?}")).show_ui(ui, |ui| {
+            for t in [Tonemap::Aces, Tonemap::Reinhard, Tonemap::None] {
+                ui.selectable_value(&mut tm, t, format!("{t:?}"));
+            }
+        });
+        if tm != s.tonemap {
+            actions.push(Action::Tonemap(tm));
+        }
+        let mut exposure = s.exposure;
+        if ui.add(egui::Slider::new(&mut exposure, 1.0 / 64.0..=64.0).logarithmic(true).text("exposure")).changed() {
+            actions.push(Action::Exposure(exposure));
+        }
+        if snap.auto_exposure_supported {
+            if let Some(v) = check(ui, "auto exposure", s.auto_exposure) {
+                let mut n = s.clone();
+                n.auto_exposure = v;
+                actions.push(rebuild(n, format!("auto exposure {}", onoff(v))));
+            }
+        }
+        if let Some(v) = check(ui, "FXAA", s.aa == Antialias::Fxaa) {
+            let aa = if v { Antialias::Fxaa } else { Antialias::None };
+            actions.push(rebuild(vkdefer::render::Settings { aa, ..s.clone() }, format!("anti-aliasing {aa:?}")));
+        }
+        if let Some(v) = check(ui, "light bulbs", s.bulbs) {
+            actions.push(rebuild(vkdefer::render::Settings { bulbs: v, ..s.clone() }, format!("light bulbs {}", onoff(v))));
+        }
+        let mut n = *random_lights;
+        let r = ui.add(egui::Slider::new(&mut n, 0..=1024).logarithmic(true).text("random lights"));
+        if r.changed() && n != *random_lights {
+            *random_lights = n;
+            actions.push(Action::RandomLights(n));
+        }
+    });
+    egui::CollapsingHeader::new("Camera").default_open(true).show(ui, |ui| {
+        let c = &snap.camera;
+        ui.label(format!("position {:.2} {:.2} {:.2}", c.position.x, c.position.y, c.position.z));
+        ui.label(format!("target   {:.2} {:.2} {:.2}", c.target.x, c.target.y, c.target.z));
+        ui.label(format!("fov {:.1}°  exposure {:.2}", c.fov_y_deg, snap.exposure));
+        let r = ui.button("copy as scene-file [camera]");
+        widgets.push(("copy camera".into(), r.rect));
+        if r.clicked() {
+            actions.push(Action::CopyCamera);
+        }
+    });
+}
+
+/// Bytes in B, KiB, MiB or GiB.
+fn human_bytes(b: u64) -> String {
+    let mut v = b as f64;
+    for unit in ["B", "KiB", "MiB", "GiB"] {
+        if v < 1024.0 || unit == "GiB" {
+            return if unit == "B" { format!("{b} B") } else { format!("{v:.2} {unit}") };
+        }
+        v /= 1024.0;
+    }
+    unreachable!()
+}
+
+/// A rebuild with settings `n`; a debug view that needs what was switched off falls back
+/// to the final image.
+fn rebuild(mut n: vkdefer::render::Settings, what: String) -> Action {
+    if n.debug_view.requirement(&n).is_some() {
+        n.debug_view = vkdefer::render::DebugView::Final;
+    }
+    Action::Settings(n, what)
+}
+
+/// A slider's value is final: released after a drag, or changed without one (click, keys).
+fn released(r: &egui::Response) -> bool {
+    r.drag_stopped() || (r.changed() && !r.dragged())
+}
+
+/// Colours of the passes in the stacked bar (the profile chart's categorical palette).
+const PASS_COLORS: [egui::Color32; 10] = [
+    egui::Color32::from_rgb(0x1f, 0x77, 0xb4),
+    egui::Color32::from_rgb(0xff, 0x7f, 0x0e),
+    egui::Color32::from_rgb(0x2c, 0xa0, 0x2c),
+    egui::Color32::from_rgb(0xd6, 0x27, 0x28),
+    egui::Color32::from_rgb(0x94, 0x67, 0xbd),
+    egui::Color32::from_rgb(0x8c, 0x56, 0x4b),
+    egui::Color32::from_rgb(0xe3, 0x77, 0xc2),
+    egui::Color32::from_rgb(0x7f, 0x7f, 0x7f),
+    egui::Color32::from_rgb(0xbc, 0xbd, 0x22),
+    egui::Color32::from_rgb(0x17, 0xbe, 0xcf),
+];
+
+/// One bar: the passes' GPU ms stacked left to right, with a legend below.
+fn pass_bar(ui: &mut egui::Ui, passes: &[(String, f64)]) {
+    let total: f64 = passes.iter().map(|(_, ms)| ms).sum();
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(ui.available_width().min(280.0), 18.0), egui::Sense::hover());
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 0.0, egui::Color32::from_gray(40));
+    if total > 0.0 {
+        let mut x = rect.min.x;
+        for (i, (_, ms)) in passes.iter().enumerate() {
+            let w = (*ms / total) as f32 * rect.width();
+            let r = egui::Rect::from_min_max(egui::pos2(x, rect.min.y), egui::pos2(x + w, rect.max.y));
+            painter.rect_filled(r, 0.0, PASS_COLORS[i % PASS_COLORS.len()]);
+            x += w;
+        }
+    }
+    ui.horizontal_wrapped(|ui| {
+        for (i, (name, ms)) in passes.iter().enumerate() {
+            ui.colored_label(PASS_COLORS[i % PASS_COLORS.len()], format!("■ {name} {ms:.2}"));
+        }
+    });
+}
+
+/// The last frames' times as a scrolling line graph: frame time (white), GPU time (green).
+fn frame_graph(ui: &mut egui::Ui, history: &VecDeque<(f32, f32)>) {
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(ui.available_width().min(280.0), 60.0), egui::Sense::hover());
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 0.0, egui::Color32::from_gray(24));
+    let max = history.iter().map(|(c, g)| c.max(*g)).fold(1.0f32, f32::max) * 1.1;
+    let n = HISTORY as f32;
+    let point = |i: usize, v: f32| {
+        let x = rect.max.x - (history.len() - i) as f32 / n * rect.width();
+        egui::pos2(x, rect.max.y - v / max * rect.height())
+    };
+    let cpu: Vec<egui::Pos2> = history.iter().enumerate().map(|(i, (c, _))| point(i, *c)).collect();
+    let gpu: Vec<egui::Pos2> = history.iter().enumerate().map(|(i, (_, g))| point(i, *g)).collect();
+    painter.add(egui::Shape::line(cpu, egui::Stroke::new(1.0, egui::Color32::WHITE)));
+    painter.add(egui::Shape::line(gpu, egui::Stroke::new(1.0, egui::Color32::from_rgb(0x2c, 0xe0, 0x2c))));
+    painter.text(
+        rect.left_top() + egui::vec2(4.0, 2.0),
+        egui::Align2::LEFT_TOP,
+        format!("frame ms (white), GPU ms (green), max {max:.1}"),
+        egui::FontId::proportional(10.0),
+        egui::Color32::LIGHT_GRAY,
+    );
+}
