@@ -255,3 +255,62 @@ fn demo_toggles_every_effect_live() {
         assert!(stderr.contains(line), "no {line:?} in: {stderr}");
     }
 }
+
+#[test]
+fn overlay_survives_resizes_preset_changes_and_hiding() {
+    // G-buffer preset, F1 (hide), FXAA, F1 (show), preset again; with the scripted resizes
+    // (down to 1x1), the overlay in the screenshot. Validation-clean throughout.
+    let stderr =
+        scripted_demo("overlay", 48, &["--overlay", "on", "--screenshot-overlay", "on", "--key-script", "G!F!G"]);
+    for line in ["demo: G-buffer preset wide", "demo: overlay hidden", "demo: overlay shown", "demo: overlay panel"] {
+        assert!(stderr.contains(line), "no {line:?} in: {stderr}");
+    }
+}
+
+/// Runs the demo at 640x720, paused, for `frames` frames with `extra` flags and a
+/// screenshot; returns (stderr, screenshot).
+fn overlay_demo(dir: &Path, name: &str, frames: u32, extra: &[&str]) -> (String, image::RgbaImage) {
+    let display = Display::open();
+    let shot = dir.join(format!("{name}.png"));
+    let frames = frames.to_string();
+    let base = ["demo", "--width", "640", "--height", "720", "--frames", &frames, "--paused", "--lights", "16"];
+    let out = vkdefer(&[&base[..], &["--screenshot", shot.to_str().unwrap()], extra].concat(), Some(&display.name));
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success() && !stderr.contains("validation"), "demo failed: {stderr}");
+    (stderr, load(&shot))
+}
+
+#[test]
+fn overlay_screenshot_differs_only_inside_the_panel() {
+    let dir = tmp("overlay-shots");
+    let (_, without) = overlay_demo(&dir, "without", 10, &["--screenshot-overlay", "off"]);
+    let (stderr, with) = overlay_demo(&dir, "with", 10, &["--screenshot-overlay", "on"]);
+    let line = stderr.lines().rev().find(|l| l.starts_with("demo: overlay panel ")).expect("panel rectangle");
+    let r: Vec<u32> = line["demo: overlay panel ".len()..].split(' ').map(|v| v.parse().unwrap()).collect();
+    let inside = |x: u32, y: u32| x >= r[0] && x < r[2] && y >= r[1] && y < r[3];
+    assert!(r[2] > r[0] + 100 && r[3] > r[1] + 100 && r[2] <= 640 && r[3] <= 720, "panel {r:?}");
+    let (mut outside_diff, mut inside_diff, mut inside_n) = (0usize, 0usize, 0usize);
+    for (x, y, p) in with.enumerate_pixels() {
+        let q = without.get_pixel(x, y);
+        let d = (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap();
+        if inside(x, y) {
+            inside_n += 1;
+            inside_diff += (d > 8) as usize;
+        } else {
+            outside_diff += (d > 1) as usize;
+        }
+    }
+    assert_eq!(outside_diff, 0, "{outside_diff} pixels outside the panel {r:?} differ");
+    assert!(inside_diff * 2 > inside_n, "only {inside_diff} of {inside_n} pixels inside the panel differ");
+}
+
+#[test]
+fn overlay_click_toggles_the_setting_it_names() {
+    let dir = tmp("overlay-click");
+    // A click on the SSAO checkbox through egui's input events, then on FXAA.
+    let (stderr, _) = overlay_demo(&dir, "click", 16, &["--click-script", "SSAO@4,FXAA@9"]);
+    for line in ["demo: click SSAO", "demo: SSAO off", "demo: click FXAA", "demo: anti-aliasing Fxaa"] {
+        assert!(stderr.contains(line), "no {line:?} in: {stderr}");
+    }
+    assert!(stderr.contains("final settings: preset compact ssao false bloom true fxaa true"), "{stderr}");
+}

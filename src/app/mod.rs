@@ -12,8 +12,8 @@ mod overlay;
 use anyhow::{anyhow, bail, Context as _, Result};
 use ash::vk;
 use camera::{FlyCamera, Moves};
-use overlay::{Action, Overlay, Snapshot};
 use gpu_allocator::MemoryLocation;
+use overlay::{Action, Overlay, Snapshot};
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use std::collections::HashSet;
 use std::path::PathBuf;
@@ -56,7 +56,7 @@ pub struct DemoOptions {
     pub screenshot: Option<PathBuf>,
     /// Scripted resizes and a minimize/restore (for tests).
     pub resize_script: bool,
-    /// Keys pressed one every 4 frames (for tests).
+    /// Keys pressed one every 4 frames (for tests; `!` is F1).
     pub key_script: String,
     /// Start with the light animation paused.
     pub paused: bool,
@@ -860,6 +860,7 @@ fn script_key(c: char) -> Option<KeyCode> {
         'A'..='Z' => Some(LETTERS[c as usize - 'A' as usize]),
         '0'..='9' => Some(DIGITS[c as usize - '0' as usize]),
         '-' => Some(K::Minus),
+        '!' => Some(K::F1),
         '[' => Some(K::BracketLeft),
         ']' => Some(K::BracketRight),
         _ => None,

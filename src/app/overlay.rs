@@ -83,7 +83,12 @@ impl egui_ash_renderer::allocator::Allocator for NamedAllocator {
         Ok((buffer, allocation))
     }
 
-    fn create_image(&mut self, device: &ash::Device, width: u32, height: u32) -> RendererResult<(vk::Image, Allocation)> {
+    fn create_image(
+        &mut self,
+        device: &ash::Device,
+        width: u32,
+        height: u32,
+    ) -> RendererResult<(vk::Image, Allocation)> {
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .extent(vk::Extent3D { width, height, depth: 1 })
@@ -136,9 +141,15 @@ impl egui_ash_renderer::allocator::Allocator for NamedAllocator {
         a.free(memory).map_err(alloc_err)
     }
 
-    fn update_buffer<T: Copy>(&mut self, _device: &ash::Device, memory: &mut Allocation, data: &[T]) -> RendererResult<()> {
+    fn update_buffer<T: Copy>(
+        &mut self,
+        _device: &ash::Device,
+        memory: &mut Allocation,
+        data: &[T],
+    ) -> RendererResult<()> {
         let bytes_len = std::mem::size_of_val(data);
-        let dst = memory.mapped_slice_mut().ok_or_else(|| RendererError::Allocator("overlay buffer not mapped".into()))?;
+        let dst =
+            memory.mapped_slice_mut().ok_or_else(|| RendererError::Allocator("overlay buffer not mapped".into()))?;
         if dst.len() < bytes_len {
             return Err(RendererError::Allocator("overlay buffer too small".into()));
         }
@@ -230,11 +241,11 @@ impl Overlay {
             .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
             .initial_layout(vk::ImageLayout::PRESENT_SRC_KHR)
             .final_layout(vk::ImageLayout::PRESENT_SRC_KHR);
-        let color = [vk::AttachmentReference::default()
-            .attachment(0)
-            .layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
-        let subpass =
-            vk::SubpassDescription::default().pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS).color_attachments(&color);
+        let color =
+            [vk::AttachmentReference::default().attachment(0).layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
+        let subpass = vk::SubpassDescription::default()
+            .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+            .color_attachments(&color);
         let color_out = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT;
         let rw = vk::AccessFlags::COLOR_ATTACHMENT_READ | vk::AccessFlags::COLOR_ATTACHMENT_WRITE;
         let deps = [
@@ -274,7 +285,8 @@ impl Overlay {
         // SAFETY: valid device.
         let upload_pool = unsafe { d.create_command_pool(&pinfo, None) }.context("overlay upload pool")?;
         device.name(upload_pool, "overlay uploads");
-        let srgb = matches!(format, vk::Format::B8G8R8A8_SRGB | vk::Format::R8G8B8A8_SRGB | vk::Format::A8B8G8R8_SRGB_PACK32);
+        let srgb =
+            matches!(format, vk::Format::B8G8R8A8_SRGB | vk::Format::R8G8B8A8_SRGB | vk::Format::A8B8G8R8_SRGB_PACK32);
         let painter = egui_ash_renderer::Renderer::with_allocator(
             NamedAllocator { device: device.clone() },
             d.clone(),
@@ -404,12 +416,14 @@ impl Overlay {
         let mut out = self.ctx.run_ui(raw, |ui| {
             let ctx = &ui.ctx().clone();
             let style = ui.style().clone();
+            let max_h = (ctx.content_rect().height() - 48.0).max(32.0);
             let r = egui::Window::new("vkdefer")
                 .default_pos([8.0, 8.0])
                 .default_width(300.0)
+                .resizable(false)
                 .frame(egui::Frame::window(&style).shadow(egui::epaint::Shadow::NONE))
                 .show(ctx, |ui| {
-                    egui::ScrollArea::vertical().max_height(ctx.content_rect().height() - 48.0).show(ui, |ui| {
+                    egui::ScrollArea::vertical().max_height(max_h).min_scrolled_height(max_h).show(ui, |ui| {
                         panels(ui, snap, history, random_lights, &mut actions, &mut widgets);
                     });
                 });
@@ -631,7 +645,10 @@ fn panels(
             actions.push(rebuild(vkdefer::render::Settings { aa, ..s.clone() }, format!("anti-aliasing {aa:?}")));
         }
         if let Some(v) = check(ui, "light bulbs", s.bulbs) {
-            actions.push(rebuild(vkdefer::render::Settings { bulbs: v, ..s.clone() }, format!("light bulbs {}", onoff(v))));
+            actions.push(rebuild(
+                vkdefer::render::Settings { bulbs: v, ..s.clone() },
+                format!("light bulbs {}", onoff(v)),
+            ));
         }
         let mut n = *random_lights;
         let r = ui.add(egui::Slider::new(&mut n, 0..=1024).logarithmic(true).text("random lights"));

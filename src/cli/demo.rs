@@ -22,7 +22,7 @@ pub(crate) struct DemoArgs {
     /// Scripted resizes (down to 1x1) and a minimize/restore, for tests.
     #[arg(long, hide = true)]
     pub(crate) resize_script: bool,
-    /// Keys pressed one every 4 frames, e.g. `OBXLTF0-` (letters, digits, `-`, `[`, `]`), for tests.
+    /// Keys pressed one every 4 frames, e.g. `OBXLTF0-` (letters, digits, `-`, `[`, `]`, `!` for F1), for tests.
     #[arg(long, hide = true, default_value = "")]
     pub(crate) key_script: String,
     /// Start with the light animation paused (Space toggles it).
