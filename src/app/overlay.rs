@@ -457,6 +457,28 @@ impl Overlay {
         Ok(actions)
     }
 
+    /// The pixels the UI draws to: the union of its meshes' bounds within their clip rectangles, so the pass
+    /// loads and stores only those (the whole image costs a CPU rasterizer a full copy).
+    fn drawn_area(&self) -> vk::Rect2D {
+        let ppp = self.pixels_per_point;
+        let r = self.primitives.iter().fold(egui::Rect::NOTHING, |r, p| match &p.primitive {
+            egui::epaint::Primitive::Mesh(m) => {
+                let bounds = m.vertices.iter().fold(egui::Rect::NOTHING, |b, v| b.union(egui::Rect::from_min_max(v.pos, v.pos)));
+                r.union(bounds.intersect(p.clip_rect))
+            }
+            egui::epaint::Primitive::Callback(c) => r.union(c.rect.intersect(p.clip_rect)),
+        });
+        let (w, h) = (self.extent.width as f32, self.extent.height as f32);
+        let x0 = (r.min.x * ppp).floor().clamp(0.0, w);
+        let y0 = (r.min.y * ppp).floor().clamp(0.0, h);
+        let x1 = (r.max.x * ppp).ceil().clamp(x0, w);
+        let y1 = (r.max.y * ppp).ceil().clamp(y0, h);
+        vk::Rect2D {
+            offset: vk::Offset2D { x: x0 as i32, y: y0 as i32 },
+            extent: vk::Extent2D { width: (x1 - x0) as u32, height: (y1 - y0) as u32 },
+        }
+    }
+
     /// Records the overlay pass into `cmd` on swapchain image `image` (in PRESENT_SRC_KHR,
     /// left there), timed with slot `slot`'s timestamps.
     pub fn record(&mut self, cmd: vk::CommandBuffer, slot: usize, image: usize) -> Result<()> {
@@ -467,7 +489,7 @@ impl Overlay {
         let begin = vk::RenderPassBeginInfo::default()
             .render_pass(self.render_pass)
             .framebuffer(fb)
-            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent: self.extent });
+            .render_area(self.drawn_area());
         // SAFETY: cmd is recording outside a render pass; the queries belong to this slot,
         // whose previous frame has completed.
         unsafe {
