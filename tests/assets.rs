@@ -3,14 +3,14 @@
 //! model or an error naming the file, never a panic. Pure CPU: no Vulkan needed.
 
 mod common;
-use common::{assets, ASSETS};
+use common::assets;
 use glam::{Vec2, Vec3};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use vkdefer::scene::{load_obj, load_scene_file, LoadOptions, MeshData, Model, SceneError};
 
 fn load(rel: &str) -> Model {
-    let path = PathBuf::from(ASSETS).join(rel);
+    let path = assets(&[rel]).join(rel);
     load_obj(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -44,9 +44,6 @@ fn handedness_agreement(m: &MeshData) -> f32 {
 
 #[test]
 fn assets_load_with_their_triangle_counts_and_sane_frames() {
-    if assets().is_none() {
-        return;
-    }
     let cases = [
         ("stanford-bunny/stanford-bunny.obj", 69_451),
         ("utah-teapot/teapot.obj", 6_320),
@@ -82,9 +79,6 @@ fn albedo_texture(m: &Model) -> &vkdefer::scene::TextureData {
 
 #[test]
 fn textured_assets_have_their_maps() {
-    if assets().is_none() {
-        return;
-    }
     for rel in ["spot/spot_textured.obj", "viking-room/viking_room.obj"] {
         let m = load(rel);
         assert!(m.warnings.is_empty(), "{rel}: {:?}", m.warnings);
@@ -105,9 +99,6 @@ fn textured_assets_have_their_maps() {
 
 #[test]
 fn dragon_reports_its_missing_texture_or_fails_in_strict_mode() {
-    if assets().is_none() {
-        return;
-    }
     let m = load("stanford-dragon-100k/dragon.obj");
     let mat = m.materials[m.parts[0].1];
     assert_eq!(mat.albedo_map, None);
@@ -115,7 +106,7 @@ fn dragon_reports_its_missing_texture_or_fails_in_strict_mode() {
     assert_eq!(mat.opacity, 1.0, "d 1 wins over Tr 1");
     let warning = m.warnings.iter().find(|w| w.contains("wal67ar_small.jpg")).expect("a missing-texture warning");
     assert!(warning.contains("wire_087224198") && warning.contains("map_Kd"), "{warning}");
-    let path = Path::new(ASSETS).join("stanford-dragon-100k/dragon.obj");
+    let path = assets(&[]).join("stanford-dragon-100k/dragon.obj");
     match load_obj(&path, &LoadOptions { strict: true }) {
         Err(e @ SceneError::Texture { .. }) => assert!(e.to_string().contains("wal67ar_small.jpg"), "{e}"),
         other => panic!("strict: expected a texture error, got {:?}", other.map(|m| m.triangles)),
@@ -148,7 +139,7 @@ fn a_hand_built_quad_has_tangents_that_follow_its_uv_winding() {
 
 #[test]
 fn a_scene_file_places_real_assets() {
-    let Some(assets) = assets() else { return };
+    let assets = assets(&["spot/spot_textured.obj", "viking-room/viking_room.obj", "stanford-dragon-100k/dragon.obj"]);
     let dir = std::env::temp_dir().join(format!("vkdefer-assets-scene-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let a = assets.display();
@@ -183,7 +174,7 @@ fn a_scene_file_places_real_assets() {
 /// licence files make good garbage input), normal and strict, inside `catch_unwind`.
 #[test]
 fn parser_corpora_give_models_or_errors_naming_the_file_never_panics() {
-    let Some(assets) = assets() else { return };
+    let assets = assets(&["obj-test-corpora"]);
     let mut files = Vec::new();
     collect(&assets.join("obj-test-corpora"), &mut files);
     files.sort();

@@ -3,11 +3,12 @@
 
 mod common;
 use ash::vk;
-use common::Gpu;
+use common::{validated_device, Gpu};
 use gpu_allocator::MemoryLocation;
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use vkdefer::render::Settings;
 use vkdefer::scene::builtin;
-use vkdefer::vk::{Buffer, CommandContext};
+use vkdefer::vk::{Buffer, CommandContext, ValidationMessage};
 
 #[test]
 fn catches_api_misuse() {
@@ -57,11 +58,10 @@ fn catches_synchronization_hazard() {
 
 #[test]
 fn reports_objects_alive_at_device_destruction() {
-    let gpu = Gpu::new();
+    let (device, log) = validated_device();
     // SAFETY: valid create info; the fence is leaked on purpose.
-    let _fence = unsafe { gpu.device.raw().create_fence(&vk::FenceCreateInfo::default(), None) }.unwrap();
-    let log = gpu.log.clone();
-    drop(gpu.device);
+    let _fence = unsafe { device.raw().create_fence(&vk::FenceCreateInfo::default(), None) }.unwrap();
+    drop(device);
     let msgs = log.messages();
     assert!(
         msgs.iter().any(|m| m.text.contains("VkFence") || m.text.contains("OBJECT_TYPE_FENCE")),
@@ -71,17 +71,16 @@ fn reports_objects_alive_at_device_destruction() {
 
 #[test]
 fn reports_leaked_allocation() {
-    let gpu = Gpu::new();
+    let (device, log) = validated_device();
     let buffer =
-        Buffer::new(&gpu.device, 256, vk::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu, "leaked buffer")
+        Buffer::new(&device, 256, vk::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu, "leaked buffer")
             .unwrap();
     // Destroy the handle but keep the allocation: the allocator report must name it.
-    let (raw, log) = (buffer.raw, gpu.log.clone());
+    let raw = buffer.raw;
     std::mem::forget(buffer);
     // SAFETY: the buffer is not in use; its Rust owner was forgotten.
-    unsafe { gpu.device.raw().destroy_buffer(raw, None) };
+    unsafe { device.raw().destroy_buffer(raw, None) };
     // The forgotten Buffer keeps one Arc<Device>; drop ours and release the other by hand.
-    let device = gpu.device;
     let ptr = std::sync::Arc::into_raw(device);
     // SAFETY: two strong references exist (ours and the forgotten buffer's); release both.
     unsafe {
@@ -106,4 +105,79 @@ fn frame_shuts_down_clean() {
     );
     assert_eq!(frame.image.dimensions(), (96, 64));
     gpu.finish();
+}
+
+fn injected() -> ValidationMessage {
+    ValidationMessage {
+        severity: vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+        kind: vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION,
+        id: "VUID-injected-by-the-harness-test".into(),
+        text: "a message the harness must not let through".into(),
+    }
+}
+
+/// The panic message of a `catch_unwind` result that must have panicked.
+fn panic_text(r: std::thread::Result<()>, what: &str) -> String {
+    let payload = r.err().unwrap_or_else(|| panic!("{what}: a recorded validation message did not fail the test"));
+    payload
+        .downcast_ref::<String>()
+        .cloned()
+        .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
+        .unwrap_or_default()
+}
+
+#[test]
+fn a_recorded_message_fails_the_test_at_every_check() {
+    // assert_clean, the check after each render, finish(), and a plain drop of the Gpu
+    // (a test that forgot finish()) all fail on one recorded message, and say which.
+    let checks: [(&str, fn(Gpu)); 4] = [
+        ("assert_clean", |gpu| {
+            gpu.assert_clean();
+            std::mem::forget(gpu); // the check under test must be the one that panics
+        }),
+        ("render", |gpu| {
+            gpu.render(&Settings::default(), &builtin::basic_scene(), 32, 24);
+            std::mem::forget(gpu);
+        }),
+        ("finish", |gpu| gpu.finish()),
+        ("drop", drop),
+    ];
+    for (what, check) in checks {
+        let gpu = Gpu::new();
+        gpu.log.push(injected());
+        let text = panic_text(catch_unwind(AssertUnwindSafe(|| check(gpu))), what);
+        assert!(
+            text.contains("1 validation message(s)") && text.contains("VUID-injected-by-the-harness-test"),
+            "{what}: unexpected panic message: {text}"
+        );
+    }
+    // A clean device passes every check.
+    let gpu = Gpu::new();
+    gpu.assert_clean();
+    gpu.finish();
+}
+
+#[test]
+fn a_test_that_forgets_finish_still_fails_on_a_leak_at_destruction() {
+    let r = catch_unwind(|| {
+        let gpu = Gpu::new();
+        // SAFETY: valid create info; the fence is leaked on purpose.
+        let _fence = unsafe { gpu.device.raw().create_fence(&vk::FenceCreateInfo::default(), None) }.unwrap();
+        gpu.assert_clean(); // nothing yet: the leak shows only when the device goes
+                            // no finish(): the Gpu's Drop runs the teardown checks
+    });
+    let text = panic_text(r, "leaked fence");
+    assert!(text.contains("VkFence") || text.contains("OBJECT_TYPE_FENCE"), "unexpected panic message: {text}");
+}
+
+#[test]
+fn a_failing_test_does_not_double_panic_in_the_teardown_checks() {
+    // A test that panics with a message recorded: the Gpu drops during unwinding and must
+    // not panic again (that would abort the whole test binary).
+    let r = catch_unwind(|| {
+        let gpu = Gpu::new();
+        gpu.log.push(injected());
+        panic!("the test's own failure");
+    });
+    assert_eq!(panic_text(r, "own failure"), "the test's own failure");
 }

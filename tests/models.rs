@@ -21,7 +21,7 @@ const MODELS: &[(&str, bool)] = &[
 
 #[test]
 fn every_model_renders_and_matches_the_forward_reference() {
-    let Some(dir) = assets() else { return };
+    let dir = assets(&MODELS.iter().map(|m| m.0).collect::<Vec<_>>());
     let gpu = Gpu::new();
     let (w, h) = (192, 108);
     for &(rel, z_up) in MODELS {
@@ -56,7 +56,7 @@ fn every_model_renders_and_matches_the_forward_reference() {
 
 #[test]
 fn scene_file_with_models_and_lights_renders() {
-    let Some(dir) = assets() else { return };
+    let dir = assets(&["spot/spot_textured.obj", "viking-room/viking_room.obj"]);
     let tmp = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("scene-file");
     std::fs::create_dir_all(&tmp).unwrap();
     let scene_path = tmp.join("two-models.toml");
@@ -179,7 +179,7 @@ fn obj_files(dir: &std::path::Path, out: &mut Vec<PathBuf>) {
 
 #[test]
 fn every_loadable_corpus_model_renders() {
-    let Some(dir) = assets() else { return };
+    let dir = assets(&["obj-test-corpora"]);
     let mut files = Vec::new();
     obj_files(&dir.join("obj-test-corpora"), &mut files);
     files.sort();

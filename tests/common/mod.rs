@@ -2,50 +2,59 @@
 //! and helpers to compare images. Any recorded validation message fails the test.
 #![allow(dead_code)]
 
+use std::mem::ManuallyDrop;
 use std::path::PathBuf;
 use std::sync::Arc;
 use vkdefer::render::{Capture, RenderedFrame, Renderer, Settings};
 use vkdefer::scene::Scene;
-use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc, MessageLog};
+use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc, MessageLog, ValidationMessage};
 
-/// A validated device. Call [`Gpu::finish`] at the end of a test: it drops the device and
-/// instance and fails on any message, including objects still alive at destruction.
+pub mod oracle;
+
+/// A fresh instance (validation and synchronization validation on) and device, with its
+/// message log. For tests that provoke messages on purpose; the others use [`Gpu`].
+pub fn validated_device() -> (Arc<Device>, Arc<MessageLog>) {
+    let _ = env_logger::builder().is_test(true).try_init();
+    let instance =
+        Instance::new(&InstanceDesc { validation: true, extensions: vec![] }).expect("Vulkan instance with validation");
+    let log = instance.messages().clone();
+    let choice = std::env::var("VKDEFER_TEST_DEVICE").ok().map(|s| s.parse().unwrap()).unwrap_or(DeviceChoice::Auto);
+    let device = Device::new(instance, &choice, &[]).expect("Vulkan device");
+    (device, log)
+}
+
+/// Panics with every message in `msgs` (the harness's one rule: any message fails).
+pub fn fail_on_messages(msgs: &[ValidationMessage]) {
+    if !msgs.is_empty() {
+        let text: Vec<String> = msgs.iter().map(|m| m.to_string()).collect();
+        panic!("{} validation message(s):\n{}", msgs.len(), text.join("\n"));
+    }
+}
+
+/// A validated device. Dropping it (or [`Gpu::finish`], which says so at the end of a
+/// test) drops the device and instance and fails on any message, including objects and
+/// allocations still alive at destruction. A test that forgets `finish()` is checked all
+/// the same; one that is already panicking is not checked again (no double panic).
 pub struct Gpu {
-    pub device: Arc<Device>,
+    /// Dropped by hand in `Drop`, before the log is checked.
+    pub device: ManuallyDrop<Arc<Device>>,
     pub log: Arc<MessageLog>,
 }
 
 impl Gpu {
     pub fn new() -> Gpu {
-        let _ = env_logger::builder().is_test(true).try_init();
-        let instance = Instance::new(&InstanceDesc { validation: true, extensions: vec![] })
-            .expect("Vulkan instance with validation");
-        let log = instance.messages().clone();
-        let choice =
-            std::env::var("VKDEFER_TEST_DEVICE").ok().map(|s| s.parse().unwrap()).unwrap_or(DeviceChoice::Auto);
-        let device = Device::new(instance, &choice, &[]).expect("Vulkan device");
-        Gpu { device, log }
+        let (device, log) = validated_device();
+        Gpu { device: ManuallyDrop::new(device), log }
     }
 
     /// Panics with every message recorded so far.
     pub fn assert_clean(&self) {
-        let msgs = self.log.messages();
-        if !msgs.is_empty() {
-            let text: Vec<String> = msgs.iter().map(|m| m.to_string()).collect();
-            panic!("{} validation message(s):\n{}", msgs.len(), text.join("\n"));
-        }
+        fail_on_messages(&self.log.messages());
     }
 
     /// Drops the device (and instance, if nothing else holds it) and checks the log.
     pub fn finish(self) {
-        let Gpu { device, log } = self;
-        assert_eq!(Arc::strong_count(&device), 1, "something still holds the device");
-        drop(device);
-        let msgs = log.messages();
-        if !msgs.is_empty() {
-            let text: Vec<String> = msgs.iter().map(|m| m.to_string()).collect();
-            panic!("{} validation message(s):\n{}", msgs.len(), text.join("\n"));
-        }
+        drop(self);
     }
 
     /// Renders one frame and checks validation.
@@ -59,18 +68,38 @@ impl Gpu {
     }
 }
 
-/// The shared third-party assets (`../shared/assets`, next to the checkout).
+impl Drop for Gpu {
+    fn drop(&mut self) {
+        // SAFETY: taken exactly once, here; the field is not used afterwards.
+        let device = unsafe { ManuallyDrop::take(&mut self.device) };
+        let holders = Arc::strong_count(&device);
+        drop(device);
+        if std::thread::panicking() {
+            return; // the test has failed already; a second panic would abort
+        }
+        assert_eq!(holders, 1, "something still holds the device at the end of the test");
+        fail_on_messages(&self.log.messages());
+    }
+}
+
+/// The shared third-party assets (`../shared/assets`, next to the checkout);
+/// `VKDEFER_TEST_ASSETS` points the tests elsewhere.
 pub const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/assets");
 
-/// The assets folder, or `None` (with a message) where this checkout has none.
-pub fn assets() -> Option<PathBuf> {
-    let dir = PathBuf::from(ASSETS);
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!("skipped: no shared assets at {} (the tests need the ../shared checkout)", dir.display());
-        None
-    }
+/// The assets folder. Panics, naming what is missing, when the folder or any of the
+/// files `required` (relative to it) is absent: a checkout without the assets cannot
+/// report green.
+pub fn assets(required: &[&str]) -> PathBuf {
+    let dir = std::env::var_os("VKDEFER_TEST_ASSETS").map(PathBuf::from).unwrap_or_else(|| PathBuf::from(ASSETS));
+    assert!(
+        dir.is_dir(),
+        "missing the shared assets folder {} (these tests need the ../shared checkout next to this one, \
+         with assets/README.txt's models and obj-test-corpora)",
+        dir.display()
+    );
+    let missing: Vec<&str> = required.iter().copied().filter(|r| !dir.join(r).exists()).collect();
+    assert!(missing.is_empty(), "missing from the shared assets at {}: {}", dir.display(), missing.join(", "));
+    dir
 }
 
 pub fn out_dir() -> PathBuf {
