@@ -213,6 +213,12 @@ fn parser_corpora_give_models_or_errors_naming_the_file_never_panics() {
         files.len(),
         obj_ok + obj_err
     );
+    // A loader that rejects everything (or most things) must not pass: the corpora as
+    // staged hold 86 .obj files of which 70 are valid models (the other 16 are the
+    // corpora's deliberately broken files), and no file that is not an .obj parses.
+    assert_eq!(obj_ok + obj_err, 86, "the corpora changed: {} .obj files", obj_ok + obj_err);
+    assert!(obj_ok >= 70, "only {obj_ok} of the corpora's .obj files load (70 did)");
+    assert_eq!(ok, obj_ok, "{} files that are not .obj loaded as models", ok - obj_ok);
 }
 
 fn collect(dir: &Path, out: &mut Vec<PathBuf>) {

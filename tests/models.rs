@@ -5,10 +5,11 @@
 
 mod common;
 use common::{assets, diff, save_diff, Gpu};
+use glam::Vec3;
 use std::path::PathBuf;
 use vkdefer::render::{Preset, RendererKind, Settings};
 use vkdefer::scene::builtin::stage_with_model;
-use vkdefer::scene::{load_obj, load_scene_file, LoadOptions};
+use vkdefer::scene::{load_obj, load_scene_file, Camera, LoadOptions, Scene};
 
 const MODELS: &[(&str, bool)] = &[
     ("stanford-bunny/stanford-bunny.obj", false),
@@ -31,12 +32,14 @@ fn every_model_renders_and_matches_the_forward_reference() {
         // The report preset keeps full RGB specular and 32-bit normals, like the forward pass.
         let deferred = gpu.render(&Settings { gbuffer: Preset::Report, ..Default::default() }, &scene, w, h);
         let forward = gpu.render(&Settings { renderer: RendererKind::Forward, ..Default::default() }, &scene, w, h);
-        // The model covers part of the frame and is lit.
-        let bare = gpu.render(&Settings::default(), &stage_with_model(Default::default(), false), w, h);
-        assert!(
-            diff(&deferred.image, &bare.image, |_, _| true).differing > (w * h / 50) as usize,
-            "{rel} is not visible"
-        );
+        // The model covers part of the frame: against the same stage, camera and settings
+        // without it (object 0 is the ground), over 2% of the pixels change.
+        let mut without = scene.clone();
+        without.objects.truncate(1);
+        assert!(scene.objects.len() > 1, "{rel}: no objects added");
+        let bare = gpu.render(&Settings { gbuffer: Preset::Report, ..Default::default() }, &without, w, h);
+        let covered = diff(&deferred.image, &bare.image, |_, _| true).differing;
+        assert!(covered > (w * h / 50) as usize, "{rel} is not visible: {covered} pixels change");
         let d = diff(&deferred.image, &forward.image, |_, _| true);
         let label = rel.split('/').next().unwrap();
         // Tolerance: PSNR >= 45 dB and at most 4/255 anywhere (HDR accumulation in half floats
@@ -188,20 +191,58 @@ fn every_loadable_corpus_model_renders() {
     // The stage's procedural textures come first; 1x1 stand-ins keep 70 renderers quick.
     let stage_textures = vkdefer::scene::builtin::default_scene().textures.len();
     let tiny = vkdefer::scene::TextureData { name: "tiny".into(), width: 1, height: 1, rgba: vec![200; 4], srgb: true };
+    let mut invisible = Vec::new();
     for f in &files {
         // Errors (with the file named) are the loader tests' business; here: what loads renders.
         let Ok(model) = load_obj(f, &LoadOptions::default()) else { continue };
         let mut scene = stage_with_model(model, false);
         scene.textures[..stage_textures].fill(tiny.clone());
-        let mut r = vkdefer::render::Renderer::new(&gpu.device, &Settings::default(), &scene)
-            .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
-        r.render(32, 24).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
-        drop(r);
-        let msgs = gpu.log.take();
-        assert!(msgs.is_empty(), "{}: {} validation messages, first: {}", f.display(), msgs.len(), msgs[0]);
+        // The model alone (flat models lie in the ground's plane) against the same scene
+        // without it, from the stage's camera and, for flat or single-triangle models seen
+        // edge-on or from behind there, from each axis.
+        scene.objects.remove(0);
+        let bare = Scene { objects: vec![], ..scene.clone() };
+        let (target, distance) = (scene.camera.target, (scene.camera.position - scene.camera.target).length());
+        let views = [
+            None,
+            Some(Vec3::X),
+            Some(Vec3::NEG_X),
+            Some(Vec3::Z),
+            Some(Vec3::NEG_Z),
+            Some(Vec3::Y),
+            Some(Vec3::NEG_Y),
+        ];
+        let mut changed = 0;
+        for view in views {
+            let camera = match view {
+                None => scene.camera,
+                Some(d) => Camera {
+                    position: target + d * distance,
+                    up: if d.y == 0.0 { Vec3::Y } else { Vec3::Z },
+                    ..scene.camera
+                },
+            };
+            let frames = [&scene, &bare].map(|s| {
+                let s = Scene { camera, ..s.clone() };
+                let mut r = vkdefer::render::Renderer::new(&gpu.device, &Settings::default(), &s)
+                    .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+                r.render(48, 36).unwrap_or_else(|e| panic!("{}: {e}", f.display())).image
+            });
+            let msgs = gpu.log.take();
+            assert!(msgs.is_empty(), "{}: {} validation messages, first: {}", f.display(), msgs.len(), msgs[0]);
+            changed = changed.max(diff(&frames[0], &frames[1], |_, _| true).differing);
+            if changed >= 20 {
+                break;
+            }
+        }
+        if changed == 0 {
+            invisible.push(format!("{} ({changed} pixels)", f.display()));
+        }
         rendered += 1;
     }
-    assert!(rendered > 50, "only {rendered} corpus models rendered");
     println!("rendered {rendered} of {} corpus OBJ files", files.len());
+    // 70 of the corpora's .obj files load (see tests/assets.rs); each must show on the stage.
+    assert!(rendered >= 70, "only {rendered} corpus models rendered");
+    assert!(invisible.is_empty(), "models that leave the frame unchanged: {invisible:#?}");
     gpu.finish();
 }
