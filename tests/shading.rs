@@ -3,10 +3,10 @@
 //! spot cones in arbitrary directions.
 
 mod common;
-use common::{diff, rgba16f, save_diff, Gpu};
-use glam::{Vec3, Vec4Swizzles};
-use vkdefer::render::{linear_to_srgb, LightVolumes, Preset, RenderedFrame, RendererKind, Settings, Tonemap};
-use vkdefer::scene::{builtin, Attenuation, Light, LightKind, Scene};
+use common::{diff, oracle, rgba16f, save_diff, Gpu};
+use glam::{Mat4, Quat, Vec3};
+use vkdefer::render::{LightVolumes, Preset, RenderedFrame, RendererKind, Settings};
+use vkdefer::scene::{builtin, Attenuation, Camera, Light, LightKind, Material, MeshData, Scene};
 
 const W: u32 = 160;
 const H: u32 = 96;
@@ -56,12 +56,12 @@ fn lit_ground_pixel_matches_analytic_blinn_phong() {
     let cam = scene.camera;
     let mut checked = 0;
     for (x, y) in [(W / 2, H - 3), (10, H - 5), (W - 12, H - 8), (W / 3, H - 20)] {
-        let (o, d) = cam.ray(x as f32, y as f32, W, H);
+        // The ray through the pixel, built from tan(fov/2) and the aspect (not the crate's camera).
+        let (o, d) = oracle::ray(&cam, x as f32, y as f32, W, H);
         let t = -o.y / d.y;
         let p = o + d * t;
-        // The pixel must be the ground plane: depth equals the projected hit point.
-        let clip = cam.projection(W as f32 / H as f32) * cam.view() * p.extend(1.0);
-        let want_depth = clip.z / clip.w;
+        // The pixel must be the ground plane: depth equals near / distance along the view axis.
+        let (_, _, want_depth) = oracle::project(&cam, p, W, H).unwrap();
         let got_depth = frame.capture("depth").unwrap().depth(x, y);
         assert!(
             (got_depth - want_depth).abs() <= 1e-4 * want_depth.max(1e-3),
@@ -72,14 +72,14 @@ fn lit_ground_pixel_matches_analytic_blinn_phong() {
         let v = (cam.position - p).normalize();
         let h = (l + v).normalize();
         let ndl = n.dot(l).max(0.0);
-        let sun = scene.lights[0].radiance();
+        let sun = scene.lights[0].color * scene.lights[0].intensity;
         let spec = if ndl > 0.0 { n.dot(h).max(0.0).powf(ground.shininess) } else { 0.0 };
         // The compact G-buffer keeps the mean specular intensity (grey).
         let spec_i = (ground.specular.x + ground.specular.y + ground.specular.z) / 3.0;
         let hdr = ground.albedo * scene.ambient + sun * (ground.albedo * ndl + Vec3::splat(spec_i * spec));
         let px = frame.image.get_pixel(x, y);
         for c in 0..3 {
-            let want = linear_to_srgb(Tonemap::Aces.apply(hdr[c])) * 255.0;
+            let want = oracle::srgb_encode(oracle::aces(hdr[c])) * 255.0;
             assert!((px[c] as f32 - want).abs() <= 2.0, "({x},{y}) channel {c}: {} vs analytic {want:.2}", px[c]);
         }
         checked += 1;
@@ -89,7 +89,10 @@ fn lit_ground_pixel_matches_analytic_blinn_phong() {
 }
 
 /// Renders deferred and forward and compares them: PSNR >= 45 dB and max difference <= 3/255.
-fn assert_deferred_matches_forward(gpu: &Gpu, label: &str, scene: &Scene, preset: Preset) {
+/// `base` is the same scene without the lights under test: they must visibly change the
+/// frame against it (over 1% of the pixels, by more than 20/255 somewhere), or the
+/// comparison proves nothing.
+fn assert_deferred_matches_forward(gpu: &Gpu, label: &str, scene: &Scene, base: &Scene, preset: Preset) {
     let deferred = gpu.render(&Settings { gbuffer: preset, ..Default::default() }, scene, W, H);
     let forward = gpu.render(&Settings { renderer: RendererKind::Forward, ..Default::default() }, scene, W, H);
     let d = diff(&deferred.image, &forward.image, |_, _| true);
@@ -103,13 +106,13 @@ fn assert_deferred_matches_forward(gpu: &Gpu, label: &str, scene: &Scene, preset
             dir.display()
         );
     }
-    // The lights must visibly contribute, or the comparison proves nothing.
-    let unlit = gpu.render(&Settings::default(), &stage(vec![]), W, H);
-    let lit_diff = diff(&forward.image, &unlit.image, |_, _| true);
+    let without = gpu.render(&Settings { renderer: RendererKind::Forward, ..Default::default() }, base, W, H);
+    let lit = diff(&forward.image, &without.image, |_, _| true);
     assert!(
-        lit_diff.max > 20 || label.starts_with("directional"),
-        "{label}: lights change nothing (max {})",
-        lit_diff.max
+        lit.max > 20 && lit.differing > (W * H / 100) as usize,
+        "{label}: the lights under test change little (max {}/255, {} pixels)",
+        lit.max,
+        lit.differing
     );
 }
 
@@ -120,6 +123,7 @@ fn deferred_matches_forward_point_light() {
         &gpu,
         "point",
         &stage(vec![point(Vec3::new(0.8, 0.6, 1.5), Vec3::new(1.0, 0.6, 0.3), 3.0)]),
+        &stage(vec![]),
         Preset::Compact,
     );
     gpu.finish();
@@ -139,7 +143,7 @@ fn deferred_matches_forward_spot_lights_off_axis() {
     .enumerate()
     {
         let s = stage(vec![spot(Vec3::new(0.0, 2.5, 1.5), dir, Vec3::new(0.4, 0.8, 1.0), 7.0, 30.0)]);
-        assert_deferred_matches_forward(&gpu, &format!("spot{i}"), &s, Preset::Compact);
+        assert_deferred_matches_forward(&gpu, &format!("spot{i}"), &s, &stage(vec![]), Preset::Compact);
     }
     gpu.finish();
 }
@@ -151,7 +155,7 @@ fn deferred_matches_forward_directional() {
         Light::directional(builtin::SUN_DIRECTION, Vec3::new(1.0, 0.9, 0.8), 0.8),
         Light::directional(Vec3::new(0.7, -0.5, 0.2), Vec3::new(0.2, 0.3, 0.6), 0.6),
     ];
-    assert_deferred_matches_forward(&gpu, "directional", &stage(lights), Preset::Compact);
+    assert_deferred_matches_forward(&gpu, "directional", &stage(lights), &stage(vec![]), Preset::Compact);
     gpu.finish();
 }
 
@@ -161,11 +165,11 @@ fn deferred_matches_forward_camera_inside_volumes() {
     // Inside a point light's sphere.
     let mut s = stage(vec![point(Vec3::new(0.0, 2.5, 6.5), Vec3::new(1.0, 0.8, 0.5), 5.0)]);
     assert!((s.camera.position - Vec3::new(0.0, 2.5, 6.5)).length() < 5.0);
-    assert_deferred_matches_forward(&gpu, "inside-point", &s, Preset::Compact);
+    assert_deferred_matches_forward(&gpu, "inside-point", &s, &stage(vec![]), Preset::Compact);
     // Inside a spot light's cone: the light sits just behind the camera, shining forward.
     let dir = (s.camera.target - s.camera.position).normalize();
     s.lights = vec![spot(s.camera.position - dir * 0.5, dir, Vec3::new(0.6, 1.0, 0.6), 14.0, 35.0)];
-    assert_deferred_matches_forward(&gpu, "inside-spot", &s, Preset::Compact);
+    assert_deferred_matches_forward(&gpu, "inside-spot", &s, &stage(vec![]), Preset::Compact);
     gpu.finish();
 }
 
@@ -174,10 +178,23 @@ fn deferred_matches_forward_volume_crossing_near_plane() {
     let gpu = Gpu::new();
     let mut s = stage(vec![]);
     s.camera.near = 0.5;
-    // Sphere centred just in front of the camera, crossing the near plane.
-    let fwd = (s.camera.target - s.camera.position).normalize();
-    s.lights.push(point(s.camera.position + fwd * 0.3 + Vec3::new(0.0, -1.0, 0.0), Vec3::new(0.9, 0.5, 1.0), 4.0));
-    assert_deferred_matches_forward(&gpu, "near-plane", &s, Preset::Compact);
+    // A sphere beside the camera, its centre 1.5 ahead and 4.2 to the right: the camera is
+    // outside it, and the near plane cuts it inside the view.
+    let (right, up, fwd) = oracle::basis(&s.camera);
+    let r = 4.0;
+    let centre = s.camera.position + fwd * 1.5 + right * 4.2;
+    s.lights.push(point(centre, Vec3::new(0.9, 0.5, 1.0), r));
+    let rel = centre - s.camera.position;
+    assert!(rel.length() > r, "the camera must be outside the volume ({} < {r})", rel.length());
+    let dz = rel.dot(fwd) - s.camera.near;
+    assert!(dz.abs() < r, "the sphere must reach the near plane");
+    // The circle the near plane cuts from the sphere overlaps the near plane's visible rectangle.
+    let cut = (r * r - dz * dz).sqrt();
+    let t = oracle::tan_half_fov(&s.camera);
+    let (hx, hy) = (s.camera.near * t * W as f32 / H as f32, s.camera.near * t);
+    let (ox, oy) = ((rel.dot(right).abs() - hx).max(0.0), (rel.dot(up).abs() - hy).max(0.0));
+    assert!((ox * ox + oy * oy).sqrt() < cut, "the near plane cuts the sphere outside the view");
+    assert_deferred_matches_forward(&gpu, "near-plane", &s, &stage(vec![]), Preset::Compact);
     gpu.finish();
 }
 
@@ -186,8 +203,10 @@ fn deferred_matches_forward_256_random_lights() {
     let gpu = Gpu::new();
     let mut s = builtin::basic_scene();
     s.lights.extend(builtin::random_lights(256, 7));
-    assert_deferred_matches_forward(&gpu, "random256", &s, Preset::Compact);
-    assert_deferred_matches_forward(&gpu, "random256-report", &s, Preset::Report);
+    // Against the stage with its sun only: the 256 lights themselves must show.
+    let sun_only = builtin::basic_scene();
+    assert_deferred_matches_forward(&gpu, "random256", &s, &sun_only, Preset::Compact);
+    assert_deferred_matches_forward(&gpu, "random256-report", &s, &sun_only, Preset::Report);
     gpu.finish();
 }
 
@@ -204,6 +223,16 @@ fn every_light_volume_method_gives_the_same_image() {
         let d = diff(&imgs[0].image, &f.image, |_, _| true);
         assert!(d.max <= 1, "method {i} differs from stencil by {}/255", d.max);
     }
+    // Methods that all dropped the 64 lights would agree too: the image must differ clearly
+    // from the sun-only stage.
+    let sun_only = gpu.render(&Settings::default(), &builtin::basic_scene(), W, H);
+    let d = diff(&imgs[0].image, &sun_only.image, |_, _| true);
+    assert!(
+        d.max > 20 && d.differing > (W * H / 50) as usize,
+        "the 64 lights barely show: max {}/255 over {} pixels",
+        d.max,
+        d.differing
+    );
     gpu.finish();
 }
 
@@ -241,7 +270,6 @@ fn lights_are_additive_in_hdr() {
 /// Pixels whose surface lies inside each light's volume, from the depth readback.
 fn pixels_inside_volumes(scene: &Scene, frame: &RenderedFrame) -> u64 {
     let cam = &scene.camera;
-    let inv_vp = (cam.projection(W as f32 / H as f32) * cam.view()).inverse();
     let depth = frame.capture("depth").unwrap();
     let mut total = 0;
     for y in 0..H {
@@ -250,14 +278,7 @@ fn pixels_inside_volumes(scene: &Scene, frame: &RenderedFrame) -> u64 {
             if d <= 0.0 {
                 continue;
             }
-            let ndc = glam::Vec4::new(
-                (x as f32 + 0.5) / W as f32 * 2.0 - 1.0,
-                (y as f32 + 0.5) / H as f32 * 2.0 - 1.0,
-                d,
-                1.0,
-            );
-            let w = inv_vp * ndc;
-            let p = w.xyz() / w.w;
+            let p = oracle::world_position_from_depth(cam, x, y, W, H, d);
             for l in &scene.lights {
                 let inside = match l.kind {
                     LightKind::Point { position, .. } => (p - position).length() <= l.range(),
@@ -339,6 +360,164 @@ fn spot_cones_light_exactly_the_forward_pixels() {
         }
         assert!(both > 100, "{name}: the cone lights too few pixels ({both})");
         assert_eq!(mismatch, 0, "{name}: {mismatch} pixels lit by one renderer only ({both} lit by both)");
+    }
+    gpu.finish();
+}
+
+/// The wall of the hand-computed light tests: albedo, grey specular (every preset keeps it
+/// exactly), shininess 24.
+fn wall_material() -> Material {
+    Material { albedo: Vec3::new(0.7, 0.5, 0.3), specular: Vec3::splat(0.4), shininess: 24.0, ..Default::default() }
+}
+
+const WALL_Z: f32 = -5.0;
+
+/// A wall at z = −5 facing +Z, filling the view of a camera above and to the right of the
+/// axis that looks down at it; no ambient, no sun: the accumulation is the lights alone.
+fn wall_scene(lights: Vec<Light>) -> Scene {
+    let camera = Camera {
+        position: Vec3::new(0.4, 0.8, 0.0),
+        target: Vec3::new(0.0, 0.0, WALL_Z),
+        up: Vec3::Y,
+        fov_y_deg: 55.0,
+        near: 0.1,
+    };
+    let mut s = Scene { camera, ambient: Vec3::ZERO, background: Vec3::ZERO, ..Default::default() };
+    let m = s.add_mesh(MeshData::plane(60.0, 1.0));
+    let rot = Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
+    s.add_object(m, wall_material(), Mat4::from_rotation_translation(rot, Vec3::new(0.0, 0.0, WALL_Z)));
+    s.lights = lights;
+    s
+}
+
+/// The HDR value of pixel (x, y) of `wall_scene(lights)`, from first principles: the pixel's
+/// ray meets the wall; each light gives Blinn-Phong × colour × intensity × attenuation
+/// (1/(c + l·d + q·d²) in the range window) × the spot's cone factor.
+fn wall_oracle(s: &Scene, x: u32, y: u32, w: u32, h: u32) -> Vec3 {
+    let (o, d) = oracle::ray(&s.camera, x as f32, y as f32, w, h);
+    let p = o + d * ((WALL_Z - o.z) / d.z);
+    let (n, v) = (Vec3::Z, (s.camera.position - p).normalize());
+    let m = wall_material();
+    let mut sum = Vec3::ZERO;
+    for l in &s.lights {
+        let (position, a, range, cone) = match l.kind {
+            LightKind::Point { position, attenuation, radius } => (position, attenuation, radius.unwrap(), 1.0),
+            LightKind::Spot { position, direction, attenuation, radius, inner_deg, outer_deg, exponent } => {
+                let from_light = (p - position).normalize();
+                let angle = from_light.dot(direction.normalize()).clamp(-1.0, 1.0).acos().to_degrees();
+                (position, attenuation, radius.unwrap(), oracle::spot_factor(angle, inner_deg, outer_deg, exponent))
+            }
+            LightKind::Directional { .. } => unreachable!("point and spot lights only"),
+        };
+        let dist = (position - p).length();
+        let att = oracle::point_attenuation(a.constant, a.linear, a.quadratic, range, dist);
+        let radiance = l.color * l.intensity * att * cone;
+        sum += oracle::blinn_phong(n, (position - p) / dist, v, m.albedo, m.specular, m.shininess, radiance);
+    }
+    sum
+}
+
+/// Compares the accumulation of every pixel with `wall_oracle` for the deferred renderer
+/// (report and compact G-buffers) and the forward renderer. Returns the oracle's values.
+fn assert_wall_matches_oracle(gpu: &Gpu, label: &str, s: &Scene) -> Vec<Vec3> {
+    let (w, h) = (96, 72);
+    let want: Vec<Vec3> =
+        (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| wall_oracle(s, x, y, w, h)).collect();
+    for (name, settings, rel) in [
+        // Full-float G-buffer and the forward pass: half-float accumulation only.
+        ("report", Settings { gbuffer: Preset::Report, capture: true, ..Default::default() }, 3e-3),
+        ("forward", Settings { renderer: RendererKind::Forward, capture: true, ..Default::default() }, 3e-3),
+        // 8-bit sRGB albedo and specular, 10-bit normals and shininess.
+        ("compact", Settings { gbuffer: Preset::Compact, capture: true, ..Default::default() }, 2.5e-2),
+    ] {
+        let frame = gpu.render(&settings, s, w, h);
+        let accum = frame.capture("accum").unwrap();
+        let mut worst = (0.0f32, 0, 0, Vec3::ZERO, [0.0f32; 4]);
+        for y in 0..h {
+            for x in 0..w {
+                let (e, g) = (want[(y * w + x) as usize], rgba16f(accum, x, y));
+                for c in 0..3 {
+                    let excess = (g[c] - e[c]).abs() / (rel * e[c] + 2e-4);
+                    if excess > worst.0 {
+                        worst = (excess, x, y, e, g);
+                    }
+                }
+            }
+        }
+        let (excess, x, y, e, g) = worst;
+        assert!(
+            excess <= 1.0,
+            "{label} {name}: pixel ({x},{y}) accumulates {:?}, hand-computed {e} (tolerance exceeded {excess:.1}x)",
+            &g[..3]
+        );
+    }
+    want
+}
+
+#[test]
+fn point_light_matches_hand_computed_attenuation_and_range() {
+    let gpu = Gpu::new();
+    let light = Light {
+        kind: LightKind::Point {
+            position: Vec3::new(0.5, -0.3, WALL_Z + 1.4),
+            attenuation: Attenuation { constant: 1.0, linear: 0.7, quadratic: 0.9 },
+            radius: Some(2.8),
+        },
+        color: Vec3::new(1.0, 0.8, 0.6),
+        intensity: 3.0,
+    };
+    let s = wall_scene(vec![light]);
+    let want = assert_wall_matches_oracle(&gpu, "point", &s);
+    // Both sides of the range: brightly lit pixels, and pixels beyond 2.8 that stay black.
+    let bright = want.iter().filter(|v| v.x > 0.3).count();
+    let dark = want.iter().filter(|v| v.max_element() == 0.0).count();
+    assert!(bright > 200 && dark > 1000, "{bright} bright and {dark} unlit pixels");
+    gpu.finish();
+}
+
+#[test]
+fn spot_lights_match_hand_computed_cone_falloff() {
+    let gpu = Gpu::new();
+    let spot = |position, direction, inner_deg, outer_deg, exponent| Light {
+        kind: LightKind::Spot {
+            position,
+            direction,
+            attenuation: Attenuation { constant: 1.0, linear: 0.2, quadratic: 0.15 },
+            radius: Some(7.0),
+            inner_deg,
+            outer_deg,
+            exponent,
+        },
+        color: Vec3::new(0.9, 0.9, 1.0),
+        intensity: 4.0,
+    };
+    // Smooth inner/outer falloff, aimed off the wall's normal (a direction of length 2, so a
+    // renderer that forgets to normalise it fails); and the report's cutoff + exponent model.
+    let smooth = spot(Vec3::new(-1.3, 0.4, -2.0), Vec3::new(0.3, -0.2, -2.0), 12.0, 24.0, None);
+    let report = spot(Vec3::new(1.4, -0.1, -2.4), Vec3::new(-0.2, 0.15, -1.0), 0.0, 30.0, Some(12.0));
+    for (label, l) in [("smooth spot", smooth), ("report spot", report)] {
+        let s = wall_scene(vec![l]);
+        assert_wall_matches_oracle(&gpu, label, &s);
+        // The cone's regions each hold pixels: full (inner cone, or the exponent's peak), falloff, outside.
+        let LightKind::Spot { position, direction, inner_deg, outer_deg, exponent, .. } = l.kind else {
+            unreachable!()
+        };
+        let (mut inner, mut band, mut outside) = (0, 0, 0);
+        for y in 0..72 {
+            for x in 0..96 {
+                let (o, d) = oracle::ray(&s.camera, x as f32, y as f32, 96, 72);
+                let p = o + d * ((WALL_Z - o.z) / d.z);
+                let angle = (p - position).normalize().dot(direction.normalize()).acos().to_degrees();
+                let f = oracle::spot_factor(angle, inner_deg, outer_deg, exponent);
+                inner += (f > 0.95) as u32;
+                band += (f > 0.05 && f < 0.95) as u32;
+                outside += (f == 0.0) as u32;
+            }
+        }
+        assert!(
+            inner > 30 && band > 100 && outside > 1000,
+            "{label}: {inner} inner, {band} falloff, {outside} outside"
+        );
     }
     gpu.finish();
 }

@@ -134,3 +134,26 @@ pub fn srgb_decode(v: f32) -> f32 {
         ((v + 0.055) / 1.055).powf(2.4)
     }
 }
+
+/// IEC 61966-2-1 sRGB encoding, written out (clamped to [0, 1]).
+pub fn srgb_encode(v: f32) -> f32 {
+    let v = v.clamp(0.0, 1.0);
+    if v <= 0.0031308 {
+        v * 12.92
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Narkowicz's 2015 fit of the ACES filmic curve, clamped to [0, 1].
+pub fn aces(c: f32) -> f32 {
+    let c = c.max(0.0);
+    ((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14)).clamp(0.0, 1.0)
+}
+
+/// World position of pixel (x, y) with stored reverse-Z depth `depth`.
+pub fn world_position_from_depth(cam: &Camera, x: u32, y: u32, w: u32, h: u32, depth: f32) -> Vec3 {
+    let v = view_position_from_depth(cam, x, y, w, h, depth);
+    let (r, u, f) = basis(cam);
+    cam.position + r * v.x + u * v.y - f * v.z
+}
