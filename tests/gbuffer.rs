@@ -3,9 +3,9 @@
 //! the ray–plane intersection.
 
 mod common;
-use common::{rgba16f, rgba32f, Gpu};
+use common::{oracle, rgba16f, rgba32f, Gpu};
 use glam::{Mat4, Quat, Vec3};
-use vkdefer::render::{srgb_to_linear, Preset, RenderedFrame, Settings};
+use vkdefer::render::{Preset, RenderedFrame, Settings};
 use vkdefer::scene::{Camera, Light, Material, MeshData, Scene};
 
 const W: u32 = 64;
@@ -26,19 +26,20 @@ fn plane_scene(normal: Vec3, material: Material) -> Scene {
     s
 }
 
-/// Analytic view-space position seen through pixel (x, y).
+/// Analytic view-space position seen through pixel (x, y): the ray built by hand from
+/// tan(fov/2) and the aspect (the camera sits at the origin looking down −Z, so view space
+/// is world space), met with the plane.
 fn analytic_position(cam: &Camera, n: Vec3, x: u32, y: u32) -> Vec3 {
-    let (o, d) = cam.ray(x as f32, y as f32, W, H);
+    let (o, d) = oracle::ray(cam, x as f32, y as f32, W, H);
     let t = (PLANE_POINT - o).dot(n) / d.dot(n);
     o + d * t
 }
 
-/// View-space position from the depth capture, via the inverse projection.
+/// View-space position from the depth capture: distance near / depth along the pixel's
+/// hand-built ray (reverse-Z, infinite far plane).
 fn position_from_depth(cam: &Camera, frame: &RenderedFrame, x: u32, y: u32) -> Vec3 {
     let depth = frame.capture("depth").expect("depth captured").depth(x, y);
-    let inv = cam.projection(W as f32 / H as f32).inverse();
-    let ndc = Vec3::new((x as f32 + 0.5) / W as f32 * 2.0 - 1.0, (y as f32 + 0.5) / H as f32 * 2.0 - 1.0, depth);
-    inv.project_point3(ndc)
+    oracle::view_position_from_depth(cam, x, y, W, H, depth)
 }
 
 fn oct_decode(e: [f32; 2]) -> Vec3 {
@@ -85,7 +86,7 @@ fn compact_normals_albedo_and_depth_positions() {
             let t = a.texel(x, y);
             let m = material();
             for (c, want) in [m.albedo.x, m.albedo.y, m.albedo.z].into_iter().enumerate() {
-                let got = srgb_to_linear(t[c] as f32 / 255.0);
+                let got = oracle::srgb_decode(t[c] as f32 / 255.0);
                 assert!((got - want).abs() < 0.004, "albedo channel {c}: {got} vs {want}");
             }
             assert!((t[3] as f32 / 255.0 - 0.4).abs() <= 1.0 / 255.0, "specular intensity {}", t[3]);
@@ -153,7 +154,7 @@ fn sky_pixels_keep_far_depth_and_background() {
     assert!(depth.depth(32, 2) > 0.0, "ceiling plane drawn at the top");
     let px = frame.image.get_pixel(32, 46);
     for (c, want) in [0.25f32, 0.5, 0.75].into_iter().enumerate() {
-        let want = (vkdefer::render::linear_to_srgb(want) * 255.0).round();
+        let want = (oracle::srgb_encode(want) * 255.0).round();
         assert!((px[c] as f32 - want).abs() <= 1.0, "background channel {c}: {} vs {want}", px[c]);
     }
     gpu.finish();

@@ -5,7 +5,7 @@
 
 mod common;
 use ash::vk::ImageUsageFlags as U;
-use common::{rgba16f, Gpu};
+use common::{oracle, rgba16f, Gpu};
 use glam::{Mat4, Quat, Vec3};
 use vkdefer::render::plan::{self, Slot};
 use vkdefer::render::{BloomSettings, Renderer, RendererKind, Settings, SsaoSettings, Tonemap};
@@ -42,11 +42,9 @@ fn corner_scene() -> Scene {
     s
 }
 
-/// The pixel a world point lands on.
+/// The pixel a world point lands on (projected by hand from tan(fov/2) and the aspect).
 fn pixel(s: &Scene, p: Vec3, w: u32, h: u32) -> (u32, u32) {
-    let clip = s.camera.projection(w as f32 / h as f32) * s.camera.view() * p.extend(1.0);
-    let ndc = clip.truncate() / clip.w;
-    (((ndc.x * 0.5 + 0.5) * w as f32) as u32, ((ndc.y * 0.5 + 0.5) * h as f32) as u32)
+    oracle::pixel(&s.camera, p, w, h)
 }
 
 fn ssao(enabled: bool) -> Settings {
@@ -142,7 +140,7 @@ fn bright_quad(w: u32, h: u32, centre: (f32, f32), size_px: f32, value: f32) -> 
     let camera = Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, up: Vec3::Y, fov_y_deg: 40.0, near: 0.1 };
     let mut s = Scene { camera, ambient: Vec3::splat(value), background: Vec3::ZERO, ..Default::default() };
     let plane = s.add_mesh(MeshData::plane(1.0, 1.0));
-    let (origin, dir) = s.camera.ray(centre.0 - 0.5, centre.1 - 0.5, w, h);
+    let (origin, dir) = oracle::ray(&s.camera, centre.0 - 0.5, centre.1 - 0.5, w, h);
     let at = origin + dir * (5.0 / -dir.z);
     let pixel_size = 2.0 * 5.0 * (20f32).to_radians().tan() / h as f32;
     let facing = Quat::from_rotation_arc(Vec3::Y, Vec3::Z);

@@ -89,10 +89,10 @@ fn lit_ground_pixel_matches_analytic_blinn_phong() {
 }
 
 /// Renders deferred and forward and compares them: PSNR >= 45 dB and max difference <= 3/255.
-/// `base` is the same scene without the lights under test: they must visibly change the
-/// frame against it (over 1% of the pixels, by more than 20/255 somewhere), or the
-/// comparison proves nothing.
-fn assert_deferred_matches_forward(gpu: &Gpu, label: &str, scene: &Scene, base: &Scene, preset: Preset) {
+/// Each of `bases` is the same scene without (some of) the lights under test: they must
+/// visibly change the frame against it (over 1% of the pixels, by more than 20/255
+/// somewhere), or the comparison proves nothing.
+fn assert_deferred_matches_forward(gpu: &Gpu, label: &str, scene: &Scene, bases: &[&Scene], preset: Preset) {
     let deferred = gpu.render(&Settings { gbuffer: preset, ..Default::default() }, scene, W, H);
     let forward = gpu.render(&Settings { renderer: RendererKind::Forward, ..Default::default() }, scene, W, H);
     let d = diff(&deferred.image, &forward.image, |_, _| true);
@@ -106,14 +106,16 @@ fn assert_deferred_matches_forward(gpu: &Gpu, label: &str, scene: &Scene, base: 
             dir.display()
         );
     }
-    let without = gpu.render(&Settings { renderer: RendererKind::Forward, ..Default::default() }, base, W, H);
-    let lit = diff(&forward.image, &without.image, |_, _| true);
-    assert!(
-        lit.max > 20 && lit.differing > (W * H / 100) as usize,
-        "{label}: the lights under test change little (max {}/255, {} pixels)",
-        lit.max,
-        lit.differing
-    );
+    for (i, base) in bases.iter().enumerate() {
+        let without = gpu.render(&Settings { renderer: RendererKind::Forward, ..Default::default() }, base, W, H);
+        let lit = diff(&forward.image, &without.image, |_, _| true);
+        assert!(
+            lit.max > 20 && lit.differing > (W * H / 100) as usize,
+            "{label}: the lights under test change little against base {i} (max {}/255, {} pixels)",
+            lit.max,
+            lit.differing
+        );
+    }
 }
 
 #[test]
@@ -123,7 +125,7 @@ fn deferred_matches_forward_point_light() {
         &gpu,
         "point",
         &stage(vec![point(Vec3::new(0.8, 0.6, 1.5), Vec3::new(1.0, 0.6, 0.3), 3.0)]),
-        &stage(vec![]),
+        &[&stage(vec![])],
         Preset::Compact,
     );
     gpu.finish();
@@ -143,7 +145,7 @@ fn deferred_matches_forward_spot_lights_off_axis() {
     .enumerate()
     {
         let s = stage(vec![spot(Vec3::new(0.0, 2.5, 1.5), dir, Vec3::new(0.4, 0.8, 1.0), 7.0, 30.0)]);
-        assert_deferred_matches_forward(&gpu, &format!("spot{i}"), &s, &stage(vec![]), Preset::Compact);
+        assert_deferred_matches_forward(&gpu, &format!("spot{i}"), &s, &[&stage(vec![])], Preset::Compact);
     }
     gpu.finish();
 }
@@ -155,7 +157,9 @@ fn deferred_matches_forward_directional() {
         Light::directional(builtin::SUN_DIRECTION, Vec3::new(1.0, 0.9, 0.8), 0.8),
         Light::directional(Vec3::new(0.7, -0.5, 0.2), Vec3::new(0.2, 0.3, 0.6), 0.6),
     ];
-    assert_deferred_matches_forward(&gpu, "directional", &stage(lights), &stage(vec![]), Preset::Compact);
+    // Each light shows: against the stage lit by the other one alone.
+    let bases = [&stage(vec![lights[1]]), &stage(vec![lights[0]])];
+    assert_deferred_matches_forward(&gpu, "directional", &stage(lights), &bases, Preset::Compact);
     gpu.finish();
 }
 
@@ -165,11 +169,11 @@ fn deferred_matches_forward_camera_inside_volumes() {
     // Inside a point light's sphere.
     let mut s = stage(vec![point(Vec3::new(0.0, 2.5, 6.5), Vec3::new(1.0, 0.8, 0.5), 5.0)]);
     assert!((s.camera.position - Vec3::new(0.0, 2.5, 6.5)).length() < 5.0);
-    assert_deferred_matches_forward(&gpu, "inside-point", &s, &stage(vec![]), Preset::Compact);
+    assert_deferred_matches_forward(&gpu, "inside-point", &s, &[&stage(vec![])], Preset::Compact);
     // Inside a spot light's cone: the light sits just behind the camera, shining forward.
     let dir = (s.camera.target - s.camera.position).normalize();
     s.lights = vec![spot(s.camera.position - dir * 0.5, dir, Vec3::new(0.6, 1.0, 0.6), 14.0, 35.0)];
-    assert_deferred_matches_forward(&gpu, "inside-spot", &s, &stage(vec![]), Preset::Compact);
+    assert_deferred_matches_forward(&gpu, "inside-spot", &s, &[&stage(vec![])], Preset::Compact);
     gpu.finish();
 }
 
@@ -194,7 +198,7 @@ fn deferred_matches_forward_volume_crossing_near_plane() {
     let (hx, hy) = (s.camera.near * t * W as f32 / H as f32, s.camera.near * t);
     let (ox, oy) = ((rel.dot(right).abs() - hx).max(0.0), (rel.dot(up).abs() - hy).max(0.0));
     assert!((ox * ox + oy * oy).sqrt() < cut, "the near plane cuts the sphere outside the view");
-    assert_deferred_matches_forward(&gpu, "near-plane", &s, &stage(vec![]), Preset::Compact);
+    assert_deferred_matches_forward(&gpu, "near-plane", &s, &[&stage(vec![])], Preset::Compact);
     gpu.finish();
 }
 
@@ -205,8 +209,8 @@ fn deferred_matches_forward_256_random_lights() {
     s.lights.extend(builtin::random_lights(256, 7));
     // Against the stage with its sun only: the 256 lights themselves must show.
     let sun_only = builtin::basic_scene();
-    assert_deferred_matches_forward(&gpu, "random256", &s, &sun_only, Preset::Compact);
-    assert_deferred_matches_forward(&gpu, "random256-report", &s, &sun_only, Preset::Report);
+    assert_deferred_matches_forward(&gpu, "random256", &s, &[&sun_only], Preset::Compact);
+    assert_deferred_matches_forward(&gpu, "random256-report", &s, &[&sun_only], Preset::Report);
     gpu.finish();
 }
 
