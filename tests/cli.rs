@@ -1,15 +1,25 @@
 //! The `vkdefer` binary: a PNG of the requested size that is not uniform, and bad input
 //! that gives one clear error line and a non-zero exit, never a panic.
 
-use std::process::{Command, Output};
+#[allow(dead_code)]
+mod common;
+use common::oracle;
+use glam::Vec3;
+use std::process::Output;
+use vkdefer::scene::{builtin, Light, LightKind};
 
+/// Runs the binary with validation on; see `common::vkdefer_command`.
 fn vkdefer(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_vkdefer"));
-    c.args(args).env("VKDEFER_VALIDATION", "1").env("RUST_BACKTRACE", "1");
+    let mut c = common::vkdefer_command();
+    c.args(args);
     for (k, v) in env {
         c.env(k, v);
     }
     c.output().expect("run vkdefer")
+}
+
+fn assert_clean_success(o: &Output, what: &str) {
+    common::assert_clean_run(o, what);
 }
 
 fn tmp(name: &str) -> String {
@@ -33,7 +43,7 @@ fn assert_clean_failure(out: &Output, needle: &str) {
 fn render_writes_png_of_requested_size() {
     let out = tmp("render.png");
     let o = vkdefer(&["render", "--width", "200", "--height", "120", "--out", &out, "--lights", "16"], &[]);
-    assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
+    assert_clean_success(&o, "render");
     let img = image::open(&out).expect("PNG written").to_rgba8();
     assert_eq!(img.dimensions(), (200, 120));
     let first = *img.get_pixel(0, 0);
@@ -50,20 +60,30 @@ fn render_writes_stats_json() {
     let (png, json) = (tmp("stats.png"), tmp("stats.json"));
     let o =
         vkdefer(&["render", "--width", "96", "--height", "64", "--out", &png, "--lights", "8", "--stats", &json], &[]);
-    assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
+    assert_clean_success(&o, "render --stats");
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let passes: Vec<&str> = v["gpu_ms"].as_array().unwrap().iter().map(|p| p[0].as_str().unwrap()).collect();
     // The default scene has a translucent sphere (the FORWARD subpass blends it after
     // lighting) and turns SSAO and bloom on (their passes split the frame; the bloom chain
     // is timed as one group and a tonemap pass replaces the resolve subpass).
     assert_eq!(passes, ["geometry", "ssao", "lighting", "forward", "bloom", "tonemap"]);
-    assert!(v["gpu_total_ms"].as_f64().unwrap() > 0.0);
+    check_pass_times(&v);
     let frags = v["fragment_invocations"].as_array().unwrap();
     assert!(frags.iter().any(|f| f[0] == "geometry" && f[1].as_u64().unwrap() > 0));
     assert!(v["shaded_fragments"].as_u64().unwrap() > 0);
     // The bulbs and the translucent sphere pass the depth test in the FORWARD subpass.
     assert!(v["forward_samples"].as_u64().unwrap() > 0);
-    // The default scene has 3 point and 2 spot lights; --lights 8 adds eight more.
+    // The default scene's 3 point and 2 spot lights all light the visible stage; of the 8
+    // random ones, those reaching the visible ground shade too.
+    let mut lights = builtin::default_scene().lights;
+    lights.extend(builtin::random_lights(8, 1));
+    let (must, _) = check_per_light(&v, &lights, 96, 64);
+    assert!(must >= 5, "only {must} lights on screen");
+    let points = lights.iter().filter(|l| matches!(l.kind, LightKind::Point { .. })).count();
+    let per_light = v["shaded_per_light"].as_array().unwrap();
+    for i in [0, 1, 2, points, points + 1] {
+        assert!(per_light[i].as_u64().unwrap() > 0, "default light {i} (GPU order) shaded nothing: {per_light:?}");
+    }
     assert_eq!(v["shaded_per_light"].as_array().unwrap().len(), 13);
 
     // The forward renderer has no SSAO (no G-buffer); bloom stays on: a shading subpass,
@@ -72,7 +92,7 @@ fn render_writes_stats_json() {
         &["render", "--width", "96", "--height", "64", "--out", &png, "--renderer", "forward", "--stats", &json],
         &[],
     );
-    assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
+    assert_clean_success(&o, "render --stats");
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let passes: Vec<&str> = v["gpu_ms"].as_array().unwrap().iter().map(|p| p[0].as_str().unwrap()).collect();
     assert_eq!(passes, ["forward", "bloom", "tonemap"]);
@@ -116,7 +136,7 @@ fn unwritable_output_is_rejected() {
 
 #[test]
 fn help_explains_every_flag() {
-    let o = Command::new(env!("CARGO_BIN_EXE_vkdefer")).args(["render", "--help"]).output().unwrap();
+    let o = common::vkdefer_command().args(["render", "--help"]).output().unwrap();
     let help = String::from_utf8_lossy(&o.stdout);
     for flag in [
         "--width",
@@ -135,16 +155,98 @@ fn help_explains_every_flag() {
     }
 }
 
+/// Where a point or spot light's volume meets the ground (y = 0) around its axis: the centre
+/// and radius of the lit disc below a point light, or where a spot's axis lands and the
+/// radius its cone has there (the inner cone, where it is at full strength). `None` when
+/// the range stops short of the ground.
+fn ground_footprint(l: &Light) -> Option<(Vec3, f32)> {
+    match l.kind {
+        LightKind::Point { position, radius, .. } => {
+            let r = radius.unwrap();
+            (position.y < r).then(|| (position * Vec3::new(1.0, 0.0, 1.0), (r * r - position.y * position.y).sqrt()))
+        }
+        LightKind::Spot { position, direction, radius, inner_deg, .. } => {
+            let d = direction.normalize();
+            let t = -position.y / d.y;
+            (d.y < 0.0 && t < 0.8 * radius.unwrap()).then(|| (position + d * t, t * inner_deg.to_radians().tan()))
+        }
+        LightKind::Directional { .. } => None,
+    }
+}
+
+/// The scene's point and spot lights in the order of `shaded_per_light` (points, then spots).
+fn gpu_order(lights: &[Light]) -> Vec<Light> {
+    let points = lights.iter().filter(|l| matches!(l.kind, LightKind::Point { .. }));
+    let spots = lights.iter().filter(|l| matches!(l.kind, LightKind::Spot { .. }));
+    points.chain(spots).copied().collect()
+}
+
+/// Checks `shaded_per_light` against the lights the camera must see shading: every light whose
+/// volume reaches the ground at a point that projects well inside the image (on the 40 x 40
+/// ground) shades fragments. Returns (lights that must shade, lights that do).
+fn check_per_light(v: &serde_json::Value, lights: &[Light], w: u32, h: u32) -> (usize, usize) {
+    let cam = builtin::basic_scene().camera;
+    let per_light: Vec<u64> = v["shaded_per_light"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).collect();
+    let order = gpu_order(lights);
+    assert_eq!(per_light.len(), order.len(), "one count per point and spot light");
+    let t = oracle::tan_half_fov(&cam);
+    let mut must = Vec::new();
+    for (i, l) in order.iter().enumerate() {
+        let Some((p, radius)) = ground_footprint(l) else { continue };
+        if p.x.abs() > 19.0 || p.z.abs() > 19.0 {
+            continue;
+        }
+        let Some((x, y, depth)) = oracle::project(&cam, p, w, h) else { continue };
+        // The lit disc must span a few pixels: its radius over the pixel size at that distance.
+        let pixel = 2.0 * (cam.near / depth) * t / h as f32;
+        if x > 2.0 && y > 2.0 && x < w as f32 - 2.0 && y < h as f32 - 2.0 && radius / pixel > 3.0 {
+            must.push(i);
+        }
+    }
+    // Boxes and spheres hide a few of the footprints: at most 5%.
+    let missing: Vec<usize> = must.iter().copied().filter(|&i| per_light[i] == 0).collect();
+    println!("{} lights reach the visible ground, {} of them shaded nothing", must.len(), missing.len());
+    assert!(
+        missing.len() * 20 <= must.len(),
+        "{} of {} on-screen lights shaded nothing: {:?}",
+        missing.len(),
+        must.len(),
+        missing.iter().take(10).map(|&i| (i, order[i])).collect::<Vec<_>>()
+    );
+    let sum: u64 = per_light.iter().sum();
+    assert_eq!(sum, v["shaded_fragments"].as_u64().unwrap(), "per-light counts sum to shaded_fragments");
+    (must.len(), per_light.iter().filter(|&&c| c > 0).count())
+}
+
+/// Per-pass GPU times sum to the frame's total.
+fn check_pass_times(v: &serde_json::Value) {
+    let total = v["gpu_total_ms"].as_f64().unwrap();
+    let sum: f64 = v["gpu_ms"].as_array().unwrap().iter().map(|p| p[1].as_f64().unwrap()).sum();
+    assert!(total > 0.0 && (sum - total).abs() <= 1e-6 * total, "passes sum to {sum} ms, total {total} ms");
+}
+
 #[test]
 fn renders_4096_lights() {
-    let out = tmp("4096.png");
-    let o = vkdefer(&["render", "--width", "128", "--height", "72", "--lights", "4096", "--out", &out], &[]);
-    assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
+    let (out, none, json) = (tmp("4096.png"), tmp("4096-none.png"), tmp("4096.json"));
+    let size = ["--width", "128", "--height", "72"];
+    let o = vkdefer(&[&["render", "--lights", "4096", "--out", &out, "--stats", &json][..], &size].concat(), &[]);
+    assert_clean_success(&o, "render --lights 4096");
     // 4096 random lights plus the default scene's sun, 3 point and 2 spot lights.
     assert!(String::from_utf8_lossy(&o.stdout).contains("4102 lights"));
-    let img = image::open(&out).unwrap().to_rgba8();
-    let distinct: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
-    assert!(distinct.len() > 200, "{} colours", distinct.len());
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["lights"], 4102);
+    let mut lights = builtin::default_scene().lights;
+    lights.extend(builtin::random_lights(4096, 1));
+    // Hundreds of the random lights reach the visible ground at 128 x 72, and all of those shade.
+    let (must, shading) = check_per_light(&v, &lights, 128, 72);
+    assert!(must > 500 && shading * 20 >= must * 19, "{must} lights must shade, {shading} do");
+    check_pass_times(&v);
+    // The lights show: the image differs clearly from the same render without them.
+    let o = vkdefer(&[&["render", "--lights", "0", "--out", &none][..], &size].concat(), &[]);
+    assert_clean_success(&o, "render --lights 0");
+    let (a, b) = (image::open(&out).unwrap().to_rgba8(), image::open(&none).unwrap().to_rgba8());
+    let changed = a.pixels().zip(b.pixels()).filter(|(p, q)| (0..3).any(|c| p[c].abs_diff(q[c]) > 8)).count();
+    assert!(changed > (128 * 72) / 5, "the 4096 lights change only {changed} pixels by more than 8/255");
 }
 
 #[test]
@@ -169,6 +271,31 @@ fn post_effect_settings_are_checked() {
     // The effects' views render when the effect is on.
     for view in ["ao", "bloom"] {
         let o = run(&["--view", view, "--ssao", "on", "--bloom", "on"]);
-        assert!(o.status.success(), "--view {view}: {}", String::from_utf8_lossy(&o.stderr));
+        assert_clean_success(&o, &format!("--view {view}"));
     }
+}
+
+#[test]
+fn bench_and_devices_run_validation_clean() {
+    // One configuration, then a sweep over every light-volume method and the forward renderer.
+    let o =
+        vkdefer(&["bench", "--width", "64", "--height", "48", "--frames", "2", "--warmup", "0", "--lights", "16"], &[]);
+    assert_clean_success(&o, "bench");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("stencil"), "{}", String::from_utf8_lossy(&o.stdout));
+    let (csv, chart) = (tmp("bench.csv"), tmp("bench.svg"));
+    let o = vkdefer(
+        &[
+            "bench", "--width", "48", "--height", "32", "--frames", "1", "--warmup", "0", "--sweep", "lights=4",
+            "--csv", &csv, "--chart", &chart,
+        ],
+        &[],
+    );
+    assert_clean_success(&o, "bench --sweep");
+    let rows = std::fs::read_to_string(&csv).unwrap();
+    for method in ["stencil", "backface", "fullscreen", "forward"] {
+        assert!(rows.contains(method), "the sweep lacks {method}:\n{rows}");
+    }
+    let o = vkdefer(&["devices"], &[]);
+    assert_clean_success(&o, "devices");
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("0: "), "{}", String::from_utf8_lossy(&o.stdout));
 }

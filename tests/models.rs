@@ -130,15 +130,14 @@ background = [0.1, 0.1, 0.15]
 
     // The same file through the command line.
     let out = tmp.join("two-models.png");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_vkdefer"))
+    let o = common::vkdefer_command()
         .args(["render", "--width", "160", "--height", "90", "--scene"])
         .arg(&scene_path)
         .arg("--out")
         .arg(&out)
-        .env("VKDEFER_VALIDATION", "1")
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    common::assert_clean_run(&o, "render --scene");
     assert!(String::from_utf8_lossy(&o.stdout).contains("wide"), "the scene file's G-buffer preset is used");
 }
 

@@ -103,15 +103,14 @@ fn merged_plan_keeps_only_the_output() {
 fn profile_reports_traffic_per_preset() {
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("profile");
     let _ = std::fs::remove_dir_all(&dir);
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_vkdefer"))
+    let out = common::vkdefer_command()
         .args(["profile", "--width", "96", "--height", "64", "--frames", "2", "--lights", "16", "--bloom", "off"])
         .arg("--out-dir")
         .arg(&dir)
-        .env("VKDEFER_VALIDATION", "1")
         .output()
         .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
+    // Validation-clean to the end, device and instance destruction included.
+    common::assert_clean_run(&out, "profile");
     let table = String::from_utf8_lossy(&out.stdout);
     for name in ["compact", "wide", "report", "gbuffer.normal_shininess", "gbuffer.binormal", "PSNR"] {
         assert!(table.contains(name), "table lacks {name}:\n{table}");

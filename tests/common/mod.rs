@@ -102,6 +102,36 @@ pub fn assets(required: &[&str]) -> PathBuf {
     dir
 }
 
+/// The `vkdefer` binary with validation on (`VKDEFER_VALIDATION=1`) and `RUST_LOG=warn`
+/// (its default, made explicit): every validation message and allocator leak report then
+/// reaches stderr as a log line, including those at device and instance destruction,
+/// which come after the binary's own check of its message log.
+pub fn vkdefer_command() -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_vkdefer"));
+    c.env("VKDEFER_VALIDATION", "1").env("RUST_LOG", "warn").env("RUST_BACKTRACE", "1");
+    c
+}
+
+/// Fails unless the command succeeded and its stderr holds no validation message and no
+/// leak report from any point of the run, teardown included (see [`vkdefer_command`]).
+pub fn assert_clean_run(o: &std::process::Output, what: &str) {
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{what} failed: {stderr}");
+    let bad: Vec<&str> = stderr
+        .lines()
+        .filter(|l| {
+            l.starts_with("validation:")
+                || l.contains("vkdefer::vk")
+                || l.contains("gpu_allocator")
+                || l.contains("leak detected")
+                || l.contains("VUID")
+                || l.starts_with("[ERROR")
+                || l.starts_with("[WARN")
+        })
+        .collect();
+    assert!(bad.is_empty(), "{what}: validation or leak reports on stderr:\n{}", bad.join("\n"));
+}
+
 pub fn out_dir() -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("test-images");
     std::fs::create_dir_all(&d).unwrap();
