@@ -2,11 +2,11 @@
 //! perturbs the stored normal as the analytic tangent frame says, alpha maps cut out.
 
 mod common;
-use common::Gpu;
+use common::{oracle, Gpu};
 use glam::{Mat4, Quat, Vec3};
 use vkdefer::render::decode::oct_decode;
 use vkdefer::render::textures::{read_level, TextureSet};
-use vkdefer::render::{srgb_to_linear, Settings};
+use vkdefer::render::Settings;
 use vkdefer::scene::{Camera, Light, Material, MeshData, Scene, TextureData};
 
 fn checker(size: u32, srgb: bool) -> TextureData {
@@ -20,13 +20,15 @@ fn checker(size: u32, srgb: bool) -> TextureData {
     TextureData { name: format!("checker {size}"), width: size, height: size, rgba, srgb }
 }
 
+/// Mean of each channel, decoded with the sRGB definition written out (tests/common/oracle.rs)
+/// for the colour channels of an sRGB texture.
 fn average(rgba: &[u8], srgb: bool) -> [f32; 4] {
     let n = (rgba.len() / 4) as f32;
     let mut acc = [0f32; 4];
     for p in rgba.chunks_exact(4) {
         for c in 0..4 {
             let v = p[c] as f32 / 255.0;
-            acc[c] += if srgb && c < 3 { srgb_to_linear(v) } else { v };
+            acc[c] += if srgb && c < 3 { oracle::srgb_decode(v) } else { v };
         }
     }
     acc.map(|a| a / n)
@@ -35,12 +37,18 @@ fn average(rgba: &[u8], srgb: bool) -> [f32; 4] {
 #[test]
 fn every_mip_level_keeps_the_average_colour() {
     let gpu = Gpu::new();
-    for srgb in [false, true] {
+    // The checker's two colours, (230, 40, 20) and (20, 90, 200), in equal parts. By hand:
+    // sRGB decodes them to (0.7913, 0.0212, 0.0070) and (0.0070, 0.1022, 0.5776), mean
+    // (0.3991, 0.0617, 0.2923), which encodes to bytes (169, 70, 147); as linear bytes the
+    // mean is (125, 65, 110) / 255.
+    for (srgb, mean, mixed) in [
+        (false, [125.0 / 255.0, 65.0 / 255.0, 110.0 / 255.0, 1.0], [125u8, 65, 110, 255]),
+        (true, [0.399_146_7, 0.061_730_4, 0.292_287_9, 1.0], [169, 70, 147, 255]),
+    ] {
         let t = checker(64, srgb);
         let set = TextureSet::new(&gpu.device, std::slice::from_ref(&t)).unwrap();
         let img = &set.images[0];
         assert_eq!(img.mip_levels, 7, "64 → 1 is 7 levels");
-        let base = average(&t.rgba, srgb);
         for level in 0..img.mip_levels {
             let data = read_level(&gpu.device, img, level).unwrap();
             let size = (64 >> level).max(1);
@@ -48,11 +56,21 @@ fn every_mip_level_keeps_the_average_colour() {
             let avg = average(&data, srgb);
             for c in 0..4 {
                 assert!(
-                    (avg[c] - base[c]).abs() <= 2.5 / 255.0,
+                    (avg[c] - mean[c]).abs() <= 2.5 / 255.0,
                     "srgb={srgb} level {level} channel {c}: {} vs {}",
                     avg[c],
-                    base[c]
+                    mean[c]
                 );
+            }
+            // From level 3 (8 x 8) on, each texel covers 2 x 2 whole 4-texel cells: every
+            // texel is the mix itself (GPU filtering may round either way).
+            if level >= 3 {
+                for p in data.chunks_exact(4) {
+                    assert!(
+                        (0..4).all(|c| p[c].abs_diff(mixed[c]) <= 1),
+                        "srgb={srgb} level {level}: texel {p:?}, want {mixed:?}"
+                    );
+                }
             }
         }
         // The last level is one texel: the average itself, not a sample of one square.
