@@ -314,6 +314,10 @@ mod tests {
             let c = srgb_to_linear(i as f32 / 255.0);
             assert_eq!((linear_to_srgb(c) * 255.0 + 0.5) as u8, i);
         }
+        // Any inverse pair round-trips; these fixed points of IEC 61966-2-1 pin the curve.
+        assert!((srgb_to_linear(0.5) - 0.214_041_1).abs() < 2e-6);
+        assert!((srgb_to_linear(0.02) - 0.02 / 12.92).abs() < 1e-7);
+        assert!((linear_to_srgb(0.18) - 0.461_356_1).abs() < 2e-6);
     }
 
     fn normal_at(t: &TextureData, x: u32, y: u32) -> Vec3 {
