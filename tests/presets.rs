@@ -139,8 +139,140 @@ fn profile_reports_traffic_per_preset() {
     assert!(total(&compact_ssao, "traffic_immediate") >= total(&compact, "traffic_immediate") + 147 * px / 4);
     assert!(compact["psnr_vs_report"].as_f64().unwrap() > 40.0);
     let csv = std::fs::read_to_string(dir.join("profile.csv")).unwrap();
-    assert!(csv.lines().count() > 20);
+    check_traffic_by_hand(&json, px as u64);
+    check_csv_matches_json(&csv, &json);
     assert!(std::fs::read_to_string(dir.join("profile.svg")).unwrap().contains("<svg"));
+}
+
+/// Bits per texel of each attachment format, from the Vulkan format definitions (depth +
+/// stencil: 32 + 8).
+fn format_bits(format: &str) -> u64 {
+    match format {
+        "R8_UNORM" => 8,
+        "R8G8B8A8_SRGB" | "R8G8B8A8_UNORM" | "A2B10G10R10_UNORM_PACK32" | "R16G16_SFLOAT" => 32,
+        "D32_SFLOAT_S8_UINT" => 40,
+        "D24_UNORM_S8_UINT" => 32,
+        "R16G16B16A16_SFLOAT" => 64,
+        "R32G32B32A32_SFLOAT" => 128,
+        other => panic!("no hand-written size for {other}"),
+    }
+}
+
+const PARTS: [&str; 7] =
+    ["clear_bytes", "load_bytes", "store_bytes", "write_bytes", "read_bytes", "blend_bytes", "sample_bytes"];
+
+/// The traffic model's byte rule recomputed from the formats, the resolution and DESIGN.md §4-5.
+fn check_traffic_by_hand(json: &serde_json::Value, px: u64) {
+    let u = |v: &serde_json::Value| v.as_u64().unwrap_or_else(|| panic!("not a count: {v}"));
+    let mut gbuffer_writes = Vec::new();
+    let mut gbuffer_reads = Vec::new();
+    for e in json.as_array().unwrap() {
+        let preset = e["preset"].as_str().unwrap();
+        let ssao = preset.ends_with("+ssao");
+        let (imm, tiled) = (&e["traffic_immediate"], &e["traffic_tiled"]);
+        for m in [imm, tiled] {
+            let model = m["model"].as_str().unwrap();
+            let atts = m["per_attachment"].as_array().unwrap();
+            let mut frame = 0;
+            let mut gbuffer_bits = 0;
+            for a in atts {
+                let name = a["name"].as_str().unwrap();
+                let bits = format_bits(a["format"].as_str().unwrap());
+                assert_eq!(u(&a["bits_per_pixel"]), bits, "{preset} {model} {name}: bits per pixel");
+                // The AO images are half resolution in each direction.
+                let texels = if name.starts_with("ao") { px / 4 } else { px };
+                assert_eq!(u(&a["allocation_bytes"]), texels * bits / 8, "{preset} {model} {name}: allocation");
+                let parts: u64 = PARTS.iter().map(|k| u(&a[*k])).sum();
+                assert_eq!(u(&a["total_bytes"]), parts, "{preset} {model} {name}: total is the sum of its parts");
+                frame += parts;
+                if name.starts_with("gbuffer.") {
+                    gbuffer_bits += bits;
+                    if model == "immediate" && !ssao {
+                        // Writes: the geometry fragments that passed the depth test × the texel
+                        // size; reads: the lighting fragments × the texel size. The same
+                        // fragment counts for every target of every preset (the same scene).
+                        gbuffer_writes
+                            .push((format!("{preset} {name}"), u(&a["write_bytes"]) as f64 / (bits / 8) as f64));
+                        gbuffer_reads
+                            .push((format!("{preset} {name}"), u(&a["read_bytes"]) as f64 / (bits / 8) as f64));
+                    }
+                }
+                if model == "tiled" && m["fits_tile"] == true && !ssao {
+                    // On chip: only stores of what is kept (the output) leave the tile.
+                    let kept = !a["transient"].as_bool().unwrap();
+                    let want = if kept { texels * bits / 8 } else { 0 };
+                    assert_eq!(parts, want, "{preset} tiled {name}: only the kept output is stored");
+                }
+            }
+            assert_eq!(u(&m["total_bytes"]), frame, "{preset} {model}: frame total is the sum of the attachments");
+            let mib = frame as f64 * 60.0 / (1024.0 * 1024.0);
+            assert!((m["mib_per_s_at_60"].as_f64().unwrap() - mib).abs() < 1e-6 * mib, "{preset} {model}: MiB/s");
+            // DESIGN.md §4: colour bits per pixel of each preset's G-buffer.
+            let want_bits = match preset.trim_end_matches("+ssao") {
+                "compact" => 64,
+                "wide" => 160,
+                "report" => 896,
+                other => panic!("unknown preset {other}"),
+            };
+            assert_eq!(gbuffer_bits, want_bits, "{preset}: G-buffer bits per pixel");
+            assert_eq!(u(&m["gbuffer_bits_per_pixel"]), want_bits, "{preset} {model}: gbuffer_bits_per_pixel");
+            // The 128-bit tile budget: compact fits, wide and report spill.
+            if model == "tiled" {
+                assert_eq!(m["fits_tile"] == true, want_bits <= 128, "{preset}: fits_tile");
+                if want_bits > 128 && !ssao {
+                    assert_eq!(frame, u(&imm["total_bytes"]), "{preset}: a spilled tile counts as immediate");
+                }
+            }
+        }
+    }
+    for counts in [&gbuffer_writes, &gbuffer_reads] {
+        assert!(counts.len() >= 12 && counts[0].1 > 0.0, "{counts:?}");
+        assert!(counts.iter().all(|c| c.1 == counts[0].1), "fragment counts differ between targets: {counts:?}");
+    }
+}
+
+/// Every CSV row is the JSON's attachment entry, field by field, and every entry has a row.
+fn check_csv_matches_json(csv: &str, json: &serde_json::Value) {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |row: &[&str], name: &str| row[header.iter().position(|h| *h == name).unwrap()].to_string();
+    let mut rows = 0;
+    for line in lines {
+        let row: Vec<&str> = line.split(',').collect();
+        assert_eq!(row.len(), header.len(), "{line}");
+        let e = json.as_array().unwrap().iter().find(|e| e["preset"] == col(&row, "preset").as_str()).unwrap();
+        let m = &e[format!("traffic_{}", col(&row, "model"))];
+        let a = m["per_attachment"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|a| a["name"] == col(&row, "attachment").as_str())
+            .unwrap_or_else(|| panic!("no JSON entry for {line}"));
+        for k in ["format", "bits_per_pixel", "transient", "allocation_bytes", "total_bytes"]
+            .into_iter()
+            .chain(PARTS.into_iter().filter(|k| *k != "sample_bytes"))
+        {
+            let v = &a[k];
+            let want = v.as_str().map(str::to_string).unwrap_or_else(|| v.to_string());
+            assert_eq!(col(&row, k), want, "{k} of {line}");
+        }
+        assert_eq!(col(&row, "frame_total_bytes"), m["total_bytes"].to_string(), "{line}");
+        assert_eq!(col(&row, "fits_tile"), m["fits_tile"].to_string(), "{line}");
+        let f = |s: String| s.parse::<f64>().unwrap();
+        assert!((f(col(&row, "frame_mib_per_s_at_60")) - m["mib_per_s_at_60"].as_f64().unwrap()).abs() < 1e-9);
+        match e["psnr_vs_report"].as_f64() {
+            Some(p) => assert!((f(col(&row, "psnr_vs_report")) - p).abs() < 1e-9, "{line}"),
+            None => assert_eq!(col(&row, "psnr_vs_report"), "", "{line}"),
+        }
+        rows += 1;
+    }
+    let entries: usize = json
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| 2 * e["traffic_immediate"]["per_attachment"].as_array().unwrap().len())
+        .sum();
+    assert_eq!(rows, entries, "one CSV row per preset, model and attachment");
 }
 
 /// Two screen-filling planes: with `far_first` both pass the depth test (overdraw 2).
