@@ -205,6 +205,35 @@ fn check_traffic_by_hand(json: &serde_json::Value, px: u64) {
                 }
             }
             assert_eq!(u(&m["total_bytes"]), frame, "{preset} {model}: frame total is the sum of the attachments");
+            if model == "immediate" && !ssao {
+                // The per-fragment rules of the merged pass (src/profile/traffic.rs, DESIGN.md
+                // §5), recovered from the counts: G-buffer writes = geometry fragments G,
+                // G-buffer reads = ambient + light fragments A + L, accumulation blend =
+                // L × 8 × 2 (a read and a write), accumulation reads = resolve fragments
+                // = output writes.
+                let att = |n: &str| atts.iter().find(|a| a["name"] == n).unwrap_or_else(|| panic!("{preset}: no {n}"));
+                let (accum, output) = (att("accum"), att("output"));
+                let g = atts.iter().find(|a| a["name"].as_str().unwrap().starts_with("gbuffer.")).unwrap();
+                let g_bytes = format_bits(g["format"].as_str().unwrap()) / 8;
+                let (geometry, lighting) = (u(&g["write_bytes"]) / g_bytes, u(&g["read_bytes"]) / g_bytes);
+                assert_eq!(u(&accum["blend_bytes"]) % 16, 0, "{preset}: blend is a read and a write of 8 bytes");
+                let light = u(&accum["blend_bytes"]) / 16;
+                assert!(light > 0 && light < lighting, "{preset}: {light} light fragments of {lighting} lighting ones");
+                // One ambient fragment per covered pixel: at most one per pixel, at most one per
+                // geometry fragment that passed the depth test.
+                let ambient = lighting - light;
+                assert!(
+                    ambient > px / 4 && ambient <= px && ambient <= geometry,
+                    "{preset}: {ambient} ambient fragments"
+                );
+                // The accumulation is written by the ambient pass (and the FORWARD subpass).
+                assert!(u(&accum["write_bytes"]) >= ambient * 8, "{preset}: accumulation writes");
+                assert_eq!(u(&accum["clear_bytes"]), px * 8, "{preset}: accumulation cleared once");
+                let resolve = u(&accum["read_bytes"]) / 8;
+                assert_eq!(u(&output["write_bytes"]), resolve * 4, "{preset}: resolve reads accum, writes output");
+                assert!(resolve <= px && resolve > 0, "{preset}: {resolve} resolve fragments");
+                assert_eq!(u(&output["store_bytes"]), px * 4, "{preset}: the output is stored once");
+            }
             let mib = frame as f64 * 60.0 / (1024.0 * 1024.0);
             assert!((m["mib_per_s_at_60"].as_f64().unwrap() - mib).abs() < 1e-6 * mib, "{preset} {model}: MiB/s");
             // DESIGN.md §4: colour bits per pixel of each preset's G-buffer.
