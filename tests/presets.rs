@@ -229,6 +229,8 @@ fn check_traffic_by_hand(json: &serde_json::Value, px: u64) {
                 // The accumulation is written by the ambient pass (and the FORWARD subpass).
                 assert!(u(&accum["write_bytes"]) >= ambient * 8, "{preset}: accumulation writes");
                 assert_eq!(u(&accum["clear_bytes"]), px * 8, "{preset}: accumulation cleared once");
+                // Depth and stencil cleared once: 4 + 1 bytes a pixel.
+                assert_eq!(u(&att("depth")["clear_bytes"]), px * 5, "{preset}: depth/stencil cleared once");
                 let resolve = u(&accum["read_bytes"]) / 8;
                 assert_eq!(u(&output["write_bytes"]), resolve * 4, "{preset}: resolve reads accum, writes output");
                 assert!(resolve <= px && resolve > 0, "{preset}: {resolve} resolve fragments");
