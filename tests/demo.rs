@@ -203,8 +203,9 @@ fn demo_without_display_says_so() {
 
 /// Runs the demo at 320x200 for `frames` frames with the resize script, lights paused, and
 /// `extra` flags; fails unless it succeeds without validation messages and its last frame
-/// is a lit image. Returns its stderr.
-fn scripted_demo(name: &str, frames: u32, extra: &[&str]) -> String {
+/// (at the script's last size, 640x400) equals a headless `render` with `same` flags, the
+/// settings the demo should have reached. Returns the demo's stderr and the screenshot.
+fn scripted_demo(name: &str, frames: u32, extra: &[&str], same: &[&str]) -> (String, image::RgbaImage) {
     let display = Display::open();
     let dir = tmp(name);
     let shot = dir.join("shot.png");
@@ -225,22 +226,48 @@ fn scripted_demo(name: &str, frames: u32, extra: &[&str]) -> String {
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success() && !stderr.contains("validation"), "demo failed: {stderr}");
     let img = load(&shot);
-    let distinct: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
-    assert!(distinct.len() > 1000, "{} colours: not a lit frame", distinct.len());
-    stderr
+    assert_eq!(img.dimensions(), (640, 400), "the last scripted size");
+    let headless = dir.join("headless.png");
+    let args = ["render", "--width", "640", "--height", "400", "--out", headless.to_str().unwrap()];
+    let r = vkdefer(&[&args[..], same].concat(), None);
+    assert!(r.status.success(), "render {same:?}: {}", String::from_utf8_lossy(&r.stderr));
+    // As in the first test: at most 0.2% of pixels may differ by more than 1/255.
+    let (max, frac) = compare(&img, &load(&headless), 1);
+    assert!(frac < 0.002, "{name}: screenshot vs render {same:?}: max diff {max}, {:.3}% pixels > 1/255", frac * 100.0);
+    (stderr, img)
+}
+
+/// Fraction of pixels where two headless renders of the default scene at 640x400 differ by
+/// more than 1/255: how far apart the settings `a` and `b` are.
+fn settings_apart(name: &str, a: &[&str], b: &[&str]) -> f64 {
+    let dir = tmp(name);
+    let render = |flags: &[&str], file: &str| {
+        let path = dir.join(file);
+        let args = ["render", "--width", "640", "--height", "400", "--out", path.to_str().unwrap()];
+        let r = vkdefer(&[&args[..], flags].concat(), None);
+        assert!(r.status.success(), "render {flags:?}: {}", String::from_utf8_lossy(&r.stderr));
+        load(&path)
+    };
+    compare(&render(a, "a.png"), &render(b, "b.png"), 1).1
 }
 
 #[test]
 fn demo_with_fxaa_post_pass_survives_resizes() {
-    scripted_demo("fxaa", 40, &["--aa", "fxaa"]);
+    scripted_demo("fxaa", 40, &["--aa", "fxaa"], &["--aa", "fxaa"]);
+    // The comparison tells FXAA on from off.
+    let apart = settings_apart("fxaa-apart", &["--aa", "fxaa"], &[]);
+    assert!(apart > 0.01, "FXAA changes only {:.3}% of the pixels", apart * 100.0);
 }
 
 #[test]
 fn demo_toggles_every_effect_live() {
     // Keys one every 4 frames: SSAO off, bloom off, bulbs off, auto exposure on, tonemap,
     // FXAA on, the AO view (switches SSAO back on), the bloom view (bloom back on), exposure
-    // up, next G-buffer preset; with resizes in between. Every rebuild is validation-clean.
-    let stderr = scripted_demo("keys", 48, &["--key-script", "OBLXTF0-]G1"]);
+    // up, next G-buffer preset, the final view, auto exposure off, exposure down (back to 1);
+    // with resizes in between. Every rebuild is validation-clean, and the last frame is the
+    // headless render of the settings the keys reached.
+    let reached = ["--bulbs", "off", "--tonemap", "reinhard", "--aa", "fxaa", "--gbuffer", "wide"];
+    let (stderr, _) = scripted_demo("keys", 60, &["--key-script", "OBLXTF0-]G1X["], &reached);
     for line in [
         "demo: SSAO off",
         "demo: bloom off",
@@ -251,7 +278,17 @@ fn demo_toggles_every_effect_live() {
         "demo: view Ao (its effect switched on)",
         "demo: view Bloom (its effect switched on)",
         "demo: G-buffer preset wide",
+        "demo: auto exposure off",
     ] {
         assert!(stderr.contains(line), "no {line:?} in: {stderr}");
+    }
+    // Each key the comparison relies on changes the image: undoing any one of them is far
+    // from the reached settings.
+    for (i, undo) in [["--bulbs", "on"], ["--tonemap", "aces"], ["--aa", "none"]].into_iter().enumerate() {
+        let mut other = reached.to_vec();
+        let k = other.iter().position(|f| *f == undo[0]).unwrap();
+        other[k + 1] = undo[1];
+        let apart = settings_apart(&format!("keys-apart-{i}"), &reached, &other);
+        assert!(apart > 0.01, "{undo:?} changes only {:.3}% of the pixels", apart * 100.0);
     }
 }
