@@ -130,6 +130,67 @@ fn ssao_plan_stores_depth_and_normal_and_adds_its_passes() {
         assert!(!plan.stored(plan::ACCUM) && plan.attachments[plan::ACCUM as usize].transient());
     }
     drop(off);
+    // What was created: the render passes and image usages as Vulkan received them.
+    use ash::vk::{AttachmentLoadOp as Load, AttachmentStoreOp as Store, ImageUsageFlags as U};
+    use vkdefer::vk::Created;
+    let depth_format = gpu.device.depth_format;
+    for (preset, normals) in [
+        (vkdefer::render::Preset::Compact, &["gbuffer.normal_shininess"][..]),
+        (vkdefer::render::Preset::Wide, &["gbuffer.normal_shininess"][..]),
+        (
+            vkdefer::render::Preset::Report,
+            &["gbuffer.normal", "gbuffer.tangent", "gbuffer.binormal", "gbuffer.normal_map"][..],
+        ),
+    ] {
+        let settings =
+            Settings { gbuffer: preset, ssao: SsaoSettings { enabled: true, ..Default::default() }, ..base.clone() };
+        let created = common::created_for(&gpu, &settings, &s, 48, 32);
+        let passes: Vec<_> = created
+            .iter()
+            .filter_map(|c| match c {
+                Created::RenderPass { name, attachments } => Some((name.as_str(), attachments)),
+                _ => None,
+            })
+            .collect();
+        let image = |n: &str| {
+            created
+                .iter()
+                .find_map(|c| match c {
+                    Created::Image { name, usage, extent, .. } if name == n => Some((*usage, *extent)),
+                    _ => None,
+                })
+                .unwrap_or_else(|| panic!("{preset:?}: no image {n} in {created:?}"))
+        };
+        assert_eq!(passes.len(), 4, "{preset:?}: G-buffer, SSAO, blur, lighting: {passes:?}");
+        // The G-buffer pass stores depth and the normal targets; the lighting pass loads depth.
+        let gbuffer_pass = passes[0].1;
+        let depth_att = gbuffer_pass.iter().find(|a| a.format == depth_format).expect("depth in the G-buffer pass");
+        assert_eq!((depth_att.load_op, depth_att.store_op), (Load::CLEAR, Store::STORE), "{preset:?}");
+        let lighting = passes[3].1;
+        let depth_in = lighting.iter().find(|a| a.format == depth_format).expect("depth in the lighting pass");
+        assert_eq!(depth_in.load_op, Load::LOAD, "{preset:?}: the lighting pass loads depth");
+        // SSAO samples depth and the normals: sampled images, not transient.
+        for n in ["depth"].iter().chain(normals) {
+            let (usage, _) = image(n);
+            assert!(
+                usage.contains(U::SAMPLED) && !usage.contains(U::TRANSIENT_ATTACHMENT),
+                "{preset:?} {n}: {usage:?}"
+            );
+        }
+        // The accumulation stays transient; the AO images are half resolution.
+        assert!(image("accum").0.contains(U::TRANSIENT_ATTACHMENT), "{preset:?}: accum");
+        for n in ["ao.raw", "ao"] {
+            let (usage, extent) = image(n);
+            assert_eq!((extent.width, extent.height), (24, 16), "{preset:?} {n}");
+            assert!(usage.contains(U::SAMPLED | U::COLOR_ATTACHMENT), "{preset:?} {n}: {usage:?}");
+        }
+        // The split frame keeps the whole G-buffer for the lighting pass, which loads it.
+        let targets = preset.targets().len();
+        assert_eq!(gbuffer_pass.len(), 1 + targets, "{preset:?}: {gbuffer_pass:?}");
+        assert!(gbuffer_pass.iter().all(|a| a.store_op == Store::STORE), "{preset:?}: {gbuffer_pass:?}");
+        let loaded = lighting.iter().filter(|a| a.load_op == Load::LOAD).count();
+        assert_eq!(loaded, 1 + targets, "{preset:?}: the lighting pass loads depth and the G-buffer: {lighting:?}");
+    }
     gpu.finish();
 }
 

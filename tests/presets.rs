@@ -67,6 +67,78 @@ fn format_overrides_keep_the_image() {
 }
 
 #[test]
+fn merged_render_pass_stores_only_the_output() {
+    use ash::vk::{AttachmentStoreOp as Store, Format as F, ImageLayout, ImageUsageFlags as U};
+    use vkdefer::vk::Created;
+    let gpu = Gpu::new();
+    let s = scene();
+    // DESIGN.md §4: the targets and formats of each preset.
+    let presets: [(Preset, &[F]); 3] = [
+        (Preset::Compact, &[F::R8G8B8A8_SRGB, F::A2B10G10R10_UNORM_PACK32]),
+        (Preset::Wide, &[F::R16G16B16A16_SFLOAT, F::R16G16B16A16_SFLOAT, F::R8G8B8A8_SRGB]),
+        (Preset::Report, &[F::R32G32B32A32_SFLOAT; 7]),
+    ];
+    for (preset, targets) in presets {
+        for capture in [false, true] {
+            let settings = Settings { gbuffer: preset, capture, ..Default::default() };
+            let created = common::created_for(&gpu, &settings, &s, 48, 32);
+            let passes: Vec<_> = created
+                .iter()
+                .filter_map(|c| match c {
+                    Created::RenderPass { name, attachments } => Some((name, attachments)),
+                    _ => None,
+                })
+                .collect();
+            let images: Vec<_> = created
+                .iter()
+                .filter_map(|c| match c {
+                    Created::Image { name, format, usage, .. } => Some((name.as_str(), *format, *usage)),
+                    _ => None,
+                })
+                .collect();
+            let label = format!("{preset:?} capture {capture}");
+            assert_eq!(passes.len(), 1, "{label}: one merged render pass, got {passes:?}");
+            let atts = passes[0].1;
+            // Output, accumulation, depth and the G-buffer targets.
+            assert_eq!(atts.len(), 3 + targets.len(), "{label}: {atts:?}");
+            let stored: Vec<_> = atts.iter().filter(|a| a.store_op == Store::STORE).collect();
+            let gbuffer: Vec<_> = images.iter().filter(|i| i.0.starts_with("gbuffer.")).collect();
+            assert_eq!(gbuffer.iter().map(|i| i.1).collect::<Vec<_>>(), targets, "{label}: G-buffer formats");
+            if capture {
+                // Readback: everything is stored and can be copied out.
+                assert_eq!(stored.len(), atts.len(), "{label}: {atts:?}");
+                for (name, _, usage) in images.iter().filter(|i| !i.0.starts_with("default")) {
+                    assert!(
+                        usage.contains(U::TRANSFER_SRC) && !usage.contains(U::TRANSIENT_ATTACHMENT),
+                        "{label} {name}"
+                    );
+                }
+            } else {
+                assert_eq!(stored.len(), 1, "{label}: only the output is stored: {atts:?}");
+                assert_eq!(
+                    (stored[0].format, stored[0].final_layout),
+                    (F::R8G8B8A8_SRGB, ImageLayout::TRANSFER_SRC_OPTIMAL),
+                    "{label}"
+                );
+                assert!(atts.iter().all(|a| a.stencil_store_op == Store::DONT_CARE), "{label}: stencil stored");
+                for (name, _, usage) in &images {
+                    match *name {
+                        "output" => assert!(!usage.contains(U::TRANSIENT_ATTACHMENT), "{label}: output"),
+                        n if n == "accum" || n == "depth" || n.starts_with("gbuffer.") => assert!(
+                            usage.contains(U::TRANSIENT_ATTACHMENT)
+                                && !usage.intersects(U::SAMPLED | U::TRANSFER_SRC | U::STORAGE),
+                            "{label}: {n} is not a transient attachment: {usage:?}"
+                        ),
+                        _ => {} // textures
+                    }
+                }
+            }
+        }
+    }
+    gpu.finish();
+}
+
+#[test]
 fn merged_plan_keeps_only_the_output() {
     let gpu = Gpu::new();
     let s = scene();

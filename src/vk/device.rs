@@ -102,6 +102,7 @@ pub struct Device {
     pub caps: Capabilities,
     pub depth_format: vk::Format,
     pub(crate) memory_props: vk::PhysicalDeviceMemoryProperties,
+    pub(crate) creations: super::record::CreationLog,
 }
 
 impl Device {
@@ -263,6 +264,7 @@ impl Device {
             caps,
             depth_format,
             memory_props,
+            creations: Default::default(),
         });
         device.name(queue, "graphics queue");
         Ok(device)
@@ -298,6 +300,17 @@ impl Device {
             // SAFETY: handle belongs to this device.
             let _ = unsafe { du.set_debug_utils_object_name(&info) };
         }
+    }
+
+    /// Starts (clearing what was recorded) or stops recording the images and render passes
+    /// this device creates, as passed to Vulkan: see [`Device::creations`].
+    pub fn record_creations(&self, on: bool) {
+        self.creations.set(on);
+    }
+
+    /// The images and render passes created while recording was on, in order.
+    pub fn creations(&self) -> Vec<super::Created> {
+        self.creations.get()
     }
 
     /// Opens a debug label on a recording command buffer; it closes when dropped.

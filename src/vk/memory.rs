@@ -199,6 +199,12 @@ impl Image {
             .initial_layout(vk::ImageLayout::UNDEFINED);
         // SAFETY: valid create info.
         let raw = unsafe { device.raw.create_image(&info, None) }.ctx(format!("vkCreateImage {name}"))?;
+        device.creations.push(|| super::Created::Image {
+            name: name.into(),
+            format: info.format,
+            extent: vk::Extent2D { width: info.extent.width, height: info.extent.height },
+            usage: info.usage,
+        });
         let memory = match allocate_image_memory(device, raw, desc) {
             Ok(m) => m,
             Err(e) => {

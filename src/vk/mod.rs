@@ -27,6 +27,7 @@ mod error;
 mod instance;
 mod memory;
 mod pipeline;
+mod record;
 pub mod shaders;
 mod swapchain;
 
@@ -40,4 +41,5 @@ pub use pipeline::{
     BlendMode, DepthMode, DescriptorPool, DescriptorSetLayout, Framebuffer, GraphicsPipelineDesc, ImageView, Pipeline,
     PipelineLayout, RenderPass, Sampler, Semaphore, ShaderModule, StencilMode, VertexLayout,
 };
+pub use record::{AttachmentRecord, Created};
 pub use swapchain::{Acquired, Surface, Swapchain};

@@ -407,6 +407,9 @@ impl RenderPass {
     pub fn new(device: &Arc<Device>, info: &vk::RenderPassCreateInfo2<'_>, name: &str) -> Result<RenderPass> {
         // SAFETY: valid create info.
         let raw = unsafe { device.raw.create_render_pass2(info, None) }.ctx(format!("vkCreateRenderPass2 {name}"))?;
+        device
+            .creations
+            .push(|| super::Created::RenderPass { name: name.into(), attachments: super::record::attachments(info) });
         Ok(RenderPass::from_raw(device, raw, name))
     }
 }

@@ -82,6 +82,20 @@ impl Drop for Gpu {
     }
 }
 
+/// The images and render passes a renderer with `settings` creates for one w x h frame,
+/// as passed to Vulkan (the device's creation record, not the plan's description).
+pub fn created_for(gpu: &Gpu, settings: &Settings, scene: &Scene, w: u32, h: u32) -> Vec<vkdefer::vk::Created> {
+    gpu.device.record_creations(true);
+    {
+        let mut r = Renderer::new(&gpu.device, settings, scene).expect("renderer");
+        r.render(w, h).expect("render");
+    }
+    let c = gpu.device.creations();
+    gpu.device.record_creations(false);
+    gpu.assert_clean();
+    c
+}
+
 /// The shared third-party assets (`../shared/assets`, next to the checkout);
 /// `VKDEFER_TEST_ASSETS` points the tests elsewhere.
 pub const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/assets");
