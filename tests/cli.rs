@@ -1,7 +1,6 @@
 //! The `vkdefer` binary: a PNG of the requested size that is not uniform, and bad input
 //! that gives one clear error line and a non-zero exit, never a panic.
 
-#[allow(dead_code)]
 mod common;
 use common::oracle;
 use glam::Vec3;

@@ -130,7 +130,8 @@ fn panic_text(r: std::thread::Result<()>, what: &str) -> String {
 fn a_recorded_message_fails_the_test_at_every_check() {
     // assert_clean, the check after each render, finish(), and a plain drop of the Gpu
     // (a test that forgot finish()) all fail on one recorded message, and say which.
-    let checks: [(&str, fn(Gpu)); 4] = [
+    type Check = (&'static str, fn(Gpu));
+    let checks: [Check; 4] = [
         ("assert_clean", |gpu| {
             gpu.assert_clean();
             std::mem::forget(gpu); // the check under test must be the one that panics

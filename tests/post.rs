@@ -131,7 +131,7 @@ fn ssao_plan_stores_depth_and_normal_and_adds_its_passes() {
     }
     drop(off);
     // What was created: the render passes and image usages as Vulkan received them.
-    use ash::vk::{AttachmentLoadOp as Load, AttachmentStoreOp as Store, ImageUsageFlags as U};
+    use ash::vk::{AttachmentLoadOp as Load, AttachmentStoreOp as Store};
     use vkdefer::vk::Created;
     let depth_format = gpu.device.depth_format;
     for (preset, normals) in [

@@ -211,7 +211,7 @@ fn profile_reports_traffic_per_preset() {
     assert!(total(&compact_ssao, "traffic_immediate") >= total(&compact, "traffic_immediate") + 147 * px / 4);
     assert!(compact["psnr_vs_report"].as_f64().unwrap() > 40.0);
     let csv = std::fs::read_to_string(dir.join("profile.csv")).unwrap();
-    check_traffic_by_hand(&json, px as u64);
+    check_traffic_by_hand(&json, px);
     check_csv_matches_json(&csv, &json);
     assert!(std::fs::read_to_string(dir.join("profile.svg")).unwrap().contains("<svg"));
 }
