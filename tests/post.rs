@@ -5,7 +5,7 @@
 
 mod common;
 use ash::vk::ImageUsageFlags as U;
-use common::{rgba16f, Gpu};
+use common::{oracle, rgba16f, Gpu};
 use glam::{Mat4, Quat, Vec3};
 use vkdefer::render::plan::{self, Slot};
 use vkdefer::render::{BloomSettings, Renderer, RendererKind, Settings, SsaoSettings, Tonemap};
@@ -42,11 +42,9 @@ fn corner_scene() -> Scene {
     s
 }
 
-/// The pixel a world point lands on.
+/// The pixel a world point lands on (projected by hand from tan(fov/2) and the aspect).
 fn pixel(s: &Scene, p: Vec3, w: u32, h: u32) -> (u32, u32) {
-    let clip = s.camera.projection(w as f32 / h as f32) * s.camera.view() * p.extend(1.0);
-    let ndc = clip.truncate() / clip.w;
-    (((ndc.x * 0.5 + 0.5) * w as f32) as u32, ((ndc.y * 0.5 + 0.5) * h as f32) as u32)
+    oracle::pixel(&s.camera, p, w, h)
 }
 
 fn ssao(enabled: bool) -> Settings {
@@ -132,6 +130,67 @@ fn ssao_plan_stores_depth_and_normal_and_adds_its_passes() {
         assert!(!plan.stored(plan::ACCUM) && plan.attachments[plan::ACCUM as usize].transient());
     }
     drop(off);
+    // What was created: the render passes and image usages as Vulkan received them.
+    use ash::vk::{AttachmentLoadOp as Load, AttachmentStoreOp as Store};
+    use vkdefer::vk::Created;
+    let depth_format = gpu.device.depth_format;
+    for (preset, normals) in [
+        (vkdefer::render::Preset::Compact, &["gbuffer.normal_shininess"][..]),
+        (vkdefer::render::Preset::Wide, &["gbuffer.normal_shininess"][..]),
+        (
+            vkdefer::render::Preset::Report,
+            &["gbuffer.normal", "gbuffer.tangent", "gbuffer.binormal", "gbuffer.normal_map"][..],
+        ),
+    ] {
+        let settings =
+            Settings { gbuffer: preset, ssao: SsaoSettings { enabled: true, ..Default::default() }, ..base.clone() };
+        let created = common::created_for(&gpu, &settings, &s, 48, 32);
+        let passes: Vec<_> = created
+            .iter()
+            .filter_map(|c| match c {
+                Created::RenderPass { name, attachments } => Some((name.as_str(), attachments)),
+                _ => None,
+            })
+            .collect();
+        let image = |n: &str| {
+            created
+                .iter()
+                .find_map(|c| match c {
+                    Created::Image { name, usage, extent, .. } if name == n => Some((*usage, *extent)),
+                    _ => None,
+                })
+                .unwrap_or_else(|| panic!("{preset:?}: no image {n} in {created:?}"))
+        };
+        assert_eq!(passes.len(), 4, "{preset:?}: G-buffer, SSAO, blur, lighting: {passes:?}");
+        // The G-buffer pass stores depth and the normal targets; the lighting pass loads depth.
+        let gbuffer_pass = passes[0].1;
+        let depth_att = gbuffer_pass.iter().find(|a| a.format == depth_format).expect("depth in the G-buffer pass");
+        assert_eq!((depth_att.load_op, depth_att.store_op), (Load::CLEAR, Store::STORE), "{preset:?}");
+        let lighting = passes[3].1;
+        let depth_in = lighting.iter().find(|a| a.format == depth_format).expect("depth in the lighting pass");
+        assert_eq!(depth_in.load_op, Load::LOAD, "{preset:?}: the lighting pass loads depth");
+        // SSAO samples depth and the normals: sampled images, not transient.
+        for n in ["depth"].iter().chain(normals) {
+            let (usage, _) = image(n);
+            assert!(
+                usage.contains(U::SAMPLED) && !usage.contains(U::TRANSIENT_ATTACHMENT),
+                "{preset:?} {n}: {usage:?}"
+            );
+        }
+        // The accumulation stays transient; the AO images are half resolution.
+        assert!(image("accum").0.contains(U::TRANSIENT_ATTACHMENT), "{preset:?}: accum");
+        for n in ["ao.raw", "ao"] {
+            let (usage, extent) = image(n);
+            assert_eq!((extent.width, extent.height), (24, 16), "{preset:?} {n}");
+            assert!(usage.contains(U::SAMPLED | U::COLOR_ATTACHMENT), "{preset:?} {n}: {usage:?}");
+        }
+        // The split frame keeps the whole G-buffer for the lighting pass, which loads it.
+        let targets = preset.targets().len();
+        assert_eq!(gbuffer_pass.len(), 1 + targets, "{preset:?}: {gbuffer_pass:?}");
+        assert!(gbuffer_pass.iter().all(|a| a.store_op == Store::STORE), "{preset:?}: {gbuffer_pass:?}");
+        let loaded = lighting.iter().filter(|a| a.load_op == Load::LOAD).count();
+        assert_eq!(loaded, 1 + targets, "{preset:?}: the lighting pass loads depth and the G-buffer: {lighting:?}");
+    }
     gpu.finish();
 }
 
@@ -142,7 +201,7 @@ fn bright_quad(w: u32, h: u32, centre: (f32, f32), size_px: f32, value: f32) -> 
     let camera = Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, up: Vec3::Y, fov_y_deg: 40.0, near: 0.1 };
     let mut s = Scene { camera, ambient: Vec3::splat(value), background: Vec3::ZERO, ..Default::default() };
     let plane = s.add_mesh(MeshData::plane(1.0, 1.0));
-    let (origin, dir) = s.camera.ray(centre.0 - 0.5, centre.1 - 0.5, w, h);
+    let (origin, dir) = oracle::ray(&s.camera, centre.0 - 0.5, centre.1 - 0.5, w, h);
     let at = origin + dir * (5.0 / -dir.z);
     let pixel_size = 2.0 * 5.0 * (20f32).to_radians().tan() / h as f32;
     let facing = Quat::from_rotation_arc(Vec3::Y, Vec3::Z);

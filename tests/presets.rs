@@ -67,6 +67,78 @@ fn format_overrides_keep_the_image() {
 }
 
 #[test]
+fn merged_render_pass_stores_only_the_output() {
+    use ash::vk::{AttachmentStoreOp as Store, Format as F, ImageLayout, ImageUsageFlags as U};
+    use vkdefer::vk::Created;
+    let gpu = Gpu::new();
+    let s = scene();
+    // DESIGN.md §4: the targets and formats of each preset.
+    let presets: [(Preset, &[F]); 3] = [
+        (Preset::Compact, &[F::R8G8B8A8_SRGB, F::A2B10G10R10_UNORM_PACK32]),
+        (Preset::Wide, &[F::R16G16B16A16_SFLOAT, F::R16G16B16A16_SFLOAT, F::R8G8B8A8_SRGB]),
+        (Preset::Report, &[F::R32G32B32A32_SFLOAT; 7]),
+    ];
+    for (preset, targets) in presets {
+        for capture in [false, true] {
+            let settings = Settings { gbuffer: preset, capture, ..Default::default() };
+            let created = common::created_for(&gpu, &settings, &s, 48, 32);
+            let passes: Vec<_> = created
+                .iter()
+                .filter_map(|c| match c {
+                    Created::RenderPass { name, attachments } => Some((name, attachments)),
+                    _ => None,
+                })
+                .collect();
+            let images: Vec<_> = created
+                .iter()
+                .filter_map(|c| match c {
+                    Created::Image { name, format, usage, .. } => Some((name.as_str(), *format, *usage)),
+                    _ => None,
+                })
+                .collect();
+            let label = format!("{preset:?} capture {capture}");
+            assert_eq!(passes.len(), 1, "{label}: one merged render pass, got {passes:?}");
+            let atts = passes[0].1;
+            // Output, accumulation, depth and the G-buffer targets.
+            assert_eq!(atts.len(), 3 + targets.len(), "{label}: {atts:?}");
+            let stored: Vec<_> = atts.iter().filter(|a| a.store_op == Store::STORE).collect();
+            let gbuffer: Vec<_> = images.iter().filter(|i| i.0.starts_with("gbuffer.")).collect();
+            assert_eq!(gbuffer.iter().map(|i| i.1).collect::<Vec<_>>(), targets, "{label}: G-buffer formats");
+            if capture {
+                // Readback: everything is stored and can be copied out.
+                assert_eq!(stored.len(), atts.len(), "{label}: {atts:?}");
+                for (name, _, usage) in images.iter().filter(|i| !i.0.starts_with("default")) {
+                    assert!(
+                        usage.contains(U::TRANSFER_SRC) && !usage.contains(U::TRANSIENT_ATTACHMENT),
+                        "{label} {name}"
+                    );
+                }
+            } else {
+                assert_eq!(stored.len(), 1, "{label}: only the output is stored: {atts:?}");
+                assert_eq!(
+                    (stored[0].format, stored[0].final_layout),
+                    (F::R8G8B8A8_SRGB, ImageLayout::TRANSFER_SRC_OPTIMAL),
+                    "{label}"
+                );
+                assert!(atts.iter().all(|a| a.stencil_store_op == Store::DONT_CARE), "{label}: stencil stored");
+                for (name, _, usage) in &images {
+                    match *name {
+                        "output" => assert!(!usage.contains(U::TRANSIENT_ATTACHMENT), "{label}: output"),
+                        n if n == "accum" || n == "depth" || n.starts_with("gbuffer.") => assert!(
+                            usage.contains(U::TRANSIENT_ATTACHMENT)
+                                && !usage.intersects(U::SAMPLED | U::TRANSFER_SRC | U::STORAGE),
+                            "{label}: {n} is not a transient attachment: {usage:?}"
+                        ),
+                        _ => {} // textures
+                    }
+                }
+            }
+        }
+    }
+    gpu.finish();
+}
+
+#[test]
 fn merged_plan_keeps_only_the_output() {
     let gpu = Gpu::new();
     let s = scene();
@@ -103,15 +175,14 @@ fn merged_plan_keeps_only_the_output() {
 fn profile_reports_traffic_per_preset() {
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("profile");
     let _ = std::fs::remove_dir_all(&dir);
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_vkdefer"))
+    let out = common::vkdefer_command()
         .args(["profile", "--width", "96", "--height", "64", "--frames", "2", "--lights", "16", "--bloom", "off"])
         .arg("--out-dir")
         .arg(&dir)
-        .env("VKDEFER_VALIDATION", "1")
         .output()
         .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
+    // Validation-clean to the end, device and instance destruction included.
+    common::assert_clean_run(&out, "profile");
     let table = String::from_utf8_lossy(&out.stdout);
     for name in ["compact", "wide", "report", "gbuffer.normal_shininess", "gbuffer.binormal", "PSNR"] {
         assert!(table.contains(name), "table lacks {name}:\n{table}");
@@ -140,8 +211,171 @@ fn profile_reports_traffic_per_preset() {
     assert!(total(&compact_ssao, "traffic_immediate") >= total(&compact, "traffic_immediate") + 147 * px / 4);
     assert!(compact["psnr_vs_report"].as_f64().unwrap() > 40.0);
     let csv = std::fs::read_to_string(dir.join("profile.csv")).unwrap();
-    assert!(csv.lines().count() > 20);
+    check_traffic_by_hand(&json, px);
+    check_csv_matches_json(&csv, &json);
     assert!(std::fs::read_to_string(dir.join("profile.svg")).unwrap().contains("<svg"));
+}
+
+/// Bits per texel of each attachment format, from the Vulkan format definitions (depth +
+/// stencil: 32 + 8).
+fn format_bits(format: &str) -> u64 {
+    match format {
+        "R8_UNORM" => 8,
+        "R8G8B8A8_SRGB" | "R8G8B8A8_UNORM" | "A2B10G10R10_UNORM_PACK32" | "R16G16_SFLOAT" => 32,
+        "D32_SFLOAT_S8_UINT" => 40,
+        "D24_UNORM_S8_UINT" => 32,
+        "R16G16B16A16_SFLOAT" => 64,
+        "R32G32B32A32_SFLOAT" => 128,
+        other => panic!("no hand-written size for {other}"),
+    }
+}
+
+const PARTS: [&str; 7] =
+    ["clear_bytes", "load_bytes", "store_bytes", "write_bytes", "read_bytes", "blend_bytes", "sample_bytes"];
+
+/// The traffic model's byte rule recomputed from the formats, the resolution and DESIGN.md §4-5.
+fn check_traffic_by_hand(json: &serde_json::Value, px: u64) {
+    let u = |v: &serde_json::Value| v.as_u64().unwrap_or_else(|| panic!("not a count: {v}"));
+    let mut gbuffer_writes = Vec::new();
+    let mut gbuffer_reads = Vec::new();
+    for e in json.as_array().unwrap() {
+        let preset = e["preset"].as_str().unwrap();
+        let ssao = preset.ends_with("+ssao");
+        let (imm, tiled) = (&e["traffic_immediate"], &e["traffic_tiled"]);
+        for m in [imm, tiled] {
+            let model = m["model"].as_str().unwrap();
+            let atts = m["per_attachment"].as_array().unwrap();
+            let mut frame = 0;
+            let mut gbuffer_bits = 0;
+            for a in atts {
+                let name = a["name"].as_str().unwrap();
+                let bits = format_bits(a["format"].as_str().unwrap());
+                assert_eq!(u(&a["bits_per_pixel"]), bits, "{preset} {model} {name}: bits per pixel");
+                // The AO images are half resolution in each direction.
+                let texels = if name.starts_with("ao") { px / 4 } else { px };
+                assert_eq!(u(&a["allocation_bytes"]), texels * bits / 8, "{preset} {model} {name}: allocation");
+                let parts: u64 = PARTS.iter().map(|k| u(&a[*k])).sum();
+                assert_eq!(u(&a["total_bytes"]), parts, "{preset} {model} {name}: total is the sum of its parts");
+                frame += parts;
+                if name.starts_with("gbuffer.") {
+                    gbuffer_bits += bits;
+                    if model == "immediate" && !ssao {
+                        // Writes: the geometry fragments that passed the depth test × the texel
+                        // size; reads: the lighting fragments × the texel size. The same
+                        // fragment counts for every target of every preset (the same scene).
+                        gbuffer_writes
+                            .push((format!("{preset} {name}"), u(&a["write_bytes"]) as f64 / (bits / 8) as f64));
+                        gbuffer_reads
+                            .push((format!("{preset} {name}"), u(&a["read_bytes"]) as f64 / (bits / 8) as f64));
+                    }
+                }
+                if model == "tiled" && m["fits_tile"] == true && !ssao {
+                    // On chip: only stores of what is kept (the output) leave the tile.
+                    let kept = !a["transient"].as_bool().unwrap();
+                    let want = if kept { texels * bits / 8 } else { 0 };
+                    assert_eq!(parts, want, "{preset} tiled {name}: only the kept output is stored");
+                }
+            }
+            assert_eq!(u(&m["total_bytes"]), frame, "{preset} {model}: frame total is the sum of the attachments");
+            if model == "immediate" && !ssao {
+                // The per-fragment rules of the merged pass (src/profile/traffic.rs, DESIGN.md
+                // §5), recovered from the counts: G-buffer writes = geometry fragments G,
+                // G-buffer reads = ambient + light fragments A + L, accumulation blend =
+                // L × 8 × 2 (a read and a write), accumulation reads = resolve fragments
+                // = output writes.
+                let att = |n: &str| atts.iter().find(|a| a["name"] == n).unwrap_or_else(|| panic!("{preset}: no {n}"));
+                let (accum, output) = (att("accum"), att("output"));
+                let g = atts.iter().find(|a| a["name"].as_str().unwrap().starts_with("gbuffer.")).unwrap();
+                let g_bytes = format_bits(g["format"].as_str().unwrap()) / 8;
+                let (geometry, lighting) = (u(&g["write_bytes"]) / g_bytes, u(&g["read_bytes"]) / g_bytes);
+                assert_eq!(u(&accum["blend_bytes"]) % 16, 0, "{preset}: blend is a read and a write of 8 bytes");
+                let light = u(&accum["blend_bytes"]) / 16;
+                assert!(light > 0 && light < lighting, "{preset}: {light} light fragments of {lighting} lighting ones");
+                // One ambient fragment per covered pixel: at most one per pixel, at most one per
+                // geometry fragment that passed the depth test.
+                let ambient = lighting - light;
+                assert!(
+                    ambient > px / 4 && ambient <= px && ambient <= geometry,
+                    "{preset}: {ambient} ambient fragments"
+                );
+                // The accumulation is written by the ambient pass (and the FORWARD subpass).
+                assert!(u(&accum["write_bytes"]) >= ambient * 8, "{preset}: accumulation writes");
+                assert_eq!(u(&accum["clear_bytes"]), px * 8, "{preset}: accumulation cleared once");
+                // Depth and stencil cleared once: 4 + 1 bytes a pixel.
+                assert_eq!(u(&att("depth")["clear_bytes"]), px * 5, "{preset}: depth/stencil cleared once");
+                let resolve = u(&accum["read_bytes"]) / 8;
+                assert_eq!(u(&output["write_bytes"]), resolve * 4, "{preset}: resolve reads accum, writes output");
+                assert!(resolve <= px && resolve > 0, "{preset}: {resolve} resolve fragments");
+                assert_eq!(u(&output["store_bytes"]), px * 4, "{preset}: the output is stored once");
+            }
+            let mib = frame as f64 * 60.0 / (1024.0 * 1024.0);
+            assert!((m["mib_per_s_at_60"].as_f64().unwrap() - mib).abs() < 1e-6 * mib, "{preset} {model}: MiB/s");
+            // DESIGN.md §4: colour bits per pixel of each preset's G-buffer.
+            let want_bits = match preset.trim_end_matches("+ssao") {
+                "compact" => 64,
+                "wide" => 160,
+                "report" => 896,
+                other => panic!("unknown preset {other}"),
+            };
+            assert_eq!(gbuffer_bits, want_bits, "{preset}: G-buffer bits per pixel");
+            assert_eq!(u(&m["gbuffer_bits_per_pixel"]), want_bits, "{preset} {model}: gbuffer_bits_per_pixel");
+            // The 128-bit tile budget: compact fits, wide and report spill.
+            if model == "tiled" {
+                assert_eq!(m["fits_tile"] == true, want_bits <= 128, "{preset}: fits_tile");
+                if want_bits > 128 && !ssao {
+                    assert_eq!(frame, u(&imm["total_bytes"]), "{preset}: a spilled tile counts as immediate");
+                }
+            }
+        }
+    }
+    for counts in [&gbuffer_writes, &gbuffer_reads] {
+        assert!(counts.len() >= 12 && counts[0].1 > 0.0, "{counts:?}");
+        assert!(counts.iter().all(|c| c.1 == counts[0].1), "fragment counts differ between targets: {counts:?}");
+    }
+}
+
+/// Every CSV row is the JSON's attachment entry, field by field, and every entry has a row.
+fn check_csv_matches_json(csv: &str, json: &serde_json::Value) {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |row: &[&str], name: &str| row[header.iter().position(|h| *h == name).unwrap()].to_string();
+    let mut rows = 0;
+    for line in lines {
+        let row: Vec<&str> = line.split(',').collect();
+        assert_eq!(row.len(), header.len(), "{line}");
+        let e = json.as_array().unwrap().iter().find(|e| e["preset"] == col(&row, "preset").as_str()).unwrap();
+        let m = &e[format!("traffic_{}", col(&row, "model"))];
+        let a = m["per_attachment"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|a| a["name"] == col(&row, "attachment").as_str())
+            .unwrap_or_else(|| panic!("no JSON entry for {line}"));
+        for k in ["format", "bits_per_pixel", "transient", "allocation_bytes", "total_bytes"]
+            .into_iter()
+            .chain(PARTS.into_iter().filter(|k| *k != "sample_bytes"))
+        {
+            let v = &a[k];
+            let want = v.as_str().map(str::to_string).unwrap_or_else(|| v.to_string());
+            assert_eq!(col(&row, k), want, "{k} of {line}");
+        }
+        assert_eq!(col(&row, "frame_total_bytes"), m["total_bytes"].to_string(), "{line}");
+        assert_eq!(col(&row, "fits_tile"), m["fits_tile"].to_string(), "{line}");
+        let f = |s: String| s.parse::<f64>().unwrap();
+        assert!((f(col(&row, "frame_mib_per_s_at_60")) - m["mib_per_s_at_60"].as_f64().unwrap()).abs() < 1e-9);
+        match e["psnr_vs_report"].as_f64() {
+            Some(p) => assert!((f(col(&row, "psnr_vs_report")) - p).abs() < 1e-9, "{line}"),
+            None => assert_eq!(col(&row, "psnr_vs_report"), "", "{line}"),
+        }
+        rows += 1;
+    }
+    let entries: usize = json
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| 2 * e["traffic_immediate"]["per_attachment"].as_array().unwrap().len())
+        .sum();
+    assert_eq!(rows, entries, "one CSV row per preset, model and attachment");
 }
 
 /// Two screen-filling planes: with `far_first` both pass the depth test (overdraw 2).

@@ -35,6 +35,7 @@ mod error;
 mod instance;
 mod memory;
 mod pipeline;
+mod record;
 mod retire;
 pub mod shaders;
 mod swapchain;
@@ -50,5 +51,6 @@ pub use pipeline::{
     BlendMode, DepthMode, DescriptorPool, DescriptorSetLayout, Framebuffer, GraphicsPipelineDesc, ImageView, Pipeline,
     PipelineLayout, RenderPass, Sampler, Semaphore, ShaderModule, StencilMode, VertexLayout,
 };
+pub use record::{AttachmentRecord, Created};
 pub use retire::{retire_into_all, RetireQueue};
 pub use swapchain::{Acquired, Surface, Swapchain};
