@@ -296,9 +296,10 @@ fn demo_toggles_every_effect_live() {
 #[test]
 fn overlay_survives_resizes_preset_changes_and_hiding() {
     // G-buffer preset, F1 (hide), FXAA, F1 (show), preset again; with the scripted resizes
-    // (down to 1x1), the overlay in the screenshot. Validation-clean throughout.
-    let stderr =
-        scripted_demo("overlay", 48, &["--overlay", "on", "--screenshot-overlay", "on", "--key-script", "G!F!G"]);
+    // (down to 1x1). Validation-clean throughout, and the screenshot taken before the overlay
+    // pass is the headless frame of the settings reached.
+    let keys = ["--overlay", "on", "--screenshot-overlay", "off", "--key-script", "G!F!G"];
+    let (stderr, _) = scripted_demo("overlay", 48, &keys, &["--gbuffer", "report", "--aa", "fxaa"]);
     for line in ["demo: G-buffer preset wide", "demo: overlay hidden", "demo: overlay shown", "demo: overlay panel"] {
         assert!(stderr.contains(line), "no {line:?} in: {stderr}");
     }

@@ -463,7 +463,8 @@ impl Overlay {
         let ppp = self.pixels_per_point;
         let r = self.primitives.iter().fold(egui::Rect::NOTHING, |r, p| match &p.primitive {
             egui::epaint::Primitive::Mesh(m) => {
-                let bounds = m.vertices.iter().fold(egui::Rect::NOTHING, |b, v| b.union(egui::Rect::from_min_max(v.pos, v.pos)));
+                let bounds =
+                    m.vertices.iter().fold(egui::Rect::NOTHING, |b, v| b.union(egui::Rect::from_min_max(v.pos, v.pos)));
                 r.union(bounds.intersect(p.clip_rect))
             }
             egui::epaint::Primitive::Callback(c) => r.union(c.rect.intersect(p.clip_rect)),
