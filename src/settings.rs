@@ -335,6 +335,27 @@ impl Default for SsaoSettings {
     }
 }
 
+/// Shadow maps (`render::shadows`): cascaded for the first directional light, perspective for
+/// spot lights; every light whose `shadows` flag is set casts them while this is on.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ShadowSettings {
+    pub enabled: bool,
+    /// Cascades of the directional light's map (1..=4).
+    pub cascades: u32,
+    /// Width and height of one shadow map (one cascade or one spot light's tile).
+    pub size: u32,
+}
+
+impl Default for ShadowSettings {
+    fn default() -> Self {
+        ShadowSettings { enabled: false, cascades: 4, size: 2048 }
+    }
+}
+
+/// Most cascades of the directional light's shadow (`--shadow-cascades`).
+pub const MAX_CASCADES: u32 = 4;
+
 /// Bloom levels with `--bloom on` (the same number as `render::plan::BLOOM_LEVELS`).
 pub const BLOOM_LEVELS: u32 = 5;
 
@@ -425,6 +446,7 @@ pub struct Settings {
     pub auto_exposure: bool,
     pub ssao: SsaoSettings,
     pub bloom: BloomSettings,
+    pub shadows: ShadowSettings,
     pub aa: Antialias,
     /// Draw every point and spot light as a small emissive sphere (its radiance).
     pub bulbs: bool,
@@ -451,6 +473,7 @@ impl Default for Settings {
             auto_exposure: false,
             ssao: SsaoSettings::default(),
             bloom: BloomSettings::default(),
+            shadows: ShadowSettings::default(),
             aa: Antialias::None,
             bulbs: false,
             capture: false,

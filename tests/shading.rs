@@ -27,6 +27,7 @@ fn point(p: Vec3, c: Vec3, r: f32) -> Light {
         },
         color: c,
         intensity: 4.0,
+        shadows: true,
     }
 }
 
@@ -43,6 +44,7 @@ fn spot(p: Vec3, dir: Vec3, c: Vec3, r: f32, outer: f32) -> Light {
         },
         color: c,
         intensity: 4.0,
+        shadows: true,
     }
 }
 

@@ -6,6 +6,7 @@
 #include "frame.glsl"
 #include "material.glsl"
 #include "lights.glsl"
+#include "shadows.glsl"
 #ifdef LIGHT_LISTS
 layout(set = 0, binding = 3, std430) readonly buffer LightLists {
     uint light_list[];
@@ -23,7 +24,8 @@ vec3 forward_shade(vec3 position, vec3 normal, vec4 tangent, MaterialSample m) {
     s.shininess = m.shininess;
     vec3 c = ambient_term(s, frame.ambient.rgb);
     if (frame.sun_color.w > 0.0) {
-        c += blinn_phong(s, normalize(frame.sun_dir.xyz), frame.sun_color.rgb);
+        vec3 l = normalize(frame.sun_dir.xyz);
+        c += blinn_phong(s, l, frame.sun_color.rgb) * sun_shadow(s.position, s.normal, l); // shadows.glsl
     }
 #ifdef LIGHT_LISTS
     uint first = floatBitsToUint(draw.params.y);

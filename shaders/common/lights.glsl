@@ -3,6 +3,7 @@
 #ifndef LIGHTS_GLSL
 #define LIGHTS_GLSL
 #include "lighting.glsl"
+#include "shadows.glsl"
 
 #define LIGHT_POINT 1.0
 #define LIGHT_SPOT 2.0
@@ -53,6 +54,7 @@ vec3 light_contribution(Surface s, GpuLight l) {
         float exponent = l.spot.x;
         att *= exponent > 0.0 ? pow(c, exponent)
                               : smoothstep(cos_outer, max(l.attenuation_cos_inner.w, cos_outer + 1e-4), c);
+        att *= spot_shadow(l.spot.y, s.position, s.normal, L); // shadows.glsl
     }
     return blinn_phong(s, L, l.radiance_type.rgb * att);
 }

@@ -2,6 +2,7 @@
 // Ambient plus the directional light, one full-screen pass over the G-buffer, times AO.
 layout(early_fragment_tests) in;
 #include "frame.glsl"
+#include "shadows.glsl"
 #define GBUFFER_READ
 #include "gbuffer.glsl"
 
@@ -11,7 +12,8 @@ void main() {
     Surface s = gbuffer_read(gl_FragCoord.xy);
     vec3 c = ambient_term(s, frame.ambient.rgb);
     if (frame.sun_color.w > 0.0) {
-        c += blinn_phong(s, normalize(frame.sun_dir.xyz), frame.sun_color.rgb);
+        vec3 l = normalize(frame.sun_dir.xyz);
+        c += blinn_phong(s, l, frame.sun_color.rgb) * sun_shadow(s.position, s.normal, l); // shadows.glsl
     }
     // Ambient occlusion darkens the ambient and directional terms (1 with SSAO off).
     out_accum = vec4(c * gbuffer_ao(gl_FragCoord.xy), 1.0);

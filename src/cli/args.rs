@@ -144,6 +144,19 @@ pub(crate) struct FrameArgs {
     /// the built-in scene, else the scene file's, else off].
     #[arg(long, value_enum)]
     pub(crate) bulbs: Option<OnOff>,
+    /// Shadow maps: cascaded for the sun, perspective for spot lights (lights with
+    /// `shadows = false` in a scene file cast none) [default: on in the built-in scene, else
+    /// the scene file's, else off].
+    #[arg(long, value_enum)]
+    pub(crate) shadows: Option<OnOff>,
+    /// Cascades of the sun's shadow map, 1..=4 (practical split over the view range that has
+    /// geometry) [default: 4].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4))]
+    pub(crate) shadow_cascades: Option<u32>,
+    /// Texels per side of one shadow map (a cascade or a spot light's tile of the shadow
+    /// atlas); the atlas must fit the device's maximum image dimension [default: 2048].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(16..=16384))]
+    pub(crate) shadow_size: Option<u32>,
 }
 
 /// `on` or `off`.
@@ -224,6 +237,11 @@ impl FrameArgs {
         if let Some(t) = self.bulbs {
             settings.bulbs = t == OnOff::On;
         }
+        if let Some(t) = self.shadows {
+            settings.shadows.enabled = t == OnOff::On;
+        }
+        settings.shadows.cascades = self.shadow_cascades.unwrap_or(settings.shadows.cascades);
+        settings.shadows.size = self.shadow_size.unwrap_or(settings.shadows.size);
         Ok(loaded)
     }
 }

@@ -94,6 +94,7 @@ pub(crate) fn render(args: &RenderArgs) -> Result<()> {
         (settings.ssao.enabled && f.renderer == RendererKind::Deferred, "SSAO"),
         (settings.bloom.enabled, "bloom"),
         (settings.bulbs, "bulbs"),
+        (settings.shadows.enabled, "shadows"),
         (settings.aa == Antialias::Fxaa, "FXAA"),
     ]
     .iter()

@@ -47,6 +47,12 @@
 //!     **written** once per `forward_fragments`; the depth test as in `geometry`, with
 //!     `forward_fragments` in place of `geometry_fragments` (the deferred subpass has depth
 //!     writes off: a read only). Translucent blending's read is not counted.
+//!   * `shadow` (the depth-only shadow pass): the atlas is cleared and stored like any
+//!     attachment; the depth test is charged one **read** and one **write** per atlas texel
+//!     (an estimate: one caster fragment per texel; no counters are read for this pass).
+//!     The shadow atlas is then **sampled** once per fragment of each subpass that samples
+//!     it (`ambient_fragments` in `lighting`, `forward_fragments` in the forward subpasses),
+//!     a lower bound: the PCF taps are not counted.
 //!   * `resolve`: each input attachment (the accumulation) is **read** once per
 //!     `resolve_fragments`, each colour attachment (the output) **written** once per
 //!     `resolve_fragments`.
@@ -290,6 +296,8 @@ fn pass_traffic(
         use crate::render::plan::SubpassKind as K;
         // (fragments writing each colour attachment, fragments testing depth, fragments reading inputs)
         let (color_writes, depth_tests, input_reads) = match subpass.kind {
+            // One caster fragment per atlas texel (an estimate: no shadow counters are read).
+            K::Shadow => (0, subpass.depth.map_or(0, |(i, _)| attachment_pixels(plan, i, width, height)), 0),
             K::Geometry => (counts.geometry_fragments, counts.geometry_fragments, 0),
             K::Translucent | K::ForwardReference => (counts.forward_fragments, counts.forward_fragments, 0),
             K::Lighting => (counts.ambient_fragments, 0, lighting_fragments),
@@ -310,12 +318,16 @@ fn pass_traffic(
             continue;
         }
         let lighting = subpass.kind == K::Lighting;
-        if lighting {
-            // The AO texture (SSAO on), read by the ambient pass.
-            for &i in &subpass.samples {
-                let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
-                row.sample_bytes = row.sample_bytes.saturating_add(times(counts.ambient_fragments, bytes));
-            }
+        // The AO texture (SSAO on) and the shadow atlas, read by the ambient pass; the shadow
+        // atlas, read per forward fragment.
+        let sampling_fragments = match subpass.kind {
+            K::Lighting => counts.ambient_fragments,
+            K::Translucent | K::ForwardReference => counts.forward_fragments,
+            _ => 0,
+        };
+        for &i in &subpass.samples {
+            let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
+            row.sample_bytes = row.sample_bytes.saturating_add(times(sampling_fragments, bytes));
         }
         for &(i, _) in &subpass.colors {
             let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
@@ -464,6 +476,7 @@ pub(crate) mod tests {
             depth_format: vk::Format::D32_SFLOAT_S8_UINT,
             accum_format: vk::Format::R16G16B16A16_SFLOAT,
             capture: false,
+            shadow_atlas: None,
         })
     }
 

@@ -5,6 +5,7 @@
 
 use super::queries::{FrameQueries, QueryDecl};
 use super::scene_gpu::Draw;
+use super::shadows::{ShadowAtlas, ShadowFrame, ShadowUniforms};
 use super::{DebugView, LightVolumes};
 use crate::scene::{Camera, Light, LightKind, Scene};
 use crate::vk::{self as gpu, Buffer, DescriptorPool, DescriptorSetLayout, Device, RetireQueue};
@@ -43,9 +44,13 @@ pub struct GpuLight {
     pub direction_cos_outer: [f32; 4],
     /// constant, linear, quadratic attenuation, cos(inner).
     pub attenuation_cos_inner: [f32; 4],
-    /// x: spot exponent (report model) or 0 for the smooth inner/outer falloff.
+    /// x: spot exponent (report model) or 0 for the smooth inner/outer falloff; y: shadow
+    /// tile (−1: none).
     pub spot: [f32; 4],
 }
+
+/// `GpuLight::spot` of a light without spot exponent or shadow.
+const NO_SHADOW: [f32; 4] = [0.0, -1.0, 0.0, 0.0];
 
 /// Packs a light for the GPU. Directional lights get no volume.
 pub fn pack_light(light: &Light, view: &Mat4) -> GpuLight {
@@ -58,7 +63,7 @@ pub fn pack_light(light: &Light, view: &Mat4) -> GpuLight {
             radiance_type: radiance.extend(LIGHT_DIRECTIONAL).into(),
             direction_cos_outer: view.transform_vector3(direction).normalize().extend(-1.0).into(),
             attenuation_cos_inner: [1.0, 0.0, 0.0, -1.0],
-            spot: [0.0; 4],
+            spot: NO_SHADOW,
         },
         LightKind::Point { position, attenuation, .. } => {
             let model = Mat4::from_scale_rotation_translation(Vec3::splat(range), Quat::IDENTITY, position);
@@ -68,7 +73,7 @@ pub fn pack_light(light: &Light, view: &Mat4) -> GpuLight {
                 radiance_type: radiance.extend(LIGHT_POINT).into(),
                 direction_cos_outer: [0.0, 0.0, -1.0, -1.0],
                 attenuation_cos_inner: [attenuation.constant, attenuation.linear, attenuation.quadratic, -1.0],
-                spot: [0.0; 4],
+                spot: NO_SHADOW,
             }
         }
         LightKind::Spot { position, direction, attenuation, inner_deg, outer_deg, exponent, .. } => {
@@ -85,7 +90,7 @@ pub fn pack_light(light: &Light, view: &Mat4) -> GpuLight {
                 radiance_type: radiance.extend(LIGHT_SPOT).into(),
                 direction_cos_outer: view.transform_vector3(dir).normalize().extend(outer.cos()).into(),
                 attenuation_cos_inner: [attenuation.constant, attenuation.linear, attenuation.quadratic, inner.cos()],
-                spot: [exponent.unwrap_or(0.0).max(0.0), 0.0, 0.0, 0.0],
+                spot: [exponent.unwrap_or(0.0).max(0.0), -1.0, 0.0, 0.0],
             }
         }
     }
@@ -193,10 +198,17 @@ pub struct FrameSlot {
     pub queries: Option<FrameQueries>,
     /// Objects this slot's last frame may still use; drained after its fence.
     pub retired: RetireQueue,
+    /// Shadow matrices and tiles (binding 5), and the atlas with its compare sampler
+    /// (binding 4; owned by the renderer).
+    shadow_ubo: Buffer,
+    shadow_atlas: (vk::ImageView, vk::Sampler),
+    /// The tiles this slot's frame renders (`passes/shadow.rs`).
+    pub shadow: ShadowFrame,
 }
 
 impl FrameSlot {
-    /// The frame set layout: uniforms, lights, exposure meter, translucent light lists.
+    /// The frame set layout: uniforms, lights, exposure meter, translucent light lists, shadow
+    /// atlas, shadow uniforms.
     pub fn set_layout(device: &Arc<Device>) -> gpu::Result<DescriptorSetLayout> {
         let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let binding = |i: u32, ty: vk::DescriptorType, stages: vk::ShaderStageFlags| {
@@ -214,6 +226,8 @@ impl FrameSlot {
                 binding(1, storage, all),
                 binding(2, storage, vk::ShaderStageFlags::FRAGMENT),
                 binding(3, storage, vk::ShaderStageFlags::FRAGMENT),
+                binding(4, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
+                binding(5, vk::DescriptorType::UNIFORM_BUFFER, all),
             ],
             "frame set layout",
         )
@@ -225,13 +239,15 @@ impl FrameSlot {
         layout: &DescriptorSetLayout,
         lights: usize,
         queries: Option<(&QueryDecl, usize, bool)>,
+        shadow_atlas: &ShadowAtlas,
     ) -> gpu::Result<FrameSlot> {
         let pool = DescriptorPool::new(
             device,
             1,
             &[
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 2 },
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 3 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 1 },
             ],
             &format!("frame descriptor pool {index}"),
         )?;
@@ -269,6 +285,15 @@ impl FrameSlot {
                 None => None,
             },
             retired: RetireQueue::default(),
+            shadow_ubo: Buffer::new(
+                device,
+                std::mem::size_of::<ShadowUniforms>() as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                MemoryLocation::CpuToGpu,
+                &format!("shadow uniforms {index}"),
+            )?,
+            shadow_atlas: (shadow_atlas.image.view.raw, shadow_atlas.sampler.raw),
+            shadow: ShadowFrame::default(),
         };
         slot.write_set(device);
         Ok(slot)
@@ -284,6 +309,7 @@ impl FrameSlot {
         scene: &FrameScene,
         translucent: &[Draw],
         params: FrameParams,
+        shadow: ShadowFrame,
     ) -> gpu::Result<()> {
         self.retired.drain();
         let extent = params.extent;
@@ -296,9 +322,14 @@ impl FrameSlot {
         let mut spots = Vec::new();
         let mut dirs = Vec::new();
         for (i, l) in scene.lights.iter().enumerate() {
+            let tile = shadow.light_tile.get(i).copied().unwrap_or(-1) as f32;
             match l.kind {
                 LightKind::Point { position, .. } => points.push((pack_light(l, &view), Some((position, l.range())))),
-                LightKind::Spot { position, .. } => spots.push((pack_light(l, &view), Some((position, l.range())))),
+                LightKind::Spot { position, .. } => {
+                    let mut packed = pack_light(l, &view);
+                    packed.spot[1] = tile;
+                    spots.push((packed, Some((position, l.range()))));
+                }
                 LightKind::Directional { .. } if Some(i) != first_dir => dirs.push((pack_light(l, &view), None)),
                 LightKind::Directional { .. } => {}
             }
@@ -346,6 +377,8 @@ impl FrameSlot {
         self.lights.write(0, &[all.len() as u32, 0, 0, 0])?;
         self.lights.write(LIGHT_HEADER, &all)?;
         self.meter.write(0, &[0u32, 0u32])?;
+        self.shadow_ubo.write(0, &[shadow.uniforms])?;
+        self.shadow = shadow;
         self.params = Some(params);
         Ok(())
     }
@@ -369,6 +402,26 @@ impl FrameSlot {
                     .buffer_info(&info[..])
             })
             .collect();
+        let shadow_ubo = info(&self.shadow_ubo);
+        let atlas = [vk::DescriptorImageInfo::default()
+            .sampler(self.shadow_atlas.1)
+            .image_view(self.shadow_atlas.0)
+            .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
+        let mut writes = writes;
+        writes.push(
+            vk::WriteDescriptorSet::default()
+                .dst_set(self.set)
+                .dst_binding(4)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&atlas),
+        );
+        writes.push(
+            vk::WriteDescriptorSet::default()
+                .dst_set(self.set)
+                .dst_binding(5)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                .buffer_info(&shadow_ubo),
+        );
         device.update_descriptor_sets(&writes);
     }
 }

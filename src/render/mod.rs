@@ -14,14 +14,15 @@ mod queries;
 pub mod readback;
 mod renderer;
 pub mod scene_gpu;
+pub mod shadows;
 pub mod stats;
 pub mod targets;
 pub mod textures;
 
 pub use crate::color::{linear_to_srgb, srgb_to_linear};
 pub use crate::settings::{
-    Antialias, BloomSettings, DebugView, FormatOverride, LightVolumes, Preset, RendererKind, Settings, SsaoSettings,
-    Tonemap,
+    Antialias, BloomSettings, DebugView, FormatOverride, LightVolumes, Preset, RendererKind, Settings, ShadowSettings,
+    SsaoSettings, Tonemap,
 };
 pub use crate::vk::{Error, OutOfMemory};
 pub use frame::FrameScene;

@@ -44,7 +44,15 @@ pub struct PlanSettings {
     /// Keep the G-buffer targets, the HDR accumulation, depth, AO and bloom images after the
     /// frame (STORE, TRANSFER_SRC) for readback.
     pub capture: bool,
+    /// Shadows on (some light casts them): a depth-only pass renders every shadow map into
+    /// this fixed-size atlas ([`SHADOW_FORMAT`]) before the scene pass, and the lighting,
+    /// forward and forward-reference subpasses sample it.
+    pub shadow_atlas: Option<vk::Extent2D>,
 }
+
+/// The shadow atlas format: depth only, so it can be sampled with a LINEAR compare filter
+/// (LINEAR filtering of D32_SFLOAT_S8_UINT is not supported everywhere, lavapipe included).
+pub const SHADOW_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
 /// The role of an attachment.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -63,6 +71,8 @@ pub enum Slot {
     BloomUp(u32),
     /// The tonemapped image FXAA reads.
     Ldr,
+    /// Every shadow map of the frame, one tile each (fixed size, owned by the renderer).
+    ShadowAtlas,
 }
 
 #[derive(Clone, Debug)]
@@ -71,8 +81,10 @@ pub struct AttachmentPlan {
     pub name: String,
     pub format: vk::Format,
     pub usage: vk::ImageUsageFlags,
-    /// The image is the frame size divided by 2^shift (at least 1 texel).
+    /// The image is the frame size divided by 2^shift (at least 1 texel)...
     pub shift: u32,
+    /// ... unless it has a size of its own, whatever the frame size (the shadow atlas).
+    pub fixed: Option<vk::Extent2D>,
 }
 
 impl AttachmentPlan {
@@ -82,7 +94,7 @@ impl AttachmentPlan {
     }
     /// Its size for a frame of `extent`.
     pub fn extent(&self, extent: vk::Extent2D) -> vk::Extent2D {
-        shifted(extent, self.shift)
+        self.fixed.unwrap_or_else(|| shifted(extent, self.shift))
     }
 }
 
@@ -111,6 +123,8 @@ pub enum PostKind {
 /// charges its fragments, by this kind (exhaustively; names are labels only).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SubpassKind {
+    /// Depth-only shadow maps into the shadow atlas, one viewport per tile (before the scene).
+    Shadow,
     /// Meshes into the G-buffer targets and depth/stencil.
     Geometry,
     /// Ambient + sun, then point/spot lights in their volumes; reads the G-buffer and depth as
@@ -132,6 +146,7 @@ impl SubpassKind {
     /// tonemap, fxaa.
     pub fn group(self) -> &'static str {
         match self {
+            SubpassKind::Shadow => "shadow",
             SubpassKind::Geometry => "geometry",
             SubpassKind::Lighting => "lighting",
             SubpassKind::Translucent | SubpassKind::ForwardReference => "forward",
@@ -208,6 +223,8 @@ pub struct PassPlan {
     pub dependencies: Vec<vk::SubpassDependency2<'static>>,
     /// Size shift of its attachments.
     pub shift: u32,
+    /// Their own size (the shadow pass), whatever the frame size.
+    pub fixed: Option<vk::Extent2D>,
 }
 
 impl PassPlan {
@@ -216,7 +233,7 @@ impl PassPlan {
     }
     /// Its render area (and framebuffer size) for a frame of `extent`.
     pub fn extent(&self, extent: vk::Extent2D) -> vk::Extent2D {
-        shifted(extent, self.shift)
+        self.fixed.unwrap_or_else(|| shifted(extent, self.shift))
     }
 
     /// This pass's framebuffer position of plan attachment `index`.
@@ -279,8 +296,11 @@ fn dep(
 /// * i → i+1: colour and depth/stencil writes (tests included) before input-attachment reads,
 ///   depth tests and stencil writes of the next subpass, by region;
 /// * every subpass → EXTERNAL: its writes before later passes load or sample them, and before
-///   the readback copies of captured targets.
-fn chain_dependencies(n: u32) -> Vec<vk::SubpassDependency2<'static>> {
+///   the readback copies of captured targets;
+/// * EXTERNAL → each later subpass in `sampling` (that samples an earlier pass's image, e.g.
+///   the shadow atlas in the lighting subpass): the earlier pass's depth and colour writes
+///   before its fragment shader reads.
+fn chain_dependencies(n: u32, sampling: &[u32]) -> Vec<vk::SubpassDependency2<'static>> {
     use vk::AccessFlags as A;
     let ext = vk::SUBPASS_EXTERNAL;
     let last = n - 1;
@@ -301,6 +321,9 @@ fn chain_dependencies(n: u32) -> Vec<vk::SubpassDependency2<'static>> {
     for i in 0..last {
         deps.push(dep(i, i + 1, COLOR_OUT | TESTS, all_writes, FRAG | TESTS | COLOR_OUT, all_att));
     }
+    for &i in sampling.iter().filter(|&&i| i > 0) {
+        deps.push(dep(ext, i, COLOR_OUT | TESTS, all_writes, FRAG, A::SHADER_READ));
+    }
     for i in 0..n {
         let (dst, access) = (transfer | FRAG | TESTS | COLOR_OUT, A::TRANSFER_READ | A::SHADER_READ | all_att);
         deps.push(dep(i, ext, COLOR_OUT | TESTS, all_writes, dst, access));
@@ -319,7 +342,7 @@ struct Builder {
 impl Builder {
     fn att(&mut self, slot: Slot, name: impl Into<String>, format: vk::Format, shift: u32) -> u32 {
         let usage = vk::ImageUsageFlags::empty();
-        self.attachments.push(AttachmentPlan { slot, name: name.into(), format, usage, shift });
+        self.attachments.push(AttachmentPlan { slot, name: name.into(), format, usage, shift, fixed: None });
         self.attachments.len() as u32 - 1
     }
 
@@ -387,10 +410,11 @@ impl Builder {
         let is_depth = slot == Slot::Depth;
         let written_before = pos > 0;
         let used_after = attached.get(pos + 1).is_some() || sampled.iter().any(|&q| q > p);
-        let captured = s.capture && !matches!(slot, Slot::Output | Slot::Ldr) && attached.len() == pos + 1;
+        let captured =
+            s.capture && !matches!(slot, Slot::Output | Slot::Ldr | Slot::ShadowAtlas) && attached.len() == pos + 1;
         let load = if written_before {
             vk::AttachmentLoadOp::LOAD
-        } else if matches!(slot, Slot::Accum | Slot::Depth) {
+        } else if matches!(slot, Slot::Accum | Slot::Depth | Slot::ShadowAtlas) {
             vk::AttachmentLoadOp::CLEAR
         } else {
             vk::AttachmentLoadOp::DONT_CARE
@@ -445,7 +469,7 @@ impl Builder {
             }
         }
         let slot = self.attachments[a as usize].slot;
-        let captured = s.capture && !matches!(slot, Slot::Output | Slot::Ldr);
+        let captured = s.capture && !matches!(slot, Slot::Output | Slot::Ldr | Slot::ShadowAtlas);
         if captured || (slot == Slot::Output && s.output_final_layout == vk::ImageLayout::TRANSFER_SRC_OPTIMAL) {
             usage |= U::TRANSFER_SRC;
         }
@@ -466,6 +490,8 @@ impl Builder {
             let end = self.passes.get(p + 1).map_or(self.subpasses.len(), |n| n.1);
             let range = self.passes[p].1..end;
             let subs = &self.subpasses[range.clone()];
+            let sampling: Vec<u32> =
+                subs.iter().enumerate().filter(|(_, sp)| !sp.samples.is_empty()).map(|(i, _)| i as u32).collect();
             let mut list = Vec::new();
             for a in 0..n_att {
                 let Some(pos) = attached[a].iter().position(|&q| q == p) else { continue };
@@ -474,14 +500,16 @@ impl Builder {
                 last_layout[a] = pa.final_layout;
                 list.push(pa);
             }
-            let shift = list.first().map_or(0, |pa| self.attachments[pa.attachment as usize].shift);
+            let first = list.first().map(|pa| &self.attachments[pa.attachment as usize]);
+            let (shift, fixed) = first.map_or((0, None), |a| (a.shift, a.fixed));
             passes.push(PassPlan {
                 name: self.passes[p].0.clone(),
                 attachments: list,
                 first_subpass: range.start,
                 subpass_count: range.len(),
-                dependencies: chain_dependencies(range.len() as u32),
+                dependencies: chain_dependencies(range.len() as u32, &sampling),
                 shift,
+                fixed,
             });
         }
         for a in 0..n_att {
@@ -524,6 +552,19 @@ impl Plan {
         let ldr = s.fxaa.then(|| b.att(Slot::Ldr, "ldr", vk::Format::R8G8B8A8_SRGB, 0));
         let tonemapped = ldr.unwrap_or(OUTPUT);
         let ds_read = L::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL;
+        // Sampled by every subpass that shades with lights.
+        let shadow: Vec<u32> = s
+            .shadow_atlas
+            .map(|extent| {
+                let a = b.att(Slot::ShadowAtlas, "shadow.atlas", SHADOW_FORMAT, 0);
+                b.attachments[a as usize].fixed = Some(extent);
+                b.pass("shadow");
+                let sh = b.subpass("shadow", SubpassKind::Shadow);
+                sh.depth = Some((a, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
+                a
+            })
+            .into_iter()
+            .collect();
 
         if deferred {
             b.pass(if ssao { "gbuffer" } else { "scene" });
@@ -542,17 +583,19 @@ impl Plan {
             l.inputs = gb.iter().map(|&a| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)).collect();
             l.inputs.push((DEPTH, ds_read, vk::ImageAspectFlags::DEPTH));
             l.depth = Some((DEPTH, ds_read));
-            l.samples = ao.map(|(_, ao)| ao).into_iter().collect();
+            l.samples = ao.map(|(_, ao)| ao).into_iter().chain(shadow.iter().copied()).collect();
             if s.forward_subpass {
                 let f = b.subpass("forward", SubpassKind::Translucent);
                 f.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
                 f.depth = Some((DEPTH, ds_read));
+                f.samples = shadow.clone();
             }
         } else {
             b.pass("scene");
             let f = b.subpass("forward", SubpassKind::ForwardReference);
             f.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
             f.depth = Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
+            f.samples = shadow.clone();
         }
         if levels == 0 {
             let r = b.subpass("resolve", SubpassKind::Resolve);

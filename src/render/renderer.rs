@@ -11,6 +11,7 @@ use super::plan::{self, Plan, PlanSettings};
 use super::queries::QueryDecl;
 use super::readback::{Readback, RenderedFrame};
 use super::scene_gpu::SceneGpu;
+use super::shadows::{self, AtlasLayout, ShadowAtlas, ShadowFrame};
 use super::targets::Targets;
 use super::{BuildTimings, DebugView, FrameStats, LightVolumes, Settings};
 use crate::scene::Scene;
@@ -55,6 +56,10 @@ pub struct Renderer {
     /// One per plan subpass, in plan order.
     passes: Vec<Box<dyn Pass>>,
     scene: SceneGpu,
+    /// The shadow maps (or a 1×1 stand-in with shadows off), and the scene's mesh bounds
+    /// the cascades are fitted to.
+    shadow_atlas: ShadowAtlas,
+    scene_bounds: (glam::Vec3, glam::Vec3),
     samplers: Samplers,
     /// Set 0 of every pipeline layout (the frame slots' sets).
     _frame_layout: DescriptorSetLayout,
@@ -100,6 +105,7 @@ impl Renderer {
             depth_format: device.depth_format,
             accum_format: vk::Format::R16G16B16A16_SFLOAT,
             capture: settings.capture,
+            shadow_atlas: AtlasLayout::for_scene(&settings.shadows, &scene.lights).map(|l| l.extent()),
         }))
     }
 
@@ -138,11 +144,28 @@ impl Renderer {
         }
         let pipelines_ms = t0.elapsed().as_secs_f64() * 1e3;
 
+        let atlas_usage = plan
+            .find(plan::Slot::ShadowAtlas)
+            .map_or(vk::ImageUsageFlags::empty(), |a| plan.attachments[a as usize].usage);
+        let shadow_atlas =
+            ShadowAtlas::new(device, AtlasLayout::for_scene(&settings.shadows, &scene.lights), atlas_usage)?;
+        let mut ctx = CommandContext::new(device, "frame")?;
+        let cmd = ctx.begin()?;
+        let barrier = [shadow_atlas.initial_barrier()];
+        Encoder::new(device, cmd).barrier(
+            vk::PipelineStageFlags::TOP_OF_PIPE,
+            vk::PipelineStageFlags::FRAGMENT_SHADER,
+            &[],
+            &barrier,
+        );
+        ctx.submit_and_wait()?;
+        let scene_bounds = shadows::scene_bounds(scene_gpu.opaque.iter().chain(&scene_gpu.translucent));
+
         let counting = settings.stats || settings.counters;
         let slots = (0..frames_in_flight.max(1) as u32)
             .map(|i| {
                 let q = counting.then_some((&queries, plan.subpasses.len(), settings.counters));
-                FrameSlot::new(device, i, &frame_layout, scene.lights.len(), q)
+                FrameSlot::new(device, i, &frame_layout, scene.lights.len(), q, &shadow_atlas)
             })
             .collect::<gpu::Result<Vec<_>>>()?;
         let t = scene_gpu.timings;
@@ -151,10 +174,12 @@ impl Renderer {
             slots,
             passes,
             scene: scene_gpu,
+            shadow_atlas,
+            scene_bounds,
             samplers: Samplers::new(device)?,
             _frame_layout: frame_layout,
             render_passes,
-            ctx: CommandContext::new(device, "frame")?,
+            ctx,
             queries,
             plan,
             settings: settings.clone(),
@@ -213,7 +238,7 @@ impl Renderer {
         let device = &self.device;
         let offscreen = self.output == Output::Offscreen;
         let plan = &self.plan;
-        let targets = Targets::new(device, plan, extent, offscreen)?;
+        let targets = Targets::new(device, plan, extent, offscreen, self.shadow_atlas.image.view.raw)?;
         let mut framebuffers = Vec::with_capacity(plan.passes.len());
         for (i, pass) in plan.passes.iter().enumerate() {
             let rp = self.render_passes[i].raw;
@@ -275,7 +300,13 @@ impl Renderer {
     /// Writes frame slot `slot`'s uniforms, lights and parameters.
     fn update_frame_data(&mut self, slot: usize, extent: vk::Extent2D) -> gpu::Result<()> {
         let params = self.frame_params(extent);
-        self.slots[slot].update(&self.device, &self.view, &self.scene.translucent, params)
+        let shadow = match &self.shadow_atlas.layout {
+            Some(layout) => {
+                shadows::frame(layout, &self.view, self.scene_bounds, extent.width as f32 / extent.height as f32)
+            }
+            None => ShadowFrame::default(),
+        };
+        self.slots[slot].update(&self.device, &self.view, &self.scene.translucent, params, shadow)
     }
 
     /// Renders one frame offscreen at `width × height` and reads it back.
@@ -383,6 +414,10 @@ impl Renderer {
                     }
                     plan::Slot::Depth => {
                         vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } }
+                    }
+                    // Shadow maps keep forward depth (nearer is less): cleared to the far plane.
+                    plan::Slot::ShadowAtlas => {
+                        vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } }
                     }
                     _ => vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } },
                 })

@@ -13,13 +13,21 @@ pub struct Targets {
     pub images: Vec<Option<Image>>,
     /// Depth-only view of the depth/stencil image, for input attachments and sampling.
     pub depth_input: ImageView,
+    /// The shadow atlas's view (the renderer owns the fixed-size atlas; null without one).
+    shadow_atlas: vk::ImageView,
 }
 
 impl Targets {
-    pub fn new(device: &Arc<Device>, plan: &Plan, extent: vk::Extent2D, own_output: bool) -> gpu::Result<Targets> {
+    pub fn new(
+        device: &Arc<Device>,
+        plan: &Plan,
+        extent: vk::Extent2D,
+        own_output: bool,
+        shadow_atlas: vk::ImageView,
+    ) -> gpu::Result<Targets> {
         let mut images = Vec::with_capacity(plan.attachments.len());
         for a in &plan.attachments {
-            if a.slot == Slot::Output && !own_output {
+            if (a.slot == Slot::Output && !own_output) || a.slot == Slot::ShadowAtlas {
                 images.push(None);
                 continue;
             }
@@ -37,7 +45,7 @@ impl Targets {
         }
         let depth = images[super::plan::DEPTH as usize].as_ref().expect("depth is always owned");
         let depth_input = depth.aspect_view(vk::ImageAspectFlags::DEPTH, "depth input view")?;
-        Ok(Targets { extent, images, depth_input })
+        Ok(Targets { extent, images, depth_input, shadow_atlas })
     }
 
     pub fn image(&self, index: u32) -> Option<&Image> {
@@ -68,6 +76,9 @@ impl Targets {
             .iter()
             .map(|pa| {
                 let i = pa.attachment;
+                if plan.attachments[i as usize].slot == Slot::ShadowAtlas {
+                    return self.shadow_atlas;
+                }
                 match self.image(i) {
                     Some(img) if i != super::plan::OUTPUT || output == vk::ImageView::null() => img.view.raw,
                     _ => output,

@@ -47,10 +47,11 @@ pub fn basic_scene() -> Scene {
 }
 
 /// The settings the built-in showcase scene asks for: SSAO, bloom (a strong one, so the bulbs
-/// glow) and light bulbs on.
+/// glow), light bulbs and shadows on.
 pub fn default_settings() -> super::file::SceneSettings {
     super::file::SceneSettings {
         ssao: Some(true),
+        shadows: Some(true),
         bloom: Some(true),
         bloom_intensity: Some(0.4),
         bulbs: Some(true),
@@ -121,6 +122,7 @@ pub fn default_scene() -> Scene {
             },
             color: c,
             intensity: 4.0,
+            shadows: true,
         });
     }
     s
@@ -178,12 +180,14 @@ pub fn random_lights(n: usize, seed: u64) -> Vec<Light> {
                     },
                     color,
                     intensity: intensity * 1.5,
+                    shadows: true,
                 }
             } else {
                 Light {
                     kind: super::LightKind::Point { position, attenuation, radius: Some(radius) },
                     color,
                     intensity,
+                    shadows: true,
                 }
             }
         })

@@ -56,6 +56,9 @@
 //! bloom_threshold = 1.0       # luminance
 //! bloom_intensity = 0.2       # fraction of the bright energy spread into the halo
 //! bulbs = true                # each point and spot light drawn as a small emissive sphere
+//! shadows = true              # shadow maps (sun: cascades; spot lights); per light `shadows = false` opts out
+//! shadow_cascades = 4         # cascades of the directional light's shadow (1..=4)
+//! shadow_size = 2048          # texels per side of one shadow map
 //! ```
 //!
 //! Unknown keys are errors. Every error names the file, line and column (1-based, the column
@@ -90,6 +93,9 @@ pub struct SceneSettings {
     pub bloom_threshold: Option<f32>,
     pub bloom_intensity: Option<f32>,
     pub bulbs: Option<bool>,
+    pub shadows: Option<bool>,
+    pub shadow_cascades: Option<u32>,
+    pub shadow_size: Option<u32>,
     /// Also stored in [`Scene::background`].
     pub background: Option<Vec3>,
     /// The models' loader warnings (missing textures ...), each prefixed with the model file.
@@ -112,6 +118,9 @@ impl SceneSettings {
         s.bloom.threshold = self.bloom_threshold.unwrap_or(s.bloom.threshold);
         s.bloom.intensity = self.bloom_intensity.unwrap_or(s.bloom.intensity);
         s.bulbs = self.bulbs.unwrap_or(s.bulbs);
+        s.shadows.enabled = self.shadows.unwrap_or(s.shadows.enabled);
+        s.shadows.cascades = self.shadow_cascades.unwrap_or(s.shadows.cascades);
+        s.shadows.size = self.shadow_size.unwrap_or(s.shadows.size);
     }
 }
 
@@ -194,6 +203,8 @@ struct LightDef {
     direction: Option<V3>,
     color: Option<V3>,
     intensity: Option<Spanned<f32>>,
+    /// Casts shadows while shadows are on (default true).
+    shadows: Option<bool>,
     attenuation: Option<V3>,
     radius: Option<Spanned<f32>>,
     inner: Option<Spanned<f32>>,
@@ -218,6 +229,9 @@ struct SettingsDef {
     bloom_threshold: Option<Spanned<f32>>,
     bloom_intensity: Option<Spanned<f32>>,
     bulbs: Option<bool>,
+    shadows: Option<bool>,
+    shadow_cascades: Option<Spanned<i64>>,
+    shadow_size: Option<Spanned<i64>>,
 }
 
 // ---------------------------------------------------------------------------------------
@@ -389,7 +403,7 @@ fn add_light(src: &Source, l: &LightDef, scene: &mut Scene) -> Result<(), SceneE
         },
         _ => spot(src, l)?,
     };
-    scene.lights.push(Light { kind, color, intensity });
+    scene.lights.push(Light { kind, color, intensity, shadows: l.shadows.unwrap_or(true) });
     Ok(())
 }
 
@@ -493,6 +507,19 @@ fn apply_settings(src: &Source, s: &SettingsDef, out: &mut SceneSettings) -> Res
     out.ssao = s.ssao;
     out.bloom = s.bloom;
     out.bulbs = s.bulbs;
+    out.shadows = s.shadows;
+    if let Some(n) = &s.shadow_cascades {
+        if !(1..=crate::settings::MAX_CASCADES as i64).contains(n.get_ref()) {
+            return Err(src.err(n.span(), "shadow_cascades must be between 1 and 4"));
+        }
+        out.shadow_cascades = Some(*n.get_ref() as u32);
+    }
+    if let Some(n) = &s.shadow_size {
+        if !(16..=16384).contains(n.get_ref()) {
+            return Err(src.err(n.span(), "shadow_size must be between 16 and 16384"));
+        }
+        out.shadow_size = Some(*n.get_ref() as u32);
+    }
     if let Some(n) = &s.ssao_samples {
         if !(1..=64).contains(n.get_ref()) {
             return Err(src.err(n.span(), "ssao_samples must be between 1 and 64"));

@@ -78,14 +78,16 @@ pub struct Light {
     /// Linear colour; radiance = colour · intensity.
     pub color: Vec3,
     pub intensity: f32,
+    /// Casts shadows while shadows are on (`--shadows`); scene files: `shadows = false` opts out.
+    pub shadows: bool,
 }
 
 impl Light {
     pub fn directional(direction: Vec3, color: Vec3, intensity: f32) -> Light {
-        Light { kind: LightKind::Directional { direction: direction.normalize() }, color, intensity }
+        Light { kind: LightKind::Directional { direction: direction.normalize() }, color, intensity, shadows: true }
     }
     pub fn point(position: Vec3, color: Vec3, intensity: f32, attenuation: Attenuation) -> Light {
-        Light { kind: LightKind::Point { position, attenuation, radius: None }, color, intensity }
+        Light { kind: LightKind::Point { position, attenuation, radius: None }, color, intensity, shadows: true }
     }
 
     pub fn radiance(&self) -> Vec3 {

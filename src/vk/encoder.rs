@@ -69,6 +69,23 @@ impl<'a> Encoder<'a> {
         unsafe { d.cmd_set_scissor(self.cmd, 0, &[area]) };
     }
 
+    /// Viewport and scissor of `rect` (depth 0..1): one tile of an atlas.
+    pub fn set_viewport_scissor(&self, rect: vk::Rect2D) {
+        let viewport = vk::Viewport {
+            x: rect.offset.x as f32,
+            y: rect.offset.y as f32,
+            width: rect.extent.width as f32,
+            height: rect.extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        let d = self.device.raw();
+        // SAFETY: inside a render pass; every pipeline uses dynamic viewport/scissor.
+        unsafe { d.cmd_set_viewport(self.cmd, 0, &[viewport]) };
+        // SAFETY: as above; the rect lies inside the render area (the caller's tile layout).
+        unsafe { d.cmd_set_scissor(self.cmd, 0, &[rect]) };
+    }
+
     pub fn next_subpass(&self) {
         // SAFETY: inside a render pass with a further subpass (the plan's subpass count).
         unsafe { self.device.raw().cmd_next_subpass(self.cmd, vk::SubpassContents::INLINE) };

@@ -233,6 +233,8 @@ pub struct GraphicsPipelineDesc<'a> {
     pub color_attachments: u32,
     pub polygon_mode: vk::PolygonMode,
     pub topology: vk::PrimitiveTopology,
+    /// Rasterizer depth bias (constant factor, slope factor); no clamp.
+    pub depth_bias: Option<(f32, f32)>,
 }
 
 impl<'a> GraphicsPipelineDesc<'a> {
@@ -259,6 +261,7 @@ impl<'a> GraphicsPipelineDesc<'a> {
             color_attachments: 1,
             polygon_mode: vk::PolygonMode::FILL,
             topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+            depth_bias: None,
         }
     }
 }
@@ -330,7 +333,10 @@ impl Pipeline {
             .polygon_mode(d.polygon_mode)
             .cull_mode(d.cull)
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
-            .line_width(1.0);
+            .line_width(1.0)
+            .depth_bias_enable(d.depth_bias.is_some())
+            .depth_bias_constant_factor(d.depth_bias.map_or(0.0, |b| b.0))
+            .depth_bias_slope_factor(d.depth_bias.map_or(0.0, |b| b.1));
         let multisample =
             vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
         let (stencil_on, front, back) = stencil_state(d.stencil);

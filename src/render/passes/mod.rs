@@ -12,6 +12,7 @@ mod geometry;
 mod lighting;
 mod post;
 mod resolve;
+mod shadow;
 mod translucent;
 
 use super::frame::FrameSlot;
@@ -125,6 +126,7 @@ pub trait Pass {
 pub fn build(ctx: &mut BuildCtx) -> gpu::Result<Box<dyn Pass>> {
     let kind = ctx.plan.subpasses[ctx.subpass].kind;
     Ok(match kind {
+        SubpassKind::Shadow => Box::new(shadow::Shadow::new(ctx)?),
         SubpassKind::Geometry => Box::new(geometry::Geometry::new(ctx)?),
         SubpassKind::Lighting => Box::new(lighting::Lighting::new(ctx)?),
         SubpassKind::Translucent => Box::new(translucent::Translucent::new(ctx)?),

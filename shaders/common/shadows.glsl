@@ -1,0 +1,84 @@
+// Shadow maps (render::shadows): the atlas (set 0, binding 4, depth-compare sampler) and the
+// per-tile matrices (binding 5), and the shadow term of a surface for the sun's cascades and
+// for a spot light's tile. Shared by the lighting subpass, the forward reference and the
+// translucent subpass, so deferred and forward shadows cannot drift apart.
+#ifndef SHADOWS_GLSL
+#define SHADOWS_GLSL
+
+#define SHADOW_TILES 8
+
+layout(set = 0, binding = 5, std140) uniform Shadows {
+    mat4 from_view[SHADOW_TILES];  // view space -> tile light clip space
+    mat4 from_world[SHADOW_TILES]; // world space -> tile light clip space (casters)
+    vec4 rect[SHADOW_TILES];       // tile in atlas uv: offset xy, scale zw
+    vec4 texel[SHADOW_TILES];      // x: texel world size (per unit distance if y = 1: perspective)
+    vec4 splits;                   // view-space far distance of each cascade
+    vec4 params;                   // x: sun cascades (0: none), y: blend band, zw: atlas texel in uv
+} shadows;
+
+#ifndef SHADOW_CASTER
+layout(set = 0, binding = 4) uniform sampler2DShadow shadow_atlas;
+
+// Receiver normal offset, in texels of the map at the receiver, at grazing light (scaled by
+// sin of the angle to the light), plus a constant part.
+#define SHADOW_NORMAL_OFFSET 2.5
+#define SHADOW_NORMAL_OFFSET_MIN 0.5
+
+// Visibility (0 shadowed .. 1 lit) of view-space point p with unit normal n towards the
+// light along unit l, from tile t: normal offset, then 3x3 taps of 2x2 hardware comparisons.
+float shadow_tile(int t, vec3 p, vec3 n, vec3 l) {
+    float texel = shadows.texel[t].x;
+    if (shadows.texel[t].y > 0.5) {
+        texel *= max((shadows.from_view[t] * vec4(p, 1.0)).w, 0.0);
+    }
+    float cos_t = clamp(dot(n, l), 0.0, 1.0);
+    float sin_t = sqrt(1.0 - cos_t * cos_t);
+    vec3 q = p + n * texel * (SHADOW_NORMAL_OFFSET * sin_t + SHADOW_NORMAL_OFFSET_MIN);
+    vec4 c = shadows.from_view[t] * vec4(q, 1.0);
+    if (c.w <= 0.0) {
+        return 1.0;
+    }
+    vec3 ndc = c.xyz / c.w;
+    if (ndc.z >= 1.0) {
+        return 1.0; // beyond the map's far plane
+    }
+    // Keep the kernel inside the tile (2 texels from its edges).
+    vec2 inset = 2.0 * shadows.params.zw / shadows.rect[t].zw;
+    vec2 uv = clamp(ndc.xy * 0.5 + 0.5, inset, 1.0 - inset);
+    vec2 atlas = shadows.rect[t].xy + uv * shadows.rect[t].zw;
+    float sum = 0.0;
+    for (int y = -1; y <= 1; ++y) {
+        for (int x = -1; x <= 1; ++x) {
+            sum += texture(shadow_atlas, vec3(atlas + vec2(x, y) * shadows.params.zw, ndc.z));
+        }
+    }
+    return sum / 9.0;
+}
+
+// The sun's visibility at view-space p (normal n, unit direction to the sun l): the cascade
+// whose depth range holds p, blended into the next over the last band of its range.
+float sun_shadow(vec3 p, vec3 n, vec3 l) {
+    int count = int(shadows.params.x);
+    float z = -p.z;
+    for (int i = 0; i < count; ++i) {
+        float far = shadows.splits[i];
+        if (z < far) {
+            float v = shadow_tile(i, p, n, l);
+            float near = i == 0 ? 0.0 : shadows.splits[i - 1];
+            float band = shadows.params.y * (far - near);
+            float f = (far - z) / max(band, 1e-6);
+            if (f < 1.0 && i + 1 < count) {
+                v = mix(shadow_tile(i + 1, p, n, l), v, f);
+            }
+            return v;
+        }
+    }
+    return 1.0;
+}
+
+// A spot light's visibility (tile < 0: it casts no shadow).
+float spot_shadow(float tile, vec3 p, vec3 n, vec3 l) {
+    return tile < 0.0 ? 1.0 : shadow_tile(int(tile + 0.5), p, n, l);
+}
+#endif
+#endif

@@ -1,0 +1,99 @@
+//! SHADOW pass: every shadow map of the frame into its tile of the shadow atlas, depth only,
+//! before the scene render pass (`render::shadows` chooses the tiles and their matrices).
+//!
+//! One viewport and scissor per tile; the opaque draws whose bounding sphere may touch the
+//! tile's volume, with the tile index in the push constants (after the draw's own), so the
+//! caster vertex shader picks the tile's world → light-clip matrix from the frame set.
+//! Alpha-tested materials get a fragment shader that discards their cut-outs; the rest have
+//! none. Faces of both sides cast (no culling: open meshes and planes cast too); a slope-scaled
+//! rasterizer bias plus the receivers' normal offset keep lit surfaces free of acne.
+
+use super::{desc, BuildCtx, FrameCtx, Pass};
+use crate::render::scene_gpu::{scene_vertex, DrawPush, SCENE_STAGES};
+use crate::render::shadows::CASTER_DEPTH_BIAS;
+use crate::vk::{self as gpu, BlendMode, DepthMode, Encoder, Pipeline, PipelineLayout, ShaderModule};
+use ash::vk;
+
+/// Bit of `DrawPush::albedo.w` for an alpha map (`MAP_ALPHA` in material.glsl).
+const MAP_ALPHA: u32 = 1;
+
+/// The caster push constants: the draw's, then its tile. Mirrors `shadow/caster.vert`.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct CasterPush {
+    draw: DrawPush,
+    tile: u32,
+}
+
+/// The scene's vertices as the casters read them: position (location 0) and uv (1) only.
+fn caster_vertex() -> gpu::VertexLayout {
+    let mut v = scene_vertex();
+    v.attributes = vec![v.attributes[0], v.attributes[2]];
+    v
+}
+
+pub struct Shadow {
+    layout: PipelineLayout,
+    /// Depth only, no fragment shader.
+    solid: Pipeline,
+    /// With the alpha cut-out.
+    alpha: Pipeline,
+}
+
+impl Shadow {
+    pub fn new(ctx: &mut BuildCtx) -> gpu::Result<Shadow> {
+        let device = ctx.device;
+        let push =
+            [vk::PushConstantRange::default().stage_flags(SCENE_STAGES).size(std::mem::size_of::<CasterPush>() as u32)];
+        let layout = PipelineLayout::new(
+            device,
+            &[ctx.frame_layout.raw, ctx.scene.materials.layout.raw],
+            &push,
+            "shadow caster pipeline layout",
+        )?;
+        let vs = ShaderModule::new(device, "shadow/caster.vert")?;
+        let fs = ShaderModule::new(device, "shadow/caster_alpha.frag")?;
+        let caster = |name: &'static str, fs: Option<vk::ShaderModule>| {
+            let mut d = desc(ctx, name, layout.raw, vs.raw, fs);
+            d.vertex = Some(caster_vertex());
+            d.depth = DepthMode { test: true, write: true, compare: vk::CompareOp::LESS };
+            d.depth_bias = Some(CASTER_DEPTH_BIAS);
+            d.blend = BlendMode::NoColor;
+            d.color_attachments = 0;
+            Pipeline::graphics(device, &d)
+        };
+        Ok(Shadow {
+            solid: caster("shadow caster", None)?,
+            alpha: caster("shadow caster (alpha cut-out)", Some(fs.raw))?,
+            layout,
+        })
+    }
+}
+
+impl Pass for Shadow {
+    fn record(&self, enc: &Encoder, frame: &FrameCtx) {
+        let scene = frame.scene;
+        enc.bind_sets(&self.layout, 0, &[frame.frame_set()]);
+        enc.bind_vertex_buffer(&scene.vertices);
+        enc.bind_index_buffer(&scene.indices);
+        for tile in &frame.slot.shadow.tiles {
+            let _l = enc.label(&format!("shadow tile {}", tile.index));
+            enc.set_viewport_scissor(tile.rect);
+            // (pipeline is alpha-tested, bound material)
+            let mut bound: Option<(bool, usize)> = None;
+            for draw in scene.opaque.iter().filter(|d| tile.cull.keeps(d.centre, d.radius)) {
+                let alpha = (draw.push.albedo[3] + 0.5) as u32 & MAP_ALPHA != 0;
+                if bound.map(|b| b.0) != Some(alpha) {
+                    enc.bind_pipeline(if alpha { &self.alpha } else { &self.solid });
+                }
+                if alpha && bound != Some((true, draw.material)) {
+                    enc.bind_sets(&self.layout, 1, &[scene.materials.sets[draw.material]]);
+                }
+                bound = Some((alpha, if alpha { draw.material } else { usize::MAX }));
+                enc.push(&self.layout, SCENE_STAGES, &CasterPush { draw: draw.push, tile: tile.index });
+                let m = draw.mesh;
+                enc.draw_indexed(m.index_count, 1, m.first_index, m.vertex_offset, 0);
+            }
+        }
+    }
+}

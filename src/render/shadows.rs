@@ -1,0 +1,463 @@
+//! Shadow maps (DESIGN.md §8), the CPU side: which lights cast shadows and where their maps
+//! lie in the shadow atlas ([`AtlasLayout`]), the atlas image and its depth-compare sampler
+//! ([`ShadowAtlas`]), and each frame's light-space matrices ([`ShadowFrame`], mirrored by
+//! `shaders/common/shadows.glsl`). The depth-only pass that renders the maps is
+//! `passes/shadow.rs`.
+//!
+//! * **Sun** (the first directional light, the one the ambient pass shades): `cascades` tiles.
+//!   The view range that has geometry (camera near plane to the farthest corner of the scene
+//!   bounds) is split by the practical scheme (log/linear blend, λ = [`SPLIT_LAMBDA`]). Each
+//!   cascade is an orthographic map of a bounding sphere of its frustum slice (or of the
+//!   scene, when that is smaller), so its size does not change when the camera turns, and its
+//!   origin is snapped to whole texels in light space, so its texels do not crawl when the
+//!   camera moves: static shadow edges stay where they are. The depth range covers the scene
+//!   bounds, so every caster between the light and the slice is in the map. The last
+//!   [`BLEND_BAND`] of each cascade blends into the next.
+//! * **Spot lights**: a perspective map from the light along its axis, covering the cone
+//!   (plus a small margin) out to its range. Selection rule: the first [`MAX_SPOT_SHADOWS`]
+//!   spot lights of the scene, in scene order, whose `shadows` flag is set.
+//! * **Filtering and bias** (shader): the receiver is pushed along its normal by a number of
+//!   the map's texels (at its distance, for perspective maps) that grows with the slope
+//!   (`sin` of the angle to the light), plus a rasterizer slope-scaled depth bias on the
+//!   casters; then a 3×3 PCF kernel of hardware 2×2 comparisons (LINEAR compare filter where
+//!   the format allows it, else NEAREST taps).
+
+use super::frame::FrameScene;
+use super::plan::SHADOW_FORMAT;
+use super::scene_gpu::Draw;
+use crate::scene::{Light, LightKind};
+use crate::settings::{ShadowSettings, MAX_CASCADES};
+use crate::vk::{self as gpu, image_barrier, Device, Image, ImageDesc, Sampler};
+use ash::vk;
+use glam::{Mat4, Vec2, Vec3};
+use std::sync::Arc;
+
+/// Spot lights with a shadow map per frame.
+pub const MAX_SPOT_SHADOWS: usize = 4;
+/// Tiles of the atlas at most: the sun's cascades, then the spot lights.
+pub const MAX_TILES: usize = MAX_CASCADES as usize + MAX_SPOT_SHADOWS;
+/// Tiles per atlas row.
+const ATLAS_COLUMNS: u32 = 4;
+/// Practical split: the weight of the logarithmic split against the uniform one.
+pub const SPLIT_LAMBDA: f32 = 0.75;
+/// Fraction of a cascade's depth range, at its far end, that blends into the next cascade.
+pub const BLEND_BAND: f32 = 0.1;
+/// Extra half-angle of a spot light's map beyond its outer cone (degrees): the PCF kernel at
+/// the cone's rim stays inside the map.
+const SPOT_MARGIN_DEG: f32 = 2.0;
+/// Rasterizer depth bias of the casters (constant, slope factor).
+pub const CASTER_DEPTH_BIAS: (f32, f32) = (1.0, 1.5);
+
+/// The shadow uniform block (set 0, binding 5; std140). Mirrors `shadows.glsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ShadowUniforms {
+    /// View space → the tile's light clip space (sampling).
+    pub from_view: [[[f32; 4]; 4]; MAX_TILES],
+    /// World space → the tile's light clip space (rendering the casters).
+    pub from_world: [[[f32; 4]; 4]; MAX_TILES],
+    /// The tile in atlas texture coordinates: offset xy, scale zw.
+    pub rect: [[f32; 4]; MAX_TILES],
+    /// x: world size of one texel (orthographic), or per unit of distance along the axis
+    /// (perspective); y: 1 for a perspective map.
+    pub texel: [[f32; 4]; MAX_TILES],
+    /// View-space far distance of each cascade.
+    pub splits: [f32; 4],
+    /// x: sun cascades (0: the sun casts no shadow), y: blend band, zw: one atlas texel in
+    /// texture coordinates.
+    pub params: [f32; 4],
+}
+
+impl Default for ShadowUniforms {
+    fn default() -> Self {
+        bytemuck::Zeroable::zeroed()
+    }
+}
+
+/// The tiles of the shadow atlas, fixed when the renderer is built from the scene's lights.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AtlasLayout {
+    /// Texels per side of one tile (`--shadow-size`).
+    pub tile: u32,
+    /// Tiles `0..cascades`: the sun's cascades (0: no directional light casts shadows).
+    pub cascades: u32,
+    /// Tiles after the cascades: spot lights.
+    pub spots: u32,
+}
+
+/// The first directional light (the sun the ambient pass shades), with its index.
+fn sun(lights: &[Light]) -> Option<(usize, &Light)> {
+    lights.iter().enumerate().find(|(_, l)| matches!(l.kind, LightKind::Directional { .. }))
+}
+
+impl AtlasLayout {
+    /// The layout for `lights` under `settings`: `None` when shadows are off or no light
+    /// casts one.
+    pub fn for_scene(settings: &ShadowSettings, lights: &[Light]) -> Option<AtlasLayout> {
+        if !settings.enabled {
+            return None;
+        }
+        let cascades = match sun(lights) {
+            Some((_, l)) if l.shadows => settings.cascades.clamp(1, MAX_CASCADES),
+            _ => 0,
+        };
+        let spots = lights.iter().filter(|l| l.shadows && matches!(l.kind, LightKind::Spot { .. })).count();
+        let spots = spots.min(MAX_SPOT_SHADOWS) as u32;
+        (cascades + spots > 0).then_some(AtlasLayout { tile: settings.size, cascades, spots })
+    }
+
+    pub fn tiles(&self) -> u32 {
+        self.cascades + self.spots
+    }
+
+    fn columns(&self) -> u32 {
+        self.tiles().clamp(1, ATLAS_COLUMNS)
+    }
+
+    /// The atlas size: rows of [`ATLAS_COLUMNS`] tiles.
+    pub fn extent(&self) -> vk::Extent2D {
+        let rows = self.tiles().div_ceil(ATLAS_COLUMNS).max(1);
+        vk::Extent2D { width: self.columns() * self.tile, height: rows * self.tile }
+    }
+
+    /// Tile `t` in atlas texels.
+    pub fn rect(&self, t: u32) -> vk::Rect2D {
+        let (c, r) = (t % self.columns(), t / self.columns());
+        vk::Rect2D {
+            offset: vk::Offset2D { x: (c * self.tile) as i32, y: (r * self.tile) as i32 },
+            extent: vk::Extent2D { width: self.tile, height: self.tile },
+        }
+    }
+}
+
+/// The atlas image (or a 1×1 stand-in with shadows off, so the frame set's binding is
+/// always valid) and its depth-compare sampler.
+pub struct ShadowAtlas {
+    pub image: Image,
+    pub sampler: Sampler,
+    pub layout: Option<AtlasLayout>,
+    /// The compare sampler filters LINEAR (2×2 hardware PCF per tap).
+    pub linear: bool,
+}
+
+impl ShadowAtlas {
+    /// Creates the atlas of `layout` with `usage` (the plan's), checking its size against the
+    /// device.
+    pub fn new(device: &Arc<Device>, layout: Option<AtlasLayout>, usage: vk::ImageUsageFlags) -> gpu::Result<Self> {
+        let extent = layout.map_or(vk::Extent2D { width: 1, height: 1 }, |l| l.extent());
+        let max = device.caps.max_image_dimension_2d;
+        if let Some(l) = layout.filter(|_| extent.width > max || extent.height > max) {
+            return Err(gpu::Error::Unsupported(format!(
+                "the shadow atlas ({} maps of {}x{} = {}x{}) exceeds the maximum image dimension {max} of {}; \
+                 use --shadow-size {} or less",
+                l.tiles(),
+                l.tile,
+                l.tile,
+                extent.width,
+                extent.height,
+                device.info.name,
+                max / l.columns()
+            )));
+        }
+        let features = device.format_features(SHADOW_FORMAT);
+        let needed = vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT | vk::FormatFeatureFlags::SAMPLED_IMAGE;
+        if !features.contains(needed) {
+            return Err(gpu::Error::Unsupported(format!(
+                "shadow maps need a sampled D32_SFLOAT depth attachment; {} lacks it; use --shadows off",
+                device.info.name
+            )));
+        }
+        let linear = features.contains(vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR);
+        let image = Image::new(
+            device,
+            &ImageDesc {
+                name: if layout.is_some() { "shadow atlas" } else { "shadow atlas (off)" },
+                extent,
+                format: SHADOW_FORMAT,
+                usage: usage | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                mip_levels: 1,
+                lazy: false,
+            },
+        )?;
+        let filter = if linear { vk::Filter::LINEAR } else { vk::Filter::NEAREST };
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(filter)
+            .min_filter(filter)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_BORDER)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_BORDER)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_BORDER)
+            .border_color(vk::BorderColor::FLOAT_OPAQUE_WHITE)
+            .compare_enable(true)
+            .compare_op(vk::CompareOp::LESS_OR_EQUAL);
+        let sampler = Sampler::new(device, &info, "shadow compare sampler")?;
+        Ok(ShadowAtlas { image, sampler, layout, linear })
+    }
+
+    /// UNDEFINED → SHADER_READ_ONLY_OPTIMAL, once before the first frame: the layout the
+    /// frame set's binding names (the shadow pass leaves it there every frame).
+    pub fn initial_barrier(&self) -> vk::ImageMemoryBarrier<'static> {
+        image_barrier(
+            self.image.raw,
+            self.image.full_range(),
+            (vk::ImageLayout::UNDEFINED, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+            (vk::AccessFlags::empty(), vk::AccessFlags::SHADER_READ),
+        )
+    }
+}
+
+/// Which draws a tile's casters may be (a conservative test on their bounding spheres).
+#[derive(Clone, Copy, Debug)]
+pub enum Cull {
+    /// An orthographic map: light-space rotation and the map's xy bounds (all depths).
+    Ortho { rotation: Mat4, min: Vec2, max: Vec2 },
+    /// A perspective map: the light's range sphere.
+    Sphere { centre: Vec3, radius: f32 },
+}
+
+impl Cull {
+    pub fn keeps(&self, centre: Vec3, radius: f32) -> bool {
+        match *self {
+            Cull::Ortho { rotation, min, max } => {
+                let c = rotation.transform_point3(centre).truncate();
+                c.cmpge(min - radius).all() && c.cmple(max + radius).all()
+            }
+            Cull::Sphere { centre: l, radius: r } => l.distance(centre) <= r + radius,
+        }
+    }
+}
+
+/// One tile rendered this frame.
+#[derive(Clone, Copy, Debug)]
+pub struct TileFrame {
+    /// Index into the uniforms' tile arrays (the caster shader's push constant).
+    pub index: u32,
+    /// Its viewport and scissor in the atlas.
+    pub rect: vk::Rect2D,
+    pub cull: Cull,
+}
+
+/// A frame's shadows: the uniform block, the tiles to render, and each light's tile.
+#[derive(Clone, Debug, Default)]
+pub struct ShadowFrame {
+    pub uniforms: ShadowUniforms,
+    pub tiles: Vec<TileFrame>,
+    /// Per scene light: its first tile, or −1 (no shadow).
+    pub light_tile: Vec<i32>,
+}
+
+/// Bounds of every mesh draw (casters and receivers), world space: `(min, max)`.
+pub fn scene_bounds<'a>(draws: impl IntoIterator<Item = &'a Draw>) -> (Vec3, Vec3) {
+    let (lo, hi) = draws.into_iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), d| {
+        (lo.min(d.centre - d.radius), hi.max(d.centre + d.radius))
+    });
+    if lo.x > hi.x {
+        (Vec3::splat(-1.0), Vec3::splat(1.0))
+    } else {
+        (lo, hi)
+    }
+}
+
+fn corners((lo, hi): (Vec3, Vec3)) -> [Vec3; 8] {
+    std::array::from_fn(|i| {
+        Vec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
+}
+
+/// An up vector not parallel to `dir`.
+fn up_for(dir: Vec3) -> Vec3 {
+    if dir.normalize().y.abs() > 0.99 {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    }
+}
+
+/// Far distance of each of `n` cascades over view depths `near..far`: the practical split.
+pub fn practical_splits(near: f32, far: f32, n: u32) -> Vec<f32> {
+    (1..=n)
+        .map(|i| {
+            let t = i as f32 / n as f32;
+            let log = near * (far / near).powf(t);
+            let uniform = near + (far - near) * t;
+            SPLIT_LAMBDA * log + (1.0 - SPLIT_LAMBDA) * uniform
+        })
+        .collect()
+}
+
+/// A sphere around the view frustum slice `near..far` (view space on the −Z axis: its
+/// centre depth and radius), depending only on the slice and the lens, so it does not
+/// change when the camera turns. `k2` is tan²(half fov x) + tan²(half fov y).
+fn slice_sphere(near: f32, far: f32, k2: f32) -> (f32, f32) {
+    // The smallest sphere through the far corners centred on the axis, moved no further than
+    // the far plane; it then contains the near corners too (checked below).
+    let zc = ((near + far) * 0.5 * (1.0 + k2)).min(far);
+    let r_far = (k2 * far * far + (far - zc) * (far - zc)).sqrt();
+    let r_near = (k2 * near * near + (zc - near) * (zc - near)).sqrt();
+    (zc, r_far.max(r_near))
+}
+
+/// The orthographic map of a sphere (`centre`, `radius`) seen along `dir`, texel-snapped,
+/// with a depth range covering `bounds`: (world → clip, world size of a texel, culling).
+fn ortho_tile(centre: Vec3, radius: f32, dir: Vec3, size: u32, bounds: (Vec3, Vec3)) -> (Mat4, f32, Cull) {
+    // Rounded up so that float noise in the radius cannot change the texel size.
+    let radius = (radius * 64.0).ceil() / 64.0;
+    let rotation = Mat4::look_to_rh(Vec3::ZERO, dir, up_for(dir));
+    let texel = 2.0 * radius / size as f32;
+    let c = rotation.transform_point3(centre);
+    let snap = |v: f32| (v / texel).floor() * texel;
+    let (cx, cy) = (snap(c.x), snap(c.y));
+    let (mut near, mut far) = (f32::MAX, f32::MIN);
+    for p in corners(bounds) {
+        let d = -rotation.transform_point3(p).z;
+        near = near.min(d);
+        far = far.max(d);
+    }
+    let pad = (far - near).max(1e-3) * 0.01;
+    let proj = Mat4::orthographic_rh(cx - radius, cx + radius, cy - radius, cy + radius, near - pad, far + pad);
+    let min = Vec2::new(cx - radius, cy - radius);
+    let cull = Cull::Ortho { rotation, min, max: min + 2.0 * radius };
+    (proj * rotation, texel, cull)
+}
+
+/// The shadows of a frame of `scene` at aspect ratio `aspect`, for the atlas `layout`;
+/// `bounds` are the scene's mesh bounds.
+pub fn frame(layout: &AtlasLayout, scene: &FrameScene, bounds: (Vec3, Vec3), aspect: f32) -> ShadowFrame {
+    let camera = &scene.camera;
+    let view = camera.view();
+    let inv_view = view.inverse();
+    let atlas = layout.extent();
+    let mut f = ShadowFrame { light_tile: vec![-1; scene.lights.len()], ..Default::default() };
+    let u = &mut f.uniforms;
+    u.params = [0.0, BLEND_BAND, 1.0 / atlas.width as f32, 1.0 / atlas.height as f32];
+    u.splits = [f32::MAX; 4];
+    let put = |u: &mut ShadowUniforms, tiles: &mut Vec<TileFrame>, t: u32, from_world: Mat4, texel, cull| {
+        let i = t as usize;
+        u.from_world[i] = from_world.to_cols_array_2d();
+        u.from_view[i] = (from_world * inv_view).to_cols_array_2d();
+        u.texel[i] = texel;
+        let r = layout.rect(t);
+        u.rect[i] = [
+            r.offset.x as f32 / atlas.width as f32,
+            r.offset.y as f32 / atlas.height as f32,
+            r.extent.width as f32 / atlas.width as f32,
+            r.extent.height as f32 / atlas.height as f32,
+        ];
+        tiles.push(TileFrame { index: t, rect: r, cull });
+    };
+
+    if let Some((i, LightKind::Directional { direction })) =
+        sun(&scene.lights).filter(|(_, l)| l.shadows && layout.cascades > 0).map(|(i, l)| (i, l.kind))
+    {
+        // The view range that has geometry.
+        let depths = corners(bounds).map(|p| -view.transform_point3(p).z);
+        let near = camera.near;
+        let far = depths.iter().copied().fold(near * 2.0, f32::max);
+        let tan_y = (camera.fov_y_deg.to_radians() * 0.5).tan();
+        let k2 = tan_y * tan_y * (1.0 + aspect * aspect);
+        let scene_centre = (bounds.0 + bounds.1) * 0.5;
+        let scene_radius = (bounds.1 - bounds.0).length() * 0.5;
+        let n = layout.cascades;
+        let splits = practical_splits(near, far, n);
+        let mut from = near;
+        for (c, &to) in splits.iter().enumerate() {
+            let (zc, r) = slice_sphere(from, to, k2);
+            let (centre, r) = if scene_radius < r {
+                (scene_centre, scene_radius)
+            } else {
+                (inv_view.transform_point3(Vec3::new(0.0, 0.0, -zc)), r)
+            };
+            let (m, texel, cull) = ortho_tile(centre, r, direction, layout.tile, bounds);
+            put(u, &mut f.tiles, c as u32, m, [texel, 0.0, 0.0, 0.0], cull);
+            u.splits[c] = to;
+            from = to;
+        }
+        u.params[0] = n as f32;
+        f.light_tile[i] = 0;
+    }
+
+    let mut next = layout.cascades;
+    for (i, l) in scene.lights.iter().enumerate() {
+        let LightKind::Spot { position, direction, outer_deg, .. } = l.kind else { continue };
+        if !l.shadows || next >= layout.tiles() {
+            continue;
+        }
+        let range = l.range();
+        let half = (outer_deg.clamp(0.1, 89.0) + SPOT_MARGIN_DEG).min(85.0).to_radians();
+        let near = (range * 0.01).max(0.02);
+        let proj = Mat4::perspective_rh(2.0 * half, 1.0, near, range.max(near * 2.0));
+        let light_view = Mat4::look_to_rh(position, direction, up_for(direction));
+        let texel = 2.0 * half.tan() / layout.tile as f32;
+        put(
+            u,
+            &mut f.tiles,
+            next,
+            proj * light_view,
+            [texel, 1.0, 0.0, 0.0],
+            Cull::Sphere { centre: position, radius: range },
+        );
+        f.light_tile[i] = next as i32;
+        next += 1;
+    }
+    f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Camera;
+
+    #[test]
+    fn splits_end_at_far_and_grow() {
+        let s = practical_splits(0.1, 100.0, 4);
+        assert!((s[3] - 100.0).abs() < 1e-3);
+        assert!(s.windows(2).all(|w| w[0] < w[1]));
+    }
+
+    #[test]
+    fn slice_sphere_contains_the_slice() {
+        for (n, f, k2) in [(0.1, 2.0, 0.5), (5.0, 40.0, 1.2), (1.0, 1.5, 0.1)] {
+            let (zc, r) = slice_sphere(n, f, k2);
+            for (z, k) in [(n, k2), (f, k2)] {
+                let d = (k * z * z + (z - zc) * (z - zc)).sqrt();
+                assert!(d <= r + 1e-4, "corner at {z} outside: {d} > {r}");
+            }
+        }
+    }
+
+    #[test]
+    fn layout_rows_of_four() {
+        let l = AtlasLayout { tile: 512, cascades: 4, spots: 2 };
+        assert_eq!(l.extent(), vk::Extent2D { width: 2048, height: 1024 });
+        assert_eq!(l.rect(5).offset, vk::Offset2D { x: 512, y: 512 });
+    }
+
+    /// Sub-texel camera moves leave each cascade's texel grid where it was: the cascade's
+    /// light-space origin moves by whole texels only.
+    #[test]
+    fn cascades_are_texel_snapped() {
+        let light = Light::directional(Vec3::new(-0.4, -1.0, -0.3), Vec3::ONE, 1.0);
+        let mut scene =
+            FrameScene { camera: Camera::default(), lights: vec![light], ambient: Vec3::ZERO, background: Vec3::ZERO };
+        let layout = AtlasLayout { tile: 1024, cascades: 4, spots: 0 };
+        let bounds = (Vec3::splat(-10.0), Vec3::splat(10.0));
+        let a = frame(&layout, &scene, bounds, 16.0 / 9.0);
+        scene.camera.position += Vec3::new(0.003, 0.0, 0.002);
+        scene.camera.target += Vec3::new(0.003, 0.0, 0.002);
+        let b = frame(&layout, &scene, bounds, 16.0 / 9.0);
+        for c in 0..4 {
+            let (ma, mb) = (
+                Mat4::from_cols_array_2d(&a.uniforms.from_world[c]),
+                Mat4::from_cols_array_2d(&b.uniforms.from_world[c]),
+            );
+            // The world origin's texel position differs by a whole number of texels.
+            let (pa, pb) = (ma.transform_point3(Vec3::ZERO), mb.transform_point3(Vec3::ZERO));
+            let shift = (pa.truncate() - pb.truncate()) * 0.5 * layout.tile as f32;
+            assert!((shift - shift.round()).abs().max_element() < 1e-2, "cascade {c}: shift {shift}");
+            assert_eq!(a.uniforms.texel[c][0], b.uniforms.texel[c][0], "cascade {c} texel size changed");
+        }
+    }
+}
