@@ -298,8 +298,8 @@ fn dep(
 /// * every subpass → EXTERNAL: its writes before later passes load or sample them, and before
 ///   the readback copies of captured targets;
 /// * EXTERNAL → each later subpass in `sampling` (that samples an earlier pass's image, e.g.
-///   the shadow atlas in the lighting subpass): the earlier pass's depth and colour writes
-///   before its fragment shader reads.
+///   the shadow atlas in the lighting subpass): as EXTERNAL → 0, the earlier passes' writes
+///   before its fragment shader reads (and before its attachments' first loads).
 fn chain_dependencies(n: u32, sampling: &[u32]) -> Vec<vk::SubpassDependency2<'static>> {
     use vk::AccessFlags as A;
     let ext = vk::SUBPASS_EXTERNAL;
@@ -322,7 +322,16 @@ fn chain_dependencies(n: u32, sampling: &[u32]) -> Vec<vk::SubpassDependency2<'s
         deps.push(dep(i, i + 1, COLOR_OUT | TESTS, all_writes, FRAG | TESTS | COLOR_OUT, all_att));
     }
     for &i in sampling.iter().filter(|&&i| i > 0) {
-        deps.push(dep(ext, i, COLOR_OUT | TESTS, all_writes, FRAG, A::SHADER_READ));
+        // As EXTERNAL → 0: this dependency also orders the loads and layout transitions of
+        // the attachments first used in subpass i.
+        deps.push(dep(
+            ext,
+            i,
+            COLOR_OUT | TESTS | FRAG | transfer,
+            all_writes,
+            COLOR_OUT | TESTS | FRAG,
+            all_att | A::SHADER_READ,
+        ));
     }
     for i in 0..n {
         let (dst, access) = (transfer | FRAG | TESTS | COLOR_OUT, A::TRANSFER_READ | A::SHADER_READ | all_att);

@@ -1,0 +1,302 @@
+//! Shadows: analytic footprints of a box over the ground for the sun (cascades) and for a spot
+//! light, no acne on an unoccluded plane at grazing and steep light, the shadow of a box
+//! touching its base, deferred == forward with shadows, and the atlas size limit.
+//!
+//! Lit and shadowed are told apart from the HDR accumulation: each scene renders with
+//! shadows on and off (the scenes have no ambient light), and a pixel is shadowed where the
+//! light's contribution falls below half (`visibility < 0.5`). The analytic answer casts a
+//! ray from the pixel's ground point towards the light against the box.
+
+mod common;
+use common::{diff, rgba16f, save_diff, Gpu};
+use glam::{Mat4, Vec3};
+use vkdefer::render::{RenderedFrame, RendererKind, Settings, ShadowSettings};
+use vkdefer::scene::{Attenuation, Camera, Light, LightKind, Material, MeshData, Scene};
+
+fn settings(on: bool, size: u32) -> Settings {
+    Settings { capture: true, shadows: ShadowSettings { enabled: on, cascades: 4, size }, ..Default::default() }
+}
+
+/// An axis-aligned box: (min, max).
+type Aabb = (Vec3, Vec3);
+
+/// A ground plane of side `ground` with an optional box, lit by `light` only.
+fn scene(camera: Camera, ground: f32, boxed: Option<Aabb>, light: Light) -> Scene {
+    let mut s = Scene { camera, ..Default::default() };
+    let plane = s.add_mesh(MeshData::plane(ground, 1.0));
+    let grey = Material { albedo: Vec3::splat(0.6), specular: Vec3::ZERO, shininess: 8.0, ..Default::default() };
+    s.add_object(plane, grey, Mat4::IDENTITY);
+    if let Some((lo, hi)) = boxed {
+        let cube = s.add_mesh(MeshData::cube());
+        let m = Mat4::from_scale_rotation_translation(hi - lo, glam::Quat::IDENTITY, (lo + hi) * 0.5);
+        s.add_object(cube, Material { albedo: Vec3::new(0.7, 0.3, 0.2), ..grey }, m);
+    }
+    s.lights = vec![light];
+    s
+}
+
+fn spot(position: Vec3, direction: Vec3, outer: f32, range: f32) -> Light {
+    Light {
+        kind: LightKind::Spot {
+            position,
+            direction,
+            attenuation: Attenuation { constant: 1.0, linear: 0.0, quadratic: 0.02 },
+            radius: Some(range),
+            inner_deg: outer * 0.8,
+            outer_deg: outer,
+            exponent: None,
+        },
+        color: Vec3::ONE,
+        intensity: 6.0,
+        shadows: true,
+    }
+}
+
+/// Ray parameter where `o + t d` enters the box (t > 0), if it does.
+fn ray_box(o: Vec3, d: Vec3, (lo, hi): Aabb) -> Option<f32> {
+    let inv = d.recip();
+    let (a, b) = ((lo - o) * inv, (hi - o) * inv);
+    let (near, far) = (a.min(b).max_element(), a.max(b).min_element());
+    (far >= near.max(0.0)).then_some(near.max(0.0))
+}
+
+/// What a pixel shows, analytically.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Px {
+    /// Not the ground (the box or the sky).
+    Other,
+    /// The ground, shadowed by the box or not.
+    Ground { shadowed: bool },
+}
+
+/// Per pixel: the ground point seen, and whether the box hides it from the light;
+/// `to_light(p)` is the unit direction and distance from `p` to the light.
+fn analytic(s: &Scene, boxed: Option<Aabb>, w: u32, h: u32, to_light: impl Fn(Vec3) -> (Vec3, f32)) -> Vec<Px> {
+    let mut out = Vec::with_capacity((w * h) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            let (o, d) = s.camera.ray(x as f32, y as f32, w, h);
+            if d.y >= -1e-6 {
+                out.push(Px::Other);
+                continue;
+            }
+            let t = -o.y / d.y;
+            if boxed.and_then(|b| ray_box(o, d, b)).is_some_and(|tb| tb < t) {
+                out.push(Px::Other);
+                continue;
+            }
+            let p = o + d * t;
+            let (l, dist) = to_light(p);
+            let shadowed = boxed.and_then(|b| ray_box(p + Vec3::Y * 1e-4, l, b)).is_some_and(|tb| tb < dist);
+            out.push(Px::Ground { shadowed });
+        }
+    }
+    out
+}
+
+fn luminance(f: &RenderedFrame, x: u32, y: u32) -> f32 {
+    let c = rgba16f(f.capture("accum").expect("accum captured"), x, y);
+    0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+}
+
+/// Renders `s` with shadows on and off: per pixel (visibility on/off, luminance off).
+fn visibility(gpu: &Gpu, s: &Scene, size: u32, w: u32, h: u32) -> Vec<(f32, f32)> {
+    let on = gpu.render(&settings(true, size), s, w, h);
+    let off = gpu.render(&settings(false, size), s, w, h);
+    let mut v = Vec::with_capacity((w * h) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            let lo = luminance(&off, x, y);
+            v.push((if lo > 0.0 { luminance(&on, x, y) / lo } else { 1.0 }, lo));
+        }
+    }
+    v
+}
+
+/// Agreement of rendered and analytic shadow over the ground pixels within `margin` pixels
+/// of the analytic footprint (and lit by at least `min_light`): (agreeing, counted).
+fn footprint_agreement(px: &[Px], vis: &[(f32, f32)], w: u32, h: u32, margin: i32, min_light: f32) -> (usize, usize) {
+    let shadowed = |x: i32, y: i32| {
+        x >= 0
+            && y >= 0
+            && x < w as i32
+            && y < h as i32
+            && px[(y * w as i32 + x) as usize] == Px::Ground { shadowed: true }
+    };
+    let (mut agree, mut n) = (0, 0);
+    for y in 0..h as i32 {
+        for x in 0..w as i32 {
+            let i = (y * w as i32 + x) as usize;
+            let Px::Ground { shadowed: want } = px[i] else { continue };
+            if vis[i].1 < min_light {
+                continue;
+            }
+            let near = (-margin..=margin).any(|dy| (-margin..=margin).any(|dx| shadowed(x + dx, y + dy)));
+            if !near {
+                continue;
+            }
+            n += 1;
+            if (vis[i].0 < 0.5) == want {
+                agree += 1;
+            }
+        }
+    }
+    (agree, n)
+}
+
+const HOVERING: Aabb = (Vec3::new(-0.6, 0.8, -0.5), Vec3::new(0.6, 1.3, 0.5));
+
+fn top_camera() -> Camera {
+    Camera { position: Vec3::new(0.0, 7.0, 5.0), target: Vec3::new(0.0, 0.0, 0.5), ..Default::default() }
+}
+
+#[test]
+fn sun_shadow_footprint_matches_the_analytic_projection() {
+    let gpu = Gpu::new();
+    let (w, h) = (320, 200);
+    let dir = Vec3::new(0.5, -1.0, 0.35).normalize();
+    let s = scene(top_camera(), 40.0, Some(HOVERING), Light::directional(dir, Vec3::ONE, 1.0));
+    let px = analytic(&s, Some(HOVERING), w, h, |_| (-dir, f32::MAX));
+    let vis = visibility(&gpu, &s, 1024, w, h);
+    let (agree, n) = footprint_agreement(&px, &vis, w, h, 8, 1e-3);
+    let footprint = px.iter().filter(|p| **p == Px::Ground { shadowed: true }).count();
+    assert!(footprint > 500, "the footprint is too small to judge ({footprint} pixels)");
+    let frac = agree as f64 / n as f64;
+    eprintln!("sun: {agree} of {n} pixels agree ({:.2}%), footprint {footprint}", frac * 100.0);
+    assert!(frac >= 0.98, "sun: {agree} of {n} pixels agree ({:.2}%)", frac * 100.0);
+    gpu.finish();
+}
+
+#[test]
+fn spot_shadow_footprint_matches_the_analytic_projection() {
+    let gpu = Gpu::new();
+    let (w, h) = (320, 200);
+    let light_pos = Vec3::new(-0.8, 4.0, -0.6);
+    let s = scene(top_camera(), 40.0, Some(HOVERING), spot(light_pos, Vec3::new(0.25, -1.0, 0.2), 45.0, 14.0));
+    let px = analytic(&s, Some(HOVERING), w, h, |p| ((light_pos - p).normalize(), light_pos.distance(p)));
+    let vis = visibility(&gpu, &s, 1024, w, h);
+    // Inside the cone: where the unshadowed light is at least a tenth of its brightest.
+    let peak = vis.iter().map(|v| v.1).fold(0.0, f32::max);
+    let (agree, n) = footprint_agreement(&px, &vis, w, h, 8, peak * 0.1);
+    assert!(n > 1000, "too few pixels near the footprint ({n})");
+    let frac = agree as f64 / n as f64;
+    eprintln!("spot: {agree} of {n} pixels agree ({:.2}%)", frac * 100.0);
+    assert!(frac >= 0.98, "spot: {agree} of {n} pixels agree ({:.2}%)", frac * 100.0);
+    gpu.finish();
+}
+
+/// An unoccluded plane lit at 10°, 45° and 80° from its normal, seen out to 100 m (all four
+/// cascades): no pixel loses more than 2% of its light.
+#[test]
+fn no_acne_on_an_unoccluded_plane() {
+    let gpu = Gpu::new();
+    let (w, h) = (256, 160);
+    let camera =
+        Camera { position: Vec3::new(0.0, 2.5, 10.0), target: Vec3::new(0.0, 0.0, -20.0), ..Default::default() };
+    for deg in [10.0f32, 45.0, 80.0] {
+        let t = deg.to_radians();
+        let dir = Vec3::new(t.sin() * 0.8, -t.cos(), t.sin() * 0.6).normalize();
+        let s = scene(camera, 200.0, None, Light::directional(dir, Vec3::ONE, 1.0));
+        let vis = visibility(&gpu, &s, 1024, w, h);
+        let lit: Vec<_> = vis.iter().filter(|v| v.1 > 0.0).collect();
+        let dark = lit.iter().filter(|v| v.0 < 0.98).count();
+        assert!(lit.len() > (w * h / 3) as usize, "{deg}°: the plane covers too little");
+        let worst = lit.iter().map(|v| v.0).fold(f32::MAX, f32::min);
+        eprintln!("{deg}°: {} plane pixels, {dark} darkened, lowest visibility {worst:.4}", lit.len());
+        assert_eq!(dark, 0, "{deg}° from the normal: {dark} of {} plane pixels are shadowed (acne)", lit.len());
+    }
+    gpu.finish();
+}
+
+/// A box resting on the ground at 1280x720: its shadow starts at its base. Every ground pixel
+/// that is well inside the analytic shadow (its 5x5 neighbourhood shadowed or box) and 3 to
+/// 12 pixels from the box's image is shadowed, so a lit gap is at most 2 pixels wide.
+#[test]
+fn box_shadow_touches_its_base() {
+    let gpu = Gpu::new();
+    let (w, h) = (1280, 720);
+    let resting: Aabb = (Vec3::new(-0.6, 0.0, -0.6), Vec3::new(0.6, 1.0, 0.6));
+    // The sun behind the box: its shadow falls towards the camera, next to the visible base.
+    let dir = Vec3::new(0.35, -0.8, 0.6).normalize();
+    let camera = Camera { position: Vec3::new(1.5, 3.5, 5.0), target: Vec3::new(0.0, 0.3, 0.0), ..Default::default() };
+    let s = scene(camera, 40.0, Some(resting), Light::directional(dir, Vec3::ONE, 1.0));
+    let px = analytic(&s, Some(resting), w, h, |_| (-dir, f32::MAX));
+    let vis = visibility(&gpu, &s, 2048, w, h);
+    let at = |x: i32, y: i32| px[(y.clamp(0, h as i32 - 1) * w as i32 + x.clamp(0, w as i32 - 1)) as usize];
+    let is_box = |x: i32, y: i32| {
+        // The box, not the sky: a ray that hits it.
+        let (o, d) = s.camera.ray(x as f32, y as f32, w, h);
+        at(x, y) == Px::Other && ray_box(o, d, resting).is_some()
+    };
+    let (mut checked, mut gaps) = (0, Vec::new());
+    for y in 0..h as i32 {
+        for x in 0..w as i32 {
+            if at(x, y) != (Px::Ground { shadowed: true }) {
+                continue;
+            }
+            let interior = (-2..=2).all(|dy| {
+                (-2..=2).all(|dx| matches!(at(x + dx, y + dy), Px::Ground { shadowed: true }) || is_box(x + dx, y + dy))
+            });
+            if !interior {
+                continue;
+            }
+            let dist = (1..=12).find(|&r| {
+                (-r..=r).any(|d| {
+                    is_box(x + d, y - r) || is_box(x + d, y + r) || is_box(x - r, y + d) || is_box(x + r, y + d)
+                })
+            });
+            let Some(dist) = dist.filter(|&d| d >= 3) else { continue };
+            checked += 1;
+            if vis[(y * w as i32 + x) as usize].0 >= 0.5 {
+                gaps.push((x, y, dist));
+            }
+        }
+    }
+    eprintln!("base: {checked} pixels 3..12 px from the box checked, {} lit", gaps.len());
+    assert!(checked > 200, "too few pixels next to the base ({checked})");
+    assert!(
+        gaps.is_empty(),
+        "{} of {checked} pixels 3..12 px from the box are lit, e.g. {:?}",
+        gaps.len(),
+        &gaps[..gaps.len().min(5)]
+    );
+    gpu.finish();
+}
+
+/// Deferred == forward with the sun's cascades and two shadowed spot lights.
+#[test]
+fn deferred_matches_forward_with_shadows() {
+    let gpu = Gpu::new();
+    let (w, h) = (160, 96);
+    let mut s = vkdefer::scene::builtin::basic_scene();
+    s.lights.push(spot(Vec3::new(-2.0, 3.5, 2.0), Vec3::new(0.4, -1.0, -0.5), 35.0, 10.0));
+    s.lights.push(spot(Vec3::new(2.5, 3.0, 1.0), Vec3::new(-0.5, -1.0, -0.6), 30.0, 10.0));
+    let on = Settings { shadows: ShadowSettings { enabled: true, cascades: 4, size: 1024 }, ..Default::default() };
+    let deferred = gpu.render(&on, &s, w, h);
+    let forward = gpu.render(&Settings { renderer: RendererKind::Forward, ..on.clone() }, &s, w, h);
+    let d = diff(&deferred.image, &forward.image, |_, _| true);
+    if d.psnr < 45.0 {
+        let dir = save_diff("shadows-deferred-forward", &deferred.image, &forward.image);
+        panic!("deferred vs forward with shadows: PSNR {:.1} dB, max {} (images in {})", d.psnr, d.max, dir.display());
+    }
+    eprintln!("deferred vs forward with shadows: PSNR {:.1} dB, max {}", d.psnr, d.max);
+    // The shadows must show, or the comparison proves nothing.
+    let off = gpu.render(&Settings { shadows: ShadowSettings { enabled: false, ..on.shadows }, ..on }, &s, w, h);
+    let changed = diff(&deferred.image, &off.image, |_, _| true);
+    assert!(changed.differing > 300 && changed.max > 30, "shadows change too little: {} pixels", changed.differing);
+    gpu.finish();
+}
+
+/// A shadow atlas the device cannot hold is a clear error naming the limit.
+#[test]
+fn oversized_shadow_atlas_names_the_limit() {
+    let gpu = Gpu::new();
+    let s = scene(top_camera(), 40.0, None, Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0));
+    let st = Settings { shadows: ShadowSettings { enabled: true, cascades: 4, size: 16384 }, ..Default::default() };
+    let err = match vkdefer::render::Renderer::new(&gpu.device, &st, &s) {
+        Ok(_) => panic!("a 65536-wide atlas was accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(err.contains("maximum image dimension") && err.contains("--shadow-size"), "{err}");
+    gpu.finish();
+}
