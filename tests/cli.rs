@@ -55,8 +55,9 @@ fn render_writes_stats_json() {
     let passes: Vec<&str> = v["gpu_ms"].as_array().unwrap().iter().map(|p| p[0].as_str().unwrap()).collect();
     // The default scene has a translucent sphere (the FORWARD subpass blends it after
     // lighting) and turns SSAO and bloom on (their passes split the frame; the bloom chain
-    // is timed as one group and a tonemap pass replaces the resolve subpass).
-    assert_eq!(passes, ["geometry", "ssao", "lighting", "forward", "bloom", "tonemap"]);
+    // is timed as one group and a tonemap pass replaces the resolve subpass); its shadows
+    // render first.
+    assert_eq!(passes, ["shadow", "geometry", "ssao", "lighting", "forward", "bloom", "tonemap"]);
     assert!(v["gpu_total_ms"].as_f64().unwrap() > 0.0);
     let frags = v["fragment_invocations"].as_array().unwrap();
     assert!(frags.iter().any(|f| f[0] == "geometry" && f[1].as_u64().unwrap() > 0));
@@ -75,7 +76,7 @@ fn render_writes_stats_json() {
     assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let passes: Vec<&str> = v["gpu_ms"].as_array().unwrap().iter().map(|p| p[0].as_str().unwrap()).collect();
-    assert_eq!(passes, ["forward", "bloom", "tonemap"]);
+    assert_eq!(passes, ["shadow", "forward", "bloom", "tonemap"]);
     assert!(v["fragment_invocations"][0][1].as_u64().unwrap() > 0);
 }
 

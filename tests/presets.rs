@@ -105,6 +105,8 @@ fn profile_reports_traffic_per_preset() {
     let _ = std::fs::remove_dir_all(&dir);
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_vkdefer"))
         .args(["profile", "--width", "96", "--height", "64", "--frames", "2", "--lights", "16", "--bloom", "off"])
+        // The G-buffer presets compared alone: the shadow atlas would dominate a 96x64 frame.
+        .args(["--shadows", "off"])
         .arg("--out-dir")
         .arg(&dir)
         .env("VKDEFER_VALIDATION", "1")

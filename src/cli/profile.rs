@@ -196,6 +196,10 @@ pub(crate) struct ProfileArgs {
     /// Bloom in the profiled frames [default: the scene's: on in the built-in scene].
     #[arg(long, value_enum)]
     pub(crate) bloom: Option<OnOff>,
+    /// Shadow maps in the profiled frames (the shadow pass's atlas is counted like any
+    /// attachment) [default: the scene's: on in the built-in scene].
+    #[arg(long, value_enum)]
+    pub(crate) shadows: Option<OnOff>,
     #[command(flatten)]
     pub(crate) src: SceneArgs,
 }
@@ -220,6 +224,9 @@ pub(crate) fn profile(args: &ProfileArgs) -> Result<()> {
     base.light_volumes = args.light_volumes.unwrap_or(base.light_volumes);
     if let Some(t) = args.bloom {
         base.bloom.enabled = t == OnOff::On;
+    }
+    if let Some(t) = args.shadows {
+        base.shadows.enabled = t == OnOff::On;
     }
     let ssao = match args.ssao {
         SsaoProfile::Off => vec![false],

@@ -753,6 +753,7 @@ position = [0, 3, 0]
 direction = [0, -1, 0]
 cutoff = 25
 exponent = 8
+shadows = false
 
 [[light]]
 type = "directional"
@@ -777,6 +778,9 @@ bloom = true
 bloom_threshold = 2.0
 bloom_intensity = 0.5
 bulbs = true
+shadows = true
+shadow_cascades = 2
+shadow_size = 512
 "#;
         let (scene, settings) = load(&d, text).unwrap();
         assert_eq!(scene.camera.position, Vec3::new(0.0, 2.0, 6.0));
@@ -794,6 +798,11 @@ bulbs = true
         assert_eq!((direction, inner_deg, outer_deg, exponent), (Vec3::NEG_Y, 20.0, 30.0, None));
         let LightKind::Spot { outer_deg, exponent, .. } = scene.lights[2].kind else { panic!() };
         assert_eq!((outer_deg, exponent), (25.0, Some(8.0)));
+        assert_eq!(scene.lights.iter().map(|l| l.shadows).collect::<Vec<_>>(), [true, true, false, true]);
+        assert_eq!(
+            (settings.shadows, settings.shadow_cascades, settings.shadow_size),
+            (Some(true), Some(2), Some(512))
+        );
         assert!(matches!(scene.lights[3].kind, LightKind::Directional { .. }));
         assert_eq!(scene.ambient, Vec3::new(0.1, 0.05, 0.05));
         assert_eq!(scene.background, Vec3::new(0.1, 0.2, 0.3));
