@@ -1,5 +1,5 @@
 //! Shadows: analytic footprints of a box over the ground for the sun (cascades) and for a spot
-//! light, no acne on an unoccluded plane at grazing and steep light, the shadow of a box
+//! light, and of boxes on the six cube faces of a point light, no acne on an unoccluded plane at grazing and steep light, the shadow of a box
 //! touching its base, deferred == forward with shadows, and the atlas size limit.
 //!
 //! Lit and shadowed are told apart from the HDR accumulation: each scene renders with
@@ -263,7 +263,7 @@ fn box_shadow_touches_its_base() {
     gpu.finish();
 }
 
-/// Deferred == forward with the sun's cascades and two shadowed spot lights.
+/// Deferred == forward with the sun's cascades, two shadowed spot lights and a shadowed point light.
 #[test]
 fn deferred_matches_forward_with_shadows() {
     let gpu = Gpu::new();
@@ -271,6 +271,11 @@ fn deferred_matches_forward_with_shadows() {
     let mut s = vkdefer::scene::builtin::basic_scene();
     s.lights.push(spot(Vec3::new(-2.0, 3.5, 2.0), Vec3::new(0.4, -1.0, -0.5), 35.0, 10.0));
     s.lights.push(spot(Vec3::new(2.5, 3.0, 1.0), Vec3::new(-0.5, -1.0, -0.6), 30.0, 10.0));
+    let mut point = Light::point(Vec3::new(0.8, 1.6, 2.2), Vec3::new(1.0, 0.8, 0.5), 3.0, Attenuation::default());
+    if let LightKind::Point { radius, .. } = &mut point.kind {
+        *radius = Some(6.0);
+    }
+    s.lights.push(point);
     let on = Settings { shadows: ShadowSettings { enabled: true, cascades: 4, size: 1024 }, ..Default::default() };
     let deferred = gpu.render(&on, &s, w, h);
     let forward = gpu.render(&Settings { renderer: RendererKind::Forward, ..on.clone() }, &s, w, h);
@@ -298,5 +303,78 @@ fn oversized_shadow_atlas_names_the_limit() {
         Err(e) => e.to_string(),
     };
     assert!(err.contains("maximum image dimension") && err.contains("--shadow-size"), "{err}");
+    gpu.finish();
+}
+
+/// A point light in the middle of a closed room with a box on each of the six axes: the
+/// shadow each box throws on the wall (or floor, or ceiling) behind it matches the analytic
+/// projection from the light, seen by a camera next to the light looking along that axis.
+#[test]
+fn point_shadow_footprints_on_the_six_cube_faces() {
+    let gpu = Gpu::new();
+    let (w, h) = (200, 150);
+    let light_pos = Vec3::new(0.0, 3.0, 0.0);
+    let room: Aabb = (Vec3::new(-3.0, 0.0, -3.0), Vec3::new(3.0, 6.0, 3.0));
+    let axes = [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z];
+    // Boxes off the axis a little, so that each shadow crosses the face's centre and an edge.
+    let boxes: Vec<Aabb> = axes
+        .iter()
+        .map(|&a| {
+            let c = light_pos + a * 1.3 + (Vec3::ONE - a.abs()) * 0.1;
+            (c - Vec3::splat(0.25), c + Vec3::splat(0.25))
+        })
+        .collect();
+    let mut s = Scene::default();
+    let plane = s.add_mesh(MeshData::plane(6.0, 1.0));
+    let cube = s.add_mesh(MeshData::cube());
+    let grey = Material { albedo: Vec3::splat(0.6), specular: Vec3::ZERO, shininess: 8.0, ..Default::default() };
+    for &a in &axes {
+        // The wall facing the light, its normal pointing back along -a.
+        let centre = (room.0 + room.1) * 0.5 + a * 3.0;
+        let m = Mat4::from_rotation_translation(glam::Quat::from_rotation_arc(Vec3::Y, -a), centre);
+        s.add_object(plane, grey, m);
+    }
+    for &(lo, hi) in &boxes {
+        let m = Mat4::from_scale_rotation_translation(hi - lo, glam::Quat::IDENTITY, (lo + hi) * 0.5);
+        s.add_object(cube, Material { albedo: Vec3::new(0.7, 0.3, 0.2), ..grey }, m);
+    }
+    let mut light =
+        Light::point(light_pos, Vec3::ONE, 3.0, Attenuation { constant: 1.0, linear: 0.0, quadratic: 0.05 });
+    if let LightKind::Point { radius, .. } = &mut light.kind {
+        *radius = Some(9.0);
+    }
+    s.lights = vec![light];
+    let mut worst = 1.0f64;
+    for (k, &a) in axes.iter().enumerate() {
+        let up = if a.y.abs() > 0.5 { Vec3::Z } else { Vec3::Y };
+        let side = if a.y.abs() > 0.5 { Vec3::X } else { Vec3::Y };
+        let position = light_pos - a * 0.6 + side * 0.15;
+        s.camera = Camera { position, target: position + a, up, fov_y_deg: 70.0, near: 0.05 };
+        // Analytic: the first box or wall each camera ray meets, then a ray to the light.
+        let mut px = Vec::with_capacity((w * h) as usize);
+        for y in 0..h {
+            for x in 0..w {
+                let (o, d) = s.camera.ray(x as f32, y as f32, w, h);
+                // Leaving the room: the nearest far slab.
+                let inv = d.recip();
+                let exit = ((room.0 - o) * inv).max((room.1 - o) * inv).min_element();
+                if boxes.iter().any(|&b| ray_box(o, d, b).is_some_and(|t| t < exit)) {
+                    px.push(Px::Other);
+                    continue;
+                }
+                let p = o + d * exit;
+                let (l, dist) = ((light_pos - p).normalize(), light_pos.distance(p));
+                let shadowed = boxes.iter().any(|&b| ray_box(p + l * 1e-3, l, b).is_some_and(|t| t < dist));
+                px.push(Px::Ground { shadowed });
+            }
+        }
+        let vis = visibility(&gpu, &s, 1024, w, h);
+        let (agree, n) = footprint_agreement(&px, &vis, w, h, 8, 1e-4);
+        let frac = agree as f64 / n as f64;
+        eprintln!("point face {k} ({a}): {agree} of {n} pixels agree ({:.2}%)", frac * 100.0);
+        assert!(n > 500, "face {k}: too few pixels near the footprint ({n})");
+        worst = worst.min(frac);
+    }
+    assert!(worst >= 0.98, "point light: the worst face agrees on {:.2}% of its pixels", worst * 100.0);
     gpu.finish();
 }

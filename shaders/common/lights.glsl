@@ -55,6 +55,8 @@ vec3 light_contribution(Surface s, GpuLight l) {
         att *= exponent > 0.0 ? pow(c, exponent)
                               : smoothstep(cos_outer, max(l.attenuation_cos_inner.w, cos_outer + 1e-4), c);
         att *= spot_shadow(l.spot.y, s.position, s.normal, L); // shadows.glsl
+    } else {
+        att *= point_shadow(l.spot.y, -to_light, s.position, s.normal, L); // shadows.glsl
     }
     return blinn_phong(s, L, l.radiance_type.rgb * att);
 }

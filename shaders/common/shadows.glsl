@@ -5,7 +5,7 @@
 #ifndef SHADOWS_GLSL
 #define SHADOWS_GLSL
 
-#define SHADOW_TILES 8
+#define SHADOW_TILES 20
 
 layout(set = 0, binding = 5, std140) uniform Shadows {
     mat4 from_view[SHADOW_TILES];  // view space -> tile light clip space
@@ -17,6 +17,7 @@ layout(set = 0, binding = 5, std140) uniform Shadows {
 } shadows;
 
 #ifndef SHADOW_CASTER
+#include "frame.glsl"
 layout(set = 0, binding = 4) uniform sampler2DShadow shadow_atlas;
 
 // Receiver normal offset, in texels of the map at the receiver, at grazing light (scaled by
@@ -74,6 +75,20 @@ float sun_shadow(vec3 p, vec3 n, vec3 l) {
         }
     }
     return 1.0;
+}
+
+// A point light's visibility: `d` the view-space vector from the light to p; the face of
+// its major axis (world space, tile order +X -X +Y -Y +Z -Z) after the light's first tile.
+float point_shadow(float tile, vec3 d, vec3 p, vec3 n, vec3 l) {
+    if (tile < 0.0) {
+        return 1.0;
+    }
+    vec3 w = transpose(mat3(frame.view)) * d;
+    vec3 a = abs(w);
+    int face = a.x >= a.y && a.x >= a.z ? (w.x > 0.0 ? 0 : 1)
+             : a.y >= a.z               ? (w.y > 0.0 ? 2 : 3)
+                                        : (w.z > 0.0 ? 4 : 5);
+    return shadow_tile(int(tile + 0.5) + face, p, n, l);
 }
 
 // A spot light's visibility (tile < 0: it casts no shadow).

@@ -45,7 +45,7 @@ pub struct GpuLight {
     /// constant, linear, quadratic attenuation, cos(inner).
     pub attenuation_cos_inner: [f32; 4],
     /// x: spot exponent (report model) or 0 for the smooth inner/outer falloff; y: shadow
-    /// tile (−1: none).
+    /// tile (−1: none; point lights: the first of six).
     pub spot: [f32; 4],
 }
 
@@ -324,7 +324,11 @@ impl FrameSlot {
         for (i, l) in scene.lights.iter().enumerate() {
             let tile = shadow.light_tile.get(i).copied().unwrap_or(-1) as f32;
             match l.kind {
-                LightKind::Point { position, .. } => points.push((pack_light(l, &view), Some((position, l.range())))),
+                LightKind::Point { position, .. } => {
+                    let mut packed = pack_light(l, &view);
+                    packed.spot[1] = tile;
+                    points.push((packed, Some((position, l.range()))));
+                }
                 LightKind::Spot { position, .. } => {
                     let mut packed = pack_light(l, &view);
                     packed.spot[1] = tile;

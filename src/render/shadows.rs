@@ -16,6 +16,10 @@
 //! * **Spot lights**: a perspective map from the light along its axis, covering the cone
 //!   (plus a small margin) out to its range. Selection rule: the first [`MAX_SPOT_SHADOWS`]
 //!   spot lights of the scene, in scene order, whose `shadows` flag is set.
+//! * **Point lights**: six perspective faces (half-size tiles) along ±X, ±Y, ±Z, each a few
+//!   texels wider than 90° so the PCF kernel of a pixel never leaves the face its major
+//!   axis picks (no seams); depth, not linear distance. Selection rule: the first
+//!   [`MAX_POINT_SHADOWS`] point lights in scene order whose `shadows` flag is set.
 //! * **Filtering and bias** (shader): the receiver is pushed along its normal by a number of
 //!   the map's texels (at its distance, for perspective maps) that grows with the slope
 //!   (`sin` of the angle to the light), plus a rasterizer slope-scaled depth bias on the
@@ -34,10 +38,21 @@ use std::sync::Arc;
 
 /// Spot lights with a shadow map per frame.
 pub const MAX_SPOT_SHADOWS: usize = 4;
-/// Tiles of the atlas at most: the sun's cascades, then the spot lights.
-pub const MAX_TILES: usize = MAX_CASCADES as usize + MAX_SPOT_SHADOWS;
-/// Tiles per atlas row.
+/// Point lights with a (six-face) shadow map per frame.
+pub const MAX_POINT_SHADOWS: usize = 2;
+/// Tiles of the atlas at most: the sun's cascades, the spot lights, six faces per point light.
+pub const MAX_TILES: usize = MAX_CASCADES as usize + MAX_SPOT_SHADOWS + 6 * MAX_POINT_SHADOWS;
+/// Full-size tiles per atlas row (point-light faces: half-size tiles, twice as many a row).
 const ATLAS_COLUMNS: u32 = 4;
+/// Cube faces, in tile order: the axis each looks along and its up vector.
+const CUBE_FACES: [(Vec3, Vec3); 6] = [
+    (Vec3::X, Vec3::Y),
+    (Vec3::NEG_X, Vec3::Y),
+    (Vec3::Y, Vec3::Z),
+    (Vec3::NEG_Y, Vec3::Z),
+    (Vec3::Z, Vec3::Y),
+    (Vec3::NEG_Z, Vec3::Y),
+];
 /// Practical split: the weight of the logarithmic split against the uniform one.
 pub const SPLIT_LAMBDA: f32 = 0.75;
 /// Fraction of a cascade's depth range, at its far end, that blends into the next cascade.
@@ -83,6 +98,8 @@ pub struct AtlasLayout {
     pub cascades: u32,
     /// Tiles after the cascades: spot lights.
     pub spots: u32,
+    /// Then six half-size tiles (cube faces) per point light.
+    pub points: u32,
 }
 
 /// The first directional light (the sun the ambient pass shades), with its index.
@@ -103,29 +120,45 @@ impl AtlasLayout {
         };
         let spots = lights.iter().filter(|l| l.shadows && matches!(l.kind, LightKind::Spot { .. })).count();
         let spots = spots.min(MAX_SPOT_SHADOWS) as u32;
-        (cascades + spots > 0).then_some(AtlasLayout { tile: settings.size, cascades, spots })
+        let points = lights.iter().filter(|l| l.shadows && matches!(l.kind, LightKind::Point { .. })).count();
+        let points = points.min(MAX_POINT_SHADOWS) as u32;
+        (cascades + spots + points > 0).then_some(AtlasLayout { tile: settings.size, cascades, spots, points })
     }
 
     pub fn tiles(&self) -> u32 {
+        self.full() + 6 * self.points
+    }
+
+    /// Full-size tiles: cascades and spot lights.
+    fn full(&self) -> u32 {
         self.cascades + self.spots
     }
 
-    fn columns(&self) -> u32 {
-        self.tiles().clamp(1, ATLAS_COLUMNS)
+    /// Texels per side of a point light's cube face.
+    pub fn face(&self) -> u32 {
+        (self.tile / 2).max(1)
     }
 
-    /// The atlas size: rows of [`ATLAS_COLUMNS`] tiles.
+    /// The atlas size: rows of [`ATLAS_COLUMNS`] full tiles, then rows of twice as many
+    /// half-size cube faces.
     pub fn extent(&self) -> vk::Extent2D {
-        let rows = self.tiles().div_ceil(ATLAS_COLUMNS).max(1);
-        vk::Extent2D { width: self.columns() * self.tile, height: rows * self.tile }
+        let faces = 6 * self.points;
+        let width = (self.full().min(ATLAS_COLUMNS) * self.tile).max(faces.min(2 * ATLAS_COLUMNS) * self.face());
+        let height = self.full().div_ceil(ATLAS_COLUMNS) * self.tile + faces.div_ceil(2 * ATLAS_COLUMNS) * self.face();
+        vk::Extent2D { width: width.max(1), height: height.max(1) }
     }
 
     /// Tile `t` in atlas texels.
     pub fn rect(&self, t: u32) -> vk::Rect2D {
-        let (c, r) = (t % self.columns(), t / self.columns());
+        let (x, y, size) = if t < self.full() {
+            ((t % ATLAS_COLUMNS) * self.tile, (t / ATLAS_COLUMNS) * self.tile, self.tile)
+        } else {
+            let (f, top) = (t - self.full(), self.full().div_ceil(ATLAS_COLUMNS) * self.tile);
+            ((f % (2 * ATLAS_COLUMNS)) * self.face(), top + (f / (2 * ATLAS_COLUMNS)) * self.face(), self.face())
+        };
         vk::Rect2D {
-            offset: vk::Offset2D { x: (c * self.tile) as i32, y: (r * self.tile) as i32 },
-            extent: vk::Extent2D { width: self.tile, height: self.tile },
+            offset: vk::Offset2D { x: x as i32, y: y as i32 },
+            extent: vk::Extent2D { width: size, height: size },
         }
     }
 }
@@ -156,7 +189,7 @@ impl ShadowAtlas {
                 extent.width,
                 extent.height,
                 device.info.name,
-                max / l.columns()
+                (u64::from(max) * u64::from(l.tile) / u64::from(extent.width.max(extent.height))) as u32
             )));
         }
         let features = device.format_features(SHADOW_FORMAT);
@@ -382,7 +415,7 @@ pub fn frame(layout: &AtlasLayout, scene: &FrameScene, bounds: (Vec3, Vec3), asp
     let mut next = layout.cascades;
     for (i, l) in scene.lights.iter().enumerate() {
         let LightKind::Spot { position, direction, outer_deg, .. } = l.kind else { continue };
-        if !l.shadows || next >= layout.tiles() {
+        if !l.shadows || next >= layout.full() {
             continue;
         }
         let range = l.range();
@@ -401,6 +434,29 @@ pub fn frame(layout: &AtlasLayout, scene: &FrameScene, bounds: (Vec3, Vec3), asp
         );
         f.light_tile[i] = next as i32;
         next += 1;
+    }
+
+    // Point lights: six perspective faces, each a little wider than 90° so that the PCF
+    // kernel of a pixel whose major axis picks the face stays on the face (no seams).
+    let mut next = layout.full();
+    for (i, l) in scene.lights.iter().enumerate() {
+        let LightKind::Point { position, .. } = l.kind else { continue };
+        if !l.shadows || next >= layout.tiles() {
+            continue;
+        }
+        let range = l.range();
+        let size = layout.face();
+        let tan_half = 1.0 + 8.0 / size as f32;
+        let near = (range * 0.01).max(0.02);
+        let proj = Mat4::perspective_rh(2.0 * tan_half.atan(), 1.0, near, range.max(near * 2.0));
+        let texel = 2.0 * tan_half / size as f32;
+        for (k, (axis, up)) in CUBE_FACES.iter().enumerate() {
+            let face_view = Mat4::look_to_rh(position, *axis, *up);
+            let cull = Cull::Sphere { centre: position, radius: range };
+            put(u, &mut f.tiles, next + k as u32, proj * face_view, [texel, 1.0, 0.0, 0.0], cull);
+        }
+        f.light_tile[i] = next as i32;
+        next += 6;
     }
     f
 }
@@ -430,9 +486,12 @@ mod tests {
 
     #[test]
     fn layout_rows_of_four() {
-        let l = AtlasLayout { tile: 512, cascades: 4, spots: 2 };
-        assert_eq!(l.extent(), vk::Extent2D { width: 2048, height: 1024 });
+        let l = AtlasLayout { tile: 512, cascades: 4, spots: 2, points: 2 };
+        // Two rows of full tiles, then 12 half-size faces in two rows of 8.
+        assert_eq!(l.extent(), vk::Extent2D { width: 2048, height: 1024 + 512 });
         assert_eq!(l.rect(5).offset, vk::Offset2D { x: 512, y: 512 });
+        assert_eq!((l.rect(6).offset, l.rect(6).extent.width), (vk::Offset2D { x: 0, y: 1024 }, 256));
+        assert_eq!(l.rect(17).offset, vk::Offset2D { x: 768, y: 1280 });
     }
 
     /// Sub-texel camera moves leave each cascade's texel grid where it was: the cascade's
@@ -442,7 +501,7 @@ mod tests {
         let light = Light::directional(Vec3::new(-0.4, -1.0, -0.3), Vec3::ONE, 1.0);
         let mut scene =
             FrameScene { camera: Camera::default(), lights: vec![light], ambient: Vec3::ZERO, background: Vec3::ZERO };
-        let layout = AtlasLayout { tile: 1024, cascades: 4, spots: 0 };
+        let layout = AtlasLayout { tile: 1024, cascades: 4, spots: 0, points: 0 };
         let bounds = (Vec3::splat(-10.0), Vec3::splat(10.0));
         let a = frame(&layout, &scene, bounds, 16.0 / 9.0);
         scene.camera.position += Vec3::new(0.003, 0.0, 0.002);
