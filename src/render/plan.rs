@@ -142,8 +142,8 @@ pub enum SubpassKind {
 }
 
 impl SubpassKind {
-    /// Timing group (`--stats`, bench): geometry, lighting, forward, resolve, ssao, bloom,
-    /// tonemap, fxaa.
+    /// Timing group (`--stats`, bench): shadow, geometry, lighting, forward, resolve, ssao,
+    /// bloom, tonemap, fxaa.
     pub fn group(self) -> &'static str {
         match self {
             SubpassKind::Shadow => "shadow",

@@ -48,7 +48,7 @@ struct Sized {
 /// Teardown: `Drop` waits for the device to go idle, then the fields drop in declaration
 /// order: size-dependent targets, frame slots (with what they retired and their queries),
 /// the pass objects (pipelines, layouts, descriptor sets), the scene's buffers and
-/// textures, samplers, the frame set layout, render passes, the command context, and last
+/// textures, the shadow atlas and its sampler, samplers, the frame set layout, render passes, the command context, and last
 /// this renderer's reference to the device.
 pub struct Renderer {
     sized: Option<Sized>,
