@@ -181,11 +181,14 @@ impl ShadowAtlas {
         let max = device.caps.max_image_dimension_2d;
         if let Some(l) = layout.filter(|_| extent.width > max || extent.height > max) {
             return Err(gpu::Error::Unsupported(format!(
-                "the shadow atlas ({} maps of {}x{} = {}x{}) exceeds the maximum image dimension {max} of {}; \
-                 use --shadow-size {} or less",
-                l.tiles(),
+                "the shadow atlas ({} maps of {}x{} and {} cube faces of {}x{}: {}x{}) exceeds the maximum image \
+                 dimension {max} of {}; use --shadow-size {} or less",
+                l.full(),
                 l.tile,
                 l.tile,
+                6 * l.points,
+                l.face(),
+                l.face(),
                 extent.width,
                 extent.height,
                 device.info.name,
