@@ -107,7 +107,10 @@ fn merged_render_pass_stores_only_the_output() {
             if capture {
                 // Readback: everything is stored and can be copied out.
                 assert_eq!(stored.len(), atts.len(), "{label}: {atts:?}");
-                for (name, _, usage) in images.iter().filter(|i| !i.0.starts_with("default")) {
+                // Not frame attachments: the default textures and, with shadows off, the 1x1
+                // stand-in the frame set's shadow binding points at.
+                let attachment = |n: &str| !n.starts_with("default") && n != "shadow atlas (off)";
+                for (name, _, usage) in images.iter().filter(|i| attachment(i.0)) {
                     assert!(
                         usage.contains(U::TRANSFER_SRC) && !usage.contains(U::TRANSIENT_ATTACHMENT),
                         "{label} {name}"

@@ -471,6 +471,7 @@ fn point_light_matches_hand_computed_attenuation_and_range() {
         },
         color: Vec3::new(1.0, 0.8, 0.6),
         intensity: 3.0,
+        shadows: false,
     };
     let s = wall_scene(vec![light]);
     let want = assert_wall_matches_oracle(&gpu, "point", &s);
@@ -496,6 +497,7 @@ fn spot_lights_match_hand_computed_cone_falloff() {
         },
         color: Vec3::new(0.9, 0.9, 1.0),
         intensity: 4.0,
+        shadows: false,
     };
     // Smooth inner/outer falloff, aimed off the wall's normal (a direction of length 2, so a
     // renderer that forgets to normalise it fails); and the report's cutoff + exponent model.
