@@ -127,15 +127,20 @@ pub enum LightVolumes {
     Backface,
     /// Every light shades every pixel.
     Fullscreen,
+    /// Lights binned into screen tiles x depth slices on the CPU; one full-screen draw loops
+    /// over the pixel's cluster list.
+    Clustered,
 }
 
 impl Choice for LightVolumes {
-    const VARIANTS: &'static [Self] = &[LightVolumes::Stencil, LightVolumes::Backface, LightVolumes::Fullscreen];
+    const VARIANTS: &'static [Self] =
+        &[LightVolumes::Stencil, LightVolumes::Backface, LightVolumes::Fullscreen, LightVolumes::Clustered];
     fn name(self) -> &'static str {
         match self {
             LightVolumes::Stencil => "stencil",
             LightVolumes::Backface => "backface",
             LightVolumes::Fullscreen => "fullscreen",
+            LightVolumes::Clustered => "clustered",
         }
     }
     fn help(self) -> &'static str {
@@ -143,6 +148,9 @@ impl Choice for LightVolumes {
             LightVolumes::Stencil => "Two-sided stencil marking of the volume, then shade marked pixels once",
             LightVolumes::Backface => "Front-face-culled volume with a depth test; no stencil",
             LightVolumes::Fullscreen => "Every light shades every pixel",
+            LightVolumes::Clustered => {
+                "Lights binned per screen tile x depth slice; one full-screen draw loops over the list"
+            }
         }
     }
 }
@@ -335,6 +343,22 @@ impl Default for SsaoSettings {
     }
 }
 
+/// The cluster grid of `--light-volumes clustered` (and of the translucent surfaces' light
+/// lists): square screen tiles of `tile_px` pixels times `slices` exponential view-depth
+/// slices between the near plane and the farthest light.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ClusterGrid {
+    pub tile_px: u32,
+    pub slices: u32,
+}
+
+impl Default for ClusterGrid {
+    fn default() -> Self {
+        ClusterGrid { tile_px: 32, slices: 24 }
+    }
+}
+
 /// Bloom levels with `--bloom on` (the same number as `render::plan::BLOOM_LEVELS`).
 pub const BLOOM_LEVELS: u32 = 5;
 
@@ -418,6 +442,8 @@ pub struct Settings {
     /// Per-target format overrides of the preset.
     pub gbuffer_formats: Vec<FormatOverride>,
     pub light_volumes: LightVolumes,
+    /// The cluster grid (clustered lights and translucent surfaces' light lists).
+    pub clusters: ClusterGrid,
     pub tonemap: Tonemap,
     /// Exposure; with `auto_exposure`, a compensation factor on the metered exposure.
     pub exposure: f32,
@@ -446,6 +472,7 @@ impl Default for Settings {
             gbuffer: Preset::Compact,
             gbuffer_formats: Vec::new(),
             light_volumes: LightVolumes::Stencil,
+            clusters: ClusterGrid::default(),
             tonemap: Tonemap::Aces,
             exposure: 1.0,
             auto_exposure: false,
@@ -504,6 +531,9 @@ mod tests {
         assert!("normal=R5G6B5".parse::<FormatOverride>().unwrap_err().contains("unknown format"));
         assert!("normal".parse::<FormatOverride>().is_err());
         assert_eq!("light-volumes".parse::<DebugView>(), Ok(DebugView::LightVolumes));
-        assert!("stencils".parse::<LightVolumes>().unwrap_err().contains("one of stencil, backface, fullscreen"));
+        assert!("stencils"
+            .parse::<LightVolumes>()
+            .unwrap_err()
+            .contains("one of stencil, backface, fullscreen, clustered"));
     }
 }

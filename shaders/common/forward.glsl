@@ -1,15 +1,13 @@
 // Forward shading of one fragment: the forward renderer loops over every light; translucent
-// surfaces (LIGHT_LISTS defined) over their draw's light list, the lights whose range reaches
-// the object (indices at params.y, count params.z, as bits). Same BRDF as the deferred passes.
+// surfaces (LIGHT_LISTS defined, forward+) over the list of their fragment's cluster, then
+// the extra directional lights. Same BRDF as the deferred passes.
 #ifndef FORWARD_GLSL
 #define FORWARD_GLSL
 #include "frame.glsl"
 #include "material.glsl"
 #include "lights.glsl"
 #ifdef LIGHT_LISTS
-layout(set = 0, binding = 3, std430) readonly buffer LightLists {
-    uint light_list[];
-};
+#include "clusters.glsl"
 #endif
 
 vec3 forward_shade(vec3 position, vec3 normal, vec4 tangent, MaterialSample m) {
@@ -26,10 +24,12 @@ vec3 forward_shade(vec3 position, vec3 normal, vec4 tangent, MaterialSample m) {
         c += blinn_phong(s, normalize(frame.sun_dir.xyz), frame.sun_color.rgb);
     }
 #ifdef LIGHT_LISTS
-    uint first = floatBitsToUint(draw.params.y);
-    uint count = floatBitsToUint(draw.params.z);
-    for (uint k = 0u; k < count; ++k) {
-        c += light_contribution(s, lights[light_list[first + k]]);
+    uvec2 list = cluster_list(gl_FragCoord.xy, position.z);
+    for (uint k = 0u; k < list.y; ++k) {
+        c += light_contribution(s, lights[cluster_data[list.x + k]]);
+    }
+    for (uint i = 0u; i < cluster_extra.y; ++i) {
+        c += light_contribution(s, lights[cluster_extra.x + i]);
     }
 #else
     for (uint i = 0u; i < light_count; ++i) {

@@ -422,7 +422,8 @@ impl State {
                 let m = match self.renderer.settings().light_volumes {
                     LightVolumes::Stencil => LightVolumes::Backface,
                     LightVolumes::Backface => LightVolumes::Fullscreen,
-                    LightVolumes::Fullscreen => LightVolumes::Stencil,
+                    LightVolumes::Fullscreen => LightVolumes::Clustered,
+                    LightVolumes::Clustered => LightVolumes::Stencil,
                 };
                 self.renderer.set_light_volumes(m);
                 eprintln!("demo: light volumes {m:?}");

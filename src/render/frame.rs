@@ -1,11 +1,11 @@
 //! Per-frame data: the frame uniform block and the light array (layouts mirror
 //! `shaders/common/frame.glsl` and `shaders/common/lights.glsl`), and the frame slots that
-//! hold them with everything else that belongs to one frame in flight (light lists,
+//! hold them with everything else that belongs to one frame in flight (cluster light lists,
 //! counts, the settings it was recorded with, its queries and its retire queue).
 
+use super::clusters::{self, ClusterLists};
 use super::queries::{FrameQueries, QueryDecl};
-use super::scene_gpu::Draw;
-use super::{DebugView, LightVolumes};
+use super::{ClusterGrid, DebugView, LightVolumes};
 use crate::scene::{Camera, Light, LightKind, Scene};
 use crate::vk::{self as gpu, Buffer, DescriptorPool, DescriptorSetLayout, Device, RetireQueue};
 use ash::vk;
@@ -168,6 +168,9 @@ pub struct FrameParams {
     pub extent: vk::Extent2D,
     /// Lights in the scene (every kind).
     pub scene_lights: usize,
+    /// Bin the point and spot lights into this grid (clustered lighting, translucent
+    /// surfaces); `None`: the frame binds empty lists.
+    pub clusters: Option<ClusterGrid>,
 }
 
 /// Bytes before the light array in the lights buffer (the count, padded).
@@ -179,16 +182,16 @@ pub struct FrameSlot {
     ubo: Buffer,
     lights: Buffer,
     light_capacity: usize,
-    /// Indices into `lights` per translucent draw, concatenated (`list_ranges`).
-    light_lists: Buffer,
-    list_capacity: usize,
+    /// The cluster grid and light lists (`render::clusters`), as words.
+    clusters: Buffer,
+    cluster_capacity: usize,
     /// Auto-exposure meter: (log2 luminance sum in 1/64 stops, samples).
     pub meter: Buffer,
     pub set: vk::DescriptorSet,
     _pool: DescriptorPool,
     pub counts: LightCounts,
-    /// (first, count) of each translucent draw's light list in `light_lists`.
-    pub list_ranges: Vec<(u32, u32)>,
+    /// Light indices in the cluster lists (the light-list reads of the traffic model).
+    pub cluster_entries: usize,
     pub params: Option<FrameParams>,
     pub queries: Option<FrameQueries>,
     /// Objects this slot's last frame may still use; drained after its fence.
@@ -196,7 +199,7 @@ pub struct FrameSlot {
 }
 
 impl FrameSlot {
-    /// The frame set layout: uniforms, lights, exposure meter, translucent light lists.
+    /// The frame set layout: uniforms, lights, exposure meter, cluster light lists.
     pub fn set_layout(device: &Arc<Device>) -> gpu::Result<DescriptorSetLayout> {
         let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let binding = |i: u32, ty: vk::DescriptorType, stages: vk::ShaderStageFlags| {
@@ -236,7 +239,7 @@ impl FrameSlot {
             &format!("frame descriptor pool {index}"),
         )?;
         let light_capacity = lights.max(16);
-        let list_capacity = 64;
+        let cluster_capacity = 64;
         let slot = FrameSlot {
             index,
             ubo: Buffer::new(
@@ -248,8 +251,8 @@ impl FrameSlot {
             )?,
             lights: lights_buffer(device, light_capacity, index)?,
             light_capacity,
-            light_lists: list_buffer(device, list_capacity, index)?,
-            list_capacity,
+            clusters: cluster_buffer(device, cluster_capacity, index)?,
+            cluster_capacity,
             meter: Buffer::new(
                 device,
                 8,
@@ -260,7 +263,7 @@ impl FrameSlot {
             set: pool.allocate(&[layout.raw])?[0],
             _pool: pool,
             counts: LightCounts::default(),
-            list_ranges: Vec::new(),
+            cluster_entries: 0,
             params: None,
             queries: match queries {
                 Some((decl, subpasses, counters)) => {
@@ -274,54 +277,45 @@ impl FrameSlot {
         Ok(slot)
     }
 
-    /// Writes the uniforms, the light array and the translucent draws' light lists for a frame
+    /// Writes the uniforms, the light array and the cluster light lists for a frame
     /// of `scene` with `params`. The slot's previous frame has completed (its fence was
     /// waited): what it retired is dropped now, and buffers that must grow are replaced and
     /// retired.
-    pub fn update(
-        &mut self,
-        device: &Arc<Device>,
-        scene: &FrameScene,
-        translucent: &[Draw],
-        params: FrameParams,
-    ) -> gpu::Result<()> {
+    pub fn update(&mut self, device: &Arc<Device>, scene: &FrameScene, params: FrameParams) -> gpu::Result<()> {
         self.retired.drain();
         let extent = params.extent;
         let u = frame_uniforms_for(scene, extent.width, extent.height);
         self.ubo.write(0, &[u])?;
         let view = scene.camera.view();
         let first_dir = scene.lights.iter().position(|l| matches!(l.kind, LightKind::Directional { .. }));
-        // (packed light, world-space bounding sphere; directional lights: none)
         let mut points = Vec::new();
         let mut spots = Vec::new();
         let mut dirs = Vec::new();
         for (i, l) in scene.lights.iter().enumerate() {
             match l.kind {
-                LightKind::Point { position, .. } => points.push((pack_light(l, &view), Some((position, l.range())))),
-                LightKind::Spot { position, .. } => spots.push((pack_light(l, &view), Some((position, l.range())))),
-                LightKind::Directional { .. } if Some(i) != first_dir => dirs.push((pack_light(l, &view), None)),
+                LightKind::Point { .. } => points.push(pack_light(l, &view)),
+                LightKind::Spot { .. } => spots.push(pack_light(l, &view)),
+                LightKind::Directional { .. } if Some(i) != first_dir => dirs.push(pack_light(l, &view)),
                 LightKind::Directional { .. } => {}
             }
         }
         self.counts =
             LightCounts { points: points.len() as u32, spots: spots.len() as u32, directional: dirs.len() as u32 };
-        let (all, spheres): (Vec<GpuLight>, Vec<_>) = points.into_iter().chain(spots).chain(dirs).unzip();
-        // Per translucent draw, the lights whose range reaches its bounding sphere (spot
-        // lights by their range sphere; extra directional lights always).
-        let mut lists: Vec<u32> = Vec::new();
-        self.list_ranges.clear();
-        for d in translucent {
-            let first = lists.len() as u32;
-            lists.extend(spheres.iter().enumerate().filter_map(|(i, s)| match s {
-                Some((p, range)) if p.distance(d.centre) > range + d.radius => None,
-                _ => Some(i as u32),
-            }));
-            self.list_ranges.push((first, lists.len() as u32 - first));
-        }
+        let all: Vec<GpuLight> = points.into_iter().chain(spots).chain(dirs).collect();
+        let lists = match params.clusters {
+            Some(grid) => {
+                let proj = scene.camera.projection(extent.width as f32 / extent.height as f32);
+                let volumes = &all[..self.counts.volumes() as usize];
+                clusters::bin(volumes, &proj, extent.width, extent.height, scene.camera.near, grid)
+            }
+            None => ClusterLists::empty(),
+        };
+        self.cluster_entries = lists.indices.len();
+        let words = lists.to_words((self.counts.volumes(), self.counts.directional));
         let mut rewrite = false;
-        if lists.len() > self.list_capacity {
-            self.list_capacity = lists.len().next_power_of_two();
-            let old = std::mem::replace(&mut self.light_lists, list_buffer(device, self.list_capacity, self.index)?);
+        if words.len() > self.cluster_capacity {
+            self.cluster_capacity = words.len().next_power_of_two();
+            let old = std::mem::replace(&mut self.clusters, cluster_buffer(device, self.cluster_capacity, self.index)?);
             self.retired.retire(old);
             rewrite = true;
         }
@@ -340,9 +334,7 @@ impl FrameSlot {
                 self.retired.retire(old);
             }
         }
-        if !lists.is_empty() {
-            self.light_lists.write(0, &lists)?;
-        }
+        self.clusters.write(0, &words)?;
         self.lights.write(0, &[all.len() as u32, 0, 0, 0])?;
         self.lights.write(LIGHT_HEADER, &all)?;
         self.meter.write(0, &[0u32, 0u32])?;
@@ -350,11 +342,18 @@ impl FrameSlot {
         Ok(())
     }
 
+    /// The cluster lists of the last frame, read back from the buffer the GPU read.
+    pub fn cluster_lists(&self) -> Option<ClusterLists> {
+        let bytes = self.clusters.mapped()?;
+        let words: Vec<u32> = bytes.chunks_exact(4).map(|b| u32::from_ne_bytes([b[0], b[1], b[2], b[3]])).collect();
+        ClusterLists::from_words(&words)
+    }
+
     /// Points the slot's descriptor set at its buffers (every binding, always).
     fn write_set(&self, device: &Device) {
         let info = |b: &Buffer| [vk::DescriptorBufferInfo::default().buffer(b.raw).range(vk::WHOLE_SIZE)];
         let (ubo, lights, meter, lists) =
-            (info(&self.ubo), info(&self.lights), info(&self.meter), info(&self.light_lists));
+            (info(&self.ubo), info(&self.lights), info(&self.meter), info(&self.clusters));
         let storage = vk::DescriptorType::STORAGE_BUFFER;
         let buffers =
             [(vk::DescriptorType::UNIFORM_BUFFER, &ubo), (storage, &lights), (storage, &meter), (storage, &lists)];
@@ -373,10 +372,10 @@ impl FrameSlot {
     }
 }
 
-fn list_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<Buffer> {
-    let size = (capacity.max(1) * 4) as u64;
+fn cluster_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<Buffer> {
+    let size = (capacity.max(clusters::HEADER_WORDS) * 4) as u64;
     let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
-    Buffer::new(device, size, usage, MemoryLocation::CpuToGpu, &format!("light lists {slot}"))
+    Buffer::new(device, size, usage, MemoryLocation::CpuToGpu, &format!("cluster light lists {slot}"))
 }
 
 fn lights_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<Buffer> {

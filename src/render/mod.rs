@@ -2,6 +2,7 @@
 //! (G-buffer → stencil-marked lights → tonemap) and the forward reference. The settings
 //! it takes live in [`crate::settings`] and are re-exported here.
 
+pub mod clusters;
 pub mod decode;
 pub mod exposure;
 pub mod frame;
@@ -18,8 +19,8 @@ pub mod textures;
 
 pub use crate::color::{linear_to_srgb, srgb_to_linear};
 pub use crate::settings::{
-    Antialias, BloomSettings, DebugView, FormatOverride, LightVolumes, Preset, RendererKind, Settings, SsaoSettings,
-    Tonemap,
+    Antialias, BloomSettings, ClusterGrid, DebugView, FormatOverride, LightVolumes, Preset, RendererKind, Settings,
+    SsaoSettings, Tonemap,
 };
 pub use crate::vk::{Error, OutOfMemory};
 pub use frame::FrameScene;

@@ -358,13 +358,22 @@ impl Renderer {
             eye: self.view.camera.position,
             extent,
             scene_lights: self.view.lights.len(),
+            clusters: (s.renderer == super::RendererKind::Deferred
+                && (s.light_volumes == LightVolumes::Clustered || !self.scene.translucent.is_empty()))
+            .then_some(s.clusters),
         }
     }
 
     /// Writes frame slot `slot`'s uniforms, lights and parameters.
     fn update_frame_data(&mut self, slot: usize, extent: vk::Extent2D) -> gpu::Result<()> {
         let params = self.frame_params(extent);
-        self.slots[slot].update(&self.device, &self.view, &self.scene.translucent, params)
+        self.slots[slot].update(&self.device, &self.view, params)
+    }
+
+    /// The cluster light lists the last frame of slot 0 read (an offscreen renderer's only
+    /// slot), decoded from the GPU buffer: tests check them against the lights.
+    pub fn cluster_lists(&self) -> Option<super::clusters::ClusterLists> {
+        self.slots.first()?.cluster_lists()
     }
 
     /// Renders one frame offscreen at `width × height` and reads it back.

@@ -1,6 +1,7 @@
 //! The forward reference renderer's subpass: every opaque mesh shaded by looping over every
 //! light per fragment (the oracle the deferred image is tested against), then the light
-//! bulbs and translucent surfaces as the deferred FORWARD subpass draws them.
+//! bulbs and translucent surfaces as the deferred FORWARD subpass draws them, lit by every
+//! light (the deferred subpass uses the cluster lists).
 
 use super::translucent::Translucent;
 use super::{desc, BuildCtx, FrameCtx, Pass};
@@ -27,7 +28,7 @@ impl ForwardReference {
         d.depth = DepthMode::REVERSE_Z_WRITE;
         let pipeline = Pipeline::graphics(ctx.device, &d)?;
         let counter = ctx.queries.counter("forward", true, true);
-        Ok(ForwardReference { pipeline, extras: Translucent::build(ctx, None)?, counter })
+        Ok(ForwardReference { pipeline, extras: Translucent::build(ctx, None, false)?, counter })
     }
 }
 

@@ -10,6 +10,9 @@
 //!    * `backface`: back faces behind the surface (reverse-Z LESS_OR_EQUAL), one instanced
 //!      draw per volume mesh.
 //!    * `fullscreen`: every light shades every geometry pixel.
+//!    * `clustered`: one full-screen draw; each pixel loops over its cluster's light list
+//!      (`render::clusters`, binned before the render pass). Its heat map shows the list's
+//!      length.
 //! 3. Directional lights beyond the first: full-screen, instanced.
 //!
 //! Debug views replace step 1 by a decoded G-buffer target, or steps 2–3 by the stencil
@@ -58,6 +61,9 @@ pub struct Lighting {
     /// Two-sided stencil marking of a light volume: no colour, depth test without writes.
     mark: Pipeline,
     shade: LightPipelines,
+    /// Every point and spot light in one full-screen draw over the cluster lists (the heat
+    /// map too: the push-constant view selects it).
+    clustered: Pipeline,
     /// The same draws writing one count per light: the stencil-coverage heat map.
     heat: LightPipelines,
     /// Light volumes as lines (needs fillModeNonSolid).
@@ -143,6 +149,11 @@ impl Lighting {
         };
         let light_fs = ShaderModule::new(device, &preset.shader("lighting/light.frag"))?;
         let flat_fs = ShaderModule::new(device, "lighting/volume_flat.frag")?;
+        let clustered_fs = ShaderModule::new(device, &preset.shader("lighting/clustered.frag"))?;
+        let mut clustered = desc(ctx, "clustered lights", layout.raw, fullscreen.raw, Some(clustered_fs.raw));
+        clustered.depth = GEOMETRY_PIXELS;
+        clustered.blend = BlendMode::Additive;
+        let clustered = Pipeline::graphics(device, &clustered)?;
         let shade =
             lights(["light shade (stencil)", "light shade (backface)", "light shade (full screen)"], &light_fs)?;
         let heat = lights(["light heat (stencil)", "light heat (backface)", "light heat (full screen)"], &flat_fs)?;
@@ -163,6 +174,7 @@ impl Lighting {
             debug_view,
             mark,
             shade,
+            clustered,
             heat,
             wireframe,
             inputs: None,
@@ -213,6 +225,10 @@ impl Lighting {
             LightVolumes::Fullscreen => {
                 enc.bind_pipeline(&shading.fullscreen);
                 counted(0, &|| enc.draw(3, volumes, 0, 0));
+            }
+            LightVolumes::Clustered => {
+                enc.bind_pipeline(&self.clustered);
+                counted(0, &|| enc.draw(3, 1, 0, 0));
             }
         }
     }
@@ -323,7 +339,7 @@ impl Pass for Lighting {
         match slot.params {
             Some(p) if volumes > 0 && !p.debug_view.replaces_lighting() => match p.light_volumes {
                 LightVolumes::Stencil => 2 * volumes,
-                LightVolumes::Backface | LightVolumes::Fullscreen => 1,
+                LightVolumes::Backface | LightVolumes::Fullscreen | LightVolumes::Clustered => 1,
             },
             _ => 0,
         }

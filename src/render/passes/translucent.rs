@@ -27,11 +27,13 @@ impl Translucent {
     /// The deferred subpass (counted).
     pub fn new(ctx: &mut BuildCtx) -> gpu::Result<Translucent> {
         let counter = ctx.queries.counter("forward", false, true);
-        Translucent::build(ctx, Some(counter))
+        Translucent::build(ctx, Some(counter), true)
     }
 
-    /// Pipelines for the subpass of `ctx`; `counter` counts its samples.
-    pub fn build(ctx: &BuildCtx, counter: Option<Counter>) -> gpu::Result<Translucent> {
+    /// Pipelines for the subpass of `ctx`; `counter` counts its samples. With `cluster_lists`
+    /// translucent surfaces loop over their fragment's cluster list (forward+), else over
+    /// every light (the forward reference).
+    pub fn build(ctx: &BuildCtx, counter: Option<Counter>, cluster_lists: bool) -> gpu::Result<Translucent> {
         let layout = ctx.scene.layout.raw;
         let bulbs = if ctx.settings.bulbs {
             let vs = ShaderModule::new(ctx.device, "forward/bulb.vert")?;
@@ -45,7 +47,10 @@ impl Translucent {
             None
         };
         let vs = ShaderModule::new(ctx.device, "forward/scene.vert")?;
-        let fs = ShaderModule::new(ctx.device, "forward/translucent.frag")?;
+        let fs = ShaderModule::new(
+            ctx.device,
+            if cluster_lists { "forward/translucent.frag" } else { "forward/translucent_all.frag" },
+        )?;
         let faces = |name: &'static str, cull: vk::CullModeFlags| {
             let mut d = desc(ctx, name, layout, vs.raw, Some(fs.raw));
             d.vertex = Some(scene_vertex());
@@ -76,27 +81,14 @@ impl Translucent {
     }
 
     /// Translucent draws, farthest first (sorted per frame by the distance of their
-    /// centres), each as its back faces then its front faces, with its light list.
+    /// centres), each as its back faces then its front faces.
     fn draw_translucent(&self, enc: &Encoder, frame: &FrameCtx) {
         let eye = frame.params.eye;
-        let mut order: Vec<Draw> = frame
-            .scene
-            .translucent
-            .iter()
-            .enumerate()
-            .map(|(i, d)| {
-                // params.y, params.z: first index and count of the light list, as bits.
-                let (first, count) = frame.slot.list_ranges.get(i).copied().unwrap_or_default();
-                let mut d = d.clone();
-                d.push.params[1] = f32::from_bits(first);
-                d.push.params[2] = f32::from_bits(count);
-                d
-            })
-            .collect();
+        let mut order: Vec<&Draw> = frame.scene.translucent.iter().collect();
         order.sort_by(|a, b| (b.centre - eye).length_squared().total_cmp(&(a.centre - eye).length_squared()));
         for d in &order {
             for faces in &self.faces {
-                frame.scene.draw_list(enc, faces, frame.frame_set(), std::iter::once(d));
+                frame.scene.draw_list(enc, faces, frame.frame_set(), std::iter::once(*d));
             }
         }
     }

@@ -1,0 +1,38 @@
+#version 460
+// `--light-volumes clustered`: every point and spot light in one full-screen draw. The pixel
+// finds its cluster from its depth and loops over the cluster's list; the light-heat view
+// shows the list's length instead (1/64 per light, like the volume methods' heat map).
+layout(early_fragment_tests) in;
+#include "frame.glsl"
+#include "lights.glsl"
+#include "clusters.glsl"
+#define GBUFFER_READ
+#include "gbuffer.glsl"
+
+layout(push_constant) uniform View {
+    uint view; // mirrors render::DebugView
+} dbg;
+layout(location = 0) out vec4 out_accum;
+
+#define VIEW_LIGHT_HEAT 8u
+
+void main() {
+    float depth = gbuffer_depth();
+    if (depth <= 0.0) {
+        discard; // sky: no surface here
+    }
+    uvec2 list = cluster_list(gl_FragCoord.xy, view_position_from_depth(gl_FragCoord.xy, depth).z);
+    if (dbg.view == VIEW_LIGHT_HEAT) {
+        out_accum = vec4(float(list.y) / 64.0, 0.0, 0.0, 0.0);
+        return;
+    }
+    if (list.y == 0u) {
+        discard;
+    }
+    Surface s = gbuffer_read(gl_FragCoord.xy);
+    vec3 c = vec3(0.0);
+    for (uint k = 0u; k < list.y; ++k) {
+        c += light_contribution(s, lights[cluster_data[list.x + k]]);
+    }
+    out_accum = vec4(c, 0.0);
+}

@@ -1,0 +1,397 @@
+//! Clustered light lists (DESIGN.md §10): point and spot lights binned on the CPU into a 3D
+//! grid of clusters, square screen tiles × exponential view-depth slices, before the render
+//! pass. The lighting subpass of `--light-volumes clustered` and the translucent surfaces
+//! (forward+) find their pixel's cluster and loop over its list.
+//!
+//! * Slices: slice `k` holds view depths `near · e^(k / scale) .. near · e^((k + 1) / scale)`,
+//!   `scale = slices / ln(far / near)`, `far` the farthest reach of any light (nothing is lit
+//!   beyond it). The shader computes `floor(ln(depth / near) · scale)` — the same formula.
+//! * Binning runs one slice per rayon task: each light whose depth range meets the slice
+//!   projects its bounding box (clipped to the slice) to a tile rectangle; each cluster of the
+//!   rectangle keeps the light if its range sphere meets the cluster's view-space box and, for
+//!   a spot light, its cone meets the box's bounding sphere. Every test is conservative (boxes
+//!   grown by [`MARGIN`]), so a light is never missed; a cluster may list a light that lights
+//!   none of its pixels.
+//! * The buffer (`shaders/common/clusters.glsl`): a 48-byte header (grid, depth mapping,
+//!   extra directional lights), then the array `cluster_data`: per cluster `(first, count)`
+//!   with `first` indexing `cluster_data`, then the light indices. Cluster `c = (slice · tiles_y + tile_y) · tiles_x + tile_x`.
+//!   Lists keep the light order (ascending indices).
+
+use super::frame::{GpuLight, LIGHT_SPOT};
+use crate::settings::ClusterGrid;
+use glam::{Mat4, Vec3};
+use rayon::prelude::*;
+
+/// Relative growth of every cluster box and light sphere against float round-off between
+/// the CPU's and the shader's cluster arithmetic (and fp16 G-buffer positions).
+const MARGIN: f32 = 1e-3;
+
+/// Words before the per-cluster `(first, count)` pairs.
+pub const HEADER_WORDS: usize = 12;
+
+/// The grid of one frame: its size and the depth → slice mapping.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grid {
+    pub tiles_x: u32,
+    pub tiles_y: u32,
+    /// 0: no lists this frame (every cluster empty).
+    pub slices: u32,
+    pub tile_px: u32,
+    pub near: f32,
+    /// slices / ln(far / near).
+    pub scale: f32,
+}
+
+impl Grid {
+    /// The grid for `width × height` pixels with lights reaching view depth `far` at most.
+    pub fn new(settings: ClusterGrid, width: u32, height: u32, near: f32, far: f32) -> Grid {
+        let tile_px = settings.tile_px.max(1);
+        let slices = settings.slices.max(1);
+        let far = far.max(near * 1.01);
+        Grid {
+            tiles_x: width.div_ceil(tile_px),
+            tiles_y: height.div_ceil(tile_px),
+            slices,
+            tile_px,
+            near,
+            scale: slices as f32 / (far / near).ln(),
+        }
+    }
+
+    pub fn clusters(&self) -> usize {
+        (self.tiles_x * self.tiles_y * self.slices) as usize
+    }
+
+    /// The slice of view depth `depth` (> 0), `None` beyond the last one.
+    pub fn slice_of(&self, depth: f32) -> Option<u32> {
+        let s = ((depth / self.near).ln() * self.scale).floor().max(0.0);
+        (s < self.slices as f32).then_some(s as u32)
+    }
+
+    /// The cluster of the fragment at `frag` (pixel centre) with view depth `depth`.
+    pub fn cluster_of(&self, frag: (f32, f32), depth: f32) -> Option<usize> {
+        let s = self.slice_of(depth)?;
+        let tx = (frag.0 as u32 / self.tile_px).min(self.tiles_x - 1);
+        let ty = (frag.1 as u32 / self.tile_px).min(self.tiles_y - 1);
+        Some(((s * self.tiles_y + ty) * self.tiles_x + tx) as usize)
+    }
+
+    /// View depths bounding slice `k`.
+    fn slice_depths(&self, k: u32) -> (f32, f32) {
+        let d = |k: u32| self.near * (k as f32 / self.scale).exp();
+        (d(k) * (1.0 - MARGIN), d(k + 1) * (1.0 + MARGIN))
+    }
+}
+
+/// One frame's lists, as binned or as read back from the GPU buffer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClusterLists {
+    pub grid: Grid,
+    /// Per cluster: (first index into `indices`, count).
+    pub cells: Vec<(u32, u32)>,
+    pub indices: Vec<u32>,
+}
+
+impl ClusterLists {
+    /// No lists (a grid of zero slices): what a frame without clustered lighting or
+    /// translucent surfaces binds.
+    pub fn empty() -> ClusterLists {
+        let grid = Grid { tiles_x: 1, tiles_y: 1, slices: 0, tile_px: 1, near: 1.0, scale: 1.0 };
+        ClusterLists { grid, cells: Vec::new(), indices: Vec::new() }
+    }
+
+    /// The light indices of cluster `c`.
+    pub fn list(&self, c: usize) -> &[u32] {
+        let (first, count) = self.cells.get(c).copied().unwrap_or_default();
+        &self.indices[first as usize..(first + count) as usize]
+    }
+
+    /// The words of the GPU buffer; `directional` = (first, count) of the extra directional
+    /// lights in the light array.
+    pub fn to_words(&self, directional: (u32, u32)) -> Vec<u32> {
+        let g = &self.grid;
+        // `first` counts from the word after the header (the shader's `cluster_data[0]`).
+        let base = (2 * self.cells.len()) as u32;
+        let mut w = Vec::with_capacity(HEADER_WORDS + base as usize + self.indices.len());
+        w.extend([g.tiles_x, g.tiles_y, g.slices, g.tile_px]);
+        w.extend([g.near.to_bits(), g.scale.to_bits(), 0, 0]);
+        w.extend([directional.0, directional.1, 0, 0]);
+        w.extend(self.cells.iter().flat_map(|&(first, count)| [base + first, count]));
+        w.extend_from_slice(&self.indices);
+        w
+    }
+
+    /// The lists from the GPU buffer's words (inverse of [`ClusterLists::to_words`]).
+    pub fn from_words(w: &[u32]) -> Option<ClusterLists> {
+        let h = w.get(..HEADER_WORDS)?;
+        let grid = Grid {
+            tiles_x: h[0],
+            tiles_y: h[1],
+            slices: h[2],
+            tile_px: h[3],
+            near: f32::from_bits(h[4]),
+            scale: f32::from_bits(h[5]),
+        };
+        let n = grid.clusters();
+        let base = HEADER_WORDS + 2 * n;
+        let pairs = w.get(HEADER_WORDS..base)?;
+        let cells: Vec<(u32, u32)> = pairs.chunks(2).map(|p| (p[0].wrapping_sub(2 * n as u32), p[1])).collect();
+        let total = cells.iter().map(|&(f, c)| (f + c) as usize).max().unwrap_or(0);
+        let indices = w.get(base..base + total)?.to_vec();
+        Some(ClusterLists { grid, cells, indices })
+    }
+}
+
+/// A point or spot light as the binning sees it (view space).
+struct Bounds {
+    centre: Vec3,
+    range: f32,
+    /// Spot lights: (axis, cos outer, sin outer).
+    cone: Option<(Vec3, f32, f32)>,
+}
+
+/// Bins `lights` (the point and spot lights of the GPU array, view space, in array order)
+/// for a `width × height` frame with projection `proj` (reverse-Z, near plane `near`).
+pub fn bin(
+    lights: &[GpuLight],
+    proj: &Mat4,
+    width: u32,
+    height: u32,
+    near: f32,
+    settings: ClusterGrid,
+) -> ClusterLists {
+    let bounds: Vec<Bounds> = lights
+        .iter()
+        .map(|l| {
+            let p = l.position_range;
+            let range = p[3] * (1.0 + MARGIN);
+            let cone = (l.radiance_type[3] == LIGHT_SPOT).then(|| {
+                let d = l.direction_cos_outer;
+                let cos = d[3].clamp(-1.0, 1.0);
+                (Vec3::new(d[0], d[1], d[2]).normalize(), cos, (1.0 - cos * cos).max(0.0).sqrt())
+            });
+            Bounds { centre: Vec3::new(p[0], p[1], p[2]), range, cone }
+        })
+        .collect();
+    let far = bounds.iter().map(|b| -b.centre.z + b.range).fold(near * 2.0, f32::max);
+    let grid = Grid::new(settings, width, height, near, far);
+    // View-space slopes (x / depth, y / depth) of the tile boundaries: x_view = slope · depth.
+    let (px, py) = (proj.x_axis.x, proj.y_axis.y);
+    let slope_x: Vec<f32> =
+        (0..=grid.tiles_x).map(|t| ((t * grid.tile_px).min(width) as f32 / width as f32 * 2.0 - 1.0) / px).collect();
+    let slope_y: Vec<f32> =
+        (0..=grid.tiles_y).map(|t| ((t * grid.tile_px).min(height) as f32 / height as f32 * 2.0 - 1.0) / py).collect();
+    // Tile of a slope (inverse of the above), clamped to the grid.
+    let tile_of = |slope: f32, proj_scale: f32, size: u32, tiles: u32| -> i64 {
+        let pixel = (slope * proj_scale + 1.0) * 0.5 * size as f32;
+        ((pixel / grid.tile_px as f32).floor() as i64).clamp(0, tiles as i64 - 1)
+    };
+    let per_tile = (grid.tiles_x * grid.tiles_y) as usize;
+    let slices: Vec<(Vec<u32>, Vec<u32>)> = (0..grid.slices)
+        .into_par_iter()
+        .map(|k| {
+            let (d0, d1) = grid.slice_depths(k);
+            let mut pairs: Vec<(u32, u32)> = Vec::new();
+            for (li, b) in bounds.iter().enumerate() {
+                let depth = -b.centre.z;
+                let (a0, a1) = ((depth - b.range).max(d0), (depth + b.range).min(d1));
+                if a0 > a1 {
+                    continue;
+                }
+                // Tile rectangle of the sphere's box clipped to the slice (all in front of
+                // the camera, so the box projects inside its corners' hull).
+                let (x0, x1) = (b.centre.x - b.range, b.centre.x + b.range);
+                let (y0, y1) = (b.centre.y - b.range, b.centre.y + b.range);
+                let sx = [x0 / a0, x0 / a1, x1 / a0, x1 / a1];
+                let sy = [y0 / a0, y0 / a1, y1 / a0, y1 / a1];
+                let range_of = |s: [f32; 4], scale: f32, size: u32, tiles: u32| {
+                    let lo = s.iter().copied().fold(f32::MAX, f32::min);
+                    let hi = s.iter().copied().fold(f32::MIN, f32::max);
+                    let (t0, t1) = (tile_of(lo, scale, size, tiles), tile_of(hi, scale, size, tiles));
+                    (t0.min(t1) as u32, t0.max(t1) as u32)
+                };
+                let (tx0, tx1) = range_of(sx, px, width, grid.tiles_x);
+                let (ty0, ty1) = range_of(sy, py, height, grid.tiles_y);
+                for ty in ty0..=ty1 {
+                    let (ya, yb) = (slope_y[ty as usize], slope_y[ty as usize + 1]);
+                    let (ylo, yhi) = span(ya, yb, d0, d1);
+                    for tx in tx0..=tx1 {
+                        let (xa, xb) = (slope_x[tx as usize], slope_x[tx as usize + 1]);
+                        let (xlo, xhi) = span(xa, xb, d0, d1);
+                        let lo = Vec3::new(xlo, ylo, -d1);
+                        let hi = Vec3::new(xhi, yhi, -d0);
+                        if touches(b, lo, hi) {
+                            pairs.push((ty * grid.tiles_x + tx, li as u32));
+                        }
+                    }
+                }
+            }
+            // Counting sort by cluster, stable: each list keeps the light order.
+            let mut counts = vec![0u32; per_tile];
+            for &(c, _) in &pairs {
+                counts[c as usize] += 1;
+            }
+            let mut next: Vec<u32> = counts
+                .iter()
+                .scan(0u32, |acc, &n| {
+                    let first = *acc;
+                    *acc += n;
+                    Some(first)
+                })
+                .collect();
+            let mut indices = vec![0u32; pairs.len()];
+            for &(c, l) in &pairs {
+                indices[next[c as usize] as usize] = l;
+                next[c as usize] += 1;
+            }
+            (counts, indices)
+        })
+        .collect();
+    let mut cells = Vec::with_capacity(grid.clusters());
+    let mut indices = Vec::with_capacity(slices.iter().map(|s| s.1.len()).sum());
+    for (counts, list) in slices {
+        let mut first = indices.len() as u32;
+        for n in counts {
+            cells.push((first, n));
+            first += n;
+        }
+        indices.extend(list);
+    }
+    ClusterLists { grid, cells, indices }
+}
+
+/// View-space extent along one axis of a tile between boundary slopes `a`, `b`, over view
+/// depths `d0..d1`, grown by the margin.
+fn span(a: f32, b: f32, d0: f32, d1: f32) -> (f32, f32) {
+    let v = [a * d0, a * d1, b * d0, b * d1];
+    let lo = v.iter().copied().fold(f32::MAX, f32::min);
+    let hi = v.iter().copied().fold(f32::MIN, f32::max);
+    let pad = (hi - lo).abs() * MARGIN + 1e-5;
+    (lo - pad, hi + pad)
+}
+
+/// Whether light `b` may reach a point of the box `lo..hi`: its range sphere meets the box
+/// and, for a spot light, its cone meets the box's bounding sphere.
+fn touches(b: &Bounds, lo: Vec3, hi: Vec3) -> bool {
+    let closest = b.centre.clamp(lo, hi);
+    if closest.distance_squared(b.centre) > b.range * b.range {
+        return false;
+    }
+    let Some((axis, cos, sin)) = b.cone else { return true };
+    let centre = (lo + hi) * 0.5;
+    let radius = (hi - lo).length() * 0.5;
+    let v = centre - b.centre;
+    let along = v.dot(axis);
+    let across = (v.length_squared() - along * along).max(0.0).sqrt();
+    // Signed distance of the sphere centre from the cone's side (Wronski's test).
+    let outside_side = cos * across - along * sin > radius;
+    let behind = along < -radius;
+    let beyond = along > radius + b.range;
+    !(outside_side || behind || beyond)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::frame::pack_light;
+    use crate::scene::{Attenuation, Camera, Light, LightKind};
+
+    fn point(p: Vec3, r: f32) -> Light {
+        Light {
+            kind: LightKind::Point {
+                position: p,
+                attenuation: Attenuation { constant: 1.0, linear: 0.0, quadratic: 1.0 },
+                radius: Some(r),
+            },
+            color: Vec3::ONE,
+            intensity: 1.0,
+        }
+    }
+
+    /// Every pixel of a dense depth grid finds every light whose sphere (or cone) holds its
+    /// view-space point in its cluster's list.
+    #[test]
+    fn no_light_missed_on_a_synthetic_depth_field() {
+        let cam = Camera::default();
+        let (w, h) = (96, 64);
+        let proj = cam.projection(w as f32 / h as f32);
+        let view = cam.view();
+        let mut lights = Vec::new();
+        let mut seed = 7u32;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
+            (seed >> 8) as f32 / (1u32 << 24) as f32
+        };
+        for i in 0..200 {
+            let p = Vec3::new(rnd() * 12.0 - 6.0, rnd() * 4.0 - 1.0, rnd() * 14.0 - 9.0);
+            let r = 0.2 + rnd() * 2.5;
+            if i % 3 == 0 {
+                lights.push(Light {
+                    kind: LightKind::Spot {
+                        position: p,
+                        direction: Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5),
+                        attenuation: Attenuation { constant: 1.0, linear: 0.0, quadratic: 1.0 },
+                        radius: Some(r),
+                        inner_deg: 10.0,
+                        outer_deg: 10.0 + rnd() * 60.0,
+                        exponent: None,
+                    },
+                    color: Vec3::ONE,
+                    intensity: 1.0,
+                });
+            } else {
+                lights.push(point(p, r));
+            }
+        }
+        lights.push(point(cam.position, 1.0)); // the camera inside a light
+        let gpu: Vec<GpuLight> = lights.iter().map(|l| pack_light(l, &view)).collect();
+        let lists = bin(&gpu, &proj, w, h, cam.near, ClusterGrid { tile_px: 8, slices: 16 });
+        let inv = proj.inverse();
+        let mut checked = 0;
+        for y in 0..h {
+            for x in 0..w {
+                for depth in [0.06f32, 0.3, 1.0, 2.5, 5.0, 9.0, 14.0] {
+                    let frag = (x as f32 + 0.5, y as f32 + 0.5);
+                    let ndc = glam::Vec2::new(frag.0 / w as f32 * 2.0 - 1.0, frag.1 / h as f32 * 2.0 - 1.0);
+                    let d = proj.project_point3(Vec3::new(0.0, 0.0, -depth)).z;
+                    let p = inv.project_point3(ndc.extend(d));
+                    let cluster = lists.grid.cluster_of(frag, -p.z);
+                    for (i, l) in gpu.iter().enumerate() {
+                        if lights_point(l, p) {
+                            let c = cluster.unwrap_or_else(|| panic!("lit point {p} beyond the last slice"));
+                            assert!(lists.list(c).contains(&(i as u32)), "light {i} missed at {frag:?} depth {depth}");
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 1000, "only {checked} lit samples");
+    }
+
+    /// The shader's test: inside the range and (spot) inside the outer cone.
+    fn lights_point(l: &GpuLight, p: Vec3) -> bool {
+        let c = Vec3::from_slice(&l.position_range[..3]);
+        let to = p - c;
+        let d = to.length();
+        if d >= l.position_range[3] || d <= 0.0 {
+            return false;
+        }
+        if l.radiance_type[3] == LIGHT_SPOT {
+            let axis = Vec3::from_slice(&l.direction_cos_outer[..3]);
+            return (to / d).dot(axis) > l.direction_cos_outer[3];
+        }
+        true
+    }
+
+    #[test]
+    fn words_round_trip() {
+        let cam = Camera::default();
+        let view = cam.view();
+        let gpu: Vec<GpuLight> =
+            (0..20).map(|i| pack_light(&point(Vec3::new(i as f32 * 0.5 - 5.0, 0.5, -2.0), 1.5), &view)).collect();
+        let lists = bin(&gpu, &cam.projection(1.5), 120, 80, cam.near, ClusterGrid::default());
+        assert!(!lists.indices.is_empty());
+        assert_eq!(ClusterLists::from_words(&lists.to_words((20, 0))), Some(lists));
+    }
+}
