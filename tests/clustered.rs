@@ -174,6 +174,24 @@ fn translucent_scene() -> Scene {
         s.add_object(sphere, m, Mat4::from_translation(Vec3::new(x, 0.8, 0.0)));
     }
     s.lights.extend(builtin::random_lights(400, 9));
+    // Spot lights aimed at the spheres from above and from the side (cone culling matters).
+    for (position, target) in
+        [(Vec3::new(-2.5, 4.0, 1.0), Vec3::new(-2.5, 0.8, 0.0)), (Vec3::new(3.5, 1.5, 3.0), Vec3::new(2.5, 0.8, 0.0))]
+    {
+        s.lights.push(Light {
+            kind: LightKind::Spot {
+                position,
+                direction: target - position,
+                attenuation: Attenuation { constant: 1.0, linear: 0.1, quadratic: 0.05 },
+                radius: Some(7.0),
+                inner_deg: 8.0,
+                outer_deg: 14.0,
+                exponent: None,
+            },
+            color: Vec3::new(0.3, 0.7, 1.0),
+            intensity: 5.0,
+        });
+    }
     // A second directional light: not in the cluster lists, looped over separately.
     s.lights.push(Light {
         kind: LightKind::Directional { direction: Vec3::new(1.0, -0.5, 0.2) },
