@@ -355,7 +355,7 @@ pub struct ClusterGrid {
 
 impl Default for ClusterGrid {
     fn default() -> Self {
-        ClusterGrid { tile_px: 32, slices: 24 }
+        ClusterGrid { tile_px: 32, slices: 128 }
     }
 }
 

@@ -2,6 +2,7 @@
 // `--light-volumes clustered`: every point and spot light in one full-screen draw. The pixel
 // finds its cluster from its depth and loops over the cluster's list; the light-heat view
 // shows the list's length instead (1/64 per light, like the volume methods' heat map).
+// With counters on it adds the list lengths it reads to the frame's meter buffer (64-bit).
 layout(early_fragment_tests) in;
 #include "frame.glsl"
 #include "lights.glsl"
@@ -11,7 +12,14 @@ layout(early_fragment_tests) in;
 
 layout(push_constant) uniform View {
     uint view; // mirrors render::DebugView
+    uint count_lists;
 } dbg;
+layout(set = 0, binding = 2, std430) buffer Meter {
+    int log_sum;
+    uint samples;
+    uint list_entries_lo;
+    uint list_entries_hi;
+} meter;
 layout(location = 0) out vec4 out_accum;
 
 #define VIEW_LIGHT_HEAT 8u
@@ -25,6 +33,12 @@ void main() {
     if (dbg.view == VIEW_LIGHT_HEAT) {
         out_accum = vec4(float(list.y) / 64.0, 0.0, 0.0, 0.0);
         return;
+    }
+    if (dbg.count_lists != 0u && list.y > 0u) {
+        uint before = atomicAdd(meter.list_entries_lo, list.y);
+        if (before > 0xffffffffu - list.y) {
+            atomicAdd(meter.list_entries_hi, 1u); // carry
+        }
     }
     if (list.y == 0u) {
         discard;

@@ -107,6 +107,14 @@ pub(crate) struct FrameArgs {
     /// How point and spot lights find their pixels [default: stencil, or the scene file's].
     #[arg(long, value_parser = choice::<LightVolumes>())]
     pub(crate) light_volumes: Option<LightVolumes>,
+    /// Cluster tile size in pixels, 1..=256 (clustered lights; translucent surfaces' light
+    /// lists) [default: 32, or the scene file's].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
+    pub(crate) cluster_tile: Option<u32>,
+    /// Exponential view-depth slices of the cluster grid, 1..=256 [default: 128, or the scene
+    /// file's].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
+    pub(crate) cluster_slices: Option<u32>,
     /// Anti-aliasing of the tonemapped image: FXAA in a post pass, or none [default: none,
     /// or the scene file's].
     #[arg(long, value_parser = choice::<Antialias>())]
@@ -201,6 +209,8 @@ impl FrameArgs {
         settings.gbuffer = self.gbuffer.unwrap_or(settings.gbuffer);
         settings.gbuffer_formats = self.gbuffer_formats.clone();
         settings.light_volumes = self.light_volumes.unwrap_or(settings.light_volumes);
+        settings.clusters.tile_px = self.cluster_tile.unwrap_or(settings.clusters.tile_px);
+        settings.clusters.slices = self.cluster_slices.unwrap_or(settings.clusters.slices);
         settings.tonemap = self.tonemap.unwrap_or(settings.tonemap);
         match self.exposure {
             Some(ExposureArg::Auto) => settings.auto_exposure = true,

@@ -178,12 +178,13 @@ pub fn csv(rows: &[Row]) -> String {
     out
 }
 
-/// All methods of a sweep: the three light-volume methods and the forward renderer.
+/// All methods of a sweep: the four light-volume methods and the forward renderer.
 pub fn sweep_methods(base: &Settings) -> Vec<Settings> {
-    let mut v: Vec<Settings> = [LightVolumes::Stencil, LightVolumes::Backface, LightVolumes::Fullscreen]
-        .into_iter()
-        .map(|m| Settings { renderer: RendererKind::Deferred, light_volumes: m, ..base.clone() })
-        .collect();
+    let mut v: Vec<Settings> =
+        [LightVolumes::Stencil, LightVolumes::Backface, LightVolumes::Fullscreen, LightVolumes::Clustered]
+            .into_iter()
+            .map(|m| Settings { renderer: RendererKind::Deferred, light_volumes: m, ..base.clone() })
+            .collect();
     v.push(Settings { renderer: RendererKind::Forward, ..base.clone() });
     v
 }

@@ -53,6 +53,7 @@ pub fn frame_counts(s: &FrameStats, width: u32, height: u32, renderer: RendererK
         mark_fragments: s.mark_samples_passed,
         resolve_fragments: pixels,
         forward_fragments: if forward { s.geometry_samples } else { s.forward_samples },
+        light_list_entries: s.light_list_entries,
     }
 }
 

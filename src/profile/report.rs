@@ -380,6 +380,7 @@ mod tests {
         mark_fragments: 6_000_000,
         resolve_fragments: 1920 * 1080,
         forward_fragments: 2_200_000,
+        light_list_entries: 0,
     };
 
     fn profiles() -> Vec<PresetProfile> {

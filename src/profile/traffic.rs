@@ -42,6 +42,13 @@
 //!     off) and one stencil **read** plus one stencil **write** (the increment/decrement).
 //!     Not modelled: the stencil test of the shading draw (it touches the bytes the mark
 //!     just wrote, and `light_fragments` also counts full-screen lights without one).
+//!   * `lighting` with `--light-volumes clustered` (one full-screen draw: `light_fragments`
+//!     = the geometry pixels) also reads buffers, charged outside the attachments as
+//!     `light_list_bytes`: per `ambient_fragments` the cluster's (first, count) pair
+//!     (8 bytes), and per `light_list_entries` (measured by the shader) the 4-byte index and
+//!     the 144-byte light it names. Caches absorb much of this on a GPU (neighbouring pixels
+//!     share lists), so it is an upper bound. Forward+ reads of the translucent surfaces are
+//!     not counted.
 //!   * `ForwardReference` (the forward reference's shading) and `Translucent` (the deferred
 //!     FORWARD subpass with light bulbs and translucent surfaces): each colour attachment (the accumulation) is
 //!     **written** once per `forward_fragments`; the depth test as in `geometry`, with
@@ -102,6 +109,10 @@ pub struct FrameCounts {
     /// Fragments that passed the depth test in the `forward` subpass: the forward renderer's
     /// shading, or the deferred light bulbs and translucent surfaces.
     pub forward_fragments: u64,
+    /// Light indices the clustered lighting pass read from the cluster lists (counted by its
+    /// shader); 0 for the other methods.
+    #[serde(default)]
+    pub light_list_entries: u64,
 }
 
 /// Which GPU memory model [`estimate`] applies (see the module documentation).
@@ -168,8 +179,12 @@ pub struct Traffic {
     pub tile_bits: Option<u32>,
     /// One entry per plan attachment, in plan order.
     pub per_attachment: Vec<AttachmentTraffic>,
-    /// Sum of the attachments' `total_bytes`.
+    /// Sum of the attachments' `total_bytes` and `light_list_bytes`.
     pub total_bytes: u64,
+    /// Reads of the cluster light lists and of the lights they name by the clustered
+    /// lighting pass (buffers in memory in both models; see the module documentation).
+    #[serde(default)]
+    pub light_list_bytes: u64,
     /// Colour bits per pixel of the G-buffer targets (0 for the forward plan).
     pub gbuffer_bits_per_pixel: u32,
     /// Tiled model: G-buffer + accumulation bits fit the tile budget, so the pass stays on
@@ -356,6 +371,18 @@ fn pass_traffic(
     }
 }
 
+/// Bytes per light the clustered loop reads: the `GpuLight` struct (`render::frame`).
+const LIGHT_BYTES: u64 = 144;
+
+/// The clustered pass's buffer reads: per lighting fragment its cluster's (first, count)
+/// pair, 8 bytes; per list entry read, the 4-byte index and the light it names.
+fn light_list_bytes(counts: &FrameCounts) -> u64 {
+    if counts.light_list_entries == 0 {
+        return 0;
+    }
+    times(counts.ambient_fragments, 8).saturating_add(times(counts.light_list_entries, 4 + LIGHT_BYTES))
+}
+
 /// Tiled model while the pass fits the tile: only LOAD/STORE of non-transient attachments
 /// and sampled reads.
 fn on_chip(row: AttachmentTraffic) -> AttachmentTraffic {
@@ -429,7 +456,9 @@ pub fn estimate(
             r
         })
         .collect();
-    let total_bytes = per_attachment.iter().fold(0u64, |s, a| s.saturating_add(a.total_bytes));
+    let light_list_bytes = light_list_bytes(counts);
+    let total_bytes =
+        per_attachment.iter().fold(0u64, |s, a| s.saturating_add(a.total_bytes)).saturating_add(light_list_bytes);
     Traffic {
         model: model.name().to_string(),
         tile_bits: match model {
@@ -438,6 +467,7 @@ pub fn estimate(
         },
         per_attachment,
         total_bytes,
+        light_list_bytes,
         gbuffer_bits_per_pixel,
         fits_tile,
         mib_per_s_at_60: total_bytes as f64 * 60.0 / (1024.0 * 1024.0),

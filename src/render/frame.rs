@@ -185,7 +185,8 @@ pub struct FrameSlot {
     /// The cluster grid and light lists (`render::clusters`), as words.
     clusters: Buffer,
     cluster_capacity: usize,
-    /// Auto-exposure meter: (log2 luminance sum in 1/64 stops, samples).
+    /// Auto-exposure meter: (log2 luminance sum in 1/64 stops, samples), then the light
+    /// indices the clustered pass read (counted with `Settings::counters`), a u64.
     pub meter: Buffer,
     pub set: vk::DescriptorSet,
     _pool: DescriptorPool,
@@ -255,7 +256,7 @@ impl FrameSlot {
             cluster_capacity,
             meter: Buffer::new(
                 device,
-                8,
+                16,
                 vk::BufferUsageFlags::STORAGE_BUFFER,
                 MemoryLocation::GpuToCpu,
                 &format!("exposure meter {index}"),
@@ -337,9 +338,16 @@ impl FrameSlot {
         self.clusters.write(0, &words)?;
         self.lights.write(0, &[all.len() as u32, 0, 0, 0])?;
         self.lights.write(LIGHT_HEADER, &all)?;
-        self.meter.write(0, &[0u32, 0u32])?;
+        self.meter.write(0, &[0u32; 4])?;
         self.params = Some(params);
         Ok(())
+    }
+
+    /// Light indices the last frame's clustered pass read (0 unless it counted them).
+    pub fn light_list_entries(&self) -> u64 {
+        let Some(m) = self.meter.mapped() else { return 0 };
+        let word = |i: usize| u32::from_ne_bytes([m[4 * i], m[4 * i + 1], m[4 * i + 2], m[4 * i + 3]]) as u64;
+        word(2) | word(3) << 32
     }
 
     /// The cluster lists of the last frame, read back from the buffer the GPU read.

@@ -55,6 +55,8 @@ pub struct FrameStats {
     pub forward_samples: u64,
     /// Directional lights beyond the first (each shades every geometry pixel).
     pub extra_directional: u32,
+    /// Light indices read from the cluster lists by the clustered lighting pass (counters on).
+    pub light_list_entries: u64,
     pub lights: usize,
 }
 
@@ -539,6 +541,9 @@ impl Renderer {
             for pass in &self.passes {
                 pass.stats(&results, slot, &mut stats);
             }
+        }
+        if self.settings.counters {
+            stats.light_list_entries = slot.light_list_entries();
         }
         stats.extra_directional = slot.counts.directional;
         stats.lights = params.scene_lights;

@@ -44,7 +44,9 @@
 //!
 //! [settings]
 //! gbuffer = "compact"         # compact | wide | report
-//! light_volumes = "stencil"   # stencil | backface | fullscreen
+//! light_volumes = "stencil"   # stencil | backface | fullscreen | clustered
+//! cluster_tile = 32           # clustered lists: tile size in pixels (1..=256)
+//! cluster_slices = 128        # clustered lists: exponential depth slices (1..=256)
 //! tonemap = "aces"            # none | reinhard | aces
 //! aa = "fxaa"                 # none | fxaa
 //! background = [0.02, 0.02, 0.04]
@@ -78,6 +80,8 @@ use toml::Spanned;
 pub struct SceneSettings {
     pub gbuffer: Option<Preset>,
     pub light_volumes: Option<LightVolumes>,
+    pub cluster_tile: Option<u32>,
+    pub cluster_slices: Option<u32>,
     pub tonemap: Option<Tonemap>,
     pub aa: Option<Antialias>,
     pub exposure: Option<f32>,
@@ -101,6 +105,8 @@ impl SceneSettings {
     pub fn apply(&self, s: &mut Settings) {
         s.gbuffer = self.gbuffer.unwrap_or(s.gbuffer);
         s.light_volumes = self.light_volumes.unwrap_or(s.light_volumes);
+        s.clusters.tile_px = self.cluster_tile.unwrap_or(s.clusters.tile_px);
+        s.clusters.slices = self.cluster_slices.unwrap_or(s.clusters.slices);
         s.tonemap = self.tonemap.unwrap_or(s.tonemap);
         s.aa = self.aa.unwrap_or(s.aa);
         s.exposure = self.exposure.unwrap_or(s.exposure);
@@ -207,6 +213,8 @@ struct LightDef {
 struct SettingsDef {
     gbuffer: Option<Preset>,
     light_volumes: Option<LightVolumes>,
+    cluster_tile: Option<Spanned<i64>>,
+    cluster_slices: Option<Spanned<i64>>,
     tonemap: Option<Tonemap>,
     aa: Option<Antialias>,
     exposure: Option<Spanned<toml::Value>>,
@@ -498,6 +506,17 @@ fn apply_settings(src: &Source, s: &SettingsDef, out: &mut SceneSettings) -> Res
             return Err(src.err(n.span(), "ssao_samples must be between 1 and 64"));
         }
         out.ssao_samples = Some(*n.get_ref() as u32);
+    }
+    for (v, name, to) in [
+        (&s.cluster_tile, "cluster_tile", &mut out.cluster_tile),
+        (&s.cluster_slices, "cluster_slices", &mut out.cluster_slices),
+    ] {
+        if let Some(n) = v {
+            if !(1..=256).contains(n.get_ref()) {
+                return Err(src.err(n.span(), format!("{name} must be between 1 and 256")));
+            }
+            *to = Some(*n.get_ref() as u32);
+        }
     }
     let positive = |v: &Option<Spanned<f32>>, name: &str| -> Result<Option<f32>, SceneError> {
         match v {

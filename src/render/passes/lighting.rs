@@ -97,8 +97,8 @@ impl Lighting {
             })
             .collect();
         let set_layout = DescriptorSetLayout::new(device, &bindings, "G-buffer inputs set layout")?;
-        // The debug view to show, as a push constant.
-        let push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(4)];
+        // The debug view to show, and whether the clustered pass counts its list reads.
+        let push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(8)];
         let layout =
             PipelineLayout::new(device, &[ctx.frame_layout.raw, set_layout.raw], &push, "lighting pipeline layout")?;
 
@@ -303,7 +303,8 @@ impl Pass for Lighting {
     fn record(&self, enc: &Encoder, frame: &FrameCtx) {
         let inputs = self.inputs.as_ref().expect("resized before the first frame");
         let view = frame.params.debug_view;
-        enc.push(&self.layout, vk::ShaderStageFlags::FRAGMENT, &(view as u32));
+        let count_lists = frame.slot.queries.as_ref().is_some_and(|q| q.counts_lights());
+        enc.push(&self.layout, vk::ShaderStageFlags::FRAGMENT, &[view as u32, count_lists as u32]);
         enc.bind_sets(&self.layout, 0, &[frame.frame_set(), inputs.set]);
         let only_gbuffer = view.replaces_lighting();
         frame.counted(enc, self.ambient_counter, || {
