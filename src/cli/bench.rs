@@ -252,6 +252,10 @@ pub(crate) struct BenchArgs {
     /// Series over light counts, every method: `lights=1,64,256,1024`.
     #[arg(long, value_name = "lights=N,N,...")]
     pub(crate) sweep: Option<String>,
+    /// With --sweep: a method whose median GPU frame exceeded this many milliseconds is not
+    /// run at the higher light counts (each frame would only be slower).
+    #[arg(long, value_name = "MS", default_value_t = 15_000.0)]
+    pub(crate) sweep_budget_ms: f64,
     /// Also write the rows as CSV.
     #[arg(long, value_name = "FILE.csv")]
     pub(crate) csv: Option<PathBuf>,
@@ -285,10 +289,19 @@ pub(crate) fn bench_cmd(args: &BenchArgs) -> Result<()> {
         args.frames
     );
     let mut rows = Vec::new();
+    let mut over_budget: Vec<String> = Vec::new();
     for (i, (settings, n)) in runs.iter().enumerate() {
+        let method = method_name(settings);
+        if over_budget.contains(&method) {
+            eprintln!("[{}/{}] {method} with {n} extra lights: skipped (over --sweep-budget-ms)", i + 1, runs.len());
+            continue;
+        }
         let scene = scene_with_lights(&base_scene, *n, f.src.seed);
         let row = measure(&device, settings, &scene, &cfg)?;
         eprintln!("[{}/{}] {} with {} lights: {:.1} ms", i + 1, runs.len(), row.method, row.lights, row.gpu_median_ms);
+        if args.sweep.is_some() && row.gpu_median_ms > args.sweep_budget_ms {
+            over_budget.push(method);
+        }
         rows.push(row);
     }
     print!("{}", table(&rows));

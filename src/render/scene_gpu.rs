@@ -30,7 +30,7 @@ pub struct Draw {
     pub material: usize,
     /// World-space centre of the mesh bounds (translucent draws are sorted by distance).
     pub centre: glam::Vec3,
-    /// World-space radius of a sphere around the bounds (translucent draws' light lists).
+    /// World-space radius of a sphere around the bounds.
     pub radius: f32,
     pub mesh: MeshRange,
     pub push: DrawPush,
