@@ -508,7 +508,23 @@ pub(crate) mod tests {
         mark_fragments: 7,
         resolve_fragments: 8,
         forward_fragments: 9,
+        light_list_entries: 0,
     };
+
+    /// The clustered pass: 8 bytes of (first, count) per lighting fragment and 4 + 144 bytes
+    /// per list entry, in both models, added to the total; nothing for the other methods.
+    #[test]
+    fn light_list_reads_are_charged_for_clustered_only() {
+        let p = plan(RendererKind::Deferred, Preset::Compact);
+        let clustered = FrameCounts { light_list_entries: 20, ..COUNTS };
+        for model in [Model::Immediate, Model::TILED] {
+            let (without, with) =
+                (estimate(&p, 4, 2, &COUNTS, model, true), estimate(&p, 4, 2, &clustered, model, true));
+            assert_eq!(without.light_list_bytes, 0);
+            assert_eq!(with.light_list_bytes, 6 * 8 + 20 * (4 + 144));
+            assert_eq!(with.total_bytes - without.total_bytes, with.light_list_bytes);
+        }
+    }
 
     /// (clear, load, store, write, read, blend, total) of an attachment.
     fn bytes(t: &Traffic, name: &str) -> [u64; 7] {
