@@ -194,6 +194,7 @@ fn query_counts_and_traffic_for_a_known_overdraw() {
         mark_fragments: 0,
         resolve_fragments: px,
         forward_fragments: 0,
+        light_list_entries: 0,
     };
     for (preset, gbuffer_bytes, fits) in
         [(Preset::Compact, 4 + 4, true), (Preset::Wide, 8 + 8 + 4, false), (Preset::Report, 7 * 16, false)]
