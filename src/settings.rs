@@ -471,7 +471,7 @@ impl Default for Settings {
             renderer: RendererKind::Deferred,
             gbuffer: Preset::Compact,
             gbuffer_formats: Vec::new(),
-            light_volumes: LightVolumes::Stencil,
+            light_volumes: LightVolumes::Clustered,
             clusters: ClusterGrid::default(),
             tonemap: Tonemap::Aces,
             exposure: 1.0,

@@ -48,8 +48,25 @@ fn render_writes_png_of_requested_size() {
 #[test]
 fn render_writes_stats_json() {
     let (png, json) = (tmp("stats.png"), tmp("stats.json"));
-    let o =
-        vkdefer(&["render", "--width", "96", "--height", "64", "--out", &png, "--lights", "8", "--stats", &json], &[]);
+    let o = vkdefer(
+        &[
+            "render",
+            "--width",
+            "96",
+            "--height",
+            "64",
+            "--out",
+            &png,
+            "--lights",
+            "8",
+            "--stats",
+            &json,
+            // Per-light counts come from the stencil method's per-light queries.
+            "--light-volumes",
+            "stencil",
+        ],
+        &[],
+    );
     assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let passes: Vec<&str> = v["gpu_ms"].as_array().unwrap().iter().map(|p| p[0].as_str().unwrap()).collect();

@@ -104,7 +104,7 @@ pub(crate) struct FrameArgs {
     /// checked against what the target stores and what the device supports.
     #[arg(long = "gbuffer-format", value_name = "TARGET=FORMAT")]
     pub(crate) gbuffer_formats: Vec<FormatOverride>,
-    /// How point and spot lights find their pixels [default: stencil, or the scene file's].
+    /// How point and spot lights find their pixels [default: clustered, or the scene file's].
     #[arg(long, value_parser = choice::<LightVolumes>())]
     pub(crate) light_volumes: Option<LightVolumes>,
     /// Cluster tile size in pixels, 1..=256 (clustered lights; translucent surfaces' light

@@ -187,7 +187,7 @@ pub(crate) struct ProfileArgs {
     /// Folder for profile.csv, profile.json and profile.svg.
     #[arg(long, default_value = ".")]
     pub(crate) out_dir: PathBuf,
-    /// How point and spot lights find their pixels [default: stencil, or the scene file's].
+    /// How point and spot lights find their pixels [default: clustered, or the scene file's].
     #[arg(long, value_parser = choice::<LightVolumes>())]
     pub(crate) light_volumes: Option<LightVolumes>,
     /// Profile each preset without SSAO, with it (`<preset>+ssao` rows), or both, to show what

@@ -54,7 +54,7 @@ pub struct Volumes {
 
 impl Volumes {
     fn new(device: &Arc<Device>) -> gpu::Result<Volumes> {
-        let sphere_mesh = VolumeMesh::enclosing_icosphere(1);
+        let sphere_mesh = VolumeMesh::enclosing_icosphere(2);
         let cone_mesh = VolumeMesh::enclosing_cone(16);
         let sphere = MeshRange { first_index: 0, index_count: sphere_mesh.indices.len() as u32, vertex_offset: 0 };
         let cone = MeshRange {
