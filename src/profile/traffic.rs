@@ -43,7 +43,7 @@
 //!     Not modelled: the stencil test of the shading draw (it touches the bytes the mark
 //!     just wrote, and `light_fragments` also counts full-screen lights without one).
 //!   * `lighting` with `--light-volumes clustered` (one full-screen draw: `light_fragments`
-//!     = the geometry pixels) also reads buffers, charged outside the attachments as
+//!     = the geometry pixels) also reads buffers, charged apart from the attachments (not in `total_bytes`) as
 //!     `light_list_bytes`: per `ambient_fragments` the cluster's (first, count) pair
 //!     (8 bytes), and per `light_list_entries` (measured by the shader) the 4-byte index and
 //!     the 144-byte light it names. Caches absorb much of this on a GPU (neighbouring pixels
@@ -179,7 +179,8 @@ pub struct Traffic {
     pub tile_bits: Option<u32>,
     /// One entry per plan attachment, in plan order.
     pub per_attachment: Vec<AttachmentTraffic>,
-    /// Sum of the attachments' `total_bytes` and `light_list_bytes`.
+    /// Sum of the attachments' `total_bytes` (the preset-dependent part; `light_list_bytes`
+    /// is apart).
     pub total_bytes: u64,
     /// Reads of the cluster light lists and of the lights they name by the clustered
     /// lighting pass (buffers in memory in both models; see the module documentation).
@@ -457,8 +458,7 @@ pub fn estimate(
         })
         .collect();
     let light_list_bytes = light_list_bytes(counts);
-    let total_bytes =
-        per_attachment.iter().fold(0u64, |s, a| s.saturating_add(a.total_bytes)).saturating_add(light_list_bytes);
+    let total_bytes = per_attachment.iter().fold(0u64, |s, a| s.saturating_add(a.total_bytes));
     Traffic {
         model: model.name().to_string(),
         tile_bits: match model {
@@ -512,7 +512,8 @@ pub(crate) mod tests {
     };
 
     /// The clustered pass: 8 bytes of (first, count) per lighting fragment and 4 + 144 bytes
-    /// per list entry, in both models, added to the total; nothing for the other methods.
+    /// per list entry, in both models, apart from the attachments' total; nothing for the
+    /// other methods.
     #[test]
     fn light_list_reads_are_charged_for_clustered_only() {
         let p = plan(RendererKind::Deferred, Preset::Compact);
@@ -522,7 +523,7 @@ pub(crate) mod tests {
                 (estimate(&p, 4, 2, &COUNTS, model, true), estimate(&p, 4, 2, &clustered, model, true));
             assert_eq!(without.light_list_bytes, 0);
             assert_eq!(with.light_list_bytes, 6 * 8 + 20 * (4 + 144));
-            assert_eq!(with.total_bytes - without.total_bytes, with.light_list_bytes);
+            assert_eq!(with.total_bytes, without.total_bytes);
         }
     }
 
