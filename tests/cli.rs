@@ -57,8 +57,9 @@ fn render_writes_png_of_requested_size() {
 #[test]
 fn render_writes_stats_json() {
     let (png, json) = (tmp("stats.png"), tmp("stats.json"));
-    let o =
-        vkdefer(&["render", "--width", "96", "--height", "64", "--out", &png, "--lights", "8", "--stats", &json], &[]);
+    // Per-light counts come from the stencil method's per-light queries.
+    let args = ["render", "--width", "96", "--height", "64", "--out", &png, "--lights", "8", "--stats", &json];
+    let o = vkdefer(&[&args[..], &["--light-volumes", "stencil"]].concat(), &[]);
     assert_clean_success(&o, "render --stats");
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let passes: Vec<&str> = v["gpu_ms"].as_array().unwrap().iter().map(|p| p[0].as_str().unwrap()).collect();
@@ -228,7 +229,8 @@ fn check_pass_times(v: &serde_json::Value) {
 #[test]
 fn renders_4096_lights() {
     let (out, none, json) = (tmp("4096.png"), tmp("4096-none.png"), tmp("4096.json"));
-    let size = ["--width", "128", "--height", "72"];
+    // Per-light counts come from the stencil method's per-light queries.
+    let size = ["--width", "128", "--height", "72", "--light-volumes", "stencil"];
     let o = vkdefer(&[&["render", "--lights", "4096", "--out", &out, "--stats", &json][..], &size].concat(), &[]);
     assert_clean_success(&o, "render --lights 4096");
     // 4096 random lights plus the default scene's sun, 3 point and 2 spot lights.
@@ -281,7 +283,8 @@ fn bench_and_devices_run_validation_clean() {
     let o =
         vkdefer(&["bench", "--width", "64", "--height", "48", "--frames", "2", "--warmup", "0", "--lights", "16"], &[]);
     assert_clean_success(&o, "bench");
-    assert!(String::from_utf8_lossy(&o.stdout).contains("stencil"), "{}", String::from_utf8_lossy(&o.stdout));
+    // The default light-volume method.
+    assert!(String::from_utf8_lossy(&o.stdout).contains("clustered"), "{}", String::from_utf8_lossy(&o.stdout));
     let (csv, chart) = (tmp("bench.csv"), tmp("bench.svg"));
     let o = vkdefer(
         &[

@@ -4,33 +4,44 @@
 
 mod common;
 use common::Gpu;
-use vkdefer::render::{Renderer, Settings};
+use vkdefer::render::{FrameStats, LightVolumes, Renderer, Settings};
 use vkdefer::scene::builtin;
 
 const W: u32 = 80;
 const H: u32 = 48;
 
-#[test]
-fn growing_the_light_list_between_frames_matches_a_fresh_renderer() {
-    let gpu = Gpu::new();
+/// Renders with `method`, grows the light list by 300 lights, renders again; the grown frame
+/// must equal a fresh renderer's. Returns the (grown, fresh) statistics.
+fn grow_lights(gpu: &Gpu, method: LightVolumes) -> (FrameStats, FrameStats) {
     let mut scene = builtin::default_scene();
-    let settings = Settings { counters: true, stats: true, ..Default::default() };
+    let settings = Settings { counters: true, stats: true, light_volumes: method, ..Default::default() };
     let mut r = Renderer::new(&gpu.device, &settings, &scene).expect("renderer");
     let before = r.render(W, H).expect("first frame");
-    // Far more lights than the first frame's buffers and per-light queries hold.
+    // Far more lights than the first frame's light, cluster and query buffers hold.
     let extra = builtin::random_lights(300, 7);
     r.scene_mut().lights.extend(extra.iter().cloned());
     let grown = r.render(W, H).expect("frame after growing");
     gpu.assert_clean();
     scene.lights.extend(extra);
     let fresh = gpu.render(&settings, &scene, W, H);
-    assert_eq!(grown.image.as_raw(), fresh.image.as_raw(), "grown buffers must give the fresh renderer's frame");
-    assert_ne!(grown.image.as_raw(), before.image.as_raw(), "300 more lights must change the frame");
+    assert_eq!(grown.image.as_raw(), fresh.image.as_raw(), "{method:?}: grown buffers must give the fresh frame");
+    assert_ne!(grown.image.as_raw(), before.image.as_raw(), "{method:?}: 300 more lights must change the frame");
     let (g, f) = (grown.stats.expect("stats"), fresh.stats.expect("stats"));
     assert_eq!(g.lights, scene.lights.len());
+    (g, f)
+}
+
+#[test]
+fn growing_the_light_list_between_frames_matches_a_fresh_renderer() {
+    let gpu = Gpu::new();
+    // The stencil method counts fragments per light: its per-light query pool grows too.
+    let (g, f) = grow_lights(&gpu, LightVolumes::Stencil);
     assert_eq!(g.shaded_per_light, f.shaded_per_light, "per-light counts of the grown query pool");
     assert!(g.shaded_per_light.len() >= 300, "one count per point/spot light: {}", g.shaded_per_light.len());
-    drop(r);
+    // The clustered method's cluster lists grow with the lights.
+    let (g, f) = grow_lights(&gpu, LightVolumes::Clustered);
+    assert_eq!(g.light_list_entries, f.light_list_entries, "cluster list entries read");
+    assert!(g.light_list_entries > 0);
     gpu.finish();
 }
 

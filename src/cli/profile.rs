@@ -53,6 +53,7 @@ pub fn frame_counts(s: &FrameStats, width: u32, height: u32, renderer: RendererK
         mark_fragments: s.mark_samples_passed,
         resolve_fragments: pixels,
         forward_fragments: if forward { s.geometry_samples } else { s.forward_samples },
+        light_list_entries: s.light_list_entries,
     }
 }
 
@@ -186,7 +187,7 @@ pub(crate) struct ProfileArgs {
     /// Folder for profile.csv, profile.json and profile.svg.
     #[arg(long, default_value = ".")]
     pub(crate) out_dir: PathBuf,
-    /// How point and spot lights find their pixels [default: stencil, or the scene file's].
+    /// How point and spot lights find their pixels [default: clustered, or the scene file's].
     #[arg(long, value_parser = choice::<LightVolumes>())]
     pub(crate) light_volumes: Option<LightVolumes>,
     /// Profile each preset without SSAO, with it (`<preset>+ssao` rows), or both, to show what

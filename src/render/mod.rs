@@ -3,6 +3,7 @@
 //! it takes live in [`crate::settings`] and are re-exported here.
 
 pub mod caps;
+pub mod clusters;
 pub mod decode;
 pub mod exposure;
 pub mod frame;
@@ -21,8 +22,8 @@ pub mod textures;
 
 pub use crate::color::{linear_to_srgb, srgb_to_linear};
 pub use crate::settings::{
-    Antialias, BloomSettings, DebugView, FormatOverride, LightVolumes, Preset, RendererKind, Settings, ShadowSettings,
-    SsaoSettings, Tonemap,
+    Antialias, BloomSettings, ClusterGrid, DebugView, FormatOverride, LightVolumes, Preset, RendererKind, Settings,
+    ShadowSettings, SsaoSettings, Tonemap,
 };
 pub use crate::vk::{Error, OutOfMemory};
 pub use frame::FrameScene;

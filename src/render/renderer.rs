@@ -294,6 +294,9 @@ impl Renderer {
             eye: self.view.camera.position,
             extent,
             scene_lights: self.view.lights.len(),
+            clusters: (s.renderer == super::RendererKind::Deferred
+                && (s.light_volumes == LightVolumes::Clustered || !self.scene.translucent.is_empty()))
+            .then_some(s.clusters),
         }
     }
 
@@ -306,7 +309,13 @@ impl Renderer {
             }
             None => ShadowFrame::default(),
         };
-        self.slots[slot].update(&self.device, &self.view, &self.scene.translucent, params, shadow)
+        self.slots[slot].update(&self.device, &self.view, params, shadow)
+    }
+
+    /// The cluster light lists the last frame of slot 0 read (an offscreen renderer's only
+    /// slot), decoded from the GPU buffer: tests check them against the lights.
+    pub fn cluster_lists(&self) -> Option<super::clusters::ClusterLists> {
+        self.slots.first()?.cluster_lists()
     }
 
     /// Renders one frame offscreen at `width × height` and reads it back.
@@ -476,6 +485,9 @@ impl Renderer {
             for pass in &self.passes {
                 pass.stats(&results, slot, &mut stats);
             }
+        }
+        if self.settings.counters {
+            stats.light_list_entries = slot.light_list_entries();
         }
         stats.extra_directional = slot.counts.directional;
         stats.lights = params.scene_lights;

@@ -30,7 +30,7 @@ pub struct Draw {
     pub material: usize,
     /// World-space centre of the mesh bounds (translucent draws are sorted by distance).
     pub centre: glam::Vec3,
-    /// World-space radius of a sphere around the bounds (translucent draws' light lists).
+    /// World-space radius of a sphere around the bounds.
     pub radius: f32,
     pub mesh: MeshRange,
     pub push: DrawPush,
@@ -55,7 +55,7 @@ pub struct Volumes {
 impl Volumes {
     fn new(device: &Arc<Device>) -> gpu::Result<Volumes> {
         let sphere_mesh = VolumeMesh::enclosing_icosphere(2);
-        let cone_mesh = VolumeMesh::enclosing_cone(32);
+        let cone_mesh = VolumeMesh::enclosing_cone(16);
         let sphere = MeshRange { first_index: 0, index_count: sphere_mesh.indices.len() as u32, vertex_offset: 0 };
         let cone = MeshRange {
             first_index: sphere.index_count,

@@ -36,5 +36,7 @@ pub struct FrameStats {
     pub forward_samples: u64,
     /// Directional lights beyond the first (each shades every geometry pixel).
     pub extra_directional: u32,
+    /// Light indices read from the cluster lists by the clustered lighting pass (counters on).
+    pub light_list_entries: u64,
     pub lights: usize,
 }
