@@ -295,6 +295,9 @@ impl Overlay {
         )
         .map_err(|e| anyhow!("overlay renderer: {e}"))?;
         let ctx = egui::Context::default();
+        // No anti-aliasing feather strips around shapes: on a CPU rasterizer every extra
+        // (mostly transparent) fragment costs; text is unaffected.
+        ctx.tessellation_options_mut(|t| t.feathering = false);
         let input = egui_winit::State::new(ctx.clone(), egui::ViewportId::ROOT, window, None, None, None);
         Ok(Overlay {
             painter,
