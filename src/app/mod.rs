@@ -22,7 +22,8 @@ use std::time::Instant;
 use vkdefer::render::{Antialias, DebugView, FrameStats, LightVolumes, Output, Preset, Renderer, Settings};
 use vkdefer::scene::{LightKind, Scene};
 use vkdefer::vk::{
-    Acquired, Buffer, CommandContext, Device, DeviceChoice, Instance, InstanceDesc, Semaphore, Surface, Swapchain,
+    image_barrier, Acquired, Buffer, CommandContext, Device, DeviceChoice, Encoder, Instance, InstanceDesc, Semaphore,
+    Surface, Swapchain,
 };
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
@@ -896,43 +897,29 @@ fn record_image_copy(device: &Arc<Device>, cmd: vk::CommandBuffer, sc: &Swapchai
     let (w, h) = (sc.extent.width, sc.extent.height);
     let size = w as u64 * h as u64 * 4;
     let buffer = Buffer::new(device, size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, "screenshot")?;
+    use vk::{AccessFlags as A, ImageLayout as L, PipelineStageFlags as S};
     let image = sc.images[index as usize];
-    let range =
-        vk::ImageSubresourceRange::default().aspect_mask(vk::ImageAspectFlags::COLOR).level_count(1).layer_count(1);
-    let to_src = vk::ImageMemoryBarrier::default()
-        .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
-        .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
-        .old_layout(vk::ImageLayout::PRESENT_SRC_KHR)
-        .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-        .image(image)
-        .subresource_range(range);
+    let range = vkdefer::vk::color_levels(0, 1);
+    let to_src = image_barrier(
+        image,
+        range,
+        (L::PRESENT_SRC_KHR, L::TRANSFER_SRC_OPTIMAL),
+        (A::COLOR_ATTACHMENT_WRITE, A::TRANSFER_READ),
+    );
     // Back for present, or for the overlay pass, which loads the image at COLOR_ATTACHMENT_OUTPUT.
-    let back = to_src
-        .src_access_mask(vk::AccessFlags::TRANSFER_READ)
-        .dst_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_READ | vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
-        .old_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-        .new_layout(vk::ImageLayout::PRESENT_SRC_KHR);
-    let region = vk::BufferImageCopy::default()
-        .image_subresource(
-            vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::COLOR).layer_count(1),
-        )
-        .image_extent(vk::Extent3D { width: w, height: h, depth: 1 });
-    let host = vk::MemoryBarrier::default()
-        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-        .dst_access_mask(vk::AccessFlags::HOST_READ);
-    let d = device.raw();
-    let color = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::TRANSFER;
-    let after = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::HOST;
-    // SAFETY: cmd is recording outside a render pass; the image was rendered by this command
-    // buffer and is presented only after it completes; the swapchain has TRANSFER_SRC usage.
-    unsafe {
-        let none = vk::DependencyFlags::empty();
-        d.cmd_pipeline_barrier(cmd, color, vk::PipelineStageFlags::TRANSFER, none, &[], &[], &[to_src]);
-        d.cmd_copy_image_to_buffer(cmd, image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.raw, &[region]);
-        d.cmd_pipeline_barrier(cmd, vk::PipelineStageFlags::TRANSFER, after, none, &[host], &[], &[back]);
-    }
+    let back = image_barrier(
+        image,
+        range,
+        (L::TRANSFER_SRC_OPTIMAL, L::PRESENT_SRC_KHR),
+        (A::TRANSFER_READ, A::COLOR_ATTACHMENT_READ | A::COLOR_ATTACHMENT_WRITE),
+    );
+    let host = vk::MemoryBarrier::default().src_access_mask(A::TRANSFER_WRITE).dst_access_mask(A::HOST_READ);
+    // The image was rendered by this command buffer and is presented only after it completes;
+    // the swapchain has TRANSFER_SRC usage.
+    let enc = Encoder::new(device, cmd);
+    enc.barrier(S::COLOR_ATTACHMENT_OUTPUT | S::TRANSFER, S::TRANSFER, &[], &[to_src]);
+    enc.copy_image_to_buffer(image, vk::ImageAspectFlags::COLOR, sc.extent, &buffer);
+    enc.barrier(S::TRANSFER, S::COLOR_ATTACHMENT_OUTPUT | S::HOST, &[host], &[back]);
     Ok(buffer)
 }
 
