@@ -5,7 +5,9 @@
 //!
 //! * Slices: slice `k` holds view depths `near · e^(k / scale) .. near · e^((k + 1) / scale)`,
 //!   `scale = slices / ln(far / near)`, `far` the farthest reach of any light (nothing is lit
-//!   beyond it). The shader computes `floor(ln(depth / near) · scale)` — the same formula.
+//!   beyond it), `near` the end of a first slice that also holds every nearer depth
+//!   ([`FIRST_SLICE`], not the camera's near plane). The shader computes
+//!   `max(floor(ln(depth / near) · scale), 0)` — the same formula.
 //! * Binning runs one slice per rayon task: each light whose depth range meets the slice
 //!   projects its bounding box (clipped to the slice) to a tile rectangle; each cluster of the
 //!   rectangle keeps the light if its range sphere meets the cluster's view-space box and, for
@@ -18,6 +20,9 @@
 //!   Lists keep the light order (ascending indices).
 
 use super::frame::{GpuLight, LIGHT_SPOT};
+
+/// View depth (world units) where the first cluster slice ends; nearer depths all fall in it.
+pub const FIRST_SLICE: f32 = 1.0;
 use crate::settings::ClusterGrid;
 use glam::{Mat4, Vec3};
 use rayon::prelude::*;
@@ -47,14 +52,18 @@ impl Grid {
     pub fn new(settings: ClusterGrid, width: u32, height: u32, near: f32, far: f32) -> Grid {
         let tile_px = settings.tile_px.max(1);
         let slices = settings.slices.max(1);
-        let far = far.max(near * 1.01);
+        // The first slice reaches from the camera's near plane out to `FIRST_SLICE` (or less
+        // when every light is nearer): exponential slicing from a near plane of a few
+        // centimetres would spend a third of the slices in front of any geometry.
+        let first = FIRST_SLICE.min(far * 0.5).max(near);
+        let far = far.max(first * 1.01);
         Grid {
             tiles_x: width.div_ceil(tile_px),
             tiles_y: height.div_ceil(tile_px),
             slices,
             tile_px,
-            near,
-            scale: slices as f32 / (far / near).ln(),
+            near: first,
+            scale: slices as f32 / (far / first).ln(),
         }
     }
 
@@ -76,10 +85,11 @@ impl Grid {
         Some(((s * self.tiles_y + ty) * self.tiles_x + tx) as usize)
     }
 
-    /// View depths bounding slice `k`.
+    /// View depths bounding slice `k` (slice 0 also holds everything nearer than `near`).
     fn slice_depths(&self, k: u32) -> (f32, f32) {
         let d = |k: u32| self.near * (k as f32 / self.scale).exp();
-        (d(k) * (1.0 - MARGIN), d(k + 1) * (1.0 + MARGIN))
+        let start = if k == 0 { 0.0 } else { d(k) * (1.0 - MARGIN) };
+        (start, d(k + 1) * (1.0 + MARGIN))
     }
 }
 
