@@ -263,11 +263,11 @@ fn demo_with_fxaa_post_pass_survives_resizes() {
 fn demo_toggles_every_effect_live() {
     // Keys one every 4 frames: SSAO off, bloom off, bulbs off, auto exposure on, tonemap,
     // FXAA on, the AO view (switches SSAO back on), the bloom view (bloom back on), exposure
-    // up, next G-buffer preset, the final view, auto exposure off, exposure down (back to 1);
-    // with resizes in between. Every rebuild is validation-clean, and the last frame is the
-    // headless render of the settings the keys reached.
-    let reached = ["--bulbs", "off", "--tonemap", "reinhard", "--aa", "fxaa", "--gbuffer", "wide"];
-    let (stderr, _) = scripted_demo("keys", 60, &["--key-script", "OBLXTF0-]G1X["], &reached);
+    // up, next G-buffer preset, the final view, auto exposure off, exposure down (back to 1),
+    // shadows off; with resizes in between. Every rebuild is validation-clean, and the last
+    // frame is the headless render of the settings the keys reached.
+    let reached = ["--bulbs", "off", "--tonemap", "reinhard", "--aa", "fxaa", "--gbuffer", "wide", "--shadows", "off"];
+    let (stderr, _) = scripted_demo("keys", 64, &["--key-script", "OBLXTF0-]G1X[H"], &reached);
     for line in [
         "demo: SSAO off",
         "demo: bloom off",
@@ -279,12 +279,14 @@ fn demo_toggles_every_effect_live() {
         "demo: view Bloom (its effect switched on)",
         "demo: G-buffer preset wide",
         "demo: auto exposure off",
+        "demo: shadows off",
     ] {
         assert!(stderr.contains(line), "no {line:?} in: {stderr}");
     }
     // Each key the comparison relies on changes the image: undoing any one of them is far
     // from the reached settings.
-    for (i, undo) in [["--bulbs", "on"], ["--tonemap", "aces"], ["--aa", "none"]].into_iter().enumerate() {
+    let undos = [["--bulbs", "on"], ["--tonemap", "aces"], ["--aa", "none"], ["--shadows", "on"]];
+    for (i, undo) in undos.into_iter().enumerate() {
         let mut other = reached.to_vec();
         let k = other.iter().position(|f| *f == undo[0]).unwrap();
         other[k + 1] = undo[1];

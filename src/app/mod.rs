@@ -560,6 +560,7 @@ impl State {
             }
             KeyCode::KeyB if !repeat => self.toggle("bloom", |st| &mut st.bloom.enabled)?,
             KeyCode::KeyL if !repeat => self.toggle("light bulbs", |st| &mut st.bulbs)?,
+            KeyCode::KeyH if !repeat => self.toggle("shadows", |st| &mut st.shadows.enabled)?,
             KeyCode::KeyX if !repeat => {
                 if self.device.caps.fragment_stores {
                     self.toggle("auto exposure", |st| &mut st.auto_exposure)?;
