@@ -5,6 +5,10 @@
 //!   `GBUFFER_<PRESET>` defined; its key gets a `#preset` suffix.
 //! * Every profile gets optimized SPIR-V (what the tests validate is what ships); debug
 //!   builds also carry debug info.
+//! * A shader with the line `// variants: msaa` is also compiled with `MSAA` defined (key
+//!   suffix `#msaa`); `// variants: msaa per-sample` adds `MSAA` + `PER_SAMPLE`
+//!   (`#msaa-sample`), the per-sample shading of MSAA complex pixels; `// variants:
+//!   msaa-only` compiles the `#msaa` variant alone.
 //! * A compile error fails the build with `shaders/<file>:<line>: <message>`.
 //! * `OUT_DIR/shaders.rs` holds a table of `(key, bytes)` the crate embeds.
 
@@ -44,12 +48,14 @@ fn main() {
             _ => continue,
         };
         let text = fs::read_to_string(path).unwrap();
-        let variants: Vec<Option<&str>> = if uses_gbuffer(&text, &shader_dir) {
+        let presets: Vec<Option<&str>> = if uses_gbuffer(&text, &shader_dir) {
             GBUFFER_PRESETS.iter().map(|p| Some(*p)).collect()
         } else {
             vec![None]
         };
-        for variant in variants {
+        let variants: Vec<(Option<&str>, Msaa)> =
+            presets.iter().flat_map(|&p| msaa_variants(&text).into_iter().map(move |m| (p, m))).collect();
+        for (variant, msaa) in variants {
             let included = std::rc::Rc::new(std::cell::RefCell::new(BTreeSet::new()));
             let mut opts = shaderc::CompileOptions::new().unwrap();
             opts.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
@@ -64,6 +70,12 @@ fn main() {
             }
             if let Some(preset) = variant {
                 opts.add_macro_definition(&format!("GBUFFER_{}", preset.to_uppercase()), Some("1"));
+            }
+            if msaa != Msaa::Off {
+                opts.add_macro_definition("MSAA", Some("1"));
+            }
+            if msaa == Msaa::PerSample {
+                opts.add_macro_definition("PER_SAMPLE", Some("1"));
             }
             let common = shader_dir.join("common");
             let sd = shader_dir.clone();
@@ -92,16 +104,17 @@ fn main() {
                             println!("cargo:warning=shaders/{line}");
                         }
                     }
-                    let key = match variant {
+                    let mut key = match variant {
                         Some(p) => format!("{rel}#{p}"),
                         None => rel.clone(),
                     };
+                    key.push_str(msaa.suffix());
                     let file = out_dir.join(format!("{}.spv", key.replace(['/', '#'], "_")));
                     fs::write(&file, artifact.as_binary_u8()).unwrap();
                     writeln!(table, "    ({key:?}, include_bytes!({:?})),", file.display().to_string()).unwrap();
                 }
                 Err(e) => {
-                    let v = variant.map(|p| format!(" [preset {p}]")).unwrap_or_default();
+                    let v = variant.map(|p| format!(" [preset {p}]")).unwrap_or_default() + msaa.suffix();
                     for line in e.to_string().lines().filter(|l| !l.trim().is_empty()) {
                         errors.push(format!("shaders/{}{v}", line.trim()));
                     }
@@ -121,6 +134,43 @@ fn main() {
     }
     table.push_str("];\n");
     fs::write(out_dir.join("shaders.rs"), table).unwrap();
+}
+
+/// The MSAA variant a shader is compiled as.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Msaa {
+    Off,
+    /// `MSAA` defined: multisampled inputs, shaded once per pixel.
+    On,
+    /// `MSAA` and `PER_SAMPLE` defined: shaded per sample (`gl_SampleID`).
+    PerSample,
+}
+
+impl Msaa {
+    fn suffix(self) -> &'static str {
+        match self {
+            Msaa::Off => "",
+            Msaa::On => "#msaa",
+            Msaa::PerSample => "#msaa-sample",
+        }
+    }
+}
+
+/// The variants a shader's `// variants:` line asks for (always the plain one).
+fn msaa_variants(text: &str) -> Vec<Msaa> {
+    let line = text.lines().find_map(|l| l.trim().strip_prefix("// variants:")).unwrap_or("");
+    let words: Vec<&str> = line.split_whitespace().collect();
+    if words.contains(&"msaa-only") {
+        return vec![Msaa::On];
+    }
+    let mut v = vec![Msaa::Off];
+    if words.contains(&"msaa") {
+        v.push(Msaa::On);
+    }
+    if words.contains(&"per-sample") {
+        v.push(Msaa::PerSample);
+    }
+    v
 }
 
 fn collect(dir: &Path, out: &mut Vec<PathBuf>) {

@@ -181,10 +181,13 @@ pub enum DebugView {
     Ao = 9,
     /// The bloom term added to the image, before exposure; needs bloom on.
     Bloom = 10,
+    /// MSAA complex pixels (samples differ: shaded per sample) red over the dimmed image;
+    /// needs `--msaa` above 1.
+    Complex = 11,
 }
 
 impl DebugView {
-    pub const ALL: [DebugView; 11] = [
+    pub const ALL: [DebugView; 12] = [
         DebugView::Final,
         DebugView::Albedo,
         DebugView::Normal,
@@ -196,6 +199,7 @@ impl DebugView {
         DebugView::LightHeat,
         DebugView::Ao,
         DebugView::Bloom,
+        DebugView::Complex,
     ];
 
     /// Views that replace lighting by a decoded G-buffer target.
@@ -208,7 +212,7 @@ impl DebugView {
 
     /// Views drawn by the lighting subpass's debug pipeline instead of the lights.
     pub fn replaces_lighting(self) -> bool {
-        self.shows_gbuffer() || self == DebugView::Ao
+        self.shows_gbuffer() || matches!(self, DebugView::Ao | DebugView::Complex)
     }
 
     /// The setting a view needs, when it is off: a message for the user.
@@ -218,6 +222,9 @@ impl DebugView {
                 Some("the AO view needs SSAO on (--ssao on) and the deferred renderer")
             }
             DebugView::Bloom if !s.bloom.enabled => Some("the bloom view needs bloom on (--bloom on)"),
+            DebugView::Complex if s.msaa < 2 || s.renderer != RendererKind::Deferred => {
+                Some("the complex-pixel view needs MSAA on (--msaa 4) and the deferred renderer")
+            }
             _ => None,
         }
     }
@@ -243,6 +250,7 @@ impl Choice for DebugView {
             DebugView::LightHeat => "light-heat",
             DebugView::Ao => "ao",
             DebugView::Bloom => "bloom",
+            DebugView::Complex => "complex-pixels",
         }
     }
     fn help(self) -> &'static str {
@@ -257,6 +265,7 @@ impl Choice for DebugView {
             DebugView::LightHeat => "How many lights shade each pixel (0 black, 64 white)",
             DebugView::Ao => "The blurred SSAO term (white: unoccluded); needs SSAO on",
             DebugView::Bloom => "The bloom term added to the image, before exposure; needs bloom on",
+            DebugView::Complex => "MSAA complex pixels (shaded per sample) in red; needs --msaa 2, 4 or 8",
         }
     }
 }
@@ -288,6 +297,40 @@ impl Choice for Antialias {
     }
 }
 choice_str!(Antialias);
+
+/// Which pixels of a multisampled frame the lighting shades once per sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MsaaShading {
+    /// Complex pixels only (their samples differ in depth or normal: marked in a stencil
+    /// bit); every other pixel is shaded once from its first sample.
+    #[default]
+    Edges,
+    /// Every sample of every pixel (the comparison baseline).
+    All,
+}
+
+impl Choice for MsaaShading {
+    const VARIANTS: &'static [Self] = &[MsaaShading::Edges, MsaaShading::All];
+    fn name(self) -> &'static str {
+        match self {
+            MsaaShading::Edges => "edges",
+            MsaaShading::All => "all",
+        }
+    }
+    fn help(self) -> &'static str {
+        match self {
+            MsaaShading::Edges => {
+                "Per sample only where the samples differ (edge pixels, marked in a stencil bit); once elsewhere"
+            }
+            MsaaShading::All => "Every sample of every pixel (the baseline edge detection is compared with)",
+        }
+    }
+}
+choice_str!(MsaaShading);
+
+/// Sample counts `--msaa` accepts (the device may allow fewer: checked per format).
+pub const MSAA_COUNTS: [u32; 4] = [1, 2, 4, 8];
 
 /// Tonemapping operator of the resolve subpass.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -474,6 +517,10 @@ pub struct Settings {
     pub bloom: BloomSettings,
     pub shadows: ShadowSettings,
     pub aa: Antialias,
+    /// Samples per pixel of the G-buffer, depth/stencil and accumulation (1: no MSAA; one of
+    /// [`MSAA_COUNTS`]). The resolve tonemaps each sample before averaging.
+    pub msaa: u32,
+    pub msaa_shading: MsaaShading,
     /// Draw every point and spot light as a small emissive sphere (its radiance).
     pub bulbs: bool,
     /// Keep G-buffer and depth for readback.
@@ -502,6 +549,8 @@ impl Default for Settings {
             bloom: BloomSettings::default(),
             shadows: ShadowSettings::default(),
             aa: Antialias::None,
+            msaa: 1,
+            msaa_shading: MsaaShading::Edges,
             bulbs: false,
             capture: false,
             debug_view: DebugView::Final,
@@ -528,6 +577,7 @@ mod tests {
         names_are_serde_names::<RendererKind>();
         names_are_serde_names::<Preset>();
         names_are_serde_names::<LightVolumes>();
+        names_are_serde_names::<MsaaShading>();
         names_are_serde_names::<DebugView>();
         names_are_serde_names::<Antialias>();
         names_are_serde_names::<Tonemap>();

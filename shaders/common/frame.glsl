@@ -9,6 +9,7 @@ layout(set = 0, binding = 0, std140) uniform Frame {
     vec4 sun_dir;      // xyz: view-space direction towards the light
     vec4 sun_color;    // rgb: radiance; w > 0 when a directional light exists
     vec4 viewport;     // xy: size in pixels, zw: 1 / size
+    uvec4 msaa;        // x: samples per pixel of the multisampled attachments (1: none)
 } frame;
 
 // View-space position from a reverse-Z depth value and the pixel centre.

@@ -114,23 +114,64 @@ void gbuffer_write(GeometrySample g) {
 #endif // GBUFFER_WRITE
 
 #ifdef GBUFFER_READ
-layout(input_attachment_index = 0, set = 1, binding = 0) uniform subpassInput gb_in0;
+// Single-sampled: `subpassInput`. With MSAA (build.rs `// variants: msaa per-sample`) the
+// targets are `subpassInputMS`: a per-sample shader (PER_SAMPLE, complex pixels) reads its
+// own sample; a per-pixel one reads the sample in `gb_sample`, where -1 (the default) means
+// the pixel as a whole: sample 0's attributes and the mean of the samples' depths (for a
+// plane with the standard sample pattern, exactly the depth at the pixel centre, so simple
+// pixels light as without MSAA).
+#ifdef MSAA
+#define GB_INPUT subpassInputMS
+#ifdef PER_SAMPLE
+#define GB_LOAD(t) subpassLoad(t, gl_SampleID)
+#else
+int gb_sample = -1;
+#define GB_LOAD(t) subpassLoad(t, max(gb_sample, 0))
+#endif
+#else
+#define GB_INPUT subpassInput
+#define GB_LOAD(t) subpassLoad(t)
+#endif
+layout(input_attachment_index = 0, set = 1, binding = 0) uniform GB_INPUT gb_in0;
 #if GBUFFER_TARGETS > 1
-layout(input_attachment_index = 1, set = 1, binding = 1) uniform subpassInput gb_in1;
+layout(input_attachment_index = 1, set = 1, binding = 1) uniform GB_INPUT gb_in1;
 #endif
 #if GBUFFER_TARGETS > 2
-layout(input_attachment_index = 2, set = 1, binding = 2) uniform subpassInput gb_in2;
+layout(input_attachment_index = 2, set = 1, binding = 2) uniform GB_INPUT gb_in2;
 #endif
 #if GBUFFER_TARGETS > 3
-layout(input_attachment_index = 3, set = 1, binding = 3) uniform subpassInput gb_in3;
-layout(input_attachment_index = 4, set = 1, binding = 4) uniform subpassInput gb_in4;
-layout(input_attachment_index = 5, set = 1, binding = 5) uniform subpassInput gb_in5;
-layout(input_attachment_index = 6, set = 1, binding = 6) uniform subpassInput gb_in6;
+layout(input_attachment_index = 3, set = 1, binding = 3) uniform GB_INPUT gb_in3;
+layout(input_attachment_index = 4, set = 1, binding = 4) uniform GB_INPUT gb_in4;
+layout(input_attachment_index = 5, set = 1, binding = 5) uniform GB_INPUT gb_in5;
+layout(input_attachment_index = 6, set = 1, binding = 6) uniform GB_INPUT gb_in6;
 #endif
 // Depth aspect of the depth/stencil attachment, always the binding after the targets.
-layout(input_attachment_index = GBUFFER_TARGETS, set = 1, binding = GBUFFER_TARGETS) uniform subpassInput gb_depth;
+layout(input_attachment_index = GBUFFER_TARGETS, set = 1, binding = GBUFFER_TARGETS) uniform GB_INPUT gb_depth;
 
-float gbuffer_depth() { return subpassLoad(gb_depth).r; }
+#if defined(MSAA) && !defined(PER_SAMPLE)
+float gbuffer_depth() {
+    if (gb_sample >= 0) {
+        return subpassLoad(gb_depth, gb_sample).r;
+    }
+    float d = 0.0;
+    for (int i = 0; i < int(frame.msaa.x); ++i) {
+        d += subpassLoad(gb_depth, i).r;
+    }
+    return d / float(frame.msaa.x);
+}
+#else
+float gbuffer_depth() { return GB_LOAD(gb_depth).r; }
+#endif
+
+// Where the shaded point is in the framebuffer: the pixel centre, or the sample's position
+// when shading per sample.
+vec2 gbuffer_coord() {
+#ifdef PER_SAMPLE
+    return floor(gl_FragCoord.xy) + gl_SamplePosition;
+#else
+    return gl_FragCoord.xy;
+#endif
+}
 
 // Ambient occlusion, the binding after depth: the blurred half-resolution SSAO term (r) with
 // the view z of the pixel each texel stands for (g), upsampled with bilinear weights times
@@ -166,30 +207,30 @@ float gbuffer_ao(vec2 frag_coord) {
 Surface gbuffer_read(vec2 frag_coord) {
     Surface s;
 #if defined(GBUFFER_COMPACT)
-    vec4 a = subpassLoad(gb_in0);
-    vec4 b = subpassLoad(gb_in1);
+    vec4 a = GB_LOAD(gb_in0);
+    vec4 b = GB_LOAD(gb_in1);
     s.position = view_position_from_depth(frag_coord, gbuffer_depth());
     s.normal = oct_decode(b.xy);
     s.albedo = a.rgb;
     s.specular = vec3(a.a);
     s.shininess = shininess_decode(b.z);
 #elif defined(GBUFFER_WIDE)
-    vec4 p = subpassLoad(gb_in0);
-    vec4 n = subpassLoad(gb_in1);
-    vec4 c = subpassLoad(gb_in2);
+    vec4 p = GB_LOAD(gb_in0);
+    vec4 n = GB_LOAD(gb_in1);
+    vec4 c = GB_LOAD(gb_in2);
     s.position = p.xyz;
     s.normal = normalize(n.xyz);
     s.albedo = c.rgb;
     s.specular = vec3(c.a);
     s.shininess = n.w;
 #elif defined(GBUFFER_REPORT)
-    vec4 n = subpassLoad(gb_in2);
-    s.position = subpassLoad(gb_in0).xyz;
-    s.albedo = subpassLoad(gb_in1).rgb;
-    s.specular = subpassLoad(gb_in3).rgb;
+    vec4 n = GB_LOAD(gb_in2);
+    s.position = GB_LOAD(gb_in0).xyz;
+    s.albedo = GB_LOAD(gb_in1).rgb;
+    s.specular = GB_LOAD(gb_in3).rgb;
     s.shininess = n.w;
-    s.normal = perturbed_normal(normalize(n.xyz), normalize(subpassLoad(gb_in4).xyz),
-                                normalize(subpassLoad(gb_in5).xyz), normalize(subpassLoad(gb_in6).xyz));
+    s.normal = perturbed_normal(normalize(n.xyz), normalize(GB_LOAD(gb_in4).xyz),
+                                normalize(GB_LOAD(gb_in5).xyz), normalize(GB_LOAD(gb_in6).xyz));
 #endif
     return s;
 }

@@ -1,4 +1,5 @@
 #version 460
+// variants: msaa per-sample
 // `--light-volumes clustered`: every point and spot light in one full-screen draw. The pixel
 // finds its cluster from its depth and loops over the cluster's list; the light-heat view
 // shows the list's length instead (1/64 per light, like the volume methods' heat map).
@@ -29,7 +30,7 @@ void main() {
     if (depth <= 0.0) {
         discard; // sky: no surface here
     }
-    uvec2 list = cluster_list(gl_FragCoord.xy, view_position_from_depth(gl_FragCoord.xy, depth).z);
+    uvec2 list = cluster_list(gbuffer_coord(), view_position_from_depth(gbuffer_coord(), depth).z);
     if (dbg.view == VIEW_LIGHT_HEAT) {
         out_accum = vec4(float(list.y) / 64.0, 0.0, 0.0, 0.0);
         return;
@@ -43,7 +44,7 @@ void main() {
     if (list.y == 0u) {
         discard;
     }
-    Surface s = gbuffer_read(gl_FragCoord.xy);
+    Surface s = gbuffer_read(gbuffer_coord());
     vec3 c = vec3(0.0);
     for (uint k = 0u; k < list.y; ++k) {
         c += light_contribution(s, lights[cluster_data[list.x + k]]);

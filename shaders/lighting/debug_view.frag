@@ -1,4 +1,5 @@
 #version 460
+// variants: msaa per-sample
 // Debug views of the G-buffer, decoded by the preset's own gbuffer_read(): replaces the
 // accumulation (the resolve subpass then shows it without tonemapping).
 layout(early_fragment_tests) in;
@@ -17,9 +18,10 @@ layout(location = 0) out vec4 out_accum;
 #define VIEW_DEPTH 4u
 #define VIEW_POSITION 5u
 #define VIEW_AO 9u
+#define VIEW_COMPLEX 11u
 
 void main() {
-    Surface s = gbuffer_read(gl_FragCoord.xy);
+    Surface s = gbuffer_read(gbuffer_coord());
     vec3 c = vec3(0.0);
     if (dbg.view == VIEW_ALBEDO) {
         out_accum = vec4(s.albedo, 1.0); // colours: shown as colours (the output encodes sRGB)
@@ -34,7 +36,14 @@ void main() {
         c = vec3(1.0 - clamp(-s.position.z / 30.0, 0.0, 1.0));
     } else if (dbg.view == VIEW_AO) {
         // The blurred SSAO term: white unoccluded.
-        c = vec3(gbuffer_ao(gl_FragCoord.xy));
+        c = vec3(gbuffer_ao(gbuffer_coord()));
+    } else if (dbg.view == VIEW_COMPLEX) {
+        // MSAA complex pixels (lit per sample) red over the grey-scale albedo of the rest.
+#ifdef PER_SAMPLE
+        c = vec3(1.0, 0.15, 0.1);
+#else
+        c = vec3(0.15 + 0.35 * dot(s.albedo, vec3(0.2126, 0.7152, 0.0722)));
+#endif
     } else if (dbg.view == VIEW_POSITION) {
         // View-space position: 0.05 per unit, the eye at 0.5.
         c = clamp(s.position * 0.05 + 0.5, 0.0, 1.0);

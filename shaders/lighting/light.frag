@@ -1,4 +1,5 @@
 #version 460
+// variants: msaa per-sample
 // Shades one point/spot/directional light over the G-buffer, added to the accumulation.
 layout(early_fragment_tests) in;
 #include "frame.glsl"
@@ -13,9 +14,9 @@ void main() {
     if (gbuffer_depth() <= 0.0) {
         discard; // sky: no surface here
     }
-    Surface s = gbuffer_read(gl_FragCoord.xy);
+    Surface s = gbuffer_read(gbuffer_coord());
     GpuLight l = lights[v_light];
     // Extra directional lights are occluded like the first one (ambient_directional.frag).
-    float ao = l.radiance_type.w == LIGHT_DIRECTIONAL ? gbuffer_ao(gl_FragCoord.xy) : 1.0;
+    float ao = l.radiance_type.w == LIGHT_DIRECTIONAL ? gbuffer_ao(gbuffer_coord()) : 1.0;
     out_accum = vec4(light_contribution(s, l) * ao, 0.0);
 }

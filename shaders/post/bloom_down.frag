@@ -1,9 +1,16 @@
 #version 460
+// variants: msaa
 // One bloom downsample. Level 1 reads the HDR accumulation texel by texel and keeps only
 // the part of each texel's luminance above the threshold (per texel, so a single bright
-// pixel keeps exactly its excess energy); deeper levels filter the level above.
+// pixel keeps exactly its excess energy); deeper levels filter the level above. With MSAA
+// level 1 reads the multisampled accumulation: the bright pass per sample, averaged.
+#include "frame.glsl"
 #include "bloom.glsl"
+#ifdef MSAA
+layout(set = 1, binding = 0) uniform sampler2DMS src;
+#else
 layout(set = 1, binding = 0) uniform sampler2D src;
+#endif
 layout(push_constant) uniform Down {
     vec2 src_texel;  // 1 / source size
     float threshold; // level 1: luminance kept above this
@@ -11,11 +18,26 @@ layout(push_constant) uniform Down {
 } down;
 layout(location = 0) out vec4 out_color;
 
-vec3 bright(ivec2 px) {
-    ivec2 size = textureSize(src, 0);
-    vec3 c = max(texelFetch(src, clamp(px, ivec2(0), size - 1), 0).rgb, vec3(0.0));
+vec3 bright_part(vec3 c) {
+    c = max(c, vec3(0.0));
     float l = bloom_luminance(c);
     return l > down.threshold ? c * ((l - down.threshold) / l) : vec3(0.0);
+}
+
+vec3 bright(ivec2 px) {
+#ifdef MSAA
+    ivec2 size = textureSize(src);
+    ivec2 p = clamp(px, ivec2(0), size - 1);
+    int n = int(frame.msaa.x);
+    vec3 sum = vec3(0.0);
+    for (int i = 0; i < n; ++i) {
+        sum += bright_part(texelFetch(src, p, i).rgb);
+    }
+    return sum / float(n);
+#else
+    ivec2 size = textureSize(src, 0);
+    return bright_part(texelFetch(src, clamp(px, ivec2(0), size - 1), 0).rgb);
+#endif
 }
 
 
@@ -42,6 +64,10 @@ void main() {
         }
         out_color = vec4((inner * 5.0 + ring) / 32.0, 1.0);
     } else {
+#ifdef MSAA
+        out_color = vec4(0.0); // level 1 only reads the multisampled accumulation
+#else
         out_color = vec4(bloom_down(src, uv, down.src_texel), 1.0);
+#endif
     }
 }

@@ -1,4 +1,5 @@
 #version 460
+// variants: msaa
 // Screen-space ambient occlusion at half resolution: samples in a normal-oriented
 // hemisphere around the view-space position of full-resolution pixel 2q, each occluded when
 // the depth buffer holds a surface in front of it (within the radius: a range check keeps
@@ -6,13 +7,20 @@
 // that ssao_blur.frag averages away while it upsamples.
 #include "frame.glsl"
 #include "gbuffer.glsl"
-layout(set = 1, binding = 0) uniform sampler2D depth_tex;
+// With MSAA the depth and normals are multisampled: texelFetch's last argument is then the
+// sample (0), not the mip level.
+#ifdef MSAA
+#define GB_TEX sampler2DMS
+#else
+#define GB_TEX sampler2D
+#endif
+layout(set = 1, binding = 0) uniform GB_TEX depth_tex;
 // Bindings 1..: `Preset::normal_targets`.
-layout(set = 1, binding = 1) uniform sampler2D normal_tex;
+layout(set = 1, binding = 1) uniform GB_TEX normal_tex;
 #if defined(GBUFFER_REPORT)
-layout(set = 1, binding = 2) uniform sampler2D tangent_tex;
-layout(set = 1, binding = 3) uniform sampler2D binormal_tex;
-layout(set = 1, binding = 4) uniform sampler2D normal_map_tex;
+layout(set = 1, binding = 2) uniform GB_TEX tangent_tex;
+layout(set = 1, binding = 3) uniform GB_TEX binormal_tex;
+layout(set = 1, binding = 4) uniform GB_TEX normal_map_tex;
 #endif
 
 // The shading normal the lighting pass uses at pixel px.

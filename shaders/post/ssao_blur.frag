@@ -1,11 +1,16 @@
 #version 460
+// variants: msaa
 // Depth-aware blur of the half-resolution SSAO term: a 4x4 window of raw texels (every
 // rotation of the noise tile once); texels whose pixel lies at another depth (across an
 // edge) get no weight. Writes the AO and the texel's view z, which the lighting pass's
 // depth-aware upsample compares (gbuffer_ao).
 #include "frame.glsl"
 layout(set = 1, binding = 0) uniform sampler2D ao_raw;
+#ifdef MSAA
+layout(set = 1, binding = 1) uniform sampler2DMS depth_tex; // texelFetch: sample 0
+#else
 layout(set = 1, binding = 1) uniform sampler2D depth_tex;
+#endif
 layout(location = 0) out vec4 out_ao;
 
 // View-space z of the full-resolution pixel a half-resolution texel stands for.

@@ -10,7 +10,9 @@ use vkdefer::render::Renderer;
 use vkdefer::scene::file::load_scene_file;
 use vkdefer::scene::obj::{load_obj, LoadOptions};
 use vkdefer::scene::{builtin, Scene};
-use vkdefer::settings::{Antialias, Choice, FormatOverride, LightVolumes, Preset, RendererKind, Settings, Tonemap};
+use vkdefer::settings::{
+    Antialias, Choice, FormatOverride, LightVolumes, MsaaShading, Preset, RendererKind, Settings, Tonemap, MSAA_COUNTS,
+};
 use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc};
 
 /// The parser of a settings enum: its names are the possible values (listed with their help
@@ -119,6 +121,16 @@ pub(crate) struct FrameArgs {
     /// or the scene file's].
     #[arg(long, value_parser = choice::<Antialias>())]
     pub(crate) aa: Option<Antialias>,
+    /// Samples per pixel of the G-buffer, depth/stencil and HDR accumulation: 1 (off), 2, 4
+    /// or 8, checked against every attachment format (lavapipe: 1 and 4). Complex pixels
+    /// (samples differ) are lit per sample, the rest once; the resolve tonemaps each sample
+    /// before averaging. Combines with --aa fxaa [default: 1, or the scene file's].
+    #[arg(long, value_parser = parse_msaa, value_name = "1|2|4|8")]
+    pub(crate) msaa: Option<u32>,
+    /// With MSAA on: light per sample only at complex pixels (`edges`), or every sample of
+    /// every pixel (`all`, for comparison) [default: edges].
+    #[arg(long, value_parser = choice::<MsaaShading>())]
+    pub(crate) msaa_shading: Option<MsaaShading>,
     /// Tonemapping operator [default: aces, or the scene file's].
     #[arg(long, value_parser = choice::<Tonemap>())]
     pub(crate) tonemap: Option<Tonemap>,
@@ -165,6 +177,14 @@ pub(crate) struct FrameArgs {
     /// atlas); the atlas must fit the device's maximum image dimension [default: 2048].
     #[arg(long, value_parser = clap::value_parser!(u32).range(16..=16384))]
     pub(crate) shadow_size: Option<u32>,
+}
+
+/// `--msaa`: one of [`MSAA_COUNTS`].
+pub(crate) fn parse_msaa(s: &str) -> Result<u32, String> {
+    match s.parse::<u32>() {
+        Ok(n) if MSAA_COUNTS.contains(&n) => Ok(n),
+        _ => Err(format!("{s:?} is not a sample count; one of 1, 2, 4, 8")),
+    }
 }
 
 /// `on` or `off`.
@@ -231,6 +251,8 @@ impl FrameArgs {
             None => {}
         }
         settings.aa = self.aa.unwrap_or(settings.aa);
+        settings.msaa = self.msaa.unwrap_or(settings.msaa);
+        settings.msaa_shading = self.msaa_shading.unwrap_or(settings.msaa_shading);
         if let Some(t) = self.ssao {
             settings.ssao.enabled = t == OnOff::On;
         }

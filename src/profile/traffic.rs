@@ -507,6 +507,7 @@ pub(crate) mod tests {
             accum_format: vk::Format::R16G16B16A16_SFLOAT,
             capture: false,
             shadow_atlas: None,
+            samples: 1,
         })
     }
 

@@ -24,6 +24,31 @@ pub fn check_device(device: &Device, settings: &Settings, plan: &Plan) -> gpu::R
             ));
         }
     }
+    if settings.msaa > 1 {
+        if !crate::settings::MSAA_COUNTS.contains(&settings.msaa) {
+            return Err(gpu::Error::Misuse(format!("--msaa {}: one of 1, 2, 4, 8", settings.msaa)));
+        }
+        let want = vk::SampleCountFlags::from_raw(settings.msaa);
+        for a in plan.attachments.iter().filter(|a| a.samples > 1) {
+            let counts = device.sample_counts(a.format, a.usage);
+            if !counts.contains(want) {
+                return unsupported(format!(
+                    "--msaa {}: {} ({}) supports {} samples per pixel on {}",
+                    settings.msaa,
+                    a.name,
+                    super::gbuffer::format_name(a.format),
+                    gpu::sample_count_list(counts),
+                    device.info.name
+                ));
+            }
+        }
+        if settings.renderer == RendererKind::Deferred && !device.caps.sample_rate_shading {
+            return unsupported(format!(
+                "--msaa {} lights complex pixels per sample; {} lacks sampleRateShading",
+                settings.msaa, device.info.name
+            ));
+        }
+    }
     if settings.auto_exposure && !device.caps.fragment_stores {
         return unsupported(format!(
             "auto exposure meters in the fragment shader; {} lacks fragmentStoresAndAtomics",

@@ -6,7 +6,7 @@
 use super::clusters::{self, ClusterLists};
 use super::queries::{FrameQueries, QueryDecl};
 use super::shadows::{ShadowAtlas, ShadowFrame, ShadowUniforms};
-use super::{ClusterGrid, DebugView, LightVolumes};
+use super::{ClusterGrid, DebugView, LightVolumes, MsaaShading};
 use crate::scene::{Camera, Light, LightKind, Scene};
 use crate::vk::{self as gpu, Buffer, DescriptorPool, DescriptorSetLayout, Device, RetireQueue};
 use ash::vk;
@@ -24,6 +24,8 @@ pub struct FrameUniforms {
     pub sun_dir: [f32; 4],
     pub sun_color: [f32; 4],
     pub viewport: [f32; 4],
+    /// x: samples per pixel of the multisampled attachments (1: no MSAA).
+    pub msaa: [u32; 4],
 }
 
 pub const LIGHT_POINT: f32 = 1.0;
@@ -117,6 +119,7 @@ pub fn frame_uniforms_for(scene: &FrameScene, width: u32, height: u32) -> FrameU
         sun_dir: sun_dir.into(),
         sun_color: sun_color.into(),
         viewport: [width as f32, height as f32, 1.0 / width as f32, 1.0 / height as f32],
+        msaa: [1, 0, 0, 0],
     }
 }
 
@@ -176,6 +179,9 @@ pub struct FrameParams {
     /// Bin the point and spot lights into this grid (clustered lighting, translucent
     /// surfaces); `None`: the frame binds empty lists.
     pub clusters: Option<ClusterGrid>,
+    /// Samples per pixel of the multisampled attachments (1: no MSAA).
+    pub samples: u32,
+    pub msaa_shading: MsaaShading,
 }
 
 /// Bytes before the light array in the lights buffer (the count, padded).
@@ -316,7 +322,8 @@ impl FrameSlot {
     ) -> gpu::Result<()> {
         self.retired.drain();
         let extent = params.extent;
-        let u = frame_uniforms_for(scene, extent.width, extent.height);
+        let mut u = frame_uniforms_for(scene, extent.width, extent.height);
+        u.msaa[0] = params.samples;
         self.ubo.write(0, &[u])?;
         let view = scene.camera.view();
         let first_dir = scene.lights.iter().position(|l| matches!(l.kind, LightKind::Directional { .. }));

@@ -22,8 +22,8 @@ pub mod textures;
 
 pub use crate::color::{linear_to_srgb, srgb_to_linear};
 pub use crate::settings::{
-    Antialias, BloomSettings, ClusterGrid, DebugView, FormatOverride, LightVolumes, Preset, RendererKind, Settings,
-    ShadowSettings, SsaoSettings, Tonemap,
+    Antialias, BloomSettings, ClusterGrid, DebugView, FormatOverride, LightVolumes, MsaaShading, Preset, RendererKind,
+    Settings, ShadowSettings, SsaoSettings, Tonemap,
 };
 pub use crate::vk::{Error, OutOfMemory};
 pub use frame::FrameScene;

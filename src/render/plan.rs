@@ -48,6 +48,11 @@ pub struct PlanSettings {
     /// this fixed-size atlas ([`SHADOW_FORMAT`]) before the scene pass, and the lighting,
     /// forward and forward-reference subpasses sample it.
     pub shadow_atlas: Option<vk::Extent2D>,
+    /// Samples per pixel of the G-buffer, depth/stencil and accumulation (1: no MSAA). The
+    /// resolve subpass (or the tonemap pass with bloom) reads every sample and writes the
+    /// single-sampled LDR image; passes that sample the multisampled images read them with
+    /// `texelFetch` per sample.
+    pub samples: u32,
 }
 
 /// The shadow atlas format: depth only, so it can be sampled with a LINEAR compare filter
@@ -85,6 +90,8 @@ pub struct AttachmentPlan {
     pub shift: u32,
     /// ... unless it has a size of its own, whatever the frame size (the shadow atlas).
     pub fixed: Option<vk::Extent2D>,
+    /// Samples per texel.
+    pub samples: u32,
 }
 
 impl AttachmentPlan {
@@ -351,7 +358,7 @@ struct Builder {
 impl Builder {
     fn att(&mut self, slot: Slot, name: impl Into<String>, format: vk::Format, shift: u32) -> u32 {
         let usage = vk::ImageUsageFlags::empty();
-        self.attachments.push(AttachmentPlan { slot, name: name.into(), format, usage, shift, fixed: None });
+        self.attachments.push(AttachmentPlan { slot, name: name.into(), format, usage, shift, fixed: None, samples: 1 });
         self.attachments.len() as u32 - 1
     }
 
@@ -419,8 +426,7 @@ impl Builder {
         let is_depth = slot == Slot::Depth;
         let written_before = pos > 0;
         let used_after = attached.get(pos + 1).is_some() || sampled.iter().any(|&q| q > p);
-        let captured =
-            s.capture && !matches!(slot, Slot::Output | Slot::Ldr | Slot::ShadowAtlas) && attached.len() == pos + 1;
+        let captured = self.captured(s, a) && attached.len() == pos + 1;
         let load = if written_before {
             vk::AttachmentLoadOp::LOAD
         } else if matches!(slot, Slot::Accum | Slot::Depth | Slot::ShadowAtlas) {
@@ -459,6 +465,14 @@ impl Builder {
         }
     }
 
+    /// Whether attachment `a` is kept for readback: with `capture`, every image but the output,
+    /// the LDR image and the shadow atlas, when single-sampled (a multisampled image cannot be
+    /// copied to a buffer).
+    fn captured(&self, s: &PlanSettings, a: u32) -> bool {
+        let at = &self.attachments[a as usize];
+        s.capture && at.samples == 1 && !matches!(at.slot, Slot::Output | Slot::Ldr | Slot::ShadowAtlas)
+    }
+
     /// Image usages follow from the references, captures and stores.
     fn usage(&self, s: &PlanSettings, a: u32, stored: bool) -> vk::ImageUsageFlags {
         use vk::ImageUsageFlags as U;
@@ -478,8 +492,7 @@ impl Builder {
             }
         }
         let slot = self.attachments[a as usize].slot;
-        let captured = s.capture && !matches!(slot, Slot::Output | Slot::Ldr | Slot::ShadowAtlas);
-        if captured || (slot == Slot::Output && s.output_final_layout == vk::ImageLayout::TRANSFER_SRC_OPTIMAL) {
+        if self.captured(s, a) || (slot == Slot::Output && s.output_final_layout == vk::ImageLayout::TRANSFER_SRC_OPTIMAL) {
             usage |= U::TRANSFER_SRC;
         }
         if !stored && !usage.contains(U::SAMPLED) {
@@ -546,6 +559,10 @@ impl Plan {
         } else {
             vec![]
         };
+        // The multisampled set: everything the scene subpasses rasterize into.
+        for a in [ACCUM, DEPTH].into_iter().chain(gb.iter().copied()) {
+            b.attachments[a as usize].samples = s.samples.max(1);
+        }
         let ao = ssao.then(|| {
             // Both at half resolution; the blurred AO keeps each texel's view z for the
             // lighting pass's depth-aware upsample.
@@ -629,6 +646,13 @@ impl Plan {
         b.finish(s)
     }
 
+    /// Samples per pixel the pipelines of subpass `subpass` rasterize with (those of its
+    /// colour and depth attachments; 1 without any).
+    pub fn raster_samples(&self, subpass: usize) -> u32 {
+        let sp = &self.subpasses[subpass];
+        sp.colors.first().map(|c| c.0).or(sp.depth.map(|d| d.0)).map_or(1, |a| self.attachments[a as usize].samples)
+    }
+
     /// Global index of the (first) subpass of kind `kind`.
     pub fn subpass_of(&self, kind: SubpassKind) -> Option<usize> {
         self.subpasses.iter().position(|s| s.kind == kind)
@@ -673,7 +697,7 @@ impl Plan {
             .map(|a| {
                 vk::AttachmentDescription2::default()
                     .format(self.attachments[a.attachment as usize].format)
-                    .samples(vk::SampleCountFlags::TYPE_1)
+                    .samples(vk::SampleCountFlags::from_raw(self.attachments[a.attachment as usize].samples))
                     .load_op(a.load)
                     .store_op(a.store)
                     .stencil_load_op(a.stencil_load)

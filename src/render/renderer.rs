@@ -106,6 +106,7 @@ impl Renderer {
             accum_format: vk::Format::R16G16B16A16_SFLOAT,
             capture: settings.capture,
             shadow_atlas: AtlasLayout::for_scene(&settings.shadows, &scene.lights).map(|l| l.extent()),
+            samples: settings.msaa,
         }))
     }
 
@@ -297,6 +298,8 @@ impl Renderer {
             clusters: (s.renderer == super::RendererKind::Deferred
                 && (s.light_volumes == LightVolumes::Clustered || !self.scene.translucent.is_empty()))
             .then_some(s.clusters),
+            samples: s.msaa,
+            msaa_shading: s.msaa_shading,
         }
     }
 

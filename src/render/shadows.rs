@@ -212,6 +212,7 @@ impl ShadowAtlas {
                 format: SHADOW_FORMAT,
                 usage: usage | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
                 mip_levels: 1,
+                samples: 1,
                 lazy: false,
             },
         )?;

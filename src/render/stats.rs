@@ -38,5 +38,9 @@ pub struct FrameStats {
     pub extra_directional: u32,
     /// Light indices read from the cluster lists by the clustered lighting pass (counters on).
     pub light_list_entries: u64,
+    /// Samples per pixel (MSAA; 1 without). The occlusion counts above are in samples.
+    pub msaa_samples: u32,
+    /// MSAA pixels whose samples differ (the edge mark; lit per sample), counters on.
+    pub complex_pixels: u64,
     pub lights: usize,
 }

@@ -39,6 +39,7 @@ impl Targets {
                     format: a.format,
                     usage: a.usage,
                     mip_levels: 1,
+                    samples: a.samples,
                     lazy: a.transient(),
                 },
             )?));

@@ -97,6 +97,7 @@ fn upload(device: &Arc<Device>, cmd: vk::CommandBuffer, t: &TextureData) -> gpu:
             format,
             usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC,
             mip_levels: levels,
+            samples: 1,
             lazy: false,
         },
     )?;

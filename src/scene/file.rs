@@ -49,6 +49,8 @@
 //! cluster_slices = 128        # clustered lists: exponential depth slices (1..=256)
 //! tonemap = "aces"            # none | reinhard | aces
 //! aa = "fxaa"                 # none | fxaa
+//! msaa = 4                    # samples per pixel: 1 | 2 | 4 | 8 (what the device allows)
+//! msaa_shading = "edges"      # edges (per sample only at complex pixels) | all
 //! background = [0.02, 0.02, 0.04]
 //! exposure = 1.0              # or "auto": from the average log luminance
 //! ssao = true                 # screen-space ambient occlusion (deferred renderer)
@@ -70,7 +72,7 @@
 use super::error::SceneError;
 use super::obj::{load_obj, LoadOptions};
 use super::{Attenuation, Camera, Light, LightKind, Material, Scene};
-use crate::settings::{Antialias, LightVolumes, Preset, Settings, Tonemap};
+use crate::settings::{Antialias, LightVolumes, MsaaShading, Preset, Settings, Tonemap};
 use glam::{EulerRot, Mat4, Quat, Vec3};
 use serde::Deserialize;
 use std::collections::HashMap;
@@ -87,6 +89,8 @@ pub struct SceneSettings {
     pub cluster_slices: Option<u32>,
     pub tonemap: Option<Tonemap>,
     pub aa: Option<Antialias>,
+    pub msaa: Option<u32>,
+    pub msaa_shading: Option<MsaaShading>,
     pub exposure: Option<f32>,
     /// `exposure = "auto"`.
     pub auto_exposure: Option<bool>,
@@ -115,6 +119,8 @@ impl SceneSettings {
         s.clusters.slices = self.cluster_slices.unwrap_or(s.clusters.slices);
         s.tonemap = self.tonemap.unwrap_or(s.tonemap);
         s.aa = self.aa.unwrap_or(s.aa);
+        s.msaa = self.msaa.unwrap_or(s.msaa);
+        s.msaa_shading = self.msaa_shading.unwrap_or(s.msaa_shading);
         s.exposure = self.exposure.unwrap_or(s.exposure);
         s.auto_exposure = self.auto_exposure.unwrap_or(s.auto_exposure);
         s.ssao.enabled = self.ssao.unwrap_or(s.ssao.enabled);
@@ -228,6 +234,8 @@ struct SettingsDef {
     cluster_slices: Option<Spanned<i64>>,
     tonemap: Option<Tonemap>,
     aa: Option<Antialias>,
+    msaa: Option<Spanned<i64>>,
+    msaa_shading: Option<MsaaShading>,
     exposure: Option<Spanned<toml::Value>>,
     background: Option<V3>,
     ssao: Option<bool>,
@@ -494,6 +502,13 @@ fn apply_settings(src: &Source, s: &SettingsDef, out: &mut SceneSettings) -> Res
     out.light_volumes = s.light_volumes;
     out.tonemap = s.tonemap;
     out.aa = s.aa;
+    out.msaa_shading = s.msaa_shading;
+    if let Some(n) = &s.msaa {
+        if !crate::settings::MSAA_COUNTS.contains(&(*n.get_ref() as u32)) || *n.get_ref() < 1 {
+            return Err(src.err(n.span(), "msaa must be 1, 2, 4 or 8 (samples per pixel)"));
+        }
+        out.msaa = Some(*n.get_ref() as u32);
+    }
     if let Some(e) = &s.exposure {
         match e.get_ref() {
             toml::Value::String(a) if a == "auto" => out.auto_exposure = Some(true),

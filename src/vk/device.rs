@@ -77,6 +77,8 @@ pub struct Capabilities {
     /// Occlusion queries return exact sample counts.
     pub occlusion_precise: bool,
     pub fill_mode_non_solid: bool,
+    /// Per-sample shading (`gl_SampleID`), for MSAA's complex pixels.
+    pub sample_rate_shading: bool,
     pub sampler_anisotropy: bool,
     /// Fragment shaders may write storage buffers (the auto-exposure meter).
     pub fragment_stores: bool,
@@ -147,6 +149,7 @@ impl Device {
             .pipeline_statistics_query(caps.pipeline_statistics)
             .occlusion_query_precise(caps.occlusion_precise)
             .fill_mode_non_solid(caps.fill_mode_non_solid)
+            .sample_rate_shading(caps.sample_rate_shading)
             .sampler_anisotropy(caps.sampler_anisotropy)
             .fragment_stores_and_atomics(caps.fragment_stores);
 
@@ -310,6 +313,23 @@ impl Device {
         Label::begin(self.debug_utils.as_ref(), cmd, name)
     }
 
+    /// The sample counts optimal-tiling 2D images of `format` with `usage` may have (empty
+    /// when the device cannot make them at all).
+    pub fn sample_counts(&self, format: vk::Format, usage: vk::ImageUsageFlags) -> vk::SampleCountFlags {
+        // SAFETY: valid physical device and parameters.
+        unsafe {
+            self.instance.raw.get_physical_device_image_format_properties(
+                self.physical,
+                format,
+                vk::ImageType::TYPE_2D,
+                vk::ImageTiling::OPTIMAL,
+                usage,
+                vk::ImageCreateFlags::empty(),
+            )
+        }
+        .map_or(vk::SampleCountFlags::empty(), |p| p.sample_counts)
+    }
+
     pub fn format_features(&self, format: vk::Format) -> vk::FormatFeatureFlags {
         // SAFETY: valid physical device.
         unsafe { self.instance.raw.get_physical_device_format_properties(self.physical, format) }
@@ -452,6 +472,7 @@ fn capabilities(
         pipeline_statistics: feats.pipeline_statistics_query == vk::TRUE,
         occlusion_precise: feats.occlusion_query_precise == vk::TRUE,
         fill_mode_non_solid: feats.fill_mode_non_solid == vk::TRUE,
+        sample_rate_shading: feats.sample_rate_shading == vk::TRUE,
         sampler_anisotropy: feats.sampler_anisotropy == vk::TRUE,
         fragment_stores: feats.fragment_stores_and_atomics == vk::TRUE,
         timestamp_period_ns: props.limits.timestamp_period,

@@ -146,24 +146,16 @@ impl<'a> Encoder<'a> {
     }
 
     /// Stencil compare and write masks of both faces (dynamic state of the stencil pipelines).
-    pub fn stencil_masks(&self, compare: u32, write: u32) {
+    /// The stencil state of the bound pipeline's draws: `compare` and `write` masks and the
+    /// `reference` value, both faces.
+    pub fn stencil(&self, compare: u32, write: u32, reference: u32) {
         let both = vk::StencilFaceFlags::FRONT_AND_BACK;
-        // SAFETY: the bound pipeline has dynamic stencil masks.
-        unsafe { self.device.raw().cmd_set_stencil_compare_mask(self.cmd, both, compare) };
-        // SAFETY: as above.
-        unsafe { self.device.raw().cmd_set_stencil_write_mask(self.cmd, both, write) };
-    }
-
-    pub fn stencil_compare_mask(&self, compare: u32) {
-        // SAFETY: the bound pipeline has a dynamic stencil compare mask.
+        // SAFETY: the bound pipeline has dynamic stencil masks and reference.
         unsafe {
-            self.device.raw().cmd_set_stencil_compare_mask(self.cmd, vk::StencilFaceFlags::FRONT_AND_BACK, compare)
-        };
-    }
-
-    pub fn stencil_write_mask(&self, write: u32) {
-        // SAFETY: the bound pipeline has a dynamic stencil write mask.
-        unsafe { self.device.raw().cmd_set_stencil_write_mask(self.cmd, vk::StencilFaceFlags::FRONT_AND_BACK, write) };
+            self.device.raw().cmd_set_stencil_compare_mask(self.cmd, both, compare);
+            self.device.raw().cmd_set_stencil_write_mask(self.cmd, both, write);
+            self.device.raw().cmd_set_stencil_reference(self.cmd, both, reference);
+        }
     }
 
     // --- draws ----------------------------------------------------------------------------

@@ -152,6 +152,8 @@ pub struct ImageDesc<'a> {
     pub format: vk::Format,
     pub usage: vk::ImageUsageFlags,
     pub mip_levels: u32,
+    /// Samples per texel (1: single-sampled).
+    pub samples: u32,
     /// Back a TRANSIENT_ATTACHMENT image with lazily-allocated memory when the device has it
     /// (tile-based GPUs: the memory may never be committed). gpu-allocator has no location for
     /// it, so such images get a dedicated `vkAllocateMemory`.
@@ -197,7 +199,7 @@ impl Image {
             .extent(vk::Extent3D { width: desc.extent.width, height: desc.extent.height, depth: 1 })
             .mip_levels(desc.mip_levels.max(1))
             .array_layers(1)
-            .samples(vk::SampleCountFlags::TYPE_1)
+            .samples(vk::SampleCountFlags::from_raw(desc.samples.max(1)))
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
@@ -312,10 +314,18 @@ fn allocate_image_memory(device: &Arc<Device>, image: vk::Image, desc: &ImageDes
         .map_err(|e| request.error(device, e))
 }
 
+/// `1, 4`: the sample counts of a mask, for messages.
+pub fn sample_count_list(counts: vk::SampleCountFlags) -> String {
+    let list: Vec<String> =
+        (0..7).map(|b| 1u32 << b).filter(|&n| counts.contains(vk::SampleCountFlags::from_raw(n))).map(|n| n.to_string()).collect();
+    list.join(", ")
+}
+
 /// `16384x16384 R32G32B32A32_SFLOAT image`, for errors.
 fn image_detail(desc: &ImageDesc<'_>) -> String {
     let mips = if desc.mip_levels > 1 { format!(", {} mip levels", desc.mip_levels) } else { String::new() };
-    format!("{}x{} {:?} image{mips}", desc.extent.width, desc.extent.height, desc.format)
+    let ms = if desc.samples > 1 { format!(", {} samples", desc.samples) } else { String::new() };
+    format!("{}x{} {:?} image{mips}{ms}", desc.extent.width, desc.extent.height, desc.format)
 }
 
 /// Checks an image against the device before creating it, so that a request the device
@@ -357,7 +367,19 @@ fn check_image(device: &Device, desc: &ImageDesc<'_>) -> Result<()> {
             props.max_mip_levels
         )));
     }
-    let texel = u64::from(format_bytes(desc.format));
+    let samples = vk::SampleCountFlags::from_raw(desc.samples.max(1));
+    if !props.sample_counts.contains(samples) {
+        return Err(Error::Unsupported(format!(
+            "{} ({detail}) needs {} samples per texel; {} makes {:?} images with {:?} at {} samples",
+            desc.name,
+            desc.samples,
+            device.info.name,
+            desc.format,
+            desc.usage,
+            sample_count_list(props.sample_counts)
+        )));
+    }
+    let texel = u64::from(format_bytes(desc.format)) * u64::from(desc.samples.max(1));
     let bytes: u64 =
         (0..desc.mip_levels.max(1)).map(|l| texel * u64::from((w >> l).max(1)) * u64::from((h >> l).max(1))).sum();
     let heaps = device.memory_heaps();

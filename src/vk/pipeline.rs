@@ -197,11 +197,18 @@ pub enum StencilMode {
     /// inverts the bit (write mask set per draw). For a convex volume a pixel's surface is
     /// inside exactly when one face (the back face) fails, so the bit ends at 1 there and at
     /// 0 in front of or behind the volume. It equals the classic back-increment /
-    /// front-decrement count, but one bit per light lets 8 lights be marked per batch.
+    /// front-decrement count, but one bit per light lets a batch of lights share the stencil.
     MarkVolume,
-    /// Passes where the masked stencil bit is set and zeroes it (no clear needed for the next
-    /// batch); compare and write masks set per draw.
+    /// Passes where `stencil & compare == reference` (the light's bit set, and with MSAA the
+    /// edge bit as the draw's shading rate wants) and zeroes the written bits (the light's:
+    /// no clear needed for the next batch); masks and reference set per draw.
     ShadeMarked,
+    /// Passes where `stencil & compare == reference`, writes nothing: the MSAA shading rate
+    /// of a draw (the edge bit clear: once per pixel, set: per sample).
+    Test,
+    /// Replaces the written bits by the reference where the fragment survives: the edge
+    /// mark (its shader discards simple pixels).
+    Mark,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -235,6 +242,10 @@ pub struct GraphicsPipelineDesc<'a> {
     pub topology: vk::PrimitiveTopology,
     /// Rasterizer depth bias (constant factor, slope factor); no clamp.
     pub depth_bias: Option<(f32, f32)>,
+    /// Rasterization samples (those of the subpass's attachments).
+    pub samples: u32,
+    /// Shade every sample (minSampleShading 1; needs the sampleRateShading feature).
+    pub sample_shading: bool,
 }
 
 impl<'a> GraphicsPipelineDesc<'a> {
@@ -262,6 +273,8 @@ impl<'a> GraphicsPipelineDesc<'a> {
             polygon_mode: vk::PolygonMode::FILL,
             topology: vk::PrimitiveTopology::TRIANGLE_LIST,
             depth_bias: None,
+            samples: 1,
+            sample_shading: false,
         }
     }
 }
@@ -282,7 +295,15 @@ fn stencil_state(mode: StencilMode) -> (bool, vk::StencilOpState, vk::StencilOpS
             (true, s, s)
         }
         StencilMode::ShadeMarked => {
-            let s = base.compare_op(vk::CompareOp::NOT_EQUAL).pass_op(vk::StencilOp::ZERO);
+            let s = base.compare_op(vk::CompareOp::EQUAL).pass_op(vk::StencilOp::ZERO);
+            (true, s, s)
+        }
+        StencilMode::Test => {
+            let s = base.compare_op(vk::CompareOp::EQUAL).write_mask(0);
+            (true, s, s)
+        }
+        StencilMode::Mark => {
+            let s = base.pass_op(vk::StencilOp::REPLACE);
             (true, s, s)
         }
     }
@@ -337,8 +358,10 @@ impl Pipeline {
             .depth_bias_enable(d.depth_bias.is_some())
             .depth_bias_constant_factor(d.depth_bias.map_or(0.0, |b| b.0))
             .depth_bias_slope_factor(d.depth_bias.map_or(0.0, |b| b.1));
-        let multisample =
-            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::from_raw(d.samples.max(1)))
+            .sample_shading_enable(d.sample_shading)
+            .min_sample_shading(if d.sample_shading { 1.0 } else { 0.0 });
         let (stencil_on, front, back) = stencil_state(d.stencil);
         let depth_stencil = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(d.depth.test)
@@ -377,8 +400,12 @@ impl Pipeline {
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blends);
         let mut dynamic_states = vec![vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         if stencil_on {
-            // Which stencil bit a draw marks or tests.
-            dynamic_states.extend([vk::DynamicState::STENCIL_COMPARE_MASK, vk::DynamicState::STENCIL_WRITE_MASK]);
+            // Which stencil bits a draw marks or tests, and their value.
+            dynamic_states.extend([
+                vk::DynamicState::STENCIL_COMPARE_MASK,
+                vk::DynamicState::STENCIL_WRITE_MASK,
+                vk::DynamicState::STENCIL_REFERENCE,
+            ]);
         }
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
         let info = vk::GraphicsPipelineCreateInfo::default()

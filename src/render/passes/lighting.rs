@@ -17,13 +17,21 @@
 //!
 //! Debug views replace step 1 by a decoded G-buffer target, or steps 2–3 by the stencil
 //! coverage heat map; the light-volume view adds the volumes as wireframes.
+//!
+//! With MSAA (`--msaa N`) the inputs are multisampled. Edge detection (the default
+//! `--msaa-shading edges`) first marks *complex* pixels, whose samples see different
+//! surfaces, in the stencil's top bit (`shaders/lighting/edge.frag`); every draw above then
+//! runs at two rates: once per pixel where the bit is clear (sample 0's attributes, the mean
+//! depth) and once per sample where it is set (`gl_SampleID`, sample-rate shading). The
+//! light-volume batches shrink to 7 lights, one stencil bit each beside the edge bit. With
+//! `--msaa-shading all` there is one rate, per sample everywhere.
 
 use super::{desc, BuildCtx, FrameCtx, Pass, SizeCtx};
 use crate::render::frame::FrameSlot;
 use crate::render::plan::{self, Slot};
 use crate::render::queries::{Counter, QueryResults};
 use crate::render::scene_gpu::volume_vertex;
-use crate::render::{DebugView, FrameStats, LightVolumes};
+use crate::render::{DebugView, FrameStats, LightVolumes, MsaaShading};
 use crate::vk::{
     self as gpu, BlendMode, DepthMode, DescriptorPool, DescriptorSetLayout, Encoder, Pipeline, PipelineLayout,
     ShaderModule, StencilMode,
@@ -33,8 +41,9 @@ use ash::vk;
 /// Depth LESS against the reverse-Z far clear value 0: passes on geometry pixels only.
 const GEOMETRY_PIXELS: DepthMode = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS };
 
-/// Lights marked per stencil batch: one stencil bit each.
-const STENCIL_BATCH: u32 = 8;
+/// The stencil bit the MSAA edge mark sets on complex pixels. The light-volume marks share
+/// the stencil: with the edge mark a batch has 7 lights, without it 8.
+const EDGE_BIT: u32 = 0x80;
 
 /// The three ways of shading point and spot lights, sharing one fragment shader.
 struct LightPipelines {
@@ -46,6 +55,22 @@ struct LightPipelines {
     fullscreen: Pipeline,
 }
 
+/// Every shading pipeline of one rate: once per pixel, or (MSAA complex pixels, or
+/// `--msaa-shading all`) once per sample.
+struct Rate {
+    ambient: Pipeline,
+    /// Decoded G-buffer targets (debug views).
+    debug_view: Pipeline,
+    shade: LightPipelines,
+    /// Every point and spot light in one full-screen draw over the cluster lists (the heat
+    /// map too: the push-constant view selects it).
+    clustered: Pipeline,
+    /// The same draws writing one count per light: the stencil-coverage heat map.
+    heat: LightPipelines,
+    /// The stencil value of the edge bit this rate's draws pass on (with `edge_mask`).
+    edge_ref: u32,
+}
+
 /// Size-dependent: the input attachments of the current targets.
 struct Inputs {
     _pool: DescriptorPool,
@@ -55,22 +80,24 @@ struct Inputs {
 pub struct Lighting {
     set_layout: DescriptorSetLayout,
     layout: PipelineLayout,
-    ambient: Pipeline,
-    /// Decoded G-buffer targets (debug views).
-    debug_view: Pipeline,
+    /// One rate without MSAA (or with every sample shaded); with edge detection the simple
+    /// (per-pixel) rate, then the complex (per-sample) one.
+    rates: Vec<Rate>,
+    /// MSAA with edge detection: marks complex pixels in [`EDGE_BIT`].
+    edge: Option<Pipeline>,
+    /// The stencil bits every shading draw tests: [`EDGE_BIT`] with edge detection, else 0.
+    edge_mask: u32,
+    /// Lights marked per stencil batch: one stencil bit each.
+    batch: u32,
     /// Two-sided stencil marking of a light volume: no colour, depth test without writes.
     mark: Pipeline,
-    shade: LightPipelines,
-    /// Every point and spot light in one full-screen draw over the cluster lists (the heat
-    /// map too: the push-constant view selects it).
-    clustered: Pipeline,
-    /// The same draws writing one count per light: the stencil-coverage heat map.
-    heat: LightPipelines,
     /// Light volumes as lines (needs fillModeNonSolid).
     wireframe: Option<Pipeline>,
     inputs: Option<Inputs>,
     /// G-buffer targets read as input attachments (depth follows them).
     targets: u32,
+    samples: u32,
+    edge_counter: Option<Counter>,
     ambient_counter: Counter,
     lights_counter: Counter,
     directional_counter: Counter,
@@ -102,20 +129,14 @@ impl Lighting {
         let layout =
             PipelineLayout::new(device, &[ctx.frame_layout.raw, set_layout.raw], &push, "lighting pipeline layout")?;
 
+        let samples = ctx.plan.raster_samples(ctx.subpass);
+        let msaa = samples > 1;
+        let edges = msaa && ctx.settings.msaa_shading == MsaaShading::Edges;
         let preset = ctx.settings.gbuffer;
         let fullscreen = ShaderModule::new(device, "lighting/fullscreen.vert")?;
         let light_fullscreen = ShaderModule::new(device, "lighting/light_fullscreen.vert")?;
         let volume = ShaderModule::new(device, "lighting/volume.vert")?;
-        let full = |name: &'static str, fs: &ShaderModule| {
-            let mut d = desc(ctx, name, layout.raw, fullscreen.raw, Some(fs.raw));
-            d.depth = GEOMETRY_PIXELS;
-            Pipeline::graphics(device, &d)
-        };
-        let ambient = full(
-            "ambient+directional",
-            &ShaderModule::new(device, &preset.shader("lighting/ambient_directional.frag"))?,
-        )?;
-        let debug_view = full("debug view", &ShaderModule::new(device, &preset.shader("lighting/debug_view.frag"))?)?;
+        let flat_fs = ShaderModule::new(device, "lighting/volume_flat.frag")?;
 
         let mut d = desc(ctx, "light volume mark", layout.raw, volume.raw, None);
         d.vertex = Some(volume_vertex());
@@ -124,39 +145,74 @@ impl Lighting {
         d.blend = BlendMode::NoColor;
         let mark = Pipeline::graphics(device, &d)?;
 
-        let lights = |names: [&'static str; 3], fs: &ShaderModule| -> gpu::Result<LightPipelines> {
-            let shaded = |name: &'static str, vs: &ShaderModule, volume: bool| {
-                let mut d = desc(ctx, name, layout.raw, vs.raw, Some(fs.raw));
-                d.blend = BlendMode::Additive;
-                if volume {
-                    d.vertex = Some(volume_vertex());
-                }
-                d
-            };
-            let mut stencil = shaded(names[0], &volume, true);
-            stencil.cull = vk::CullModeFlags::FRONT;
-            stencil.stencil = StencilMode::ShadeMarked;
-            let mut backface = shaded(names[1], &volume, true);
-            backface.cull = vk::CullModeFlags::FRONT;
-            backface.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS_OR_EQUAL };
-            let mut fullscreen = shaded(names[2], &light_fullscreen, false);
-            fullscreen.depth = GEOMETRY_PIXELS;
-            Ok(LightPipelines {
-                stencil: Pipeline::graphics(device, &stencil)?,
-                backface: Pipeline::graphics(device, &backface)?,
-                fullscreen: Pipeline::graphics(device, &fullscreen)?,
-            })
+        let edge = if edges {
+            let fs = ShaderModule::new(device, &(preset.shader("lighting/edge.frag") + "#msaa"))?;
+            let mut d = desc(ctx, "MSAA edge mark", layout.raw, fullscreen.raw, Some(fs.raw));
+            d.stencil = StencilMode::Mark;
+            d.blend = BlendMode::NoColor;
+            Some(Pipeline::graphics(device, &d)?)
+        } else {
+            None
         };
-        let light_fs = ShaderModule::new(device, &preset.shader("lighting/light.frag"))?;
-        let flat_fs = ShaderModule::new(device, "lighting/volume_flat.frag")?;
-        let clustered_fs = ShaderModule::new(device, &preset.shader("lighting/clustered.frag"))?;
-        let mut clustered = desc(ctx, "clustered lights", layout.raw, fullscreen.raw, Some(clustered_fs.raw));
-        clustered.depth = GEOMETRY_PIXELS;
-        clustered.blend = BlendMode::Additive;
-        let clustered = Pipeline::graphics(device, &clustered)?;
-        let shade =
-            lights(["light shade (stencil)", "light shade (backface)", "light shade (full screen)"], &light_fs)?;
-        let heat = lights(["light heat (stencil)", "light heat (backface)", "light heat (full screen)"], &flat_fs)?;
+
+        // (shader variant, per sample, edge bit value) of each rate.
+        let rate_list: &[(&str, bool, u32)] = match (msaa, edges) {
+            (false, _) => &[("", false, 0)],
+            (true, false) => &[("#msaa-sample", true, 0)],
+            (true, true) => &[("#msaa", false, 0), ("#msaa-sample", true, EDGE_BIT)],
+        };
+        // With MSAA every shading draw tests the edge bit (compare mask 0: always passes).
+        let test = if msaa { StencilMode::Test } else { StencilMode::Off };
+        let mut rates = Vec::new();
+        for &(variant, per_sample, edge_ref) in rate_list {
+            let rate = if per_sample { " per sample" } else { "" };
+            let label = |what: &str| format!("{what}{rate}");
+            let module = |path: &str| ShaderModule::new(device, &(preset.shader(path) + variant));
+            let full = |name: String, fs: &ShaderModule, blend: BlendMode| {
+                let mut d = desc(ctx, &name, layout.raw, fullscreen.raw, Some(fs.raw));
+                d.depth = GEOMETRY_PIXELS;
+                d.stencil = test;
+                d.blend = blend;
+                d.sample_shading = per_sample;
+                Pipeline::graphics(device, &d)
+            };
+            let lights = |what: &str, fs: &ShaderModule| -> gpu::Result<LightPipelines> {
+                // Pipeline names live as long as the pipelines' debug names need (leaked once
+                // per renderer build would grow; so they are static per kind and rate).
+                let names = light_names(what == "heat", per_sample);
+                let shaded = |name: &'static str, vs: &ShaderModule, volume: bool| {
+                    let mut d = desc(ctx, name, layout.raw, vs.raw, Some(fs.raw));
+                    d.blend = BlendMode::Additive;
+                    d.stencil = test;
+                    d.sample_shading = per_sample;
+                    if volume {
+                        d.vertex = Some(volume_vertex());
+                    }
+                    d
+                };
+                let mut stencil = shaded(names[0], &volume, true);
+                stencil.cull = vk::CullModeFlags::FRONT;
+                stencil.stencil = StencilMode::ShadeMarked;
+                let mut backface = shaded(names[1], &volume, true);
+                backface.cull = vk::CullModeFlags::FRONT;
+                backface.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS_OR_EQUAL };
+                let mut fullscreen = shaded(names[2], &light_fullscreen, false);
+                fullscreen.depth = GEOMETRY_PIXELS;
+                Ok(LightPipelines {
+                    stencil: Pipeline::graphics(device, &stencil)?,
+                    backface: Pipeline::graphics(device, &backface)?,
+                    fullscreen: Pipeline::graphics(device, &fullscreen)?,
+                })
+            };
+            rates.push(Rate {
+                ambient: full(label("ambient+directional"), &module("lighting/ambient_directional.frag")?, BlendMode::Replace)?,
+                debug_view: full(label("debug view"), &module("lighting/debug_view.frag")?, BlendMode::Replace)?,
+                shade: lights("shade", &module("lighting/light.frag")?)?,
+                clustered: full(label("clustered lights"), &module("lighting/clustered.frag")?, BlendMode::Additive)?,
+                heat: lights("heat", &flat_fs)?,
+                edge_ref,
+            });
+        }
         let wireframe = if device.caps.fill_mode_non_solid {
             let mut d = desc(ctx, "light volume wireframe", layout.raw, volume.raw, Some(flat_fs.raw));
             d.vertex = Some(volume_vertex());
@@ -167,26 +223,44 @@ impl Lighting {
         } else {
             None
         };
+        let edge_mask = if edges { EDGE_BIT } else { 0 };
         Ok(Lighting {
             set_layout,
             layout,
-            ambient,
-            debug_view,
+            rates,
+            edge,
+            edge_mask,
+            batch: if edges { 7 } else { 8 },
             mark,
-            shade,
-            clustered,
-            heat,
             wireframe,
             inputs: None,
             targets,
+            samples,
+            edge_counter: edges.then(|| ctx.queries.counter("msaa_edge_mark", false, true)),
             ambient_counter: ctx.queries.counter("ambient_directional", true, true),
             lights_counter: ctx.queries.counter("point_spot_lights", true, false),
             directional_counter: ctx.queries.counter("extra_directional", true, false),
         })
     }
 
+    /// Sets the stencil test of `rate`'s draws (with MSAA: its edge-bit value).
+    fn rate_stencil(&self, enc: &Encoder, rate: &Rate) {
+        if self.samples > 1 {
+            enc.stencil(self.edge_mask, 0, rate.edge_ref);
+        }
+    }
+
+    /// Binds pipeline `which` of every rate with its stencil test and records `draw`.
+    fn each_rate(&self, enc: &Encoder, which: Which, draw: impl Fn()) {
+        for rate in &self.rates {
+            enc.bind_pipeline(rate.pipeline(which));
+            self.rate_stencil(enc, rate);
+            draw();
+        }
+    }
+
     /// Point and spot lights with the frame's method, each draw in its per-light query.
-    fn volume_lights(&self, enc: &Encoder, frame: &FrameCtx, shading: &LightPipelines) {
+    fn volume_lights(&self, enc: &Encoder, frame: &FrameCtx, heat: bool) {
         let c = frame.slot.counts;
         let volumes = c.volumes();
         if volumes == 0 {
@@ -202,35 +276,85 @@ impl Lighting {
         match frame.params.light_volumes {
             LightVolumes::Stencil => {
                 let draw = |i: u32| v.draw(enc, if i < c.points { v.sphere } else { v.cone }, 1, i);
-                for batch in (0..volumes).step_by(STENCIL_BATCH as usize) {
-                    let lights = batch..(batch + STENCIL_BATCH).min(volumes);
+                for batch in (0..volumes).step_by(self.batch as usize) {
+                    let lights = batch..(batch + self.batch).min(volumes);
                     enc.bind_pipeline(&self.mark);
-                    enc.stencil_compare_mask(0xff);
                     for i in lights.clone() {
-                        enc.stencil_write_mask(1 << (i - batch));
+                        enc.stencil(0xff, 1 << (i - batch), 0);
                         counted(2 * i, &|| draw(i));
                     }
-                    enc.bind_pipeline(&shading.stencil);
+                    let single = self.rates.len() == 1;
+                    if single {
+                        enc.bind_pipeline(self.rates[0].pipeline(Which::Stencil(heat)));
+                    }
                     for i in lights {
                         let bit = 1 << (i - batch);
-                        enc.stencil_masks(bit, bit);
-                        counted(2 * i + 1, &|| draw(i));
+                        // Both rates inside the light's one query (its shaded samples).
+                        counted(2 * i + 1, &|| {
+                            for rate in &self.rates {
+                                if !single {
+                                    enc.bind_pipeline(rate.pipeline(Which::Stencil(heat)));
+                                }
+                                enc.stencil(bit | self.edge_mask, bit, bit | rate.edge_ref);
+                                draw(i);
+                            }
+                        });
                     }
                 }
             }
             LightVolumes::Backface => {
-                enc.bind_pipeline(&shading.backface);
-                counted(0, &|| draw_volumes_instanced(enc, frame));
+                counted(0, &|| self.each_rate(enc, Which::Backface(heat), || draw_volumes_instanced(enc, frame)));
             }
             LightVolumes::Fullscreen => {
-                enc.bind_pipeline(&shading.fullscreen);
-                counted(0, &|| enc.draw(3, volumes, 0, 0));
+                counted(0, &|| self.each_rate(enc, Which::Fullscreen(heat), || enc.draw(3, volumes, 0, 0)));
             }
             LightVolumes::Clustered => {
-                enc.bind_pipeline(&self.clustered);
-                counted(0, &|| enc.draw(3, 1, 0, 0));
+                counted(0, &|| self.each_rate(enc, Which::Clustered, || enc.draw(3, 1, 0, 0)));
             }
         }
+    }
+}
+
+/// One pipeline of a [`Rate`]; the light pipelines of the heat map with `true`.
+#[derive(Clone, Copy)]
+enum Which {
+    Ambient,
+    DebugView,
+    Clustered,
+    Stencil(bool),
+    Backface(bool),
+    Fullscreen(bool),
+}
+
+impl Rate {
+    fn pipeline(&self, which: Which) -> &Pipeline {
+        let lights = |heat: bool| if heat { &self.heat } else { &self.shade };
+        match which {
+            Which::Ambient => &self.ambient,
+            Which::DebugView => &self.debug_view,
+            Which::Clustered => &self.clustered,
+            Which::Stencil(h) => &lights(h).stencil,
+            Which::Backface(h) => &lights(h).backface,
+            Which::Fullscreen(h) => &lights(h).fullscreen,
+        }
+    }
+}
+
+/// Names of the light pipelines of a kind (shade or heat) and rate.
+fn light_names(heat: bool, per_sample: bool) -> [&'static str; 3] {
+    match (heat, per_sample) {
+        (false, false) => ["light shade (stencil)", "light shade (backface)", "light shade (full screen)"],
+        (true, false) => ["light heat (stencil)", "light heat (backface)", "light heat (full screen)"],
+        (false, true) => [
+            "light shade (stencil) per sample",
+            "light shade (backface) per sample",
+            "light shade (full screen) per sample",
+        ],
+        (true, true) => [
+            "light heat (stencil) per sample",
+            "light heat (backface) per sample",
+            "light heat (full screen) per sample",
+        ],
     }
 }
 
@@ -286,26 +410,37 @@ impl Pass for Lighting {
         let count_lists = frame.slot.queries.as_ref().is_some_and(|q| q.counts_lights());
         enc.push(&self.layout, vk::ShaderStageFlags::FRAGMENT, &[view as u32, count_lists as u32]);
         enc.bind_sets(&self.layout, 0, &[frame.frame_set(), inputs.set]);
+        if let Some(edge) = &self.edge {
+            // Complex pixels get the edge bit on every sample (depth test off).
+            let _l = enc.label("MSAA edge mark");
+            let mark = || {
+                enc.bind_pipeline(edge);
+                enc.stencil(0, EDGE_BIT, EDGE_BIT);
+                enc.draw(3, 1, 0, 0);
+            };
+            match self.edge_counter {
+                Some(c) => frame.counted(enc, c, mark),
+                None => mark(),
+            }
+        }
         let only_gbuffer = view.replaces_lighting();
         frame.counted(enc, self.ambient_counter, || {
             // G-buffer views, or a zero base for the heat map (view 8 decodes to black).
-            let base = if only_gbuffer || view == DebugView::LightHeat { &self.debug_view } else { &self.ambient };
-            enc.bind_pipeline(base);
-            enc.draw(3, 1, 0, 0);
+            let debug = only_gbuffer || view == DebugView::LightHeat;
+            self.each_rate(enc, if debug { Which::DebugView } else { Which::Ambient }, || enc.draw(3, 1, 0, 0));
         });
-        let shading = if view == DebugView::LightHeat { &self.heat } else { &self.shade };
+        let heat = view == DebugView::LightHeat;
         // The counters are recorded even when a view skips the lights, so every declared
         // query of the frame has a result.
         frame.counted(enc, self.lights_counter, || {
             if !only_gbuffer {
-                self.volume_lights(enc, frame, shading)
+                self.volume_lights(enc, frame, heat)
             }
         });
         let c = frame.slot.counts;
         frame.counted(enc, self.directional_counter, || {
             if !only_gbuffer && c.directional > 0 {
-                enc.bind_pipeline(&shading.fullscreen);
-                enc.draw(3, c.directional, 0, c.volumes());
+                self.each_rate(enc, Which::Fullscreen(heat), || enc.draw(3, c.directional, 0, c.volumes()));
             }
         });
         if let (DebugView::LightVolumes, Some(wire)) = (view, &self.wireframe) {
@@ -327,7 +462,14 @@ impl Pass for Lighting {
     }
 
     fn stats(&self, results: &QueryResults, slot: &FrameSlot, stats: &mut FrameStats) {
-        stats.geometry_pixels = results.samples(self.ambient_counter).unwrap_or(0);
+        // Occlusion queries count samples: the ambient pass covers every sample of a geometry
+        // pixel (at edges, those the geometry covers).
+        let n = u64::from(self.samples);
+        stats.msaa_samples = self.samples;
+        stats.geometry_pixels = results.samples(self.ambient_counter).unwrap_or(0) / n;
+        if let Some(c) = self.edge_counter {
+            stats.complex_pixels = results.samples(c).unwrap_or(0) / n;
+        }
         let v = &results.lights;
         match slot.params.map(|p| p.light_volumes) {
             _ if v.is_empty() => {}

@@ -144,5 +144,7 @@ pub(super) fn desc<'a>(
     vs: vk::ShaderModule,
     fs: Option<vk::ShaderModule>,
 ) -> gpu::GraphicsPipelineDesc<'a> {
-    gpu::GraphicsPipelineDesc::new(name, layout, ctx.render_pass, ctx.index_in_pass, vs, fs)
+    let mut d = gpu::GraphicsPipelineDesc::new(name, layout, ctx.render_pass, ctx.index_in_pass, vs, fs);
+    d.samples = ctx.plan.raster_samples(ctx.subpass);
+    d
 }

@@ -59,7 +59,14 @@ impl Post {
             &format!("{} pipeline layout", sp.name),
         )?;
         let vs = ShaderModule::new(device, "lighting/fullscreen.vert")?;
-        let fs = ShaderModule::new(device, &shader(kind, ctx.plan.settings.gbuffer))?;
+        // Multisampled inputs (MSAA: depth, normals, the accumulation) are read per sample
+        // with texelFetch by the shader's `#msaa` variant.
+        let multisampled = sp.samples.iter().any(|&a| ctx.plan.attachments[a as usize].samples > 1);
+        let mut key = shader(kind, ctx.plan.settings.gbuffer);
+        if multisampled {
+            key.push_str("#msaa");
+        }
+        let fs = ShaderModule::new(device, &key)?;
         let pipeline = Pipeline::graphics(device, &desc(ctx, &sp.name, layout.raw, vs.raw, Some(fs.raw)))?;
         let shift = |a: u32| ctx.plan.attachments[a as usize].shift;
         let target = sp.colors[0].0;
@@ -131,7 +138,8 @@ impl Pass for Post {
             .iter()
             .map(|&a| {
                 let depth = a == plan::DEPTH;
-                let nearest = depth || ctx.plan.attachments[a as usize].slot == plan::Slot::AoRaw;
+                let at = &ctx.plan.attachments[a as usize];
+                let nearest = depth || at.slot == plan::Slot::AoRaw || at.samples > 1;
                 let layout = if depth {
                     vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL
                 } else {

@@ -43,7 +43,9 @@ impl Resolve {
         let layout =
             PipelineLayout::new(device, &[ctx.frame_layout.raw, set_layout.raw], &push, "resolve pipeline layout")?;
         let vs = ShaderModule::new(device, "lighting/fullscreen.vert")?;
-        let fs = ShaderModule::new(device, "post/tonemap.frag")?;
+        // With MSAA: the variant that tonemaps each sample of the accumulation, then averages.
+        let multisampled = ctx.plan.attachments[plan::ACCUM as usize].samples > 1;
+        let fs = ShaderModule::new(device, if multisampled { "post/tonemap.frag#msaa" } else { "post/tonemap.frag" })?;
         let pipeline = Pipeline::graphics(device, &desc(ctx, "resolve (tonemap)", layout.raw, vs.raw, Some(fs.raw)))?;
         Ok(Resolve { set_layout, layout, pipeline, input: None })
     }
