@@ -183,6 +183,7 @@ pub enum DebugView {
     Bloom = 10,
     /// MSAA complex pixels (samples differ: shaded per sample) red over the dimmed image;
     /// needs `--msaa` above 1.
+    #[serde(rename = "complex-pixels")]
     Complex = 11,
 }
 
