@@ -59,6 +59,13 @@ pub(crate) fn render(args: &RenderArgs) -> Result<()> {
         counters: args.stats.is_some(),
         ..loaded.settings.clone()
     };
+    if settings.capture && settings.msaa > 1 {
+        bail!(
+            "--dump-gbuffer reads the G-buffer back, and multisampled images cannot be copied to a buffer: use --msaa 1 \
+             (this run has --msaa {})",
+            settings.msaa
+        );
+    }
     let mut exposure = settings.exposure;
     let result = (|| -> Result<()> {
         let mut renderer = Renderer::new(&device, &settings, scene)?;

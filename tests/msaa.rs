@@ -1,0 +1,304 @@
+//! MSAA inside the deferred subpasses: edges blend and flat surfaces stay as without MSAA,
+//! the complex-pixel mark agrees with the edges found on the CPU, deferred MSAA equals the
+//! forward MSAA reference for every light type and across stencil batches, and the HDR
+//! resolve (tonemap per sample, then average) gives smooth edges to very bright surfaces.
+
+mod common;
+use common::{diff, save_diff, Gpu};
+use glam::{Mat4, Quat, Vec3};
+use vkdefer::render::decode::decode_pixel;
+use vkdefer::render::{LightVolumes, MsaaShading, Preset, RenderedFrame, RendererKind, Settings};
+use vkdefer::scene::{builtin, Attenuation, Camera, Light, LightKind, Material, MeshData, Scene};
+
+const W: u32 = 160;
+const H: u32 = 96;
+
+/// Effects that read neighbouring pixels off, so pixels can be compared one by one.
+fn plain(msaa: u32) -> Settings {
+    let mut s = Settings { msaa, ..Default::default() };
+    s.ssao.enabled = false;
+    s.bloom.enabled = false;
+    s.shadows.enabled = false;
+    s
+}
+
+fn point(p: Vec3, c: Vec3, r: f32) -> Light {
+    Light {
+        kind: LightKind::Point {
+            position: p,
+            attenuation: Attenuation { constant: 1.0, linear: 2.0 / r, quadratic: 1.0 / (r * r) },
+            radius: Some(r),
+        },
+        color: c,
+        intensity: 4.0,
+        shadows: false,
+    }
+}
+
+fn spot(p: Vec3, dir: Vec3, c: Vec3, r: f32, outer: f32) -> Light {
+    Light {
+        kind: LightKind::Spot {
+            position: p,
+            direction: dir,
+            attenuation: Attenuation { constant: 1.0, linear: 0.2, quadratic: 0.1 },
+            radius: Some(r),
+            inner_deg: outer * 0.6,
+            outer_deg: outer,
+            exponent: None,
+        },
+        color: c,
+        intensity: 4.0,
+        shadows: false,
+    }
+}
+
+/// The built-in geometry (boxes and spheres on a ground plane) with the given lights.
+fn stage(lights: Vec<Light>) -> Scene {
+    let mut s = builtin::basic_scene();
+    s.lights = lights;
+    s
+}
+
+/// Per pixel: does it see another surface than one of its 4 neighbours (sky against
+/// geometry, normals apart by more than ~18°, or the neighbour off this pixel's plane by more
+/// than 1% of the distance)? From a single-sampled G-buffer capture: the CPU's edge map.
+fn cpu_edges(frame: &RenderedFrame, cam: &Camera) -> Vec<bool> {
+    let s: Vec<_> = (0..W * H).map(|i| decode_pixel(frame, Preset::Compact, cam, i % W, i / W)).collect();
+    let apart = |a: usize, b: usize| match (&s[a], &s[b]) {
+        (None, None) => false,
+        (Some(p), Some(q)) => {
+            p.normal.dot(q.normal) < 0.95 || (q.position - p.position).dot(p.normal).abs() > 0.01 * (-p.position.z).max(0.05)
+        }
+        _ => true,
+    };
+    (0..(W * H) as usize)
+        .map(|i| {
+            let (x, y) = ((i as u32) % W, (i as u32) / W);
+            [(1, 0), (-1, 0), (0, 1), (0, -1)].iter().any(|&(dx, dy)| {
+                let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+                nx >= 0 && ny >= 0 && nx < W as i32 && ny < H as i32 && apart(i, (ny as u32 * W + nx as u32) as usize)
+            })
+        })
+        .collect()
+}
+
+/// Pixels with no edge pixel in their 5×5 neighbourhood: one flat surface (or sky).
+fn flat(edges: &[bool]) -> Vec<bool> {
+    (0..(W * H) as usize)
+        .map(|i| {
+            let (x, y) = ((i as u32 % W) as i32, (i as u32 / W) as i32);
+            (-2..=2).all(|dy| {
+                (-2..=2).all(|dx| {
+                    let (nx, ny) = ((x + dx).clamp(0, W as i32 - 1), (y + dy).clamp(0, H as i32 - 1));
+                    !edges[(ny * W as i32 + nx) as usize]
+                })
+            })
+        })
+        .collect()
+}
+
+#[test]
+fn edges_blend_and_flat_surfaces_equal_the_single_sampled_frame() {
+    let gpu = Gpu::new();
+    let scene = stage(vec![
+        point(Vec3::new(0.8, 0.6, 1.5), Vec3::new(1.0, 0.6, 0.3), 3.0),
+        spot(Vec3::new(-1.5, 2.5, 1.0), Vec3::new(0.2, -1.0, -0.3), Vec3::new(0.4, 0.8, 1.0), 7.0, 35.0),
+        Light::directional(builtin::SUN_DIRECTION, Vec3::new(1.0, 0.95, 0.85), 0.7),
+    ]);
+    let single = gpu.render(&Settings { capture: true, ..plain(1) }, &scene, W, H);
+    let multi = gpu.render(&Settings { counters: true, ..plain(4) }, &scene, W, H);
+    let edges = cpu_edges(&single, &scene.camera);
+    let flat = flat(&edges);
+    let n_edges = edges.iter().filter(|&&e| e).count();
+    let n_flat = flat.iter().filter(|&&f| f).count();
+    assert!(n_edges > 200 && n_flat > (W * H / 2) as usize, "scene: {n_edges} edge and {n_flat} flat pixels");
+
+    // Flat surfaces: lit once from the first sample, at the mean depth: as without MSAA.
+    // Measured here: all but a handful (9 of ~10,000, on a face's triangle diagonal and on
+    // the shiniest sphere) within 1/255, those within 3/255.
+    let d = diff(&single.image, &multi.image, |x, y| flat[(y * W + x) as usize]);
+    let off = (0..W * H)
+        .filter(|&i| {
+            let (a, b) = (single.image.get_pixel(i % W, i / W), multi.image.get_pixel(i % W, i / W));
+            flat[i as usize] && (0..3).any(|c| a[c].abs_diff(b[c]) > 1)
+        })
+        .count();
+    if d.max > 4 || off * 500 > n_flat {
+        let dir = save_diff("msaa-flat", &single.image, &multi.image);
+        panic!(
+            "flat pixels: {off} of {n_flat} differ from --msaa 1 by more than 1/255, by up to {}/255 (images in {})",
+            d.max,
+            dir.display()
+        );
+    }
+    // Edges: anti-aliased, so many of them change.
+    let changed = diff(&single.image, &multi.image, |x, y| edges[(y * W + x) as usize]);
+    assert!(
+        changed.differing * 3 > n_edges && changed.max > 20,
+        "only {} of {n_edges} edge pixels change with --msaa 4 (max {}/255)",
+        changed.differing,
+        changed.max
+    );
+
+    // The complex-pixel mark against the CPU's edge map. A silhouette makes CPU edge pixels
+    // on both sides of it, the GPU marks the pixels whose samples straddle it: expect
+    // between a fifth and the whole of the CPU count.
+    let stats = multi.stats.expect("counters on");
+    let complex = stats.complex_pixels as usize;
+    assert_eq!(stats.msaa_samples, 4);
+    assert!(
+        complex * 5 >= n_edges && complex <= n_edges,
+        "{complex} complex pixels against {n_edges} edge pixels from the single-sampled G-buffer"
+    );
+    gpu.finish();
+}
+
+/// A quad facing the camera, rolled so its edges are slanted, over a black background; lit
+/// by ambient `radiance` only, so every pixel it covers has one value.
+fn slanted_quad(radiance: f32) -> Scene {
+    let mut s = Scene {
+        camera: Camera { position: Vec3::new(0.0, 0.0, 5.0), target: Vec3::ZERO, ..Default::default() },
+        ambient: Vec3::splat(radiance),
+        background: Vec3::ZERO,
+        ..Default::default()
+    };
+    let plane = s.add_mesh(MeshData::plane(2.0, 1.0));
+    let m = Mat4::from_quat(Quat::from_rotation_z(0.17)) * Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2);
+    s.add_object(plane, Material { albedo: Vec3::ONE, specular: Vec3::ZERO, ..Default::default() }, m);
+    s
+}
+
+/// Pixels of `img` strictly between black and the quad's value `full` (margins of 6/255).
+fn intermediate(img: &image::RgbaImage, full: u8) -> usize {
+    img.pixels().filter(|p| p[1] > 6 && p[1] < full.saturating_sub(6)).count()
+}
+
+#[test]
+fn a_hard_edge_gets_intermediate_values_only_with_msaa() {
+    let gpu = Gpu::new();
+    let scene = slanted_quad(0.5);
+    let single = gpu.render(&plain(1), &scene, W, H);
+    let multi = gpu.render(&plain(4), &scene, W, H);
+    let full = single.image.get_pixel(W / 2, H / 2)[1];
+    assert!(full > 60, "the quad is lit ({full}/255 at the centre)");
+    assert_eq!(intermediate(&single.image, full), 0, "--msaa 1 has only quad and background values");
+    // Four slanted edges, each about 40 px long at this distance: most edge pixels are mixed.
+    let mixed = intermediate(&multi.image, full);
+    assert!(mixed > 80, "--msaa 4 blends only {mixed} edge pixels");
+    gpu.finish();
+}
+
+#[test]
+fn very_bright_edges_resolve_smoothly_after_tonemapping() {
+    // Radiance 50: averaging HDR samples first would saturate every partly covered pixel
+    // (a quarter of 50 still tonemaps to near white); tonemapping each sample first leaves
+    // steps of a quarter, half and three quarters.
+    let gpu = Gpu::new();
+    let scene = slanted_quad(50.0);
+    let img = gpu.render(&plain(4), &scene, W, H).image;
+    let full = img.get_pixel(W / 2, H / 2)[1];
+    assert!(full > 240, "the quad is white ({full}/255)");
+    let mixed = intermediate(&img, full);
+    assert!(mixed > 80, "only {mixed} edge pixels between black and white: the edge steps");
+    // Along every row through the quad's left edge, values rise monotonically from the
+    // background to the quad (no dark or bright outliers).
+    let mut rows = 0;
+    for y in H / 4..3 * H / 4 {
+        let first_lit = (0..W).find(|&x| img.get_pixel(x, y)[1] > 6);
+        let Some(x0) = first_lit else { continue };
+        let x_full = (x0..W).find(|&x| img.get_pixel(x, y)[1] >= full - 6).expect("the row reaches the quad");
+        let values: Vec<u8> = (x0.saturating_sub(1)..=x_full).map(|x| img.get_pixel(x, y)[1]).collect();
+        assert!(values.windows(2).all(|w| w[1].saturating_add(2) >= w[0]), "row {y} is not monotonic: {values:?}");
+        rows += 1;
+    }
+    assert!(rows > H as usize / 3, "{rows} rows crossed the edge");
+    gpu.finish();
+}
+
+/// Deferred MSAA against the forward reference with MSAA (hardware multisampling, the same
+/// resolve).
+fn assert_matches_forward(gpu: &Gpu, label: &str, scene: &Scene, settings: &Settings) {
+    let deferred = gpu.render(settings, scene, W, H);
+    let forward = gpu.render(&Settings { renderer: RendererKind::Forward, ..settings.clone() }, scene, W, H);
+    let d = diff(&deferred.image, &forward.image, |_, _| true);
+    if d.psnr < 40.0 {
+        let dir = save_diff(label, &deferred.image, &forward.image);
+        panic!("{label}: deferred vs forward with MSAA: PSNR {:.1} dB, max {}/255 (images in {})", d.psnr, d.max, dir.display());
+    }
+}
+
+#[test]
+fn deferred_msaa_matches_the_forward_msaa_reference() {
+    let gpu = Gpu::new();
+    let warm = Vec3::new(1.0, 0.6, 0.3);
+    let cases = [
+        ("point", stage(vec![point(Vec3::new(0.8, 0.6, 1.5), warm, 3.0)]), None),
+        ("spot", stage(vec![spot(Vec3::new(0.0, 2.5, 1.5), Vec3::new(0.3, -0.7, -0.5), warm, 7.0, 30.0)]), None),
+        ("directional", stage(vec![Light::directional(builtin::SUN_DIRECTION, warm, 0.8)]), None),
+        // The camera inside a point light's volume.
+        ("inside", stage(vec![point(Vec3::new(0.0, 3.0, 7.5), warm, 4.0)]), None),
+        ("inside-stencil", stage(vec![point(Vec3::new(0.0, 3.0, 7.5), warm, 4.0)]), Some(LightVolumes::Stencil)),
+    ];
+    for (label, scene, volumes) in cases {
+        let mut s = plain(4);
+        s.light_volumes = volumes.unwrap_or(s.light_volumes);
+        assert_matches_forward(&gpu, &format!("msaa-{label}"), &scene, &s);
+    }
+    gpu.finish();
+}
+
+#[test]
+fn stencil_batches_beside_the_edge_bit_match_the_forward_reference() {
+    // 7 lights per stencil batch with the edge bit: 20 lights take three batches.
+    let gpu = Gpu::new();
+    let mut scene = stage(vec![]);
+    scene.lights.extend(builtin::random_lights(20, 7));
+    for volumes in [LightVolumes::Stencil, LightVolumes::Backface, LightVolumes::Clustered] {
+        let s = Settings { light_volumes: volumes, ..plain(4) };
+        assert_matches_forward(&gpu, &format!("msaa-batches-{volumes}"), &scene, &s);
+    }
+    gpu.finish();
+}
+
+#[test]
+fn per_sample_everywhere_equals_edge_only_shading() {
+    let gpu = Gpu::new();
+    let mut scene = stage(vec![]);
+    scene.lights.extend(builtin::random_lights(12, 3));
+    let edges = gpu.render(&plain(4), &scene, W, H);
+    let all = gpu.render(&Settings { msaa_shading: MsaaShading::All, ..plain(4) }, &scene, W, H);
+    let d = diff(&edges.image, &all.image, |_, _| true);
+    if d.psnr < 45.0 {
+        let dir = save_diff("msaa-all", &edges.image, &all.image);
+        panic!("edge-only vs every-sample shading: PSNR {:.1} dB (images in {})", d.psnr, dir.display());
+    }
+    gpu.finish();
+}
+
+#[test]
+fn ssao_bloom_fxaa_and_shadows_work_with_msaa() {
+    // MSAA changes edges; the effects on top (SSAO from sample 0's depth and normal, bloom
+    // from the per-sample bright pass, the per-sample tonemap with bloom, FXAA after it, the
+    // shadow maps) must not add differences of their own.
+    let gpu = Gpu::new();
+    let scene = builtin::default_scene();
+    let mut fx = Settings { aa: vkdefer::render::Antialias::Fxaa, ..Default::default() };
+    builtin::default_settings().apply(&mut fx);
+    assert!(fx.ssao.enabled && fx.bloom.enabled && fx.shadows.enabled);
+    let plain_shadows = |msaa| Settings { shadows: fx.shadows, ..plain(msaa) };
+    let render = |s: &Settings| gpu.render(s, &scene, W, H).image;
+    let aa_only = diff(&render(&plain_shadows(1)), &render(&plain_shadows(4)), |_, _| true);
+    let (single, multi) = (render(&Settings { msaa: 1, ..fx.clone() }), render(&Settings { msaa: 4, ..fx.clone() }));
+    let with_fx = diff(&single, &multi, |_, _| true);
+    if with_fx.psnr < aa_only.psnr - 3.0 || with_fx.differing < 100 {
+        let dir = save_diff("msaa-effects", &single, &multi);
+        panic!(
+            "--msaa 4 vs 1: PSNR {:.1} dB with SSAO, bloom and FXAA ({} pixels differ), {:.1} dB without (images in {})",
+            with_fx.psnr,
+            with_fx.differing,
+            aa_only.psnr,
+            dir.display()
+        );
+    }
+    gpu.finish();
+}
