@@ -6,7 +6,7 @@ use clap::Args;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::sync::Arc;
-use vkdefer::render::{LightVolumes, Renderer, RendererKind, Settings};
+use vkdefer::render::{LightVolumes, MsaaShading, Renderer, RendererKind, Settings};
 use vkdefer::scene::{builtin, Scene};
 use vkdefer::vk::Device;
 
@@ -28,6 +28,8 @@ pub struct Row {
     pub shaded_fragments: u64,
     /// Fragment-shader invocations of the point/spot light draws (pipeline statistics).
     pub light_fs_invocations: u64,
+    /// MSAA complex pixels (lit per sample; the edge mark's count).
+    pub complex_pixels: u64,
 }
 
 pub fn median(v: &mut [f64]) -> f64 {
@@ -50,10 +52,17 @@ pub struct BenchConfig {
 
 /// The method name of a settings combination, as tables print it.
 pub fn method_name(s: &Settings) -> String {
-    match s.renderer {
+    let mut name: String = match s.renderer {
         RendererKind::Forward => "forward".into(),
         RendererKind::Deferred => format!("{:?}", s.light_volumes).to_lowercase(),
+    };
+    if s.msaa > 1 {
+        name.push_str(&format!(" msaa{}", s.msaa));
+        if s.msaa_shading == MsaaShading::All && s.renderer == RendererKind::Deferred {
+            name.push_str(" all");
+        }
     }
+    name
 }
 
 pub fn measure(device: &Arc<Device>, base: &Settings, scene: &Scene, cfg: &BenchConfig) -> Result<Row> {
@@ -102,6 +111,7 @@ pub fn measure(device: &Arc<Device>, base: &Settings, scene: &Scene, cfg: &Bench
         passes: passes.into_iter().map(|(n, mut v)| (n, median(&mut v))).collect(),
         shaded_fragments: stats.shaded_fragments,
         light_fs_invocations: light_fs,
+        complex_pixels: stats.complex_pixels,
     })
 }
 
@@ -124,7 +134,7 @@ pub fn table(rows: &[Row]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{:<11} {:>6} {:>10} {:>9} {:>9} {:>10}  {:<40} {:>13} {:>13}",
+        "{:<20} {:>6} {:>10} {:>9} {:>9} {:>10}  {:<40} {:>13} {:>13} {:>9}",
         "method",
         "lights",
         "gpu med ms",
@@ -133,13 +143,14 @@ pub fn table(rows: &[Row]) -> String {
         "cpu med ms",
         "per pass (median ms)",
         "shaded frags",
-        "light FS inv"
+        "light FS inv",
+        "complex %"
     );
     for r in rows {
         let passes = r.passes.iter().map(|(n, v)| format!("{n} {v:.1}")).collect::<Vec<_>>().join(", ");
         let _ = writeln!(
             out,
-            "{:<11} {:>6} {:>10.2} {:>9.2} {:>9.2} {:>10.2}  {:<40} {:>13} {:>13}",
+            "{:<20} {:>6} {:>10.2} {:>9.2} {:>9.2} {:>10.2}  {:<40} {:>13} {:>13} {:>9}",
             r.method,
             r.lights,
             r.gpu_median_ms,
@@ -148,19 +159,28 @@ pub fn table(rows: &[Row]) -> String {
             r.cpu_median_ms,
             passes,
             r.shaded_fragments,
-            r.light_fs_invocations
+            r.light_fs_invocations,
+            complex_share(r)
         );
     }
     out
 }
 
+/// The complex pixels' share of the frame, for the table (`-` without edge detection).
+fn complex_share(r: &Row) -> String {
+    if r.complex_pixels == 0 {
+        return "-".into();
+    }
+    format!("{:.1}", 100.0 * r.complex_pixels as f64 / (r.width as f64 * r.height as f64))
+}
+
 pub fn csv(rows: &[Row]) -> String {
-    let mut out = String::from("method,lights,width,height,frames,gpu_median_ms,gpu_min_ms,gpu_max_ms,cpu_median_ms,passes,shaded_fragments,light_fs_invocations\n");
+    let mut out = String::from("method,lights,width,height,frames,gpu_median_ms,gpu_min_ms,gpu_max_ms,cpu_median_ms,passes,shaded_fragments,light_fs_invocations,complex_pixels\n");
     for r in rows {
         let passes = r.passes.iter().map(|(n, v)| format!("{n}={v:.3}")).collect::<Vec<_>>().join(";");
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{},{},{}",
+            "{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{},{},{},{}",
             r.method,
             r.lights,
             r.width,
@@ -172,7 +192,8 @@ pub fn csv(rows: &[Row]) -> String {
             r.cpu_median_ms,
             passes,
             r.shaded_fragments,
-            r.light_fs_invocations
+            r.light_fs_invocations,
+            r.complex_pixels
         );
     }
     out
@@ -222,6 +243,11 @@ pub(crate) struct BenchArgs {
     /// run at the higher light counts (each frame would only be slower).
     #[arg(long, value_name = "MS", default_value_t = 15_000.0)]
     pub(crate) sweep_budget_ms: f64,
+    /// Each of these sample counts in turn, e.g. `1,4` (overrides --msaa); every count above
+    /// 1 also runs with --msaa-shading all, so edge-only and every-sample shading compare in
+    /// one sitting. The table's `complex %` is the share of pixels lit per sample.
+    #[arg(long, value_delimiter = ',', value_parser = super::args::parse_msaa, value_name = "N,N,...")]
+    pub(crate) msaa_sweep: Vec<u32>,
     /// Also write the rows as CSV.
     #[arg(long, value_name = "FILE.csv")]
     pub(crate) csv: Option<PathBuf>,
@@ -245,6 +271,25 @@ pub(crate) fn bench_cmd(args: &BenchArgs) -> Result<()> {
             parse_sweep(s)?.into_iter().flat_map(|n| sweep_methods(&base).into_iter().map(move |m| (m, n))).collect()
         }
         None => vec![(base.clone(), f.src.lights)],
+    };
+    // --msaa-sweep: every run at each sample count (and every-sample shading beside edges).
+    let runs: Vec<(Settings, usize)> = if args.msaa_sweep.is_empty() {
+        runs
+    } else {
+        let shadings = |m: u32, s: &Settings| {
+            if m > 1 && s.renderer == RendererKind::Deferred {
+                vec![MsaaShading::Edges, MsaaShading::All]
+            } else {
+                vec![MsaaShading::Edges]
+            }
+        };
+        runs.iter()
+            .flat_map(|(s, n)| {
+                args.msaa_sweep.iter().flat_map(move |&m| {
+                    shadings(m, s).into_iter().map(move |sh| (Settings { msaa: m, msaa_shading: sh, ..s.clone() }, *n))
+                })
+            })
+            .collect()
     };
     eprintln!(
         "bench: {} configuration(s) on {}, {}x{}, {} frames each",

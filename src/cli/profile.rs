@@ -21,6 +21,8 @@ pub struct ProfileConfig {
     pub tile_bits: u32,
     /// SSAO off and/or on for every preset (rows `<preset>` and `<preset>+ssao`).
     pub ssao: Vec<bool>,
+    /// Sample counts for every preset (rows `<preset>+msaa4` beyond 1).
+    pub msaa: Vec<u32>,
 }
 
 /// `all` or a comma-separated list of preset names.
@@ -86,11 +88,14 @@ fn profile_preset(
     let plan = counted.plan();
     let lazy = device.caps.lazily_allocated_memory;
     let est = |m| profile::estimate(plan, cfg.width, cfg.height, &counts, m, lazy);
-    let name = match base.renderer {
+    let mut name = match base.renderer {
         RendererKind::Forward => "forward".to_string(),
         RendererKind::Deferred if base.ssao.enabled => format!("{}+ssao", base.gbuffer.name()),
         RendererKind::Deferred => base.gbuffer.name().to_string(),
     };
+    if base.msaa > 1 {
+        name.push_str(&format!("+msaa{}", base.msaa));
+    }
     let p = PresetProfile {
         preset: name,
         traffic_immediate: est(Model::Immediate),
@@ -114,7 +119,7 @@ pub fn run(
     }
     std::fs::create_dir_all(out_dir).with_context(|| format!("cannot create {}", out_dir.display()))?;
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        indicatif::ProgressBar::new((presets.len() * cfg.ssao.len() * cfg.frames.max(1)) as u64)
+        indicatif::ProgressBar::new((presets.len() * cfg.ssao.len() * cfg.msaa.len() * cfg.frames.max(1)) as u64)
     } else {
         indicatif::ProgressBar::hidden()
     };
@@ -126,33 +131,37 @@ pub fn run(
     let mut images = Vec::new();
     for &preset in presets {
         for &ssao in &cfg.ssao {
-            bar.set_message(preset.name());
-            let mut settings = Settings {
-                renderer: RendererKind::Deferred,
-                gbuffer: preset,
-                gbuffer_formats: Vec::new(),
-                ..base.clone()
-            };
-            settings.ssao.enabled = ssao;
-            let (p, img) = profile_preset(device, &settings, scene, cfg, &|| bar.inc(1))?;
-            results.push(p);
-            images.push((preset, ssao, img));
+            for &msaa in &cfg.msaa {
+                bar.set_message(preset.name());
+                let mut settings = Settings {
+                    renderer: RendererKind::Deferred,
+                    gbuffer: preset,
+                    gbuffer_formats: Vec::new(),
+                    msaa,
+                    ..base.clone()
+                };
+                settings.ssao.enabled = ssao;
+                let (p, img) = profile_preset(device, &settings, scene, cfg, &|| bar.inc(1))?;
+                results.push(p);
+                images.push((preset, (ssao, msaa), img));
+            }
         }
     }
     bar.finish_and_clear();
-    // PSNR against the report preset with the same SSAO setting (rendered for reference if
-    // it was not in the list).
+    // PSNR against the report preset with the same SSAO and MSAA settings (rendered for
+    // reference if it was not in the list).
     let mut references = Vec::new();
-    for &ssao in &cfg.ssao {
-        let img = match images.iter().find(|(p, s, _)| *p == Preset::Report && *s == ssao) {
+    for key in cfg.ssao.iter().flat_map(|&ssao| cfg.msaa.iter().map(move |&m| (ssao, m))) {
+        let img = match images.iter().find(|(p, s, _)| *p == Preset::Report && *s == key) {
             Some((_, _, img)) => img.clone(),
             None => {
-                let mut s = Settings { renderer: RendererKind::Deferred, gbuffer: Preset::Report, ..base.clone() };
-                s.ssao.enabled = ssao;
+                let mut s =
+                    Settings { renderer: RendererKind::Deferred, gbuffer: Preset::Report, msaa: key.1, ..base.clone() };
+                s.ssao.enabled = key.0;
                 Renderer::new(device, &s, scene)?.render(cfg.width, cfg.height)?.image
             }
         };
-        references.push((ssao, img));
+        references.push((key, img));
     }
     for (p, (_, ssao, img)) in results.iter_mut().zip(&images) {
         let reference = &references.iter().find(|(s, _)| s == ssao).expect("one per setting").1;
@@ -201,6 +210,11 @@ pub(crate) struct ProfileArgs {
     /// attachment) [default: the scene's: on in the built-in scene].
     #[arg(long, value_enum)]
     pub(crate) shadows: Option<OnOff>,
+    /// Sample counts to profile every preset at, e.g. `1,4` (rows `<preset>+msaa4`): the
+    /// multisampled G-buffer, depth and accumulation cost N times the bytes per pixel in the
+    /// immediate model; the tiled model keeps them on chip while bits × samples fit the tile.
+    #[arg(long, value_delimiter = ',', value_parser = super::args::parse_msaa, default_value = "1")]
+    pub(crate) msaa: Vec<u32>,
     #[command(flatten)]
     pub(crate) src: SceneArgs,
 }
@@ -240,6 +254,7 @@ pub(crate) fn profile(args: &ProfileArgs) -> Result<()> {
         frames: args.frames,
         tile_bits: args.tile_bits,
         ssao,
+        msaa: args.msaa.clone(),
     };
     let results = run(&device, &base, &scene, &presets, &cfg, &args.out_dir)?;
     check_validation(&device)?;

@@ -81,9 +81,20 @@
 //! spills and is counted as in the immediate model ([`Traffic::fits_tile`] is `false` when
 //! any pass spills).
 //!
+//! # MSAA
+//!
+//! A multisampled attachment (`--msaa N`: G-buffer, depth/stencil, accumulation) has N
+//! texels per pixel: its loads, stores, clears and allocation are N times a pixel's, the
+//! occlusion-query counts of the geometry, mark and light draws are in samples already, and
+//! the ambient pass writes all N samples of each geometry pixel. The lighting draws' input
+//! reads are charged once per fragment (sample 0, a lower bound: complex pixels read every
+//! sample). In the tiled model the pass's per-pixel footprint is its colour bits × samples:
+//! while that fits the tile budget the multisampled attachments stay on chip (transient)
+//! and only the resolved, single-sampled output leaves it; beyond it the pass spills.
+//!
 //! # Allocation
 //!
-//! `allocation_bytes = pixels × bytes per texel` (the attachment's own size), or 0 for a transient attachment when the
+//! `allocation_bytes = texels × bytes per texel` (the attachment's own size), or 0 for a transient attachment when the
 //! device has lazily-allocated memory (its tiles never get backing memory). Driver padding,
 //! alignment and compression metadata are not counted.
 
@@ -244,14 +255,15 @@ fn store_op(op: vk::AttachmentStoreOp, pixels: u64, bytes: u64) -> u64 {
     }
 }
 
-/// Pixels of attachment `i` in a frame of `width × height`.
+/// Texels of attachment `i` in a frame of `width × height`: its pixels times its samples
+/// (MSAA), what its loads, stores and clears move.
 fn attachment_pixels(plan: &Plan, i: u32, width: u32, height: u32) -> u64 {
     if width == 0 || height == 0 {
         return 0;
     }
     plan.attachments.get(i as usize).map_or(0, |a| {
         let e = a.extent(vk::Extent2D { width, height });
-        u64::from(e.width) * u64::from(e.height)
+        u64::from(e.width) * u64::from(e.height) * u64::from(a.samples.max(1))
     })
 }
 
@@ -316,7 +328,12 @@ fn pass_traffic(
             K::Shadow => (0, subpass.depth.map_or(0, |(i, _)| attachment_pixels(plan, i, width, height)), 0),
             K::Geometry => (counts.geometry_fragments, counts.geometry_fragments, 0),
             K::Translucent | K::ForwardReference => (counts.forward_fragments, counts.forward_fragments, 0),
-            K::Lighting => (counts.ambient_fragments, 0, lighting_fragments),
+            // The ambient pass writes every sample of its pixels (the occlusion-query counts
+            // of the other subpasses are in samples already).
+            K::Lighting => {
+                let samples = subpass.colors.first().and_then(|c| plan.attachments.get(c.0 as usize)).map_or(1, |a| a.samples);
+                (times(counts.ambient_fragments, u64::from(samples.max(1))), 0, lighting_fragments)
+            }
             K::Resolve => (counts.resolve_fragments, 0, counts.resolve_fragments),
             K::Post(_) => (0, 0, 0),
         };
@@ -443,7 +460,7 @@ pub fn estimate(
                 .filter_map(|pa| plan.attachments.get(pa.attachment as usize))
                 .filter(|a| !a.usage.contains(vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT))
                 .filter(|a| !matches!(a.slot, Slot::Output | Slot::Ldr))
-                .fold(0u32, |s, a| s.saturating_add(bits(a.format)));
+                .fold(0u32, |s, a| s.saturating_add(bits(a.format).saturating_mul(a.samples.max(1))));
             if colour_bits <= tile_bits {
                 pass_rows = pass_rows.into_iter().map(on_chip).collect();
             } else {
