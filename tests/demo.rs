@@ -354,3 +354,17 @@ fn overlay_click_toggles_the_setting_it_names() {
     }
     assert!(stderr.contains("final settings: preset compact ssao false bloom true fxaa true"), "{stderr}");
 }
+
+#[test]
+fn demo_switches_msaa_live_with_key_m() {
+    // M steps to the next sample count the device allows (lavapipe: 1 -> 4), through the
+    // scripted resizes; the last frame is the headless render at that count, which differs
+    // from the single-sampled frame (its edges are anti-aliased).
+    let out = tmp("msaa-probe").join("probe.png");
+    let probe = vkdefer(&["render", "--msaa", "2", "--width", "8", "--height", "8", "--out", out.to_str().unwrap()], None);
+    let n = if probe.status.success() { "2" } else { "4" };
+    let (stderr, _) = scripted_demo("msaa", 40, &["--key-script", "M"], &["--msaa", n]);
+    assert!(stderr.contains(&format!("demo: MSAA {n}x")), "no MSAA switch in: {stderr}");
+    let apart = settings_apart("msaa-apart", &["--msaa", n], &[]);
+    assert!(apart > 0.005, "MSAA changes only {:.3}% of the pixels", apart * 100.0);
+}

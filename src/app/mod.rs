@@ -416,7 +416,7 @@ impl State {
             let on = |b: bool| if b { "on" } else { "off" };
             self.window.set_title(&format!(
                 "vkdefer | {:.1} fps | GPU {:.1} ms | view {:?} | {} | {:?} | {} lights | SSAO {} | bloom {} | \
-                 exposure {:.2}{} | {:?} | {:?} | {}x{}",
+                 exposure {:.2}{} | {:?} | {:?} | MSAA {}x | {}x{}",
                 self.title_frames as f32 / elapsed,
                 self.gpu_ms.0 / self.gpu_ms.1.max(1) as f64,
                 s.debug_view,
@@ -429,6 +429,7 @@ impl State {
                 if s.auto_exposure { " (auto)" } else { "" },
                 s.tonemap,
                 s.aa,
+                s.msaa,
                 sc.extent.width,
                 sc.extent.height
             ));
@@ -600,6 +601,15 @@ impl State {
                 let settings = Settings { gbuffer: preset, ..self.renderer.settings().clone() };
                 self.rebuild(settings, &format!("G-buffer preset {}", preset.name()))?;
             }
+            KeyCode::KeyM if !repeat => {
+                let mut settings = self.renderer.settings().clone();
+                settings.msaa = self.next_msaa(settings.msaa);
+                if settings.debug_view.requirement(&settings).is_some() {
+                    settings.debug_view = DebugView::Final;
+                }
+                let what = format!("MSAA {}x", settings.msaa);
+                self.rebuild(settings, &what)?;
+            }
             KeyCode::KeyF if !repeat => {
                 let aa = match self.renderer.settings().aa {
                     Antialias::None => Antialias::Fxaa,
@@ -626,6 +636,9 @@ impl State {
                     settings.ssao.enabled = true
                 }
                 DebugView::Bloom => settings.bloom.enabled = true,
+                DebugView::Complex if settings.renderer == vkdefer::render::RendererKind::Deferred => {
+                    settings.msaa = self.next_msaa(1)
+                }
                 _ => {
                     eprintln!("demo: {}", v.requirement(&settings).unwrap_or_default());
                     return Ok(());
@@ -649,6 +662,23 @@ impl State {
             settings.debug_view = DebugView::Final;
         }
         self.rebuild(settings, &what)
+    }
+
+    /// The sample count after `current` (cycling through 1, 2, 4, 8) that the device allows
+    /// for the multisampled attachments (lavapipe: 1 and 4).
+    fn next_msaa(&self, current: u32) -> u32 {
+        use vk::ImageUsageFlags as U;
+        let colour = self.device.sample_counts(vk::Format::R16G16B16A16_SFLOAT, U::COLOR_ATTACHMENT | U::INPUT_ATTACHMENT);
+        let depth = self.device.sample_counts(self.device.depth_format, U::DEPTH_STENCIL_ATTACHMENT | U::INPUT_ATTACHMENT);
+        let counts = vkdefer::settings::MSAA_COUNTS;
+        let i = counts.iter().position(|&n| n == current).unwrap_or(0);
+        (1..=counts.len())
+            .map(|k| counts[(i + k) % counts.len()])
+            .find(|&n| {
+                let f = vk::SampleCountFlags::from_raw(n);
+                n == 1 || (colour.contains(f) && depth.contains(f) && self.device.caps.sample_rate_shading)
+            })
+            .unwrap_or(1)
     }
 
     fn key(&self, k: KeyCode) -> f32 {
