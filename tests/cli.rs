@@ -302,3 +302,26 @@ fn bench_and_devices_run_validation_clean() {
     assert_clean_success(&o, "devices");
     assert!(String::from_utf8_lossy(&o.stdout).starts_with("0: "), "{}", String::from_utf8_lossy(&o.stdout));
 }
+
+#[test]
+fn msaa_sample_counts_are_checked() {
+    // Not a sample count: the command line names the allowed values.
+    let o = vkdefer(&["render", "--msaa", "3", "--out", &tmp("msaa3.png")], &[]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("one of 1, 2, 4, 8"), "{stderr}");
+    // A count the device cannot make (lavapipe: 1 and 4 only) names the attachment, its
+    // format and the counts it has; a device that can renders.
+    let o = vkdefer(&["render", "--msaa", "8", "--width", "32", "--height", "32", "--out", &tmp("msaa8.png")], &[]);
+    if o.status.success() {
+        assert_clean_success(&o, "render --msaa 8");
+    } else {
+        assert_clean_failure(&o, "--msaa 8: ");
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(stderr.contains("R16G16B16A16_SFLOAT") && stderr.contains("samples per pixel"), "{stderr}");
+    }
+    // The G-buffer dump reads single-sampled images back.
+    let dump = tmp("msaa-dump");
+    let o = vkdefer(&["render", "--msaa", "4", "--dump-gbuffer", &dump, "--out", &tmp("msaa-dump.png")], &[]);
+    assert_clean_failure(&o, "use --msaa 1");
+}

@@ -716,6 +716,7 @@ mod tests {
             ("[settings]\nexposure = 1.0\nglow = true\n", (3, 1), "unknown field \"glow\""),
             ("[settings]\nexposure = \"bright\"\n", (2, 12), "positive number or \"auto\""),
             ("[settings]\nssao_samples = 0\n", (2, 16), "between 1 and 64"),
+            ("[settings]\nmsaa = 3\n", (2, 8), "msaa must be 1, 2, 4 or 8"),
             ("[settings]\ngbuffer = \"huge\"\n", (2, 11), "unknown variant \"huge\""),
             ("[[light]]\ntype = \"point\"\ncolor = [1, 1, 1]\n", (2, 8), "a point light needs \"position\""),
             (
@@ -803,6 +804,8 @@ gbuffer = "wide"
 light_volumes = "backface"
 tonemap = "reinhard"
 aa = "fxaa"
+msaa = 4
+msaa_shading = "all"
 background = [0.1, 0.2, 0.3]
 exposure = 1.5
 ssao = true
@@ -843,6 +846,7 @@ shadow_size = 512
         assert_eq!(settings.gbuffer, Some(Preset::Wide));
         assert_eq!((settings.light_volumes, settings.tonemap), (Some(LightVolumes::Backface), Some(Tonemap::Reinhard)));
         assert_eq!(settings.aa, Some(Antialias::Fxaa));
+        assert_eq!((settings.msaa, settings.msaa_shading), (Some(4), Some(MsaaShading::All)));
         let mut s = Settings::default();
         settings.apply(&mut s);
         assert_eq!((s.gbuffer, s.exposure, s.light_volumes), (Preset::Wide, 1.5, LightVolumes::Backface));

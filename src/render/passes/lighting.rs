@@ -161,8 +161,9 @@ impl Lighting {
             (true, false) => &[("#msaa-sample", true, 0)],
             (true, true) => &[("#msaa", false, 0), ("#msaa-sample", true, EDGE_BIT)],
         };
-        // With MSAA every shading draw tests the edge bit (compare mask 0: always passes).
-        let test = if msaa { StencilMode::Test } else { StencilMode::Off };
+        // With edge detection every shading draw tests the edge bit. (Not with one rate: on
+        // lavapipe a stencil test costs a multisampled full-screen draw more than its shading.)
+        let test = if edges { StencilMode::Test } else { StencilMode::Off };
         let mut rates = Vec::new();
         for &(variant, per_sample, edge_ref) in rate_list {
             let rate = if per_sample { " per sample" } else { "" };
@@ -243,9 +244,9 @@ impl Lighting {
         })
     }
 
-    /// Sets the stencil test of `rate`'s draws (with MSAA: its edge-bit value).
+    /// Sets the stencil test of `rate`'s draws (with edge detection: its edge-bit value).
     fn rate_stencil(&self, enc: &Encoder, rate: &Rate) {
-        if self.samples > 1 {
+        if self.edge_mask != 0 {
             enc.stencil(self.edge_mask, 0, rate.edge_ref);
         }
     }
