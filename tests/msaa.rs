@@ -146,6 +146,7 @@ fn edges_blend_and_flat_surfaces_equal_the_single_sampled_frame() {
     let stats = multi.stats.expect("counters on");
     let complex = stats.complex_pixels as usize;
     assert_eq!(stats.msaa_samples, 4);
+    eprintln!("complex pixels {complex}, CPU edge pixels {n_edges}, flat pixels {n_flat} of {}", W * H);
     assert!(
         complex * 5 >= n_edges && complex <= n_edges,
         "{complex} complex pixels against {n_edges} edge pixels from the single-sampled G-buffer"
