@@ -361,7 +361,8 @@ fn demo_switches_msaa_live_with_key_m() {
     // scripted resizes; the last frame is the headless render at that count, which differs
     // from the single-sampled frame (its edges are anti-aliased).
     let out = tmp("msaa-probe").join("probe.png");
-    let probe = vkdefer(&["render", "--msaa", "2", "--width", "8", "--height", "8", "--out", out.to_str().unwrap()], None);
+    let probe =
+        vkdefer(&["render", "--msaa", "2", "--width", "8", "--height", "8", "--out", out.to_str().unwrap()], None);
     let n = if probe.status.success() { "2" } else { "4" };
     let (stderr, _) = scripted_demo("msaa", 40, &["--key-script", "M"], &["--msaa", n]);
     assert!(stderr.contains(&format!("demo: MSAA {n}x")), "no MSAA switch in: {stderr}");

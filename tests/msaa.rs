@@ -4,7 +4,7 @@
 //! resolve (tonemap per sample, then average) gives smooth edges to very bright surfaces.
 
 mod common;
-use common::{diff, save_diff, Gpu};
+use common::{diff, point, save_diff, spot, Gpu};
 use glam::{Mat4, Quat, Vec3};
 use vkdefer::render::decode::decode_pixel;
 use vkdefer::render::{LightVolumes, MsaaShading, Preset, RenderedFrame, RendererKind, Settings};
@@ -22,36 +22,6 @@ fn plain(msaa: u32) -> Settings {
     s
 }
 
-fn point(p: Vec3, c: Vec3, r: f32) -> Light {
-    Light {
-        kind: LightKind::Point {
-            position: p,
-            attenuation: Attenuation { constant: 1.0, linear: 2.0 / r, quadratic: 1.0 / (r * r) },
-            radius: Some(r),
-        },
-        color: c,
-        intensity: 4.0,
-        shadows: false,
-    }
-}
-
-fn spot(p: Vec3, dir: Vec3, c: Vec3, r: f32, outer: f32) -> Light {
-    Light {
-        kind: LightKind::Spot {
-            position: p,
-            direction: dir,
-            attenuation: Attenuation { constant: 1.0, linear: 0.2, quadratic: 0.1 },
-            radius: Some(r),
-            inner_deg: outer * 0.6,
-            outer_deg: outer,
-            exponent: None,
-        },
-        color: c,
-        intensity: 4.0,
-        shadows: false,
-    }
-}
-
 /// The built-in geometry (boxes and spheres on a ground plane) with the given lights.
 fn stage(lights: Vec<Light>) -> Scene {
     let mut s = builtin::basic_scene();
@@ -67,7 +37,8 @@ fn cpu_edges(frame: &RenderedFrame, cam: &Camera) -> Vec<bool> {
     let apart = |a: usize, b: usize| match (&s[a], &s[b]) {
         (None, None) => false,
         (Some(p), Some(q)) => {
-            p.normal.dot(q.normal) < 0.95 || (q.position - p.position).dot(p.normal).abs() > 0.01 * (-p.position.z).max(0.05)
+            p.normal.dot(q.normal) < 0.95
+                || (q.position - p.position).dot(p.normal).abs() > 0.01 * (-p.position.z).max(0.05)
         }
         _ => true,
     };
@@ -224,7 +195,12 @@ fn assert_matches_forward(gpu: &Gpu, label: &str, scene: &Scene, settings: &Sett
     let d = diff(&deferred.image, &forward.image, |_, _| true);
     if d.psnr < 40.0 {
         let dir = save_diff(label, &deferred.image, &forward.image);
-        panic!("{label}: deferred vs forward with MSAA: PSNR {:.1} dB, max {}/255 (images in {})", d.psnr, d.max, dir.display());
+        panic!(
+            "{label}: deferred vs forward with MSAA: PSNR {:.1} dB, max {}/255 (images in {})",
+            d.psnr,
+            d.max,
+            dir.display()
+        );
     }
 }
 

@@ -3,7 +3,7 @@
 //! spot cones in arbitrary directions.
 
 mod common;
-use common::{diff, oracle, rgba16f, save_diff, Gpu};
+use common::{diff, oracle, point, rgba16f, save_diff, spot, Gpu};
 use glam::{Mat4, Quat, Vec3};
 use vkdefer::render::{LightVolumes, Preset, RenderedFrame, RendererKind, Settings};
 use vkdefer::scene::{builtin, Attenuation, Camera, Light, LightKind, Material, MeshData, Scene};
@@ -16,36 +16,6 @@ fn stage(lights: Vec<Light>) -> Scene {
     let mut s = builtin::basic_scene();
     s.lights = lights;
     s
-}
-
-fn point(p: Vec3, c: Vec3, r: f32) -> Light {
-    Light {
-        kind: LightKind::Point {
-            position: p,
-            attenuation: Attenuation { constant: 1.0, linear: 2.0 / r, quadratic: 1.0 / (r * r) },
-            radius: Some(r),
-        },
-        color: c,
-        intensity: 4.0,
-        shadows: true,
-    }
-}
-
-fn spot(p: Vec3, dir: Vec3, c: Vec3, r: f32, outer: f32) -> Light {
-    Light {
-        kind: LightKind::Spot {
-            position: p,
-            direction: dir,
-            attenuation: Attenuation { constant: 1.0, linear: 0.2, quadratic: 0.1 },
-            radius: Some(r),
-            inner_deg: outer * 0.6,
-            outer_deg: outer,
-            exponent: None,
-        },
-        color: c,
-        intensity: 4.0,
-        shadows: true,
-    }
 }
 
 #[test]

@@ -668,8 +668,10 @@ impl State {
     /// for the multisampled attachments (lavapipe: 1 and 4).
     fn next_msaa(&self, current: u32) -> u32 {
         use vk::ImageUsageFlags as U;
-        let colour = self.device.sample_counts(vk::Format::R16G16B16A16_SFLOAT, U::COLOR_ATTACHMENT | U::INPUT_ATTACHMENT);
-        let depth = self.device.sample_counts(self.device.depth_format, U::DEPTH_STENCIL_ATTACHMENT | U::INPUT_ATTACHMENT);
+        let colour =
+            self.device.sample_counts(vk::Format::R16G16B16A16_SFLOAT, U::COLOR_ATTACHMENT | U::INPUT_ATTACHMENT);
+        let depth =
+            self.device.sample_counts(self.device.depth_format, U::DEPTH_STENCIL_ATTACHMENT | U::INPUT_ATTACHMENT);
         let counts = vkdefer::settings::MSAA_COUNTS;
         let i = counts.iter().position(|&n| n == current).unwrap_or(0);
         (1..=counts.len())

@@ -331,7 +331,8 @@ fn pass_traffic(
             // The ambient pass writes every sample of its pixels (the occlusion-query counts
             // of the other subpasses are in samples already).
             K::Lighting => {
-                let samples = subpass.colors.first().and_then(|c| plan.attachments.get(c.0 as usize)).map_or(1, |a| a.samples);
+                let samples =
+                    subpass.colors.first().and_then(|c| plan.attachments.get(c.0 as usize)).map_or(1, |a| a.samples);
                 (times(counts.ambient_fragments, u64::from(samples.max(1))), 0, lighting_fragments)
             }
             K::Resolve => (counts.resolve_fragments, 0, counts.resolve_fragments),

@@ -358,7 +358,15 @@ struct Builder {
 impl Builder {
     fn att(&mut self, slot: Slot, name: impl Into<String>, format: vk::Format, shift: u32) -> u32 {
         let usage = vk::ImageUsageFlags::empty();
-        self.attachments.push(AttachmentPlan { slot, name: name.into(), format, usage, shift, fixed: None, samples: 1 });
+        self.attachments.push(AttachmentPlan {
+            slot,
+            name: name.into(),
+            format,
+            usage,
+            shift,
+            fixed: None,
+            samples: 1,
+        });
         self.attachments.len() as u32 - 1
     }
 
@@ -492,7 +500,9 @@ impl Builder {
             }
         }
         let slot = self.attachments[a as usize].slot;
-        if self.captured(s, a) || (slot == Slot::Output && s.output_final_layout == vk::ImageLayout::TRANSFER_SRC_OPTIMAL) {
+        if self.captured(s, a)
+            || (slot == Slot::Output && s.output_final_layout == vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+        {
             usage |= U::TRANSFER_SRC;
         }
         if !stored && !usage.contains(U::SAMPLED) {

@@ -316,8 +316,11 @@ fn allocate_image_memory(device: &Arc<Device>, image: vk::Image, desc: &ImageDes
 
 /// `1, 4`: the sample counts of a mask, for messages.
 pub fn sample_count_list(counts: vk::SampleCountFlags) -> String {
-    let list: Vec<String> =
-        (0..7).map(|b| 1u32 << b).filter(|&n| counts.contains(vk::SampleCountFlags::from_raw(n))).map(|n| n.to_string()).collect();
+    let list: Vec<String> = (0..7)
+        .map(|b| 1u32 << b)
+        .filter(|&n| counts.contains(vk::SampleCountFlags::from_raw(n)))
+        .map(|n| n.to_string())
+        .collect();
     list.join(", ")
 }
 

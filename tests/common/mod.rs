@@ -11,6 +11,41 @@ use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc, MessageLog, Vali
 
 pub mod oracle;
 
+use glam::Vec3;
+use vkdefer::scene::{Attenuation, Light, LightKind};
+
+/// A point light at `p` of colour `c` and range `r` (intensity 4; casts shadows when on).
+pub fn point(p: Vec3, c: Vec3, r: f32) -> Light {
+    Light {
+        kind: LightKind::Point {
+            position: p,
+            attenuation: Attenuation { constant: 1.0, linear: 2.0 / r, quadratic: 1.0 / (r * r) },
+            radius: Some(r),
+        },
+        color: c,
+        intensity: 4.0,
+        shadows: true,
+    }
+}
+
+/// A spot light at `p` shining along `dir`, range `r`, outer half angle `outer` degrees.
+pub fn spot(p: Vec3, dir: Vec3, c: Vec3, r: f32, outer: f32) -> Light {
+    Light {
+        kind: LightKind::Spot {
+            position: p,
+            direction: dir,
+            attenuation: Attenuation { constant: 1.0, linear: 0.2, quadratic: 0.1 },
+            radius: Some(r),
+            inner_deg: outer * 0.6,
+            outer_deg: outer,
+            exponent: None,
+        },
+        color: c,
+        intensity: 4.0,
+        shadows: true,
+    }
+}
+
 /// A fresh instance (validation and synchronization validation on) and device, with its
 /// message log. For tests that provoke messages on purpose; the others use [`Gpu`].
 pub fn validated_device() -> (Arc<Device>, Arc<MessageLog>) {

@@ -206,7 +206,11 @@ impl Lighting {
                 })
             };
             rates.push(Rate {
-                ambient: full(label("ambient+directional"), &module("lighting/ambient_directional.frag")?, BlendMode::Replace)?,
+                ambient: full(
+                    label("ambient+directional"),
+                    &module("lighting/ambient_directional.frag")?,
+                    BlendMode::Replace,
+                )?,
                 debug_view: full(label("debug view"), &module("lighting/debug_view.frag")?, BlendMode::Replace)?,
                 shade: lights("shade", &module("lighting/light.frag")?)?,
                 clustered: full(label("clustered lights"), &module("lighting/clustered.frag")?, BlendMode::Additive)?,
