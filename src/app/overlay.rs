@@ -24,7 +24,7 @@ use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 use std::collections::VecDeque;
 use std::sync::Arc;
-use vkdefer::vk::Device;
+use vkdefer::vk::{CommandContext, Device, Encoder, Framebuffer, QueryPool, RenderPass, RetireQueue};
 use winit::window::Window;
 
 /// Frames kept in the frame-time graph.
@@ -195,12 +195,15 @@ pub struct Overlay {
     painter: egui_ash_renderer::Renderer<NamedAllocator>,
     pub ctx: egui::Context,
     input: egui_winit::State,
-    render_pass: vk::RenderPass,
-    framebuffers: Vec<vk::Framebuffer>,
+    render_pass: RenderPass,
+    framebuffers: Vec<Framebuffer>,
     extent: vk::Extent2D,
-    /// Per frame slot: framebuffers and egui textures to destroy after the slot's fence.
-    retired: Vec<(Vec<vk::Framebuffer>, Vec<egui::TextureId>)>,
-    queries: vk::QueryPool,
+    /// Per frame slot: framebuffers of an old swapchain, dropped after the slot's fence.
+    retired: Vec<RetireQueue>,
+    /// Per frame slot: egui textures to free after the slot's fence.
+    freed: Vec<Vec<egui::TextureId>>,
+    /// Per frame slot: two timestamps around the pass.
+    queries: Vec<QueryPool>,
     /// Per slot: timestamps written by the frame in flight there.
     timed: Vec<bool>,
     /// Overlay pass GPU ms of every drawn frame.
@@ -208,7 +211,8 @@ pub struct Overlay {
     /// Tessellated UI of the frame being built, and its scale.
     primitives: Vec<egui::ClippedPrimitive>,
     pixels_per_point: f32,
-    upload_pool: vk::CommandPool,
+    /// The command pool the painter's texture uploads allocate from.
+    uploads: CommandContext,
     pub visible: bool,
     /// Frame times, ms (CPU, between frames), and GPU totals, ms.
     history: VecDeque<(f32, f32)>,
@@ -231,8 +235,7 @@ impl Overlay {
         random_lights: usize,
         visible: bool,
     ) -> Result<Overlay> {
-        let d = device.raw();
-        let attachment = vk::AttachmentDescription::default()
+        let attachment = [vk::AttachmentDescription2::default()
             .format(format)
             .samples(vk::SampleCountFlags::TYPE_1)
             .load_op(vk::AttachmentLoadOp::LOAD)
@@ -240,17 +243,19 @@ impl Overlay {
             .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
             .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
             .initial_layout(vk::ImageLayout::PRESENT_SRC_KHR)
-            .final_layout(vk::ImageLayout::PRESENT_SRC_KHR);
-        let color =
-            [vk::AttachmentReference::default().attachment(0).layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
-        let subpass = vk::SubpassDescription::default()
+            .final_layout(vk::ImageLayout::PRESENT_SRC_KHR)];
+        let color = [vk::AttachmentReference2::default()
+            .attachment(0)
+            .layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .aspect_mask(vk::ImageAspectFlags::COLOR)];
+        let subpass = [vk::SubpassDescription2::default()
             .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
-            .color_attachments(&color);
+            .color_attachments(&color)];
         let color_out = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT;
         let rw = vk::AccessFlags::COLOR_ATTACHMENT_READ | vk::AccessFlags::COLOR_ATTACHMENT_WRITE;
         let deps = [
             // The renderer's output writes and a screenshot's copy before the UI loads the image.
-            vk::SubpassDependency::default()
+            vk::SubpassDependency2::default()
                 .src_subpass(vk::SUBPASS_EXTERNAL)
                 .dst_subpass(0)
                 .src_stage_mask(color_out | vk::PipelineStageFlags::TRANSFER)
@@ -258,7 +263,7 @@ impl Overlay {
                 .dst_stage_mask(color_out)
                 .dst_access_mask(rw),
             // The UI's writes before a screenshot copy of the image.
-            vk::SubpassDependency::default()
+            vk::SubpassDependency2::default()
                 .src_subpass(0)
                 .dst_subpass(vk::SUBPASS_EXTERNAL)
                 .src_stage_mask(color_out)
@@ -266,31 +271,23 @@ impl Overlay {
                 .dst_stage_mask(color_out | vk::PipelineStageFlags::TRANSFER)
                 .dst_access_mask(rw | vk::AccessFlags::TRANSFER_READ),
         ];
-        let attachments = [attachment];
-        let subpasses = [subpass];
         let info =
-            vk::RenderPassCreateInfo::default().attachments(&attachments).subpasses(&subpasses).dependencies(&deps);
-        // SAFETY: valid device; the arrays outlive the call.
-        let render_pass = unsafe { d.create_render_pass(&info, None) }.context("overlay render pass")?;
-        device.name(render_pass, "overlay render pass");
-        let qinfo = vk::QueryPoolCreateInfo::default()
-            .query_type(vk::QueryType::TIMESTAMP)
-            .query_count(2 * frames_in_flight as u32);
-        // SAFETY: valid device.
-        let queries = unsafe { d.create_query_pool(&qinfo, None) }.context("overlay query pool")?;
-        device.name(queries, "overlay timestamps");
-        let pinfo = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(device.queue_family())
-            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-        // SAFETY: valid device.
-        let upload_pool = unsafe { d.create_command_pool(&pinfo, None) }.context("overlay upload pool")?;
-        device.name(upload_pool, "overlay uploads");
+            vk::RenderPassCreateInfo2::default().attachments(&attachment).subpasses(&subpass).dependencies(&deps);
+        let render_pass = RenderPass::new(device, &info, "overlay render pass").context("overlay render pass")?;
+        let queries = (0..frames_in_flight)
+            .map(|i| {
+                let name = format!("overlay timestamps {i}");
+                QueryPool::new(device, vk::QueryType::TIMESTAMP, 2, vk::QueryPipelineStatisticFlags::empty(), &name)
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .context("overlay query pools")?;
+        let uploads = CommandContext::new(device, "overlay uploads").context("overlay upload pool")?;
         let srgb =
             matches!(format, vk::Format::B8G8R8A8_SRGB | vk::Format::R8G8B8A8_SRGB | vk::Format::A8B8G8R8_SRGB_PACK32);
         let painter = egui_ash_renderer::Renderer::with_allocator(
             NamedAllocator { device: device.clone() },
-            d.clone(),
-            RenderMode::RenderPass(render_pass),
+            device.raw().clone(),
+            RenderMode::RenderPass(render_pass.raw),
             Options { in_flight_frames: frames_in_flight, srgb_framebuffer: srgb, ..Default::default() },
         )
         .map_err(|e| anyhow!("overlay renderer: {e}"))?;
@@ -306,13 +303,14 @@ impl Overlay {
             render_pass,
             framebuffers: Vec::new(),
             extent: vk::Extent2D::default(),
-            retired: (0..frames_in_flight).map(|_| (Vec::new(), Vec::new())).collect(),
+            retired: (0..frames_in_flight).map(|_| RetireQueue::default()).collect(),
+            freed: vec![Vec::new(); frames_in_flight],
             queries,
             timed: vec![false; frames_in_flight],
             costs: Vec::new(),
             primitives: Vec::new(),
             pixels_per_point: 1.0,
-            upload_pool,
+            uploads,
             visible,
             history: VecDeque::new(),
             panel: None,
@@ -326,50 +324,28 @@ impl Overlay {
     /// Framebuffers for swapchain images `views` of size `extent`; the old ones are retired
     /// into every frame slot.
     pub fn attach(&mut self, extent: vk::Extent2D, views: &[vk::ImageView]) -> Result<()> {
-        let mut fbs = Vec::with_capacity(views.len());
-        for (i, &v) in views.iter().enumerate() {
-            let att = [v];
-            let info = vk::FramebufferCreateInfo::default()
-                .render_pass(self.render_pass)
-                .attachments(&att)
-                .width(extent.width)
-                .height(extent.height)
-                .layers(1);
-            // SAFETY: the view is a swapchain image view of the pass's format.
-            let fb = unsafe { self.device.raw().create_framebuffer(&info, None) }.context("overlay framebuffer")?;
-            self.device.name(fb, &format!("overlay framebuffer {i}"));
-            fbs.push(fb);
-        }
+        let fbs = views
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| {
+                Framebuffer::new(&self.device, self.render_pass.raw, &[v], extent, &format!("overlay framebuffer {i}"))
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .context("overlay framebuffer")?;
         let old = std::mem::replace(&mut self.framebuffers, fbs);
-        // Into the first slot's queue: every slot's frames are drained by then because the
-        // caller waited for the device before recreating the swapchain; one queue is enough.
-        self.retired[0].0.extend(old);
+        vkdefer::vk::retire_into_all(self.retired.iter_mut(), old);
         self.extent = extent;
         Ok(())
     }
 
-    /// Slot `slot`'s previous frame has completed: reads its timestamps, destroys what it retired.
+    /// Slot `slot`'s previous frame has completed: reads its timestamps, drops what it retired.
     pub fn after_fence(&mut self, slot: usize) {
-        let (fbs, textures) = std::mem::take(&mut self.retired[slot]);
-        for fb in fbs {
-            // SAFETY: the frames that used it have completed (this slot's fence, or wait_idle).
-            unsafe { self.device.raw().destroy_framebuffer(fb, None) };
-        }
-        for id in textures {
+        self.retired[slot].drain();
+        for id in std::mem::take(&mut self.freed[slot]) {
             let _ = self.painter.free_texture(id);
         }
         if std::mem::take(&mut self.timed[slot]) {
-            let mut ts = [0u64; 2];
-            // SAFETY: both queries were written by the completed frame.
-            let r = unsafe {
-                self.device.raw().get_query_pool_results(
-                    self.queries,
-                    2 * slot as u32,
-                    &mut ts,
-                    vk::QueryResultFlags::TYPE_64,
-                )
-            };
-            if r.is_ok() {
+            if let Ok(ts) = self.queries[slot].results(2) {
                 let ms = ts[1].saturating_sub(ts[0]) as f64 * self.device.caps.timestamp_period_ns as f64 * 1e-6;
                 self.costs.push(ms);
             }
@@ -450,12 +426,12 @@ impl Overlay {
             for (id, deltas) in out.textures_delta.set.drain() {
                 for delta in deltas {
                     self.painter
-                        .set_texture(*q, self.upload_pool, id, &delta)
+                        .set_texture(*q, self.uploads.pool(), id, &delta)
                         .map_err(|e| anyhow!("overlay texture: {e}"))?;
                 }
             }
         }
-        self.retired[slot].1.extend(out.textures_delta.free.drain());
+        self.freed[slot].extend(out.textures_delta.free.drain());
         self.primitives = self.ctx.tessellate(std::mem::take(&mut out.shapes), ppp);
         Ok(actions)
     }
@@ -486,27 +462,18 @@ impl Overlay {
     /// Records the overlay pass into `cmd` on swapchain image `image` (in PRESENT_SRC_KHR,
     /// left there), timed with slot `slot`'s timestamps.
     pub fn record(&mut self, cmd: vk::CommandBuffer, slot: usize, image: usize) -> Result<()> {
-        let Some(&fb) = self.framebuffers.get(image) else { return Ok(()) };
-        let d = self.device.raw();
-        let q = 2 * slot as u32;
-        let _label = self.device.label(cmd, "overlay render pass");
-        let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.render_pass)
-            .framebuffer(fb)
-            .render_area(self.drawn_area());
-        // SAFETY: cmd is recording outside a render pass; the queries belong to this slot,
-        // whose previous frame has completed.
-        unsafe {
-            d.cmd_reset_query_pool(cmd, self.queries, q, 2);
-            d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, self.queries, q);
-            d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-        }
+        let Some(fb) = self.framebuffers.get(image) else { return Ok(()) };
+        let enc = Encoder::new(&self.device, cmd);
+        let queries = &self.queries[slot];
+        let _label = enc.label("overlay render pass");
+        // The slot's previous frame has completed (after_fence), so its queries may be reset.
+        enc.reset_queries(queries);
+        enc.timestamp(queries, 0);
+        // The painter sets its own viewport and scissors.
+        enc.begin_render_pass_area(self.render_pass.raw, fb.raw, self.drawn_area(), &[]);
         let drawn = self.painter.cmd_draw(cmd, self.extent, self.pixels_per_point, &self.primitives);
-        // SAFETY: inside the render pass begun above.
-        unsafe {
-            d.cmd_end_render_pass(cmd);
-            d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, self.queries, q + 1);
-        }
+        enc.end_render_pass();
+        enc.timestamp(queries, 1);
         self.timed[slot] = true;
         drawn.map_err(|e| anyhow!("overlay draw: {e}"))
     }
@@ -514,26 +481,9 @@ impl Overlay {
 
 impl Drop for Overlay {
     fn drop(&mut self) {
-        let d = self.device.raw();
-        // SAFETY: nothing may be destroyed while the GPU uses it.
-        let _ = unsafe { d.device_wait_idle() };
-        for (fbs, _) in &mut self.retired {
-            for fb in fbs.drain(..) {
-                // SAFETY: the device is idle.
-                unsafe { d.destroy_framebuffer(fb, None) };
-            }
-        }
-        for fb in self.framebuffers.drain(..) {
-            // SAFETY: the device is idle.
-            unsafe { d.destroy_framebuffer(fb, None) };
-        }
-        // SAFETY: the device is idle; the painter (its pipeline uses the render pass) drops
-        // after this body, and does not use the pass when destroying.
-        unsafe {
-            d.destroy_query_pool(self.queries, None);
-            d.destroy_command_pool(self.upload_pool, None);
-            d.destroy_render_pass(self.render_pass, None);
-        }
+        // Framebuffers, query pools, the pass and the upload pool drop with their owners
+        // (after the painter, first in field order); none may go while the GPU uses it.
+        let _ = self.device.wait_idle();
     }
 }
 

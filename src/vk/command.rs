@@ -74,6 +74,12 @@ impl CommandContext {
         Ok(CommandContext { device: device.clone(), pool, cmd, fence, pending: false })
     }
 
+    /// The command pool, for a library that allocates its own command buffers from it (and
+    /// frees them before returning).
+    pub fn pool(&self) -> vk::CommandPool {
+        self.pool
+    }
+
     /// Begins recording (one-time submit).
     pub fn begin(&self) -> Result<vk::CommandBuffer> {
         // SAFETY: the command buffer is not pending (submit_and_wait waits).

@@ -69,6 +69,26 @@ impl<'a> Encoder<'a> {
         unsafe { d.cmd_set_scissor(self.cmd, 0, &[area]) };
     }
 
+    /// Begins `render_pass` on `framebuffer` over `area` only (inline contents), leaving the
+    /// viewport and scissor to the caller: a pass that touches part of the image (the overlay
+    /// loads and stores only the pixels its UI covers).
+    pub fn begin_render_pass_area(
+        &self,
+        render_pass: vk::RenderPass,
+        framebuffer: vk::Framebuffer,
+        area: vk::Rect2D,
+        clears: &[vk::ClearValue],
+    ) {
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(render_pass)
+            .framebuffer(framebuffer)
+            .render_area(area)
+            .clear_values(clears);
+        // SAFETY: recording outside a render pass (encoder contract); the pass and framebuffer
+        // are compatible and `area` lies inside the framebuffer (checked by validation).
+        unsafe { self.device.raw().cmd_begin_render_pass(self.cmd, &begin, vk::SubpassContents::INLINE) };
+    }
+
     /// Viewport and scissor of `rect` (depth 0..1): one tile of an atlas.
     pub fn set_viewport_scissor(&self, rect: vk::Rect2D) {
         let viewport = vk::Viewport {
