@@ -308,8 +308,8 @@ fn overlay_survives_resizes_preset_changes_and_hiding() {
 }
 
 /// Runs the demo at 640x720, paused, for `frames` frames with `extra` flags and a
-/// screenshot; returns (stderr, screenshot).
-fn overlay_demo(dir: &Path, name: &str, frames: u32, extra: &[&str]) -> (String, image::RgbaImage) {
+/// screenshot; returns (stderr, screenshot, stdout).
+fn overlay_demo(dir: &Path, name: &str, frames: u32, extra: &[&str]) -> (String, image::RgbaImage, String) {
     let display = Display::open();
     let shot = dir.join(format!("{name}.png"));
     let frames = frames.to_string();
@@ -317,14 +317,14 @@ fn overlay_demo(dir: &Path, name: &str, frames: u32, extra: &[&str]) -> (String,
     let out = vkdefer(&[&base[..], &["--screenshot", shot.to_str().unwrap()], extra].concat(), Some(&display.name));
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success() && !stderr.contains("validation"), "demo failed: {stderr}");
-    (stderr, load(&shot))
+    (stderr, load(&shot), String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
 #[test]
 fn overlay_screenshot_differs_only_inside_the_panel() {
     let dir = tmp("overlay-shots");
-    let (_, without) = overlay_demo(&dir, "without", 10, &["--screenshot-overlay", "off"]);
-    let (stderr, with) = overlay_demo(&dir, "with", 10, &["--screenshot-overlay", "on"]);
+    let (_, without, _) = overlay_demo(&dir, "without", 10, &["--screenshot-overlay", "off"]);
+    let (stderr, with, _) = overlay_demo(&dir, "with", 10, &["--screenshot-overlay", "on"]);
     let line = stderr.lines().rev().find(|l| l.starts_with("demo: overlay panel ")).expect("panel rectangle");
     let r: Vec<u32> = line["demo: overlay panel ".len()..].split(' ').map(|v| v.parse().unwrap()).collect();
     let inside = |x: u32, y: u32| x >= r[0] && x < r[2] && y >= r[1] && y < r[3];
@@ -347,10 +347,50 @@ fn overlay_screenshot_differs_only_inside_the_panel() {
 #[test]
 fn overlay_click_toggles_the_setting_it_names() {
     let dir = tmp("overlay-click");
-    // A click on the SSAO checkbox through egui's input events, then on FXAA.
-    let (stderr, _) = overlay_demo(&dir, "click", 16, &["--click-script", "SSAO@4,FXAA@9"]);
-    for line in ["demo: click SSAO", "demo: SSAO off", "demo: click FXAA", "demo: anti-aliasing Fxaa"] {
+    // Clicks through egui's input events: the closed Settings section open, then the SSAO,
+    // shadows and FXAA checkboxes (absent until Settings is open: the script fails if the
+    // click on its header did not open it).
+    let script = "Settings@2,SSAO@7,shadows@11,FXAA@15";
+    let (stderr, _, _) = overlay_demo(&dir, "click", 20, &["--click-script", script]);
+    for line in [
+        "demo: click Settings",
+        "demo: click SSAO",
+        "demo: SSAO off",
+        "demo: click shadows",
+        "demo: shadows off",
+        "demo: click FXAA",
+        "demo: anti-aliasing Fxaa",
+    ] {
         assert!(stderr.contains(line), "no {line:?} in: {stderr}");
     }
-    assert!(stderr.contains("final settings: preset compact ssao false bloom true fxaa true"), "{stderr}");
+    assert!(
+        stderr.contains(
+            "final settings: preset compact ssao false bloom true fxaa true bulbs true lights 22 shadows false"
+        ),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn overlay_copies_the_camera_as_a_scene_file_block() {
+    let dir = tmp("overlay-camera");
+    let (stderr, _, stdout) = overlay_demo(&dir, "camera", 12, &["--click-script", "Camera@2,copy camera@7"]);
+    assert!(stderr.contains("demo: camera printed to stdout"), "{stderr}");
+    // The printed block is the built-in scene's camera, near plane included, in the scene
+    // file's own format.
+    let block = &stdout[stdout.find("[camera]").unwrap_or_else(|| panic!("no [camera] in: {stdout}"))..];
+    let v: toml::Value = toml::from_str(block).unwrap_or_else(|e| panic!("{e}: {block}"));
+    let c = &v["camera"];
+    let floats = |k: &str| -> Vec<f64> {
+        c[k].as_array().unwrap_or_else(|| panic!("no {k}")).iter().map(|x| x.as_float().unwrap()).collect()
+    };
+    let (p, t) = (floats("position"), floats("target"));
+    assert_eq!(p, [0.0, 3.0, 8.0], "{block}");
+    // The fly camera keeps its target one unit ahead, along the built-in view direction
+    // from (0, 3, 8) to (0, 0.5, 0).
+    let d: Vec<f64> = (0..3).map(|i| t[i] - p[i]).collect();
+    let want = [0.0, -2.5, -8.0];
+    let (dl, wl) = (d.iter().map(|x| x * x).sum::<f64>().sqrt(), (2.5f64 * 2.5 + 64.0).sqrt());
+    assert!((0..3).all(|i| (d[i] / dl - want[i] / wl).abs() < 2e-3), "{block}");
+    assert_eq!((c["fov"].as_float(), c["near"].as_float()), (Some(60.0), Some(0.05)), "{block}");
 }

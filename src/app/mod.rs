@@ -39,7 +39,7 @@ pub const KEYS: &str =
   1 final image, 2 albedo, 3 normal, 4 specular, 5 depth (linear), 6 position, 7 light accumulation (before tonemap),
   8 light volumes (wireframe), 9 light heat map (lights per pixel), 0 ambient occlusion (SSAO term),
   - bloom buffer, Tab next view (the AO and bloom views switch their effect on),
-  O toggles SSAO, B toggles bloom, L toggles light bulbs, X toggles auto exposure, T next tonemap operator, [ and ] exposure down/up (compensation with auto),
+  O toggles SSAO, B toggles bloom, L toggles light bulbs, H toggles shadows, X toggles auto exposure, T next tonemap operator, [ and ] exposure down/up (compensation with auto),
   G next G-buffer preset, V next light-volume method, F toggles FXAA, Space pause lights, F1 shows/hides the overlay,
   F12 screenshot, Esc quit";
 
@@ -460,6 +460,7 @@ impl State {
             shaded_fragments: st.shaded_fragments,
             traffic,
             camera: self.renderer.scene().camera,
+            fly_speed: self.camera.speed,
             exposure: self.renderer.exposure(),
             extent,
             auto_exposure_supported: self.device.caps.fragment_stores,
@@ -493,7 +494,13 @@ impl State {
             Action::CopyCamera => {
                 let c = self.renderer.scene().camera;
                 let v = |p: glam::Vec3| format!("[{:.3}, {:.3}, {:.3}]", p.x, p.y, p.z);
-                println!("[camera]\nposition = {}\ntarget = {}\nfov = {:.1}", v(c.position), v(c.target), c.fov_y_deg);
+                println!(
+                    "[camera]\nposition = {}\ntarget = {}\nfov = {:.1}\nnear = {:.3}",
+                    v(c.position),
+                    v(c.target),
+                    c.fov_y_deg,
+                    c.near
+                );
                 eprintln!("demo: camera printed to stdout");
             }
         }
@@ -517,13 +524,14 @@ impl State {
         }
         let s = self.renderer.settings();
         eprintln!(
-            "demo: final settings: preset {} ssao {} bloom {} fxaa {} bulbs {} lights {}",
+            "demo: final settings: preset {} ssao {} bloom {} fxaa {} bulbs {} lights {} shadows {}",
             s.gbuffer.name(),
             s.ssao.enabled,
             s.bloom.enabled,
             s.aa == Antialias::Fxaa,
             s.bulbs,
-            self.renderer.scene().lights.len()
+            self.renderer.scene().lights.len(),
+            s.shadows.enabled
         );
     }
 

@@ -170,6 +170,8 @@ pub struct Snapshot {
     /// Traffic model bytes per frame: (immediate, tiled, tiled fits the tile budget).
     pub traffic: Option<(u64, u64, bool)>,
     pub camera: vkdefer::scene::Camera,
+    /// The fly camera's speed, units per second.
+    pub fly_speed: f32,
     pub exposure: f32,
     pub extent: vk::Extent2D,
     pub auto_exposure_supported: bool,
@@ -399,6 +401,8 @@ impl Overlay {
             let r = egui::Window::new("vkdefer")
                 .default_pos([8.0, 8.0])
                 .default_width(300.0)
+                // No title bar: F1 hides the panel, the sections collapse; 10k fewer pixels.
+                .title_bar(false)
                 .resizable(false)
                 .frame(egui::Frame::window(&style).shadow(egui::epaint::Shadow::NONE))
                 .show(ctx, |ui| {
@@ -487,7 +491,8 @@ impl Drop for Overlay {
     }
 }
 
-/// The panels: profiling, settings, camera.
+/// The panels: profiling (open), settings and camera (closed until clicked: on a CPU
+/// rasterizer the overlay's cost is the panel's area, so it starts short).
 fn panels(
     ui: &mut egui::Ui,
     snap: &Snapshot,
@@ -496,73 +501,160 @@ fn panels(
     actions: &mut Vec<Action>,
     widgets: &mut Vec<(String, egui::Rect)>,
 ) {
-    use vkdefer::render::{Antialias, DebugView, LightVolumes, Preset, Tonemap};
-    use vkdefer::settings::Choice;
-    egui::CollapsingHeader::new("Profiling").default_open(true).show(ui, |ui| {
-        ui.label(format!(
-            "{}x{}  GPU {:.2} ms  overlay {}",
-            snap.extent.width,
-            snap.extent.height,
-            snap.gpu_total_ms,
-            snap.overlay_ms.map_or("-".into(), |m| format!("{m:.2} ms"))
-        ));
-        pass_bar(ui, &snap.pass_ms);
-        frame_graph(ui, history);
-        ui.label(format!("lights {}   shaded fragments {}", snap.lights, snap.shaded_fragments));
-        match snap.traffic {
-            Some((imm, tiled, fits)) => ui.label(format!(
-                "traffic/frame: immediate {}, tiled {}{}",
-                human_bytes(imm),
-                human_bytes(tiled),
-                if fits { "" } else { " (spills)" }
-            )),
-            None => ui.label("traffic/frame: -"),
-        };
+    let mut section = |ui: &mut egui::Ui, title: &str, open: bool, body: &mut dyn FnMut(&mut egui::Ui)| {
+        let r = egui::CollapsingHeader::new(title).default_open(open).show(ui, |ui| body(ui));
+        widgets.push((title.to_string(), r.header_response.rect));
+    };
+    let mut named = Vec::new();
+    section(ui, "Profiling", true, &mut |ui| profiling(ui, snap, history));
+    section(ui, "Settings", false, &mut |ui| settings(ui, snap, random_lights, actions, &mut named));
+    section(ui, "Camera", false, &mut |ui| {
+        let c = &snap.camera;
+        ui.label(format!("position {:.2} {:.2} {:.2}", c.position.x, c.position.y, c.position.z));
+        ui.label(format!("target   {:.2} {:.2} {:.2}", c.target.x, c.target.y, c.target.z));
+        ui.label(format!("fov {:.1}°  near {:.3}  fly speed {:.2}/s", c.fov_y_deg, c.near, snap.fly_speed));
+        ui.label(format!("exposure {:.2}", snap.exposure));
+        let r = ui.button("copy as scene-file [camera]");
+        named.push(("copy camera".into(), r.rect));
+        if r.clicked() {
+            actions.push(Action::CopyCamera);
+        }
     });
+    widgets.append(&mut named);
+}
+
+/// Timings, the light count, shaded fragments and the traffic model.
+fn profiling(ui: &mut egui::Ui, snap: &Snapshot, history: &VecDeque<(f32, f32)>) {
+    ui.label(format!(
+        "{}x{}  GPU {:.2} ms  overlay {}",
+        snap.extent.width,
+        snap.extent.height,
+        snap.gpu_total_ms,
+        snap.overlay_ms.map_or("-".into(), |m| format!("{m:.2} ms"))
+    ));
+    pass_bar(ui, &snap.pass_ms);
+    frame_graph(ui, history);
+    ui.label(format!("lights {}   shaded fragments {}", snap.lights, snap.shaded_fragments));
+    match snap.traffic {
+        Some((imm, tiled, fits)) => ui.label(format!(
+            "traffic/frame: immediate {}, tiled {}{}",
+            human_bytes(imm),
+            human_bytes(tiled),
+            if fits { "" } else { " (spills)" }
+        )),
+        None => ui.label("traffic/frame: -"),
+    };
+}
+
+/// Every switch the keys and the command line have; a change that needs new pipelines or
+/// targets rebuilds the renderer, as the keys do. Parameters sit in closed sub-sections.
+fn settings(
+    ui: &mut egui::Ui,
+    snap: &Snapshot,
+    random_lights: &mut usize,
+    actions: &mut Vec<Action>,
+    widgets: &mut Vec<(String, egui::Rect)>,
+) {
+    use vkdefer::render::{Antialias, DebugView, LightVolumes, Preset, Tonemap};
+    use vkdefer::settings::{Choice, MAX_CASCADES};
     let s = &snap.settings;
-    egui::CollapsingHeader::new("Settings").default_open(true).show(ui, |ui| {
-        let mut preset = s.gbuffer;
-        egui::ComboBox::from_label("G-buffer preset").selected_text(preset.name()).show_ui(ui, |ui| {
-            for p in Preset::ALL {
-                ui.selectable_value(&mut preset, p, p.name());
-            }
-        });
-        if preset != s.gbuffer {
-            actions.push(rebuild(
-                vkdefer::render::Settings { gbuffer: preset, ..s.clone() },
-                format!("G-buffer preset {}", preset.name()),
-            ));
+    let onoff = |b: bool| if b { "on" } else { "off" };
+    let mut preset = s.gbuffer;
+    egui::ComboBox::from_label("G-buffer preset").selected_text(preset.name()).show_ui(ui, |ui| {
+        for p in Preset::ALL {
+            ui.selectable_value(&mut preset, p, p.name());
         }
-        let mut lv = s.light_volumes;
-        egui::ComboBox::from_label("light volumes").selected_text(lv.name()).show_ui(ui, |ui| {
-            for m in LightVolumes::VARIANTS {
-                ui.selectable_value(&mut lv, *m, m.name());
-            }
-        });
-        if lv != s.light_volumes {
-            actions.push(Action::LightVolumes(lv));
+    });
+    if preset != s.gbuffer {
+        actions.push(rebuild(
+            vkdefer::render::Settings { gbuffer: preset, ..s.clone() },
+            format!("G-buffer preset {}", preset.name()),
+        ));
+    }
+    let mut lv = s.light_volumes;
+    egui::ComboBox::from_label("light volumes").selected_text(lv.name()).show_ui(ui, |ui| {
+        for m in LightVolumes::VARIANTS {
+            ui.selectable_value(&mut lv, *m, m.name());
         }
-        let mut view = s.debug_view;
-        egui::ComboBox::from_label("debug view").selected_text(view.name()).show_ui(ui, |ui| {
-            for v in DebugView::ALL {
-                ui.selectable_value(&mut view, v, v.name());
-            }
-        });
-        if view != s.debug_view {
-            actions.push(Action::View(view));
+    });
+    if lv != s.light_volumes {
+        actions.push(Action::LightVolumes(lv));
+    }
+    let mut view = s.debug_view;
+    egui::ComboBox::from_label("debug view").selected_text(view.name()).show_ui(ui, |ui| {
+        for v in DebugView::ALL {
+            ui.selectable_value(&mut view, v, v.name());
         }
+    });
+    if view != s.debug_view {
+        actions.push(Action::View(view));
+    }
+    let mut tm = s.tonemap;
+    egui::ComboBox::from_label("tonemap").selected_text(format!("{tm:?}")).show_ui(ui, |ui| {
+        for t in [Tonemap::Aces, Tonemap::Reinhard, Tonemap::None] {
+            ui.selectable_value(&mut tm, t, format!("{t:?}"));
+        }
+    });
+    if tm != s.tonemap {
+        actions.push(Action::Tonemap(tm));
+    }
+    let mut exposure = s.exposure;
+    if ui.add(egui::Slider::new(&mut exposure, 1.0 / 64.0..=64.0).logarithmic(true).text("exposure")).changed() {
+        actions.push(Action::Exposure(exposure));
+    }
+    // The on/off switches, wrapped two or three to a row. (The anti-aliasing row is where
+    // an MSAA sample-count choice goes when the renderer has one.)
+    ui.horizontal_wrapped(|ui| {
         let mut check = |ui: &mut egui::Ui, label: &str, value: bool| -> Option<bool> {
             let mut v = value;
             let r = ui.checkbox(&mut v, label);
             widgets.push((label.to_string(), r.rect));
             (v != value).then_some(v)
         };
-        let onoff = |b: bool| if b { "on" } else { "off" };
         if let Some(v) = check(ui, "SSAO", s.ssao.enabled) {
             let mut n = s.clone();
             n.ssao.enabled = v;
             actions.push(rebuild(n, format!("SSAO {}", onoff(v))));
         }
+        if let Some(v) = check(ui, "bloom", s.bloom.enabled) {
+            let mut n = s.clone();
+            n.bloom.enabled = v;
+            actions.push(rebuild(n, format!("bloom {}", onoff(v))));
+        }
+        if let Some(v) = check(ui, "shadows", s.shadows.enabled) {
+            let mut n = s.clone();
+            n.shadows.enabled = v;
+            actions.push(rebuild(n, format!("shadows {}", onoff(v))));
+        }
+        if let Some(v) = check(ui, "light bulbs", s.bulbs) {
+            actions.push(rebuild(
+                vkdefer::render::Settings { bulbs: v, ..s.clone() },
+                format!("light bulbs {}", onoff(v)),
+            ));
+        }
+        if snap.auto_exposure_supported {
+            if let Some(v) = check(ui, "auto exposure", s.auto_exposure) {
+                let mut n = s.clone();
+                n.auto_exposure = v;
+                actions.push(rebuild(n, format!("auto exposure {}", onoff(v))));
+            }
+        }
+        if let Some(v) = check(ui, "FXAA", s.aa == Antialias::Fxaa) {
+            let aa = if v { Antialias::Fxaa } else { Antialias::None };
+            actions.push(rebuild(vkdefer::render::Settings { aa, ..s.clone() }, format!("anti-aliasing {aa:?}")));
+        }
+    });
+    let mut n = *random_lights;
+    let r = ui.add(egui::Slider::new(&mut n, 0..=1024).logarithmic(true).text("random lights"));
+    if r.changed() && n != *random_lights {
+        *random_lights = n;
+        actions.push(Action::RandomLights(n));
+    }
+    let mut sub = |ui: &mut egui::Ui, title: &str, body: &mut dyn FnMut(&mut egui::Ui)| {
+        let r = egui::CollapsingHeader::new(title).default_open(false).show(ui, |ui| body(ui));
+        widgets.push((title.to_string(), r.header_response.rect));
+    };
+    sub(ui, "SSAO and bloom", &mut |ui| {
         let mut radius = s.ssao.radius;
         let r = ui.add(egui::Slider::new(&mut radius, 0.05..=3.0).text("SSAO radius"));
         if released(&r) && radius != s.ssao.radius {
@@ -576,11 +668,6 @@ fn panels(
             let mut n = s.clone();
             n.ssao.samples = samples;
             actions.push(rebuild(n, format!("SSAO samples {samples}")));
-        }
-        if let Some(v) = check(ui, "bloom", s.bloom.enabled) {
-            let mut n = s.clone();
-            n.bloom.enabled = v;
-            actions.push(rebuild(n, format!("bloom {}", onoff(v))));
         }
         let mut threshold = s.bloom.threshold;
         let r = ui.add(egui::Slider::new(&mut threshold, 0.0..=8.0).text("bloom threshold"));
@@ -596,55 +683,48 @@ fn panels(
             n.bloom.intensity = intensity;
             actions.push(rebuild(n, format!("bloom intensity {intensity:.2}")));
         }
-        let mut tm = s.tonemap;
-        egui::ComboBox::from_label("tonemap").selected_text(format!("{tm:?}")).show_ui(ui, |ui| {
-            for t in [Tonemap::Aces, Tonemap::Reinhard, Tonemap::None] {
-                ui.selectable_value(&mut tm, t, format!("{t:?}"));
+    });
+    sub(ui, "Shadow maps", &mut |ui| {
+        let mut cascades = s.shadows.cascades;
+        let r = ui.add(egui::Slider::new(&mut cascades, 1..=MAX_CASCADES).text("sun cascades"));
+        if released(&r) && cascades != s.shadows.cascades {
+            let mut n = s.clone();
+            n.shadows.cascades = cascades;
+            actions.push(rebuild(n, format!("shadow cascades {cascades}")));
+        }
+        let mut size = s.shadows.size;
+        egui::ComboBox::from_label("map size").selected_text(format!("{size} px")).show_ui(ui, |ui| {
+            for v in SHADOW_SIZES.into_iter().chain((!SHADOW_SIZES.contains(&s.shadows.size)).then_some(s.shadows.size))
+            {
+                ui.selectable_value(&mut size, v, format!("{v} px"));
             }
         });
-        if tm != s.tonemap {
-            actions.push(Action::Tonemap(tm));
-        }
-        let mut exposure = s.exposure;
-        if ui.add(egui::Slider::new(&mut exposure, 1.0 / 64.0..=64.0).logarithmic(true).text("exposure")).changed() {
-            actions.push(Action::Exposure(exposure));
-        }
-        if snap.auto_exposure_supported {
-            if let Some(v) = check(ui, "auto exposure", s.auto_exposure) {
-                let mut n = s.clone();
-                n.auto_exposure = v;
-                actions.push(rebuild(n, format!("auto exposure {}", onoff(v))));
-            }
-        }
-        if let Some(v) = check(ui, "FXAA", s.aa == Antialias::Fxaa) {
-            let aa = if v { Antialias::Fxaa } else { Antialias::None };
-            actions.push(rebuild(vkdefer::render::Settings { aa, ..s.clone() }, format!("anti-aliasing {aa:?}")));
-        }
-        if let Some(v) = check(ui, "light bulbs", s.bulbs) {
-            actions.push(rebuild(
-                vkdefer::render::Settings { bulbs: v, ..s.clone() },
-                format!("light bulbs {}", onoff(v)),
-            ));
-        }
-        let mut n = *random_lights;
-        let r = ui.add(egui::Slider::new(&mut n, 0..=1024).logarithmic(true).text("random lights"));
-        if r.changed() && n != *random_lights {
-            *random_lights = n;
-            actions.push(Action::RandomLights(n));
+        if size != s.shadows.size {
+            let mut n = s.clone();
+            n.shadows.size = size;
+            actions.push(rebuild(n, format!("shadow size {size}")));
         }
     });
-    egui::CollapsingHeader::new("Camera").default_open(true).show(ui, |ui| {
-        let c = &snap.camera;
-        ui.label(format!("position {:.2} {:.2} {:.2}", c.position.x, c.position.y, c.position.z));
-        ui.label(format!("target   {:.2} {:.2} {:.2}", c.target.x, c.target.y, c.target.z));
-        ui.label(format!("fov {:.1}°  exposure {:.2}", c.fov_y_deg, snap.exposure));
-        let r = ui.button("copy as scene-file [camera]");
-        widgets.push(("copy camera".into(), r.rect));
-        if r.clicked() {
-            actions.push(Action::CopyCamera);
+    sub(ui, "Cluster grid", &mut |ui| {
+        let mut tile = s.clusters.tile_px;
+        let r = ui.add(egui::Slider::new(&mut tile, 1..=256).logarithmic(true).text("tile px"));
+        if released(&r) && tile != s.clusters.tile_px {
+            let mut n = s.clone();
+            n.clusters.tile_px = tile;
+            actions.push(rebuild(n, format!("cluster tile {tile} px")));
+        }
+        let mut slices = s.clusters.slices;
+        let r = ui.add(egui::Slider::new(&mut slices, 1..=256).logarithmic(true).text("depth slices"));
+        if released(&r) && slices != s.clusters.slices {
+            let mut n = s.clone();
+            n.clusters.slices = slices;
+            actions.push(rebuild(n, format!("cluster slices {slices}")));
         }
     });
 }
+
+/// The shadow map sizes the overlay offers (`--shadow-size` takes any 16..=16384).
+const SHADOW_SIZES: [u32; 4] = [512, 1024, 2048, 4096];
 
 /// Bytes in B, KiB, MiB or GiB.
 fn human_bytes(b: u64) -> String {
