@@ -5,16 +5,10 @@ layout(early_fragment_tests) in;
 #include "shadows.glsl"
 #define GBUFFER_READ
 #include "gbuffer.glsl"
+#include "base_light.glsl"
 
 layout(location = 0) out vec4 out_accum;
 
 void main() {
-    Surface s = gbuffer_read(gl_FragCoord.xy);
-    vec3 c = ambient_term(s, frame.ambient.rgb);
-    if (frame.sun_color.w > 0.0) {
-        vec3 l = normalize(frame.sun_dir.xyz);
-        c += blinn_phong(s, l, frame.sun_color.rgb) * sun_shadow(s.position, s.normal, l); // shadows.glsl
-    }
-    // Ambient occlusion darkens the ambient and directional terms (1 with SSAO off).
-    out_accum = vec4(c * gbuffer_ao(gl_FragCoord.xy), 1.0);
+    out_accum = vec4(base_light(gbuffer_read(gl_FragCoord.xy), gl_FragCoord.xy), 1.0);
 }

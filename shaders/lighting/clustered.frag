@@ -3,16 +3,19 @@
 // finds its cluster from its depth and loops over the cluster's list; the light-heat view
 // shows the list's length instead (1/64 per light, like the volume methods' heat map).
 // With counters on it adds the list lengths it reads to the frame's meter buffer (64-bit).
+// With flag bit 1 it also writes the base (ambient + sun) in place of the separate base draw:
+// one G-buffer read and one blend per pixel instead of two.
 layout(early_fragment_tests) in;
 #include "frame.glsl"
 #include "lights.glsl"
 #include "clusters.glsl"
 #define GBUFFER_READ
 #include "gbuffer.glsl"
+#include "base_light.glsl"
 
 layout(push_constant) uniform View {
     uint view; // mirrors render::DebugView
-    uint count_lists;
+    uint flags; // bit 0: count the list reads; bit 1: write the base too (blend: replace)
 } dbg;
 layout(set = 0, binding = 2, std430) buffer Meter {
     int log_sum;
@@ -34,19 +37,20 @@ void main() {
         out_accum = vec4(float(list.y) / 64.0, 0.0, 0.0, 0.0);
         return;
     }
-    if (dbg.count_lists != 0u && list.y > 0u) {
+    if ((dbg.flags & 1u) != 0u && list.y > 0u) {
         uint before = atomicAdd(meter.list_entries_lo, list.y);
         if (before > 0xffffffffu - list.y) {
             atomicAdd(meter.list_entries_hi, 1u); // carry
         }
     }
-    if (list.y == 0u) {
+    bool base = (dbg.flags & 2u) != 0u;
+    if (list.y == 0u && !base) {
         discard;
     }
     Surface s = gbuffer_read(gl_FragCoord.xy);
-    vec3 c = vec3(0.0);
+    vec3 c = base ? base_light(s, gl_FragCoord.xy) : vec3(0.0);
     for (uint k = 0u; k < list.y; ++k) {
         c += light_contribution(s, lights[cluster_data[list.x + k]]);
     }
-    out_accum = vec4(c, 0.0);
+    out_accum = vec4(c, base ? 1.0 : 0.0);
 }

@@ -12,7 +12,8 @@
 //!    * `fullscreen`: every light shades every geometry pixel.
 //!    * `clustered`: one full-screen draw; each pixel loops over its cluster's light list
 //!      (`render::clusters`, binned before the render pass). Its heat map shows the list's
-//!      length.
+//!      length. Outside the debug views this draw also writes step 1's base (ambient + sun),
+//!      replacing that draw: one G-buffer read and one blend per pixel instead of two.
 //! 3. Directional lights beyond the first: full-screen, instanced.
 //!
 //! Debug views replace step 1 by a decoded G-buffer target, or steps 2–3 by the stencil
@@ -64,6 +65,9 @@ pub struct Lighting {
     /// Every point and spot light in one full-screen draw over the cluster lists (the heat
     /// map too: the push-constant view selects it).
     clustered: Pipeline,
+    /// The same draw writing the base (ambient + sun) as well, blend replace: the clustered
+    /// method's only lighting draw ([`merged_base`]).
+    clustered_base: Pipeline,
     /// The same draws writing one count per light: the stencil-coverage heat map.
     heat: LightPipelines,
     /// Light volumes as lines (needs fillModeNonSolid).
@@ -152,6 +156,10 @@ impl Lighting {
         let clustered_fs = ShaderModule::new(device, &preset.shader("lighting/clustered.frag"))?;
         let mut clustered = desc(ctx, "clustered lights", layout.raw, fullscreen.raw, Some(clustered_fs.raw));
         clustered.depth = GEOMETRY_PIXELS;
+        let clustered_base = Pipeline::graphics(
+            device,
+            &gpu::GraphicsPipelineDesc { name: "clustered lights + base", ..clustered.clone() },
+        )?;
         clustered.blend = BlendMode::Additive;
         let clustered = Pipeline::graphics(device, &clustered)?;
         let shade =
@@ -175,6 +183,7 @@ impl Lighting {
             mark,
             shade,
             clustered,
+            clustered_base,
             heat,
             wireframe,
             inputs: None,
@@ -226,12 +235,21 @@ impl Lighting {
                 enc.bind_pipeline(&shading.fullscreen);
                 counted(0, &|| enc.draw(3, volumes, 0, 0));
             }
+            // With the base merged in, the one draw was recorded as the base.
+            LightVolumes::Clustered if merged_base(frame.params.light_volumes, frame.params.debug_view, c) => {}
             LightVolumes::Clustered => {
                 enc.bind_pipeline(&self.clustered);
                 counted(0, &|| enc.draw(3, 1, 0, 0));
             }
         }
     }
+}
+
+/// Whether the clustered draw also writes the base (ambient + sun) in place of the base draw:
+/// the clustered method with lights to shade, outside the debug views. Its shaded fragments
+/// are then the base draw's (every geometry pixel), and it has no light query of its own.
+fn merged_base(method: LightVolumes, view: DebugView, counts: crate::render::frame::LightCounts) -> bool {
+    method == LightVolumes::Clustered && view == DebugView::Final && counts.volumes() > 0
 }
 
 /// Every point light's sphere and every spot light's cone, one instanced draw each.
@@ -284,12 +302,20 @@ impl Pass for Lighting {
         let inputs = self.inputs.as_ref().expect("resized before the first frame");
         let view = frame.params.debug_view;
         let count_lists = frame.slot.queries.as_ref().is_some_and(|q| q.counts_lights());
-        enc.push(&self.layout, vk::ShaderStageFlags::FRAGMENT, &[view as u32, count_lists as u32]);
+        let merged = merged_base(frame.params.light_volumes, view, frame.slot.counts);
+        let flags = count_lists as u32 | (merged as u32) << 1;
+        enc.push(&self.layout, vk::ShaderStageFlags::FRAGMENT, &[view as u32, flags]);
         enc.bind_sets(&self.layout, 0, &[frame.frame_set(), inputs.set]);
         let only_gbuffer = view.replaces_lighting();
         frame.counted(enc, self.ambient_counter, || {
             // G-buffer views, or a zero base for the heat map (view 8 decodes to black).
-            let base = if only_gbuffer || view == DebugView::LightHeat { &self.debug_view } else { &self.ambient };
+            let base = if only_gbuffer || view == DebugView::LightHeat {
+                &self.debug_view
+            } else if merged {
+                &self.clustered_base
+            } else {
+                &self.ambient
+            };
             enc.bind_pipeline(base);
             enc.draw(3, 1, 0, 0);
         });
@@ -318,6 +344,7 @@ impl Pass for Lighting {
     fn light_queries(&self, slot: &FrameSlot) -> u32 {
         let volumes = slot.counts.volumes();
         match slot.params {
+            Some(p) if merged_base(p.light_volumes, p.debug_view, slot.counts) => 0,
             Some(p) if volumes > 0 && !p.debug_view.replaces_lighting() => match p.light_volumes {
                 LightVolumes::Stencil => 2 * volumes,
                 LightVolumes::Backface | LightVolumes::Fullscreen | LightVolumes::Clustered => 1,
@@ -330,6 +357,9 @@ impl Pass for Lighting {
         stats.geometry_pixels = results.samples(self.ambient_counter).unwrap_or(0);
         let v = &results.lights;
         match slot.params.map(|p| p.light_volumes) {
+            _ if slot.params.is_some_and(|p| merged_base(p.light_volumes, p.debug_view, slot.counts)) => {
+                stats.shaded_fragments = stats.geometry_pixels
+            }
             _ if v.is_empty() => {}
             Some(LightVolumes::Stencil) => {
                 stats.mark_samples_passed = v.iter().step_by(2).sum();
