@@ -12,7 +12,8 @@
 //!    * `fullscreen`: every light shades every geometry pixel.
 //!    * `clustered`: one full-screen draw; each pixel loops over its cluster's light list
 //!      (`render::clusters`, binned before the render pass). Its heat map shows the list's
-//!      length.
+//!      length. Outside the debug views this draw also writes step 1's base (ambient + sun),
+//!      replacing that draw: one G-buffer read and one blend per pixel instead of two.
 //! 3. Directional lights beyond the first: full-screen, instanced.
 //!
 //! Debug views replace step 1 by a decoded G-buffer target, or steps 2–3 by the stencil
@@ -65,6 +66,9 @@ struct Rate {
     /// Every point and spot light in one full-screen draw over the cluster lists (the heat
     /// map too: the push-constant view selects it).
     clustered: Pipeline,
+    /// The same draw writing the base (ambient + sun) as well, blend replace: the clustered
+    /// method's only lighting draw ([`merged_base`]).
+    clustered_base: Pipeline,
     /// The same draws writing one count per light: the stencil-coverage heat map.
     heat: LightPipelines,
     /// The stencil value of the edge bit this rate's draws pass on (with `edge_mask`).
@@ -205,6 +209,7 @@ impl Lighting {
                     fullscreen: Pipeline::graphics(device, &fullscreen)?,
                 })
             };
+            let clustered_fs = module("lighting/clustered.frag")?;
             rates.push(Rate {
                 ambient: full(
                     label("ambient+directional"),
@@ -213,7 +218,8 @@ impl Lighting {
                 )?,
                 debug_view: full(label("debug view"), &module("lighting/debug_view.frag")?, BlendMode::Replace)?,
                 shade: lights("shade", &module("lighting/light.frag")?)?,
-                clustered: full(label("clustered lights"), &module("lighting/clustered.frag")?, BlendMode::Additive)?,
+                clustered: full(label("clustered lights"), &clustered_fs, BlendMode::Additive)?,
+                clustered_base: full(label("clustered lights + base"), &clustered_fs, BlendMode::Replace)?,
                 heat: lights("heat", &flat_fs)?,
                 edge_ref,
             });
@@ -313,6 +319,8 @@ impl Lighting {
             LightVolumes::Fullscreen => {
                 counted(0, &|| self.each_rate(enc, Which::Fullscreen(heat), || enc.draw(3, volumes, 0, 0)));
             }
+            // With the base merged in, the one draw was recorded as the base.
+            LightVolumes::Clustered if merged_base(frame.params.light_volumes, frame.params.debug_view, c) => {}
             LightVolumes::Clustered => {
                 counted(0, &|| self.each_rate(enc, Which::Clustered, || enc.draw(3, 1, 0, 0)));
             }
@@ -326,6 +334,7 @@ enum Which {
     Ambient,
     DebugView,
     Clustered,
+    ClusteredBase,
     Stencil(bool),
     Backface(bool),
     Fullscreen(bool),
@@ -338,11 +347,19 @@ impl Rate {
             Which::Ambient => &self.ambient,
             Which::DebugView => &self.debug_view,
             Which::Clustered => &self.clustered,
+            Which::ClusteredBase => &self.clustered_base,
             Which::Stencil(h) => &lights(h).stencil,
             Which::Backface(h) => &lights(h).backface,
             Which::Fullscreen(h) => &lights(h).fullscreen,
         }
     }
+}
+
+/// Whether the clustered draw also writes the base (ambient + sun) in place of the base draw:
+/// the clustered method with lights to shade, outside the debug views. Its shaded fragments
+/// are then the base draw's (every geometry pixel), and it has no light query of its own.
+fn merged_base(method: LightVolumes, view: DebugView, counts: crate::render::frame::LightCounts) -> bool {
+    method == LightVolumes::Clustered && view == DebugView::Final && counts.volumes() > 0
 }
 
 /// Names of the light pipelines of a kind (shade or heat) and rate.
@@ -413,7 +430,9 @@ impl Pass for Lighting {
         let inputs = self.inputs.as_ref().expect("resized before the first frame");
         let view = frame.params.debug_view;
         let count_lists = frame.slot.queries.as_ref().is_some_and(|q| q.counts_lights());
-        enc.push(&self.layout, vk::ShaderStageFlags::FRAGMENT, &[view as u32, count_lists as u32]);
+        let merged = merged_base(frame.params.light_volumes, view, frame.slot.counts);
+        let flags = count_lists as u32 | (merged as u32) << 1;
+        enc.push(&self.layout, vk::ShaderStageFlags::FRAGMENT, &[view as u32, flags]);
         enc.bind_sets(&self.layout, 0, &[frame.frame_set(), inputs.set]);
         if let Some(edge) = &self.edge {
             // Complex pixels get the edge bit on every sample (depth test off).
@@ -431,8 +450,14 @@ impl Pass for Lighting {
         let only_gbuffer = view.replaces_lighting();
         frame.counted(enc, self.ambient_counter, || {
             // G-buffer views, or a zero base for the heat map (view 8 decodes to black).
-            let debug = only_gbuffer || view == DebugView::LightHeat;
-            self.each_rate(enc, if debug { Which::DebugView } else { Which::Ambient }, || enc.draw(3, 1, 0, 0));
+            let base = if only_gbuffer || view == DebugView::LightHeat {
+                Which::DebugView
+            } else if merged {
+                Which::ClusteredBase
+            } else {
+                Which::Ambient
+            };
+            self.each_rate(enc, base, || enc.draw(3, 1, 0, 0));
         });
         let heat = view == DebugView::LightHeat;
         // The counters are recorded even when a view skips the lights, so every declared
@@ -458,6 +483,7 @@ impl Pass for Lighting {
     fn light_queries(&self, slot: &FrameSlot) -> u32 {
         let volumes = slot.counts.volumes();
         match slot.params {
+            Some(p) if merged_base(p.light_volumes, p.debug_view, slot.counts) => 0,
             Some(p) if volumes > 0 && !p.debug_view.replaces_lighting() => match p.light_volumes {
                 LightVolumes::Stencil => 2 * volumes,
                 LightVolumes::Backface | LightVolumes::Fullscreen | LightVolumes::Clustered => 1,
@@ -477,6 +503,9 @@ impl Pass for Lighting {
         }
         let v = &results.lights;
         match slot.params.map(|p| p.light_volumes) {
+            _ if slot.params.is_some_and(|p| merged_base(p.light_volumes, p.debug_view, slot.counts)) => {
+                stats.shaded_fragments = results.samples(self.ambient_counter).unwrap_or(0)
+            }
             _ if v.is_empty() => {}
             Some(LightVolumes::Stencil) => {
                 stats.mark_samples_passed = v.iter().step_by(2).sum();
