@@ -353,11 +353,14 @@ pub struct ShadowSettings {
     pub cascades: u32,
     /// Width and height of one shadow map (one cascade or one spot light's tile).
     pub size: u32,
+    /// Point and spot lights with a shadow map per frame, chosen by estimated screen
+    /// contribution (`render::shadows::select`); the sun's cascades do not count.
+    pub budget: u32,
 }
 
 impl Default for ShadowSettings {
     fn default() -> Self {
-        ShadowSettings { enabled: false, cascades: 4, size: 2048 }
+        ShadowSettings { enabled: false, cascades: 4, size: 2048, budget: 4 }
     }
 }
 

@@ -14,7 +14,11 @@ use vkdefer::render::{RenderedFrame, RendererKind, Settings, ShadowSettings};
 use vkdefer::scene::{Attenuation, Camera, Light, LightKind, Material, MeshData, Scene};
 
 fn settings(on: bool, size: u32) -> Settings {
-    Settings { capture: true, shadows: ShadowSettings { enabled: on, cascades: 4, size }, ..Default::default() }
+    Settings {
+        capture: true,
+        shadows: ShadowSettings { enabled: on, size, ..Default::default() },
+        ..Default::default()
+    }
 }
 
 /// An axis-aligned box: (min, max).
@@ -276,7 +280,8 @@ fn deferred_matches_forward_with_shadows() {
         *radius = Some(6.0);
     }
     s.lights.push(point);
-    let on = Settings { shadows: ShadowSettings { enabled: true, cascades: 4, size: 1024 }, ..Default::default() };
+    let on =
+        Settings { shadows: ShadowSettings { enabled: true, size: 1024, ..Default::default() }, ..Default::default() };
     let deferred = gpu.render(&on, &s, w, h);
     let forward = gpu.render(&Settings { renderer: RendererKind::Forward, ..on.clone() }, &s, w, h);
     let d = diff(&deferred.image, &forward.image, |_, _| true);
@@ -297,7 +302,8 @@ fn deferred_matches_forward_with_shadows() {
 fn oversized_shadow_atlas_names_the_limit() {
     let gpu = Gpu::new();
     let s = scene(top_camera(), 40.0, None, Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0));
-    let st = Settings { shadows: ShadowSettings { enabled: true, cascades: 4, size: 16384 }, ..Default::default() };
+    let st =
+        Settings { shadows: ShadowSettings { enabled: true, size: 16384, ..Default::default() }, ..Default::default() };
     let err = match vkdefer::render::Renderer::new(&gpu.device, &st, &s) {
         Ok(_) => panic!("a 65536-wide atlas was accepted"),
         Err(e) => e.to_string(),
@@ -376,5 +382,67 @@ fn point_shadow_footprints_on_the_six_cube_faces() {
         worst = worst.min(frac);
     }
     assert!(worst >= 0.98, "point light: the worst face agrees on {:.2}% of its pixels", worst * 100.0);
+    gpu.finish();
+}
+
+/// The shadow budget picks by estimated screen contribution: two spot lights, each over a box
+/// of its own, a near bright one (left) and a far dim one (right). With a budget of 1 the
+/// near one's box casts a shadow and the far one's does not; with 2 both do (so the far one
+/// has a shadow to lose). Shadowed: the light's contribution below half, among the pixels
+/// the light reaches (a twentieth of its peak or more).
+#[test]
+fn shadow_budget_picks_the_near_bright_light() {
+    let gpu = Gpu::new();
+    let (w, h) = (240, 150);
+    let camera = Camera { position: Vec3::new(0.0, 7.0, 9.0), target: Vec3::new(0.0, 0.0, -1.0), ..Default::default() };
+    let near_box: Aabb = (Vec3::new(-2.9, 0.8, 1.5), Vec3::new(-1.9, 1.2, 2.5));
+    let far_box: Aabb = (Vec3::new(2.5, 0.8, -6.7), Vec3::new(3.7, 1.2, -5.5));
+    let mut s = scene(camera, 40.0, Some(near_box), spot(Vec3::new(-2.5, 4.0, 2.1), Vec3::NEG_Y, 30.0, 8.0));
+    let cube = s.add_mesh(MeshData::cube());
+    let m = Mat4::from_scale_rotation_translation(
+        far_box.1 - far_box.0,
+        glam::Quat::IDENTITY,
+        (far_box.0 + far_box.1) * 0.5,
+    );
+    s.add_object(cube, s.objects[1].material, m);
+    let mut dim = spot(Vec3::new(3.2, 4.0, -6.2), Vec3::NEG_Y, 30.0, 8.0);
+    dim.intensity = 3.0;
+    s.lights.push(dim);
+    let side = |x: u32, y: u32| {
+        let (o, d) = s.camera.ray(x as f32, y as f32, w, h);
+        (o + d * (-o.y / d.y)).x < 0.5
+    };
+    let count = |budget: u32| {
+        let st = |on: bool| Settings {
+            shadows: ShadowSettings { budget, ..settings(on, 512).shadows },
+            ..settings(on, 512)
+        };
+        let (on, off) = (gpu.render(&st(true), &s, w, h), gpu.render(&st(false), &s, w, h));
+        let mut lum = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                lum.push((x, y, luminance(&on, x, y), luminance(&off, x, y)));
+            }
+        }
+        let peak = |left: bool| lum.iter().filter(|p| side(p.0, p.1) == left).map(|p| p.3).fold(0.0, f32::max);
+        let (pl, pr) = (peak(true), peak(false));
+        let (mut left, mut right) = (0, 0);
+        for &(x, y, on, off) in &lum {
+            let (left_side, peak) = if side(x, y) { (true, pl) } else { (false, pr) };
+            if off > peak * 0.05 && on < off * 0.5 {
+                if left_side {
+                    left += 1
+                } else {
+                    right += 1
+                }
+            }
+        }
+        (left, right)
+    };
+    let one = count(1);
+    let two = count(2);
+    eprintln!("shadowed pixels (near side, far side): budget 1 {one:?}, budget 2 {two:?}");
+    assert!(one.0 > 100 && one.1 == 0, "budget 1 must shadow the near bright light only: {one:?}");
+    assert!(two.0 > 100 && two.1 > 20, "budget 2 must shadow both: {two:?}");
     gpu.finish();
 }

@@ -5,7 +5,7 @@
 #ifndef SHADOWS_GLSL
 #define SHADOWS_GLSL
 
-#define SHADOW_TILES 20
+#define SHADOW_TILES 32 // MAX_TILES in render/shadows.rs
 
 layout(set = 0, binding = 5, std140) uniform Shadows {
     mat4 from_view[SHADOW_TILES];  // view space -> tile light clip space

@@ -165,6 +165,11 @@ pub(crate) struct FrameArgs {
     /// atlas); the atlas must fit the device's maximum image dimension [default: 2048].
     #[arg(long, value_parser = clap::value_parser!(u32).range(16..=16384))]
     pub(crate) shadow_size: Option<u32>,
+    /// Point and spot lights with a shadow map per frame, 0..=8 (at most 4 spot and 4 point
+    /// lights): those with the largest estimated screen contribution, intensity times the
+    /// screen area of the light's range sphere; the sun's cascades do not count [default: 4].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=8))]
+    pub(crate) shadow_budget: Option<u32>,
 }
 
 /// `on` or `off`.
@@ -252,6 +257,7 @@ impl FrameArgs {
         }
         settings.shadows.cascades = self.shadow_cascades.unwrap_or(settings.shadows.cascades);
         settings.shadows.size = self.shadow_size.unwrap_or(settings.shadows.size);
+        settings.shadows.budget = self.shadow_budget.unwrap_or(settings.shadows.budget);
         Ok(loaded)
     }
 }

@@ -14,12 +14,17 @@
 //!   bounds, so every caster between the light and the slice is in the map. The last
 //!   [`BLEND_BAND`] of each cascade blends into the next.
 //! * **Spot lights**: a perspective map from the light along its axis, covering the cone
-//!   (plus a small margin) out to its range. Selection rule: the first [`MAX_SPOT_SHADOWS`]
-//!   spot lights of the scene, in scene order, whose `shadows` flag is set.
+//!   (plus a small margin) out to its range.
 //! * **Point lights**: six perspective faces (half-size tiles) along ±X, ±Y, ±Z, each a few
 //!   texels wider than 90° so the PCF kernel of a pixel never leaves the face its major
-//!   axis picks (no seams); depth, not linear distance. Selection rule: the first
-//!   [`MAX_POINT_SHADOWS`] point lights in scene order whose `shadows` flag is set.
+//!   axis picks (no seams); depth, not linear distance.
+//! * **Budget** (`--shadow-budget N`, [`select`]): each frame, of the point and spot lights
+//!   whose `shadows` flag is set, the `N` with the largest estimated screen contribution
+//!   ([`importance`]: luminance of the radiance times the fraction of the screen covered by
+//!   the projection of the light's range sphere; 0 when the sphere is outside the view
+//!   frustum) get a map, at most [`MAX_SPOT_SHADOWS`] spot and [`MAX_POINT_SHADOWS`] point
+//!   lights (a light whose kind has no free tile left is passed over); ties go to scene
+//!   order. The rest are unshadowed.
 //! * **Filtering and bias** (shader): the receiver is pushed along its normal by a number of
 //!   the map's texels (at its distance, for perspective maps) that grows with the slope
 //!   (`sin` of the angle to the light), plus a rasterizer slope-scaled depth bias on the
@@ -29,7 +34,7 @@
 use super::frame::FrameScene;
 use super::plan::SHADOW_FORMAT;
 use super::scene_gpu::Draw;
-use crate::scene::{Light, LightKind};
+use crate::scene::{Camera, Light, LightKind};
 use crate::settings::{ShadowSettings, MAX_CASCADES};
 use crate::vk::{self as gpu, image_barrier, Device, Image, ImageDesc, Sampler};
 use ash::vk;
@@ -39,7 +44,9 @@ use std::sync::Arc;
 /// Spot lights with a shadow map per frame.
 pub const MAX_SPOT_SHADOWS: usize = 4;
 /// Point lights with a (six-face) shadow map per frame.
-pub const MAX_POINT_SHADOWS: usize = 2;
+pub const MAX_POINT_SHADOWS: usize = 4;
+/// Shadowed point and spot lights at most (`--shadow-budget`).
+pub const MAX_BUDGET: u32 = (MAX_SPOT_SHADOWS + MAX_POINT_SHADOWS) as u32;
 /// Tiles of the atlas at most: the sun's cascades, the spot lights, six faces per point light.
 pub const MAX_TILES: usize = MAX_CASCADES as usize + MAX_SPOT_SHADOWS + 6 * MAX_POINT_SHADOWS;
 /// Full-size tiles per atlas row (point-light faces: half-size tiles, twice as many a row).
@@ -100,6 +107,8 @@ pub struct AtlasLayout {
     pub spots: u32,
     /// Then six half-size tiles (cube faces) per point light.
     pub points: u32,
+    /// Point and spot lights shadowed per frame at most ([`select`]).
+    pub budget: u32,
 }
 
 /// The first directional light (the sun the ambient pass shades), with its index.
@@ -118,11 +127,24 @@ impl AtlasLayout {
             Some((_, l)) if l.shadows => settings.cascades.clamp(1, MAX_CASCADES),
             _ => 0,
         };
+        // Tiles for as many of each kind as the budget may pick in any frame.
+        let budget = settings.budget.min(MAX_BUDGET) as usize;
         let spots = lights.iter().filter(|l| l.shadows && matches!(l.kind, LightKind::Spot { .. })).count();
-        let spots = spots.min(MAX_SPOT_SHADOWS) as u32;
+        let spots = spots.min(MAX_SPOT_SHADOWS).min(budget) as u32;
         let points = lights.iter().filter(|l| l.shadows && matches!(l.kind, LightKind::Point { .. })).count();
-        let points = points.min(MAX_POINT_SHADOWS) as u32;
-        (cascades + spots + points > 0).then_some(AtlasLayout { tile: settings.size, cascades, spots, points })
+        let points = points.min(MAX_POINT_SHADOWS).min(budget) as u32;
+        (cascades + spots + points > 0).then_some(AtlasLayout {
+            tile: settings.size,
+            cascades,
+            spots,
+            points,
+            budget: budget as u32,
+        })
+    }
+
+    /// Point and spot lights that may have a map in one frame: the budget.
+    pub fn budget(&self) -> u32 {
+        self.budget
     }
 
     pub fn tiles(&self) -> u32 {
@@ -359,6 +381,65 @@ fn ortho_tile(centre: Vec3, radius: f32, dir: Vec3, size: u32, bounds: (Vec3, Ve
     (proj * rotation, texel, cull)
 }
 
+/// The estimated screen contribution of a point or spot light (the shadow budget's rule):
+/// the luminance of its radiance times the fraction of the screen its range sphere covers
+/// (1 with the camera inside it, 0 when it is outside the view frustum). Directional
+/// lights: 0 (the sun has its cascades).
+pub fn importance(light: &Light, camera: &Camera, aspect: f32) -> f32 {
+    let position = match light.kind {
+        LightKind::Point { position, .. } | LightKind::Spot { position, .. } => position,
+        LightKind::Directional { .. } => return 0.0,
+    };
+    let radiance = light.radiance();
+    let luminance = (0.2126 * radiance.x + 0.7152 * radiance.y + 0.0722 * radiance.z).max(0.0);
+    let r = light.range();
+    let c = camera.view().transform_point3(position);
+    let d = c.length();
+    if d <= r + camera.near {
+        return luminance;
+    }
+    // Outside the frustum: behind the near plane or beyond a side plane.
+    let tan_y = (camera.fov_y_deg.to_radians() * 0.5).tan();
+    let tan_x = tan_y * aspect;
+    let outside = |t: f32, v: f32| (v.abs() + c.z * t) / (1.0 + t * t).sqrt() > r;
+    if c.z - r > -camera.near || outside(tan_x, c.x) || outside(tan_y, c.y) {
+        return 0.0;
+    }
+    // The sphere's projection: a disc of radius tan(asin(r/d)) / tan_y in NDC y units
+    // (the screen is 2 high and 2 wide).
+    let s = r / d;
+    let rho = s / (1.0 - s * s).sqrt() / tan_y;
+    let area = std::f32::consts::PI * rho * rho / aspect / 4.0;
+    luminance * area.min(1.0)
+}
+
+/// The point and spot lights that get a map this frame (indices into `lights`, best first)
+/// under the budget and the tile counts of `layout`: see the module note.
+pub fn select(layout: &AtlasLayout, lights: &[Light], camera: &Camera, aspect: f32) -> Vec<usize> {
+    let mut ranked: Vec<(usize, f32)> = lights
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.shadows && !matches!(l.kind, LightKind::Directional { .. }))
+        .map(|(i, l)| (i, importance(l, camera, aspect)))
+        .filter(|&(_, score)| score > 0.0)
+        .collect();
+    ranked.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    let (mut spots, mut points, mut out) = (0, 0, Vec::new());
+    for (i, _) in ranked {
+        if out.len() as u32 >= layout.budget {
+            break;
+        }
+        let room = match lights[i].kind {
+            LightKind::Spot { .. } => (spots < layout.spots).then(|| spots += 1),
+            _ => (points < layout.points).then(|| points += 1),
+        };
+        if room.is_some() {
+            out.push(i);
+        }
+    }
+    out
+}
+
 /// The shadows of a frame of `scene` at aspect ratio `aspect`, for the atlas `layout`;
 /// `bounds` are the scene's mesh bounds.
 pub fn frame(layout: &AtlasLayout, scene: &FrameScene, bounds: (Vec3, Vec3), aspect: f32) -> ShadowFrame {
@@ -415,12 +496,11 @@ pub fn frame(layout: &AtlasLayout, scene: &FrameScene, bounds: (Vec3, Vec3), asp
         f.light_tile[i] = 0;
     }
 
+    let chosen = select(layout, &scene.lights, camera, aspect);
     let mut next = layout.cascades;
-    for (i, l) in scene.lights.iter().enumerate() {
+    for &i in &chosen {
+        let l = &scene.lights[i];
         let LightKind::Spot { position, direction, outer_deg, .. } = l.kind else { continue };
-        if !l.shadows || next >= layout.full() {
-            continue;
-        }
         let range = l.range();
         let half = (outer_deg.clamp(0.1, 89.0) + SPOT_MARGIN_DEG).min(85.0).to_radians();
         let near = (range * 0.01).max(0.02);
@@ -442,11 +522,9 @@ pub fn frame(layout: &AtlasLayout, scene: &FrameScene, bounds: (Vec3, Vec3), asp
     // Point lights: six perspective faces, each a little wider than 90° so that the PCF
     // kernel of a pixel whose major axis picks the face stays on the face (no seams).
     let mut next = layout.full();
-    for (i, l) in scene.lights.iter().enumerate() {
+    for &i in &chosen {
+        let l = &scene.lights[i];
         let LightKind::Point { position, .. } = l.kind else { continue };
-        if !l.shadows || next >= layout.tiles() {
-            continue;
-        }
         let range = l.range();
         let size = layout.face();
         let tan_half = 1.0 + 8.0 / size as f32;
@@ -489,7 +567,7 @@ mod tests {
 
     #[test]
     fn layout_rows_of_four() {
-        let l = AtlasLayout { tile: 512, cascades: 4, spots: 2, points: 2 };
+        let l = AtlasLayout { tile: 512, cascades: 4, spots: 2, points: 2, budget: 4 };
         // Two rows of full tiles, then 12 half-size faces in two rows of 8.
         assert_eq!(l.extent(), vk::Extent2D { width: 2048, height: 1024 + 512 });
         assert_eq!(l.rect(5).offset, vk::Offset2D { x: 512, y: 512 });
@@ -504,7 +582,7 @@ mod tests {
         let light = Light::directional(Vec3::new(-0.4, -1.0, -0.3), Vec3::ONE, 1.0);
         let mut scene =
             FrameScene { camera: Camera::default(), lights: vec![light], ambient: Vec3::ZERO, background: Vec3::ZERO };
-        let layout = AtlasLayout { tile: 1024, cascades: 4, spots: 0, points: 0 };
+        let layout = AtlasLayout { tile: 1024, cascades: 4, spots: 0, points: 0, budget: 0 };
         let bounds = (Vec3::splat(-10.0), Vec3::splat(10.0));
         let a = frame(&layout, &scene, bounds, 16.0 / 9.0);
         scene.camera.position += Vec3::new(0.003, 0.0, 0.002);
@@ -521,5 +599,41 @@ mod tests {
             assert!((shift - shift.round()).abs().max_element() < 1e-2, "cascade {c}: shift {shift}");
             assert_eq!(a.uniforms.texel[c][0], b.uniforms.texel[c][0], "cascade {c} texel size changed");
         }
+    }
+
+    fn spot_at(position: Vec3, intensity: f32) -> Light {
+        Light {
+            kind: LightKind::Spot {
+                position,
+                direction: Vec3::NEG_Y,
+                attenuation: crate::scene::Attenuation::default(),
+                radius: Some(5.0),
+                inner_deg: 20.0,
+                outer_deg: 30.0,
+                exponent: None,
+            },
+            color: Vec3::ONE,
+            intensity,
+            shadows: true,
+        }
+    }
+
+    /// The budget's rule: a near light outranks a far one of the same intensity, a far one
+    /// bright enough outranks it, lights outside the view or opted out are never picked.
+    #[test]
+    fn budget_ranks_by_screen_contribution() {
+        let camera = Camera { position: Vec3::new(0.0, 2.0, 10.0), target: Vec3::ZERO, ..Default::default() };
+        let layout = AtlasLayout { tile: 256, cascades: 0, spots: 4, points: 0, budget: 1 };
+        let near = spot_at(Vec3::new(0.0, 2.0, 2.0), 4.0);
+        let far = spot_at(Vec3::new(0.0, 2.0, -30.0), 4.0);
+        assert_eq!(select(&layout, &[far, near], &camera, 1.5), [1]);
+        let bright_far = Light { intensity: 400.0, ..far };
+        assert_eq!(select(&layout, &[bright_far, near], &camera, 1.5), [0]);
+        let behind = spot_at(Vec3::new(0.0, 2.0, 30.0), 100.0);
+        assert_eq!(importance(&behind, &camera, 1.5), 0.0);
+        let opted_out = Light { shadows: false, ..near };
+        assert_eq!(select(&layout, &[opted_out, far], &camera, 1.5), [1]);
+        let two = AtlasLayout { budget: 2, ..layout };
+        assert_eq!(select(&two, &[far, near, behind], &camera, 1.5), [1, 0]);
     }
 }

@@ -61,6 +61,7 @@
 //! shadows = true              # shadow maps (sun: cascades; spot lights); per light `shadows = false` opts out
 //! shadow_cascades = 4         # cascades of the directional light's shadow (1..=4)
 //! shadow_size = 2048          # texels per side of one shadow map
+//! shadow_budget = 4           # point/spot lights with a map per frame (0..=8), by screen contribution
 //! ```
 //!
 //! Unknown keys are errors. Every error names the file, line and column (1-based, the column
@@ -100,6 +101,7 @@ pub struct SceneSettings {
     pub shadows: Option<bool>,
     pub shadow_cascades: Option<u32>,
     pub shadow_size: Option<u32>,
+    pub shadow_budget: Option<u32>,
     /// Also stored in [`Scene::background`].
     pub background: Option<Vec3>,
     /// The models' loader warnings (missing textures ...), each prefixed with the model file.
@@ -127,6 +129,7 @@ impl SceneSettings {
         s.shadows.enabled = self.shadows.unwrap_or(s.shadows.enabled);
         s.shadows.cascades = self.shadow_cascades.unwrap_or(s.shadows.cascades);
         s.shadows.size = self.shadow_size.unwrap_or(s.shadows.size);
+        s.shadows.budget = self.shadow_budget.unwrap_or(s.shadows.budget);
     }
 }
 
@@ -240,6 +243,7 @@ struct SettingsDef {
     shadows: Option<bool>,
     shadow_cascades: Option<Spanned<i64>>,
     shadow_size: Option<Spanned<i64>>,
+    shadow_budget: Option<Spanned<i64>>,
 }
 
 // ---------------------------------------------------------------------------------------
@@ -528,6 +532,12 @@ fn apply_settings(src: &Source, s: &SettingsDef, out: &mut SceneSettings) -> Res
         }
         out.shadow_size = Some(*n.get_ref() as u32);
     }
+    if let Some(n) = &s.shadow_budget {
+        if !(0..=crate::render::shadows::MAX_BUDGET as i64).contains(n.get_ref()) {
+            return Err(src.err(n.span(), "shadow_budget must be between 0 and 8"));
+        }
+        out.shadow_budget = Some(*n.get_ref() as u32);
+    }
     if let Some(n) = &s.ssao_samples {
         if !(1..=64).contains(n.get_ref()) {
             return Err(src.err(n.span(), "ssao_samples must be between 1 and 64"));
@@ -800,6 +810,7 @@ bulbs = true
 shadows = true
 shadow_cascades = 2
 shadow_size = 512
+shadow_budget = 2
 "#;
         let (scene, settings) = load(&d, text).unwrap();
         assert_eq!(scene.camera.position, Vec3::new(0.0, 2.0, 6.0));
@@ -819,8 +830,8 @@ shadow_size = 512
         assert_eq!((outer_deg, exponent), (25.0, Some(8.0)));
         assert_eq!(scene.lights.iter().map(|l| l.shadows).collect::<Vec<_>>(), [true, true, false, true]);
         assert_eq!(
-            (settings.shadows, settings.shadow_cascades, settings.shadow_size),
-            (Some(true), Some(2), Some(512))
+            (settings.shadows, settings.shadow_cascades, settings.shadow_size, settings.shadow_budget),
+            (Some(true), Some(2), Some(512), Some(2))
         );
         assert!(matches!(scene.lights[3].kind, LightKind::Directional { .. }));
         assert_eq!(scene.ambient, Vec3::new(0.1, 0.05, 0.05));
