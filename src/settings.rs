@@ -356,11 +356,15 @@ pub struct ShadowSettings {
     /// Point and spot lights with a shadow map per frame, chosen by estimated screen
     /// contribution (`render::shadows::select`); the sun's cascades do not count.
     pub budget: u32,
+    /// Keep the map of a light that did not move (and of a cascade whose box did not move)
+    /// instead of rendering it again (`render::shadows::TileCache`); off: every map renders
+    /// every frame.
+    pub cache: bool,
 }
 
 impl Default for ShadowSettings {
     fn default() -> Self {
-        ShadowSettings { enabled: false, cascades: 4, size: 2048, budget: 4 }
+        ShadowSettings { enabled: false, cascades: 4, size: 2048, budget: 4, cache: true }
     }
 }
 

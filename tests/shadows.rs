@@ -446,3 +446,69 @@ fn shadow_budget_picks_the_near_bright_light() {
     assert!(two.0 > 100 && two.1 > 20, "budget 2 must shadow both: {two:?}");
     gpu.finish();
 }
+
+/// Static maps are kept: a second frame of a static scene renders no shadow tile and records
+/// no caster draw (the counts of `FrameStats`), and its image is identical to the first;
+/// moving one spot light renders its tile only (and the image then equals a fresh renderer's
+/// frame of the moved scene, so the kept tiles hold the right maps); with the cache off every
+/// tile renders every frame.
+#[test]
+fn static_shadow_maps_are_kept() {
+    let gpu = Gpu::new();
+    let (w, h) = (160, 96);
+    let mut s = vkdefer::scene::builtin::basic_scene();
+    s.lights.push(spot(Vec3::new(-2.0, 3.5, 2.0), Vec3::new(0.4, -1.0, -0.5), 35.0, 10.0));
+    let mut point = Light::point(Vec3::new(0.8, 1.6, 2.2), Vec3::new(1.0, 0.8, 0.5), 3.0, Attenuation::default());
+    if let LightKind::Point { radius, .. } = &mut point.kind {
+        *radius = Some(6.0);
+    }
+    s.lights.push(point);
+    let st = Settings { stats: true, ..settings(true, 512) };
+    let counts = |f: &RenderedFrame| {
+        let st = f.stats.as_ref().expect("stats on");
+        (st.shadow_tiles_rendered, st.shadow_tiles_cached, st.shadow_draws)
+    };
+    let accum = |f: &RenderedFrame| f.capture("accum").expect("accum captured").bytes.clone();
+    let mut r = vkdefer::render::Renderer::new(&gpu.device, &st, &s).expect("renderer");
+    let first = r.render(w, h).expect("render");
+    let second = r.render(w, h).expect("render");
+    // Sun: 4 cascades, spot: 1 tile, point: 6 faces.
+    let (rendered, cached, draws) = counts(&first);
+    eprintln!("first frame {:?}, second {:?}", counts(&first), counts(&second));
+    assert_eq!((rendered, cached), (11, 0), "the first frame renders every tile");
+    assert!(draws > 11, "the first frame draws casters ({draws})");
+    assert_eq!(counts(&second), (0, 11, 0), "a static scene's second frame renders no tile");
+    assert!(accum(&first) == accum(&second), "the kept maps change the image");
+
+    // Move the spot light: its tile renders, no other.
+    let moved = Vec3::new(-1.6, 3.5, 2.2);
+    for l in &mut r.scene_mut().lights {
+        if let LightKind::Spot { position, .. } = &mut l.kind {
+            *position = moved;
+        }
+    }
+    let third = r.render(w, h).expect("render");
+    let (rendered, cached, draws) = counts(&third);
+    assert_eq!((rendered, cached), (1, 10), "moving the spot light renders its tile only");
+    assert!(draws > 0);
+    assert!(accum(&third) != accum(&second), "the moved light changes the image");
+    drop(r);
+    let mut fresh_scene = s.clone();
+    if let LightKind::Spot { position, .. } = &mut fresh_scene.lights[1].kind {
+        *position = moved;
+    }
+    let fresh = gpu.render(&st, &fresh_scene, w, h);
+    assert!(accum(&fresh) == accum(&third), "kept maps differ from freshly rendered ones");
+
+    // Cache off: every tile renders again.
+    let off = Settings { shadows: ShadowSettings { cache: false, ..st.shadows }, ..st.clone() };
+    let mut r = vkdefer::render::Renderer::new(&gpu.device, &off, &s).expect("renderer");
+    let a = r.render(w, h).expect("render");
+    let b = r.render(w, h).expect("render");
+    assert_eq!(counts(&a).0, 11);
+    assert_eq!(counts(&b), counts(&a), "with the cache off the second frame renders every tile");
+    assert!(accum(&a) == accum(&first));
+    drop(r);
+    gpu.assert_clean();
+    gpu.finish();
+}

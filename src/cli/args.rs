@@ -170,6 +170,11 @@ pub(crate) struct FrameArgs {
     /// screen area of the light's range sphere; the sun's cascades do not count [default: 4].
     #[arg(long, value_parser = clap::value_parser!(u32).range(0..=8))]
     pub(crate) shadow_budget: Option<u32>,
+    /// Keep the shadow map of a light (or cascade) that did not move since the last frame
+    /// instead of rendering it again (the casters never move); off renders every map every
+    /// frame [default: on].
+    #[arg(long, value_enum)]
+    pub(crate) shadow_cache: Option<OnOff>,
 }
 
 /// `on` or `off`.
@@ -258,6 +263,9 @@ impl FrameArgs {
         settings.shadows.cascades = self.shadow_cascades.unwrap_or(settings.shadows.cascades);
         settings.shadows.size = self.shadow_size.unwrap_or(settings.shadows.size);
         settings.shadows.budget = self.shadow_budget.unwrap_or(settings.shadows.budget);
+        if let Some(t) = self.shadow_cache {
+            settings.shadows.cache = t == OnOff::On;
+        }
         Ok(loaded)
     }
 }

@@ -54,9 +54,11 @@
 //!     **written** once per `forward_fragments`; the depth test as in `geometry`, with
 //!     `forward_fragments` in place of `geometry_fragments` (the deferred subpass has depth
 //!     writes off: a read only). Translucent blending's read is not counted.
-//!   * `shadow` (the depth-only shadow pass): the atlas is cleared and stored like any
-//!     attachment; the depth test is charged one **read** and one **write** per atlas texel
-//!     (an estimate: one caster fragment per texel; no counters are read for this pass).
+//!   * `shadow` (the depth-only shadow pass): the atlas is loaded (it persists across
+//!     frames: maps of lights that did not move are kept) and stored like any attachment;
+//!     the depth test is charged one **read** and one **write** per atlas texel, as if every
+//!     map rendered (the worst case, `--shadow-cache off`; an estimate: one caster fragment
+//!     per texel; no counters are read for this pass).
 //!     The shadow atlas is then **sampled** once per fragment of each subpass that samples
 //!     it (`ambient_fragments` in `lighting`, `forward_fragments` in the forward subpasses),
 //!     a lower bound: the PCF taps are not counted.

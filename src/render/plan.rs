@@ -421,7 +421,11 @@ impl Builder {
         let used_after = attached.get(pos + 1).is_some() || sampled.iter().any(|&q| q > p);
         let captured =
             s.capture && !matches!(slot, Slot::Output | Slot::Ldr | Slot::ShadowAtlas) && attached.len() == pos + 1;
-        let load = if written_before {
+        // The shadow atlas persists across frames (maps of lights that did not move are kept;
+        // the shadow pass clears the tiles it renders): loaded from the layout the frames
+        // leave it in.
+        let persistent = slot == Slot::ShadowAtlas;
+        let load = if written_before || persistent {
             vk::AttachmentLoadOp::LOAD
         } else if matches!(slot, Slot::Accum | Slot::Depth | Slot::ShadowAtlas) {
             vk::AttachmentLoadOp::CLEAR
@@ -454,7 +458,13 @@ impl Builder {
                 vk::AttachmentLoadOp::DONT_CARE
             },
             stencil_store: vk::AttachmentStoreOp::DONT_CARE,
-            initial_layout: if written_before { initial } else { L::UNDEFINED },
+            initial_layout: if written_before {
+                initial
+            } else if persistent {
+                L::SHADER_READ_ONLY_OPTIMAL
+            } else {
+                L::UNDEFINED
+            },
             final_layout,
         }
     }

@@ -11,7 +11,7 @@ use super::plan::{self, Plan, PlanSettings};
 use super::queries::QueryDecl;
 use super::readback::{Readback, RenderedFrame};
 use super::scene_gpu::SceneGpu;
-use super::shadows::{self, AtlasLayout, ShadowAtlas, ShadowFrame};
+use super::shadows::{self, AtlasLayout, ShadowAtlas, ShadowFrame, TileCache};
 use super::targets::Targets;
 use super::{BuildTimings, DebugView, FrameStats, LightVolumes, Settings};
 use crate::scene::Scene;
@@ -60,6 +60,8 @@ pub struct Renderer {
     /// the cascades are fitted to.
     shadow_atlas: ShadowAtlas,
     scene_bounds: (glam::Vec3, glam::Vec3),
+    /// What each atlas tile holds: maps that need not render again.
+    shadow_cache: TileCache,
     samplers: Samplers,
     /// Set 0 of every pipeline layout (the frame slots' sets).
     _frame_layout: DescriptorSetLayout,
@@ -176,6 +178,7 @@ impl Renderer {
             scene: scene_gpu,
             shadow_atlas,
             scene_bounds,
+            shadow_cache: TileCache::default(),
             samplers: Samplers::new(device)?,
             _frame_layout: frame_layout,
             render_passes,
@@ -305,7 +308,10 @@ impl Renderer {
         let params = self.frame_params(extent);
         let shadow = match &self.shadow_atlas.layout {
             Some(layout) => {
-                shadows::frame(layout, &self.view, self.scene_bounds, extent.width as f32 / extent.height as f32)
+                let aspect = extent.width as f32 / extent.height as f32;
+                let mut f = shadows::frame(layout, &self.view, self.scene_bounds, aspect);
+                self.shadow_cache.plan(&mut f, &self.scene.opaque, self.settings.shadows.cache);
+                f
             }
             None => ShadowFrame::default(),
         };
@@ -424,10 +430,6 @@ impl Renderer {
                     plan::Slot::Depth => {
                         vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } }
                     }
-                    // Shadow maps keep forward depth (nearer is less): cleared to the far plane.
-                    plan::Slot::ShadowAtlas => {
-                        vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } }
-                    }
                     _ => vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } },
                 })
                 .collect();
@@ -490,6 +492,10 @@ impl Renderer {
             stats.light_list_entries = slot.light_list_entries();
         }
         stats.extra_directional = slot.counts.directional;
+        let rendered = slot.shadow.tiles.iter().filter(|t| t.render);
+        stats.shadow_tiles_rendered = rendered.clone().count() as u32;
+        stats.shadow_tiles_cached = slot.shadow.tiles.len() as u32 - stats.shadow_tiles_rendered;
+        stats.shadow_draws = rendered.map(|t| t.draws.len() as u32).sum();
         stats.lights = params.scene_lights;
         Ok(Some(stats))
     }

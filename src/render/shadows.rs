@@ -284,14 +284,51 @@ impl Cull {
     }
 }
 
-/// One tile rendered this frame.
-#[derive(Clone, Copy, Debug)]
+/// One tile of this frame.
+#[derive(Clone, Debug)]
 pub struct TileFrame {
     /// Index into the uniforms' tile arrays (the caster shader's push constant).
     pub index: u32,
     /// Its viewport and scissor in the atlas.
     pub rect: vk::Rect2D,
     pub cull: Cull,
+    /// Rendered this frame (else the atlas still holds its map: [`TileCache`]).
+    pub render: bool,
+    /// Indices of the opaque draws that may cast into it (when rendered).
+    pub draws: Vec<u32>,
+}
+
+/// What each atlas tile holds, across frames: the world → light-clip matrix it was last
+/// rendered with. The atlas persists (the shadow pass loads it and clears only the tiles it
+/// renders), so a tile whose matrix is unchanged keeps its map: a light that did not move
+/// (a spot or point light), or a cascade whose fitted, texel-snapped box did not move. The
+/// casters never move (a renderer's meshes and transforms are fixed when it is built), so
+/// the matrix is the whole key. Frames run in the order they are prepared, on one queue.
+#[derive(Debug, Default)]
+pub struct TileCache {
+    held: Vec<Option<[[f32; 4]; 4]>>,
+}
+
+impl TileCache {
+    /// Marks which tiles of `frame` render (all of them when `enabled` is false) and culls
+    /// their casters from `draws`; then remembers what the atlas holds after the frame.
+    pub fn plan(&mut self, frame: &mut ShadowFrame, draws: &[Draw], enabled: bool) {
+        for tile in &mut frame.tiles {
+            let i = tile.index as usize;
+            if self.held.len() <= i {
+                self.held.resize(i + 1, None);
+            }
+            let key = frame.uniforms.from_world[i];
+            tile.render = !enabled || self.held[i] != Some(key);
+            if tile.render {
+                let cull = tile.cull;
+                tile.draws = (0..draws.len() as u32)
+                    .filter(|&d| cull.keeps(draws[d as usize].centre, draws[d as usize].radius))
+                    .collect();
+            }
+            self.held[i] = Some(key);
+        }
+    }
 }
 
 /// A frame's shadows: the uniform block, the tiles to render, and each light's tile.
@@ -463,7 +500,7 @@ pub fn frame(layout: &AtlasLayout, scene: &FrameScene, bounds: (Vec3, Vec3), asp
             r.extent.width as f32 / atlas.width as f32,
             r.extent.height as f32 / atlas.height as f32,
         ];
-        tiles.push(TileFrame { index: t, rect: r, cull });
+        tiles.push(TileFrame { index: t, rect: r, cull, render: true, draws: Vec::new() });
     };
 
     if let Some((i, LightKind::Directional { direction })) =

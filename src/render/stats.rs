@@ -39,4 +39,10 @@ pub struct FrameStats {
     /// Light indices read from the cluster lists by the clustered lighting pass (counters on).
     pub light_list_entries: u64,
     pub lights: usize,
+    /// Shadow atlas tiles rendered this frame, and kept from an earlier frame (the light and
+    /// its casters did not move).
+    pub shadow_tiles_rendered: u32,
+    pub shadow_tiles_cached: u32,
+    /// Caster draws the shadow pass recorded (over every rendered tile).
+    pub shadow_draws: u32,
 }

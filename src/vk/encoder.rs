@@ -86,6 +86,20 @@ impl<'a> Encoder<'a> {
         unsafe { d.cmd_set_scissor(self.cmd, 0, &[rect]) };
     }
 
+    /// Clears `rect` of the current subpass's depth attachment to `depth` (one tile of an
+    /// atlas).
+    pub fn clear_depth(&self, rect: vk::Rect2D, depth: f32) {
+        let clear = vk::ClearAttachment {
+            aspect_mask: vk::ImageAspectFlags::DEPTH,
+            color_attachment: 0,
+            clear_value: vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth, stencil: 0 } },
+        };
+        let rects = [vk::ClearRect { rect, base_array_layer: 0, layer_count: 1 }];
+        // SAFETY: inside a render pass whose current subpass has a depth attachment; the rect
+        // lies inside the render area (the caller's tile layout).
+        unsafe { self.device.raw().cmd_clear_attachments(self.cmd, &[clear], &rects) };
+    }
+
     pub fn next_subpass(&self) {
         // SAFETY: inside a render pass with a further subpass (the plan's subpass count).
         unsafe { self.device.raw().cmd_next_subpass(self.cmd, vk::SubpassContents::INLINE) };

@@ -1,8 +1,9 @@
 //! SHADOW pass: every shadow map of the frame into its tile of the shadow atlas, depth only,
 //! before the scene render pass (`render::shadows` chooses the tiles and their matrices).
 //!
-//! One viewport and scissor per tile; the opaque draws whose bounding sphere may touch the
-//! tile's volume, with the tile index in the push constants (after the draw's own), so the
+//! One viewport and scissor per tile that renders this frame (`shadows::TileCache`: the
+//! others keep their maps in the loaded atlas), cleared first; the opaque draws whose
+//! bounding sphere may touch the tile's volume (culled when the frame is prepared), with the tile index in the push constants (after the draw's own), so the
 //! caster vertex shader picks the tile's world → light-clip matrix from the frame set.
 //! Alpha-tested materials get a fragment shader that discards their cut-outs; the rest have
 //! none. Faces of both sides cast (no culling: open meshes and planes cast too); a slope-scaled
@@ -76,12 +77,15 @@ impl Pass for Shadow {
         enc.bind_sets(&self.layout, 0, &[frame.frame_set()]);
         enc.bind_vertex_buffer(&scene.vertices);
         enc.bind_index_buffer(&scene.indices);
-        for tile in &frame.slot.shadow.tiles {
+        // Tiles not rendered keep the map an earlier frame left in the (loaded) atlas.
+        for tile in frame.slot.shadow.tiles.iter().filter(|t| t.render) {
             let _l = enc.label(&format!("shadow tile {}", tile.index));
             enc.set_viewport_scissor(tile.rect);
+            // Shadow maps keep forward depth (nearer is less): cleared to the far plane.
+            enc.clear_depth(tile.rect, 1.0);
             // (pipeline is alpha-tested, bound material)
             let mut bound: Option<(bool, usize)> = None;
-            for draw in scene.opaque.iter().filter(|d| tile.cull.keeps(d.centre, d.radius)) {
+            for draw in tile.draws.iter().map(|&d| &scene.opaque[d as usize]) {
                 let alpha = (draw.push.albedo[3] + 0.5) as u32 & MAP_ALPHA != 0;
                 if bound.map(|b| b.0) != Some(alpha) {
                     enc.bind_pipeline(if alpha { &self.alpha } else { &self.solid });
