@@ -24,6 +24,37 @@ layout(set = 0, binding = 1, std430) readonly buffer Lights {
     GpuLight lights[];
 };
 
+// Spot-light cookies (render::cookies): square images side by side in one strip.
+layout(set = 0, binding = 6) uniform sampler2D cookies;
+
+// The cookie of spot light `l` at view-space point p (white without one): its image
+// projected along the light's axis over the outer cone, with the light-space basis of the
+// spot's shadow map (right = axis x up, up = world +Y, or +Z for an axis within 8 degrees of
+// vertical); the image's top towards that up.
+vec3 spot_cookie(GpuLight l, vec3 p) {
+    float index = l.spot.z;
+    if (index < 0.0) {
+        return vec3(1.0);
+    }
+    vec3 axis = l.direction_cos_outer.xyz;
+    vec3 world_axis = transpose(mat3(frame.view)) * axis;
+    vec3 up = abs(world_axis.y) > 0.99 ? vec3(0.0, 0.0, 1.0) : vec3(0.0, 1.0, 0.0);
+    vec3 right = normalize(cross(world_axis, up));
+    vec3 right_v = mat3(frame.view) * right;
+    vec3 up_v = mat3(frame.view) * cross(right, world_axis);
+    vec3 q = p - l.position_range.xyz;
+    float z = dot(q, axis);
+    float c = l.direction_cos_outer.w;
+    float tan_outer = sqrt(max(1.0 - c * c, 0.0)) / c;
+    if (z <= 0.0) {
+        return vec3(0.0);
+    }
+    vec2 st = vec2(dot(q, right_v), -dot(q, up_v)) / (z * tan_outer) * 0.5 + 0.5;
+    vec2 size = vec2(textureSize(cookies, 0));
+    st = clamp(st, 0.5 / size.y, 1.0 - 0.5 / size.y);
+    return textureLod(cookies, vec2((index + st.x) * size.y / size.x, st.y), 0.0).rgb;
+}
+
 // Radiance of light `l` arriving at `s`, shaded with the one BRDF. Zero outside the
 // light's range (and cone), so a volume that encloses the range loses nothing.
 vec3 light_contribution(Surface s, GpuLight l) {
@@ -38,6 +69,7 @@ vec3 light_contribution(Surface s, GpuLight l) {
         return vec3(0.0);
     }
     vec3 L = to_light / d;
+    vec3 tint = vec3(1.0);
     vec3 k = l.attenuation_cos_inner.xyz;
     float att = 1.0 / (k.x + k.y * d + k.z * d * d);
     // Window that takes the light smoothly to zero at its range.
@@ -55,9 +87,10 @@ vec3 light_contribution(Surface s, GpuLight l) {
         att *= exponent > 0.0 ? pow(c, exponent)
                               : smoothstep(cos_outer, max(l.attenuation_cos_inner.w, cos_outer + 1e-4), c);
         att *= spot_shadow(l.spot.y, s.position, s.normal, L); // shadows.glsl
+        tint = spot_cookie(l, s.position);
     } else {
         att *= point_shadow(l.spot.y, -to_light, s.position, s.normal, L); // shadows.glsl
     }
-    return blinn_phong(s, L, l.radiance_type.rgb * att);
+    return blinn_phong(s, L, l.radiance_type.rgb * att * tint);
 }
 #endif

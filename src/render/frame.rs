@@ -4,6 +4,7 @@
 //! counts, the settings it was recorded with, its queries and its retire queue).
 
 use super::clusters::{self, ClusterLists};
+use super::cookies::Cookies;
 use super::queries::{FrameQueries, QueryDecl};
 use super::shadows::{ShadowAtlas, ShadowFrame, ShadowUniforms};
 use super::{ClusterGrid, DebugView, LightVolumes};
@@ -45,12 +46,13 @@ pub struct GpuLight {
     /// constant, linear, quadratic attenuation, cos(inner).
     pub attenuation_cos_inner: [f32; 4],
     /// x: spot exponent (report model) or 0 for the smooth inner/outer falloff; y: shadow
-    /// tile (−1: none; point lights: the first of six).
+    /// tile (−1: none; point lights: the first of six); z: cookie in the cookie strip (−1:
+    /// none; `render::cookies`).
     pub spot: [f32; 4],
 }
 
 /// `GpuLight::spot` of a light without spot exponent or shadow.
-const NO_SHADOW: [f32; 4] = [0.0, -1.0, 0.0, 0.0];
+const NO_SHADOW: [f32; 4] = [0.0, -1.0, -1.0, 0.0];
 
 /// Packs a light for the GPU. Directional lights get no volume.
 pub fn pack_light(light: &Light, view: &Mat4) -> GpuLight {
@@ -90,7 +92,7 @@ pub fn pack_light(light: &Light, view: &Mat4) -> GpuLight {
                 radiance_type: radiance.extend(LIGHT_SPOT).into(),
                 direction_cos_outer: view.transform_vector3(dir).normalize().extend(outer.cos()).into(),
                 attenuation_cos_inner: [attenuation.constant, attenuation.linear, attenuation.quadratic, inner.cos()],
-                spot: [exponent.unwrap_or(0.0).max(0.0), -1.0, 0.0, 0.0],
+                spot: [exponent.unwrap_or(0.0).max(0.0), -1.0, -1.0, 0.0],
             }
         }
     }
@@ -208,11 +210,15 @@ pub struct FrameSlot {
     shadow_atlas: (vk::ImageView, vk::Sampler),
     /// The tiles this slot's frame renders (`passes/shadow.rs`).
     pub shadow: ShadowFrame,
+    /// The cookie strip and its sampler (binding 6; owned by the renderer), and each scene
+    /// light's cookie (−1: none).
+    cookies: (vk::ImageView, vk::Sampler),
+    cookie_of: Vec<i32>,
 }
 
 impl FrameSlot {
     /// The frame set layout: uniforms, lights, exposure meter, cluster light lists, shadow
-    /// atlas, shadow uniforms.
+    /// atlas, shadow uniforms, spot-light cookies.
     pub fn set_layout(device: &Arc<Device>) -> gpu::Result<DescriptorSetLayout> {
         let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let binding = |i: u32, ty: vk::DescriptorType, stages: vk::ShaderStageFlags| {
@@ -232,6 +238,7 @@ impl FrameSlot {
                 binding(3, storage, vk::ShaderStageFlags::FRAGMENT),
                 binding(4, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
                 binding(5, vk::DescriptorType::UNIFORM_BUFFER, all),
+                binding(6, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
             ],
             "frame set layout",
         )
@@ -244,6 +251,7 @@ impl FrameSlot {
         lights: usize,
         queries: Option<(&QueryDecl, usize, bool)>,
         shadow_atlas: &ShadowAtlas,
+        cookies: &Cookies,
     ) -> gpu::Result<FrameSlot> {
         let pool = DescriptorPool::new(
             device,
@@ -251,7 +259,7 @@ impl FrameSlot {
             &[
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 2 },
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 3 },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 1 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 2 },
             ],
             &format!("frame descriptor pool {index}"),
         )?;
@@ -298,6 +306,8 @@ impl FrameSlot {
             )?,
             shadow_atlas: (shadow_atlas.image.view.raw, shadow_atlas.sampler.raw),
             shadow: ShadowFrame::default(),
+            cookies: (cookies.image.view.raw, cookies.sampler.raw),
+            cookie_of: cookies.of_light.clone(),
         };
         slot.write_set(device);
         Ok(slot)
@@ -329,6 +339,9 @@ impl FrameSlot {
                 LightKind::Point { .. } | LightKind::Spot { .. } => {
                     let mut packed = pack_light(l, &view);
                     packed.spot[1] = tile;
+                    if matches!(l.kind, LightKind::Spot { .. }) {
+                        packed.spot[2] = self.cookie_of.get(i).copied().unwrap_or(-1) as f32;
+                    }
                     if matches!(l.kind, LightKind::Point { .. }) {
                         points.push(packed)
                     } else {
@@ -436,6 +449,17 @@ impl FrameSlot {
                 .dst_binding(5)
                 .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
                 .buffer_info(&shadow_ubo),
+        );
+        let cookies = [vk::DescriptorImageInfo::default()
+            .sampler(self.cookies.1)
+            .image_view(self.cookies.0)
+            .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
+        writes.push(
+            vk::WriteDescriptorSet::default()
+                .dst_set(self.set)
+                .dst_binding(6)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&cookies),
         );
         device.update_descriptor_sets(&writes);
     }

@@ -4,6 +4,7 @@
 
 pub mod caps;
 pub mod clusters;
+pub mod cookies;
 pub mod decode;
 pub mod exposure;
 pub mod frame;

@@ -5,6 +5,7 @@
 //! pass record, then reads the frame back or leaves it for presentation.
 
 use super::caps::check_device;
+use super::cookies::Cookies;
 use super::frame::{FrameParams, FrameScene, FrameSlot};
 use super::passes::{self, BuildCtx, FrameCtx, Pass, Samplers, SizeCtx};
 use super::plan::{self, Plan, PlanSettings};
@@ -48,7 +49,7 @@ struct Sized {
 /// Teardown: `Drop` waits for the device to go idle, then the fields drop in declaration
 /// order: size-dependent targets, frame slots (with what they retired and their queries),
 /// the pass objects (pipelines, layouts, descriptor sets), the scene's buffers and
-/// textures, the shadow atlas and its sampler, samplers, the frame set layout, render passes, the command context, and last
+/// textures, the shadow atlas and its sampler, the cookie strip and its sampler, samplers, the frame set layout, render passes, the command context, and last
 /// this renderer's reference to the device.
 pub struct Renderer {
     sized: Option<Sized>,
@@ -62,6 +63,8 @@ pub struct Renderer {
     scene_bounds: (glam::Vec3, glam::Vec3),
     /// What each atlas tile holds: maps that need not render again.
     shadow_cache: TileCache,
+    /// The spot lights' cookies (a 1×1 stand-in without any).
+    _cookies: Cookies,
     samplers: Samplers,
     /// Set 0 of every pipeline layout (the frame slots' sets).
     _frame_layout: DescriptorSetLayout,
@@ -163,11 +166,12 @@ impl Renderer {
         ctx.submit_and_wait()?;
         let scene_bounds = shadows::scene_bounds(scene_gpu.opaque.iter().chain(&scene_gpu.translucent));
 
+        let cookies = Cookies::new(device, &scene.cookies, scene.lights.len())?;
         let counting = settings.stats || settings.counters;
         let slots = (0..frames_in_flight.max(1) as u32)
             .map(|i| {
                 let q = counting.then_some((&queries, plan.subpasses.len(), settings.counters));
-                FrameSlot::new(device, i, &frame_layout, scene.lights.len(), q, &shadow_atlas)
+                FrameSlot::new(device, i, &frame_layout, scene.lights.len(), q, &shadow_atlas, &cookies)
             })
             .collect::<gpu::Result<Vec<_>>>()?;
         let t = scene_gpu.timings;
@@ -179,6 +183,7 @@ impl Renderer {
             shadow_atlas,
             scene_bounds,
             shadow_cache: TileCache::default(),
+            _cookies: cookies,
             samplers: Samplers::new(device)?,
             _frame_layout: frame_layout,
             render_passes,

@@ -81,7 +81,11 @@ impl TextureSet {
 
 /// Records the upload of one texture with its whole mip chain; returns the image and the
 /// staging buffers that must live until the command buffer has run.
-fn upload(device: &Arc<Device>, cmd: vk::CommandBuffer, t: &TextureData) -> gpu::Result<(Image, Vec<Buffer>)> {
+pub(super) fn upload(
+    device: &Arc<Device>,
+    cmd: vk::CommandBuffer,
+    t: &TextureData,
+) -> gpu::Result<(Image, Vec<Buffer>)> {
     let format = if t.srgb { vk::Format::R8G8B8A8_SRGB } else { vk::Format::R8G8B8A8_UNORM };
     let levels = crate::scene::texture::mip_levels(t.width, t.height);
     let blit = device.format_features(format).contains(

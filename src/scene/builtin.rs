@@ -125,6 +125,11 @@ pub fn default_scene() -> Scene {
             shadows: true,
         });
     }
+    // The first spot light projects a window frame onto the stage.
+    let first_spot = s.lights.iter().position(|l| matches!(l.kind, super::LightKind::Spot { .. }));
+    if let Some(light) = first_spot {
+        s.cookies.push(super::Cookie { light, image: super::texture::window_cookie(128) });
+    }
     s
 }
 

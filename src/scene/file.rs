@@ -32,6 +32,8 @@
 //! outer = 30                  # zero outside; or instead:
 //! # cutoff = 30               #   the report's model: cos(angle)^exponent inside the cutoff
 //! # exponent = 8              #   (default 0)
+//! cookie = "window.png"       # optional projected texture (relative to this file), over the
+//!                             #   outer cone; unreadable: a warning naming it (--strict: an error)
 //!
 //! [[light]]
 //! type = "directional"
@@ -220,6 +222,8 @@ struct LightDef {
     outer: Option<Spanned<f32>>,
     cutoff: Option<Spanned<f32>>,
     exponent: Option<Spanned<f32>>,
+    /// A spot light's projected texture, relative to the scene file.
+    cookie: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -338,7 +342,7 @@ fn build(src: &Source, def: SceneDef, opts: &LoadOptions) -> Result<(Scene, Scen
         }
     }
     for l in &def.light {
-        add_light(src, l, &mut scene)?;
+        add_light(src, l, &mut scene, opts, &mut settings.warnings)?;
     }
     if def.light.is_empty() {
         settings.warnings.push(format!("{}: no lights: the scene will be dark", src.path.display()));
@@ -385,12 +389,20 @@ fn model_transform(src: &Source, m: &ModelDef) -> Result<Mat4, SceneError> {
 
 const LIGHT_TYPES: &str = "directional, point, spot, ambient";
 
-fn add_light(src: &Source, l: &LightDef, scene: &mut Scene) -> Result<(), SceneError> {
+/// Adds light `l`; a spot light's cookie that cannot be read is a warning naming the file
+/// (the light then projects none), or the error in strict mode.
+fn add_light(
+    src: &Source,
+    l: &LightDef,
+    scene: &mut Scene,
+    opts: &LoadOptions,
+    warnings: &mut Vec<String>,
+) -> Result<(), SceneError> {
     let kind = l.kind.get_ref().as_str();
     let allowed: &[&str] = match kind {
         "directional" => &["direction"],
         "point" => &["position", "attenuation", "radius"],
-        "spot" => &["position", "direction", "attenuation", "radius", "inner", "outer", "cutoff", "exponent"],
+        "spot" => &["position", "direction", "attenuation", "radius", "inner", "outer", "cutoff", "exponent", "cookie"],
         "ambient" => &[],
         other => {
             let message = format!("unknown light type \"{other}\", expected one of {LIGHT_TYPES}");
@@ -416,6 +428,21 @@ fn add_light(src: &Source, l: &LightDef, scene: &mut Scene) -> Result<(), SceneE
         _ => spot(src, l)?,
     };
     scene.lights.push(Light { kind, color, intensity, shadows: l.shadows.unwrap_or(true) });
+    if let Some(cookie) = &l.cookie {
+        let dir = src.path.parent().unwrap_or(Path::new(""));
+        let file = dir.join(cookie.get_ref());
+        match super::texture::decode(&file, true) {
+            Ok(image) => scene.cookies.push(super::Cookie { light: scene.lights.len() - 1, image }),
+            Err(e) if opts.strict => {
+                return Err(src.err(cookie.span(), format!("cannot load cookie {}: {e}", file.display())));
+            }
+            Err(e) => warnings.push(format!(
+                "{}: cannot load cookie {}: {e}; the spot light projects none",
+                src.path.display(),
+                file.display()
+            )),
+        }
+    }
     Ok(())
 }
 
@@ -432,6 +459,7 @@ fn reject_fields(src: &Source, l: &LightDef, kind: &str, allowed: &[&str]) -> Re
         ("outer", g(&l.outer)),
         ("cutoff", g(&l.cutoff)),
         ("exponent", g(&l.exponent)),
+        ("cookie", l.cookie.as_ref().map(|c| c.span())),
     ];
     for (name, span) in given {
         if let Some(span) = span.filter(|_| !allowed.contains(&name)) {
@@ -868,5 +896,44 @@ shadow_budget = 2
         // yaw/pitch: yaw 90 looks down +X.
         let (scene, _) = load(&d, "[camera]\nposition = [0, 1, 0]\nyaw = 90\n").unwrap();
         assert!((scene.camera.target - scene.camera.position).abs_diff_eq(Vec3::X, 1e-5));
+    }
+
+    /// A spot light's cookie loads relative to the scene file; a missing or unreadable one
+    /// is a warning naming the file, or an error at the key in strict mode; other light
+    /// types reject the key.
+    #[test]
+    fn cookies_load_warn_or_fail_in_strict_mode() {
+        let d = dir("cookies");
+        image::RgbaImage::from_pixel(4, 4, image::Rgba([255, 0, 0, 255])).save(d.join("red.png")).unwrap();
+        std::fs::write(d.join("broken.png"), b"not a png").unwrap();
+        let spot = |cookie: &str| {
+            format!(
+                "[[light]]\ntype = \"point\"\nposition = [0, 1, 0]\n\n[[light]]\ntype = \"spot\"\n\
+                 position = [0, 3, 0]\ndirection = [0, -1, 0]\nouter = 30\ncookie = \"{cookie}\"\n"
+            )
+        };
+        let (scene, settings) = load(&d, &spot("red.png")).unwrap();
+        assert_eq!(scene.cookies.len(), 1);
+        assert_eq!((scene.cookies[0].light, scene.cookies[0].image.width), (1, 4));
+        assert!(settings.warnings.is_empty(), "{:?}", settings.warnings);
+        for bad in ["missing.png", "broken.png"] {
+            let (scene, settings) = load(&d, &spot(bad)).unwrap();
+            assert!(scene.cookies.is_empty());
+            assert!(
+                settings.warnings.iter().any(|w| w.contains(bad) && w.contains("cookie")),
+                "{bad}: {:?}",
+                settings.warnings
+            );
+            let p = d.join("scene.toml");
+            match load_scene_file(&p, &LoadOptions { strict: true }) {
+                Err(SceneError::SceneFile { line, message, .. }) => {
+                    assert_eq!(line, 10, "{message}");
+                    assert!(message.contains(bad) && message.contains("cookie"), "{message}");
+                }
+                other => panic!("{bad} in strict mode: {other:?}"),
+            }
+        }
+        let (_, _, message) = error_at(&d, "[[light]]\ntype = \"point\"\nposition = [0, 1, 0]\ncookie = \"red.png\"\n");
+        assert!(message.contains("cookie"), "{message}");
     }
 }

@@ -87,6 +87,19 @@ pub struct Scene {
     pub background: Vec3,
     /// Textures the materials refer to.
     pub textures: Vec<TextureData>,
+    /// Projected textures of spot lights (at most one per light).
+    pub cookies: Vec<Cookie>,
+}
+
+/// A spot light's projected texture ("cookie"): the image modulates the light inside the
+/// cone, projected along the spot's axis over its outer cone (the image's top towards the
+/// light-space up: world +Y, or +Z for a light pointing straight up or down).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cookie {
+    /// Index of the spot light in [`Scene::lights`].
+    pub light: usize,
+    /// sRGB colour (`srgb` set) or linear RGB; alpha is ignored.
+    pub image: TextureData,
 }
 
 impl Scene {

@@ -255,6 +255,21 @@ pub fn checker(size: u32) -> MaterialMaps {
     })
 }
 
+/// A window-frame cookie (a spot light's projected texture): four panes of light in a dark
+/// frame with a cross bar, `size` texels square, linear.
+pub fn window_cookie(size: u32) -> TextureData {
+    let mut rgba = Vec::with_capacity((size * size * 4) as usize);
+    for y in 0..size {
+        for x in 0..size {
+            let (u, v) = ((x as f32 + 0.5) / size as f32, (y as f32 + 0.5) / size as f32);
+            let bar = |t: f32| t < 0.12 || t > 0.88 || (t - 0.5).abs() < 0.04;
+            let c = if bar(u) || bar(v) { 20 } else { 255 };
+            rgba.extend([c, c, c, 255]);
+        }
+    }
+    TextureData { name: "window cookie".into(), width: size, height: size, rgba, srgb: false }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
