@@ -74,6 +74,12 @@ impl Shadow {
 impl Pass for Shadow {
     fn record(&self, enc: &Encoder, frame: &FrameCtx) {
         let scene = frame.scene;
+        // Every map kept: record nothing. (lavapipe crashes in its queue thread on a command
+        // buffer that binds sets and buffers here but no pipeline and draws nothing: seen in
+        // the demo's second frame slot.)
+        if !frame.slot.shadow.tiles.iter().any(|t| t.render) {
+            return;
+        }
         enc.bind_sets(&self.layout, 0, &[frame.frame_set()]);
         enc.bind_vertex_buffer(&scene.vertices);
         enc.bind_index_buffer(&scene.indices);
