@@ -1,6 +1,8 @@
 //! Shadows: analytic footprints of a box over the ground for the sun (cascades) and for a spot
 //! light, and of boxes on the six cube faces of a point light, no acne on an unoccluded plane at grazing and steep light, the shadow of a box
-//! touching its base, deferred == forward with shadows, and the atlas size limit.
+//! touching its base, deferred == forward with shadows, the atlas size limit, the shadow
+//! budget's choice, kept static maps, cascade continuity and stability under sub-texel
+//! camera moves.
 //!
 //! Lit and shadowed are told apart from the HDR accumulation: each scene renders with
 //! shadows on and off (the scenes have no ambient light), and a pixel is shadowed where the
@@ -510,5 +512,202 @@ fn static_shadow_maps_are_kept() {
     assert!(accum(&a) == accum(&first));
     drop(r);
     gpu.assert_clean();
+    gpu.finish();
+}
+
+/// The sun's shadow edge of a long straight wall on a long ground plane, seen along the wall
+/// from the shadow side, one image row at a time (a row is a line of constant world z: the
+/// camera has no yaw or roll). Per row: the rendered edge (where the visibility crosses 0.5,
+/// interpolated between pixels, searched from the wall's base to 8 px past the analytic
+/// edge) minus the analytic edge (the ray through the row that meets the ground on the
+/// edge line), in pixels, with the row's view depth and the world size of a pixel there.
+struct EdgeRow {
+    y: u32,
+    depth: f32,
+    offset_px: f32,
+}
+
+const WALL: Aabb = (Vec3::new(-0.15, 0.0, -150.0), Vec3::new(0.15, 1.5, 2.0));
+/// The sun shines towards +x and down: the wall's shadow on the ground ends at x = EDGE_X.
+const SUN_FOR_EDGE: Vec3 = Vec3::new(0.7, -1.0, 0.0);
+const EDGE_X: f32 = 0.15 + 1.5 * 0.7;
+
+fn edge_camera(dx: f32) -> Camera {
+    Camera {
+        position: Vec3::new(4.0 + dx, 6.0, 10.0),
+        target: Vec3::new(4.0 + dx, 0.0, -30.0),
+        fov_y_deg: 40.0,
+        ..Default::default()
+    }
+}
+
+/// Renders the wall scene from `camera` (shadow maps of `size`) and measures its edge in
+/// every row whose analytic edge lies 4..w-8 px and at least 5 px right of the wall's base;
+/// also returns the frame's cascade splits.
+fn measure_edge(gpu: &Gpu, camera: Camera, size: u32, w: u32, h: u32) -> (Vec<EdgeRow>, [f32; 4]) {
+    let s = scene(camera, 300.0, Some(WALL), Light::directional(SUN_FOR_EDGE, Vec3::ONE, 1.0));
+    let mut r = vkdefer::render::Renderer::new(&gpu.device, &settings(true, size), &s).expect("renderer");
+    let on = r.render(w, h).expect("render");
+    let splits = r.shadow_frame().expect("a slot").uniforms.splits;
+    drop(r);
+    let off = gpu.render(&settings(false, size), &s, w, h);
+    gpu.assert_clean();
+    let ground_x = |x: f32, y: u32| {
+        let (o, d) = s.camera.ray(x, y as f32, w, h);
+        (d.y < -1e-4).then(|| o + d * (-o.y / d.y))
+    };
+    // The column (continuous) whose ray meets the ground at world x = `target`.
+    let column_of = |target: f32, y: u32| {
+        let (mut lo, mut hi) = (0.0f32, w as f32);
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            match ground_x(mid, y) {
+                Some(p) if p.x < target => lo = mid,
+                _ => hi = mid,
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let forward = (s.camera.target - s.camera.position).normalize();
+    let mut rows = Vec::new();
+    for y in 0..h {
+        let Some(centre) = ground_x(w as f32 * 0.5, y) else { continue };
+        let (xa, base) = (column_of(EDGE_X, y), column_of(WALL.1.x, y));
+        if xa < 4.0 || xa > w as f32 - 8.0 || xa - base < 5.0 {
+            continue;
+        }
+        let vis = |x: u32| {
+            let lo = luminance(&off, x, y);
+            if lo > 0.0 {
+                luminance(&on, x, y) / lo
+            } else {
+                1.0
+            }
+        };
+        let (from, to) = ((base.ceil() as u32 + 1).min(w - 2), ((xa + 8.0) as u32).min(w - 2));
+        let Some(c) = (from..to).find(|&c| vis(c) < 0.5 && vis(c + 1) >= 0.5) else { continue };
+        let (a, b) = (vis(c), vis(c + 1));
+        let xr = c as f32 + (0.5 - a) / (b - a);
+        rows.push(EdgeRow { y, depth: (centre - s.camera.position).dot(forward), offset_px: xr - xa });
+    }
+    (rows, splits)
+}
+
+/// Least-squares line through (y, offset) points, evaluated at `at`.
+fn fit_at(points: &[(f32, f32)], at: f32) -> f32 {
+    let n = points.len() as f32;
+    let (sx, sy) = points.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0, b + p.1));
+    let (mx, my) = (sx / n, sy / n);
+    let sxx: f32 = points.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
+    let sxy: f32 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let slope = if sxx > 1e-6 { sxy / sxx } else { 0.0 };
+    my + slope * (at - mx)
+}
+
+/// Cascade continuity: a 1.5 m wall 152 m long on a 300 m ground plane, its shadow edge
+/// seen over all four cascades. The check: at each cascade boundary (the row where the view
+/// depth crosses the split), lines fitted to the edge's offset from the analytic edge over
+/// the 10 measured rows on each side agree within 0.5 px at the boundary, and every row's
+/// edge lies within 2 px of the analytic one (2048² maps, 256x256 image). Boundaries too far
+/// away to resolve the edge (the shadow band narrower than 5 px) are skipped; at least two
+/// must be measured.
+#[test]
+fn cascade_boundaries_keep_shadow_edges_continuous() {
+    let gpu = Gpu::new();
+    let (w, h) = (256, 256);
+    let (rows, splits) = measure_edge(&gpu, edge_camera(0.0), 2048, w, h);
+    assert!(rows.len() > 80, "too few rows with a measurable edge ({})", rows.len());
+    let worst = rows.iter().map(|r| r.offset_px.abs()).fold(0.0, f32::max);
+    eprintln!("{} rows, splits {splits:?}, worst offset {worst:.2} px", rows.len());
+    let mut boundaries = 0;
+    for &split in &splits[..3] {
+        // Rows go from far (top) to near (bottom): the far side first.
+        let far: Vec<(f32, f32)> =
+            rows.iter().filter(|r| r.depth >= split).rev().take(10).map(|r| (r.y as f32, r.offset_px)).collect();
+        let near: Vec<(f32, f32)> =
+            rows.iter().filter(|r| r.depth < split).take(10).map(|r| (r.y as f32, r.offset_px)).collect();
+        if far.len() < 6 || near.len() < 6 {
+            eprintln!("split {split:.1} m: not enough rows on both sides ({} far, {} near)", far.len(), near.len());
+            continue;
+        }
+        let at = 0.5 * (far[0].0 + near[0].0);
+        let jump = (fit_at(&far, at) - fit_at(&near, at)).abs();
+        eprintln!("split {split:.1} m at row {at}: edge offset jumps {jump:.2} px");
+        assert!(jump <= 0.5, "the shadow edge jumps {jump:.2} px at the cascade boundary at {split:.1} m");
+        boundaries += 1;
+    }
+    assert!(boundaries >= 2, "only {boundaries} cascade boundaries were measurable");
+    assert!(worst <= 2.0, "the shadow edge strays {worst:.2} px from the analytic edge");
+    gpu.finish();
+}
+
+/// Stability: a camera looking straight down at a box's shadow moves sideways by exactly
+/// the world width of one pixel, three times: each move is a sub-texel move (the pixel is
+/// narrower than the texel of the cascade the ground falls in; checked), and the image
+/// then shifts by exactly one pixel, so pixel (x, y) of move k sees the ground point pixel
+/// (x + k, y) saw before the moves. The shadow (the visibility, on/off) at every such pair
+/// agrees within 0.02: the texel-snapped cascades did not move. (Without the snap the texel
+/// grid moves with the camera and the filtered edges shift by a fraction of a texel: the
+/// visibility of edge pixels then differs by up to several tenths.)
+#[test]
+fn sub_texel_camera_moves_keep_shadow_edges_still() {
+    let gpu = Gpu::new();
+    let (w, h) = (256, 256);
+    let height = 20.0;
+    let fov = 30.0f32;
+    let pixel = 2.0 * height * (fov.to_radians() * 0.5).tan() / h as f32;
+    let camera = |k: u32| {
+        let x = 0.3 + k as f32 * pixel;
+        Camera {
+            position: Vec3::new(x, height, 0.8),
+            target: Vec3::new(x, 0.0, 0.8),
+            up: Vec3::NEG_Z,
+            fov_y_deg: fov,
+            near: 0.05,
+        }
+    };
+    let dir = Vec3::new(0.5, -1.0, 0.35).normalize();
+    let frames: Vec<Vec<(f32, f32)>> = (0..4)
+        .map(|k| {
+            let s = scene(camera(k), 40.0, Some(HOVERING), Light::directional(dir, Vec3::ONE, 1.0));
+            if k == 0 {
+                let mut r = vkdefer::render::Renderer::new(&gpu.device, &settings(true, 256), &s).expect("renderer");
+                r.render(w, h).expect("render");
+                let u = r.shadow_frame().expect("a slot").uniforms;
+                let c = u.splits.iter().position(|&d| height < d).expect("in a cascade");
+                eprintln!("pixel {pixel:.4} m, texel of cascade {c}: {:.4} m", u.texel[c][0]);
+                assert!(pixel < 0.7 * u.texel[c][0], "the one-pixel step is not a sub-texel move");
+            }
+            visibility(&gpu, &s, 256, w, h)
+        })
+        .collect();
+    // The box itself is nearer than the ground: its image does not shift by whole pixels.
+    let near_box = |k: u32, x: u32, y: u32| {
+        (-2..=2).any(|dy: i32| {
+            (-2..=2).any(|dx: i32| {
+                let (o, d) = camera(k).ray(x as f32 + dx as f32, y as f32 + dy as f32, w, h);
+                ray_box(o, d, HOVERING).is_some()
+            })
+        })
+    };
+    let (mut worst, mut edge_pixels) = (0.0f32, 0);
+    for (k, f) in frames.iter().enumerate().skip(1) {
+        let k = k as u32;
+        for y in 0..h {
+            for x in 0..w - k {
+                if near_box(k, x, y) || near_box(0, x + k, y) {
+                    continue;
+                }
+                let (a, b) = (frames[0][(y * w + x + k) as usize], f[(y * w + x) as usize]);
+                if (0.05..0.95).contains(&a.0) {
+                    edge_pixels += 1;
+                }
+                worst = worst.max((a.0 - b.0).abs());
+            }
+        }
+    }
+    eprintln!("{edge_pixels} penumbra pixels compared, worst visibility change {worst:.4}");
+    assert!(edge_pixels > 100, "too few shadow-edge pixels ({edge_pixels})");
+    assert!(worst <= 0.02, "sub-texel camera moves change the shadow by {worst:.3}");
     gpu.finish();
 }

@@ -323,6 +323,12 @@ impl Renderer {
         self.slots[slot].update(&self.device, &self.view, params, shadow)
     }
 
+    /// The shadows (tiles, matrices, cascade splits and texel sizes) of the last frame
+    /// prepared in slot 0 (an offscreen renderer's only slot): tests check them.
+    pub fn shadow_frame(&self) -> Option<&ShadowFrame> {
+        self.slots.first().map(|s| &s.shadow)
+    }
+
     /// The cluster light lists the last frame of slot 0 read (an offscreen renderer's only
     /// slot), decoded from the GPU buffer: tests check them against the lights.
     pub fn cluster_lists(&self) -> Option<super::clusters::ClusterLists> {
