@@ -43,4 +43,10 @@ pub struct FrameStats {
     /// MSAA pixels whose samples differ (the edge mark; lit per sample), counters on.
     pub complex_pixels: u64,
     pub lights: usize,
+    /// Shadow atlas tiles rendered this frame, and kept from an earlier frame (the light and
+    /// its casters did not move).
+    pub shadow_tiles_rendered: u32,
+    pub shadow_tiles_cached: u32,
+    /// Caster draws the shadow pass recorded (over every rendered tile).
+    pub shadow_draws: u32,
 }
