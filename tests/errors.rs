@@ -42,6 +42,7 @@ fn image_larger_than_the_heap_is_out_of_memory_with_sizes() {
         format: ash_vk::Format::R32G32B32A32_SFLOAT,
         usage: ash_vk::ImageUsageFlags::COLOR_ATTACHMENT | ash_vk::ImageUsageFlags::INPUT_ATTACHMENT,
         mip_levels: 1,
+        samples: 1,
         lazy: false,
     };
     let err = match Image::new(&device, &desc) {
