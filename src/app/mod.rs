@@ -255,7 +255,13 @@ impl App {
             screenshot_overlay: o.screenshot_overlay,
             fixed_lights,
             random_lights: o.random_lights,
-            view_queue: if o.view_screenshots.is_some() { DebugView::ALL.to_vec() } else { Vec::new() },
+            // Every view (the complex-pixel view only when MSAA is on: it would switch MSAA on
+            // for the views captured after it).
+            view_queue: if o.view_screenshots.is_some() {
+                DebugView::ALL.into_iter().filter(|&v| v != DebugView::Complex || o.settings.msaa > 1).collect()
+            } else {
+                Vec::new()
+            },
         });
         if let Some(s) = &mut self.state {
             s.paused = self.opts.paused;
