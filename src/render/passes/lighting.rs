@@ -57,7 +57,9 @@ struct LightPipelines {
 }
 
 /// Every shading pipeline of one rate: once per pixel, or (MSAA complex pixels, or
-/// `--msaa-shading all`) once per sample.
+/// `--msaa-shading all`) once per sample. With edge detection the replacing draws of the
+/// per-pixel rate ([`Which::replaces`]) run over complex pixels too, without a stencil test:
+/// the per-sample rate overwrites them right after.
 struct Rate {
     ambient: Pipeline,
     /// Decoded G-buffer targets (debug views).
@@ -176,7 +178,11 @@ impl Lighting {
             let full = |name: String, fs: &ShaderModule, blend: BlendMode| {
                 let mut d = desc(ctx, &name, layout.raw, fullscreen.raw, Some(fs.raw));
                 d.depth = GEOMETRY_PIXELS;
-                d.stencil = test;
+                // A draw that replaces (the base, the debug views) runs at the per-pixel rate
+                // everywhere, complex pixels too: the per-sample rate overwrites those next.
+                // It saves a stencil test per sample, which lavapipe pays dearly for.
+                let overwritten = blend == BlendMode::Replace && edge_ref == 0;
+                d.stencil = if overwritten { StencilMode::Off } else { test };
                 d.blend = blend;
                 d.sample_shading = per_sample;
                 Pipeline::graphics(device, &d)
@@ -265,7 +271,10 @@ impl Lighting {
     fn each_rate(&self, enc: &Encoder, which: Which, draw: impl Fn()) {
         for rate in &self.rates {
             enc.bind_pipeline(rate.pipeline(which));
-            self.rate_stencil(enc, rate);
+            // The per-pixel rate of a replacing draw tests no stencil (see `Rate`).
+            if !(which.replaces() && rate.edge_ref == 0) {
+                self.rate_stencil(enc, rate);
+            }
             draw();
         }
     }
@@ -338,6 +347,14 @@ enum Which {
     Stencil(bool),
     Backface(bool),
     Fullscreen(bool),
+}
+
+impl Which {
+    /// Draws with blend replace: the base (ambient + sun, or merged with the clustered lights)
+    /// and the debug views.
+    fn replaces(self) -> bool {
+        matches!(self, Which::Ambient | Which::DebugView | Which::ClusteredBase)
+    }
 }
 
 impl Rate {
