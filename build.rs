@@ -3,6 +3,9 @@
 //! * `#include "x.glsl"` resolves against the including file's folder, then `shaders/common/`.
 //! * A shader that includes `gbuffer.glsl` is compiled once per G-buffer preset, with
 //!   `GBUFFER_<PRESET>` defined; its key gets a `#preset` suffix.
+//! * A shader with a line `// variants: cookies` is also compiled with `SPOT_COOKIES`
+//!   defined (spot-light cookies applied by the light function); that key gets a `+cookies`
+//!   suffix (after the preset's).
 //! * Every profile gets optimized SPIR-V (what the tests validate is what ships); debug
 //!   builds also carry debug info.
 //! * A compile error fails the build with `shaders/<file>:<line>: <message>`.
@@ -49,7 +52,8 @@ fn main() {
         } else {
             vec![None]
         };
-        for variant in variants {
+        let cookie_variants: &[bool] = if text.contains("// variants: cookies") { &[false, true] } else { &[false] };
+        for (variant, cookies) in variants.iter().flat_map(|v| cookie_variants.iter().map(move |c| (*v, *c))) {
             let included = std::rc::Rc::new(std::cell::RefCell::new(BTreeSet::new()));
             let mut opts = shaderc::CompileOptions::new().unwrap();
             opts.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
@@ -64,6 +68,9 @@ fn main() {
             }
             if let Some(preset) = variant {
                 opts.add_macro_definition(&format!("GBUFFER_{}", preset.to_uppercase()), Some("1"));
+            }
+            if cookies {
+                opts.add_macro_definition("SPOT_COOKIES", Some("1"));
             }
             let common = shader_dir.join("common");
             let sd = shader_dir.clone();
@@ -95,13 +102,14 @@ fn main() {
                     let key = match variant {
                         Some(p) => format!("{rel}#{p}"),
                         None => rel.clone(),
-                    };
-                    let file = out_dir.join(format!("{}.spv", key.replace(['/', '#'], "_")));
+                    } + if cookies { "+cookies" } else { "" };
+                    let file = out_dir.join(format!("{}.spv", key.replace(['/', '#', '+'], "_")));
                     fs::write(&file, artifact.as_binary_u8()).unwrap();
                     writeln!(table, "    ({key:?}, include_bytes!({:?})),", file.display().to_string()).unwrap();
                 }
                 Err(e) => {
-                    let v = variant.map(|p| format!(" [preset {p}]")).unwrap_or_default();
+                    let v = variant.map(|p| format!(" [preset {p}]")).unwrap_or_default()
+                        + if cookies { " [cookies]" } else { "" };
                     for line in e.to_string().lines().filter(|l| !l.trim().is_empty()) {
                         errors.push(format!("shaders/{}{v}", line.trim()));
                     }

@@ -23,7 +23,7 @@ fn checker() -> TextureData {
     let mut rgba = Vec::new();
     for y in 0..size {
         for x in 0..size {
-            let white = (x * CELLS / size + y * CELLS / size) % 2 == 0;
+            let white = (x * CELLS / size + y * CELLS / size).is_multiple_of(2);
             let c = if white { 255 } else { 0 };
             rgba.extend([c, c, c, 255]);
         }
@@ -109,7 +109,7 @@ fn checker_cookie_projects_a_checker_on_the_wall() {
                 blacks += 1
             }
             let ratio = luminance(&with, x, y) / off;
-            if (ratio > 0.5) == white && (ratio > 0.95 || ratio < 0.05) {
+            if (ratio > 0.5) == white && !(0.05..=0.95).contains(&ratio) {
                 agree += 1;
             }
         }

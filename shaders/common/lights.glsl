@@ -24,7 +24,9 @@ layout(set = 0, binding = 1, std430) readonly buffer Lights {
     GpuLight lights[];
 };
 
-// Spot-light cookies (render::cookies): square images side by side in one strip.
+// Spot-light cookies (render::cookies): square images side by side in one strip. Applied
+// only in the `+cookies` variant of a shader (SPOT_COOKIES defined; chosen when the scene
+// has cookies: passes::lit_shader), so scenes without any run the code they ran before.
 layout(set = 0, binding = 6) uniform sampler2D cookies;
 
 // The cookie of spot light `l` at view-space point p (white without one): its image
@@ -69,7 +71,6 @@ vec3 light_contribution(Surface s, GpuLight l) {
         return vec3(0.0);
     }
     vec3 L = to_light / d;
-    vec3 tint = vec3(1.0);
     vec3 k = l.attenuation_cos_inner.xyz;
     float att = 1.0 / (k.x + k.y * d + k.z * d * d);
     // Window that takes the light smoothly to zero at its range.
@@ -77,7 +78,11 @@ vec3 light_contribution(Surface s, GpuLight l) {
     float x2 = x * x;
     float window = clamp(1.0 - x2 * x2, 0.0, 1.0);
     att *= window * window;
+    vec3 radiance = l.radiance_type.rgb;
     if (kind == LIGHT_SPOT) {
+#ifdef SPOT_COOKIES
+        radiance *= spot_cookie(l, s.position);
+#endif
         float c = dot(-L, l.direction_cos_outer.xyz);
         float cos_outer = l.direction_cos_outer.w;
         if (c <= cos_outer) {
@@ -87,10 +92,10 @@ vec3 light_contribution(Surface s, GpuLight l) {
         att *= exponent > 0.0 ? pow(c, exponent)
                               : smoothstep(cos_outer, max(l.attenuation_cos_inner.w, cos_outer + 1e-4), c);
         att *= spot_shadow(l.spot.y, s.position, s.normal, L); // shadows.glsl
-        tint = spot_cookie(l, s.position);
+
     } else {
         att *= point_shadow(l.spot.y, -to_light, s.position, s.normal, L); // shadows.glsl
     }
-    return blinn_phong(s, L, l.radiance_type.rgb * att * tint);
+    return blinn_phong(s, L, radiance * att);
 }
 #endif

@@ -1,4 +1,5 @@
 #version 460
+// variants: cookies
 // The forward reference: every light looped per fragment, same BRDF include as deferred.
 #include "forward.glsl"
 

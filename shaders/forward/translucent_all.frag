@@ -1,4 +1,5 @@
 #version 460
+// variants: cookies
 // Translucent surfaces (opacity d < 1), drawn back to front after lighting with straight
 // alpha blending; both faces are lit (the normal faces the viewer). The forward reference's
 // version: every light, no lists (translucent.frag uses the cluster lists).

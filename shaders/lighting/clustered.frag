@@ -1,4 +1,5 @@
 #version 460
+// variants: cookies
 // `--light-volumes clustered`: every point and spot light in one full-screen draw. The pixel
 // finds its cluster from its depth and loops over the cluster's list; the light-heat view
 // shows the list's length instead (1/64 per light, like the volume methods' heat map).

@@ -1,4 +1,5 @@
 #version 460
+// variants: cookies
 // Shades one point/spot/directional light over the G-buffer, added to the accumulation.
 layout(early_fragment_tests) in;
 #include "frame.glsl"

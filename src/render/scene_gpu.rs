@@ -114,6 +114,8 @@ pub struct SceneGpu {
     /// Set 0 the frame set, set 1 a material; [`DrawPush`] constants.
     pub layout: PipelineLayout,
     pub timings: UploadTimings,
+    /// Some spot light has a cookie (`render::cookies`).
+    pub cookies: bool,
 }
 
 impl SceneGpu {
@@ -200,6 +202,7 @@ impl SceneGpu {
             volumes,
             layout,
             timings: UploadTimings { textures_ms, buffers_ms },
+            cookies: !scene.cookies.is_empty(),
         })
     }
 

@@ -262,7 +262,7 @@ pub fn window_cookie(size: u32) -> TextureData {
     for y in 0..size {
         for x in 0..size {
             let (u, v) = ((x as f32 + 0.5) / size as f32, (y as f32 + 0.5) / size as f32);
-            let bar = |t: f32| t < 0.12 || t > 0.88 || (t - 0.5).abs() < 0.04;
+            let bar = |t: f32| !(0.12..=0.88).contains(&t) || (t - 0.5).abs() < 0.04;
             let c = if bar(u) || bar(v) { 20 } else { 255 };
             rgba.extend([c, c, c, 255]);
         }

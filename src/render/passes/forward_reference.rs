@@ -4,7 +4,7 @@
 //! light (the deferred subpass uses the cluster lists).
 
 use super::translucent::Translucent;
-use super::{desc, BuildCtx, FrameCtx, Pass};
+use super::{desc, lit_shader, BuildCtx, FrameCtx, Pass};
 use crate::render::frame::FrameSlot;
 use crate::render::queries::{Counter, QueryResults};
 use crate::render::scene_gpu::scene_vertex;
@@ -21,7 +21,7 @@ pub struct ForwardReference {
 impl ForwardReference {
     pub fn new(ctx: &mut BuildCtx) -> gpu::Result<ForwardReference> {
         let vs = ShaderModule::new(ctx.device, "forward/scene.vert")?;
-        let fs = ShaderModule::new(ctx.device, "forward/forward.frag")?;
+        let fs = ShaderModule::new(ctx.device, &lit_shader(ctx, "forward/forward.frag"))?;
         let mut d = desc(ctx, "forward", ctx.scene.layout.raw, vs.raw, Some(fs.raw));
         d.vertex = Some(scene_vertex());
         d.cull = vk::CullModeFlags::BACK;

@@ -146,3 +146,14 @@ pub(super) fn desc<'a>(
 ) -> gpu::GraphicsPipelineDesc<'a> {
     gpu::GraphicsPipelineDesc::new(name, layout, ctx.render_pass, ctx.index_in_pass, vs, fs)
 }
+
+/// The shader key of a fragment shader that shades with the light function: its
+/// `+cookies` variant (`SPOT_COOKIES` defined: spot lights apply their cookies) when the
+/// scene has cookies, so scenes without any run exactly the code they ran before cookies.
+pub(super) fn lit_shader(ctx: &BuildCtx, key: &str) -> String {
+    if ctx.scene.cookies {
+        format!("{key}+cookies")
+    } else {
+        key.to_string()
+    }
+}

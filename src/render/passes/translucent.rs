@@ -2,7 +2,7 @@
 //! lights) and translucent surfaces, forward-lit, over the accumulation with depth
 //! read-only. The forward reference draws the same after its opaque pass.
 
-use super::{desc, BuildCtx, FrameCtx, Pass};
+use super::{desc, lit_shader, BuildCtx, FrameCtx, Pass};
 use crate::render::frame::FrameSlot;
 use crate::render::queries::{Counter, QueryResults};
 use crate::render::scene_gpu::{scene_vertex, volume_vertex, Draw, SCENE_STAGES};
@@ -49,7 +49,7 @@ impl Translucent {
         let vs = ShaderModule::new(ctx.device, "forward/scene.vert")?;
         let fs = ShaderModule::new(
             ctx.device,
-            if cluster_lists { "forward/translucent.frag" } else { "forward/translucent_all.frag" },
+            &lit_shader(ctx, if cluster_lists { "forward/translucent.frag" } else { "forward/translucent_all.frag" }),
         )?;
         let faces = |name: &'static str, cull: vk::CullModeFlags| {
             let mut d = desc(ctx, name, layout, vs.raw, Some(fs.raw));
