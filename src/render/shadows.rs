@@ -38,7 +38,7 @@ use crate::scene::{Camera, Light, LightKind};
 use crate::settings::{ShadowSettings, MAX_CASCADES};
 use crate::vk::{self as gpu, image_barrier, Device, Image, ImageDesc, Sampler};
 use ash::vk;
-use glam::{Mat4, Vec2, Vec3};
+use glam::{Mat4, Vec2, Vec3, Vec4};
 use std::sync::Arc;
 
 /// Spot lights with a shadow map per frame.
@@ -268,8 +268,9 @@ impl ShadowAtlas {
 pub enum Cull {
     /// An orthographic map: light-space rotation and the map's xy bounds (all depths).
     Ortho { rotation: Mat4, min: Vec2, max: Vec2 },
-    /// A perspective map: the light's range sphere.
-    Sphere { centre: Vec3, radius: f32 },
+    /// A perspective map (a spot light, a cube face): the six planes of its view volume,
+    /// world space, `xyz · p + w ≥ 0` inside.
+    Frustum { planes: [Vec4; 6] },
 }
 
 impl Cull {
@@ -279,8 +280,17 @@ impl Cull {
                 let c = rotation.transform_point3(centre).truncate();
                 c.cmpge(min - radius).all() && c.cmple(max + radius).all()
             }
-            Cull::Sphere { centre: l, radius: r } => l.distance(centre) <= r + radius,
+            Cull::Frustum { planes } => planes.iter().all(|p| p.truncate().dot(centre) + p.w >= -radius),
         }
+    }
+
+    /// The view volume of `clip_from_world` (a perspective map; Vulkan clip space: depth
+    /// 0..w), from the rows of the matrix.
+    pub fn frustum(clip_from_world: Mat4) -> Cull {
+        let r = |i| clip_from_world.row(i);
+        let planes = [r(3) + r(0), r(3) - r(0), r(3) + r(1), r(3) - r(1), r(2), r(3) - r(2)]
+            .map(|p| p / p.truncate().length().max(1e-12));
+        Cull::Frustum { planes }
     }
 }
 
@@ -544,14 +554,7 @@ pub fn frame(layout: &AtlasLayout, scene: &FrameScene, bounds: (Vec3, Vec3), asp
         let proj = Mat4::perspective_rh(2.0 * half, 1.0, near, range.max(near * 2.0));
         let light_view = Mat4::look_to_rh(position, direction, up_for(direction));
         let texel = 2.0 * half.tan() / layout.tile as f32;
-        put(
-            u,
-            &mut f.tiles,
-            next,
-            proj * light_view,
-            [texel, 1.0, 0.0, 0.0],
-            Cull::Sphere { centre: position, radius: range },
-        );
+        put(u, &mut f.tiles, next, proj * light_view, [texel, 1.0, 0.0, 0.0], Cull::frustum(proj * light_view));
         f.light_tile[i] = next as i32;
         next += 1;
     }
@@ -570,8 +573,8 @@ pub fn frame(layout: &AtlasLayout, scene: &FrameScene, bounds: (Vec3, Vec3), asp
         let texel = 2.0 * tan_half / size as f32;
         for (k, (axis, up)) in CUBE_FACES.iter().enumerate() {
             let face_view = Mat4::look_to_rh(position, *axis, *up);
-            let cull = Cull::Sphere { centre: position, radius: range };
-            put(u, &mut f.tiles, next + k as u32, proj * face_view, [texel, 1.0, 0.0, 0.0], cull);
+            let m = proj * face_view;
+            put(u, &mut f.tiles, next + k as u32, m, [texel, 1.0, 0.0, 0.0], Cull::frustum(m));
         }
         f.light_tile[i] = next as i32;
         next += 6;
@@ -672,5 +675,22 @@ mod tests {
         assert_eq!(select(&layout, &[opted_out, far], &camera, 1.5), [1]);
         let two = AtlasLayout { budget: 2, ..layout };
         assert_eq!(select(&two, &[far, near, behind], &camera, 1.5), [1, 0]);
+    }
+
+    /// A cube face's (or spot light's) caster culling keeps the spheres that reach into its
+    /// view volume: in front, beside it within their radius; not behind the light, beside
+    /// another face, or beyond the range.
+    #[test]
+    fn frustum_culling_keeps_what_the_map_sees() {
+        let proj = Mat4::perspective_rh(std::f32::consts::FRAC_PI_2, 1.0, 0.1, 10.0);
+        // Looking along +X from (1, 2, 3).
+        let eye = Vec3::new(1.0, 2.0, 3.0);
+        let cull = Cull::frustum(proj * Mat4::look_to_rh(eye, Vec3::X, Vec3::Y));
+        assert!(cull.keeps(eye + Vec3::new(5.0, 0.0, 0.0), 0.5), "in front");
+        assert!(cull.keeps(eye + Vec3::new(5.0, 5.4, 0.0), 0.5), "just beside, touching the side plane");
+        assert!(!cull.keeps(eye + Vec3::new(5.0, 6.0, 0.0), 0.5), "beside the face");
+        assert!(!cull.keeps(eye + Vec3::new(-3.0, 0.0, 0.0), 0.5), "behind the light");
+        assert!(!cull.keeps(eye + Vec3::new(11.0, 0.0, 0.0), 0.5), "beyond the range");
+        assert!(cull.keeps(eye + Vec3::new(10.3, 0.0, 0.0), 0.5), "reaching into the range");
     }
 }
