@@ -181,10 +181,16 @@ pub enum DebugView {
     Ao = 9,
     /// The bloom term added to the image, before exposure; needs bloom on.
     Bloom = 10,
+    /// The sun's shadow cascade of each pixel tinted (1 red, 2 green, 3 blue, 4 yellow; grey:
+    /// none) over its grey-scale albedo; needs shadows on and the deferred renderer.
+    ShadowCascades = 12,
+    /// The shadow atlas, fitted to the window: each map's depth (white: the far plane,
+    /// darker: nearer casters); needs shadows on and the deferred renderer.
+    ShadowAtlas = 13,
 }
 
 impl DebugView {
-    pub const ALL: [DebugView; 11] = [
+    pub const ALL: [DebugView; 13] = [
         DebugView::Final,
         DebugView::Albedo,
         DebugView::Normal,
@@ -196,6 +202,8 @@ impl DebugView {
         DebugView::LightHeat,
         DebugView::Ao,
         DebugView::Bloom,
+        DebugView::ShadowCascades,
+        DebugView::ShadowAtlas,
     ];
 
     /// Views that replace lighting by a decoded G-buffer target.
@@ -208,7 +216,12 @@ impl DebugView {
 
     /// Views drawn by the lighting subpass's debug pipeline instead of the lights.
     pub fn replaces_lighting(self) -> bool {
-        self.shows_gbuffer() || self == DebugView::Ao
+        self.shows_gbuffer() || matches!(self, DebugView::Ao | DebugView::ShadowCascades | DebugView::ShadowAtlas)
+    }
+
+    /// The views of the shadow maps.
+    pub fn shows_shadows(self) -> bool {
+        matches!(self, DebugView::ShadowCascades | DebugView::ShadowAtlas)
     }
 
     /// The setting a view needs, when it is off: a message for the user.
@@ -218,12 +231,18 @@ impl DebugView {
                 Some("the AO view needs SSAO on (--ssao on) and the deferred renderer")
             }
             DebugView::Bloom if !s.bloom.enabled => Some("the bloom view needs bloom on (--bloom on)"),
+            DebugView::ShadowCascades | DebugView::ShadowAtlas
+                if !s.shadows.enabled || s.renderer != RendererKind::Deferred =>
+            {
+                Some("the shadow views need shadows on (--shadows on) and the deferred renderer")
+            }
             _ => None,
         }
     }
 
     pub fn next(self) -> DebugView {
-        DebugView::ALL[(self as usize + 1) % DebugView::ALL.len()]
+        let i = DebugView::ALL.iter().position(|&v| v == self).unwrap_or(0);
+        DebugView::ALL[(i + 1) % DebugView::ALL.len()]
     }
 }
 
@@ -243,6 +262,8 @@ impl Choice for DebugView {
             DebugView::LightHeat => "light-heat",
             DebugView::Ao => "ao",
             DebugView::Bloom => "bloom",
+            DebugView::ShadowCascades => "shadow-cascades",
+            DebugView::ShadowAtlas => "shadow-atlas",
         }
     }
     fn help(self) -> &'static str {
@@ -257,6 +278,12 @@ impl Choice for DebugView {
             DebugView::LightHeat => "How many lights shade each pixel (0 black, 64 white)",
             DebugView::Ao => "The blurred SSAO term (white: unoccluded); needs SSAO on",
             DebugView::Bloom => "The bloom term added to the image, before exposure; needs bloom on",
+            DebugView::ShadowCascades => {
+                "The sun's shadow cascade per pixel tinted (1 red, 2 green, 3 blue, 4 yellow); needs shadows on"
+            }
+            DebugView::ShadowAtlas => {
+                "The shadow atlas fitted to the window, depth per map (white: far plane); needs shadows on"
+            }
         }
     }
 }

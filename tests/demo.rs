@@ -177,7 +177,7 @@ fn demo_survives_resizes_and_matches_headless_renders() {
     // The other views show something else than the final image.
     let fin = load(&views.join("final.png"));
     assert!(compare(&fin, &presented, 1).0 <= 2, "the final view is the presented image");
-    for v in ["accumulation", "light-volumes", "light-heat", "ao", "bloom"] {
+    for v in ["accumulation", "light-volumes", "light-heat", "ao", "bloom", "shadow-cascades", "shadow-atlas"] {
         let img = load(&views.join(format!("{v}.png")));
         assert!(compare(&img, &fin, 8).1 > 0.01, "view {v} looks like the final image");
     }

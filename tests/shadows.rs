@@ -711,3 +711,83 @@ fn sub_texel_camera_moves_keep_shadow_edges_still() {
     assert!(worst <= 0.02, "sub-texel camera moves change the shadow by {worst:.3}");
     gpu.finish();
 }
+
+/// The shadow debug views: the cascade view tints each ground pixel with the colour of the
+/// cascade its view depth falls in (red, green, blue, yellow: judged by the channels of the
+/// output, 3 px away from the boundaries, ≥ 99% right, three cascades seen); the atlas view
+/// shows the atlas fitted to the window: far-plane white texels, darker casters, and dark
+/// blue around it.
+#[test]
+fn shadow_debug_views_show_cascades_and_the_atlas() {
+    let gpu = Gpu::new();
+    let (w, h) = (240, 160);
+    let camera =
+        Camera { position: Vec3::new(0.0, 3.0, 8.0), target: Vec3::new(0.0, 0.0, -30.0), ..Default::default() };
+    let s = scene(camera, 60.0, Some(HOVERING), Light::directional(Vec3::new(0.5, -1.0, 0.35), Vec3::ONE, 1.0));
+    let st = |view| Settings { debug_view: view, ..settings(true, 512) };
+    let mut r = vkdefer::render::Renderer::new(&gpu.device, &st(vkdefer::render::DebugView::ShadowCascades), &s)
+        .expect("renderer");
+    let f = r.render(w, h).expect("render");
+    let splits = r.shadow_frame().expect("a slot").uniforms.splits;
+    drop(r);
+    gpu.assert_clean();
+    let forward = (s.camera.target - s.camera.position).normalize();
+    let depth_at = |x: u32, y: u32| {
+        let (o, d) = s.camera.ray(x as f32, y as f32, w, h);
+        let p = o + d * (-o.y / d.y);
+        // On the 60 m ground, not the box or the sky.
+        (d.y < -1e-4 && ray_box(o, d, HOVERING).is_none() && p.x.abs().max(p.z.abs()) < 29.5)
+            .then(|| (p - o).dot(forward))
+    };
+    let (mut right, mut n, mut seen) = (0, 0, [0; 4]);
+    for y in 3..h - 3 {
+        for x in 3..w - 3 {
+            let Some(depth) = depth_at(x, y) else { continue };
+            let cascade = splits.iter().position(|&s| depth < s).unwrap_or(4);
+            let near_boundary = [depth_at(x, y - 3), depth_at(x, y + 3)]
+                .iter()
+                .any(|d| d.is_none_or(|d| splits.iter().position(|&s| d < s).unwrap_or(4) != cascade));
+            if near_boundary || cascade == 4 {
+                continue;
+            }
+            let p = f.image.get_pixel(x, y);
+            let (r8, g8, b8) = (p[0] as i32, p[1] as i32, p[2] as i32);
+            let shown = if r8 > 2 * b8 && g8 > 2 * b8 {
+                3
+            } else if r8 > g8 && r8 > b8 {
+                0
+            } else if g8 > r8 && g8 > b8 {
+                1
+            } else {
+                2
+            };
+            n += 1;
+            seen[cascade] += 1;
+            right += (shown == cascade) as usize;
+        }
+    }
+    eprintln!("cascade view: {right} of {n} ground pixels tinted right; per cascade {seen:?}");
+    assert!(seen.iter().filter(|&&c| c > 100).count() >= 3, "too few cascades in view: {seen:?}");
+    assert!(right as f64 >= 0.99 * n as f64, "cascade view: {right} of {n} pixels tinted right");
+
+    let atlas = gpu.render(&st(vkdefer::render::DebugView::ShadowAtlas), &s, w, h);
+    let (mut white, mut caster, mut around) = (0, 0, 0);
+    for p in atlas.image.pixels() {
+        let [r8, g8, b8, _] = p.0;
+        if r8 == g8 && g8 == b8 {
+            if r8 >= 250 {
+                white += 1
+            } else {
+                caster += 1
+            }
+        } else if b8 > r8 + 20 {
+            around += 1;
+        }
+    }
+    eprintln!("atlas view: {white} far-plane, {caster} caster, {around} surrounding pixels");
+    assert!(
+        white > 1000 && caster > 20 && around > 1000,
+        "atlas view: {white} white, {caster} caster, {around} around"
+    );
+    gpu.finish();
+}

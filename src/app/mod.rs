@@ -38,7 +38,7 @@ pub const KEYS: &str =
     "keys: WASD move, Q/E down/up, right mouse drag look, scroll speed, Shift faster, R reset camera,
   1 final image, 2 albedo, 3 normal, 4 specular, 5 depth (linear), 6 position, 7 light accumulation (before tonemap),
   8 light volumes (wireframe), 9 light heat map (lights per pixel), 0 ambient occlusion (SSAO term),
-  - bloom buffer, Tab next view (the AO and bloom views switch their effect on),
+  - bloom buffer, Tab next view (then shadow cascades, shadow atlas; the AO, bloom and shadow views switch their effect on),
   O toggles SSAO, B toggles bloom, L toggles light bulbs, X toggles auto exposure, T next tonemap operator, [ and ] exposure down/up (compensation with auto),
   G next G-buffer preset, V next light-volume method, F toggles FXAA, Space pause lights, F1 shows/hides the overlay,
   F12 screenshot, Esc quit";
@@ -626,6 +626,11 @@ impl State {
                     settings.ssao.enabled = true
                 }
                 DebugView::Bloom => settings.bloom.enabled = true,
+                DebugView::ShadowCascades | DebugView::ShadowAtlas
+                    if settings.renderer == vkdefer::render::RendererKind::Deferred =>
+                {
+                    settings.shadows.enabled = true
+                }
                 _ => {
                     eprintln!("demo: {}", v.requirement(&settings).unwrap_or_default());
                     return Ok(());

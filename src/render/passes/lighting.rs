@@ -18,7 +18,7 @@
 //! Debug views replace step 1 by a decoded G-buffer target, or steps 2–3 by the stencil
 //! coverage heat map; the light-volume view adds the volumes as wireframes.
 
-use super::{desc, BuildCtx, FrameCtx, Pass, SizeCtx};
+use super::{desc, lit_shader, BuildCtx, FrameCtx, Pass, SizeCtx};
 use crate::render::frame::FrameSlot;
 use crate::render::plan::{self, Slot};
 use crate::render::queries::{Counter, QueryResults};
@@ -58,6 +58,8 @@ pub struct Lighting {
     ambient: Pipeline,
     /// Decoded G-buffer targets (debug views).
     debug_view: Pipeline,
+    /// The debug view shader without the depth test (the shadow atlas view).
+    atlas_view: Pipeline,
     /// Two-sided stencil marking of a light volume: no colour, depth test without writes.
     mark: Pipeline,
     shade: LightPipelines,
@@ -115,7 +117,12 @@ impl Lighting {
             "ambient+directional",
             &ShaderModule::new(device, &preset.shader("lighting/ambient_directional.frag"))?,
         )?;
-        let debug_view = full("debug view", &ShaderModule::new(device, &preset.shader("lighting/debug_view.frag"))?)?;
+        let debug_fs = ShaderModule::new(device, &preset.shader("lighting/debug_view.frag"))?;
+        let debug_view = full("debug view", &debug_fs)?;
+        // The shadow atlas view covers the window, sky included: no depth test.
+        let mut d = desc(ctx, "shadow atlas view", layout.raw, fullscreen.raw, Some(debug_fs.raw));
+        d.depth = DepthMode::OFF;
+        let atlas_view = Pipeline::graphics(device, &d)?;
 
         let mut d = desc(ctx, "light volume mark", layout.raw, volume.raw, None);
         d.vertex = Some(volume_vertex());
@@ -147,9 +154,9 @@ impl Lighting {
                 fullscreen: Pipeline::graphics(device, &fullscreen)?,
             })
         };
-        let light_fs = ShaderModule::new(device, &preset.shader("lighting/light.frag"))?;
+        let light_fs = ShaderModule::new(device, &lit_shader(ctx, &preset.shader("lighting/light.frag")))?;
         let flat_fs = ShaderModule::new(device, "lighting/volume_flat.frag")?;
-        let clustered_fs = ShaderModule::new(device, &preset.shader("lighting/clustered.frag"))?;
+        let clustered_fs = ShaderModule::new(device, &lit_shader(ctx, &preset.shader("lighting/clustered.frag")))?;
         let mut clustered = desc(ctx, "clustered lights", layout.raw, fullscreen.raw, Some(clustered_fs.raw));
         clustered.depth = GEOMETRY_PIXELS;
         clustered.blend = BlendMode::Additive;
@@ -172,6 +179,7 @@ impl Lighting {
             layout,
             ambient,
             debug_view,
+            atlas_view,
             mark,
             shade,
             clustered,
@@ -289,7 +297,13 @@ impl Pass for Lighting {
         let only_gbuffer = view.replaces_lighting();
         frame.counted(enc, self.ambient_counter, || {
             // G-buffer views, or a zero base for the heat map (view 8 decodes to black).
-            let base = if only_gbuffer || view == DebugView::LightHeat { &self.debug_view } else { &self.ambient };
+            let base = if view == DebugView::ShadowAtlas {
+                &self.atlas_view
+            } else if only_gbuffer || view == DebugView::LightHeat {
+                &self.debug_view
+            } else {
+                &self.ambient
+            };
             enc.bind_pipeline(base);
             enc.draw(3, 1, 0, 0);
         });
