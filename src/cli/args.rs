@@ -152,9 +152,9 @@ pub(crate) struct FrameArgs {
     /// the built-in scene, else the scene file's, else off].
     #[arg(long, value_enum)]
     pub(crate) bulbs: Option<OnOff>,
-    /// Shadow maps: cascaded for the sun, perspective for spot lights (lights with
-    /// `shadows = false` in a scene file cast none) [default: on in the built-in scene, else
-    /// the scene file's, else off].
+    /// Shadow maps: cascaded for the sun, perspective for spot lights, six cube faces for
+    /// point lights (lights with `shadows = false` in a scene file cast none; see
+    /// --shadow-budget) [default: on in the built-in scene, else the scene file's, else off].
     #[arg(long, value_enum)]
     pub(crate) shadows: Option<OnOff>,
     /// Cascades of the sun's shadow map, 1..=4 (practical split over the view range that has
