@@ -185,10 +185,16 @@ pub enum DebugView {
     /// needs `--msaa` above 1.
     #[serde(rename = "complex-pixels")]
     Complex = 11,
+    /// The sun's shadow cascade of each pixel tinted (1 red, 2 green, 3 blue, 4 yellow; grey:
+    /// none) over its grey-scale albedo; needs shadows on and the deferred renderer.
+    ShadowCascades = 12,
+    /// The shadow atlas, fitted to the window: each map's depth (white: the far plane,
+    /// darker: nearer casters); needs shadows on and the deferred renderer.
+    ShadowAtlas = 13,
 }
 
 impl DebugView {
-    pub const ALL: [DebugView; 12] = [
+    pub const ALL: [DebugView; 14] = [
         DebugView::Final,
         DebugView::Albedo,
         DebugView::Normal,
@@ -201,6 +207,8 @@ impl DebugView {
         DebugView::Ao,
         DebugView::Bloom,
         DebugView::Complex,
+        DebugView::ShadowCascades,
+        DebugView::ShadowAtlas,
     ];
 
     /// Views that replace lighting by a decoded G-buffer target.
@@ -213,7 +221,12 @@ impl DebugView {
 
     /// Views drawn by the lighting subpass's debug pipeline instead of the lights.
     pub fn replaces_lighting(self) -> bool {
-        self.shows_gbuffer() || matches!(self, DebugView::Ao | DebugView::Complex)
+        self.shows_gbuffer() || matches!(self, DebugView::Ao | DebugView::Complex | DebugView::ShadowCascades | DebugView::ShadowAtlas)
+    }
+
+    /// The views of the shadow maps.
+    pub fn shows_shadows(self) -> bool {
+        matches!(self, DebugView::ShadowCascades | DebugView::ShadowAtlas)
     }
 
     /// The setting a view needs, when it is off: a message for the user.
@@ -226,12 +239,18 @@ impl DebugView {
             DebugView::Complex if s.msaa < 2 || s.renderer != RendererKind::Deferred => {
                 Some("the complex-pixel view needs MSAA on (--msaa 4) and the deferred renderer")
             }
+            DebugView::ShadowCascades | DebugView::ShadowAtlas
+                if !s.shadows.enabled || s.renderer != RendererKind::Deferred =>
+            {
+                Some("the shadow views need shadows on (--shadows on) and the deferred renderer")
+            }
             _ => None,
         }
     }
 
     pub fn next(self) -> DebugView {
-        DebugView::ALL[(self as usize + 1) % DebugView::ALL.len()]
+        let i = DebugView::ALL.iter().position(|&v| v == self).unwrap_or(0);
+        DebugView::ALL[(i + 1) % DebugView::ALL.len()]
     }
 }
 
@@ -252,6 +271,8 @@ impl Choice for DebugView {
             DebugView::Ao => "ao",
             DebugView::Bloom => "bloom",
             DebugView::Complex => "complex-pixels",
+            DebugView::ShadowCascades => "shadow-cascades",
+            DebugView::ShadowAtlas => "shadow-atlas",
         }
     }
     fn help(self) -> &'static str {
@@ -267,6 +288,12 @@ impl Choice for DebugView {
             DebugView::Ao => "The blurred SSAO term (white: unoccluded); needs SSAO on",
             DebugView::Bloom => "The bloom term added to the image, before exposure; needs bloom on",
             DebugView::Complex => "MSAA complex pixels (shaded per sample) in red; needs --msaa 2, 4 or 8",
+            DebugView::ShadowCascades => {
+                "The sun's shadow cascade per pixel tinted (1 red, 2 green, 3 blue, 4 yellow); needs shadows on"
+            }
+            DebugView::ShadowAtlas => {
+                "The shadow atlas fitted to the window, depth per map (white: far plane); needs shadows on"
+            }
         }
     }
 }

@@ -1,5 +1,5 @@
 #version 460
-// variants: msaa per-sample
+// variants: cookies msaa per-sample
 // Shades one point/spot/directional light over the G-buffer, added to the accumulation.
 layout(early_fragment_tests) in;
 #include "frame.glsl"

@@ -27,7 +27,7 @@
 //! light-volume batches shrink to 7 lights, one stencil bit each beside the edge bit. With
 //! `--msaa-shading all` there is one rate, per sample everywhere.
 
-use super::{desc, BuildCtx, FrameCtx, Pass, SizeCtx};
+use super::{desc, lit_shader, BuildCtx, FrameCtx, Pass, SizeCtx};
 use crate::render::frame::FrameSlot;
 use crate::render::plan::{self, Slot};
 use crate::render::queries::{Counter, QueryResults};
@@ -95,6 +95,8 @@ pub struct Lighting {
     edge_mask: u32,
     /// Lights marked per stencil batch: one stencil bit each.
     batch: u32,
+    /// The debug view shader without the depth test, once per pixel (the shadow atlas view).
+    atlas_view: Pipeline,
     /// Two-sided stencil marking of a light volume: no colour, depth test without writes.
     mark: Pipeline,
     /// Light volumes as lines (needs fillModeNonSolid).
@@ -175,6 +177,9 @@ impl Lighting {
             let rate = if per_sample { " per sample" } else { "" };
             let label = |what: &str| format!("{what}{rate}");
             let module = |path: &str| ShaderModule::new(device, &(preset.shader(path) + variant));
+            // Shaders that shade with the light function: their cookie variant when the scene
+            // has cookies.
+            let lit_module = |path: &str| ShaderModule::new(device, &(lit_shader(ctx, &preset.shader(path)) + variant));
             let full = |name: String, fs: &ShaderModule, blend: BlendMode| {
                 let mut d = desc(ctx, &name, layout.raw, fullscreen.raw, Some(fs.raw));
                 d.depth = GEOMETRY_PIXELS;
@@ -215,7 +220,7 @@ impl Lighting {
                     fullscreen: Pipeline::graphics(device, &fullscreen)?,
                 })
             };
-            let clustered_fs = module("lighting/clustered.frag")?;
+            let clustered_fs = lit_module("lighting/clustered.frag")?;
             rates.push(Rate {
                 ambient: full(
                     label("ambient+directional"),
@@ -223,13 +228,20 @@ impl Lighting {
                     BlendMode::Replace,
                 )?,
                 debug_view: full(label("debug view"), &module("lighting/debug_view.frag")?, BlendMode::Replace)?,
-                shade: lights("shade", &module("lighting/light.frag")?)?,
+                shade: lights("shade", &lit_module("lighting/light.frag")?)?,
                 clustered: full(label("clustered lights"), &clustered_fs, BlendMode::Additive)?,
                 clustered_base: full(label("clustered lights + base"), &clustered_fs, BlendMode::Replace)?,
                 heat: lights("heat", &flat_fs)?,
                 edge_ref,
             });
         }
+        // The shadow atlas view covers the window, sky included: no depth test, once per pixel.
+        let per_pixel = rate_list[0].0;
+        let debug_fs = ShaderModule::new(device, &(preset.shader("lighting/debug_view.frag") + per_pixel))?;
+        let mut d = desc(ctx, "shadow atlas view", layout.raw, fullscreen.raw, Some(debug_fs.raw));
+        d.depth = DepthMode::OFF;
+        d.sample_shading = per_pixel == "#msaa-sample";
+        let atlas_view = Pipeline::graphics(device, &d)?;
         let wireframe = if device.caps.fill_mode_non_solid {
             let mut d = desc(ctx, "light volume wireframe", layout.raw, volume.raw, Some(flat_fs.raw));
             d.vertex = Some(volume_vertex());
@@ -248,6 +260,7 @@ impl Lighting {
             edge,
             edge_mask,
             batch: if edges { 7 } else { 8 },
+            atlas_view,
             mark,
             wireframe,
             inputs: None,
@@ -467,6 +480,11 @@ impl Pass for Lighting {
         let only_gbuffer = view.replaces_lighting();
         frame.counted(enc, self.ambient_counter, || {
             // G-buffer views, or a zero base for the heat map (view 8 decodes to black).
+            if view == DebugView::ShadowAtlas {
+                enc.bind_pipeline(&self.atlas_view);
+                enc.draw(3, 1, 0, 0);
+                return;
+            }
             let base = if only_gbuffer || view == DebugView::LightHeat {
                 Which::DebugView
             } else if merged {
