@@ -56,7 +56,8 @@ fn main() {
         } else {
             vec![None]
         };
-        let cookie_variants: &[bool] = if variant_words(&text).contains(&"cookies") { &[false, true] } else { &[false] };
+        let cookie_variants: &[bool] =
+            if variant_words(&text).contains(&"cookies") { &[false, true] } else { &[false] };
         let variants: Vec<(Option<&str>, bool, Msaa)> = presets
             .iter()
             .flat_map(|&p| cookie_variants.iter().map(move |&c| (p, c)))

@@ -221,7 +221,8 @@ impl DebugView {
 
     /// Views drawn by the lighting subpass's debug pipeline instead of the lights.
     pub fn replaces_lighting(self) -> bool {
-        self.shows_gbuffer() || matches!(self, DebugView::Ao | DebugView::Complex | DebugView::ShadowCascades | DebugView::ShadowAtlas)
+        self.shows_gbuffer()
+            || matches!(self, DebugView::Ao | DebugView::Complex | DebugView::ShadowCascades | DebugView::ShadowAtlas)
     }
 
     /// The views of the shadow maps.

@@ -88,9 +88,9 @@
 //! A multisampled attachment (`--msaa N`: G-buffer, depth/stencil, accumulation) has N
 //! texels per pixel: its loads, stores, clears and allocation are N times a pixel's, the
 //! occlusion-query counts of the geometry, mark and light draws are in samples already, and
-//! the ambient pass writes all N samples of each geometry pixel. The lighting draws' input
-//! reads are charged once per fragment (sample 0, a lower bound: complex pixels read every
-//! sample). In the tiled model the pass's per-pixel footprint is its colour bits × samples:
+//! the ambient pass writes all N samples of each geometry pixel and the resolve reads all N.
+//! The lighting draws' input reads are charged once per fragment (sample 0, a lower bound:
+//! complex pixels read every sample). In the tiled model the pass's per-pixel footprint is its colour bits × samples:
 //! while that fits the tile budget the multisampled attachments stay on chip (transient)
 //! and only the resolved, single-sampled output leaves it; beyond it the pass spills.
 //!
@@ -383,7 +383,13 @@ fn pass_traffic(
                 // COLOR, or DEPTH|STENCIL read together.
                 main.saturating_add(stencil)
             };
-            row.read_bytes = row.read_bytes.saturating_add(times(input_reads, bytes));
+            // The resolve reads every sample of a multisampled accumulation.
+            let samples = if subpass.kind == K::Resolve {
+                plan.attachments.get(i as usize).map_or(1, |a| u64::from(a.samples.max(1)))
+            } else {
+                1
+            };
+            row.read_bytes = row.read_bytes.saturating_add(times(input_reads, bytes).saturating_mul(samples));
         }
         if let Some((i, _)) = subpass.depth {
             let (Some((depth, stencil)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
@@ -513,6 +519,11 @@ pub(crate) mod tests {
 
     /// The plan the renderer builds for an offscreen frame (see `Renderer::new`).
     pub(crate) fn plan(renderer: RendererKind, gbuffer: Preset) -> Plan {
+        plan_msaa(renderer, gbuffer, 1)
+    }
+
+    /// The same with `samples` per pixel.
+    pub(crate) fn plan_msaa(renderer: RendererKind, gbuffer: Preset, samples: u32) -> Plan {
         Plan::new(&PlanSettings {
             renderer,
             gbuffer,
@@ -527,7 +538,7 @@ pub(crate) mod tests {
             accum_format: vk::Format::R16G16B16A16_SFLOAT,
             capture: false,
             shadow_atlas: None,
-            samples: 1,
+            samples,
         })
     }
 
@@ -600,6 +611,55 @@ pub(crate) mod tests {
             assert_eq!(bytes(&tiled, name), [0; 7], "{name}");
         }
         assert_eq!(tiled.total_bytes, 32);
+    }
+
+    #[test]
+    fn msaa_by_hand() {
+        // The counts of the query-measured subpasses are in samples already; the ambient pass
+        // writes all 4 samples of its 6 pixels; the resolve reads all 4 samples of 8 pixels.
+        let p = plan_msaa(RendererKind::Deferred, Preset::Compact, 4);
+        let t = estimate(&p, 4, 2, &COUNTS, Model::Immediate, false);
+        assert_eq!(bytes(&t, "output"), [0, 0, 32, 32, 0, 0, 64]);
+        // accum: CLEAR 8×4×8, ambient writes 6×4×8, light blends 5×8×2, resolve reads 8×4×8.
+        assert_eq!(bytes(&t, "accum"), [256, 0, 0, 192, 256, 80, 784]);
+        // depth: CLEAR 8×4×5; geometry 10×4 read + write; lighting input (6+5)×4 (sample 0);
+        // marks as without MSAA.
+        assert_eq!(bytes(&t, "depth"), [160, 0, 0, 40 + 7, 40 + 44 + 28 + 7, 0, 326]);
+        assert_eq!(bytes(&t, "gbuffer.albedo_spec"), [0, 0, 0, 40, 44, 0, 84]);
+        let allocations: Vec<u64> = t.per_attachment.iter().map(|a| a.allocation_bytes).collect();
+        assert_eq!(allocations, vec![32, 256, 160, 128, 128]);
+        // Tiled: (64 + 64) bits × 4 samples = 512 spills a 128-bit tile and fits a 512-bit one,
+        // where only the resolved output leaves the chip.
+        let spilled = estimate(&p, 4, 2, &COUNTS, Model::TILED, false);
+        assert!(!spilled.fits_tile);
+        assert_eq!(spilled.total_bytes, t.total_bytes);
+        let fits = estimate(&p, 4, 2, &COUNTS, Model::Tiled { tile_bits: 512 }, false);
+        assert!(fits.fits_tile);
+        assert_eq!(fits.total_bytes, 32);
+    }
+
+    #[test]
+    fn msaa_plan_multisamples_the_scene_attachments_only() {
+        use crate::render::plan::SubpassKind;
+        let p = plan_msaa(RendererKind::Deferred, Preset::Compact, 4);
+        let samples: Vec<(&str, u32)> = p.attachments.iter().map(|a| (a.name.as_str(), a.samples)).collect();
+        assert_eq!(
+            samples,
+            [("output", 1), ("accum", 4), ("depth", 4), ("gbuffer.albedo_spec", 4), ("gbuffer.normal_shininess", 4)]
+        );
+        let raster = |k| p.raster_samples(p.subpass_of(k).unwrap());
+        assert_eq!(
+            (raster(SubpassKind::Geometry), raster(SubpassKind::Lighting), raster(SubpassKind::Resolve)),
+            (4, 4, 1)
+        );
+        // A capture keeps the single-sampled images only (a multisampled one cannot be copied).
+        let mut s = p.settings.clone();
+        s.capture = true;
+        let captured = Plan::new(&s);
+        for a in &captured.attachments {
+            let transfer = a.usage.contains(vk::ImageUsageFlags::TRANSFER_SRC);
+            assert_eq!(transfer, a.samples == 1, "{}", a.name);
+        }
     }
 
     #[test]
