@@ -38,12 +38,13 @@ vec3 spot_cookie(GpuLight l, vec3 p) {
     if (index < 0.0) {
         return vec3(1.0);
     }
+    // The basis in view space: world +Y (or +Z) seen from the camera is a column of the
+    // view matrix, and cross products commute with the rotation.
     vec3 axis = l.direction_cos_outer.xyz;
-    vec3 world_axis = transpose(mat3(frame.view)) * axis;
-    vec3 up = abs(world_axis.y) > 0.99 ? vec3(0.0, 0.0, 1.0) : vec3(0.0, 1.0, 0.0);
-    vec3 right = normalize(cross(world_axis, up));
-    vec3 right_v = mat3(frame.view) * right;
-    vec3 up_v = mat3(frame.view) * cross(right, world_axis);
+    vec3 world_y = frame.view[1].xyz;
+    vec3 up = abs(dot(axis, world_y)) > 0.99 ? frame.view[2].xyz : world_y;
+    vec3 right_v = normalize(cross(axis, up));
+    vec3 up_v = cross(right_v, axis);
     vec3 q = p - l.position_range.xyz;
     float z = dot(q, axis);
     float c = l.direction_cos_outer.w;
