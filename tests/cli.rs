@@ -298,6 +298,12 @@ fn bench_and_devices_run_validation_clean() {
     for method in ["stencil", "backface", "fullscreen", "forward"] {
         assert!(rows.contains(method), "the sweep lacks {method}:\n{rows}");
     }
+    // The clustered row reports the CPU time its binning took.
+    let header: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "bin_median_ms").unwrap_or_else(|| panic!("no bin column: {rows}"));
+    let clustered = rows.lines().find(|l| l.starts_with("clustered,")).unwrap_or_else(|| panic!("{rows}"));
+    let bin: f64 = clustered.split(',').nth(col).unwrap().parse().unwrap();
+    assert!(bin > 0.0, "clustered binning took {bin} ms:\n{rows}");
     let o = vkdefer(&["devices"], &[]);
     assert_clean_success(&o, "devices");
     assert!(String::from_utf8_lossy(&o.stdout).starts_with("0: "), "{}", String::from_utf8_lossy(&o.stdout));

@@ -22,11 +22,15 @@ pub struct Row {
     pub gpu_min_ms: f64,
     pub gpu_max_ms: f64,
     pub cpu_median_ms: f64,
+    /// Median CPU ms of binning the lights into cluster lists (part of the CPU time; 0
+    /// without lists).
+    pub bin_median_ms: f64,
     /// (pass, median GPU ms)
     pub passes: Vec<(String, f64)>,
     /// Pixels shaded by point/spot lights (occlusion queries, one extra frame).
     pub shaded_fragments: u64,
-    /// Fragment-shader invocations of the point/spot light draws (pipeline statistics).
+    /// Fragment-shader invocations of the point/spot light draws (pipeline statistics; the
+    /// clustered method shades its lists in the base draw, which is counted instead).
     pub light_fs_invocations: u64,
 }
 
@@ -64,6 +68,7 @@ pub fn measure(device: &Arc<Device>, base: &Settings, scene: &Scene, cfg: &Bench
     }
     let mut gpu = Vec::new();
     let mut cpu = Vec::new();
+    let mut bin = Vec::new();
     let mut passes: Vec<(String, Vec<f64>)> = Vec::new();
     for _ in 0..cfg.frames.max(1) {
         let t = std::time::Instant::now();
@@ -71,6 +76,7 @@ pub fn measure(device: &Arc<Device>, base: &Settings, scene: &Scene, cfg: &Bench
         cpu.push(t.elapsed().as_secs_f64() * 1e3);
         let s = f.stats.context("no stats")?;
         gpu.push(s.gpu_total_ms);
+        bin.push(s.cluster_bin_ms);
         for (i, (name, ms)) in s.gpu_ms.into_iter().enumerate() {
             if passes.len() <= i {
                 passes.push((name, Vec::new()));
@@ -82,10 +88,11 @@ pub fn measure(device: &Arc<Device>, base: &Settings, scene: &Scene, cfg: &Bench
     // One more frame with the counters on, for the fragment counts behind the times.
     let mut counted = Renderer::new(device, &Settings { counters: true, ..timed.clone() }, scene)?;
     let stats = counted.render(cfg.width, cfg.height)?.stats.context("no stats")?;
+    let clustered = base.light_volumes == LightVolumes::Clustered && base.renderer == RendererKind::Deferred;
     let light_fs = stats
         .fragment_invocations
         .iter()
-        .filter(|(n, _)| n == "point_spot_lights" || n == "forward")
+        .filter(|(n, _)| n == "point_spot_lights" || n == "forward" || (clustered && n == "ambient_directional"))
         .map(|(_, v)| *v)
         .sum();
     let (lo, hi) = gpu.iter().fold((f64::MAX, 0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
@@ -99,6 +106,7 @@ pub fn measure(device: &Arc<Device>, base: &Settings, scene: &Scene, cfg: &Bench
         gpu_min_ms: lo,
         gpu_max_ms: hi,
         cpu_median_ms: median(&mut cpu),
+        bin_median_ms: median(&mut bin),
         passes: passes.into_iter().map(|(n, mut v)| (n, median(&mut v))).collect(),
         shaded_fragments: stats.shaded_fragments,
         light_fs_invocations: light_fs,
@@ -124,13 +132,14 @@ pub fn table(rows: &[Row]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{:<11} {:>6} {:>10} {:>9} {:>9} {:>10}  {:<40} {:>13} {:>13}",
+        "{:<11} {:>6} {:>10} {:>9} {:>9} {:>10} {:>7}  {:<40} {:>13} {:>13}",
         "method",
         "lights",
         "gpu med ms",
         "min",
         "max",
         "cpu med ms",
+        "bin ms",
         "per pass (median ms)",
         "shaded frags",
         "light FS inv"
@@ -139,13 +148,14 @@ pub fn table(rows: &[Row]) -> String {
         let passes = r.passes.iter().map(|(n, v)| format!("{n} {v:.1}")).collect::<Vec<_>>().join(", ");
         let _ = writeln!(
             out,
-            "{:<11} {:>6} {:>10.2} {:>9.2} {:>9.2} {:>10.2}  {:<40} {:>13} {:>13}",
+            "{:<11} {:>6} {:>10.2} {:>9.2} {:>9.2} {:>10.2} {:>7.2}  {:<40} {:>13} {:>13}",
             r.method,
             r.lights,
             r.gpu_median_ms,
             r.gpu_min_ms,
             r.gpu_max_ms,
             r.cpu_median_ms,
+            r.bin_median_ms,
             passes,
             r.shaded_fragments,
             r.light_fs_invocations
@@ -155,12 +165,12 @@ pub fn table(rows: &[Row]) -> String {
 }
 
 pub fn csv(rows: &[Row]) -> String {
-    let mut out = String::from("method,lights,width,height,frames,gpu_median_ms,gpu_min_ms,gpu_max_ms,cpu_median_ms,passes,shaded_fragments,light_fs_invocations\n");
+    let mut out = String::from("method,lights,width,height,frames,gpu_median_ms,gpu_min_ms,gpu_max_ms,cpu_median_ms,bin_median_ms,passes,shaded_fragments,light_fs_invocations\n");
     for r in rows {
         let passes = r.passes.iter().map(|(n, v)| format!("{n}={v:.3}")).collect::<Vec<_>>().join(";");
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{},{},{}",
+            "{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{}",
             r.method,
             r.lights,
             r.width,
@@ -170,6 +180,7 @@ pub fn csv(rows: &[Row]) -> String {
             r.gpu_min_ms,
             r.gpu_max_ms,
             r.cpu_median_ms,
+            r.bin_median_ms,
             passes,
             r.shaded_fragments,
             r.light_fs_invocations

@@ -198,6 +198,8 @@ pub struct FrameSlot {
     pub counts: LightCounts,
     /// Light indices in the cluster lists (the light-list reads of the traffic model).
     pub cluster_entries: usize,
+    /// CPU milliseconds this frame spent binning lights into the cluster lists.
+    pub cluster_bin_ms: f64,
     pub params: Option<FrameParams>,
     pub queries: Option<FrameQueries>,
     /// Objects this slot's last frame may still use; drained after its fence.
@@ -281,6 +283,7 @@ impl FrameSlot {
             _pool: pool,
             counts: LightCounts::default(),
             cluster_entries: 0,
+            cluster_bin_ms: 0.0,
             params: None,
             queries: match queries {
                 Some((decl, subpasses, counters)) => {
@@ -342,6 +345,7 @@ impl FrameSlot {
         self.counts =
             LightCounts { points: points.len() as u32, spots: spots.len() as u32, directional: dirs.len() as u32 };
         let all: Vec<GpuLight> = points.into_iter().chain(spots).chain(dirs).collect();
+        let binning = std::time::Instant::now();
         let lists = match params.clusters {
             Some(grid) => {
                 let proj = scene.camera.projection(extent.width as f32 / extent.height as f32);
@@ -350,6 +354,7 @@ impl FrameSlot {
             }
             None => ClusterLists::empty(),
         };
+        self.cluster_bin_ms = binning.elapsed().as_secs_f64() * 1e3;
         self.cluster_entries = lists.indices.len();
         let words = lists.to_words((self.counts.volumes(), self.counts.directional));
         let mut rewrite = false;

@@ -490,6 +490,7 @@ impl Renderer {
             stats.light_list_entries = slot.light_list_entries();
         }
         stats.extra_directional = slot.counts.directional;
+        stats.cluster_bin_ms = slot.cluster_bin_ms;
         stats.lights = params.scene_lights;
         Ok(Some(stats))
     }

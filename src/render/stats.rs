@@ -38,5 +38,7 @@ pub struct FrameStats {
     pub extra_directional: u32,
     /// Light indices read from the cluster lists by the clustered lighting pass (counters on).
     pub light_list_entries: u64,
+    /// CPU milliseconds spent binning the lights into the cluster lists (0 without lists).
+    pub cluster_bin_ms: f64,
     pub lights: usize,
 }
