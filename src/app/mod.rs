@@ -816,12 +816,18 @@ fn script_click(s: &mut State, label: &str, at: u64) -> Result<()> {
     if s.frame != at && s.frame != at + 1 {
         return Ok(());
     }
-    let Some(rect) = o.widgets.iter().find(|(l, _)| l == label).map(|(_, r)| *r) else {
-        bail!("no overlay widget {label:?} (have: {:?})", o.widgets.iter().map(|(l, _)| l).collect::<Vec<_>>())
-    };
-    let pos = rect.left_center() + egui::vec2(8.0, 0.0);
     let pressed = s.frame == at;
+    let pos = match o.pressed_at.take() {
+        Some(pos) if !pressed => pos,
+        _ => {
+            let Some(rect) = o.widgets.iter().find(|(l, _)| l == label).map(|(_, r)| *r) else {
+                bail!("no overlay widget {label:?} (have: {:?})", o.widgets.iter().map(|(l, _)| l).collect::<Vec<_>>())
+            };
+            rect.left_center() + egui::vec2(8.0, 0.0)
+        }
+    };
     if pressed {
+        o.pressed_at = Some(pos);
         o.injected.push(egui::Event::PointerMoved(pos));
         eprintln!("demo: click {label} at {:.0},{:.0}", pos.x, pos.y);
     }

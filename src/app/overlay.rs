@@ -224,6 +224,8 @@ pub struct Overlay {
     pub widgets: Vec<(String, egui::Rect)>,
     /// Events to feed egui with the next frame's input (scripted clicks).
     pub injected: Vec<egui::Event>,
+    /// Where the scripted click being made was pressed (released there too).
+    pub pressed_at: Option<egui::Pos2>,
     random_lights: usize,
     device: Arc<Device>,
 }
@@ -318,6 +320,7 @@ impl Overlay {
             panel: None,
             widgets: Vec::new(),
             injected: Vec::new(),
+            pressed_at: None,
             random_lights,
             device: device.clone(),
         })
@@ -491,8 +494,8 @@ impl Drop for Overlay {
     }
 }
 
-/// The panels: profiling (open), settings and camera (closed until clicked: on a CPU
-/// rasterizer the overlay's cost is the panel's area, so it starts short).
+/// The panels: settings and camera (closed until clicked: on a CPU rasterizer the overlay's
+/// cost is the panel's area, so it starts short), then profiling (open).
 fn panels(
     ui: &mut egui::Ui,
     snap: &Snapshot,
@@ -506,7 +509,8 @@ fn panels(
         widgets.push((title.to_string(), r.header_response.rect));
     };
     let mut named = Vec::new();
-    section(ui, "Profiling", true, &mut |ui| profiling(ui, snap, history));
+    // Settings and Camera first: their headers keep their place while the profiling numbers
+    // change height from frame to frame (a click lands where it was aimed).
     section(ui, "Settings", false, &mut |ui| settings(ui, snap, random_lights, actions, &mut named));
     section(ui, "Camera", false, &mut |ui| {
         let c = &snap.camera;
@@ -520,6 +524,7 @@ fn panels(
             actions.push(Action::CopyCamera);
         }
     });
+    section(ui, "Profiling", true, &mut |ui| profiling(ui, snap, history));
     widgets.append(&mut named);
 }
 
