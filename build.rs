@@ -3,8 +3,15 @@
 //! * `#include "x.glsl"` resolves against the including file's folder, then `shaders/common/`.
 //! * A shader that includes `gbuffer.glsl` is compiled once per G-buffer preset, with
 //!   `GBUFFER_<PRESET>` defined; its key gets a `#preset` suffix.
+//! * A shader whose `// variants:` line has `cookies` is also compiled with `SPOT_COOKIES`
+//!   defined (spot-light cookies applied by the light function); that key gets a `+cookies`
+//!   suffix (after the preset's).
 //! * Every profile gets optimized SPIR-V (what the tests validate is what ships); debug
 //!   builds also carry debug info.
+//! * `msaa` in the `// variants:` line adds a variant with `MSAA` defined (key suffix
+//!   `#msaa`, after the cookies'), `per-sample` one with `MSAA` + `PER_SAMPLE`
+//!   (`#msaa-sample`), the per-sample shading of MSAA complex pixels; `msaa-only` compiles
+//!   the `#msaa` variant alone. The words combine: `// variants: cookies msaa per-sample`.
 //! * A compile error fails the build with `shaders/<file>:<line>: <message>`.
 //! * `OUT_DIR/shaders.rs` holds a table of `(key, bytes)` the crate embeds.
 
@@ -44,12 +51,18 @@ fn main() {
             _ => continue,
         };
         let text = fs::read_to_string(path).unwrap();
-        let variants: Vec<Option<&str>> = if uses_gbuffer(&text, &shader_dir) {
+        let presets: Vec<Option<&str>> = if uses_gbuffer(&text, &shader_dir) {
             GBUFFER_PRESETS.iter().map(|p| Some(*p)).collect()
         } else {
             vec![None]
         };
-        for variant in variants {
+        let cookie_variants: &[bool] = if variant_words(&text).contains(&"cookies") { &[false, true] } else { &[false] };
+        let variants: Vec<(Option<&str>, bool, Msaa)> = presets
+            .iter()
+            .flat_map(|&p| cookie_variants.iter().map(move |&c| (p, c)))
+            .flat_map(|(p, c)| msaa_variants(&text).into_iter().map(move |m| (p, c, m)))
+            .collect();
+        for (variant, cookies, msaa) in variants {
             let included = std::rc::Rc::new(std::cell::RefCell::new(BTreeSet::new()));
             let mut opts = shaderc::CompileOptions::new().unwrap();
             opts.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
@@ -64,6 +77,15 @@ fn main() {
             }
             if let Some(preset) = variant {
                 opts.add_macro_definition(&format!("GBUFFER_{}", preset.to_uppercase()), Some("1"));
+            }
+            if cookies {
+                opts.add_macro_definition("SPOT_COOKIES", Some("1"));
+            }
+            if msaa != Msaa::Off {
+                opts.add_macro_definition("MSAA", Some("1"));
+            }
+            if msaa == Msaa::PerSample {
+                opts.add_macro_definition("PER_SAMPLE", Some("1"));
             }
             let common = shader_dir.join("common");
             let sd = shader_dir.clone();
@@ -92,16 +114,19 @@ fn main() {
                             println!("cargo:warning=shaders/{line}");
                         }
                     }
-                    let key = match variant {
+                    let mut key = match variant {
                         Some(p) => format!("{rel}#{p}"),
                         None => rel.clone(),
-                    };
-                    let file = out_dir.join(format!("{}.spv", key.replace(['/', '#'], "_")));
+                    } + if cookies { "+cookies" } else { "" };
+                    key.push_str(msaa.suffix());
+                    let file = out_dir.join(format!("{}.spv", key.replace(['/', '#', '+'], "_")));
                     fs::write(&file, artifact.as_binary_u8()).unwrap();
                     writeln!(table, "    ({key:?}, include_bytes!({:?})),", file.display().to_string()).unwrap();
                 }
                 Err(e) => {
-                    let v = variant.map(|p| format!(" [preset {p}]")).unwrap_or_default();
+                    let v = variant.map(|p| format!(" [preset {p}]")).unwrap_or_default()
+                        + if cookies { " [cookies]" } else { "" }
+                        + msaa.suffix();
                     for line in e.to_string().lines().filter(|l| !l.trim().is_empty()) {
                         errors.push(format!("shaders/{}{v}", line.trim()));
                     }
@@ -121,6 +146,47 @@ fn main() {
     }
     table.push_str("];\n");
     fs::write(out_dir.join("shaders.rs"), table).unwrap();
+}
+
+/// The MSAA variant a shader is compiled as.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Msaa {
+    Off,
+    /// `MSAA` defined: multisampled inputs, shaded once per pixel.
+    On,
+    /// `MSAA` and `PER_SAMPLE` defined: shaded per sample (`gl_SampleID`).
+    PerSample,
+}
+
+impl Msaa {
+    fn suffix(self) -> &'static str {
+        match self {
+            Msaa::Off => "",
+            Msaa::On => "#msaa",
+            Msaa::PerSample => "#msaa-sample",
+        }
+    }
+}
+
+/// The words of a shader's `// variants:` line (none without one).
+fn variant_words(text: &str) -> Vec<&str> {
+    text.lines().find_map(|l| l.trim().strip_prefix("// variants:")).unwrap_or("").split_whitespace().collect()
+}
+
+/// The MSAA variants a shader's `// variants:` line asks for (always the plain one).
+fn msaa_variants(text: &str) -> Vec<Msaa> {
+    let words = variant_words(text);
+    if words.contains(&"msaa-only") {
+        return vec![Msaa::On];
+    }
+    let mut v = vec![Msaa::Off];
+    if words.contains(&"msaa") {
+        v.push(Msaa::On);
+    }
+    if words.contains(&"per-sample") {
+        v.push(Msaa::PerSample);
+    }
+    v
 }
 
 fn collect(dir: &Path, out: &mut Vec<PathBuf>) {

@@ -181,10 +181,20 @@ pub enum DebugView {
     Ao = 9,
     /// The bloom term added to the image, before exposure; needs bloom on.
     Bloom = 10,
+    /// MSAA complex pixels (samples differ: shaded per sample) red over the dimmed image;
+    /// needs `--msaa` above 1.
+    #[serde(rename = "complex-pixels")]
+    Complex = 11,
+    /// The sun's shadow cascade of each pixel tinted (1 red, 2 green, 3 blue, 4 yellow; grey:
+    /// none) over its grey-scale albedo; needs shadows on and the deferred renderer.
+    ShadowCascades = 12,
+    /// The shadow atlas, fitted to the window: each map's depth (white: the far plane,
+    /// darker: nearer casters); needs shadows on and the deferred renderer.
+    ShadowAtlas = 13,
 }
 
 impl DebugView {
-    pub const ALL: [DebugView; 11] = [
+    pub const ALL: [DebugView; 14] = [
         DebugView::Final,
         DebugView::Albedo,
         DebugView::Normal,
@@ -196,6 +206,9 @@ impl DebugView {
         DebugView::LightHeat,
         DebugView::Ao,
         DebugView::Bloom,
+        DebugView::Complex,
+        DebugView::ShadowCascades,
+        DebugView::ShadowAtlas,
     ];
 
     /// Views that replace lighting by a decoded G-buffer target.
@@ -208,7 +221,13 @@ impl DebugView {
 
     /// Views drawn by the lighting subpass's debug pipeline instead of the lights.
     pub fn replaces_lighting(self) -> bool {
-        self.shows_gbuffer() || self == DebugView::Ao
+        self.shows_gbuffer()
+            || matches!(self, DebugView::Ao | DebugView::Complex | DebugView::ShadowCascades | DebugView::ShadowAtlas)
+    }
+
+    /// The views of the shadow maps.
+    pub fn shows_shadows(self) -> bool {
+        matches!(self, DebugView::ShadowCascades | DebugView::ShadowAtlas)
     }
 
     /// The setting a view needs, when it is off: a message for the user.
@@ -218,12 +237,21 @@ impl DebugView {
                 Some("the AO view needs SSAO on (--ssao on) and the deferred renderer")
             }
             DebugView::Bloom if !s.bloom.enabled => Some("the bloom view needs bloom on (--bloom on)"),
+            DebugView::Complex if s.msaa < 2 || s.renderer != RendererKind::Deferred => {
+                Some("the complex-pixel view needs MSAA on (--msaa 4) and the deferred renderer")
+            }
+            DebugView::ShadowCascades | DebugView::ShadowAtlas
+                if !s.shadows.enabled || s.renderer != RendererKind::Deferred =>
+            {
+                Some("the shadow views need shadows on (--shadows on) and the deferred renderer")
+            }
             _ => None,
         }
     }
 
     pub fn next(self) -> DebugView {
-        DebugView::ALL[(self as usize + 1) % DebugView::ALL.len()]
+        let i = DebugView::ALL.iter().position(|&v| v == self).unwrap_or(0);
+        DebugView::ALL[(i + 1) % DebugView::ALL.len()]
     }
 }
 
@@ -243,6 +271,9 @@ impl Choice for DebugView {
             DebugView::LightHeat => "light-heat",
             DebugView::Ao => "ao",
             DebugView::Bloom => "bloom",
+            DebugView::Complex => "complex-pixels",
+            DebugView::ShadowCascades => "shadow-cascades",
+            DebugView::ShadowAtlas => "shadow-atlas",
         }
     }
     fn help(self) -> &'static str {
@@ -257,6 +288,13 @@ impl Choice for DebugView {
             DebugView::LightHeat => "How many lights shade each pixel (0 black, 64 white)",
             DebugView::Ao => "The blurred SSAO term (white: unoccluded); needs SSAO on",
             DebugView::Bloom => "The bloom term added to the image, before exposure; needs bloom on",
+            DebugView::Complex => "MSAA complex pixels (shaded per sample) in red; needs --msaa 2, 4 or 8",
+            DebugView::ShadowCascades => {
+                "The sun's shadow cascade per pixel tinted (1 red, 2 green, 3 blue, 4 yellow); needs shadows on"
+            }
+            DebugView::ShadowAtlas => {
+                "The shadow atlas fitted to the window, depth per map (white: far plane); needs shadows on"
+            }
         }
     }
 }
@@ -288,6 +326,40 @@ impl Choice for Antialias {
     }
 }
 choice_str!(Antialias);
+
+/// Which pixels of a multisampled frame the lighting shades once per sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MsaaShading {
+    /// Complex pixels only (their samples differ in depth or normal: marked in a stencil
+    /// bit); every other pixel is shaded once from its first sample.
+    #[default]
+    Edges,
+    /// Every sample of every pixel (the comparison baseline).
+    All,
+}
+
+impl Choice for MsaaShading {
+    const VARIANTS: &'static [Self] = &[MsaaShading::Edges, MsaaShading::All];
+    fn name(self) -> &'static str {
+        match self {
+            MsaaShading::Edges => "edges",
+            MsaaShading::All => "all",
+        }
+    }
+    fn help(self) -> &'static str {
+        match self {
+            MsaaShading::Edges => {
+                "Per sample only where the samples differ (edge pixels, marked in a stencil bit); once elsewhere"
+            }
+            MsaaShading::All => "Every sample of every pixel (the baseline edge detection is compared with)",
+        }
+    }
+}
+choice_str!(MsaaShading);
+
+/// Sample counts `--msaa` accepts (the device may allow fewer: checked per format).
+pub const MSAA_COUNTS: [u32; 4] = [1, 2, 4, 8];
 
 /// Tonemapping operator of the resolve subpass.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -353,11 +425,18 @@ pub struct ShadowSettings {
     pub cascades: u32,
     /// Width and height of one shadow map (one cascade or one spot light's tile).
     pub size: u32,
+    /// Point and spot lights with a shadow map per frame, chosen by estimated screen
+    /// contribution (`render::shadows::select`); the sun's cascades do not count.
+    pub budget: u32,
+    /// Keep the map of a light that did not move (and of a cascade whose box did not move)
+    /// instead of rendering it again (`render::shadows::TileCache`); off: every map renders
+    /// every frame.
+    pub cache: bool,
 }
 
 impl Default for ShadowSettings {
     fn default() -> Self {
-        ShadowSettings { enabled: false, cascades: 4, size: 2048 }
+        ShadowSettings { enabled: false, cascades: 4, size: 2048, budget: 4, cache: true }
     }
 }
 
@@ -474,6 +553,10 @@ pub struct Settings {
     pub bloom: BloomSettings,
     pub shadows: ShadowSettings,
     pub aa: Antialias,
+    /// Samples per pixel of the G-buffer, depth/stencil and accumulation (1: no MSAA; one of
+    /// [`MSAA_COUNTS`]). The resolve tonemaps each sample before averaging.
+    pub msaa: u32,
+    pub msaa_shading: MsaaShading,
     /// Draw every point and spot light as a small emissive sphere (its radiance).
     pub bulbs: bool,
     /// Keep G-buffer and depth for readback.
@@ -502,6 +585,8 @@ impl Default for Settings {
             bloom: BloomSettings::default(),
             shadows: ShadowSettings::default(),
             aa: Antialias::None,
+            msaa: 1,
+            msaa_shading: MsaaShading::Edges,
             bulbs: false,
             capture: false,
             debug_view: DebugView::Final,
@@ -528,6 +613,7 @@ mod tests {
         names_are_serde_names::<RendererKind>();
         names_are_serde_names::<Preset>();
         names_are_serde_names::<LightVolumes>();
+        names_are_serde_names::<MsaaShading>();
         names_are_serde_names::<DebugView>();
         names_are_serde_names::<Antialias>();
         names_are_serde_names::<Tonemap>();

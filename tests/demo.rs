@@ -177,7 +177,7 @@ fn demo_survives_resizes_and_matches_headless_renders() {
     // The other views show something else than the final image.
     let fin = load(&views.join("final.png"));
     assert!(compare(&fin, &presented, 1).0 <= 2, "the final view is the presented image");
-    for v in ["accumulation", "light-volumes", "light-heat", "ao", "bloom"] {
+    for v in ["accumulation", "light-volumes", "light-heat", "ao", "bloom", "shadow-cascades", "shadow-atlas"] {
         let img = load(&views.join(format!("{v}.png")));
         assert!(compare(&img, &fin, 8).1 > 0.01, "view {v} looks like the final image");
     }
@@ -393,4 +393,19 @@ fn overlay_copies_the_camera_as_a_scene_file_block() {
     let (dl, wl) = (d.iter().map(|x| x * x).sum::<f64>().sqrt(), (2.5f64 * 2.5 + 64.0).sqrt());
     assert!((0..3).all(|i| (d[i] / dl - want[i] / wl).abs() < 2e-3), "{block}");
     assert_eq!((c["fov"].as_float(), c["near"].as_float()), (Some(60.0), Some(0.05)), "{block}");
+}
+
+#[test]
+fn demo_switches_msaa_live_with_key_m() {
+    // M steps to the next sample count the device allows (lavapipe: 1 -> 4), through the
+    // scripted resizes; the last frame is the headless render at that count, which differs
+    // from the single-sampled frame (its edges are anti-aliased).
+    let out = tmp("msaa-probe").join("probe.png");
+    let probe =
+        vkdefer(&["render", "--msaa", "2", "--width", "8", "--height", "8", "--out", out.to_str().unwrap()], None);
+    let n = if probe.status.success() { "2" } else { "4" };
+    let (stderr, _) = scripted_demo("msaa", 40, &["--key-script", "M"], &["--msaa", n]);
+    assert!(stderr.contains(&format!("demo: MSAA {n}x")), "no MSAA switch in: {stderr}");
+    let apart = settings_apart("msaa-apart", &["--msaa", n], &[]);
+    assert!(apart > 0.005, "MSAA changes only {:.3}% of the pixels", apart * 100.0);
 }

@@ -1,6 +1,8 @@
 //! Shadows: analytic footprints of a box over the ground for the sun (cascades) and for a spot
 //! light, and of boxes on the six cube faces of a point light, no acne on an unoccluded plane at grazing and steep light, the shadow of a box
-//! touching its base, deferred == forward with shadows, and the atlas size limit.
+//! touching its base, deferred == forward with shadows, the atlas size limit, the shadow
+//! budget's choice, kept static maps, cascade continuity and stability under sub-texel
+//! camera moves.
 //!
 //! Lit and shadowed are told apart from the HDR accumulation: each scene renders with
 //! shadows on and off (the scenes have no ambient light), and a pixel is shadowed where the
@@ -14,7 +16,11 @@ use vkdefer::render::{RenderedFrame, RendererKind, Settings, ShadowSettings};
 use vkdefer::scene::{Attenuation, Camera, Light, LightKind, Material, MeshData, Scene};
 
 fn settings(on: bool, size: u32) -> Settings {
-    Settings { capture: true, shadows: ShadowSettings { enabled: on, cascades: 4, size }, ..Default::default() }
+    Settings {
+        capture: true,
+        shadows: ShadowSettings { enabled: on, size, ..Default::default() },
+        ..Default::default()
+    }
 }
 
 /// An axis-aligned box: (min, max).
@@ -276,7 +282,8 @@ fn deferred_matches_forward_with_shadows() {
         *radius = Some(6.0);
     }
     s.lights.push(point);
-    let on = Settings { shadows: ShadowSettings { enabled: true, cascades: 4, size: 1024 }, ..Default::default() };
+    let on =
+        Settings { shadows: ShadowSettings { enabled: true, size: 1024, ..Default::default() }, ..Default::default() };
     let deferred = gpu.render(&on, &s, w, h);
     let forward = gpu.render(&Settings { renderer: RendererKind::Forward, ..on.clone() }, &s, w, h);
     let d = diff(&deferred.image, &forward.image, |_, _| true);
@@ -297,7 +304,8 @@ fn deferred_matches_forward_with_shadows() {
 fn oversized_shadow_atlas_names_the_limit() {
     let gpu = Gpu::new();
     let s = scene(top_camera(), 40.0, None, Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0));
-    let st = Settings { shadows: ShadowSettings { enabled: true, cascades: 4, size: 16384 }, ..Default::default() };
+    let st =
+        Settings { shadows: ShadowSettings { enabled: true, size: 16384, ..Default::default() }, ..Default::default() };
     let err = match vkdefer::render::Renderer::new(&gpu.device, &st, &s) {
         Ok(_) => panic!("a 65536-wide atlas was accepted"),
         Err(e) => e.to_string(),
@@ -376,5 +384,410 @@ fn point_shadow_footprints_on_the_six_cube_faces() {
         worst = worst.min(frac);
     }
     assert!(worst >= 0.98, "point light: the worst face agrees on {:.2}% of its pixels", worst * 100.0);
+    gpu.finish();
+}
+
+/// The shadow budget picks by estimated screen contribution: two spot lights, each over a box
+/// of its own, a near bright one (left) and a far dim one (right). With a budget of 1 the
+/// near one's box casts a shadow and the far one's does not; with 2 both do (so the far one
+/// has a shadow to lose). Shadowed: the light's contribution below half, among the pixels
+/// the light reaches (a twentieth of its peak or more).
+#[test]
+fn shadow_budget_picks_the_near_bright_light() {
+    let gpu = Gpu::new();
+    let (w, h) = (240, 150);
+    let camera = Camera { position: Vec3::new(0.0, 7.0, 9.0), target: Vec3::new(0.0, 0.0, -1.0), ..Default::default() };
+    let near_box: Aabb = (Vec3::new(-2.9, 0.8, 1.5), Vec3::new(-1.9, 1.2, 2.5));
+    let far_box: Aabb = (Vec3::new(2.5, 0.8, -6.7), Vec3::new(3.7, 1.2, -5.5));
+    let mut s = scene(camera, 40.0, Some(near_box), spot(Vec3::new(-2.5, 4.0, 2.1), Vec3::NEG_Y, 30.0, 8.0));
+    let cube = s.add_mesh(MeshData::cube());
+    let m = Mat4::from_scale_rotation_translation(
+        far_box.1 - far_box.0,
+        glam::Quat::IDENTITY,
+        (far_box.0 + far_box.1) * 0.5,
+    );
+    s.add_object(cube, s.objects[1].material, m);
+    let mut dim = spot(Vec3::new(3.2, 4.0, -6.2), Vec3::NEG_Y, 30.0, 8.0);
+    dim.intensity = 3.0;
+    s.lights.push(dim);
+    let side = |x: u32, y: u32| {
+        let (o, d) = s.camera.ray(x as f32, y as f32, w, h);
+        (o + d * (-o.y / d.y)).x < 0.5
+    };
+    let count = |budget: u32| {
+        let st = |on: bool| Settings {
+            shadows: ShadowSettings { budget, ..settings(on, 512).shadows },
+            ..settings(on, 512)
+        };
+        let (on, off) = (gpu.render(&st(true), &s, w, h), gpu.render(&st(false), &s, w, h));
+        let mut lum = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                lum.push((x, y, luminance(&on, x, y), luminance(&off, x, y)));
+            }
+        }
+        let peak = |left: bool| lum.iter().filter(|p| side(p.0, p.1) == left).map(|p| p.3).fold(0.0, f32::max);
+        let (pl, pr) = (peak(true), peak(false));
+        let (mut left, mut right) = (0, 0);
+        for &(x, y, on, off) in &lum {
+            let (left_side, peak) = if side(x, y) { (true, pl) } else { (false, pr) };
+            if off > peak * 0.05 && on < off * 0.5 {
+                if left_side {
+                    left += 1
+                } else {
+                    right += 1
+                }
+            }
+        }
+        (left, right)
+    };
+    let one = count(1);
+    let two = count(2);
+    eprintln!("shadowed pixels (near side, far side): budget 1 {one:?}, budget 2 {two:?}");
+    assert!(one.0 > 100 && one.1 == 0, "budget 1 must shadow the near bright light only: {one:?}");
+    assert!(two.0 > 100 && two.1 > 20, "budget 2 must shadow both: {two:?}");
+    gpu.finish();
+}
+
+/// Static maps are kept: a second frame of a static scene renders no shadow tile and records
+/// no caster draw (the counts of `FrameStats`), and its image is identical to the first;
+/// moving one spot light renders its tile only (and the image then equals a fresh renderer's
+/// frame of the moved scene, so the kept tiles hold the right maps); with the cache off every
+/// tile renders every frame.
+#[test]
+fn static_shadow_maps_are_kept() {
+    let gpu = Gpu::new();
+    let (w, h) = (160, 96);
+    let mut s = vkdefer::scene::builtin::basic_scene();
+    s.lights.push(spot(Vec3::new(-2.0, 3.5, 2.0), Vec3::new(0.4, -1.0, -0.5), 35.0, 10.0));
+    let mut point = Light::point(Vec3::new(0.8, 1.6, 2.2), Vec3::new(1.0, 0.8, 0.5), 3.0, Attenuation::default());
+    if let LightKind::Point { radius, .. } = &mut point.kind {
+        *radius = Some(6.0);
+    }
+    s.lights.push(point);
+    let st = Settings { stats: true, ..settings(true, 512) };
+    let counts = |f: &RenderedFrame| {
+        let st = f.stats.as_ref().expect("stats on");
+        (st.shadow_tiles_rendered, st.shadow_tiles_cached, st.shadow_draws)
+    };
+    let accum = |f: &RenderedFrame| f.capture("accum").expect("accum captured").bytes.clone();
+    let mut r = vkdefer::render::Renderer::new(&gpu.device, &st, &s).expect("renderer");
+    let first = r.render(w, h).expect("render");
+    let second = r.render(w, h).expect("render");
+    // Sun: 4 cascades, spot: 1 tile, point: 6 faces.
+    let (rendered, cached, draws) = counts(&first);
+    eprintln!("first frame {:?}, second {:?}", counts(&first), counts(&second));
+    assert_eq!((rendered, cached), (11, 0), "the first frame renders every tile");
+    assert!(draws > 11, "the first frame draws casters ({draws})");
+    assert_eq!(counts(&second), (0, 11, 0), "a static scene's second frame renders no tile");
+    assert!(accum(&first) == accum(&second), "the kept maps change the image");
+
+    // Move the spot light: its tile renders, no other.
+    let moved = Vec3::new(-1.6, 3.5, 2.2);
+    for l in &mut r.scene_mut().lights {
+        if let LightKind::Spot { position, .. } = &mut l.kind {
+            *position = moved;
+        }
+    }
+    let third = r.render(w, h).expect("render");
+    let (rendered, cached, draws) = counts(&third);
+    assert_eq!((rendered, cached), (1, 10), "moving the spot light renders its tile only");
+    assert!(draws > 0);
+    assert!(accum(&third) != accum(&second), "the moved light changes the image");
+    drop(r);
+    let mut fresh_scene = s.clone();
+    if let LightKind::Spot { position, .. } = &mut fresh_scene.lights[1].kind {
+        *position = moved;
+    }
+    let fresh = gpu.render(&st, &fresh_scene, w, h);
+    assert!(accum(&fresh) == accum(&third), "kept maps differ from freshly rendered ones");
+
+    // Cache off: every tile renders again.
+    let off = Settings { shadows: ShadowSettings { cache: false, ..st.shadows }, ..st.clone() };
+    let mut r = vkdefer::render::Renderer::new(&gpu.device, &off, &s).expect("renderer");
+    let a = r.render(w, h).expect("render");
+    let b = r.render(w, h).expect("render");
+    assert_eq!(counts(&a).0, 11);
+    assert_eq!(counts(&b), counts(&a), "with the cache off the second frame renders every tile");
+    assert!(accum(&a) == accum(&first));
+    drop(r);
+    gpu.assert_clean();
+    gpu.finish();
+}
+
+/// The sun's shadow edge of a long straight wall on a long ground plane, seen along the wall
+/// from the shadow side, one image row at a time (a row is a line of constant world z: the
+/// camera has no yaw or roll). Per row: the rendered edge (where the visibility crosses 0.5,
+/// interpolated between pixels, searched from the wall's base to 8 px past the analytic
+/// edge) minus the analytic edge (the ray through the row that meets the ground on the
+/// edge line), in pixels, with the row's view depth and the world size of a pixel there.
+struct EdgeRow {
+    y: u32,
+    depth: f32,
+    offset_px: f32,
+}
+
+const WALL: Aabb = (Vec3::new(-0.15, 0.0, -150.0), Vec3::new(0.15, 1.5, 2.0));
+/// The sun shines towards +x and down: the wall's shadow on the ground ends at x = EDGE_X.
+const SUN_FOR_EDGE: Vec3 = Vec3::new(0.7, -1.0, 0.0);
+const EDGE_X: f32 = 0.15 + 1.5 * 0.7;
+
+fn edge_camera(dx: f32) -> Camera {
+    Camera {
+        position: Vec3::new(4.0 + dx, 6.0, 10.0),
+        target: Vec3::new(4.0 + dx, 0.0, -30.0),
+        fov_y_deg: 40.0,
+        ..Default::default()
+    }
+}
+
+/// Renders the wall scene from `camera` (shadow maps of `size`) and measures its edge in
+/// every row whose analytic edge lies 4..w-8 px and at least 5 px right of the wall's base;
+/// also returns the frame's cascade splits.
+fn measure_edge(gpu: &Gpu, camera: Camera, size: u32, w: u32, h: u32) -> (Vec<EdgeRow>, [f32; 4]) {
+    let s = scene(camera, 300.0, Some(WALL), Light::directional(SUN_FOR_EDGE, Vec3::ONE, 1.0));
+    let mut r = vkdefer::render::Renderer::new(&gpu.device, &settings(true, size), &s).expect("renderer");
+    let on = r.render(w, h).expect("render");
+    let splits = r.shadow_frame().expect("a slot").uniforms.splits;
+    drop(r);
+    let off = gpu.render(&settings(false, size), &s, w, h);
+    gpu.assert_clean();
+    let ground_x = |x: f32, y: u32| {
+        let (o, d) = s.camera.ray(x, y as f32, w, h);
+        (d.y < -1e-4).then(|| o + d * (-o.y / d.y))
+    };
+    // The column (continuous) whose ray meets the ground at world x = `target`.
+    let column_of = |target: f32, y: u32| {
+        let (mut lo, mut hi) = (0.0f32, w as f32);
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            match ground_x(mid, y) {
+                Some(p) if p.x < target => lo = mid,
+                _ => hi = mid,
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let forward = (s.camera.target - s.camera.position).normalize();
+    let mut rows = Vec::new();
+    for y in 0..h {
+        let Some(centre) = ground_x(w as f32 * 0.5, y) else { continue };
+        let (xa, base) = (column_of(EDGE_X, y), column_of(WALL.1.x, y));
+        if xa < 4.0 || xa > w as f32 - 8.0 || xa - base < 5.0 {
+            continue;
+        }
+        let vis = |x: u32| {
+            let lo = luminance(&off, x, y);
+            if lo > 0.0 {
+                luminance(&on, x, y) / lo
+            } else {
+                1.0
+            }
+        };
+        let (from, to) = ((base.ceil() as u32 + 1).min(w - 2), ((xa + 8.0) as u32).min(w - 2));
+        let Some(c) = (from..to).find(|&c| vis(c) < 0.5 && vis(c + 1) >= 0.5) else { continue };
+        let (a, b) = (vis(c), vis(c + 1));
+        let xr = c as f32 + (0.5 - a) / (b - a);
+        rows.push(EdgeRow { y, depth: (centre - s.camera.position).dot(forward), offset_px: xr - xa });
+    }
+    (rows, splits)
+}
+
+/// Least-squares line through (y, offset) points, evaluated at `at`.
+fn fit_at(points: &[(f32, f32)], at: f32) -> f32 {
+    let n = points.len() as f32;
+    let (sx, sy) = points.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0, b + p.1));
+    let (mx, my) = (sx / n, sy / n);
+    let sxx: f32 = points.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
+    let sxy: f32 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let slope = if sxx > 1e-6 { sxy / sxx } else { 0.0 };
+    my + slope * (at - mx)
+}
+
+/// Cascade continuity: a 1.5 m wall 152 m long on a 300 m ground plane, its shadow edge
+/// seen over all four cascades. The check: at each cascade boundary (the row where the view
+/// depth crosses the split), lines fitted to the edge's offset from the analytic edge over
+/// the 10 measured rows on each side agree within 0.5 px at the boundary, and every row's
+/// edge lies within 2 px of the analytic one (2048² maps, 256x256 image). Boundaries too far
+/// away to resolve the edge (the shadow band narrower than 5 px) are skipped; at least two
+/// must be measured.
+#[test]
+fn cascade_boundaries_keep_shadow_edges_continuous() {
+    let gpu = Gpu::new();
+    let (w, h) = (256, 256);
+    let (rows, splits) = measure_edge(&gpu, edge_camera(0.0), 2048, w, h);
+    assert!(rows.len() > 80, "too few rows with a measurable edge ({})", rows.len());
+    let worst = rows.iter().map(|r| r.offset_px.abs()).fold(0.0, f32::max);
+    eprintln!("{} rows, splits {splits:?}, worst offset {worst:.2} px", rows.len());
+    let mut boundaries = 0;
+    for &split in &splits[..3] {
+        // Rows go from far (top) to near (bottom): the far side first.
+        let far: Vec<(f32, f32)> =
+            rows.iter().filter(|r| r.depth >= split).rev().take(10).map(|r| (r.y as f32, r.offset_px)).collect();
+        let near: Vec<(f32, f32)> =
+            rows.iter().filter(|r| r.depth < split).take(10).map(|r| (r.y as f32, r.offset_px)).collect();
+        if far.len() < 6 || near.len() < 6 {
+            eprintln!("split {split:.1} m: not enough rows on both sides ({} far, {} near)", far.len(), near.len());
+            continue;
+        }
+        let at = 0.5 * (far[0].0 + near[0].0);
+        let jump = (fit_at(&far, at) - fit_at(&near, at)).abs();
+        eprintln!("split {split:.1} m at row {at}: edge offset jumps {jump:.2} px");
+        assert!(jump <= 0.5, "the shadow edge jumps {jump:.2} px at the cascade boundary at {split:.1} m");
+        boundaries += 1;
+    }
+    assert!(boundaries >= 2, "only {boundaries} cascade boundaries were measurable");
+    assert!(worst <= 2.0, "the shadow edge strays {worst:.2} px from the analytic edge");
+    gpu.finish();
+}
+
+/// Stability: a camera looking straight down at a box's shadow moves sideways by exactly
+/// the world width of one pixel, three times: each move is a sub-texel move (the pixel is
+/// narrower than the texel of the cascade the ground falls in; checked), and the image
+/// then shifts by exactly one pixel, so pixel (x, y) of move k sees the ground point pixel
+/// (x + k, y) saw before the moves. The shadow (the visibility, on/off) at every such pair
+/// agrees within 0.02: the texel-snapped cascades did not move. (Without the snap the texel
+/// grid moves with the camera and the filtered edges shift by a fraction of a texel: the
+/// visibility of edge pixels then differs by up to several tenths.)
+#[test]
+fn sub_texel_camera_moves_keep_shadow_edges_still() {
+    let gpu = Gpu::new();
+    let (w, h) = (256, 256);
+    let height = 20.0;
+    let fov = 30.0f32;
+    let pixel = 2.0 * height * (fov.to_radians() * 0.5).tan() / h as f32;
+    let camera = |k: u32| {
+        let x = 0.3 + k as f32 * pixel;
+        Camera {
+            position: Vec3::new(x, height, 0.8),
+            target: Vec3::new(x, 0.0, 0.8),
+            up: Vec3::NEG_Z,
+            fov_y_deg: fov,
+            near: 0.05,
+        }
+    };
+    let dir = Vec3::new(0.5, -1.0, 0.35).normalize();
+    let frames: Vec<Vec<(f32, f32)>> = (0..4)
+        .map(|k| {
+            let s = scene(camera(k), 40.0, Some(HOVERING), Light::directional(dir, Vec3::ONE, 1.0));
+            if k == 0 {
+                let mut r = vkdefer::render::Renderer::new(&gpu.device, &settings(true, 256), &s).expect("renderer");
+                r.render(w, h).expect("render");
+                let u = r.shadow_frame().expect("a slot").uniforms;
+                let c = u.splits.iter().position(|&d| height < d).expect("in a cascade");
+                eprintln!("pixel {pixel:.4} m, texel of cascade {c}: {:.4} m", u.texel[c][0]);
+                assert!(pixel < 0.7 * u.texel[c][0], "the one-pixel step is not a sub-texel move");
+            }
+            visibility(&gpu, &s, 256, w, h)
+        })
+        .collect();
+    // The box itself is nearer than the ground: its image does not shift by whole pixels.
+    let near_box = |k: u32, x: u32, y: u32| {
+        (-2..=2).any(|dy: i32| {
+            (-2..=2).any(|dx: i32| {
+                let (o, d) = camera(k).ray(x as f32 + dx as f32, y as f32 + dy as f32, w, h);
+                ray_box(o, d, HOVERING).is_some()
+            })
+        })
+    };
+    let (mut worst, mut edge_pixels) = (0.0f32, 0);
+    for (k, f) in frames.iter().enumerate().skip(1) {
+        let k = k as u32;
+        for y in 0..h {
+            for x in 0..w - k {
+                if near_box(k, x, y) || near_box(0, x + k, y) {
+                    continue;
+                }
+                let (a, b) = (frames[0][(y * w + x + k) as usize], f[(y * w + x) as usize]);
+                if (0.05..0.95).contains(&a.0) {
+                    edge_pixels += 1;
+                }
+                worst = worst.max((a.0 - b.0).abs());
+            }
+        }
+    }
+    eprintln!("{edge_pixels} penumbra pixels compared, worst visibility change {worst:.4}");
+    assert!(edge_pixels > 100, "too few shadow-edge pixels ({edge_pixels})");
+    assert!(worst <= 0.02, "sub-texel camera moves change the shadow by {worst:.3}");
+    gpu.finish();
+}
+
+/// The shadow debug views: the cascade view tints each ground pixel with the colour of the
+/// cascade its view depth falls in (red, green, blue, yellow: judged by the channels of the
+/// output, 3 px away from the boundaries, ≥ 99% right, three cascades seen); the atlas view
+/// shows the atlas fitted to the window: far-plane white texels, darker casters, and dark
+/// blue around it.
+#[test]
+fn shadow_debug_views_show_cascades_and_the_atlas() {
+    let gpu = Gpu::new();
+    let (w, h) = (240, 160);
+    let camera =
+        Camera { position: Vec3::new(0.0, 3.0, 8.0), target: Vec3::new(0.0, 0.0, -30.0), ..Default::default() };
+    let s = scene(camera, 60.0, Some(HOVERING), Light::directional(Vec3::new(0.5, -1.0, 0.35), Vec3::ONE, 1.0));
+    let st = |view| Settings { debug_view: view, ..settings(true, 512) };
+    let mut r = vkdefer::render::Renderer::new(&gpu.device, &st(vkdefer::render::DebugView::ShadowCascades), &s)
+        .expect("renderer");
+    let f = r.render(w, h).expect("render");
+    let splits = r.shadow_frame().expect("a slot").uniforms.splits;
+    drop(r);
+    gpu.assert_clean();
+    let forward = (s.camera.target - s.camera.position).normalize();
+    let depth_at = |x: u32, y: u32| {
+        let (o, d) = s.camera.ray(x as f32, y as f32, w, h);
+        let p = o + d * (-o.y / d.y);
+        // On the 60 m ground, not the box or the sky.
+        (d.y < -1e-4 && ray_box(o, d, HOVERING).is_none() && p.x.abs().max(p.z.abs()) < 29.5)
+            .then(|| (p - o).dot(forward))
+    };
+    let (mut right, mut n, mut seen) = (0, 0, [0; 4]);
+    for y in 3..h - 3 {
+        for x in 3..w - 3 {
+            let Some(depth) = depth_at(x, y) else { continue };
+            let cascade = splits.iter().position(|&s| depth < s).unwrap_or(4);
+            let near_boundary = [depth_at(x, y - 3), depth_at(x, y + 3)]
+                .iter()
+                .any(|d| d.is_none_or(|d| splits.iter().position(|&s| d < s).unwrap_or(4) != cascade));
+            if near_boundary || cascade == 4 {
+                continue;
+            }
+            let p = f.image.get_pixel(x, y);
+            let (r8, g8, b8) = (p[0] as i32, p[1] as i32, p[2] as i32);
+            let shown = if r8 > 2 * b8 && g8 > 2 * b8 {
+                3
+            } else if r8 > g8 && r8 > b8 {
+                0
+            } else if g8 > r8 && g8 > b8 {
+                1
+            } else {
+                2
+            };
+            n += 1;
+            seen[cascade] += 1;
+            right += (shown == cascade) as usize;
+        }
+    }
+    eprintln!("cascade view: {right} of {n} ground pixels tinted right; per cascade {seen:?}");
+    assert!(seen.iter().filter(|&&c| c > 100).count() >= 3, "too few cascades in view: {seen:?}");
+    assert!(right as f64 >= 0.99 * n as f64, "cascade view: {right} of {n} pixels tinted right");
+
+    let atlas = gpu.render(&st(vkdefer::render::DebugView::ShadowAtlas), &s, w, h);
+    let (mut white, mut caster, mut around) = (0, 0, 0);
+    for p in atlas.image.pixels() {
+        let [r8, g8, b8, _] = p.0;
+        if r8 == g8 && g8 == b8 {
+            if r8 >= 250 {
+                white += 1
+            } else {
+                caster += 1
+            }
+        } else if b8 > r8 + 20 {
+            around += 1;
+        }
+    }
+    eprintln!("atlas view: {white} far-plane, {caster} caster, {around} surrounding pixels");
+    assert!(
+        white > 1000 && caster > 20 && around > 1000,
+        "atlas view: {white} white, {caster} caster, {around} around"
+    );
     gpu.finish();
 }

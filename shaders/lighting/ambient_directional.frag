@@ -1,4 +1,5 @@
 #version 460
+// variants: msaa per-sample
 // Ambient plus the directional light, one full-screen pass over the G-buffer, times AO.
 layout(early_fragment_tests) in;
 #include "frame.glsl"
@@ -10,5 +11,5 @@ layout(early_fragment_tests) in;
 layout(location = 0) out vec4 out_accum;
 
 void main() {
-    out_accum = vec4(base_light(gbuffer_read(gl_FragCoord.xy), gl_FragCoord.xy), 1.0);
+    out_accum = vec4(base_light(gbuffer_read(gbuffer_coord()), gbuffer_coord()), 1.0);
 }

@@ -38,9 +38,9 @@ pub const KEYS: &str =
     "keys: WASD move, Q/E down/up, right mouse drag look, scroll speed, Shift faster, R reset camera,
   1 final image, 2 albedo, 3 normal, 4 specular, 5 depth (linear), 6 position, 7 light accumulation (before tonemap),
   8 light volumes (wireframe), 9 light heat map (lights per pixel), 0 ambient occlusion (SSAO term),
-  - bloom buffer, Tab next view (the AO and bloom views switch their effect on),
+  - bloom buffer, Tab next view (then MSAA complex pixels, shadow cascades, shadow atlas; the AO, bloom, complex-pixel and shadow views switch their effect on),
   O toggles SSAO, B toggles bloom, L toggles light bulbs, H toggles shadows, X toggles auto exposure, T next tonemap operator, [ and ] exposure down/up (compensation with auto),
-  G next G-buffer preset, V next light-volume method, F toggles FXAA, Space pause lights, F1 shows/hides the overlay,
+  G next G-buffer preset, V next light-volume method, F toggles FXAA, M next MSAA sample count, Space pause lights, F1 shows/hides the overlay,
   F12 screenshot, Esc quit";
 
 pub struct DemoOptions {
@@ -255,7 +255,13 @@ impl App {
             screenshot_overlay: o.screenshot_overlay,
             fixed_lights,
             random_lights: o.random_lights,
-            view_queue: if o.view_screenshots.is_some() { DebugView::ALL.to_vec() } else { Vec::new() },
+            // Every view (the complex-pixel view only when MSAA is on: it would switch MSAA on
+            // for the views captured after it).
+            view_queue: if o.view_screenshots.is_some() {
+                DebugView::ALL.into_iter().filter(|&v| v != DebugView::Complex || o.settings.msaa > 1).collect()
+            } else {
+                Vec::new()
+            },
         });
         if let Some(s) = &mut self.state {
             s.paused = self.opts.paused;
@@ -416,7 +422,7 @@ impl State {
             let on = |b: bool| if b { "on" } else { "off" };
             self.window.set_title(&format!(
                 "vkdefer | {:.1} fps | GPU {:.1} ms | view {:?} | {} | {:?} | {} lights | SSAO {} | bloom {} | \
-                 exposure {:.2}{} | {:?} | {:?} | {}x{}",
+                 exposure {:.2}{} | {:?} | {:?} | MSAA {}x | {}x{}",
                 self.title_frames as f32 / elapsed,
                 self.gpu_ms.0 / self.gpu_ms.1.max(1) as f64,
                 s.debug_view,
@@ -429,6 +435,7 @@ impl State {
                 if s.auto_exposure { " (auto)" } else { "" },
                 s.tonemap,
                 s.aa,
+                s.msaa,
                 sc.extent.width,
                 sc.extent.height
             ));
@@ -608,6 +615,15 @@ impl State {
                 let settings = Settings { gbuffer: preset, ..self.renderer.settings().clone() };
                 self.rebuild(settings, &format!("G-buffer preset {}", preset.name()))?;
             }
+            KeyCode::KeyM if !repeat => {
+                let mut settings = self.renderer.settings().clone();
+                settings.msaa = self.next_msaa(settings.msaa);
+                if settings.debug_view.requirement(&settings).is_some() {
+                    settings.debug_view = DebugView::Final;
+                }
+                let what = format!("MSAA {}x", settings.msaa);
+                self.rebuild(settings, &what)?;
+            }
             KeyCode::KeyF if !repeat => {
                 let aa = match self.renderer.settings().aa {
                     Antialias::None => Antialias::Fxaa,
@@ -634,6 +650,14 @@ impl State {
                     settings.ssao.enabled = true
                 }
                 DebugView::Bloom => settings.bloom.enabled = true,
+                DebugView::Complex if settings.renderer == vkdefer::render::RendererKind::Deferred => {
+                    settings.msaa = self.next_msaa(1)
+                }
+                DebugView::ShadowCascades | DebugView::ShadowAtlas
+                    if settings.renderer == vkdefer::render::RendererKind::Deferred =>
+                {
+                    settings.shadows.enabled = true
+                }
                 _ => {
                     eprintln!("demo: {}", v.requirement(&settings).unwrap_or_default());
                     return Ok(());
@@ -657,6 +681,25 @@ impl State {
             settings.debug_view = DebugView::Final;
         }
         self.rebuild(settings, &what)
+    }
+
+    /// The sample count after `current` (cycling through 1, 2, 4, 8) that the device allows
+    /// for the multisampled attachments (lavapipe: 1 and 4).
+    fn next_msaa(&self, current: u32) -> u32 {
+        use vk::ImageUsageFlags as U;
+        let colour =
+            self.device.sample_counts(vk::Format::R16G16B16A16_SFLOAT, U::COLOR_ATTACHMENT | U::INPUT_ATTACHMENT);
+        let depth =
+            self.device.sample_counts(self.device.depth_format, U::DEPTH_STENCIL_ATTACHMENT | U::INPUT_ATTACHMENT);
+        let counts = vkdefer::settings::MSAA_COUNTS;
+        let i = counts.iter().position(|&n| n == current).unwrap_or(0);
+        (1..=counts.len())
+            .map(|k| counts[(i + k) % counts.len()])
+            .find(|&n| {
+                let f = vk::SampleCountFlags::from_raw(n);
+                n == 1 || (colour.contains(f) && depth.contains(f) && self.device.caps.sample_rate_shading)
+            })
+            .unwrap_or(1)
     }
 
     fn key(&self, k: KeyCode) -> f32 {

@@ -10,7 +10,9 @@ use vkdefer::render::Renderer;
 use vkdefer::scene::file::load_scene_file;
 use vkdefer::scene::obj::{load_obj, LoadOptions};
 use vkdefer::scene::{builtin, Scene};
-use vkdefer::settings::{Antialias, Choice, FormatOverride, LightVolumes, Preset, RendererKind, Settings, Tonemap};
+use vkdefer::settings::{
+    Antialias, Choice, FormatOverride, LightVolumes, MsaaShading, Preset, RendererKind, Settings, Tonemap, MSAA_COUNTS,
+};
 use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc};
 
 /// The parser of a settings enum: its names are the possible values (listed with their help
@@ -119,6 +121,16 @@ pub(crate) struct FrameArgs {
     /// or the scene file's].
     #[arg(long, value_parser = choice::<Antialias>())]
     pub(crate) aa: Option<Antialias>,
+    /// Samples per pixel of the G-buffer, depth/stencil and HDR accumulation: 1 (off), 2, 4
+    /// or 8, checked against every attachment format (lavapipe: 1 and 4). Complex pixels
+    /// (samples differ) are lit per sample, the rest once; the resolve tonemaps each sample
+    /// before averaging. Combines with --aa fxaa [default: 1, or the scene file's].
+    #[arg(long, value_parser = parse_msaa, value_name = "1|2|4|8")]
+    pub(crate) msaa: Option<u32>,
+    /// With MSAA on: light per sample only at complex pixels (`edges`), or every sample of
+    /// every pixel (`all`, for comparison) [default: edges].
+    #[arg(long, value_parser = choice::<MsaaShading>())]
+    pub(crate) msaa_shading: Option<MsaaShading>,
     /// Tonemapping operator [default: aces, or the scene file's].
     #[arg(long, value_parser = choice::<Tonemap>())]
     pub(crate) tonemap: Option<Tonemap>,
@@ -152,9 +164,9 @@ pub(crate) struct FrameArgs {
     /// the built-in scene, else the scene file's, else off].
     #[arg(long, value_enum)]
     pub(crate) bulbs: Option<OnOff>,
-    /// Shadow maps: cascaded for the sun, perspective for spot lights (lights with
-    /// `shadows = false` in a scene file cast none) [default: on in the built-in scene, else
-    /// the scene file's, else off].
+    /// Shadow maps: cascaded for the sun, perspective for spot lights, six cube faces for
+    /// point lights (lights with `shadows = false` in a scene file cast none; see
+    /// --shadow-budget) [default: on in the built-in scene, else the scene file's, else off].
     #[arg(long, value_enum)]
     pub(crate) shadows: Option<OnOff>,
     /// Cascades of the sun's shadow map, 1..=4 (practical split over the view range that has
@@ -165,6 +177,24 @@ pub(crate) struct FrameArgs {
     /// atlas); the atlas must fit the device's maximum image dimension [default: 2048].
     #[arg(long, value_parser = clap::value_parser!(u32).range(16..=16384))]
     pub(crate) shadow_size: Option<u32>,
+    /// Point and spot lights with a shadow map per frame, 0..=8 (at most 4 spot and 4 point
+    /// lights): those with the largest estimated screen contribution, intensity times the
+    /// screen area of the light's range sphere; the sun's cascades do not count [default: 4].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=8))]
+    pub(crate) shadow_budget: Option<u32>,
+    /// Keep the shadow map of a light (or cascade) that did not move since the last frame
+    /// instead of rendering it again (the casters never move); off renders every map every
+    /// frame [default: on].
+    #[arg(long, value_enum)]
+    pub(crate) shadow_cache: Option<OnOff>,
+}
+
+/// `--msaa`: one of [`MSAA_COUNTS`].
+pub(crate) fn parse_msaa(s: &str) -> Result<u32, String> {
+    match s.parse::<u32>() {
+        Ok(n) if MSAA_COUNTS.contains(&n) => Ok(n),
+        _ => Err(format!("{s:?} is not a sample count; one of 1, 2, 4, 8")),
+    }
 }
 
 /// `on` or `off`.
@@ -231,6 +261,8 @@ impl FrameArgs {
             None => {}
         }
         settings.aa = self.aa.unwrap_or(settings.aa);
+        settings.msaa = self.msaa.unwrap_or(settings.msaa);
+        settings.msaa_shading = self.msaa_shading.unwrap_or(settings.msaa_shading);
         if let Some(t) = self.ssao {
             settings.ssao.enabled = t == OnOff::On;
         }
@@ -252,6 +284,10 @@ impl FrameArgs {
         }
         settings.shadows.cascades = self.shadow_cascades.unwrap_or(settings.shadows.cascades);
         settings.shadows.size = self.shadow_size.unwrap_or(settings.shadows.size);
+        settings.shadows.budget = self.shadow_budget.unwrap_or(settings.shadows.budget);
+        if let Some(t) = self.shadow_cache {
+            settings.shadows.cache = t == OnOff::On;
+        }
         Ok(loaded)
     }
 }

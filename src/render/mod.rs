@@ -4,6 +4,7 @@
 
 pub mod caps;
 pub mod clusters;
+pub mod cookies;
 pub mod decode;
 pub mod exposure;
 pub mod frame;
@@ -22,8 +23,8 @@ pub mod textures;
 
 pub use crate::color::{linear_to_srgb, srgb_to_linear};
 pub use crate::settings::{
-    Antialias, BloomSettings, ClusterGrid, DebugView, FormatOverride, LightVolumes, Preset, RendererKind, Settings,
-    ShadowSettings, SsaoSettings, Tonemap,
+    Antialias, BloomSettings, ClusterGrid, DebugView, FormatOverride, LightVolumes, MsaaShading, Preset, RendererKind,
+    Settings, ShadowSettings, SsaoSettings, Tonemap,
 };
 pub use crate::vk::{Error, OutOfMemory};
 pub use frame::FrameScene;

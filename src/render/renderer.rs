@@ -5,13 +5,14 @@
 //! pass record, then reads the frame back or leaves it for presentation.
 
 use super::caps::check_device;
+use super::cookies::Cookies;
 use super::frame::{FrameParams, FrameScene, FrameSlot};
 use super::passes::{self, BuildCtx, FrameCtx, Pass, Samplers, SizeCtx};
 use super::plan::{self, Plan, PlanSettings};
 use super::queries::QueryDecl;
 use super::readback::{Readback, RenderedFrame};
 use super::scene_gpu::SceneGpu;
-use super::shadows::{self, AtlasLayout, ShadowAtlas, ShadowFrame};
+use super::shadows::{self, AtlasLayout, ShadowAtlas, ShadowFrame, TileCache};
 use super::targets::Targets;
 use super::{BuildTimings, DebugView, FrameStats, LightVolumes, Settings};
 use crate::scene::Scene;
@@ -48,7 +49,7 @@ struct Sized {
 /// Teardown: `Drop` waits for the device to go idle, then the fields drop in declaration
 /// order: size-dependent targets, frame slots (with what they retired and their queries),
 /// the pass objects (pipelines, layouts, descriptor sets), the scene's buffers and
-/// textures, the shadow atlas and its sampler, samplers, the frame set layout, render passes, the command context, and last
+/// textures, the shadow atlas and its sampler, the cookie strip and its sampler, samplers, the frame set layout, render passes, the command context, and last
 /// this renderer's reference to the device.
 pub struct Renderer {
     sized: Option<Sized>,
@@ -60,6 +61,10 @@ pub struct Renderer {
     /// the cascades are fitted to.
     shadow_atlas: ShadowAtlas,
     scene_bounds: (glam::Vec3, glam::Vec3),
+    /// What each atlas tile holds: maps that need not render again.
+    shadow_cache: TileCache,
+    /// The spot lights' cookies (a 1×1 stand-in without any).
+    _cookies: Cookies,
     samplers: Samplers,
     /// Set 0 of every pipeline layout (the frame slots' sets).
     _frame_layout: DescriptorSetLayout,
@@ -106,6 +111,7 @@ impl Renderer {
             accum_format: vk::Format::R16G16B16A16_SFLOAT,
             capture: settings.capture,
             shadow_atlas: AtlasLayout::for_scene(&settings.shadows, &scene.lights).map(|l| l.extent()),
+            samples: settings.msaa,
         }))
     }
 
@@ -161,11 +167,12 @@ impl Renderer {
         ctx.submit_and_wait()?;
         let scene_bounds = shadows::scene_bounds(scene_gpu.opaque.iter().chain(&scene_gpu.translucent));
 
+        let cookies = Cookies::new(device, &scene.cookies, scene.lights.len())?;
         let counting = settings.stats || settings.counters;
         let slots = (0..frames_in_flight.max(1) as u32)
             .map(|i| {
                 let q = counting.then_some((&queries, plan.subpasses.len(), settings.counters));
-                FrameSlot::new(device, i, &frame_layout, scene.lights.len(), q, &shadow_atlas)
+                FrameSlot::new(device, i, &frame_layout, scene.lights.len(), q, &shadow_atlas, &cookies)
             })
             .collect::<gpu::Result<Vec<_>>>()?;
         let t = scene_gpu.timings;
@@ -176,6 +183,8 @@ impl Renderer {
             scene: scene_gpu,
             shadow_atlas,
             scene_bounds,
+            shadow_cache: TileCache::default(),
+            _cookies: cookies,
             samplers: Samplers::new(device)?,
             _frame_layout: frame_layout,
             render_passes,
@@ -297,6 +306,8 @@ impl Renderer {
             clusters: (s.renderer == super::RendererKind::Deferred
                 && (s.light_volumes == LightVolumes::Clustered || !self.scene.translucent.is_empty()))
             .then_some(s.clusters),
+            samples: s.msaa,
+            msaa_shading: s.msaa_shading,
         }
     }
 
@@ -305,11 +316,20 @@ impl Renderer {
         let params = self.frame_params(extent);
         let shadow = match &self.shadow_atlas.layout {
             Some(layout) => {
-                shadows::frame(layout, &self.view, self.scene_bounds, extent.width as f32 / extent.height as f32)
+                let aspect = extent.width as f32 / extent.height as f32;
+                let mut f = shadows::frame(layout, &self.view, self.scene_bounds, aspect);
+                self.shadow_cache.plan(&mut f, &self.scene.opaque, self.settings.shadows.cache);
+                f
             }
             None => ShadowFrame::default(),
         };
         self.slots[slot].update(&self.device, &self.view, params, shadow)
+    }
+
+    /// The shadows (tiles, matrices, cascade splits and texel sizes) of the last frame
+    /// prepared in slot 0 (an offscreen renderer's only slot): tests check them.
+    pub fn shadow_frame(&self) -> Option<&ShadowFrame> {
+        self.slots.first().map(|s| &s.shadow)
     }
 
     /// The cluster light lists the last frame of slot 0 read (an offscreen renderer's only
@@ -424,10 +444,6 @@ impl Renderer {
                     plan::Slot::Depth => {
                         vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } }
                     }
-                    // Shadow maps keep forward depth (nearer is less): cleared to the far plane.
-                    plan::Slot::ShadowAtlas => {
-                        vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } }
-                    }
                     _ => vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } },
                 })
                 .collect();
@@ -490,6 +506,10 @@ impl Renderer {
             stats.light_list_entries = slot.light_list_entries();
         }
         stats.extra_directional = slot.counts.directional;
+        let rendered = slot.shadow.tiles.iter().filter(|t| t.render);
+        stats.shadow_tiles_rendered = rendered.clone().count() as u32;
+        stats.shadow_tiles_cached = slot.shadow.tiles.len() as u32 - stats.shadow_tiles_rendered;
+        stats.shadow_draws = rendered.map(|t| t.draws.len() as u32).sum();
         stats.cluster_bin_ms = slot.cluster_bin_ms;
         stats.lights = params.scene_lights;
         Ok(Some(stats))

@@ -38,7 +38,17 @@ pub struct FrameStats {
     pub extra_directional: u32,
     /// Light indices read from the cluster lists by the clustered lighting pass (counters on).
     pub light_list_entries: u64,
+    /// Samples per pixel (MSAA; 1 without). The occlusion counts above are in samples.
+    pub msaa_samples: u32,
+    /// MSAA pixels whose samples differ (the edge mark; lit per sample), counters on.
+    pub complex_pixels: u64,
     /// CPU milliseconds spent binning the lights into the cluster lists (0 without lists).
     pub cluster_bin_ms: f64,
     pub lights: usize,
+    /// Shadow atlas tiles rendered this frame, and kept from an earlier frame (the light and
+    /// its casters did not move).
+    pub shadow_tiles_rendered: u32,
+    pub shadow_tiles_cached: u32,
+    /// Caster draws the shadow pass recorded (over every rendered tile).
+    pub shadow_draws: u32,
 }

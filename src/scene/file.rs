@@ -32,6 +32,8 @@
 //! outer = 30                  # zero outside; or instead:
 //! # cutoff = 30               #   the report's model: cos(angle)^exponent inside the cutoff
 //! # exponent = 8              #   (default 0)
+//! cookie = "window.png"       # optional projected texture (relative to this file), over the
+//!                             #   outer cone; unreadable: a warning naming it (--strict: an error)
 //!
 //! [[light]]
 //! type = "directional"
@@ -49,6 +51,8 @@
 //! cluster_slices = 128        # clustered lists: exponential depth slices (1..=256)
 //! tonemap = "aces"            # none | reinhard | aces
 //! aa = "fxaa"                 # none | fxaa
+//! msaa = 4                    # samples per pixel: 1 | 2 | 4 | 8 (what the device allows)
+//! msaa_shading = "edges"      # edges (per sample only at complex pixels) | all
 //! background = [0.02, 0.02, 0.04]
 //! exposure = 1.0              # or "auto": from the average log luminance
 //! ssao = true                 # screen-space ambient occlusion (deferred renderer)
@@ -61,6 +65,7 @@
 //! shadows = true              # shadow maps (sun: cascades; spot lights); per light `shadows = false` opts out
 //! shadow_cascades = 4         # cascades of the directional light's shadow (1..=4)
 //! shadow_size = 2048          # texels per side of one shadow map
+//! shadow_budget = 4           # point/spot lights with a map per frame (0..=8), by screen contribution
 //! ```
 //!
 //! Unknown keys are errors. Every error names the file, line and column (1-based, the column
@@ -70,7 +75,7 @@
 use super::error::SceneError;
 use super::obj::{load_obj, LoadOptions};
 use super::{Attenuation, Camera, Light, LightKind, Material, Scene};
-use crate::settings::{Antialias, LightVolumes, Preset, Settings, Tonemap};
+use crate::settings::{Antialias, LightVolumes, MsaaShading, Preset, Settings, Tonemap};
 use glam::{EulerRot, Mat4, Quat, Vec3};
 use serde::Deserialize;
 use std::collections::HashMap;
@@ -87,6 +92,8 @@ pub struct SceneSettings {
     pub cluster_slices: Option<u32>,
     pub tonemap: Option<Tonemap>,
     pub aa: Option<Antialias>,
+    pub msaa: Option<u32>,
+    pub msaa_shading: Option<MsaaShading>,
     pub exposure: Option<f32>,
     /// `exposure = "auto"`.
     pub auto_exposure: Option<bool>,
@@ -100,6 +107,7 @@ pub struct SceneSettings {
     pub shadows: Option<bool>,
     pub shadow_cascades: Option<u32>,
     pub shadow_size: Option<u32>,
+    pub shadow_budget: Option<u32>,
     /// Also stored in [`Scene::background`].
     pub background: Option<Vec3>,
     /// The models' loader warnings (missing textures ...), each prefixed with the model file.
@@ -115,6 +123,8 @@ impl SceneSettings {
         s.clusters.slices = self.cluster_slices.unwrap_or(s.clusters.slices);
         s.tonemap = self.tonemap.unwrap_or(s.tonemap);
         s.aa = self.aa.unwrap_or(s.aa);
+        s.msaa = self.msaa.unwrap_or(s.msaa);
+        s.msaa_shading = self.msaa_shading.unwrap_or(s.msaa_shading);
         s.exposure = self.exposure.unwrap_or(s.exposure);
         s.auto_exposure = self.auto_exposure.unwrap_or(s.auto_exposure);
         s.ssao.enabled = self.ssao.unwrap_or(s.ssao.enabled);
@@ -127,6 +137,7 @@ impl SceneSettings {
         s.shadows.enabled = self.shadows.unwrap_or(s.shadows.enabled);
         s.shadows.cascades = self.shadow_cascades.unwrap_or(s.shadows.cascades);
         s.shadows.size = self.shadow_size.unwrap_or(s.shadows.size);
+        s.shadows.budget = self.shadow_budget.unwrap_or(s.shadows.budget);
     }
 }
 
@@ -217,6 +228,8 @@ struct LightDef {
     outer: Option<Spanned<f32>>,
     cutoff: Option<Spanned<f32>>,
     exponent: Option<Spanned<f32>>,
+    /// A spot light's projected texture, relative to the scene file.
+    cookie: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -228,6 +241,8 @@ struct SettingsDef {
     cluster_slices: Option<Spanned<i64>>,
     tonemap: Option<Tonemap>,
     aa: Option<Antialias>,
+    msaa: Option<Spanned<i64>>,
+    msaa_shading: Option<MsaaShading>,
     exposure: Option<Spanned<toml::Value>>,
     background: Option<V3>,
     ssao: Option<bool>,
@@ -240,6 +255,7 @@ struct SettingsDef {
     shadows: Option<bool>,
     shadow_cascades: Option<Spanned<i64>>,
     shadow_size: Option<Spanned<i64>>,
+    shadow_budget: Option<Spanned<i64>>,
 }
 
 // ---------------------------------------------------------------------------------------
@@ -334,7 +350,7 @@ fn build(src: &Source, def: SceneDef, opts: &LoadOptions) -> Result<(Scene, Scen
         }
     }
     for l in &def.light {
-        add_light(src, l, &mut scene)?;
+        add_light(src, l, &mut scene, opts, &mut settings.warnings)?;
     }
     if def.light.is_empty() {
         settings.warnings.push(format!("{}: no lights: the scene will be dark", src.path.display()));
@@ -381,12 +397,20 @@ fn model_transform(src: &Source, m: &ModelDef) -> Result<Mat4, SceneError> {
 
 const LIGHT_TYPES: &str = "directional, point, spot, ambient";
 
-fn add_light(src: &Source, l: &LightDef, scene: &mut Scene) -> Result<(), SceneError> {
+/// Adds light `l`; a spot light's cookie that cannot be read is a warning naming the file
+/// (the light then projects none), or the error in strict mode.
+fn add_light(
+    src: &Source,
+    l: &LightDef,
+    scene: &mut Scene,
+    opts: &LoadOptions,
+    warnings: &mut Vec<String>,
+) -> Result<(), SceneError> {
     let kind = l.kind.get_ref().as_str();
     let allowed: &[&str] = match kind {
         "directional" => &["direction"],
         "point" => &["position", "attenuation", "radius"],
-        "spot" => &["position", "direction", "attenuation", "radius", "inner", "outer", "cutoff", "exponent"],
+        "spot" => &["position", "direction", "attenuation", "radius", "inner", "outer", "cutoff", "exponent", "cookie"],
         "ambient" => &[],
         other => {
             let message = format!("unknown light type \"{other}\", expected one of {LIGHT_TYPES}");
@@ -412,6 +436,21 @@ fn add_light(src: &Source, l: &LightDef, scene: &mut Scene) -> Result<(), SceneE
         _ => spot(src, l)?,
     };
     scene.lights.push(Light { kind, color, intensity, shadows: l.shadows.unwrap_or(true) });
+    if let Some(cookie) = &l.cookie {
+        let dir = src.path.parent().unwrap_or(Path::new(""));
+        let file = dir.join(cookie.get_ref());
+        match super::texture::decode(&file, true) {
+            Ok(image) => scene.cookies.push(super::Cookie { light: scene.lights.len() - 1, image }),
+            Err(e) if opts.strict => {
+                return Err(src.err(cookie.span(), format!("cannot load cookie {}: {e}", file.display())));
+            }
+            Err(e) => warnings.push(format!(
+                "{}: cannot load cookie {}: {e}; the spot light projects none",
+                src.path.display(),
+                file.display()
+            )),
+        }
+    }
     Ok(())
 }
 
@@ -428,6 +467,7 @@ fn reject_fields(src: &Source, l: &LightDef, kind: &str, allowed: &[&str]) -> Re
         ("outer", g(&l.outer)),
         ("cutoff", g(&l.cutoff)),
         ("exponent", g(&l.exponent)),
+        ("cookie", l.cookie.as_ref().map(|c| c.span())),
     ];
     for (name, span) in given {
         if let Some(span) = span.filter(|_| !allowed.contains(&name)) {
@@ -494,6 +534,13 @@ fn apply_settings(src: &Source, s: &SettingsDef, out: &mut SceneSettings) -> Res
     out.light_volumes = s.light_volumes;
     out.tonemap = s.tonemap;
     out.aa = s.aa;
+    out.msaa_shading = s.msaa_shading;
+    if let Some(n) = &s.msaa {
+        if !crate::settings::MSAA_COUNTS.contains(&(*n.get_ref() as u32)) || *n.get_ref() < 1 {
+            return Err(src.err(n.span(), "msaa must be 1, 2, 4 or 8 (samples per pixel)"));
+        }
+        out.msaa = Some(*n.get_ref() as u32);
+    }
     if let Some(e) = &s.exposure {
         match e.get_ref() {
             toml::Value::String(a) if a == "auto" => out.auto_exposure = Some(true),
@@ -527,6 +574,12 @@ fn apply_settings(src: &Source, s: &SettingsDef, out: &mut SceneSettings) -> Res
             return Err(src.err(n.span(), "shadow_size must be between 16 and 16384"));
         }
         out.shadow_size = Some(*n.get_ref() as u32);
+    }
+    if let Some(n) = &s.shadow_budget {
+        if !(0..=crate::render::shadows::MAX_BUDGET as i64).contains(n.get_ref()) {
+            return Err(src.err(n.span(), "shadow_budget must be between 0 and 8"));
+        }
+        out.shadow_budget = Some(*n.get_ref() as u32);
     }
     if let Some(n) = &s.ssao_samples {
         if !(1..=64).contains(n.get_ref()) {
@@ -701,6 +754,7 @@ mod tests {
             ("[settings]\nexposure = 1.0\nglow = true\n", (3, 1), "unknown field \"glow\""),
             ("[settings]\nexposure = \"bright\"\n", (2, 12), "positive number or \"auto\""),
             ("[settings]\nssao_samples = 0\n", (2, 16), "between 1 and 64"),
+            ("[settings]\nmsaa = 3\n", (2, 8), "msaa must be 1, 2, 4 or 8"),
             ("[settings]\ngbuffer = \"huge\"\n", (2, 11), "unknown variant \"huge\""),
             ("[[light]]\ntype = \"point\"\ncolor = [1, 1, 1]\n", (2, 8), "a point light needs \"position\""),
             (
@@ -788,6 +842,8 @@ gbuffer = "wide"
 light_volumes = "backface"
 tonemap = "reinhard"
 aa = "fxaa"
+msaa = 4
+msaa_shading = "all"
 background = [0.1, 0.2, 0.3]
 exposure = 1.5
 ssao = true
@@ -800,6 +856,7 @@ bulbs = true
 shadows = true
 shadow_cascades = 2
 shadow_size = 512
+shadow_budget = 2
 "#;
         let (scene, settings) = load(&d, text).unwrap();
         assert_eq!(scene.camera.position, Vec3::new(0.0, 2.0, 6.0));
@@ -819,8 +876,8 @@ shadow_size = 512
         assert_eq!((outer_deg, exponent), (25.0, Some(8.0)));
         assert_eq!(scene.lights.iter().map(|l| l.shadows).collect::<Vec<_>>(), [true, true, false, true]);
         assert_eq!(
-            (settings.shadows, settings.shadow_cascades, settings.shadow_size),
-            (Some(true), Some(2), Some(512))
+            (settings.shadows, settings.shadow_cascades, settings.shadow_size, settings.shadow_budget),
+            (Some(true), Some(2), Some(512), Some(2))
         );
         assert!(matches!(scene.lights[3].kind, LightKind::Directional { .. }));
         assert_eq!(scene.ambient, Vec3::new(0.1, 0.05, 0.05));
@@ -828,6 +885,7 @@ shadow_size = 512
         assert_eq!(settings.gbuffer, Some(Preset::Wide));
         assert_eq!((settings.light_volumes, settings.tonemap), (Some(LightVolumes::Backface), Some(Tonemap::Reinhard)));
         assert_eq!(settings.aa, Some(Antialias::Fxaa));
+        assert_eq!((settings.msaa, settings.msaa_shading), (Some(4), Some(MsaaShading::All)));
         let mut s = Settings::default();
         settings.apply(&mut s);
         assert_eq!((s.gbuffer, s.exposure, s.light_volumes), (Preset::Wide, 1.5, LightVolumes::Backface));
@@ -857,5 +915,44 @@ shadow_size = 512
         // yaw/pitch: yaw 90 looks down +X.
         let (scene, _) = load(&d, "[camera]\nposition = [0, 1, 0]\nyaw = 90\n").unwrap();
         assert!((scene.camera.target - scene.camera.position).abs_diff_eq(Vec3::X, 1e-5));
+    }
+
+    /// A spot light's cookie loads relative to the scene file; a missing or unreadable one
+    /// is a warning naming the file, or an error at the key in strict mode; other light
+    /// types reject the key.
+    #[test]
+    fn cookies_load_warn_or_fail_in_strict_mode() {
+        let d = dir("cookies");
+        image::RgbaImage::from_pixel(4, 4, image::Rgba([255, 0, 0, 255])).save(d.join("red.png")).unwrap();
+        std::fs::write(d.join("broken.png"), b"not a png").unwrap();
+        let spot = |cookie: &str| {
+            format!(
+                "[[light]]\ntype = \"point\"\nposition = [0, 1, 0]\n\n[[light]]\ntype = \"spot\"\n\
+                 position = [0, 3, 0]\ndirection = [0, -1, 0]\nouter = 30\ncookie = \"{cookie}\"\n"
+            )
+        };
+        let (scene, settings) = load(&d, &spot("red.png")).unwrap();
+        assert_eq!(scene.cookies.len(), 1);
+        assert_eq!((scene.cookies[0].light, scene.cookies[0].image.width), (1, 4));
+        assert!(settings.warnings.is_empty(), "{:?}", settings.warnings);
+        for bad in ["missing.png", "broken.png"] {
+            let (scene, settings) = load(&d, &spot(bad)).unwrap();
+            assert!(scene.cookies.is_empty());
+            assert!(
+                settings.warnings.iter().any(|w| w.contains(bad) && w.contains("cookie")),
+                "{bad}: {:?}",
+                settings.warnings
+            );
+            let p = d.join("scene.toml");
+            match load_scene_file(&p, &LoadOptions { strict: true }) {
+                Err(SceneError::SceneFile { line, message, .. }) => {
+                    assert_eq!(line, 10, "{message}");
+                    assert!(message.contains(bad) && message.contains("cookie"), "{message}");
+                }
+                other => panic!("{bad} in strict mode: {other:?}"),
+            }
+        }
+        let (_, _, message) = error_at(&d, "[[light]]\ntype = \"point\"\nposition = [0, 1, 0]\ncookie = \"red.png\"\n");
+        assert!(message.contains("cookie"), "{message}");
     }
 }

@@ -106,6 +106,20 @@ impl<'a> Encoder<'a> {
         unsafe { d.cmd_set_scissor(self.cmd, 0, &[rect]) };
     }
 
+    /// Clears `rect` of the current subpass's depth attachment to `depth` (one tile of an
+    /// atlas).
+    pub fn clear_depth(&self, rect: vk::Rect2D, depth: f32) {
+        let clear = vk::ClearAttachment {
+            aspect_mask: vk::ImageAspectFlags::DEPTH,
+            color_attachment: 0,
+            clear_value: vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth, stencil: 0 } },
+        };
+        let rects = [vk::ClearRect { rect, base_array_layer: 0, layer_count: 1 }];
+        // SAFETY: inside a render pass whose current subpass has a depth attachment; the rect
+        // lies inside the render area (the caller's tile layout).
+        unsafe { self.device.raw().cmd_clear_attachments(self.cmd, &[clear], &rects) };
+    }
+
     pub fn next_subpass(&self) {
         // SAFETY: inside a render pass with a further subpass (the plan's subpass count).
         unsafe { self.device.raw().cmd_next_subpass(self.cmd, vk::SubpassContents::INLINE) };
@@ -166,24 +180,16 @@ impl<'a> Encoder<'a> {
     }
 
     /// Stencil compare and write masks of both faces (dynamic state of the stencil pipelines).
-    pub fn stencil_masks(&self, compare: u32, write: u32) {
+    /// The stencil state of the bound pipeline's draws: `compare` and `write` masks and the
+    /// `reference` value, both faces.
+    pub fn stencil(&self, compare: u32, write: u32, reference: u32) {
         let both = vk::StencilFaceFlags::FRONT_AND_BACK;
-        // SAFETY: the bound pipeline has dynamic stencil masks.
-        unsafe { self.device.raw().cmd_set_stencil_compare_mask(self.cmd, both, compare) };
-        // SAFETY: as above.
-        unsafe { self.device.raw().cmd_set_stencil_write_mask(self.cmd, both, write) };
-    }
-
-    pub fn stencil_compare_mask(&self, compare: u32) {
-        // SAFETY: the bound pipeline has a dynamic stencil compare mask.
+        // SAFETY: the bound pipeline has dynamic stencil masks and reference.
         unsafe {
-            self.device.raw().cmd_set_stencil_compare_mask(self.cmd, vk::StencilFaceFlags::FRONT_AND_BACK, compare)
-        };
-    }
-
-    pub fn stencil_write_mask(&self, write: u32) {
-        // SAFETY: the bound pipeline has a dynamic stencil write mask.
-        unsafe { self.device.raw().cmd_set_stencil_write_mask(self.cmd, vk::StencilFaceFlags::FRONT_AND_BACK, write) };
+            self.device.raw().cmd_set_stencil_compare_mask(self.cmd, both, compare);
+            self.device.raw().cmd_set_stencil_write_mask(self.cmd, both, write);
+            self.device.raw().cmd_set_stencil_reference(self.cmd, both, reference);
+        }
     }
 
     // --- draws ----------------------------------------------------------------------------

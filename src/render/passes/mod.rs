@@ -144,5 +144,18 @@ pub(super) fn desc<'a>(
     vs: vk::ShaderModule,
     fs: Option<vk::ShaderModule>,
 ) -> gpu::GraphicsPipelineDesc<'a> {
-    gpu::GraphicsPipelineDesc::new(name, layout, ctx.render_pass, ctx.index_in_pass, vs, fs)
+    let mut d = gpu::GraphicsPipelineDesc::new(name, layout, ctx.render_pass, ctx.index_in_pass, vs, fs);
+    d.samples = ctx.plan.raster_samples(ctx.subpass);
+    d
+}
+
+/// The shader key of a fragment shader that shades with the light function: its
+/// `+cookies` variant (`SPOT_COOKIES` defined: spot lights apply their cookies) when the
+/// scene has cookies, so scenes without any run exactly the code they ran before cookies.
+pub(super) fn lit_shader(ctx: &BuildCtx, key: &str) -> String {
+    if ctx.scene.cookies {
+        format!("{key}+cookies")
+    } else {
+        key.to_string()
+    }
 }
