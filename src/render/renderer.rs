@@ -510,6 +510,7 @@ impl Renderer {
         stats.shadow_tiles_rendered = rendered.clone().count() as u32;
         stats.shadow_tiles_cached = slot.shadow.tiles.len() as u32 - stats.shadow_tiles_rendered;
         stats.shadow_draws = rendered.map(|t| t.draws.len() as u32).sum();
+        stats.cluster_bin_ms = slot.cluster_bin_ms;
         stats.lights = params.scene_lights;
         Ok(Some(stats))
     }

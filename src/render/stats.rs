@@ -42,6 +42,8 @@ pub struct FrameStats {
     pub msaa_samples: u32,
     /// MSAA pixels whose samples differ (the edge mark; lit per sample), counters on.
     pub complex_pixels: u64,
+    /// CPU milliseconds spent binning the lights into the cluster lists (0 without lists).
+    pub cluster_bin_ms: f64,
     pub lights: usize,
     /// Shadow atlas tiles rendered this frame, and kept from an earlier frame (the light and
     /// its casters did not move).
