@@ -348,10 +348,10 @@ fn overlay_screenshot_differs_only_inside_the_panel() {
 fn overlay_click_toggles_the_setting_it_names() {
     let dir = tmp("overlay-click");
     // Clicks through egui's input events: the closed Settings section open, then the SSAO,
-    // shadows and FXAA checkboxes (absent until Settings is open: the script fails if the
-    // click on its header did not open it).
-    let script = "Settings@2,SSAO@7,shadows@11,FXAA@15";
-    let (stderr, _, _) = overlay_demo(&dir, "click", 20, &["--click-script", script]);
+    // shadows and FXAA checkboxes and the MSAA 4x button (absent until Settings is open: the
+    // script fails if the click on its header did not open it).
+    let script = "Settings@2,SSAO@7,shadows@11,FXAA@15,MSAA 4x@19";
+    let (stderr, _, _) = overlay_demo(&dir, "click", 24, &["--click-script", script]);
     for line in [
         "demo: click Settings",
         "demo: click SSAO",
@@ -360,12 +360,14 @@ fn overlay_click_toggles_the_setting_it_names() {
         "demo: shadows off",
         "demo: click FXAA",
         "demo: anti-aliasing Fxaa",
+        "demo: click MSAA 4x",
+        "demo: MSAA 4x",
     ] {
         assert!(stderr.contains(line), "no {line:?} in: {stderr}");
     }
     assert!(
         stderr.contains(
-            "final settings: preset compact ssao false bloom true fxaa true bulbs true lights 22 shadows false"
+            "final settings: preset compact ssao false bloom true fxaa true bulbs true lights 22 shadows false msaa 4"
         ),
         "{stderr}"
     );

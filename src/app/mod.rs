@@ -471,6 +471,7 @@ impl State {
             exposure: self.renderer.exposure(),
             extent,
             auto_exposure_supported: self.device.caps.fragment_stores,
+            msaa_counts: self.msaa_counts(),
             overlay_ms: self.overlay.as_ref().and_then(Overlay::median_ms),
         }
     }
@@ -531,14 +532,15 @@ impl State {
         }
         let s = self.renderer.settings();
         eprintln!(
-            "demo: final settings: preset {} ssao {} bloom {} fxaa {} bulbs {} lights {} shadows {}",
+            "demo: final settings: preset {} ssao {} bloom {} fxaa {} bulbs {} lights {} shadows {} msaa {}",
             s.gbuffer.name(),
             s.ssao.enabled,
             s.bloom.enabled,
             s.aa == Antialias::Fxaa,
             s.bulbs,
             self.renderer.scene().lights.len(),
-            s.shadows.enabled
+            s.shadows.enabled,
+            s.msaa
         );
     }
 
@@ -683,23 +685,27 @@ impl State {
         self.rebuild(settings, &what)
     }
 
-    /// The sample count after `current` (cycling through 1, 2, 4, 8) that the device allows
-    /// for the multisampled attachments (lavapipe: 1 and 4).
-    fn next_msaa(&self, current: u32) -> u32 {
+    /// The MSAA sample counts the device allows for the multisampled attachments (the
+    /// accumulation's and depth's formats; lavapipe: 1 and 4), 1 always.
+    fn msaa_counts(&self) -> Vec<u32> {
         use vk::ImageUsageFlags as U;
         let colour =
             self.device.sample_counts(vk::Format::R16G16B16A16_SFLOAT, U::COLOR_ATTACHMENT | U::INPUT_ATTACHMENT);
         let depth =
             self.device.sample_counts(self.device.depth_format, U::DEPTH_STENCIL_ATTACHMENT | U::INPUT_ATTACHMENT);
-        let counts = vkdefer::settings::MSAA_COUNTS;
-        let i = counts.iter().position(|&n| n == current).unwrap_or(0);
-        (1..=counts.len())
-            .map(|k| counts[(i + k) % counts.len()])
-            .find(|&n| {
+        vkdefer::settings::MSAA_COUNTS
+            .into_iter()
+            .filter(|&n| {
                 let f = vk::SampleCountFlags::from_raw(n);
                 n == 1 || (colour.contains(f) && depth.contains(f) && self.device.caps.sample_rate_shading)
             })
-            .unwrap_or(1)
+            .collect()
+    }
+
+    /// The allowed sample count after `current`, cycling.
+    fn next_msaa(&self, current: u32) -> u32 {
+        let counts = self.msaa_counts();
+        counts.iter().copied().find(|&n| n > current).unwrap_or(1)
     }
 
     fn key(&self, k: KeyCode) -> f32 {

@@ -175,6 +175,8 @@ pub struct Snapshot {
     pub exposure: f32,
     pub extent: vk::Extent2D,
     pub auto_exposure_supported: bool,
+    /// The MSAA sample counts the device allows (1 first).
+    pub msaa_counts: Vec<u32>,
     pub overlay_ms: Option<f64>,
 }
 
@@ -560,7 +562,7 @@ fn settings(
     actions: &mut Vec<Action>,
     widgets: &mut Vec<(String, egui::Rect)>,
 ) {
-    use vkdefer::render::{Antialias, DebugView, LightVolumes, Preset, Tonemap};
+    use vkdefer::render::{Antialias, DebugView, LightVolumes, MsaaShading, Preset, Tonemap};
     use vkdefer::settings::{Choice, MAX_CASCADES};
     let s = &snap.settings;
     let onoff = |b: bool| if b { "on" } else { "off" };
@@ -607,8 +609,7 @@ fn settings(
     if ui.add(egui::Slider::new(&mut exposure, 1.0 / 64.0..=64.0).logarithmic(true).text("exposure")).changed() {
         actions.push(Action::Exposure(exposure));
     }
-    // The on/off switches, wrapped two or three to a row. (The anti-aliasing row is where
-    // an MSAA sample-count choice goes when the renderer has one.)
+    // The on/off switches, wrapped two or three to a row.
     ui.horizontal_wrapped(|ui| {
         let mut check = |ui: &mut egui::Ui, label: &str, value: bool| -> Option<bool> {
             let mut v = value;
@@ -649,6 +650,33 @@ fn settings(
             actions.push(rebuild(vkdefer::render::Settings { aa, ..s.clone() }, format!("anti-aliasing {aa:?}")));
         }
     });
+    // MSAA: the sample counts the device allows (one button each), and which pixels are lit
+    // per sample.
+    let mut msaa = s.msaa;
+    ui.horizontal(|ui| {
+        ui.label("MSAA");
+        for &n in &snap.msaa_counts {
+            let label = if n == 1 { "off".to_string() } else { format!("{n}x") };
+            let r = ui.selectable_value(&mut msaa, n, &label);
+            widgets.push((format!("MSAA {label}"), r.rect));
+        }
+    });
+    let mut shading = s.msaa_shading;
+    if s.msaa > 1 {
+        egui::ComboBox::from_label("per-sample shading").selected_text(shading.name()).show_ui(ui, |ui| {
+            for &m in MsaaShading::VARIANTS {
+                ui.selectable_value(&mut shading, m, m.name());
+            }
+        });
+    }
+    if msaa != s.msaa || shading != s.msaa_shading {
+        let mut n = vkdefer::render::Settings { msaa, msaa_shading: shading, ..s.clone() };
+        if n.debug_view.requirement(&n).is_some() {
+            n.debug_view = DebugView::Final;
+        }
+        let what = if msaa != s.msaa { format!("MSAA {msaa}x") } else { format!("MSAA shading {}", shading.name()) };
+        actions.push(rebuild(n, what));
+    }
     let mut n = *random_lights;
     let r = ui.add(egui::Slider::new(&mut n, 0..=1024).logarithmic(true).text("random lights"));
     if r.changed() && n != *random_lights {
