@@ -316,8 +316,7 @@ impl Renderer {
         let params = self.frame_params(extent);
         let shadow = match &self.shadow_atlas.layout {
             Some(layout) => {
-                let aspect = extent.width as f32 / extent.height as f32;
-                let mut f = shadows::frame(layout, &self.view, self.scene_bounds, aspect);
+                let mut f = shadows::frame(layout, &self.view, self.scene_bounds, extent);
                 self.shadow_cache.plan(&mut f, &self.scene.opaque, self.settings.shadows.cache);
                 f
             }

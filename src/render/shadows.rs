@@ -15,9 +15,17 @@
 //!   [`BLEND_BAND`] of each cascade blends into the next.
 //! * **Spot lights**: a perspective map from the light along its axis, covering the cone
 //!   (plus a small margin) out to its range.
-//! * **Point lights**: six perspective faces (half-size tiles) along ±X, ±Y, ±Z, each a few
-//!   texels wider than 90° so the PCF kernel of a pixel never leaves the face its major
-//!   axis picks (no seams); depth, not linear distance.
+//! * **Point lights**: six perspective faces (at most half a cascade's size per side) along
+//!   ±X, ±Y, ±Z, each a few texels wider than 90° so the PCF kernel of a pixel never leaves
+//!   the face its major axis picks (no seams); depth, not linear distance.
+//! * **Tile sizes** ([`AtlasLayout`], [`pack`]): the cascades have fixed tiles of
+//!   `--shadow-size`; the point and spot maps of a frame share a few more blocks of that
+//!   size (enough for the budget's worst mix at full size, at most one atlas row). Each
+//!   picked light's map is sized by its screen size (about one map texel per pixel across
+//!   the light's range sphere on screen, a power of two between 1/8 of its full size and
+//!   the full size); when the maps do not fit, the least important light's map is halved,
+//!   then the next one's, until they do. Maps are whole numbers of 1/16-block cells and
+//!   powers of two, so they pack without gaps along a Z-order curve, largest first.
 //! * **Budget** (`--shadow-budget N`, [`select`]): each frame, of the point and spot lights
 //!   whose `shadows` flag is set, the `N` with the largest estimated screen contribution
 //!   ([`importance`]: luminance of the radiance times the fraction of the screen covered by
@@ -49,8 +57,16 @@ pub const MAX_POINT_SHADOWS: usize = 4;
 pub const MAX_BUDGET: u32 = (MAX_SPOT_SHADOWS + MAX_POINT_SHADOWS) as u32;
 /// Tiles of the atlas at most: the sun's cascades, the spot lights, six faces per point light.
 pub const MAX_TILES: usize = MAX_CASCADES as usize + MAX_SPOT_SHADOWS + 6 * MAX_POINT_SHADOWS;
-/// Full-size tiles per atlas row (point-light faces: half-size tiles, twice as many a row).
+/// Full-size blocks (cascade tiles, or room for point and spot maps) per atlas row.
 const ATLAS_COLUMNS: u32 = 4;
+/// Cells per side of a block: point and spot maps are whole, power-of-two numbers of cells.
+const BLOCK_CELLS: u32 = 16;
+/// A spot map at full size, in cells per side: one block.
+const SPOT_CELLS: u32 = BLOCK_CELLS;
+/// A cube face at full size: half a block per side.
+const FACE_CELLS: u32 = BLOCK_CELLS / 2;
+/// Halvings at most of a point or spot map below its full size.
+pub const MAX_HALVINGS: u32 = 3;
 /// Cube faces, in tile order: the axis each looks along and its up vector.
 const CUBE_FACES: [(Vec3, Vec3); 6] = [
     (Vec3::X, Vec3::Y),
@@ -96,19 +112,23 @@ impl Default for ShadowUniforms {
     }
 }
 
-/// The tiles of the shadow atlas, fixed when the renderer is built from the scene's lights.
+/// The blocks of the shadow atlas, fixed when the renderer is built from the scene's lights:
+/// rows of [`ATLAS_COLUMNS`] square blocks of `tile` texels, the sun's cascades first (one
+/// each), then `blocks` shared by the point and spot maps of each frame ([`pack`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct AtlasLayout {
-    /// Texels per side of one tile (`--shadow-size`).
+    /// Texels per side of one block: a cascade, or a spot map at full size (`--shadow-size`).
     pub tile: u32,
     /// Tiles `0..cascades`: the sun's cascades (0: no directional light casts shadows).
     pub cascades: u32,
-    /// Tiles after the cascades: spot lights.
+    /// Tile indices after the cascades: spot lights.
     pub spots: u32,
-    /// Then six half-size tiles (cube faces) per point light.
+    /// Then six tiles (cube faces) per point light.
     pub points: u32,
     /// Point and spot lights shadowed per frame at most ([`select`]).
     pub budget: u32,
+    /// Blocks after the cascades for the point and spot maps.
+    pub blocks: u32,
 }
 
 /// The first directional light (the sun the ambient pass shades), with its index.
@@ -127,19 +147,17 @@ impl AtlasLayout {
             Some((_, l)) if l.shadows => settings.cascades.clamp(1, MAX_CASCADES),
             _ => 0,
         };
-        // Tiles for as many of each kind as the budget may pick in any frame.
-        let budget = settings.budget.min(MAX_BUDGET) as usize;
+        // Tile indices for as many of each kind as the budget may pick in any frame.
+        let budget = settings.budget.min(MAX_BUDGET);
         let spots = lights.iter().filter(|l| l.shadows && matches!(l.kind, LightKind::Spot { .. })).count();
-        let spots = spots.min(MAX_SPOT_SHADOWS).min(budget) as u32;
+        let spots = (spots as u32).min(MAX_SPOT_SHADOWS as u32).min(budget);
         let points = lights.iter().filter(|l| l.shadows && matches!(l.kind, LightKind::Point { .. })).count();
-        let points = points.min(MAX_POINT_SHADOWS).min(budget) as u32;
-        (cascades + spots + points > 0).then_some(AtlasLayout {
-            tile: settings.size,
-            cascades,
-            spots,
-            points,
-            budget: budget as u32,
-        })
+        let points = (points as u32).min(MAX_POINT_SHADOWS as u32).min(budget);
+        // Room for the budget's worst mix at full size (a spot map: one block, a point light's
+        // six faces: one and a half), at most one atlas row: beyond that, maps shrink.
+        let half_blocks = (0..=spots).map(|s| 2 * s + 3 * points.min(budget - s)).max().unwrap_or(0);
+        let blocks = half_blocks.div_ceil(2).min(ATLAS_COLUMNS);
+        (cascades + blocks > 0).then_some(AtlasLayout { tile: settings.size, cascades, spots, points, budget, blocks })
     }
 
     /// Point and spot lights that may have a map in one frame: the budget.
@@ -148,41 +166,80 @@ impl AtlasLayout {
     }
 
     pub fn tiles(&self) -> u32 {
-        self.full() + 6 * self.points
+        self.first_face() + 6 * self.points
     }
 
-    /// Full-size tiles: cascades and spot lights.
-    fn full(&self) -> u32 {
+    /// The first cube face's tile index (after the cascades and the spot lights).
+    fn first_face(&self) -> u32 {
         self.cascades + self.spots
     }
 
-    /// Texels per side of a point light's cube face.
-    pub fn face(&self) -> u32 {
-        (self.tile / 2).max(1)
+    /// Texels per side of one cell of the point and spot blocks.
+    fn cell(&self) -> u32 {
+        (self.tile / BLOCK_CELLS).max(1)
     }
 
-    /// The atlas size: rows of [`ATLAS_COLUMNS`] full tiles, then rows of twice as many
-    /// half-size cube faces.
+    /// The atlas size: rows of [`ATLAS_COLUMNS`] blocks.
     pub fn extent(&self) -> vk::Extent2D {
-        let faces = 6 * self.points;
-        let width = (self.full().min(ATLAS_COLUMNS) * self.tile).max(faces.min(2 * ATLAS_COLUMNS) * self.face());
-        let height = self.full().div_ceil(ATLAS_COLUMNS) * self.tile + faces.div_ceil(2 * ATLAS_COLUMNS) * self.face();
-        vk::Extent2D { width: width.max(1), height: height.max(1) }
-    }
-
-    /// Tile `t` in atlas texels.
-    pub fn rect(&self, t: u32) -> vk::Rect2D {
-        let (x, y, size) = if t < self.full() {
-            ((t % ATLAS_COLUMNS) * self.tile, (t / ATLAS_COLUMNS) * self.tile, self.tile)
-        } else {
-            let (f, top) = (t - self.full(), self.full().div_ceil(ATLAS_COLUMNS) * self.tile);
-            ((f % (2 * ATLAS_COLUMNS)) * self.face(), top + (f / (2 * ATLAS_COLUMNS)) * self.face(), self.face())
-        };
-        vk::Rect2D {
-            offset: vk::Offset2D { x: x as i32, y: y as i32 },
-            extent: vk::Extent2D { width: size, height: size },
+        let n = self.cascades + self.blocks;
+        vk::Extent2D {
+            width: (n.min(ATLAS_COLUMNS) * self.tile).max(1),
+            height: (n.div_ceil(ATLAS_COLUMNS) * self.tile).max(1),
         }
     }
+
+    /// Block `b` (cascades first) in atlas texels.
+    pub fn block(&self, b: u32) -> vk::Rect2D {
+        vk::Rect2D {
+            offset: vk::Offset2D {
+                x: ((b % ATLAS_COLUMNS) * self.tile) as i32,
+                y: ((b / ATLAS_COLUMNS) * self.tile) as i32,
+            },
+            extent: vk::Extent2D { width: self.tile, height: self.tile },
+        }
+    }
+}
+
+/// Cell `(x, y)` of the `m`-th cell along a Z-order (Morton) curve.
+fn morton_cell(m: u32) -> (u32, u32) {
+    let (mut x, mut y) = (0, 0);
+    for bit in 0..16 {
+        x |= ((m >> (2 * bit)) & 1) << bit;
+        y |= ((m >> (2 * bit + 1)) & 1) << bit;
+    }
+    (x, y)
+}
+
+/// Places squares of `sides` cells (powers of two, at most a block) in the point and spot
+/// blocks of `layout`: the largest first, each at the next free run of cells along a Z-order
+/// curve through the blocks. A run of 4^k cells that starts at a multiple of 4^k is an
+/// aligned square of 2^k cells, and largest first keeps every start such a multiple, so the
+/// squares tile the blocks without gaps or overlaps. `None` when they do not fit.
+pub fn pack(layout: &AtlasLayout, sides: &[u32]) -> Option<Vec<vk::Rect2D>> {
+    let mut order: Vec<usize> = (0..sides.len()).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(sides[i]));
+    let cell = layout.cell();
+    let per_block = BLOCK_CELLS * BLOCK_CELLS;
+    let mut rects = vec![vk::Rect2D::default(); sides.len()];
+    let mut cursor = 0u32;
+    for i in order {
+        let side = sides[i];
+        debug_assert!(side.is_power_of_two() && side <= BLOCK_CELLS, "side {side}");
+        let area = side * side;
+        debug_assert_eq!(cursor % area, 0);
+        let block = cursor / per_block;
+        if block >= layout.blocks {
+            return None;
+        }
+        let origin = layout.block(layout.cascades + block).offset;
+        let (x, y) = morton_cell(cursor % per_block);
+        rects[i] = vk::Rect2D {
+            offset: vk::Offset2D { x: origin.x + (x * cell) as i32, y: origin.y + (y * cell) as i32 },
+            extent: vk::Extent2D { width: side * cell, height: side * cell },
+        };
+        cursor += area;
+    }
+    Some(rects)
 }
 
 /// The atlas image (or a 1×1 stand-in with shadows off, so the frame set's binding is
@@ -203,14 +260,12 @@ impl ShadowAtlas {
         let max = device.caps.max_image_dimension_2d;
         if let Some(l) = layout.filter(|_| extent.width > max || extent.height > max) {
             return Err(gpu::Error::Unsupported(format!(
-                "the shadow atlas ({} maps of {}x{} and {} cube faces of {}x{}: {}x{}) exceeds the maximum image \
-                 dimension {max} of {}; use --shadow-size {} or less",
-                l.full(),
+                "the shadow atlas ({} cascades and {} blocks for point and spot maps, {}x{} each: {}x{}) exceeds \
+                 the maximum image dimension {max} of {}; use --shadow-size {} or less",
+                l.cascades,
+                l.blocks,
                 l.tile,
                 l.tile,
-                6 * l.points,
-                l.face(),
-                l.face(),
                 extent.width,
                 extent.height,
                 device.info.name,
@@ -310,14 +365,23 @@ pub struct TileFrame {
 }
 
 /// What each atlas tile holds, across frames: the world → light-clip matrix it was last
-/// rendered with. The atlas persists (the shadow pass loads it and clears only the tiles it
-/// renders), so a tile whose matrix is unchanged keeps its map: a light that did not move
-/// (a spot or point light), or a cascade whose fitted, texel-snapped box did not move. The
-/// casters never move (a renderer's meshes and transforms are fixed when it is built), so
-/// the matrix is the whole key. Frames run in the order they are prepared, on one queue.
+/// rendered with and where. The atlas persists (the shadow pass loads it and clears only the
+/// tiles it renders), so a tile whose matrix and place are unchanged keeps its map: a light
+/// that did not move (a spot or point light) and kept its map size, or a cascade whose
+/// fitted, texel-snapped box did not move. The casters never move (a renderer's meshes and
+/// transforms are fixed when it is built), so that is the whole key; a tile another map was
+/// rendered over since is forgotten. Frames run in the order they are prepared, on one queue.
 #[derive(Debug, Default)]
 pub struct TileCache {
-    held: Vec<Option<[[f32; 4]; 4]>>,
+    held: Vec<Option<([[f32; 4]; 4], [i32; 4])>>,
+}
+
+fn rect_key(r: vk::Rect2D) -> [i32; 4] {
+    [r.offset.x, r.offset.y, r.extent.width as i32, r.extent.height as i32]
+}
+
+fn overlap(a: [i32; 4], b: [i32; 4]) -> bool {
+    a[0] < b[0] + b[2] && b[0] < a[0] + a[2] && a[1] < b[1] + b[3] && b[1] < a[1] + a[3]
 }
 
 impl TileCache {
@@ -329,15 +393,22 @@ impl TileCache {
             if self.held.len() <= i {
                 self.held.resize(i + 1, None);
             }
-            let key = frame.uniforms.from_world[i];
+            let key = (frame.uniforms.from_world[i], rect_key(tile.rect));
             tile.render = !enabled || self.held[i] != Some(key);
             if tile.render {
                 let cull = tile.cull;
                 tile.draws = (0..draws.len() as u32)
                     .filter(|&d| cull.keeps(draws[d as usize].centre, draws[d as usize].radius))
                     .collect();
+                // Maps this one is drawn over are gone.
+                for held in self.held.iter_mut().filter(|h| h.is_some_and(|(_, r)| overlap(r, key.1))) {
+                    *held = None;
+                }
             }
-            self.held[i] = Some(key);
+        }
+        for tile in &frame.tiles {
+            self.held[tile.index as usize] =
+                Some((frame.uniforms.from_world[tile.index as usize], rect_key(tile.rect)));
         }
     }
 }
@@ -429,36 +500,56 @@ fn ortho_tile(centre: Vec3, radius: f32, dir: Vec3, size: u32, bounds: (Vec3, Ve
     (proj * rotation, texel, cull)
 }
 
-/// The estimated screen contribution of a point or spot light (the shadow budget's rule):
-/// the luminance of its radiance times the fraction of the screen its range sphere covers
-/// (1 with the camera inside it, 0 when it is outside the view frustum). Directional
-/// lights: 0 (the sun has its cascades).
-pub fn importance(light: &Light, camera: &Camera, aspect: f32) -> f32 {
+/// The radius of a point or spot light's range sphere on screen, in NDC units of the screen
+/// height (which is 2): infinite with the camera inside the sphere, `None` when the sphere
+/// is outside the view frustum (and for directional lights).
+fn screen_radius(light: &Light, camera: &Camera, aspect: f32) -> Option<f32> {
     let position = match light.kind {
         LightKind::Point { position, .. } | LightKind::Spot { position, .. } => position,
-        LightKind::Directional { .. } => return 0.0,
+        LightKind::Directional { .. } => return None,
     };
-    let radiance = light.radiance();
-    let luminance = (0.2126 * radiance.x + 0.7152 * radiance.y + 0.0722 * radiance.z).max(0.0);
     let r = light.range();
     let c = camera.view().transform_point3(position);
     let d = c.length();
     if d <= r + camera.near {
-        return luminance;
+        return Some(f32::INFINITY);
     }
     // Outside the frustum: behind the near plane or beyond a side plane.
     let tan_y = (camera.fov_y_deg.to_radians() * 0.5).tan();
     let tan_x = tan_y * aspect;
     let outside = |t: f32, v: f32| (v.abs() + c.z * t) / (1.0 + t * t).sqrt() > r;
     if c.z - r > -camera.near || outside(tan_x, c.x) || outside(tan_y, c.y) {
-        return 0.0;
+        return None;
     }
-    // The sphere's projection: a disc of radius tan(asin(r/d)) / tan_y in NDC y units
-    // (the screen is 2 high and 2 wide).
+    // The sphere's projection: a disc of radius tan(asin(r/d)) / tan_y.
     let s = r / d;
-    let rho = s / (1.0 - s * s).sqrt() / tan_y;
+    Some(s / (1.0 - s * s).sqrt() / tan_y)
+}
+
+/// The estimated screen contribution of a point or spot light (the shadow budget's rule):
+/// the luminance of its radiance times the fraction of the screen its range sphere covers
+/// (1 with the camera inside it, 0 when it is outside the view frustum). Directional
+/// lights: 0 (the sun has its cascades).
+pub fn importance(light: &Light, camera: &Camera, aspect: f32) -> f32 {
+    let Some(rho) = screen_radius(light, camera, aspect) else { return 0.0 };
+    let radiance = light.radiance();
+    let luminance = (0.2126 * radiance.x + 0.7152 * radiance.y + 0.0722 * radiance.z).max(0.0);
+    // The screen is 2 high and 2 wide.
     let area = std::f32::consts::PI * rho * rho / aspect / 4.0;
     luminance * area.min(1.0)
+}
+
+/// Halvings of a light's map below its full size (`full` cells per side) that its size on
+/// screen allows: about one map texel per pixel across its range sphere's disc (a spot map
+/// spans the disc, a cube face about half of it), rounded up to a power of two.
+fn screen_halvings(light: &Light, camera: &Camera, aspect: f32, height: u32, full_texels: u32) -> u32 {
+    let rho = screen_radius(light, camera, aspect).unwrap_or(0.0);
+    let across = rho * height as f32 * if matches!(light.kind, LightKind::Point { .. }) { 0.5 } else { 1.0 };
+    let mut h = 0;
+    while h < MAX_HALVINGS && (full_texels >> (h + 1)) as f32 >= across {
+        h += 1;
+    }
+    h
 }
 
 /// The point and spot lights that get a map this frame (indices into `lights`, best first)
@@ -488,9 +579,10 @@ pub fn select(layout: &AtlasLayout, lights: &[Light], camera: &Camera, aspect: f
     out
 }
 
-/// The shadows of a frame of `scene` at aspect ratio `aspect`, for the atlas `layout`;
-/// `bounds` are the scene's mesh bounds.
-pub fn frame(layout: &AtlasLayout, scene: &FrameScene, bounds: (Vec3, Vec3), aspect: f32) -> ShadowFrame {
+/// The shadows of a frame of `scene` at `viewport` pixels, for the atlas `layout`; `bounds`
+/// are the scene's mesh bounds.
+pub fn frame(layout: &AtlasLayout, scene: &FrameScene, bounds: (Vec3, Vec3), viewport: vk::Extent2D) -> ShadowFrame {
+    let aspect = viewport.width as f32 / viewport.height.max(1) as f32;
     let camera = &scene.camera;
     let view = camera.view();
     let inv_view = view.inverse();
@@ -499,20 +591,20 @@ pub fn frame(layout: &AtlasLayout, scene: &FrameScene, bounds: (Vec3, Vec3), asp
     let u = &mut f.uniforms;
     u.params = [0.0, BLEND_BAND, 1.0 / atlas.width as f32, 1.0 / atlas.height as f32];
     u.splits = [f32::MAX; 4];
-    let put = |u: &mut ShadowUniforms, tiles: &mut Vec<TileFrame>, t: u32, from_world: Mat4, texel, cull| {
-        let i = t as usize;
-        u.from_world[i] = from_world.to_cols_array_2d();
-        u.from_view[i] = (from_world * inv_view).to_cols_array_2d();
-        u.texel[i] = texel;
-        let r = layout.rect(t);
-        u.rect[i] = [
-            r.offset.x as f32 / atlas.width as f32,
-            r.offset.y as f32 / atlas.height as f32,
-            r.extent.width as f32 / atlas.width as f32,
-            r.extent.height as f32 / atlas.height as f32,
-        ];
-        tiles.push(TileFrame { index: t, rect: r, cull, render: true, draws: Vec::new() });
-    };
+    let put =
+        |u: &mut ShadowUniforms, tiles: &mut Vec<TileFrame>, t: u32, r: vk::Rect2D, from_world: Mat4, texel, cull| {
+            let i = t as usize;
+            u.from_world[i] = from_world.to_cols_array_2d();
+            u.from_view[i] = (from_world * inv_view).to_cols_array_2d();
+            u.texel[i] = texel;
+            u.rect[i] = [
+                r.offset.x as f32 / atlas.width as f32,
+                r.offset.y as f32 / atlas.height as f32,
+                r.extent.width as f32 / atlas.width as f32,
+                r.extent.height as f32 / atlas.height as f32,
+            ];
+            tiles.push(TileFrame { index: t, rect: r, cull, render: true, draws: Vec::new() });
+        };
 
     if let Some((i, LightKind::Directional { direction })) =
         sun(&scene.lights).filter(|(_, l)| l.shadows && layout.cascades > 0).map(|(i, l)| (i, l.kind))
@@ -536,7 +628,7 @@ pub fn frame(layout: &AtlasLayout, scene: &FrameScene, bounds: (Vec3, Vec3), asp
                 (inv_view.transform_point3(Vec3::new(0.0, 0.0, -zc)), r)
             };
             let (m, texel, cull) = ortho_tile(centre, r, direction, layout.tile, bounds);
-            put(u, &mut f.tiles, c as u32, m, [texel, 0.0, 0.0, 0.0], cull);
+            put(u, &mut f.tiles, c as u32, layout.block(c as u32), m, [texel, 0.0, 0.0, 0.0], cull);
             u.splits[c] = to;
             from = to;
         }
@@ -544,41 +636,73 @@ pub fn frame(layout: &AtlasLayout, scene: &FrameScene, bounds: (Vec3, Vec3), asp
         f.light_tile[i] = 0;
     }
 
-    let chosen = select(layout, &scene.lights, camera, aspect);
-    let mut next = layout.cascades;
-    for &i in &chosen {
-        let l = &scene.lights[i];
-        let LightKind::Spot { position, direction, outer_deg, .. } = l.kind else { continue };
-        let range = l.range();
-        let half = (outer_deg.clamp(0.1, 89.0) + SPOT_MARGIN_DEG).min(85.0).to_radians();
-        let near = (range * 0.01).max(0.02);
-        let proj = Mat4::perspective_rh(2.0 * half, 1.0, near, range.max(near * 2.0));
-        let light_view = Mat4::look_to_rh(position, direction, up_for(direction));
-        let texel = 2.0 * half.tan() / layout.tile as f32;
-        put(u, &mut f.tiles, next, proj * light_view, [texel, 1.0, 0.0, 0.0], Cull::frustum(proj * light_view));
-        f.light_tile[i] = next as i32;
-        next += 1;
-    }
-
-    // Point lights: six perspective faces, each a little wider than 90° so that the PCF
-    // kernel of a pixel whose major axis picks the face stays on the face (no seams).
-    let mut next = layout.full();
-    for &i in &chosen {
-        let l = &scene.lights[i];
-        let LightKind::Point { position, .. } = l.kind else { continue };
-        let range = l.range();
-        let size = layout.face();
-        let tan_half = 1.0 + 8.0 / size as f32;
-        let near = (range * 0.01).max(0.02);
-        let proj = Mat4::perspective_rh(2.0 * tan_half.atan(), 1.0, near, range.max(near * 2.0));
-        let texel = 2.0 * tan_half / size as f32;
-        for (k, (axis, up)) in CUBE_FACES.iter().enumerate() {
-            let face_view = Mat4::look_to_rh(position, *axis, *up);
-            let m = proj * face_view;
-            put(u, &mut f.tiles, next + k as u32, m, [texel, 1.0, 0.0, 0.0], Cull::frustum(m));
+    // The picked lights' map sizes: by screen size, then the least important halved until
+    // every map fits the blocks (see the module note).
+    let mut chosen = select(layout, &scene.lights, camera, aspect);
+    let full = |i: usize| match scene.lights[i].kind {
+        LightKind::Spot { .. } => SPOT_CELLS,
+        _ => FACE_CELLS,
+    };
+    let mut halvings: Vec<u32> = chosen
+        .iter()
+        .map(|&i| screen_halvings(&scene.lights[i], camera, aspect, viewport.height, full(i) * layout.cell()))
+        .collect();
+    let rects = loop {
+        let sides: Vec<u32> = chosen
+            .iter()
+            .zip(&halvings)
+            .flat_map(|(&i, &h)| {
+                let faces = if matches!(scene.lights[i].kind, LightKind::Spot { .. }) { 1 } else { 6 };
+                std::iter::repeat_n(full(i) >> h, faces)
+            })
+            .collect();
+        if let Some(rects) = pack(layout, &sides) {
+            break rects;
         }
-        f.light_tile[i] = next as i32;
-        next += 6;
+        match halvings.iter().rposition(|&h| h < MAX_HALVINGS) {
+            Some(k) => halvings[k] += 1,
+            None => {
+                chosen.pop();
+                halvings.pop();
+            }
+        }
+    };
+
+    let mut rects = rects.into_iter();
+    let (mut next_spot, mut next_face) = (layout.cascades, layout.first_face());
+    for &i in &chosen {
+        let l = &scene.lights[i];
+        let range = l.range();
+        let near = (range * 0.01).max(0.02);
+        match l.kind {
+            LightKind::Spot { position, direction, outer_deg, .. } => {
+                let r = rects.next().expect("a rect per map");
+                let half = (outer_deg.clamp(0.1, 89.0) + SPOT_MARGIN_DEG).min(85.0).to_radians();
+                let proj = Mat4::perspective_rh(2.0 * half, 1.0, near, range.max(near * 2.0));
+                let light_view = Mat4::look_to_rh(position, direction, up_for(direction));
+                let texel = 2.0 * half.tan() / r.extent.width as f32;
+                let m = proj * light_view;
+                put(u, &mut f.tiles, next_spot, r, m, [texel, 1.0, 0.0, 0.0], Cull::frustum(m));
+                f.light_tile[i] = next_spot as i32;
+                next_spot += 1;
+            }
+            // Six perspective faces, each a little wider than 90° so that the PCF kernel of a
+            // pixel whose major axis picks the face stays on the face (no seams).
+            LightKind::Point { position, .. } => {
+                for (k, (axis, up)) in CUBE_FACES.iter().enumerate() {
+                    let r = rects.next().expect("a rect per map");
+                    let size = r.extent.width;
+                    let tan_half = 1.0 + 8.0 / size as f32;
+                    let proj = Mat4::perspective_rh(2.0 * tan_half.atan(), 1.0, near, range.max(near * 2.0));
+                    let texel = 2.0 * tan_half / size as f32;
+                    let m = proj * Mat4::look_to_rh(position, *axis, *up);
+                    put(u, &mut f.tiles, next_face + k as u32, r, m, [texel, 1.0, 0.0, 0.0], Cull::frustum(m));
+                }
+                f.light_tile[i] = next_face as i32;
+                next_face += 6;
+            }
+            LightKind::Directional { .. } => {}
+        }
     }
     f
 }
@@ -608,12 +732,81 @@ mod tests {
 
     #[test]
     fn layout_rows_of_four() {
-        let l = AtlasLayout { tile: 512, cascades: 4, spots: 2, points: 2, budget: 4 };
-        // Two rows of full tiles, then 12 half-size faces in two rows of 8.
-        assert_eq!(l.extent(), vk::Extent2D { width: 2048, height: 1024 + 512 });
-        assert_eq!(l.rect(5).offset, vk::Offset2D { x: 512, y: 512 });
-        assert_eq!((l.rect(6).offset, l.rect(6).extent.width), (vk::Offset2D { x: 0, y: 1024 }, 256));
-        assert_eq!(l.rect(17).offset, vk::Offset2D { x: 768, y: 1280 });
+        let settings = ShadowSettings { enabled: true, size: 512, ..Default::default() };
+        let sun = Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0);
+        let point = Light { shadows: true, ..Light::point(Vec3::ZERO, Vec3::ONE, 1.0, Default::default()) };
+        let spot = spot_at(Vec3::ZERO, 1.0);
+        // Four cascades, then room for the budget's worst mix (one spot and three points at
+        // full size: 5.5 blocks), at most one row.
+        let l = AtlasLayout::for_scene(&settings, &[sun, spot, spot, point, point, point]).expect("a layout");
+        assert_eq!((l.cascades, l.spots, l.points, l.blocks), (4, 2, 3, 4));
+        assert_eq!(l.extent(), vk::Extent2D { width: 2048, height: 1024 });
+        assert_eq!(l.block(5).offset, vk::Offset2D { x: 512, y: 512 });
+        // One point light, no sun: its six faces at full size need one and a half blocks.
+        let l = AtlasLayout::for_scene(&settings, &[point]).expect("a layout");
+        assert_eq!((l.cascades, l.blocks, l.extent().width, l.extent().height), (0, 2, 1024, 512));
+    }
+
+    /// Largest first along the Z-order curve: power-of-two squares of any mix fill the
+    /// blocks without overlap, inside the blocks, and a mix that does not fit is refused.
+    #[test]
+    fn packing_fills_blocks_without_overlap() {
+        let layout = AtlasLayout { tile: 512, cascades: 3, spots: 4, points: 4, budget: 8, blocks: 2 };
+        let cell = 512 / BLOCK_CELLS as i32;
+        let sides = [2, 16, 8, 8, 8, 4, 4, 1, 1, 1, 1, 2, 2];
+        let area: u32 = sides.iter().map(|s| s * s).sum();
+        assert!(area <= 2 * 256);
+        let rects = pack(&layout, &sides).expect("fits");
+        let blocks = [layout.block(3), layout.block(4)].map(rect_key);
+        for (i, r) in rects.iter().enumerate() {
+            let k = rect_key(*r);
+            assert_eq!(k[2], sides[i] as i32 * cell, "map {i} size");
+            assert_eq!((k[0] % k[2], k[1] % k[3]), (0, 0), "map {i} aligned to its size");
+            let inside = blocks
+                .iter()
+                .any(|b| k[0] >= b[0] && k[1] >= b[1] && k[0] + k[2] <= b[0] + b[2] && k[1] + k[3] <= b[1] + b[3]);
+            assert!(inside, "map {i} {k:?} outside the blocks {blocks:?}");
+            for (j, o) in rects.iter().enumerate().skip(i + 1) {
+                assert!(!overlap(k, rect_key(*o)), "maps {i} and {j} overlap");
+            }
+        }
+        assert!(pack(&layout, &[16, 16, 1]).is_none(), "two blocks full, one cell more");
+        assert!(pack(&layout, &[16, 16]).is_some());
+    }
+
+    /// A far light's map is smaller than a near one's; a kept tile whose cells another map
+    /// was drawn over renders again.
+    #[test]
+    fn maps_sized_by_screen_size_and_overdrawn_tiles_forgotten() {
+        let camera = Camera { position: Vec3::new(0.0, 2.0, 10.0), target: Vec3::ZERO, ..Default::default() };
+        let near = spot_at(Vec3::new(0.0, 2.0, 6.0), 4.0);
+        let far = spot_at(Vec3::new(0.0, 2.0, -60.0), 4.0);
+        let (h_near, h_far) =
+            (screen_halvings(&near, &camera, 1.5, 720, 2048), screen_halvings(&far, &camera, 1.5, 720, 2048));
+        assert!(h_near < h_far, "near {h_near} far {h_far}");
+        assert_eq!(
+            screen_halvings(&near, &camera, 1.5, 720, 64),
+            0,
+            "a map smaller than the light on screen keeps its full size"
+        );
+
+        let mut cache = TileCache::default();
+        let tile = |index, x| TileFrame {
+            index,
+            rect: vk::Rect2D { offset: vk::Offset2D { x, y: 0 }, extent: vk::Extent2D { width: 64, height: 64 } },
+            cull: Cull::frustum(Mat4::IDENTITY),
+            render: true,
+            draws: Vec::new(),
+        };
+        let mut f = ShadowFrame { tiles: vec![tile(0, 0)], ..Default::default() };
+        cache.plan(&mut f, &[], true);
+        assert!(f.tiles[0].render);
+        cache.plan(&mut f, &[], true);
+        assert!(!f.tiles[0].render, "unchanged: kept");
+        let mut other = ShadowFrame { tiles: vec![tile(1, 32)], ..Default::default() };
+        cache.plan(&mut other, &[], true);
+        cache.plan(&mut f, &[], true);
+        assert!(f.tiles[0].render, "drawn over: rendered again");
     }
 
     /// Sub-texel camera moves leave each cascade's texel grid where it was: the cascade's
@@ -623,12 +816,13 @@ mod tests {
         let light = Light::directional(Vec3::new(-0.4, -1.0, -0.3), Vec3::ONE, 1.0);
         let mut scene =
             FrameScene { camera: Camera::default(), lights: vec![light], ambient: Vec3::ZERO, background: Vec3::ZERO };
-        let layout = AtlasLayout { tile: 1024, cascades: 4, spots: 0, points: 0, budget: 0 };
+        let layout = AtlasLayout { tile: 1024, cascades: 4, spots: 0, points: 0, budget: 0, blocks: 0 };
         let bounds = (Vec3::splat(-10.0), Vec3::splat(10.0));
-        let a = frame(&layout, &scene, bounds, 16.0 / 9.0);
+        let viewport = vk::Extent2D { width: 1600, height: 900 };
+        let a = frame(&layout, &scene, bounds, viewport);
         scene.camera.position += Vec3::new(0.003, 0.0, 0.002);
         scene.camera.target += Vec3::new(0.003, 0.0, 0.002);
-        let b = frame(&layout, &scene, bounds, 16.0 / 9.0);
+        let b = frame(&layout, &scene, bounds, viewport);
         for c in 0..4 {
             let (ma, mb) = (
                 Mat4::from_cols_array_2d(&a.uniforms.from_world[c]),
@@ -664,7 +858,7 @@ mod tests {
     #[test]
     fn budget_ranks_by_screen_contribution() {
         let camera = Camera { position: Vec3::new(0.0, 2.0, 10.0), target: Vec3::ZERO, ..Default::default() };
-        let layout = AtlasLayout { tile: 256, cascades: 0, spots: 4, points: 0, budget: 1 };
+        let layout = AtlasLayout { tile: 256, cascades: 0, spots: 4, points: 0, budget: 1, blocks: 1 };
         let near = spot_at(Vec3::new(0.0, 2.0, 2.0), 4.0);
         let far = spot_at(Vec3::new(0.0, 2.0, -30.0), 4.0);
         assert_eq!(select(&layout, &[far, near], &camera, 1.5), [1]);
