@@ -228,6 +228,8 @@ pub struct Overlay {
     pub injected: Vec<egui::Event>,
     /// Where the scripted click being made was pressed (released there too).
     pub pressed_at: Option<egui::Pos2>,
+    /// egui's input time of the last UI frame, s.
+    last_input_time: Option<f64>,
     random_lights: usize,
     device: Arc<Device>,
 }
@@ -323,6 +325,7 @@ impl Overlay {
             widgets: Vec::new(),
             injected: Vec::new(),
             pressed_at: None,
+            last_input_time: None,
             random_lights,
             device: device.clone(),
         })
@@ -394,6 +397,13 @@ impl Overlay {
     pub fn build(&mut self, window: &Window, snap: &Snapshot, slot: usize) -> Result<Vec<Action>> {
         let mut raw = self.input.take_egui_input(window);
         raw.events.append(&mut self.injected);
+        // A press read in one frame and its release in the next are a click however slow the
+        // frame (a CPU rasterizer's can take a second): egui's limit on a click's length
+        // (0.8 s) grows to one and a half frame intervals.
+        if let (Some(now), Some(last)) = (raw.time, self.last_input_time) {
+            self.ctx.options_mut(|o| o.input_options.max_click_duration = (1.5 * (now - last)).max(0.8));
+        }
+        self.last_input_time = raw.time;
         let mut actions = Vec::new();
         let mut panel = None;
         let mut widgets = Vec::new();
