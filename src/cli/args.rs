@@ -173,8 +173,9 @@ pub(crate) struct FrameArgs {
     /// geometry) [default: 4].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4))]
     pub(crate) shadow_cascades: Option<u32>,
-    /// Texels per side of one shadow map (a cascade or a spot light's tile of the shadow
-    /// atlas); the atlas must fit the device's maximum image dimension [default: 2048].
+    /// Texels per side of a cascade, and of a spot light's map at full size (point and spot
+    /// maps are sized by the light's size on screen, and the least important shrink to fit
+    /// the atlas); the atlas must fit the device's maximum image dimension [default: 2048].
     #[arg(long, value_parser = clap::value_parser!(u32).range(16..=16384))]
     pub(crate) shadow_size: Option<u32>,
     /// Point and spot lights with a shadow map per frame, 0..=8 (at most 4 spot and 4 point
