@@ -191,6 +191,33 @@ fn spot_shadow_footprint_matches_the_analytic_projection() {
     gpu.finish();
 }
 
+/// A spot light whose range sphere covers only part of a small frame gets a map smaller than
+/// the full size (`shadows::pack` sizes maps by screen size), and its shadow still matches
+/// the analytic footprint.
+#[test]
+fn shrunken_spot_map_still_matches_the_analytic_footprint() {
+    let gpu = Gpu::new();
+    let (w, h) = (320, 200);
+    let light_pos = Vec3::new(-0.8, 2.6, -0.6);
+    let s = scene(top_camera(), 40.0, Some(HOVERING), spot(light_pos, Vec3::new(0.2, -1.0, 0.15), 45.0, 4.0));
+    let mut r = vkdefer::render::Renderer::new(&gpu.device, &settings(true, 1024), &s).expect("renderer");
+    r.render(w, h).expect("render");
+    let tile = r.shadow_frame().expect("a slot").tiles.first().expect("the spot's tile").clone();
+    drop(r);
+    eprintln!("spot map {}x{} texels (full size 1024)", tile.rect.extent.width, tile.rect.extent.height);
+    assert!(tile.rect.extent.width < 1024 && tile.rect.extent.width >= 128, "map {:?}", tile.rect.extent);
+    let px = analytic(&s, Some(HOVERING), w, h, |p| ((light_pos - p).normalize(), light_pos.distance(p)));
+    let vis = visibility(&gpu, &s, 1024, w, h);
+    let peak = vis.iter().map(|v| v.1).fold(0.0, f32::max);
+    let (agree, n) = footprint_agreement(&px, &vis, w, h, 8, peak * 0.1);
+    let footprint = px.iter().filter(|p| **p == Px::Ground { shadowed: true }).count();
+    assert!(n > 500 && footprint > 200, "too few pixels near the footprint ({n}, footprint {footprint})");
+    let frac = agree as f64 / n as f64;
+    eprintln!("shrunken spot: {agree} of {n} pixels agree ({:.2}%)", frac * 100.0);
+    assert!(frac >= 0.98, "shrunken spot: {agree} of {n} pixels agree ({:.2}%)", frac * 100.0);
+    gpu.finish();
+}
+
 /// An unoccluded plane lit at 10°, 45° and 80° from its normal, seen out to 100 m (all four
 /// cascades): no pixel loses more than 2% of its light.
 #[test]
