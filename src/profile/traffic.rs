@@ -322,7 +322,8 @@ fn pass_traffic(
     // Per-fragment traffic, subpass by subpass. Indices outside the plan are ignored.
     let lighting_fragments = counts.ambient_fragments.saturating_add(counts.light_fragments);
     let bytes_of = |i: u32| plan.attachments.get(i as usize).map(|a| aspect_bytes(a.format));
-    for subpass in &plan.subpasses[p.subpasses()] {
+    for index in p.subpasses() {
+        let subpass = &plan.subpasses[index];
         use crate::render::plan::SubpassKind as K;
         // (fragments writing each colour attachment, fragments testing depth, fragments reading inputs)
         let (color_writes, depth_tests, input_reads) = match subpass.kind {
@@ -333,9 +334,7 @@ fn pass_traffic(
             // The ambient pass writes every sample of its pixels (the occlusion-query counts
             // of the other subpasses are in samples already).
             K::Lighting => {
-                let samples =
-                    subpass.colors.first().and_then(|c| plan.attachments.get(c.0 as usize)).map_or(1, |a| a.samples);
-                (times(counts.ambient_fragments, u64::from(samples.max(1))), 0, lighting_fragments)
+                (times(counts.ambient_fragments, u64::from(plan.raster_samples(index).max(1))), 0, lighting_fragments)
             }
             K::Resolve => (counts.resolve_fragments, 0, counts.resolve_fragments),
             K::Post(_) => (0, 0, 0),

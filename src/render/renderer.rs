@@ -49,8 +49,9 @@ struct Sized {
 /// Teardown: `Drop` waits for the device to go idle, then the fields drop in declaration
 /// order: size-dependent targets, frame slots (with what they retired and their queries),
 /// the pass objects (pipelines, layouts, descriptor sets), the scene's buffers and
-/// textures, the shadow atlas and its sampler, the cookie strip and its sampler, samplers, the frame set layout, render passes, the command context, and last
-/// this renderer's reference to the device.
+/// textures, the shadow atlas and its sampler, the cookie strip and its sampler, samplers,
+/// the frame set layout, render passes, the command context, and last this renderer's
+/// reference to the device.
 pub struct Renderer {
     sized: Option<Sized>,
     slots: Vec<FrameSlot>,

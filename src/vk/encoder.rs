@@ -179,7 +179,6 @@ impl<'a> Encoder<'a> {
         unsafe { self.device.raw().cmd_bind_index_buffer(self.cmd, buffer.raw, 0, vk::IndexType::UINT32) };
     }
 
-    /// Stencil compare and write masks of both faces (dynamic state of the stencil pipelines).
     /// The stencil state of the bound pipeline's draws: `compare` and `write` masks and the
     /// `reference` value, both faces.
     pub fn stencil(&self, compare: u32, write: u32, reference: u32) {

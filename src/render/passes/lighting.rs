@@ -193,11 +193,9 @@ impl Lighting {
                 Pipeline::graphics(device, &d)
             };
             let lights = |what: &str, fs: &ShaderModule| -> gpu::Result<LightPipelines> {
-                // Pipeline names live as long as the pipelines' debug names need (leaked once
-                // per renderer build would grow; so they are static per kind and rate).
-                let names = light_names(what == "heat", per_sample);
-                let shaded = |name: &'static str, vs: &ShaderModule, volume: bool| {
-                    let mut d = desc(ctx, name, layout.raw, vs.raw, Some(fs.raw));
+                let names = ["stencil", "backface", "full screen"].map(|m| format!("light {what} ({m}){rate}"));
+                let shaded = |k: usize, vs: &ShaderModule, volume: bool| {
+                    let mut d = desc(ctx, &names[k], layout.raw, vs.raw, Some(fs.raw));
                     d.blend = BlendMode::Additive;
                     d.stencil = test;
                     d.sample_shading = per_sample;
@@ -206,13 +204,13 @@ impl Lighting {
                     }
                     d
                 };
-                let mut stencil = shaded(names[0], &volume, true);
+                let mut stencil = shaded(0, &volume, true);
                 stencil.cull = vk::CullModeFlags::FRONT;
                 stencil.stencil = StencilMode::ShadeMarked;
-                let mut backface = shaded(names[1], &volume, true);
+                let mut backface = shaded(1, &volume, true);
                 backface.cull = vk::CullModeFlags::FRONT;
                 backface.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::LESS_OR_EQUAL };
-                let mut fullscreen = shaded(names[2], &light_fullscreen, false);
+                let mut fullscreen = shaded(2, &light_fullscreen, false);
                 fullscreen.depth = GEOMETRY_PIXELS;
                 Ok(LightPipelines {
                     stencil: Pipeline::graphics(device, &stencil)?,
@@ -390,24 +388,6 @@ impl Rate {
 /// are then the base draw's (every geometry pixel), and it has no light query of its own.
 fn merged_base(method: LightVolumes, view: DebugView, counts: crate::render::frame::LightCounts) -> bool {
     method == LightVolumes::Clustered && view == DebugView::Final && counts.volumes() > 0
-}
-
-/// Names of the light pipelines of a kind (shade or heat) and rate.
-fn light_names(heat: bool, per_sample: bool) -> [&'static str; 3] {
-    match (heat, per_sample) {
-        (false, false) => ["light shade (stencil)", "light shade (backface)", "light shade (full screen)"],
-        (true, false) => ["light heat (stencil)", "light heat (backface)", "light heat (full screen)"],
-        (false, true) => [
-            "light shade (stencil) per sample",
-            "light shade (backface) per sample",
-            "light shade (full screen) per sample",
-        ],
-        (true, true) => [
-            "light heat (stencil) per sample",
-            "light heat (backface) per sample",
-            "light heat (full screen) per sample",
-        ],
-    }
 }
 
 /// Every point light's sphere and every spot light's cone, one instanced draw each.
