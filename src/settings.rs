@@ -568,6 +568,10 @@ pub struct Settings {
     /// Also count fragments: pipeline statistics and one occlusion query per light draw
     /// (these cost time, so benchmarks time frames without them).
     pub counters: bool,
+    /// `bench`'s floor column: the lighting subpass draws only `shaders/lighting/floor.frag`
+    /// (every G-buffer input read, the accumulation written, no lighting maths) in place of
+    /// its lights. The image is not a lit one.
+    pub lighting_floor: bool,
 }
 
 impl Default for Settings {
@@ -592,6 +596,7 @@ impl Default for Settings {
             debug_view: DebugView::Final,
             stats: false,
             counters: false,
+            lighting_floor: false,
         }
     }
 }

@@ -6,6 +6,7 @@
 // which reads the targets (and depth) through input attachments, set 1.
 #ifndef GBUFFER_GLSL
 #define GBUFFER_GLSL
+#include "config.glsl"
 #include "lighting.glsl"
 
 // Everything the geometry pass knows about a visible surface.
@@ -154,10 +155,10 @@ float gbuffer_depth() {
         return subpassLoad(gb_depth, gb_sample).r;
     }
     float d = 0.0;
-    for (int i = 0; i < int(frame.msaa.x); ++i) {
+    for (int i = 0; i < CFG_MSAA_SAMPLES; ++i) {
         d += subpassLoad(gb_depth, i).r;
     }
-    return d / float(frame.msaa.x);
+    return d / float(CFG_MSAA_SAMPLES);
 }
 #else
 float gbuffer_depth() { return GB_LOAD(gb_depth).r; }
@@ -179,6 +180,9 @@ vec2 gbuffer_coord() {
 // off). Needs frame.glsl.
 layout(set = 1, binding = GBUFFER_TARGETS + 1) uniform sampler2D gb_ao;
 float gbuffer_ao(vec2 frag_coord) {
+    if (!CFG_SSAO) {
+        return 1.0;
+    }
     ivec2 size = textureSize(gb_ao, 0);
     if (size == ivec2(1)) {
         return texelFetch(gb_ao, ivec2(0), 0).r;

@@ -4,6 +4,7 @@
 // translucent subpass, so deferred and forward shadows cannot drift apart.
 #ifndef SHADOWS_GLSL
 #define SHADOWS_GLSL
+#include "config.glsl"
 
 #define SHADOW_TILES 32 // MAX_TILES in render/shadows.rs
 
@@ -59,7 +60,8 @@ float shadow_tile(int t, vec3 p, vec3 n, vec3 l) {
 // The sun's visibility at view-space p (normal n, unit direction to the sun l): the cascade
 // whose depth range holds p, blended into the next over the last band of its range.
 float sun_shadow(vec3 p, vec3 n, vec3 l) {
-    int count = int(shadows.params.x);
+    // The configuration's cascades bound the loop: none, and the shadow is compiled out.
+    int count = min(CFG_SUN_CASCADES, int(shadows.params.x));
     float z = -p.z;
     for (int i = 0; i < count; ++i) {
         float far = shadows.splits[i];
@@ -80,7 +82,7 @@ float sun_shadow(vec3 p, vec3 n, vec3 l) {
 // A point light's visibility: `d` the view-space vector from the light to p; the face of
 // its major axis (world space, tile order +X -X +Y -Y +Z -Z) after the light's first tile.
 float point_shadow(float tile, vec3 d, vec3 p, vec3 n, vec3 l) {
-    if (tile < 0.0) {
+    if (!CFG_POINT_SHADOWS || tile < 0.0) {
         return 1.0;
     }
     vec3 w = transpose(mat3(frame.view)) * d;
@@ -93,7 +95,10 @@ float point_shadow(float tile, vec3 d, vec3 p, vec3 n, vec3 l) {
 
 // A spot light's visibility (tile < 0: it casts no shadow).
 float spot_shadow(float tile, vec3 p, vec3 n, vec3 l) {
-    return tile < 0.0 ? 1.0 : shadow_tile(int(tile + 0.5), p, n, l);
+    if (!CFG_SPOT_SHADOWS || tile < 0.0) {
+        return 1.0;
+    }
+    return shadow_tile(int(tile + 0.5), p, n, l);
 }
 #endif
 #endif

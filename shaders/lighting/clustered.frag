@@ -38,7 +38,7 @@ void main() {
         out_accum = vec4(float(list.y) / 64.0, 0.0, 0.0, 0.0);
         return;
     }
-    if ((dbg.flags & 1u) != 0u && list.y > 0u) {
+    if (CFG_COUNTERS && (dbg.flags & 1u) != 0u && list.y > 0u) {
         uint before = atomicAdd(meter.list_entries_lo, list.y);
         if (before > 0xffffffffu - list.y) {
             atomicAdd(meter.list_entries_hi, 1u); // carry

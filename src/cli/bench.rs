@@ -27,6 +27,10 @@ pub struct Row {
     pub bin_median_ms: f64,
     /// (pass, median GPU ms)
     pub passes: Vec<(String, f64)>,
+    /// Median GPU ms of the lighting floor: the lighting subpass as one full-screen draw
+    /// that reads the G-buffer and writes the accumulation, no lighting maths
+    /// (`Settings::lighting_floor`; 0 for the forward renderer).
+    pub floor_ms: f64,
     /// Pixels shaded by point/spot lights (occlusion queries, one extra frame).
     pub shaded_fragments: u64,
     /// Fragment-shader invocations of the point/spot light draws (pipeline statistics; the
@@ -94,6 +98,7 @@ pub fn measure(device: &Arc<Device>, base: &Settings, scene: &Scene, cfg: &Bench
         }
     }
     drop(r);
+    let floor_ms = if base.renderer == RendererKind::Deferred { lighting_floor(device, &timed, scene, cfg)? } else { 0.0 };
     // One more frame with the counters on, for the fragment counts behind the times.
     let mut counted = Renderer::new(device, &Settings { counters: true, ..timed.clone() }, scene)?;
     let stats = counted.render(cfg.width, cfg.height)?.stats.context("no stats")?;
@@ -117,10 +122,26 @@ pub fn measure(device: &Arc<Device>, base: &Settings, scene: &Scene, cfg: &Bench
         cpu_median_ms: median(&mut cpu),
         bin_median_ms: median(&mut bin),
         passes: passes.into_iter().map(|(n, mut v)| (n, median(&mut v))).collect(),
+        floor_ms,
         shaded_fragments: stats.shaded_fragments,
         light_fs_invocations: light_fs,
         complex_pixels: stats.complex_pixels,
     })
+}
+
+/// The median GPU ms of the lighting subpass drawing only the floor (see [`Row::floor_ms`]):
+/// the same renderer and frames otherwise, at most 5 timed frames.
+fn lighting_floor(device: &Arc<Device>, timed: &Settings, scene: &Scene, cfg: &BenchConfig) -> Result<f64> {
+    let mut r = Renderer::new(device, &Settings { lighting_floor: true, ..timed.clone() }, scene)?;
+    for _ in 0..cfg.warmup.min(1) {
+        r.render(cfg.width, cfg.height)?;
+    }
+    let mut ms = Vec::new();
+    for _ in 0..cfg.frames.clamp(1, 5) {
+        let s = r.render(cfg.width, cfg.height)?.stats.context("no stats")?;
+        ms.extend(s.gpu_ms.iter().filter(|(n, _)| n == "lighting").map(|(_, v)| *v));
+    }
+    Ok(median(&mut ms))
 }
 
 /// Parses `lights=1,64,256`.
@@ -142,7 +163,7 @@ pub fn table(rows: &[Row]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{:<20} {:>6} {:>10} {:>9} {:>9} {:>10} {:>7}  {:<40} {:>13} {:>13} {:>9}",
+        "{:<20} {:>6} {:>10} {:>9} {:>9} {:>10} {:>7}  {:<40} {:>9} {:>13} {:>13} {:>9}",
         "method",
         "lights",
         "gpu med ms",
@@ -151,6 +172,7 @@ pub fn table(rows: &[Row]) -> String {
         "cpu med ms",
         "bin ms",
         "per pass (median ms)",
+        "floor ms",
         "shaded frags",
         "light FS inv",
         "complex %"
@@ -159,7 +181,7 @@ pub fn table(rows: &[Row]) -> String {
         let passes = r.passes.iter().map(|(n, v)| format!("{n} {v:.1}")).collect::<Vec<_>>().join(", ");
         let _ = writeln!(
             out,
-            "{:<20} {:>6} {:>10.2} {:>9.2} {:>9.2} {:>10.2} {:>7.2}  {:<40} {:>13} {:>13} {:>9}",
+            "{:<20} {:>6} {:>10.2} {:>9.2} {:>9.2} {:>10.2} {:>7.2}  {:<40} {:>9} {:>13} {:>13} {:>9}",
             r.method,
             r.lights,
             r.gpu_median_ms,
@@ -168,12 +190,22 @@ pub fn table(rows: &[Row]) -> String {
             r.cpu_median_ms,
             r.bin_median_ms,
             passes,
+            floor_cell(r),
             r.shaded_fragments,
             r.light_fs_invocations,
             complex_share(r)
         );
     }
     out
+}
+
+/// The lighting floor and the lighting pass as a multiple of it, for the table.
+fn floor_cell(r: &Row) -> String {
+    let lighting = r.passes.iter().find(|(n, _)| n == "lighting").map(|(_, v)| *v);
+    match lighting {
+        Some(l) if r.floor_ms > 0.0 => format!("{:.1} {:.1}x", r.floor_ms, l / r.floor_ms),
+        _ => "-".into(),
+    }
 }
 
 /// The complex pixels' share of the frame, for the table (`-` without edge detection).
@@ -185,12 +217,12 @@ fn complex_share(r: &Row) -> String {
 }
 
 pub fn csv(rows: &[Row]) -> String {
-    let mut out = String::from("method,lights,width,height,frames,gpu_median_ms,gpu_min_ms,gpu_max_ms,cpu_median_ms,bin_median_ms,passes,shaded_fragments,light_fs_invocations,complex_pixels\n");
+    let mut out = String::from("method,lights,width,height,frames,gpu_median_ms,gpu_min_ms,gpu_max_ms,cpu_median_ms,bin_median_ms,passes,floor_ms,shaded_fragments,light_fs_invocations,complex_pixels\n");
     for r in rows {
         let passes = r.passes.iter().map(|(n, v)| format!("{n}={v:.3}")).collect::<Vec<_>>().join(";");
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{},{}",
+            "{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{},{:.3},{},{},{}",
             r.method,
             r.lights,
             r.width,
@@ -202,6 +234,7 @@ pub fn csv(rows: &[Row]) -> String {
             r.cpu_median_ms,
             r.bin_median_ms,
             passes,
+            r.floor_ms,
             r.shaded_fragments,
             r.light_fs_invocations,
             r.complex_pixels

@@ -4,6 +4,7 @@
 
 pub mod caps;
 pub mod clusters;
+pub mod config;
 pub mod cookies;
 pub mod decode;
 pub mod exposure;
@@ -27,6 +28,7 @@ pub use crate::settings::{
     Settings, ShadowSettings, SsaoSettings, Tonemap,
 };
 pub use crate::vk::{Error, OutOfMemory};
+pub use config::ShaderConfig;
 pub use frame::FrameScene;
 pub use plan::{Plan, PlanSettings};
 pub use readback::{psnr, Capture, RenderedFrame};

@@ -14,7 +14,7 @@ use super::readback::{Readback, RenderedFrame};
 use super::scene_gpu::SceneGpu;
 use super::shadows::{self, AtlasLayout, ShadowAtlas, ShadowFrame, TileCache};
 use super::targets::Targets;
-use super::{BuildTimings, DebugView, FrameStats, LightVolumes, Settings};
+use super::{BuildTimings, DebugView, FrameStats, LightVolumes, Settings, ShaderConfig};
 use crate::scene::Scene;
 use crate::vk::{
     self as gpu, retire_into_all, CommandContext, DescriptorSetLayout, Device, Encoder, Framebuffer, RenderPass,
@@ -131,6 +131,8 @@ impl Renderer {
         let frame_layout = FrameSlot::set_layout(device)?;
         let scene_gpu = SceneGpu::new(device, scene, &frame_layout)?;
 
+        let atlas_layout = AtlasLayout::for_scene(&settings.shadows, &scene.lights);
+        let config = ShaderConfig::new(settings, &plan, atlas_layout.as_ref());
         let t0 = std::time::Instant::now();
         let mut queries = QueryDecl::default();
         let mut passes = Vec::with_capacity(plan.subpasses.len());
@@ -140,6 +142,7 @@ impl Renderer {
                 device,
                 plan: &plan,
                 settings,
+                config: &config,
                 subpass: si,
                 render_pass: render_passes[pass].raw,
                 index_in_pass,
@@ -154,8 +157,7 @@ impl Renderer {
         let atlas_usage = plan
             .find(plan::Slot::ShadowAtlas)
             .map_or(vk::ImageUsageFlags::empty(), |a| plan.attachments[a as usize].usage);
-        let shadow_atlas =
-            ShadowAtlas::new(device, AtlasLayout::for_scene(&settings.shadows, &scene.lights), atlas_usage)?;
+        let shadow_atlas = ShadowAtlas::new(device, atlas_layout, atlas_usage)?;
         let mut ctx = CommandContext::new(device, "frame")?;
         let cmd = ctx.begin()?;
         let barrier = [shadow_atlas.initial_barrier()];

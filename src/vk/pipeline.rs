@@ -246,6 +246,9 @@ pub struct GraphicsPipelineDesc<'a> {
     pub samples: u32,
     /// Shade every sample (minSampleShading 1; needs the sampleRateShading feature).
     pub sample_shading: bool,
+    /// Specialization constants of both stages: `constant_id = i` gets `specialization[i]`
+    /// (bools as 0/1). Ids a shader does not declare are ignored.
+    pub specialization: &'a [u32],
 }
 
 impl<'a> GraphicsPipelineDesc<'a> {
@@ -275,6 +278,7 @@ impl<'a> GraphicsPipelineDesc<'a> {
             depth_bias: None,
             samples: 1,
             sample_shading: false,
+            specialization: &[],
         }
     }
 }
@@ -313,16 +317,22 @@ impl Pipeline {
     /// Builds a graphics pipeline with dynamic viewport and scissor.
     pub fn graphics(device: &Arc<Device>, d: &GraphicsPipelineDesc<'_>) -> Result<Pipeline> {
         let entry = CString::new("main").expect("static");
+        let entries: Vec<vk::SpecializationMapEntry> = (0..d.specialization.len() as u32)
+            .map(|i| vk::SpecializationMapEntry { constant_id: i, offset: 4 * i, size: 4 })
+            .collect();
+        let spec = vk::SpecializationInfo::default().map_entries(&entries).data(bytemuck::cast_slice(d.specialization));
         let mut stages = vec![vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::VERTEX)
             .module(d.vertex_shader)
-            .name(&entry)];
+            .name(&entry)
+            .specialization_info(&spec)];
         if let Some(fs) = d.fragment_shader {
             stages.push(
                 vk::PipelineShaderStageCreateInfo::default()
                     .stage(vk::ShaderStageFlags::FRAGMENT)
                     .module(fs)
-                    .name(&entry),
+                    .name(&entry)
+                    .specialization_info(&spec),
             );
         }
         let (bindings, attributes): (Vec<_>, Vec<_>) = match &d.vertex {

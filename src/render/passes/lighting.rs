@@ -99,6 +99,8 @@ pub struct Lighting {
     atlas_view: Pipeline,
     /// Two-sided stencil marking of a light volume: no colour, depth test without writes.
     mark: Pipeline,
+    /// `Settings::lighting_floor`: the floor draw that replaces the whole subpass.
+    floor: Option<Pipeline>,
     /// Light volumes as lines (needs fillModeNonSolid).
     wireframe: Option<Pipeline>,
     inputs: Option<Inputs>,
@@ -250,8 +252,18 @@ impl Lighting {
         } else {
             None
         };
+        let floor = if ctx.settings.lighting_floor {
+            let variant = if msaa { "#msaa" } else { "" };
+            let fs = ShaderModule::new(device, &(preset.shader("lighting/floor.frag") + variant))?;
+            let mut d = desc(ctx, "lighting floor", layout.raw, fullscreen.raw, Some(fs.raw));
+            d.depth = GEOMETRY_PIXELS;
+            Some(Pipeline::graphics(device, &d)?)
+        } else {
+            None
+        };
         let edge_mask = if edges { EDGE_BIT } else { 0 };
         Ok(Lighting {
+            floor,
             set_layout,
             layout,
             rates,
@@ -458,6 +470,16 @@ impl Pass for Lighting {
             }
         }
         let only_gbuffer = view.replaces_lighting();
+        if let Some(floor) = &self.floor {
+            // Every declared counter still gets a result.
+            frame.counted(enc, self.ambient_counter, || {
+                enc.bind_pipeline(floor);
+                enc.draw(3, 1, 0, 0);
+            });
+            frame.counted(enc, self.lights_counter, || {});
+            frame.counted(enc, self.directional_counter, || {});
+            return;
+        }
         frame.counted(enc, self.ambient_counter, || {
             // G-buffer views, or a zero base for the heat map (view 8 decodes to black).
             if view == DebugView::ShadowAtlas {
@@ -496,6 +518,9 @@ impl Pass for Lighting {
     }
 
     fn light_queries(&self, slot: &FrameSlot) -> u32 {
+        if self.floor.is_some() {
+            return 0;
+        }
         let volumes = slot.counts.volumes();
         match slot.params {
             Some(p) if merged_base(p.light_volumes, p.debug_view, slot.counts) => 0,

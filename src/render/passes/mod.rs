@@ -20,7 +20,7 @@ use super::plan::{Plan, SubpassKind};
 use super::queries::{QueryDecl, QueryResults};
 use super::scene_gpu::SceneGpu;
 use super::targets::Targets;
-use super::{FrameStats, Settings};
+use super::{FrameStats, Settings, ShaderConfig};
 use crate::vk::{self as gpu, DescriptorSetLayout, Device, Encoder, RetireQueue, Sampler};
 use ash::vk;
 use std::sync::Arc;
@@ -53,6 +53,8 @@ pub struct BuildCtx<'a> {
     pub device: &'a Arc<Device>,
     pub plan: &'a Plan,
     pub settings: &'a Settings,
+    /// What every pipeline is specialised by ([`desc`] hands it on).
+    pub config: &'a ShaderConfig,
     /// Global index of the subpass in `plan.subpasses`.
     pub subpass: usize,
     /// Its render pass and its index within it.
@@ -136,9 +138,10 @@ pub fn build(ctx: &mut BuildCtx) -> gpu::Result<Box<dyn Pass>> {
     })
 }
 
-/// A pipeline description for this subpass (its render pass and index).
+/// A pipeline description for this subpass (its render pass and index), specialised by the
+/// frame's shader configuration.
 pub(super) fn desc<'a>(
-    ctx: &BuildCtx,
+    ctx: &BuildCtx<'a>,
     name: &'a str,
     layout: vk::PipelineLayout,
     vs: vk::ShaderModule,
@@ -146,6 +149,7 @@ pub(super) fn desc<'a>(
 ) -> gpu::GraphicsPipelineDesc<'a> {
     let mut d = gpu::GraphicsPipelineDesc::new(name, layout, ctx.render_pass, ctx.index_in_pass, vs, fs);
     d.samples = ctx.plan.raster_samples(ctx.subpass);
+    d.specialization = ctx.config.words();
     d
 }
 

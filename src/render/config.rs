@@ -1,0 +1,114 @@
+//! The frame's shader configuration: what every pipeline is specialised by.
+//!
+//! One value, derived once from the plan, the settings and the shadow atlas layout when the
+//! renderer is built, and handed to every pipeline as specialization constants
+//! (`shaders/common/config.glsl` declares them with the same ids). A feature that is off is
+//! a constant the driver folds: its code is not in the compiled shader at all, so the frame
+//! costs what a build without the feature would. (On a SIMD rasterizer such as lavapipe a
+//! uniform "off" flag is not free: lanes may run both sides of a branch under masks.)
+//! A settings change that changes this value rebuilds the renderer's pipelines.
+
+use super::plan::{Plan, Slot};
+use super::shadows::AtlasLayout;
+use super::Settings;
+
+/// What the shaders are specialised by (see the module note).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct ShaderConfig {
+    /// [`ShaderConfig::constants`], kept for the pipeline descriptions that borrow them.
+    words: [u32; 6],
+    /// Cascades of the sun's shadow map (0: no sun shadow).
+    pub sun_cascades: u32,
+    /// Some spot light may get a shadow map in a frame.
+    pub spot_shadows: bool,
+    /// Some point light may get a shadow map in a frame.
+    pub point_shadows: bool,
+    /// The lighting reads the blurred SSAO term.
+    pub ssao: bool,
+    /// Samples per pixel of the multisampled attachments (1: none).
+    pub msaa_samples: u32,
+    /// Frames may count fragments and light-list reads (`Settings::counters`).
+    pub counters: bool,
+}
+
+impl ShaderConfig {
+    pub fn new(settings: &Settings, plan: &Plan, atlas: Option<&AtlasLayout>) -> ShaderConfig {
+        ShaderConfig {
+            words: [0; 6],
+            sun_cascades: atlas.map_or(0, |a| a.cascades),
+            spot_shadows: atlas.is_some_and(|a| a.spots > 0),
+            point_shadows: atlas.is_some_and(|a| a.points > 0),
+            ssao: plan.find(Slot::Ao).is_some(),
+            msaa_samples: settings.msaa.max(1),
+            counters: settings.counters,
+        }
+        .sealed()
+    }
+
+    /// With `words` filled from the fields.
+    fn sealed(mut self) -> ShaderConfig {
+        self.words = self.constants();
+        self
+    }
+
+    /// The constants as pipelines take them.
+    pub fn words(&self) -> &[u32] {
+        &self.words
+    }
+
+    /// The specialization constants, `constant_id` = index (`config.glsl`).
+    pub fn constants(&self) -> [u32; 6] {
+        [
+            self.sun_cascades,
+            self.spot_shadows as u32,
+            self.point_shadows as u32,
+            self.ssao as u32,
+            self.msaa_samples,
+            self.counters as u32,
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::settings::ShadowSettings;
+
+    #[test]
+    fn constants_follow_the_ids_of_config_glsl() {
+        let text = include_str!("../../shaders/common/config.glsl");
+        let c = ShaderConfig {
+            words: [0; 6],
+            sun_cascades: 3,
+            spot_shadows: true,
+            point_shadows: false,
+            ssao: true,
+            msaa_samples: 4,
+            counters: false,
+        }
+        .sealed();
+        let words = c.constants();
+        assert_eq!(c.words(), &words);
+        for (id, name) in
+            ["CFG_SUN_CASCADES", "CFG_SPOT_SHADOWS", "CFG_POINT_SHADOWS", "CFG_SSAO", "CFG_MSAA_SAMPLES", "CFG_COUNTERS"]
+                .iter()
+                .enumerate()
+        {
+            let decl = format!("layout(constant_id = {id}) const");
+            let line = text.lines().find(|l| l.contains(name)).unwrap_or_else(|| panic!("{name} not declared"));
+            assert!(line.starts_with(&decl), "{name}: {line}");
+        }
+        assert_eq!(words, [3, 1, 0, 1, 4, 0]);
+        assert_eq!(text.matches("constant_id").count(), words.len(), "every constant has a word");
+    }
+
+    #[test]
+    fn shadows_off_compiles_every_shadow_out() {
+        let lights = crate::scene::builtin::default_scene().lights;
+        let on = ShadowSettings { enabled: true, ..ShadowSettings::default() };
+        let atlas = AtlasLayout::for_scene(&on, &lights);
+        assert!(atlas.is_some_and(|a| a.cascades == 4 && a.spots > 0 && a.points > 0), "{atlas:?}");
+        let off = AtlasLayout::for_scene(&ShadowSettings::default(), &lights);
+        assert_eq!(off, None);
+    }
+}
