@@ -60,7 +60,11 @@ float shadow_tile(int t, vec3 p, vec3 n, vec3 l) {
 // The sun's visibility at view-space p (normal n, unit direction to the sun l): the cascade
 // whose depth range holds p, blended into the next over the last band of its range.
 float sun_shadow(vec3 p, vec3 n, vec3 l) {
-    // The configuration's cascades bound the loop: none, and the shadow is compiled out.
+    // No cascades in the configuration: the function folds to a constant (the loop's bound
+    // alone would not, being the smaller of it and the uniform).
+    if (CFG_SUN_CASCADES == 0) {
+        return 1.0;
+    }
     int count = min(CFG_SUN_CASCADES, int(shadows.params.x));
     float z = -p.z;
     for (int i = 0; i < count; ++i) {
