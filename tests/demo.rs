@@ -227,35 +227,45 @@ fn scripted_demo(name: &str, frames: u32, extra: &[&str], same: &[&str]) -> (Str
     assert!(out.status.success() && !stderr.contains("validation"), "demo failed: {stderr}");
     let img = load(&shot);
     assert_eq!(img.dimensions(), (640, 400), "the last scripted size");
-    let headless = dir.join("headless.png");
-    let args = ["render", "--width", "640", "--height", "400", "--out", headless.to_str().unwrap()];
-    let r = vkdefer(&[&args[..], same].concat(), None);
-    assert!(r.status.success(), "render {same:?}: {}", String::from_utf8_lossy(&r.stderr));
     // As in the first test: at most 0.2% of pixels may differ by more than 1/255.
-    let (max, frac) = compare(&img, &load(&headless), 1);
+    let (max, frac) = compare(&img, &headless_640x400(same), 1);
     assert!(frac < 0.002, "{name}: screenshot vs render {same:?}: max diff {max}, {:.3}% pixels > 1/255", frac * 100.0);
     (stderr, img)
 }
 
+/// The headless render of the default scene at 640x400 with `flags`, rendered once per test
+/// binary for each set of flags (the scripted demos and [`settings_apart`] ask for the same
+/// settings several times; a render is deterministic, so a second one would only cost time).
+fn headless_640x400(flags: &[&str]) -> image::RgbaImage {
+    static RENDERS: std::sync::Mutex<Vec<(String, image::RgbaImage)>> = std::sync::Mutex::new(Vec::new());
+    let key = flags.join(" ");
+    let done = |renders: &[(String, image::RgbaImage)]| renders.iter().find(|(k, _)| *k == key).map(|r| r.1.clone());
+    if let Some(img) = done(&RENDERS.lock().unwrap_or_else(|e| e.into_inner())) {
+        return img;
+    }
+    // Not locked while rendering (two tests asking for the same flags at once both render).
+    static RUN: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = RUN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = tmp(&format!("headless-{n}")).join("frame.png");
+    let args = ["render", "--width", "640", "--height", "400", "--out", path.to_str().unwrap()];
+    let r = vkdefer(&[&args[..], flags].concat(), None);
+    assert!(r.status.success(), "render {flags:?}: {}", String::from_utf8_lossy(&r.stderr));
+    let img = load(&path);
+    RENDERS.lock().unwrap_or_else(|e| e.into_inner()).push((key, img.clone()));
+    img
+}
+
 /// Fraction of pixels where two headless renders of the default scene at 640x400 differ by
 /// more than 1/255: how far apart the settings `a` and `b` are.
-fn settings_apart(name: &str, a: &[&str], b: &[&str]) -> f64 {
-    let dir = tmp(name);
-    let render = |flags: &[&str], file: &str| {
-        let path = dir.join(file);
-        let args = ["render", "--width", "640", "--height", "400", "--out", path.to_str().unwrap()];
-        let r = vkdefer(&[&args[..], flags].concat(), None);
-        assert!(r.status.success(), "render {flags:?}: {}", String::from_utf8_lossy(&r.stderr));
-        load(&path)
-    };
-    compare(&render(a, "a.png"), &render(b, "b.png"), 1).1
+fn settings_apart(a: &[&str], b: &[&str]) -> f64 {
+    compare(&headless_640x400(a), &headless_640x400(b), 1).1
 }
 
 #[test]
 fn demo_with_fxaa_post_pass_survives_resizes() {
     scripted_demo("fxaa", 40, &["--aa", "fxaa"], &["--aa", "fxaa"]);
     // The comparison tells FXAA on from off.
-    let apart = settings_apart("fxaa-apart", &["--aa", "fxaa"], &[]);
+    let apart = settings_apart(&["--aa", "fxaa"], &[]);
     assert!(apart > 0.01, "FXAA changes only {:.3}% of the pixels", apart * 100.0);
 }
 
@@ -286,11 +296,11 @@ fn demo_toggles_every_effect_live() {
     // Each key the comparison relies on changes the image: undoing any one of them is far
     // from the reached settings.
     let undos = [["--bulbs", "on"], ["--tonemap", "aces"], ["--aa", "none"], ["--shadows", "on"]];
-    for (i, undo) in undos.into_iter().enumerate() {
+    for undo in undos {
         let mut other = reached.to_vec();
         let k = other.iter().position(|f| *f == undo[0]).unwrap();
         other[k + 1] = undo[1];
-        let apart = settings_apart(&format!("keys-apart-{i}"), &reached, &other);
+        let apart = settings_apart(&reached, &other);
         assert!(apart > 0.01, "{undo:?} changes only {:.3}% of the pixels", apart * 100.0);
     }
 }
@@ -408,6 +418,6 @@ fn demo_switches_msaa_live_with_key_m() {
     let n = if probe.status.success() { "2" } else { "4" };
     let (stderr, _) = scripted_demo("msaa", 40, &["--key-script", "M"], &["--msaa", n]);
     assert!(stderr.contains(&format!("demo: MSAA {n}x")), "no MSAA switch in: {stderr}");
-    let apart = settings_apart("msaa-apart", &["--msaa", n], &[]);
+    let apart = settings_apart(&["--msaa", n], &[]);
     assert!(apart > 0.005, "MSAA changes only {:.3}% of the pixels", apart * 100.0);
 }

@@ -212,6 +212,13 @@ fn every_loadable_corpus_model_renders() {
             Some(Vec3::NEG_Y),
         ];
         let mut changed = 0;
+        // One renderer per scene, its camera moved between views (the frame scene is what
+        // changes between frames; a fresh renderer per view would only rebuild the same
+        // pipelines).
+        let mut renderers = [&scene, &bare].map(|s| {
+            vkdefer::render::Renderer::new(&gpu.device, &Settings::default(), s)
+                .unwrap_or_else(|e| panic!("{}: {e}", f.display()))
+        });
         for view in views {
             let camera = match view {
                 None => scene.camera,
@@ -221,10 +228,8 @@ fn every_loadable_corpus_model_renders() {
                     ..scene.camera
                 },
             };
-            let frames = [&scene, &bare].map(|s| {
-                let s = Scene { camera, ..s.clone() };
-                let mut r = vkdefer::render::Renderer::new(&gpu.device, &Settings::default(), &s)
-                    .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+            let frames = renderers.each_mut().map(|r| {
+                r.scene_mut().camera = camera;
                 r.render(48, 36).unwrap_or_else(|e| panic!("{}: {e}", f.display())).image
             });
             let msgs = gpu.log.take();

@@ -225,6 +225,61 @@ fn profile_reports_traffic_per_preset() {
     assert!(std::fs::read_to_string(dir.join("profile.svg")).unwrap().contains("<svg"));
 }
 
+#[test]
+fn profile_charges_only_the_shadow_tiles_a_frame_renders() {
+    // The built-in scene (shadow maps on) and the same with shadows off, compact and report.
+    let run = |shadows: &str| {
+        let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("profile-shadows-{shadows}"));
+        let _ = std::fs::remove_dir_all(&dir);
+        let out = common::vkdefer_command()
+            .args(["profile", "--width", "160", "--height", "96", "--frames", "1", "--gbuffer", "compact,report"])
+            .args(["--ssao", "off", "--bloom", "off", "--shadows", shadows, "--out-dir"])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        common::assert_clean_run(&out, "profile");
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("profile.json")).unwrap()).unwrap();
+        (json, std::fs::read_to_string(dir.join("profile.csv")).unwrap())
+    };
+    let ((on, on_csv), (off, _)) = (run("on"), run("off"));
+    let by = |j: &serde_json::Value, p: &str| j.as_array().unwrap().iter().find(|e| e["preset"] == p).unwrap().clone();
+    let u = |v: &serde_json::Value| v.as_u64().unwrap_or_else(|| panic!("not a count: {v}"));
+    let atlas = |t: &serde_json::Value| {
+        t["per_attachment"].as_array().unwrap().iter().find(|a| a["name"] == "shadow.atlas").expect("atlas row").clone()
+    };
+    let mut totals = Vec::new();
+    for preset in ["compact", "report"] {
+        let (with, without) = (by(&on, preset), by(&off, preset));
+        // The steady frame keeps every map: the atlas is only sampled.
+        let steady = &with["traffic_immediate"];
+        let a = atlas(steady);
+        for k in ["clear_bytes", "load_bytes", "store_bytes", "write_bytes", "read_bytes"] {
+            assert_eq!(u(&a[k]), 0, "{preset}: kept maps charge {k}");
+        }
+        let samples = u(&a["sample_bytes"]);
+        assert!(samples > 0, "{preset}: the lit pixels sample the atlas");
+        // Everything else is what the frame moves without shadows (within 1%).
+        let (s, o) = (u(&steady["total_bytes"]) - samples, u(&without["traffic_immediate"]["total_bytes"]));
+        assert!(s.abs_diff(o) * 100 <= o, "{preset}: steady frame less atlas samples {s} vs shadows off {o}");
+        assert_eq!(steady["gbuffer_bytes"], without["traffic_immediate"]["gbuffer_bytes"], "{preset}");
+        // The first frame renders the maps: each tile cleared and stored, the casters tested.
+        let first = &with["first_frame"]["traffic_immediate"];
+        let f = atlas(first);
+        assert!(u(&f["clear_bytes"]) > 0 && u(&f["clear_bytes"]) == u(&f["store_bytes"]), "{preset}: {f}");
+        assert!(u(&f["read_bytes"]) > 0 && u(&f["load_bytes"]) == 0, "{preset}: {f}");
+        assert!(u(&first["total_bytes"]) > u(&steady["total_bytes"]), "{preset}");
+        assert!(without["first_frame"].is_null(), "{preset}: without shadows every frame is the same");
+        totals.push((u(&steady["total_bytes"]), u(&steady["gbuffer_bytes"]), u(&steady["gbuffer_bits_per_pixel"])));
+    }
+    // The presets apart again, and their G-buffer bytes in the ratio of their bits (10%).
+    let ((c_total, c_gb, c_bits), (r_total, r_gb, r_bits)) = (totals[0], totals[1]);
+    assert!(c_total * 10 <= r_total * 4, "compact {c_total} vs report {r_total}: more than 0.4");
+    let (bytes, bits) = (c_gb as f64 / r_gb as f64, c_bits as f64 / r_bits as f64);
+    assert!((bytes / bits - 1.0).abs() <= 0.1, "G-buffer bytes {bytes:.4} vs bits {bits:.4}");
+    check_csv_matches_json(&on_csv, &on);
+}
+
 /// Bits per texel of each attachment format, from the Vulkan format definitions (depth +
 /// stencil: 32 + 8).
 fn format_bits(format: &str) -> u64 {
@@ -343,17 +398,39 @@ fn check_traffic_by_hand(json: &serde_json::Value, px: u64) {
     }
 }
 
-/// Every CSV row is the JSON's attachment entry, field by field, and every entry has a row.
+/// Every CSV row is the JSON's attachment entry, field by field, and every entry has a row;
+/// the G-buffer total of each frame and model is the sum of its G-buffer rows, in both.
 fn check_csv_matches_json(csv: &str, json: &serde_json::Value) {
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |row: &[&str], name: &str| row[header.iter().position(|h| *h == name).unwrap()].to_string();
     let mut rows = 0;
+    // (preset, frame, model) -> (sum of the G-buffer rows, the rows' frame_gbuffer_bytes)
+    let mut gbuffer: Vec<((String, String, String), u64, String)> = Vec::new();
     for line in lines {
         let row: Vec<&str> = line.split(',').collect();
         assert_eq!(row.len(), header.len(), "{line}");
         let e = json.as_array().unwrap().iter().find(|e| e["preset"] == col(&row, "preset").as_str()).unwrap();
-        let m = &e[format!("traffic_{}", col(&row, "model"))];
+        let traffic = format!("traffic_{}", col(&row, "model"));
+        let m = match col(&row, "frame").as_str() {
+            "steady" => &e[traffic],
+            "first" => &e["first_frame"][traffic],
+            f => panic!("frame {f:?} in {line}"),
+        };
+        assert!(m.is_object(), "no JSON traffic for {line}");
+        let key = (col(&row, "preset"), col(&row, "frame"), col(&row, "model"));
+        let k = match gbuffer.iter().position(|g| g.0 == key) {
+            Some(k) => k,
+            None => {
+                gbuffer.push((key, 0, col(&row, "frame_gbuffer_bytes")));
+                gbuffer.len() - 1
+            }
+        };
+        assert_eq!(col(&row, "frame_gbuffer_bytes"), gbuffer[k].2, "{line}");
+        assert_eq!(col(&row, "frame_gbuffer_bytes"), m["gbuffer_bytes"].to_string(), "{line}");
+        if col(&row, "attachment").starts_with("gbuffer.") {
+            gbuffer[k].1 += col(&row, "total_bytes").parse::<u64>().unwrap();
+        }
         let a = m["per_attachment"]
             .as_array()
             .unwrap()
@@ -382,9 +459,16 @@ fn check_csv_matches_json(csv: &str, json: &serde_json::Value) {
         .as_array()
         .unwrap()
         .iter()
-        .map(|e| 2 * e["traffic_immediate"]["per_attachment"].as_array().unwrap().len())
+        .map(|e| {
+            let frames = if e["first_frame"].is_null() { 1 } else { 2 };
+            2 * frames * e["traffic_immediate"]["per_attachment"].as_array().unwrap().len()
+        })
         .sum();
-    assert_eq!(rows, entries, "one CSV row per preset, model and attachment");
+    assert_eq!(rows, entries, "one CSV row per preset, frame, model and attachment");
+    for (key, sum, total) in &gbuffer {
+        assert_eq!(sum.to_string(), *total, "{key:?}: the G-buffer total is the sum of its rows");
+    }
+    assert!(gbuffer.iter().any(|g| g.1 > 0), "no G-buffer traffic at all");
 }
 
 /// Two screen-filling planes: with `far_first` both pass the depth test (overdraw 2).
@@ -438,6 +522,7 @@ fn query_counts_and_traffic_for_a_known_overdraw() {
         resolve_fragments: px,
         forward_fragments: 0,
         light_list_entries: 0,
+        ..FrameCounts::ZERO
     };
     for (preset, gbuffer_bytes, fits) in
         [(Preset::Compact, 4 + 4, true), (Preset::Wide, 8 + 8 + 4, false), (Preset::Report, 7 * 16, false)]

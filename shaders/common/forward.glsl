@@ -9,6 +9,7 @@
 #include "shadows.glsl"
 #ifdef LIGHT_LISTS
 #include "clusters.glsl"
+#include "list_meter.glsl"
 #endif
 
 vec3 forward_shade(vec3 position, vec3 normal, vec4 tangent, MaterialSample m) {
@@ -27,6 +28,9 @@ vec3 forward_shade(vec3 position, vec3 normal, vec4 tangent, MaterialSample m) {
     }
 #ifdef LIGHT_LISTS
     uvec2 list = cluster_list(gl_FragCoord.xy, position.z);
+    if (CFG_COUNTERS) {
+        count_list_reads(1, list.y); // the traffic model's forward+ list reads
+    }
     for (uint k = 0u; k < list.y; ++k) {
         c += light_contribution(s, lights[cluster_data[list.x + k]]);
     }

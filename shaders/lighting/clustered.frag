@@ -18,12 +18,8 @@ layout(push_constant) uniform View {
     uint view; // mirrors render::DebugView
     uint flags; // bit 0: count the list reads; bit 1: write the base too (blend: replace)
 } dbg;
-layout(set = 0, binding = 2, std430) buffer Meter {
-    int log_sum;
-    uint samples;
-    uint list_entries_lo;
-    uint list_entries_hi;
-} meter;
+#include "list_meter.glsl"
+
 layout(location = 0) out vec4 out_accum;
 
 #define VIEW_LIGHT_HEAT 8u
@@ -38,11 +34,8 @@ void main() {
         out_accum = vec4(float(list.y) / 64.0, 0.0, 0.0, 0.0);
         return;
     }
-    if (CFG_COUNTERS && (dbg.flags & 1u) != 0u && list.y > 0u) {
-        uint before = atomicAdd(meter.list_entries_lo, list.y);
-        if (before > 0xffffffffu - list.y) {
-            atomicAdd(meter.list_entries_hi, 1u); // carry
-        }
+    if (CFG_COUNTERS && (dbg.flags & 1u) != 0u) {
+        count_list_reads(0, list.y);
     }
     bool base = (dbg.flags & 2u) != 0u;
     if (list.y == 0u && !base) {

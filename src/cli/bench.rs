@@ -98,7 +98,8 @@ pub fn measure(device: &Arc<Device>, base: &Settings, scene: &Scene, cfg: &Bench
         }
     }
     drop(r);
-    let floor_ms = if base.renderer == RendererKind::Deferred { lighting_floor(device, &timed, scene, cfg)? } else { 0.0 };
+    let floor_ms =
+        if base.renderer == RendererKind::Deferred { lighting_floor(device, &timed, scene, cfg)? } else { 0.0 };
     // One more frame with the counters on, for the fragment counts behind the times.
     let mut counted = Renderer::new(device, &Settings { counters: true, ..timed.clone() }, scene)?;
     let stats = counted.render(cfg.width, cfg.height)?.stats.context("no stats")?;

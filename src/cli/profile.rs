@@ -8,7 +8,7 @@ use anyhow::{bail, Context as _, Result};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use vkdefer::profile::{self, FrameCounts, Model, PresetProfile};
+use vkdefer::profile::{self, FrameCounts, FrameTraffic, Model, PresetProfile};
 use vkdefer::render::{psnr, FrameStats, Preset, Renderer, RendererKind, Settings};
 use vkdefer::scene::Scene;
 use vkdefer::settings::LightVolumes;
@@ -56,6 +56,9 @@ pub fn frame_counts(s: &FrameStats, width: u32, height: u32, renderer: RendererK
         resolve_fragments: pixels,
         forward_fragments: if forward { s.geometry_samples } else { s.forward_samples },
         light_list_entries: s.light_list_entries,
+        forward_list_entries: s.forward_list_entries,
+        shadow_texels: s.shadow_texels_rendered,
+        shadow_fragments: s.shadow_samples,
     }
 }
 
@@ -81,13 +84,24 @@ fn profile_preset(
         tick();
     }
     drop(timed);
+    // Two counted frames: the first renders every shadow map, the second (the steady frame,
+    // what every later frame of a still scene costs) keeps those of lights that did not move.
     let mut counted = Renderer::new(device, &Settings { stats: true, counters: true, ..base.clone() }, scene)?;
+    let first = counted.render(cfg.width, cfg.height)?;
+    let first_counts = frame_counts(first.stats.as_ref().context("no counters")?, cfg.width, cfg.height, base.renderer);
     let frame = counted.render(cfg.width, cfg.height)?;
     let stats = frame.stats.as_ref().context("no counters")?;
     let counts = frame_counts(stats, cfg.width, cfg.height, base.renderer);
     let plan = counted.plan();
     let lazy = device.caps.lazily_allocated_memory;
     let est = |m| profile::estimate(plan, cfg.width, cfg.height, &counts, m, lazy);
+    let first_frame = (first_counts != counts).then(|| {
+        let est = |m| profile::estimate(plan, cfg.width, cfg.height, &first_counts, m, lazy);
+        FrameTraffic {
+            traffic_immediate: est(Model::Immediate),
+            traffic_tiled: est(Model::Tiled { tile_bits: cfg.tile_bits }),
+        }
+    });
     let mut name = match base.renderer {
         RendererKind::Forward => "forward".to_string(),
         RendererKind::Deferred if base.ssao.enabled => format!("{}+ssao", base.gbuffer.name()),
@@ -102,6 +116,7 @@ fn profile_preset(
         traffic_tiled: est(Model::Tiled { tile_bits: cfg.tile_bits }),
         gpu_ms: per_pass.into_iter().map(|(n, mut v)| (n, median(&mut v))).collect(),
         psnr_vs_report: None,
+        first_frame,
     };
     Ok((p, frame.image))
 }

@@ -24,9 +24,29 @@ pub struct PresetProfile {
     /// PSNR in dB of this preset's image against the `report` preset's (`None`: not measured;
     /// identical images give infinity, which JSON writes as `null`).
     pub psnr_vs_report: Option<f64>,
+    /// The first frame's traffic where it differs from the steady frame's above (it renders
+    /// every shadow map; later frames keep those of lights that did not move).
+    #[serde(default)]
+    pub first_frame: Option<FrameTraffic>,
+}
+
+/// The traffic of one frame under both models.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrameTraffic {
+    pub traffic_immediate: Traffic,
+    pub traffic_tiled: Traffic,
 }
 
 impl PresetProfile {
+    /// (frame name, immediate, tiled): the steady frame, then the first where it differs.
+    pub fn frames(&self) -> Vec<(&'static str, &Traffic, &Traffic)> {
+        let mut v = vec![("steady", &self.traffic_immediate, &self.traffic_tiled)];
+        if let Some(f) = &self.first_frame {
+            v.push(("first", &f.traffic_immediate, &f.traffic_tiled));
+        }
+        v
+    }
+
     /// Sum of the per-pass GPU times, in milliseconds.
     pub fn gpu_ms_total(&self) -> f64 {
         self.gpu_ms.iter().map(|(_, ms)| ms).sum()
@@ -124,6 +144,21 @@ pub fn table(profiles: &[PresetProfile]) -> String {
             imm.gbuffer_bits_per_pixel,
             tile_text(tiled)
         ));
+        out.push_str(&format!(
+            "  G-buffer attachments {} of {} per frame immediate ({}), {} of {} tiled\n",
+            human_bytes(imm.gbuffer_bytes as f64),
+            human_bytes(imm.total_bytes as f64),
+            share_text(imm),
+            human_bytes(tiled.gbuffer_bytes as f64),
+            human_bytes(tiled.total_bytes as f64),
+        ));
+        if let Some(f) = &p.first_frame {
+            out.push_str(&format!(
+                "  first frame (every shadow map rendered): {} immediate, {} tiled; the rows below are the steady frame\n",
+                human_bytes(f.traffic_immediate.total_bytes as f64),
+                human_bytes(f.traffic_tiled.total_bytes as f64),
+            ));
+        }
         let mut rows = vec![[
             "attachment",
             "format",
@@ -177,6 +212,7 @@ pub fn table(profiles: &[PresetProfile]) -> String {
         "G-buffer bits/px",
         "tile",
         "immediate/frame",
+        "G-buffer immediate",
         "tiled/frame",
         "immediate@60fps",
         "tiled@60fps",
@@ -186,27 +222,39 @@ pub fn table(profiles: &[PresetProfile]) -> String {
     .map(String::from)
     .to_vec()];
     for p in profiles {
-        rows.push(vec![
-            p.preset.clone(),
-            p.traffic_immediate.gbuffer_bits_per_pixel.to_string(),
-            tile_text(&p.traffic_tiled),
-            human_bytes(p.traffic_immediate.total_bytes as f64),
-            human_bytes(p.traffic_tiled.total_bytes as f64),
-            human_rate(p.traffic_immediate.mib_per_s_at_60),
-            human_rate(p.traffic_tiled.mib_per_s_at_60),
-            if p.gpu_ms.is_empty() { "-".into() } else { format!("{:.3}", p.gpu_ms_total()) },
-            psnr_text(p.psnr_vs_report),
-        ]);
+        for (frame, imm, tiled) in p.frames() {
+            let steady = frame == "steady";
+            rows.push(vec![
+                if steady { p.preset.clone() } else { format!("{} (first frame)", p.preset) },
+                imm.gbuffer_bits_per_pixel.to_string(),
+                tile_text(tiled),
+                human_bytes(imm.total_bytes as f64),
+                format!("{} ({})", human_bytes(imm.gbuffer_bytes as f64), share_text(imm)),
+                human_bytes(tiled.total_bytes as f64),
+                human_rate(imm.mib_per_s_at_60),
+                human_rate(tiled.mib_per_s_at_60),
+                if p.gpu_ms.is_empty() || !steady { "-".into() } else { format!("{:.3}", p.gpu_ms_total()) },
+                if steady { psnr_text(p.psnr_vs_report) } else { "-".into() },
+            ]);
+        }
     }
     out.push_str("summary\n");
     out.push_str(&columns(&rows, 1, "  "));
     out
 }
 
+/// The G-buffer attachments' share of the frame's bytes, in percent.
+fn share_text(t: &Traffic) -> String {
+    if t.total_bytes == 0 {
+        return "-".into();
+    }
+    format!("{:.1}%", 100.0 * t.gbuffer_bytes as f64 / t.total_bytes as f64)
+}
+
 /// The CSV header of [`csv`].
-pub const CSV_HEADER: &str = "preset,model,tile_bits,fits_tile,attachment,format,bits_per_pixel,transient,\
+pub const CSV_HEADER: &str = "preset,frame,model,tile_bits,fits_tile,attachment,format,bits_per_pixel,transient,\
 allocation_bytes,clear_bytes,load_bytes,store_bytes,write_bytes,read_bytes,blend_bytes,total_bytes,\
-frame_total_bytes,frame_mib_per_s_at_60,gpu_ms_total,psnr_vs_report";
+frame_total_bytes,frame_gbuffer_bytes,frame_mib_per_s_at_60,gpu_ms_total,psnr_vs_report";
 
 /// Quotes a CSV field that needs it (RFC 4180).
 fn field(s: &str) -> String {
@@ -217,7 +265,8 @@ fn field(s: &str) -> String {
     }
 }
 
-/// CSV with a header ([`CSV_HEADER`]) and one row per preset × attachment × model, in
+/// CSV with a header ([`CSV_HEADER`]) and one row per preset × frame (`steady`, and `first`
+/// where it differs) × model × attachment, in
 /// machine units: bytes per frame, MiB/s at 60 fps, milliseconds (sum of the per-pass
 /// medians), dB. Empty fields: no tile budget (immediate), PSNR not measured or infinite.
 pub fn csv(profiles: &[PresetProfile]) -> String {
@@ -225,32 +274,36 @@ pub fn csv(profiles: &[PresetProfile]) -> String {
     out.push('\n');
     for p in profiles {
         let psnr = p.psnr_vs_report.filter(|v| v.is_finite()).map(|v| v.to_string()).unwrap_or_default();
-        for t in [&p.traffic_immediate, &p.traffic_tiled] {
-            for a in &t.per_attachment {
-                let cells = [
-                    field(&p.preset),
-                    field(&t.model),
-                    t.tile_bits.map(|b| b.to_string()).unwrap_or_default(),
-                    t.fits_tile.to_string(),
-                    field(&a.name),
-                    field(&a.format),
-                    a.bits_per_pixel.to_string(),
-                    a.transient.to_string(),
-                    a.allocation_bytes.to_string(),
-                    a.clear_bytes.to_string(),
-                    a.load_bytes.to_string(),
-                    a.store_bytes.to_string(),
-                    a.write_bytes.to_string(),
-                    a.read_bytes.to_string(),
-                    a.blend_bytes.to_string(),
-                    a.total_bytes.to_string(),
-                    t.total_bytes.to_string(),
-                    t.mib_per_s_at_60.to_string(),
-                    p.gpu_ms_total().to_string(),
-                    psnr.clone(),
-                ];
-                out.push_str(&cells.join(","));
-                out.push('\n');
+        for (frame, imm, tiled) in p.frames() {
+            for t in [imm, tiled] {
+                for a in &t.per_attachment {
+                    let cells = [
+                        field(&p.preset),
+                        frame.to_string(),
+                        field(&t.model),
+                        t.tile_bits.map(|b| b.to_string()).unwrap_or_default(),
+                        t.fits_tile.to_string(),
+                        field(&a.name),
+                        field(&a.format),
+                        a.bits_per_pixel.to_string(),
+                        a.transient.to_string(),
+                        a.allocation_bytes.to_string(),
+                        a.clear_bytes.to_string(),
+                        a.load_bytes.to_string(),
+                        a.store_bytes.to_string(),
+                        a.write_bytes.to_string(),
+                        a.read_bytes.to_string(),
+                        a.blend_bytes.to_string(),
+                        a.total_bytes.to_string(),
+                        t.total_bytes.to_string(),
+                        t.gbuffer_bytes.to_string(),
+                        t.mib_per_s_at_60.to_string(),
+                        p.gpu_ms_total().to_string(),
+                        psnr.clone(),
+                    ];
+                    out.push_str(&cells.join(","));
+                    out.push('\n');
+                }
             }
         }
     }
@@ -562,6 +615,7 @@ mod tests {
         resolve_fragments: 1920 * 1080,
         forward_fragments: 2_200_000,
         light_list_entries: 0,
+        ..FrameCounts::ZERO
     };
 
     fn profiles() -> Vec<PresetProfile> {
@@ -575,6 +629,7 @@ mod tests {
                     traffic_tiled: estimate(&p, 1920, 1080, &COUNTS, Model::TILED, false),
                     gpu_ms: vec![("geometry".into(), 0.25), ("lighting".into(), 0.5), ("resolve".into(), 0.125)],
                     psnr_vs_report: if preset == Preset::Report { Some(f64::INFINITY) } else { Some(48.5) },
+                    first_frame: None,
                 }
             })
             .collect();
@@ -585,6 +640,7 @@ mod tests {
             traffic_tiled: estimate(&f, 1920, 1080, &COUNTS, Model::TILED, false),
             gpu_ms: vec![],
             psnr_vs_report: None,
+            first_frame: None,
         });
         out
     }
@@ -614,7 +670,9 @@ mod tests {
         // 1920×1080 RGBA8 output: 7.91 MiB allocated.
         assert!(text.contains("7.91 MiB"), "{text}");
         // Columns are aligned: every row of a block is as long as its header or shorter.
-        let block: Vec<&str> = text.lines().skip(1).take(6).collect();
+        // (After the preset's line and its G-buffer share line.)
+        assert!(text.lines().nth(1).is_some_and(|l| l.contains("G-buffer attachments")), "{text}");
+        let block: Vec<&str> = text.lines().skip(2).take(6).collect();
         let header = block[0];
         assert!(header.trim_start().starts_with("attachment"));
         assert_eq!(header.find("tiled@60fps").map(|i| i + "tiled@60fps".len()), block.iter().map(|l| l.len()).max());
@@ -625,7 +683,7 @@ mod tests {
         let ps = profiles();
         let text = csv(&ps);
         let columns = CSV_HEADER.split(',').count();
-        assert_eq!(columns, 20);
+        assert_eq!(columns, 22);
         let mut lines = text.lines();
         assert_eq!(lines.next(), Some(CSV_HEADER));
         let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
@@ -633,14 +691,15 @@ mod tests {
         assert_eq!(rows.len(), expected);
         for r in &rows {
             assert_eq!(r.len(), columns, "{r:?}");
-            let total: u64 = r[15].parse().unwrap();
-            let parts: u64 = r[9..15].iter().map(|v| v.parse::<u64>().unwrap()).sum();
+            assert_eq!(r[1], "steady", "{r:?}");
+            let total: u64 = r[16].parse().unwrap();
+            let parts: u64 = r[10..16].iter().map(|v| v.parse::<u64>().unwrap()).sum();
             assert_eq!(total, parts);
         }
         let compact_output_tiled =
-            rows.iter().find(|r| r[0] == "compact" && r[1] == "tiled" && r[4] == "output").unwrap();
-        assert_eq!(compact_output_tiled[2], "128");
-        assert_eq!(compact_output_tiled[15], (1920u64 * 1080 * 4).to_string());
+            rows.iter().find(|r| r[0] == "compact" && r[2] == "tiled" && r[5] == "output").unwrap();
+        assert_eq!(compact_output_tiled[3], "128");
+        assert_eq!(compact_output_tiled[16], (1920u64 * 1080 * 4).to_string());
         assert_eq!(field("a,\"b\""), "\"a,\"\"b\"\"\"");
     }
 

@@ -4,6 +4,9 @@
 //! ops; attachments with their formats, sizes and usages; subpasses with the attachments they
 //! write, read as input attachments, test against and sample) and charges each attachment the
 //! bytes a frame moves between the GPU and memory. Fragment counts come from GPU queries ([`FrameCounts`]), never from guesses.
+//! One rule throughout: what the frame skips (a pass it does not run, a shadow tile it keeps
+//! from an earlier frame) moves nothing; what it runs is charged from counters where they
+//! exist and from the estimate stated below where not.
 //! Every byte count is `count × bytes per texel`, with saturating arithmetic (absurd counts
 //! give `u64::MAX`, not a panic).
 //!
@@ -47,18 +50,21 @@
 //!     `light_list_bytes`: per `ambient_fragments` the cluster's (first, count) pair
 //!     (8 bytes), and per `light_list_entries` (measured by the shader) the 4-byte index and
 //!     the 144-byte light it names. Caches absorb much of this on a GPU (neighbouring pixels
-//!     share lists), so it is an upper bound. Forward+ reads of the translucent surfaces are
-//!     not counted.
+//!     share lists), so it is an upper bound. The translucent surfaces' forward+ lists are
+//!     charged alike, per `forward_fragments` and per `forward_list_entries` (counted by
+//!     their shader).
 //!   * `ForwardReference` (the forward reference's shading) and `Translucent` (the deferred
 //!     FORWARD subpass with light bulbs and translucent surfaces): each colour attachment (the accumulation) is
 //!     **written** once per `forward_fragments`; the depth test as in `geometry`, with
 //!     `forward_fragments` in place of `geometry_fragments` (the deferred subpass has depth
 //!     writes off: a read only). Translucent blending's read is not counted.
-//!   * `shadow` (the depth-only shadow pass): the atlas is loaded (it persists across
-//!     frames: maps of lights that did not move are kept) and stored like any attachment;
-//!     the depth test is charged one **read** and one **write** per atlas texel, as if every
-//!     map rendered (the worst case, `--shadow-cache off`; an estimate: one caster fragment
-//!     per texel; no counters are read for this pass).
+//!   * `shadow` (the depth-only shadow pass): only the tiles rendered this frame move bytes,
+//!     `shadow_texels` of them: each is **cleared** and **stored** (`shadow_texels × 4`);
+//!     tiles kept from an earlier frame (the light and its casters did not move) cost
+//!     nothing, so a frame that keeps every map charges the atlas no clear, load, store or
+//!     depth test. The depth test is charged one **read** and one **write** per caster
+//!     sample that passed it (`shadow_fragments`, an occlusion query; as in `geometry`,
+//!     failing samples are not counted).
 //!     The shadow atlas is then **sampled** once per fragment of each subpass that samples
 //!     it (`ambient_fragments` in `lighting`, `forward_fragments` in the forward subpasses),
 //!     a lower bound: the PCF taps are not counted.
@@ -132,6 +138,35 @@ pub struct FrameCounts {
     /// shader); 0 for the other methods.
     #[serde(default)]
     pub light_list_entries: u64,
+    /// Light indices the translucent surfaces read from their fragments' cluster lists
+    /// (forward+, counted by their shader).
+    #[serde(default)]
+    pub forward_list_entries: u64,
+    /// Shadow atlas texels of the tiles the frame rendered (cleared, written, stored); kept
+    /// tiles are not among them.
+    #[serde(default)]
+    pub shadow_texels: u64,
+    /// Caster samples that passed the shadow pass's depth test (occlusion query).
+    #[serde(default)]
+    pub shadow_fragments: u64,
+}
+
+impl FrameCounts {
+    /// No fragments at all.
+    pub const ZERO: FrameCounts = FrameCounts {
+        pixels: 0,
+        geometry_fragments: 0,
+        geometry_pixels: 0,
+        ambient_fragments: 0,
+        light_fragments: 0,
+        mark_fragments: 0,
+        resolve_fragments: 0,
+        forward_fragments: 0,
+        light_list_entries: 0,
+        forward_list_entries: 0,
+        shadow_texels: 0,
+        shadow_fragments: 0,
+    };
 }
 
 /// Which GPU memory model [`estimate`] applies (see the module documentation).
@@ -207,6 +242,10 @@ pub struct Traffic {
     pub light_list_bytes: u64,
     /// Colour bits per pixel of the G-buffer targets (0 for the forward plan).
     pub gbuffer_bits_per_pixel: u32,
+    /// Sum of the G-buffer targets' `total_bytes` (a part of `total_bytes`): what the preset
+    /// moves, whatever else the frame does.
+    #[serde(default)]
+    pub gbuffer_bytes: u64,
     /// Tiled model: G-buffer + accumulation bits fit the tile budget, so the pass stays on
     /// chip. Always `false` for the immediate model.
     pub fits_tile: bool,
@@ -308,6 +347,14 @@ fn pass_traffic(
         let (Some(a), Some(row)) = (plan.attachments.get(i as usize), rows.get_mut(i as usize)) else { continue };
         let pixels = attachment_pixels(plan, i, width, height);
         let (main, stencil) = aspect_bytes(a.format);
+        if a.slot == Slot::ShadowAtlas {
+            // Per tile rendered this frame: cleared, then stored; kept tiles move nothing
+            // (the pass's whole-atlas LOAD/STORE keeps them where they are).
+            let texels = times(counts.shadow_texels, main);
+            row.clear_bytes = row.clear_bytes.saturating_add(texels);
+            row.store_bytes = row.store_bytes.saturating_add(texels);
+            continue;
+        }
         let (clear_main, load_main) = load_op(pa.load, pixels, main);
         let (clear_stencil, load_stencil) = load_op(pa.stencil_load, pixels, stencil);
         row.clear_bytes = row.clear_bytes.saturating_add(clear_main).saturating_add(clear_stencil);
@@ -327,8 +374,8 @@ fn pass_traffic(
         use crate::render::plan::SubpassKind as K;
         // (fragments writing each colour attachment, fragments testing depth, fragments reading inputs)
         let (color_writes, depth_tests, input_reads) = match subpass.kind {
-            // One caster fragment per atlas texel (an estimate: no shadow counters are read).
-            K::Shadow => (0, subpass.depth.map_or(0, |(i, _)| attachment_pixels(plan, i, width, height)), 0),
+            // The caster samples that passed the depth test (counted).
+            K::Shadow => (0, counts.shadow_fragments, 0),
             K::Geometry => (counts.geometry_fragments, counts.geometry_fragments, 0),
             K::Translucent | K::ForwardReference => (counts.forward_fragments, counts.forward_fragments, 0),
             // The ambient pass writes every sample of its pixels (the occlusion-query counts
@@ -415,10 +462,16 @@ const LIGHT_BYTES: u64 = 144;
 /// The clustered pass's buffer reads: per lighting fragment its cluster's (first, count)
 /// pair, 8 bytes; per list entry read, the 4-byte index and the light it names.
 fn light_list_bytes(counts: &FrameCounts) -> u64 {
-    if counts.light_list_entries == 0 {
-        return 0;
-    }
-    times(counts.ambient_fragments, 8).saturating_add(times(counts.light_list_entries, 4 + LIGHT_BYTES))
+    let lists = |fragments: u64, entries: u64| {
+        if entries == 0 {
+            0
+        } else {
+            times(fragments, 8).saturating_add(times(entries, 4 + LIGHT_BYTES))
+        }
+    };
+    // The clustered lighting pass, and the translucent surfaces' forward+ lists.
+    lists(counts.ambient_fragments, counts.light_list_entries)
+        .saturating_add(lists(counts.forward_fragments, counts.forward_list_entries))
 }
 
 /// Tiled model while the pass fits the tile: only LOAD/STORE of non-transient attachments
@@ -496,6 +549,11 @@ pub fn estimate(
         .collect();
     let light_list_bytes = light_list_bytes(counts);
     let total_bytes = per_attachment.iter().fold(0u64, |s, a| s.saturating_add(a.total_bytes));
+    let gbuffer_bytes = per_attachment
+        .iter()
+        .zip(&plan.attachments)
+        .filter(|(_, a)| matches!(a.slot, Slot::GBuffer(_)))
+        .fold(0u64, |s, (r, _)| s.saturating_add(r.total_bytes));
     Traffic {
         model: model.name().to_string(),
         tile_bits: match model {
@@ -506,6 +564,7 @@ pub fn estimate(
         total_bytes,
         light_list_bytes,
         gbuffer_bits_per_pixel,
+        gbuffer_bytes,
         fits_tile,
         mib_per_s_at_60: total_bytes as f64 * 60.0 / (1024.0 * 1024.0),
     }
@@ -523,6 +582,11 @@ pub(crate) mod tests {
 
     /// The same with `samples` per pixel.
     pub(crate) fn plan_msaa(renderer: RendererKind, gbuffer: Preset, samples: u32) -> Plan {
+        plan_with(renderer, gbuffer, samples, None)
+    }
+
+    /// The same with a shadow atlas of `atlas` texels.
+    fn plan_with(renderer: RendererKind, gbuffer: Preset, samples: u32, atlas: Option<vk::Extent2D>) -> Plan {
         Plan::new(&PlanSettings {
             renderer,
             gbuffer,
@@ -536,9 +600,76 @@ pub(crate) mod tests {
             depth_format: vk::Format::D32_SFLOAT_S8_UINT,
             accum_format: vk::Format::R16G16B16A16_SFLOAT,
             capture: false,
-            shadow_atlas: None,
+            shadow_atlas: atlas,
             samples,
         })
+    }
+
+    /// The compact plan with a 4096x2048 shadow atlas and its immediate traffic for `counts`
+    /// at 640x360: (the atlas row, the whole frame).
+    fn shadowed(counts: &FrameCounts) -> (AttachmentTraffic, Traffic) {
+        let atlas = vk::Extent2D { width: 4096, height: 2048 };
+        let p = plan_with(RendererKind::Deferred, Preset::Compact, 1, Some(atlas));
+        let t = estimate(&p, 640, 360, counts, Model::Immediate, false);
+        (t.attachment("shadow.atlas").expect("an atlas row").clone(), t)
+    }
+
+    #[test]
+    fn a_rendered_shadow_tile_is_charged_its_rectangle_and_counted_casters() {
+        // One spot map of 512x512 texels rendered this frame, 100,000 caster samples passing
+        // the depth test; 50,000 geometry pixels sample the atlas. D32: 4 bytes a texel.
+        let counts = FrameCounts {
+            shadow_texels: 512 * 512,
+            shadow_fragments: 100_000,
+            ambient_fragments: 50_000,
+            ..FrameCounts::ZERO
+        };
+        let (a, _) = shadowed(&counts);
+        assert_eq!(a.clear_bytes, 512 * 512 * 4, "the tile cleared");
+        assert_eq!(a.store_bytes, 512 * 512 * 4, "the tile stored");
+        assert_eq!(a.load_bytes, 0, "kept tiles are not loaded");
+        assert_eq!(a.read_bytes, 100_000 * 4, "a depth read per caster sample");
+        assert_eq!(a.write_bytes, 100_000 * 4, "a depth write per caster sample");
+        assert_eq!(a.sample_bytes, 50_000 * 4, "one sample per geometry pixel");
+        assert_eq!(a.total_bytes, 2 * 512 * 512 * 4 + 2 * 100_000 * 4 + 50_000 * 4);
+    }
+
+    #[test]
+    fn a_frame_that_keeps_every_shadow_map_charges_only_the_samples() {
+        let counts = FrameCounts { ambient_fragments: 50_000, forward_fragments: 1_000, ..FrameCounts::ZERO };
+        let (a, with) = shadowed(&counts);
+        assert_eq!((a.clear_bytes, a.load_bytes, a.store_bytes, a.write_bytes, a.read_bytes), (0, 0, 0, 0, 0));
+        assert_eq!(a.total_bytes, a.sample_bytes);
+        // The forward subpass of this plan is off: the lighting subpass samples it alone.
+        assert_eq!(a.sample_bytes, 50_000 * 4);
+        // Everything else is the frame without shadows.
+        let without = estimate(&plan(RendererKind::Deferred, Preset::Compact), 640, 360, &counts, Model::Immediate, false);
+        assert_eq!(with.total_bytes, without.total_bytes + a.sample_bytes);
+        assert_eq!(with.gbuffer_bytes, without.gbuffer_bytes);
+    }
+
+    #[test]
+    fn the_gbuffer_total_is_the_sum_of_its_targets() {
+        let counts = FrameCounts { geometry_fragments: 300_000, ambient_fragments: 200_000, ..FrameCounts::ZERO };
+        for preset in Preset::ALL {
+            let p = plan(RendererKind::Deferred, preset);
+            let t = estimate(&p, 640, 360, &counts, Model::Immediate, false);
+            let rows: u64 =
+                t.per_attachment.iter().filter(|a| a.name.starts_with("gbuffer.")).map(|a| a.total_bytes).sum();
+            assert_eq!(t.gbuffer_bytes, rows, "{preset:?}");
+            assert!(rows > 0 && rows < t.total_bytes, "{preset:?}");
+        }
+    }
+
+    #[test]
+    fn forward_plus_list_reads_are_charged_like_the_clustered_ones() {
+        let lists = FrameCounts { forward_fragments: 1_000, forward_list_entries: 3_000, ..FrameCounts::ZERO };
+        let t = estimate(&plan(RendererKind::Deferred, Preset::Compact), 64, 64, &lists, Model::Immediate, false);
+        // Per fragment its cluster's (first, count) pair, per entry the index and the light.
+        assert_eq!(t.light_list_bytes, 1_000 * 8 + 3_000 * (4 + 144));
+        let none = FrameCounts { forward_fragments: 1_000, ..FrameCounts::ZERO };
+        let t = estimate(&plan(RendererKind::Deferred, Preset::Compact), 64, 64, &none, Model::Immediate, false);
+        assert_eq!(t.light_list_bytes, 0, "no list read, no charge");
     }
 
     /// A 4×2 frame: 6 pixels covered with 10 depth-passing fragments (overdraw), 5 light
@@ -553,6 +684,7 @@ pub(crate) mod tests {
         resolve_fragments: 8,
         forward_fragments: 9,
         light_list_entries: 0,
+        ..FrameCounts::ZERO
     };
 
     /// The clustered pass: 8 bytes of (first, count) per lighting fragment and 4 + 144 bytes

@@ -89,10 +89,16 @@ mod tests {
         .sealed();
         let words = c.constants();
         assert_eq!(c.words(), &words);
-        for (id, name) in
-            ["CFG_SUN_CASCADES", "CFG_SPOT_SHADOWS", "CFG_POINT_SHADOWS", "CFG_SSAO", "CFG_MSAA_SAMPLES", "CFG_COUNTERS"]
-                .iter()
-                .enumerate()
+        for (id, name) in [
+            "CFG_SUN_CASCADES",
+            "CFG_SPOT_SHADOWS",
+            "CFG_POINT_SHADOWS",
+            "CFG_SSAO",
+            "CFG_MSAA_SAMPLES",
+            "CFG_COUNTERS",
+        ]
+        .iter()
+        .enumerate()
         {
             let decl = format!("layout(constant_id = {id}) const");
             let line = text.lines().find(|l| l.contains(name)).unwrap_or_else(|| panic!("{name} not declared"));

@@ -199,7 +199,8 @@ pub struct FrameSlot {
     clusters: Buffer,
     cluster_capacity: usize,
     /// Auto-exposure meter: (log2 luminance sum in 1/64 stops, samples), then the light
-    /// indices the clustered pass read (counted with `Settings::counters`), a u64.
+    /// indices the clustered pass read and those the translucent surfaces read (counted
+    /// with `Settings::counters`), a u64 each.
     pub meter: Buffer,
     pub set: vk::DescriptorSet,
     _pool: DescriptorPool,
@@ -288,7 +289,7 @@ impl FrameSlot {
             cluster_capacity,
             meter: Buffer::new(
                 device,
-                16,
+                24,
                 vk::BufferUsageFlags::STORAGE_BUFFER,
                 MemoryLocation::GpuToCpu,
                 &format!("exposure meter {index}"),
@@ -402,7 +403,7 @@ impl FrameSlot {
         self.clusters.write(0, &words)?;
         self.lights.write(0, &[all.len() as u32, 0, 0, 0])?;
         self.lights.write(LIGHT_HEADER, &all)?;
-        self.meter.write(0, &[0u32; 4])?;
+        self.meter.write(0, &[0u32; 6])?;
         self.shadow_ubo.write(0, &[shadow.uniforms])?;
         self.shadow = shadow;
         self.params = Some(params);
@@ -411,9 +412,20 @@ impl FrameSlot {
 
     /// Light indices the last frame's clustered pass read (0 unless it counted them).
     pub fn light_list_entries(&self) -> u64 {
+        self.meter_u64(2)
+    }
+
+    /// Light indices the last frame's translucent surfaces read from their cluster lists
+    /// (forward+; 0 unless it counted them).
+    pub fn forward_list_entries(&self) -> u64 {
+        self.meter_u64(4)
+    }
+
+    /// The 64-bit counter at words `i`, `i + 1` of the meter buffer.
+    fn meter_u64(&self, i: usize) -> u64 {
         let Some(m) = self.meter.mapped() else { return 0 };
         let word = |i: usize| u32::from_ne_bytes([m[4 * i], m[4 * i + 1], m[4 * i + 2], m[4 * i + 3]]) as u64;
-        word(2) | word(3) << 32
+        word(i) | word(i + 1) << 32
     }
 
     /// The cluster lists of the last frame, read back from the buffer the GPU read.

@@ -506,12 +506,15 @@ impl Renderer {
         }
         if self.settings.counters {
             stats.light_list_entries = slot.light_list_entries();
+            stats.forward_list_entries = slot.forward_list_entries();
         }
         stats.extra_directional = slot.counts.directional;
         let rendered = slot.shadow.tiles.iter().filter(|t| t.render);
         stats.shadow_tiles_rendered = rendered.clone().count() as u32;
         stats.shadow_tiles_cached = slot.shadow.tiles.len() as u32 - stats.shadow_tiles_rendered;
-        stats.shadow_draws = rendered.map(|t| t.draws.len() as u32).sum();
+        stats.shadow_draws = rendered.clone().map(|t| t.draws.len() as u32).sum();
+        stats.shadow_texels_rendered =
+            rendered.map(|t| u64::from(t.rect.extent.width) * u64::from(t.rect.extent.height)).sum();
         stats.cluster_bin_ms = slot.cluster_bin_ms;
         stats.lights = params.scene_lights;
         Ok(Some(stats))

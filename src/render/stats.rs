@@ -38,6 +38,9 @@ pub struct FrameStats {
     pub extra_directional: u32,
     /// Light indices read from the cluster lists by the clustered lighting pass (counters on).
     pub light_list_entries: u64,
+    /// Light indices the translucent surfaces read from their cluster lists (forward+),
+    /// counted by their shader with counters on.
+    pub forward_list_entries: u64,
     /// Samples per pixel (MSAA; 1 without). The occlusion counts above are in samples.
     pub msaa_samples: u32,
     /// MSAA pixels whose samples differ (the edge mark; lit per sample), counters on.
@@ -51,4 +54,9 @@ pub struct FrameStats {
     pub shadow_tiles_cached: u32,
     /// Caster draws the shadow pass recorded (over every rendered tile).
     pub shadow_draws: u32,
+    /// Atlas texels of the tiles rendered this frame (each cleared, then written by casters).
+    pub shadow_texels_rendered: u64,
+    /// Caster samples that passed the depth test in the shadow pass (occlusion query,
+    /// counters on; 0 when every tile was kept).
+    pub shadow_samples: u64,
 }

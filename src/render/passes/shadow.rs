@@ -10,8 +10,11 @@
 //! rasterizer bias plus the receivers' normal offset keep lit surfaces free of acne.
 
 use super::{desc, BuildCtx, FrameCtx, Pass};
+use crate::render::frame::FrameSlot;
+use crate::render::queries::{Counter, QueryResults};
 use crate::render::scene_gpu::{scene_vertex, DrawPush, SCENE_STAGES};
 use crate::render::shadows::CASTER_DEPTH_BIAS;
+use crate::render::FrameStats;
 use crate::vk::{self as gpu, BlendMode, DepthMode, Encoder, Pipeline, PipelineLayout, ShaderModule};
 use ash::vk;
 
@@ -39,6 +42,8 @@ pub struct Shadow {
     solid: Pipeline,
     /// With the alpha cut-out.
     alpha: Pipeline,
+    /// Caster samples that passed the depth test (the traffic model's shadow depth tests).
+    counter: Counter,
 }
 
 impl Shadow {
@@ -67,12 +72,26 @@ impl Shadow {
             solid: caster("shadow caster", None)?,
             alpha: caster("shadow caster (alpha cut-out)", Some(fs.raw))?,
             layout,
+            counter: ctx.queries.counter("shadow", false, true),
         })
     }
 }
 
 impl Pass for Shadow {
     fn record(&self, enc: &Encoder, frame: &FrameCtx) {
+        // The counter is recorded even when every map is kept (it then counts 0), so every
+        // declared query of the frame has a result.
+        frame.counted(enc, self.counter, || self.record_tiles(enc, frame));
+    }
+
+    fn stats(&self, results: &QueryResults, _slot: &FrameSlot, stats: &mut FrameStats) {
+        stats.shadow_samples = results.samples(self.counter).unwrap_or(0);
+    }
+}
+
+impl Shadow {
+    /// The tiles that render this frame, each cleared, then its casters.
+    fn record_tiles(&self, enc: &Encoder, frame: &FrameCtx) {
         let scene = frame.scene;
         // Every map kept: record nothing. (lavapipe crashes in its queue thread on a command
         // buffer that binds sets and buffers here but no pipeline and draws nothing: seen in
