@@ -38,6 +38,18 @@ enum Command {
     /// Memory traffic per G-buffer format: the same scene with each preset; bytes moved per
     /// frame per attachment (immediate and tiled models), GPU time per pass, PSNR against
     /// `report`; writes profile.csv, profile.json and profile.svg.
+    ///
+    /// The immediate model (desktop GPUs, lavapipe) charges every access to memory: each
+    /// attachment's clear, load and store over its whole size, and per fragment counted by
+    /// GPU queries its writes, input-attachment reads, blends, depth tests and samples. The
+    /// tiled model (tile-based GPUs with subpass merging) charges only the loads and stores
+    /// of non-transient attachments and the sampled reads while a pass's colour bits per
+    /// pixel fit the tile budget (--tile-bits); a pass over it is charged as immediate.
+    /// In both, what the frame skips moves nothing: a shadow tile kept from an earlier frame
+    /// is not charged, one rendered is charged its rectangle (clear, store) and its counted
+    /// caster samples. The table shows the steady frame (maps kept) and, where it differs,
+    /// the first frame (every map rendered); the G-buffer attachments' bytes are shown
+    /// apart, with their share of the frame. The rules: src/profile/traffic.rs.
     Profile(profile::ProfileArgs),
     /// List the Vulkan devices vkdefer can use (indices and names for --device).
     Devices(args::GpuArgs),
