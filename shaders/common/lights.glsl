@@ -81,14 +81,15 @@ vec3 light_contribution(Surface s, GpuLight l) {
     att *= window * window;
     vec3 radiance = l.radiance_type.rgb;
     if (kind == LIGHT_SPOT) {
-#ifdef SPOT_COOKIES
-        radiance *= spot_cookie(l, s.position);
-#endif
         float c = dot(-L, l.direction_cos_outer.xyz);
         float cos_outer = l.direction_cos_outer.w;
         if (c <= cos_outer) {
             return vec3(0.0);
         }
+#ifdef SPOT_COOKIES
+        // Inside the cone only: outside it the light adds nothing, cookie or not.
+        radiance *= spot_cookie(l, s.position);
+#endif
         float exponent = l.spot.x;
         att *= exponent > 0.0 ? pow(c, exponent)
                               : smoothstep(cos_outer, max(l.attenuation_cos_inner.w, cos_outer + 1e-4), c);

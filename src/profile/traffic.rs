@@ -643,7 +643,8 @@ pub(crate) mod tests {
         // The forward subpass of this plan is off: the lighting subpass samples it alone.
         assert_eq!(a.sample_bytes, 50_000 * 4);
         // Everything else is the frame without shadows.
-        let without = estimate(&plan(RendererKind::Deferred, Preset::Compact), 640, 360, &counts, Model::Immediate, false);
+        let without =
+            estimate(&plan(RendererKind::Deferred, Preset::Compact), 640, 360, &counts, Model::Immediate, false);
         assert_eq!(with.total_bytes, without.total_bytes + a.sample_bytes);
         assert_eq!(with.gbuffer_bytes, without.gbuffer_bytes);
     }

@@ -325,7 +325,8 @@ impl Renderer {
             }
             None => ShadowFrame::default(),
         };
-        self.slots[slot].update(&self.device, &self.view, params, shadow)
+        let translucent: Vec<(glam::Vec3, f32)> = self.scene.translucent.iter().map(|d| (d.centre, d.radius)).collect();
+        self.slots[slot].update(&self.device, &self.view, params, shadow, &translucent)
     }
 
     /// The shadows (tiles, matrices, cascade splits and texel sizes) of the last frame
