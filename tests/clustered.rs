@@ -157,6 +157,63 @@ fn every_light_reaching_a_pixel_is_in_its_cluster_list() {
     gpu.finish();
 }
 
+#[test]
+fn every_pixel_reads_the_cluster_its_depth_and_tile_name() {
+    // The light-heat view writes the length of the list the shader read (1/64 per light,
+    // exact in half floats): it must be the length of the list of the pixel's own cluster,
+    // from the captured depth and the lists read back, at every geometry pixel.
+    let gpu = Gpu::new();
+    let s = scene(512, 21);
+    let settings = Settings {
+        light_volumes: LightVolumes::Clustered,
+        debug_view: vkdefer::render::DebugView::LightHeat,
+        capture: true,
+        ..Default::default()
+    };
+    let (frame, lists) = {
+        let mut r = Renderer::new(&gpu.device, &settings, &s).expect("renderer");
+        let frame = r.render(W, H).expect("render");
+        (frame, r.cluster_lists().expect("cluster lists read back"))
+    };
+    gpu.assert_clean();
+    let inv_proj = s.camera.projection(W as f32 / H as f32).inverse();
+    let depth = frame.capture("depth").expect("depth capture");
+    let accum = frame.capture("accum").expect("accumulation capture");
+    let g = &lists.grid;
+    let (mut checked, mut nonempty, mut borderline) = (0, 0, 0);
+    for y in 0..H {
+        for x in 0..W {
+            let d = depth.depth(x, y);
+            if d <= 0.0 {
+                continue; // sky: the view draws nothing
+            }
+            let frag = (x as f32 + 0.5, y as f32 + 0.5);
+            let ndc = Vec3::new(frag.0 / W as f32 * 2.0 - 1.0, frag.1 / H as f32 * 2.0 - 1.0, d);
+            let z = -inv_proj.project_point3(ndc).z;
+            let read = rgba16f(accum, x, y)[0] * 64.0;
+            assert_eq!(read, read.round(), "({x},{y}): {read} is not a list length");
+            let len = |depth: f32| g.cluster_of(frag, depth).map_or(0, |c| lists.list(c).len()) as f32;
+            // The shader computes the slice in 32-bit floats from its own depth reconstruction:
+            // within 1e-4 of a slice boundary either neighbour is the pixel's own.
+            let f = (z / g.near).ln() * g.scale;
+            let near_boundary = (f - f.round()).abs() < 1e-4;
+            if near_boundary {
+                let (below, above) = (len(z * (1.0 - 1e-3)), len(z * (1.0 + 1e-3)));
+                assert!(read == below || read == above, "({x},{y}) at a slice boundary: read {read}");
+                borderline += 1;
+            } else {
+                assert_eq!(read, len(z), "({x},{y}) view depth {z}: the list read is not its cluster's");
+            }
+            checked += 1;
+            nonempty += (read > 0.0) as usize;
+        }
+    }
+    println!("{checked} pixels checked ({nonempty} with lights, {borderline} at slice boundaries)");
+    assert!(checked > (W * H / 2) as usize && nonempty > checked / 4, "{checked} pixels, {nonempty} lit");
+    assert!(borderline * 100 < checked, "{borderline} of {checked} pixels at slice boundaries");
+    gpu.finish();
+}
+
 /// Translucent spheres over an unlit background among many lights: only forward lighting
 /// contributes, through the cluster lists (deferred) or over every light (forward).
 fn translucent_scene() -> Scene {

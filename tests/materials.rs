@@ -158,3 +158,77 @@ fn alpha_map_cuts_out_geometry() {
     assert_eq!((cut, kept), (n, n), "cut {cut} and kept {kept} of {n} pixels each");
     gpu.finish();
 }
+
+/// A plane facing the camera at 5 units, black albedo, white specular (shininess 32), lit by
+/// a sun from just above the camera, no ambient: its light is the specular highlight alone.
+/// With `map`, a 64x2 specular map: its left half (uv.x < 0.5) 128/255, its right half 1.
+fn specular_plane(map: bool) -> Scene {
+    let mut s = Scene {
+        camera: Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, up: Vec3::Y, fov_y_deg: 50.0, near: 0.1 },
+        ambient: Vec3::ZERO,
+        ..Default::default()
+    };
+    let mut rgba = Vec::new();
+    for _y in 0..2 {
+        for x in 0..64 {
+            let v = if x < 32 { 128 } else { 255 };
+            rgba.extend_from_slice(&[v, v, v, 255]);
+        }
+    }
+    s.textures.push(TextureData { name: "specular map".into(), width: 64, height: 2, rgba, srgb: false });
+    let m = s.add_mesh(MeshData::plane(4.0, 1.0));
+    let material = Material {
+        albedo: Vec3::ZERO,
+        specular: Vec3::ONE,
+        shininess: 32.0,
+        specular_map: map.then_some(0),
+        ..Default::default()
+    };
+    let rot = Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
+    s.add_object(m, material, Mat4::from_rotation_translation(rot, Vec3::new(0.0, 0.0, -5.0)));
+    s.lights.push(Light::directional(Vec3::new(0.0, 0.2, -1.0), Vec3::ONE, 1.0));
+    s
+}
+
+#[test]
+fn specular_map_scales_the_highlight() {
+    // The scene is mirror-symmetric about x = 0 (plane, camera, sun), so by the Blinn-Phong
+    // oracle a pixel and its mirror image get the same n·h and the same highlight, times the
+    // specular map's value: their ratio is the map's, 128/255 on the left half against 1 on
+    // the right. Deferred (every preset: 8-bit grey or 32-bit RGB specular) and forward.
+    let gpu = Gpu::new();
+    let (w, h) = (64u32, 48u32);
+    let want = 128.0 / 255.0;
+    let configs = [
+        (vkdefer::render::RendererKind::Deferred, vkdefer::render::Preset::Compact),
+        (vkdefer::render::RendererKind::Deferred, vkdefer::render::Preset::Wide),
+        (vkdefer::render::RendererKind::Deferred, vkdefer::render::Preset::Report),
+        (vkdefer::render::RendererKind::Forward, vkdefer::render::Preset::Compact),
+    ];
+    for (renderer, gbuffer) in configs {
+        for map in [true, false] {
+            let settings = Settings { renderer, gbuffer, capture: true, ..Default::default() };
+            let frame = gpu.render(&settings, &specular_plane(map), w, h);
+            let accum = frame.capture("accum").expect("accumulation capture");
+            // Pairs well inside each half (the plane spans x ≈ 11..53; the map's halves blend
+            // only near its middle, x ≈ 32).
+            let mut pairs = 0;
+            for y in [18, 24, 30] {
+                for x in [16u32, 20, 24] {
+                    let (l, r) = (common::rgba16f(accum, x, y)[1], common::rgba16f(accum, w - 1 - x, y)[1]);
+                    assert!(r > 0.05, "{renderer:?} {gbuffer:?}: no highlight at ({}, {y}): {r}", w - 1 - x);
+                    let ratio = l / r;
+                    let expected = if map { want } else { 1.0 };
+                    assert!(
+                        (ratio - expected).abs() < 4e-3,
+                        "{renderer:?} {gbuffer:?} map {map}: ({x},{y}) {l} / ({},{y}) {r} = {ratio}, want {expected}",
+                        w - 1 - x
+                    );
+                    pairs += 1;
+                }
+            }
+            assert_eq!(pairs, 9);
+        }
+    }
+    gpu.finish();
+}

@@ -8,7 +8,7 @@ use common::{diff, point, save_diff, spot, Gpu};
 use glam::{Mat4, Quat, Vec3};
 use vkdefer::render::decode::decode_pixel;
 use vkdefer::render::{LightVolumes, MsaaShading, Preset, RenderedFrame, RendererKind, Settings};
-use vkdefer::scene::{builtin, Attenuation, Camera, Light, LightKind, Material, MeshData, Scene};
+use vkdefer::scene::{builtin, Camera, Light, Material, MeshData, Scene};
 
 const W: u32 = 160;
 const H: u32 = 96;
