@@ -192,13 +192,13 @@ fn specular_plane(map: bool) -> Scene {
 
 #[test]
 fn specular_map_scales_the_highlight() {
-    // The scene is mirror-symmetric about x = 0 (plane, camera, sun), so by the Blinn-Phong
-    // oracle a pixel and its mirror image get the same n·h and the same highlight, times the
-    // specular map's value: their ratio is the map's, 128/255 on the left half against 1 on
-    // the right. Deferred (every preset: 8-bit grey or 32-bit RGB specular) and forward.
+    // By the Blinn-Phong oracle the highlight is linear in the specular colour, and with a
+    // black albedo and no ambient it is all the light: each pixel of the plane with the map
+    // has its highlight without the map times the map's value, 128/255 on the left half and
+    // 1 on the right (the same pixel, so the same n·h whatever its sensitivity at shininess
+    // 32). Deferred (every preset: 8-bit grey or 32-bit RGB specular) and forward.
     let gpu = Gpu::new();
     let (w, h) = (64u32, 48u32);
-    let want = 128.0 / 255.0;
     let configs = [
         (vkdefer::render::RendererKind::Deferred, vkdefer::render::Preset::Compact),
         (vkdefer::render::RendererKind::Deferred, vkdefer::render::Preset::Wide),
@@ -206,29 +206,27 @@ fn specular_map_scales_the_highlight() {
         (vkdefer::render::RendererKind::Forward, vkdefer::render::Preset::Compact),
     ];
     for (renderer, gbuffer) in configs {
-        for map in [true, false] {
-            let settings = Settings { renderer, gbuffer, capture: true, ..Default::default() };
-            let frame = gpu.render(&settings, &specular_plane(map), w, h);
-            let accum = frame.capture("accum").expect("accumulation capture");
-            // Pairs well inside each half (the plane spans x ≈ 11..53; the map's halves blend
-            // only near its middle, x ≈ 32).
-            let mut pairs = 0;
-            for y in [18, 24, 30] {
-                for x in [16u32, 20, 24] {
-                    let (l, r) = (common::rgba16f(accum, x, y)[1], common::rgba16f(accum, w - 1 - x, y)[1]);
-                    assert!(r > 0.05, "{renderer:?} {gbuffer:?}: no highlight at ({}, {y}): {r}", w - 1 - x);
-                    let ratio = l / r;
-                    let expected = if map { want } else { 1.0 };
+        let settings = Settings { renderer, gbuffer, capture: true, ..Default::default() };
+        let [with, without] = [true, false].map(|map| gpu.render(&settings, &specular_plane(map), w, h));
+        let (with, without) = (with.capture("accum").unwrap(), without.capture("accum").unwrap());
+        // Pixels well inside each half (the plane spans x ≈ 11..52; the halves of the map
+        // blend only near its middle, x ≈ 32).
+        let mut checked = 0;
+        for y in [18, 24, 30] {
+            for (xs, want) in [(14u32..27, 128.0 / 255.0), (38..51, 1.0)] {
+                for x in xs {
+                    let (a, b) = (common::rgba16f(with, x, y)[1], common::rgba16f(without, x, y)[1]);
+                    assert!(b > 0.2, "{renderer:?} {gbuffer:?}: no highlight at ({x},{y}): {b}");
+                    let ratio = a / b;
                     assert!(
-                        (ratio - expected).abs() < 4e-3,
-                        "{renderer:?} {gbuffer:?} map {map}: ({x},{y}) {l} / ({},{y}) {r} = {ratio}, want {expected}",
-                        w - 1 - x
+                        (ratio - want).abs() < 3e-3,
+                        "{renderer:?} {gbuffer:?} ({x},{y}): with the map {a}, without {b}: ratio {ratio}, want {want}"
                     );
-                    pairs += 1;
+                    checked += 1;
                 }
             }
-            assert_eq!(pairs, 9);
         }
+        assert_eq!(checked, 3 * 26);
     }
     gpu.finish();
 }
