@@ -317,8 +317,9 @@ pub fn json(profiles: &[PresetProfile]) -> serde_json::Value {
 }
 
 /// The colour ramp (dark, light) of an attachment class: G-buffer targets blue, depth grey,
-/// accumulation orange, the SSAO chain green, the bloom chain purple, the output red, anything
-/// else brown.
+/// accumulation orange, the SSAO chain green, the bloom chain purple, the shadow atlas teal,
+/// the output (and the LDR image FXAA reads) red, anything else brown; the index orders the
+/// classes in the chart's stacks.
 fn attachment_family(name: &str) -> (usize, [u8; 3], [u8; 3]) {
     if name.starts_with("gbuffer.") {
         (0, [0x08, 0x30, 0x6b], [0x9e, 0xca, 0xe1])
@@ -330,10 +331,12 @@ fn attachment_family(name: &str) -> (usize, [u8; 3], [u8; 3]) {
         (3, [0x00, 0x44, 0x1b], [0x74, 0xc4, 0x76])
     } else if name.starts_with("bloom") {
         (4, [0x3f, 0x00, 0x7d], [0xbc, 0xbd, 0xdc])
-    } else if name == "output" {
-        (5, [0x99, 0x00, 0x0d], [0xfb, 0x6a, 0x4a])
+    } else if name.starts_with("shadow") {
+        (5, [0x01, 0x46, 0x36], [0x67, 0xa9, 0xcf])
+    } else if name == "output" || name == "ldr" {
+        (6, [0x99, 0x00, 0x0d], [0xfb, 0x6a, 0x4a])
     } else {
-        (6, [0x8c, 0x6d, 0x31], [0xe7, 0xba, 0x52])
+        (7, [0x8c, 0x6d, 0x31], [0xe7, 0xba, 0x52])
     }
 }
 
@@ -410,6 +413,9 @@ pub fn chart_svg(profiles: &[PresetProfile]) -> String {
             }
         }
     }
+    // Stacked by class (the G-buffer at the bottom, then depth, accumulation, SSAO, bloom,
+    // shadow and output), so each class reads as one block.
+    names.sort_by_key(|n| attachment_family(n).0);
     let colors = attachment_colors(&names);
     let pass_color = |pass: &str| CATEGORICAL[passes.iter().position(|p| *p == pass).unwrap_or(0) % CATEGORICAL.len()];
     let model_label = |t: &Traffic| match t.tile_bits {
