@@ -739,6 +739,64 @@ fn sub_texel_camera_moves_keep_shadow_edges_still() {
     gpu.finish();
 }
 
+/// Exact: at every geometry pixel the cascade view shows the cascade the shader's rule picks
+/// (the first whose far split lies beyond the pixel's view depth; none beyond the last), from
+/// the captured depth. Classified by the tint's direction in the linear accumulation; a pixel
+/// within 1e-4 of a split (relative) may show either side.
+#[test]
+fn every_pixel_shows_the_cascade_its_depth_selects() {
+    let gpu = Gpu::new();
+    let (w, h) = (160, 96);
+    let camera =
+        Camera { position: Vec3::new(0.0, 3.0, 8.0), target: Vec3::new(0.0, 0.0, -30.0), ..Default::default() };
+    let s = scene(camera, 60.0, Some(HOVERING), Light::directional(Vec3::new(0.5, -1.0, 0.35), Vec3::ONE, 1.0));
+    let settings = Settings { debug_view: vkdefer::render::DebugView::ShadowCascades, ..settings(true, 512) };
+    let mut r = vkdefer::render::Renderer::new(&gpu.device, &settings, &s).expect("renderer");
+    let f = r.render(w, h).expect("render");
+    let splits = r.shadow_frame().expect("a slot").uniforms.splits;
+    drop(r);
+    gpu.assert_clean();
+    // shaders/lighting/debug_view.frag: cascades 1..4, then grey beyond the last.
+    let tints = [
+        Vec3::new(1.0, 0.25, 0.2),
+        Vec3::new(0.3, 1.0, 0.3),
+        Vec3::new(0.3, 0.45, 1.0),
+        Vec3::new(1.0, 0.9, 0.2),
+        Vec3::splat(0.6),
+    ]
+    .map(|t| t.normalize());
+    let inv_proj = s.camera.projection(w as f32 / h as f32).inverse();
+    let (depth, accum) = (f.capture("depth").expect("depth"), f.capture("accum").expect("accumulation"));
+    let (mut n, mut seen, mut borderline) = (0, [0; 5], 0);
+    for y in 0..h {
+        for x in 0..w {
+            let d = depth.depth(x, y);
+            if d <= 0.0 {
+                continue;
+            }
+            let ndc = Vec3::new((x as f32 + 0.5) / w as f32 * 2.0 - 1.0, (y as f32 + 0.5) / h as f32 * 2.0 - 1.0, d);
+            let z = -inv_proj.project_point3(ndc).z;
+            let pick = |z: f32| splits.iter().position(|&sp| z < sp).unwrap_or(4);
+            let c = common::rgba16f(accum, x, y);
+            let c = Vec3::new(c[0], c[1], c[2]).normalize();
+            let shown = (0..5).max_by(|&a, &b| c.dot(tints[a]).total_cmp(&c.dot(tints[b]))).unwrap();
+            if splits.iter().any(|&sp| (z - sp).abs() <= 1e-4 * sp) {
+                let either = [pick(z * (1.0 - 2e-4)), pick(z * (1.0 + 2e-4))];
+                assert!(either.contains(&shown), "({x},{y}) at a split, depth {z}: shows {shown}, want {either:?}");
+                borderline += 1;
+            } else {
+                assert_eq!(shown, pick(z), "({x},{y}) view depth {z} (splits {splits:?})");
+            }
+            n += 1;
+            seen[pick(z)] += 1;
+        }
+    }
+    eprintln!("{n} pixels, per cascade {seen:?}, {borderline} at a split");
+    assert!(seen[..4].iter().filter(|&&c| c > 50).count() >= 3, "too few cascades in view: {seen:?}");
+    assert!(borderline * 100 < n, "{borderline} of {n} pixels at a split");
+    gpu.finish();
+}
+
 /// The shadow debug views: the cascade view tints each ground pixel with the colour of the
 /// cascade its view depth falls in (red, green, blue, yellow: judged by the channels of the
 /// output, 3 px away from the boundaries, ≥ 99% right, three cascades seen); the atlas view
