@@ -35,8 +35,9 @@ impl Translucent {
     }
 
     /// Pipelines for the subpass of `ctx`; `counter` counts its samples. With `cluster_lists`
-    /// translucent surfaces loop over their fragment's cluster list (forward+), else over
-    /// every light (the forward reference).
+    /// (the deferred subpass) translucent surfaces loop over their draw's light list, or a
+    /// draw that has none over its fragments' cluster lists (forward+); without, over every
+    /// light (the forward reference).
     pub fn build(ctx: &BuildCtx, counter: Option<Counter>, cluster_lists: bool) -> gpu::Result<Translucent> {
         let layout = ctx.scene.layout.raw;
         let bulbs = if ctx.settings.bulbs {
