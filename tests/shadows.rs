@@ -739,6 +739,14 @@ fn sub_texel_camera_moves_keep_shadow_edges_still() {
     gpu.finish();
 }
 
+/// A 60 m ground with the hovering box under the sun, seen from low along it: every cascade
+/// in view (the shadow debug views' scene).
+fn cascade_scene() -> Scene {
+    let camera =
+        Camera { position: Vec3::new(0.0, 3.0, 8.0), target: Vec3::new(0.0, 0.0, -30.0), ..Default::default() };
+    scene(camera, 60.0, Some(HOVERING), Light::directional(Vec3::new(0.5, -1.0, 0.35), Vec3::ONE, 1.0))
+}
+
 /// Exact: at every geometry pixel the cascade view shows the cascade the shader's rule picks
 /// (the first whose far split lies beyond the pixel's view depth; none beyond the last), from
 /// the captured depth. Classified by the tint's direction in the linear accumulation; a pixel
@@ -747,9 +755,7 @@ fn sub_texel_camera_moves_keep_shadow_edges_still() {
 fn every_pixel_shows_the_cascade_its_depth_selects() {
     let gpu = Gpu::new();
     let (w, h) = (160, 96);
-    let camera =
-        Camera { position: Vec3::new(0.0, 3.0, 8.0), target: Vec3::new(0.0, 0.0, -30.0), ..Default::default() };
-    let s = scene(camera, 60.0, Some(HOVERING), Light::directional(Vec3::new(0.5, -1.0, 0.35), Vec3::ONE, 1.0));
+    let s = cascade_scene();
     let settings = Settings { debug_view: vkdefer::render::DebugView::ShadowCascades, ..settings(true, 512) };
     let mut r = vkdefer::render::Renderer::new(&gpu.device, &settings, &s).expect("renderer");
     let f = r.render(w, h).expect("render");
@@ -806,9 +812,7 @@ fn every_pixel_shows_the_cascade_its_depth_selects() {
 fn shadow_debug_views_show_cascades_and_the_atlas() {
     let gpu = Gpu::new();
     let (w, h) = (240, 160);
-    let camera =
-        Camera { position: Vec3::new(0.0, 3.0, 8.0), target: Vec3::new(0.0, 0.0, -30.0), ..Default::default() };
-    let s = scene(camera, 60.0, Some(HOVERING), Light::directional(Vec3::new(0.5, -1.0, 0.35), Vec3::ONE, 1.0));
+    let s = cascade_scene();
     let st = |view| Settings { debug_view: view, ..settings(true, 512) };
     let mut r = vkdefer::render::Renderer::new(&gpu.device, &st(vkdefer::render::DebugView::ShadowCascades), &s)
         .expect("renderer");

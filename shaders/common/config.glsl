@@ -15,7 +15,4 @@ layout(constant_id = 3) const bool CFG_SSAO = false;
 layout(constant_id = 4) const int CFG_MSAA_SAMPLES = 1;
 // The frame may count (pipeline statistics, list reads): `Settings::counters`.
 layout(constant_id = 5) const bool CFG_COUNTERS = false;
-// Per pipeline, the translucent surfaces' (forward+): loop over the draw's own light list
-// (push constants) instead of each fragment's cluster list.
-layout(constant_id = 6) const bool CFG_DRAW_LISTS = false;
 #endif

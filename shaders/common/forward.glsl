@@ -27,21 +27,15 @@ vec3 forward_shade(vec3 position, vec3 normal, vec4 tangent, MaterialSample m) {
         c += blinn_phong(s, l, frame.sun_color.rgb) * sun_shadow(s.position, s.normal, l); // shadows.glsl
     }
 #ifdef LIGHT_LISTS
-    // The draw's own list (its lights and the extra directional ones, the same for every
-    // fragment of the draw), or a large draw's: the fragment's cluster list, then the extra
-    // directional lights.
-    uvec2 list = CFG_DRAW_LISTS ? uvec2(floatBitsToUint(draw.params.y), floatBitsToUint(draw.params.z))
-                                : cluster_list(gl_FragCoord.xy, position.z);
+    uvec2 list = cluster_list(gl_FragCoord.xy, position.z);
     if (CFG_COUNTERS) {
         count_list_reads(1, list.y); // the traffic model's forward+ list reads
     }
     for (uint k = 0u; k < list.y; ++k) {
         c += light_contribution(s, lights[cluster_data[list.x + k]]);
     }
-    if (!CFG_DRAW_LISTS) {
-        for (uint i = 0u; i < cluster_extra.y; ++i) {
-            c += light_contribution(s, lights[cluster_extra.x + i]);
-        }
+    for (uint i = 0u; i < cluster_extra.y; ++i) {
+        c += light_contribution(s, lights[cluster_extra.x + i]);
     }
 #else
     for (uint i = 0u; i < light_count; ++i) {

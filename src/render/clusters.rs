@@ -1,8 +1,7 @@
 //! Clustered light lists (DESIGN.md §10): point and spot lights binned on the CPU into a 3D
 //! grid of clusters, square screen tiles × exponential view-depth slices, before the render
-//! pass. The lighting subpass of `--light-volumes clustered` and the translucent draws that
-//! more lights reach than a draw list holds (forward+; `frame::DRAW_LIST_MAX`) find their
-//! pixel's cluster and loop over its list.
+//! pass. The lighting subpass of `--light-volumes clustered` and the translucent surfaces
+//! (forward+) find their pixel's cluster and loop over its list.
 //!
 //! * Slices: slice `k` holds view depths `near · e^(k / scale) .. near · e^((k + 1) / scale)`,
 //!   `scale = slices / ln(far / near)`, `far` the farthest reach of any light (nothing is lit

@@ -16,7 +16,7 @@ use super::Settings;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct ShaderConfig {
     /// [`ShaderConfig::constants`], kept for the pipeline descriptions that borrow them.
-    words: [u32; 7],
+    words: [u32; 6],
     /// Cascades of the sun's shadow map (0: no sun shadow).
     pub sun_cascades: u32,
     /// Some spot light may get a shadow map in a frame.
@@ -29,29 +29,20 @@ pub struct ShaderConfig {
     pub msaa_samples: u32,
     /// Frames may count fragments and light-list reads (`Settings::counters`).
     pub counters: bool,
-    /// Per pipeline (translucent surfaces): their draw's own light list, not the clusters'.
-    pub draw_lists: bool,
 }
 
 impl ShaderConfig {
     pub fn new(settings: &Settings, plan: &Plan, atlas: Option<&AtlasLayout>) -> ShaderConfig {
         ShaderConfig {
-            words: [0; 7],
+            words: [0; 6],
             sun_cascades: atlas.map_or(0, |a| a.cascades),
             spot_shadows: atlas.is_some_and(|a| a.spots > 0),
             point_shadows: atlas.is_some_and(|a| a.points > 0),
             ssao: plan.find(Slot::Ao).is_some(),
             msaa_samples: settings.msaa.max(1),
             counters: settings.counters,
-            draw_lists: false,
         }
         .sealed()
-    }
-
-    /// The same for a pipeline whose translucent surfaces loop over their draw's light list
-    /// (`draw_lists`) or their fragments' cluster lists.
-    pub fn with_draw_lists(&self, draw_lists: bool) -> ShaderConfig {
-        ShaderConfig { draw_lists, ..*self }.sealed()
     }
 
     /// With `words` filled from the fields.
@@ -66,7 +57,7 @@ impl ShaderConfig {
     }
 
     /// The specialization constants, `constant_id` = index (`config.glsl`).
-    pub fn constants(&self) -> [u32; 7] {
+    pub fn constants(&self) -> [u32; 6] {
         [
             self.sun_cascades,
             self.spot_shadows as u32,
@@ -74,7 +65,6 @@ impl ShaderConfig {
             self.ssao as u32,
             self.msaa_samples,
             self.counters as u32,
-            self.draw_lists as u32,
         ]
     }
 }
@@ -88,14 +78,13 @@ mod tests {
     fn constants_follow_the_ids_of_config_glsl() {
         let text = include_str!("../../shaders/common/config.glsl");
         let c = ShaderConfig {
-            words: [0; 7],
+            words: [0; 6],
             sun_cascades: 3,
             spot_shadows: true,
             point_shadows: false,
             ssao: true,
             msaa_samples: 4,
             counters: false,
-            draw_lists: true,
         }
         .sealed();
         let words = c.constants();
@@ -107,7 +96,6 @@ mod tests {
             "CFG_SSAO",
             "CFG_MSAA_SAMPLES",
             "CFG_COUNTERS",
-            "CFG_DRAW_LISTS",
         ]
         .iter()
         .enumerate()
@@ -116,7 +104,7 @@ mod tests {
             let line = text.lines().find(|l| l.contains(name)).unwrap_or_else(|| panic!("{name} not declared"));
             assert!(line.starts_with(&decl), "{name}: {line}");
         }
-        assert_eq!(words, [3, 1, 0, 1, 4, 0, 1]);
+        assert_eq!(words, [3, 1, 0, 1, 4, 0]);
         assert_eq!(text.matches("constant_id").count(), words.len(), "every constant has a word");
     }
 

@@ -57,30 +57,6 @@ pub struct GpuLight {
 const NO_SHADOW: [f32; 4] = [0.0, -1.0, -1.0, 0.0];
 
 /// Packs a light for the GPU. Directional lights get no volume.
-/// The longest per-draw light list a translucent draw loops over; a draw reached by more
-/// lights reads its fragments' cluster lists instead (forward+), so a large translucent
-/// surface among many lights does not shade every one of them per fragment.
-pub const DRAW_LIST_MAX: usize = 16;
-
-/// Per translucent draw (world-space bounding sphere), the indices into `all` (the GPU light
-/// array: points, spots, extra directional lights) of the lights that may reach it: the
-/// point and spot lights whose range sphere meets its sphere, then every extra directional
-/// light. A superset of the lights that shade its fragments (those outside contribute 0).
-fn draw_lists(all: &[GpuLight], counts: LightCounts, view: &Mat4, translucent: &[(Vec3, f32)]) -> Vec<Vec<u32>> {
-    let volumes = counts.volumes() as usize;
-    translucent
-        .iter()
-        .map(|&(centre, radius)| {
-            let c = view.transform_point3(centre);
-            let near = all[..volumes].iter().enumerate().filter(|(_, l)| {
-                let p = Vec3::new(l.position_range[0], l.position_range[1], l.position_range[2]);
-                (p - c).length() < l.position_range[3] + radius
-            });
-            near.map(|(i, _)| i as u32).chain(volumes as u32..all.len() as u32).collect()
-        })
-        .collect()
-}
-
 pub fn pack_light(light: &Light, view: &Mat4) -> GpuLight {
     let radiance = light.radiance();
     let range = light.range();
@@ -231,11 +207,6 @@ pub struct FrameSlot {
     pub counts: LightCounts,
     /// Light indices in the cluster lists (the light-list reads of the traffic model).
     pub cluster_entries: usize,
-    /// Per translucent draw (in `SceneGpu::translucent` order) its light list in
-    /// `cluster_data`: (first, count) of the lights whose range reaches its bounding sphere
-    /// and the extra directional lights; `None` when that list is longer than
-    /// [`DRAW_LIST_MAX`] and the draw reads its fragments' cluster lists instead.
-    pub draw_lists: Vec<Option<(u32, u32)>>,
     /// CPU milliseconds this frame spent binning lights into the cluster lists.
     pub cluster_bin_ms: f64,
     pub params: Option<FrameParams>,
@@ -327,7 +298,6 @@ impl FrameSlot {
             _pool: pool,
             counts: LightCounts::default(),
             cluster_entries: 0,
-            draw_lists: Vec::new(),
             cluster_bin_ms: 0.0,
             params: None,
             queries: match queries {
@@ -357,15 +327,12 @@ impl FrameSlot {
     /// of `scene` with `params`. The slot's previous frame has completed (its fence was
     /// waited): what it retired is dropped now, and buffers that must grow are replaced and
     /// retired.
-    /// `translucent` holds the translucent draws' world-space bounding spheres (centre,
-    /// radius).
     pub fn update(
         &mut self,
         device: &Arc<Device>,
         scene: &FrameScene,
         params: FrameParams,
         shadow: ShadowFrame,
-        translucent: &[(Vec3, f32)],
     ) -> gpu::Result<()> {
         self.retired.drain();
         let extent = params.extent;
@@ -399,15 +366,8 @@ impl FrameSlot {
         self.counts =
             LightCounts { points: points.len() as u32, spots: spots.len() as u32, directional: dirs.len() as u32 };
         let all: Vec<GpuLight> = points.into_iter().chain(spots).chain(dirs).collect();
-        let draw_lists = draw_lists(&all, self.counts, &view, translucent);
-        let overflow = draw_lists.iter().any(|l| l.len() > DRAW_LIST_MAX);
         let binning = std::time::Instant::now();
-        let clusters = match params.clusters {
-            // The translucent draws need the cluster lists only when one of theirs is long.
-            Some(grid) if params.light_volumes == LightVolumes::Clustered || overflow => Some(grid),
-            _ => None,
-        };
-        let lists = match clusters {
+        let lists = match params.clusters {
             Some(grid) => {
                 let proj = scene.camera.projection(extent.width as f32 / extent.height as f32);
                 let volumes = &all[..self.counts.volumes() as usize];
@@ -417,18 +377,7 @@ impl FrameSlot {
         };
         self.cluster_bin_ms = binning.elapsed().as_secs_f64() * 1e3;
         self.cluster_entries = lists.indices.len();
-        let mut words = lists.to_words((self.counts.volumes(), self.counts.directional));
-        // The short draw lists after the cluster lists; `first` counts from `cluster_data[0]`.
-        self.draw_lists = draw_lists
-            .iter()
-            .map(|l| {
-                (l.len() <= DRAW_LIST_MAX).then(|| {
-                    let first = (words.len() - clusters::HEADER_WORDS) as u32;
-                    words.extend_from_slice(l);
-                    (first, l.len() as u32)
-                })
-            })
-            .collect();
+        let words = lists.to_words((self.counts.volumes(), self.counts.directional));
         let mut rewrite = false;
         if words.len() > self.cluster_capacity {
             self.cluster_capacity = words.len().next_power_of_two();

@@ -325,8 +325,7 @@ impl Renderer {
             }
             None => ShadowFrame::default(),
         };
-        let translucent: Vec<(glam::Vec3, f32)> = self.scene.translucent.iter().map(|d| (d.centre, d.radius)).collect();
-        self.slots[slot].update(&self.device, &self.view, params, shadow, &translucent)
+        self.slots[slot].update(&self.device, &self.view, params, shadow)
     }
 
     /// The shadows (tiles, matrices, cascade splits and texel sizes) of the last frame

@@ -214,18 +214,6 @@ impl SceneGpu {
         frame_set: vk::DescriptorSet,
         draws: impl IntoIterator<Item = &'a Draw>,
     ) {
-        self.draw_list_with(enc, pipeline, frame_set, draws, |d| d.push);
-    }
-
-    /// [`SceneGpu::draw_list`] with the push constants of each draw from `push`.
-    pub fn draw_list_with<'a>(
-        &self,
-        enc: &Encoder,
-        pipeline: &Pipeline,
-        frame_set: vk::DescriptorSet,
-        draws: impl IntoIterator<Item = &'a Draw>,
-        push: impl Fn(&Draw) -> DrawPush,
-    ) {
         enc.bind(pipeline, &self.layout, &[frame_set]);
         enc.bind_vertex_buffer(&self.vertices);
         enc.bind_index_buffer(&self.indices);
@@ -235,7 +223,7 @@ impl SceneGpu {
                 enc.bind_sets(&self.layout, 1, &[self.materials.sets[draw.material]]);
                 bound = draw.material;
             }
-            enc.push(&self.layout, SCENE_STAGES, &push(draw));
+            enc.push(&self.layout, SCENE_STAGES, &draw.push);
             let m = draw.mesh;
             enc.draw_indexed(m.index_count, 1, m.first_index, m.vertex_offset, 0);
         }

@@ -17,12 +17,8 @@ pub struct Translucent {
     /// `None` with bulbs off.
     bulbs: Option<Pipeline>,
     /// Back faces (front culled), then front faces (back culled), so a closed surface
-    /// composites its far side under its near side whatever the triangle order. The deferred
-    /// subpass's loop over their draw's own light list (`FrameSlot::draw_lists`).
+    /// composites its far side under its near side whatever the triangle order.
     faces: [Pipeline; 2],
-    /// The deferred subpass: the same over each fragment's cluster list, for a draw reached
-    /// by more lights than a draw list holds.
-    cluster_faces: Option<[Pipeline; 2]>,
     /// Samples that passed the depth test (the deferred subpass only).
     counter: Option<Counter>,
 }
@@ -35,9 +31,8 @@ impl Translucent {
     }
 
     /// Pipelines for the subpass of `ctx`; `counter` counts its samples. With `cluster_lists`
-    /// (the deferred subpass) translucent surfaces loop over their draw's light list, or a
-    /// draw that has none over its fragments' cluster lists (forward+); without, over every
-    /// light (the forward reference).
+    /// translucent surfaces loop over their fragment's cluster list (forward+), else over
+    /// every light (the forward reference).
     pub fn build(ctx: &BuildCtx, counter: Option<Counter>, cluster_lists: bool) -> gpu::Result<Translucent> {
         let layout = ctx.scene.layout.raw;
         let bulbs = if ctx.settings.bulbs {
@@ -56,29 +51,19 @@ impl Translucent {
             ctx.device,
             &lit_shader(ctx, if cluster_lists { "forward/translucent.frag" } else { "forward/translucent_all.frag" }),
         )?;
-        let faces = |draw_lists: bool| -> gpu::Result<[Pipeline; 2]> {
-            let config = ctx.config.with_draw_lists(draw_lists);
-            let face = |name: &str, cull: vk::CullModeFlags| {
-                let mut d = desc(ctx, name, layout, vs.raw, Some(fs.raw));
-                d.vertex = Some(scene_vertex());
-                d.depth = DepthMode::REVERSE_Z_READ;
-                d.blend = BlendMode::Alpha;
-                d.cull = cull;
-                d.specialization = config.words();
-                Pipeline::graphics(ctx.device, &d)
-            };
-            let lists = if draw_lists { "" } else { ", cluster lists" };
-            Ok([
-                face(&format!("translucent back faces{lists}"), vk::CullModeFlags::FRONT)?,
-                face(&format!("translucent front faces{lists}"), vk::CullModeFlags::BACK)?,
-            ])
+        let faces = |name: &'static str, cull: vk::CullModeFlags| {
+            let mut d = desc(ctx, name, layout, vs.raw, Some(fs.raw));
+            d.vertex = Some(scene_vertex());
+            d.depth = DepthMode::REVERSE_Z_READ;
+            d.blend = BlendMode::Alpha;
+            d.cull = cull;
+            Pipeline::graphics(ctx.device, &d)
         };
-        Ok(Translucent {
-            bulbs,
-            faces: faces(true)?,
-            cluster_faces: if cluster_lists { Some(faces(false)?) } else { None },
-            counter,
-        })
+        let faces = [
+            faces("translucent back faces", vk::CullModeFlags::FRONT)?,
+            faces("translucent front faces", vk::CullModeFlags::BACK)?,
+        ];
+        Ok(Translucent { bulbs, faces, counter })
     }
 
     /// A small emissive sphere at every point and spot light.
@@ -96,28 +81,14 @@ impl Translucent {
     }
 
     /// Translucent draws, farthest first (sorted per frame by the distance of their
-    /// centres), each as its back faces then its front faces; in the deferred subpass with
-    /// its draw list in the push constants, or over the cluster lists where it has none.
+    /// centres), each as its back faces then its front faces.
     fn draw_translucent(&self, enc: &Encoder, frame: &FrameCtx) {
         let eye = frame.params.eye;
-        let mut order: Vec<(usize, &Draw)> = frame.scene.translucent.iter().enumerate().collect();
-        order.sort_by(|a, b| (b.1.centre - eye).length_squared().total_cmp(&(a.1.centre - eye).length_squared()));
-        for (i, d) in order {
-            let list = frame.slot.draw_lists.get(i).copied().flatten();
-            let pipelines = match (&self.cluster_faces, list) {
-                (Some(clusters), None) => clusters,
-                _ => &self.faces,
-            };
-            let push = |d: &Draw| {
-                let mut p = d.push;
-                if let Some((first, count)) = list {
-                    p.params[1] = f32::from_bits(first);
-                    p.params[2] = f32::from_bits(count);
-                }
-                p
-            };
-            for faces in pipelines {
-                frame.scene.draw_list_with(enc, faces, frame.frame_set(), std::iter::once(d), push);
+        let mut order: Vec<&Draw> = frame.scene.translucent.iter().collect();
+        order.sort_by(|a, b| (b.centre - eye).length_squared().total_cmp(&(a.centre - eye).length_squared()));
+        for d in &order {
+            for faces in &self.faces {
+                frame.scene.draw_list(enc, faces, frame.frame_set(), std::iter::once(*d));
             }
         }
     }
