@@ -2,6 +2,11 @@
 // variants: cookies
 // Translucent surfaces (opacity d < 1), drawn back to front after lighting with straight
 // alpha blending; both faces are lit (the normal faces the viewer).
+// Early depth tests: the list-read counter (list_meter.glsl) declares a writable buffer, and
+// a shader that may write memory is otherwise tested late, shading hidden fragments too
+// (measured on lavapipe: the FORWARD subpass 1.21x) even where the counting is compiled out.
+// Depth writes are off in this subpass, so a discarded fragment changes nothing.
+layout(early_fragment_tests) in;
 #define LIGHT_LISTS
 #include "forward.glsl"
 
