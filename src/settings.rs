@@ -331,24 +331,48 @@ choice_str!(Antialias);
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum MsaaShading {
+    /// The faster choice for the device ([`MsaaShading::resolve`]): `all` on a CPU device
+    /// (lavapipe), `edges` on a GPU.
+    #[default]
+    Auto,
     /// Complex pixels only (their samples differ in depth or normal: marked in a stencil
     /// bit); every other pixel is shaded once from its first sample.
-    #[default]
     Edges,
     /// Every sample of every pixel (the comparison baseline).
     All,
 }
 
+impl MsaaShading {
+    /// `Auto` made concrete for a device. A CPU rasterizer shades every sample: lavapipe
+    /// runs a fragment shader that reads multisampled input attachments once per sample even
+    /// at the per-pixel rate (measured: the lighting floor with 400 extra ALU steps costs 5.7x
+    /// its single-sampled time when it reads them, 1.5x when it does not), so shading once
+    /// per pixel saves nothing there, and the edge mark and the second, stencil-tested
+    /// full-screen draw of `edges` are pure cost. A GPU gets `edges` (not measured: no GPU
+    /// was available).
+    pub fn resolve(self, cpu: bool) -> MsaaShading {
+        match self {
+            MsaaShading::Auto if cpu => MsaaShading::All,
+            MsaaShading::Auto => MsaaShading::Edges,
+            other => other,
+        }
+    }
+}
+
 impl Choice for MsaaShading {
-    const VARIANTS: &'static [Self] = &[MsaaShading::Edges, MsaaShading::All];
+    const VARIANTS: &'static [Self] = &[MsaaShading::Auto, MsaaShading::Edges, MsaaShading::All];
     fn name(self) -> &'static str {
         match self {
+            MsaaShading::Auto => "auto",
             MsaaShading::Edges => "edges",
             MsaaShading::All => "all",
         }
     }
     fn help(self) -> &'static str {
         match self {
+            MsaaShading::Auto => {
+                "The default: all on a CPU device such as lavapipe (which runs a shader reading the multisampled G-buffer per sample anyway), edges on a GPU"
+            }
             MsaaShading::Edges => {
                 "Per sample only where the samples differ (edge pixels, marked in a stencil bit); once elsewhere"
             }
@@ -590,7 +614,7 @@ impl Default for Settings {
             shadows: ShadowSettings::default(),
             aa: Antialias::None,
             msaa: 1,
-            msaa_shading: MsaaShading::Edges,
+            msaa_shading: MsaaShading::Auto,
             bulbs: false,
             capture: false,
             debug_view: DebugView::Final,

@@ -4,7 +4,7 @@
 //! resolve (tonemap per sample, then average) gives smooth edges to very bright surfaces.
 
 mod common;
-use common::{diff, point, save_diff, spot, Gpu};
+use common::{diff, oracle, point, save_diff, spot, Gpu};
 use glam::{Mat4, Quat, Vec3};
 use vkdefer::render::decode::decode_pixel;
 use vkdefer::render::{LightVolumes, MsaaShading, Preset, RenderedFrame, RendererKind, Settings};
@@ -77,7 +77,7 @@ fn edges_blend_and_flat_surfaces_equal_the_single_sampled_frame() {
         Light::directional(builtin::SUN_DIRECTION, Vec3::new(1.0, 0.95, 0.85), 0.7),
     ]);
     let single = gpu.render(&Settings { capture: true, ..plain(1) }, &scene, W, H);
-    let multi = gpu.render(&Settings { counters: true, ..plain(4) }, &scene, W, H);
+    let multi = gpu.render(&Settings { counters: true, msaa_shading: MsaaShading::Edges, ..plain(4) }, &scene, W, H);
     let edges = cpu_edges(&single, &scene.camera);
     let flat = flat(&edges);
     let n_edges = edges.iter().filter(|&&e| e).count();
@@ -231,24 +231,142 @@ fn stencil_batches_beside_the_edge_bit_match_the_forward_reference() {
     let mut scene = stage(vec![]);
     scene.lights.extend(builtin::random_lights(20, 7));
     for volumes in [LightVolumes::Stencil, LightVolumes::Backface, LightVolumes::Clustered] {
-        let s = Settings { light_volumes: volumes, ..plain(4) };
+        let s = Settings { light_volumes: volumes, msaa_shading: MsaaShading::Edges, ..plain(4) };
         assert_matches_forward(&gpu, &format!("msaa-batches-{volumes}"), &scene, &s);
     }
     gpu.finish();
 }
 
+/// The built-in stage plus a wall parallel to the camera right behind a box (box edges in
+/// front of a parallel surface: depth jumps, the normal stays), a thin dark bar and, behind
+/// it, a bright light on the wall (a bright-against-dark edge), with the sky above.
+fn edge_cases() -> Scene {
+    let mut s = stage(builtin::random_lights(8, 5));
+    let plane = s.add_mesh(MeshData::plane(1.0, 1.0));
+    let cube = s.add_mesh(MeshData::cube());
+    let wall = Mat4::from_translation(Vec3::new(0.0, 1.0, -2.2))
+        * Mat4::from_scale(Vec3::new(6.0, 1.0, 2.0))
+        * Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2);
+    s.add_object(plane, Material { albedo: Vec3::splat(0.8), ..Default::default() }, wall);
+    let bar = Mat4::from_translation(Vec3::new(0.3, 1.0, -1.0)) * Mat4::from_scale(Vec3::new(0.04, 1.6, 0.04));
+    s.add_object(cube, Material { albedo: Vec3::splat(0.02), specular: Vec3::ZERO, ..Default::default() }, bar);
+    s.lights.push(point(Vec3::new(0.3, 1.0, -2.0), Vec3::new(40.0, 36.0, 30.0), 1.5));
+    s
+}
+
 #[test]
-fn per_sample_everywhere_equals_edge_only_shading() {
+fn every_shading_choice_gives_the_image_of_shading_every_sample() {
+    // Tolerance: PSNR 45 dB over the image, and at most 0.2% of the pixels more than 8/255
+    // apart (none more than 48/255). Shading a simple pixel once, from the mean depth and
+    // sample 0's attributes, is not the mean of four shadings where the light changes fast
+    // across the pixel: next to the bright light and on sharp highlights. Measured here:
+    // 55-60 dB, at most 4 pixels over 8/255, the largest 43/255.
     let gpu = Gpu::new();
-    let mut scene = stage(vec![]);
-    scene.lights.extend(builtin::random_lights(12, 3));
-    let edges = gpu.render(&plain(4), &scene, W, H);
-    let all = gpu.render(&Settings { msaa_shading: MsaaShading::All, ..plain(4) }, &scene, W, H);
-    let d = diff(&edges.image, &all.image, |_, _| true);
-    if d.psnr < 45.0 {
-        let dir = save_diff("msaa-all", &edges.image, &all.image);
-        panic!("edge-only vs every-sample shading: PSNR {:.1} dB (images in {})", d.psnr, dir.display());
+    let scene = edge_cases();
+    for volumes in [LightVolumes::Clustered, LightVolumes::Stencil, LightVolumes::Fullscreen] {
+        let s = |m| Settings { msaa_shading: m, light_volumes: volumes, ..plain(4) };
+        let all = gpu.render(&s(MsaaShading::All), &scene, W, H);
+        for shading in [MsaaShading::Edges, MsaaShading::Auto] {
+            let other = gpu.render(&s(shading), &scene, W, H);
+            let d = diff(&other.image, &all.image, |_, _| true);
+            let far = (0..W * H)
+                .filter(|&i| {
+                    let (p, q) = (other.image.get_pixel(i % W, i / W), all.image.get_pixel(i % W, i / W));
+                    (0..3).any(|c| p[c].abs_diff(q[c]) > 8)
+                })
+                .count();
+            eprintln!("{shading} vs all ({volumes}): PSNR {:.1} dB, max {}/255, {far} pixels over 8/255", d.psnr, d.max);
+            if d.psnr < 45.0 || d.max > 48 || far * 500 > (W * H) as usize {
+                let dir = save_diff(&format!("msaa-{shading}-{volumes}"), &other.image, &all.image);
+                panic!(
+                    "--msaa-shading {shading} vs all ({volumes}): PSNR {:.1} dB, max {}/255, {far} pixels over 8/255 (images in {})",
+                    d.psnr,
+                    d.max,
+                    dir.display()
+                );
+            }
+        }
     }
+    gpu.finish();
+}
+
+/// Floor and back wall meeting in a 90° crease, seen slanted (the camera rolled), filling
+/// the view: depth is continuous across the crease and only the normals tell the faces
+/// apart. Returns the scene and the crease's two ends.
+fn crease() -> (Scene, Vec3, Vec3) {
+    let mut s = Scene {
+        camera: Camera {
+            position: Vec3::new(0.0, 1.2, 3.0),
+            target: Vec3::new(0.0, 0.3, -1.0),
+            up: Vec3::new(0.25, 1.0, 0.0).normalize(),
+            ..Default::default()
+        },
+        ambient: Vec3::splat(0.3),
+        background: Vec3::ZERO,
+        ..Default::default()
+    };
+    s.lights.push(Light::directional(builtin::SUN_DIRECTION, Vec3::ONE, 0.8));
+    let plane = s.add_mesh(MeshData::plane(20.0, 1.0));
+    let m = Material { albedo: Vec3::splat(0.7), ..Default::default() };
+    s.add_object(plane, m.clone(), Mat4::from_translation(Vec3::new(0.0, 0.0, 9.0)));
+    let wall = Mat4::from_translation(Vec3::new(0.0, 10.0, -1.0)) * Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2);
+    s.add_object(plane, m, wall);
+    (s, Vec3::new(-10.0, 0.0, -1.0), Vec3::new(10.0, 0.0, -1.0))
+}
+
+#[test]
+fn the_complex_pixels_are_exactly_those_whose_samples_straddle_a_crease() {
+    // The complex-pixel view (edge shading: red where the per-sample rate ran) against the
+    // crease projected on the CPU with the standard 4-sample positions (Vulkan spec): a
+    // pixel with samples on both sides of it (each more than 0.02 px from the line) must be
+    // complex, one with every sample on one side by more than 1.5 px must not. At this size a
+    // sample on the wall lies within 1% of the view distance of the floor's plane, so only
+    // the normal test can find the crease.
+    const CW: u32 = 320;
+    const CH: u32 = 200;
+    let gpu = Gpu::new();
+    let (scene, a, b) = crease();
+    let view = vkdefer::render::DebugView::Complex;
+    let s = Settings { msaa_shading: MsaaShading::Edges, counters: true, debug_view: view, ..plain(4) };
+    let frame = gpu.render(&s, &scene, CW, CH);
+    let red = |x: u32, y: u32| {
+        let p = frame.image.get_pixel(x, y);
+        p[0] > 200 && p[1] < 80 && p[2] < 80
+    };
+    let cam = &scene.camera;
+    let (ax, ay, _) = oracle::project(cam, a, CW, CH).expect("crease end in front");
+    let (bx, by, _) = oracle::project(cam, b, CW, CH).expect("crease end in front");
+    let (dx, dy) = (bx - ax, by - ay);
+    let len = (dx * dx + dy * dy).sqrt();
+    // Signed distance in pixels of a framebuffer point from the projected crease.
+    let side = |x: f32, y: f32| (dx * (y - ay) - dy * (x - ax)) / len;
+    const SAMPLES: [(f32, f32); 4] = [(0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875)];
+    let (mut straddling, mut missed, mut far, mut wrong, mut shown) = (0, vec![], 0, vec![], 0);
+    for y in 0..CH {
+        for x in 0..CW {
+            let d: Vec<f32> = SAMPLES.iter().map(|&(sx, sy)| side(x as f32 + sx, y as f32 + sy)).collect();
+            let complex = red(x, y);
+            shown += complex as usize;
+            if d.iter().any(|&v| v > 0.02) && d.iter().any(|&v| v < -0.02) {
+                straddling += 1;
+                if !complex {
+                    missed.push((x, y));
+                }
+            } else if d.iter().all(|&v| v.abs() > 1.5) {
+                far += 1;
+                if complex {
+                    wrong.push((x, y));
+                }
+            }
+        }
+    }
+    assert!(straddling > 200 && far > (CW * CH / 2) as usize, "{straddling} straddling, {far} far pixels");
+    let first = |v: &Vec<(u32, u32)>| v[..v.len().min(8)].to_vec();
+    assert!(missed.is_empty(), "{} of {straddling} pixels across the crease not complex: {:?}", missed.len(), first(&missed));
+    assert!(wrong.is_empty(), "{} pixels away from the crease shown complex: {:?}", wrong.len(), first(&wrong));
+    // The edge mark's counter (every sample of each complex pixel) counts the pixels shown.
+    let stats = frame.stats.expect("counters on");
+    assert_eq!(stats.complex_pixels as usize, shown, "edge-mark samples / 4 against the red pixels");
     gpu.finish();
 }
 

@@ -66,8 +66,8 @@ pub fn method_name(s: &Settings) -> String {
     };
     if s.msaa > 1 {
         name.push_str(&format!(" msaa{}", s.msaa));
-        if s.msaa_shading == MsaaShading::All && s.renderer == RendererKind::Deferred {
-            name.push_str(" all");
+        if s.renderer == RendererKind::Deferred {
+            name.push_str(&format!(" {}", s.msaa_shading));
         }
     }
     name

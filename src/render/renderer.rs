@@ -84,6 +84,14 @@ pub struct Renderer {
     device: Arc<Device>,
 }
 
+/// `settings` with what depends on the device made concrete: `--msaa-shading auto`
+/// ([`crate::settings::MsaaShading::resolve`]). The renderer keeps (and reports) the
+/// concrete choice.
+fn resolve_for_device(device: &Device, settings: &Settings) -> Settings {
+    let cpu = device.info.kind == vk::PhysicalDeviceType::CPU;
+    Settings { msaa_shading: settings.msaa_shading.resolve(cpu), ..settings.clone() }
+}
+
 impl Renderer {
     /// An offscreen renderer (one frame in flight, read back with [`Renderer::render`]).
     pub fn new(device: &Arc<Device>, settings: &Settings, scene: &Scene) -> gpu::Result<Renderer> {
@@ -124,6 +132,7 @@ impl Renderer {
         output: Output,
         frames_in_flight: usize,
     ) -> gpu::Result<Renderer> {
+        let settings = &resolve_for_device(device, settings);
         let plan = Renderer::plan_for(device, settings, scene, output)?;
         check_device(device, settings, &plan)?;
         let render_passes =
