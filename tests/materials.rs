@@ -230,3 +230,69 @@ fn specular_map_scales_the_highlight() {
     }
     gpu.finish();
 }
+
+/// A plane facing the camera, lit by ambient radiance 1 alone, albedo `tint`, with (or
+/// without) a 64x2 sRGB albedo map of two colours, one per half.
+fn albedo_plane(map: bool, tint: Vec3) -> Scene {
+    let mut s = Scene {
+        camera: Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, up: Vec3::Y, fov_y_deg: 50.0, near: 0.1 },
+        ambient: Vec3::ONE,
+        ..Default::default()
+    };
+    let mut rgba = Vec::new();
+    for _y in 0..2 {
+        for x in 0..64 {
+            rgba.extend_from_slice(if x < 32 { &ALBEDO_LEFT } else { &ALBEDO_RIGHT });
+        }
+    }
+    s.textures.push(TextureData { name: "albedo map".into(), width: 64, height: 2, rgba, srgb: true });
+    let m = s.add_mesh(MeshData::plane(4.0, 1.0));
+    let material = Material { albedo: tint, specular: Vec3::ZERO, albedo_map: map.then_some(0), ..Default::default() };
+    let rot = Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
+    s.add_object(m, material, Mat4::from_rotation_translation(rot, Vec3::new(0.0, 0.0, -5.0)));
+    s
+}
+
+const ALBEDO_LEFT: [u8; 4] = [200, 100, 50, 255];
+const ALBEDO_RIGHT: [u8; 4] = [30, 180, 240, 255];
+
+#[test]
+fn albedo_map_multiplies_the_albedo_in_linear_light() {
+    // Ambient 1 and no lights: the accumulation is the albedo itself. With the map it is the
+    // material's tint times the texel decoded from sRGB by its definition (oracle), on each
+    // half; without it, the tint. Deferred (every preset) and forward. Tolerance 1.5% + 2e-3
+    // per channel: the compact preset keeps albedo in 8 bits (measured there: up to 0.7%).
+    let gpu = Gpu::new();
+    let tint = Vec3::new(0.9, 0.6, 0.8);
+    let decode = |t: [u8; 4]| Vec3::new(t[0] as f32, t[1] as f32, t[2] as f32).map(|v| oracle::srgb_decode(v / 255.0));
+    let configs = [
+        (vkdefer::render::RendererKind::Deferred, vkdefer::render::Preset::Compact),
+        (vkdefer::render::RendererKind::Deferred, vkdefer::render::Preset::Wide),
+        (vkdefer::render::RendererKind::Deferred, vkdefer::render::Preset::Report),
+        (vkdefer::render::RendererKind::Forward, vkdefer::render::Preset::Compact),
+    ];
+    for (renderer, gbuffer) in configs {
+        let mut settings = Settings { renderer, gbuffer, capture: true, ..Default::default() };
+        settings.ssao.enabled = false;
+        settings.bloom.enabled = false;
+        for map in [true, false] {
+            let frame = gpu.render(&settings, &albedo_plane(map, tint), 64, 48);
+            let accum = frame.capture("accum").unwrap();
+            for y in [18, 24, 30] {
+                for (xs, texel) in [(14u32..27, ALBEDO_LEFT), (38..51, ALBEDO_RIGHT)] {
+                    let want = if map { tint * decode(texel) } else { tint };
+                    for x in xs {
+                        let got = common::rgba16f(accum, x, y);
+                        let got = Vec3::new(got[0], got[1], got[2]);
+                        let tolerance = want * 0.015 + Vec3::splat(2e-3);
+                        assert!(
+                            (got - want).abs().cmplt(tolerance).all(),
+                            "{renderer:?} {gbuffer:?} map {map} ({x},{y}): {got} want {want}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+    gpu.finish();
+}

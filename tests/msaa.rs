@@ -275,7 +275,10 @@ fn every_shading_choice_gives_the_image_of_shading_every_sample() {
                     (0..3).any(|c| p[c].abs_diff(q[c]) > 8)
                 })
                 .count();
-            eprintln!("{shading} vs all ({volumes}): PSNR {:.1} dB, max {}/255, {far} pixels over 8/255", d.psnr, d.max);
+            eprintln!(
+                "{shading} vs all ({volumes}): PSNR {:.1} dB, max {}/255, {far} pixels over 8/255",
+                d.psnr, d.max
+            );
             if d.psnr < 45.0 || d.max > 48 || far * 500 > (W * H) as usize {
                 let dir = save_diff(&format!("msaa-{shading}-{volumes}"), &other.image, &all.image);
                 panic!(
@@ -362,7 +365,12 @@ fn the_complex_pixels_are_exactly_those_whose_samples_straddle_a_crease() {
     }
     assert!(straddling > 200 && far > (CW * CH / 2) as usize, "{straddling} straddling, {far} far pixels");
     let first = |v: &Vec<(u32, u32)>| v[..v.len().min(8)].to_vec();
-    assert!(missed.is_empty(), "{} of {straddling} pixels across the crease not complex: {:?}", missed.len(), first(&missed));
+    assert!(
+        missed.is_empty(),
+        "{} of {straddling} pixels across the crease not complex: {:?}",
+        missed.len(),
+        first(&missed)
+    );
     assert!(wrong.is_empty(), "{} pixels away from the crease shown complex: {:?}", wrong.len(), first(&wrong));
     // The edge mark's counter (every sample of each complex pixel) counts the pixels shown.
     let stats = frame.stats.expect("counters on");
@@ -395,5 +403,73 @@ fn ssao_bloom_fxaa_and_shadows_work_with_msaa() {
             dir.display()
         );
     }
+    gpu.finish();
+}
+
+#[test]
+fn the_complex_pixels_are_exactly_those_whose_samples_straddle_the_sky_edge() {
+    // The slanted quad against the sky (black): a pixel whose samples lie some inside the
+    // quad and some outside (each more than 0.02 px from its edges, projected on the CPU) must
+    // be complex, one whose samples are all more than 1.5 px from every edge must not. The
+    // complex-pixel view (edge shading) shows complex pixels red on their geometry samples
+    // (the sky samples keep the background), the rest grey or black.
+    const SAMPLES: [(f32, f32); 4] = [(0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875)];
+    let gpu = Gpu::new();
+    let scene = slanted_quad(0.5);
+    let view = vkdefer::render::DebugView::Complex;
+    let s = Settings { msaa_shading: MsaaShading::Edges, debug_view: view, ..plain(4) };
+    let img = gpu.render(&s, &scene, W, H).image;
+    let m = Mat4::from_quat(Quat::from_rotation_z(0.17)) * Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2);
+    let corners: Vec<(f32, f32)> = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+        .iter()
+        .map(|&(x, z)| {
+            let p = oracle::project(&scene.camera, m.transform_point3(Vec3::new(x, 0.0, z)), W, H).expect("in front");
+            (p.0, p.1)
+        })
+        .collect();
+    // Signed distances of a framebuffer point from the quad's four edge lines (one sign
+    // inside: the corners go round the quad).
+    let distances = |x: f32, y: f32| -> Vec<f32> {
+        (0..4)
+            .map(|i| {
+                let ((ax, ay), (bx, by)) = (corners[i], corners[(i + 1) % 4]);
+                let (dx, dy) = (bx - ax, by - ay);
+                (dx * (y - ay) - dy * (x - ax)) / (dx * dx + dy * dy).sqrt()
+            })
+            .collect()
+    };
+    let sign =
+        distances(corners.iter().map(|c| c.0).sum::<f32>() / 4.0, corners.iter().map(|c| c.1).sum::<f32>() / 4.0)[0]
+            .signum();
+    let (mut straddling, mut missed, mut far, mut wrong) = (0, vec![], 0, vec![]);
+    for y in 0..H {
+        for x in 0..W {
+            let d: Vec<Vec<f32>> = SAMPLES.iter().map(|&(sx, sy)| distances(x as f32 + sx, y as f32 + sy)).collect();
+            let clear = d.iter().all(|e| e.iter().all(|v| v.abs() > 0.02));
+            let inside: Vec<bool> = d.iter().map(|e| e.iter().all(|v| v * sign > 0.0)).collect();
+            let p = img.get_pixel(x, y);
+            let complex = p[0] as i32 > p[1] as i32 + 30;
+            if clear && inside.iter().any(|&i| i) && inside.iter().any(|&i| !i) {
+                straddling += 1;
+                if !complex {
+                    missed.push((x, y));
+                }
+            } else if d.iter().all(|e| e.iter().all(|v| v.abs() > 1.5)) {
+                far += 1;
+                if complex {
+                    wrong.push((x, y));
+                }
+            }
+        }
+    }
+    assert!(straddling > 80 && far > (W * H / 2) as usize, "{straddling} straddling, {far} far pixels");
+    let first = |v: &Vec<(u32, u32)>| v[..v.len().min(8)].to_vec();
+    assert!(
+        missed.is_empty(),
+        "{} of {straddling} pixels across the sky edge not complex: {:?}",
+        missed.len(),
+        first(&missed)
+    );
+    assert!(wrong.is_empty(), "{} pixels away from the edges shown complex: {:?}", wrong.len(), first(&wrong));
     gpu.finish();
 }

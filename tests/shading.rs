@@ -499,3 +499,35 @@ fn spot_lights_match_hand_computed_cone_falloff() {
     }
     gpu.finish();
 }
+
+#[test]
+fn every_tonemap_operator_maps_radiance_by_its_formula() {
+    // A quad filling the view, lit by ambient radiance `c` alone (albedo 1, no specular, no
+    // lights, exposure 1): every pixel's value is the operator's curve at `c`, sRGB-encoded.
+    // The curves are written here from their definitions: none (clamp), Reinhard c/(1+c), and
+    // Narkowicz's ACES fit (oracle::aces). Tolerance: 1/255 (the 8-bit output's rounding).
+    use vkdefer::render::Tonemap;
+    let gpu = Gpu::new();
+    let curves: [(Tonemap, fn(f32) -> f32); 3] =
+        [(Tonemap::None, |c| c.min(1.0)), (Tonemap::Reinhard, |c| c / (1.0 + c)), (Tonemap::Aces, oracle::aces)];
+    for c in [0.05_f32, 0.3, 0.8, 2.0, 6.0] {
+        let mut scene = Scene {
+            camera: Camera { position: Vec3::new(0.0, 0.0, 2.0), target: Vec3::ZERO, ..Default::default() },
+            ambient: Vec3::splat(c),
+            ..Default::default()
+        };
+        let plane = scene.add_mesh(MeshData::plane(10.0, 1.0));
+        let m = Material { albedo: Vec3::ONE, specular: Vec3::ZERO, ..Default::default() };
+        scene.add_object(plane, m, Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2));
+        for (op, curve) in curves {
+            let mut s = Settings { tonemap: op, exposure: 1.0, auto_exposure: false, ..Default::default() };
+            s.ssao.enabled = false;
+            s.bloom.enabled = false;
+            let img = gpu.render(&s, &scene, 32, 32).image;
+            let want = (oracle::srgb_encode(curve(c)) * 255.0).round() as i32;
+            let got = img.get_pixel(16, 16)[1] as i32;
+            assert!((got - want).abs() <= 1, "{op:?} at radiance {c}: {got}/255, the curve gives {want}/255");
+        }
+    }
+    gpu.finish();
+}

@@ -19,13 +19,13 @@
 //! Debug views replace step 1 by a decoded G-buffer target, or steps 2–3 by the stencil
 //! coverage heat map; the light-volume view adds the volumes as wireframes.
 //!
-//! With MSAA (`--msaa N`) the inputs are multisampled. Edge detection (the default
-//! `--msaa-shading edges`) first marks *complex* pixels, whose samples see different
+//! With MSAA (`--msaa N`) the inputs are multisampled. Edge detection (`--msaa-shading
+//! edges`, what `auto` picks on a GPU) first marks *complex* pixels, whose samples see different
 //! surfaces, in the stencil's top bit (`shaders/lighting/edge.frag`); every draw above then
 //! runs at two rates: once per pixel where the bit is clear (sample 0's attributes, the mean
 //! depth) and once per sample where it is set (`gl_SampleID`, sample-rate shading). The
 //! light-volume batches shrink to 7 lights, one stencil bit each beside the edge bit. With
-//! `--msaa-shading all` there is one rate, per sample everywhere.
+//! `--msaa-shading all` (what `auto` picks on a CPU device) there is one rate, per sample everywhere.
 
 use super::{desc, lit_shader, BuildCtx, FrameCtx, Pass, SizeCtx};
 use crate::render::frame::FrameSlot;
