@@ -531,3 +531,26 @@ fn every_tonemap_operator_maps_radiance_by_its_formula() {
     }
     gpu.finish();
 }
+
+#[test]
+fn deferred_matches_forward_where_view_space_normals_point_away_from_the_camera() {
+    // A wide field of view and a wall at its left edge that faces the camera while its
+    // normal points forward (view-space z < 0): the compact preset's octahedral encoding
+    // folds such normals into the outer triangles, which the lighting must unfold. Against
+    // the forward reference, which never encodes a normal.
+    let gpu = Gpu::new();
+    let n = Vec3::new(1.0, 0.0, -0.4).normalize();
+    let mut scene = Scene {
+        camera: Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, up: Vec3::Y, fov_y_deg: 110.0, near: 0.1 },
+        ambient: Vec3::splat(0.05),
+        ..Default::default()
+    };
+    let plane = scene.add_mesh(MeshData::plane(8.0, 1.0));
+    let wall = Mat4::from_rotation_translation(Quat::from_rotation_arc(Vec3::Y, n), Vec3::new(-3.0, 0.0, -4.0));
+    let m = Material { albedo: Vec3::splat(0.8), specular: Vec3::splat(0.3), shininess: 16.0, ..Default::default() };
+    scene.add_object(plane, m, wall);
+    let dark = scene.clone();
+    scene.lights.push(Light::directional(Vec3::new(-1.0, -0.2, 0.5), Vec3::ONE, 1.0));
+    assert_deferred_matches_forward(&gpu, "normals-facing-forward", &scene, &[&dark], Preset::Compact);
+    gpu.finish();
+}
