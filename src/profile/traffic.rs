@@ -650,6 +650,34 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn a_pass_that_loads_an_earlier_pass_s_targets_is_charged_the_load() {
+        // SSAO splits the frame after the geometry subpass: the lighting pass LOADs every
+        // G-buffer target (one texel per pixel each); without the split nothing is loaded.
+        let counts = FrameCounts::ZERO;
+        let single = plan(RendererKind::Deferred, Preset::Compact);
+        let split = Plan::new(&PlanSettings { ssao: true, ..single.settings.clone() });
+        for (p, loaded) in [(&single, false), (&split, true)] {
+            let t = estimate(p, 640, 360, &counts, Model::Immediate, false);
+            for a in p.attachments.iter().filter(|a| matches!(a.slot, Slot::GBuffer(_))) {
+                let row = t.attachment(&a.name).expect("a row per target");
+                let want = if loaded { 640 * 360 * u64::from(format_bytes(a.format)) } else { 0 };
+                assert_eq!(row.load_bytes, want, "{} (split: {loaded})", a.name);
+            }
+        }
+    }
+
+    #[test]
+    fn an_empty_frame_moves_nothing() {
+        let counts = FrameCounts { geometry_fragments: 10, ambient_fragments: 10, ..FrameCounts::ZERO };
+        let p = plan(RendererKind::Deferred, Preset::Compact);
+        for (w, h) in [(0, 360), (640, 0)] {
+            let t = estimate(&p, w, h, &counts, Model::Immediate, false);
+            let moved: u64 = t.per_attachment.iter().map(|a| a.clear_bytes + a.load_bytes + a.store_bytes).sum();
+            assert_eq!(moved, 0, "{w}x{h}");
+        }
+    }
+
+    #[test]
     fn the_gbuffer_total_is_the_sum_of_its_targets() {
         let counts = FrameCounts { geometry_fragments: 300_000, ambient_fragments: 200_000, ..FrameCounts::ZERO };
         for preset in Preset::ALL {
