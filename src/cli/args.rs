@@ -128,7 +128,8 @@ pub(crate) struct FrameArgs {
     #[arg(long, value_parser = parse_msaa, value_name = "1|2|4|8")]
     pub(crate) msaa: Option<u32>,
     /// With MSAA on: light per sample only at complex pixels (`edges`), or every sample of
-    /// every pixel (`all`, for comparison) [default: edges].
+    /// every pixel (`all`); `auto` picks by device: `all` on a CPU device, `edges` on a GPU
+    /// [default: auto].
     #[arg(long, value_parser = choice::<MsaaShading>())]
     pub(crate) msaa_shading: Option<MsaaShading>,
     /// Tonemapping operator [default: aces, or the scene file's].
