@@ -650,6 +650,16 @@ mod tests {
     }
 
     #[test]
+    fn auto_msaa_shading_is_all_on_a_cpu_and_edges_on_a_gpu() {
+        assert_eq!(MsaaShading::Auto.resolve(true), MsaaShading::All);
+        assert_eq!(MsaaShading::Auto.resolve(false), MsaaShading::Edges);
+        for chosen in [MsaaShading::Edges, MsaaShading::All] {
+            assert_eq!((chosen.resolve(true), chosen.resolve(false)), (chosen, chosen));
+        }
+        assert_eq!(Settings::default().msaa_shading, MsaaShading::Auto);
+    }
+
+    #[test]
     fn settings_round_trip_through_serde() {
         let s = Settings {
             gbuffer: Preset::Wide,

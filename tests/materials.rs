@@ -159,24 +159,27 @@ fn alpha_map_cuts_out_geometry() {
     gpu.finish();
 }
 
-/// A plane facing the camera at 5 units, black albedo, white specular (shininess 32), lit by
-/// a sun from just above the camera, no ambient: its light is the specular highlight alone.
-/// With `map`, a 64x2 specular map: its left half (uv.x < 0.5) 128/255, its right half 1.
-fn specular_plane(map: bool) -> Scene {
+/// A plane facing the camera at 5 units with `material`, ambient radiance `ambient`, no
+/// lights, and a 64x2 texture (index 0) whose left half (uv.x < 0.5) is `left`, right half
+/// `right`, for the material's map to use.
+fn two_halves_plane(ambient: Vec3, name: &str, [left, right]: [[u8; 4]; 2], srgb: bool, material: Material) -> Scene {
     let mut s = Scene {
         camera: Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, up: Vec3::Y, fov_y_deg: 50.0, near: 0.1 },
-        ambient: Vec3::ZERO,
+        ambient,
         ..Default::default()
     };
-    let mut rgba = Vec::new();
-    for _y in 0..2 {
-        for x in 0..64 {
-            let v = if x < 32 { 128 } else { 255 };
-            rgba.extend_from_slice(&[v, v, v, 255]);
-        }
-    }
-    s.textures.push(TextureData { name: "specular map".into(), width: 64, height: 2, rgba, srgb: false });
+    let rgba: Vec<u8> = (0..2).flat_map(|_| (0..64).flat_map(|x| if x < 32 { left } else { right })).collect();
+    s.textures.push(TextureData { name: name.into(), width: 64, height: 2, rgba, srgb });
     let m = s.add_mesh(MeshData::plane(4.0, 1.0));
+    let rot = Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
+    s.add_object(m, material, Mat4::from_rotation_translation(rot, Vec3::new(0.0, 0.0, -5.0)));
+    s
+}
+
+/// Black albedo, white specular (shininess 32), lit by a sun from just above the camera, no
+/// ambient: its light is the specular highlight alone. With `map`, a 64x2 specular map: its
+/// left half 128/255, its right half 1.
+fn specular_plane(map: bool) -> Scene {
     let material = Material {
         albedo: Vec3::ZERO,
         specular: Vec3::ONE,
@@ -184,8 +187,8 @@ fn specular_plane(map: bool) -> Scene {
         specular_map: map.then_some(0),
         ..Default::default()
     };
-    let rot = Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
-    s.add_object(m, material, Mat4::from_rotation_translation(rot, Vec3::new(0.0, 0.0, -5.0)));
+    let halves = [[128, 128, 128, 255], [255; 4]];
+    let mut s = two_halves_plane(Vec3::ZERO, "specular map", halves, false, material);
     s.lights.push(Light::directional(Vec3::new(0.0, 0.2, -1.0), Vec3::ONE, 1.0));
     s
 }
@@ -231,26 +234,11 @@ fn specular_map_scales_the_highlight() {
     gpu.finish();
 }
 
-/// A plane facing the camera, lit by ambient radiance 1 alone, albedo `tint`, with (or
-/// without) a 64x2 sRGB albedo map of two colours, one per half.
+/// Lit by ambient radiance 1 alone, albedo `tint`, with (or without) a 64x2 sRGB albedo map
+/// of two colours, one per half.
 fn albedo_plane(map: bool, tint: Vec3) -> Scene {
-    let mut s = Scene {
-        camera: Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, up: Vec3::Y, fov_y_deg: 50.0, near: 0.1 },
-        ambient: Vec3::ONE,
-        ..Default::default()
-    };
-    let mut rgba = Vec::new();
-    for _y in 0..2 {
-        for x in 0..64 {
-            rgba.extend_from_slice(if x < 32 { &ALBEDO_LEFT } else { &ALBEDO_RIGHT });
-        }
-    }
-    s.textures.push(TextureData { name: "albedo map".into(), width: 64, height: 2, rgba, srgb: true });
-    let m = s.add_mesh(MeshData::plane(4.0, 1.0));
     let material = Material { albedo: tint, specular: Vec3::ZERO, albedo_map: map.then_some(0), ..Default::default() };
-    let rot = Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
-    s.add_object(m, material, Mat4::from_rotation_translation(rot, Vec3::new(0.0, 0.0, -5.0)));
-    s
+    two_halves_plane(Vec3::ONE, "albedo map", [ALBEDO_LEFT, ALBEDO_RIGHT], true, material)
 }
 
 const ALBEDO_LEFT: [u8; 4] = [200, 100, 50, 255];

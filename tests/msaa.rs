@@ -317,6 +317,61 @@ fn crease() -> (Scene, Vec3, Vec3) {
     (s, Vec3::new(-10.0, 0.0, -1.0), Vec3::new(10.0, 0.0, -1.0))
 }
 
+/// The standard 4-sample positions (Vulkan spec, "Standard sample locations"), relative to
+/// the pixel's top-left corner.
+const SAMPLES: [(f32, f32); 4] = [(0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875)];
+
+/// What the CPU knows of a pixel against an edge projected on it.
+#[derive(Clone, Copy, PartialEq)]
+enum Truth {
+    /// Samples on both sides, none within a hair of the edge: must be complex.
+    Straddles,
+    /// Every sample well away from every edge: must not be complex.
+    Far,
+    /// Too close to call.
+    Unsure,
+}
+
+/// Every pixel of a `size` frame that `truth` says straddles `edge` is `complex`, and none it
+/// says is far from it; at least `min_straddling` straddle and half the frame is far.
+fn assert_complex_exactly_where(
+    (w, h): (u32, u32),
+    edge: &str,
+    truth: impl Fn(u32, u32) -> Truth,
+    complex: impl Fn(u32, u32) -> bool,
+    min_straddling: usize,
+) {
+    let (mut straddling, mut missed, mut far, mut wrong) = (0, vec![], 0, vec![]);
+    for y in 0..h {
+        for x in 0..w {
+            match truth(x, y) {
+                Truth::Straddles => {
+                    straddling += 1;
+                    if !complex(x, y) {
+                        missed.push((x, y));
+                    }
+                }
+                Truth::Far => {
+                    far += 1;
+                    if complex(x, y) {
+                        wrong.push((x, y));
+                    }
+                }
+                Truth::Unsure => {}
+            }
+        }
+    }
+    assert!(straddling > min_straddling && far > (w * h / 2) as usize, "{straddling} straddling, {far} far pixels");
+    let first = |v: &Vec<(u32, u32)>| v[..v.len().min(8)].to_vec();
+    assert!(
+        missed.is_empty(),
+        "{} of {straddling} pixels across {edge} not complex: {:?}",
+        missed.len(),
+        first(&missed)
+    );
+    assert!(wrong.is_empty(), "{} pixels away from {edge} shown complex: {:?}", wrong.len(), first(&wrong));
+}
+
 #[test]
 fn the_complex_pixels_are_exactly_those_whose_samples_straddle_a_crease() {
     // The complex-pixel view (edge shading: red where the per-sample rate ran) against the
@@ -343,35 +398,18 @@ fn the_complex_pixels_are_exactly_those_whose_samples_straddle_a_crease() {
     let len = (dx * dx + dy * dy).sqrt();
     // Signed distance in pixels of a framebuffer point from the projected crease.
     let side = |x: f32, y: f32| (dx * (y - ay) - dy * (x - ax)) / len;
-    const SAMPLES: [(f32, f32); 4] = [(0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875)];
-    let (mut straddling, mut missed, mut far, mut wrong, mut shown) = (0, vec![], 0, vec![], 0);
-    for y in 0..CH {
-        for x in 0..CW {
-            let d: Vec<f32> = SAMPLES.iter().map(|&(sx, sy)| side(x as f32 + sx, y as f32 + sy)).collect();
-            let complex = red(x, y);
-            shown += complex as usize;
-            if d.iter().any(|&v| v > 0.02) && d.iter().any(|&v| v < -0.02) {
-                straddling += 1;
-                if !complex {
-                    missed.push((x, y));
-                }
-            } else if d.iter().all(|&v| v.abs() > 1.5) {
-                far += 1;
-                if complex {
-                    wrong.push((x, y));
-                }
-            }
+    let truth = |x: u32, y: u32| {
+        let d: Vec<f32> = SAMPLES.iter().map(|&(sx, sy)| side(x as f32 + sx, y as f32 + sy)).collect();
+        if d.iter().any(|&v| v > 0.02) && d.iter().any(|&v| v < -0.02) {
+            Truth::Straddles
+        } else if d.iter().all(|&v| v.abs() > 1.5) {
+            Truth::Far
+        } else {
+            Truth::Unsure
         }
-    }
-    assert!(straddling > 200 && far > (CW * CH / 2) as usize, "{straddling} straddling, {far} far pixels");
-    let first = |v: &Vec<(u32, u32)>| v[..v.len().min(8)].to_vec();
-    assert!(
-        missed.is_empty(),
-        "{} of {straddling} pixels across the crease not complex: {:?}",
-        missed.len(),
-        first(&missed)
-    );
-    assert!(wrong.is_empty(), "{} pixels away from the crease shown complex: {:?}", wrong.len(), first(&wrong));
+    };
+    assert_complex_exactly_where((CW, CH), "the crease", truth, red, 200);
+    let shown = (0..CW * CH).filter(|&i| red(i % CW, i / CW)).count();
     // The edge mark's counter (every sample of each complex pixel) counts the pixels shown.
     let stats = frame.stats.expect("counters on");
     assert_eq!(stats.complex_pixels as usize, shown, "edge-mark samples / 4 against the red pixels");
@@ -413,7 +451,6 @@ fn the_complex_pixels_are_exactly_those_whose_samples_straddle_the_sky_edge() {
     // be complex, one whose samples are all more than 1.5 px from every edge must not. The
     // complex-pixel view (edge shading) shows complex pixels red on their geometry samples
     // (the sky samples keep the background), the rest grey or black.
-    const SAMPLES: [(f32, f32); 4] = [(0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875)];
     let gpu = Gpu::new();
     let scene = slanted_quad(0.5);
     let view = vkdefer::render::DebugView::Complex;
@@ -441,35 +478,22 @@ fn the_complex_pixels_are_exactly_those_whose_samples_straddle_the_sky_edge() {
     let sign =
         distances(corners.iter().map(|c| c.0).sum::<f32>() / 4.0, corners.iter().map(|c| c.1).sum::<f32>() / 4.0)[0]
             .signum();
-    let (mut straddling, mut missed, mut far, mut wrong) = (0, vec![], 0, vec![]);
-    for y in 0..H {
-        for x in 0..W {
-            let d: Vec<Vec<f32>> = SAMPLES.iter().map(|&(sx, sy)| distances(x as f32 + sx, y as f32 + sy)).collect();
-            let clear = d.iter().all(|e| e.iter().all(|v| v.abs() > 0.02));
-            let inside: Vec<bool> = d.iter().map(|e| e.iter().all(|v| v * sign > 0.0)).collect();
-            let p = img.get_pixel(x, y);
-            let complex = p[0] as i32 > p[1] as i32 + 30;
-            if clear && inside.iter().any(|&i| i) && inside.iter().any(|&i| !i) {
-                straddling += 1;
-                if !complex {
-                    missed.push((x, y));
-                }
-            } else if d.iter().all(|e| e.iter().all(|v| v.abs() > 1.5)) {
-                far += 1;
-                if complex {
-                    wrong.push((x, y));
-                }
-            }
+    let truth = |x: u32, y: u32| {
+        let d: Vec<Vec<f32>> = SAMPLES.iter().map(|&(sx, sy)| distances(x as f32 + sx, y as f32 + sy)).collect();
+        let clear = d.iter().all(|e| e.iter().all(|v| v.abs() > 0.02));
+        let inside: Vec<bool> = d.iter().map(|e| e.iter().all(|v| v * sign > 0.0)).collect();
+        if clear && inside.iter().any(|&i| i) && inside.iter().any(|&i| !i) {
+            Truth::Straddles
+        } else if d.iter().all(|e| e.iter().all(|v| v.abs() > 1.5)) {
+            Truth::Far
+        } else {
+            Truth::Unsure
         }
-    }
-    assert!(straddling > 80 && far > (W * H / 2) as usize, "{straddling} straddling, {far} far pixels");
-    let first = |v: &Vec<(u32, u32)>| v[..v.len().min(8)].to_vec();
-    assert!(
-        missed.is_empty(),
-        "{} of {straddling} pixels across the sky edge not complex: {:?}",
-        missed.len(),
-        first(&missed)
-    );
-    assert!(wrong.is_empty(), "{} pixels away from the edges shown complex: {:?}", wrong.len(), first(&wrong));
+    };
+    let complex = |x: u32, y: u32| {
+        let p = img.get_pixel(x, y);
+        p[0] as i32 > p[1] as i32 + 30
+    };
+    assert_complex_exactly_where((W, H), "the sky edge", truth, complex, 80);
     gpu.finish();
 }
