@@ -466,6 +466,12 @@ impl Default for ShadowSettings {
 
 /// Most cascades of the directional light's shadow (`--shadow-cascades`).
 pub const MAX_CASCADES: u32 = 4;
+/// Spot lights with a shadow map per frame.
+pub const MAX_SPOT_SHADOWS: usize = 4;
+/// Point lights with a (six-face) shadow map per frame.
+pub const MAX_POINT_SHADOWS: usize = 4;
+/// Shadowed point and spot lights at most (`--shadow-budget`).
+pub const MAX_BUDGET: u32 = (MAX_SPOT_SHADOWS + MAX_POINT_SHADOWS) as u32;
 
 /// The cluster grid of `--light-volumes clustered` (and of the translucent surfaces' light
 /// lists): square screen tiles of `tile_px` pixels times `slices` exponential view-depth

@@ -7,7 +7,7 @@
 mod common;
 use common::{diff, rgba16f, save_diff, Gpu};
 use glam::{Mat4, Vec3};
-use vkdefer::render::frame::{pack_light, GpuLight, LIGHT_SPOT};
+use vkdefer::render::lights::{pack_light, GpuLight, LIGHT_SPOT};
 use vkdefer::render::{LightVolumes, Preset, Renderer, RendererKind, Settings};
 use vkdefer::scene::{builtin, Attenuation, Light, LightKind, Material, MeshData, Scene};
 

@@ -453,7 +453,7 @@ impl State {
         let s = self.renderer.settings();
         let traffic = self.last_stats.as_ref().filter(|_| s.counters).map(|st| {
             use vkdefer::profile::{estimate, Model};
-            let counts = crate::cli::profile::frame_counts(st, extent.width, extent.height, s.renderer);
+            let counts = vkdefer::profile::FrameCounts::measured(st, extent.width, extent.height, s.renderer);
             let plan = self.renderer.plan();
             let imm = estimate(plan, extent.width, extent.height, &counts, Model::Immediate, false);
             let tiled = estimate(plan, extent.width, extent.height, &counts, Model::TILED, false);

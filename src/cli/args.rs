@@ -182,7 +182,7 @@ pub(crate) struct FrameArgs {
     /// Point and spot lights with a shadow map per frame, 0..=8 (at most 4 spot and 4 point
     /// lights): those with the largest estimated screen contribution, intensity times the
     /// screen area of the light's range sphere; the sun's cascades do not count [default: 4].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=8))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=vkdefer::settings::MAX_BUDGET as i64))]
     pub(crate) shadow_budget: Option<u32>,
     /// Keep the shadow map of a light (or cascade) that did not move since the last frame
     /// instead of rendering it again (the casters never move); off renders every map every

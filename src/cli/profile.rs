@@ -9,7 +9,7 @@ use clap::Args;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use vkdefer::profile::{self, FrameCounts, FrameTraffic, Model, PresetProfile};
-use vkdefer::render::{psnr, FrameStats, Preset, Renderer, RendererKind, Settings};
+use vkdefer::render::{psnr, Preset, Renderer, RendererKind, Settings};
 use vkdefer::scene::Scene;
 use vkdefer::settings::LightVolumes;
 use vkdefer::vk::Device;
@@ -40,28 +40,6 @@ pub fn parse_presets(s: &str) -> Result<Vec<Preset>> {
         .collect()
 }
 
-/// The fragment counts of a frame measured with queries (`Settings::counters`).
-pub fn frame_counts(s: &FrameStats, width: u32, height: u32, renderer: RendererKind) -> FrameCounts {
-    let pixels = width as u64 * height as u64;
-    let forward = renderer == RendererKind::Forward;
-    FrameCounts {
-        pixels,
-        geometry_fragments: if forward { 0 } else { s.geometry_samples },
-        geometry_pixels: s.geometry_pixels,
-        ambient_fragments: s.geometry_pixels,
-        light_fragments: s.shaded_fragments + s.extra_directional as u64 * s.geometry_pixels,
-        // Occlusion queries count the mark fragments that pass the depth test; the ones
-        // that fail (and update the stencil) are not counted, so this is a lower bound.
-        mark_fragments: s.mark_samples_passed,
-        resolve_fragments: pixels,
-        forward_fragments: if forward { s.geometry_samples } else { s.forward_samples },
-        light_list_entries: s.light_list_entries,
-        forward_list_entries: s.forward_list_entries,
-        shadow_texels: s.shadow_texels_rendered,
-        shadow_fragments: s.shadow_samples,
-    }
-}
-
 /// Profiles one preset: timed frames, then one counted frame for the traffic model.
 fn profile_preset(
     device: &Arc<Device>,
@@ -88,10 +66,11 @@ fn profile_preset(
     // what every later frame of a still scene costs) keeps those of lights that did not move.
     let mut counted = Renderer::new(device, &Settings { stats: true, counters: true, ..base.clone() }, scene)?;
     let first = counted.render(cfg.width, cfg.height)?;
-    let first_counts = frame_counts(first.stats.as_ref().context("no counters")?, cfg.width, cfg.height, base.renderer);
+    let first_counts =
+        FrameCounts::measured(first.stats.as_ref().context("no counters")?, cfg.width, cfg.height, base.renderer);
     let frame = counted.render(cfg.width, cfg.height)?;
     let stats = frame.stats.as_ref().context("no counters")?;
-    let counts = frame_counts(stats, cfg.width, cfg.height, base.renderer);
+    let counts = FrameCounts::measured(stats, cfg.width, cfg.height, base.renderer);
     let plan = counted.plan();
     let lazy = device.caps.lazily_allocated_memory;
     let est = |m| profile::estimate(plan, cfg.width, cfg.height, &counts, m, lazy);

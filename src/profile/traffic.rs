@@ -108,6 +108,8 @@
 
 use crate::render::gbuffer::format_bytes;
 use crate::render::plan::{Plan, Slot};
+use crate::render::FrameStats;
+use crate::settings::RendererKind;
 use ash::vk;
 use serde::{Deserialize, Serialize};
 
@@ -152,6 +154,28 @@ pub struct FrameCounts {
 }
 
 impl FrameCounts {
+    /// The fragment counts of a frame measured with queries (`Settings::counters`).
+    pub fn measured(s: &FrameStats, width: u32, height: u32, renderer: RendererKind) -> FrameCounts {
+        let pixels = width as u64 * height as u64;
+        let forward = renderer == RendererKind::Forward;
+        FrameCounts {
+            pixels,
+            geometry_fragments: if forward { 0 } else { s.geometry_samples },
+            geometry_pixels: s.geometry_pixels,
+            ambient_fragments: s.geometry_pixels,
+            light_fragments: s.shaded_fragments + s.extra_directional as u64 * s.geometry_pixels,
+            // Occlusion queries count the mark fragments that pass the depth test; the ones
+            // that fail (and update the stencil) are not counted, so this is a lower bound.
+            mark_fragments: s.mark_samples_passed,
+            resolve_fragments: pixels,
+            forward_fragments: if forward { s.geometry_samples } else { s.forward_samples },
+            light_list_entries: s.light_list_entries,
+            forward_list_entries: s.forward_list_entries,
+            shadow_texels: s.shadow_texels_rendered,
+            shadow_fragments: s.shadow_samples,
+        }
+    }
+
     /// No fragments at all.
     pub const ZERO: FrameCounts = FrameCounts {
         pixels: 0,

@@ -19,7 +19,7 @@
 //!   with `first` indexing `cluster_data`, then the light indices. Cluster `c = (slice · tiles_y + tile_y) · tiles_x + tile_x`.
 //!   Lists keep the light order (ascending indices).
 
-use super::frame::{GpuLight, LIGHT_SPOT};
+use super::lights::{GpuLight, LIGHT_SPOT};
 
 /// View depth (world units) where the first cluster slice ends; nearer depths all fall in it.
 pub const FIRST_SLICE: f32 = 1.0;
@@ -303,7 +303,7 @@ fn touches(b: &Bounds, lo: Vec3, hi: Vec3) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::frame::pack_light;
+    use crate::render::lights::pack_light;
     use crate::scene::{Attenuation, Camera, Light, LightKind};
 
     fn point(p: Vec3, r: f32) -> Light {

@@ -10,6 +10,7 @@ pub mod decode;
 pub mod exposure;
 pub mod frame;
 pub mod gbuffer;
+pub mod lights;
 pub mod materials;
 mod passes;
 pub mod plan;
@@ -29,7 +30,7 @@ pub use crate::settings::{
 };
 pub use crate::vk::{Error, OutOfMemory};
 pub use config::ShaderConfig;
-pub use frame::FrameScene;
+pub use lights::FrameScene;
 pub use plan::{Plan, PlanSettings};
 pub use readback::{psnr, Capture, RenderedFrame};
 pub use renderer::{Output, Renderer};

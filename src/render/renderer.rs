@@ -6,7 +6,8 @@
 
 use super::caps::check_device;
 use super::cookies::Cookies;
-use super::frame::{FrameParams, FrameScene, FrameSlot};
+use super::frame::{FrameParams, FrameSlot};
+use super::lights::FrameScene;
 use super::passes::{self, BuildCtx, FrameCtx, Pass, Samplers, SizeCtx};
 use super::plan::{self, Plan, PlanSettings};
 use super::queries::QueryDecl;

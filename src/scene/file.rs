@@ -576,8 +576,9 @@ fn apply_settings(src: &Source, s: &SettingsDef, out: &mut SceneSettings) -> Res
         out.shadow_size = Some(*n.get_ref() as u32);
     }
     if let Some(n) = &s.shadow_budget {
-        if !(0..=crate::render::shadows::MAX_BUDGET as i64).contains(n.get_ref()) {
-            return Err(src.err(n.span(), "shadow_budget must be between 0 and 8"));
+        if !(0..=crate::settings::MAX_BUDGET as i64).contains(n.get_ref()) {
+            let msg = format!("shadow_budget must be between 0 and {}", crate::settings::MAX_BUDGET);
+            return Err(src.err(n.span(), msg));
         }
         out.shadow_budget = Some(*n.get_ref() as u32);
     }

@@ -398,7 +398,7 @@ impl Rate {
 /// Whether the clustered draw also writes the base (ambient + sun) in place of the base draw:
 /// the clustered method with lights to shade, outside the debug views. Its shaded fragments
 /// are then the base draw's (every geometry pixel), and it has no light query of its own.
-fn merged_base(method: LightVolumes, view: DebugView, counts: crate::render::frame::LightCounts) -> bool {
+fn merged_base(method: LightVolumes, view: DebugView, counts: crate::render::lights::LightCounts) -> bool {
     method == LightVolumes::Clustered && view == DebugView::Final && counts.volumes() > 0
 }
 

@@ -1,0 +1,89 @@
+//! The sun's cascades: the practical split of the view range, a sphere around each slice,
+//! and the texel-snapped orthographic map of each.
+
+use super::Cull;
+use crate::render::scene_gpu::Draw;
+use glam::{Mat4, Vec2, Vec3};
+
+/// Practical split: the weight of the logarithmic split against the uniform one.
+pub const SPLIT_LAMBDA: f32 = 0.75;
+/// Fraction of a cascade's depth range, at its far end, that blends into the next cascade.
+pub const BLEND_BAND: f32 = 0.1;
+
+/// Bounds of every mesh draw (casters and receivers), world space: `(min, max)`.
+pub fn scene_bounds<'a>(draws: impl IntoIterator<Item = &'a Draw>) -> (Vec3, Vec3) {
+    let (lo, hi) = draws.into_iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), d| {
+        (lo.min(d.centre - d.radius), hi.max(d.centre + d.radius))
+    });
+    if lo.x > hi.x {
+        (Vec3::splat(-1.0), Vec3::splat(1.0))
+    } else {
+        (lo, hi)
+    }
+}
+
+pub(super) fn corners((lo, hi): (Vec3, Vec3)) -> [Vec3; 8] {
+    std::array::from_fn(|i| {
+        Vec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
+}
+
+/// An up vector not parallel to `dir`.
+pub(super) fn up_for(dir: Vec3) -> Vec3 {
+    if dir.normalize().y.abs() > 0.99 {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    }
+}
+
+/// Far distance of each of `n` cascades over view depths `near..far`: the practical split.
+pub fn practical_splits(near: f32, far: f32, n: u32) -> Vec<f32> {
+    (1..=n)
+        .map(|i| {
+            let t = i as f32 / n as f32;
+            let log = near * (far / near).powf(t);
+            let uniform = near + (far - near) * t;
+            SPLIT_LAMBDA * log + (1.0 - SPLIT_LAMBDA) * uniform
+        })
+        .collect()
+}
+
+/// A sphere around the view frustum slice `near..far` (view space on the −Z axis: its
+/// centre depth and radius), depending only on the slice and the lens, so it does not
+/// change when the camera turns. `k2` is tan²(half fov x) + tan²(half fov y).
+pub(super) fn slice_sphere(near: f32, far: f32, k2: f32) -> (f32, f32) {
+    // The smallest sphere through the far corners centred on the axis, moved no further than
+    // the far plane; it then contains the near corners too (checked below).
+    let zc = ((near + far) * 0.5 * (1.0 + k2)).min(far);
+    let r_far = (k2 * far * far + (far - zc) * (far - zc)).sqrt();
+    let r_near = (k2 * near * near + (zc - near) * (zc - near)).sqrt();
+    (zc, r_far.max(r_near))
+}
+
+/// The orthographic map of a sphere (`centre`, `radius`) seen along `dir`, texel-snapped,
+/// with a depth range covering `bounds`: (world → clip, world size of a texel, culling).
+pub(super) fn ortho_tile(centre: Vec3, radius: f32, dir: Vec3, size: u32, bounds: (Vec3, Vec3)) -> (Mat4, f32, Cull) {
+    // Rounded up so that float noise in the radius cannot change the texel size.
+    let radius = (radius * 64.0).ceil() / 64.0;
+    let rotation = Mat4::look_to_rh(Vec3::ZERO, dir, up_for(dir));
+    let texel = 2.0 * radius / size as f32;
+    let c = rotation.transform_point3(centre);
+    let snap = |v: f32| (v / texel).floor() * texel;
+    let (cx, cy) = (snap(c.x), snap(c.y));
+    let (mut near, mut far) = (f32::MAX, f32::MIN);
+    for p in corners(bounds) {
+        let d = -rotation.transform_point3(p).z;
+        near = near.min(d);
+        far = far.max(d);
+    }
+    let pad = (far - near).max(1e-3) * 0.01;
+    let proj = Mat4::orthographic_rh(cx - radius, cx + radius, cy - radius, cy + radius, near - pad, far + pad);
+    let min = Vec2::new(cx - radius, cy - radius);
+    let cull = Cull::Ortho { rotation, min, max: min + 2.0 * radius };
+    (proj * rotation, texel, cull)
+}
