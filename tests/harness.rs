@@ -13,7 +13,8 @@ use vkdefer::vk::{Buffer, CommandContext, ValidationMessage};
 #[test]
 fn catches_api_misuse() {
     let gpu = Gpu::new();
-    let d = gpu.device.raw();
+    // SAFETY: the sampler made through it is destroyed below.
+    let d = unsafe { gpu.device.raw() };
     // A sampler with an anisotropy above the device limit and without the feature check:
     // VUID-VkSamplerCreateInfo-anisotropyEnable-01070 / -01071.
     let info = vk::SamplerCreateInfo::default().anisotropy_enable(true).max_anisotropy(1.0e6);
@@ -37,13 +38,13 @@ fn catches_synchronization_hazard() {
     let dst =
         Buffer::new(dev, 4096, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly, "hazard dst").unwrap();
     let ctx = CommandContext::new(dev, "hazard").unwrap();
-    ctx.run(|cmd| {
+    ctx.run(|enc| {
         let region = vk::BufferCopy::default().size(4096);
         // Two writes to the same range with no barrier between them.
-        // SAFETY: valid buffers; the hazard is the point of the test.
+        // SAFETY: valid buffers, a recording command buffer; the hazard is the point of the test.
         unsafe {
-            dev.raw().cmd_copy_buffer(cmd, src.raw, dst.raw, &[region]);
-            dev.raw().cmd_copy_buffer(cmd, src.raw, dst.raw, &[region]);
+            dev.raw().cmd_copy_buffer(enc.raw(), src.raw, dst.raw, &[region]);
+            dev.raw().cmd_copy_buffer(enc.raw(), src.raw, dst.raw, &[region]);
         }
     })
     .unwrap();

@@ -378,22 +378,22 @@ impl State {
         };
         self.renderer.prepare_frame(slot)?;
         let f = &mut self.frames[slot];
-        let cmd = f.ctx.begin()?;
-        self.renderer.record_frame(cmd, slot, index as usize);
+        let enc = f.ctx.begin()?;
+        self.renderer.record_frame(&enc, slot, index as usize);
         let sc = self.swapchain.as_ref().expect("recreated");
         let overlay = self.overlay.as_mut().filter(|o| o.visible);
         let with_overlay = self.screenshot_overlay && overlay.is_some();
         let mut shot = None;
         if !with_overlay {
             if let Some(path) = self.pending_shot.take() {
-                shot = Some((path, record_image_copy(&self.device, cmd, sc, index)?));
+                shot = Some((path, record_image_copy(&self.device, &enc, sc, index)?));
             }
         }
         if let Some(o) = overlay {
-            o.record(cmd, slot, index as usize)?;
+            o.record(&enc, slot, index as usize)?;
             if with_overlay {
                 if let Some(path) = self.pending_shot.take() {
-                    shot = Some((path, record_image_copy(&self.device, cmd, sc, index)?));
+                    shot = Some((path, record_image_copy(&self.device, &enc, sc, index)?));
                 }
             }
             if shot.is_some() {
@@ -957,7 +957,7 @@ pub fn view_name(v: DebugView) -> String {
 
 /// Records a copy of swapchain image `index` (which the scene render pass left in
 /// PRESENT_SRC_KHR) into a new host-visible buffer, and puts the image back for present.
-fn record_image_copy(device: &Arc<Device>, cmd: vk::CommandBuffer, sc: &Swapchain, index: u32) -> Result<Buffer> {
+fn record_image_copy(device: &Arc<Device>, enc: &Encoder, sc: &Swapchain, index: u32) -> Result<Buffer> {
     let (w, h) = (sc.extent.width, sc.extent.height);
     let size = w as u64 * h as u64 * 4;
     let buffer = Buffer::new(device, size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, "screenshot")?;
@@ -980,7 +980,6 @@ fn record_image_copy(device: &Arc<Device>, cmd: vk::CommandBuffer, sc: &Swapchai
     let host = vk::MemoryBarrier::default().src_access_mask(A::TRANSFER_WRITE).dst_access_mask(A::HOST_READ);
     // The image was rendered by this command buffer and is presented only after it completes;
     // the swapchain has TRANSFER_SRC usage.
-    let enc = Encoder::new(device, cmd);
     enc.barrier(S::COLOR_ATTACHMENT_OUTPUT | S::TRANSFER, S::TRANSFER, &[], &[to_src]);
     enc.copy_image_to_buffer(image, vk::ImageAspectFlags::COLOR, sc.extent, &buffer);
     enc.barrier(S::TRANSFER, S::COLOR_ATTACHMENT_OUTPUT | S::HOST, &[host], &[back]);

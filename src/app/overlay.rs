@@ -294,7 +294,9 @@ impl Overlay {
             matches!(format, vk::Format::B8G8R8A8_SRGB | vk::Format::R8G8B8A8_SRGB | vk::Format::A8B8G8R8_SRGB_PACK32);
         let painter = egui_ash_renderer::Renderer::with_allocator(
             NamedAllocator { device: device.clone() },
-            device.raw().clone(),
+            // SAFETY: the painter's buffers, images and pipelines are destroyed when it drops,
+            // before the overlay's device reference does; it destroys nothing of vkdefer's.
+            unsafe { device.raw() }.clone(),
             RenderMode::RenderPass(render_pass.raw),
             Options { in_flight_frames: frames_in_flight, srgb_framebuffer: srgb, ..Default::default() },
         )
@@ -478,11 +480,10 @@ impl Overlay {
         }
     }
 
-    /// Records the overlay pass into `cmd` on swapchain image `image` (in PRESENT_SRC_KHR,
+    /// Records the overlay pass with `enc` on swapchain image `image` (in PRESENT_SRC_KHR,
     /// left there), timed with slot `slot`'s timestamps.
-    pub fn record(&mut self, cmd: vk::CommandBuffer, slot: usize, image: usize) -> Result<()> {
+    pub fn record(&mut self, enc: &Encoder, slot: usize, image: usize) -> Result<()> {
         let Some(fb) = self.framebuffers.get(image) else { return Ok(()) };
-        let enc = Encoder::new(&self.device, cmd);
         let queries = &self.queries[slot];
         let _label = enc.label("overlay render pass");
         // The slot's previous frame has completed (after_fence), so its queries may be reset.
@@ -490,7 +491,7 @@ impl Overlay {
         enc.timestamp(queries, 0);
         // The painter sets its own viewport and scissors.
         enc.begin_render_pass_area(self.render_pass.raw, fb.raw, self.drawn_area(), &[]);
-        let drawn = self.painter.cmd_draw(cmd, self.extent, self.pixels_per_point, &self.primitives);
+        let drawn = self.painter.cmd_draw(enc.raw(), self.extent, self.pixels_per_point, &self.primitives);
         enc.end_render_pass();
         enc.timestamp(queries, 1);
         self.timed[slot] = true;

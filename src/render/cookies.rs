@@ -73,8 +73,7 @@ impl Cookies {
             TextureData { name: "cookies".into(), width: n * COOKIE_SIZE, height: COOKIE_SIZE, rgba, srgb: true }
         };
         let mut ctx = CommandContext::new(device, "cookie upload")?;
-        let cmd = ctx.begin()?;
-        let (image, staging) = super::textures::upload(device, cmd, &strip)?;
+        let (image, staging) = super::textures::upload(device, &ctx.begin()?, &strip)?;
         ctx.submit_and_wait()?;
         drop(staging);
         let info = vk::SamplerCreateInfo::default()

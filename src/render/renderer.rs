@@ -169,9 +169,8 @@ impl Renderer {
             .map_or(vk::ImageUsageFlags::empty(), |a| plan.attachments[a as usize].usage);
         let shadow_atlas = ShadowAtlas::new(device, atlas_layout, atlas_usage)?;
         let mut ctx = CommandContext::new(device, "frame")?;
-        let cmd = ctx.begin()?;
         let barrier = [shadow_atlas.initial_barrier()];
-        Encoder::new(device, cmd).barrier(
+        ctx.begin()?.barrier(
             vk::PipelineStageFlags::TOP_OF_PIPE,
             vk::PipelineStageFlags::FRAGMENT_SHADER,
             &[],
@@ -371,19 +370,18 @@ impl Renderer {
         if self.settings.auto_exposure && self.auto_exposure.is_none() {
             // A metering frame first: a single image has no previous frame to adapt from.
             self.update_frame_data(0, extent)?;
-            let cmd = self.ctx.begin()?;
-            self.record_frame(cmd, 0, 0);
+            self.record_frame(&self.ctx.begin()?, 0, 0);
             self.ctx.submit_and_wait()?;
             self.meter_exposure(0, None);
         }
         self.update_frame_data(0, extent)?;
-        let cmd = self.ctx.begin()?;
-        self.record_frame(cmd, 0, 0);
+        let enc = self.ctx.begin()?;
+        self.record_frame(&enc, 0, 0);
         fn readback(s: &Sized) -> &Readback {
             s.readback.as_ref().expect("offscreen renderers read back")
         }
         let sized = self.sized.as_ref().expect("built above");
-        readback(sized).record(&Encoder::new(&self.device, cmd), &self.plan, &sized.targets);
+        readback(sized).record(&enc, &self.plan, &sized.targets);
         self.ctx.submit_and_wait()?;
         if self.settings.auto_exposure {
             self.meter_exposure(0, None);
@@ -430,19 +428,18 @@ impl Renderer {
     /// Records one frame into `cmd` (recording): queries reset, the plan's render passes with
     /// frame slot `slot`'s data (prepared), into framebuffer `image` (0 offscreen, else the
     /// swapchain image).
-    pub fn record_frame(&self, cmd: vk::CommandBuffer, slot: usize, image: usize) {
-        let enc = Encoder::new(&self.device, cmd);
+    pub fn record_frame(&self, enc: &Encoder, slot: usize, image: usize) {
         let slot = &self.slots[slot];
         let params = slot.params.as_ref().expect("prepare_frame before record_frame");
         let sized = self.sized.as_ref().expect("attach_swapchain / render first");
         let frame = FrameCtx { slot, params, scene: &self.scene };
         let queries = slot.queries.as_ref();
         if let Some(q) = queries {
-            q.reset(&enc);
+            q.reset(enc);
         }
         let _frame_label = enc.label("frame");
         if let Some(q) = queries {
-            q.timestamp(&enc, 0);
+            q.timestamp(enc, 0);
         }
         let bg = params.background;
         for (pi, pass) in self.plan.passes.iter().enumerate() {
@@ -468,9 +465,9 @@ impl Renderer {
                     enc.next_subpass();
                 }
                 let _l = enc.label(&format!("{} subpass", self.plan.subpasses[si].name));
-                self.passes[si].record(&enc, &frame);
+                self.passes[si].record(enc, &frame);
                 if let Some(q) = queries {
-                    q.timestamp(&enc, si as u32 + 1);
+                    q.timestamp(enc, si as u32 + 1);
                 }
             }
             enc.end_render_pass();

@@ -40,9 +40,9 @@ impl TextureSet {
         let mut staging = Vec::new();
         let ctx = CommandContext::new(device, "texture upload")?;
         let mut ctx = ctx;
-        let cmd = ctx.begin()?;
+        let enc = ctx.begin()?;
         for t in &all {
-            let (img, bufs) = upload(device, cmd, t)?;
+            let (img, bufs) = upload(device, &enc, t)?;
             images.push(img);
             staging.extend(bufs);
         }
@@ -81,11 +81,7 @@ impl TextureSet {
 
 /// Records the upload of one texture with its whole mip chain; returns the image and the
 /// staging buffers that must live until the command buffer has run.
-pub(super) fn upload(
-    device: &Arc<Device>,
-    cmd: vk::CommandBuffer,
-    t: &TextureData,
-) -> gpu::Result<(Image, Vec<Buffer>)> {
+pub(super) fn upload(device: &Arc<Device>, enc: &Encoder, t: &TextureData) -> gpu::Result<(Image, Vec<Buffer>)> {
     let format = if t.srgb { vk::Format::R8G8B8A8_SRGB } else { vk::Format::R8G8B8A8_UNORM };
     let levels = crate::scene::texture::mip_levels(t.width, t.height);
     let blit = device.format_features(format).contains(
@@ -112,7 +108,6 @@ pub(super) fn upload(
         crate::scene::texture::mip_chain(t).into_iter().map(|l| (l.rgba, l.width, l.height)).collect()
     };
     use vk::{AccessFlags as A, ImageLayout as L, PipelineStageFlags as S};
-    let enc = Encoder::new(device, cmd);
     let all = color_levels(0, levels);
     let to_dst =
         image_barrier(image.raw, all, (L::UNDEFINED, L::TRANSFER_DST_OPTIMAL), (A::empty(), A::TRANSFER_WRITE));
@@ -181,8 +176,7 @@ pub fn read_level(device: &Arc<Device>, image: &Image, level: u32) -> gpu::Resul
         (A::TRANSFER_READ, A::SHADER_READ),
     );
     let host = vk::MemoryBarrier::default().src_access_mask(A::TRANSFER_WRITE).dst_access_mask(A::HOST_READ);
-    CommandContext::new(device, "mip readback")?.run(|cmd| {
-        let enc = Encoder::new(device, cmd);
+    CommandContext::new(device, "mip readback")?.run(|enc| {
         enc.barrier(S::FRAGMENT_SHADER, S::TRANSFER, &[], &[to_src]);
         enc.copy_level_to_buffer(image.raw, vk::ImageAspectFlags::COLOR, level, extent, &buffer);
         enc.barrier(S::TRANSFER, S::FRAGMENT_SHADER | S::HOST, &[host], &[back]);

@@ -1,6 +1,7 @@
 //! Command pools, one-shot submission, fences and query pools.
 
 use super::device::Device;
+use super::encoder::Encoder;
 use super::error::{Context, Result};
 use ash::vk;
 use std::sync::Arc;
@@ -43,7 +44,7 @@ impl Drop for Fence {
 pub struct CommandContext {
     device: Arc<Device>,
     pool: vk::CommandPool,
-    pub cmd: vk::CommandBuffer,
+    cmd: vk::CommandBuffer,
     pub fence: Fence,
     pending: bool,
 }
@@ -80,8 +81,10 @@ impl CommandContext {
         self.pool
     }
 
-    /// Begins recording (one-time submit).
-    pub fn begin(&self) -> Result<vk::CommandBuffer> {
+    /// Begins recording (one-time submit) and hands out the encoder that records into the
+    /// command buffer. It borrows the context, so the command buffer cannot be submitted
+    /// (or begun again) while anything still records into it.
+    pub fn begin(&self) -> Result<Encoder<'_>> {
         // SAFETY: the command buffer is not pending (submit_and_wait waits).
         unsafe {
             self.device
@@ -96,7 +99,9 @@ impl CommandContext {
                 )
                 .ctx("vkBeginCommandBuffer")?;
         }
-        Ok(self.cmd)
+        // SAFETY: the command buffer is recording from here until `submit` or
+        // `submit_and_wait`, which need the context mutably and so outlast every encoder.
+        Ok(unsafe { Encoder::new(&self.device, self.cmd) })
     }
 
     /// Ends recording, submits, and waits for the GPU to finish.
@@ -140,9 +145,8 @@ impl CommandContext {
     }
 
     /// Records with `f`, submits and waits.
-    pub fn run(mut self, f: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
-        let cmd = self.begin()?;
-        f(cmd);
+    pub fn run(mut self, f: impl FnOnce(&Encoder)) -> Result<()> {
+        f(&self.begin()?);
         self.submit_and_wait()
     }
 }

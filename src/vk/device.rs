@@ -259,7 +259,14 @@ impl Device {
         self.update_descriptor_sets(&writes);
     }
 
-    pub fn raw(&self) -> &ash::Device {
+    /// The `ash` device, for a library that records and creates Vulkan objects itself (the
+    /// demo overlay's renderer).
+    ///
+    /// # Safety
+    /// What the caller creates through it is its own: destroyed before this device is, and
+    /// out of the validation record of `Device::created`. It must not destroy or change
+    /// objects that `vk` owns.
+    pub unsafe fn raw(&self) -> &ash::Device {
         &self.raw
     }
     pub fn instance(&self) -> &Arc<Instance> {

@@ -1,9 +1,10 @@
 //! The command encoder: every `vkCmd*` call the render passes make, each wrapped in one
 //! small `unsafe` block, so that `src/render/` records without `unsafe` of its own.
 //!
-//! An [`Encoder`] borrows the device and a command buffer in the recording state. Its
-//! safety contract is the caller's when it is created ([`Encoder::new`]): the command buffer
-//! is recording, and every object passed to a method outlives the command buffer's
+//! An [`Encoder`] borrows the device and a command buffer in the recording state; outside
+//! `vk` the only way to get one is [`super::CommandContext::begin`], which begins the
+//! recording and lends the encoder for as long as the context is not submitted. What is
+//! left to its users: every object passed to a method outlives the command buffer's
 //! execution (the renderer owns them and waits for the frame's fence before dropping them,
 //! or retires them to the frame slot's deletion queue). Vulkan's remaining valid-usage
 //! rules (render-pass state, bound layouts) are checked by the validation layer in tests.
@@ -19,9 +20,12 @@ pub struct Encoder<'a> {
 }
 
 impl<'a> Encoder<'a> {
-    /// An encoder for `cmd`, which must be in the recording state for as long as the
-    /// encoder is used.
-    pub fn new(device: &'a Device, cmd: vk::CommandBuffer) -> Encoder<'a> {
+    /// An encoder for `cmd`.
+    ///
+    /// # Safety
+    /// `cmd` was allocated from `device` and stays in the recording state, recorded by no
+    /// one else, for as long as the encoder (or a copy) is used.
+    pub(crate) unsafe fn new(device: &'a Device, cmd: vk::CommandBuffer) -> Encoder<'a> {
         Encoder { device, cmd }
     }
 
@@ -59,7 +63,7 @@ impl<'a> Encoder<'a> {
             min_depth: 0.0,
             max_depth: 1.0,
         };
-        let d = self.device.raw();
+        let d = &self.device.raw;
         // SAFETY: recording outside a render pass (encoder contract); the pass and
         // framebuffer are compatible (built from the same plan pass).
         unsafe { d.cmd_begin_render_pass(self.cmd, &begin, vk::SubpassContents::INLINE) };
@@ -86,7 +90,7 @@ impl<'a> Encoder<'a> {
             .clear_values(clears);
         // SAFETY: recording outside a render pass (encoder contract); the pass and framebuffer
         // are compatible and `area` lies inside the framebuffer (checked by validation).
-        unsafe { self.device.raw().cmd_begin_render_pass(self.cmd, &begin, vk::SubpassContents::INLINE) };
+        unsafe { self.device.raw.cmd_begin_render_pass(self.cmd, &begin, vk::SubpassContents::INLINE) };
     }
 
     /// Viewport and scissor of `rect` (depth 0..1): one tile of an atlas.
@@ -99,7 +103,7 @@ impl<'a> Encoder<'a> {
             min_depth: 0.0,
             max_depth: 1.0,
         };
-        let d = self.device.raw();
+        let d = &self.device.raw;
         // SAFETY: inside a render pass; every pipeline uses dynamic viewport/scissor.
         unsafe { d.cmd_set_viewport(self.cmd, 0, &[viewport]) };
         // SAFETY: as above; the rect lies inside the render area (the caller's tile layout).
@@ -117,31 +121,31 @@ impl<'a> Encoder<'a> {
         let rects = [vk::ClearRect { rect, base_array_layer: 0, layer_count: 1 }];
         // SAFETY: inside a render pass whose current subpass has a depth attachment; the rect
         // lies inside the render area (the caller's tile layout).
-        unsafe { self.device.raw().cmd_clear_attachments(self.cmd, &[clear], &rects) };
+        unsafe { self.device.raw.cmd_clear_attachments(self.cmd, &[clear], &rects) };
     }
 
     pub fn next_subpass(&self) {
         // SAFETY: inside a render pass with a further subpass (the plan's subpass count).
-        unsafe { self.device.raw().cmd_next_subpass(self.cmd, vk::SubpassContents::INLINE) };
+        unsafe { self.device.raw.cmd_next_subpass(self.cmd, vk::SubpassContents::INLINE) };
     }
 
     pub fn end_render_pass(&self) {
         // SAFETY: inside a render pass, in its last subpass.
-        unsafe { self.device.raw().cmd_end_render_pass(self.cmd) };
+        unsafe { self.device.raw.cmd_end_render_pass(self.cmd) };
     }
 
     // --- state ----------------------------------------------------------------------------
 
     pub fn bind_pipeline(&self, pipeline: &Pipeline) {
         // SAFETY: the pipeline is alive (encoder contract).
-        unsafe { self.device.raw().cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw) };
+        unsafe { self.device.raw.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw) };
     }
 
     /// Binds `sets` of `layout` starting at set `first`.
     pub fn bind_sets(&self, layout: &PipelineLayout, first: u32, sets: &[vk::DescriptorSet]) {
         // SAFETY: the layout and sets are alive and every binding of the sets was written.
         unsafe {
-            self.device.raw().cmd_bind_descriptor_sets(
+            self.device.raw.cmd_bind_descriptor_sets(
                 self.cmd,
                 vk::PipelineBindPoint::GRAPHICS,
                 layout.raw,
@@ -165,18 +169,18 @@ impl<'a> Encoder<'a> {
 
     pub fn push_bytes(&self, layout: &PipelineLayout, stages: vk::ShaderStageFlags, bytes: &[u8]) {
         // SAFETY: the layout has a push range for `stages` covering `bytes` (checked by validation).
-        unsafe { self.device.raw().cmd_push_constants(self.cmd, layout.raw, stages, 0, bytes) };
+        unsafe { self.device.raw.cmd_push_constants(self.cmd, layout.raw, stages, 0, bytes) };
     }
 
     pub fn bind_vertex_buffer(&self, buffer: &Buffer) {
         // SAFETY: the buffer is alive and has VERTEX_BUFFER usage.
-        unsafe { self.device.raw().cmd_bind_vertex_buffers(self.cmd, 0, &[buffer.raw], &[0]) };
+        unsafe { self.device.raw.cmd_bind_vertex_buffers(self.cmd, 0, &[buffer.raw], &[0]) };
     }
 
     /// Binds `buffer` as the 32-bit index buffer.
     pub fn bind_index_buffer(&self, buffer: &Buffer) {
         // SAFETY: the buffer is alive and has INDEX_BUFFER usage.
-        unsafe { self.device.raw().cmd_bind_index_buffer(self.cmd, buffer.raw, 0, vk::IndexType::UINT32) };
+        unsafe { self.device.raw.cmd_bind_index_buffer(self.cmd, buffer.raw, 0, vk::IndexType::UINT32) };
     }
 
     /// The stencil state of the bound pipeline's draws: `compare` and `write` masks and the
@@ -185,9 +189,9 @@ impl<'a> Encoder<'a> {
         let both = vk::StencilFaceFlags::FRONT_AND_BACK;
         // SAFETY: the bound pipeline has dynamic stencil masks and reference.
         unsafe {
-            self.device.raw().cmd_set_stencil_compare_mask(self.cmd, both, compare);
-            self.device.raw().cmd_set_stencil_write_mask(self.cmd, both, write);
-            self.device.raw().cmd_set_stencil_reference(self.cmd, both, reference);
+            self.device.raw.cmd_set_stencil_compare_mask(self.cmd, both, compare);
+            self.device.raw.cmd_set_stencil_write_mask(self.cmd, both, write);
+            self.device.raw.cmd_set_stencil_reference(self.cmd, both, reference);
         }
     }
 
@@ -195,7 +199,7 @@ impl<'a> Encoder<'a> {
 
     pub fn draw(&self, vertices: u32, instances: u32, first_vertex: u32, first_instance: u32) {
         // SAFETY: inside a render pass with a pipeline bound.
-        unsafe { self.device.raw().cmd_draw(self.cmd, vertices, instances, first_vertex, first_instance) };
+        unsafe { self.device.raw.cmd_draw(self.cmd, vertices, instances, first_vertex, first_instance) };
     }
 
     pub fn draw_indexed(
@@ -208,7 +212,7 @@ impl<'a> Encoder<'a> {
     ) {
         // SAFETY: inside a render pass with a pipeline, vertex and index buffer bound.
         unsafe {
-            self.device.raw().cmd_draw_indexed(self.cmd, indices, instances, first_index, vertex_offset, first_instance)
+            self.device.raw.cmd_draw_indexed(self.cmd, indices, instances, first_index, vertex_offset, first_instance)
         };
     }
 
@@ -220,19 +224,19 @@ impl<'a> Encoder<'a> {
 
     pub fn begin_query(&self, pool: &QueryPool, index: u32, flags: vk::QueryControlFlags) {
         // SAFETY: the query was reset in this command buffer and is not active.
-        unsafe { self.device.raw().cmd_begin_query(self.cmd, pool.raw, index, flags) };
+        unsafe { self.device.raw.cmd_begin_query(self.cmd, pool.raw, index, flags) };
     }
 
     pub fn end_query(&self, pool: &QueryPool, index: u32) {
         // SAFETY: the query is active, begun in the same subpass.
-        unsafe { self.device.raw().cmd_end_query(self.cmd, pool.raw, index) };
+        unsafe { self.device.raw.cmd_end_query(self.cmd, pool.raw, index) };
     }
 
     /// A timestamp once every earlier command has finished.
     pub fn timestamp(&self, pool: &QueryPool, index: u32) {
         // SAFETY: the query was reset in this command buffer.
         unsafe {
-            self.device.raw().cmd_write_timestamp(self.cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, pool.raw, index)
+            self.device.raw.cmd_write_timestamp(self.cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, pool.raw, index)
         };
     }
 
@@ -248,15 +252,7 @@ impl<'a> Encoder<'a> {
     ) {
         // SAFETY: outside a render pass; the barriers name live images.
         unsafe {
-            self.device.raw().cmd_pipeline_barrier(
-                self.cmd,
-                src,
-                dst,
-                vk::DependencyFlags::empty(),
-                memory,
-                &[],
-                images,
-            )
+            self.device.raw.cmd_pipeline_barrier(self.cmd, src, dst, vk::DependencyFlags::empty(), memory, &[], images)
         };
     }
 
@@ -286,7 +282,7 @@ impl<'a> Encoder<'a> {
             .image_extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 });
         // SAFETY: the image is in TRANSFER_SRC_OPTIMAL and the buffer holds the region.
         unsafe {
-            self.device.raw().cmd_copy_image_to_buffer(
+            self.device.raw.cmd_copy_image_to_buffer(
                 self.cmd,
                 image,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
@@ -304,7 +300,7 @@ impl<'a> Encoder<'a> {
             .image_extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 });
         // SAFETY: the image is in TRANSFER_DST_OPTIMAL and the buffer holds the region.
         unsafe {
-            self.device.raw().cmd_copy_buffer_to_image(
+            self.device.raw.cmd_copy_buffer_to_image(
                 self.cmd,
                 buffer.raw,
                 image,
@@ -326,7 +322,7 @@ impl<'a> Encoder<'a> {
         // SAFETY: the two levels are in the layouts named; the format supports linear blits
         // (the caller checked BLIT_SRC | BLIT_DST | SAMPLED_IMAGE_FILTER_LINEAR).
         unsafe {
-            self.device.raw().cmd_blit_image(
+            self.device.raw.cmd_blit_image(
                 self.cmd,
                 image,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,

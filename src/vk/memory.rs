@@ -87,7 +87,8 @@ impl Buffer {
             [..data.len()]
             .copy_from_slice(data);
         let ctx = CommandContext::new(device, "upload")?;
-        ctx.run(|cmd| {
+        ctx.run(|enc| {
+            let cmd = enc.raw();
             let region = vk::BufferCopy::default().size(data.len() as u64);
             // SAFETY: both buffers are valid and large enough; cmd is recording.
             unsafe { device.raw.cmd_copy_buffer(cmd, staging.raw, buffer.raw, &[region]) };

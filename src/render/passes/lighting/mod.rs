@@ -1,0 +1,373 @@
+//! LIGHTING subpass: reads the G-buffer and depth as input attachments and adds every
+//! light into the HDR accumulation.
+//!
+//! 1. Ambient + sun: one full-screen triangle over geometry pixels (depth LESS against the
+//!    reverse-Z far clear), with the SSAO term when on.
+//! 2. Point and spot lights, by the light-volume method, one file each: [`stencil`]
+//!    (batches of 8 lights, one stencil bit each), [`backface`] (back faces behind the
+//!    surface), [`fullscreen`] (every light over every geometry pixel) and [`clustered`] (one
+//!    full-screen draw over the cluster light lists, which also writes step 1's base).
+//! 3. Directional lights beyond the first: full-screen, instanced.
+//!
+//! Debug views replace step 1 by a decoded G-buffer target, or steps 2–3 by the stencil
+//! coverage heat map; the light-volume view adds the volumes as wireframes.
+//!
+//! With MSAA (`--msaa N`) the inputs are multisampled. Edge detection (`--msaa-shading
+//! edges`, what `auto` picks on a GPU) first marks *complex* pixels, whose samples see different
+//! surfaces, in the stencil's top bit (`shaders/lighting/edge.frag`); every draw above then
+//! runs at two rates: once per pixel where the bit is clear (sample 0's attributes, the mean
+//! depth) and once per sample where it is set (`gl_SampleID`, sample-rate shading). The
+//! light-volume batches shrink to 7 lights, one stencil bit each beside the edge bit. With
+//! `--msaa-shading all` (what `auto` picks on a CPU device) there is one rate, per sample everywhere.
+
+//!
+//! [`rates`] holds the rates and builds a pipeline per rate; this file holds the pass: the
+//! G-buffer input set, the base draws, the debug views and the order of the draws.
+
+mod backface;
+mod clustered;
+mod fullscreen;
+mod rates;
+mod stencil;
+
+use super::{BuildCtx, FrameCtx, Pass, SizeCtx};
+use crate::render::frame::FrameSlot;
+use crate::render::plan::{self, Slot};
+use crate::render::queries::{Counter, QueryResults};
+use crate::render::{DebugView, FrameStats, LightVolumes};
+use crate::vk::{
+    self as gpu, BlendMode, DepthMode, DescriptorPool, DescriptorSetLayout, Encoder, Pipeline, PipelineLayout,
+    StencilMode,
+};
+use ash::vk;
+use clustered::{merged_base, Clustered};
+use rates::{Kit, PerRate, Rates, Vertex, EDGE_BIT, GEOMETRY_PIXELS};
+
+/// One way of shading the point and spot lights (`--light-volumes`): its pipelines at every
+/// rate, how it records, and what its per-light queries count.
+trait Method {
+    /// Records the frame's point and spot lights (`heat`: the stencil-coverage heat map),
+    /// each light query's draws inside `counted(query, draws)`.
+    fn record(&self, enc: &Encoder, frame: &FrameCtx, rates: &Rates, heat: bool, counted: &dyn Fn(u32, &dyn Fn()));
+
+    /// Per-light queries of a frame with `volumes` point and spot lights (some).
+    fn light_queries(&self, _volumes: u32) -> u32 {
+        1
+    }
+
+    /// Moves the per-light query results into `stats`.
+    fn stats(&self, lights: &[u64], stats: &mut FrameStats) {
+        stats.shaded_fragments = lights[0];
+    }
+}
+
+/// Size-dependent: the input attachments of the current targets.
+struct Inputs {
+    _pool: DescriptorPool,
+    set: vk::DescriptorSet,
+}
+
+pub struct Lighting {
+    set_layout: DescriptorSetLayout,
+    layout: PipelineLayout,
+    rates: Rates,
+    /// The base: ambient + sun (blend replace).
+    ambient: PerRate,
+    /// Decoded G-buffer targets (debug views; a zero base for the heat map).
+    debug_view: PerRate,
+    stencil: stencil::Stencil,
+    backface: backface::Backface,
+    fullscreen: fullscreen::Fullscreen,
+    clustered: Clustered,
+    /// MSAA with edge detection: marks complex pixels in [`EDGE_BIT`].
+    edge: Option<Pipeline>,
+    /// The debug view shader without the depth test, once per pixel (the shadow atlas view).
+    atlas_view: Pipeline,
+    /// `Settings::lighting_floor`: the floor draw that replaces the whole subpass.
+    floor: Option<Pipeline>,
+    /// Light volumes as lines (needs fillModeNonSolid).
+    wireframe: Option<Pipeline>,
+    inputs: Option<Inputs>,
+    /// G-buffer targets read as input attachments (depth follows them).
+    targets: u32,
+    samples: u32,
+    edge_counter: Option<Counter>,
+    ambient_counter: Counter,
+    lights_counter: Counter,
+    directional_counter: Counter,
+}
+
+impl Lighting {
+    pub fn new(ctx: &mut BuildCtx) -> gpu::Result<Lighting> {
+        let device = ctx.device;
+        // Input attachments in plan order (the G-buffer targets, then depth), then the AO texture.
+        let targets = ctx.plan.subpasses[ctx.subpass].inputs.len() as u32 - 1;
+        let set_layout = input_set_layout(ctx, targets)?;
+        // The debug view to show, and whether the clustered pass counts its list reads.
+        let push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(8)];
+        let layout =
+            PipelineLayout::new(device, &[ctx.frame_layout.raw, set_layout.raw], &push, "lighting pipeline layout")?;
+        let samples = ctx.plan.raster_samples(ctx.subpass);
+        let rates = Rates::new(samples, ctx.settings.msaa_shading);
+        let kit = Kit::new(ctx, layout.raw, &rates)?;
+        let (ambient, debug_view) = (
+            kit.full("ambient+directional", "lighting/ambient_directional.frag", false, BlendMode::Replace)?,
+            kit.full("debug view", "lighting/debug_view.frag", false, BlendMode::Replace)?,
+        );
+        let (stencil, backface) = (stencil::Stencil::new(&kit)?, backface::Backface::new(&kit)?);
+        let (fullscreen, clustered) = (fullscreen::Fullscreen::new(&kit)?, Clustered::new(&kit)?);
+        let edge = if rates.edges() { Some(edge_mark(&kit)?) } else { None };
+        let atlas_view = atlas_view(&kit)?;
+        let wireframe = if device.caps.fill_mode_non_solid { Some(wireframe(&kit)?) } else { None };
+        let floor = if ctx.settings.lighting_floor { Some(floor(&kit, samples)?) } else { None };
+        drop(kit);
+        Ok(Lighting {
+            edge_counter: rates.edges().then(|| ctx.queries.counter("msaa_edge_mark", false, true)),
+            ambient_counter: ctx.queries.counter("ambient_directional", true, true),
+            lights_counter: ctx.queries.counter("point_spot_lights", true, false),
+            directional_counter: ctx.queries.counter("extra_directional", true, false),
+            set_layout,
+            layout,
+            rates,
+            ambient,
+            debug_view,
+            stencil,
+            backface,
+            fullscreen,
+            clustered,
+            edge,
+            atlas_view,
+            floor,
+            wireframe,
+            inputs: None,
+            targets,
+            samples,
+        })
+    }
+
+    fn method(&self, method: LightVolumes) -> &dyn Method {
+        match method {
+            LightVolumes::Stencil => &self.stencil,
+            LightVolumes::Backface => &self.backface,
+            LightVolumes::Fullscreen => &self.fullscreen,
+            LightVolumes::Clustered => &self.clustered,
+        }
+    }
+
+    /// Point and spot lights with the frame's method, each draw in its per-light query.
+    fn volume_lights(&self, enc: &Encoder, frame: &FrameCtx, heat: bool) {
+        if frame.slot.counts.volumes() == 0 {
+            return;
+        }
+        let _l = enc.label("point and spot lights");
+        let counted = |q: u32, draw: &dyn Fn()| match &frame.slot.queries {
+            Some(queries) => queries.light(enc, q, draw),
+            None => draw(),
+        };
+        frame.scene.volumes.bind(enc);
+        self.method(frame.params.light_volumes).record(enc, frame, &self.rates, heat, &counted);
+    }
+}
+
+/// The G-buffer input set: the targets and depth as input attachments, then the AO texture.
+fn input_set_layout(ctx: &BuildCtx, targets: u32) -> gpu::Result<DescriptorSetLayout> {
+    let bindings: Vec<_> = (0..=targets + 1)
+        .map(|i| {
+            let ty = if i == targets + 1 {
+                vk::DescriptorType::COMBINED_IMAGE_SAMPLER
+            } else {
+                vk::DescriptorType::INPUT_ATTACHMENT
+            };
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(i)
+                .descriptor_type(ty)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+        })
+        .collect();
+    DescriptorSetLayout::new(ctx.device, &bindings, "G-buffer inputs set layout")
+}
+
+/// Complex pixels get the edge bit on every sample (full screen, depth test off).
+fn edge_mark(kit: &Kit) -> gpu::Result<Pipeline> {
+    let key = kit.ctx.settings.gbuffer.shader("lighting/edge.frag") + "#msaa";
+    let fs = gpu::ShaderModule::new(kit.ctx.device, &key)?;
+    let mut d = kit.desc("MSAA edge mark", Vertex::Fullscreen, Some(&fs));
+    d.stencil = StencilMode::Mark;
+    d.blend = BlendMode::NoColor;
+    Pipeline::graphics(kit.ctx.device, &d)
+}
+
+/// The shadow atlas view covers the window, sky included: no depth test, once per pixel.
+fn atlas_view(kit: &Kit) -> gpu::Result<Pipeline> {
+    let per_pixel = kit.rates.iter().next().expect("one rate at least");
+    let fs = kit.module(per_pixel, "lighting/debug_view.frag", false)?;
+    let mut d = kit.desc("shadow atlas view", Vertex::Fullscreen, Some(&fs));
+    d.depth = DepthMode::OFF;
+    d.sample_shading = per_pixel.per_sample;
+    Pipeline::graphics(kit.ctx.device, &d)
+}
+
+fn wireframe(kit: &Kit) -> gpu::Result<Pipeline> {
+    let mut d = kit.desc("light volume wireframe", Vertex::Volume, Some(&kit.flat_fs));
+    d.polygon_mode = vk::PolygonMode::LINE;
+    d.depth = DepthMode::REVERSE_Z_READ; // lines hidden behind surfaces
+    d.blend = BlendMode::Additive;
+    Pipeline::graphics(kit.ctx.device, &d)
+}
+
+/// Reads every input once per pixel and writes the accumulation, no lighting maths.
+fn floor(kit: &Kit, samples: u32) -> gpu::Result<Pipeline> {
+    let key = kit.ctx.settings.gbuffer.shader("lighting/floor.frag") + if samples > 1 { "#msaa" } else { "" };
+    let fs = gpu::ShaderModule::new(kit.ctx.device, &key)?;
+    let mut d = kit.desc("lighting floor", Vertex::Fullscreen, Some(&fs));
+    d.depth = GEOMETRY_PIXELS;
+    Pipeline::graphics(kit.ctx.device, &d)
+}
+
+/// Every point light's sphere and every spot light's cone, one instanced draw each.
+fn draw_volumes_instanced(enc: &Encoder, frame: &FrameCtx) {
+    let (c, v) = (frame.slot.counts, &frame.scene.volumes);
+    v.bind(enc);
+    v.draw(enc, v.sphere, c.points, 0);
+    v.draw(enc, v.cone, c.spots, c.points);
+}
+
+impl Pass for Lighting {
+    fn resize(&mut self, ctx: &mut SizeCtx) -> gpu::Result<()> {
+        let (device, targets) = (ctx.device, ctx.targets);
+        let n = self.targets;
+        let pool = DescriptorPool::new(
+            device,
+            1,
+            &[
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::INPUT_ATTACHMENT, descriptor_count: n + 1 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 1 },
+            ],
+            "G-buffer inputs descriptor pool",
+        )?;
+        let set = pool.allocate(&[self.set_layout.raw])?[0];
+        let input = vk::DescriptorType::INPUT_ATTACHMENT;
+        let none = vk::Sampler::null();
+        let mut images: Vec<_> = (0..n)
+            .map(|i| {
+                let view = targets.image(plan::FIRST_GBUFFER + i).expect("G-buffer targets are owned").view.raw;
+                (input, view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, none)
+            })
+            .collect();
+        let depth_layout = vk::ImageLayout::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL;
+        images.push((input, targets.depth_input.raw, depth_layout, none));
+        // The blurred AO, or a 1x1 white texture with SSAO off (every binding is written).
+        let ao_view = match ctx.plan.find(Slot::Ao).and_then(|a| targets.image(a)) {
+            Some(ao) => ao.view.raw,
+            None => ctx.scene.materials.textures.white.view.raw,
+        };
+        let sampled = (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
+        images.push((sampled.0, ao_view, sampled.1, ctx.samplers.nearest.raw));
+        device.write_image_set(set, &images);
+        if let Some(old) = self.inputs.replace(Inputs { _pool: pool, set }) {
+            ctx.retired.retire(old);
+        }
+        Ok(())
+    }
+
+    fn record(&self, enc: &Encoder, frame: &FrameCtx) {
+        let inputs = self.inputs.as_ref().expect("resized before the first frame");
+        let view = frame.params.debug_view;
+        let count_lists = frame.slot.queries.as_ref().is_some_and(|q| q.counts_lights());
+        let merged = merged_base(frame.params.light_volumes, view, frame.slot.counts);
+        let flags = count_lists as u32 | (merged as u32) << 1;
+        enc.push(&self.layout, vk::ShaderStageFlags::FRAGMENT, &[view as u32, flags]);
+        enc.bind_sets(&self.layout, 0, &[frame.frame_set(), inputs.set]);
+        if let Some(edge) = &self.edge {
+            let _l = enc.label("MSAA edge mark");
+            let mark = || {
+                enc.bind_pipeline(edge);
+                enc.stencil(0, EDGE_BIT, EDGE_BIT);
+                enc.draw(3, 1, 0, 0);
+            };
+            match self.edge_counter {
+                Some(c) => frame.counted(enc, c, mark),
+                None => mark(),
+            }
+        }
+        let only_gbuffer = view.replaces_lighting();
+        if let Some(floor) = &self.floor {
+            // Every declared counter still gets a result.
+            frame.counted(enc, self.ambient_counter, || {
+                enc.bind_pipeline(floor);
+                enc.draw(3, 1, 0, 0);
+            });
+            frame.counted(enc, self.lights_counter, || {});
+            frame.counted(enc, self.directional_counter, || {});
+            return;
+        }
+        frame.counted(enc, self.ambient_counter, || {
+            // G-buffer views, or a zero base for the heat map (view 8 decodes to black).
+            if view == DebugView::ShadowAtlas {
+                enc.bind_pipeline(&self.atlas_view);
+                enc.draw(3, 1, 0, 0);
+                return;
+            }
+            if merged {
+                self.clustered.record_with_base(enc, &self.rates);
+            } else {
+                let base = if only_gbuffer || view == DebugView::LightHeat { &self.debug_view } else { &self.ambient };
+                self.rates.each(enc, base, true, || enc.draw(3, 1, 0, 0));
+            }
+        });
+        let heat = view == DebugView::LightHeat;
+        // The counters are recorded even when a view skips the lights, so every declared
+        // query of the frame has a result.
+        frame.counted(enc, self.lights_counter, || {
+            if !only_gbuffer {
+                self.volume_lights(enc, frame, heat)
+            }
+        });
+        let c = frame.slot.counts;
+        frame.counted(enc, self.directional_counter, || {
+            if !only_gbuffer && c.directional > 0 {
+                self.fullscreen.draw(enc, &self.rates, heat, c.volumes(), c.directional);
+            }
+        });
+        if let (DebugView::LightVolumes, Some(wire)) = (view, &self.wireframe) {
+            let _l = enc.label("light volume wireframes");
+            enc.bind_pipeline(wire);
+            draw_volumes_instanced(enc, frame);
+        }
+    }
+
+    fn light_queries(&self, slot: &FrameSlot) -> u32 {
+        if self.floor.is_some() {
+            return 0;
+        }
+        let volumes = slot.counts.volumes();
+        match slot.params {
+            Some(p) if merged_base(p.light_volumes, p.debug_view, slot.counts) => 0,
+            Some(p) if volumes > 0 && !p.debug_view.replaces_lighting() => {
+                self.method(p.light_volumes).light_queries(volumes)
+            }
+            _ => 0,
+        }
+    }
+
+    fn stats(&self, results: &QueryResults, slot: &FrameSlot, stats: &mut FrameStats) {
+        // Occlusion queries count samples: the ambient pass covers every sample of a geometry
+        // pixel (at edges, those the geometry covers).
+        let n = u64::from(self.samples);
+        stats.msaa_samples = self.samples;
+        stats.geometry_pixels = results.samples(self.ambient_counter).unwrap_or(0) / n;
+        if let Some(c) = self.edge_counter {
+            stats.complex_pixels = results.samples(c).unwrap_or(0) / n;
+        }
+        let v = &results.lights;
+        match slot.params.map(|p| p.light_volumes) {
+            _ if slot.params.is_some_and(|p| merged_base(p.light_volumes, p.debug_view, slot.counts)) => {
+                stats.shaded_fragments = results.samples(self.ambient_counter).unwrap_or(0)
+            }
+            _ if v.is_empty() => {}
+            Some(method) => self.method(method).stats(v, stats),
+            None => {}
+        }
+    }
+}
