@@ -8,6 +8,9 @@
 use ash::vk;
 use serde::{Deserialize, Serialize};
 
+pub mod patch;
+pub use patch::{limits, Exposure, SettingsPatch};
+
 /// A setting chosen by name on the command line or in a scene file: its variants, and the
 /// name and `--help` line of each. `name` is also the serde name.
 pub trait Choice: Copy + PartialEq + 'static {

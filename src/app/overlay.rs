@@ -574,7 +574,7 @@ fn settings(
     widgets: &mut Vec<(String, egui::Rect)>,
 ) {
     use vkdefer::render::{Antialias, DebugView, LightVolumes, MsaaShading, Preset, Tonemap};
-    use vkdefer::settings::{Choice, MAX_CASCADES};
+    use vkdefer::settings::{limits, Choice};
     let s = &snap.settings;
     let onoff = |b: bool| if b { "on" } else { "off" };
     let mut preset = s.gbuffer;
@@ -707,7 +707,7 @@ fn settings(
             actions.push(rebuild(n, format!("SSAO radius {radius:.2}")));
         }
         let mut samples = s.ssao.samples;
-        let r = ui.add(egui::Slider::new(&mut samples, 4..=64).text("SSAO samples"));
+        let r = ui.add(egui::Slider::new(&mut samples, 4..=*limits::SSAO_SAMPLES.end()).text("SSAO samples"));
         if released(&r) && samples != s.ssao.samples {
             let mut n = s.clone();
             n.ssao.samples = samples;
@@ -730,7 +730,7 @@ fn settings(
     });
     sub(ui, "Shadow maps", &mut |ui| {
         let mut cascades = s.shadows.cascades;
-        let r = ui.add(egui::Slider::new(&mut cascades, 1..=MAX_CASCADES).text("sun cascades"));
+        let r = ui.add(egui::Slider::new(&mut cascades, limits::SHADOW_CASCADES).text("sun cascades"));
         if released(&r) && cascades != s.shadows.cascades {
             let mut n = s.clone();
             n.shadows.cascades = cascades;
@@ -751,14 +751,14 @@ fn settings(
     });
     sub(ui, "Cluster grid", &mut |ui| {
         let mut tile = s.clusters.tile_px;
-        let r = ui.add(egui::Slider::new(&mut tile, 1..=256).logarithmic(true).text("tile px"));
+        let r = ui.add(egui::Slider::new(&mut tile, limits::CLUSTER_TILE).logarithmic(true).text("tile px"));
         if released(&r) && tile != s.clusters.tile_px {
             let mut n = s.clone();
             n.clusters.tile_px = tile;
             actions.push(rebuild(n, format!("cluster tile {tile} px")));
         }
         let mut slices = s.clusters.slices;
-        let r = ui.add(egui::Slider::new(&mut slices, 1..=256).logarithmic(true).text("depth slices"));
+        let r = ui.add(egui::Slider::new(&mut slices, limits::CLUSTER_SLICES).logarithmic(true).text("depth slices"));
         if released(&r) && slices != s.clusters.slices {
             let mut n = s.clone();
             n.clusters.slices = slices;

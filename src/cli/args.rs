@@ -11,7 +11,8 @@ use vkdefer::scene::file::load_scene_file;
 use vkdefer::scene::obj::{load_obj, LoadOptions};
 use vkdefer::scene::{builtin, Scene};
 use vkdefer::settings::{
-    Antialias, Choice, FormatOverride, LightVolumes, MsaaShading, Preset, RendererKind, Settings, Tonemap, MSAA_COUNTS,
+    limits, Antialias, Choice, Exposure, FormatOverride, LightVolumes, MsaaShading, Preset, RendererKind, Settings,
+    SettingsPatch, Tonemap, MSAA_COUNTS,
 };
 use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc};
 
@@ -23,6 +24,11 @@ pub(crate) fn choice<T: Choice + Send + Sync>() -> impl TypedValueParser<Value =
         help => PossibleValue::new(v.name()).help(help),
     });
     PossibleValuesParser::new(values).map(|name| T::from_name(&name).expect("clap checked the name"))
+}
+
+/// The parser of a count setting: a `u32` within its limits (`vkdefer::settings::limits`).
+fn count_in(limits: std::ops::RangeInclusive<u32>) -> clap::builder::RangedI64ValueParser<u32> {
+    clap::value_parser!(u32).range(i64::from(*limits.start())..=i64::from(*limits.end()))
 }
 
 /// Image or window size.
@@ -111,11 +117,11 @@ pub(crate) struct FrameArgs {
     pub(crate) light_volumes: Option<LightVolumes>,
     /// Cluster tile size in pixels, 1..=256 (clustered lights; translucent surfaces' light
     /// lists) [default: 32, or the scene file's].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
+    #[arg(long, value_parser = count_in(limits::CLUSTER_TILE))]
     pub(crate) cluster_tile: Option<u32>,
     /// Exponential view-depth slices of the cluster grid, 1..=256 [default: 128, or the scene
     /// file's].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
+    #[arg(long, value_parser = count_in(limits::CLUSTER_SLICES))]
     pub(crate) cluster_slices: Option<u32>,
     /// Anti-aliasing of the tonemapped image: FXAA in a post pass, or none [default: none,
     /// or the scene file's].
@@ -139,13 +145,13 @@ pub(crate) struct FrameArgs {
     /// luminance mapped to 0.18; headless renders meter a first frame) [default: 1, or the
     /// scene file's].
     #[arg(long, value_parser = parse_exposure, value_name = "auto|FACTOR")]
-    pub(crate) exposure: Option<ExposureArg>,
+    pub(crate) exposure: Option<Exposure>,
     /// Screen-space ambient occlusion on the ambient and directional light (deferred
     /// renderer) [default: on in the built-in scene, else the scene file's, else off].
     #[arg(long, value_enum)]
     pub(crate) ssao: Option<OnOff>,
     /// SSAO hemisphere samples per pixel, 1..=64 [default: 16].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
+    #[arg(long, value_parser = count_in(limits::SSAO_SAMPLES))]
     pub(crate) ssao_samples: Option<u32>,
     /// SSAO hemisphere radius in world units [default: 0.6].
     #[arg(long)]
@@ -172,17 +178,17 @@ pub(crate) struct FrameArgs {
     pub(crate) shadows: Option<OnOff>,
     /// Cascades of the sun's shadow map, 1..=4 (practical split over the view range that has
     /// geometry) [default: 4].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4))]
+    #[arg(long, value_parser = count_in(limits::SHADOW_CASCADES))]
     pub(crate) shadow_cascades: Option<u32>,
     /// Texels per side of a cascade, and of a spot light's map at full size (point and spot
     /// maps are sized by the light's size on screen, and the least important shrink to fit
     /// the atlas); the atlas must fit the device's maximum image dimension [default: 2048].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(16..=16384))]
+    #[arg(long, value_parser = count_in(limits::SHADOW_SIZE))]
     pub(crate) shadow_size: Option<u32>,
     /// Point and spot lights with a shadow map per frame, 0..=8 (at most 4 spot and 4 point
     /// lights): those with the largest estimated screen contribution, intensity times the
     /// screen area of the light's range sphere; the sun's cascades do not count [default: 4].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=vkdefer::settings::MAX_BUDGET as i64))]
+    #[arg(long, value_parser = count_in(limits::SHADOW_BUDGET))]
     pub(crate) shadow_budget: Option<u32>,
     /// Keep the shadow map of a light (or cascade) that did not move since the last frame
     /// instead of rendering it again (the casters never move); off renders every map every
@@ -206,18 +212,12 @@ pub(crate) enum OnOff {
     Off,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) enum ExposureArg {
-    Auto,
-    Fixed(f32),
-}
-
-pub(crate) fn parse_exposure(s: &str) -> std::result::Result<ExposureArg, String> {
+pub(crate) fn parse_exposure(s: &str) -> std::result::Result<Exposure, String> {
     if s == "auto" {
-        return Ok(ExposureArg::Auto);
+        return Ok(Exposure::Auto);
     }
     match s.parse::<f32>() {
-        Ok(e) if e.is_finite() && e > 0.0 => Ok(ExposureArg::Fixed(e)),
+        Ok(e) if e.is_finite() && e > 0.0 => Ok(Exposure::Fixed(e)),
         _ => Err(format!("expected `auto` or a positive number, got {s:?}")),
     }
 }
@@ -246,49 +246,45 @@ impl FrameArgs {
         Ok(())
     }
 
+    /// What the flags choose of the settings (clap checked their limits).
+    pub(crate) fn patch(&self) -> SettingsPatch {
+        let on = |flag: Option<OnOff>| flag.map(|f| f == OnOff::On);
+        let count = |n: Option<u32>| n.map(i64::from);
+        SettingsPatch {
+            gbuffer: self.gbuffer,
+            light_volumes: self.light_volumes,
+            cluster_tile: count(self.cluster_tile),
+            cluster_slices: count(self.cluster_slices),
+            tonemap: self.tonemap,
+            aa: self.aa,
+            msaa: count(self.msaa),
+            msaa_shading: self.msaa_shading,
+            exposure: self.exposure,
+            background: None,
+            ssao: on(self.ssao),
+            ssao_samples: count(self.ssao_samples),
+            ssao_radius: self.ssao_radius,
+            bloom: on(self.bloom),
+            bloom_threshold: self.bloom_threshold,
+            bloom_intensity: self.bloom_intensity,
+            bulbs: on(self.bulbs),
+            shadows: on(self.shadows),
+            shadow_cascades: count(self.shadow_cascades),
+            shadow_size: count(self.shadow_size),
+            shadow_budget: count(self.shadow_budget),
+            shadow_cache: on(self.shadow_cache),
+        }
+    }
+
     /// Loads the scene and the settings: defaults, then the scene file's, then the command line's.
     pub(crate) fn load(&self) -> Result<LoadedScene> {
         let mut loaded = self.src.load()?;
         let settings = &mut loaded.settings;
         settings.renderer = self.renderer;
-        settings.gbuffer = self.gbuffer.unwrap_or(settings.gbuffer);
         settings.gbuffer_formats = self.gbuffer_formats.clone();
-        settings.light_volumes = self.light_volumes.unwrap_or(settings.light_volumes);
-        settings.clusters.tile_px = self.cluster_tile.unwrap_or(settings.clusters.tile_px);
-        settings.clusters.slices = self.cluster_slices.unwrap_or(settings.clusters.slices);
-        settings.tonemap = self.tonemap.unwrap_or(settings.tonemap);
-        match self.exposure {
-            Some(ExposureArg::Auto) => settings.auto_exposure = true,
-            Some(ExposureArg::Fixed(e)) => (settings.exposure, settings.auto_exposure) = (e, false),
-            None => {}
-        }
-        settings.aa = self.aa.unwrap_or(settings.aa);
-        settings.msaa = self.msaa.unwrap_or(settings.msaa);
-        settings.msaa_shading = self.msaa_shading.unwrap_or(settings.msaa_shading);
-        if let Some(t) = self.ssao {
-            settings.ssao.enabled = t == OnOff::On;
-        }
+        self.patch().apply(settings);
         if settings.renderer == RendererKind::Forward {
             settings.ssao.enabled = false; // the forward reference has no G-buffer
-        }
-        settings.ssao.samples = self.ssao_samples.unwrap_or(settings.ssao.samples);
-        settings.ssao.radius = self.ssao_radius.unwrap_or(settings.ssao.radius);
-        if let Some(t) = self.bloom {
-            settings.bloom.enabled = t == OnOff::On;
-        }
-        settings.bloom.threshold = self.bloom_threshold.unwrap_or(settings.bloom.threshold);
-        settings.bloom.intensity = self.bloom_intensity.unwrap_or(settings.bloom.intensity);
-        if let Some(t) = self.bulbs {
-            settings.bulbs = t == OnOff::On;
-        }
-        if let Some(t) = self.shadows {
-            settings.shadows.enabled = t == OnOff::On;
-        }
-        settings.shadows.cascades = self.shadow_cascades.unwrap_or(settings.shadows.cascades);
-        settings.shadows.size = self.shadow_size.unwrap_or(settings.shadows.size);
-        settings.shadows.budget = self.shadow_budget.unwrap_or(settings.shadows.budget);
-        if let Some(t) = self.shadow_cache {
-            settings.shadows.cache = t == OnOff::On;
         }
         Ok(loaded)
     }

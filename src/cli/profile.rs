@@ -11,7 +11,7 @@ use std::sync::Arc;
 use vkdefer::profile::{self, FrameCounts, FrameTraffic, Model, PresetProfile};
 use vkdefer::render::{psnr, Preset, Renderer, RendererKind, Settings};
 use vkdefer::scene::Scene;
-use vkdefer::settings::LightVolumes;
+use vkdefer::settings::{LightVolumes, SettingsPatch};
 use vkdefer::vk::Device;
 
 pub struct ProfileConfig {
@@ -230,13 +230,14 @@ pub(crate) fn profile(args: &ProfileArgs) -> Result<()> {
     let device = open_device(&args.gpu)?;
     let scene = loaded.scene;
     let mut base = loaded.settings;
-    base.light_volumes = args.light_volumes.unwrap_or(base.light_volumes);
-    if let Some(t) = args.bloom {
-        base.bloom.enabled = t == OnOff::On;
-    }
-    if let Some(t) = args.shadows {
-        base.shadows.enabled = t == OnOff::On;
-    }
+    let on = |flag: Option<OnOff>| flag.map(|f| f == OnOff::On);
+    let flags = SettingsPatch {
+        light_volumes: args.light_volumes,
+        bloom: on(args.bloom),
+        shadows: on(args.shadows),
+        ..Default::default()
+    };
+    flags.apply(&mut base);
     let ssao = match args.ssao {
         SsaoProfile::Off => vec![false],
         SsaoProfile::On => vec![true],

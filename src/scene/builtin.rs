@@ -48,8 +48,8 @@ pub fn basic_scene() -> Scene {
 
 /// The settings the built-in showcase scene asks for: SSAO, bloom (a strong one, so the bulbs
 /// glow), light bulbs and shadows on.
-pub fn default_settings() -> super::file::SceneSettings {
-    super::file::SceneSettings {
+pub fn default_settings() -> crate::settings::SettingsPatch {
+    crate::settings::SettingsPatch {
         ssao: Some(true),
         shadows: Some(true),
         bloom: Some(true),

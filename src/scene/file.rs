@@ -66,6 +66,7 @@
 //! shadow_cascades = 4         # cascades of the directional light's shadow (1..=4)
 //! shadow_size = 2048          # texels per side of one shadow map
 //! shadow_budget = 4           # point/spot lights with a map per frame (0..=8), by screen contribution
+//! shadow_cache = true         # keep the maps of lights (and cascades) that did not move
 //! ```
 //!
 //! Unknown keys are errors. Every error names the file, line and column (1-based, the column
@@ -75,7 +76,7 @@
 use super::error::SceneError;
 use super::obj::{load_obj, LoadOptions};
 use super::{Attenuation, Camera, Light, LightKind, Material, Scene};
-use crate::settings::{Antialias, LightVolumes, MsaaShading, Preset, Settings, Tonemap};
+use crate::settings::SettingsPatch;
 use glam::{EulerRot, Mat4, Quat, Vec3};
 use serde::Deserialize;
 use std::collections::HashMap;
@@ -83,61 +84,19 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
-/// Render settings a scene file may choose; `None` leaves the command line's (or default) choice.
+/// What a scene file chooses of the render settings (its `[settings]` table: a
+/// [`SettingsPatch`], which it derefs to), and the warnings of loading it.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SceneSettings {
-    pub gbuffer: Option<Preset>,
-    pub light_volumes: Option<LightVolumes>,
-    pub cluster_tile: Option<u32>,
-    pub cluster_slices: Option<u32>,
-    pub tonemap: Option<Tonemap>,
-    pub aa: Option<Antialias>,
-    pub msaa: Option<u32>,
-    pub msaa_shading: Option<MsaaShading>,
-    pub exposure: Option<f32>,
-    /// `exposure = "auto"`.
-    pub auto_exposure: Option<bool>,
-    pub ssao: Option<bool>,
-    pub ssao_samples: Option<u32>,
-    pub ssao_radius: Option<f32>,
-    pub bloom: Option<bool>,
-    pub bloom_threshold: Option<f32>,
-    pub bloom_intensity: Option<f32>,
-    pub bulbs: Option<bool>,
-    pub shadows: Option<bool>,
-    pub shadow_cascades: Option<u32>,
-    pub shadow_size: Option<u32>,
-    pub shadow_budget: Option<u32>,
-    /// Also stored in [`Scene::background`].
-    pub background: Option<Vec3>,
+    pub patch: SettingsPatch,
     /// The models' loader warnings (missing textures ...), each prefixed with the model file.
     pub warnings: Vec<String>,
 }
 
-impl SceneSettings {
-    /// Overrides the fields of `s` that the scene file sets.
-    pub fn apply(&self, s: &mut Settings) {
-        s.gbuffer = self.gbuffer.unwrap_or(s.gbuffer);
-        s.light_volumes = self.light_volumes.unwrap_or(s.light_volumes);
-        s.clusters.tile_px = self.cluster_tile.unwrap_or(s.clusters.tile_px);
-        s.clusters.slices = self.cluster_slices.unwrap_or(s.clusters.slices);
-        s.tonemap = self.tonemap.unwrap_or(s.tonemap);
-        s.aa = self.aa.unwrap_or(s.aa);
-        s.msaa = self.msaa.unwrap_or(s.msaa);
-        s.msaa_shading = self.msaa_shading.unwrap_or(s.msaa_shading);
-        s.exposure = self.exposure.unwrap_or(s.exposure);
-        s.auto_exposure = self.auto_exposure.unwrap_or(s.auto_exposure);
-        s.ssao.enabled = self.ssao.unwrap_or(s.ssao.enabled);
-        s.ssao.samples = self.ssao_samples.unwrap_or(s.ssao.samples);
-        s.ssao.radius = self.ssao_radius.unwrap_or(s.ssao.radius);
-        s.bloom.enabled = self.bloom.unwrap_or(s.bloom.enabled);
-        s.bloom.threshold = self.bloom_threshold.unwrap_or(s.bloom.threshold);
-        s.bloom.intensity = self.bloom_intensity.unwrap_or(s.bloom.intensity);
-        s.bulbs = self.bulbs.unwrap_or(s.bulbs);
-        s.shadows.enabled = self.shadows.unwrap_or(s.shadows.enabled);
-        s.shadows.cascades = self.shadow_cascades.unwrap_or(s.shadows.cascades);
-        s.shadows.size = self.shadow_size.unwrap_or(s.shadows.size);
-        s.shadows.budget = self.shadow_budget.unwrap_or(s.shadows.budget);
+impl std::ops::Deref for SceneSettings {
+    type Target = SettingsPatch;
+    fn deref(&self) -> &SettingsPatch {
+        &self.patch
     }
 }
 
@@ -173,7 +132,7 @@ struct SceneDef {
     model: Vec<ModelDef>,
     #[serde(default)]
     light: Vec<LightDef>,
-    settings: Option<SettingsDef>,
+    settings: Option<SettingsPatch>,
 }
 
 #[derive(Deserialize)]
@@ -230,32 +189,6 @@ struct LightDef {
     exponent: Option<Spanned<f32>>,
     /// A spot light's projected texture, relative to the scene file.
     cookie: Option<Spanned<String>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SettingsDef {
-    gbuffer: Option<Preset>,
-    light_volumes: Option<LightVolumes>,
-    cluster_tile: Option<Spanned<i64>>,
-    cluster_slices: Option<Spanned<i64>>,
-    tonemap: Option<Tonemap>,
-    aa: Option<Antialias>,
-    msaa: Option<Spanned<i64>>,
-    msaa_shading: Option<MsaaShading>,
-    exposure: Option<Spanned<toml::Value>>,
-    background: Option<V3>,
-    ssao: Option<bool>,
-    ssao_samples: Option<Spanned<i64>>,
-    ssao_radius: Option<Spanned<f32>>,
-    bloom: Option<bool>,
-    bloom_threshold: Option<Spanned<f32>>,
-    bloom_intensity: Option<Spanned<f32>>,
-    bulbs: Option<bool>,
-    shadows: Option<bool>,
-    shadow_cascades: Option<Spanned<i64>>,
-    shadow_size: Option<Spanned<i64>>,
-    shadow_budget: Option<Spanned<i64>>,
 }
 
 // ---------------------------------------------------------------------------------------
@@ -355,10 +288,11 @@ fn build(src: &Source, def: SceneDef, opts: &LoadOptions) -> Result<(Scene, Scen
     if def.light.is_empty() {
         settings.warnings.push(format!("{}: no lights: the scene will be dark", src.path.display()));
     }
-    if let Some(s) = &def.settings {
-        apply_settings(src, s, &mut settings)?;
+    if let Some(patch) = def.settings {
+        check_settings(src, &patch)?;
+        settings.patch = patch;
     }
-    scene.background = settings.background.unwrap_or(DEFAULT_BACKGROUND);
+    scene.background = settings.background.map_or(DEFAULT_BACKGROUND, Vec3::from);
     scene.camera = camera(src, def.camera.as_ref(), bounds)?;
     Ok((scene, settings))
 }
@@ -529,105 +463,19 @@ fn spot(src: &Source, l: &LightDef) -> Result<LightKind, SceneError> {
     Ok(LightKind::Spot { position, direction, attenuation, radius, inner_deg, outer_deg, exponent })
 }
 
-fn apply_settings(src: &Source, s: &SettingsDef, out: &mut SceneSettings) -> Result<(), SceneError> {
-    out.gbuffer = s.gbuffer;
-    out.light_volumes = s.light_volumes;
-    out.tonemap = s.tonemap;
-    out.aa = s.aa;
-    out.msaa_shading = s.msaa_shading;
-    if let Some(n) = &s.msaa {
-        if !crate::settings::MSAA_COUNTS.contains(&(*n.get_ref() as u32)) || *n.get_ref() < 1 {
-            return Err(src.err(n.span(), "msaa must be 1, 2, 4 or 8 (samples per pixel)"));
-        }
-        out.msaa = Some(*n.get_ref() as u32);
+/// Checks the `[settings]` table against the limits; an error points at the value at fault.
+fn check_settings(src: &Source, patch: &SettingsPatch) -> Result<(), SceneError> {
+    let Err(invalid) = patch.validate() else { return Ok(()) };
+    /// The file again, with the span of each `[settings]` value.
+    #[derive(Deserialize)]
+    struct Spans {
+        settings: Option<HashMap<String, Spanned<toml::Value>>>,
     }
-    if let Some(e) = &s.exposure {
-        match e.get_ref() {
-            toml::Value::String(a) if a == "auto" => out.auto_exposure = Some(true),
-            toml::Value::Float(_) | toml::Value::Integer(_) => {
-                let v = match e.get_ref() {
-                    toml::Value::Float(f) => *f as f32,
-                    toml::Value::Integer(i) => *i as f32,
-                    _ => unreachable!(),
-                };
-                if !v.is_finite() || v <= 0.0 {
-                    return Err(src.err(e.span(), "exposure must be a positive number or \"auto\""));
-                }
-                out.exposure = Some(v);
-                out.auto_exposure = Some(false);
-            }
-            _ => return Err(src.err(e.span(), "exposure must be a positive number or \"auto\"")),
-        }
-    }
-    out.ssao = s.ssao;
-    out.bloom = s.bloom;
-    out.bulbs = s.bulbs;
-    out.shadows = s.shadows;
-    if let Some(n) = &s.shadow_cascades {
-        if !(1..=crate::settings::MAX_CASCADES as i64).contains(n.get_ref()) {
-            return Err(src.err(n.span(), "shadow_cascades must be between 1 and 4"));
-        }
-        out.shadow_cascades = Some(*n.get_ref() as u32);
-    }
-    if let Some(n) = &s.shadow_size {
-        if !(16..=16384).contains(n.get_ref()) {
-            return Err(src.err(n.span(), "shadow_size must be between 16 and 16384"));
-        }
-        out.shadow_size = Some(*n.get_ref() as u32);
-    }
-    if let Some(n) = &s.shadow_budget {
-        if !(0..=crate::settings::MAX_BUDGET as i64).contains(n.get_ref()) {
-            let msg = format!("shadow_budget must be between 0 and {}", crate::settings::MAX_BUDGET);
-            return Err(src.err(n.span(), msg));
-        }
-        out.shadow_budget = Some(*n.get_ref() as u32);
-    }
-    if let Some(n) = &s.ssao_samples {
-        if !(1..=64).contains(n.get_ref()) {
-            return Err(src.err(n.span(), "ssao_samples must be between 1 and 64"));
-        }
-        out.ssao_samples = Some(*n.get_ref() as u32);
-    }
-    for (v, name, to) in [
-        (&s.cluster_tile, "cluster_tile", &mut out.cluster_tile),
-        (&s.cluster_slices, "cluster_slices", &mut out.cluster_slices),
-    ] {
-        if let Some(n) = v {
-            if !(1..=256).contains(n.get_ref()) {
-                return Err(src.err(n.span(), format!("{name} must be between 1 and 256")));
-            }
-            *to = Some(*n.get_ref() as u32);
-        }
-    }
-    let positive = |v: &Option<Spanned<f32>>, name: &str| -> Result<Option<f32>, SceneError> {
-        match v {
-            Some(x) => {
-                let f = src.finite(x, name)?;
-                if f <= 0.0 {
-                    return Err(src.err(x.span(), format!("{name} must be positive")));
-                }
-                Ok(Some(f))
-            }
-            None => Ok(None),
-        }
-    };
-    out.ssao_radius = positive(&s.ssao_radius, "ssao_radius")?;
-    out.bloom_intensity = positive(&s.bloom_intensity, "bloom_intensity")?;
-    if let Some(t) = &s.bloom_threshold {
-        let f = src.finite(t, "bloom_threshold")?;
-        if f < 0.0 {
-            return Err(src.err(t.span(), "bloom_threshold must not be negative"));
-        }
-        out.bloom_threshold = Some(f);
-    }
-    if let Some(b) = &s.background {
-        let v = src.vec3(b, "background")?;
-        if v.min_element() < 0.0 {
-            return Err(src.err(b.span(), "background must not be negative"));
-        }
-        out.background = Some(v);
-    }
-    Ok(())
+    let span = toml::from_str::<Spans>(src.text)
+        .ok()
+        .and_then(|s| s.settings?.get(invalid.key).map(|v| v.span()))
+        .unwrap_or(0..0);
+    Err(src.err(span, invalid.message))
 }
 
 /// The camera: as given, with the target defaulting to the centre of the models and the
@@ -693,6 +541,7 @@ fn framing_position(centre: Vec3, radius: f32, fov_y_deg: f32) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::settings::{Antialias, LightVolumes, MsaaShading, Preset, Settings, Tonemap};
 
     fn dir(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("vkdefer-scene-{}-{name}", std::process::id()));

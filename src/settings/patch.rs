@@ -1,0 +1,279 @@
+//! [`SettingsPatch`]: the settings a scene file, the command line or the demo overlay
+//! chooses, each `None` where it chooses nothing, described once: the scene file reads it
+//! from its `[settings]` table (the field names are the keys), the command line builds one
+//! from its flags, [`SettingsPatch::apply`] writes one over [`Settings`], and
+//! [`SettingsPatch::validate`] checks one against the limits in [`limits`], which the command
+//! line's parsers and the overlay's sliders use as well.
+
+use super::{Antialias, LightVolumes, MsaaShading, Preset, Settings, Tonemap, MSAA_COUNTS};
+use serde::de::{self, Deserializer, Visitor};
+use serde::Deserialize;
+
+/// The ranges of the numeric settings.
+pub mod limits {
+    use std::ops::RangeInclusive;
+
+    /// Pixels per side of a cluster tile (`cluster_tile`).
+    pub const CLUSTER_TILE: RangeInclusive<u32> = 1..=256;
+    /// Depth slices of the cluster grid (`cluster_slices`).
+    pub const CLUSTER_SLICES: RangeInclusive<u32> = 1..=256;
+    /// SSAO hemisphere samples per pixel (`ssao_samples`).
+    pub const SSAO_SAMPLES: RangeInclusive<u32> = 1..=64;
+    /// Cascades of the sun's shadow (`shadow_cascades`).
+    pub const SHADOW_CASCADES: RangeInclusive<u32> = 1..=super::super::MAX_CASCADES;
+    /// Texels per side of a cascade and of a full-size spot map (`shadow_size`).
+    pub const SHADOW_SIZE: RangeInclusive<u32> = 16..=16384;
+    /// Point and spot lights with a shadow map per frame (`shadow_budget`).
+    pub const SHADOW_BUDGET: RangeInclusive<u32> = 0..=super::super::MAX_BUDGET;
+}
+
+/// A fixed exposure, or metered from the frame (`"auto"`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Exposure {
+    Auto,
+    Fixed(f32),
+}
+
+/// What `exposure` must be (any other value: this message).
+const EXPOSURE_MUST: &str = "exposure must be a positive number or \"auto\"";
+
+impl<'de> Deserialize<'de> for Exposure {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Exposure;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a positive number or \"auto\"")
+            }
+            fn visit_str<E: de::Error>(self, s: &str) -> Result<Exposure, E> {
+                if s == "auto" {
+                    Ok(Exposure::Auto)
+                } else {
+                    Err(E::custom(EXPOSURE_MUST))
+                }
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Exposure, E> {
+                Ok(Exposure::Fixed(v as f32))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Exposure, E> {
+                Ok(Exposure::Fixed(v as f32))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Exposure, E> {
+                Ok(Exposure::Fixed(v as f32))
+            }
+            fn visit_bool<E: de::Error>(self, _: bool) -> Result<Exposure, E> {
+                Err(E::custom(EXPOSURE_MUST))
+            }
+            fn visit_seq<A: de::SeqAccess<'de>>(self, _: A) -> Result<Exposure, A::Error> {
+                Err(de::Error::custom(EXPOSURE_MUST))
+            }
+            fn visit_map<A: de::MapAccess<'de>>(self, _: A) -> Result<Exposure, A::Error> {
+                Err(de::Error::custom(EXPOSURE_MUST))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Settings chosen by a scene file, the command line or the overlay; `None` keeps what is
+/// below. Counts are `i64` so that a negative one is a range error of [`validate`], not a
+/// type error.
+///
+/// [`validate`]: SettingsPatch::validate
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SettingsPatch {
+    pub gbuffer: Option<Preset>,
+    pub light_volumes: Option<LightVolumes>,
+    pub cluster_tile: Option<i64>,
+    pub cluster_slices: Option<i64>,
+    pub tonemap: Option<Tonemap>,
+    pub aa: Option<Antialias>,
+    pub msaa: Option<i64>,
+    pub msaa_shading: Option<MsaaShading>,
+    pub exposure: Option<Exposure>,
+    /// The scene's background radiance (scene files; not a render setting: the scene keeps it).
+    pub background: Option<[f32; 3]>,
+    pub ssao: Option<bool>,
+    pub ssao_samples: Option<i64>,
+    pub ssao_radius: Option<f32>,
+    pub bloom: Option<bool>,
+    pub bloom_threshold: Option<f32>,
+    pub bloom_intensity: Option<f32>,
+    pub bulbs: Option<bool>,
+    pub shadows: Option<bool>,
+    pub shadow_cascades: Option<i64>,
+    pub shadow_size: Option<i64>,
+    pub shadow_budget: Option<i64>,
+    pub shadow_cache: Option<bool>,
+}
+
+/// A setting of a [`SettingsPatch`] outside its limits: its key and what is wrong.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Invalid {
+    pub key: &'static str,
+    pub message: String,
+}
+
+impl SettingsPatch {
+    /// Checks every setting the patch chooses against its limits; the first one outside
+    /// them is the error.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        let fail = |key: &'static str, message: String| Err(Invalid { key, message });
+        if let Some(n) = self.msaa {
+            if n < 1 || !MSAA_COUNTS.contains(&(n as u32)) {
+                return fail("msaa", "msaa must be 1, 2, 4 or 8 (samples per pixel)".into());
+            }
+        }
+        if let Some(Exposure::Fixed(v)) = self.exposure {
+            if !v.is_finite() || v <= 0.0 {
+                return fail("exposure", EXPOSURE_MUST.into());
+            }
+        }
+        let counts = [
+            ("shadow_cascades", self.shadow_cascades, limits::SHADOW_CASCADES),
+            ("shadow_size", self.shadow_size, limits::SHADOW_SIZE),
+            ("shadow_budget", self.shadow_budget, limits::SHADOW_BUDGET),
+            ("ssao_samples", self.ssao_samples, limits::SSAO_SAMPLES),
+            ("cluster_tile", self.cluster_tile, limits::CLUSTER_TILE),
+            ("cluster_slices", self.cluster_slices, limits::CLUSTER_SLICES),
+        ];
+        for (key, value, range) in counts {
+            if value.is_some_and(|n| !(i64::from(*range.start())..=i64::from(*range.end())).contains(&n)) {
+                return fail(key, format!("{key} must be between {} and {}", range.start(), range.end()));
+            }
+        }
+        for (key, value) in [("ssao_radius", self.ssao_radius), ("bloom_intensity", self.bloom_intensity)] {
+            match value {
+                Some(v) if !v.is_finite() => return fail(key, format!("{key} must be a finite number")),
+                Some(v) if v <= 0.0 => return fail(key, format!("{key} must be positive")),
+                _ => {}
+            }
+        }
+        match self.bloom_threshold {
+            Some(v) if !v.is_finite() => {
+                return fail("bloom_threshold", "bloom_threshold must be a finite number".into())
+            }
+            Some(v) if v < 0.0 => return fail("bloom_threshold", "bloom_threshold must not be negative".into()),
+            _ => {}
+        }
+        match self.background {
+            Some(v) if !v.iter().all(|c| c.is_finite()) => {
+                return fail("background", "background must be 3 finite numbers".into())
+            }
+            Some(v) if v.iter().any(|&c| c < 0.0) => {
+                return fail("background", "background must not be negative".into())
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// Writes what the patch chooses over `s` (a validated patch: counts are cast).
+    pub fn apply(&self, s: &mut Settings) {
+        fn set<T: Copy>(to: &mut T, from: Option<T>) {
+            if let Some(v) = from {
+                *to = v;
+            }
+        }
+        let count = |n: Option<i64>| n.map(|n| n as u32);
+        set(&mut s.gbuffer, self.gbuffer);
+        set(&mut s.light_volumes, self.light_volumes);
+        set(&mut s.clusters.tile_px, count(self.cluster_tile));
+        set(&mut s.clusters.slices, count(self.cluster_slices));
+        set(&mut s.tonemap, self.tonemap);
+        set(&mut s.aa, self.aa);
+        set(&mut s.msaa, count(self.msaa));
+        set(&mut s.msaa_shading, self.msaa_shading);
+        match self.exposure {
+            Some(Exposure::Auto) => s.auto_exposure = true,
+            Some(Exposure::Fixed(e)) => (s.exposure, s.auto_exposure) = (e, false),
+            None => {}
+        }
+        set(&mut s.ssao.enabled, self.ssao);
+        set(&mut s.ssao.samples, count(self.ssao_samples));
+        set(&mut s.ssao.radius, self.ssao_radius);
+        set(&mut s.bloom.enabled, self.bloom);
+        set(&mut s.bloom.threshold, self.bloom_threshold);
+        set(&mut s.bloom.intensity, self.bloom_intensity);
+        set(&mut s.bulbs, self.bulbs);
+        set(&mut s.shadows.enabled, self.shadows);
+        set(&mut s.shadows.cascades, count(self.shadow_cascades));
+        set(&mut s.shadows.size, count(self.shadow_size));
+        set(&mut s.shadows.budget, count(self.shadow_budget));
+        set(&mut s.shadows.cache, self.shadow_cache);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_patch_changes_only_what_it_chooses() {
+        let base = Settings::default();
+        let mut s = base.clone();
+        SettingsPatch::default().apply(&mut s);
+        assert_eq!(s, base);
+        let p = SettingsPatch {
+            msaa: Some(4),
+            shadow_budget: Some(2),
+            exposure: Some(Exposure::Fixed(2.0)),
+            bloom: Some(false),
+            ..Default::default()
+        };
+        p.apply(&mut s);
+        assert_eq!((s.msaa, s.shadows.budget, s.exposure, s.auto_exposure), (4, 2, 2.0, false));
+        assert_eq!(s.bloom.enabled, false);
+        assert_eq!(Settings { msaa: 1, shadows: base.shadows, exposure: 1.0, bloom: base.bloom, ..s.clone() }, base);
+        SettingsPatch { exposure: Some(Exposure::Auto), ..Default::default() }.apply(&mut s);
+        assert!(s.auto_exposure && s.exposure == 2.0);
+    }
+
+    #[test]
+    fn every_limit_is_checked_at_both_ends() {
+        let key = |p: SettingsPatch| p.validate().err().map(|e| (e.key, e.message));
+        let count = |set: fn(&mut SettingsPatch, i64), range: &std::ops::RangeInclusive<u32>| {
+            for (n, ok) in [
+                (*range.start() as i64, true),
+                (*range.end() as i64, true),
+                (*range.start() as i64 - 1, false),
+                (*range.end() as i64 + 1, false),
+            ] {
+                let mut p = SettingsPatch::default();
+                set(&mut p, n);
+                assert_eq!(p.validate().is_ok(), ok, "{p:?}");
+            }
+        };
+        count(|p, n| p.cluster_tile = Some(n), &limits::CLUSTER_TILE);
+        count(|p, n| p.cluster_slices = Some(n), &limits::CLUSTER_SLICES);
+        count(|p, n| p.ssao_samples = Some(n), &limits::SSAO_SAMPLES);
+        count(|p, n| p.shadow_cascades = Some(n), &limits::SHADOW_CASCADES);
+        count(|p, n| p.shadow_size = Some(n), &limits::SHADOW_SIZE);
+        count(|p, n| p.shadow_budget = Some(n), &limits::SHADOW_BUDGET);
+        assert_eq!(
+            key(SettingsPatch { shadow_budget: Some(9), ..Default::default() }),
+            Some(("shadow_budget", "shadow_budget must be between 0 and 8".into()))
+        );
+        for n in [0, 3, 16, -4] {
+            assert_eq!(key(SettingsPatch { msaa: Some(n), ..Default::default() }).map(|k| k.0), Some("msaa"));
+        }
+        assert_eq!(
+            key(SettingsPatch { exposure: Some(Exposure::Fixed(0.0)), ..Default::default() }).map(|k| k.0),
+            Some("exposure")
+        );
+        assert_eq!(
+            key(SettingsPatch { bloom_threshold: Some(-0.5), ..Default::default() }),
+            Some(("bloom_threshold", "bloom_threshold must not be negative".into()))
+        );
+        assert!(SettingsPatch { bloom_threshold: Some(0.0), ..Default::default() }.validate().is_ok());
+        assert_eq!(
+            key(SettingsPatch { ssao_radius: Some(0.0), ..Default::default() }),
+            Some(("ssao_radius", "ssao_radius must be positive".into()))
+        );
+        assert_eq!(
+            key(SettingsPatch { background: Some([0.1, -0.1, 0.0]), ..Default::default() }),
+            Some(("background", "background must not be negative".into()))
+        );
+    }
+}
