@@ -605,6 +605,9 @@ mod tests {
             ("[settings]\nexposure = \"bright\"\n", (2, 12), "positive number or \"auto\""),
             ("[settings]\nssao_samples = 0\n", (2, 16), "between 1 and 64"),
             ("[settings]\nmsaa = 3\n", (2, 8), "msaa must be 1, 2, 4 or 8"),
+            // A limit broken after other keys: its own value, wherever it is.
+            ("[settings]\nmsaa = 4\nshadow_budget = -1\n", (3, 17), "shadow_budget must be between 0 and 8"),
+            ("[settings]\nbloom = true\n\nbackground = [0, -1, 0]\n", (4, 14), "background must not be negative"),
             ("[settings]\ngbuffer = \"huge\"\n", (2, 11), "unknown variant \"huge\""),
             ("[[light]]\ntype = \"point\"\ncolor = [1, 1, 1]\n", (2, 8), "a point light needs \"position\""),
             (
