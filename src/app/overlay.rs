@@ -20,35 +20,44 @@
 use anyhow::{anyhow, Context as _, Result};
 use ash::vk;
 use egui_ash_renderer::{Options, RenderMode, RendererError, RendererResult};
-use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 use std::collections::VecDeque;
 use std::sync::Arc;
-use vkdefer::vk::{CommandContext, Device, Encoder, Framebuffer, QueryPool, RenderPass, RetireQueue};
+use vkdefer::vk::{
+    Buffer, CommandContext, Device, Encoder, Framebuffer, Image, ImageDesc, QueryPool, RenderPass, RetireQueue,
+};
 use winit::window::Window;
 
 /// Frames kept in the frame-time graph.
 const HISTORY: usize = 300;
 
-/// egui-ash-renderer's allocator, on the device's gpu-allocator, naming every allocation and
-/// object, and destroying each handle before freeing its memory.
+/// egui-ash-renderer's allocator: its buffers and its texture are `vkdefer::vk` buffers and
+/// images (named, so leak reports name them), which own their handles and memory.
 pub struct NamedAllocator {
     device: Arc<Device>,
 }
 
-fn alloc_err(e: gpu_allocator::AllocationError) -> RendererError {
+/// What the painter holds for one of its buffers or images.
+pub enum OverlayMemory {
+    Buffer(Buffer),
+    /// Held for its drop: the painter samples the texture through its own view.
+    #[allow(dead_code)]
+    Image(Image),
+}
+
+fn renderer_err(e: vkdefer::vk::Error) -> RendererError {
     RendererError::Allocator(e.to_string())
 }
 
 impl egui_ash_renderer::allocator::Allocator for NamedAllocator {
-    type Allocation = Allocation;
+    type Allocation = OverlayMemory;
 
     fn create_buffer(
         &mut self,
-        device: &ash::Device,
+        _device: &ash::Device,
         size: usize,
         usage: vk::BufferUsageFlags,
-    ) -> RendererResult<(vk::Buffer, Allocation)> {
+    ) -> RendererResult<(vk::Buffer, OverlayMemory)> {
         let name = if usage.contains(vk::BufferUsageFlags::VERTEX_BUFFER) {
             "overlay.vertices"
         } else if usage.contains(vk::BufferUsageFlags::INDEX_BUFFER) {
@@ -56,106 +65,55 @@ impl egui_ash_renderer::allocator::Allocator for NamedAllocator {
         } else {
             "overlay.staging"
         };
-        let info = vk::BufferCreateInfo::default().size(size as u64).usage(usage);
-        // SAFETY: valid device and create info.
-        let buffer = unsafe { device.create_buffer(&info, None) }?;
-        // SAFETY: buffer was created from this device.
-        let requirements = unsafe { device.get_buffer_memory_requirements(buffer) };
-        let desc = AllocationCreateDesc {
-            name,
-            requirements,
-            location: MemoryLocation::CpuToGpu,
-            linear: true,
-            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-        };
-        let allocation = match self.device.shared_allocator().lock().map(|mut a| a.allocate(&desc)) {
-            Ok(Ok(a)) => a,
-            Ok(Err(e)) => {
-                // SAFETY: the buffer is unused.
-                unsafe { device.destroy_buffer(buffer, None) };
-                return Err(alloc_err(e));
-            }
-            Err(_) => return Err(RendererError::Allocator("allocator lock poisoned".into())),
-        };
-        // SAFETY: the memory fits the buffer's requirements and is bound once.
-        unsafe { device.bind_buffer_memory(buffer, allocation.memory(), allocation.offset()) }?;
-        self.device.name(buffer, name);
-        Ok((buffer, allocation))
+        let buffer =
+            Buffer::new(&self.device, size as u64, usage, MemoryLocation::CpuToGpu, name).map_err(renderer_err)?;
+        Ok((buffer.raw, OverlayMemory::Buffer(buffer)))
     }
 
     fn create_image(
         &mut self,
-        device: &ash::Device,
+        _device: &ash::Device,
         width: u32,
         height: u32,
-    ) -> RendererResult<(vk::Image, Allocation)> {
-        let info = vk::ImageCreateInfo::default()
-            .image_type(vk::ImageType::TYPE_2D)
-            .extent(vk::Extent3D { width, height, depth: 1 })
-            .mip_levels(1)
-            .array_layers(1)
-            .format(vk::Format::R8G8B8A8_SRGB)
-            .tiling(vk::ImageTiling::OPTIMAL)
-            .initial_layout(vk::ImageLayout::UNDEFINED)
-            .usage(vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED)
-            .samples(vk::SampleCountFlags::TYPE_1);
-        // SAFETY: valid device and create info.
-        let image = unsafe { device.create_image(&info, None) }?;
-        // SAFETY: image was created from this device.
-        let requirements = unsafe { device.get_image_memory_requirements(image) };
-        let desc = AllocationCreateDesc {
+    ) -> RendererResult<(vk::Image, OverlayMemory)> {
+        let desc = ImageDesc {
             name: "overlay.texture",
-            requirements,
-            location: MemoryLocation::GpuOnly,
-            linear: false,
-            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            extent: vk::Extent2D { width, height },
+            format: vk::Format::R8G8B8A8_SRGB,
+            usage: vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED,
+            mip_levels: 1,
+            samples: 1,
+            lazy: false,
         };
-        let allocation = match self.device.shared_allocator().lock().map(|mut a| a.allocate(&desc)) {
-            Ok(Ok(a)) => a,
-            Ok(Err(e)) => {
-                // SAFETY: the image is unused.
-                unsafe { device.destroy_image(image, None) };
-                return Err(alloc_err(e));
-            }
-            Err(_) => return Err(RendererError::Allocator("allocator lock poisoned".into())),
-        };
-        // SAFETY: the memory fits the image's requirements and is bound once.
-        unsafe { device.bind_image_memory(image, allocation.memory(), allocation.offset()) }?;
-        self.device.name(image, "overlay.texture");
-        Ok((image, allocation))
+        let image = Image::new(&self.device, &desc).map_err(renderer_err)?;
+        Ok((image.raw, OverlayMemory::Image(image)))
     }
 
-    fn destroy_buffer(&mut self, device: &ash::Device, buffer: vk::Buffer, memory: Allocation) -> RendererResult<()> {
-        // SAFETY: the library destroys a buffer only once no frame in flight uses it.
-        unsafe { device.destroy_buffer(buffer, None) };
-        let shared = self.device.shared_allocator();
-        let mut a = shared.lock().map_err(|_| RendererError::Allocator("poisoned".into()))?;
-        a.free(memory).map_err(alloc_err)
+    // The painter destroys a buffer only once no frame in flight uses it, and the demo
+    // retires the textures egui frees into frame slots: dropping the owner is the destroy.
+    fn destroy_buffer(&mut self, _: &ash::Device, _: vk::Buffer, memory: OverlayMemory) -> RendererResult<()> {
+        drop(memory);
+        Ok(())
     }
 
-    fn destroy_image(&mut self, device: &ash::Device, image: vk::Image, memory: Allocation) -> RendererResult<()> {
-        // SAFETY: images are freed after the frames that sampled them (retired per slot).
-        unsafe { device.destroy_image(image, None) };
-        let shared = self.device.shared_allocator();
-        let mut a = shared.lock().map_err(|_| RendererError::Allocator("poisoned".into()))?;
-        a.free(memory).map_err(alloc_err)
+    fn destroy_image(&mut self, _: &ash::Device, _: vk::Image, memory: OverlayMemory) -> RendererResult<()> {
+        drop(memory);
+        Ok(())
     }
 
     fn update_buffer<T: Copy>(
         &mut self,
         _device: &ash::Device,
-        memory: &mut Allocation,
+        memory: &mut OverlayMemory,
         data: &[T],
     ) -> RendererResult<()> {
-        let bytes_len = std::mem::size_of_val(data);
-        let dst =
-            memory.mapped_slice_mut().ok_or_else(|| RendererError::Allocator("overlay buffer not mapped".into()))?;
-        if dst.len() < bytes_len {
-            return Err(RendererError::Allocator("overlay buffer too small".into()));
-        }
-        // SAFETY: T is Copy plain data (egui vertices and u32 indices); the ranges do not overlap.
-        unsafe { std::ptr::copy_nonoverlapping(data.as_ptr().cast::<u8>(), dst.as_mut_ptr(), bytes_len) };
-        Ok(())
+        let OverlayMemory::Buffer(buffer) = memory else {
+            return Err(RendererError::Allocator("overlay image written as a buffer".into()));
+        };
+        // SAFETY: the painter writes egui's vertices (plain `#[repr(C)]` floats and bytes,
+        // no padding) and u32 indices: every byte of `data` is initialised.
+        let bytes = unsafe { std::slice::from_raw_parts(data.as_ptr().cast::<u8>(), std::mem::size_of_val(data)) };
+        buffer.write(0, bytes).map_err(renderer_err)
     }
 }
 
