@@ -224,7 +224,7 @@ mod tests {
         };
         p.apply(&mut s);
         assert_eq!((s.msaa, s.shadows.budget, s.exposure, s.auto_exposure), (4, 2, 2.0, false));
-        assert_eq!(s.bloom.enabled, false);
+        assert!(!s.bloom.enabled);
         assert_eq!(Settings { msaa: 1, shadows: base.shadows, exposure: 1.0, bloom: base.bloom, ..s.clone() }, base);
         SettingsPatch { exposure: Some(Exposure::Auto), ..Default::default() }.apply(&mut s);
         assert!(s.auto_exposure && s.exposure == 2.0);

@@ -11,9 +11,12 @@ use ash::vk;
 /// fitted, texel-snapped box did not move. The casters never move (a renderer's meshes and
 /// transforms are fixed when it is built), so that is the whole key; a tile another map was
 /// rendered over since is forgotten. Frames run in the order they are prepared, on one queue.
+/// What a tile was rendered with: its world → light-clip matrix and its rectangle.
+type TileKey = ([[f32; 4]; 4], [i32; 4]);
+
 #[derive(Debug, Default)]
 pub struct TileCache {
-    held: Vec<Option<([[f32; 4]; 4], [i32; 4])>>,
+    held: Vec<Option<TileKey>>,
 }
 
 pub(super) fn rect_key(r: vk::Rect2D) -> [i32; 4] {
