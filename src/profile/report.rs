@@ -136,76 +136,7 @@ fn per_second(bytes: u64) -> f64 {
 pub fn table(profiles: &[PresetProfile]) -> String {
     let mut out = String::new();
     for p in profiles {
-        let imm = &p.traffic_immediate;
-        let tiled = &p.traffic_tiled;
-        out.push_str(&format!(
-            "{}: G-buffer {} bits/pixel, tiled model {}\n",
-            p.preset,
-            imm.gbuffer_bits_per_pixel,
-            tile_text(tiled)
-        ));
-        out.push_str(&format!(
-            "  G-buffer attachments {} of {} per frame immediate ({}), {} of {} tiled\n",
-            human_bytes(imm.gbuffer_bytes as f64),
-            human_bytes(imm.total_bytes as f64),
-            share_text(imm),
-            human_bytes(tiled.gbuffer_bytes as f64),
-            human_bytes(tiled.total_bytes as f64),
-        ));
-        if let Some(f) = &p.first_frame {
-            out.push_str(&format!(
-                "  first frame (every shadow map rendered): {} immediate, {} tiled; the rows below are the steady frame\n",
-                human_bytes(f.traffic_immediate.total_bytes as f64),
-                human_bytes(f.traffic_tiled.total_bytes as f64),
-            ));
-        }
-        let mut rows = vec![[
-            "attachment",
-            "format",
-            "bits/px",
-            "transient",
-            "allocation",
-            "immediate/frame",
-            "tiled/frame",
-            "immediate@60fps",
-            "tiled@60fps",
-        ]
-        .map(String::from)
-        .to_vec()];
-        for a in &imm.per_attachment {
-            let t = tiled_of(p, a).map_or(0, |t| t.total_bytes);
-            rows.push(vec![
-                a.name.clone(),
-                a.format.clone(),
-                a.bits_per_pixel.to_string(),
-                if a.transient { "yes" } else { "no" }.into(),
-                human_bytes(a.allocation_bytes as f64),
-                human_bytes(a.total_bytes as f64),
-                human_bytes(t as f64),
-                human_rate(per_second(a.total_bytes)),
-                human_rate(per_second(t)),
-            ]);
-        }
-        let allocation: u64 = imm.per_attachment.iter().fold(0, |s, a| s.saturating_add(a.allocation_bytes));
-        rows.push(vec![
-            "total".into(),
-            String::new(),
-            imm.per_attachment.iter().map(|a| a.bits_per_pixel).sum::<u32>().to_string(),
-            String::new(),
-            human_bytes(allocation as f64),
-            human_bytes(imm.total_bytes as f64),
-            human_bytes(tiled.total_bytes as f64),
-            human_rate(imm.mib_per_s_at_60),
-            human_rate(tiled.mib_per_s_at_60),
-        ]);
-        out.push_str(&columns(&rows, 2, "  "));
-        let passes: Vec<String> = p.gpu_ms.iter().map(|(pass, ms)| format!("{pass} {ms:.3}")).collect();
-        if passes.is_empty() {
-            out.push_str("  GPU ms per pass (median): -\n");
-        } else {
-            out.push_str(&format!("  GPU ms per pass (median): {} (sum {:.3})\n", passes.join(", "), p.gpu_ms_total()));
-        }
-        out.push_str(&format!("  PSNR vs report: {}\n\n", psnr_text(p.psnr_vs_report)));
+        out.push_str(&preset_table(p));
     }
     let mut rows = vec![[
         "preset",
@@ -240,6 +171,83 @@ pub fn table(profiles: &[PresetProfile]) -> String {
     }
     out.push_str("summary\n");
     out.push_str(&columns(&rows, 1, "  "));
+    out
+}
+
+/// One preset's section of [`table`]: the G-buffer's share, then a row per attachment,
+/// then the GPU time per pass and the PSNR.
+fn preset_table(p: &PresetProfile) -> String {
+    let mut out = String::new();
+    let imm = &p.traffic_immediate;
+    let tiled = &p.traffic_tiled;
+    out.push_str(&format!(
+        "{}: G-buffer {} bits/pixel, tiled model {}\n",
+        p.preset,
+        imm.gbuffer_bits_per_pixel,
+        tile_text(tiled)
+    ));
+    out.push_str(&format!(
+        "  G-buffer attachments {} of {} per frame immediate ({}), {} of {} tiled\n",
+        human_bytes(imm.gbuffer_bytes as f64),
+        human_bytes(imm.total_bytes as f64),
+        share_text(imm),
+        human_bytes(tiled.gbuffer_bytes as f64),
+        human_bytes(tiled.total_bytes as f64),
+    ));
+    if let Some(f) = &p.first_frame {
+        out.push_str(&format!(
+            "  first frame (every shadow map rendered): {} immediate, {} tiled; the rows below are the steady frame\n",
+            human_bytes(f.traffic_immediate.total_bytes as f64),
+            human_bytes(f.traffic_tiled.total_bytes as f64),
+        ));
+    }
+    let mut rows = vec![[
+        "attachment",
+        "format",
+        "bits/px",
+        "transient",
+        "allocation",
+        "immediate/frame",
+        "tiled/frame",
+        "immediate@60fps",
+        "tiled@60fps",
+    ]
+    .map(String::from)
+    .to_vec()];
+    for a in &imm.per_attachment {
+        let t = tiled_of(p, a).map_or(0, |t| t.total_bytes);
+        rows.push(vec![
+            a.name.clone(),
+            a.format.clone(),
+            a.bits_per_pixel.to_string(),
+            if a.transient { "yes" } else { "no" }.into(),
+            human_bytes(a.allocation_bytes as f64),
+            human_bytes(a.total_bytes as f64),
+            human_bytes(t as f64),
+            human_rate(per_second(a.total_bytes)),
+            human_rate(per_second(t)),
+        ]);
+    }
+    let allocation: u64 = imm.per_attachment.iter().fold(0, |s, a| s.saturating_add(a.allocation_bytes));
+    rows.push(vec![
+        "total".into(),
+        String::new(),
+        imm.per_attachment.iter().map(|a| a.bits_per_pixel).sum::<u32>().to_string(),
+        String::new(),
+        human_bytes(allocation as f64),
+        human_bytes(imm.total_bytes as f64),
+        human_bytes(tiled.total_bytes as f64),
+        human_rate(imm.mib_per_s_at_60),
+        human_rate(tiled.mib_per_s_at_60),
+    ]);
+    out.push_str(&columns(&rows, 2, "  "));
+    let passes: Vec<String> = p.gpu_ms.iter().map(|(pass, ms)| format!("{pass} {ms:.3}")).collect();
+    if passes.is_empty() {
+        out.push_str("  GPU ms per pass (median): -\n");
+    } else {
+        out.push_str(&format!("  GPU ms per pass (median): {} (sum {:.3})\n", passes.join(", "), p.gpu_ms_total()));
+    }
+    out.push_str(&format!("  PSNR vs report: {}\n\n", psnr_text(p.psnr_vs_report)));
     out
 }
 
@@ -396,23 +404,7 @@ fn draw_y_axis(s: &mut Svg, plot: svg::Rect, ticks: &[f64], top: f64, title: &st
 /// outside the plot; x labels on separate lines (model, "spilled", preset).
 pub fn chart_svg(profiles: &[PresetProfile]) -> String {
     const MIB: f64 = KIB * KIB;
-    // Attachments and passes in order of first appearance.
-    let mut names: Vec<&str> = Vec::new();
-    let mut passes: Vec<&str> = Vec::new();
-    for p in profiles {
-        for t in [&p.traffic_immediate, &p.traffic_tiled] {
-            for a in &t.per_attachment {
-                if !names.contains(&a.name.as_str()) {
-                    names.push(&a.name);
-                }
-            }
-        }
-        for (pass, _) in &p.gpu_ms {
-            if !passes.contains(&pass.as_str()) {
-                passes.push(pass);
-            }
-        }
-    }
+    let (mut names, passes) = first_appearance(profiles);
     // Stacked by class (the G-buffer at the bottom, then depth, accumulation, SSAO, bloom,
     // shadow and output), so each class reads as one block.
     names.sort_by_key(|n| attachment_family(n).0);
@@ -502,12 +494,50 @@ pub fn chart_svg(profiles: &[PresetProfile]) -> String {
     // Panel 2: GPU ms per pass.
     s.text("caption", LEFT + plot_w / 2.0, top2 - 20.0, 16.0, Anchor::Middle, false, "GPU time per pass (median)");
     let plot2 = svg::Rect { x0: LEFT, y0: top2, x1: LEFT + plot_w, y1: top2 + h2 };
-    s.rect("plot", plot2.x0, plot2.y0, plot_w, h2, "#fcfcfc", None);
+    let bar_x = |i: usize| group_x(i) + (group_w - bar_w) / 2.0;
+    time_panel(&mut s, profiles, plot2, bar_w, &bar_x, &pass_color);
+    svg::legend(&mut s, legend_x, top2, title2, &pass_entries);
+    s.finish()
+}
+
+/// The attachments and the passes of `profiles`, in order of first appearance.
+fn first_appearance(profiles: &[PresetProfile]) -> (Vec<&str>, Vec<&str>) {
+    let mut names: Vec<&str> = Vec::new();
+    let mut passes: Vec<&str> = Vec::new();
+    for p in profiles {
+        for t in [&p.traffic_immediate, &p.traffic_tiled] {
+            for a in &t.per_attachment {
+                if !names.contains(&a.name.as_str()) {
+                    names.push(&a.name);
+                }
+            }
+        }
+        for (pass, _) in &p.gpu_ms {
+            if !passes.contains(&pass.as_str()) {
+                passes.push(pass);
+            }
+        }
+    }
+    (names, passes)
+}
+
+/// The chart's second panel in `plot`: each preset's GPU time per pass, stacked, in a bar of
+/// `bar_w` at `bar_x(preset)`.
+fn time_panel(
+    s: &mut Svg,
+    profiles: &[PresetProfile],
+    plot2: svg::Rect,
+    bar_w: f64,
+    bar_x: &dyn Fn(usize) -> f64,
+    pass_color: &dyn Fn(&str) -> &'static str,
+) {
+    let y_of = |v: f64, plot: &svg::Rect, top: f64| plot.y1 - (v / top) * (plot.y1 - plot.y0);
+    s.rect("plot", plot2.x0, plot2.y0, plot2.x1 - plot2.x0, plot2.y1 - plot2.y0, "#fcfcfc", None);
     let max_ms = profiles.iter().map(PresetProfile::gpu_ms_total).fold(0.0, f64::max);
     let (top, ticks) = y_axis(max_ms);
-    draw_y_axis(&mut s, plot2, &ticks, top, "GPU ms");
+    draw_y_axis(s, plot2, &ticks, top, "GPU ms");
     for (i, p) in profiles.iter().enumerate() {
-        let x = group_x(i) + (group_w - bar_w) / 2.0;
+        let x = bar_x(i);
         let mut bottom = 0.0;
         for (pass, ms) in &p.gpu_ms {
             let (y0, y1) = (y_of(bottom + ms, &plot2, top), y_of(bottom, &plot2, top));
@@ -519,8 +549,6 @@ pub fn chart_svg(profiles: &[PresetProfile]) -> String {
         s.text("value", cx, y_of(bottom, &plot2, top) - 10.0, 12.0, Anchor::Middle, false, &total);
         s.text("label", cx, plot2.y1 + 14.0, 14.0, Anchor::Middle, false, &p.preset);
     }
-    svg::legend(&mut s, legend_x, top2, title2, &pass_entries);
-    s.finish()
 }
 
 /// Writes [`chart_svg`] to `path`.

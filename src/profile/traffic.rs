@@ -365,6 +365,22 @@ fn pass_traffic(
     counts: &FrameCounts,
     rows: &mut [AttachmentTraffic],
 ) {
+    attachment_ops(plan, pass, width, height, counts, rows);
+    // Per-fragment traffic, subpass by subpass. Indices outside the plan are ignored.
+    for index in plan.passes[pass].subpasses() {
+        subpass_traffic(plan, index, width, height, counts, rows);
+    }
+}
+
+/// The clears, loads and stores of pass `pass`'s attachments.
+fn attachment_ops(
+    plan: &Plan,
+    pass: usize,
+    width: u32,
+    height: u32,
+    counts: &FrameCounts,
+    rows: &mut [AttachmentTraffic],
+) {
     let p = &plan.passes[pass];
     for pa in &p.attachments {
         let i = pa.attachment;
@@ -389,93 +405,97 @@ fn pass_traffic(
             stencil,
         ));
     }
+}
 
-    // Per-fragment traffic, subpass by subpass. Indices outside the plan are ignored.
+/// The per-fragment traffic of subpass `index`: colour writes and blends, depth tests,
+/// input and texture reads.
+fn subpass_traffic(
+    plan: &Plan,
+    index: usize,
+    width: u32,
+    height: u32,
+    counts: &FrameCounts,
+    rows: &mut [AttachmentTraffic],
+) {
     let lighting_fragments = counts.ambient_fragments.saturating_add(counts.light_fragments);
     let bytes_of = |i: u32| plan.attachments.get(i as usize).map(|a| aspect_bytes(a.format));
-    for index in p.subpasses() {
-        let subpass = &plan.subpasses[index];
-        use crate::render::plan::SubpassKind as K;
-        // (fragments writing each colour attachment, fragments testing depth, fragments reading inputs)
-        let (color_writes, depth_tests, input_reads) = match subpass.kind {
-            // The caster samples that passed the depth test (counted).
-            K::Shadow => (0, counts.shadow_fragments, 0),
-            K::Geometry => (counts.geometry_fragments, counts.geometry_fragments, 0),
-            K::Translucent | K::ForwardReference => (counts.forward_fragments, counts.forward_fragments, 0),
-            // The ambient pass writes every sample of its pixels (the occlusion-query counts
-            // of the other subpasses are in samples already).
-            K::Lighting => {
-                (times(counts.ambient_fragments, u64::from(plan.raster_samples(index).max(1))), 0, lighting_fragments)
-            }
-            K::Resolve => (counts.resolve_fragments, 0, counts.resolve_fragments),
-            K::Post(_) => (0, 0, 0),
-        };
-        if subpass.post().is_some() {
-            for &(i, _) in &subpass.colors {
-                let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
-                row.write_bytes =
-                    row.write_bytes.saturating_add(times(attachment_pixels(plan, i, width, height), bytes));
-            }
-            for &i in &subpass.samples {
-                let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
-                row.sample_bytes =
-                    row.sample_bytes.saturating_add(times(attachment_pixels(plan, i, width, height), bytes));
-            }
-            continue;
+    let subpass = &plan.subpasses[index];
+    use crate::render::plan::SubpassKind as K;
+    // (fragments writing each colour attachment, fragments testing depth, fragments reading inputs)
+    let (color_writes, depth_tests, input_reads) = match subpass.kind {
+        // The caster samples that passed the depth test (counted).
+        K::Shadow => (0, counts.shadow_fragments, 0),
+        K::Geometry => (counts.geometry_fragments, counts.geometry_fragments, 0),
+        K::Translucent | K::ForwardReference => (counts.forward_fragments, counts.forward_fragments, 0),
+        // The ambient pass writes every sample of its pixels (the occlusion-query counts
+        // of the other subpasses are in samples already).
+        K::Lighting => {
+            (times(counts.ambient_fragments, u64::from(plan.raster_samples(index).max(1))), 0, lighting_fragments)
         }
-        let lighting = subpass.kind == K::Lighting;
-        // The AO texture (SSAO on) and the shadow atlas, read by the ambient pass; the shadow
-        // atlas, read per forward fragment.
-        let sampling_fragments = match subpass.kind {
-            K::Lighting => counts.ambient_fragments,
-            K::Translucent | K::ForwardReference => counts.forward_fragments,
-            _ => 0,
-        };
-        for &i in &subpass.samples {
-            let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
-            row.sample_bytes = row.sample_bytes.saturating_add(times(sampling_fragments, bytes));
-        }
+        K::Resolve => (counts.resolve_fragments, 0, counts.resolve_fragments),
+        K::Post(_) => (0, 0, 0),
+    };
+    if subpass.post().is_some() {
         for &(i, _) in &subpass.colors {
             let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
-            row.write_bytes = row.write_bytes.saturating_add(times(color_writes, bytes));
-            if lighting {
-                row.blend_bytes =
-                    row.blend_bytes.saturating_add(times(counts.light_fragments, bytes).saturating_mul(2));
-            }
+            row.write_bytes = row.write_bytes.saturating_add(times(attachment_pixels(plan, i, width, height), bytes));
         }
-        for &(i, _, aspect) in &subpass.inputs {
-            let (Some((main, stencil)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
-            let bytes = if aspect == vk::ImageAspectFlags::STENCIL {
-                stencil
-            } else if aspect == vk::ImageAspectFlags::DEPTH {
-                main
-            } else {
-                // COLOR, or DEPTH|STENCIL read together.
-                main.saturating_add(stencil)
-            };
-            // The resolve reads every sample of a multisampled accumulation.
-            let samples = if subpass.kind == K::Resolve {
-                plan.attachments.get(i as usize).map_or(1, |a| u64::from(a.samples.max(1)))
-            } else {
-                1
-            };
-            row.read_bytes = row.read_bytes.saturating_add(times(input_reads, bytes).saturating_mul(samples));
+        for &i in &subpass.samples {
+            let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
+            row.sample_bytes = row.sample_bytes.saturating_add(times(attachment_pixels(plan, i, width, height), bytes));
         }
-        if let Some((i, _)) = subpass.depth {
-            let (Some((depth, stencil)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
-            // Depth test: read + write per fragment that passed it.
-            let tested = times(depth_tests, depth);
-            row.read_bytes = row.read_bytes.saturating_add(tested);
-            if subpass.depth.is_some_and(|(_, l)| l == vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL) {
-                row.write_bytes = row.write_bytes.saturating_add(tested);
-            }
-            if lighting {
-                // Stencil marking: depth read, stencil read + write.
-                let marked = times(counts.mark_fragments, stencil);
-                row.read_bytes =
-                    row.read_bytes.saturating_add(times(counts.mark_fragments, depth)).saturating_add(marked);
-                row.write_bytes = row.write_bytes.saturating_add(marked);
-            }
+        return;
+    }
+    let lighting = subpass.kind == K::Lighting;
+    // The AO texture (SSAO on) and the shadow atlas, read by the ambient pass; the shadow
+    // atlas, read per forward fragment.
+    let sampling_fragments = match subpass.kind {
+        K::Lighting => counts.ambient_fragments,
+        K::Translucent | K::ForwardReference => counts.forward_fragments,
+        _ => 0,
+    };
+    for &i in &subpass.samples {
+        let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
+        row.sample_bytes = row.sample_bytes.saturating_add(times(sampling_fragments, bytes));
+    }
+    for &(i, _) in &subpass.colors {
+        let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
+        row.write_bytes = row.write_bytes.saturating_add(times(color_writes, bytes));
+        if lighting {
+            row.blend_bytes = row.blend_bytes.saturating_add(times(counts.light_fragments, bytes).saturating_mul(2));
+        }
+    }
+    for &(i, _, aspect) in &subpass.inputs {
+        let (Some((main, stencil)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
+        let bytes = if aspect == vk::ImageAspectFlags::STENCIL {
+            stencil
+        } else if aspect == vk::ImageAspectFlags::DEPTH {
+            main
+        } else {
+            // COLOR, or DEPTH|STENCIL read together.
+            main.saturating_add(stencil)
+        };
+        // The resolve reads every sample of a multisampled accumulation.
+        let samples = if subpass.kind == K::Resolve {
+            plan.attachments.get(i as usize).map_or(1, |a| u64::from(a.samples.max(1)))
+        } else {
+            1
+        };
+        row.read_bytes = row.read_bytes.saturating_add(times(input_reads, bytes).saturating_mul(samples));
+    }
+    if let Some((i, _)) = subpass.depth {
+        let (Some((depth, stencil)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { return };
+        // Depth test: read + write per fragment that passed it.
+        let tested = times(depth_tests, depth);
+        row.read_bytes = row.read_bytes.saturating_add(tested);
+        if subpass.depth.is_some_and(|(_, l)| l == vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL) {
+            row.write_bytes = row.write_bytes.saturating_add(tested);
+        }
+        if lighting {
+            // Stencil marking: depth read, stencil read + write.
+            let marked = times(counts.mark_fragments, stencil);
+            row.read_bytes = row.read_bytes.saturating_add(times(counts.mark_fragments, depth)).saturating_add(marked);
+            row.write_bytes = row.write_bytes.saturating_add(marked);
         }
     }
 }

@@ -170,19 +170,7 @@ pub fn bin(
     near: f32,
     settings: ClusterGrid,
 ) -> ClusterLists {
-    let bounds: Vec<Bounds> = lights
-        .iter()
-        .map(|l| {
-            let p = l.position_range;
-            let range = p[3] * (1.0 + MARGIN);
-            let cone = (l.radiance_type[3] == LIGHT_SPOT).then(|| {
-                let d = l.direction_cos_outer;
-                let cos = d[3].clamp(-1.0, 1.0);
-                (Vec3::new(d[0], d[1], d[2]).normalize(), cos, (1.0 - cos * cos).max(0.0).sqrt())
-            });
-            Bounds { centre: Vec3::new(p[0], p[1], p[2]), range, cone }
-        })
-        .collect();
+    let bounds = light_bounds(lights);
     let far = bounds.iter().map(|b| -b.centre.z + b.range).fold(near * 2.0, f32::max);
     let grid = Grid::new(settings, width, height, near, far);
     // View-space slopes (x / depth, y / depth) of the tile boundaries: x_view = slope · depth.
@@ -236,25 +224,7 @@ pub fn bin(
                     }
                 }
             }
-            // Counting sort by cluster, stable: each list keeps the light order.
-            let mut counts = vec![0u32; per_tile];
-            for &(c, _) in &pairs {
-                counts[c as usize] += 1;
-            }
-            let mut next: Vec<u32> = counts
-                .iter()
-                .scan(0u32, |acc, &n| {
-                    let first = *acc;
-                    *acc += n;
-                    Some(first)
-                })
-                .collect();
-            let mut indices = vec![0u32; pairs.len()];
-            for &(c, l) in &pairs {
-                indices[next[c as usize] as usize] = l;
-                next[c as usize] += 1;
-            }
-            (counts, indices)
+            sort_by_cluster(&pairs, per_tile)
         })
         .collect();
     let mut cells = Vec::with_capacity(grid.clusters());
@@ -268,6 +238,46 @@ pub fn bin(
         indices.extend(list);
     }
     ClusterLists { grid, cells, indices }
+}
+
+/// Each light's bounding sphere (its range with the margin) and, for a spot light, its cone.
+fn light_bounds(lights: &[GpuLight]) -> Vec<Bounds> {
+    lights
+        .iter()
+        .map(|l| {
+            let p = l.position_range;
+            let range = p[3] * (1.0 + MARGIN);
+            let cone = (l.radiance_type[3] == LIGHT_SPOT).then(|| {
+                let d = l.direction_cos_outer;
+                let cos = d[3].clamp(-1.0, 1.0);
+                (Vec3::new(d[0], d[1], d[2]).normalize(), cos, (1.0 - cos * cos).max(0.0).sqrt())
+            });
+            Bounds { centre: Vec3::new(p[0], p[1], p[2]), range, cone }
+        })
+        .collect()
+}
+
+/// (cluster, light) pairs sorted by cluster, stably (each list keeps the light order): the
+/// light count of each of `clusters` clusters, and the lights cluster after cluster.
+fn sort_by_cluster(pairs: &[(u32, u32)], clusters: usize) -> (Vec<u32>, Vec<u32>) {
+    let mut counts = vec![0u32; clusters];
+    for &(c, _) in pairs {
+        counts[c as usize] += 1;
+    }
+    let mut next: Vec<u32> = counts
+        .iter()
+        .scan(0u32, |acc, &n| {
+            let first = *acc;
+            *acc += n;
+            Some(first)
+        })
+        .collect();
+    let mut indices = vec![0u32; pairs.len()];
+    for &(c, l) in pairs {
+        indices[next[c as usize] as usize] = l;
+        next[c as usize] += 1;
+    }
+    (counts, indices)
 }
 
 /// View-space extent along one axis of a tile between boundary slopes `a`, `b`, over view

@@ -283,6 +283,62 @@ impl<'a> GraphicsPipelineDesc<'a> {
     }
 }
 
+/// The colour blend state of one attachment for `mode`.
+fn blend_state(mode: BlendMode) -> vk::PipelineColorBlendAttachmentState {
+    match mode {
+        BlendMode::Replace => {
+            vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)
+        }
+        BlendMode::NoColor => {
+            vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::empty())
+        }
+        BlendMode::Additive => vk::PipelineColorBlendAttachmentState::default()
+            .blend_enable(true)
+            .src_color_blend_factor(vk::BlendFactor::ONE)
+            .dst_color_blend_factor(vk::BlendFactor::ONE)
+            .color_blend_op(vk::BlendOp::ADD)
+            .src_alpha_blend_factor(vk::BlendFactor::ONE)
+            .dst_alpha_blend_factor(vk::BlendFactor::ONE)
+            .alpha_blend_op(vk::BlendOp::ADD)
+            .color_write_mask(vk::ColorComponentFlags::RGBA),
+        BlendMode::Alpha => vk::PipelineColorBlendAttachmentState::default()
+            .blend_enable(true)
+            .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+            .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+            .color_blend_op(vk::BlendOp::ADD)
+            .src_alpha_blend_factor(vk::BlendFactor::ZERO)
+            .dst_alpha_blend_factor(vk::BlendFactor::ONE)
+            .alpha_blend_op(vk::BlendOp::ADD)
+            .color_write_mask(vk::ColorComponentFlags::RGBA),
+    }
+}
+
+/// The binding and attribute descriptions of `vertex` (none: vertices from the index alone).
+fn vertex_input(
+    vertex: Option<&VertexLayout>,
+) -> (Vec<vk::VertexInputBindingDescription>, Vec<vk::VertexInputAttributeDescription>) {
+    match vertex {
+        Some(v) => (
+            vec![vk::VertexInputBindingDescription::default()
+                .binding(0)
+                .stride(v.stride)
+                .input_rate(vk::VertexInputRate::VERTEX)],
+            v.attributes
+                .iter()
+                .enumerate()
+                .map(|(i, &(format, offset))| {
+                    vk::VertexInputAttributeDescription::default()
+                        .location(i as u32)
+                        .binding(0)
+                        .format(format)
+                        .offset(offset)
+                })
+                .collect(),
+        ),
+        None => (vec![], vec![]),
+    }
+}
+
 fn stencil_state(mode: StencilMode) -> (bool, vk::StencilOpState, vk::StencilOpState) {
     let base = vk::StencilOpState::default()
         .fail_op(vk::StencilOp::KEEP)
@@ -335,26 +391,7 @@ impl Pipeline {
                     .specialization_info(&spec),
             );
         }
-        let (bindings, attributes): (Vec<_>, Vec<_>) = match &d.vertex {
-            Some(v) => (
-                vec![vk::VertexInputBindingDescription::default()
-                    .binding(0)
-                    .stride(v.stride)
-                    .input_rate(vk::VertexInputRate::VERTEX)],
-                v.attributes
-                    .iter()
-                    .enumerate()
-                    .map(|(i, &(format, offset))| {
-                        vk::VertexInputAttributeDescription::default()
-                            .location(i as u32)
-                            .binding(0)
-                            .format(format)
-                            .offset(offset)
-                    })
-                    .collect(),
-            ),
-            None => (vec![], vec![]),
-        };
+        let (bindings, attributes) = vertex_input(d.vertex.as_ref());
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&bindings)
             .vertex_attribute_descriptions(&attributes);
@@ -380,33 +417,7 @@ impl Pipeline {
             .stencil_test_enable(stencil_on)
             .front(front)
             .back(back);
-        let blend_one = match d.blend {
-            BlendMode::Replace => {
-                vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)
-            }
-            BlendMode::NoColor => {
-                vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::empty())
-            }
-            BlendMode::Additive => vk::PipelineColorBlendAttachmentState::default()
-                .blend_enable(true)
-                .src_color_blend_factor(vk::BlendFactor::ONE)
-                .dst_color_blend_factor(vk::BlendFactor::ONE)
-                .color_blend_op(vk::BlendOp::ADD)
-                .src_alpha_blend_factor(vk::BlendFactor::ONE)
-                .dst_alpha_blend_factor(vk::BlendFactor::ONE)
-                .alpha_blend_op(vk::BlendOp::ADD)
-                .color_write_mask(vk::ColorComponentFlags::RGBA),
-            BlendMode::Alpha => vk::PipelineColorBlendAttachmentState::default()
-                .blend_enable(true)
-                .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
-                .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
-                .color_blend_op(vk::BlendOp::ADD)
-                .src_alpha_blend_factor(vk::BlendFactor::ZERO)
-                .dst_alpha_blend_factor(vk::BlendFactor::ONE)
-                .alpha_blend_op(vk::BlendOp::ADD)
-                .color_write_mask(vk::ColorComponentFlags::RGBA),
-        };
-        let blends = vec![blend_one; d.color_attachments as usize];
+        let blends = vec![blend_state(d.blend); d.color_attachments as usize];
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blends);
         let mut dynamic_states = vec![vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         if stencil_on {
