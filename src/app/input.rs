@@ -231,6 +231,7 @@ impl State {
     /// and view; `what` says what changed.
     pub(super) fn rebuild(&mut self, settings: Settings, what: &str) -> Result<()> {
         self.device.wait_idle()?;
+        self.idle = true;
         let format = self.swapchain.as_ref().map(|s| s.format).unwrap_or(vk::Format::B8G8R8A8_SRGB);
         let mut scene = self.scene.clone();
         scene.camera = self.renderer.scene().camera;

@@ -127,6 +127,9 @@ struct State {
     shift: bool,
     paused: bool,
     needs_recreate: bool,
+    /// Nothing submitted since the device was last waited idle (a settings change then
+    /// recreates the swapchain without a second wait).
+    idle: bool,
     frame: u64,
     last: Instant,
     title_at: Instant,
@@ -223,6 +226,7 @@ impl App {
             shift: false,
             paused: false,
             needs_recreate: true,
+            idle: false,
             frame: 0,
             last: Instant::now(),
             title_at: Instant::now(),

@@ -20,7 +20,12 @@ impl State {
         if size.width == 0 || size.height == 0 {
             return Ok(false);
         }
-        self.device.wait_idle()?;
+        // The old swapchain's images may still be read by frames in flight (no
+        // VK_EXT_swapchain_maintenance1 fences on the drivers this runs on): wait, unless a
+        // rebuild just did.
+        if !self.idle {
+            self.device.wait_idle()?;
+        }
         let old = self.swapchain.take();
         let sc = Swapchain::new(
             &self.device,
@@ -169,6 +174,7 @@ impl State {
         }
         self.slot_written[slot] = true;
         self.started.get_or_insert_with(Instant::now);
+        self.idle = false;
         f.ctx.submit(
             &[(f.image_available.raw, vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)],
             &[sc.render_finished[index as usize]],

@@ -8,12 +8,12 @@ use super::caps::check_device;
 use super::cookies::Cookies;
 use super::frame::{FrameParams, FrameSlot};
 use super::lights::FrameScene;
-use super::passes::{self, BuildCtx, FrameCtx, Pass, Samplers, SizeCtx};
+use super::passes::{self, BuildCtx, FrameCtx, Pass, PrepareCtx, Samplers, SizeCtx};
 use super::plan::{self, Plan, PlanSettings};
 use super::queries::QueryDecl;
 use super::readback::{Readback, RenderedFrame};
 use super::scene_gpu::SceneGpu;
-use super::shadows::{self, AtlasLayout, ShadowAtlas, ShadowFrame, TileCache};
+use super::shadows::{AtlasLayout, ShadowAtlas, ShadowFrame};
 use super::targets::Targets;
 use super::{BuildTimings, DebugView, FrameStats, LightVolumes, Settings, ShaderConfig};
 use crate::scene::Scene;
@@ -59,12 +59,9 @@ pub struct Renderer {
     /// One per plan subpass, in plan order.
     passes: Vec<Box<dyn Pass>>,
     scene: SceneGpu,
-    /// The shadow maps (or a 1×1 stand-in with shadows off), and the scene's mesh bounds
-    /// the cascades are fitted to.
+    /// The shadow maps (or a 1×1 stand-in with shadows off): the shadow pass renders into
+    /// it and the frame set samples it; where the maps go is the shadow pass's.
     shadow_atlas: ShadowAtlas,
-    scene_bounds: (glam::Vec3, glam::Vec3),
-    /// What each atlas tile holds: maps that need not render again.
-    shadow_cache: TileCache,
     /// The spot lights' cookies (a 1×1 stand-in without any).
     _cookies: Cookies,
     samplers: Samplers,
@@ -159,6 +156,7 @@ impl Renderer {
                 frame_layout: &frame_layout,
                 scene: &scene_gpu,
                 queries: &mut queries,
+                atlas: atlas_layout.as_ref(),
             })?);
             debug_assert_eq!(sp.pass, pass);
         }
@@ -177,7 +175,6 @@ impl Renderer {
             &barrier,
         );
         ctx.submit_and_wait()?;
-        let scene_bounds = shadows::scene_bounds(scene_gpu.opaque.iter().chain(&scene_gpu.translucent));
 
         let cookies = Cookies::new(device, &scene.cookies, scene.lights.len())?;
         let counting = settings.stats || settings.counters;
@@ -194,8 +191,6 @@ impl Renderer {
             passes,
             scene: scene_gpu,
             shadow_atlas,
-            scene_bounds,
-            shadow_cache: TileCache::default(),
             _cookies: cookies,
             samplers: Samplers::new(device)?,
             _frame_layout: frame_layout,
@@ -326,14 +321,11 @@ impl Renderer {
     /// Writes frame slot `slot`'s uniforms, lights and parameters.
     fn update_frame_data(&mut self, slot: usize, extent: vk::Extent2D) -> gpu::Result<()> {
         let params = self.frame_params(extent);
-        let shadow = match &self.shadow_atlas.layout {
-            Some(layout) => {
-                let mut f = shadows::frame(layout, &self.view, self.scene_bounds, extent);
-                self.shadow_cache.plan(&mut f, &self.scene.opaque, self.settings.shadows.cache);
-                f
-            }
-            None => ShadowFrame::default(),
-        };
+        let mut shadow = ShadowFrame::default();
+        let mut prep = PrepareCtx { view: &self.view, scene: &self.scene, extent, shadow: &mut shadow };
+        for pass in &mut self.passes {
+            pass.prepare(&mut prep);
+        }
         self.slots[slot].update(&self.device, &self.view, params, shadow)
     }
 

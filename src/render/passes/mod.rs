@@ -16,9 +16,11 @@ mod shadow;
 mod translucent;
 
 use super::frame::FrameSlot;
+use super::lights::FrameScene;
 use super::plan::{Plan, SubpassKind};
 use super::queries::{QueryDecl, QueryResults};
 use super::scene_gpu::SceneGpu;
+use super::shadows::{AtlasLayout, ShadowFrame};
 use super::targets::Targets;
 use super::{FrameStats, Settings, ShaderConfig};
 use crate::vk::{self as gpu, DescriptorSetLayout, Device, Encoder, RetireQueue, Sampler};
@@ -65,6 +67,19 @@ pub struct BuildCtx<'a> {
     pub scene: &'a SceneGpu,
     /// Counters the pass records (declared here, pools per frame slot).
     pub queries: &'a mut QueryDecl,
+    /// Where the shadow maps lie in the atlas (shadows on and some light casting one).
+    pub atlas: Option<&'a AtlasLayout>,
+}
+
+/// What a pass prepares a frame from on the CPU ([`Pass::prepare`]) before its frame slot
+/// is written, and what it hands the slot.
+pub struct PrepareCtx<'a> {
+    /// The camera and the lights of the frame.
+    pub view: &'a FrameScene,
+    pub scene: &'a SceneGpu,
+    pub extent: vk::Extent2D,
+    /// The frame's shadow tiles and matrices (the shadow pass's).
+    pub shadow: &'a mut ShadowFrame,
 }
 
 /// What a pass is resized with: the new size-dependent attachments.
@@ -107,6 +122,10 @@ impl FrameCtx<'_> {
 
 /// One subpass's technique.
 pub trait Pass {
+    /// The CPU work of a frame before its slot is written (the shadow pass picks and places
+    /// the frame's maps).
+    fn prepare(&mut self, _ctx: &mut PrepareCtx) {}
+
     /// The frame size changed: rebuild what depends on the attachments (descriptor sets).
     fn resize(&mut self, _ctx: &mut SizeCtx) -> gpu::Result<()> {
         Ok(())

@@ -9,11 +9,11 @@
 //! none. Faces of both sides cast (no culling: open meshes and planes cast too); a slope-scaled
 //! rasterizer bias plus the receivers' normal offset keep lit surfaces free of acne.
 
-use super::{desc, BuildCtx, FrameCtx, Pass};
+use super::{desc, BuildCtx, FrameCtx, Pass, PrepareCtx};
 use crate::render::frame::FrameSlot;
 use crate::render::queries::{Counter, QueryResults};
 use crate::render::scene_gpu::{scene_vertex, DrawPush, SCENE_STAGES};
-use crate::render::shadows::CASTER_DEPTH_BIAS;
+use crate::render::shadows::{self, AtlasLayout, TileCache, CASTER_DEPTH_BIAS};
 use crate::render::FrameStats;
 use crate::vk::{self as gpu, BlendMode, DepthMode, Encoder, Pipeline, PipelineLayout, ShaderModule};
 use ash::vk;
@@ -44,6 +44,13 @@ pub struct Shadow {
     alpha: Pipeline,
     /// Caster samples that passed the depth test (the traffic model's shadow depth tests).
     counter: Counter,
+    /// Where the maps lie in the atlas.
+    atlas: AtlasLayout,
+    /// Bounds of every mesh draw (the cascades' depth ranges cover them).
+    bounds: (glam::Vec3, glam::Vec3),
+    /// What each tile holds across frames (`--shadow-cache`).
+    cache: TileCache,
+    keep_maps: bool,
 }
 
 impl Shadow {
@@ -68,7 +75,12 @@ impl Shadow {
             d.color_attachments = 0;
             Pipeline::graphics(device, &d)
         };
+        let scene = ctx.scene;
         Ok(Shadow {
+            atlas: *ctx.atlas.expect("a shadow pass has an atlas layout"),
+            bounds: shadows::scene_bounds(scene.opaque.iter().chain(&scene.translucent)),
+            cache: TileCache::default(),
+            keep_maps: ctx.settings.shadows.cache,
             solid: caster("shadow caster", None)?,
             alpha: caster("shadow caster (alpha cut-out)", Some(fs.raw))?,
             layout,
@@ -78,6 +90,14 @@ impl Shadow {
 }
 
 impl Pass for Shadow {
+    /// The frame's maps: which lights get one, where, with what matrices; then which tiles
+    /// still hold theirs and which casters the others draw.
+    fn prepare(&mut self, ctx: &mut PrepareCtx) {
+        let mut frame = shadows::frame(&self.atlas, ctx.view, self.bounds, ctx.extent);
+        self.cache.plan(&mut frame, &ctx.scene.opaque, self.keep_maps);
+        *ctx.shadow = frame;
+    }
+
     fn record(&self, enc: &Encoder, frame: &FrameCtx) {
         // The counter is recorded even when every map is kept (it then counts 0), so every
         // declared query of the frame has a result.
