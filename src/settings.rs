@@ -1,7 +1,7 @@
 //! Everything that selects how a frame is rendered: [`Settings`] and the enums it is made of.
 //!
 //! This module sits below both [`crate::scene`] (scene files choose settings) and
-//! [`crate::render`] (which re-exports everything here), and imports neither. The enums
+//! the renderer (`render`, which re-exports everything here), and imports neither. The enums
 //! derive serde with the names the command line and scene files use; the command line
 //! (`src/cli/`) builds its parsers from [`Choice`], so no library type derives clap traits.
 
