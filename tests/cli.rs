@@ -135,6 +135,22 @@ fn unwritable_output_is_rejected() {
     );
 }
 
+/// A render that fails after the output was checked writable (here: a bad scene file) leaves
+/// no empty image behind, and keeps a file that was there before untouched.
+#[test]
+fn a_failed_render_leaves_no_empty_image() {
+    let scene = tmp("bad-settings.toml");
+    std::fs::write(&scene, "[settings]\nmsaa = 3\n").unwrap();
+    let out = tmp("never-written.png");
+    let _ = std::fs::remove_file(&out);
+    assert_clean_failure(&vkdefer(&["render", "--scene", &scene, "--out", &out], &[]), "msaa must be 1, 2, 4 or 8");
+    assert!(!std::path::Path::new(&out).exists(), "{out} was left behind");
+    let kept = tmp("kept.png");
+    std::fs::write(&kept, b"an earlier image").unwrap();
+    assert_clean_failure(&vkdefer(&["render", "--scene", &scene, "--out", &kept], &[]), "msaa must be 1, 2, 4 or 8");
+    assert_eq!(std::fs::read(&kept).unwrap(), b"an earlier image");
+}
+
 #[test]
 fn help_explains_every_flag() {
     let o = common::vkdefer_command().args(["render", "--help"]).output().unwrap();

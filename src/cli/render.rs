@@ -41,13 +41,25 @@ pub(crate) fn render(args: &RenderArgs) -> Result<()> {
     }
     let f = &args.frame;
     f.check()?;
-    // Fail on an unwritable output before spending time on the GPU.
+    // Fail on an unwritable output before spending time on the GPU; a failure after this
+    // leaves no empty file behind (one that was there already is kept as it was).
+    let existed = args.out.exists();
     std::fs::OpenOptions::new()
         .write(true)
         .create(true)
         .truncate(false)
         .open(&args.out)
         .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let rendered = render_to_out(args);
+    if rendered.is_err() && !existed {
+        let _ = std::fs::remove_file(&args.out);
+    }
+    rendered
+}
+
+/// Loads, renders and writes `args.out` (checked writable).
+fn render_to_out(args: &RenderArgs) -> Result<()> {
+    let f = &args.frame;
     let t0 = std::time::Instant::now();
     let loaded = f.load()?;
     let device = f.device()?;
