@@ -643,23 +643,7 @@ impl Plan {
             f.depth = Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
             f.samples = shadow.clone();
         }
-        if levels == 0 {
-            let r = b.subpass("resolve", SubpassKind::Resolve);
-            r.colors = vec![(tonemapped, L::COLOR_ATTACHMENT_OPTIMAL)];
-            r.inputs = vec![(ACCUM, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)];
-        } else {
-            for k in 1..=levels {
-                let src = if k == 1 { ACCUM } else { down[k as usize - 2] };
-                b.post(&format!("bloom_down_{k}"), PostKind::BloomDown(k), down[k as usize - 1], &[src]);
-            }
-            for k in (1..levels).rev() {
-                let below = if k + 1 == levels { down[k as usize] } else { up[k as usize] };
-                let here = [down[k as usize - 1], below];
-                b.post(&format!("bloom_up_{k}"), PostKind::BloomUp(k), up[k as usize - 1], &here);
-            }
-            let top = if levels > 1 { up[0] } else { down[0] };
-            b.post("tonemap", PostKind::Tonemap, tonemapped, &[ACCUM, top]);
-        }
+        resolve(&mut b, levels, &down, &up, tonemapped);
         if let Some(ldr) = ldr {
             b.post("fxaa", PostKind::Fxaa, OUTPUT, &[ldr]);
         }
@@ -786,5 +770,28 @@ impl Plan {
             format!("{} render pass", p.name)
         };
         RenderPass::new(device, &info, &name)
+    }
+}
+
+/// The HDR accumulation into `tonemapped`: one resolve subpass without bloom, else the bloom
+/// chain (`levels` downsamples into `down`, upsamples back into `up`) and the tonemap pass.
+fn resolve(b: &mut Builder, levels: u32, down: &[u32], up: &[u32], tonemapped: u32) {
+    use vk::ImageLayout as L;
+    if levels == 0 {
+        let r = b.subpass("resolve", SubpassKind::Resolve);
+        r.colors = vec![(tonemapped, L::COLOR_ATTACHMENT_OPTIMAL)];
+        r.inputs = vec![(ACCUM, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)];
+    } else {
+        for k in 1..=levels {
+            let src = if k == 1 { ACCUM } else { down[k as usize - 2] };
+            b.post(&format!("bloom_down_{k}"), PostKind::BloomDown(k), down[k as usize - 1], &[src]);
+        }
+        for k in (1..levels).rev() {
+            let below = if k + 1 == levels { down[k as usize] } else { up[k as usize] };
+            let here = [down[k as usize - 1], below];
+            b.post(&format!("bloom_up_{k}"), PostKind::BloomUp(k), up[k as usize - 1], &here);
+        }
+        let top = if levels > 1 { up[0] } else { down[0] };
+        b.post("tonemap", PostKind::Tonemap, tonemapped, &[ACCUM, top]);
     }
 }

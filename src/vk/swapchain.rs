@@ -99,28 +99,7 @@ impl Swapchain {
                     .ctx("vkGetPhysicalDeviceSurfacePresentModesKHR")?,
             )
         };
-        let format = formats
-            .iter()
-            .find(|f| f.format == vk::Format::B8G8R8A8_SRGB && f.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR)
-            .or_else(|| formats.iter().find(|f| f.format == vk::Format::R8G8B8A8_SRGB))
-            .copied()
-            .ok_or_else(|| Error::Unsupported("the surface offers no sRGB format".into()))?;
-        let present_mode = if vsync {
-            vk::PresentModeKHR::FIFO
-        } else {
-            [vk::PresentModeKHR::MAILBOX, vk::PresentModeKHR::IMMEDIATE]
-                .into_iter()
-                .find(|m| modes.contains(m))
-                .unwrap_or(vk::PresentModeKHR::FIFO)
-        };
-        let extent = if caps.current_extent.width != u32::MAX {
-            caps.current_extent
-        } else {
-            vk::Extent2D {
-                width: wanted.width.clamp(caps.min_image_extent.width, caps.max_image_extent.width),
-                height: wanted.height.clamp(caps.min_image_extent.height, caps.max_image_extent.height),
-            }
-        };
+        let (format, present_mode, extent) = choose(&caps, &formats, &modes, wanted, vsync)?;
         let mut count = caps.min_image_count + 1;
         if caps.max_image_count > 0 {
             count = count.min(caps.max_image_count);
@@ -219,4 +198,38 @@ impl Drop for Swapchain {
         // SAFETY: the device is idle; images are owned by the swapchain.
         unsafe { self.loader.destroy_swapchain(self.raw, None) };
     }
+}
+
+/// The surface format (B8G8R8A8 or R8G8B8A8 sRGB), the present mode (FIFO with `vsync`, else
+/// MAILBOX or IMMEDIATE where offered) and the extent (the surface's, or `wanted` clamped).
+fn choose(
+    caps: &vk::SurfaceCapabilitiesKHR,
+    formats: &[vk::SurfaceFormatKHR],
+    modes: &[vk::PresentModeKHR],
+    wanted: vk::Extent2D,
+    vsync: bool,
+) -> Result<(vk::SurfaceFormatKHR, vk::PresentModeKHR, vk::Extent2D)> {
+    let format = formats
+        .iter()
+        .find(|f| f.format == vk::Format::B8G8R8A8_SRGB && f.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR)
+        .or_else(|| formats.iter().find(|f| f.format == vk::Format::R8G8B8A8_SRGB))
+        .copied()
+        .ok_or_else(|| Error::Unsupported("the surface offers no sRGB format".into()))?;
+    let present_mode = if vsync {
+        vk::PresentModeKHR::FIFO
+    } else {
+        [vk::PresentModeKHR::MAILBOX, vk::PresentModeKHR::IMMEDIATE]
+            .into_iter()
+            .find(|m| modes.contains(m))
+            .unwrap_or(vk::PresentModeKHR::FIFO)
+    };
+    let extent = if caps.current_extent.width != u32::MAX {
+        caps.current_extent
+    } else {
+        vk::Extent2D {
+            width: wanted.width.clamp(caps.min_image_extent.width, caps.max_image_extent.width),
+            height: wanted.height.clamp(caps.min_image_extent.height, caps.max_image_extent.height),
+        }
+    };
+    Ok((format, present_mode, extent))
 }
