@@ -142,6 +142,13 @@ struct TileMap {
     cull: Cull,
 }
 
+impl TileMap {
+    /// A perspective map (a spot light, a cube face) of `texel` per unit of distance.
+    fn perspective(index: u32, rect: vk::Rect2D, from_world: Mat4, texel: f32) -> TileMap {
+        TileMap { index, rect, from_world, texel: [texel, 1.0, 0.0, 0.0], cull: Cull::frustum(from_world) }
+    }
+}
+
 /// The shadows of a frame of `scene` at `viewport` pixels, for the atlas `layout`; `bounds`
 /// are the scene's mesh bounds.
 pub fn frame(layout: &AtlasLayout, scene: &FrameScene, bounds: (Vec3, Vec3), viewport: vk::Extent2D) -> ShadowFrame {
@@ -238,14 +245,7 @@ fn light_maps(
                 let proj = Mat4::perspective_rh(2.0 * half, 1.0, near, range.max(near * 2.0));
                 let light_view = Mat4::look_to_rh(position, direction, up_for(direction));
                 let texel = 2.0 * half.tan() / rect.extent.width as f32;
-                let m = proj * light_view;
-                maps.push(TileMap {
-                    index: next_spot,
-                    rect,
-                    from_world: m,
-                    texel: [texel, 1.0, 0.0, 0.0],
-                    cull: Cull::frustum(m),
-                });
+                maps.push(TileMap::perspective(next_spot, rect, proj * light_view, texel));
                 light_tile[i] = next_spot as i32;
                 next_spot += 1;
             }
@@ -259,14 +259,7 @@ fn light_maps(
                     let proj = Mat4::perspective_rh(2.0 * tan_half.atan(), 1.0, near, range.max(near * 2.0));
                     let texel = 2.0 * tan_half / size as f32;
                     let m = proj * Mat4::look_to_rh(position, *axis, *up);
-                    let index = next_face + k as u32;
-                    maps.push(TileMap {
-                        index,
-                        rect,
-                        from_world: m,
-                        texel: [texel, 1.0, 0.0, 0.0],
-                        cull: Cull::frustum(m),
-                    });
+                    maps.push(TileMap::perspective(next_face + k as u32, rect, m, texel));
                 }
                 light_tile[i] = next_face as i32;
                 next_face += 6;
