@@ -9,7 +9,7 @@ use ash::vk;
 use serde::{Deserialize, Serialize};
 
 pub mod patch;
-pub use patch::{limits, Exposure, SettingsPatch};
+pub use patch::{limits, Exposure, SettingsPatch, SizeChoice};
 
 /// A setting chosen by name on the command line or in a scene file: its variants, and the
 /// name and `--help` line of each. `name` is also the serde name.
@@ -450,8 +450,8 @@ pub struct ShadowSettings {
     pub enabled: bool,
     /// Cascades of the directional light's map (1..=4).
     pub cascades: u32,
-    /// Width and height of one shadow map (one cascade or one spot light's tile).
-    pub size: u32,
+    /// Width and height of one cascade and of a spot light's map at full size.
+    pub size: ShadowSize,
     /// Point and spot lights with a shadow map per frame, chosen by estimated screen
     /// contribution (`render::shadows::select`); the sun's cascades do not count.
     pub budget: u32,
@@ -463,7 +463,48 @@ pub struct ShadowSettings {
 
 impl Default for ShadowSettings {
     fn default() -> Self {
-        ShadowSettings { enabled: false, cascades: 4, size: 2048, budget: 4, cache: true }
+        ShadowSettings { enabled: false, cascades: 4, size: ShadowSize::Auto, budget: 4, cache: true }
+    }
+}
+
+/// Texels per side of one cascade (and of a spot light's map at full size): chosen, or
+/// following the frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShadowSize {
+    /// The frame's longer side rounded up to a power of two, within [`ShadowSize::AUTO`]:
+    /// more texels than that add no detail a frame of that size shows, and the atlas of
+    /// a small frame stays small. Resolved by whoever knows the frame size
+    /// ([`ShadowSize::for_frame`]); a renderer given `Auto` uses [`ShadowSize::AUTO`]'s end.
+    Auto,
+    Texels(u32),
+}
+
+impl ShadowSize {
+    /// The sizes `Auto` chooses from.
+    pub const AUTO: std::ops::RangeInclusive<u32> = 512..=2048;
+
+    /// `Auto` resolved for a `width` x `height` frame; a chosen size stays.
+    pub fn for_frame(self, width: u32, height: u32) -> ShadowSize {
+        match self {
+            ShadowSize::Auto => ShadowSize::Texels(
+                width
+                    .max(height)
+                    .max(1)
+                    .checked_next_power_of_two()
+                    .unwrap_or(u32::MAX)
+                    .clamp(*Self::AUTO.start(), *Self::AUTO.end()),
+            ),
+            chosen => chosen,
+        }
+    }
+
+    /// Texels per side (`Auto` not resolved for a frame: the largest it chooses).
+    pub fn texels(self) -> u32 {
+        match self {
+            ShadowSize::Auto => *Self::AUTO.end(),
+            ShadowSize::Texels(n) => n,
+        }
     }
 }
 
@@ -666,6 +707,17 @@ mod tests {
             assert_eq!((chosen.resolve(true), chosen.resolve(false)), (chosen, chosen));
         }
         assert_eq!(Settings::default().msaa_shading, MsaaShading::Auto);
+    }
+
+    #[test]
+    fn auto_shadow_size_follows_the_frame_s_longer_side() {
+        let auto = |w, h| ShadowSize::Auto.for_frame(w, h).texels();
+        assert_eq!([auto(320, 180), auto(180, 320), auto(640, 360), auto(1024, 768)], [512, 512, 1024, 1024]);
+        assert_eq!([auto(1025, 10), auto(1280, 720), auto(3840, 2160), auto(1, 1)], [2048, 2048, 2048, 512]);
+        assert_eq!(auto(u32::MAX, 1), 2048);
+        assert_eq!(ShadowSize::Texels(64).for_frame(4000, 4000), ShadowSize::Texels(64));
+        assert_eq!(ShadowSize::Auto.texels(), 2048);
+        assert_eq!(Settings::default().shadows.size, ShadowSize::Auto);
     }
 
     #[test]

@@ -100,6 +100,32 @@ fn render_writes_stats_json() {
     assert!(v["fragment_invocations"][0][1].as_u64().unwrap() > 0);
 }
 
+/// `--shadow-size auto` (the default) takes the frame's longer side rounded up to a power of
+/// two, 512..=2048: the maps a first frame renders hold exactly the texels of that size
+/// chosen by hand (and the size matters: larger sizes render more).
+#[test]
+fn auto_shadow_size_follows_the_frame() {
+    let texels = |size: &str, w: &str, h: &str| -> u64 {
+        let (png, json) = (tmp(&format!("shadow-{size}-{w}.png")), tmp(&format!("shadow-{size}-{w}.json")));
+        let mut args = vec!["render", "--width", w, "--height", h, "--ssao", "off", "--bloom", "off"];
+        args.extend(["--out", &png, "--stats", &json]);
+        if !size.is_empty() {
+            args.extend(["--shadow-size", size]);
+        }
+        let o = vkdefer(&args, &[]);
+        assert_clean_success(&o, "render with shadows");
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        v["shadow_texels_rendered"].as_u64().expect("shadow_texels_rendered")
+    };
+    let small = texels("", "160", "90");
+    assert!(small > 0, "no shadow map rendered");
+    assert_eq!(small, texels("512", "160", "90"), "auto at 160x90 is not 512");
+    assert_eq!(texels("auto", "160", "90"), small);
+    let (mid, large) = (texels("1024", "160", "90"), texels("2048", "160", "90"));
+    assert!(small * 3 < mid && mid * 3 < large, "texels {small}, {mid}, {large} do not grow with the size");
+    assert_eq!(texels("", "1100", "24"), texels("2048", "1100", "24"), "auto at 1100x24 is not 2048");
+}
+
 #[test]
 fn no_vulkan_driver_is_a_clear_error() {
     let o = vkdefer(

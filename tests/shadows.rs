@@ -12,13 +12,13 @@
 mod common;
 use common::{diff, rgba16f, save_diff, Gpu};
 use glam::{Mat4, Vec3};
-use vkdefer::render::{RenderedFrame, RendererKind, Settings, ShadowSettings};
+use vkdefer::render::{RenderedFrame, RendererKind, Settings, ShadowSettings, ShadowSize};
 use vkdefer::scene::{Attenuation, Camera, Light, LightKind, Material, MeshData, Scene};
 
 fn settings(on: bool, size: u32) -> Settings {
     Settings {
         capture: true,
-        shadows: ShadowSettings { enabled: on, size, ..Default::default() },
+        shadows: ShadowSettings { enabled: on, size: ShadowSize::Texels(size), ..Default::default() },
         ..Default::default()
     }
 }
@@ -309,8 +309,10 @@ fn deferred_matches_forward_with_shadows() {
         *radius = Some(6.0);
     }
     s.lights.push(point);
-    let on =
-        Settings { shadows: ShadowSettings { enabled: true, size: 1024, ..Default::default() }, ..Default::default() };
+    let on = Settings {
+        shadows: ShadowSettings { enabled: true, size: ShadowSize::Texels(1024), ..Default::default() },
+        ..Default::default()
+    };
     let deferred = gpu.render(&on, &s, w, h);
     let forward = gpu.render(&Settings { renderer: RendererKind::Forward, ..on.clone() }, &s, w, h);
     let d = diff(&deferred.image, &forward.image, |_, _| true);
@@ -331,8 +333,10 @@ fn deferred_matches_forward_with_shadows() {
 fn oversized_shadow_atlas_names_the_limit() {
     let gpu = Gpu::new();
     let s = scene(top_camera(), 40.0, None, Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0));
-    let st =
-        Settings { shadows: ShadowSettings { enabled: true, size: 16384, ..Default::default() }, ..Default::default() };
+    let st = Settings {
+        shadows: ShadowSettings { enabled: true, size: ShadowSize::Texels(16384), ..Default::default() },
+        ..Default::default()
+    };
     let err = match vkdefer::render::Renderer::new(&gpu.device, &st, &s) {
         Ok(_) => panic!("a 65536-wide atlas was accepted"),
         Err(e) => e.to_string(),

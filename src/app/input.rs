@@ -22,7 +22,12 @@ impl State {
     /// Applies a change asked for in the overlay.
     pub(super) fn apply(&mut self, a: Action) -> Result<()> {
         match a {
-            Action::Settings(settings, what) => self.rebuild(settings, &what)?,
+            Action::Settings(settings, what) => {
+                if settings.shadows.size != self.renderer.settings().shadows.size {
+                    self.shadow_size = settings.shadows.size; // chosen: no longer follows the window
+                }
+                self.rebuild(settings, &what)?
+            }
             Action::View(v) => self.set_view(v)?,
             Action::Tonemap(t) => {
                 self.renderer.set_tonemap(t);

@@ -27,7 +27,7 @@ use std::collections::HashSet;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
-use vkdefer::render::{DebugView, FrameStats, Output, Renderer, Settings};
+use vkdefer::render::{DebugView, FrameStats, Output, Renderer, Settings, ShadowSize};
 use vkdefer::scene::Scene;
 use vkdefer::vk::{CommandContext, Device, DeviceChoice, Instance, InstanceDesc, Semaphore, Surface, Swapchain};
 use winit::application::ApplicationHandler;
@@ -159,6 +159,9 @@ struct State {
     /// Scene lights without the random ones, and the random lights' count and seed.
     fixed_lights: Vec<vkdefer::scene::Light>,
     random_lights: (usize, u64),
+    /// The shadow map size as chosen (`auto` is resolved for each window size in
+    /// `recreate`; choosing a size in the overlay replaces it).
+    shadow_size: ShadowSize,
 }
 
 impl App {
@@ -187,9 +190,11 @@ impl App {
         }
         let probe =
             Swapchain::new(&device, &surface, vk::Extent2D { width: o.width, height: o.height }, o.vsync, None)?;
+        let mut settings = o.settings.clone();
+        settings.shadows.size = o.settings.shadows.size.for_frame(probe.extent.width, probe.extent.height);
         let renderer = Renderer::with_output(
             &device,
-            &o.settings,
+            &settings,
             &o.scene,
             Output::Swapchain { format: probe.format },
             FRAMES_IN_FLIGHT,
@@ -244,6 +249,7 @@ impl App {
             screenshot_overlay: o.screenshot_overlay,
             fixed_lights,
             random_lights: o.random_lights,
+            shadow_size: o.settings.shadows.size,
             // Every view (the complex-pixel view only when MSAA is on: it would switch MSAA on
             // for the views captured after it).
             view_queue: if o.view_screenshots.is_some() {

@@ -9,7 +9,7 @@ use super::{State, FRAMES_IN_FLIGHT};
 use anyhow::Result;
 use ash::vk;
 use std::time::Instant;
-use vkdefer::render::Antialias;
+use vkdefer::render::{Antialias, Settings, ShadowSettings};
 use vkdefer::scene::LightKind;
 use vkdefer::vk::{Acquired, Swapchain};
 use winit::keyboard::KeyCode;
@@ -37,6 +37,12 @@ impl State {
         drop(old);
         if sc.extent.width == 0 || sc.extent.height == 0 {
             return Ok(false);
+        }
+        let size = self.shadow_size.for_frame(sc.extent.width, sc.extent.height);
+        let s = self.renderer.settings();
+        if size != s.shadows.size {
+            let settings = Settings { shadows: ShadowSettings { size, ..s.shadows }, ..s.clone() };
+            self.rebuild(settings, &format!("shadow maps of {} texels for the window", size.texels()))?;
         }
         let views: Vec<vk::ImageView> = sc.views.iter().map(|v| v.raw).collect();
         self.renderer.attach_swapchain(sc.extent, &views)?;

@@ -12,7 +12,7 @@ use vkdefer::scene::obj::{load_obj, LoadOptions};
 use vkdefer::scene::{builtin, Scene};
 use vkdefer::settings::{
     limits, Antialias, Choice, Exposure, FormatOverride, LightVolumes, MsaaShading, Preset, RendererKind, Settings,
-    SettingsPatch, Tonemap, MSAA_COUNTS,
+    SettingsPatch, ShadowSize, SizeChoice, Tonemap, MSAA_COUNTS,
 };
 use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc};
 
@@ -182,9 +182,11 @@ pub(crate) struct FrameArgs {
     pub(crate) shadow_cascades: Option<u32>,
     /// Texels per side of a cascade, and of a spot light's map at full size (point and spot
     /// maps are sized by the light's size on screen, and the least important shrink to fit
-    /// the atlas); the atlas must fit the device's maximum image dimension [default: 2048].
-    #[arg(long, value_parser = count_in(limits::SHADOW_SIZE))]
-    pub(crate) shadow_size: Option<u32>,
+    /// the atlas), 16..=16384, or `auto`: the frame's longer side rounded up to a power of
+    /// two, 512..=2048 (1280x720: 2048, 640x360: 1024, 320x180: 512); the atlas must fit the
+    /// device's maximum image dimension [default: auto].
+    #[arg(long, value_parser = parse_shadow_size)]
+    pub(crate) shadow_size: Option<SizeChoice>,
     /// Point and spot lights with a shadow map per frame, 0..=8 (at most 4 spot and 4 point
     /// lights): those with the largest estimated screen contribution, intensity times the
     /// screen area of the light's range sphere; the sun's cascades do not count [default: 4].
@@ -202,6 +204,16 @@ pub(crate) fn parse_msaa(s: &str) -> Result<u32, String> {
     match s.parse::<u32>() {
         Ok(n) if MSAA_COUNTS.contains(&n) => Ok(n),
         _ => Err(format!("{s:?} is not a sample count; one of 1, 2, 4, 8")),
+    }
+}
+
+/// `--shadow-size`: `auto` or a count within [`limits::SHADOW_SIZE`].
+pub(crate) fn parse_shadow_size(s: &str) -> Result<SizeChoice, String> {
+    let range = limits::SHADOW_SIZE;
+    match s.parse::<u32>() {
+        _ if s == "auto" => Ok(SizeChoice::Auto),
+        Ok(n) if range.contains(&n) => Ok(SizeChoice::Texels(n.into())),
+        _ => Err(format!("expected `auto` or a count of texels in {}..={}, got {s:?}", range.start(), range.end())),
     }
 }
 
@@ -226,6 +238,9 @@ pub(crate) fn parse_exposure(s: &str) -> std::result::Result<Exposure, String> {
 pub(crate) struct LoadedScene {
     pub(crate) scene: Scene,
     pub(crate) settings: Settings,
+    /// The shadow map size chosen (`auto` not yet resolved: [`FrameArgs::load`] resolves
+    /// `settings` for `--width`/`--height`; the demo resolves it again for each window size).
+    pub(crate) shadow_size: ShadowSize,
     pub(crate) load_ms: f64,
 }
 
@@ -270,7 +285,7 @@ impl FrameArgs {
             bulbs: on(self.bulbs),
             shadows: on(self.shadows),
             shadow_cascades: count(self.shadow_cascades),
-            shadow_size: count(self.shadow_size),
+            shadow_size: self.shadow_size,
             shadow_budget: count(self.shadow_budget),
             shadow_cache: on(self.shadow_cache),
         }
@@ -283,6 +298,8 @@ impl FrameArgs {
         settings.renderer = self.renderer;
         settings.gbuffer_formats = self.gbuffer_formats.clone();
         self.patch().apply(settings);
+        loaded.shadow_size = settings.shadows.size;
+        settings.shadows.size = settings.shadows.size.for_frame(self.size.width, self.size.height);
         if settings.renderer == RendererKind::Forward {
             settings.ssao.enabled = false; // the forward reference has no G-buffer
         }
@@ -329,7 +346,8 @@ impl SceneArgs {
         };
         spinner.finish_and_clear();
         scene.lights.extend(builtin::random_lights(self.lights, self.seed));
-        Ok(LoadedScene { scene, settings, load_ms: t0.elapsed().as_secs_f64() * 1e3 })
+        let shadow_size = settings.shadows.size;
+        Ok(LoadedScene { scene, settings, shadow_size, load_ms: t0.elapsed().as_secs_f64() * 1e3 })
     }
 
     pub(crate) fn spinner(&self) -> indicatif::ProgressBar {

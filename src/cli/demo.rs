@@ -53,7 +53,12 @@ pub(crate) fn demo(args: &DemoArgs) -> Result<()> {
         height: f.size.height,
         // Counters (occlusion and pipeline-statistics queries) feed the overlay's shaded
         // fragments and traffic numbers.
-        settings: Settings { stats: true, counters: args.overlay == OnOff::On, ..loaded.settings },
+        // The shadow size as chosen: the demo resolves `auto` for each window size.
+        settings: {
+            let mut s = Settings { stats: true, counters: args.overlay == OnOff::On, ..loaded.settings };
+            s.shadows.size = loaded.shadow_size;
+            s
+        },
         scene: loaded.scene,
         vsync: args.vsync == OnOff::On,
         frames: args.frames,

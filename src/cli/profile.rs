@@ -238,6 +238,7 @@ pub(crate) fn profile(args: &ProfileArgs) -> Result<()> {
         ..Default::default()
     };
     flags.apply(&mut base);
+    base.shadows.size = base.shadows.size.for_frame(args.size.width, args.size.height);
     let ssao = match args.ssao {
         SsaoProfile::Off => vec![false],
         SsaoProfile::On => vec![true],

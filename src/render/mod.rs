@@ -26,7 +26,7 @@ pub mod textures;
 pub use crate::color::{linear_to_srgb, srgb_to_linear};
 pub use crate::settings::{
     Antialias, BloomSettings, ClusterGrid, DebugView, FormatOverride, LightVolumes, MsaaShading, Preset, RendererKind,
-    Settings, ShadowSettings, SsaoSettings, Tonemap,
+    Settings, ShadowSettings, ShadowSize, SsaoSettings, Tonemap,
 };
 pub use crate::vk::{Error, OutOfMemory};
 pub use config::ShaderConfig;

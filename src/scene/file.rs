@@ -64,7 +64,7 @@
 //! bulbs = true                # each point and spot light drawn as a small emissive sphere
 //! shadows = true              # shadow maps (sun: cascades; spot lights); per light `shadows = false` opts out
 //! shadow_cascades = 4         # cascades of the directional light's shadow (1..=4)
-//! shadow_size = 2048          # texels per side of one shadow map
+//! shadow_size = "auto"        # texels per side of one shadow map (16..=16384), or "auto": from the frame size
 //! shadow_budget = 4           # point/spot lights with a map per frame (0..=8), by screen contribution
 //! shadow_cache = true         # keep the maps of lights (and cascades) that did not move
 //! ```
@@ -541,7 +541,7 @@ fn framing_position(centre: Vec3, radius: f32, fov_y_deg: f32) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::settings::{Antialias, LightVolumes, MsaaShading, Preset, Settings, Tonemap};
+    use crate::settings::{Antialias, LightVolumes, MsaaShading, Preset, Settings, SizeChoice, Tonemap};
 
     fn dir(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("vkdefer-scene-{}-{name}", std::process::id()));
@@ -730,7 +730,7 @@ shadow_budget = 2
         assert_eq!(scene.lights.iter().map(|l| l.shadows).collect::<Vec<_>>(), [true, true, false, true]);
         assert_eq!(
             (settings.shadows, settings.shadow_cascades, settings.shadow_size, settings.shadow_budget),
-            (Some(true), Some(2), Some(512), Some(2))
+            (Some(true), Some(2), Some(SizeChoice::Texels(512)), Some(2))
         );
         assert!(matches!(scene.lights[3].kind, LightKind::Directional { .. }));
         assert_eq!(scene.ambient, Vec3::new(0.1, 0.05, 0.05));

@@ -5,7 +5,7 @@
 //! [`SettingsPatch::validate`] checks one against the limits in [`limits`], which the command
 //! line's parsers and the overlay's sliders use as well.
 
-use super::{Antialias, LightVolumes, MsaaShading, Preset, Settings, Tonemap, MSAA_COUNTS};
+use super::{Antialias, LightVolumes, MsaaShading, Preset, Settings, ShadowSize, Tonemap, MSAA_COUNTS};
 use serde::de::{self, Deserializer, Visitor};
 use serde::Deserialize;
 
@@ -37,41 +37,104 @@ pub enum Exposure {
 /// What `exposure` must be (any other value: this message).
 const EXPOSURE_MUST: &str = "exposure must be a positive number or \"auto\"";
 
+/// `shadow_size`: texels per side, or `"auto"` (follow the frame: [`ShadowSize::Auto`]).
+/// A count is `i64` so that a negative one is a range error of [`SettingsPatch::validate`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SizeChoice {
+    Auto,
+    Texels(i64),
+}
+
+/// What `shadow_size` must be.
+fn shadow_size_must() -> String {
+    let r = limits::SHADOW_SIZE;
+    format!("shadow_size must be \"auto\" or between {} and {}", r.start(), r.end())
+}
+
+/// A setting written as a number or `"auto"`: what each of them makes, and the message for
+/// anything else.
+trait NumberOrAuto: Sized {
+    const EXPECTING: &'static str;
+    fn auto() -> Self;
+    fn integer(v: i64) -> Option<Self>;
+    fn float(v: f64) -> Option<Self>;
+    fn must() -> String;
+}
+
+impl NumberOrAuto for Exposure {
+    const EXPECTING: &'static str = "a positive number or \"auto\"";
+    fn auto() -> Self {
+        Exposure::Auto
+    }
+    fn integer(v: i64) -> Option<Self> {
+        Some(Exposure::Fixed(v as f32))
+    }
+    fn float(v: f64) -> Option<Self> {
+        Some(Exposure::Fixed(v as f32))
+    }
+    fn must() -> String {
+        EXPOSURE_MUST.into()
+    }
+}
+
+impl NumberOrAuto for SizeChoice {
+    const EXPECTING: &'static str = "a whole number of texels or \"auto\"";
+    fn auto() -> Self {
+        SizeChoice::Auto
+    }
+    fn integer(v: i64) -> Option<Self> {
+        Some(SizeChoice::Texels(v))
+    }
+    fn float(_: f64) -> Option<Self> {
+        None
+    }
+    fn must() -> String {
+        shadow_size_must()
+    }
+}
+
+/// Deserializes a [`NumberOrAuto`] from whatever the format holds.
+fn number_or_auto<'de, T: NumberOrAuto, D: Deserializer<'de>>(d: D) -> Result<T, D::Error> {
+    struct V<T>(std::marker::PhantomData<T>);
+    impl<'de, T: NumberOrAuto> Visitor<'de> for V<T> {
+        type Value = T;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str(T::EXPECTING)
+        }
+        fn visit_str<E: de::Error>(self, s: &str) -> Result<T, E> {
+            (s == "auto").then(T::auto).ok_or_else(|| E::custom(T::must()))
+        }
+        fn visit_f64<E: de::Error>(self, v: f64) -> Result<T, E> {
+            T::float(v).ok_or_else(|| E::custom(T::must()))
+        }
+        fn visit_i64<E: de::Error>(self, v: i64) -> Result<T, E> {
+            T::integer(v).ok_or_else(|| E::custom(T::must()))
+        }
+        fn visit_u64<E: de::Error>(self, v: u64) -> Result<T, E> {
+            T::integer(i64::try_from(v).unwrap_or(i64::MAX)).ok_or_else(|| E::custom(T::must()))
+        }
+        fn visit_bool<E: de::Error>(self, _: bool) -> Result<T, E> {
+            Err(E::custom(T::must()))
+        }
+        fn visit_seq<A: de::SeqAccess<'de>>(self, _: A) -> Result<T, A::Error> {
+            Err(de::Error::custom(T::must()))
+        }
+        fn visit_map<A: de::MapAccess<'de>>(self, _: A) -> Result<T, A::Error> {
+            Err(de::Error::custom(T::must()))
+        }
+    }
+    d.deserialize_any(V(std::marker::PhantomData))
+}
+
 impl<'de> Deserialize<'de> for Exposure {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = Exposure;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a positive number or \"auto\"")
-            }
-            fn visit_str<E: de::Error>(self, s: &str) -> Result<Exposure, E> {
-                if s == "auto" {
-                    Ok(Exposure::Auto)
-                } else {
-                    Err(E::custom(EXPOSURE_MUST))
-                }
-            }
-            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Exposure, E> {
-                Ok(Exposure::Fixed(v as f32))
-            }
-            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Exposure, E> {
-                Ok(Exposure::Fixed(v as f32))
-            }
-            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Exposure, E> {
-                Ok(Exposure::Fixed(v as f32))
-            }
-            fn visit_bool<E: de::Error>(self, _: bool) -> Result<Exposure, E> {
-                Err(E::custom(EXPOSURE_MUST))
-            }
-            fn visit_seq<A: de::SeqAccess<'de>>(self, _: A) -> Result<Exposure, A::Error> {
-                Err(de::Error::custom(EXPOSURE_MUST))
-            }
-            fn visit_map<A: de::MapAccess<'de>>(self, _: A) -> Result<Exposure, A::Error> {
-                Err(de::Error::custom(EXPOSURE_MUST))
-            }
-        }
-        d.deserialize_any(V)
+        number_or_auto(d)
+    }
+}
+
+impl<'de> Deserialize<'de> for SizeChoice {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        number_or_auto(d)
     }
 }
 
@@ -103,7 +166,7 @@ pub struct SettingsPatch {
     pub bulbs: Option<bool>,
     pub shadows: Option<bool>,
     pub shadow_cascades: Option<i64>,
-    pub shadow_size: Option<i64>,
+    pub shadow_size: Option<SizeChoice>,
     pub shadow_budget: Option<i64>,
     pub shadow_cache: Option<bool>,
 }
@@ -132,7 +195,6 @@ impl SettingsPatch {
         }
         let counts = [
             ("shadow_cascades", self.shadow_cascades, limits::SHADOW_CASCADES),
-            ("shadow_size", self.shadow_size, limits::SHADOW_SIZE),
             ("shadow_budget", self.shadow_budget, limits::SHADOW_BUDGET),
             ("ssao_samples", self.ssao_samples, limits::SSAO_SAMPLES),
             ("cluster_tile", self.cluster_tile, limits::CLUSTER_TILE),
@@ -141,6 +203,11 @@ impl SettingsPatch {
         for (key, value, range) in counts {
             if value.is_some_and(|n| !(i64::from(*range.start())..=i64::from(*range.end())).contains(&n)) {
                 return fail(key, format!("{key} must be between {} and {}", range.start(), range.end()));
+            }
+        }
+        if let Some(SizeChoice::Texels(n)) = self.shadow_size {
+            if !(i64::from(*limits::SHADOW_SIZE.start())..=i64::from(*limits::SHADOW_SIZE.end())).contains(&n) {
+                return fail("shadow_size", shadow_size_must());
             }
         }
         for (key, value) in [("ssao_radius", self.ssao_radius), ("bloom_intensity", self.bloom_intensity)] {
@@ -199,7 +266,11 @@ impl SettingsPatch {
         set(&mut s.bulbs, self.bulbs);
         set(&mut s.shadows.enabled, self.shadows);
         set(&mut s.shadows.cascades, count(self.shadow_cascades));
-        set(&mut s.shadows.size, count(self.shadow_size));
+        match self.shadow_size {
+            Some(SizeChoice::Auto) => s.shadows.size = ShadowSize::Auto,
+            Some(SizeChoice::Texels(n)) => s.shadows.size = ShadowSize::Texels(n as u32),
+            None => {}
+        }
         set(&mut s.shadows.budget, count(self.shadow_budget));
         set(&mut s.shadows.cache, self.shadow_cache);
     }
@@ -231,6 +302,23 @@ mod tests {
     }
 
     #[test]
+    fn shadow_size_is_a_count_or_auto() {
+        let parse = |v: &str| toml::from_str::<SettingsPatch>(&format!("shadow_size = {v}")).map(|p| p.shadow_size);
+        assert_eq!(parse("\"auto\"").unwrap(), Some(SizeChoice::Auto));
+        assert_eq!(parse("1024").unwrap(), Some(SizeChoice::Texels(1024)));
+        assert_eq!(parse("-3").unwrap(), Some(SizeChoice::Texels(-3)), "a range error of validate, not a type error");
+        for bad in ["\"big\"", "10.5", "true", "[1]"] {
+            let e = parse(bad).unwrap_err().to_string();
+            assert!(e.contains("shadow_size must be \"auto\" or between 16 and 16384"), "{bad}: {e}");
+        }
+        let mut s = Settings::default();
+        SettingsPatch { shadow_size: Some(SizeChoice::Texels(256)), ..Default::default() }.apply(&mut s);
+        assert_eq!(s.shadows.size, ShadowSize::Texels(256));
+        SettingsPatch { shadow_size: Some(SizeChoice::Auto), ..Default::default() }.apply(&mut s);
+        assert_eq!(s.shadows.size, ShadowSize::Auto);
+    }
+
+    #[test]
     fn every_limit_is_checked_at_both_ends() {
         let key = |p: SettingsPatch| p.validate().err().map(|e| (e.key, e.message));
         let count = |set: fn(&mut SettingsPatch, i64), range: &std::ops::RangeInclusive<u32>| {
@@ -249,7 +337,12 @@ mod tests {
         count(|p, n| p.cluster_slices = Some(n), &limits::CLUSTER_SLICES);
         count(|p, n| p.ssao_samples = Some(n), &limits::SSAO_SAMPLES);
         count(|p, n| p.shadow_cascades = Some(n), &limits::SHADOW_CASCADES);
-        count(|p, n| p.shadow_size = Some(n), &limits::SHADOW_SIZE);
+        count(|p, n| p.shadow_size = Some(SizeChoice::Texels(n)), &limits::SHADOW_SIZE);
+        assert!(SettingsPatch { shadow_size: Some(SizeChoice::Auto), ..Default::default() }.validate().is_ok());
+        assert_eq!(
+            key(SettingsPatch { shadow_size: Some(SizeChoice::Texels(8)), ..Default::default() }),
+            Some(("shadow_size", "shadow_size must be \"auto\" or between 16 and 16384".into()))
+        );
         count(|p, n| p.shadow_budget = Some(n), &limits::SHADOW_BUDGET);
         assert_eq!(
             key(SettingsPatch { shadow_budget: Some(9), ..Default::default() }),

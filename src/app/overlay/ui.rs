@@ -4,6 +4,7 @@
 use super::HISTORY;
 use ash::vk;
 use std::collections::VecDeque;
+use vkdefer::settings::{Exposure, SettingsPatch, SizeChoice};
 
 /// What the panels show, taken from the demo each frame.
 pub struct Snapshot {
@@ -181,36 +182,28 @@ fn switches(ui: &mut egui::Ui, snap: &Snapshot, actions: &mut Vec<Action>, widge
             (v != value).then_some(v)
         };
         if let Some(v) = check(ui, "SSAO", s.ssao.enabled) {
-            let mut n = s.clone();
-            n.ssao.enabled = v;
-            actions.push(rebuild(n, format!("SSAO {}", onoff(v))));
+            actions.push(change(s, SettingsPatch { ssao: Some(v), ..none() }, format!("SSAO {}", onoff(v))));
         }
         if let Some(v) = check(ui, "bloom", s.bloom.enabled) {
-            let mut n = s.clone();
-            n.bloom.enabled = v;
-            actions.push(rebuild(n, format!("bloom {}", onoff(v))));
+            actions.push(change(s, SettingsPatch { bloom: Some(v), ..none() }, format!("bloom {}", onoff(v))));
         }
         if let Some(v) = check(ui, "shadows", s.shadows.enabled) {
-            let mut n = s.clone();
-            n.shadows.enabled = v;
-            actions.push(rebuild(n, format!("shadows {}", onoff(v))));
+            actions.push(change(s, SettingsPatch { shadows: Some(v), ..none() }, format!("shadows {}", onoff(v))));
         }
         if let Some(v) = check(ui, "light bulbs", s.bulbs) {
-            actions.push(rebuild(
-                vkdefer::render::Settings { bulbs: v, ..s.clone() },
-                format!("light bulbs {}", onoff(v)),
-            ));
+            actions.push(change(s, SettingsPatch { bulbs: Some(v), ..none() }, format!("light bulbs {}", onoff(v))));
         }
         if snap.auto_exposure_supported {
             if let Some(v) = check(ui, "auto exposure", s.auto_exposure) {
-                let mut n = s.clone();
-                n.auto_exposure = v;
-                actions.push(rebuild(n, format!("auto exposure {}", onoff(v))));
+                // Off keeps the exposure compensation as the fixed exposure.
+                let exposure = if v { Exposure::Auto } else { Exposure::Fixed(s.exposure) };
+                let what = format!("auto exposure {}", onoff(v));
+                actions.push(change(s, SettingsPatch { exposure: Some(exposure), ..none() }, what));
             }
         }
         if let Some(v) = check(ui, "FXAA", s.aa == Antialias::Fxaa) {
             let aa = if v { Antialias::Fxaa } else { Antialias::None };
-            actions.push(rebuild(vkdefer::render::Settings { aa, ..s.clone() }, format!("anti-aliasing {aa:?}")));
+            actions.push(change(s, SettingsPatch { aa: Some(aa), ..none() }, format!("anti-aliasing {aa:?}")));
         }
     });
 }
@@ -218,7 +211,7 @@ fn switches(ui: &mut egui::Ui, snap: &Snapshot, actions: &mut Vec<Action>, widge
 /// MSAA: the sample counts the device allows (one button each), and which pixels are lit
 /// per sample.
 fn msaa(ui: &mut egui::Ui, snap: &Snapshot, actions: &mut Vec<Action>, widgets: &mut Vec<(String, egui::Rect)>) {
-    use vkdefer::render::{DebugView, MsaaShading};
+    use vkdefer::render::MsaaShading;
     use vkdefer::settings::Choice;
     let s = &snap.settings;
     // MSAA: the sample counts the device allows (one button each), and which pixels are lit
@@ -241,12 +234,9 @@ fn msaa(ui: &mut egui::Ui, snap: &Snapshot, actions: &mut Vec<Action>, widgets: 
         });
     }
     if msaa != s.msaa || shading != s.msaa_shading {
-        let mut n = vkdefer::render::Settings { msaa, msaa_shading: shading, ..s.clone() };
-        if n.debug_view.requirement(&n).is_some() {
-            n.debug_view = DebugView::Final;
-        }
         let what = if msaa != s.msaa { format!("MSAA {msaa}x") } else { format!("MSAA shading {}", shading.name()) };
-        actions.push(rebuild(n, what));
+        let patch = SettingsPatch { msaa: Some(msaa.into()), msaa_shading: Some(shading), ..none() };
+        actions.push(change(s, patch, what));
     }
 }
 
@@ -262,67 +252,60 @@ fn parameters(ui: &mut egui::Ui, snap: &Snapshot, actions: &mut Vec<Action>, wid
         let mut radius = s.ssao.radius;
         let r = ui.add(egui::Slider::new(&mut radius, 0.05..=3.0).text("SSAO radius"));
         if released(&r) && radius != s.ssao.radius {
-            let mut n = s.clone();
-            n.ssao.radius = radius;
-            actions.push(rebuild(n, format!("SSAO radius {radius:.2}")));
+            let what = format!("SSAO radius {radius:.2}");
+            actions.push(change(s, SettingsPatch { ssao_radius: Some(radius), ..none() }, what));
         }
         let mut samples = s.ssao.samples;
         let r = ui.add(egui::Slider::new(&mut samples, 4..=*limits::SSAO_SAMPLES.end()).text("SSAO samples"));
         if released(&r) && samples != s.ssao.samples {
-            let mut n = s.clone();
-            n.ssao.samples = samples;
-            actions.push(rebuild(n, format!("SSAO samples {samples}")));
+            let what = format!("SSAO samples {samples}");
+            actions.push(change(s, SettingsPatch { ssao_samples: Some(samples.into()), ..none() }, what));
         }
         let mut threshold = s.bloom.threshold;
         let r = ui.add(egui::Slider::new(&mut threshold, 0.0..=8.0).text("bloom threshold"));
         if released(&r) && threshold != s.bloom.threshold {
-            let mut n = s.clone();
-            n.bloom.threshold = threshold;
-            actions.push(rebuild(n, format!("bloom threshold {threshold:.2}")));
+            let what = format!("bloom threshold {threshold:.2}");
+            actions.push(change(s, SettingsPatch { bloom_threshold: Some(threshold), ..none() }, what));
         }
         let mut intensity = s.bloom.intensity;
         let r = ui.add(egui::Slider::new(&mut intensity, 0.0..=2.0).text("bloom intensity"));
         if released(&r) && intensity != s.bloom.intensity {
-            let mut n = s.clone();
-            n.bloom.intensity = intensity;
-            actions.push(rebuild(n, format!("bloom intensity {intensity:.2}")));
+            let what = format!("bloom intensity {intensity:.2}");
+            actions.push(change(s, SettingsPatch { bloom_intensity: Some(intensity), ..none() }, what));
         }
     });
     sub(ui, "Shadow maps", &mut |ui| {
         let mut cascades = s.shadows.cascades;
         let r = ui.add(egui::Slider::new(&mut cascades, limits::SHADOW_CASCADES).text("sun cascades"));
         if released(&r) && cascades != s.shadows.cascades {
-            let mut n = s.clone();
-            n.shadows.cascades = cascades;
-            actions.push(rebuild(n, format!("shadow cascades {cascades}")));
+            let what = format!("shadow cascades {cascades}");
+            actions.push(change(s, SettingsPatch { shadow_cascades: Some(cascades.into()), ..none() }, what));
         }
-        let mut size = s.shadows.size;
+        // The demo resolves `auto` for its window when it starts: the overlay shows texels.
+        let now = s.shadows.size.texels();
+        let mut size = now;
         egui::ComboBox::from_label("map size").selected_text(format!("{size} px")).show_ui(ui, |ui| {
-            for v in SHADOW_SIZES.into_iter().chain((!SHADOW_SIZES.contains(&s.shadows.size)).then_some(s.shadows.size))
-            {
+            for v in SHADOW_SIZES.into_iter().chain((!SHADOW_SIZES.contains(&now)).then_some(now)) {
                 ui.selectable_value(&mut size, v, format!("{v} px"));
             }
         });
-        if size != s.shadows.size {
-            let mut n = s.clone();
-            n.shadows.size = size;
-            actions.push(rebuild(n, format!("shadow size {size}")));
+        if size != now {
+            let patch = SettingsPatch { shadow_size: Some(SizeChoice::Texels(size.into())), ..none() };
+            actions.push(change(s, patch, format!("shadow size {size}")));
         }
     });
     sub(ui, "Cluster grid", &mut |ui| {
         let mut tile = s.clusters.tile_px;
         let r = ui.add(egui::Slider::new(&mut tile, limits::CLUSTER_TILE).logarithmic(true).text("tile px"));
         if released(&r) && tile != s.clusters.tile_px {
-            let mut n = s.clone();
-            n.clusters.tile_px = tile;
-            actions.push(rebuild(n, format!("cluster tile {tile} px")));
+            let what = format!("cluster tile {tile} px");
+            actions.push(change(s, SettingsPatch { cluster_tile: Some(tile.into()), ..none() }, what));
         }
         let mut slices = s.clusters.slices;
         let r = ui.add(egui::Slider::new(&mut slices, limits::CLUSTER_SLICES).logarithmic(true).text("depth slices"));
         if released(&r) && slices != s.clusters.slices {
-            let mut n = s.clone();
-            n.clusters.slices = slices;
-            actions.push(rebuild(n, format!("cluster slices {slices}")));
+            let what = format!("cluster slices {slices}");
+            actions.push(change(s, SettingsPatch { cluster_slices: Some(slices.into()), ..none() }, what));
         }
     });
 }
@@ -340,6 +323,19 @@ fn human_bytes(b: u64) -> String {
         v /= 1024.0;
     }
     unreachable!()
+}
+
+/// A rebuild with `patch` over settings `s`, saying `what` changed.
+fn change(s: &vkdefer::render::Settings, patch: SettingsPatch, what: String) -> Action {
+    debug_assert_eq!(patch.validate(), Ok(()), "the overlay offers values within the limits");
+    let mut n = s.clone();
+    patch.apply(&mut n);
+    rebuild(n, what)
+}
+
+/// Nothing chosen: the base of each [`change`]'s patch.
+fn none() -> SettingsPatch {
+    SettingsPatch::default()
 }
 
 /// A rebuild with settings `n`; a debug view that needs what was switched off falls back

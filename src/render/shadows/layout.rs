@@ -59,7 +59,14 @@ impl AtlasLayout {
         // six faces: one and a half), at most one atlas row: beyond that, maps shrink.
         let half_blocks = (0..=spots).map(|s| 2 * s + 3 * points.min(budget - s)).max().unwrap_or(0);
         let blocks = half_blocks.div_ceil(2).min(ATLAS_COLUMNS);
-        (cascades + blocks > 0).then_some(AtlasLayout { tile: settings.size, cascades, spots, points, budget, blocks })
+        (cascades + blocks > 0).then_some(AtlasLayout {
+            tile: settings.size.texels(),
+            cascades,
+            spots,
+            points,
+            budget,
+            blocks,
+        })
     }
 
     /// Point and spot lights that may have a map in one frame: the budget.

@@ -276,7 +276,7 @@ mod tests {
     use super::select::screen_halvings;
     use super::*;
     use crate::scene::Light;
-    use crate::settings::ShadowSettings;
+    use crate::settings::{ShadowSettings, ShadowSize};
 
     #[test]
     fn splits_end_at_far_and_grow() {
@@ -298,7 +298,7 @@ mod tests {
 
     #[test]
     fn layout_rows_of_four() {
-        let settings = ShadowSettings { enabled: true, size: 512, ..Default::default() };
+        let settings = ShadowSettings { enabled: true, size: ShadowSize::Texels(512), ..Default::default() };
         let sun = Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0);
         let point = Light { shadows: true, ..Light::point(Vec3::ZERO, Vec3::ONE, 1.0, Default::default()) };
         let spot = spot_at(Vec3::ZERO, 1.0);
