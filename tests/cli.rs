@@ -351,6 +351,41 @@ fn bench_and_devices_run_validation_clean() {
     assert!(String::from_utf8_lossy(&o.stdout).starts_with("0: "), "{}", String::from_utf8_lossy(&o.stdout));
 }
 
+/// `bench --msaa-sweep 1,4` prints, per multisampled row, the lighting beyond the
+/// single-sampled row and the pixels it lit per sample: the edge mark's complex pixels with
+/// `edges` (as in the CSV), every pixel with `all`.
+#[test]
+fn bench_msaa_sweep_reports_the_lighting_per_pixel_lit_per_sample() {
+    let csv = tmp("msaa-sweep.csv");
+    let args = ["bench", "--width", "64", "--height", "48", "--frames", "1", "--warmup", "0", "--shadows", "off"];
+    let o = vkdefer(&[&args[..], &["--msaa-sweep", "1,4", "--csv", &csv]].concat(), &[]);
+    assert_clean_success(&o, "bench --msaa-sweep");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let summary = stdout.split("lighting beyond --msaa 1").nth(1).unwrap_or_else(|| panic!("no summary: {stdout}"));
+    let row = |method: &str| -> Vec<String> {
+        let line = summary.lines().find(|l| l.starts_with(method)).unwrap_or_else(|| panic!("no {method}: {summary}"));
+        line[method.len()..].split_whitespace().map(str::to_string).collect()
+    };
+    let rows = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "complex_pixels").expect("complex_pixels column");
+    let line = rows.lines().find(|l| l.starts_with("clustered msaa4 edges,")).unwrap_or_else(|| panic!("{rows}"));
+    let complex: u64 = line.split(',').nth(col).unwrap().parse().unwrap();
+    assert!(complex > 0, "the built-in scene has edges");
+    // Columns after the method: lights, complex %, px per sample, lighting, msaa 1, extra, extra us/px.
+    let (edges, all) = (row("clustered msaa4 edges"), row("clustered msaa4 all"));
+    assert_eq!(edges[2].parse::<u64>().unwrap(), complex, "{edges:?}");
+    assert_eq!(all[2], (64 * 48).to_string(), "{all:?}");
+    for r in [&edges, &all] {
+        let v: Vec<f64> = r[3..6].iter().map(|c| c.parse().unwrap()).collect();
+        assert!((v[0] - v[1] - v[2]).abs() < 0.11, "extra ms is not lighting - msaa 1: {r:?}");
+        let per_px: f64 = r[6].parse().unwrap();
+        let px: f64 = r[2].parse().unwrap();
+        // Both printed rounded: extra to 0.1 ms, the rate to 0.001 us.
+        assert!((per_px - v[2] * 1e3 / px).abs() <= 0.05e3 / px + 0.0005, "{r:?}");
+    }
+}
+
 #[test]
 fn msaa_sample_counts_are_checked() {
     // Not a sample count: the command line names the allowed values.

@@ -160,6 +160,25 @@ fn a_hard_edge_gets_intermediate_values_only_with_msaa() {
     gpu.finish();
 }
 
+/// The translucent surfaces are drawn in the FORWARD subpass into the multisampled
+/// accumulation: a glass quad's slanted edges over the black background get intermediate
+/// values with MSAA (coverage per sample), none without it.
+#[test]
+fn translucent_edges_are_antialiased_with_msaa() {
+    let gpu = Gpu::new();
+    let mut scene = slanted_quad(0.8);
+    scene.objects[0].material.opacity = 0.5;
+    let single = gpu.render(&plain(1), &scene, W, H);
+    let multi = gpu.render(&plain(4), &scene, W, H);
+    let full = single.image.get_pixel(W / 2, H / 2)[1];
+    assert!(full > 40, "the glass is drawn ({full}/255 at the centre)");
+    assert_eq!(multi.image.get_pixel(W / 2, H / 2)[1], full, "the inside of the glass is the same with MSAA");
+    assert_eq!(intermediate(&single.image, full), 0, "--msaa 1 has only glass and background values");
+    let mixed = intermediate(&multi.image, full);
+    assert!(mixed > 80, "--msaa 4 blends only {mixed} pixels along the glass's edges");
+    gpu.finish();
+}
+
 #[test]
 fn very_bright_edges_resolve_smoothly_after_tonemapping() {
     // Radiance 50: averaging HDR samples first would saturate every partly covered pixel

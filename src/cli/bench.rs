@@ -38,6 +38,9 @@ pub struct Row {
     pub light_fs_invocations: u64,
     /// MSAA complex pixels (lit per sample; the edge mark's count).
     pub complex_pixels: u64,
+    /// Samples per pixel, and which pixels are lit per sample (`auto` resolved).
+    pub samples: u32,
+    pub shading: MsaaShading,
 }
 
 pub fn median(v: &mut [f64]) -> f64 {
@@ -76,6 +79,7 @@ pub fn method_name(s: &Settings) -> String {
 pub fn measure(device: &Arc<Device>, base: &Settings, scene: &Scene, cfg: &BenchConfig) -> Result<Row> {
     let timed = Settings { stats: true, counters: false, capture: false, ..base.clone() };
     let mut r = Renderer::new(device, &timed, scene)?;
+    let shading = r.settings().msaa_shading;
     for _ in 0..cfg.warmup {
         r.render(cfg.width, cfg.height)?;
     }
@@ -127,7 +131,52 @@ pub fn measure(device: &Arc<Device>, base: &Settings, scene: &Scene, cfg: &Bench
         shaded_fragments: stats.shaded_fragments,
         light_fs_invocations: light_fs,
         complex_pixels: stats.complex_pixels,
+        samples: base.msaa,
+        shading,
     })
+}
+
+/// With `--msaa-sweep`: what each multisampled deferred row's lighting pass costs beyond the
+/// same method's single-sampled row, and that per pixel it lights per sample (the complex
+/// pixels with `edges`, every pixel with `all`). Empty without such pairs.
+pub fn msaa_summary(rows: &[Row]) -> String {
+    let lighting = |r: &Row| r.passes.iter().find(|(n, _)| n == "lighting").map(|(_, v)| *v);
+    let base = |r: &Row| r.method.split(" msaa").next().unwrap_or_default().to_string();
+    let mut out = String::new();
+    for r in rows.iter().filter(|r| r.samples > 1) {
+        let single = rows.iter().find(|o| o.samples == 1 && o.lights == r.lights && base(o) == base(r));
+        let (Some(l), Some(l1)) = (lighting(r), single.and_then(lighting)) else { continue };
+        let per_sample = match r.shading {
+            MsaaShading::All => u64::from(r.width) * u64::from(r.height),
+            _ => r.complex_pixels,
+        };
+        if out.is_empty() {
+            let _ = writeln!(
+                out,
+                "\nlighting beyond --msaa 1, per pixel lit per sample (edges: the complex pixels; all: every pixel)"
+            );
+            let _ = writeln!(
+                out,
+                "{:<28} {:>6} {:>9} {:>13} {:>11} {:>10} {:>14} {:>13}",
+                "method", "lights", "complex %", "px per sample", "lighting ms", "msaa 1 ms", "extra ms", "extra us/px"
+            );
+        }
+        let extra = l - l1;
+        let per_px = if per_sample > 0 { format!("{:.3}", extra * 1e3 / per_sample as f64) } else { "-".into() };
+        let _ = writeln!(
+            out,
+            "{:<28} {:>6} {:>9} {:>13} {:>11.1} {:>10.1} {:>14.1} {:>13}",
+            r.method,
+            r.lights,
+            complex_share(r),
+            per_sample,
+            l,
+            l1,
+            extra,
+            per_px
+        );
+    }
+    out
 }
 
 /// The median GPU ms of the lighting subpass drawing only the floor (see [`Row::floor_ms`]):
@@ -361,6 +410,7 @@ pub(crate) fn bench_cmd(args: &BenchArgs) -> Result<()> {
         rows.push(row);
     }
     print!("{}", table(&rows));
+    print!("{}", msaa_summary(&rows));
     if let Some(path) = &args.csv {
         std::fs::write(path, csv(&rows)).with_context(|| format!("cannot write {}", path.display()))?;
     }
