@@ -356,31 +356,27 @@ fn empty_rows(plan: &Plan, width: u32, height: u32, lazy_memory: bool) -> Vec<At
         .collect()
 }
 
-/// The immediate-model traffic of render pass `pass` of `plan`, added to `rows`.
-fn pass_traffic(
-    plan: &Plan,
-    pass: usize,
+/// What a frame's traffic is estimated from: its plan, size and measured counts.
+#[derive(Clone, Copy)]
+struct Frame<'a> {
+    plan: &'a Plan,
     width: u32,
     height: u32,
-    counts: &FrameCounts,
-    rows: &mut [AttachmentTraffic],
-) {
-    attachment_ops(plan, pass, width, height, counts, rows);
+    counts: &'a FrameCounts,
+}
+
+/// The immediate-model traffic of render pass `pass` of `f.plan`, added to `rows`.
+fn pass_traffic(f: Frame, pass: usize, rows: &mut [AttachmentTraffic]) {
+    attachment_ops(f, pass, rows);
     // Per-fragment traffic, subpass by subpass. Indices outside the plan are ignored.
-    for index in plan.passes[pass].subpasses() {
-        subpass_traffic(plan, index, width, height, counts, rows);
+    for index in f.plan.passes[pass].subpasses() {
+        subpass_traffic(f, index, rows);
     }
 }
 
 /// The clears, loads and stores of pass `pass`'s attachments.
-fn attachment_ops(
-    plan: &Plan,
-    pass: usize,
-    width: u32,
-    height: u32,
-    counts: &FrameCounts,
-    rows: &mut [AttachmentTraffic],
-) {
+fn attachment_ops(f: Frame, pass: usize, rows: &mut [AttachmentTraffic]) {
+    let Frame { plan, width, height, counts } = f;
     let p = &plan.passes[pass];
     for pa in &p.attachments {
         let i = pa.attachment;
@@ -409,14 +405,8 @@ fn attachment_ops(
 
 /// The per-fragment traffic of subpass `index`: colour writes and blends, depth tests,
 /// input and texture reads.
-fn subpass_traffic(
-    plan: &Plan,
-    index: usize,
-    width: u32,
-    height: u32,
-    counts: &FrameCounts,
-    rows: &mut [AttachmentTraffic],
-) {
+fn subpass_traffic(f: Frame, index: usize, rows: &mut [AttachmentTraffic]) {
+    let Frame { plan, width, height, counts } = f;
     let lighting_fragments = counts.ambient_fragments.saturating_add(counts.light_fragments);
     let bytes_of = |i: u32| plan.attachments.get(i as usize).map(|a| aspect_bytes(a.format));
     let subpass = &plan.subpasses[index];
@@ -557,7 +547,7 @@ pub fn estimate(
     let mut fits_tile = matches!(model, Model::Tiled { .. });
     for (pi, pass) in plan.passes.iter().enumerate() {
         let mut pass_rows = empty_rows(plan, width, height, lazy_memory);
-        pass_traffic(plan, pi, width, height, counts, &mut pass_rows);
+        pass_traffic(Frame { plan, width, height, counts }, pi, &mut pass_rows);
         if let Model::Tiled { tile_bits } = model {
             let colour_bits = pass
                 .attachments

@@ -81,6 +81,75 @@ pub struct FrameParams {
     pub msaa_shading: MsaaShading,
 }
 
+/// The bindings of the frame set (set 0), as the shaders number them (`shaders/common/`:
+/// frame.glsl, lights.glsl, meter.glsl and list_meter.glsl, clusters.glsl, shadows.glsl).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameBinding {
+    /// The frame uniform block ([`FrameUniforms`]).
+    Uniforms = 0,
+    /// The light array ([`GpuLight`]s after a count).
+    Lights = 1,
+    /// The auto-exposure meter and the light-list read counters.
+    Meter = 2,
+    /// The cluster grid and light lists (`render::clusters`).
+    ClusterLists = 3,
+    /// The shadow atlas with its compare sampler.
+    ShadowAtlas = 4,
+    /// Shadow matrices and tiles ([`ShadowUniforms`]).
+    ShadowUniforms = 5,
+    /// The spot-light cookie strip with its sampler.
+    Cookies = 6,
+}
+
+impl FrameBinding {
+    pub const ALL: [FrameBinding; 7] = [
+        FrameBinding::Uniforms,
+        FrameBinding::Lights,
+        FrameBinding::Meter,
+        FrameBinding::ClusterLists,
+        FrameBinding::ShadowAtlas,
+        FrameBinding::ShadowUniforms,
+        FrameBinding::Cookies,
+    ];
+
+    pub fn index(self) -> u32 {
+        self as u32
+    }
+
+    pub fn descriptor_type(self) -> vk::DescriptorType {
+        match self {
+            FrameBinding::Uniforms | FrameBinding::ShadowUniforms => vk::DescriptorType::UNIFORM_BUFFER,
+            FrameBinding::Lights | FrameBinding::Meter | FrameBinding::ClusterLists => {
+                vk::DescriptorType::STORAGE_BUFFER
+            }
+            FrameBinding::ShadowAtlas | FrameBinding::Cookies => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+        }
+    }
+
+    /// The stages that read it: the vertex stage reads the camera, the lights (volumes are
+    /// placed from them) and the shadow matrices (casters); the rest is fragment work.
+    fn stages(self) -> vk::ShaderStageFlags {
+        match self {
+            FrameBinding::Uniforms | FrameBinding::Lights | FrameBinding::ShadowUniforms => {
+                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT
+            }
+            _ => vk::ShaderStageFlags::FRAGMENT,
+        }
+    }
+
+    /// One descriptor of each binding's type per set, for a pool of `sets` frame sets.
+    fn pool_sizes(sets: u32) -> Vec<vk::DescriptorPoolSize> {
+        let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
+        for b in FrameBinding::ALL {
+            match sizes.iter_mut().find(|p| p.ty == b.descriptor_type()) {
+                Some(p) => p.descriptor_count += sets,
+                None => sizes.push(vk::DescriptorPoolSize { ty: b.descriptor_type(), descriptor_count: sets }),
+            }
+        }
+        sizes
+    }
+}
+
 /// Bytes before the light array in the lights buffer (the count, padded).
 const LIGHT_HEADER: usize = 16;
 
@@ -121,31 +190,19 @@ pub struct FrameSlot {
 }
 
 impl FrameSlot {
-    /// The frame set layout: uniforms, lights, exposure meter, cluster light lists, shadow
-    /// atlas, shadow uniforms, spot-light cookies.
+    /// The frame set layout: every [`FrameBinding`].
     pub fn set_layout(device: &Arc<Device>) -> gpu::Result<DescriptorSetLayout> {
-        let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        let binding = |i: u32, ty: vk::DescriptorType, stages: vk::ShaderStageFlags| {
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(i)
-                .descriptor_type(ty)
-                .descriptor_count(1)
-                .stage_flags(stages)
-        };
-        let storage = vk::DescriptorType::STORAGE_BUFFER;
-        DescriptorSetLayout::new(
-            device,
-            &[
-                binding(0, vk::DescriptorType::UNIFORM_BUFFER, all),
-                binding(1, storage, all),
-                binding(2, storage, vk::ShaderStageFlags::FRAGMENT),
-                binding(3, storage, vk::ShaderStageFlags::FRAGMENT),
-                binding(4, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
-                binding(5, vk::DescriptorType::UNIFORM_BUFFER, all),
-                binding(6, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
-            ],
-            "frame set layout",
-        )
+        let bindings: Vec<_> = FrameBinding::ALL
+            .iter()
+            .map(|b| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b.index())
+                    .descriptor_type(b.descriptor_type())
+                    .descriptor_count(1)
+                    .stage_flags(b.stages())
+            })
+            .collect();
+        DescriptorSetLayout::new(device, &bindings, "frame set layout")
     }
 
     pub fn new(
@@ -157,16 +214,8 @@ impl FrameSlot {
         shadow_atlas: &ShadowAtlas,
         cookies: &Cookies,
     ) -> gpu::Result<FrameSlot> {
-        let pool = DescriptorPool::new(
-            device,
-            1,
-            &[
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 2 },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 3 },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 2 },
-            ],
-            &format!("frame descriptor pool {index}"),
-        )?;
+        let pool =
+            DescriptorPool::new(device, 1, &FrameBinding::pool_sizes(1), &format!("frame descriptor pool {index}"))?;
         let light_capacity = lights.max(16);
         let cluster_capacity = 64;
         let slot = FrameSlot {
@@ -305,56 +354,42 @@ impl FrameSlot {
         ClusterLists::from_words(&words)
     }
 
-    /// Points the slot's descriptor set at its buffers (every binding, always).
+    /// Points the slot's descriptor set at its buffers and images: every binding, always
+    /// (lavapipe faults on a bound set with a binding never written).
     fn write_set(&self, device: &Device) {
-        let info = |b: &Buffer| [vk::DescriptorBufferInfo::default().buffer(b.raw).range(vk::WHOLE_SIZE)];
-        let (ubo, lights, meter, lists) =
-            (info(&self.ubo), info(&self.lights), info(&self.meter), info(&self.clusters));
-        let storage = vk::DescriptorType::STORAGE_BUFFER;
-        let buffers =
-            [(vk::DescriptorType::UNIFORM_BUFFER, &ubo), (storage, &lights), (storage, &meter), (storage, &lists)];
-        let writes: Vec<_> = buffers
+        let buffer = |b: &Buffer| [vk::DescriptorBufferInfo::default().buffer(b.raw).range(vk::WHOLE_SIZE)];
+        let image = |(view, sampler): (vk::ImageView, vk::Sampler)| {
+            [vk::DescriptorImageInfo::default()
+                .sampler(sampler)
+                .image_view(view)
+                .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
+        };
+        let (ubo, lights, meter, lists, shadow_ubo) = (
+            buffer(&self.ubo),
+            buffer(&self.lights),
+            buffer(&self.meter),
+            buffer(&self.clusters),
+            buffer(&self.shadow_ubo),
+        );
+        let (atlas, cookies) = (image(self.shadow_atlas), image(self.cookies));
+        let writes: Vec<_> = FrameBinding::ALL
             .iter()
-            .enumerate()
-            .map(|(binding, (ty, info))| {
-                vk::WriteDescriptorSet::default()
+            .map(|&b| {
+                let w = vk::WriteDescriptorSet::default()
                     .dst_set(self.set)
-                    .dst_binding(binding as u32)
-                    .descriptor_type(*ty)
-                    .buffer_info(&info[..])
+                    .dst_binding(b.index())
+                    .descriptor_type(b.descriptor_type());
+                match b {
+                    FrameBinding::Uniforms => w.buffer_info(&ubo),
+                    FrameBinding::Lights => w.buffer_info(&lights),
+                    FrameBinding::Meter => w.buffer_info(&meter),
+                    FrameBinding::ClusterLists => w.buffer_info(&lists),
+                    FrameBinding::ShadowUniforms => w.buffer_info(&shadow_ubo),
+                    FrameBinding::ShadowAtlas => w.image_info(&atlas),
+                    FrameBinding::Cookies => w.image_info(&cookies),
+                }
             })
             .collect();
-        let shadow_ubo = info(&self.shadow_ubo);
-        let atlas = [vk::DescriptorImageInfo::default()
-            .sampler(self.shadow_atlas.1)
-            .image_view(self.shadow_atlas.0)
-            .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
-        let mut writes = writes;
-        writes.push(
-            vk::WriteDescriptorSet::default()
-                .dst_set(self.set)
-                .dst_binding(4)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .image_info(&atlas),
-        );
-        writes.push(
-            vk::WriteDescriptorSet::default()
-                .dst_set(self.set)
-                .dst_binding(5)
-                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                .buffer_info(&shadow_ubo),
-        );
-        let cookies = [vk::DescriptorImageInfo::default()
-            .sampler(self.cookies.1)
-            .image_view(self.cookies.0)
-            .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
-        writes.push(
-            vk::WriteDescriptorSet::default()
-                .dst_set(self.set)
-                .dst_binding(6)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .image_info(&cookies),
-        );
         device.update_descriptor_sets(&writes);
     }
 }
@@ -368,4 +403,50 @@ fn cluster_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Resu
 fn lights_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<Buffer> {
     let size = (LIGHT_HEADER + capacity * std::mem::size_of::<GpuLight>()) as u64;
     Buffer::new(device, size, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu, &format!("lights {slot}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::FrameBinding;
+
+    /// Every set-0 declaration in the shaders' common files names the binding and type that
+    /// [`FrameBinding`] gives it.
+    #[test]
+    fn frame_bindings_follow_the_shaders() {
+        let files = [
+            ("frame.glsl", include_str!("../../shaders/common/frame.glsl")),
+            ("lights.glsl", include_str!("../../shaders/common/lights.glsl")),
+            ("meter.glsl", include_str!("../../shaders/common/meter.glsl")),
+            ("list_meter.glsl", include_str!("../../shaders/common/list_meter.glsl")),
+            ("clusters.glsl", include_str!("../../shaders/common/clusters.glsl")),
+            ("shadows.glsl", include_str!("../../shaders/common/shadows.glsl")),
+        ];
+        let mut seen = Vec::new();
+        for (file, text) in files {
+            for line in text.lines().filter(|l| l.contains("set = 0, binding = ")) {
+                let n: u32 = line
+                    .split("binding = ")
+                    .nth(1)
+                    .unwrap()
+                    .split(|c: char| !c.is_ascii_digit())
+                    .next()
+                    .unwrap()
+                    .parse()
+                    .unwrap();
+                let b =
+                    FrameBinding::ALL.iter().find(|b| b.index() == n).unwrap_or_else(|| panic!("{file}: binding {n}"));
+                let ty = match b.descriptor_type() {
+                    ash::vk::DescriptorType::UNIFORM_BUFFER => " uniform ",
+                    ash::vk::DescriptorType::STORAGE_BUFFER => " buffer ",
+                    _ => " uniform sampler",
+                };
+                let sampler = line.contains(" uniform sampler");
+                assert!(line.contains(ty) && (sampler == (ty == " uniform sampler")), "{file}: {line:?} is not {b:?}");
+                seen.push(*b);
+            }
+        }
+        for b in FrameBinding::ALL {
+            assert!(seen.contains(&b), "no shader declares {b:?}");
+        }
+    }
 }

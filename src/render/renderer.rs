@@ -310,9 +310,7 @@ impl Renderer {
             eye: self.view.camera.position,
             extent,
             scene_lights: self.view.lights.len(),
-            clusters: (s.renderer == super::RendererKind::Deferred
-                && (s.light_volumes == LightVolumes::Clustered || !self.scene.translucent.is_empty()))
-            .then_some(s.clusters),
+            clusters: None,
             samples: s.msaa,
             msaa_shading: s.msaa_shading,
         }
@@ -320,7 +318,10 @@ impl Renderer {
 
     /// Writes frame slot `slot`'s uniforms, lights and parameters.
     fn update_frame_data(&mut self, slot: usize, extent: vk::Extent2D) -> gpu::Result<()> {
-        let params = self.frame_params(extent);
+        let mut params = self.frame_params(extent);
+        if self.passes.iter().any(|p| p.reads_cluster_lists(&params)) {
+            params.clusters = Some(self.settings.clusters);
+        }
         let mut shadow = ShadowFrame::default();
         let mut prep = PrepareCtx { view: &self.view, scene: &self.scene, extent, shadow: &mut shadow };
         for pass in &mut self.passes {

@@ -126,6 +126,13 @@ pub trait Pass {
     /// the frame's maps).
     fn prepare(&mut self, _ctx: &mut PrepareCtx) {}
 
+    /// Whether a frame recorded with `params` reads the cluster light lists (set 0's
+    /// [`ClusterLists`](super::frame::FrameBinding::ClusterLists)): the frame bins its lights
+    /// only when some pass does.
+    fn reads_cluster_lists(&self, _params: &super::frame::FrameParams) -> bool {
+        false
+    }
+
     /// The frame size changed: rebuild what depends on the attachments (descriptor sets).
     fn resize(&mut self, _ctx: &mut SizeCtx) -> gpu::Result<()> {
         Ok(())

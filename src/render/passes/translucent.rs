@@ -21,6 +21,8 @@ pub struct Translucent {
     faces: [Pipeline; 2],
     /// Samples that passed the depth test (the deferred subpass only).
     counter: Option<Counter>,
+    /// Translucent surfaces to draw, looping over their cluster lists (forward+).
+    reads_lists: bool,
 }
 
 impl Translucent {
@@ -63,7 +65,8 @@ impl Translucent {
             faces("translucent back faces", vk::CullModeFlags::FRONT)?,
             faces("translucent front faces", vk::CullModeFlags::BACK)?,
         ];
-        Ok(Translucent { bulbs, faces, counter })
+        let reads_lists = cluster_lists && !ctx.scene.translucent.is_empty();
+        Ok(Translucent { bulbs, faces, counter, reads_lists })
     }
 
     /// A small emissive sphere at every point and spot light.
@@ -101,6 +104,11 @@ impl Translucent {
 }
 
 impl Pass for Translucent {
+    /// Forward+: every translucent draw loops over its pixel's cluster list.
+    fn reads_cluster_lists(&self, _params: &super::super::frame::FrameParams) -> bool {
+        self.reads_lists
+    }
+
     fn record(&self, enc: &Encoder, frame: &FrameCtx) {
         // G-buffer views and the heat map show what the G-buffer and lights hold.
         let view = frame.params.debug_view;

@@ -234,6 +234,10 @@ fn draw_volumes_instanced(enc: &Encoder, frame: &FrameCtx) {
 }
 
 impl Pass for Lighting {
+    fn reads_cluster_lists(&self, params: &super::super::frame::FrameParams) -> bool {
+        params.light_volumes == crate::settings::LightVolumes::Clustered
+    }
+
     fn resize(&mut self, ctx: &mut SizeCtx) -> gpu::Result<()> {
         let (device, targets) = (ctx.device, ctx.targets);
         let n = self.targets;
