@@ -554,3 +554,47 @@ fn deferred_matches_forward_where_view_space_normals_point_away_from_the_camera(
     assert_deferred_matches_forward(&gpu, "normals-facing-forward", &scene, &[&dark], Preset::Compact);
     gpu.finish();
 }
+
+/// The stencil method gives each light of a batch its own stencil bit (8 per batch, 7 beside
+/// MSAA's edge bit). A light shades exactly the samples its own bit marks, whatever its
+/// place in the batch: with the light order reversed every light changes bit and batch, and
+/// each light's shaded-sample count (its occlusion query) stays exactly the same.
+#[test]
+fn each_light_shades_what_its_own_stencil_bit_marks() {
+    let gpu = Gpu::new();
+    // 20 point lights: three batches of 8 (two of 7 and one of 6 with the edge bit).
+    let lights: Vec<Light> = builtin::random_lights(20, 7)
+        .into_iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let (LightKind::Point { position, .. } | LightKind::Spot { position, .. }) = l.kind else {
+                panic!("random lights are points and spots")
+            };
+            point(position, l.color, 2.0 + 0.15 * i as f32)
+        })
+        .collect();
+    for msaa in [1, 4] {
+        let settings = Settings {
+            light_volumes: LightVolumes::Stencil,
+            msaa,
+            msaa_shading: vkdefer::render::MsaaShading::Edges,
+            stats: true,
+            counters: true,
+            ..Default::default()
+        };
+        let counts = |lights: Vec<Light>| {
+            let f = gpu.render(&settings, &stage(lights), W, H);
+            f.stats.expect("stats on").shaded_per_light
+        };
+        let forward = counts(lights.clone());
+        let mut reversed = counts(lights.iter().rev().copied().collect());
+        reversed.reverse();
+        assert_eq!(forward.len(), 20);
+        let lit = forward.iter().filter(|&&c| c > 0).count();
+        assert!(lit >= 15, "msaa {msaa}: only {lit} of 20 lights shaded anything: {forward:?}");
+        let distinct: std::collections::HashSet<u64> = forward.iter().copied().collect();
+        assert!(distinct.len() >= 15, "msaa {msaa}: the lights' counts must tell them apart: {forward:?}");
+        assert_eq!(forward, reversed, "msaa {msaa}: per-light shaded samples depend on the light's stencil bit");
+    }
+    gpu.finish();
+}
