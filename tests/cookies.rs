@@ -157,3 +157,65 @@ fn deferred_matches_forward_with_a_cookie() {
     assert!(changed.differing > 500 && changed.max > 40, "the cookie changes too little: {} pixels", changed.differing);
     gpu.finish();
 }
+
+/// Every wall pixel in the cone is lit by the cookie texel its point projects to, to within
+/// about one of the image's 256 texels: a linear ramp (red along the image's x, green along
+/// its y) stored linear, so the bilinear sample at the analytic image position is the ramp's
+/// value there, and the lit/unlit ratio per channel reads the position back; a cookie read
+/// two texels off fails.
+#[test]
+fn each_wall_point_reads_the_cookie_texel_it_projects_to() {
+    let gpu = Gpu::new();
+    let (w, h) = (240, 160);
+    let size = 256u32;
+    let ramp = |t: f32| ((t * size as f32 - 0.5) / (size - 1) as f32).clamp(0.0, 1.0);
+    let mut rgba = Vec::new();
+    for y in 0..size {
+        for x in 0..size {
+            rgba.extend([(x * 255 / (size - 1)) as u8, (y * 255 / (size - 1)) as u8, 255, 255]);
+        }
+    }
+    let image = TextureData { name: "ramp cookie".into(), width: size, height: size, rgba, srgb: false };
+    let mut with = scene(false);
+    with.cookies.push(Cookie { light: 0, image });
+    let st = Settings { capture: true, ..Default::default() };
+    let lit = gpu.render(&st, &with, w, h);
+    let plain = gpu.render(&st, &scene(false), w, h);
+    let accum = |f: &RenderedFrame, x, y| rgba16f(f.capture("accum").expect("accum captured"), x, y);
+    let peak = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| accum(&plain, x, y)[0]);
+    let peak = peak.fold(0.0, f32::max);
+    // 8-bit storage (sRGB-encoded, decoded before filtering) and half floats: measured
+    // worst 0.0051, i.e. 1.3/255. A cookie read one texel off moves every value by 1/255.
+    const TEXEL_TOLERANCE: f32 = 2.0 / 255.0;
+    let (mut n, mut within, mut worst) = (0, 0, 0.0f32);
+    for y in 0..h {
+        for x in 0..w {
+            let off = accum(&plain, x, y);
+            if off[0] < peak * 0.2 {
+                continue;
+            }
+            let (o, d) = with.camera.ray(x as f32, y as f32, w, h);
+            let p = o + d * (-o.z / d.z);
+            let q = p - POSITION;
+            let t = OUTER_DEG.to_radians().tan();
+            let (s, u) = (q.x / (-q.z * t) * 0.5 + 0.5, -q.y / (-q.z * t) * 0.5 + 0.5);
+            if !(0.02..0.98).contains(&s) || !(0.02..0.98).contains(&u) {
+                continue;
+            }
+            let on = accum(&lit, x, y);
+            // One texel of the ramp is 1/255; 8-bit storage and half floats add a little.
+            for (got, want) in [(on[0] / off[0], ramp(s)), (on[1] / off[1], ramp(u))] {
+                let err = (got - want).abs();
+                worst = worst.max(err);
+                n += 1;
+                if err <= TEXEL_TOLERANCE {
+                    within += 1;
+                }
+            }
+        }
+    }
+    eprintln!("ramp cookie: {within} of {n} channel values within a texel; worst {:.4}", worst);
+    assert!(n > 2000, "too few cone pixels on the wall: {}", n / 2);
+    assert!(within * 100 >= n * 99, "{within} of {n} channel values within a texel (worst {worst:.4})");
+    gpu.finish();
+}
