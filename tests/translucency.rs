@@ -133,3 +133,26 @@ fn translucent_light_lists_keep_every_light_that_reaches() {
     assert!(lit > 500, "the lights reach the sphere ({lit} lit pixels)");
     gpu.finish();
 }
+
+/// Both faces of a translucent surface are lit: its normal faces the viewer. A quad seen
+/// from the front with a light in front of it, and seen from behind with the light behind
+/// it (the mirror image), has the same centre; the light must add to it, or the comparison
+/// proves nothing.
+#[test]
+fn both_faces_of_a_translucent_quad_are_lit_from_the_viewer_s_side() {
+    let gpu = Gpu::new();
+    let centre_lit = |side: f32, light: bool, r: RendererKind| {
+        let mut s = quad_scene(Vec3::new(0.0, 0.0, 4.0 * side), false, &[(0.0, Vec3::ONE, 0.5)]);
+        if light {
+            s.lights.push(common::point(Vec3::new(0.0, 0.0, 1.5 * side), Vec3::ONE, 4.0));
+        }
+        centre(&gpu, &s, r)
+    };
+    for r in [RendererKind::Deferred, RendererKind::Forward] {
+        let (front, back) = (centre_lit(1.0, true, r), centre_lit(-1.0, true, r));
+        let unlit = centre_lit(1.0, false, r);
+        assert!((front - unlit).min_element() > 0.2, "{r:?}: the light adds too little: {front} vs {unlit}");
+        assert!((front - back).abs().max_element() < 2e-3, "{r:?}: front {front}, back {back}");
+    }
+    gpu.finish();
+}
