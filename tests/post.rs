@@ -250,6 +250,32 @@ fn bloom_spreads_a_bright_pixel_with_the_intensity_of_its_energy() {
     let halo_energy = sum_rgb(top) * 4.0 * intensity / levels;
     let want = intensity * (value - threshold);
     assert!((halo_energy - want).abs() < 0.03 * want, "halo energy {halo_energy}, want {want}");
+    // The tonemap pass adds exactly that: around the pixel (black in the accumulation) the
+    // final image (tonemap none, exposure 1) is a bilinear tap of the top level times
+    // intensity / levels, wherever it is well above 8-bit sRGB steps (0.0004 at 0.005).
+    let (tw, th) = (top.width as i32, top.height as i32);
+    let texel = |x: i32, y: i32| rgba16f(top, x.clamp(0, tw - 1) as u32, y.clamp(0, th - 1) as u32)[1];
+    let bilinear = |px: u32, py: u32| {
+        let (fx, fy) = ((px as f32 + 0.5) / w as f32 * tw as f32 - 0.5, (py as f32 + 0.5) / h as f32 * th as f32 - 0.5);
+        let (x0, y0) = (fx.floor() as i32, fy.floor() as i32);
+        let (ax, ay) = (fx - x0 as f32, fy - y0 as f32);
+        let row = |y| texel(x0, y) * (1.0 - ax) + texel(x0 + 1, y) * ax;
+        row(y0) * (1.0 - ay) + row(y0 + 1) * ay
+    };
+    let mut compared = 0;
+    for py in lit[0].1 - 8..=lit[0].1 + 8 {
+        for px in lit[0].0 - 8..=lit[0].0 + 8 {
+            let want = bilinear(px, py) * intensity / levels;
+            if (px, py) == lit[0] || !(0.003..0.9).contains(&want) {
+                continue;
+            }
+            let got = vkdefer::render::srgb_to_linear(on.image.get_pixel(px, py)[1] as f32 / 255.0);
+            assert!((got - want).abs() <= 0.0005 + 0.03 * want, "({px},{py}): halo {got}, want {want}");
+            compared += 1;
+        }
+    }
+    assert!(compared >= 8, "only {compared} halo pixels to compare");
+    eprintln!("bloom: {compared} halo pixels equal the scaled top level");
     // The final image: brighter around the pixel, fading with distance.
     let off = gpu.render(&Settings { bloom: BloomSettings::default(), ..bloom(threshold, intensity) }, &s, w, h);
     let (x, y) = lit[0];
