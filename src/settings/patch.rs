@@ -319,6 +319,23 @@ mod tests {
     }
 
     #[test]
+    fn exposure_is_a_number_or_auto() {
+        let parse = |v: &str| toml::from_str::<SettingsPatch>(&format!("exposure = {v}")).map(|p| p.exposure);
+        assert_eq!(parse("2").unwrap(), Some(Exposure::Fixed(2.0)), "a whole number is a fixed exposure");
+        assert_eq!(parse("0.5").unwrap(), Some(Exposure::Fixed(0.5)));
+        assert_eq!(parse("\"auto\"").unwrap(), Some(Exposure::Auto));
+        for bad in ["\"bright\"", "true", "[1]", "{ a = 1 }"] {
+            assert!(parse(bad).unwrap_err().to_string().contains(EXPOSURE_MUST), "{bad}");
+        }
+        // A value of a kind the visitor has no case for falls back to serde's message, which
+        // says what was expected.
+        let e = serde_json::from_str::<Exposure>("null").unwrap_err().to_string();
+        assert!(e.contains("a positive number or \"auto\""), "{e}");
+        let e = serde_json::from_str::<SizeChoice>("null").unwrap_err().to_string();
+        assert!(e.contains("a whole number of texels or \"auto\""), "{e}");
+    }
+
+    #[test]
     fn every_limit_is_checked_at_both_ends() {
         let key = |p: SettingsPatch| p.validate().err().map(|e| (e.key, e.message));
         let count = |set: fn(&mut SettingsPatch, i64), range: &std::ops::RangeInclusive<u32>| {
@@ -351,6 +368,25 @@ mod tests {
         for n in [0, 3, 16, -4] {
             assert_eq!(key(SettingsPatch { msaa: Some(n), ..Default::default() }).map(|k| k.0), Some("msaa"));
         }
+        for n in [1, 2, 4, 8] {
+            assert_eq!(key(SettingsPatch { msaa: Some(n), ..Default::default() }), None, "msaa {n}");
+        }
+        for v in [f32::NAN, f32::INFINITY] {
+            for (p, k) in [
+                (SettingsPatch { ssao_radius: Some(v), ..Default::default() }, "ssao_radius"),
+                (SettingsPatch { bloom_intensity: Some(v), ..Default::default() }, "bloom_intensity"),
+                (SettingsPatch { bloom_threshold: Some(v), ..Default::default() }, "bloom_threshold"),
+            ] {
+                assert_eq!(key(p), Some((k, format!("{k} must be a finite number"))), "{v}");
+            }
+        }
+        for v in [f32::NAN, f32::NEG_INFINITY] {
+            assert_eq!(
+                key(SettingsPatch { background: Some([0.1, v, 0.0]), ..Default::default() }),
+                Some(("background", "background must be 3 finite numbers".into()))
+            );
+        }
+        assert_eq!(key(SettingsPatch { background: Some([0.0, 0.0, 0.0]), ..Default::default() }), None, "black");
         assert_eq!(
             key(SettingsPatch { exposure: Some(Exposure::Fixed(0.0)), ..Default::default() }).map(|k| k.0),
             Some("exposure")
