@@ -272,7 +272,7 @@ fn light_maps(
 #[cfg(test)]
 mod tests {
     use super::cache::{overlap, rect_key};
-    use super::layout::BLOCK_CELLS;
+    use super::layout::{BLOCK_CELLS, FACE_CELLS};
     use super::select::screen_halvings;
     use super::*;
     use crate::scene::Light;
@@ -311,6 +311,44 @@ mod tests {
         // One point light, no sun: its six faces at full size need one and a half blocks.
         let l = AtlasLayout::for_scene(&settings, &[point]).expect("a layout");
         assert_eq!((l.cascades, l.blocks, l.extent().width, l.extent().height), (0, 2, 1024, 512));
+    }
+
+    /// The blocks for the point and spot maps hold the budget's worst mix at full size (a
+    /// spot: one block, a point light's six half-block faces: one and a half), at most a
+    /// row of four; tiles number the cascades, then spots, then six faces per point light.
+    #[test]
+    fn layout_blocks_hold_the_budget_s_worst_mix() {
+        let sun = Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0);
+        let point = Light { shadows: true, ..Light::point(Vec3::ZERO, Vec3::ONE, 1.0, Default::default()) };
+        let spot = spot_at(Vec3::ZERO, 1.0);
+        let layout = |budget: u32, lights: &[Light]| {
+            let settings =
+                ShadowSettings { enabled: true, budget, size: ShadowSize::Texels(256), ..Default::default() };
+            AtlasLayout::for_scene(&settings, lights)
+        };
+        // Spots only: a block each, up to the budget.
+        let l = layout(4, &[spot; 4]).expect("spots");
+        assert_eq!((l.spots, l.points, l.blocks, l.budget()), (4, 0, 4, 4));
+        let l = layout(3, &[spot; 4]).expect("spots");
+        assert_eq!((l.spots, l.blocks, l.budget()), (3, 2 * 3 / 2, 3));
+        // One spot and four points under a budget of two: the worst mix is two points (three
+        // blocks), not a spot and a point (two and a half, rounded up to three as well), and
+        // never more points than the budget.
+        let l = layout(2, &[spot, point, point, point, point]).expect("mixed");
+        assert_eq!((l.spots, l.points, l.blocks, l.budget()), (1, 2, 3, 2));
+        assert_eq!(l.tiles(), 1 + 6 * 2);
+        assert_eq!(l.first_face(), 1);
+        // With the sun: its cascades come first.
+        let l = layout(4, &[sun, spot, spot, point, point, point]).expect("all kinds");
+        assert_eq!((l.cascades, l.spots, l.points), (4, 2, 3));
+        assert_eq!((l.first_face(), l.tiles()), (4 + 2, 4 + 2 + 6 * 3));
+        // A sun that casts no shadow has no cascades; nothing left to shadow: no atlas.
+        let dark_sun = Light { shadows: false, ..sun };
+        assert_eq!(layout(4, &[dark_sun, spot]).expect("the spot").cascades, 0);
+        assert_eq!(layout(4, &[dark_sun]), None);
+        assert_eq!(layout(0, &[point, spot]), None, "a budget of 0 shadows no point or spot light");
+        // A cube face is half a block per side, so a block holds four faces.
+        assert_eq!(FACE_CELLS * 2, BLOCK_CELLS);
     }
 
     /// Largest first along the Z-order curve: power-of-two squares of any mix fill the
