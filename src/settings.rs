@@ -699,6 +699,35 @@ mod tests {
         assert_eq!(DebugView::VARIANTS.len(), DebugView::ALL.len());
     }
 
+    /// Which views decode the G-buffer, which replace the lights, which show shadows, and
+    /// what each needs switched on: the table the renderer and the demo rely on.
+    #[test]
+    fn debug_views_say_what_they_draw_and_need() {
+        use DebugView as V;
+        let g = [V::Albedo, V::Normal, V::Specular, V::Depth, V::Position];
+        let replaces = [V::Ao, V::Complex, V::ShadowCascades, V::ShadowAtlas];
+        for v in DebugView::ALL {
+            assert_eq!(v.shows_gbuffer(), g.contains(&v), "{v:?}");
+            assert_eq!(v.replaces_lighting(), g.contains(&v) || replaces.contains(&v), "{v:?}");
+            assert_eq!(v.shows_shadows(), matches!(v, V::ShadowCascades | V::ShadowAtlas), "{v:?}");
+        }
+        let plain = Settings::default();
+        let mut on = Settings { msaa: 4, ..Settings::default() };
+        (on.ssao.enabled, on.bloom.enabled, on.shadows.enabled) = (true, true, true);
+        let forward = Settings { renderer: RendererKind::Forward, ..on.clone() };
+        for v in DebugView::ALL {
+            let needs = matches!(v, V::Ao | V::Bloom | V::Complex | V::ShadowCascades | V::ShadowAtlas);
+            assert_eq!(v.requirement(&plain).is_some(), needs, "{v:?} with everything off");
+            assert_eq!(v.requirement(&on), None, "{v:?} with everything on");
+            let deferred_only = needs && v != V::Bloom;
+            assert_eq!(v.requirement(&forward).is_some(), deferred_only, "{v:?} with the forward renderer");
+            if let Some(m) = v.requirement(&plain) {
+                assert!(m.contains("need") && m.contains("--"), "{v:?}: {m}");
+            }
+        }
+        assert_eq!(V::ALL.map(|v| v.next()).map(|v| v as usize), std::array::from_fn(|i| (i + 1) % V::ALL.len()));
+    }
+
     #[test]
     fn auto_msaa_shading_is_all_on_a_cpu_and_edges_on_a_gpu() {
         assert_eq!(MsaaShading::Auto.resolve(true), MsaaShading::All);

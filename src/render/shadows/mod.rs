@@ -347,6 +347,11 @@ mod tests {
         assert_eq!(layout(4, &[dark_sun, spot]).expect("the spot").cascades, 0);
         assert_eq!(layout(4, &[dark_sun]), None);
         assert_eq!(layout(0, &[point, spot]), None, "a budget of 0 shadows no point or spot light");
+        // Blocks in rows of four, 256 texels each.
+        for (b, x, y) in [(0, 0, 0), (3, 768, 0), (4, 0, 256), (6, 512, 256), (9, 256, 512)] {
+            assert_eq!(l.block(b).offset, vk::Offset2D { x, y }, "block {b}");
+            assert_eq!(l.block(b).extent, vk::Extent2D { width: 256, height: 256 });
+        }
         // A cube face is half a block per side, so a block holds four faces.
         assert_eq!(FACE_CELLS * 2, BLOCK_CELLS);
     }
