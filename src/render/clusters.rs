@@ -316,6 +316,36 @@ mod tests {
     use crate::render::lights::pack_light;
     use crate::scene::{Attenuation, Camera, Light, LightKind};
 
+    /// A grid of 4 slices from depth 2 with scale 1: slice k holds depths 2·e^k .. 2·e^(k+1)
+    /// (slice 0 also everything nearer), by hand.
+    fn hand_grid() -> Grid {
+        Grid { tiles_x: 3, tiles_y: 2, slices: 4, tile_px: 16, near: 2.0, scale: 1.0 }
+    }
+
+    #[test]
+    fn slices_and_clusters_by_hand() {
+        let g = hand_grid();
+        let at = |k: f32| 2.0 * k.exp();
+        assert_eq!(g.slice_of(0.5), Some(0), "nearer than the first slice's end");
+        assert_eq!(g.slice_of(at(0.5)), Some(0));
+        assert_eq!(g.slice_of(at(1.5)), Some(1));
+        assert_eq!(g.slice_of(at(3.5)), Some(3));
+        assert_eq!(g.slice_of(at(4.5)), None, "beyond the last slice");
+        // Tiles: x / 16 and y / 16, clamped to the grid; cluster (slice · 2 + ty) · 3 + tx.
+        assert_eq!(g.cluster_of((0.5, 0.5), at(0.5)), Some(0));
+        assert_eq!(g.cluster_of((40.5, 20.5), at(1.5)), Some((2 + 1) * 3 + 2));
+        assert_eq!(g.cluster_of((1e6, 1e6), at(3.5)), Some((3 * 2 + 1) * 3 + 2), "clamped to the last tile");
+        assert_eq!(g.cluster_of((0.5, 0.5), at(4.5)), None);
+        assert_eq!(g.clusters(), 3 * 2 * 4);
+        // Each slice's bounds hold its depths, grown by the margin and no more.
+        for k in 0..4 {
+            let (start, end) = g.slice_depths(k);
+            let (lo, hi) = (if k == 0 { 0.0 } else { at(k as f32) }, at(k as f32 + 1.0));
+            assert!(start <= lo && start >= lo * (1.0 - 2.0 * MARGIN), "slice {k} starts at {start}, not {lo}");
+            assert!(end >= hi && end <= hi * (1.0 + 2.0 * MARGIN), "slice {k} ends at {end}, not {hi}");
+        }
+    }
+
     fn point(p: Vec3, r: f32) -> Light {
         Light {
             kind: LightKind::Point {
@@ -327,6 +357,74 @@ mod tests {
             intensity: 1.0,
             shadows: false,
         }
+    }
+
+    /// Every cluster that holds a point inside a light's sphere lists the light: points
+    /// sampled through each cluster's whole volume (5 x 5 across its tile, 5 depths through
+    /// its slice), not only on a depth field, so a tile rectangle or slice range that drops a
+    /// cluster the sphere reaches is found.
+    #[test]
+    fn every_cluster_a_sphere_reaches_lists_it() {
+        let cam = Camera::default();
+        let (w, h) = (96, 64);
+        let proj = cam.projection(w as f32 / h as f32);
+        let mut seed = 11u32;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
+            (seed >> 8) as f32 / (1u32 << 24) as f32
+        };
+        // View space: in front of the camera, some crossing the screen's edges.
+        let lights: Vec<Light> = (0..40)
+            .map(|_| point(Vec3::new(rnd() * 10.0 - 5.0, rnd() * 6.0 - 3.0, -0.5 - rnd() * 12.0), 0.3 + rnd() * 2.0))
+            .collect();
+        let gpu: Vec<GpuLight> = lights.iter().map(|l| pack_light(l, &Mat4::IDENTITY)).collect();
+        let lists = bin(&gpu, &proj, w, h, cam.near, ClusterGrid { tile_px: 8, slices: 16 });
+        let g = lists.grid;
+        let (px, py) = (proj.x_axis.x, proj.y_axis.y);
+        let mut reached = 0;
+        for k in 0..g.slices {
+            let (d0, d1) = (g.near * (k as f32 / g.scale).exp(), g.near * ((k + 1) as f32 / g.scale).exp());
+            let d0 = if k == 0 { cam.near } else { d0 };
+            for ty in 0..g.tiles_y {
+                for tx in 0..g.tiles_x {
+                    let c = ((k * g.tiles_y + ty) * g.tiles_x + tx) as usize;
+                    let list = lists.list(c);
+                    for (li, l) in lights.iter().enumerate() {
+                        let LightKind::Point { position, radius: Some(r), .. } = l.kind else { unreachable!() };
+                        let inside = (0..125).any(|i| {
+                            let (a, b, d) = ((i % 5) as f32 / 4.0, ((i / 5) % 5) as f32 / 4.0, (i / 25) as f32 / 4.0);
+                            let x = ((tx as f32 + a) * 8.0).min(w as f32) / w as f32 * 2.0 - 1.0;
+                            let y = ((ty as f32 + b) * 8.0).min(h as f32) / h as f32 * 2.0 - 1.0;
+                            let depth = d0 + (d1 - d0) * d;
+                            Vec3::new(x / px * depth, y / py * depth, -depth).distance(position) < r * 0.999
+                        });
+                        if inside {
+                            reached += 1;
+                            assert!(list.contains(&(li as u32)), "cluster ({tx}, {ty}, {k}) misses light {li}");
+                        }
+                    }
+                }
+            }
+        }
+        assert!(reached > 500, "only {reached} cluster-light pairs reached");
+    }
+
+    /// The slices end where the farthest light's sphere does (nothing beyond it is lit);
+    /// without lights the grid spans twice the near plane.
+    #[test]
+    fn the_slices_reach_the_farthest_light() {
+        let cam = Camera::default();
+        let view = Mat4::IDENTITY; // lights given in view space
+        let proj = cam.projection(1.5);
+        let grid = ClusterGrid { tile_px: 16, slices: 8 };
+        let end = |g: &Grid| g.near * (g.slices as f32 / g.scale).exp();
+        let lights = [point(Vec3::new(0.0, 0.0, -10.0), 2.0), point(Vec3::new(1.0, 0.0, -4.0), 1.0)];
+        let gpu: Vec<GpuLight> = lights.iter().map(|l| pack_light(l, &view)).collect();
+        let g = bin(&gpu, &proj, 96, 64, 0.1, grid).grid;
+        assert!((end(&g) - 12.0).abs() < 12e-3, "last slice ends at {}, the far light at 12", end(&g));
+        assert_eq!(g.near, FIRST_SLICE);
+        let g = bin(&[], &proj, 96, 64, 0.1, grid).grid;
+        assert!((g.near - 0.1).abs() < 1e-6 && (end(&g) - 0.2).abs() < 2e-4, "no lights: {} .. {}", g.near, end(&g));
     }
 
     /// Every pixel of a dense depth grid finds every light whose sphere (or cone) holds its
