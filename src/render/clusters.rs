@@ -362,7 +362,7 @@ mod tests {
     /// Every cluster that holds a point inside a light's sphere lists the light: points
     /// sampled through each cluster's whole volume (5 x 5 across its tile, 5 depths through
     /// its slice), not only on a depth field, so a tile rectangle or slice range that drops a
-    /// cluster the sphere reaches is found.
+    /// cluster the sphere reaches is found; and the lists hold little more than that.
     #[test]
     fn every_cluster_a_sphere_reaches_lists_it() {
         let cam = Camera::default();
@@ -407,6 +407,10 @@ mod tests {
             }
         }
         assert!(reached > 500, "only {reached} cluster-light pairs reached");
+        // Conservative, but only by the sphere-box test's slack: 1923 listed against 1693
+        // reached here; listing the whole tile rectangle of each sphere would be 2608.
+        let listed = lists.indices.len();
+        assert!(listed * 10 <= reached * 13, "{listed} entries listed for {reached} reached: the lists are loose");
     }
 
     /// The slices end where the farthest light's sphere does (nothing beyond it is lit);
