@@ -87,3 +87,42 @@ pub(super) fn ortho_tile(centre: Vec3, radius: f32, dir: Vec3, size: u32, bounds
     let cull = Cull::Ortho { rotation, min, max: min + 2.0 * radius };
     (proj * rotation, texel, cull)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::scene_gpu::MeshRange;
+
+    fn draw(centre: Vec3, radius: f32) -> Draw {
+        Draw { material: 0, centre, radius, mesh: MeshRange::default(), push: bytemuck::Zeroable::zeroed() }
+    }
+
+    /// The bounds of the draws' spheres, by hand; without draws a unit box around the origin.
+    #[test]
+    fn scene_bounds_hold_every_draw_s_sphere() {
+        let draws = [draw(Vec3::new(1.0, 2.0, 3.0), 0.5), draw(Vec3::new(-4.0, 0.0, 1.0), 2.0)];
+        assert_eq!(scene_bounds(&draws), (Vec3::new(-6.0, -2.0, -1.0), Vec3::new(1.5, 2.5, 3.5)));
+        assert_eq!(scene_bounds(&draws[..1]), (Vec3::new(0.5, 1.5, 2.5), Vec3::new(1.5, 2.5, 3.5)));
+        assert_eq!(scene_bounds(&[]), (Vec3::splat(-1.0), Vec3::splat(1.0)));
+    }
+
+    /// Corner i takes hi on the axes of its set bits (x: 1, y: 2, z: 4).
+    #[test]
+    fn corners_by_their_bits() {
+        let c = corners((Vec3::new(-1.0, -2.0, -3.0), Vec3::new(1.0, 2.0, 3.0)));
+        assert_eq!(c[0], Vec3::new(-1.0, -2.0, -3.0));
+        assert_eq!(c[1], Vec3::new(1.0, -2.0, -3.0));
+        assert_eq!(c[2], Vec3::new(-1.0, 2.0, -3.0));
+        assert_eq!(c[4], Vec3::new(-1.0, -2.0, 3.0));
+        assert_eq!(c[7], Vec3::new(1.0, 2.0, 3.0));
+    }
+
+    /// +Y unless the direction is within about 8° of vertical (either way), then +Z.
+    #[test]
+    fn up_is_not_parallel_to_the_light() {
+        assert_eq!(up_for(Vec3::new(1.0, -1.0, 0.0)), Vec3::Y);
+        assert_eq!(up_for(Vec3::new(0.0, -5.0, 0.1)), Vec3::Z, "not normalised: still near vertical");
+        assert_eq!(up_for(Vec3::new(0.0, 5.0, 0.1)), Vec3::Z);
+        assert_eq!(up_for(Vec3::new(0.0, 1.0, 0.2)), Vec3::Y, "11° from vertical");
+    }
+}
