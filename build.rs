@@ -11,7 +11,7 @@
 //! * `msaa` in the `// variants:` line adds a variant with `MSAA` defined (key suffix
 //!   `#msaa`, after the cookies'), `per-sample` one with `MSAA` + `PER_SAMPLE`
 //!   (`#msaa-sample`), the per-sample shading of MSAA complex pixels; `msaa-only` compiles
-//!   the `#msaa` variant alone. The words combine: `// variants: cookies msaa per-sample`.
+//!   the `#msaa` variant alone, `per-sample-only` the `#msaa-sample` one alone. The words combine: `// variants: cookies msaa per-sample`.
 //! * A compile error fails the build with `shaders/<file>:<line>: <message>`.
 //! * `OUT_DIR/shaders.rs` holds a table of `(key, bytes)` the crate embeds.
 
@@ -179,6 +179,9 @@ fn msaa_variants(text: &str) -> Vec<Msaa> {
     let words = variant_words(text);
     if words.contains(&"msaa-only") {
         return vec![Msaa::On];
+    }
+    if words.contains(&"per-sample-only") {
+        return vec![Msaa::PerSample];
     }
     let mut v = vec![Msaa::Off];
     if words.contains(&"msaa") {

@@ -334,7 +334,7 @@ choice_str!(Antialias);
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum MsaaShading {
-    /// The faster choice for the device ([`MsaaShading::resolve`]): `all` on a CPU device
+    /// The faster choice for the device ([`MsaaShading::resolve`]): `list` on a CPU device
     /// (lavapipe), `edges` on a GPU.
     #[default]
     Auto,
@@ -343,19 +343,24 @@ pub enum MsaaShading {
     Edges,
     /// Every sample of every pixel (the comparison baseline).
     All,
+    /// The lighting runs single-sampled, once per pixel, and lists the complex pixels; a
+    /// multisampled compose subpass copies each pixel's light into its samples and shades
+    /// the listed pixels per sample (one point each, drawn indirectly).
+    List,
 }
 
 impl MsaaShading {
-    /// `Auto` made concrete for a device. A CPU rasterizer shades every sample: lavapipe
-    /// runs a fragment shader that reads multisampled input attachments once per sample even
-    /// at the per-pixel rate (measured: the lighting floor with 400 extra ALU steps costs 5.7x
-    /// its single-sampled time when it reads them, 1.5x when it does not), so shading once
-    /// per pixel saves nothing there, and the edge mark and the second, stencil-tested
-    /// full-screen draw of `edges` are pure cost. A GPU gets `edges` (not measured: no GPU
-    /// was available).
+    /// `Auto` made concrete for a device. A CPU rasterizer gets `list`: lavapipe runs a
+    /// fragment shader that reads multisampled input attachments once per sample even at
+    /// the per-pixel rate of a multisampled subpass (measured: the lighting floor with 400
+    /// extra ALU steps costs 5.7x its single-sampled time when it reads them, 1.5x when it
+    /// does not), so only a single-sampled lighting subpass shades a pixel once there; at
+    /// 1280x720 the list's frame measured 0.5x the `all` frame and 0.3x the `edges` one. A
+    /// GPU gets `edges`, the classic design for hardware whose per-pixel rate is one
+    /// invocation (not measured: no GPU was available).
     pub fn resolve(self, cpu: bool) -> MsaaShading {
         match self {
-            MsaaShading::Auto if cpu => MsaaShading::All,
+            MsaaShading::Auto if cpu => MsaaShading::List,
             MsaaShading::Auto => MsaaShading::Edges,
             other => other,
         }
@@ -363,23 +368,27 @@ impl MsaaShading {
 }
 
 impl Choice for MsaaShading {
-    const VARIANTS: &'static [Self] = &[MsaaShading::Auto, MsaaShading::Edges, MsaaShading::All];
+    const VARIANTS: &'static [Self] = &[MsaaShading::Auto, MsaaShading::Edges, MsaaShading::All, MsaaShading::List];
     fn name(self) -> &'static str {
         match self {
             MsaaShading::Auto => "auto",
             MsaaShading::Edges => "edges",
             MsaaShading::All => "all",
+            MsaaShading::List => "list",
         }
     }
     fn help(self) -> &'static str {
         match self {
             MsaaShading::Auto => {
-                "The default: all on a CPU device such as lavapipe (which runs a shader reading the multisampled G-buffer per sample anyway), edges on a GPU"
+                "The default: list on a CPU device such as lavapipe (which runs a shader reading the multisampled G-buffer per sample in a multisampled subpass), edges on a GPU"
             }
             MsaaShading::Edges => {
                 "Per sample only where the samples differ (edge pixels, marked in a stencil bit); once elsewhere"
             }
             MsaaShading::All => "Every sample of every pixel (the baseline edge detection is compared with)",
+            MsaaShading::List => {
+                "Lighting once per pixel in a single-sampled subpass that lists the edge pixels; those are then shaded per sample"
+            }
         }
     }
 }
@@ -729,10 +738,10 @@ mod tests {
     }
 
     #[test]
-    fn auto_msaa_shading_is_all_on_a_cpu_and_edges_on_a_gpu() {
-        assert_eq!(MsaaShading::Auto.resolve(true), MsaaShading::All);
+    fn auto_msaa_shading_is_the_list_on_a_cpu_and_edges_on_a_gpu() {
+        assert_eq!(MsaaShading::Auto.resolve(true), MsaaShading::List);
         assert_eq!(MsaaShading::Auto.resolve(false), MsaaShading::Edges);
-        for chosen in [MsaaShading::Edges, MsaaShading::All] {
+        for chosen in [MsaaShading::Edges, MsaaShading::All, MsaaShading::List] {
             assert_eq!((chosen.resolve(true), chosen.resolve(false)), (chosen, chosen));
         }
         assert_eq!(Settings::default().msaa_shading, MsaaShading::Auto);

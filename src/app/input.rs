@@ -6,7 +6,7 @@ use super::{State, FRAMES_IN_FLIGHT};
 use anyhow::Result;
 use ash::vk;
 use std::path::PathBuf;
-use vkdefer::render::{Antialias, DebugView, LightVolumes, Output, Preset, Renderer, Settings};
+use vkdefer::render::{Antialias, DebugView, LightVolumes, MsaaShading, Output, Preset, Renderer, Settings};
 use winit::keyboard::KeyCode;
 
 pub const KEYS: &str =
@@ -15,7 +15,7 @@ pub const KEYS: &str =
   8 light volumes (wireframe), 9 light heat map (lights per pixel), 0 ambient occlusion (SSAO term),
   - bloom buffer, Tab next view (then MSAA complex pixels, shadow cascades, shadow atlas; the AO, bloom, complex-pixel and shadow views switch their effect on),
   O toggles SSAO, B toggles bloom, L toggles light bulbs, H toggles shadows, X toggles auto exposure, T next tonemap operator, [ and ] exposure down/up (compensation with auto),
-  G next G-buffer preset, V next light-volume method, F toggles FXAA, M next MSAA sample count, Space pause lights, F1 shows/hides the overlay,
+  G next G-buffer preset, V next light-volume method, F toggles FXAA, M next MSAA sample count, N next MSAA shading (edges, all, list), Space pause lights, F1 shows/hides the overlay,
   F12 screenshot, Esc quit";
 
 impl State {
@@ -144,6 +144,14 @@ impl State {
                 }
                 let what = format!("MSAA {}x", settings.msaa);
                 self.rebuild(settings, &what)?;
+            }
+            KeyCode::KeyN if !repeat => {
+                let settings = self.renderer.settings().clone();
+                let order = [MsaaShading::Edges, MsaaShading::All, MsaaShading::List];
+                let i = order.iter().position(|m| *m == settings.msaa_shading).unwrap_or(0);
+                let msaa_shading = order[(i + 1) % order.len()];
+                let what = format!("MSAA shading {}", msaa_shading);
+                self.rebuild(Settings { msaa_shading, ..settings }, &what)?;
             }
             KeyCode::KeyF if !repeat => {
                 let aa = match self.renderer.settings().aa {

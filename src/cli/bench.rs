@@ -138,7 +138,7 @@ pub fn measure(device: &Arc<Device>, base: &Settings, scene: &Scene, cfg: &Bench
 
 /// With `--msaa-sweep`: what each multisampled deferred row's lighting pass costs beyond the
 /// same method's single-sampled row, and that per pixel it lights per sample (the complex
-/// pixels with `edges`, every pixel with `all`). Empty without such pairs.
+/// pixels with `edges` and `list`, every pixel with `all`). Empty without such pairs.
 pub fn msaa_summary(rows: &[Row]) -> String {
     let lighting = |r: &Row| r.passes.iter().find(|(n, _)| n == "lighting").map(|(_, v)| *v);
     let base = |r: &Row| r.method.split(" msaa").next().unwrap_or_default().to_string();
@@ -153,7 +153,7 @@ pub fn msaa_summary(rows: &[Row]) -> String {
         if out.is_empty() {
             let _ = writeln!(
                 out,
-                "\nlighting beyond --msaa 1, per pixel lit per sample (edges: the complex pixels; all: every pixel)"
+                "\nlighting beyond --msaa 1, per pixel lit per sample (edges, list: the complex pixels; all: every pixel)"
             );
             let _ = writeln!(
                 out,
@@ -366,13 +366,13 @@ pub(crate) fn bench_cmd(args: &BenchArgs) -> Result<()> {
         }
         None => vec![(base.clone(), f.src.lights)],
     };
-    // --msaa-sweep: every run at each sample count (and every-sample shading beside edges).
+    // --msaa-sweep: every run at each sample count (and every-sample and list shading beside edges).
     let runs: Vec<(Settings, usize)> = if args.msaa_sweep.is_empty() {
         runs
     } else {
         let shadings = |m: u32, s: &Settings| {
             if m > 1 && s.renderer == RendererKind::Deferred {
-                vec![MsaaShading::Edges, MsaaShading::All]
+                vec![MsaaShading::Edges, MsaaShading::All, MsaaShading::List]
             } else {
                 vec![MsaaShading::Edges]
             }

@@ -151,6 +151,10 @@ pub struct FrameCounts {
     /// Caster samples that passed the shadow pass's depth test (occlusion query).
     #[serde(default)]
     pub shadow_fragments: u64,
+    /// MSAA complex pixels (their samples see different surfaces): those `--msaa-shading
+    /// list` shades per sample in the compose subpass.
+    #[serde(default)]
+    pub complex_pixels: u64,
 }
 
 impl FrameCounts {
@@ -173,6 +177,7 @@ impl FrameCounts {
             forward_list_entries: s.forward_list_entries,
             shadow_texels: s.shadow_texels_rendered,
             shadow_fragments: s.shadow_samples,
+            complex_pixels: s.complex_pixels,
         }
     }
 
@@ -190,6 +195,7 @@ impl FrameCounts {
         forward_list_entries: 0,
         shadow_texels: 0,
         shadow_fragments: 0,
+        complex_pixels: 0,
     };
 }
 
@@ -423,6 +429,7 @@ fn subpass_traffic(f: Frame, index: usize, rows: &mut [AttachmentTraffic]) {
             (times(counts.ambient_fragments, u64::from(plan.raster_samples(index).max(1))), 0, lighting_fragments)
         }
         K::Resolve => (counts.resolve_fragments, 0, counts.resolve_fragments),
+        K::Compose => return compose_traffic(f, index, rows),
         K::Post(_) => (0, 0, 0),
     };
     if subpass.post().is_some() {
@@ -472,6 +479,12 @@ fn subpass_traffic(f: Frame, index: usize, rows: &mut [AttachmentTraffic]) {
             1
         };
         row.read_bytes = row.read_bytes.saturating_add(times(input_reads, bytes).saturating_mul(samples));
+        if lighting && plan.settings.msaa_list {
+            // The complex-pixel classification reads every sample of every pixel.
+            let n = plan.attachments.get(i as usize).map_or(1, |a| u64::from(a.samples.max(1)));
+            let pixels = u64::from(width) * u64::from(height);
+            row.read_bytes = row.read_bytes.saturating_add(times(pixels, bytes).saturating_mul(n));
+        }
     }
     if let Some((i, _)) = subpass.depth {
         let (Some((depth, stencil)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { return };
@@ -487,6 +500,39 @@ fn subpass_traffic(f: Frame, index: usize, rows: &mut [AttachmentTraffic]) {
             row.read_bytes = row.read_bytes.saturating_add(times(counts.mark_fragments, depth)).saturating_add(marked);
             row.write_bytes = row.write_bytes.saturating_add(marked);
         }
+    }
+}
+
+/// The compose subpass (`--msaa-shading list`): every sample of the accumulation written
+/// from its pixel's single-sampled value (read once per pixel), then every sample of each
+/// complex pixel shaded again: its G-buffer, depth and sampled images read and its
+/// accumulation sample written once more.
+fn compose_traffic(f: Frame, index: usize, rows: &mut [AttachmentTraffic]) {
+    let Frame { plan, width, height, counts } = f;
+    let subpass = &plan.subpasses[index];
+    let pixels = u64::from(width) * u64::from(height);
+    let samples = u64::from(plan.raster_samples(index).max(1));
+    let complex = counts.complex_pixels.saturating_mul(samples);
+    let mut add = |i: u32, read: u64, write: u64, sampled: u64| {
+        let (Some(a), Some(row)) = (plan.attachments.get(i as usize), rows.get_mut(i as usize)) else { return };
+        let (main, stencil) = aspect_bytes(a.format);
+        let bytes = if a.slot == Slot::Depth { main } else { main.saturating_add(stencil) };
+        row.read_bytes = row.read_bytes.saturating_add(times(read, bytes));
+        row.write_bytes = row.write_bytes.saturating_add(times(write, bytes));
+        row.sample_bytes = row.sample_bytes.saturating_add(times(sampled, bytes));
+    };
+    for &(i, _) in &subpass.colors {
+        add(i, 0, pixels.saturating_mul(samples).saturating_add(complex), 0);
+    }
+    for &(i, _, _) in &subpass.inputs {
+        let single = plan.attachments.get(i as usize).is_some_and(|a| a.samples <= 1);
+        add(i, if single { pixels } else { complex }, 0, 0);
+    }
+    if let Some((i, _)) = subpass.depth {
+        add(i, complex, 0, 0);
+    }
+    for &i in &subpass.samples {
+        add(i, 0, 0, complex);
     }
 }
 
@@ -636,6 +682,7 @@ pub(crate) mod tests {
             capture: false,
             shadow_atlas: atlas,
             samples,
+            msaa_list: false,
         })
     }
 

@@ -53,6 +53,12 @@ pub struct PlanSettings {
     /// single-sampled LDR image; passes that sample the multisampled images read them with
     /// `texelFetch` per sample.
     pub samples: u32,
+    /// `samples > 1`, and (deferred) the LIGHTING subpass runs single-sampled, once per
+    /// pixel, into [`Slot::PixelAccum`], its depth/stencil the geometry subpass's depth
+    /// resolve ([`Slot::PixelDepth`], sample 0), and lists the complex pixels; a multisampled
+    /// COMPOSE subpass copies each pixel into its samples and shades the listed pixels per
+    /// sample (`--msaa-shading list`).
+    pub msaa_list: bool,
 }
 
 /// The shadow atlas format: depth only, so it can be sampled with a LINEAR compare filter
@@ -78,6 +84,11 @@ pub enum Slot {
     Ldr,
     /// Every shadow map of the frame, one tile each (fixed size, owned by the renderer).
     ShadowAtlas,
+    /// `PlanSettings::msaa_list`: the single-sampled accumulation the lighting writes.
+    PixelAccum,
+    /// `PlanSettings::msaa_list`: sample 0 of depth/stencil (the geometry subpass's depth
+    /// resolve), the lighting subpass's depth test and stencil.
+    PixelDepth,
 }
 
 #[derive(Clone, Debug)]
@@ -142,6 +153,9 @@ pub enum SubpassKind {
     Translucent,
     /// The forward reference renderer: every light per fragment (plus bulbs and translucency).
     ForwardReference,
+    /// `PlanSettings::msaa_list`: the single-sampled lighting into the multisampled
+    /// accumulation, then the listed complex pixels per sample.
+    Compose,
     /// Tonemap of the accumulation (an input attachment) into the LDR target.
     Resolve,
     /// A full-screen post pass sampling earlier passes' images.
@@ -155,7 +169,7 @@ impl SubpassKind {
         match self {
             SubpassKind::Shadow => "shadow",
             SubpassKind::Geometry => "geometry",
-            SubpassKind::Lighting => "lighting",
+            SubpassKind::Lighting | SubpassKind::Compose => "lighting",
             SubpassKind::Translucent | SubpassKind::ForwardReference => "forward",
             SubpassKind::Resolve => "resolve",
             SubpassKind::Post(PostKind::Ssao | PostKind::SsaoBlur) => "ssao",
@@ -178,6 +192,9 @@ pub struct SubpassPlan {
     /// (attachment index, layout, aspect)
     pub inputs: Vec<(u32, vk::ImageLayout, vk::ImageAspectFlags)>,
     pub depth: Option<(u32, vk::ImageLayout)>,
+    /// A single-sampled attachment the multisampled depth/stencil resolves into (sample 0 of
+    /// depth and stencil) at the end of the subpass.
+    pub depth_resolve: Option<u32>,
     /// Attachments of earlier passes this subpass samples (combined image samplers).
     pub samples: Vec<u32>,
 }
@@ -196,6 +213,7 @@ impl SubpassPlan {
             .map(|c| c.1)
             .or(self.inputs.iter().find(|i| i.0 == a).map(|i| i.1))
             .or(self.depth.filter(|d| d.0 == a).map(|d| d.1))
+            .or((self.depth_resolve == Some(a)).then_some(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL))
     }
 
     /// The post effect of a full-screen post subpass.
@@ -307,7 +325,10 @@ fn dep(
 /// * EXTERNAL → each later subpass in `sampling` (that samples an earlier pass's image, e.g.
 ///   the shadow atlas in the lighting subpass): as EXTERNAL → 0, the earlier passes' writes
 ///   before its fragment shader reads (and before its attachments' first loads).
-fn chain_dependencies(n: u32, sampling: &[u32]) -> Vec<vk::SubpassDependency2<'static>> {
+/// * i → `composing` (the compose subpass, `PlanSettings::msaa_list`): the complex-pixel
+///   list the lighting subpass's fragment shaders append to, before the compose subpass
+///   reads its count (indirect draw) and its pixels (vertex shader); not by region.
+fn chain_dependencies(n: u32, sampling: &[u32], composing: Option<u32>) -> Vec<vk::SubpassDependency2<'static>> {
     use vk::AccessFlags as A;
     let ext = vk::SUBPASS_EXTERNAL;
     let last = n - 1;
@@ -339,6 +360,13 @@ fn chain_dependencies(n: u32, sampling: &[u32]) -> Vec<vk::SubpassDependency2<'s
             COLOR_OUT | TESTS | FRAG,
             all_att | A::SHADER_READ,
         ));
+    }
+    if let Some(c) = composing.filter(|&c| c > 0) {
+        let stages = vk::PipelineStageFlags::DRAW_INDIRECT | vk::PipelineStageFlags::VERTEX_SHADER;
+        deps.push(
+            dep(c - 1, c, FRAG, A::SHADER_WRITE, stages, A::INDIRECT_COMMAND_READ | A::SHADER_READ)
+                .dependency_flags(vk::DependencyFlags::empty()),
+        );
     }
     for i in 0..n {
         let (dst, access) = (transfer | FRAG | TESTS | COLOR_OUT, A::TRANSFER_READ | A::SHADER_READ | all_att);
@@ -383,6 +411,7 @@ impl Builder {
             colors: vec![],
             inputs: vec![],
             depth: None,
+            depth_resolve: None,
             samples: vec![],
         });
         self.subpasses.last_mut().expect("just pushed")
@@ -431,7 +460,7 @@ impl Builder {
     ) -> PassAttachment {
         use vk::ImageLayout as L;
         let slot = self.attachments[a as usize].slot;
-        let is_depth = slot == Slot::Depth;
+        let is_depth = matches!(slot, Slot::Depth | Slot::PixelDepth);
         let written_before = pos > 0;
         let used_after = attached.get(pos + 1).is_some() || sampled.iter().any(|&q| q > p);
         let captured = self.captured(s, a) && attached.len() == pos + 1;
@@ -439,9 +468,11 @@ impl Builder {
         // the shadow pass clears the tiles it renders): loaded from the layout the frames
         // leave it in.
         let persistent = slot == Slot::ShadowAtlas;
+        // The compose subpass writes every sample of the accumulation it starts.
+        let composed = subs.iter().find(|sp| sp.references(a)).is_some_and(|sp| sp.kind == SubpassKind::Compose);
         let load = if written_before || persistent {
             vk::AttachmentLoadOp::LOAD
-        } else if matches!(slot, Slot::Accum | Slot::Depth | Slot::ShadowAtlas) {
+        } else if matches!(slot, Slot::Accum | Slot::PixelAccum | Slot::Depth | Slot::ShadowAtlas) && !composed {
             vk::AttachmentLoadOp::CLEAR
         } else {
             vk::AttachmentLoadOp::DONT_CARE
@@ -488,7 +519,9 @@ impl Builder {
     /// copied to a buffer).
     fn captured(&self, s: &PlanSettings, a: u32) -> bool {
         let at = &self.attachments[a as usize];
-        s.capture && at.samples == 1 && !matches!(at.slot, Slot::Output | Slot::Ldr | Slot::ShadowAtlas)
+        s.capture
+            && at.samples == 1
+            && !matches!(at.slot, Slot::Output | Slot::Ldr | Slot::ShadowAtlas | Slot::PixelAccum | Slot::PixelDepth)
     }
 
     /// Image usages follow from the references, captures and stores.
@@ -499,7 +532,7 @@ impl Builder {
             if sp.colors.iter().any(|c| c.0 == a) {
                 usage |= U::COLOR_ATTACHMENT;
             }
-            if sp.depth.is_some_and(|d| d.0 == a) {
+            if sp.depth.is_some_and(|d| d.0 == a) || sp.depth_resolve == Some(a) {
                 usage |= U::DEPTH_STENCIL_ATTACHMENT;
             }
             if sp.inputs.iter().any(|x| x.0 == a) {
@@ -534,6 +567,7 @@ impl Builder {
             let subs = &self.subpasses[range.clone()];
             let sampling: Vec<u32> =
                 subs.iter().enumerate().filter(|(_, sp)| !sp.samples.is_empty()).map(|(i, _)| i as u32).collect();
+            let composing = subs.iter().position(|sp| sp.kind == SubpassKind::Compose).map(|i| i as u32);
             let mut list = Vec::new();
             for a in 0..n_att {
                 let Some(pos) = attached[a].iter().position(|&q| q == p) else { continue };
@@ -549,7 +583,7 @@ impl Builder {
                 attachments: list,
                 first_subpass: range.start,
                 subpass_count: range.len(),
-                dependencies: chain_dependencies(range.len() as u32, &sampling),
+                dependencies: chain_dependencies(range.len() as u32, &sampling, composing),
                 shift,
                 fixed,
             });
@@ -596,6 +630,13 @@ impl Plan {
         let up: Vec<u32> =
             (1..levels).map(|k| b.att(Slot::BloomUp(k), format!("bloom.up.{k}"), s.accum_format, k)).collect();
         let ldr = s.fxaa.then(|| b.att(Slot::Ldr, "ldr", vk::Format::R8G8B8A8_SRGB, 0));
+        // --msaa-shading list: the single-sampled accumulation and depth/stencil of the lighting.
+        let pixel = (deferred && s.msaa_list).then(|| {
+            (
+                b.att(Slot::PixelAccum, "accum.pixel", s.accum_format, 0),
+                b.att(Slot::PixelDepth, "depth.pixel", s.depth_format, 0),
+            )
+        });
         let tonemapped = ldr.unwrap_or(OUTPUT);
         let ds_read = L::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL;
         // Sampled by every subpass that shades with lights.
@@ -617,6 +658,7 @@ impl Plan {
             let g = b.subpass("geometry", SubpassKind::Geometry);
             g.colors = gb.iter().map(|&a| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect();
             g.depth = Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
+            g.depth_resolve = pixel.map(|p| p.1);
             if let Some((raw, ao)) = ao {
                 let normals = s.gbuffer.normal_targets().iter().map(|&i| gb[i]);
                 let samples: Vec<u32> = std::iter::once(DEPTH).chain(normals).collect();
@@ -624,12 +666,26 @@ impl Plan {
                 b.post("ssao_blur", PostKind::SsaoBlur, ao, &[raw, DEPTH]);
                 b.pass("lighting");
             }
+            let gb_inputs: Vec<_> = gb
+                .iter()
+                .map(|&a| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR))
+                .chain(std::iter::once((DEPTH, ds_read, vk::ImageAspectFlags::DEPTH)))
+                .collect();
+            let (lit, lit_depth) = pixel.unwrap_or((ACCUM, DEPTH));
+            let lit_samples: Vec<u32> = ao.map(|(_, ao)| ao).into_iter().chain(shadow.iter().copied()).collect();
             let l = b.subpass("lighting", SubpassKind::Lighting);
-            l.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
-            l.inputs = gb.iter().map(|&a| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR)).collect();
-            l.inputs.push((DEPTH, ds_read, vk::ImageAspectFlags::DEPTH));
-            l.depth = Some((DEPTH, ds_read));
-            l.samples = ao.map(|(_, ao)| ao).into_iter().chain(shadow.iter().copied()).collect();
+            l.colors = vec![(lit, L::COLOR_ATTACHMENT_OPTIMAL)];
+            l.inputs = gb_inputs.clone();
+            l.depth = Some((lit_depth, ds_read));
+            l.samples = lit_samples.clone();
+            if let Some((pixel_accum, _)) = pixel {
+                let c = b.subpass("compose", SubpassKind::Compose);
+                c.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
+                c.inputs = gb_inputs;
+                c.inputs.push((pixel_accum, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR));
+                c.depth = Some((DEPTH, ds_read));
+                c.samples = lit_samples;
+            }
             if s.forward_subpass {
                 let f = b.subpass("forward", SubpassKind::Translucent);
                 f.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
@@ -745,15 +801,42 @@ impl Plan {
                 (colors, inputs, depth)
             })
             .collect();
+        // Sample 0 of depth and stencil (the one resolve mode every device has for both).
+        let resolve_refs: Vec<Option<vk::AttachmentReference2<'static>>> = self.subpasses[p.subpasses()]
+            .iter()
+            .map(|s| {
+                s.depth_resolve.map(|a| {
+                    vk::AttachmentReference2::default()
+                        .attachment(local(a))
+                        .layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
+                        .aspect_mask(vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL)
+                })
+            })
+            .collect();
+        let mut resolves: Vec<Option<vk::SubpassDescriptionDepthStencilResolve>> = resolve_refs
+            .iter()
+            .map(|r| {
+                r.as_ref().map(|r| {
+                    vk::SubpassDescriptionDepthStencilResolve::default()
+                        .depth_resolve_mode(vk::ResolveModeFlags::SAMPLE_ZERO)
+                        .stencil_resolve_mode(vk::ResolveModeFlags::SAMPLE_ZERO)
+                        .depth_stencil_resolve_attachment(r)
+                })
+            })
+            .collect();
         let subpasses: Vec<_> = refs
             .iter()
-            .map(|(colors, inputs, depth)| {
+            .zip(resolves.iter_mut())
+            .map(|((colors, inputs, depth), resolve)| {
                 let mut d = vk::SubpassDescription2::default()
                     .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
                     .color_attachments(colors)
                     .input_attachments(inputs);
                 if let Some(depth) = depth {
                     d = d.depth_stencil_attachment(depth);
+                }
+                if let Some(resolve) = resolve {
+                    d = d.push_next(resolve);
                 }
                 d
             })

@@ -119,6 +119,7 @@ impl Renderer {
             capture: settings.capture,
             shadow_atlas: AtlasLayout::for_scene(&settings.shadows, &scene.lights).map(|l| l.extent()),
             samples: settings.msaa,
+            msaa_list: settings.msaa > 1 && settings.msaa_shading == super::MsaaShading::List,
         }))
     }
 
@@ -425,7 +426,7 @@ impl Renderer {
         let slot = &self.slots[slot];
         let params = slot.params.as_ref().expect("prepare_frame before record_frame");
         let sized = self.sized.as_ref().expect("attach_swapchain / render first");
-        let frame = FrameCtx { slot, params, scene: &self.scene };
+        let frame = FrameCtx { slot, params, scene: &self.scene, targets: &sized.targets };
         let queries = slot.queries.as_ref();
         if let Some(q) = queries {
             q.reset(enc);
@@ -434,16 +435,17 @@ impl Renderer {
         if let Some(q) = queries {
             q.timestamp(enc, 0);
         }
+        sized.targets.reset_complex_list(enc);
         let bg = params.background;
         for (pi, pass) in self.plan.passes.iter().enumerate() {
             let clears: Vec<vk::ClearValue> = pass
                 .attachments
                 .iter()
                 .map(|a| match self.plan.attachments[a.attachment as usize].slot {
-                    plan::Slot::Accum => {
+                    plan::Slot::Accum | plan::Slot::PixelAccum => {
                         vk::ClearValue { color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] } }
                     }
-                    plan::Slot::Depth => {
+                    plan::Slot::Depth | plan::Slot::PixelDepth => {
                         vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } }
                     }
                     _ => vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } },

@@ -45,6 +45,9 @@ pub struct FrameStats {
     pub msaa_samples: u32,
     /// MSAA pixels whose samples differ (the edge mark; lit per sample), counters on.
     pub complex_pixels: u64,
+    /// `--msaa-shading list`: geometry samples of the complex pixels the compose subpass
+    /// shaded again, one each (occlusion query), counters on.
+    pub complex_samples_shaded: u64,
     /// CPU milliseconds spent binning the lights into the cluster lists (0 without lists).
     pub cluster_bin_ms: f64,
     pub lights: usize,

@@ -1,8 +1,9 @@
 //! Size-dependent attachments of a plan: images, views and one framebuffer per pass.
 
 use super::plan::{Plan, Slot};
-use crate::vk::{self as gpu, Device, Framebuffer, Image, ImageDesc, ImageView};
+use crate::vk::{self as gpu, Buffer, Device, Framebuffer, Image, ImageDesc, ImageView};
 use ash::vk;
+use gpu_allocator::MemoryLocation;
 use std::sync::Arc;
 
 /// The attachments of one plan at one size. The output image is owned here when
@@ -15,7 +16,15 @@ pub struct Targets {
     pub depth_input: ImageView,
     /// The shadow atlas's view (the renderer owns the fixed-size atlas; null without one).
     shadow_atlas: vk::ImageView,
+    /// `--msaa-shading list`: the complex pixels the lighting subpass lists (a
+    /// `VkDrawIndirectCommand` of points, then one packed pixel per point, room for every
+    /// pixel), drawn per sample by the compose subpass. Reset before each frame
+    /// ([`Targets::reset_complex_list`]).
+    pub complex_list: Option<Buffer>,
 }
+
+/// Bytes before the pixels of [`Targets::complex_list`]: the indirect draw's parameters.
+pub const COMPLEX_LIST_HEADER: u64 = 16;
 
 impl Targets {
     pub fn new(
@@ -46,7 +55,36 @@ impl Targets {
         }
         let depth = images[super::plan::DEPTH as usize].as_ref().expect("depth is always owned");
         let depth_input = depth.aspect_view(vk::ImageAspectFlags::DEPTH, "depth input view")?;
-        Ok(Targets { extent, images, depth_input, shadow_atlas })
+        let complex_list = match plan.find(Slot::PixelAccum) {
+            Some(_) => Some(Buffer::new(
+                device,
+                COMPLEX_LIST_HEADER + 4 * u64::from(extent.width) * u64::from(extent.height),
+                vk::BufferUsageFlags::STORAGE_BUFFER
+                    | vk::BufferUsageFlags::INDIRECT_BUFFER
+                    | vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuOnly,
+                "MSAA complex-pixel list",
+            )?),
+            None => None,
+        };
+        Ok(Targets { extent, images, depth_input, shadow_atlas, complex_list })
+    }
+
+    /// Empties the complex-pixel list before a frame: after the previous frame's indirect
+    /// draw and vertex reads, before this frame's fragment shaders append to it.
+    pub fn reset_complex_list(&self, enc: &gpu::Encoder) {
+        let Some(list) = &self.complex_list else { return };
+        use vk::{AccessFlags as A, PipelineStageFlags as S};
+        let before = vk::MemoryBarrier::default()
+            .src_access_mask(A::INDIRECT_COMMAND_READ | A::SHADER_READ)
+            .dst_access_mask(A::TRANSFER_WRITE);
+        enc.barrier(S::DRAW_INDIRECT | S::VERTEX_SHADER, S::TRANSFER, &[before], &[]);
+        // No points yet, one instance.
+        enc.update_buffer(list, &[0, 1, 0, 0]);
+        let after = vk::MemoryBarrier::default()
+            .src_access_mask(A::TRANSFER_WRITE)
+            .dst_access_mask(A::SHADER_READ | A::SHADER_WRITE);
+        enc.barrier(S::TRANSFER, S::FRAGMENT_SHADER, &[after], &[]);
     }
 
     pub fn image(&self, index: u32) -> Option<&Image> {

@@ -52,7 +52,7 @@
 //! tonemap = "aces"            # none | reinhard | aces
 //! aa = "fxaa"                 # none | fxaa
 //! msaa = 4                    # samples per pixel: 1 | 2 | 4 | 8 (what the device allows)
-//! msaa_shading = "edges"      # edges (per sample only at complex pixels) | all
+//! msaa_shading = "edges"      # auto | edges (per sample only at complex pixels) | all | list
 //! background = [0.02, 0.02, 0.04]
 //! exposure = 1.0              # or "auto": from the average log luminance
 //! ssao = true                 # screen-space ambient occlusion (deferred renderer)

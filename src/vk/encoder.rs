@@ -202,6 +202,13 @@ impl<'a> Encoder<'a> {
         unsafe { self.device.raw.cmd_draw(self.cmd, vertices, instances, first_vertex, first_instance) };
     }
 
+    /// One draw with the parameters (`VkDrawIndirectCommand`) at the start of `buffer`.
+    pub fn draw_indirect(&self, buffer: &Buffer) {
+        // SAFETY: inside a render pass with a pipeline bound; the buffer has INDIRECT_BUFFER
+        // usage and holds one command at offset 0.
+        unsafe { self.device.raw.cmd_draw_indirect(self.cmd, buffer.raw, 0, 1, 0) };
+    }
+
     pub fn draw_indexed(
         &self,
         indices: u32,
@@ -254,6 +261,13 @@ impl<'a> Encoder<'a> {
         unsafe {
             self.device.raw.cmd_pipeline_barrier(self.cmd, src, dst, vk::DependencyFlags::empty(), memory, &[], images)
         };
+    }
+
+    /// Writes `words` at the start of `buffer` (outside a render pass; TRANSFER_DST usage).
+    pub fn update_buffer(&self, buffer: &Buffer, words: &[u32]) {
+        assert!(words.len() * 4 <= buffer.size as usize && words.len() * 4 <= 65536);
+        // SAFETY: outside a render pass; the data fits the buffer and vkCmdUpdateBuffer's limit.
+        unsafe { self.device.raw.cmd_update_buffer(self.cmd, buffer.raw, 0, bytemuck::cast_slice(words)) };
     }
 
     /// Copies one aspect of mip 0 of `image` (in TRANSFER_SRC_OPTIMAL) into `buffer`.

@@ -7,6 +7,7 @@
 //! A new technique is a new file here, a new [`SubpassKind`] where the plan lists it, and one
 //! line in [`build`].
 
+mod compose;
 mod forward_reference;
 mod geometry;
 mod lighting;
@@ -99,6 +100,8 @@ pub struct FrameCtx<'a> {
     pub slot: &'a FrameSlot,
     pub params: &'a super::frame::FrameParams,
     pub scene: &'a SceneGpu,
+    /// The size-dependent attachments and buffers.
+    pub targets: &'a Targets,
 }
 
 impl FrameCtx<'_> {
@@ -157,6 +160,7 @@ pub fn build(ctx: &mut BuildCtx) -> gpu::Result<Box<dyn Pass>> {
         SubpassKind::Shadow => Box::new(shadow::Shadow::new(ctx)?),
         SubpassKind::Geometry => Box::new(geometry::Geometry::new(ctx)?),
         SubpassKind::Lighting => Box::new(lighting::Lighting::new(ctx)?),
+        SubpassKind::Compose => Box::new(compose::Compose::new(ctx)?),
         SubpassKind::Translucent => Box::new(translucent::Translucent::new(ctx)?),
         SubpassKind::ForwardReference => Box::new(forward_reference::ForwardReference::new(ctx)?),
         SubpassKind::Resolve => Box::new(resolve::Resolve::new(ctx)?),

@@ -18,7 +18,11 @@
 //! runs at two rates: once per pixel where the bit is clear (sample 0's attributes, the mean
 //! depth) and once per sample where it is set (`gl_SampleID`, sample-rate shading). The
 //! light-volume batches shrink to 7 lights, one stencil bit each beside the edge bit. With
-//! `--msaa-shading all` (what `auto` picks on a CPU device) there is one rate, per sample everywhere.
+//! `--msaa-shading all` there is one rate, per sample everywhere. With `--msaa-shading list`
+//! the subpass is single-sampled: one rate, once per pixel (sample 0's attributes, the mean
+//! depth, tested against sample 0's depth and stencil), and a full-screen draw lists the
+//! complex pixels for the compose subpass (`passes/compose.rs`), which shades them per
+//! sample.
 
 //!
 //! [`rates`] holds the rates and builds a pipeline per rate; this file holds the pass: the
@@ -30,6 +34,7 @@ mod fullscreen;
 mod rates;
 mod stencil;
 
+use super::compose::ComplexListSet;
 use super::{BuildCtx, FrameCtx, Pass, SizeCtx};
 use crate::render::frame::FrameSlot;
 use crate::render::plan::{self, Slot};
@@ -79,8 +84,10 @@ pub struct Lighting {
     backface: backface::Backface,
     fullscreen: fullscreen::Fullscreen,
     clustered: Clustered,
-    /// MSAA with edge detection: marks complex pixels in [`EDGE_BIT`].
+    /// MSAA with edge detection: marks complex pixels in [`EDGE_BIT`]; with the list: lists them.
     edge: Option<Pipeline>,
+    /// `--msaa-shading list`: the complex-pixel list (set 2) the edge draw appends to.
+    list: Option<ComplexListSet>,
     /// The debug view shader without the depth test, once per pixel (the shadow atlas view).
     atlas_view: Pipeline,
     /// `Settings::lighting_floor`: the floor draw that replaces the whole subpass.
@@ -102,13 +109,19 @@ impl Lighting {
         let device = ctx.device;
         // Input attachments in plan order (the G-buffer targets, then depth), then the AO texture.
         let targets = ctx.plan.subpasses[ctx.subpass].inputs.len() as u32 - 1;
-        let set_layout = input_set_layout(ctx, targets)?;
+        let set_layout = input_set_layout(ctx, targets, false)?;
+        let list = match ctx.plan.find(Slot::PixelAccum) {
+            Some(_) => Some(ComplexListSet::new(device)?),
+            None => None,
+        };
         // The debug view to show, and whether the clustered pass counts its list reads.
         let push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(8)];
-        let layout =
-            PipelineLayout::new(device, &[ctx.frame_layout.raw, set_layout.raw], &push, "lighting pipeline layout")?;
+        let mut sets = vec![ctx.frame_layout.raw, set_layout.raw];
+        sets.extend(list.as_ref().map(|l| l.layout.raw));
+        let layout = PipelineLayout::new(device, &sets, &push, "lighting pipeline layout")?;
         let samples = ctx.plan.raster_samples(ctx.subpass);
-        let rates = Rates::new(samples, ctx.settings.msaa_shading);
+        let input_samples = ctx.plan.attachments[plan::DEPTH as usize].samples;
+        let rates = Rates::new(samples, input_samples, ctx.settings.msaa_shading);
         let kit = Kit::new(ctx, layout.raw, &rates)?;
         let (ambient, debug_view) = (
             kit.full("ambient+directional", "lighting/ambient_directional.frag", false, BlendMode::Replace)?,
@@ -116,13 +129,20 @@ impl Lighting {
         );
         let (stencil, backface) = (stencil::Stencil::new(&kit)?, backface::Backface::new(&kit)?);
         let (fullscreen, clustered) = (fullscreen::Fullscreen::new(&kit)?, Clustered::new(&kit)?);
-        let edge = if rates.edges() { Some(edge_mark(&kit)?) } else { None };
+        let edge = if rates.edges() {
+            Some(edge_mark(&kit)?)
+        } else if list.is_some() {
+            Some(classify(&kit)?)
+        } else {
+            None
+        };
         let atlas_view = atlas_view(&kit)?;
         let wireframe = if device.caps.fill_mode_non_solid { Some(wireframe(&kit)?) } else { None };
-        let floor = if ctx.settings.lighting_floor { Some(floor(&kit, samples)?) } else { None };
+        let floor = if ctx.settings.lighting_floor { Some(floor(&kit, input_samples)?) } else { None };
         drop(kit);
         Ok(Lighting {
             edge_counter: rates.edges().then(|| ctx.queries.counter("msaa_edge_mark", false, true)),
+            list,
             ambient_counter: ctx.queries.counter("ambient_directional", true, true),
             lights_counter: ctx.queries.counter("point_spot_lights", true, false),
             directional_counter: ctx.queries.counter("extra_directional", true, false),
@@ -169,9 +189,11 @@ impl Lighting {
     }
 }
 
-/// The G-buffer input set: the targets and depth as input attachments, then the AO texture.
-fn input_set_layout(ctx: &BuildCtx, targets: u32) -> gpu::Result<DescriptorSetLayout> {
-    let bindings: Vec<_> = (0..=targets + 1)
+/// The G-buffer input set: the targets and depth as input attachments, then the AO texture
+/// (`pixel_accum`: then the single-sampled accumulation as an input, the compose subpass's).
+pub(super) fn input_set_layout(ctx: &BuildCtx, targets: u32, pixel_accum: bool) -> gpu::Result<DescriptorSetLayout> {
+    let last = targets + 1 + pixel_accum as u32;
+    let bindings: Vec<_> = (0..=last)
         .map(|i| {
             let ty = if i == targets + 1 {
                 vk::DescriptorType::COMBINED_IMAGE_SAMPLER
@@ -196,6 +218,42 @@ fn edge_mark(kit: &Kit) -> gpu::Result<Pipeline> {
     d.stencil = StencilMode::Mark;
     d.blend = BlendMode::NoColor;
     Pipeline::graphics(kit.ctx.device, &d)
+}
+
+/// `--msaa-shading list`: every pixel, sky included, lists itself when complex (full
+/// screen, depth test off, no colour).
+fn classify(kit: &Kit) -> gpu::Result<Pipeline> {
+    let key = kit.ctx.settings.gbuffer.shader("lighting/classify.frag") + "#msaa";
+    let fs = gpu::ShaderModule::new(kit.ctx.device, &key)?;
+    let mut d = kit.desc("MSAA complex-pixel list", Vertex::Fullscreen, Some(&fs));
+    d.blend = BlendMode::NoColor;
+    Pipeline::graphics(kit.ctx.device, &d)
+}
+
+/// The G-buffer input set's images at the current size: the targets and depth as input
+/// attachments, then the AO texture (a 1x1 white one with SSAO off: every binding is
+/// written).
+pub(super) fn gbuffer_inputs(
+    ctx: &SizeCtx,
+    targets: u32,
+) -> Vec<(vk::DescriptorType, vk::ImageView, vk::ImageLayout, vk::Sampler)> {
+    let input = vk::DescriptorType::INPUT_ATTACHMENT;
+    let none = vk::Sampler::null();
+    let mut images: Vec<_> = (0..targets)
+        .map(|i| {
+            let view = ctx.targets.image(plan::FIRST_GBUFFER + i).expect("G-buffer targets are owned").view.raw;
+            (input, view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, none)
+        })
+        .collect();
+    let depth_layout = vk::ImageLayout::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL;
+    images.push((input, ctx.targets.depth_input.raw, depth_layout, none));
+    let ao_view = match ctx.plan.find(Slot::Ao).and_then(|a| ctx.targets.image(a)) {
+        Some(ao) => ao.view.raw,
+        None => ctx.scene.materials.textures.white.view.raw,
+    };
+    let sampled = (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
+    images.push((sampled.0, ao_view, sampled.1, ctx.samplers.nearest.raw));
+    images
 }
 
 /// The shadow atlas view covers the window, sky included: no depth test, once per pixel.
@@ -239,7 +297,7 @@ impl Pass for Lighting {
     }
 
     fn resize(&mut self, ctx: &mut SizeCtx) -> gpu::Result<()> {
-        let (device, targets) = (ctx.device, ctx.targets);
+        let device = ctx.device;
         let n = self.targets;
         let pool = DescriptorPool::new(
             device,
@@ -251,26 +309,12 @@ impl Pass for Lighting {
             "G-buffer inputs descriptor pool",
         )?;
         let set = pool.allocate(&[self.set_layout.raw])?[0];
-        let input = vk::DescriptorType::INPUT_ATTACHMENT;
-        let none = vk::Sampler::null();
-        let mut images: Vec<_> = (0..n)
-            .map(|i| {
-                let view = targets.image(plan::FIRST_GBUFFER + i).expect("G-buffer targets are owned").view.raw;
-                (input, view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, none)
-            })
-            .collect();
-        let depth_layout = vk::ImageLayout::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL;
-        images.push((input, targets.depth_input.raw, depth_layout, none));
-        // The blurred AO, or a 1x1 white texture with SSAO off (every binding is written).
-        let ao_view = match ctx.plan.find(Slot::Ao).and_then(|a| targets.image(a)) {
-            Some(ao) => ao.view.raw,
-            None => ctx.scene.materials.textures.white.view.raw,
-        };
-        let sampled = (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
-        images.push((sampled.0, ao_view, sampled.1, ctx.samplers.nearest.raw));
-        device.write_image_set(set, &images);
+        device.write_image_set(set, &gbuffer_inputs(ctx, n));
         if let Some(old) = self.inputs.replace(Inputs { _pool: pool, set }) {
             ctx.retired.retire(old);
+        }
+        if let Some(list) = &mut self.list {
+            list.resize(ctx)?;
         }
         Ok(())
     }
@@ -283,11 +327,16 @@ impl Pass for Lighting {
         let flags = count_lists as u32 | (merged as u32) << 1;
         enc.push(&self.layout, vk::ShaderStageFlags::FRAGMENT, &[view as u32, flags]);
         enc.bind_sets(&self.layout, 0, &[frame.frame_set(), inputs.set]);
+        if let Some(list) = &self.list {
+            enc.bind_sets(&self.layout, 2, &[list.set()]);
+        }
         if let Some(edge) = &self.edge {
-            let _l = enc.label("MSAA edge mark");
+            let _l = enc.label(if self.list.is_some() { "MSAA complex-pixel list" } else { "MSAA edge mark" });
             let mark = || {
                 enc.bind_pipeline(edge);
-                enc.stencil(0, EDGE_BIT, EDGE_BIT);
+                if self.list.is_none() {
+                    enc.stencil(0, EDGE_BIT, EDGE_BIT);
+                }
                 enc.draw(3, 1, 0, 0);
             };
             match self.edge_counter {
@@ -359,7 +408,7 @@ impl Pass for Lighting {
         // Occlusion queries count samples: the ambient pass covers every sample of a geometry
         // pixel (at edges, those the geometry covers).
         let n = u64::from(self.samples);
-        stats.msaa_samples = self.samples;
+        stats.msaa_samples = stats.msaa_samples.max(self.samples);
         stats.geometry_pixels = results.samples(self.ambient_counter).unwrap_or(0) / n;
         if let Some(c) = self.edge_counter {
             stats.complex_pixels = results.samples(c).unwrap_or(0) / n;
