@@ -486,6 +486,20 @@ fn subpass_traffic(f: Frame, index: usize, rows: &mut [AttachmentTraffic]) {
             row.read_bytes = row.read_bytes.saturating_add(times(pixels, bytes).saturating_mul(n));
         }
     }
+    if let (Some((from, _)), Some(to)) = (subpass.depth, subpass.depth_resolve) {
+        // The depth resolve (`--msaa-shading list`): sample 0 of depth and stencil, read and
+        // written once per pixel.
+        let pixels = u64::from(width) * u64::from(height);
+        for (i, write) in [(from, false), (to, true)] {
+            let (Some((depth, stencil)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
+            let moved = times(pixels, depth.saturating_add(stencil));
+            if write {
+                row.write_bytes = row.write_bytes.saturating_add(moved);
+            } else {
+                row.read_bytes = row.read_bytes.saturating_add(moved);
+            }
+        }
+    }
     if let Some((i, _)) = subpass.depth {
         let (Some((depth, stencil)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { return };
         // Depth test: read + write per fragment that passed it.
@@ -877,6 +891,33 @@ pub(crate) mod tests {
         let fits = estimate(&p, 4, 2, &COUNTS, Model::Tiled { tile_bits: 512 }, false);
         assert!(fits.fits_tile);
         assert_eq!(fits.total_bytes, 32);
+    }
+
+    #[test]
+    fn msaa_list_by_hand() {
+        // --msaa-shading list, 4 samples, 4x2 pixels, 2 of them complex.
+        let mut s = plan_msaa(RendererKind::Deferred, Preset::Compact, 4).settings;
+        s.msaa_list = true;
+        let p = Plan::new(&s);
+        let counts = FrameCounts { complex_pixels: 2, ..COUNTS };
+        let t = estimate(&p, 4, 2, &counts, Model::Immediate, false);
+        // accum.pixel (single-sampled): CLEAR 8×8; ambient writes 6×8; light blends 5×8×2; the
+        // compose subpass reads it once per pixel, 8×8.
+        assert_eq!(bytes(&t, "accum.pixel"), [64, 0, 0, 48, 64, 80, 256]);
+        // accum: no clear (the compose subpass writes every sample); writes (8 + 2)×4×8; the
+        // resolve reads 8×4×8.
+        assert_eq!(bytes(&t, "accum"), [0, 0, 0, 320, 256, 0, 576]);
+        // depth: CLEAR 8×4×5; geometry 10×4 read + write; the resolve reads sample 0 of
+        // depth and stencil, 8×5; lighting input (6+5)×4 plus the classification, every sample
+        // of every pixel, 8×4×4; compose input and depth test, 2×4 samples × 4 each.
+        assert_eq!(bytes(&t, "depth"), [160, 0, 0, 40, 40 + 40 + 44 + 128 + 32 + 32, 0, 516]);
+        // depth.pixel: the stencil cleared, 8×1; written by the resolve, 8×5; the marks as
+        // without MSAA: 7×4 + 7 read, 7 written.
+        assert_eq!(bytes(&t, "depth.pixel"), [8, 0, 0, 40 + 7, 35, 0, 90]);
+        // Each target: geometry writes 10×4; lighting reads 11×4 and the classification
+        // 8×4×4; compose reads 2×4 samples × 4.
+        assert_eq!(bytes(&t, "gbuffer.albedo_spec"), [0, 0, 0, 40, 44 + 128 + 32, 0, 244]);
+        assert_eq!(bytes(&t, "output"), [0, 0, 32, 32, 0, 0, 64]);
     }
 
     #[test]
