@@ -1,8 +1,7 @@
 // MSAA complex pixels: a pixel is *complex* when its samples do not all see one surface —
 // some see the sky and some geometry, their normals differ, or a sample lies off the plane
 // of sample 0 (a depth discontinuity that keeps the normal, e.g. a box edge in front of a
-// parallel wall). Needs frame.glsl and gbuffer.glsl with GBUFFER_READ in its per-pixel MSAA
-// variant (`gb_sample` selects the sample read).
+// parallel wall). Needs frame.glsl.
 #ifndef COMPLEX_GLSL
 #define COMPLEX_GLSL
 
@@ -21,29 +20,33 @@ vec2 sample_offset(int i, int n) {
     return p8[i];
 }
 
-// Whether the pixel at `frag_coord` is complex. Leaves `gb_sample` at -1 (the pixel).
+#ifndef COMPLEX_OFFSETS_ONLY
+// Whether the pixel at `frag_coord` is complex, from the depth and the view-space normal of
+// each sample, which the including shader provides: `float complex_depth(int sample)` and
+// `vec3 complex_normal(int sample)`.
 bool pixel_is_complex(vec2 frag_coord) {
     int n = int(frame.msaa.x);
     vec2 corner = floor(frag_coord);
-    gb_sample = 0;
-    bool sky0 = gbuffer_depth() <= 0.0;
-    Surface s0 = gbuffer_read(corner + sample_offset(0, n));
+    float d0 = complex_depth(0);
+    bool sky0 = d0 <= 0.0;
+    vec3 p0 = view_position_from_depth(corner + sample_offset(0, n), d0);
+    vec3 n0 = complex_normal(0);
     // How far off sample 0's plane a sample may lie: 1% of the distance (depth precision and
     // the G-buffer's normal quantisation stay far below it).
-    float tolerance = 0.01 * max(-s0.position.z, 0.05);
+    float tolerance = 0.01 * max(-p0.z, 0.05);
     bool complex = false;
     for (int i = 1; i < n && !complex; ++i) {
-        gb_sample = i;
-        bool sky = gbuffer_depth() <= 0.0;
+        float d = complex_depth(i);
+        bool sky = d <= 0.0;
         if (sky != sky0) {
             complex = true; // geometry and sky
         } else if (!sky) {
-            Surface s = gbuffer_read(corner + sample_offset(i, n));
+            vec3 p = view_position_from_depth(corner + sample_offset(i, n), d);
             // Another surface: a normal apart, or off the plane.
-            complex = dot(s.normal, s0.normal) < 0.95 || abs(dot(s.position - s0.position, s0.normal)) > tolerance;
+            complex = dot(complex_normal(i), n0) < 0.95 || abs(dot(p - p0, n0)) > tolerance;
         }
     }
-    gb_sample = -1;
     return complex;
 }
+#endif // COMPLEX_OFFSETS_ONLY
 #endif

@@ -238,5 +238,15 @@ Surface gbuffer_read(vec2 frag_coord) {
 #endif
     return s;
 }
+
+// The texel of the preset's normal target (`Preset::normal_targets()[0]`; decode with
+// gbuffer_normal_texel).
+vec4 gbuffer_normal_target() {
+#if defined(GBUFFER_REPORT)
+    return GB_LOAD(gb_in2);
+#else
+    return GB_LOAD(gb_in1);
+#endif
+}
 #endif // GBUFFER_READ
 #endif

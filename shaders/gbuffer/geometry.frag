@@ -1,4 +1,7 @@
 #version 460
+// variants: msaa
+// The `#msaa` variant (`--msaa-shading list`) also writes each sample's depth as a colour
+// after the targets, which the subpass resolves to the mean depth the lighting reads.
 #include "frame.glsl"
 #include "material.glsl"
 #define GBUFFER_WRITE
@@ -10,6 +13,9 @@ layout(location = 0) in vec3 v_position;
 layout(location = 1) in vec3 v_normal;
 layout(location = 2) in vec4 v_tangent;
 layout(location = 3) in vec2 v_uv;
+#ifdef MSAA
+layout(location = GBUFFER_TARGETS) out float sample_depth;
+#endif
 
 void main() {
     MaterialSample m = sample_material(v_uv);
@@ -25,4 +31,7 @@ void main() {
     g.specular = m.specular;
     g.shininess = m.shininess;
     gbuffer_write(g);
+#ifdef MSAA
+    sample_depth = gl_FragCoord.z;
+#endif
 }

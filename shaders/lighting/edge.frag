@@ -7,6 +7,15 @@
 #include "frame.glsl"
 #define GBUFFER_READ
 #include "gbuffer.glsl"
+
+float complex_depth(int i) {
+    gb_sample = i;
+    return gbuffer_depth();
+}
+vec3 complex_normal(int i) {
+    gb_sample = i;
+    return gbuffer_read(gl_FragCoord.xy).normal;
+}
 #include "complex.glsl"
 
 layout(location = 0) out vec4 out_accum; // colour writes are off

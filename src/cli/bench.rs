@@ -140,7 +140,11 @@ pub fn measure(device: &Arc<Device>, base: &Settings, scene: &Scene, cfg: &Bench
 /// same method's single-sampled row, and that per pixel it lights per sample (the complex
 /// pixels with `edges` and `list`, every pixel with `all`). Empty without such pairs.
 pub fn msaa_summary(rows: &[Row]) -> String {
-    let lighting = |r: &Row| r.passes.iter().find(|(n, _)| n == "lighting").map(|(_, v)| *v);
+    // The lighting and, with the list, the compose subpass that completes it.
+    let lighting = |r: &Row| {
+        let of = |name: &str| r.passes.iter().find(|(n, _)| n == name).map(|(_, v)| *v);
+        of("lighting").map(|l| l + of("compose").unwrap_or(0.0))
+    };
     let base = |r: &Row| r.method.split(" msaa").next().unwrap_or_default().to_string();
     let mut out = String::new();
     for r in rows.iter().filter(|r| r.samples > 1) {

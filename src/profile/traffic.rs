@@ -462,7 +462,14 @@ fn subpass_traffic(f: Frame, index: usize, rows: &mut [AttachmentTraffic]) {
             row.blend_bytes = row.blend_bytes.saturating_add(times(counts.light_fragments, bytes).saturating_mul(2));
         }
     }
-    for &(i, _, aspect) in &subpass.inputs {
+    // With the list, the lighting subpass's classification reads, once per pixel of the
+    // frame: the resolved normal target and the mean depth (inputs the lights read too),
+    // then sample 0's normal and depth (its own inputs, after the first targets + 1).
+    let list = lighting && plan.settings.msaa_list;
+    let pixels = u64::from(width) * u64::from(height);
+    let first = plan.settings.gbuffer_targets.len() + 1;
+    let normal = plan.settings.gbuffer.normal_targets()[0];
+    for (k, &(i, _, aspect)) in subpass.inputs.iter().enumerate() {
         let (Some((main, stencil)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
         let bytes = if aspect == vk::ImageAspectFlags::STENCIL {
             stencil
@@ -478,18 +485,29 @@ fn subpass_traffic(f: Frame, index: usize, rows: &mut [AttachmentTraffic]) {
         } else {
             1
         };
-        row.read_bytes = row.read_bytes.saturating_add(times(input_reads, bytes).saturating_mul(samples));
-        if lighting && plan.settings.msaa_list {
-            // The complex-pixel classification reads every sample of every pixel.
-            let n = plan.attachments.get(i as usize).map_or(1, |a| u64::from(a.samples.max(1)));
-            let pixels = u64::from(width) * u64::from(height);
-            row.read_bytes = row.read_bytes.saturating_add(times(pixels, bytes).saturating_mul(n));
+        let reads = match k {
+            _ if !list => times(input_reads, bytes).saturating_mul(samples),
+            k if k >= first => times(pixels, bytes),
+            k if k == normal || k == first - 1 => times(input_reads.saturating_add(pixels), bytes),
+            _ => times(input_reads, bytes),
+        };
+        row.read_bytes = row.read_bytes.saturating_add(reads);
+    }
+    for (&(from, _), &to) in subpass.colors.iter().zip(&subpass.resolves) {
+        // A colour resolve: every sample read, the mean written once per pixel.
+        let n = plan.attachments.get(from as usize).map_or(1, |a| u64::from(a.samples.max(1)));
+        for (i, write) in [(from, false), (to, true)] {
+            let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
+            if write {
+                row.write_bytes = row.write_bytes.saturating_add(times(pixels, bytes));
+            } else {
+                row.read_bytes = row.read_bytes.saturating_add(times(pixels, bytes).saturating_mul(n));
+            }
         }
     }
     if let (Some((from, _)), Some(to)) = (subpass.depth, subpass.depth_resolve) {
         // The depth resolve (`--msaa-shading list`): sample 0 of depth and stencil, read and
         // written once per pixel.
-        let pixels = u64::from(width) * u64::from(height);
         for (i, write) in [(from, false), (to, true)] {
             let (Some((depth, stencil)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
             let moved = times(pixels, depth.saturating_add(stencil));
@@ -907,16 +925,24 @@ pub(crate) mod tests {
         // accum: no clear (the compose subpass writes every sample); writes (8 + 2)×4×8; the
         // resolve reads 8×4×8.
         assert_eq!(bytes(&t, "accum"), [0, 0, 0, 320, 256, 0, 576]);
-        // depth: CLEAR 8×4×5; geometry 10×4 read + write; the resolve reads sample 0 of
-        // depth and stencil, 8×5; lighting input (6+5)×4 plus the classification, every sample
-        // of every pixel, 8×4×4; compose input and depth test, 2×4 samples × 4 each.
-        assert_eq!(bytes(&t, "depth"), [160, 0, 0, 40, 40 + 40 + 44 + 128 + 32 + 32, 0, 516]);
-        // depth.pixel: the stencil cleared, 8×1; written by the resolve, 8×5; the marks as
-        // without MSAA: 7×4 + 7 read, 7 written.
-        assert_eq!(bytes(&t, "depth.pixel"), [8, 0, 0, 40 + 7, 35, 0, 90]);
-        // Each target: geometry writes 10×4; lighting reads 11×4 and the classification
-        // 8×4×4; compose reads 2×4 samples × 4.
-        assert_eq!(bytes(&t, "gbuffer.albedo_spec"), [0, 0, 0, 40, 44 + 128 + 32, 0, 244]);
+        // depth: CLEAR 8×4×5; geometry 10×4 read + write; the depth resolve reads sample 0 of
+        // depth and stencil, 8×5; compose: input and depth test, 2×4 samples × 4 each.
+        assert_eq!(bytes(&t, "depth"), [160, 0, 0, 40, 40 + 40 + 32 + 32, 0, 344]);
+        // depth.pixel: the stencil cleared, 8×1; written by the resolve, 8×5; read by the
+        // classification, 8×4; the marks as without MSAA: 7×4 + 7 read, 7 written.
+        assert_eq!(bytes(&t, "depth.pixel"), [8, 0, 0, 40 + 7, 32 + 35, 0, 122]);
+        // Each target: geometry writes 10×4; its resolve reads 8×4×4; compose reads 2×4
+        // samples × 4; the normals' sample 0 is read by the classification, 8×4.
+        assert_eq!(bytes(&t, "gbuffer.albedo_spec"), [0, 0, 0, 40, 128 + 32, 0, 200]);
+        assert_eq!(bytes(&t, "gbuffer.normal_shininess"), [0, 0, 0, 40, 128 + 32 + 32, 0, 232]);
+        // The resolved targets: written 8×4 by the resolve; read by the lighting fragments,
+        // 11×4, the normals and the mean depth by the classification too, 8×4.
+        assert_eq!(bytes(&t, "gbuffer.albedo_spec.pixel"), [0, 0, 0, 32, 44, 0, 76]);
+        assert_eq!(bytes(&t, "gbuffer.normal_shininess.pixel"), [0, 0, 0, 32, 76, 0, 108]);
+        // The depths as a colour: CLEAR 8×4×4 (the sky's samples keep 0), geometry writes
+        // 10×4, the resolve reads 8×4×4; their mean written 8×4, read (11 + 8)×4.
+        assert_eq!(bytes(&t, "depth.samples"), [128, 0, 0, 40, 128, 0, 296]);
+        assert_eq!(bytes(&t, "depth.mean"), [0, 0, 0, 32, 76, 0, 108]);
         assert_eq!(bytes(&t, "output"), [0, 0, 32, 32, 0, 0, 64]);
     }
 

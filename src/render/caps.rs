@@ -69,6 +69,17 @@ pub fn check_device(device: &Device, settings: &Settings, plan: &Plan) -> gpu::R
                 caps.max_input_attachments
             ));
         }
+        for sp in plan.subpasses.iter().filter(|sp| sp.inputs.len() as u32 > caps.max_input_attachments) {
+            return unsupported(format!(
+                "the {} subpass reads {} input attachments with --msaa-shading list (the resolved G-buffer and \
+                 depth, then the multisampled normals and depth); {} allows {}: choose --msaa-shading all or \
+                 edges, or a preset with fewer targets",
+                sp.name,
+                sp.inputs.len(),
+                device.info.name,
+                caps.max_input_attachments
+            ));
+        }
         for t in &plan.settings.gbuffer_targets {
             if !device.format_features(t.format).contains(vk::FormatFeatureFlags::COLOR_ATTACHMENT) {
                 return unsupported(format!(

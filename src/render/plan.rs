@@ -53,9 +53,10 @@ pub struct PlanSettings {
     /// single-sampled LDR image; passes that sample the multisampled images read them with
     /// `texelFetch` per sample.
     pub samples: u32,
-    /// `samples > 1`, and (deferred) the LIGHTING subpass runs single-sampled, once per
-    /// pixel, into [`Slot::PixelAccum`], its depth/stencil the geometry subpass's depth
-    /// resolve ([`Slot::PixelDepth`], sample 0), and lists the complex pixels; a multisampled
+    /// With `samples > 1`, and (deferred) the LIGHTING subpass runs single-sampled, once per
+    /// pixel, into [`Slot::PixelAccum`], from the geometry subpass's resolves: the mean of
+    /// each G-buffer target's samples ([`Slot::PixelGBuffer`]) and sample 0 of depth/stencil
+    /// ([`Slot::PixelDepth`]); it lists the complex pixels from the multisampled targets; a multisampled
     /// COMPOSE subpass copies each pixel into its samples and shades the listed pixels per
     /// sample (`--msaa-shading list`).
     pub msaa_list: bool,
@@ -64,6 +65,10 @@ pub struct PlanSettings {
 /// The shadow atlas format: depth only, so it can be sampled with a LINEAR compare filter
 /// (LINEAR filtering of D32_SFLOAT_S8_UINT is not supported everywhere, lavapipe included).
 pub const SHADOW_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// The format of [`Slot::SampleDepth`] and [`Slot::MeanDepth`]: the depth buffer's 32-bit
+/// float depth, as a colour that resolves to the mean of its samples.
+pub const MEAN_DEPTH_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
 
 /// The role of an attachment.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -89,6 +94,16 @@ pub enum Slot {
     /// `PlanSettings::msaa_list`: sample 0 of depth/stencil (the geometry subpass's depth
     /// resolve), the lighting subpass's depth test and stencil.
     PixelDepth,
+    /// `PlanSettings::msaa_list`: the mean of G-buffer target `n`'s samples (the geometry
+    /// subpass's colour resolve), what the lighting subpass reads.
+    PixelGBuffer(usize),
+    /// `PlanSettings::msaa_list`: each sample's depth as a colour (R32F, multisampled), which
+    /// the geometry subpass writes beside the G-buffer to resolve into [`Slot::MeanDepth`].
+    SampleDepth,
+    /// `PlanSettings::msaa_list`: the mean of the samples' depths, the lighting's depth input
+    /// (for a plane with the standard sample pattern, exactly the depth at the pixel centre,
+    /// so simple pixels light as without MSAA).
+    MeanDepth,
 }
 
 #[derive(Clone, Debug)]
@@ -163,13 +178,14 @@ pub enum SubpassKind {
 }
 
 impl SubpassKind {
-    /// Timing group (`--stats`, bench): shadow, geometry, lighting, forward, resolve, ssao,
-    /// bloom, tonemap, fxaa.
+    /// Timing group (`--stats`, bench): shadow, geometry, lighting, compose, forward, resolve,
+    /// ssao, bloom, tonemap, fxaa.
     pub fn group(self) -> &'static str {
         match self {
             SubpassKind::Shadow => "shadow",
             SubpassKind::Geometry => "geometry",
-            SubpassKind::Lighting | SubpassKind::Compose => "lighting",
+            SubpassKind::Lighting => "lighting",
+            SubpassKind::Compose => "compose",
             SubpassKind::Translucent | SubpassKind::ForwardReference => "forward",
             SubpassKind::Resolve => "resolve",
             SubpassKind::Post(PostKind::Ssao | PostKind::SsaoBlur) => "ssao",
@@ -195,6 +211,9 @@ pub struct SubpassPlan {
     /// A single-sampled attachment the multisampled depth/stencil resolves into (sample 0 of
     /// depth and stencil) at the end of the subpass.
     pub depth_resolve: Option<u32>,
+    /// Single-sampled attachments the colour attachments resolve into (the mean of their
+    /// samples), one per colour attachment; empty: none.
+    pub resolves: Vec<u32>,
     /// Attachments of earlier passes this subpass samples (combined image samplers).
     pub samples: Vec<u32>,
 }
@@ -214,6 +233,7 @@ impl SubpassPlan {
             .or(self.inputs.iter().find(|i| i.0 == a).map(|i| i.1))
             .or(self.depth.filter(|d| d.0 == a).map(|d| d.1))
             .or((self.depth_resolve == Some(a)).then_some(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL))
+            .or(self.resolves.contains(&a).then_some(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL))
     }
 
     /// The post effect of a full-screen post subpass.
@@ -412,6 +432,7 @@ impl Builder {
             inputs: vec![],
             depth: None,
             depth_resolve: None,
+            resolves: vec![],
             samples: vec![],
         });
         self.subpasses.last_mut().expect("just pushed")
@@ -472,7 +493,10 @@ impl Builder {
         let composed = subs.iter().find(|sp| sp.references(a)).is_some_and(|sp| sp.kind == SubpassKind::Compose);
         let load = if written_before || persistent {
             vk::AttachmentLoadOp::LOAD
-        } else if matches!(slot, Slot::Accum | Slot::PixelAccum | Slot::Depth | Slot::ShadowAtlas) && !composed {
+        } else if matches!(slot, Slot::Accum | Slot::PixelAccum | Slot::Depth | Slot::ShadowAtlas | Slot::SampleDepth)
+            && !composed
+        {
+            // (SampleDepth: the sky's samples keep the far plane, 0, in the mean.)
             vk::AttachmentLoadOp::CLEAR
         } else {
             vk::AttachmentLoadOp::DONT_CARE
@@ -521,7 +545,17 @@ impl Builder {
         let at = &self.attachments[a as usize];
         s.capture
             && at.samples == 1
-            && !matches!(at.slot, Slot::Output | Slot::Ldr | Slot::ShadowAtlas | Slot::PixelAccum | Slot::PixelDepth)
+            && !matches!(
+                at.slot,
+                Slot::Output
+                    | Slot::Ldr
+                    | Slot::ShadowAtlas
+                    | Slot::PixelAccum
+                    | Slot::PixelDepth
+                    | Slot::PixelGBuffer(_)
+                    | Slot::SampleDepth
+                    | Slot::MeanDepth
+            )
     }
 
     /// Image usages follow from the references, captures and stores.
@@ -529,7 +563,7 @@ impl Builder {
         use vk::ImageUsageFlags as U;
         let mut usage = U::empty();
         for sp in &self.subpasses {
-            if sp.colors.iter().any(|c| c.0 == a) {
+            if sp.colors.iter().any(|c| c.0 == a) || sp.resolves.contains(&a) {
                 usage |= U::COLOR_ATTACHMENT;
             }
             if sp.depth.is_some_and(|d| d.0 == a) || sp.depth_resolve == Some(a) {
@@ -637,6 +671,22 @@ impl Plan {
                 b.att(Slot::PixelDepth, "depth.pixel", s.depth_format, 0),
             )
         });
+        // With it, what the geometry subpass resolves for the lighting: each target, and the
+        // depths (written as a colour) with the mean depth last.
+        let resolved: Vec<(u32, u32)> = match pixel {
+            Some(_) => {
+                let targets = gb.iter().zip(&s.gbuffer_targets).enumerate().map(|(i, (&a, t))| {
+                    (a, b.att(Slot::PixelGBuffer(i), format!("gbuffer.{}.pixel", t.name), t.format, 0))
+                });
+                let mut resolved: Vec<(u32, u32)> = targets.collect();
+                let depths = b.att(Slot::SampleDepth, "depth.samples", MEAN_DEPTH_FORMAT, 0);
+                b.attachments[depths as usize].samples = s.samples;
+                let mean = b.att(Slot::MeanDepth, "depth.mean", MEAN_DEPTH_FORMAT, 0);
+                resolved.push((depths, mean));
+                resolved
+            }
+            None => vec![],
+        };
         let tonemapped = ldr.unwrap_or(OUTPUT);
         let ds_read = L::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL;
         // Sampled by every subpass that shades with lights.
@@ -659,6 +709,10 @@ impl Plan {
             g.colors = gb.iter().map(|&a| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect();
             g.depth = Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
             g.depth_resolve = pixel.map(|p| p.1);
+            if !resolved.is_empty() {
+                g.colors = resolved.iter().map(|&(a, _)| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect();
+                g.resolves = resolved.iter().map(|&(_, r)| r).collect();
+            }
             if let Some((raw, ao)) = ao {
                 let normals = s.gbuffer.normal_targets().iter().map(|&i| gb[i]);
                 let samples: Vec<u32> = std::iter::once(DEPTH).chain(normals).collect();
@@ -675,7 +729,22 @@ impl Plan {
             let lit_samples: Vec<u32> = ao.map(|(_, ao)| ao).into_iter().chain(shadow.iter().copied()).collect();
             let l = b.subpass("lighting", SubpassKind::Lighting);
             l.colors = vec![(lit, L::COLOR_ATTACHMENT_OPTIMAL)];
-            l.inputs = gb_inputs.clone();
+            if pixel.is_some() {
+                // The single-sampled targets and mean depth the lights read, then what the
+                // complex-pixel classification reads beside them: the multisampled normal
+                // target (for sample 0's normal) and sample 0's depth.
+                let normal = gb[s.gbuffer.normal_targets()[0]];
+                l.inputs = resolved
+                    .iter()
+                    .map(|&(_, a)| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR))
+                    .chain([
+                        (normal, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR),
+                        (lit_depth, ds_read, vk::ImageAspectFlags::DEPTH),
+                    ])
+                    .collect();
+            } else {
+                l.inputs = gb_inputs.clone();
+            }
             l.depth = Some((lit_depth, ds_read));
             l.samples = lit_samples.clone();
             if let Some((pixel_accum, _)) = pixel {
@@ -813,6 +882,20 @@ impl Plan {
                 })
             })
             .collect();
+        let color_resolves: Vec<Vec<vk::AttachmentReference2<'static>>> = self.subpasses[p.subpasses()]
+            .iter()
+            .map(|s| {
+                s.resolves
+                    .iter()
+                    .map(|&a| {
+                        vk::AttachmentReference2::default()
+                            .attachment(local(a))
+                            .layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                            .aspect_mask(vk::ImageAspectFlags::COLOR)
+                    })
+                    .collect()
+            })
+            .collect();
         let mut resolves: Vec<Option<vk::SubpassDescriptionDepthStencilResolve>> = resolve_refs
             .iter()
             .map(|r| {
@@ -827,11 +910,15 @@ impl Plan {
         let subpasses: Vec<_> = refs
             .iter()
             .zip(resolves.iter_mut())
-            .map(|((colors, inputs, depth), resolve)| {
+            .zip(&color_resolves)
+            .map(|(((colors, inputs, depth), resolve), color_resolves)| {
                 let mut d = vk::SubpassDescription2::default()
                     .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
                     .color_attachments(colors)
                     .input_attachments(inputs);
+                if !color_resolves.is_empty() {
+                    d = d.resolve_attachments(color_resolves);
+                }
                 if let Some(depth) = depth {
                     d = d.depth_stencil_attachment(depth);
                 }

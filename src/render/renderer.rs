@@ -87,7 +87,18 @@ pub struct Renderer {
 /// concrete choice.
 fn resolve_for_device(device: &Device, settings: &Settings) -> Settings {
     let cpu = device.info.kind == vk::PhysicalDeviceType::CPU;
-    Settings { msaa_shading: settings.msaa_shading.resolve(cpu), ..settings.clone() }
+    let mut shading = settings.msaa_shading.resolve(cpu);
+    // The list's lighting subpass reads the resolved targets and depth, then the
+    // multisampled normals and depth: where that is more input attachments than the device
+    // allows (the report preset's 7 targets), `auto` shades every sample instead.
+    let inputs = settings.gbuffer.targets().len() as u32 + 3;
+    if settings.msaa_shading == super::MsaaShading::Auto
+        && shading == super::MsaaShading::List
+        && inputs > device.caps.max_input_attachments
+    {
+        shading = super::MsaaShading::All;
+    }
+    Settings { msaa_shading: shading, ..settings.clone() }
 }
 
 impl Renderer {

@@ -14,6 +14,8 @@ pub struct Targets {
     pub images: Vec<Option<Image>>,
     /// Depth-only view of the depth/stencil image, for input attachments and sampling.
     pub depth_input: ImageView,
+    /// The same of the single-sampled depth/stencil (`--msaa-shading list`): its index and view.
+    pixel_depth_input: Option<(u32, ImageView)>,
     /// The shadow atlas's view (the renderer owns the fixed-size atlas; null without one).
     shadow_atlas: vk::ImageView,
     /// `--msaa-shading list`: the complex pixels the lighting subpass lists (a
@@ -55,6 +57,13 @@ impl Targets {
         }
         let depth = images[super::plan::DEPTH as usize].as_ref().expect("depth is always owned");
         let depth_input = depth.aspect_view(vk::ImageAspectFlags::DEPTH, "depth input view")?;
+        let pixel_depth_input = match plan.find(Slot::PixelDepth) {
+            Some(a) => {
+                let image = images[a as usize].as_ref().expect("the single-sampled depth is owned");
+                Some((a, image.aspect_view(vk::ImageAspectFlags::DEPTH, "single-sampled depth input view")?))
+            }
+            None => None,
+        };
         let complex_list = match plan.find(Slot::PixelAccum) {
             Some(_) => Some(Buffer::new(
                 device,
@@ -67,7 +76,7 @@ impl Targets {
             )?),
             None => None,
         };
-        Ok(Targets { extent, images, depth_input, shadow_atlas, complex_list })
+        Ok(Targets { extent, images, depth_input, pixel_depth_input, shadow_atlas, complex_list })
     }
 
     /// Empties the complex-pixel list before a frame: after the previous frame's indirect
@@ -95,6 +104,9 @@ impl Targets {
     pub fn sampled_view(&self, index: u32) -> Option<vk::ImageView> {
         if index == super::plan::DEPTH {
             return Some(self.depth_input.raw);
+        }
+        if let Some((_, view)) = self.pixel_depth_input.as_ref().filter(|(a, _)| *a == index) {
+            return Some(view.raw);
         }
         self.image(index).map(|i| i.view.raw)
     }

@@ -13,10 +13,9 @@
 //! So a pixel whose samples see one surface is shaded once and a complex pixel once per
 //! sample, without any sample-rate draw over the whole frame.
 
-use super::lighting::{gbuffer_inputs, input_set_layout};
+use super::inputs::InputSet;
 use super::{desc, BuildCtx, FrameCtx, Pass, SizeCtx};
 use crate::render::frame::FrameParams;
-use crate::render::plan::Slot;
 use crate::render::queries::{Counter, QueryResults};
 use crate::render::{DebugView, FrameStats};
 use crate::vk::{
@@ -101,17 +100,15 @@ fn per_sample(view: DebugView) -> PerSample {
 }
 
 pub struct Compose {
-    set_layout: DescriptorSetLayout,
+    /// Set 1: the multisampled G-buffer and depth, the AO texture, then the single-sampled
+    /// accumulation (`passes/inputs.rs`).
+    inputs: InputSet,
     list: ComplexListSet,
     layout: PipelineLayout,
     copy: Pipeline,
     background: Pipeline,
     lit: Pipeline,
     decoded: Pipeline,
-    inputs: Option<(DescriptorPool, vk::DescriptorSet)>,
-    /// G-buffer targets read as input attachments (depth, then the single-sampled
-    /// accumulation follow them).
-    targets: u32,
     samples: u32,
     /// Samples of the complex pixels' background draw: every sample of every listed pixel.
     complex_counter: Counter,
@@ -122,13 +119,12 @@ pub struct Compose {
 impl Compose {
     pub fn new(ctx: &mut BuildCtx) -> gpu::Result<Compose> {
         let device = ctx.device;
-        let targets = ctx.plan.subpasses[ctx.subpass].inputs.len() as u32 - 2;
-        let set_layout = input_set_layout(ctx, targets, true)?;
+        let inputs = InputSet::new(ctx, "compose")?;
         let list = ComplexListSet::new(device)?;
         let push = [vk::PushConstantRange::default()
             .stage_flags(vk::ShaderStageFlags::FRAGMENT)
             .size(std::mem::size_of::<ComposePush>() as u32)];
-        let sets = [ctx.frame_layout.raw, set_layout.raw, list.layout.raw];
+        let sets = [ctx.frame_layout.raw, inputs.layout.raw, list.layout.raw];
         let layout = PipelineLayout::new(device, &sets, &push, "compose pipeline layout")?;
         let g = ctx.settings.gbuffer;
         let fullscreen = ShaderModule::new(device, "lighting/fullscreen.vert")?;
@@ -154,15 +150,13 @@ impl Compose {
         let lit = point("complex pixels: light per sample", &lit_fs, geometry_samples, true)?;
         let decoded = point("complex pixels: debug view per sample", &decoded_fs, geometry_samples, true)?;
         Ok(Compose {
-            set_layout,
+            inputs,
             list,
             layout,
             copy,
             background,
             lit,
             decoded,
-            inputs: None,
-            targets,
             samples: ctx.plan.raster_samples(ctx.subpass),
             complex_counter: ctx.queries.counter("msaa_complex_pixels", false, true),
             shaded_counter: ctx.queries.counter("msaa_complex_samples", true, true),
@@ -177,36 +171,16 @@ impl Pass for Compose {
     }
 
     fn resize(&mut self, ctx: &mut SizeCtx) -> gpu::Result<()> {
-        let n = self.targets;
-        let pool = DescriptorPool::new(
-            ctx.device,
-            1,
-            &[
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::INPUT_ATTACHMENT, descriptor_count: n + 2 },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 1 },
-            ],
-            "compose descriptor pool",
-        )?;
-        let set = pool.allocate(&[self.set_layout.raw])?[0];
-        let mut images = gbuffer_inputs(ctx, n);
-        let pixel = ctx.plan.find(Slot::PixelAccum).and_then(|a| ctx.targets.image(a));
-        let pixel = pixel.expect("the single-sampled accumulation is owned").view.raw;
-        let layout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
-        images.push((vk::DescriptorType::INPUT_ATTACHMENT, pixel, layout, vk::Sampler::null()));
-        ctx.device.write_image_set(set, &images);
-        if let Some(old) = self.inputs.replace((pool, set)) {
-            ctx.retired.retire(old);
-        }
+        self.inputs.resize(ctx)?;
         self.list.resize(ctx)
     }
 
     fn record(&self, enc: &Encoder, frame: &FrameCtx) {
-        let (_, set) = self.inputs.as_ref().expect("resized before the first frame");
         let p = frame.params;
         let bg = p.background;
         let push =
             ComposePush { view: p.debug_view as u32, flags: 0, _pad: [0; 2], background: [bg.x, bg.y, bg.z, 1.0] };
-        enc.bind_sets(&self.layout, 0, &[frame.frame_set(), *set, self.list.set()]);
+        enc.bind_sets(&self.layout, 0, &[frame.frame_set(), self.inputs.set(), self.list.set()]);
         enc.push(&self.layout, vk::ShaderStageFlags::FRAGMENT, &push);
         {
             let _l = enc.label("compose: each pixel into its samples");

@@ -17,7 +17,10 @@ impl Geometry {
     pub fn new(ctx: &mut BuildCtx) -> gpu::Result<Geometry> {
         let preset = ctx.settings.gbuffer;
         let vs = ShaderModule::new(ctx.device, &preset.shader("gbuffer/geometry.vert"))?;
-        let fs = ShaderModule::new(ctx.device, &preset.shader("gbuffer/geometry.frag"))?;
+        // With the MSAA list, the variant that also writes each sample's depth as a colour.
+        let list = ctx.plan.find(crate::render::plan::Slot::SampleDepth).is_some();
+        let key = preset.shader("gbuffer/geometry.frag") + if list { "#msaa" } else { "" };
+        let fs = ShaderModule::new(ctx.device, &key)?;
         let mut d = desc(ctx, "geometry", ctx.scene.layout.raw, vs.raw, Some(fs.raw));
         d.vertex = Some(scene_vertex());
         d.cull = vk::CullModeFlags::BACK;

@@ -10,6 +10,7 @@
 mod compose;
 mod forward_reference;
 mod geometry;
+mod inputs;
 mod lighting;
 mod post;
 mod resolve;

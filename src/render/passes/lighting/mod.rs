@@ -35,15 +35,13 @@ mod rates;
 mod stencil;
 
 use super::compose::ComplexListSet;
+use super::inputs::InputSet;
 use super::{BuildCtx, FrameCtx, Pass, SizeCtx};
 use crate::render::frame::FrameSlot;
-use crate::render::plan::{self, Slot};
+use crate::render::plan::Slot;
 use crate::render::queries::{Counter, QueryResults};
 use crate::render::{DebugView, FrameStats, LightVolumes};
-use crate::vk::{
-    self as gpu, BlendMode, DepthMode, DescriptorPool, DescriptorSetLayout, Encoder, Pipeline, PipelineLayout,
-    StencilMode,
-};
+use crate::vk::{self as gpu, BlendMode, DepthMode, Encoder, Pipeline, PipelineLayout, StencilMode};
 use ash::vk;
 use clustered::{merged_base, Clustered};
 use rates::{Kit, PerRate, Rates, Vertex, EDGE_BIT, GEOMETRY_PIXELS};
@@ -66,14 +64,9 @@ trait Method {
     }
 }
 
-/// Size-dependent: the input attachments of the current targets.
-struct Inputs {
-    _pool: DescriptorPool,
-    set: vk::DescriptorSet,
-}
-
 pub struct Lighting {
-    set_layout: DescriptorSetLayout,
+    /// Set 1: the G-buffer targets and depth (`passes/inputs.rs`).
+    inputs: InputSet,
     layout: PipelineLayout,
     rates: Rates,
     /// The base: ambient + sun (blend replace).
@@ -94,9 +87,6 @@ pub struct Lighting {
     floor: Option<Pipeline>,
     /// Light volumes as lines (needs fillModeNonSolid).
     wireframe: Option<Pipeline>,
-    inputs: Option<Inputs>,
-    /// G-buffer targets read as input attachments (depth follows them).
-    targets: u32,
     samples: u32,
     edge_counter: Option<Counter>,
     ambient_counter: Counter,
@@ -107,20 +97,20 @@ pub struct Lighting {
 impl Lighting {
     pub fn new(ctx: &mut BuildCtx) -> gpu::Result<Lighting> {
         let device = ctx.device;
-        // Input attachments in plan order (the G-buffer targets, then depth), then the AO texture.
-        let targets = ctx.plan.subpasses[ctx.subpass].inputs.len() as u32 - 1;
-        let set_layout = input_set_layout(ctx, targets, false)?;
+        let inputs = InputSet::new(ctx, "lighting")?;
         let list = match ctx.plan.find(Slot::PixelAccum) {
             Some(_) => Some(ComplexListSet::new(device)?),
             None => None,
         };
         // The debug view to show, and whether the clustered pass counts its list reads.
         let push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(8)];
-        let mut sets = vec![ctx.frame_layout.raw, set_layout.raw];
+        let mut sets = vec![ctx.frame_layout.raw, inputs.layout.raw];
         sets.extend(list.as_ref().map(|l| l.layout.raw));
         let layout = PipelineLayout::new(device, &sets, &push, "lighting pipeline layout")?;
         let samples = ctx.plan.raster_samples(ctx.subpass);
-        let input_samples = ctx.plan.attachments[plan::DEPTH as usize].samples;
+        // The samples of what the lights read (with the list: the single-sampled resolves).
+        let first_input = ctx.plan.subpasses[ctx.subpass].inputs[0].0;
+        let input_samples = ctx.plan.attachments[first_input as usize].samples;
         let rates = Rates::new(samples, input_samples, ctx.settings.msaa_shading);
         let kit = Kit::new(ctx, layout.raw, &rates)?;
         let (ambient, debug_view) = (
@@ -146,7 +136,7 @@ impl Lighting {
             ambient_counter: ctx.queries.counter("ambient_directional", true, true),
             lights_counter: ctx.queries.counter("point_spot_lights", true, false),
             directional_counter: ctx.queries.counter("extra_directional", true, false),
-            set_layout,
+            inputs,
             layout,
             rates,
             ambient,
@@ -159,8 +149,6 @@ impl Lighting {
             atlas_view,
             floor,
             wireframe,
-            inputs: None,
-            targets,
             samples,
         })
     }
@@ -189,27 +177,6 @@ impl Lighting {
     }
 }
 
-/// The G-buffer input set: the targets and depth as input attachments, then the AO texture
-/// (`pixel_accum`: then the single-sampled accumulation as an input, the compose subpass's).
-pub(super) fn input_set_layout(ctx: &BuildCtx, targets: u32, pixel_accum: bool) -> gpu::Result<DescriptorSetLayout> {
-    let last = targets + 1 + pixel_accum as u32;
-    let bindings: Vec<_> = (0..=last)
-        .map(|i| {
-            let ty = if i == targets + 1 {
-                vk::DescriptorType::COMBINED_IMAGE_SAMPLER
-            } else {
-                vk::DescriptorType::INPUT_ATTACHMENT
-            };
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(i)
-                .descriptor_type(ty)
-                .descriptor_count(1)
-                .stage_flags(vk::ShaderStageFlags::FRAGMENT)
-        })
-        .collect();
-    DescriptorSetLayout::new(ctx.device, &bindings, "G-buffer inputs set layout")
-}
-
 /// Complex pixels get the edge bit on every sample (full screen, depth test off).
 fn edge_mark(kit: &Kit) -> gpu::Result<Pipeline> {
     let key = kit.ctx.settings.gbuffer.shader("lighting/edge.frag") + "#msaa";
@@ -223,37 +190,11 @@ fn edge_mark(kit: &Kit) -> gpu::Result<Pipeline> {
 /// `--msaa-shading list`: every pixel, sky included, lists itself when complex (full
 /// screen, depth test off, no colour).
 fn classify(kit: &Kit) -> gpu::Result<Pipeline> {
-    let key = kit.ctx.settings.gbuffer.shader("lighting/classify.frag") + "#msaa";
+    let key = kit.ctx.settings.gbuffer.shader("lighting/classify.frag");
     let fs = gpu::ShaderModule::new(kit.ctx.device, &key)?;
     let mut d = kit.desc("MSAA complex-pixel list", Vertex::Fullscreen, Some(&fs));
     d.blend = BlendMode::NoColor;
     Pipeline::graphics(kit.ctx.device, &d)
-}
-
-/// The G-buffer input set's images at the current size: the targets and depth as input
-/// attachments, then the AO texture (a 1x1 white one with SSAO off: every binding is
-/// written).
-pub(super) fn gbuffer_inputs(
-    ctx: &SizeCtx,
-    targets: u32,
-) -> Vec<(vk::DescriptorType, vk::ImageView, vk::ImageLayout, vk::Sampler)> {
-    let input = vk::DescriptorType::INPUT_ATTACHMENT;
-    let none = vk::Sampler::null();
-    let mut images: Vec<_> = (0..targets)
-        .map(|i| {
-            let view = ctx.targets.image(plan::FIRST_GBUFFER + i).expect("G-buffer targets are owned").view.raw;
-            (input, view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL, none)
-        })
-        .collect();
-    let depth_layout = vk::ImageLayout::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL;
-    images.push((input, ctx.targets.depth_input.raw, depth_layout, none));
-    let ao_view = match ctx.plan.find(Slot::Ao).and_then(|a| ctx.targets.image(a)) {
-        Some(ao) => ao.view.raw,
-        None => ctx.scene.materials.textures.white.view.raw,
-    };
-    let sampled = (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
-    images.push((sampled.0, ao_view, sampled.1, ctx.samplers.nearest.raw));
-    images
 }
 
 /// The shadow atlas view covers the window, sky included: no depth test, once per pixel.
@@ -297,22 +238,7 @@ impl Pass for Lighting {
     }
 
     fn resize(&mut self, ctx: &mut SizeCtx) -> gpu::Result<()> {
-        let device = ctx.device;
-        let n = self.targets;
-        let pool = DescriptorPool::new(
-            device,
-            1,
-            &[
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::INPUT_ATTACHMENT, descriptor_count: n + 1 },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 1 },
-            ],
-            "G-buffer inputs descriptor pool",
-        )?;
-        let set = pool.allocate(&[self.set_layout.raw])?[0];
-        device.write_image_set(set, &gbuffer_inputs(ctx, n));
-        if let Some(old) = self.inputs.replace(Inputs { _pool: pool, set }) {
-            ctx.retired.retire(old);
-        }
+        self.inputs.resize(ctx)?;
         if let Some(list) = &mut self.list {
             list.resize(ctx)?;
         }
@@ -320,13 +246,12 @@ impl Pass for Lighting {
     }
 
     fn record(&self, enc: &Encoder, frame: &FrameCtx) {
-        let inputs = self.inputs.as_ref().expect("resized before the first frame");
         let view = frame.params.debug_view;
         let count_lists = frame.slot.queries.as_ref().is_some_and(|q| q.counts_lights());
         let merged = merged_base(frame.params.light_volumes, view, frame.slot.counts);
         let flags = count_lists as u32 | (merged as u32) << 1;
         enc.push(&self.layout, vk::ShaderStageFlags::FRAGMENT, &[view as u32, flags]);
-        enc.bind_sets(&self.layout, 0, &[frame.frame_set(), inputs.set]);
+        enc.bind_sets(&self.layout, 0, &[frame.frame_set(), self.inputs.set()]);
         if let Some(list) = &self.list {
             enc.bind_sets(&self.layout, 2, &[list.set()]);
         }
