@@ -124,3 +124,111 @@ pub(super) fn sized_maps(
     };
     (chosen, rects)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::light::Attenuation;
+    use glam::Vec3;
+
+    /// A white point light of intensity 1 with range `r`.
+    fn point(position: Vec3, r: f32) -> Light {
+        let attenuation = Attenuation { constant: 1.0, linear: 0.0, quadratic: 1.0 };
+        Light {
+            kind: LightKind::Point { position, attenuation, radius: Some(r) },
+            color: Vec3::ONE,
+            intensity: 1.0,
+            shadows: true,
+        }
+    }
+
+    /// Looking down -Z from the origin: view space is world space.
+    fn camera() -> Camera {
+        Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, up: Vec3::Y, fov_y_deg: 60.0, near: 0.1 }
+    }
+
+    /// The share of a `w` × `h` frame whose pixel-centre rays hit the sphere (`c`, `r`).
+    fn covered(cam: &Camera, c: Vec3, r: f32, (w, h): (u32, u32)) -> f32 {
+        let mut hits = 0;
+        for y in 0..h {
+            for x in 0..w {
+                let (o, d) = cam.ray(x as f32, y as f32, w, h);
+                // Ray-sphere: the closest approach of the ray to the centre, in front.
+                let t = (c - o).dot(d);
+                if t > 0.0 && (o + d * t - c).length() <= r {
+                    hits += 1;
+                }
+            }
+        }
+        hits as f32 / (w * h) as f32
+    }
+
+    /// A sphere on the view axis projects to a disc: the radius `screen_radius` gives, and
+    /// the share of the screen `importance` charges, against rays cast through every pixel.
+    #[test]
+    fn importance_is_the_share_of_the_screen_the_range_sphere_covers() {
+        let cam = camera();
+        let (w, h) = (320, 240);
+        let aspect = w as f32 / h as f32;
+        for (d, r) in [(10.0, 1.0), (4.0, 1.5), (30.0, 2.0), (2.5, 1.2)] {
+            let light = point(Vec3::new(0.0, 0.0, -d), r);
+            let share = covered(&cam, Vec3::new(0.0, 0.0, -d), r, (w, h));
+            let got = importance(&light, &cam, aspect);
+            assert!((got - share).abs() <= 0.03 * share + 2.0 / (w * h) as f32, "d {d} r {r}: {got} vs rays {share}");
+            // The disc's radius in NDC units of the screen height: half the rays' extent on
+            // the centre column, over half the frame's height.
+            let column = (0..h).filter(|&y| {
+                let (o, dir) = cam.ray(w as f32 / 2.0, y as f32, w, h);
+                let t = (Vec3::new(0.0, 0.0, -d) - o).dot(dir);
+                (o + dir * t - Vec3::new(0.0, 0.0, -d)).length() <= r
+            });
+            let rho = column.count() as f32 / h as f32;
+            let want = screen_radius(&light, &cam, aspect).expect("in view");
+            assert!((want - rho).abs() <= 2.5 / h as f32, "d {d} r {r}: radius {want} vs rays {rho}");
+        }
+        // Radiance scales it by its luminance (Rec. 709 weights).
+        let red = Light { color: Vec3::new(1.0, 0.0, 0.0), intensity: 2.0, ..point(Vec3::new(0.0, 0.0, -10.0), 1.0) };
+        let white = importance(&point(Vec3::new(0.0, 0.0, -10.0), 1.0), &cam, aspect);
+        assert!((importance(&red, &cam, aspect) - 2.0 * 0.2126 * white).abs() < 1e-6);
+    }
+
+    /// Inside the range sphere (or within the near plane of it) the light covers the whole
+    /// screen; just outside, a finite disc.
+    #[test]
+    fn a_camera_inside_the_range_sphere_sees_it_cover_the_screen() {
+        let cam = camera();
+        for (d, inside) in [(1.05, true), (1.1, true), (1.11, false), (3.0, false)] {
+            let light = point(Vec3::new(0.0, 0.0, -d), 1.0);
+            let rho = screen_radius(&light, &cam, 1.5).expect("in view");
+            assert_eq!(rho.is_infinite(), inside, "distance {d}");
+            if inside {
+                assert_eq!(importance(&light, &cam, 1.5), 1.0);
+            }
+        }
+        // Behind the camera, beyond the sphere's reach: nothing.
+        assert_eq!(screen_radius(&point(Vec3::new(0.0, 0.0, 3.0), 1.0), &cam, 1.5), None);
+        assert_eq!(screen_radius(&Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0), &cam, 1.5), None);
+    }
+
+    /// A sphere beside the view is outside exactly when its centre lies more than its radius
+    /// beyond a side plane (the plane through the eye and a frustum edge), on each side.
+    #[test]
+    fn spheres_beyond_a_side_plane_by_more_than_their_radius_are_out_of_view() {
+        let cam = camera();
+        let aspect = 1.5;
+        let tan_y = (30.0f32).to_radians().tan();
+        let r = 0.8;
+        for (tan, axis) in [(tan_y * aspect, Vec3::X), (tan_y, Vec3::Y)] {
+            for sign in [1.0, -1.0] {
+                // A point on the side plane 10 in front, and the plane's outward normal.
+                let on_plane = axis * sign * tan * 10.0 + Vec3::new(0.0, 0.0, -10.0);
+                let normal = (axis * sign + Vec3::new(0.0, 0.0, tan)).normalize();
+                for (k, visible) in [(0.98, true), (1.02, false)] {
+                    let c = on_plane + normal * (k * r);
+                    let got = screen_radius(&point(c, r), &cam, aspect);
+                    assert_eq!(got.is_some(), visible, "axis {axis} side {sign}: {k} radii beyond");
+                }
+            }
+        }
+    }
+}
