@@ -205,8 +205,12 @@ mod tests {
                 assert_eq!(importance(&light, &cam, 1.5), 1.0);
             }
         }
-        // Behind the camera, beyond the sphere's reach: nothing.
+        // Behind the camera, beyond the sphere's reach: nothing. Also where no side plane
+        // excludes it (behind the near plane only).
         assert_eq!(screen_radius(&point(Vec3::new(0.0, 0.0, 3.0), 1.0), &cam, 1.5), None);
+        assert_eq!(screen_radius(&point(Vec3::new(0.0, 0.0, 1.5), 1.2), &cam, 1.5), None);
+        // Beside the eye and reaching through the near plane: in view.
+        assert!(screen_radius(&point(Vec3::new(0.5, 0.0, -0.15), 0.3), &cam, 1.5).is_some());
         assert_eq!(screen_radius(&Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0), &cam, 1.5), None);
     }
 
