@@ -214,6 +214,40 @@ mod tests {
         assert_eq!(screen_radius(&Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0), &cam, 1.5), None);
     }
 
+    /// The map halvings a light's size on screen allows, by hand (camera: fov 60°, 720
+    /// rows, 2048-texel maps; `tan 30° = 0.57735`): a range sphere at distance d with range
+    /// r covers a disc of radius `(r/d) / sqrt(1 - (r/d)²) / tan 30°` screen heights, a spot
+    /// map spans the disc's 720·radius rows, a cube face half of it; each halving keeps at
+    /// least that many texels, and at most `MAX_HALVINGS` (3) are taken.
+    #[test]
+    fn maps_halve_while_they_keep_a_texel_per_pixel_of_the_light_on_screen() {
+        let cam = camera();
+        let spot = |position: Vec3, r: f32| Light {
+            kind: LightKind::Spot {
+                position,
+                direction: Vec3::NEG_Z,
+                attenuation: Attenuation { constant: 1.0, linear: 0.0, quadratic: 1.0 },
+                radius: Some(r),
+                inner_deg: 20.0,
+                outer_deg: 30.0,
+                exponent: None,
+            },
+            ..point(position, r)
+        };
+        // (d, r): rows the spot's disc spans, then the halvings of a spot map and a cube face.
+        //   (5, 4): 1662.8 rows: 0 (1024 < 1662.8); a face 831.4: 1 (512 < 831.4)
+        //   (5, 3):  935.3: 1 (512 < 935.3); a face 467.7: 2 (256 < 467.7)
+        //   (5, 2):  544.3: 1 (512 < 544.3); a face 272.1: 2 (256 < 272.1)
+        //   (10, 1): 125.3: 3, the most (256 >= 125.3); a face 62.7: 3
+        for (d, r, spot_h, face_h) in [(5.0, 4.0, 0, 1), (5.0, 3.0, 1, 2), (5.0, 2.0, 1, 2), (10.0, 1.0, 3, 3)] {
+            let c = Vec3::new(0.0, 0.0, -d);
+            assert_eq!(screen_halvings(&spot(c, r), &cam, 1.5, 720, 2048), spot_h, "spot at {d}, range {r}");
+            assert_eq!(screen_halvings(&point(c, r), &cam, 1.5, 720, 2048), face_h, "point at {d}, range {r}");
+        }
+        // Out of view: as small as allowed.
+        assert_eq!(screen_halvings(&point(Vec3::new(0.0, 0.0, 30.0), 1.0), &cam, 1.5, 720, 2048), MAX_HALVINGS);
+    }
+
     /// A sphere beside the view is outside exactly when its centre lies more than its radius
     /// beyond a side plane (the plane through the eye and a frustum edge), on each side.
     #[test]
