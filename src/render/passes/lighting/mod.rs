@@ -19,10 +19,10 @@
 //! depth) and once per sample where it is set (`gl_SampleID`, sample-rate shading). The
 //! light-volume batches shrink to 7 lights, one stencil bit each beside the edge bit. With
 //! `--msaa-shading all` there is one rate, per sample everywhere. With `--msaa-shading list`
-//! the subpass is single-sampled: one rate, once per pixel (sample 0's attributes, the mean
-//! depth, tested against sample 0's depth and stencil), and a full-screen draw lists the
-//! complex pixels for the compose subpass (`passes/compose.rs`), which shades them per
-//! sample.
+//! the subpass is single-sampled: one rate, once per pixel, over the geometry subpass's
+//! resolves (each target's mean, the mean depth; volumes tested against sample 0's depth and
+//! stencil), and a full-screen draw lists the complex pixels for the compose subpass
+//! (`passes/compose.rs`), which shades them per sample.
 
 //!
 //! [`rates`] holds the rates and builds a pipeline per rate; this file holds the pass: the
@@ -108,10 +108,7 @@ impl Lighting {
         sets.extend(list.as_ref().map(|l| l.layout.raw));
         let layout = PipelineLayout::new(device, &sets, &push, "lighting pipeline layout")?;
         let samples = ctx.plan.raster_samples(ctx.subpass);
-        // The samples of what the lights read (with the list: the single-sampled resolves).
-        let first_input = ctx.plan.subpasses[ctx.subpass].inputs[0].0;
-        let input_samples = ctx.plan.attachments[first_input as usize].samples;
-        let rates = Rates::new(samples, input_samples, ctx.settings.msaa_shading);
+        let rates = Rates::new(samples, ctx.settings.msaa_shading);
         let kit = Kit::new(ctx, layout.raw, &rates)?;
         let (ambient, debug_view) = (
             kit.full("ambient+directional", "lighting/ambient_directional.frag", false, BlendMode::Replace)?,
@@ -128,7 +125,7 @@ impl Lighting {
         };
         let atlas_view = atlas_view(&kit)?;
         let wireframe = if device.caps.fill_mode_non_solid { Some(wireframe(&kit)?) } else { None };
-        let floor = if ctx.settings.lighting_floor { Some(floor(&kit, input_samples)?) } else { None };
+        let floor = if ctx.settings.lighting_floor { Some(floor(&kit, samples)?) } else { None };
         drop(kit);
         Ok(Lighting {
             edge_counter: rates.edges().then(|| ctx.queries.counter("msaa_edge_mark", false, true)),

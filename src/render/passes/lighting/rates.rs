@@ -40,14 +40,12 @@ pub(super) struct Rates {
 pub(super) type PerRate = Vec<Pipeline>;
 
 impl Rates {
-    /// The rates of a subpass rasterizing `samples` samples from a G-buffer of
-    /// `input_samples` with `shading`. A single-sampled subpass over a multisampled G-buffer
-    /// (`--msaa-shading list`) has one rate, once per pixel.
-    pub fn new(samples: u32, input_samples: u32, shading: MsaaShading) -> Rates {
+    /// The rates of a subpass rasterizing `samples` samples with `shading` (`--msaa-shading
+    /// list` lights single-sampled resolves: one rate, as without MSAA).
+    pub fn new(samples: u32, shading: MsaaShading) -> Rates {
         let rate = |variant, per_sample, edge_ref| Rate { variant, per_sample, edge_ref };
         let edges = samples > 1 && shading == MsaaShading::Edges;
         let list = match (samples > 1, edges) {
-            (false, _) if input_samples > 1 => vec![rate("#msaa", false, 0)],
             (false, _) => vec![rate("", false, 0)],
             (true, false) => vec![rate("#msaa-sample", true, 0)],
             (true, true) => vec![rate("#msaa", false, 0), rate("#msaa-sample", true, EDGE_BIT)],
