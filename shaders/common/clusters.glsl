@@ -1,24 +1,40 @@
-// Clustered light lists (set 0, binding 3), binned on the CPU. Mirrors `render::clusters`:
-// a header, then per cluster (first, count) into `cluster_data`, then the light indices.
+// Clustered light lists (set 0, binding 3), binned on the CPU: a uniform texel buffer of
+// R32_UINT words (a texel fetch, gathered across the SIMD row; see lights.glsl). Mirrors
+// `render::clusters`: a header of 12 words
+//   0..4  tiles x, tiles y, slices (0: no lists), tile size in pixels
+//   4..6  near, slices / ln(far / near) (float bits)
+//   8..10 first extra directional light in the light array, their count
+// then from word 12 (`cluster_light`) per cluster (first, count), then the light indices.
 #ifndef CLUSTERS_GLSL
 #define CLUSTERS_GLSL
-layout(set = 0, binding = 3, std430) readonly buffer Clusters {
-    uvec4 cluster_grid;   // tiles x, tiles y, slices (0: no lists), tile size in pixels
-    vec4 cluster_depth;   // near, slices / ln(far / near)
-    uvec4 cluster_extra;  // first extra directional light in `lights`, their count
-    uint cluster_data[];
-};
+layout(set = 0, binding = 3) uniform usamplerBuffer cluster_words;
+
+uint cluster_word(uint i) {
+    return texelFetch(cluster_words, int(i)).x;
+}
+
+// Word `i` after the header: a cluster's (first, count) or an entry of a list.
+uint cluster_light(uint i) {
+    return cluster_word(12u + i);
+}
+
+// (first, count) of the extra directional lights in the light array.
+uvec2 cluster_extra() {
+    return uvec2(cluster_word(8u), cluster_word(9u));
+}
 
 // (first, count) of the list of the cluster holding the fragment at `frag_coord` with
 // view-space z `view_z` (negative in front of the camera); count 0 beyond the last slice.
 uvec2 cluster_list(vec2 frag_coord, float view_z) {
-    float s = floor(log(-view_z / cluster_depth.x) * cluster_depth.y);
-    if (!(s < float(cluster_grid.z))) {
+    uvec4 grid = uvec4(cluster_word(0u), cluster_word(1u), cluster_word(2u), cluster_word(3u));
+    vec2 depth = uintBitsToFloat(uvec2(cluster_word(4u), cluster_word(5u)));
+    float s = floor(log(-view_z / depth.x) * depth.y);
+    if (!(s < float(grid.z))) {
         return uvec2(0u); // beyond the farthest light, or no lists (also catches NaN)
     }
     uint slice = uint(max(s, 0.0));
-    uvec2 tile = min(uvec2(frag_coord) / cluster_grid.w, cluster_grid.xy - 1u);
-    uint c = (slice * cluster_grid.y + tile.y) * cluster_grid.x + tile.x;
-    return uvec2(cluster_data[2u * c], cluster_data[2u * c + 1u]);
+    uvec2 tile = min(uvec2(frag_coord) / grid.w, grid.xy - 1u);
+    uint c = (slice * grid.y + tile.y) * grid.x + tile.x;
+    return uvec2(cluster_light(2u * c), cluster_light(2u * c + 1u));
 }
 #endif

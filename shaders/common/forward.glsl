@@ -32,14 +32,15 @@ vec3 forward_shade(vec3 position, vec3 normal, vec4 tangent, MaterialSample m) {
         count_list_reads(1, list.y); // the traffic model's forward+ list reads
     }
     for (uint k = 0u; k < list.y; ++k) {
-        c += light_contribution(s, lights[cluster_data[list.x + k]]);
+        c += light_contribution(s, light_at(cluster_light(list.x + k)));
     }
-    for (uint i = 0u; i < cluster_extra.y; ++i) {
-        c += light_contribution(s, lights[cluster_extra.x + i]);
+    uvec2 extra = cluster_extra();
+    for (uint i = 0u; i < extra.y; ++i) {
+        c += light_contribution(s, light_at(extra.x + i));
     }
 #else
-    for (uint i = 0u; i < light_count; ++i) {
-        c += light_contribution(s, lights[i]);
+    for (uint i = 0u; i < light_count(); ++i) {
+        c += light_contribution(s, light_at(i));
     }
 #endif
     return c;

@@ -18,11 +18,32 @@ struct GpuLight {
     vec4 spot;                   // x: exponent of the report's spot model, 0: smooth inner/outer
 };
 
-layout(set = 0, binding = 1, std430) readonly buffer Lights {
-    uint light_count;
-    uint pad0, pad1, pad2;
-    GpuLight lights[];
-};
+// The light array (set 0, binding 1), a uniform texel buffer of R32G32B32A32_UINT: texel 0
+// holds the count, then each light is LIGHT_TEXELS texels in the order of GpuLight's fields
+// (the bits of its floats). Lavapipe gathers a texel fetch across the SIMD row where a
+// storage-buffer read at a per-pixel index loops over the lanes one load at a time.
+layout(set = 0, binding = 1) uniform usamplerBuffer light_texels;
+#define LIGHT_TEXELS 9
+
+uint light_count() {
+    return texelFetch(light_texels, 0).x;
+}
+
+vec4 light_texel(uint i, int t) {
+    return uintBitsToFloat(texelFetch(light_texels, 1 + int(i) * LIGHT_TEXELS + t));
+}
+
+// Light `i`; the fields a shader does not use are not fetched (the compiler drops them).
+GpuLight light_at(uint i) {
+    GpuLight l;
+    l.volume = mat4(light_texel(i, 0), light_texel(i, 1), light_texel(i, 2), light_texel(i, 3));
+    l.position_range = light_texel(i, 4);
+    l.radiance_type = light_texel(i, 5);
+    l.direction_cos_outer = light_texel(i, 6);
+    l.attenuation_cos_inner = light_texel(i, 7);
+    l.spot = light_texel(i, 8);
+    return l;
+}
 
 // Spot-light cookies (render::cookies): square images side by side in one strip. Applied
 // only in the `+cookies` variant of a shader (SPOT_COOKIES defined; chosen when the scene

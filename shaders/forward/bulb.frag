@@ -6,5 +6,5 @@ layout(location = 0) flat in uint v_light;
 layout(location = 0) out vec4 out_accum;
 
 void main() {
-    out_accum = vec4(lights[v_light].radiance_type.rgb, 1.0);
+    out_accum = vec4(light_at(v_light).radiance_type.rgb, 1.0);
 }

@@ -11,6 +11,6 @@ layout(push_constant) uniform Bulb {
 
 void main() {
     v_light = gl_InstanceIndex;
-    vec3 centre = lights[gl_InstanceIndex].position_range.xyz;
+    vec3 centre = light_at(gl_InstanceIndex).position_range.xyz;
     gl_Position = frame.proj * vec4(centre + in_position * bulb.radius, 1.0);
 }

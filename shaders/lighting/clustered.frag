@@ -44,7 +44,7 @@ void main() {
     Surface s = gbuffer_read(gbuffer_coord());
     vec3 c = base ? base_light(s, gbuffer_coord()) : vec3(0.0);
     for (uint k = 0u; k < list.y; ++k) {
-        c += light_contribution(s, lights[cluster_data[list.x + k]]);
+        c += light_contribution(s, light_at(cluster_light(list.x + k)));
     }
     out_accum = vec4(c, base ? 1.0 : 0.0);
 }

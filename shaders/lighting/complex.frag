@@ -18,12 +18,13 @@ void main() {
     vec3 c = base_light(s, gbuffer_coord());
     uvec2 list = cluster_list(gbuffer_coord(), s.position.z);
     for (uint k = 0u; k < list.y; ++k) {
-        c += light_contribution(s, lights[cluster_data[list.x + k]]);
+        c += light_contribution(s, light_at(cluster_light(list.x + k)));
     }
     // Extra directional lights are occluded like the first one.
     float ao = gbuffer_ao(gbuffer_coord());
-    for (uint k = 0u; k < cluster_extra.y; ++k) {
-        c += light_contribution(s, lights[cluster_extra.x + k]) * ao;
+    uvec2 extra = cluster_extra();
+    for (uint k = 0u; k < extra.y; ++k) {
+        c += light_contribution(s, light_at(extra.x + k)) * ao;
     }
     out_accum = vec4(c, 1.0);
 }

@@ -15,7 +15,7 @@ void main() {
         discard; // sky: no surface here
     }
     Surface s = gbuffer_read(gbuffer_coord());
-    GpuLight l = lights[v_light];
+    GpuLight l = light_at(v_light);
     // Extra directional lights are occluded like the first one (ambient_directional.frag).
     float ao = l.radiance_type.w == LIGHT_DIRECTIONAL ? gbuffer_ao(gbuffer_coord()) : 1.0;
     out_accum = vec4(light_contribution(s, l) * ao, 0.0);

@@ -9,5 +9,5 @@ layout(location = 0) flat out uint v_light;
 
 void main() {
     v_light = gl_InstanceIndex;
-    gl_Position = frame.proj * (lights[gl_InstanceIndex].volume * vec4(in_position, 1.0));
+    gl_Position = frame.proj * (light_at(gl_InstanceIndex).volume * vec4(in_position, 1.0));
 }

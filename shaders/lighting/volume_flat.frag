@@ -11,7 +11,7 @@ layout(location = 0) out vec4 out_accum;
 
 void main() {
     if (dbg.view == 7u) {
-        vec3 c = lights[v_light].radiance_type.rgb;
+        vec3 c = light_at(v_light).radiance_type.rgb;
         out_accum = vec4(0.35 * c / max(max(c.r, max(c.g, c.b)), 1e-3), 0.0);
     } else {
         out_accum = vec4(1.0 / 64.0, 0.0, 0.0, 0.0); // heat: 64 lights saturate

@@ -10,7 +10,7 @@ use super::queries::{FrameQueries, QueryDecl};
 use super::shadows::{ShadowAtlas, ShadowFrame, ShadowUniforms};
 use super::{ClusterGrid, DebugView, LightVolumes, MsaaShading};
 use crate::scene::LightKind;
-use crate::vk::{self as gpu, Buffer, DescriptorPool, DescriptorSetLayout, Device, RetireQueue};
+use crate::vk::{self as gpu, Buffer, DescriptorPool, DescriptorSetLayout, Device, RetireQueue, TexelBuffer};
 use ash::vk;
 use glam::{Vec3, Vec4};
 use gpu_allocator::MemoryLocation;
@@ -119,9 +119,10 @@ impl FrameBinding {
     pub fn descriptor_type(self) -> vk::DescriptorType {
         match self {
             FrameBinding::Uniforms | FrameBinding::ShadowUniforms => vk::DescriptorType::UNIFORM_BUFFER,
-            FrameBinding::Lights | FrameBinding::Meter | FrameBinding::ClusterLists => {
-                vk::DescriptorType::STORAGE_BUFFER
-            }
+            // Read-only and indexed per pixel: texel fetches, which lavapipe gathers in one
+            // go where a storage-buffer read loops over the lanes (README, "Speed").
+            FrameBinding::Lights | FrameBinding::ClusterLists => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+            FrameBinding::Meter => vk::DescriptorType::STORAGE_BUFFER,
             FrameBinding::ShadowAtlas | FrameBinding::Cookies => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
         }
     }
@@ -157,10 +158,11 @@ const LIGHT_HEADER: usize = 16;
 pub struct FrameSlot {
     index: u32,
     ubo: Buffer,
-    lights: Buffer,
+    /// The light count and array, as `R32G32B32A32_UINT` texels.
+    lights: TexelBuffer,
     light_capacity: usize,
-    /// The cluster grid and light lists (`render::clusters`), as words.
-    clusters: Buffer,
+    /// The cluster grid and light lists (`render::clusters`), as `R32_UINT` texels.
+    clusters: TexelBuffer,
     cluster_capacity: usize,
     /// Auto-exposure meter: (log2 luminance sum in 1/64 stops, samples), then the light
     /// indices the clustered pass read and those the translucent surfaces read (counted
@@ -319,9 +321,9 @@ impl FrameSlot {
                 self.retired.retire(old);
             }
         }
-        self.clusters.write(0, &words)?;
-        self.lights.write(0, &[all.len() as u32, 0, 0, 0])?;
-        self.lights.write(LIGHT_HEADER, &all)?;
+        self.clusters.buffer.write(0, &words)?;
+        self.lights.buffer.write(0, &[all.len() as u32, 0, 0, 0])?;
+        self.lights.buffer.write(LIGHT_HEADER, &all)?;
         self.meter.write(0, &[0u32; 6])?;
         self.shadow_ubo.write(0, &[shadow.uniforms])?;
         self.shadow = shadow;
@@ -349,7 +351,7 @@ impl FrameSlot {
 
     /// The cluster lists of the last frame, read back from the buffer the GPU read.
     pub fn cluster_lists(&self) -> Option<ClusterLists> {
-        let bytes = self.clusters.mapped()?;
+        let bytes = self.clusters.buffer.mapped()?;
         let words: Vec<u32> = bytes.chunks_exact(4).map(|b| u32::from_ne_bytes([b[0], b[1], b[2], b[3]])).collect();
         ClusterLists::from_words(&words)
     }
@@ -366,9 +368,9 @@ impl FrameSlot {
         };
         let (ubo, lights, meter, lists, shadow_ubo) = (
             buffer(&self.ubo),
-            buffer(&self.lights),
+            [self.lights.view],
             buffer(&self.meter),
-            buffer(&self.clusters),
+            [self.clusters.view],
             buffer(&self.shadow_ubo),
         );
         let (atlas, cookies) = (image(self.shadow_atlas), image(self.cookies));
@@ -381,9 +383,9 @@ impl FrameSlot {
                     .descriptor_type(b.descriptor_type());
                 match b {
                     FrameBinding::Uniforms => w.buffer_info(&ubo),
-                    FrameBinding::Lights => w.buffer_info(&lights),
+                    FrameBinding::Lights => w.texel_buffer_view(&lights),
                     FrameBinding::Meter => w.buffer_info(&meter),
-                    FrameBinding::ClusterLists => w.buffer_info(&lists),
+                    FrameBinding::ClusterLists => w.texel_buffer_view(&lists),
                     FrameBinding::ShadowUniforms => w.buffer_info(&shadow_ubo),
                     FrameBinding::ShadowAtlas => w.image_info(&atlas),
                     FrameBinding::Cookies => w.image_info(&cookies),
@@ -394,15 +396,16 @@ impl FrameSlot {
     }
 }
 
-fn cluster_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<Buffer> {
+fn cluster_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<TexelBuffer> {
     let size = (capacity.max(clusters::HEADER_WORDS) * 4) as u64;
-    let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
-    Buffer::new(device, size, usage, MemoryLocation::CpuToGpu, &format!("cluster light lists {slot}"))
+    let name = format!("cluster light lists {slot}");
+    TexelBuffer::new(device, size, vk::Format::R32_UINT, MemoryLocation::CpuToGpu, &name)
 }
 
-fn lights_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<Buffer> {
+fn lights_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<TexelBuffer> {
     let size = (LIGHT_HEADER + capacity * std::mem::size_of::<GpuLight>()) as u64;
-    Buffer::new(device, size, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu, &format!("lights {slot}"))
+    let name = format!("lights {slot}");
+    TexelBuffer::new(device, size, vk::Format::R32G32B32A32_UINT, MemoryLocation::CpuToGpu, &name)
 }
 
 #[cfg(test)]
@@ -438,6 +441,7 @@ mod tests {
                 let ty = match b.descriptor_type() {
                     ash::vk::DescriptorType::UNIFORM_BUFFER => " uniform ",
                     ash::vk::DescriptorType::STORAGE_BUFFER => " buffer ",
+                    ash::vk::DescriptorType::UNIFORM_TEXEL_BUFFER => " uniform usamplerBuffer ",
                     _ => " uniform sampler",
                 };
                 let sampler = line.contains(" uniform sampler");

@@ -145,6 +145,41 @@ impl Drop for Buffer {
     }
 }
 
+/// A host-written buffer read in shaders as texels of one format (a uniform texel buffer,
+/// `texelFetch` on a `usamplerBuffer`). Software rasterizers gather texel fetches across a
+/// SIMD row in one go, where each lane of a storage-buffer read may be a load of its own.
+/// Destroyed view first, then the buffer.
+pub struct TexelBuffer {
+    pub buffer: Buffer,
+    pub view: vk::BufferView,
+}
+
+impl TexelBuffer {
+    /// `size` bytes in `location`, viewed whole as `format` (a format every device supports
+    /// for uniform texel buffers, such as `R32_UINT` or `R32G32B32A32_UINT`).
+    pub fn new(
+        device: &Arc<Device>,
+        size: u64,
+        format: vk::Format,
+        location: MemoryLocation,
+        name: &str,
+    ) -> Result<TexelBuffer> {
+        let buffer = Buffer::new(device, size, vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER, location, name)?;
+        let info = vk::BufferViewCreateInfo::default().buffer(buffer.raw).format(format).range(vk::WHOLE_SIZE);
+        // SAFETY: the buffer is valid, bound to memory and made for texel-buffer use.
+        let view = unsafe { device.raw.create_buffer_view(&info, None) }.ctx(format!("vkCreateBufferView {name}"))?;
+        device.name(view, name);
+        Ok(TexelBuffer { buffer, view })
+    }
+}
+
+impl Drop for TexelBuffer {
+    fn drop(&mut self) {
+        // SAFETY: the owner guarantees the GPU no longer uses the view; the buffer outlives it.
+        unsafe { self.buffer.device.raw.destroy_buffer_view(self.view, None) };
+    }
+}
+
 /// How to make an image.
 #[derive(Clone, Debug)]
 pub struct ImageDesc<'a> {

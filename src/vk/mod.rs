@@ -46,7 +46,7 @@ pub use device::{Device, DeviceChoice, PhysicalDeviceInfo};
 pub use encoder::{color_levels, image_barrier, Encoder};
 pub use error::{map_result, mib, Error, HeapUse, OutOfMemory, Result};
 pub use instance::{Instance, InstanceDesc};
-pub use memory::{format_bytes, sample_count_list, Buffer, Image, ImageDesc};
+pub use memory::{format_bytes, sample_count_list, Buffer, Image, ImageDesc, TexelBuffer};
 pub use pipeline::{
     BlendMode, DepthMode, DescriptorPool, DescriptorSetLayout, Framebuffer, GraphicsPipelineDesc, ImageView, Pipeline,
     PipelineLayout, RenderPass, Sampler, Semaphore, ShaderModule, StencilMode, VertexLayout,
