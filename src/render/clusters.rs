@@ -518,4 +518,171 @@ mod tests {
         assert!(!lists.indices.is_empty());
         assert_eq!(ClusterLists::from_words(&lists.to_words((20, 0))), Some(lists));
     }
+
+    fn spot(p: Vec3, dir: Vec3, r: f32, outer_deg: f32) -> Light {
+        Light {
+            kind: LightKind::Spot {
+                position: p,
+                direction: dir,
+                attenuation: Attenuation { constant: 1.0, linear: 0.0, quadratic: 1.0 },
+                radius: Some(r),
+                inner_deg: 0.0,
+                outer_deg,
+                exponent: None,
+            },
+            color: Vec3::ONE,
+            intensity: 1.0,
+            shadows: false,
+        }
+    }
+
+    /// The cluster the shader looks up for view-space point `p` (projected to its pixel), or
+    /// `None` off screen or in front of the near plane.
+    fn cluster_at(g: &Grid, proj: &Mat4, (w, h): (u32, u32), near: f32, p: Vec3) -> Option<usize> {
+        let ndc = proj.project_point3(p);
+        let frag = ((ndc.x + 1.0) * 0.5 * w as f32, (ndc.y + 1.0) * 0.5 * h as f32);
+        let on_screen = frag.0 >= 0.0 && frag.0 < w as f32 && frag.1 >= 0.0 && frag.1 < h as f32;
+        if -p.z < near || !on_screen {
+            return None;
+        }
+        Some(g.cluster_of(frag, -p.z).unwrap_or_else(|| panic!("lit point {p} beyond the last slice")))
+    }
+
+    /// Brute-force check of one binning, both ways, for lights given in view space:
+    /// * no miss: a lattice of points through each light's volume (strictly inside its range
+    ///   and, for a spot, its cone; in front of the near plane, on screen) finds the light in
+    ///   the list of its pixel's cluster;
+    /// * no far-off listing: a cluster lists a light only if the cluster's cell (its tile's
+    ///   frustum between the slice's depths, slice 0 from the eye) could meet it: its
+    ///   axis-aligned box (from the cell's 8 corners) lies within the range sphere's reach,
+    ///   and for a spot the box's bounding ball comes near the cone (exact ball–cone distance,
+    ///   with slack for the binning's conservative side test and margins).
+    ///
+    /// Returns (lattice points checked, cluster-light pairs ruled out).
+    fn check_binning(lights: &[Light], (w, h): (u32, u32), near: f32, settings: ClusterGrid) -> (usize, usize) {
+        let cam = Camera { near, ..Camera::default() };
+        let proj = cam.projection(w as f32 / h as f32);
+        let gpu: Vec<GpuLight> = lights.iter().map(|l| pack_light(l, &Mat4::IDENTITY)).collect();
+        let lists = bin(&gpu, &proj, w, h, near, settings);
+        let g = lists.grid;
+        let (mut lit, mut ruled_out) = (0, 0);
+        for (li, l) in gpu.iter().enumerate() {
+            let c = Vec3::from_slice(&l.position_range[..3]);
+            let r = l.position_range[3];
+            let n = 12;
+            for i in 0..(2 * n + 1) * (2 * n + 1) * (2 * n + 1) {
+                let f = |j: i32| (j - n) as f32 / n as f32;
+                let q =
+                    Vec3::new(f(i % (2 * n + 1)), f(i / (2 * n + 1) % (2 * n + 1)), f(i / (2 * n + 1) / (2 * n + 1)));
+                let p = c + q * r;
+                let to = p - c;
+                let inside = to.length() < r * 0.999
+                    && (l.radiance_type[3] != LIGHT_SPOT
+                        || to.normalize_or_zero().dot(Vec3::from_slice(&l.direction_cos_outer[..3]))
+                            > l.direction_cos_outer[3] + 1e-4);
+                if let Some(cl) = cluster_at(&g, &proj, (w, h), near, p).filter(|_| inside) {
+                    assert!(lists.list(cl).contains(&(li as u32)), "light {li} missed at {p} (cluster {cl})");
+                    lit += 1;
+                }
+            }
+        }
+        let (px, py) = (proj.x_axis.x, proj.y_axis.y);
+        let depth = |k: u32| if k == 0 { 0.0 } else { g.near * (k as f32 / g.scale).exp() };
+        for k in 0..g.slices {
+            for ty in 0..g.tiles_y {
+                for tx in 0..g.tiles_x {
+                    let list = lists.list(((k * g.tiles_y + ty) * g.tiles_x + tx) as usize);
+                    let sx = |t: u32| ((t * g.tile_px).min(w) as f32 / w as f32 * 2.0 - 1.0) / px;
+                    let sy = |t: u32| ((t * g.tile_px).min(h) as f32 / h as f32 * 2.0 - 1.0) / py;
+                    let corners = (0..8).map(|i| {
+                        let d = depth(k + (i >> 2));
+                        Vec3::new(sx(tx + (i & 1)) * d, sy(ty + ((i >> 1) & 1)) * d, -d)
+                    });
+                    let (lo, hi) = corners.fold((Vec3::MAX, Vec3::MIN), |(lo, hi), p| (lo.min(p), hi.max(p)));
+                    let size = (hi - lo).length();
+                    for (li, l) in lights.iter().enumerate() {
+                        let (c, r, cone) = match l.kind {
+                            LightKind::Point { position, radius: Some(r), .. } => (position, r, None),
+                            LightKind::Spot { position, direction, radius: Some(r), outer_deg, .. } => {
+                                (position, r, Some((direction.normalize(), outer_deg.to_radians())))
+                            }
+                            _ => unreachable!(),
+                        };
+                        let far_off = c.clamp(lo, hi).distance(c) > r * 1.01 + size * 0.01 + 1e-4;
+                        let off_cone = cone.is_some_and(|(axis, theta)| {
+                            // Distance from the box's ball centre to the cone: 0 inside, then
+                            // to its side, then to its apex.
+                            let v = (lo + hi) * 0.5 - c;
+                            let phi = v.angle_between(axis);
+                            let to_cone = if phi <= theta {
+                                0.0
+                            } else if phi - theta < std::f32::consts::FRAC_PI_2 {
+                                v.length() * (phi - theta).sin()
+                            } else {
+                                v.length()
+                            };
+                            to_cone > size * 0.5 * 1.5 + 1e-3
+                        });
+                        if far_off || off_cone {
+                            ruled_out += 1;
+                            assert!(!list.contains(&(li as u32)), "cluster ({tx}, {ty}, {k}) lists far-off light {li}");
+                        }
+                    }
+                }
+            }
+        }
+        (lit, ruled_out)
+    }
+
+    /// Lights near the eye, in and around slice 0 (depths under 1, where dividing by the
+    /// slice's start depth and multiplying by it differ in direction), on every side of the
+    /// view axis: the tile rectangle keeps each box corner's projection and the cell boxes
+    /// are no bigger than the cells' hull plus the margins.
+    #[test]
+    fn near_lights_on_every_side_of_the_axis() {
+        let mut lights = Vec::new();
+        for (x, y) in [(-0.3, 0.0), (0.3, 0.0), (0.0, -0.25), (0.0, 0.25), (-0.35, -0.2), (0.35, 0.2)] {
+            lights.push(point(Vec3::new(x, y, -0.8), 0.3));
+            lights.push(point(Vec3::new(x * 3.0, y * 3.0, -2.5), 0.6));
+        }
+        // Just off the axis vertically: the sphere's top (bottom) edge dips below (above) the
+        // axis, and only its corner at the start of slice 0 reaches the second tile row out.
+        lights.extend([0.05, -0.05].map(|y| point(Vec3::new(0.0, y, -0.8), 0.3)));
+        lights.push(point(Vec3::new(0.0, 0.0, -6.0), 0.5)); // sets the far end
+        let (lit, ruled_out) = check_binning(&lights, (88, 56), 0.05, ClusterGrid { tile_px: 8, slices: 16 });
+        assert!(lit > 5000 && ruled_out > 10000, "{lit} lit points, {ruled_out} pairs ruled out");
+    }
+
+    /// Lights wholly above, below, left or right of the view axis in thick slices (3 over the
+    /// depth range): the box corner nearest the axis bounds the tile rectangle on that side,
+    /// at the slice's far end for one sign and its near end for the other.
+    #[test]
+    fn lights_off_the_axis_in_thick_slices() {
+        let mut lights = Vec::new();
+        for d in [2.0f32, 3.5, 5.0] {
+            for s in [0.06f32, 0.15, 0.3] {
+                let r = 0.35 * d;
+                let off = s * d + r; // the sphere's inner edge at slope ±s
+                lights.extend([Vec3::new(off, 0.0, -d), Vec3::new(-off, 0.0, -d)].map(|p| point(p, r)));
+                lights.extend([Vec3::new(0.0, off, -d), Vec3::new(0.0, -off, -d)].map(|p| point(p, r)));
+            }
+        }
+        let (lit, ruled_out) = check_binning(&lights, (88, 56), 0.05, ClusterGrid { tile_px: 8, slices: 3 });
+        assert!(lit > 5000 && ruled_out > 1000, "{lit} lit points, {ruled_out} pairs ruled out");
+    }
+
+    /// Spot cones: a narrow one from the eye (cells off to the side, outside it, are left out;
+    /// cells along it kept), one pointing away from the eye (cells behind its apex on the
+    /// axis left out), one across the view and one towards the eye.
+    #[test]
+    fn spot_cones_keep_their_cells_and_no_others() {
+        let lights = [
+            spot(Vec3::ZERO, Vec3::NEG_Z, 20.0, 10.0),
+            spot(Vec3::new(0.0, 0.0, -8.0), Vec3::NEG_Z, 6.0, 10.0),
+            spot(Vec3::new(1.5, 0.5, -5.0), Vec3::new(-1.0, 0.0, -0.3), 6.0, 25.0),
+            spot(Vec3::new(0.0, -0.5, -10.0), Vec3::new(0.1, 0.0, 1.0), 9.0, 15.0),
+        ];
+        let (lit, ruled_out) = check_binning(&lights, (88, 56), 0.05, ClusterGrid { tile_px: 8, slices: 24 });
+        assert!(lit > 300 && ruled_out > 5000, "{lit} lit points, {ruled_out} pairs ruled out");
+    }
 }
