@@ -685,4 +685,39 @@ mod tests {
         let (lit, ruled_out) = check_binning(&lights, (88, 56), 0.05, ClusterGrid { tile_px: 8, slices: 24 });
         assert!(lit > 300 && ruled_out > 5000, "{lit} lit points, {ruled_out} pairs ruled out");
     }
+
+    /// The cell boxes' growth by the margin on both sides across the view (not only on one):
+    /// a small light (radius 0.05) just outside the central tile's left or right edge, at the
+    /// far end of a slice, reaches 0.4 mm into the cell's corner; the slack its own range
+    /// margin gives (0.05 mm) is less, so only the box's side growth keeps it.
+    #[test]
+    fn a_small_light_reaching_a_cell_corner_from_either_side_is_listed() {
+        let (w, h) = (48, 48);
+        let cam = Camera { near: 0.05, ..Camera::default() };
+        let proj = cam.projection(1.0);
+        // The far light fixes the slices: near 1, scale 8 / ln(far), far = 50 + its range.
+        let far = 50.0 + 0.5 * (1.0 + MARGIN);
+        let d3 = (3.0 * far.ln() / 8.0).exp(); // where slice 2 ends
+        let b = (1.0 / 3.0) / proj.x_axis.x; // the central tile's right edge: x = b · depth
+        let (r, sliver) = (0.05, 4e-4);
+        let lights = [
+            point(Vec3::new(0.0, 0.0, -50.0), 0.5),
+            point(Vec3::new(b * d3 + r - sliver, 0.0, -d3), r),
+            point(Vec3::new(-(b * d3 + r - sliver), 0.0, -d3), r),
+        ];
+        let gpu: Vec<GpuLight> = lights.iter().map(|l| pack_light(l, &Mat4::IDENTITY)).collect();
+        let lists = bin(&gpu, &proj, w, h, cam.near, ClusterGrid { tile_px: 16, slices: 8 });
+        let g = lists.grid;
+        assert_eq!(g.near, FIRST_SLICE);
+        assert!((g.near * (3.0 / g.scale).exp() / d3 - 1.0).abs() < 1e-5, "slice 2 ends at {d3}");
+        for (li, side) in [(1u32, 1.0f32), (2, -1.0)] {
+            // Inside the cell: just nearer than its far end, just inside the tile's edge.
+            let depth = d3 * (1.0 - 1e-4);
+            let p = Vec3::new(side * (b * depth - 1e-4), 0.0, -depth);
+            assert!(p.distance(Vec3::from_slice(&gpu[li as usize].position_range[..3])) < r - 1e-4);
+            let c = cluster_at(&g, &proj, (w, h), cam.near, p);
+            assert_eq!(c, Some((2 * 3 + 1) * 3 + 1), "the centre tile of slice 2");
+            assert!(lists.list(c.unwrap()).contains(&li), "light {li} missed at {p}");
+        }
+    }
 }
