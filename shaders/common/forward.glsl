@@ -31,9 +31,7 @@ vec3 forward_shade(vec3 position, vec3 normal, vec4 tangent, MaterialSample m) {
     if (CFG_COUNTERS) {
         count_list_reads(1, list.y); // the traffic model's forward+ list reads
     }
-    for (uint k = 0u; k < list.y; ++k) {
-        c += light_contribution(s, light_at(cluster_light(list.x + k)));
-    }
+    add_cluster_lights(c, s, list);
     uvec2 extra = cluster_extra();
     for (uint i = 0u; i < extra.y; ++i) {
         c += light_contribution(s, light_at(extra.x + i));

@@ -79,46 +79,90 @@ vec3 spot_cookie(GpuLight l, vec3 p) {
     return textureLod(cookies, vec2((index + st.x) * size.y / size.x, st.y), 0.0).rgb;
 }
 
-// Radiance of light `l` arriving at `s`, shaded with the one BRDF. Zero outside the
-// light's range (and cone), so a volume that encloses the range loses nothing.
-vec3 light_contribution(Surface s, GpuLight l) {
-    float kind = l.radiance_type.w;
-    if (kind == LIGHT_DIRECTIONAL) {
-        return blinn_phong(s, -l.direction_cos_outer.xyz, l.radiance_type.rgb);
-    }
-    vec3 to_light = l.position_range.xyz - s.position;
+// The distance falloff of point or spot light `l` at `s`: false outside its range; else the
+// vector `to_light`, its unit `L` and the attenuation times the window to zero at the range.
+bool local_falloff(Surface s, GpuLight l, out vec3 to_light, out vec3 L, out float att) {
+    to_light = l.position_range.xyz - s.position;
     float d = length(to_light);
     float range = l.position_range.w;
     if (d >= range || d <= 0.0) {
-        return vec3(0.0);
+        return false;
     }
-    vec3 L = to_light / d;
+    L = to_light / d;
     vec3 k = l.attenuation_cos_inner.xyz;
-    float att = 1.0 / (k.x + k.y * d + k.z * d * d);
+    att = 1.0 / (k.x + k.y * d + k.z * d * d);
     // Window that takes the light smoothly to zero at its range.
     float x = d / range;
     float x2 = x * x;
     float window = clamp(1.0 - x2 * x2, 0.0, 1.0);
     att *= window * window;
-    vec3 radiance = l.radiance_type.rgb;
-    if (kind == LIGHT_SPOT) {
-        float c = dot(-L, l.direction_cos_outer.xyz);
-        float cos_outer = l.direction_cos_outer.w;
-        if (c <= cos_outer) {
-            return vec3(0.0);
-        }
-#ifdef SPOT_COOKIES
-        // Inside the cone only: outside it the light adds nothing, cookie or not.
-        radiance *= spot_cookie(l, s.position);
-#endif
-        float exponent = l.spot.x;
-        att *= exponent > 0.0 ? pow(c, exponent)
-                              : smoothstep(cos_outer, max(l.attenuation_cos_inner.w, cos_outer + 1e-4), c);
-        att *= spot_shadow(l.spot.y, s.position, s.normal, L); // shadows.glsl
+    return true;
+}
 
-    } else {
-        att *= point_shadow(l.spot.y, -to_light, s.position, s.normal, L); // shadows.glsl
+// Spot light `l`'s cone, cookie and shadow at `s` along unit `L`: false outside the cone.
+bool spot_cone(Surface s, GpuLight l, vec3 L, inout vec3 radiance, inout float att) {
+    float c = dot(-L, l.direction_cos_outer.xyz);
+    float cos_outer = l.direction_cos_outer.w;
+    if (c <= cos_outer) {
+        return false;
+    }
+#ifdef SPOT_COOKIES
+    // Inside the cone only: outside it the light adds nothing, cookie or not.
+    radiance *= spot_cookie(l, s.position);
+#endif
+    float exponent = l.spot.x;
+    att *= exponent > 0.0 ? pow(c, exponent)
+                          : smoothstep(cos_outer, max(l.attenuation_cos_inner.w, cos_outer + 1e-4), c);
+    att *= spot_shadow(l.spot.y, s.position, s.normal, L); // shadows.glsl
+    return true;
+}
+
+// Radiance of point light `l` arriving at `s`, shaded with the one BRDF; zero outside its
+// range. A loop over point lights only carries no spot code: lavapipe runs the body of a
+// branch for every light under masks, so the cone and cookie would cost every point light.
+vec3 point_contribution(Surface s, GpuLight l) {
+    vec3 to_light, L;
+    float att;
+    if (!local_falloff(s, l, to_light, L, att)) {
+        return vec3(0.0);
+    }
+    att *= point_shadow(l.spot.y, -to_light, s.position, s.normal, L); // shadows.glsl
+    return blinn_phong(s, L, l.radiance_type.rgb * att);
+}
+
+// The same for spot light `l`; zero outside its range and cone.
+vec3 spot_contribution(Surface s, GpuLight l) {
+    vec3 to_light, L;
+    float att;
+    vec3 radiance = l.radiance_type.rgb;
+    if (!local_falloff(s, l, to_light, L, att) || !spot_cone(s, l, L, radiance, att)) {
+        return vec3(0.0);
     }
     return blinn_phong(s, L, radiance * att);
+}
+
+// Radiance of light `l` of any kind arriving at `s`, shaded with the one BRDF (one call of
+// it whatever the kind). Zero outside the light's range (and cone), so a volume that
+// encloses the range loses nothing.
+vec3 light_contribution(Surface s, GpuLight l) {
+    float kind = l.radiance_type.w;
+    vec3 L = -l.direction_cos_outer.xyz;
+    vec3 radiance = l.radiance_type.rgb;
+    if (kind != LIGHT_DIRECTIONAL) {
+        vec3 to_light;
+        float att;
+        if (!local_falloff(s, l, to_light, L, att)) {
+            return vec3(0.0);
+        }
+        if (kind == LIGHT_SPOT) {
+            if (!spot_cone(s, l, L, radiance, att)) {
+                return vec3(0.0);
+            }
+        } else {
+            att *= point_shadow(l.spot.y, -to_light, s.position, s.normal, L); // shadows.glsl
+        }
+        radiance *= att;
+    }
+    return blinn_phong(s, L, radiance);
 }
 #endif

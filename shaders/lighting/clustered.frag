@@ -43,8 +43,6 @@ void main() {
     }
     Surface s = gbuffer_read(gbuffer_coord());
     vec3 c = base ? base_light(s, gbuffer_coord()) : vec3(0.0);
-    for (uint k = 0u; k < list.y; ++k) {
-        c += light_contribution(s, light_at(cluster_light(list.x + k)));
-    }
+    add_cluster_lights(c, s, list);
     out_accum = vec4(c, base ? 1.0 : 0.0);
 }

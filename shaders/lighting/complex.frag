@@ -17,9 +17,7 @@ void main() {
     Surface s = gbuffer_read(gbuffer_coord());
     vec3 c = base_light(s, gbuffer_coord());
     uvec2 list = cluster_list(gbuffer_coord(), s.position.z);
-    for (uint k = 0u; k < list.y; ++k) {
-        c += light_contribution(s, light_at(cluster_light(list.x + k)));
-    }
+    add_cluster_lights(c, s, list);
     // Extra directional lights are occluded like the first one.
     float ao = gbuffer_ao(gbuffer_coord());
     uvec2 extra = cluster_extra();

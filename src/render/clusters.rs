@@ -15,8 +15,8 @@
 //!   grown by [`MARGIN`]), so a light is never missed; a cluster may list a light that lights
 //!   none of its pixels.
 //! * The buffer (`shaders/common/clusters.glsl`): a 48-byte header (grid, depth mapping,
-//!   extra directional lights), then the array `cluster_data`: per cluster `(first, count)`
-//!   with `first` indexing `cluster_data`, then the light indices. Cluster `c = (slice · tiles_y + tile_y) · tiles_x + tile_x`.
+//!   first spot light, extra directional lights), then per cluster `(first, count)` with
+//!   `first` counting from the end of the header, then the light indices. Cluster `c = (slice · tiles_y + tile_y) · tiles_x + tile_x`.
 //!   Lists keep the light order (ascending indices).
 
 use super::lights::{GpuLight, LIGHT_SPOT};
@@ -117,14 +117,15 @@ impl ClusterLists {
     }
 
     /// The words of the GPU buffer; `directional` = (first, count) of the extra directional
-    /// lights in the light array.
-    pub fn to_words(&self, directional: (u32, u32)) -> Vec<u32> {
+    /// lights in the light array, `first_spot` the index of its first spot light (the point
+    /// lights come before it: the shader loops over a list's points, then its spots).
+    pub fn to_words(&self, directional: (u32, u32), first_spot: u32) -> Vec<u32> {
         let g = &self.grid;
-        // `first` counts from the word after the header (the shader's `cluster_data[0]`).
+        // `first` counts from the word after the header (the shader's `cluster_light(0)`).
         let base = (2 * self.cells.len()) as u32;
         let mut w = Vec::with_capacity(HEADER_WORDS + base as usize + self.indices.len());
         w.extend([g.tiles_x, g.tiles_y, g.slices, g.tile_px]);
-        w.extend([g.near.to_bits(), g.scale.to_bits(), 0, 0]);
+        w.extend([g.near.to_bits(), g.scale.to_bits(), first_spot, 0]);
         w.extend([directional.0, directional.1, 0, 0]);
         w.extend(self.cells.iter().flat_map(|&(first, count)| [base + first, count]));
         w.extend_from_slice(&self.indices);
@@ -313,7 +314,7 @@ fn touches(b: &Bounds, lo: Vec3, hi: Vec3) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::lights::pack_light;
+    use crate::render::lights::{pack_light, LIGHT_POINT};
     use crate::scene::{Attenuation, Camera, Light, LightKind};
 
     /// A grid of 4 slices from depth 2 with scale 1: slice k holds depths 2·e^k .. 2·e^(k+1)
@@ -516,7 +517,38 @@ mod tests {
             (0..20).map(|i| pack_light(&point(Vec3::new(i as f32 * 0.5 - 5.0, 0.5, -2.0), 1.5), &view)).collect();
         let lists = bin(&gpu, &cam.projection(1.5), 120, 80, cam.near, ClusterGrid::default());
         assert!(!lists.indices.is_empty());
-        assert_eq!(ClusterLists::from_words(&lists.to_words((20, 0))), Some(lists));
+        assert_eq!(ClusterLists::from_words(&lists.to_words((20, 0), 12)), Some(lists));
+    }
+
+    /// The shader splits a list into its point lights, then its spot lights, at the first
+    /// spot's index (header word 6): that holds only if the light array puts every point
+    /// before every spot and each list ascends. Lights given interleaved, in one cluster.
+    #[test]
+    fn lists_ascend_and_run_points_before_spots() {
+        let cam = Camera::default();
+        let proj = cam.projection(1.0);
+        let ahead = Vec3::new(0.0, 0.0, -4.0);
+        let down = Vec3::new(0.0, 0.0, -1.0);
+        let scene = [
+            spot(ahead, down, 3.0, 40.0),
+            point(ahead, 3.0),
+            spot(ahead + Vec3::X * 0.1, down, 3.0, 40.0),
+            point(ahead - Vec3::X * 0.1, 3.0),
+        ];
+        let view = Mat4::IDENTITY;
+        let (all, counts) = crate::render::lights::pack_lights(&scene, &view, &[], &[]);
+        assert_eq!((counts.points, counts.spots), (2, 2));
+        let kinds: Vec<f32> = all.iter().map(|l| l.radiance_type[3]).collect();
+        assert_eq!(kinds, [LIGHT_POINT, LIGHT_POINT, LIGHT_SPOT, LIGHT_SPOT]);
+        let lists = bin(&all, &proj, 64, 64, cam.near, ClusterGrid { tile_px: 16, slices: 8 });
+        let centre = cluster_at(&lists.grid, &proj, (64, 64), cam.near, ahead).expect("on screen");
+        assert_eq!(lists.list(centre), [0, 1, 2, 3], "every light reaches the centre");
+        for c in 0..lists.grid.clusters() {
+            let list = lists.list(c);
+            assert!(list.windows(2).all(|w| w[0] < w[1]), "cluster {c}: {list:?} does not ascend");
+        }
+        let words = lists.to_words((counts.volumes(), counts.directional), counts.points);
+        assert_eq!(words[6], 2, "the first spot's index");
     }
 
     fn spot(p: Vec3, dir: Vec3, r: f32, outer_deg: f32) -> Light {

@@ -298,7 +298,7 @@ impl FrameSlot {
         };
         self.cluster_bin_ms = binning.elapsed().as_secs_f64() * 1e3;
         self.cluster_entries = lists.indices.len();
-        let words = lists.to_words((self.counts.volumes(), self.counts.directional));
+        let words = lists.to_words((self.counts.volumes(), self.counts.directional), self.counts.points);
         let mut rewrite = false;
         if words.len() > self.cluster_capacity {
             self.cluster_capacity = words.len().next_power_of_two();
