@@ -15,4 +15,7 @@ layout(constant_id = 3) const bool CFG_SSAO = false;
 layout(constant_id = 4) const int CFG_MSAA_SAMPLES = 1;
 // The frame may count (pipeline statistics, list reads): `Settings::counters`.
 layout(constant_id = 5) const bool CFG_COUNTERS = false;
+// The shadow atlas's compare sampler filters LINEAR (each tap a 2x2 bilinear comparison);
+// NEAREST where the device cannot filter D32_SFLOAT (lavapipe): `ShadowAtlas::linear`.
+layout(constant_id = 6) const bool CFG_SHADOW_LINEAR = false;
 #endif

@@ -27,7 +27,8 @@ layout(set = 0, binding = 4) uniform sampler2DShadow shadow_atlas;
 #define SHADOW_NORMAL_OFFSET_MIN 0.5
 
 // Visibility (0 shadowed .. 1 lit) of view-space point p with unit normal n towards the
-// light along unit l, from tile t: normal offset, then 3x3 taps of 2x2 hardware comparisons.
+// light along unit l, from tile t: normal offset, then 3x3 taps one texel apart (each a 2x2
+// bilinear comparison where the sampler filters, CFG_SHADOW_LINEAR).
 float shadow_tile(int t, vec3 p, vec3 n, vec3 l) {
     float texel = shadows.texel[t].x;
     if (shadows.texel[t].y > 0.5) {
@@ -48,13 +49,27 @@ float shadow_tile(int t, vec3 p, vec3 n, vec3 l) {
     vec2 inset = 2.0 * shadows.params.zw / shadows.rect[t].zw;
     vec2 uv = clamp(ndc.xy * 0.5 + 0.5, inset, 1.0 - inset);
     vec2 atlas = shadows.rect[t].xy + uv * shadows.rect[t].zw;
-    float sum = 0.0;
-    for (int y = -1; y <= 1; ++y) {
-        for (int x = -1; x <= 1; ++x) {
-            sum += texture(shadow_atlas, vec3(atlas + vec2(x, y) * shadows.params.zw, ndc.z));
-        }
-    }
-    return sum / 9.0;
+    // The 3x3 taps one texel apart read the 4x4 texels from `base - 1` to `base + 2`, four
+    // 2x2 gathered comparisons: 16 texel reads in 4 sampler calls instead of 9 calls (36
+    // reads with LINEAR). Summed, the taps weigh columns and rows (1 - f, 1, 1, f): with LINEAR
+    // `base` is the first texel of the centre tap's 2x2 and f its bilinear fraction; with
+    // NEAREST `base` is the centre tap's texel and f = 0. The same filter as nine `texture`
+    // calls. Gather order: (i0, j1), (i1, j1), (i1, j0), (i0, j0).
+    vec2 size = vec2(textureSize(shadow_atlas, 0));
+    vec2 tc = atlas * size - (CFG_SHADOW_LINEAR ? 0.5 : 0.0);
+    vec2 base = floor(tc);
+    vec2 f = CFG_SHADOW_LINEAR ? tc - base : vec2(0.0);
+    // Each gather at the corner between its four texels.
+    vec4 g00 = textureGather(shadow_atlas, base / size, ndc.z);                      // cols -1, 0; rows -1, 0
+    vec4 g10 = textureGather(shadow_atlas, (base + vec2(2.0, 0.0)) / size, ndc.z);   // cols 1, 2; rows -1, 0
+    vec4 g01 = textureGather(shadow_atlas, (base + vec2(0.0, 2.0)) / size, ndc.z);   // cols -1, 0; rows 1, 2
+    vec4 g11 = textureGather(shadow_atlas, (base + vec2(2.0, 2.0)) / size, ndc.z);   // cols 1, 2; rows 1, 2
+    vec2 w0 = 1.0 - f; // the weight of column and row -1
+    float row_m1 = w0.x * g00.w + g00.z + g10.w + f.x * g10.z;
+    float row_0 = w0.x * g00.x + g00.y + g10.x + f.x * g10.y;
+    float row_1 = w0.x * g01.w + g01.z + g11.w + f.x * g11.z;
+    float row_2 = w0.x * g01.x + g01.y + g11.x + f.x * g11.y;
+    return (w0.y * row_m1 + row_0 + row_1 + f.y * row_2) / 9.0;
 }
 
 // The sun's visibility at view-space p (normal n, unit direction to the sun l): the cascade
@@ -67,20 +82,25 @@ float sun_shadow(vec3 p, vec3 n, vec3 l) {
     }
     int count = min(CFG_SUN_CASCADES, int(shadows.params.x));
     float z = -p.z;
-    for (int i = 0; i < count; ++i) {
-        float far = shadows.splits[i];
-        if (z < far) {
-            float v = shadow_tile(i, p, n, l);
-            float near = i == 0 ? 0.0 : shadows.splits[i - 1];
-            float band = shadows.params.y * (far - near);
-            float f = (far - z) / max(band, 1e-6);
-            if (f < 1.0 && i + 1 < count) {
-                v = mix(shadow_tile(i + 1, p, n, l), v, f);
-            }
-            return v;
-        }
+    // The cascade first, then its taps: a loop that sampled inside would run every cascade's
+    // taps up to the farthest one any lane of the SIMD row needs (lavapipe masks, it does not
+    // branch), the blend's as well.
+    int i = 0;
+    while (i < count && !(z < shadows.splits[i])) {
+        ++i;
     }
-    return 1.0;
+    if (i == count) {
+        return 1.0; // beyond the last cascade
+    }
+    float far = shadows.splits[i];
+    float v = shadow_tile(i, p, n, l);
+    float near = i == 0 ? 0.0 : shadows.splits[i - 1];
+    float band = shadows.params.y * (far - near);
+    float f = (far - z) / max(band, 1e-6);
+    if (f < 1.0 && i + 1 < count) {
+        v = mix(shadow_tile(i + 1, p, n, l), v, f);
+    }
+    return v;
 }
 
 // A point light's visibility: `d` the view-space vector from the light to p; the face of

@@ -16,7 +16,7 @@ use super::Settings;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct ShaderConfig {
     /// [`ShaderConfig::constants`], kept for the pipeline descriptions that borrow them.
-    words: [u32; 6],
+    words: [u32; 7],
     /// Cascades of the sun's shadow map (0: no sun shadow).
     pub sun_cascades: u32,
     /// Some spot light may get a shadow map in a frame.
@@ -29,18 +29,22 @@ pub struct ShaderConfig {
     pub msaa_samples: u32,
     /// Frames may count fragments and light-list reads (`Settings::counters`).
     pub counters: bool,
+    /// The shadow atlas's compare sampler filters LINEAR (each tap a 2x2 bilinear
+    /// comparison); NEAREST where the device cannot filter its depth format (lavapipe).
+    pub shadow_linear: bool,
 }
 
 impl ShaderConfig {
-    pub fn new(settings: &Settings, plan: &Plan, atlas: Option<&AtlasLayout>) -> ShaderConfig {
+    pub fn new(settings: &Settings, plan: &Plan, atlas: Option<&AtlasLayout>, shadow_linear: bool) -> ShaderConfig {
         ShaderConfig {
-            words: [0; 6],
+            words: [0; 7],
             sun_cascades: atlas.map_or(0, |a| a.cascades),
             spot_shadows: atlas.is_some_and(|a| a.spots > 0),
             point_shadows: atlas.is_some_and(|a| a.points > 0),
             ssao: plan.find(Slot::Ao).is_some(),
             msaa_samples: settings.msaa.max(1),
             counters: settings.counters,
+            shadow_linear: atlas.is_some() && shadow_linear,
         }
         .sealed()
     }
@@ -57,7 +61,7 @@ impl ShaderConfig {
     }
 
     /// The specialization constants, `constant_id` = index (`config.glsl`).
-    pub fn constants(&self) -> [u32; 6] {
+    pub fn constants(&self) -> [u32; 7] {
         [
             self.sun_cascades,
             self.spot_shadows as u32,
@@ -65,6 +69,7 @@ impl ShaderConfig {
             self.ssao as u32,
             self.msaa_samples,
             self.counters as u32,
+            self.shadow_linear as u32,
         ]
     }
 }
@@ -78,13 +83,14 @@ mod tests {
     fn constants_follow_the_ids_of_config_glsl() {
         let text = include_str!("../../shaders/common/config.glsl");
         let c = ShaderConfig {
-            words: [0; 6],
+            words: [0; 7],
             sun_cascades: 3,
             spot_shadows: true,
             point_shadows: false,
             ssao: true,
             msaa_samples: 4,
             counters: false,
+            shadow_linear: true,
         }
         .sealed();
         let words = c.constants();
@@ -96,6 +102,7 @@ mod tests {
             "CFG_SSAO",
             "CFG_MSAA_SAMPLES",
             "CFG_COUNTERS",
+            "CFG_SHADOW_LINEAR",
         ]
         .iter()
         .enumerate()
@@ -104,7 +111,7 @@ mod tests {
             let line = text.lines().find(|l| l.contains(name)).unwrap_or_else(|| panic!("{name} not declared"));
             assert!(line.starts_with(&decl), "{name}: {line}");
         }
-        assert_eq!(words, [3, 1, 0, 1, 4, 0]);
+        assert_eq!(words, [3, 1, 0, 1, 4, 0, 1]);
         assert_eq!(text.matches("constant_id").count(), words.len(), "every constant has a word");
     }
 

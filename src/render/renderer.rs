@@ -151,7 +151,11 @@ impl Renderer {
         let scene_gpu = SceneGpu::new(device, scene, &frame_layout)?;
 
         let atlas_layout = AtlasLayout::for_scene(&settings.shadows, &scene.lights);
-        let config = ShaderConfig::new(settings, &plan, atlas_layout.as_ref());
+        let atlas_usage = plan
+            .find(plan::Slot::ShadowAtlas)
+            .map_or(vk::ImageUsageFlags::empty(), |a| plan.attachments[a as usize].usage);
+        let shadow_atlas = ShadowAtlas::new(device, atlas_layout, atlas_usage)?;
+        let config = ShaderConfig::new(settings, &plan, atlas_layout.as_ref(), shadow_atlas.linear);
         let t0 = std::time::Instant::now();
         let mut queries = QueryDecl::default();
         let mut passes = Vec::with_capacity(plan.subpasses.len());
@@ -174,10 +178,6 @@ impl Renderer {
         }
         let pipelines_ms = t0.elapsed().as_secs_f64() * 1e3;
 
-        let atlas_usage = plan
-            .find(plan::Slot::ShadowAtlas)
-            .map_or(vk::ImageUsageFlags::empty(), |a| plan.attachments[a as usize].usage);
-        let shadow_atlas = ShadowAtlas::new(device, atlas_layout, atlas_usage)?;
         let mut ctx = CommandContext::new(device, "frame")?;
         let barrier = [shadow_atlas.initial_barrier()];
         ctx.begin()?.barrier(
