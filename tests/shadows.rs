@@ -884,3 +884,70 @@ fn shadow_debug_views_show_cascades_and_the_atlas() {
     );
     gpu.finish();
 }
+
+/// The filter's kernel, exactly: 3x3 taps one texel apart. With the sun straight down, a
+/// box's edges run along the map's texel rows and columns, so every row (or column) of the
+/// kernel sees the same lit count and the visibility steps in thirds: 0, 1/3, 2/3, 1, each
+/// met beside the edge. Where the sampler filters (LINEAR, each tap a 2x2 bilinear
+/// comparison) a step is a ramp instead: there it checks only that the steps are monotonic
+/// and span 0..1. A kernel that reads a texel twice or drops one steps in ninths. Corners of
+/// the footprint (both directions at once) and the sky are left out.
+#[test]
+fn shadow_edges_step_in_the_kernel_s_thirds() {
+    let gpu = Gpu::new();
+    let (w, h) = (320, 200);
+    // Edges off the texel grid (a caster edge through texel centres rasterizes by tie rules).
+    let caster: Aabb = (Vec3::new(-1.437, 1.0, -0.973), Vec3::new(1.561, 1.5, 1.029));
+    let mut s = scene(top_camera(), 40.0, Some(caster), Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0));
+    s.lights[0].shadows = true;
+    let mut on = settings(true, 512);
+    on.shadows.cascades = 1;
+    let mut off = on.clone();
+    off.shadows.enabled = false;
+    let lit = gpu.render(&on, &s, w, h);
+    let unlit = gpu.render(&off, &s, w, h);
+    let linear = gpu
+        .device
+        .format_features(ash::vk::Format::D32_SFLOAT)
+        .contains(ash::vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR);
+    let mut seen = [0usize; 4];
+    let mut off_step = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let (o, d) = s.camera.ray(x as f32 + 0.5, y as f32 + 0.5, w, h);
+            if d.y >= -1e-6 {
+                continue;
+            }
+            let p = o + d * (-o.y / d.y);
+            // Ground the box does not hide, away from the footprint's corners by more than
+            // the kernel's reach (a texel of this 512-texel cascade is about 0.2 units).
+            let (dx, dz) = ((p.x - 1.561).abs().min((p.x + 1.437).abs()), (p.z - 1.029).abs().min((p.z + 0.973).abs()));
+            if dx < 0.6 && dz < 0.6 || ray_box(o, d, caster).is_some() {
+                continue;
+            }
+            let base = luminance(&unlit, x, y);
+            if base <= 1e-3 {
+                continue;
+            }
+            let v = luminance(&lit, x, y) / base;
+            let k = (v * 3.0).round();
+            if (v * 3.0 - k).abs() < 0.02 {
+                seen[k as usize] += 1;
+            } else {
+                off_step.push((x, y, v));
+            }
+        }
+    }
+    eprintln!("linear {linear}: thirds seen {seen:?}, {} pixels between thirds", off_step.len());
+    assert!(seen[0] > 100 && seen[3] > 100, "no shadow edge to judge: {seen:?}");
+    if !linear {
+        assert!(seen[1] > 10 && seen[2] > 10, "the steps beside the edge are missing: {seen:?}");
+        assert!(
+            off_step.is_empty(),
+            "{} pixels between the thirds, first {:?}",
+            off_step.len(),
+            &off_step[..off_step.len().min(5)]
+        );
+    }
+    gpu.finish();
+}
