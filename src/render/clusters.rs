@@ -5,8 +5,8 @@
 //!
 //! * Slices: slice `k` holds view depths `near · e^(k / scale) .. near · e^((k + 1) / scale)`,
 //!   `scale = slices / ln(far / near)`, `far` the farthest reach of any light (nothing is lit
-//!   beyond it), `near` the end of a first slice that also holds every nearer depth
-//!   ([`FIRST_SLICE`], not the camera's near plane). The shader computes
+//!   beyond it), `near` where the exponential slicing starts ([`FIRST_SLICE`], not the
+//!   camera's near plane); slice 0 also holds every nearer depth. The shader computes
 //!   `max(floor(ln(depth / near) · scale), 0)` — the same formula.
 //! * Binning runs one slice per rayon task: each light whose depth range meets the slice
 //!   projects its bounding box (clipped to the slice) to a tile rectangle; each cluster of the
@@ -21,7 +21,8 @@
 
 use super::lights::{GpuLight, LIGHT_SPOT};
 
-/// View depth (world units) where the first cluster slice ends; nearer depths all fall in it.
+/// View depth (world units) where the exponential slicing starts: slice 0 runs from it to
+/// `near · e^(1 / scale)` and also holds every nearer depth.
 pub const FIRST_SLICE: f32 = 1.0;
 use crate::settings::ClusterGrid;
 use glam::{Mat4, Vec3};
@@ -52,9 +53,9 @@ impl Grid {
     pub fn new(settings: ClusterGrid, width: u32, height: u32, near: f32, far: f32) -> Grid {
         let tile_px = settings.tile_px.max(1);
         let slices = settings.slices.max(1);
-        // The first slice reaches from the camera's near plane out to `FIRST_SLICE` (or less
-        // when every light is nearer): exponential slicing from a near plane of a few
-        // centimetres would spend a third of the slices in front of any geometry.
+        // The exponential slicing starts at `FIRST_SLICE` (or nearer when every light is
+        // nearer), slice 0 also holding every depth in front of it: slicing from a near plane
+        // of a few centimetres would spend a third of the slices in front of any geometry.
         let first = FIRST_SLICE.min(far * 0.5).max(near);
         let far = far.max(first * 1.01);
         Grid {
