@@ -142,6 +142,22 @@ mod tests {
         }
     }
 
+    /// A white spot light of intensity 1 with range `r`, looking down -Z.
+    fn spot(position: Vec3, r: f32) -> Light {
+        Light {
+            kind: LightKind::Spot {
+                position,
+                direction: Vec3::NEG_Z,
+                attenuation: Attenuation { constant: 1.0, linear: 0.0, quadratic: 1.0 },
+                radius: Some(r),
+                inner_deg: 20.0,
+                outer_deg: 30.0,
+                exponent: None,
+            },
+            ..point(position, r)
+        }
+    }
+
     /// Looking down -Z from the origin: view space is world space.
     fn camera() -> Camera {
         Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, up: Vec3::Y, fov_y_deg: 60.0, near: 0.1 }
@@ -222,18 +238,6 @@ mod tests {
     #[test]
     fn maps_halve_while_they_keep_a_texel_per_pixel_of_the_light_on_screen() {
         let cam = camera();
-        let spot = |position: Vec3, r: f32| Light {
-            kind: LightKind::Spot {
-                position,
-                direction: Vec3::NEG_Z,
-                attenuation: Attenuation { constant: 1.0, linear: 0.0, quadratic: 1.0 },
-                radius: Some(r),
-                inner_deg: 20.0,
-                outer_deg: 30.0,
-                exponent: None,
-            },
-            ..point(position, r)
-        };
         // (d, r): rows the spot's disc spans, then the halvings of a spot map and a cube face.
         //   (5, 4): 1662.8 rows: 0 (1024 < 1662.8); a face 831.4: 1 (512 < 831.4)
         //   (5, 3):  935.3: 1 (512 < 935.3); a face 467.7: 2 (256 < 467.7)
@@ -268,5 +272,119 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The budget loop: best first (a larger disc on screen first, ties in scene order),
+    /// at most `budget` picks, a light whose kind has no tile left passed over (not the end
+    /// of the list), lights opted out, directional or scoring 0 never picked.
+    #[test]
+    fn select_takes_the_best_lights_that_have_a_tile_of_their_kind() {
+        let cam = camera();
+        // Range 1 on the view axis at distance d: the disc grows with r/d (below a full
+        // screen: r/d = 0.2 covers π·(0.204/0.577)²/4/1.5 = 0.065 of it), so the order is
+        // by distance; equal distances tie whatever the kind.
+        let on_axis = |d: f32| Vec3::new(0.0, 0.0, -d);
+        let lights = [
+            spot(on_axis(10.0), 1.0),                             // 0: second (ties with 4)
+            point(on_axis(20.0), 1.0),                            // 1: fourth
+            spot(on_axis(5.0), 1.0),                              // 2: best
+            Light { shadows: false, ..point(on_axis(5.0), 1.0) }, // 3: opted out
+            point(on_axis(10.0), 1.0),                            // 4: third (after 0)
+            Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0),      // 5: the sun
+            point(Vec3::new(0.0, 0.0, 5.0), 1.0),                 // 6: behind: scores 0
+            Light { intensity: 0.0, ..point(on_axis(5.0), 1.0) }, // 7: black: scores 0
+        ];
+        let layout = |spots, points, budget| AtlasLayout { tile: 256, cascades: 0, spots, points, budget, blocks: 4 };
+        // Room for everything: the four that score, best first; 0 before 4 (scene order).
+        assert_eq!(select(&layout(4, 4, 8), &lights, &cam, 1.5), [2, 0, 4, 1]);
+        // The budget stops it after two.
+        assert_eq!(select(&layout(4, 4, 2), &lights, &cam, 1.5), [2, 0]);
+        // One spot tile: spot 0 is passed over, the points after it still picked.
+        assert_eq!(select(&layout(1, 2, 3), &lights, &cam, 1.5), [2, 4, 1]);
+        // One point tile: point 1 is passed over once 4 has it.
+        assert_eq!(select(&layout(2, 1, 4), &lights, &cam, 1.5), [2, 0, 4]);
+        // No point tiles: spots only.
+        assert_eq!(select(&layout(2, 0, 4), &lights, &cam, 1.5), [2, 0]);
+    }
+
+    /// Sizes from the screen when the maps fit (the halvings of each light's own size, a
+    /// rectangle per spot and six per point light in the picked order, packed largest first
+    /// along the Z-order curve in the blocks after the cascades).
+    #[test]
+    fn sized_maps_keep_the_screen_sizes_when_they_fit() {
+        let cam = camera();
+        // Tile 256: a cell is 16 texels; a spot map is 16 cells (256 texels), a face 8 (128).
+        let layout = AtlasLayout { tile: 256, cascades: 1, spots: 2, points: 2, budget: 2, blocks: 2 };
+        // At distance 5 with range 3: r/d = 0.6, a disc of 0.6/0.8/tan 30° = 1.299 screen
+        // heights; 90 rows: a spot map spans 116.9 texels, a face 58.5. Spot: 128 >= 116.9
+        // but 64 < 116.9: one halving (8 cells); face: 64 >= 58.5, 32 < 58.5: one (4 cells).
+        // The point light is brighter: picked first.
+        let c = Vec3::new(0.0, 0.0, -5.0);
+        let lights = [spot(c, 3.0), Light { intensity: 2.0, ..point(c, 3.0) }];
+        let (chosen, rects) = sized_maps(&layout, &lights, &cam, 1.5, 90);
+        assert_eq!(chosen, [1, 0]);
+        // Block 1 (after the cascade) starts at x = 256. The spot (largest) takes cells
+        // 0..64 of the curve: (0, 0), 128 texels. The faces take 16 cells each from 64:
+        // Z-order (even bits x, odd bits y) 64 → (8, 0), 80 → (12, 0), 96 → (8, 4),
+        // 112 → (12, 4), 128 → (0, 8), 144 → (4, 8), times 16 texels.
+        let rect = |x: i32, y: i32, side: u32| vk::Rect2D {
+            offset: vk::Offset2D { x: 256 + x * 16, y: y * 16 },
+            extent: vk::Extent2D { width: side, height: side },
+        };
+        let want = [
+            rect(8, 0, 64),
+            rect(12, 0, 64),
+            rect(8, 4, 64),
+            rect(12, 4, 64),
+            rect(0, 8, 64),
+            rect(4, 8, 64),
+            rect(0, 0, 128),
+        ];
+        assert_eq!(rects, want);
+        // Twice the rows (180): a spot spans 233.8 texels (128 < 233.8: full size, 16
+        // cells), a face 116.9 (64 < 116.9: full, 8 cells): 256 + 6·64 = 640 cells over the
+        // two blocks' 512, so the least important map, the spot's, is halved: 64 + 384 = 448.
+        // All seven are 8 cells, packed in order (stable): faces at curve cells 0, 64, 128,
+        // 192 of block 1 → (0, 0), (8, 0), (0, 8), (8, 8), then 0, 64 of block 2 (x = 512),
+        // the spot at 128 of block 2 → (0, 8).
+        let (chosen, rects) = sized_maps(&layout, &lights, &cam, 1.5, 180);
+        assert_eq!(chosen, [1, 0]);
+        let want = [
+            rect(0, 0, 128),
+            rect(8, 0, 128),
+            rect(0, 8, 128),
+            rect(8, 8, 128),
+            rect(16, 0, 128),
+            rect(24, 0, 128),
+            rect(16, 8, 128),
+        ];
+        assert_eq!(rects, want);
+    }
+
+    /// When the maps do not fit, the least important map is halved first, down to the
+    /// most halvings, then the next one's; when nothing is left to halve, the least
+    /// important light is dropped.
+    #[test]
+    fn sized_maps_halve_the_least_important_first_then_drop() {
+        let cam = camera();
+        let layout = AtlasLayout { tile: 256, cascades: 0, spots: 2, points: 2, budget: 2, blocks: 1 };
+        // Range 3 at 5: 1.299 screen heights, 1000 rows: 1299 texels, full size for both.
+        let c = Vec3::new(0.0, 0.0, -5.0);
+        let lights = [spot(c, 3.0), spot(c, 3.0)];
+        // One block is 256 cells: 16² + 16² no; the second halved: 16² + 8², 4², 2² (its
+        // most, 3 halvings) still over 256; then the first: 8² + 2² = 68 fits.
+        let (chosen, rects) = sized_maps(&layout, &lights, &cam, 1.5, 1000);
+        assert_eq!(chosen, [0, 1]);
+        let rect = |x, side| vk::Rect2D {
+            offset: vk::Offset2D { x, y: 0 },
+            extent: vk::Extent2D { width: side, height: side },
+        };
+        // The 8-cell map at cell 0, the 2-cell one at curve cell 64 → (8, 0): 128 texels.
+        assert_eq!(rects, [rect(0, 128), rect(128, 32)]);
+        // No blocks: every map halved to the most, then both lights dropped.
+        let none = AtlasLayout { blocks: 0, ..layout };
+        assert_eq!(sized_maps(&none, &lights, &cam, 1.5, 1000), (vec![], vec![]));
+        let point_too = [point(c, 3.0), spot(c, 3.0)];
+        assert_eq!(sized_maps(&none, &point_too, &cam, 1.5, 1000), (vec![], vec![]));
     }
 }
