@@ -125,4 +125,71 @@ mod tests {
         assert_eq!(up_for(Vec3::new(0.0, 5.0, 0.1)), Vec3::Z);
         assert_eq!(up_for(Vec3::new(0.0, 1.0, 0.2)), Vec3::Y, "11° from vertical");
     }
+
+    /// The slice sphere against brute force: the eight corners of the slice `near..far`
+    /// (from the lens: x = ±z·tan_x, y = ±z·tan_y at depth z) lie inside it, and no sphere
+    /// centred on the axis holds them with a smaller radius (a scan of centre depths over
+    /// 0..2·far). Slices near and far from the eye, thin and thick, narrow and wide lenses.
+    #[test]
+    fn slice_sphere_is_the_least_axis_sphere_holding_the_corners() {
+        for (tan_y, aspect) in [(0.2, 1.0), (0.577, 1.5), (1.0, 2.0)] {
+            let tan_x = tan_y * aspect;
+            let k2 = tan_x * tan_x + tan_y * tan_y;
+            for (near, far) in [(0.1, 0.5), (0.1, 3.0), (0.5, 0.8), (2.0, 3.0), (5.0, 40.0), (1.5, 1.6), (20.0, 21.0)] {
+                let corners: Vec<Vec3> = [near, far]
+                    .into_iter()
+                    .flat_map(|z| {
+                        [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+                            .map(|(sx, sy)| Vec3::new(sx * z * tan_x, sy * z * tan_y, -z))
+                    })
+                    .collect();
+                let reach = |zc: f32| corners.iter().map(|p| p.distance(Vec3::new(0.0, 0.0, -zc))).fold(0.0, f32::max);
+                let (zc, r) = slice_sphere(near, far, k2);
+                let case = format!("tan_y {tan_y} aspect {aspect} slice {near}..{far}: centre {zc} radius {r}");
+                assert!(reach(zc) <= r * (1.0 + 1e-5), "{case}: a corner at {}", reach(zc));
+                let steps = 4000;
+                let best = (0..=steps).map(|i| reach(2.0 * far * i as f32 / steps as f32)).fold(f32::MAX, f32::min);
+                assert!(r <= best * (1.0 + 1e-5), "{case}: a sphere of {best} holds the slice");
+            }
+        }
+    }
+
+    /// The two cases by hand (centre depth c on the axis: a corner at depth z is at
+    /// sqrt(k2·z² + (z - c)²)). near 1, far 3, k2 0.25: the far and near corners are
+    /// equidistant at c = (1 + 3)·(1 + 0.25)/2 = 2.5, before the far plane; radius
+    /// sqrt(0.25·9 + 0.25) = sqrt(0.25 + 2.25) = sqrt(2.5). k2 1: that point, 4, is past the
+    /// far plane, so the centre stops there: radius sqrt(1·9) = 3 (the near corners:
+    /// sqrt(1 + 4) = 2.24, inside).
+    #[test]
+    fn slice_sphere_by_hand() {
+        let (zc, r) = slice_sphere(1.0, 3.0, 0.25);
+        assert!((zc - 2.5).abs() < 1e-6 && (r - 2.5f32.sqrt()).abs() < 1e-6, "{zc} {r}");
+        let (zc, r) = slice_sphere(1.0, 3.0, 1.0);
+        assert!((zc - 3.0).abs() < 1e-6 && (r - 3.0).abs() < 1e-6, "{zc} {r}");
+    }
+
+    /// The orthographic tile by hand, the sun straight down (-Y; up +Z): light space is
+    /// x = -world x, y = world z, z = world y (glam's look_to_rh: s = f × up = -X, u = s × f
+    /// = +Z, rows s, u, -f). A radius of 1.49 rounds up to 1.5 (96/64), so 8 texels of
+    /// 0.375. The centre (3.3, 1, -1.7) is at light (-3.3, -1.7): snapped down to whole
+    /// texels (-3.3/0.375 = -8.8 → -9, -1.7/0.375 = -4.53 → -5), (-3.375, -1.875), so the
+    /// map spans light x -4.875..-1.875, y -3.375..-0.375 (world x 1.875..4.875, z
+    /// -3.375..-0.375). The bounds' depths (-world y) run -6..2, padded by 1% of 8 each way:
+    /// -6.08..2.08, so world y 6 is at clip depth 0.08/8.16 and -2 at 8.08/8.16.
+    #[test]
+    fn ortho_tile_by_hand() {
+        let bounds = (Vec3::new(-10.0, -2.0, -10.0), Vec3::new(10.0, 6.0, 10.0));
+        let (m, texel, cull) = ortho_tile(Vec3::new(3.3, 1.0, -1.7), 1.49, Vec3::NEG_Y, 8, bounds);
+        assert_eq!(texel, 0.375);
+        // (A distance, so that NaN fails.)
+        let near = |a: Vec3, b: Vec3| a.distance(b) < 1e-5;
+        // Opposite corners of the map's box: world x 1.875 is light x -1.875, the right edge.
+        let a = m.transform_point3(Vec3::new(1.875, 6.0, -3.375));
+        let b = m.transform_point3(Vec3::new(4.875, -2.0, -0.375));
+        assert!(near(a, Vec3::new(1.0, -1.0, 0.08 / 8.16)), "{a}");
+        assert!(near(b, Vec3::new(-1.0, 1.0, 8.08 / 8.16)), "{b}");
+        let Cull::Ortho { rotation, min, max } = cull else { panic!("an orthographic cull") };
+        assert!(near(rotation.transform_point3(Vec3::new(1.0, 2.0, 3.0)), Vec3::new(-1.0, 3.0, 2.0)));
+        assert_eq!((min, max), (Vec2::new(-4.875, -3.375), Vec2::new(-1.875, -0.375)));
+    }
 }
