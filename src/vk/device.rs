@@ -87,6 +87,8 @@ pub struct Capabilities {
     pub max_image_dimension_2d: u32,
     pub max_color_attachments: u32,
     pub max_input_attachments: u32,
+    /// Texels one texel-buffer view may hold (`maxTexelBufferElements`, at least 65,536).
+    pub max_texel_buffer_elements: u32,
     pub max_anisotropy: f32,
     pub lazily_allocated_memory: bool,
     /// The largest single memory allocation (`maxMemoryAllocationSize`), in bytes.
@@ -487,6 +489,7 @@ fn capabilities(
         max_image_dimension_2d: props.limits.max_image_dimension2_d,
         max_color_attachments: props.limits.max_color_attachments,
         max_input_attachments: props.limits.max_per_stage_descriptor_input_attachments,
+        max_texel_buffer_elements: props.limits.max_texel_buffer_elements,
         max_anisotropy: props.limits.max_sampler_anisotropy,
         lazily_allocated_memory: memory_props.memory_types[..memory_props.memory_type_count as usize]
             .iter()

@@ -164,6 +164,15 @@ impl TexelBuffer {
         location: MemoryLocation,
         name: &str,
     ) -> Result<TexelBuffer> {
+        let texels = size / u64::from(format_bytes(format).max(1));
+        let max = device.caps.max_texel_buffer_elements;
+        if texels > u64::from(max) {
+            return Err(Error::Unsupported(format!(
+                "{name}: {texels} texels of {format:?} exceed the texel-buffer limit {max} of {}; \
+                 use fewer lights or a coarser cluster grid (--cluster-tile, --cluster-slices)",
+                device.info.name
+            )));
+        }
         let buffer = Buffer::new(device, size, vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER, location, name)?;
         let info = vk::BufferViewCreateInfo::default().buffer(buffer.raw).format(format).range(vk::WHOLE_SIZE);
         // SAFETY: the buffer is valid, bound to memory and made for texel-buffer use.
@@ -536,13 +545,14 @@ pub fn format_bytes(format: vk::Format) -> u32 {
         | vk::Format::R16G16_UNORM
         | vk::Format::R16G16_SFLOAT
         | vk::Format::R32_SFLOAT
+        | vk::Format::R32_UINT
         | vk::Format::D32_SFLOAT
         | vk::Format::D24_UNORM_S8_UINT => 4,
         vk::Format::R16G16B16A16_SFLOAT
         | vk::Format::R16G16B16A16_UNORM
         | vk::Format::R16G16B16A16_SNORM
         | vk::Format::R32G32_SFLOAT => 8,
-        vk::Format::R32G32B32A32_SFLOAT => 16,
+        vk::Format::R32G32B32A32_SFLOAT | vk::Format::R32G32B32A32_UINT => 16,
         vk::Format::D32_SFLOAT_S8_UINT => 5,
         _ => 4,
     }
