@@ -120,7 +120,8 @@ impl FrameBinding {
         match self {
             FrameBinding::Uniforms | FrameBinding::ShadowUniforms => vk::DescriptorType::UNIFORM_BUFFER,
             // Read-only and indexed per pixel: texel fetches, which lavapipe gathers in one
-            // go where a storage-buffer read loops over the lanes (README, "Speed").
+            // go where a storage-buffer read loops over the lanes (README: "What is off costs
+            // nothing").
             FrameBinding::Lights | FrameBinding::ClusterLists => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
             FrameBinding::Meter => vk::DescriptorType::STORAGE_BUFFER,
             FrameBinding::ShadowAtlas | FrameBinding::Cookies => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
