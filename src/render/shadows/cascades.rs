@@ -106,6 +106,37 @@ mod tests {
         assert_eq!(scene_bounds(&[]), (Vec3::splat(-1.0), Vec3::splat(1.0)));
     }
 
+    /// Only an empty fold (lo.x > hi.x, the MAX/MIN seeds untouched) falls back to the unit
+    /// box: zero-radius draws sharing one x give lo.x == hi.x, a flat box that is kept.
+    /// By hand: points (2, 0, -1) and (2, 3, -1) give min (2, 0, -1), max (2, 3, -1); one
+    /// point alone is its own (degenerate) box.
+    #[test]
+    fn scene_bounds_keep_a_flat_box() {
+        let draws = [draw(Vec3::new(2.0, 0.0, -1.0), 0.0), draw(Vec3::new(2.0, 3.0, -1.0), 0.0)];
+        assert_eq!(scene_bounds(&draws), (Vec3::new(2.0, 0.0, -1.0), Vec3::new(2.0, 3.0, -1.0)));
+        assert_eq!(scene_bounds(&draws[..1]), (Vec3::new(2.0, 0.0, -1.0), Vec3::new(2.0, 0.0, -1.0)));
+    }
+
+    /// The practical split by hand, SPLIT_LAMBDA = 0.75, near 1, far 16, four cascades:
+    /// split i at t = i/4 is 0.75·(1·16^t) + 0.25·(1 + 15·t):
+    ///   t = 0.25: 0.75·2 + 0.25·4.75  = 1.5 + 1.1875 = 2.6875
+    ///   t = 0.5:  0.75·4 + 0.25·8.5   = 3 + 2.125    = 5.125
+    ///   t = 0.75: 0.75·8 + 0.25·12.25 = 6 + 3.0625   = 9.0625
+    ///   t = 1:    0.75·16 + 0.25·16   = 16 (the last split is far).
+    /// Pins the blend weights, the log and uniform terms and t = i/n over 1..=n; one cascade
+    /// is the whole range (t = 1 only).
+    #[test]
+    fn practical_splits_by_hand() {
+        let s = practical_splits(1.0, 16.0, 4);
+        assert_eq!(s.len(), 4);
+        for (got, want) in s.iter().zip([2.6875, 5.125, 9.0625, 16.0]) {
+            assert!((got - want).abs() < 1e-5, "{s:?}");
+        }
+        let one = practical_splits(1.0, 16.0, 1);
+        assert_eq!(one.len(), 1);
+        assert!((one[0] - 16.0).abs() < 1e-5, "{one:?}");
+    }
+
     /// Corner i takes hi on the axes of its set bits (x: 1, y: 2, z: 4).
     #[test]
     fn corners_by_their_bits() {
