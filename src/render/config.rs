@@ -12,11 +12,15 @@ use super::plan::{Plan, Slot};
 use super::shadows::AtlasLayout;
 use super::Settings;
 
+/// The `constant_id` of the per-pipeline light kind of `lighting/light.frag`, the first after
+/// the frame's constants.
+pub const LIGHT_KIND_ID: usize = 7;
+
 /// What the shaders are specialised by (see the module note).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct ShaderConfig {
     /// [`ShaderConfig::constants`], kept for the pipeline descriptions that borrow them.
-    words: [u32; 7],
+    words: [u32; LIGHT_KIND_ID],
     /// Cascades of the sun's shadow map (0: no sun shadow).
     pub sun_cascades: u32,
     /// Some spot light may get a shadow map in a frame.
@@ -37,7 +41,7 @@ pub struct ShaderConfig {
 impl ShaderConfig {
     pub fn new(settings: &Settings, plan: &Plan, atlas: Option<&AtlasLayout>, shadow_linear: bool) -> ShaderConfig {
         ShaderConfig {
-            words: [0; 7],
+            words: [0; LIGHT_KIND_ID],
             sun_cascades: atlas.map_or(0, |a| a.cascades),
             spot_shadows: atlas.is_some_and(|a| a.spots > 0),
             point_shadows: atlas.is_some_and(|a| a.points > 0),
@@ -60,8 +64,18 @@ impl ShaderConfig {
         &self.words
     }
 
+    /// The frame's constants followed by `LIGHT_KIND` (`constant_id` [`LIGHT_KIND_ID`] of
+    /// `lighting/light.frag`, 1 point, 2 spot, 3 directional): a light-shading pipeline that
+    /// draws one kind of light only.
+    pub fn with_light_kind(&self, kind: u32) -> [u32; LIGHT_KIND_ID + 1] {
+        let mut words = [0; LIGHT_KIND_ID + 1];
+        words[..LIGHT_KIND_ID].copy_from_slice(&self.words);
+        words[LIGHT_KIND_ID] = kind;
+        words
+    }
+
     /// The specialization constants, `constant_id` = index (`config.glsl`).
-    pub fn constants(&self) -> [u32; 7] {
+    pub fn constants(&self) -> [u32; LIGHT_KIND_ID] {
         [
             self.sun_cascades,
             self.spot_shadows as u32,
@@ -123,5 +137,14 @@ mod tests {
         assert!(atlas.is_some_and(|a| a.cascades == 4 && a.spots > 0 && a.points > 0), "{atlas:?}");
         let off = AtlasLayout::for_scene(&ShadowSettings::default(), &lights);
         assert_eq!(off, None);
+    }
+
+    #[test]
+    fn the_light_kind_follows_the_frame_s_constants() {
+        let text = include_str!("../../shaders/lighting/light.frag");
+        let decl = format!("layout(constant_id = {LIGHT_KIND_ID}) const int LIGHT_KIND");
+        assert!(text.lines().any(|l| l.starts_with(&decl)), "light.frag declares {decl}");
+        let c = ShaderConfig { sun_cascades: 2, msaa_samples: 4, ..ShaderConfig::default() }.sealed();
+        assert_eq!(c.with_light_kind(2), [2, 0, 0, 0, 4, 0, 0, 2]);
     }
 }

@@ -2,13 +2,16 @@
 //! full-screen draw (also the draw of the directional lights beyond the first, whatever
 //! the method). One query for all.
 
-use super::rates::{Kit, PerRate, Rates, Vertex, GEOMETRY_PIXELS};
+use super::rates::{Kit, PerRate, Rates, Shade, Vertex, GEOMETRY_PIXELS};
 use super::Method;
 use crate::render::passes::FrameCtx;
 use crate::vk::{self as gpu, Encoder};
 
 pub(super) struct Fullscreen {
-    shade: PerRate,
+    /// One pipeline per kind of light: points, spots, then the extra directional lights.
+    point: PerRate,
+    spot: PerRate,
+    directional: PerRate,
     heat: PerRate,
 }
 
@@ -16,20 +19,37 @@ impl Fullscreen {
     pub fn new(kit: &Kit) -> gpu::Result<Fullscreen> {
         let adjust = |d: &mut gpu::GraphicsPipelineDesc| d.depth = GEOMETRY_PIXELS;
         Ok(Fullscreen {
-            shade: kit.lights("full screen", Vertex::LightFullscreen, false, adjust)?,
-            heat: kit.lights("full screen", Vertex::LightFullscreen, true, adjust)?,
+            point: kit.lights("full screen", Vertex::LightFullscreen, Shade::Point, adjust)?,
+            spot: kit.lights("full screen", Vertex::LightFullscreen, Shade::Spot, adjust)?,
+            directional: kit.lights("full screen", Vertex::LightFullscreen, Shade::Directional, adjust)?,
+            heat: kit.lights("full screen", Vertex::LightFullscreen, Shade::Heat, adjust)?,
         })
     }
 
-    /// The lights `first..first + count` of the light array, each over every geometry pixel.
-    pub fn draw(&self, enc: &Encoder, rates: &Rates, heat: bool, first: u32, count: u32) {
-        let pipelines = if heat { &self.heat } else { &self.shade };
+    /// The directional lights `first..first + count` of the light array (those beyond the
+    /// first), each over every geometry pixel.
+    pub fn directional(&self, enc: &Encoder, rates: &Rates, heat: bool, first: u32, count: u32) {
+        draw(enc, rates, if heat { &self.heat } else { &self.directional }, first, count);
+    }
+}
+
+/// The lights `first..first + count` of the light array with `pipelines`, each over every
+/// geometry pixel (none when `count` is 0).
+fn draw(enc: &Encoder, rates: &Rates, pipelines: &PerRate, first: u32, count: u32) {
+    if count > 0 {
         rates.each(enc, pipelines, false, || enc.draw(3, count, 0, first));
     }
 }
 
 impl Method for Fullscreen {
     fn record(&self, enc: &Encoder, frame: &FrameCtx, rates: &Rates, heat: bool, counted: &dyn Fn(u32, &dyn Fn())) {
-        counted(0, &|| self.draw(enc, rates, heat, 0, frame.slot.counts.volumes()));
+        let c = frame.slot.counts;
+        counted(0, &|| match heat {
+            true => draw(enc, rates, &self.heat, 0, c.volumes()),
+            false => {
+                draw(enc, rates, &self.point, 0, c.points);
+                draw(enc, rates, &self.spot, c.points, c.spots);
+            }
+        });
     }
 }

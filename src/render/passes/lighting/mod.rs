@@ -302,7 +302,7 @@ impl Pass for Lighting {
         let c = frame.slot.counts;
         frame.counted(enc, self.directional_counter, || {
             if !only_gbuffer && c.directional > 0 {
-                self.fullscreen.draw(enc, &self.rates, heat, c.volumes(), c.directional);
+                self.fullscreen.directional(enc, &self.rates, heat, c.volumes(), c.directional);
             }
         });
         if let (DebugView::LightVolumes, Some(wire)) = (view, &self.wireframe) {

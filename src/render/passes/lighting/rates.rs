@@ -193,24 +193,24 @@ impl<'c, 'a> Kit<'c, 'a> {
             .collect()
     }
 
-    /// A light-volume method's shading pipelines (`heat`: the heat map's flat counts instead
-    /// of the light function) at every rate: additive, the rate's stencil test, `vertex`;
-    /// `method` names it and `adjust` sets what the method changes.
+    /// A light-volume method's pipelines drawing `shade` at every rate: additive, the rate's
+    /// stencil test, `vertex`; `method` names it and `adjust` sets what the method changes.
     pub fn lights(
         &self,
         method: &str,
         vertex: Vertex,
-        heat: bool,
+        shade: Shade,
         adjust: impl Fn(&mut GraphicsPipelineDesc),
     ) -> gpu::Result<PerRate> {
-        let what = if heat { "heat" } else { "shade" };
+        let words = self.ctx.config.with_light_kind(shade as u32);
         self.rates
             .iter()
             .zip(&self.shade_fs)
-            .map(|(rate, shade)| {
-                let name = label(&format!("light {what} ({method})"), rate);
-                let fs = if heat { &self.flat_fs } else { shade };
+            .map(|(rate, light_fs)| {
+                let name = label(&format!("light {} ({method})", shade.name()), rate);
+                let fs = if shade == Shade::Heat { &self.flat_fs } else { light_fs };
                 let mut d = self.desc(&name, vertex, Some(fs));
+                d.specialization = &words;
                 d.blend = BlendMode::Additive;
                 d.stencil = self.rates.test();
                 d.sample_shading = rate.per_sample;
@@ -218,6 +218,28 @@ impl<'c, 'a> Kit<'c, 'a> {
                 Pipeline::graphics(self.ctx.device, &d)
             })
             .collect()
+    }
+}
+
+/// What a light pipeline draws: the light function (`lighting/light.frag`) for one kind of
+/// light, its `LIGHT_KIND` constant (`config::LIGHT_KIND_ID`), so that a draw of point
+/// lights carries no spot code and the reverse; or the heat map's flat count per light.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(super) enum Shade {
+    Heat = 0,
+    Point = 1,
+    Spot = 2,
+    Directional = 3,
+}
+
+impl Shade {
+    fn name(self) -> &'static str {
+        match self {
+            Shade::Heat => "heat",
+            Shade::Point => "point",
+            Shade::Spot => "spot",
+            Shade::Directional => "directional",
+        }
     }
 }
 

@@ -3,7 +3,7 @@
 //! (its bit set, front faces culled, pass op zero so the next batch starts clear): two
 //! pipeline binds per batch. Each light has two queries: its marked and its shaded samples.
 
-use super::rates::{Kit, PerRate, Rates, Vertex};
+use super::rates::{Kit, PerRate, Rates, Shade, Vertex};
 use super::Method;
 use crate::render::passes::FrameCtx;
 use crate::render::FrameStats;
@@ -13,8 +13,10 @@ use ash::vk;
 pub(super) struct Stencil {
     /// Two-sided stencil marking of a light volume: no colour, depth test without writes.
     mark: Pipeline,
-    /// Shade where the mark is set (then zero it); front faces culled, no depth test.
-    shade: PerRate,
+    /// Shade where the mark is set (then zero it); front faces culled, no depth test. One
+    /// pipeline per kind of light: a batch binds the spot lights' when it reaches them.
+    point: PerRate,
+    spot: PerRate,
     heat: PerRate,
 }
 
@@ -31,8 +33,9 @@ impl Stencil {
         };
         Ok(Stencil {
             mark,
-            shade: kit.lights("stencil", Vertex::Volume, false, adjust)?,
-            heat: kit.lights("stencil", Vertex::Volume, true, adjust)?,
+            point: kit.lights("stencil", Vertex::Volume, Shade::Point, adjust)?,
+            spot: kit.lights("stencil", Vertex::Volume, Shade::Spot, adjust)?,
+            heat: kit.lights("stencil", Vertex::Volume, Shade::Heat, adjust)?,
         })
     }
 }
@@ -42,7 +45,12 @@ impl Method for Stencil {
         let c = frame.slot.counts;
         let v = &frame.scene.volumes;
         let draw = |i: u32| v.draw(enc, if i < c.points { v.sphere } else { v.cone }, 1, i);
-        let shade = if heat { &self.heat } else { &self.shade };
+        // Points come first in the light array, then spots.
+        let shade = |i: u32| match (heat, i < c.points) {
+            (true, _) => &self.heat,
+            (false, true) => &self.point,
+            (false, false) => &self.spot,
+        };
         let batch_size = rates.batch();
         for batch in (0..c.volumes()).step_by(batch_size as usize) {
             let lights = batch..(batch + batch_size).min(c.volumes());
@@ -51,14 +59,15 @@ impl Method for Stencil {
                 enc.stencil(0xff, 1 << (i - batch), 0);
                 counted(2 * i, &|| draw(i));
             }
-            if rates.single() {
-                enc.bind_pipeline(&shade[0]);
-            }
             for i in lights {
                 let bit = 1 << (i - batch);
+                // One rate: bound at the batch's first light and where the spots begin.
+                if rates.single() && (i == batch || i == c.points) {
+                    enc.bind_pipeline(&shade(i)[0]);
+                }
                 // Every rate inside the light's one query (its shaded samples).
                 counted(2 * i + 1, &|| {
-                    for (rate, pipeline) in rates.iter().zip(shade) {
+                    for (rate, pipeline) in rates.iter().zip(shade(i)) {
                         if !rates.single() {
                             enc.bind_pipeline(pipeline);
                         }
