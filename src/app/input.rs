@@ -87,6 +87,18 @@ impl State {
                 let v = self.renderer.settings().debug_view.next();
                 self.set_view(v)?;
             }
+            code => match digit_view(code) {
+                Some(v) => self.set_view(v)?,
+                None => self.press_setting(code, repeat)?,
+            },
+        }
+        Ok(())
+    }
+
+    /// The keys that switch or cycle a setting: the effects, tonemap, exposure, light
+    /// volumes, G-buffer preset and anti-aliasing.
+    fn press_setting(&mut self, code: KeyCode, repeat: bool) -> Result<()> {
+        match code {
             KeyCode::KeyO if !repeat => {
                 if self.renderer.settings().renderer == vkdefer::render::RendererKind::Forward {
                     eprintln!("demo: SSAO needs the deferred renderer");
@@ -161,11 +173,7 @@ impl State {
                 let settings = Settings { aa, ..self.renderer.settings().clone() };
                 self.rebuild(settings, &format!("anti-aliasing {aa:?}"))?;
             }
-            code => {
-                if let Some(v) = digit_view(code) {
-                    self.set_view(v)?;
-                }
-            }
+            _ => {}
         }
         Ok(())
     }

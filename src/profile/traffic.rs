@@ -412,7 +412,7 @@ fn attachment_ops(f: Frame, pass: usize, rows: &mut [AttachmentTraffic]) {
 /// The per-fragment traffic of subpass `index`: colour writes and blends, depth tests,
 /// input and texture reads.
 fn subpass_traffic(f: Frame, index: usize, rows: &mut [AttachmentTraffic]) {
-    let Frame { plan, width, height, counts } = f;
+    let Frame { plan, counts, .. } = f;
     let lighting_fragments = counts.ambient_fragments.saturating_add(counts.light_fragments);
     let bytes_of = |i: u32| plan.attachments.get(i as usize).map(|a| aspect_bytes(a.format));
     let subpass = &plan.subpasses[index];
@@ -433,15 +433,7 @@ fn subpass_traffic(f: Frame, index: usize, rows: &mut [AttachmentTraffic]) {
         K::Post(_) => (0, 0, 0),
     };
     if subpass.post().is_some() {
-        for &(i, _) in &subpass.colors {
-            let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
-            row.write_bytes = row.write_bytes.saturating_add(times(attachment_pixels(plan, i, width, height), bytes));
-        }
-        for &i in &subpass.samples {
-            let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
-            row.sample_bytes = row.sample_bytes.saturating_add(times(attachment_pixels(plan, i, width, height), bytes));
-        }
-        return;
+        return post_traffic(f, index, rows);
     }
     let lighting = subpass.kind == K::Lighting;
     // The AO texture (SSAO on) and the shadow atlas, read by the ambient pass; the shadow
@@ -462,6 +454,49 @@ fn subpass_traffic(f: Frame, index: usize, rows: &mut [AttachmentTraffic]) {
             row.blend_bytes = row.blend_bytes.saturating_add(times(counts.light_fragments, bytes).saturating_mul(2));
         }
     }
+    input_traffic(f, index, input_reads, rows);
+    resolve_traffic(f, index, rows);
+    if let Some((i, _)) = subpass.depth {
+        let (Some((depth, stencil)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { return };
+        // Depth test: read + write per fragment that passed it.
+        let tested = times(depth_tests, depth);
+        row.read_bytes = row.read_bytes.saturating_add(tested);
+        if subpass.depth.is_some_and(|(_, l)| l == vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL) {
+            row.write_bytes = row.write_bytes.saturating_add(tested);
+        }
+        if lighting {
+            // Stencil marking: depth read, stencil read + write.
+            let marked = times(counts.mark_fragments, stencil);
+            row.read_bytes = row.read_bytes.saturating_add(times(counts.mark_fragments, depth)).saturating_add(marked);
+            row.write_bytes = row.write_bytes.saturating_add(marked);
+        }
+    }
+}
+
+/// A post subpass: each colour attachment written and each sampled image read once per
+/// pixel of its own size.
+fn post_traffic(f: Frame, index: usize, rows: &mut [AttachmentTraffic]) {
+    let Frame { plan, width, height, .. } = f;
+    let bytes_of = |i: u32| plan.attachments.get(i as usize).map(|a| aspect_bytes(a.format));
+    let subpass = &plan.subpasses[index];
+    for &(i, _) in &subpass.colors {
+        let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
+        row.write_bytes = row.write_bytes.saturating_add(times(attachment_pixels(plan, i, width, height), bytes));
+    }
+    for &i in &subpass.samples {
+        let (Some((bytes, _)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { continue };
+        row.sample_bytes = row.sample_bytes.saturating_add(times(attachment_pixels(plan, i, width, height), bytes));
+    }
+}
+
+/// The input attachments of subpass `index`, each read by `input_reads` fragments (the
+/// resolve: every sample; the classification of `--msaa-shading list`: once per pixel more).
+fn input_traffic(f: Frame, index: usize, input_reads: u64, rows: &mut [AttachmentTraffic]) {
+    let Frame { plan, width, height, .. } = f;
+    let bytes_of = |i: u32| plan.attachments.get(i as usize).map(|a| aspect_bytes(a.format));
+    let subpass = &plan.subpasses[index];
+    use crate::render::plan::SubpassKind as K;
+    let lighting = subpass.kind == K::Lighting;
     // With the list, the lighting subpass's classification reads, once per pixel of the
     // frame: the resolved normal target and the mean depth (inputs the lights read too),
     // then sample 0's normal and depth (its own inputs, after the first targets + 1).
@@ -493,6 +528,14 @@ fn subpass_traffic(f: Frame, index: usize, rows: &mut [AttachmentTraffic]) {
         };
         row.read_bytes = row.read_bytes.saturating_add(reads);
     }
+}
+
+/// The colour and depth resolves at the end of subpass `index`.
+fn resolve_traffic(f: Frame, index: usize, rows: &mut [AttachmentTraffic]) {
+    let Frame { plan, width, height, .. } = f;
+    let bytes_of = |i: u32| plan.attachments.get(i as usize).map(|a| aspect_bytes(a.format));
+    let subpass = &plan.subpasses[index];
+    let pixels = u64::from(width) * u64::from(height);
     for (&(from, _), &to) in subpass.colors.iter().zip(&subpass.resolves) {
         // A colour resolve: every sample read, the mean written once per pixel.
         let n = plan.attachments.get(from as usize).map_or(1, |a| u64::from(a.samples.max(1)));
@@ -516,21 +559,6 @@ fn subpass_traffic(f: Frame, index: usize, rows: &mut [AttachmentTraffic]) {
             } else {
                 row.read_bytes = row.read_bytes.saturating_add(moved);
             }
-        }
-    }
-    if let Some((i, _)) = subpass.depth {
-        let (Some((depth, stencil)), Some(row)) = (bytes_of(i), rows.get_mut(i as usize)) else { return };
-        // Depth test: read + write per fragment that passed it.
-        let tested = times(depth_tests, depth);
-        row.read_bytes = row.read_bytes.saturating_add(tested);
-        if subpass.depth.is_some_and(|(_, l)| l == vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL) {
-            row.write_bytes = row.write_bytes.saturating_add(tested);
-        }
-        if lighting {
-            // Stencil marking: depth read, stencil read + write.
-            let marked = times(counts.mark_fragments, stencil);
-            row.read_bytes = row.read_bytes.saturating_add(times(counts.mark_fragments, depth)).saturating_add(marked);
-            row.write_bytes = row.write_bytes.saturating_add(marked);
         }
     }
 }

@@ -631,145 +631,20 @@ impl Builder {
 
 impl Plan {
     pub fn new(s: &PlanSettings) -> Plan {
-        use vk::ImageLayout as L;
-        let deferred = s.renderer == RendererKind::Deferred;
-        let ssao = s.ssao && deferred;
         let mut b = Builder { attachments: vec![], subpasses: vec![], passes: vec![] };
-        b.att(Slot::Output, "output", s.output_format, 0);
-        b.att(Slot::Accum, "accum", s.accum_format, 0);
-        b.att(Slot::Depth, "depth", s.depth_format, 0);
-        let gb: Vec<u32> = if deferred {
-            s.gbuffer_targets
-                .iter()
-                .enumerate()
-                .map(|(i, t)| b.att(Slot::GBuffer(i), format!("gbuffer.{}", t.name), t.format, 0))
-                .collect()
+        let a = Attachments::declare(&mut b, s);
+        if a.deferred {
+            deferred_subpasses(&mut b, s, &a);
         } else {
-            vec![]
-        };
-        // The multisampled set: everything the scene subpasses rasterize into.
-        for a in [ACCUM, DEPTH].into_iter().chain(gb.iter().copied()) {
-            b.attachments[a as usize].samples = s.samples.max(1);
-        }
-        let ao = ssao.then(|| {
-            // Both at half resolution; the blurred AO keeps each texel's view z for the
-            // lighting pass's depth-aware upsample.
-            let raw = b.att(Slot::AoRaw, "ao.raw", vk::Format::R8_UNORM, 1);
-            (raw, b.att(Slot::Ao, "ao", vk::Format::R16G16_SFLOAT, 1))
-        });
-        let levels = s.bloom_levels;
-        let down: Vec<u32> =
-            (1..=levels).map(|k| b.att(Slot::BloomDown(k), format!("bloom.down.{k}"), s.accum_format, k)).collect();
-        // up[k - 1] is level k; the deepest level has no upsample image (its downsample is used).
-        let up: Vec<u32> =
-            (1..levels).map(|k| b.att(Slot::BloomUp(k), format!("bloom.up.{k}"), s.accum_format, k)).collect();
-        let ldr = s.fxaa.then(|| b.att(Slot::Ldr, "ldr", vk::Format::R8G8B8A8_SRGB, 0));
-        // --msaa-shading list: the single-sampled accumulation and depth/stencil of the lighting.
-        let pixel = (deferred && s.msaa_list).then(|| {
-            (
-                b.att(Slot::PixelAccum, "accum.pixel", s.accum_format, 0),
-                b.att(Slot::PixelDepth, "depth.pixel", s.depth_format, 0),
-            )
-        });
-        // With it, what the geometry subpass resolves for the lighting: each target, and the
-        // depths (written as a colour) with the mean depth last.
-        let resolved: Vec<(u32, u32)> = match pixel {
-            Some(_) => {
-                let targets = gb.iter().zip(&s.gbuffer_targets).enumerate().map(|(i, (&a, t))| {
-                    (a, b.att(Slot::PixelGBuffer(i), format!("gbuffer.{}.pixel", t.name), t.format, 0))
-                });
-                let mut resolved: Vec<(u32, u32)> = targets.collect();
-                let depths = b.att(Slot::SampleDepth, "depth.samples", MEAN_DEPTH_FORMAT, 0);
-                b.attachments[depths as usize].samples = s.samples;
-                let mean = b.att(Slot::MeanDepth, "depth.mean", MEAN_DEPTH_FORMAT, 0);
-                resolved.push((depths, mean));
-                resolved
-            }
-            None => vec![],
-        };
-        let tonemapped = ldr.unwrap_or(OUTPUT);
-        let ds_read = L::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL;
-        // Sampled by every subpass that shades with lights.
-        let shadow: Vec<u32> = s
-            .shadow_atlas
-            .map(|extent| {
-                let a = b.att(Slot::ShadowAtlas, "shadow.atlas", SHADOW_FORMAT, 0);
-                b.attachments[a as usize].fixed = Some(extent);
-                b.pass("shadow");
-                let sh = b.subpass("shadow", SubpassKind::Shadow);
-                sh.depth = Some((a, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
-                a
-            })
-            .into_iter()
-            .collect();
-
-        if deferred {
-            b.pass(if ssao { "gbuffer" } else { "scene" });
-            let g = b.subpass("geometry", SubpassKind::Geometry);
-            g.colors = gb.iter().map(|&a| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect();
-            g.depth = Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
-            g.depth_resolve = pixel.map(|p| p.1);
-            if !resolved.is_empty() {
-                g.colors = resolved.iter().map(|&(a, _)| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect();
-                g.resolves = resolved.iter().map(|&(_, r)| r).collect();
-            }
-            if let Some((raw, ao)) = ao {
-                let normals = s.gbuffer.normal_targets().iter().map(|&i| gb[i]);
-                let samples: Vec<u32> = std::iter::once(DEPTH).chain(normals).collect();
-                b.post("ssao", PostKind::Ssao, raw, &samples);
-                b.post("ssao_blur", PostKind::SsaoBlur, ao, &[raw, DEPTH]);
-                b.pass("lighting");
-            }
-            let gb_inputs: Vec<_> = gb
-                .iter()
-                .map(|&a| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR))
-                .chain(std::iter::once((DEPTH, ds_read, vk::ImageAspectFlags::DEPTH)))
-                .collect();
-            let (lit, lit_depth) = pixel.unwrap_or((ACCUM, DEPTH));
-            let lit_samples: Vec<u32> = ao.map(|(_, ao)| ao).into_iter().chain(shadow.iter().copied()).collect();
-            let l = b.subpass("lighting", SubpassKind::Lighting);
-            l.colors = vec![(lit, L::COLOR_ATTACHMENT_OPTIMAL)];
-            if pixel.is_some() {
-                // The single-sampled targets and mean depth the lights read, then what the
-                // complex-pixel classification reads beside them: the multisampled normal
-                // target (for sample 0's normal) and sample 0's depth.
-                let normal = gb[s.gbuffer.normal_targets()[0]];
-                l.inputs = resolved
-                    .iter()
-                    .map(|&(_, a)| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR))
-                    .chain([
-                        (normal, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR),
-                        (lit_depth, ds_read, vk::ImageAspectFlags::DEPTH),
-                    ])
-                    .collect();
-            } else {
-                l.inputs = gb_inputs.clone();
-            }
-            l.depth = Some((lit_depth, ds_read));
-            l.samples = lit_samples.clone();
-            if let Some((pixel_accum, _)) = pixel {
-                let c = b.subpass("compose", SubpassKind::Compose);
-                c.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
-                c.inputs = gb_inputs;
-                c.inputs.push((pixel_accum, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR));
-                c.depth = Some((DEPTH, ds_read));
-                c.samples = lit_samples;
-            }
-            if s.forward_subpass {
-                let f = b.subpass("forward", SubpassKind::Translucent);
-                f.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
-                f.depth = Some((DEPTH, ds_read));
-                f.samples = shadow.clone();
-            }
-        } else {
+            use vk::ImageLayout as L;
             b.pass("scene");
             let f = b.subpass("forward", SubpassKind::ForwardReference);
             f.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
             f.depth = Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
-            f.samples = shadow.clone();
+            f.samples = a.shadow.clone();
         }
-        resolve(&mut b, levels, &down, &up, tonemapped);
-        if let Some(ldr) = ldr {
+        resolve(&mut b, s.bloom_levels, &a.down, &a.up, a.ldr.unwrap_or(OUTPUT));
+        if let Some(ldr) = a.ldr {
             b.post("fxaa", PostKind::Fxaa, OUTPUT, &[ldr]);
         }
         b.finish(s)
@@ -836,70 +711,12 @@ impl Plan {
             })
             .collect();
         let local = |a: u32| p.local(a).expect("a subpass references an attachment of its pass");
-        type Refs = (
-            Vec<vk::AttachmentReference2<'static>>,
-            Vec<vk::AttachmentReference2<'static>>,
-            Option<vk::AttachmentReference2<'static>>,
-        );
-        let refs: Vec<Refs> = self.subpasses[p.subpasses()]
-            .iter()
-            .map(|s| {
-                let colors = s
-                    .colors
-                    .iter()
-                    .map(|&(a, l)| {
-                        vk::AttachmentReference2::default()
-                            .attachment(local(a))
-                            .layout(l)
-                            .aspect_mask(vk::ImageAspectFlags::COLOR)
-                    })
-                    .collect();
-                let inputs = s
-                    .inputs
-                    .iter()
-                    .map(|&(a, l, asp)| {
-                        vk::AttachmentReference2::default().attachment(local(a)).layout(l).aspect_mask(asp)
-                    })
-                    .collect();
-                let depth = s.depth.map(|(a, l)| {
-                    vk::AttachmentReference2::default()
-                        .attachment(local(a))
-                        .layout(l)
-                        .aspect_mask(vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL)
-                });
-                (colors, inputs, depth)
-            })
-            .collect();
+        let refs: Vec<SubpassRefs> = self.subpasses[p.subpasses()].iter().map(|s| SubpassRefs::new(s, local)).collect();
         // Sample 0 of depth and stencil (the one resolve mode every device has for both).
-        let resolve_refs: Vec<Option<vk::AttachmentReference2<'static>>> = self.subpasses[p.subpasses()]
-            .iter()
-            .map(|s| {
-                s.depth_resolve.map(|a| {
-                    vk::AttachmentReference2::default()
-                        .attachment(local(a))
-                        .layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
-                        .aspect_mask(vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL)
-                })
-            })
-            .collect();
-        let color_resolves: Vec<Vec<vk::AttachmentReference2<'static>>> = self.subpasses[p.subpasses()]
-            .iter()
-            .map(|s| {
-                s.resolves
-                    .iter()
-                    .map(|&a| {
-                        vk::AttachmentReference2::default()
-                            .attachment(local(a))
-                            .layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                            .aspect_mask(vk::ImageAspectFlags::COLOR)
-                    })
-                    .collect()
-            })
-            .collect();
-        let mut resolves: Vec<Option<vk::SubpassDescriptionDepthStencilResolve>> = resolve_refs
+        let mut resolves: Vec<Option<vk::SubpassDescriptionDepthStencilResolve>> = refs
             .iter()
             .map(|r| {
-                r.as_ref().map(|r| {
+                r.depth_resolve.as_ref().map(|r| {
                     vk::SubpassDescriptionDepthStencilResolve::default()
                         .depth_resolve_mode(vk::ResolveModeFlags::SAMPLE_ZERO)
                         .stencil_resolve_mode(vk::ResolveModeFlags::SAMPLE_ZERO)
@@ -910,16 +727,15 @@ impl Plan {
         let subpasses: Vec<_> = refs
             .iter()
             .zip(resolves.iter_mut())
-            .zip(&color_resolves)
-            .map(|(((colors, inputs, depth), resolve), color_resolves)| {
+            .map(|(r, resolve)| {
                 let mut d = vk::SubpassDescription2::default()
                     .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
-                    .color_attachments(colors)
-                    .input_attachments(inputs);
-                if !color_resolves.is_empty() {
-                    d = d.resolve_attachments(color_resolves);
+                    .color_attachments(&r.colors)
+                    .input_attachments(&r.inputs);
+                if !r.color_resolves.is_empty() {
+                    d = d.resolve_attachments(&r.color_resolves);
                 }
-                if let Some(depth) = depth {
+                if let Some(depth) = &r.depth {
                     d = d.depth_stencil_attachment(depth);
                 }
                 if let Some(resolve) = resolve {
@@ -940,6 +756,194 @@ impl Plan {
             format!("{} render pass", p.name)
         };
         RenderPass::new(device, &info, &name)
+    }
+}
+
+/// The attachment references of one subpass, by pass-local index.
+struct SubpassRefs {
+    colors: Vec<vk::AttachmentReference2<'static>>,
+    inputs: Vec<vk::AttachmentReference2<'static>>,
+    depth: Option<vk::AttachmentReference2<'static>>,
+    depth_resolve: Option<vk::AttachmentReference2<'static>>,
+    color_resolves: Vec<vk::AttachmentReference2<'static>>,
+}
+
+impl SubpassRefs {
+    fn new(s: &SubpassPlan, local: impl Fn(u32) -> u32) -> SubpassRefs {
+        let r = |a: u32, layout: vk::ImageLayout, aspect: vk::ImageAspectFlags| {
+            vk::AttachmentReference2::default().attachment(local(a)).layout(layout).aspect_mask(aspect)
+        };
+        let depth_stencil = vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL;
+        SubpassRefs {
+            colors: s.colors.iter().map(|&(a, l)| r(a, l, vk::ImageAspectFlags::COLOR)).collect(),
+            inputs: s.inputs.iter().map(|&(a, l, aspect)| r(a, l, aspect)).collect(),
+            depth: s.depth.map(|(a, l)| r(a, l, depth_stencil)),
+            depth_resolve: s
+                .depth_resolve
+                .map(|a| r(a, vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL, depth_stencil)),
+            color_resolves: s
+                .resolves
+                .iter()
+                .map(|&a| r(a, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL, vk::ImageAspectFlags::COLOR))
+                .collect(),
+        }
+    }
+}
+/// The attachments of a plan beside the output, accumulation and depth (indices into the
+/// plan's attachments), declared in the order the plan lists them.
+struct Attachments {
+    deferred: bool,
+    /// The G-buffer targets (deferred only).
+    gb: Vec<u32>,
+    /// SSAO: the raw and the blurred term.
+    ao: Option<(u32, u32)>,
+    /// Bloom's downsample levels 1..=levels and upsample levels 1..levels.
+    down: Vec<u32>,
+    up: Vec<u32>,
+    /// FXAA's input: the tonemapped image.
+    ldr: Option<u32>,
+    /// `--msaa-shading list`: the single-sampled accumulation and depth/stencil.
+    pixel: Option<(u32, u32)>,
+    /// With it: (multisampled, resolved) per target, then (sample depths, mean depth).
+    resolved: Vec<(u32, u32)>,
+    /// The shadow atlas (its pass declared too), sampled by every subpass that shades.
+    shadow: Vec<u32>,
+}
+
+impl Attachments {
+    fn declare(b: &mut Builder, s: &PlanSettings) -> Attachments {
+        use vk::ImageLayout as L;
+        let deferred = s.renderer == RendererKind::Deferred;
+        b.att(Slot::Output, "output", s.output_format, 0);
+        b.att(Slot::Accum, "accum", s.accum_format, 0);
+        b.att(Slot::Depth, "depth", s.depth_format, 0);
+        let gb: Vec<u32> = if deferred {
+            s.gbuffer_targets
+                .iter()
+                .enumerate()
+                .map(|(i, t)| b.att(Slot::GBuffer(i), format!("gbuffer.{}", t.name), t.format, 0))
+                .collect()
+        } else {
+            vec![]
+        };
+        // The multisampled set: everything the scene subpasses rasterize into.
+        for a in [ACCUM, DEPTH].into_iter().chain(gb.iter().copied()) {
+            b.attachments[a as usize].samples = s.samples.max(1);
+        }
+        let ao = (s.ssao && deferred).then(|| {
+            // Both at half resolution; the blurred AO keeps each texel's view z for the
+            // lighting pass's depth-aware upsample.
+            let raw = b.att(Slot::AoRaw, "ao.raw", vk::Format::R8_UNORM, 1);
+            (raw, b.att(Slot::Ao, "ao", vk::Format::R16G16_SFLOAT, 1))
+        });
+        let levels = s.bloom_levels;
+        let down: Vec<u32> =
+            (1..=levels).map(|k| b.att(Slot::BloomDown(k), format!("bloom.down.{k}"), s.accum_format, k)).collect();
+        // up[k - 1] is level k; the deepest level has no upsample image (its downsample is used).
+        let up: Vec<u32> =
+            (1..levels).map(|k| b.att(Slot::BloomUp(k), format!("bloom.up.{k}"), s.accum_format, k)).collect();
+        let ldr = s.fxaa.then(|| b.att(Slot::Ldr, "ldr", vk::Format::R8G8B8A8_SRGB, 0));
+        // --msaa-shading list: the single-sampled accumulation and depth/stencil of the lighting.
+        let pixel = (deferred && s.msaa_list).then(|| {
+            (
+                b.att(Slot::PixelAccum, "accum.pixel", s.accum_format, 0),
+                b.att(Slot::PixelDepth, "depth.pixel", s.depth_format, 0),
+            )
+        });
+        // With it, what the geometry subpass resolves for the lighting: each target, and the
+        // depths (written as a colour) with the mean depth last.
+        let resolved: Vec<(u32, u32)> = match pixel {
+            Some(_) => {
+                let targets = gb.iter().zip(&s.gbuffer_targets).enumerate().map(|(i, (&a, t))| {
+                    (a, b.att(Slot::PixelGBuffer(i), format!("gbuffer.{}.pixel", t.name), t.format, 0))
+                });
+                let mut resolved: Vec<(u32, u32)> = targets.collect();
+                let depths = b.att(Slot::SampleDepth, "depth.samples", MEAN_DEPTH_FORMAT, 0);
+                b.attachments[depths as usize].samples = s.samples;
+                let mean = b.att(Slot::MeanDepth, "depth.mean", MEAN_DEPTH_FORMAT, 0);
+                resolved.push((depths, mean));
+                resolved
+            }
+            None => vec![],
+        };
+        let shadow: Vec<u32> = s
+            .shadow_atlas
+            .map(|extent| {
+                let a = b.att(Slot::ShadowAtlas, "shadow.atlas", SHADOW_FORMAT, 0);
+                b.attachments[a as usize].fixed = Some(extent);
+                b.pass("shadow");
+                let sh = b.subpass("shadow", SubpassKind::Shadow);
+                sh.depth = Some((a, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
+                a
+            })
+            .into_iter()
+            .collect();
+        Attachments { deferred, gb, ao, down, up, ldr, pixel, resolved, shadow }
+    }
+}
+
+/// The deferred frame's scene subpasses: geometry (then SSAO in passes of its own), lighting,
+/// compose with the complex-pixel list, forward.
+fn deferred_subpasses(b: &mut Builder, s: &PlanSettings, a: &Attachments) {
+    use vk::ImageLayout as L;
+    let (gb, resolved, pixel) = (&a.gb, &a.resolved, a.pixel);
+    let ds_read = L::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL;
+    b.pass(if a.ao.is_some() { "gbuffer" } else { "scene" });
+    let g = b.subpass("geometry", SubpassKind::Geometry);
+    g.colors = gb.iter().map(|&a| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect();
+    g.depth = Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
+    g.depth_resolve = pixel.map(|p| p.1);
+    if !resolved.is_empty() {
+        g.colors = resolved.iter().map(|&(a, _)| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect();
+        g.resolves = resolved.iter().map(|&(_, r)| r).collect();
+    }
+    if let Some((raw, ao)) = a.ao {
+        let normals = s.gbuffer.normal_targets().iter().map(|&i| gb[i]);
+        let samples: Vec<u32> = std::iter::once(DEPTH).chain(normals).collect();
+        b.post("ssao", PostKind::Ssao, raw, &samples);
+        b.post("ssao_blur", PostKind::SsaoBlur, ao, &[raw, DEPTH]);
+        b.pass("lighting");
+    }
+    let gb_inputs: Vec<_> = gb
+        .iter()
+        .map(|&a| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR))
+        .chain(std::iter::once((DEPTH, ds_read, vk::ImageAspectFlags::DEPTH)))
+        .collect();
+    let (lit, lit_depth) = pixel.unwrap_or((ACCUM, DEPTH));
+    let lit_samples: Vec<u32> = a.ao.map(|(_, ao)| ao).into_iter().chain(a.shadow.iter().copied()).collect();
+    let l = b.subpass("lighting", SubpassKind::Lighting);
+    l.colors = vec![(lit, L::COLOR_ATTACHMENT_OPTIMAL)];
+    if pixel.is_some() {
+        // The single-sampled targets and mean depth the lights read, then what the
+        // complex-pixel classification reads beside them: the multisampled normal
+        // target (for sample 0's normal) and sample 0's depth.
+        let normal = gb[s.gbuffer.normal_targets()[0]];
+        l.inputs = resolved
+            .iter()
+            .map(|&(_, a)| (a, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR))
+            .chain([
+                (normal, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR),
+                (lit_depth, ds_read, vk::ImageAspectFlags::DEPTH),
+            ])
+            .collect();
+    } else {
+        l.inputs = gb_inputs.clone();
+    }
+    l.depth = Some((lit_depth, ds_read));
+    l.samples = lit_samples.clone();
+    if let Some((pixel_accum, _)) = pixel {
+        let c = b.subpass("compose", SubpassKind::Compose);
+        c.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
+        c.inputs = gb_inputs;
+        c.inputs.push((pixel_accum, L::SHADER_READ_ONLY_OPTIMAL, vk::ImageAspectFlags::COLOR));
+        c.depth = Some((DEPTH, ds_read));
+        c.samples = lit_samples;
+    }
+    if s.forward_subpass {
+        let f = b.subpass("forward", SubpassKind::Translucent);
+        f.colors = vec![(ACCUM, L::COLOR_ATTACHMENT_OPTIMAL)];
+        f.depth = Some((DEPTH, ds_read));
+        f.samples = a.shadow.clone();
     }
 }
 
