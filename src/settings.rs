@@ -26,6 +26,11 @@ pub trait Choice: Copy + PartialEq + 'static {
     fn from_name(name: &str) -> Option<Self> {
         Self::VARIANTS.iter().copied().find(|v| v.name() == name)
     }
+    /// The variant after this one in [`Choice::VARIANTS`], the first after the last.
+    fn next(self) -> Self {
+        let i = Self::VARIANTS.iter().position(|v| *v == self).map_or(0, |i| i + 1);
+        Self::VARIANTS[i % Self::VARIANTS.len()]
+    }
 }
 
 /// `Display` and `FromStr` through [`Choice`]'s names.
@@ -130,19 +135,27 @@ pub enum LightVolumes {
     Backface,
     /// Every light shades every pixel.
     Fullscreen,
+    /// Each light's bounding rectangle on the screen at the depth of its sphere's front.
+    Quad,
     /// Lights binned into screen tiles x depth slices on the CPU; one full-screen draw loops
     /// over the pixel's cluster list.
     Clustered,
 }
 
 impl Choice for LightVolumes {
-    const VARIANTS: &'static [Self] =
-        &[LightVolumes::Stencil, LightVolumes::Backface, LightVolumes::Fullscreen, LightVolumes::Clustered];
+    const VARIANTS: &'static [Self] = &[
+        LightVolumes::Stencil,
+        LightVolumes::Backface,
+        LightVolumes::Fullscreen,
+        LightVolumes::Quad,
+        LightVolumes::Clustered,
+    ];
     fn name(self) -> &'static str {
         match self {
             LightVolumes::Stencil => "stencil",
             LightVolumes::Backface => "backface",
             LightVolumes::Fullscreen => "fullscreen",
+            LightVolumes::Quad => "quad",
             LightVolumes::Clustered => "clustered",
         }
     }
@@ -151,6 +164,7 @@ impl Choice for LightVolumes {
             LightVolumes::Stencil => "Two-sided stencil marking of the volume, then shade marked pixels once",
             LightVolumes::Backface => "Front-face-culled volume with a depth test; no stencil",
             LightVolumes::Fullscreen => "Every light shades every pixel",
+            LightVolumes::Quad => "Each light's bounding rectangle on the screen, depth-tested at its sphere's front",
             LightVolumes::Clustered => {
                 "Lights binned per screen tile x depth slice; one full-screen draw loops over the list"
             }

@@ -191,13 +191,14 @@ fn every_light_volume_method_gives_the_same_image() {
     let gpu = Gpu::new();
     let mut s = builtin::basic_scene();
     s.lights.extend(builtin::random_lights(64, 3));
-    let imgs: Vec<RenderedFrame> = [LightVolumes::Stencil, LightVolumes::Backface, LightVolumes::Fullscreen]
+    let methods = [LightVolumes::Stencil, LightVolumes::Backface, LightVolumes::Fullscreen, LightVolumes::Quad];
+    let imgs: Vec<RenderedFrame> = methods
         .into_iter()
         .map(|m| gpu.render(&Settings { light_volumes: m, ..Default::default() }, &s, W, H))
         .collect();
-    for (i, f) in imgs.iter().enumerate().skip(1) {
+    for (m, f) in methods.iter().zip(&imgs).skip(1) {
         let d = diff(&imgs[0].image, &f.image, |_, _| true);
-        assert!(d.max <= 1, "method {i} differs from stencil by {}/255", d.max);
+        assert!(d.max <= 1, "{m} differs from stencil by {}/255", d.max);
     }
     // Methods that all dropped the 64 lights would agree too: the image must differ clearly
     // from the sun-only stage.
@@ -209,6 +210,46 @@ fn every_light_volume_method_gives_the_same_image() {
         d.max,
         d.differing
     );
+    gpu.finish();
+}
+
+/// `--light-volumes quad` places each light's rectangle from its sphere: it must light what
+/// the forward renderer lights with the camera inside the sphere, with the sphere crossing the
+/// near plane beside the view, and with the light behind the camera reaching forward (the
+/// cases where the rectangle is the whole screen or is cut by the near plane); and nothing of
+/// a light wholly behind the camera.
+#[test]
+fn quad_rectangles_light_what_forward_lights() {
+    let gpu = Gpu::new();
+    let quad = Settings { light_volumes: LightVolumes::Quad, ..Default::default() };
+    let forward = Settings { renderer: RendererKind::Forward, ..Default::default() };
+    let mut base = stage(vec![]);
+    base.camera.near = 0.5;
+    let (right, _, fwd) = oracle::basis(&base.camera);
+    let eye = base.camera.position;
+    let unlit = gpu.render(&forward, &base, W, H);
+    for (label, centre, range, shows) in [
+        ("inside", eye + fwd * 0.5, 5.0, true),
+        ("near plane", eye + fwd * 1.5 + right * 4.2, 4.0, true),
+        ("behind, reaching forward", eye - fwd * 1.0 - right * 0.5, 9.0, true),
+        ("wholly behind", eye - fwd * 3.0, 2.0, false),
+    ] {
+        let mut s = base.clone();
+        s.lights.push(point(centre, Vec3::new(0.9, 0.6, 1.0), range));
+        let (q, f) = (gpu.render(&quad, &s, W, H), gpu.render(&forward, &s, W, H));
+        let d = diff(&q.image, &f.image, |_, _| true);
+        if d.psnr < 45.0 || d.max > 3 {
+            let dir = save_diff(&format!("quad-{label}"), &q.image, &f.image);
+            panic!(
+                "quad {label}: PSNR {:.1} dB, max {}/255 against forward (images in {})",
+                d.psnr,
+                d.max,
+                dir.display()
+            );
+        }
+        let lit = diff(&f.image, &unlit.image, |_, _| true);
+        assert_eq!(lit.max > 20, shows, "{label}: the light changes the frame by {}/255", lit.max);
+    }
     gpu.finish();
 }
 
@@ -277,7 +318,8 @@ fn stencil_shades_close_to_the_minimum() {
     let gpu = Gpu::new();
     let mut s = builtin::basic_scene();
     s.lights = builtin::random_lights(48, 11);
-    let counts: Vec<(u64, RenderedFrame)> = [LightVolumes::Stencil, LightVolumes::Backface, LightVolumes::Fullscreen]
+    let methods = [LightVolumes::Stencil, LightVolumes::Backface, LightVolumes::Fullscreen, LightVolumes::Quad];
+    let counts: Vec<(u64, RenderedFrame)> = methods
         .into_iter()
         .map(|m| {
             let f = gpu.render(
@@ -289,9 +331,16 @@ fn stencil_shades_close_to_the_minimum() {
             (f.stats.as_ref().unwrap().shaded_fragments, f)
         })
         .collect();
-    let (stencil, backface, fullscreen) = (counts[0].0, counts[1].0, counts[2].0);
+    let (stencil, backface, fullscreen, quad) = (counts[0].0, counts[1].0, counts[2].0, counts[3].0);
     let minimum = pixels_inside_volumes(&s, &counts[0].1);
-    println!("shaded fragments: stencil {stencil}, backface {backface}, fullscreen {fullscreen}, minimum {minimum}");
+    println!(
+        "shaded fragments: stencil {stencil}, backface {backface}, fullscreen {fullscreen}, quad {quad}, \
+         minimum {minimum}"
+    );
+    // The rectangles bound every lit pixel (a quad that cut one off would shade fewer than the
+    // pixels inside the volumes) and reject the surfaces in front of the spheres and off them.
+    assert!(quad >= minimum, "quad {quad} shaded fewer pixels than lie inside the volumes ({minimum})");
+    assert!(quad < fullscreen, "quad {quad} !< fullscreen {fullscreen}");
     assert!(minimum > 500, "the lights must cover some surface (minimum {minimum})");
     assert!(stencil < backface, "stencil {stencil} !< backface {backface}");
     assert!(backface < fullscreen, "backface {backface} !< fullscreen {fullscreen}");

@@ -6,7 +6,8 @@ use super::{State, FRAMES_IN_FLIGHT};
 use anyhow::Result;
 use ash::vk;
 use std::path::PathBuf;
-use vkdefer::render::{Antialias, DebugView, LightVolumes, MsaaShading, Output, Preset, Renderer, Settings};
+use vkdefer::render::{Antialias, DebugView, MsaaShading, Output, Preset, Renderer, Settings};
+use vkdefer::settings::Choice as _;
 use winit::keyboard::KeyCode;
 
 pub const KEYS: &str =
@@ -132,12 +133,7 @@ impl State {
                 self.renderer.set_exposure(e);
             }
             KeyCode::KeyV => {
-                let m = match self.renderer.settings().light_volumes {
-                    LightVolumes::Stencil => LightVolumes::Backface,
-                    LightVolumes::Backface => LightVolumes::Fullscreen,
-                    LightVolumes::Fullscreen => LightVolumes::Clustered,
-                    LightVolumes::Clustered => LightVolumes::Stencil,
-                };
+                let m = self.renderer.settings().light_volumes.next();
                 self.renderer.set_light_volumes(m);
                 eprintln!("demo: light volumes {m:?}");
             }

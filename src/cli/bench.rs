@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use vkdefer::render::{LightVolumes, MsaaShading, Renderer, RendererKind, Settings};
 use vkdefer::scene::{builtin, Scene};
+use vkdefer::settings::Choice as _;
 use vkdefer::vk::Device;
 
 /// One measured configuration.
@@ -297,13 +298,12 @@ pub fn csv(rows: &[Row]) -> String {
     out
 }
 
-/// All methods of a sweep: the four light-volume methods and the forward renderer.
+/// All methods of a sweep: every light-volume method and the forward renderer.
 pub fn sweep_methods(base: &Settings) -> Vec<Settings> {
-    let mut v: Vec<Settings> =
-        [LightVolumes::Stencil, LightVolumes::Backface, LightVolumes::Fullscreen, LightVolumes::Clustered]
-            .into_iter()
-            .map(|m| Settings { renderer: RendererKind::Deferred, light_volumes: m, ..base.clone() })
-            .collect();
+    let mut v: Vec<Settings> = LightVolumes::VARIANTS
+        .iter()
+        .map(|&m| Settings { renderer: RendererKind::Deferred, light_volumes: m, ..base.clone() })
+        .collect();
     v.push(Settings { renderer: RendererKind::Forward, ..base.clone() });
     v
 }

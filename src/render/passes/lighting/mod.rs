@@ -5,7 +5,8 @@
 //!    reverse-Z far clear), with the SSAO term when on.
 //! 2. Point and spot lights, by the light-volume method, one file each: [`stencil`]
 //!    (batches of 8 lights, one stencil bit each), [`backface`] (back faces behind the
-//!    surface), [`fullscreen`] (every light over every geometry pixel) and [`clustered`] (one
+//!    surface), [`fullscreen`] (every light over every geometry pixel), [`quad`] (each
+//!    light's bounding rectangle on the screen) and [`clustered`] (one
 //!    full-screen draw over the cluster light lists, which also writes step 1's base).
 //! 3. Directional lights beyond the first: full-screen, instanced.
 //!
@@ -31,6 +32,7 @@
 mod backface;
 mod clustered;
 mod fullscreen;
+mod quad;
 mod rates;
 mod stencil;
 
@@ -76,6 +78,7 @@ pub struct Lighting {
     stencil: stencil::Stencil,
     backface: backface::Backface,
     fullscreen: fullscreen::Fullscreen,
+    quad: quad::Quad,
     clustered: Clustered,
     /// MSAA with edge detection: marks complex pixels in [`EDGE_BIT`]; with the list: lists them.
     edge: Option<Pipeline>,
@@ -116,6 +119,7 @@ impl Lighting {
         );
         let (stencil, backface) = (stencil::Stencil::new(&kit)?, backface::Backface::new(&kit)?);
         let (fullscreen, clustered) = (fullscreen::Fullscreen::new(&kit)?, Clustered::new(&kit)?);
+        let quad = quad::Quad::new(&kit)?;
         let edge = if rates.edges() {
             Some(edge_mark(&kit)?)
         } else if list.is_some() {
@@ -141,6 +145,7 @@ impl Lighting {
             stencil,
             backface,
             fullscreen,
+            quad,
             clustered,
             edge,
             atlas_view,
@@ -155,6 +160,7 @@ impl Lighting {
             LightVolumes::Stencil => &self.stencil,
             LightVolumes::Backface => &self.backface,
             LightVolumes::Fullscreen => &self.fullscreen,
+            LightVolumes::Quad => &self.quad,
             LightVolumes::Clustered => &self.clustered,
         }
     }

@@ -109,6 +109,8 @@ pub(super) enum Vertex {
     LightFullscreen,
     /// The light volume meshes (`scene_gpu::volume_vertex`).
     Volume,
+    /// Two triangles per instance: a light's bounding rectangle on the screen.
+    LightQuad,
 }
 
 /// What the lighting pipelines are built from: the subpass, the pipeline layout, the rates,
@@ -120,6 +122,7 @@ pub(super) struct Kit<'c, 'a> {
     fullscreen: ShaderModule,
     light_fullscreen: ShaderModule,
     volume: ShaderModule,
+    light_quad: ShaderModule,
     /// One flat count per light: the stencil-coverage heat map and the wireframes.
     pub flat_fs: ShaderModule,
     /// Per rate: the light function (`lighting/light.frag`).
@@ -136,6 +139,7 @@ impl<'c, 'a> Kit<'c, 'a> {
             fullscreen: ShaderModule::new(device, "lighting/fullscreen.vert")?,
             light_fullscreen: ShaderModule::new(device, "lighting/light_fullscreen.vert")?,
             volume: ShaderModule::new(device, "lighting/volume.vert")?,
+            light_quad: ShaderModule::new(device, "lighting/light_quad.vert")?,
             flat_fs: ShaderModule::new(device, "lighting/volume_flat.frag")?,
             shade_fs: Vec::new(),
         };
@@ -159,6 +163,7 @@ impl<'c, 'a> Kit<'c, 'a> {
             Vertex::Fullscreen => &self.fullscreen,
             Vertex::LightFullscreen => &self.light_fullscreen,
             Vertex::Volume => &self.volume,
+            Vertex::LightQuad => &self.light_quad,
         }
     }
 
