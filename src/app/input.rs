@@ -36,7 +36,7 @@ impl State {
             }
             Action::Exposure(e) => self.renderer.set_exposure(e),
             Action::LightVolumes(m) => {
-                self.renderer.set_light_volumes(m);
+                self.renderer.set_light_volumes(m)?;
                 eprintln!("demo: light volumes {m:?}");
             }
             Action::RandomLights(n) => {
@@ -134,7 +134,7 @@ impl State {
             }
             KeyCode::KeyV => {
                 let m = self.renderer.settings().light_volumes.next();
-                self.renderer.set_light_volumes(m);
+                self.renderer.set_light_volumes(m)?;
                 eprintln!("demo: light volumes {m:?}");
             }
             KeyCode::KeyG if !repeat => {

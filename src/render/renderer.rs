@@ -66,13 +66,17 @@ pub struct Renderer {
     _cookies: Cookies,
     samplers: Samplers,
     /// Set 0 of every pipeline layout (the frame slots' sets).
-    _frame_layout: DescriptorSetLayout,
+    frame_layout: DescriptorSetLayout,
     /// One per plan pass.
     render_passes: Vec<RenderPass>,
     ctx: CommandContext,
     queries: QueryDecl,
     plan: Plan,
     settings: Settings,
+    /// What the pipelines are specialised by, and the atlas layout they were built for
+    /// (kept to build more of them: [`Renderer::set_light_volumes`]).
+    config: ShaderConfig,
+    atlas_layout: Option<AtlasLayout>,
     /// Camera, lights, ambient and background: what changes between frames.
     view: FrameScene,
     output: Output,
@@ -161,6 +165,7 @@ impl Renderer {
         let mut passes = Vec::with_capacity(plan.subpasses.len());
         for (si, sp) in plan.subpasses.iter().enumerate() {
             let (pass, index_in_pass) = plan.locate(si);
+            debug_assert_eq!(sp.pass, pass);
             passes.push(passes::build(&mut BuildCtx {
                 device,
                 plan: &plan,
@@ -174,7 +179,6 @@ impl Renderer {
                 queries: &mut queries,
                 atlas: atlas_layout.as_ref(),
             })?);
-            debug_assert_eq!(sp.pass, pass);
         }
         let pipelines_ms = t0.elapsed().as_secs_f64() * 1e3;
 
@@ -205,12 +209,14 @@ impl Renderer {
             shadow_atlas,
             _cookies: cookies,
             samplers: Samplers::new(device)?,
-            _frame_layout: frame_layout,
+            frame_layout,
             render_passes,
             ctx,
             queries,
             plan,
             settings: settings.clone(),
+            config,
+            atlas_layout,
             view: FrameScene::of(scene),
             output,
             auto_exposure: None,
@@ -237,9 +243,31 @@ impl Renderer {
     pub fn set_exposure(&mut self, exposure: f32) {
         self.settings.exposure = exposure;
     }
-    /// Changes the light-volume method of the next frames (every method's pipelines exist).
-    pub fn set_light_volumes(&mut self, method: LightVolumes) {
-        self.settings.light_volumes = method;
+    /// Changes the light-volume method of the next frames, first building its pipelines if
+    /// no frame used it yet (the renderer builds only its settings' method). Nothing is
+    /// destroyed, so frames in flight need no wait.
+    pub fn set_light_volumes(&mut self, method: LightVolumes) -> gpu::Result<()> {
+        let settings = Settings { light_volumes: method, ..self.settings.clone() };
+        // Configuring builds pipelines only; it declares no counters.
+        let mut queries = QueryDecl::default();
+        for (si, pass) in self.passes.iter_mut().enumerate() {
+            let (rp, index_in_pass) = self.plan.locate(si);
+            pass.configure(&mut BuildCtx {
+                device: &self.device,
+                plan: &self.plan,
+                settings: &settings,
+                config: &self.config,
+                subpass: si,
+                render_pass: self.render_passes[rp].raw,
+                index_in_pass,
+                frame_layout: &self.frame_layout,
+                scene: &self.scene,
+                queries: &mut queries,
+                atlas: self.atlas_layout.as_ref(),
+            })?;
+        }
+        self.settings = settings;
+        Ok(())
     }
     pub fn plan(&self) -> &Plan {
         &self.plan

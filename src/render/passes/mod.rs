@@ -137,6 +137,13 @@ pub trait Pass {
         false
     }
 
+    /// The settings now pick pipelines of this pass that it may not have built (another
+    /// light-volume method): build those. What exists stays, so nothing in flight is
+    /// destroyed and no wait is needed.
+    fn configure(&mut self, _ctx: &mut BuildCtx) -> gpu::Result<()> {
+        Ok(())
+    }
+
     /// The frame size changed: rebuild what depends on the attachments (descriptor sets).
     fn resize(&mut self, _ctx: &mut SizeCtx) -> gpu::Result<()> {
         Ok(())

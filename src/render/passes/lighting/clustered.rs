@@ -27,11 +27,6 @@ impl Clustered {
             with_base: kit.full("clustered lights + base", path, true, BlendMode::Replace)?,
         })
     }
-
-    /// The merged draw, recorded as the frame's base.
-    pub fn record_with_base(&self, enc: &Encoder, rates: &Rates) {
-        rates.each(enc, &self.with_base, true, || enc.draw(3, 1, 0, 0));
-    }
 }
 
 impl Method for Clustered {
@@ -40,6 +35,11 @@ impl Method for Clustered {
         if !merged_base(frame.params.light_volumes, frame.params.debug_view, frame.slot.counts) {
             counted(0, &|| rates.each(enc, &self.lights, false, || enc.draw(3, 1, 0, 0)));
         }
+    }
+
+    /// The merged draw, recorded as the frame's base.
+    fn record_with_base(&self, enc: &Encoder, rates: &Rates) {
+        rates.each(enc, &self.with_base, true, || enc.draw(3, 1, 0, 0));
     }
 }
 

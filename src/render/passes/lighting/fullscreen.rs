@@ -8,28 +8,45 @@ use crate::render::passes::FrameCtx;
 use crate::vk::{self as gpu, Encoder};
 
 pub(super) struct Fullscreen {
-    /// One pipeline per kind of light: points, spots, then the extra directional lights.
+    /// One pipeline per kind of light: points, then spots.
     point: PerRate,
     spot: PerRate,
-    directional: PerRate,
     heat: PerRate,
 }
 
-impl Fullscreen {
-    pub fn new(kit: &Kit) -> gpu::Result<Fullscreen> {
-        let adjust = |d: &mut gpu::GraphicsPipelineDesc| d.depth = GEOMETRY_PIXELS;
-        Ok(Fullscreen {
-            point: kit.lights("full screen", Vertex::LightFullscreen, Shade::Point, adjust)?,
-            spot: kit.lights("full screen", Vertex::LightFullscreen, Shade::Spot, adjust)?,
-            directional: kit.lights("full screen", Vertex::LightFullscreen, Shade::Directional, adjust)?,
+/// The directional lights beyond the first, whatever the method: full screen, instanced.
+pub(super) struct Directional {
+    shade: PerRate,
+    heat: PerRate,
+}
+
+/// Full-screen light draws over the geometry pixels.
+fn adjust(d: &mut gpu::GraphicsPipelineDesc) {
+    d.depth = GEOMETRY_PIXELS;
+}
+
+impl Directional {
+    pub fn new(kit: &Kit) -> gpu::Result<Directional> {
+        Ok(Directional {
+            shade: kit.lights("full screen", Vertex::LightFullscreen, Shade::Directional, adjust)?,
             heat: kit.lights("full screen", Vertex::LightFullscreen, Shade::Heat, adjust)?,
         })
     }
 
     /// The directional lights `first..first + count` of the light array (those beyond the
     /// first), each over every geometry pixel.
-    pub fn directional(&self, enc: &Encoder, rates: &Rates, heat: bool, first: u32, count: u32) {
-        draw(enc, rates, if heat { &self.heat } else { &self.directional }, first, count);
+    pub fn draw(&self, enc: &Encoder, rates: &Rates, heat: bool, first: u32, count: u32) {
+        draw(enc, rates, if heat { &self.heat } else { &self.shade }, first, count);
+    }
+}
+
+impl Fullscreen {
+    pub fn new(kit: &Kit) -> gpu::Result<Fullscreen> {
+        Ok(Fullscreen {
+            point: kit.lights("full screen", Vertex::LightFullscreen, Shade::Point, adjust)?,
+            spot: kit.lights("full screen", Vertex::LightFullscreen, Shade::Spot, adjust)?,
+            heat: kit.lights("full screen", Vertex::LightFullscreen, Shade::Heat, adjust)?,
+        })
     }
 }
 

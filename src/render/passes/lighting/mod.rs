@@ -64,6 +64,21 @@ trait Method {
     fn stats(&self, lights: &[u64], stats: &mut FrameStats) {
         stats.shaded_fragments = lights[0];
     }
+
+    /// Records the lights together with the base (ambient + sun), in place of the base draw,
+    /// where [`merged_base`] says so (the clustered method only).
+    fn record_with_base(&self, _enc: &Encoder, _rates: &Rates) {}
+}
+
+/// The light-volume method `method`'s pipelines, built from `kit`.
+fn build_method(kit: &Kit, method: LightVolumes) -> gpu::Result<Box<dyn Method>> {
+    Ok(match method {
+        LightVolumes::Stencil => Box::new(stencil::Stencil::new(kit)?),
+        LightVolumes::Backface => Box::new(backface::Backface::new(kit)?),
+        LightVolumes::Fullscreen => Box::new(fullscreen::Fullscreen::new(kit)?),
+        LightVolumes::Quad => Box::new(quad::Quad::new(kit)?),
+        LightVolumes::Clustered => Box::new(Clustered::new(kit)?),
+    })
 }
 
 pub struct Lighting {
@@ -75,11 +90,11 @@ pub struct Lighting {
     ambient: PerRate,
     /// Decoded G-buffer targets (debug views; a zero base for the heat map).
     debug_view: PerRate,
-    stencil: stencil::Stencil,
-    backface: backface::Backface,
-    fullscreen: fullscreen::Fullscreen,
-    quad: quad::Quad,
-    clustered: Clustered,
+    /// The light-volume methods built so far: the one of the settings the pass was built
+    /// with, and any a later [`Pass::configure`] switched to. Only those cost pipelines.
+    methods: Vec<(LightVolumes, Box<dyn Method>)>,
+    /// The directional lights beyond the first, whatever the method.
+    directional: fullscreen::Directional,
     /// MSAA with edge detection: marks complex pixels in [`EDGE_BIT`]; with the list: lists them.
     edge: Option<Pipeline>,
     /// `--msaa-shading list`: the complex-pixel list (set 2) the edge draw appends to.
@@ -117,9 +132,9 @@ impl Lighting {
             kit.full("ambient+directional", "lighting/ambient_directional.frag", false, BlendMode::Replace)?,
             kit.full("debug view", "lighting/debug_view.frag", false, BlendMode::Replace)?,
         );
-        let (stencil, backface) = (stencil::Stencil::new(&kit)?, backface::Backface::new(&kit)?);
-        let (fullscreen, clustered) = (fullscreen::Fullscreen::new(&kit)?, Clustered::new(&kit)?);
-        let quad = quad::Quad::new(&kit)?;
+        let method = ctx.settings.light_volumes;
+        let methods = vec![(method, build_method(&kit, method)?)];
+        let directional = fullscreen::Directional::new(&kit)?;
         let edge = if rates.edges() {
             Some(edge_mark(&kit)?)
         } else if list.is_some() {
@@ -142,11 +157,8 @@ impl Lighting {
             rates,
             ambient,
             debug_view,
-            stencil,
-            backface,
-            fullscreen,
-            quad,
-            clustered,
+            methods,
+            directional,
             edge,
             atlas_view,
             floor,
@@ -155,14 +167,9 @@ impl Lighting {
         })
     }
 
-    fn method(&self, method: LightVolumes) -> &dyn Method {
-        match method {
-            LightVolumes::Stencil => &self.stencil,
-            LightVolumes::Backface => &self.backface,
-            LightVolumes::Fullscreen => &self.fullscreen,
-            LightVolumes::Quad => &self.quad,
-            LightVolumes::Clustered => &self.clustered,
-        }
+    /// The pipelines of `method` ([`Pass::configure`] builds them before a frame uses them).
+    fn method(&self, method: LightVolumes) -> Option<&dyn Method> {
+        self.methods.iter().find(|(m, _)| *m == method).map(|(_, m)| m.as_ref())
     }
 
     /// Point and spot lights with the frame's method, each draw in its per-light query.
@@ -176,7 +183,9 @@ impl Lighting {
             None => draw(),
         };
         frame.scene.volumes.bind(enc);
-        self.method(frame.params.light_volumes).record(enc, frame, &self.rates, heat, &counted);
+        if let Some(method) = self.method(frame.params.light_volumes) {
+            method.record(enc, frame, &self.rates, heat, &counted);
+        }
     }
 }
 
@@ -236,6 +245,16 @@ fn draw_volumes_instanced(enc: &Encoder, frame: &FrameCtx) {
 }
 
 impl Pass for Lighting {
+    /// Builds the pipelines of the settings' light-volume method when it is not built yet.
+    fn configure(&mut self, ctx: &mut BuildCtx) -> gpu::Result<()> {
+        let method = ctx.settings.light_volumes;
+        if self.method(method).is_none() {
+            let kit = Kit::new(ctx, self.layout.raw, &self.rates)?;
+            self.methods.push((method, build_method(&kit, method)?));
+        }
+        Ok(())
+    }
+
     fn reads_cluster_lists(&self, params: &super::super::frame::FrameParams) -> bool {
         params.light_volumes == crate::settings::LightVolumes::Clustered
     }
@@ -290,8 +309,8 @@ impl Pass for Lighting {
                 enc.draw(3, 1, 0, 0);
                 return;
             }
-            if merged {
-                self.clustered.record_with_base(enc, &self.rates);
+            if let (true, Some(method)) = (merged, self.method(frame.params.light_volumes)) {
+                method.record_with_base(enc, &self.rates);
             } else {
                 let base = if only_gbuffer || view == DebugView::LightHeat { &self.debug_view } else { &self.ambient };
                 self.rates.each(enc, base, true, || enc.draw(3, 1, 0, 0));
@@ -308,7 +327,7 @@ impl Pass for Lighting {
         let c = frame.slot.counts;
         frame.counted(enc, self.directional_counter, || {
             if !only_gbuffer && c.directional > 0 {
-                self.fullscreen.directional(enc, &self.rates, heat, c.volumes(), c.directional);
+                self.directional.draw(enc, &self.rates, heat, c.volumes(), c.directional);
             }
         });
         if let (DebugView::LightVolumes, Some(wire)) = (view, &self.wireframe) {
@@ -326,7 +345,7 @@ impl Pass for Lighting {
         match slot.params {
             Some(p) if merged_base(p.light_volumes, p.debug_view, slot.counts) => 0,
             Some(p) if volumes > 0 && !p.debug_view.replaces_lighting() => {
-                self.method(p.light_volumes).light_queries(volumes)
+                self.method(p.light_volumes).map_or(0, |m| m.light_queries(volumes))
             }
             _ => 0,
         }
@@ -347,7 +366,11 @@ impl Pass for Lighting {
                 stats.shaded_fragments = results.samples(self.ambient_counter).unwrap_or(0)
             }
             _ if v.is_empty() => {}
-            Some(method) => self.method(method).stats(v, stats),
+            Some(method) => {
+                if let Some(m) = self.method(method) {
+                    m.stats(v, stats)
+                }
+            }
             None => {}
         }
     }
