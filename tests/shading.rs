@@ -5,7 +5,7 @@
 mod common;
 use common::{diff, oracle, point, rgba16f, save_diff, spot, Gpu};
 use glam::{Mat4, Quat, Vec3};
-use vkdefer::render::{LightVolumes, Preset, RenderedFrame, RendererKind, Settings};
+use vkdefer::render::{LightVolumes, Preset, RenderedFrame, Renderer, RendererKind, Settings};
 use vkdefer::scene::{builtin, Attenuation, Camera, Light, LightKind, Material, MeshData, Scene};
 
 const W: u32 = 160;
@@ -250,6 +250,31 @@ fn quad_rectangles_light_what_forward_lights() {
         let lit = diff(&f.image, &unlit.image, |_, _| true);
         assert_eq!(lit.max > 20, shows, "{label}: the light changes the frame by {}/255", lit.max);
     }
+    gpu.finish();
+}
+
+/// A renderer builds only its own light-volume method's pipelines; switching to another
+/// builds that one's. Each frame after a switch equals a renderer built with the method, and
+/// the methods do differ in what they shade (their shaded-fragment counts).
+#[test]
+fn a_switched_light_volume_method_renders_as_one_built_with_it() {
+    let gpu = Gpu::new();
+    let mut s = builtin::basic_scene();
+    s.lights.extend(builtin::random_lights(24, 5));
+    let settings = Settings { light_volumes: LightVolumes::Stencil, stats: true, counters: true, ..Default::default() };
+    let mut r = Renderer::new(&gpu.device, &settings, &s).expect("renderer");
+    let mut shaded = vec![];
+    for m in [LightVolumes::Quad, LightVolumes::Backface, LightVolumes::Stencil, LightVolumes::Clustered] {
+        r.set_light_volumes(m).expect("switch");
+        let switched = r.render(W, H).expect("render");
+        let built = gpu.render(&Settings { light_volumes: m, ..settings.clone() }, &s, W, H);
+        assert_eq!(switched.image, built.image, "{m}: switched and built renderers differ");
+        let (a, b) = (switched.stats.unwrap().shaded_fragments, built.stats.unwrap().shaded_fragments);
+        assert_eq!(a, b, "{m}: shaded fragments");
+        shaded.push(a);
+    }
+    assert!(shaded[0] > shaded[1] && shaded[1] > shaded[2], "quad > backface > stencil: {shaded:?}");
+    drop(r);
     gpu.finish();
 }
 
