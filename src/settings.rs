@@ -795,6 +795,6 @@ mod tests {
         assert!("stencils"
             .parse::<LightVolumes>()
             .unwrap_err()
-            .contains("one of stencil, backface, fullscreen, clustered"));
+            .contains("one of stencil, backface, fullscreen, quad, clustered"));
     }
 }
