@@ -46,7 +46,7 @@
 //!
 //! [settings]
 //! gbuffer = "compact"         # compact | wide | report
-//! light_volumes = "stencil"   # stencil | backface | fullscreen | clustered
+//! light_volumes = "stencil"   # stencil | backface | fullscreen | quad | clustered
 //! cluster_tile = 32           # clustered lists: tile size in pixels (1..=256)
 //! cluster_slices = 128        # clustered lists: exponential depth slices (1..=256)
 //! tonemap = "aces"            # none | reinhard | aces
