@@ -8,8 +8,8 @@ use ash::vk::ImageUsageFlags as U;
 use common::{oracle, rgba16f, Gpu};
 use glam::{Mat4, Quat, Vec3};
 use vkdefer::render::plan::{self, Slot};
-use vkdefer::render::{BloomSettings, Renderer, RendererKind, Settings, SsaoSettings, Tonemap};
-use vkdefer::scene::{Camera, Material, MeshData, Scene};
+use vkdefer::render::{BloomSettings, Renderer, RendererKind, Settings, ShadowSettings, SsaoSettings, Tonemap};
+use vkdefer::scene::{Camera, Light, Material, MeshData, Scene};
 
 const AMBIENT: f32 = 0.5;
 const ALBEDO: f32 = 0.8;
@@ -96,6 +96,39 @@ fn ssao_darkens_creases_and_leaves_the_open_floor_at_full_ambient() {
             assert!(occlusion < 0.8, "{name} {p:?} is not darkened: {occlusion}");
         }
     }
+    gpu.finish();
+}
+
+/// Directional lights beyond the first are occluded by SSAO like the first: the corner scene
+/// lit by two equal directional lights has the accumulation of one at twice the radiance,
+/// creases included (shadows off: only the first would cast one).
+#[test]
+fn extra_directional_lights_are_occluded_like_the_first() {
+    let gpu = Gpu::new();
+    let (w, h) = (160, 120);
+    let dir = Vec3::new(-0.3, -1.0, -0.5);
+    let lit = |lights: Vec<Light>, ao: bool| {
+        let mut s = corner_scene();
+        s.lights = lights;
+        let settings = Settings { shadows: ShadowSettings { enabled: false, ..Default::default() }, ..ssao(ao) };
+        gpu.render(&settings, &s, w, h)
+    };
+    let two = lit(vec![Light::directional(dir, Vec3::ONE, 0.5); 2], true);
+    let one = lit(vec![Light::directional(dir, Vec3::ONE, 1.0)], true);
+    let unoccluded = lit(vec![Light::directional(dir, Vec3::ONE, 1.0)], false);
+    let (a, b, c) =
+        (two.capture("accum").unwrap(), one.capture("accum").unwrap(), unoccluded.capture("accum").unwrap());
+    let (mut worst, mut darkened) = (0.0f32, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let (pa, pb, pc) = (rgba16f(a, x, y)[1], rgba16f(b, x, y)[1], rgba16f(c, x, y)[1]);
+            worst = worst.max((pa - pb).abs() / pb.max(1.0));
+            // Where the AO takes a tenth or more of the lit value, the comparison means something.
+            darkened += (pb < 0.9 * pc) as u32;
+        }
+    }
+    assert!(darkened > 200, "the AO darkens only {darkened} pixels: the comparison proves little");
+    assert!(worst < 4e-3, "two half-lights differ from one light by {worst} (relative): one is not occluded");
     gpu.finish();
 }
 

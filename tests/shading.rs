@@ -191,9 +191,12 @@ fn every_light_volume_method_gives_the_same_image() {
     let gpu = Gpu::new();
     let mut s = builtin::basic_scene();
     s.lights.extend(builtin::random_lights(64, 3));
-    let methods = [LightVolumes::Stencil, LightVolumes::Backface, LightVolumes::Fullscreen, LightVolumes::Quad];
+    // Every method, the clustered one too: the volume methods share one light shader, so
+    // only the clustered draw's own loops would notice a mistake common to them.
+    let methods = <LightVolumes as vkdefer::settings::Choice>::VARIANTS;
     let imgs: Vec<RenderedFrame> = methods
-        .into_iter()
+        .iter()
+        .copied()
         .map(|m| gpu.render(&Settings { light_volumes: m, ..Default::default() }, &s, W, H))
         .collect();
     for (m, f) in methods.iter().zip(&imgs).skip(1) {
