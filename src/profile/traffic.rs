@@ -1073,4 +1073,133 @@ pub(crate) mod tests {
         let t = estimate(&p, 0, 0, &FrameCounts::default(), Model::TILED, false);
         assert_eq!(t.total_bytes, 0);
     }
+
+    /// `measured` maps the renderer's counters onto the model's counts field by field. Each
+    /// counter has a distinct value so a swapped or miscomputed field shows; the frame is
+    /// 5x3 (pixels 15, where 5 + 3 = 8 and 5 / 3 = 1 would differ).
+    #[test]
+    fn measured_counts_come_from_the_frame_stats() {
+        let s = FrameStats {
+            geometry_samples: 11,
+            geometry_pixels: 7,
+            shaded_fragments: 13,
+            extra_directional: 2,
+            mark_samples_passed: 17,
+            forward_samples: 19,
+            light_list_entries: 23,
+            forward_list_entries: 29,
+            shadow_texels_rendered: 31,
+            shadow_samples: 37,
+            complex_pixels: 41,
+            ..FrameStats::default()
+        };
+        // Deferred: the geometry subpass's samples are the geometry fragments; every extra
+        // directional light shades each geometry pixel once more: 13 + 2 × 7 = 27.
+        assert_eq!(
+            FrameCounts::measured(&s, 5, 3, RendererKind::Deferred),
+            FrameCounts {
+                pixels: 15,
+                geometry_fragments: 11,
+                geometry_pixels: 7,
+                ambient_fragments: 7,
+                light_fragments: 27,
+                mark_fragments: 17,
+                resolve_fragments: 15,
+                forward_fragments: 19,
+                light_list_entries: 23,
+                forward_list_entries: 29,
+                shadow_texels: 31,
+                shadow_fragments: 37,
+                complex_pixels: 41,
+            }
+        );
+        // Forward: no geometry subpass; its one pass's samples are the forward fragments.
+        let forward = FrameCounts::measured(&s, 5, 3, RendererKind::Forward);
+        assert_eq!((forward.geometry_fragments, forward.forward_fragments), (0, 11));
+        assert_eq!((forward.pixels, forward.resolve_fragments, forward.light_fragments), (15, 15, 27));
+    }
+
+    /// A forward subpass samples the shadow atlas once per forward fragment, besides the
+    /// lighting subpass's once per geometry pixel: the deferred FORWARD subpass (bulbs,
+    /// translucency) and the forward reference's shading pass alike. D32: 4 bytes a texel.
+    #[test]
+    fn forward_subpasses_sample_the_shadow_atlas_per_fragment() {
+        let atlas = vk::Extent2D { width: 4096, height: 2048 };
+        let counts = FrameCounts { ambient_fragments: 50_000, forward_fragments: 1_000, ..FrameCounts::ZERO };
+        let sampled = |settings: &PlanSettings| {
+            let t = estimate(&Plan::new(settings), 640, 360, &counts, Model::Immediate, false);
+            t.attachment("shadow.atlas").expect("an atlas row").sample_bytes
+        };
+        let deferred = plan_with(RendererKind::Deferred, Preset::Compact, 1, Some(atlas)).settings;
+        // (50,000 + 1,000) × 4.
+        assert_eq!(sampled(&PlanSettings { forward_subpass: true, ..deferred }), 204_000);
+        // The forward reference has no lighting subpass: 1,000 × 4.
+        assert_eq!(sampled(&plan_with(RendererKind::Forward, Preset::Compact, 1, Some(atlas)).settings), 4_000);
+    }
+
+    /// The compose subpass reads a single-sampled input (the pixel's light) once per pixel
+    /// and a multisampled one (G-buffer, depth) once per complex sample. With one complex
+    /// pixel of 4 samples in the 4x2 frame (4 complex samples, 8 pixels) the two differ,
+    /// unlike `msaa_list_by_hand`'s 2 × 4 = 8.
+    #[test]
+    fn msaa_list_compose_reads_per_pixel_and_per_complex_sample() {
+        let mut s = plan_msaa(RendererKind::Deferred, Preset::Compact, 4).settings;
+        s.msaa_list = true;
+        let p = Plan::new(&s);
+        let counts = FrameCounts { complex_pixels: 1, ..COUNTS };
+        let t = estimate(&p, 4, 2, &counts, Model::Immediate, false);
+        // accum.pixel as with two complex pixels: compose reads it once per pixel, 8×8.
+        assert_eq!(bytes(&t, "accum.pixel"), [64, 0, 0, 48, 64, 80, 256]);
+        // accum: compose writes (8 + 1)×4 samples × 8 = 288; the resolve reads 8×4×8 = 256.
+        assert_eq!(bytes(&t, "accum"), [0, 0, 0, 288, 256, 0, 544]);
+        // depth: CLEAR 8×4×5 = 160; geometry 10×4 read + write; depth resolve reads 8×5;
+        // compose: input and depth test 1×4 samples × 4 each = 16 + 16.
+        assert_eq!(bytes(&t, "depth"), [160, 0, 0, 40, 40 + 40 + 16 + 16, 0, 312]);
+        // Targets: geometry writes 10×4; resolve reads 8×4×4 = 128; compose reads 1×4×4 = 16;
+        // the normals' sample 0 by the classification, 8×4.
+        assert_eq!(bytes(&t, "gbuffer.albedo_spec"), [0, 0, 0, 40, 128 + 16, 0, 184]);
+        assert_eq!(bytes(&t, "gbuffer.normal_shininess"), [0, 0, 0, 40, 128 + 16 + 32, 0, 216]);
+    }
+
+    /// Which attachments are transient is reported per row: in the compact deferred plan all
+    /// but the output (the rows `allocation_with_and_without_lazy_memory` frees with lazy
+    /// memory).
+    #[test]
+    fn rows_say_which_attachments_are_transient() {
+        let t = estimate(&plan(RendererKind::Deferred, Preset::Compact), 4, 2, &COUNTS, Model::Immediate, false);
+        let transient: Vec<(&str, bool)> = t.per_attachment.iter().map(|a| (a.name.as_str(), a.transient)).collect();
+        assert_eq!(
+            transient,
+            [
+                ("output", false),
+                ("accum", true),
+                ("depth", true),
+                ("gbuffer.albedo_spec", true),
+                ("gbuffer.normal_shininess", true)
+            ]
+        );
+    }
+
+    /// In a pass that fits the tile, a transient attachment's LOAD and STORE stay on chip
+    /// (it has no memory to go to). The compact plan's depth is given LOAD/STORE ops by hand:
+    /// the immediate model charges them, the tiled model does not.
+    #[test]
+    fn a_fitting_pass_keeps_a_transient_attachment_s_load_and_store_on_chip() {
+        let mut p = plan(RendererKind::Deferred, Preset::Compact);
+        let depth = p.find(Slot::Depth).expect("a depth attachment");
+        for pa in p.passes.iter_mut().flat_map(|pass| pass.attachments.iter_mut()).filter(|pa| pa.attachment == depth) {
+            (pa.load, pa.stencil_load) = (vk::AttachmentLoadOp::LOAD, vk::AttachmentLoadOp::LOAD);
+            (pa.store, pa.stencil_store) = (vk::AttachmentStoreOp::STORE, vk::AttachmentStoreOp::STORE);
+        }
+        // Immediate: 8 pixels × (4 depth + 1 stencil) bytes loaded and as many stored, no clear.
+        let imm = estimate(&p, 4, 2, &COUNTS, Model::Immediate, false);
+        let d = imm.attachment("depth").unwrap();
+        assert_eq!((d.clear_bytes, d.load_bytes, d.store_bytes), (0, 40, 40));
+        // Tiled: 64 + 64 colour bits fit 128; depth is transient, so nothing of it leaves the
+        // chip, and only the output's STORE (8 × 4) does.
+        let tiled = estimate(&p, 4, 2, &COUNTS, Model::TILED, false);
+        assert!(tiled.fits_tile);
+        assert_eq!(bytes(&tiled, "depth"), [0; 7]);
+        assert_eq!(tiled.total_bytes, 32);
+    }
 }
