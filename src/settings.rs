@@ -797,4 +797,71 @@ mod tests {
             .unwrap_err()
             .contains("one of stencil, backface, fullscreen, quad, clustered"));
     }
+
+    /// The `--help` line of each variant (empty: clap lists the bare name). Every listed
+    /// enum but `Tonemap` describes each of its variants with a line of its own (distinct
+    /// lines), saying what sets it apart; `Tonemap` keeps `Choice`'s default, no lines.
+    #[test]
+    fn help_lines_describe_each_variant() {
+        fn distinct<T: Choice + std::fmt::Debug>(blank: &[T]) -> Vec<&'static str> {
+            let described: Vec<T> = T::VARIANTS.iter().copied().filter(|v| !blank.contains(v)).collect();
+            let lines: Vec<&str> = described.iter().map(|v| v.help()).collect();
+            for (i, (v, a)) in described.iter().zip(&lines).enumerate() {
+                assert!(!a.is_empty(), "{v:?} has no help line");
+                assert!(lines[i + 1..].iter().all(|b| b != a), "{v:?}: {a:?} repeated");
+            }
+            for v in blank {
+                assert_eq!(v.help(), "", "{v:?}");
+            }
+            lines
+        }
+        use DebugView as V;
+        let r = distinct::<RendererKind>(&[]);
+        assert!(r[0].contains("G-buffer") && r[1].contains("reference"), "{r:?}");
+        // The G-buffer bits per pixel of each preset, as in its documentation.
+        let p = distinct::<Preset>(&[]);
+        assert!(p[0].ends_with("(64 bits)") && p[1].ends_with("(160 bits)") && p[2].ends_with("(896 bits)"), "{p:?}");
+        let l = distinct::<LightVolumes>(&[]);
+        assert!(l[0].contains("stencil") && l[1].contains("Front-face") && l[3].contains("list"), "{l:?}");
+        let d = distinct::<DebugView>(&[V::Albedo, V::Specular]);
+        assert!(d[0].contains("tonemapped") && d.iter().any(|h| h.contains("needs shadows on")), "{d:?}");
+        assert_eq!(distinct::<Antialias>(&[Antialias::None]), ["FXAA in a post pass over the tonemapped image"]);
+        let m = distinct::<MsaaShading>(&[]);
+        assert!(m[0].starts_with("The default") && m[2].starts_with("Every sample"), "{m:?}");
+        distinct::<Tonemap>(&[Tonemap::None, Tonemap::Reinhard, Tonemap::Aces]);
+    }
+
+    /// The complex-pixel view needs MSAA: 2 samples are enough, 1 is not.
+    #[test]
+    fn the_complex_pixel_view_takes_any_msaa_count_above_one() {
+        let with = |msaa| DebugView::Complex.requirement(&Settings { msaa, ..Settings::default() });
+        assert_eq!(with(2), None);
+        assert!(with(1).is_some());
+    }
+
+    /// The CPU twin of the shaders' tonemap, by hand:
+    /// none clamps to [0, 1]; Reinhard is c / (1 + c): 3 → 0.75, 1 → 0.5;
+    /// ACES (Narkowicz) is c(2.51c + 0.03) / (c(2.43c + 0.59) + 0.14), clamped:
+    /// 0.5 → 0.6425 / 1.0425 = 0.616307, 2 → 10.1 / 11.04 = 0.914855, 10 → 251.3 / 249.04 > 1
+    /// → 1; 0 → 0 / 0.14 = 0. Negative radiance is black in all three.
+    #[test]
+    fn tonemap_operators_by_hand() {
+        let close = |a: f32, b: f32| (a - b).abs() < 1e-5;
+        for (t, c, want) in [
+            (Tonemap::None, 0.5, 0.5),
+            (Tonemap::None, 3.0, 1.0),
+            (Tonemap::None, -1.0, 0.0),
+            (Tonemap::Reinhard, 3.0, 0.75),
+            (Tonemap::Reinhard, 1.0, 0.5),
+            (Tonemap::Reinhard, -2.0, 0.0),
+            (Tonemap::Aces, 0.5, 0.616_307),
+            (Tonemap::Aces, 2.0, 0.914_855),
+            (Tonemap::Aces, 10.0, 1.0),
+            (Tonemap::Aces, 0.0, 0.0),
+            (Tonemap::Aces, -1.0, 0.0),
+        ] {
+            let got = t.apply(c);
+            assert!(close(got, want), "{t:?}({c}) = {got}, want {want}");
+        }
+    }
 }
