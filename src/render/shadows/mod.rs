@@ -497,4 +497,211 @@ mod tests {
         assert!(!cull.keeps(eye + Vec3::new(11.0, 0.0, 0.0), 0.5), "beyond the range");
         assert!(cull.keeps(eye + Vec3::new(10.3, 0.0, 0.0), 0.5), "reaching into the range");
     }
+
+    /// A point light whose range is `radius`, shadowed.
+    fn point_at(position: Vec3, radius: f32) -> Light {
+        Light {
+            kind: LightKind::Point { position, attenuation: Default::default(), radius: Some(radius) },
+            color: Vec3::ONE,
+            intensity: 1.0,
+            shadows: true,
+        }
+    }
+
+    /// Where `m` (world → clip) puts `p`, after the perspective divide.
+    fn ndc(m: [[f32; 4]; 4], p: Vec3) -> Vec3 {
+        Mat4::from_cols_array_2d(&m).project_point3(p)
+    }
+
+    fn close(a: f32, b: f32) -> bool {
+        (a - b).abs() < 1e-4
+    }
+
+    /// The sun's two cascades by hand. The camera sits at the origin looking down −Z (its
+    /// view is the identity), tan(half fov y) = 0.5, aspect 200/100 = 2, near 1: k2 =
+    /// 0.5² × (1 + 2²) = 1.25. The scene box (−10, −10, −20)..(10, 10, −4) has its farthest
+    /// corner 20 deep, its centre at (0, 0, −12) and radius √(20² + 20² + 16²)/2 = 16.2481.
+    /// Splits of 1..20 (λ 0.75): 0.75 × √20 + 0.25 × 10.5 = 5.979102, then 20.
+    /// Cascade 0 (1..5.979102): zc = min(6.979102 × 0.5 × 2.25, 5.979102) = 5.979102,
+    /// r = √(1.25 × 5.979102²) = 6.684839 < 16.2481: the slice's sphere, centred 5.979102
+    /// down the view axis; rounded up to 1/64: 6.6875, a texel 2 × 6.6875 / 512 = 0.026123.
+    /// Cascade 1 (5.979102..20): zc = 20, r = √(1.25 × 400) = 22.36068 > 16.2481: the
+    /// scene's sphere instead, 16.25 rounded, a texel 32.5 / 512 = 0.063477.
+    #[test]
+    fn sun_cascades_by_hand() {
+        let camera = Camera {
+            position: Vec3::ZERO,
+            target: Vec3::NEG_Z,
+            up: Vec3::Y,
+            fov_y_deg: 2.0 * 0.5f32.atan().to_degrees(),
+            near: 1.0,
+        };
+        let sun = Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0);
+        let scene = FrameScene { camera, lights: vec![sun], ambient: Vec3::ZERO, background: Vec3::ZERO };
+        let layout = AtlasLayout { tile: 512, cascades: 2, spots: 0, points: 0, budget: 0, blocks: 0 };
+        let bounds = (Vec3::new(-10.0, -10.0, -20.0), Vec3::new(10.0, 10.0, -4.0));
+        let f = frame(&layout, &scene, bounds, vk::Extent2D { width: 200, height: 100 });
+        let u = &f.uniforms;
+        assert_eq!(f.light_tile, [0]);
+        assert!(close(u.splits[0], 5.979_102) && close(u.splits[1], 20.0), "{:?}", u.splits);
+        assert_eq!(&u.splits[2..], [f32::MAX; 2]);
+        // Two cascades; the atlas is two 512 blocks side by side: 1024 × 512.
+        assert_eq!(u.params, [2.0, BLEND_BAND, 1.0 / 1024.0, 1.0 / 512.0]);
+        assert!(close(u.texel[0][0], 0.026_123) && close(u.texel[1][0], 0.063_477), "{:?}", &u.texel[..2]);
+        assert_eq!((u.texel[0][1], u.texel[1][1]), (0.0, 0.0), "orthographic");
+        assert_eq!(u.rect[..2], [[0.0, 0.0, 0.5, 1.0], [0.5, 0.0, 0.5, 1.0]]);
+        // Each map is centred on its sphere, to within the snapping: a texel over the
+        // radius, 2 / 512 of the map's half-width.
+        for (c, centre) in [(0, Vec3::new(0.0, 0.0, -5.979_102)), (1, Vec3::new(0.0, 0.0, -12.0))] {
+            let p = ndc(u.from_world[c], centre);
+            assert!(p.x.abs().max(p.y.abs()) <= 2.0 / 512.0 + 1e-5, "cascade {c}: centre at {p}");
+        }
+        let tiles: Vec<(u32, bool)> = f.tiles.iter().map(|t| (t.index, t.render)).collect();
+        assert_eq!(tiles, [(0, true), (1, true)]);
+    }
+
+    /// No cascades when the layout has none or the sun casts no shadow: the sun keeps no
+    /// tile, the uniforms say 0 cascades and every split is open.
+    #[test]
+    fn a_sun_without_cascades_has_no_tile() {
+        let sun = Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0);
+        let spot = spot_at(Vec3::new(0.0, 2.0, 0.0), 1.0);
+        let bounds = (Vec3::splat(-10.0), Vec3::splat(10.0));
+        let viewport = vk::Extent2D { width: 160, height: 90 };
+        let no_cascades = AtlasLayout { tile: 512, cascades: 0, spots: 1, points: 0, budget: 1, blocks: 1 };
+        let dark_sun = Light { shadows: false, ..sun };
+        let two = AtlasLayout { tile: 512, cascades: 2, spots: 0, points: 0, budget: 0, blocks: 0 };
+        for (layout, lights, light_tile) in
+            [(no_cascades, vec![sun, spot], vec![-1, 0]), (two, vec![dark_sun], vec![-1])]
+        {
+            let scene = FrameScene { camera: Camera::default(), lights, ambient: Vec3::ZERO, background: Vec3::ZERO };
+            let f = frame(&layout, &scene, bounds, viewport);
+            assert_eq!(f.light_tile, light_tile, "{layout:?}");
+            assert_eq!((f.uniforms.params[0], f.uniforms.splits), (0.0, [f32::MAX; 4]), "{layout:?}");
+            assert!(f.tiles.iter().all(|t| t.index >= layout.cascades), "{layout:?}");
+        }
+    }
+
+    /// The spot and point maps of a frame, checked against their definitions: a spot map
+    /// looks down the light's axis with a half-angle of outer cone + 2° (30° + 2°), from
+    /// near = max(range / 100, 0.02) to the range; a cube face k looks along `CUBE_FACES[k]`
+    /// with tan(half-angle) = 1 + 8 / its size; texels are 2 tan(half-angle) / size per unit
+    /// of distance. Tiles: 4 cascades, then the 2 spots (4, 5), then 6 faces per point
+    /// light (6.., 12..); the atlas is two rows of four 512 blocks, 2048 × 1024.
+    #[test]
+    fn spot_and_point_maps_follow_their_lights() {
+        let settings = ShadowSettings { enabled: true, size: ShadowSize::Texels(512), budget: 4, ..Default::default() };
+        let sun = Light::directional(Vec3::new(-0.3, -1.0, -0.2), Vec3::ONE, 1.0);
+        let lights = vec![
+            sun,
+            spot_at(Vec3::new(-1.0, 2.0, 0.0), 1.0),
+            spot_at(Vec3::new(1.0, 2.0, 0.0), 1.0),
+            point_at(Vec3::new(-1.0, 1.0, -1.0), 3.0),
+            point_at(Vec3::new(1.0, 1.0, -1.0), 3.0),
+            Light { shadows: false, ..point_at(Vec3::ZERO, 3.0) },
+        ];
+        let layout = AtlasLayout::for_scene(&settings, &lights).expect("a layout");
+        assert_eq!(layout.extent(), vk::Extent2D { width: 2048, height: 1024 });
+        let scene = FrameScene { camera: Camera::default(), lights, ambient: Vec3::ZERO, background: Vec3::ZERO };
+        let f = frame(&layout, &scene, (Vec3::splat(-5.0), Vec3::splat(5.0)), vk::Extent2D { width: 300, height: 200 });
+        let u = &f.uniforms;
+        let (lt, spot_tiles, point_tiles) =
+            (&f.light_tile, [f.light_tile[1], f.light_tile[2]], [f.light_tile[3], f.light_tile[4]]);
+        assert_eq!((lt[0], lt[5]), (0, -1), "{lt:?}");
+        assert!(spot_tiles == [4, 5] || spot_tiles == [5, 4], "{lt:?}");
+        assert!(point_tiles == [6, 12] || point_tiles == [12, 6], "{lt:?}");
+        let mut indices: Vec<u32> = f.tiles.iter().map(|t| t.index).collect();
+        indices.sort_unstable();
+        assert_eq!(indices, (0..18).collect::<Vec<u32>>());
+        let view = scene.camera.view();
+        for t in &f.tiles {
+            let (i, r) = (t.index as usize, t.rect);
+            assert_eq!(
+                u.rect[i],
+                [
+                    r.offset.x as f32 / 2048.0,
+                    r.offset.y as f32 / 1024.0,
+                    r.extent.width as f32 / 2048.0,
+                    r.extent.height as f32 / 1024.0
+                ],
+                "tile {i}"
+            );
+            if i >= 4 {
+                assert!(r.offset.y >= 512, "tile {i}: the point and spot blocks are the second row");
+            }
+            // from_view is from_world after the camera's inverse view.
+            let p = Vec3::new(0.3, 1.2, -0.7);
+            let (a, b) = (ndc(u.from_view[i], view.transform_point3(p)), ndc(u.from_world[i], p));
+            assert!((a - b).abs().max_element() < 1e-3, "tile {i}: {a} != {b}");
+        }
+        let size = |i: usize| f.tiles.iter().find(|t| t.index as usize == i).expect("a tile").rect.extent.width as f32;
+        let tan32 = 32f32.to_radians().tan();
+        for (k, &tile) in spot_tiles.iter().enumerate() {
+            let (i, p) = (tile as usize, scene.lights[1 + k].kind);
+            let LightKind::Spot { position, .. } = p else { unreachable!() };
+            assert!(close(u.texel[i][0] * size(i), 2.0 * tan32) && u.texel[i][1] == 1.0, "spot {k}: {:?}", u.texel[i]);
+            let down = |d: f32| ndc(u.from_world[i], position + Vec3::NEG_Y * d);
+            assert!(down(2.0).truncate().abs().max_element() < 1e-4, "spot {k}: the axis at the centre");
+            // near = max(5 / 100, 0.02) = 0.05 at depth 0, the range 5 at depth 1.
+            assert!(close(down(0.05).z, 0.0) && close(down(5.0).z, 1.0), "spot {k}: {} {}", down(0.05), down(5.0));
+            // The map's edge: 32° off the axis (along X, which is not the up vector Z).
+            let edge = ndc(u.from_world[i], position + 2.0 * (Vec3::NEG_Y + tan32 * Vec3::X));
+            assert!(close(edge.x.abs().max(edge.y.abs()), 1.0), "spot {k}: edge at {edge}");
+        }
+        for (k, &first) in point_tiles.iter().enumerate() {
+            let LightKind::Point { position, .. } = scene.lights[3 + k].kind else { unreachable!() };
+            for (face, (axis, up)) in CUBE_FACES.iter().enumerate() {
+                let i = first as usize + face;
+                let tan_half = 1.0 + 8.0 / size(i);
+                assert!(
+                    close(u.texel[i][0] * size(i), 2.0 * tan_half) && u.texel[i][1] == 1.0,
+                    "point {k} face {face}"
+                );
+                let along = |d: f32| ndc(u.from_world[i], position + *axis * d);
+                assert!(along(1.5).truncate().abs().max_element() < 1e-4, "point {k} face {face}: the axis");
+                // near = max(3 / 100, 0.02) = 0.03, far = the range 3.
+                assert!(close(along(0.03).z, 0.0) && close(along(3.0).z, 1.0), "point {k} face {face}");
+                let edge = ndc(u.from_world[i], position + 1.5 * (*axis + tan_half * *up));
+                assert!(close(edge.y.abs(), 1.0) && edge.x.abs() < 1e-4, "point {k} face {face}: edge {edge}");
+            }
+        }
+    }
+
+    /// A light whose range is under twice its near plane (0.02 at least) gets a far plane of
+    /// twice the near one: range 0.03, near 0.02, far 0.04.
+    #[test]
+    fn a_tiny_light_s_map_reaches_twice_its_near_plane() {
+        let settings = ShadowSettings { enabled: true, size: ShadowSize::Texels(512), budget: 2, ..Default::default() };
+        let spot = Light {
+            kind: LightKind::Spot {
+                position: Vec3::new(-0.5, 0.0, 0.0),
+                direction: Vec3::NEG_Y,
+                attenuation: Default::default(),
+                radius: Some(0.03),
+                inner_deg: 20.0,
+                outer_deg: 30.0,
+                exponent: None,
+            },
+            ..spot_at(Vec3::ZERO, 1.0)
+        };
+        let point = point_at(Vec3::new(0.5, 0.0, 0.0), 0.03);
+        let lights = vec![spot, point];
+        let layout = AtlasLayout::for_scene(&settings, &lights).expect("a layout");
+        let scene = FrameScene { camera: Camera::default(), lights, ambient: Vec3::ZERO, background: Vec3::ZERO };
+        let f = frame(&layout, &scene, (Vec3::splat(-1.0), Vec3::splat(1.0)), vk::Extent2D { width: 64, height: 64 });
+        assert_eq!(f.light_tile, [0, 1]);
+        let depth = |i: usize, p: Vec3| ndc(f.uniforms.from_world[i], p).z;
+        let (s, p) = (Vec3::new(-0.5, 0.0, 0.0), Vec3::new(0.5, 0.0, 0.0));
+        assert!(close(depth(0, s + Vec3::NEG_Y * 0.02), 0.0) && close(depth(0, s + Vec3::NEG_Y * 0.04), 1.0));
+        assert!(close(depth(1, p + Vec3::X * 0.02), 0.0) && close(depth(1, p + Vec3::X * 0.04), 1.0));
+    }
+
+    /// The uniform block's tile arrays have as many entries as `shaders/common/shadows.glsl`
+    /// declares: 4 cascades + 4 spot maps + 6 faces × 4 point lights = 32.
+    #[test]
+    fn the_tile_count_mirrors_the_shader() {
+        assert_eq!(MAX_TILES, 32);
+        let glsl = include_str!("../../../shaders/common/shadows.glsl");
+        assert!(glsl.contains("#define SHADOW_TILES 32"), "shadows.glsl disagrees");
+    }
 }
