@@ -704,4 +704,29 @@ mod tests {
         let glsl = include_str!("../../../shaders/common/shadows.glsl");
         assert!(glsl.contains("#define SHADOW_TILES 32"), "shadows.glsl disagrees");
     }
+
+    /// A scene that ends before twice the near plane still gets a cascade range of
+    /// near..2 × near. Camera at the origin looking down −Z, near 1, tan(half fov y) = 0.5,
+    /// aspect 300/100 = 3: k2 = 0.5² × (1 + 3²) = 2.5. The box (−10, −10, −1.5)..(10, 10,
+    /// −0.5) is at most 1.5 deep, so far = 2 and one cascade splits at 2. Its slice 1..2:
+    /// zc = min(3 × 0.5 × 3.5, 2) = 2, r = max(√(2.5 × 4), √(2.5 + 1)) = √10 = 3.162278,
+    /// under the scene's √(20² + 20² + 1²)/2 = 14.151; rounded up to 1/64: 203/64 = 3.171875,
+    /// a texel 2 × 3.171875 / 512 = 0.012390.
+    #[test]
+    fn a_shallow_scene_s_cascade_reaches_twice_the_near_plane() {
+        let camera = Camera {
+            position: Vec3::ZERO,
+            target: Vec3::NEG_Z,
+            up: Vec3::Y,
+            fov_y_deg: 2.0 * 0.5f32.atan().to_degrees(),
+            near: 1.0,
+        };
+        let sun = Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0);
+        let scene = FrameScene { camera, lights: vec![sun], ambient: Vec3::ZERO, background: Vec3::ZERO };
+        let layout = AtlasLayout { tile: 512, cascades: 1, spots: 0, points: 0, budget: 0, blocks: 0 };
+        let bounds = (Vec3::new(-10.0, -10.0, -1.5), Vec3::new(10.0, 10.0, -0.5));
+        let f = frame(&layout, &scene, bounds, vk::Extent2D { width: 300, height: 100 });
+        assert!(close(f.uniforms.splits[0], 2.0), "{:?}", f.uniforms.splits);
+        assert!(close(f.uniforms.texel[0][0], 0.012_390), "{:?}", f.uniforms.texel[0]);
+    }
 }
