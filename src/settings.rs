@@ -822,7 +822,8 @@ mod tests {
         let p = distinct::<Preset>(&[]);
         assert!(p[0].ends_with("(64 bits)") && p[1].ends_with("(160 bits)") && p[2].ends_with("(896 bits)"), "{p:?}");
         let l = distinct::<LightVolumes>(&[]);
-        assert!(l[0].contains("stencil") && l[1].contains("Front-face") && l[3].contains("list"), "{l:?}");
+        assert!(l[0].contains("stencil") && l[1].contains("Front-face") && l[3].contains("rectangle"), "{l:?}");
+        assert!(l[4].contains("list"), "{l:?}");
         let d = distinct::<DebugView>(&[V::Albedo, V::Specular]);
         assert!(d[0].contains("tonemapped") && d.iter().any(|h| h.contains("needs shadows on")), "{d:?}");
         assert_eq!(distinct::<Antialias>(&[Antialias::None]), ["FXAA in a post pass over the tonemapped image"]);
