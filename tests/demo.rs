@@ -261,6 +261,21 @@ fn settings_apart(a: &[&str], b: &[&str]) -> f64 {
     compare(&headless_640x400(a), &headless_640x400(b), 1).1
 }
 
+/// Key V switches the light-volume method live (clustered, the default, then stencil, then
+/// backface), each method's pipelines built on first use without rebuilding the renderer.
+/// The heat map (key 9) shows which method draws: the last frame is the headless heat map
+/// of backface, which is far from the default's.
+#[test]
+fn demo_switches_the_light_volume_method_with_key_v() {
+    let heat = ["--light-volumes", "backface", "--view", "light-heat"];
+    let (stderr, _) = scripted_demo("volumes", 40, &["--key-script", "VV9"], &heat);
+    for line in ["demo: light volumes Stencil", "demo: light volumes Backface"] {
+        assert!(stderr.contains(line), "no {line:?} in: {stderr}");
+    }
+    let apart = settings_apart(&heat, &["--view", "light-heat"]);
+    assert!(apart > 0.05, "backface's heat map is close to clustered's: {:.3}% apart", apart * 100.0);
+}
+
 #[test]
 fn demo_with_fxaa_post_pass_survives_resizes() {
     scripted_demo("fxaa", 40, &["--aa", "fxaa"], &["--aa", "fxaa"]);
