@@ -517,6 +517,22 @@ mod tests {
         (a - b).abs() < 1e-4
     }
 
+    /// A camera at the origin looking down −Z (tan(fov/2) = 0.5, near 1), a sun straight
+    /// down, and an atlas of `cascades` 512-texel cascades and no other maps.
+    fn sun_down_the_axis(cascades: u32) -> (FrameScene, AtlasLayout) {
+        let camera = Camera {
+            position: Vec3::ZERO,
+            target: Vec3::NEG_Z,
+            up: Vec3::Y,
+            fov_y_deg: 2.0 * 0.5f32.atan().to_degrees(),
+            near: 1.0,
+        };
+        let sun = Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0);
+        let scene = FrameScene { camera, lights: vec![sun], ambient: Vec3::ZERO, background: Vec3::ZERO };
+        let layout = AtlasLayout { tile: 512, cascades, spots: 0, points: 0, budget: 0, blocks: 0 };
+        (scene, layout)
+    }
+
     /// The sun's two cascades by hand. The camera sits at the origin looking down −Z (its
     /// view is the identity), tan(half fov y) = 0.5, aspect 200/100 = 2, near 1: k2 =
     /// 0.5² × (1 + 2²) = 1.25. The scene box (−10, −10, −20)..(10, 10, −4) has its farthest
@@ -529,16 +545,7 @@ mod tests {
     /// scene's sphere instead, 16.25 rounded, a texel 32.5 / 512 = 0.063477.
     #[test]
     fn sun_cascades_by_hand() {
-        let camera = Camera {
-            position: Vec3::ZERO,
-            target: Vec3::NEG_Z,
-            up: Vec3::Y,
-            fov_y_deg: 2.0 * 0.5f32.atan().to_degrees(),
-            near: 1.0,
-        };
-        let sun = Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0);
-        let scene = FrameScene { camera, lights: vec![sun], ambient: Vec3::ZERO, background: Vec3::ZERO };
-        let layout = AtlasLayout { tile: 512, cascades: 2, spots: 0, points: 0, budget: 0, blocks: 0 };
+        let (scene, layout) = sun_down_the_axis(2);
         let bounds = (Vec3::new(-10.0, -10.0, -20.0), Vec3::new(10.0, 10.0, -4.0));
         let f = frame(&layout, &scene, bounds, vk::Extent2D { width: 200, height: 100 });
         let u = &f.uniforms;
@@ -714,16 +721,7 @@ mod tests {
     /// a texel 2 × 3.171875 / 512 = 0.012390.
     #[test]
     fn a_shallow_scene_s_cascade_reaches_twice_the_near_plane() {
-        let camera = Camera {
-            position: Vec3::ZERO,
-            target: Vec3::NEG_Z,
-            up: Vec3::Y,
-            fov_y_deg: 2.0 * 0.5f32.atan().to_degrees(),
-            near: 1.0,
-        };
-        let sun = Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0);
-        let scene = FrameScene { camera, lights: vec![sun], ambient: Vec3::ZERO, background: Vec3::ZERO };
-        let layout = AtlasLayout { tile: 512, cascades: 1, spots: 0, points: 0, budget: 0, blocks: 0 };
+        let (scene, layout) = sun_down_the_axis(1);
         let bounds = (Vec3::new(-10.0, -10.0, -1.5), Vec3::new(10.0, 10.0, -0.5));
         let f = frame(&layout, &scene, bounds, vk::Extent2D { width: 300, height: 100 });
         assert!(close(f.uniforms.splits[0], 2.0), "{:?}", f.uniforms.splits);
