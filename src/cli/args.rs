@@ -8,7 +8,8 @@ use clap::Args;
 use std::path::PathBuf;
 use vkdefer::render::Renderer;
 use vkdefer::scene::file::load_scene_file;
-use vkdefer::scene::obj::{load_obj, LoadOptions};
+use vkdefer::scene::load_model;
+use vkdefer::scene::obj::LoadOptions;
 use vkdefer::scene::{builtin, Scene};
 use vkdefer::settings::{
     limits, Antialias, Choice, Exposure, FormatOverride, LightVolumes, MsaaShading, Preset, RendererKind, Settings,
@@ -69,13 +70,15 @@ pub(crate) struct SceneArgs {
     /// A TOML scene file (format in README.md); default: the built-in scene.
     #[arg(long, value_name = "FILE.toml", conflicts_with = "model")]
     pub(crate) scene: Option<PathBuf>,
-    /// Show one OBJ model on the default stage, framed by its bounds.
-    #[arg(long, value_name = "FILE.obj")]
+    /// Show one model on the default stage: Wavefront OBJ (with its MTL) or glTF 2.0
+    /// (.gltf or .glb), scaled to 2 units and framed by its bounds (a glTF file's camera
+    /// and lights replace the stage's where it has them).
+    #[arg(long, value_name = "FILE.obj|FILE.gltf|FILE.glb")]
     pub(crate) model: Option<PathBuf>,
     /// With --model: the model is Z-up (converted to Y-up).
     #[arg(long, requires = "model")]
     pub(crate) z_up: bool,
-    /// Missing textures and MTL files are errors instead of warnings.
+    /// Missing or unreadable textures and MTL files are errors instead of warnings.
     #[arg(long)]
     pub(crate) strict: bool,
     /// No progress or warnings on stderr.
@@ -336,7 +339,7 @@ impl SceneArgs {
             scene
         } else if let Some(path) = &self.model {
             spinner.set_message(format!("loading {}", path.display()));
-            let model = load_obj(path, &opts)?;
+            let model = load_model(path, &opts)?;
             let warnings: Vec<String> = model.warnings.iter().map(|w| format!("{}: {w}", path.display())).collect();
             self.warn(&warnings);
             builtin::stage_with_model(model, self.z_up)

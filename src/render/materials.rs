@@ -48,7 +48,9 @@ impl Materials {
             .enumerate()
             .map(|(i, t)| if alpha_maps.contains(&i) { alpha_ready(t) } else { t.clone() })
             .collect();
-        let textures = TextureSet::new(device, &textures)?;
+        let mut textures = TextureSet::new(device, &textures)?;
+        let samplers: Vec<_> = table.iter().map(|m| m.sampler).collect();
+        textures.add_samplers(device, &samplers)?;
         let layout = DescriptorSetLayout::fragment_samplers(device, BINDINGS, "material set layout")?;
         let n = table.len() as u32;
         let pool = DescriptorPool::new(
@@ -70,7 +72,8 @@ impl Materials {
                 textures.view(m.alpha_map, DefaultTexture::White),
             ];
             let (ty, layout) = (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
-            let images = views.map(|v| (ty, v, layout, textures.sampler.raw));
+            let sampler = textures.sampler(m.sampler);
+            let images = views.map(|v| (ty, v, layout, sampler));
             // Fresh sets; views and sampler live as long as `Materials`.
             device.write_image_set(set, &images);
         }

@@ -2,7 +2,7 @@
 //! blits (a CPU box filter where the format cannot be blitted), one anisotropic sampler, and
 //! 1×1 defaults for absent maps (white albedo/specular/alpha, flat normal).
 
-use crate::scene::TextureData;
+use crate::scene::{SamplerDesc, TextureData, Wrap};
 use crate::vk::{
     self as gpu, color_levels, image_barrier, Buffer, CommandContext, Device, Encoder, Image, ImageDesc, Sampler,
 };
@@ -22,7 +22,10 @@ pub struct TextureSet {
     pub images: Vec<Image>,
     pub white: Image,
     pub flat_normal: Image,
+    /// The default sampler (repeat, linear), and one per other [`SamplerDesc`] the scene's
+    /// materials use.
     pub sampler: Sampler,
+    samplers: Vec<(SamplerDesc, Sampler)>,
 }
 
 impl TextureSet {
@@ -50,21 +53,23 @@ impl TextureSet {
         drop(staging);
         let flat_normal = images.pop().expect("pushed");
         let white = images.pop().expect("pushed");
-        // Anisotropic filtering where the device has it, except on CPU devices (lavapipe),
-        // where it multiplies the geometry pass's cost several times over.
-        let aniso = device.caps.sampler_anisotropy && device.info.kind != vk::PhysicalDeviceType::CPU;
-        let info = vk::SamplerCreateInfo::default()
-            .mag_filter(vk::Filter::LINEAR)
-            .min_filter(vk::Filter::LINEAR)
-            .mipmap_mode(vk::SamplerMipmapMode::LINEAR)
-            .address_mode_u(vk::SamplerAddressMode::REPEAT)
-            .address_mode_v(vk::SamplerAddressMode::REPEAT)
-            .address_mode_w(vk::SamplerAddressMode::REPEAT)
-            .anisotropy_enable(aniso)
-            .max_anisotropy(if aniso { device.caps.max_anisotropy.min(8.0) } else { 1.0 })
-            .max_lod(vk::LOD_CLAMP_NONE);
-        let sampler = Sampler::new(device, &info, "material sampler")?;
-        Ok(TextureSet { images, white, flat_normal, sampler })
+        let sampler = material_sampler(device, SamplerDesc::default())?;
+        Ok(TextureSet { images, white, flat_normal, sampler, samplers: Vec::new() })
+    }
+
+    /// Creates the samplers of `descs` not made yet (the default one always exists).
+    pub fn add_samplers(&mut self, device: &Arc<Device>, descs: &[SamplerDesc]) -> gpu::Result<()> {
+        for &d in descs {
+            if d != SamplerDesc::default() && !self.samplers.iter().any(|(k, _)| *k == d) {
+                self.samplers.push((d, material_sampler(device, d)?));
+            }
+        }
+        Ok(())
+    }
+
+    /// The sampler of `desc` (made by [`TextureSet::add_samplers`]; the default otherwise).
+    pub fn sampler(&self, desc: SamplerDesc) -> vk::Sampler {
+        self.samplers.iter().find(|(k, _)| *k == desc).map_or(self.sampler.raw, |(_, s)| s.raw)
     }
 
     /// The view of texture `index`, or of the default.
@@ -77,6 +82,35 @@ impl TextureSet {
             },
         }
     }
+}
+
+/// A material sampler: trilinear minification, `desc`'s wrapping and magnification.
+/// Anisotropic filtering where the device has it, except on CPU devices (lavapipe), where it
+/// multiplies the geometry pass's cost several times over.
+fn material_sampler(device: &Arc<Device>, desc: SamplerDesc) -> gpu::Result<Sampler> {
+    let aniso = device.caps.sampler_anisotropy && device.info.kind != vk::PhysicalDeviceType::CPU;
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
+        Wrap::ClampToEdge => vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
+    };
+    let mag = if desc.nearest { vk::Filter::NEAREST } else { vk::Filter::LINEAR };
+    let info = vk::SamplerCreateInfo::default()
+        .mag_filter(mag)
+        .min_filter(vk::Filter::LINEAR)
+        .mipmap_mode(vk::SamplerMipmapMode::LINEAR)
+        .address_mode_u(wrap(desc.wrap_u))
+        .address_mode_v(wrap(desc.wrap_v))
+        .address_mode_w(vk::SamplerAddressMode::REPEAT)
+        .anisotropy_enable(aniso)
+        .max_anisotropy(if aniso { device.caps.max_anisotropy.min(8.0) } else { 1.0 })
+        .max_lod(vk::LOD_CLAMP_NONE);
+    let name = if desc == SamplerDesc::default() {
+        "material sampler".to_string()
+    } else {
+        format!("material sampler {desc:?}")
+    };
+    Sampler::new(device, &info, &name)
 }
 
 /// Records the upload of one texture with its whole mip chain; returns the image and the

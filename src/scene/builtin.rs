@@ -1,6 +1,6 @@
 //! The built-in scene, generated in code: a ground plane, boxes and spheres, a directional light.
 
-use super::{Attenuation, Camera, Light, Material, MeshData, Scene};
+use super::{Attenuation, Camera, Light, LightKind, Material, MeshData, Scene};
 use glam::{Mat4, Quat, Vec3};
 
 /// Direction the built-in sun travels (world space).
@@ -214,7 +214,10 @@ fn hue_to_rgb(h: f32) -> Vec3 {
 
 /// The default stage (tiled ground, sun, the default point and spot lights) with `model`
 /// placed on it: rotated from Z-up when `z_up`, scaled to 2 units across, standing on the
-/// ground at the origin, and the camera framing its bounds.
+/// ground at the origin, and the camera framing its bounds. A model that brings lights
+/// (glTF KHR_lights_punctual) replaces the stage's; one that brings a camera is seen through
+/// it. Both are moved with the model, and point and spot intensities scaled by the square
+/// of the model's scale so the illuminance they give stays that of the file.
 pub fn stage_with_model(model: super::obj::Model, z_up: bool) -> Scene {
     let mut s = default_scene();
     // Keep the ground (object 0) and the lights; drop the boxes and spheres.
@@ -234,8 +237,12 @@ pub fn stage_with_model(model: super::obj::Model, z_up: bool) -> Scene {
     let centre = (rlo + rhi) * 0.5;
     let offset = Vec3::new(-centre.x, -rlo.y, -centre.z) * scale;
     let transform = Mat4::from_scale_rotation_translation(Vec3::splat(scale), rot, offset);
-    for (mesh, material) in model.append_to(&mut s) {
-        s.add_object(mesh, material, transform);
+    let (lights, camera) = (model.lights.clone(), model.camera);
+    for (mesh, material, local) in model.append_to(&mut s) {
+        s.add_object(mesh, material, transform * local);
+    }
+    if !lights.is_empty() {
+        s.lights = lights.iter().map(|l| place_light(l, transform, scale)).collect();
     }
     let size = (rhi - rlo) * scale;
     let target = Vec3::new(0.0, size.y * 0.5, 0.0);
@@ -244,5 +251,36 @@ pub fn stage_with_model(model: super::obj::Model, z_up: bool) -> Scene {
     let distance = radius / half_fov.sin() * 1.15;
     s.camera.position = target + Vec3::new(0.0, 0.35, 1.0).normalize() * distance;
     s.camera.target = target;
+    if let Some(c) = camera {
+        s.camera = Camera {
+            position: transform.transform_point3(c.position),
+            target: transform.transform_point3(c.target),
+            up: transform.transform_vector3(c.up).normalize_or(Vec3::Y),
+            fov_y_deg: c.fov_y_deg,
+            near: (c.near * scale).max(1e-4),
+        };
+    }
     s
+}
+
+/// A model-space light moved by `transform` (uniform `scale`): positions and directions
+/// follow it, ranges scale with it, and inverse-square intensities by its square.
+pub fn place_light(l: &Light, transform: Mat4, scale: f32) -> Light {
+    let mut l = *l;
+    let dir = |d: Vec3| transform.transform_vector3(d).normalize_or(d);
+    match &mut l.kind {
+        LightKind::Directional { direction } => *direction = dir(*direction),
+        LightKind::Point { position, radius, .. } => {
+            *position = transform.transform_point3(*position);
+            *radius = radius.map(|r| r * scale);
+            l.intensity *= scale * scale;
+        }
+        LightKind::Spot { position, direction, radius, .. } => {
+            *position = transform.transform_point3(*position);
+            *direction = dir(*direction);
+            *radius = radius.map(|r| r * scale);
+            l.intensity *= scale * scale;
+        }
+    }
+    l
 }

@@ -15,6 +15,12 @@ pub enum SceneError {
     #[error("{}: texture of material \"{material}\" (named in {}): {message}", path.display(), referenced_by.display())]
     Texture { path: PathBuf, material: String, referenced_by: PathBuf, message: String },
 
+    /// A glTF file is malformed, refers to something that cannot be read, or holds no
+    /// triangles. `json_path` names the object (`meshes[0].primitives[1].attributes.POSITION`),
+    /// empty when the problem is the file as a whole.
+    #[error("{}: {}{message}", path.display(), json_prefix(json_path))]
+    Gltf { path: PathBuf, json_path: String, message: String },
+
     /// A TOML scene file is malformed or refers to something that cannot be loaded.
     /// `line` and `column` are 1-based; the column counts characters.
     #[error("{}:{line}:{column}: {message}", path.display())]
@@ -29,6 +35,14 @@ pub enum SceneError {
     },
 }
 
+fn json_prefix(json_path: &str) -> String {
+    if json_path.is_empty() {
+        String::new()
+    } else {
+        format!("{json_path}: ")
+    }
+}
+
 fn line_suffix(line: Option<usize>) -> String {
     line.map(|l| format!(":{l}")).unwrap_or_default()
 }
@@ -39,6 +53,7 @@ impl SceneError {
         match self {
             SceneError::Obj { path, .. }
             | SceneError::Texture { path, .. }
+            | SceneError::Gltf { path, .. }
             | SceneError::SceneFile { path, .. }
             | SceneError::Io { path, .. } => path,
         }

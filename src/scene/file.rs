@@ -74,7 +74,8 @@
 //! is loaded once; its meshes are shared.
 
 use super::error::SceneError;
-use super::obj::{load_obj, LoadOptions};
+use super::load_model;
+use super::obj::LoadOptions;
 use super::{Attenuation, Camera, Light, LightKind, Material, Scene};
 use crate::settings::SettingsPatch;
 use glam::{EulerRot, Mat4, Quat, Vec3};
@@ -264,28 +265,33 @@ fn build(src: &Source, def: SceneDef, opts: &LoadOptions) -> Result<(Scene, Scen
     let mut scene = Scene::default();
     let mut settings = SceneSettings::default();
     let dir = src.path.parent().unwrap_or(Path::new(""));
-    let mut loaded: HashMap<PathBuf, Vec<(usize, Material)>> = HashMap::new();
+    let mut loaded: HashMap<PathBuf, (Vec<(usize, Material, Mat4)>, Vec<Light>)> = HashMap::new();
     let mut bounds: Option<(Vec3, Vec3)> = None;
     for m in &def.model {
         let transform = model_transform(src, m)?;
         let file = dir.join(m.path.get_ref());
         let key = std::fs::canonicalize(&file).unwrap_or_else(|_| file.clone());
         if !loaded.contains_key(&key) {
-            let model = load_obj(&file, opts)
+            let model = load_model(&file, opts)
                 .map_err(|e| src.err(m.path.span(), format!("cannot load model \"{}\": {e}", m.path.get_ref())))?;
             settings.warnings.extend(model.warnings.iter().map(|w| format!("{}: {w}", file.display())));
-            loaded.insert(key.clone(), model.append_to(&mut scene));
+            let lights = model.lights.clone();
+            loaded.insert(key.clone(), (model.append_to(&mut scene), lights));
         }
-        for &(mesh, material) in &loaded[&key] {
-            scene.add_object(mesh, material, transform);
-            let (lo, hi) = world_bounds(&scene, mesh, transform);
+        let (parts, lights) = &loaded[&key];
+        for &(mesh, material, local) in parts {
+            scene.add_object(mesh, material, transform * local);
+            let (lo, hi) = world_bounds(&scene, mesh, transform * local);
             bounds = Some(bounds.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
         }
+        // The model's own lights (glTF KHR_lights_punctual) move with it.
+        let scale = transform.to_scale_rotation_translation().0.max_element();
+        scene.lights.extend(lights.iter().map(|l| super::builtin::place_light(l, transform, scale)));
     }
     for l in &def.light {
         add_light(src, l, &mut scene, opts, &mut settings.warnings)?;
     }
-    if def.light.is_empty() {
+    if scene.lights.is_empty() {
         settings.warnings.push(format!("{}: no lights: the scene will be dark", src.path.display()));
     }
     if let Some(patch) = def.settings {

@@ -4,9 +4,11 @@ pub mod builtin;
 pub mod camera;
 pub mod error;
 pub mod file;
+pub mod gltf;
 pub mod light;
 pub mod mesh;
 pub mod obj;
+pub mod tangents;
 pub mod texture;
 
 pub use camera::Camera;
@@ -15,6 +17,16 @@ pub use file::{load_scene_file, SceneSettings};
 pub use light::{Attenuation, Light, LightKind};
 pub use mesh::{MeshData, Vertex, VolumeMesh};
 pub use obj::{load_obj, LoadOptions, Model};
+
+/// Loads a model file by its extension: `.gltf` and `.glb` as glTF 2.0, anything else as
+/// Wavefront OBJ.
+pub fn load_model(path: &std::path::Path, opts: &LoadOptions) -> Result<Model, SceneError> {
+    if gltf::is_gltf(path) {
+        gltf::load_gltf(path, opts)
+    } else {
+        load_obj(path, opts)
+    }
+}
 
 use glam::{Mat4, Vec3};
 
@@ -37,6 +49,27 @@ pub struct Material {
     pub normal_map: Option<usize>,
     /// Alpha map (`map_d`): texels with alpha below 0.5 are cut out in the geometry pass.
     pub alpha_map: Option<usize>,
+    /// How the maps are sampled (glTF samplers; OBJ: repeat, linear).
+    pub sampler: SamplerDesc,
+}
+
+/// Texture-coordinate wrapping outside 0..1.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Wrap {
+    #[default]
+    Repeat,
+    ClampToEdge,
+    MirroredRepeat,
+}
+
+/// The sampler of a material's maps: wrapping per axis and magnification filter
+/// (minification is always trilinear over the mip chain).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct SamplerDesc {
+    pub wrap_u: Wrap,
+    pub wrap_v: Wrap,
+    /// Nearest-texel magnification (glTF `magFilter` NEAREST).
+    pub nearest: bool,
 }
 
 /// A decoded texture, tightly packed RGBA8.
@@ -62,6 +95,7 @@ impl Default for Material {
             specular_map: None,
             normal_map: None,
             alpha_map: None,
+            sampler: SamplerDesc::default(),
         }
     }
 }

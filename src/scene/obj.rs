@@ -20,8 +20,8 @@
 //! built-in meshes. See [`super::texture`] for how normal maps are decoded against it.
 
 use super::error::SceneError;
-use super::{texture, Material, MeshData, Scene, TextureData, Vertex};
-use glam::{Vec2, Vec3};
+use super::{texture, Camera, Light, Material, MeshData, Scene, TextureData, Vertex};
+use glam::{Mat4, Vec2, Vec3};
 use rayon::prelude::*;
 use std::cell::RefCell;
 use std::collections::{HashMap, HashSet};
@@ -49,31 +49,40 @@ pub struct Model {
     pub textures: Vec<TextureData>,
     /// (mesh index, material index) per draw.
     pub parts: Vec<(usize, usize)>,
+    /// Model-space placement of each part, parallel to `parts` (identity for OBJ; a glTF
+    /// node's world transform). One mesh may be placed by several parts.
+    pub transforms: Vec<Mat4>,
+    /// Lights the file brings (glTF KHR_lights_punctual), in model space.
+    pub lights: Vec<Light>,
+    /// The file's camera (glTF: the first perspective camera), in model space.
+    pub camera: Option<Camera>,
     /// Things that were skipped or replaced by defaults, one readable sentence each.
     pub warnings: Vec<String>,
-    /// Bounds (min, max) over all meshes.
+    /// Bounds (min, max) over all placed parts.
     pub bounds: (Vec3, Vec3),
-    /// Total triangle count.
+    /// Triangles drawn (a mesh placed twice counts twice; glTF back faces added for
+    /// doubleSided do not count).
     pub triangles: usize,
 }
 
 impl Model {
     /// Moves the meshes and textures into `scene` and returns one (scene mesh index,
-    /// material with scene texture indices) per part, for [`Scene::add_object`] (several
-    /// times to place the model more than once).
-    pub fn append_to(self, scene: &mut Scene) -> Vec<(usize, Material)> {
+    /// material with scene texture indices, model-space transform) per part, for
+    /// [`Scene::add_object`] (several times to place the model more than once).
+    pub fn append_to(self, scene: &mut Scene) -> Vec<(usize, Material, Mat4)> {
         let (mesh_base, texture_base) = (scene.meshes.len(), scene.textures.len());
         scene.meshes.extend(self.meshes);
         scene.textures.extend(self.textures);
         let shift = |m: &mut Option<usize>| *m = m.map(|i| i + texture_base);
         self.parts
             .iter()
-            .map(|&(mesh, material)| {
+            .enumerate()
+            .map(|(i, &(mesh, material))| {
                 let mut m = self.materials.get(material).copied().unwrap_or_default();
                 for map in [&mut m.albedo_map, &mut m.specular_map, &mut m.normal_map, &mut m.alpha_map] {
                     shift(map);
                 }
-                (mesh_base + mesh, m)
+                (mesh_base + mesh, m, self.transforms.get(i).copied().unwrap_or(Mat4::IDENTITY))
             })
             .collect()
     }
@@ -440,6 +449,7 @@ fn assemble(models: &[tobj::Model], libs: &[MtlFile], warnings: &mut Vec<String>
         out.triangles += mesh.indices.len() / 3;
         let material = materials.index_of(m.mesh.material_id, warnings);
         out.parts.push((out.meshes.len(), material));
+        out.transforms.push(Mat4::IDENTITY);
         out.meshes.push(mesh);
     }
     if out.triangles > 0 {
