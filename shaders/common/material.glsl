@@ -14,6 +14,7 @@ struct MaterialSample {
     vec3 specular;
     float shininess;
     vec3 normal_ts; // unit tangent-space normal
+    float alpha;    // the albedo map's alpha where MAP_BLEND_ALPHA, else 1 (translucent draws)
 };
 
 // draw.albedo.w holds which maps the material has (bits of render::DrawPush): absent maps
@@ -22,6 +23,7 @@ struct MaterialSample {
 #define MAP_ALBEDO 2u
 #define MAP_SPECULAR 4u
 #define MAP_NORMAL 8u
+#define MAP_BLEND_ALPHA 16u
 MaterialSample sample_material(vec2 uv) {
     uint maps = uint(draw.albedo.w + 0.5);
     if ((maps & MAP_ALPHA) != 0u && texture(alpha_map, uv).a < 0.5) {
@@ -29,8 +31,13 @@ MaterialSample sample_material(vec2 uv) {
     }
     MaterialSample m;
     m.albedo = draw.albedo.rgb;
+    m.alpha = 1.0;
     if ((maps & MAP_ALBEDO) != 0u) {
-        m.albedo *= texture(albedo_map, uv).rgb;
+        vec4 c = texture(albedo_map, uv);
+        m.albedo *= c.rgb;
+        if ((maps & MAP_BLEND_ALPHA) != 0u) {
+            m.alpha = c.a;
+        }
     }
     m.specular = draw.specular.rgb;
     if ((maps & MAP_SPECULAR) != 0u) {

@@ -15,5 +15,5 @@ layout(location = 0) out vec4 out_accum;
 void main() {
     MaterialSample m = sample_material(v_uv);
     vec3 n = gl_FrontFacing ? v_normal : -v_normal;
-    out_accum = vec4(forward_shade(v_position, n, v_tangent, m), draw.params.x);
+    out_accum = vec4(forward_shade(v_position, n, v_tangent, m), draw.params.x * m.alpha);
 }

@@ -152,7 +152,8 @@ impl SceneGpu {
             .map(|o| {
                 let m = &o.material;
                 // Which maps to sample; mirrors MAP_* in shaders/common/material.glsl.
-                let maps = [m.alpha_map, m.albedo_map, m.specular_map, m.normal_map]
+                let blend_alpha = if m.blend { m.albedo_map } else { None };
+                let maps = [m.alpha_map, m.albedo_map, m.specular_map, m.normal_map, blend_alpha]
                     .iter()
                     .enumerate()
                     .filter(|(_, t)| t.is_some())
@@ -175,7 +176,7 @@ impl SceneGpu {
                     },
                 }
             })
-            .partition(|d| d.push.params[0] >= 1.0);
+            .partition(|d| d.push.params[0] >= 1.0 && d.push.albedo[3] < 16.0);
         // State-sorted submission: one pipeline per pass, then material, then mesh.
         opaque.sort_by_key(|d| (d.material, d.mesh.first_index));
         translucent.sort_by_key(|d| (d.material, d.mesh.first_index));

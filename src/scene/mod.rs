@@ -41,6 +41,9 @@ pub struct Material {
     pub shininess: f32,
     /// Opacity `d` (1 opaque). Below 1 the material is translucent.
     pub opacity: f32,
+    /// Alpha-blended whatever `opacity` says (glTF alphaMode BLEND): drawn in the
+    /// translucency subpass with opacity × the albedo map's alpha.
+    pub blend: bool,
     /// sRGB colour map (`map_Kd`).
     pub albedo_map: Option<usize>,
     /// Specular colour/intensity map (`map_Ks`), linear.
@@ -91,6 +94,7 @@ impl Default for Material {
             specular: Vec3::splat(0.5),
             shininess: 32.0,
             opacity: 1.0,
+            blend: false,
             albedo_map: None,
             specular_map: None,
             normal_map: None,
@@ -140,6 +144,10 @@ impl Scene {
     pub fn add_mesh(&mut self, mesh: MeshData) -> usize {
         self.meshes.push(mesh);
         self.meshes.len() - 1
+    }
+    /// Whether the material is drawn in the translucency subpass.
+    pub fn is_translucent(m: &Material) -> bool {
+        m.opacity < 1.0 || m.blend
     }
     pub fn add_object(&mut self, mesh: usize, material: Material, transform: Mat4) {
         self.objects.push(Object { mesh, material, transform });

@@ -13,7 +13,8 @@
 //! * alphaMode MASK: an alpha map baked from the base colour alpha × factor, 255 where it
 //!   reaches `alphaCutoff` and 0 below (the geometry pass cuts at 0.5, which the bilinear
 //!   filter puts on the cutoff's contour); a material below the cutoff without a texture
-//!   is cut out entirely. BLEND: the opacity is the base colour factor's alpha;
+//!   is cut out entirely. BLEND: drawn in the translucency subpass, sorted, with the base
+//!   colour factor's alpha × the texture's as opacity;
 //! * KHR_materials_unlit: the base colour as a plain diffuse surface without specular;
 //! * one sampler (wrapping, magnification filter) per material, the base colour
 //!   texture's; minification is always trilinear, over mips generated at upload;
@@ -128,6 +129,8 @@ impl Materials {
         use ::gltf::material::AlphaMode;
         let path = m.index().map_or_else(|| "the default material".to_string(), |i| format!("materials[{i}]"));
         let name = m.name().map_or_else(|| path.clone(), str::to_string);
+        // "materials[3] (\"Glass\")", or just the path when the material has no name.
+        let who = if m.name().is_some() { format!("{path} (\"{name}\")") } else { path.clone() };
         let pbr = m.pbr_metallic_roughness();
         let base = pbr.base_color_factor();
         for (i, c) in base.iter().enumerate() {
@@ -141,7 +144,7 @@ impl Materials {
         let color = Vec3::new(base[0], base[1], base[2]);
         let metallic = if pbr.metallic_roughness_texture().is_some() {
             self.warnings.push(format!(
-                "{path} (\"{name}\"): the metallic-roughness texture is not shaded yet: a dielectric with roughness {}",
+                "{who}: the metallic-roughness texture is not shaded yet: a dielectric with roughness {}",
                 pbr.roughness_factor()
             ));
             0.0
@@ -155,6 +158,7 @@ impl Materials {
             specular: Vec3::splat(0.04).lerp(color, metallic),
             shininess: (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 1024.0),
             opacity: 1.0,
+            blend: false,
             albedo_map: None,
             specular_map: None,
             normal_map: None,
@@ -164,14 +168,13 @@ impl Materials {
         if m.unlit() {
             material.albedo = color;
             material.specular = Vec3::ZERO;
-            self.warnings
-                .push(format!("{path} (\"{name}\"): KHR_materials_unlit is shaded as a diffuse surface for now"));
+            self.warnings.push(format!("{who}: KHR_materials_unlit is shaded as a diffuse surface for now"));
         }
         if m.occlusion_texture().is_some() {
-            self.warnings.push(format!("{path} (\"{name}\"): the occlusion texture is not shaded yet"));
+            self.warnings.push(format!("{who}: the occlusion texture is not shaded yet"));
         }
         if m.emissive_texture().is_some() || m.emissive_factor() != [0.0; 3] {
-            self.warnings.push(format!("{path} (\"{name}\"): emission is not shaded yet"));
+            self.warnings.push(format!("{who}: emission is not shaded yet"));
         }
 
         // The texture-coordinate set and transform of the material: the base colour's, else
@@ -190,7 +193,7 @@ impl Materials {
                 chosen = true;
             } else if uv.set != set || uv.transform != transform {
                 warnings.push(format!(
-                    "{path} (\"{name}\"): the {what} uses other texture coordinates than the base colour: it is sampled with the base colour's"
+                    "{who}: the {what} uses other texture coordinates than the base colour: it is sampled with the base colour's"
                 ));
             }
         };
@@ -229,7 +232,10 @@ impl Materials {
                     None => {}
                 }
             }
-            AlphaMode::Blend => material.opacity = base[3].clamp(0.0, 1.0),
+            AlphaMode::Blend => {
+                material.opacity = base[3].clamp(0.0, 1.0);
+                material.blend = true;
+            }
         }
         Ok(Some(Entry { name, material, uv, double_sided: m.double_sided() }))
     }

@@ -72,7 +72,7 @@ pub fn is_gltf(path: &Path) -> bool {
 pub fn load_gltf(path: &Path, opts: &LoadOptions) -> Result<Model, SceneError> {
     let bytes = std::fs::read(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
     let fail = |f: Fail| SceneError::Gltf { path: path.into(), json_path: f.json_path, message: f.message };
-    let ::gltf::Gltf { document, blob } = ::gltf::Gltf::from_slice(&bytes).map_err(|e| fail(parse_error(e)))?;
+    let ::gltf::Gltf { document, blob } = parse(&bytes).map_err(fail)?;
     let dir = path.parent().unwrap_or(Path::new(""));
     let mut warnings = Vec::new();
     for ext in document.extensions_used() {
@@ -113,6 +113,25 @@ pub fn load_gltf(path: &Path, opts: &LoadOptions) -> Result<Model, SceneError> {
     }
     model.bounds = bounds(&model);
     Ok(model)
+}
+
+/// Parses and validates the JSON (or GLB). The `gltf` crate's validation indexes the
+/// accessor array with each primitive's POSITION before checking the index, so that one
+/// reference is checked here first.
+fn parse(bytes: &[u8]) -> Result<::gltf::Gltf, Fail> {
+    let ::gltf::Gltf { document, blob } = ::gltf::Gltf::from_slice_without_validation(bytes).map_err(parse_error)?;
+    let root = document.into_json();
+    for (i, mesh) in root.meshes.iter().enumerate() {
+        for (j, p) in mesh.primitives.iter().enumerate() {
+            let position = ::gltf::json::validation::Checked::Valid(::gltf::Semantic::Positions);
+            if p.attributes.get(&position).is_some_and(|a| a.value() >= root.accessors.len()) {
+                let path = format!("meshes[{i}].primitives[{j}].attributes.POSITION");
+                return Err(Fail::at(path, format!("{}", ::gltf::json::validation::Error::IndexOutOfBounds)));
+            }
+        }
+    }
+    let document = ::gltf::Document::from_json(root).map_err(parse_error)?;
+    Ok(::gltf::Gltf { document, blob })
 }
 
 /// The `gltf` crate's error as a JSON path and a message.
