@@ -177,25 +177,56 @@ fn a_failed_render_leaves_no_empty_image() {
     assert_eq!(std::fs::read(&kept).unwrap(), b"an earlier image");
 }
 
+/// Every subcommand's `--help` exits 0, and every long flag of its options section has a
+/// description; `render` has the flags this file and the README lean on, each as a flag of its
+/// own (`--lights` is not found inside `--light-volumes`).
 #[test]
 fn help_explains_every_flag() {
-    let o = common::vkdefer_command().args(["render", "--help"]).output().unwrap();
-    let help = String::from_utf8_lossy(&o.stdout);
-    for flag in [
-        "--width",
-        "--height",
-        "--out",
-        "--validation",
-        "--device",
-        "--renderer",
-        "--gbuffer",
-        "--light-volumes",
-        "--lights",
-        "--seed",
-        "--stats",
-    ] {
-        assert!(help.contains(flag), "render --help lacks {flag}");
+    let subcommands = common::help::subcommands();
+    for sub in ["render", "demo", "bench", "profile", "devices"] {
+        assert!(subcommands.iter().any(|s| s == sub), "vkdefer --help lacks {sub}: {subcommands:?}");
     }
+    for sub in &subcommands {
+        let flags = common::help::flags(&common::help::run_help(&[sub, "--help"]));
+        assert!(flags.contains_key("help") && flags.len() > 1, "{sub} --help lists only {flags:?}");
+        for (flag, description) in &flags {
+            assert!(!description.is_empty(), "{sub} --help: --{flag} has no description");
+        }
+    }
+    let render = common::help::flags(&common::help::run_help(&["render", "--help"]));
+    for flag in [
+        "width",
+        "height",
+        "out",
+        "validation",
+        "device",
+        "renderer",
+        "gbuffer",
+        "light-volumes",
+        "lights",
+        "seed",
+        "stats",
+    ] {
+        assert!(render.contains_key(flag), "render --help lacks --{flag}: {:?}", render.keys());
+    }
+}
+
+/// The help parser reads both of clap's layouts, takes flags whole and counts clap's own
+/// annotations (default, possible values) as no description.
+#[test]
+fn help_parser_reads_both_layouts() {
+    let short = "Usage: vkdefer devices [OPTIONS]\n\nOptions:\n      --validation              Check it\n      \
+                 --device <NAME-or-INDEX>  Pick one [default: auto]\n      --bare <N>  [default: 1]\n  -h, --help  Print help\n";
+    let flags = common::help::flags(short);
+    let want =
+        [("bare", ""), ("device", "Pick one [default: auto]"), ("help", "Print help"), ("validation", "Check it")];
+    assert_eq!(flags.into_iter().collect::<Vec<_>>(), want.map(|(f, d)| (f.to_string(), d.to_string())));
+    let long = "Usage: vkdefer demo [OPTIONS]\n\nOptions:\n      --light-volumes <LIGHT_VOLUMES>\n          How lights find pixels\n\n          \
+                Possible values:\n          - stencil: Marked\n          - quad\n\n      --lights <LIGHTS>\n          [default: 0]\n\n  \
+                -q, --quiet\n          Quiet\n\nkeys: WASD move,\n  - bloom buffer\n";
+    let flags = common::help::flags(long);
+    let want = [("light-volumes", "How lights find pixels"), ("lights", ""), ("quiet", "Quiet")];
+    assert_eq!(flags.into_iter().collect::<Vec<_>>(), want.map(|(f, d)| (f.to_string(), d.to_string())));
 }
 
 /// Where a point or spot light's volume meets the ground (y = 0) around its axis: the centre

@@ -9,6 +9,7 @@ use vkdefer::render::{Capture, RenderedFrame, Renderer, Settings};
 use vkdefer::scene::Scene;
 use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc, MessageLog, ValidationMessage};
 
+pub mod help;
 pub mod oracle;
 
 use glam::Vec3;
