@@ -99,6 +99,63 @@ fn ssao_darkens_creases_and_leaves_the_open_floor_at_full_ambient() {
     gpu.finish();
 }
 
+/// A wall 10 units in front of the camera, facing it, and a 1x1 panel parallel to it `gap`
+/// units in front of it; ambient light only.
+fn panel_before_wall(gap: f32) -> Scene {
+    let camera =
+        Camera { position: Vec3::ZERO, target: Vec3::new(0.0, 0.0, -1.0), up: Vec3::Y, fov_y_deg: 40.0, near: 0.1 };
+    let mut s = Scene { camera, ambient: Vec3::splat(AMBIENT), background: Vec3::ZERO, ..Default::default() };
+    let m = Material { albedo: Vec3::splat(ALBEDO), specular: Vec3::ZERO, ..Default::default() };
+    let facing_camera = Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2); // the plane's +Y to +Z
+    let wall = s.add_mesh(MeshData::plane(40.0, 1.0));
+    s.add_object(wall, m, Mat4::from_translation(Vec3::new(0.0, 0.0, -10.0)) * facing_camera);
+    let panel = s.add_mesh(MeshData::plane(1.0, 1.0));
+    s.add_object(panel, m, Mat4::from_translation(Vec3::new(0.0, 0.0, -10.0 + gap)) * facing_camera);
+    s
+}
+
+/// The smallest blurred AO over the wall's texels (the AO capture's second channel is the
+/// texel's view z: the wall's is -10, the panel's -10 + gap).
+fn wall_ao_min(frame: &vkdefer::render::RenderedFrame) -> f32 {
+    let ao = frame.capture("ao").expect("AO captured");
+    let half = |t: &[u8], i: usize| common::f16_to_f32(u16::from_le_bytes([t[i], t[i + 1]]));
+    let mut wall = Vec::new();
+    for y in 0..ao.height {
+        for x in 0..ao.width {
+            let t = ao.texel(x, y);
+            if (half(t, 2) + 10.0).abs() < 0.05 {
+                wall.push(half(t, 0));
+            }
+        }
+    }
+    assert!(wall.len() as u32 > ao.width * ao.height / 2, "only {} wall texels", wall.len());
+    wall.into_iter().fold(1.0, f32::min)
+}
+
+/// SSAO's range check: a sample counts as occluded by a surface `d` in front of the shaded
+/// point only with the weight smoothstep(0, 1, radius / d). The panel 6 units in front of
+/// the wall covers the projections of many of the wall's samples around its outline, yet
+/// darkens the wall by at most that weight; 0.3 units in front (within the radius) each
+/// sample on it counts in full, which shows the samples do reach the panel.
+#[test]
+fn an_occluder_far_in_front_of_a_distant_wall_does_not_darken_it() {
+    let gpu = Gpu::new();
+    let (w, h) = (160, 120);
+    let settings = ssao(true);
+    let SsaoSettings { radius, power, .. } = settings.ssao;
+    assert_eq!((radius, power), (0.6, 1.5), "the bound below is worked out for these");
+    // By hand: radius / gap = 0.6 / 6 = 0.1; smoothstep(0.1) = 3 (0.1)² − 2 (0.1)³ = 0.028.
+    // Even with every one of the samples on the panel, AO = (1 − 0.028)^1.5 = 0.972^1.5
+    // = 0.9583; the blur averages wall texels only, so none is darker (f16: 2e-3 margin).
+    let far = wall_ao_min(&gpu.render(&settings, &panel_before_wall(6.0), w, h));
+    assert!(far >= 0.9583 - 2e-3, "a panel 6 units in front darkens the wall to {far}, below 0.958");
+    // Within the radius the weight is 1 (smoothstep(0.6 / 0.3 = 2) = 1): the wall around the
+    // panel's outline loses at least a tenth.
+    let near = wall_ao_min(&gpu.render(&settings, &panel_before_wall(0.3), w, h));
+    assert!(near < 0.9, "a panel 0.3 units in front leaves the wall at {near}: the samples miss the panel");
+    gpu.finish();
+}
+
 /// Directional lights beyond the first are occluded by SSAO like the first: the corner scene
 /// lit by two equal directional lights has the accumulation of one at twice the radiance,
 /// creases included (shadows off: only the first would cast one).
