@@ -5,9 +5,16 @@
 //! A table is the one after a `<!-- flags: render demo bench -->` line (the subcommands it is
 //! for), or after `<!-- flags: the first column -->` (each row names its subcommand in the
 //! first column). The flags of a row are the `--names` of its flag cell.
+//!
+//! The README's scene-file sample is a scene file that loads: every key it shows exists.
 
 mod common;
 use std::collections::{BTreeMap, BTreeSet};
+use vkdefer::scene::{load_scene_file, LoadOptions};
+
+fn readme() -> String {
+    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap()
+}
 
 /// (subcommand, flag without dashes) for every flag the README's tables list.
 fn readme_flags(readme: &str) -> BTreeSet<(String, String)> {
@@ -85,8 +92,7 @@ fn table_parsing_takes_whole_flags_and_the_rows_subcommands() {
 
 #[test]
 fn readme_flags_tables_list_exactly_the_flags_of_each_subcommand() {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
-    let listed = readme_flags(&readme);
+    let listed = readme_flags(&readme());
     let help: BTreeMap<String, BTreeSet<String>> = common::help::subcommands()
         .into_iter()
         .map(|sub| {
@@ -114,4 +120,30 @@ fn readme_flags_tables_list_exactly_the_flags_of_each_subcommand() {
         }
     }
     assert!(wrong.is_empty(), "README.md's flags tables drifted from the binary:\n{}", wrong.join("\n"));
+}
+
+/// The ```toml block of the README loads as a scene file (its model path pointed at the shared
+/// assets, wherever they are): no unknown key, no value out of range. Its one warning is the
+/// sample cookie, which is not a file.
+#[test]
+fn readme_scene_file_sample_loads() {
+    let readme = readme();
+    let sample = readme.split("```toml\n").nth(1).and_then(|rest| rest.split("```").next()).expect("a ```toml block");
+    let model = "\"../shared/assets/spot/spot_textured.obj\"";
+    assert!(sample.contains(model), "the sample's model is no longer {model}");
+    let assets = common::assets(&["spot/spot_textured.obj"]);
+    let sample = sample.replace(model, &format!("{:?}", assets.join("spot/spot_textured.obj")));
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("readme");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("sample.toml");
+    std::fs::write(&path, sample).unwrap();
+    let (scene, settings) = load_scene_file(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(
+        !scene.objects.is_empty() && scene.lights.len() == 3,
+        "{} objects, {} lights",
+        scene.objects.len(),
+        scene.lights.len()
+    );
+    assert!(settings.warnings.iter().all(|w| w.contains("window.png")), "{:?}", settings.warnings);
+    assert_eq!(settings.patch.msaa, Some(4), "the sample's [settings] were not read");
 }
