@@ -288,6 +288,176 @@ fn texture_coordinate_test_shows_each_labelled_square_at_its_place() {
     eprintln!("{}", counts.join("\n"));
 }
 
+/// World position as an affine function of uv over a flat part, from three of its corners.
+fn uv_to_world(m: &Model, part: usize) -> impl Fn(glam::Vec2) -> Vec3 {
+    let (mesh, _) = m.parts[part];
+    let t = m.transforms[part];
+    let v = &m.meshes[mesh].vertices;
+    let corner = |i: usize| (glam::Vec2::from(v[i].uv), t.transform_point3(Vec3::from(v[i].position)));
+    let (a, b, c) = (corner(0), corner(1), corner(2));
+    let (du1, du2) = (b.0 - a.0, c.0 - a.0);
+    let det = du1.x * du2.y - du2.x * du1.y;
+    move |uv: glam::Vec2| {
+        let d = uv - a.0;
+        let s = (d.x * du2.y - du2.x * d.y) / det;
+        let r = (du1.x * d.y - d.x * du1.y) / det;
+        a.1 + (b.1 - a.1) * s + (c.1 - a.1) * r
+    }
+}
+
+#[test]
+fn alpha_blend_mode_test_cuts_blends_and_ignores_alpha_as_its_modes_say() {
+    // AlphaBlendModeTest (upstream README): five boxes share one texture whose alpha is a
+    // linear ramp. OPAQUE ignores the alpha (the whole box shows); BLEND shows what is behind
+    // where alpha is 0 and mixes where it is between; MASK with alphaCutoff 0.25, the default
+    // (0.5) and 0.75 cuts each texel away below its cutoff. Checked on a grid over each box:
+    // whether the box shows at a point (the render differs from one without the boxes) against
+    // the texture's alpha there, read from the PNG here.
+    let path = gltf_dir().join("AlphaBlendModeTest/glTF/AlphaBlendModeTest.gltf");
+    let m = load("AlphaBlendModeTest/glTF/AlphaBlendModeTest.gltf");
+    let alpha = image::open(path.parent().unwrap().join("AlphaBlendLabels.png")).unwrap().to_rgba8();
+    let (lo, hi) = m.bounds;
+    let centre = Vec3::new((lo.x + hi.x) * 0.5, 1.05, 0.0);
+    let cam = facing_camera(centre, 1.9);
+    let (w, h) = (1024, 512);
+    let mut bare = m.clone();
+    let keep: Vec<usize> = (0..m.parts.len()).filter(|&p| !m.meshes[m.parts[p].0].name.starts_with("Test")).collect();
+    bare.parts = keep.iter().map(|&p| m.parts[p]).collect();
+    bare.transforms = keep.iter().map(|&p| m.transforms[p]).collect();
+    let light = Vec3::new(0.2, -0.3, -1.0);
+    let gpu = Gpu::new();
+    let albedo = gpu.render(&plain_settings(DebugView::Albedo), &lone_scene(m.clone(), cam, light), w, h);
+    let albedo_bare = gpu.render(&plain_settings(DebugView::Albedo), &lone_scene(bare.clone(), cam, light), w, h);
+    let lit = gpu.render(&plain_settings(DebugView::Final), &lone_scene(m.clone(), cam, light), w, h);
+    let lit_bare = gpu.render(&plain_settings(DebugView::Final), &lone_scene(bare, cam, light), w, h);
+    gpu.finish();
+    let texel_alpha = |uv: glam::Vec2| {
+        // The ramp's alpha where its 3x3 neighbourhood is even (within 2%), else None.
+        let (tx, ty) = ((uv.x * alpha.width() as f32) as i32, (uv.y * alpha.height() as f32) as i32);
+        let near: Vec<f32> = (0..9)
+            .map(|k| {
+                let x = (tx + k % 3 - 1).clamp(0, alpha.width() as i32 - 1) as u32;
+                let y = (ty + k / 3 - 1).clamp(0, alpha.height() as i32 - 1) as u32;
+                alpha.get_pixel(x, y).0[3] as f32 / 255.0
+            })
+            .collect();
+        let (a, b) = near.iter().fold((1f32, 0f32), |(a, b), &v| (a.min(v), b.max(v)));
+        (b - a < 0.02).then_some(near[4])
+    };
+    let differs = |a: &image::RgbaImage, b: &image::RgbaImage, x: u32, y: u32, by: i32| {
+        let (p, q) = (a.get_pixel(x, y).0, b.get_pixel(x, y).0);
+        (0..3).any(|i| (p[i] as i32 - q[i] as i32).abs() > by)
+    };
+    let mut report = Vec::new();
+    for (part, &(mesh, _)) in m.parts.iter().enumerate() {
+        let name = m.meshes[mesh].name.clone();
+        let cutoff = match name.split("Mesh").next().unwrap() {
+            "TestCutoff25" => Some(0.25),
+            "TestCutoffDefault" => Some(0.5),
+            "TestCutoff75" => Some(0.75),
+            "TestOpaque" | "TestBlend" => None,
+            _ => continue,
+        };
+        let at = uv_to_world(&m, part);
+        let v = &m.meshes[mesh].vertices;
+        let (ulo, uhi) = v.iter().fold((glam::Vec2::MAX, glam::Vec2::MIN), |(l, h), v| {
+            (l.min(glam::Vec2::from(v.uv)), h.max(glam::Vec2::from(v.uv)))
+        });
+        let (mut agree, mut total, mut clear, mut mixed) = (0, 0, 0, 0);
+        for iy in 2..98 {
+            for ix in 2..98 {
+                let uv = ulo + (uhi - ulo) * glam::Vec2::new(ix as f32 / 100.0, iy as f32 / 100.0);
+                let Some(a) = texel_alpha(uv) else { continue };
+                let (x, y) = oracle::pixel(&cam, at(uv), w, h);
+                match (name.as_str(), cutoff) {
+                    (_, Some(c)) => {
+                        if (a - c).abs() < 0.04 {
+                            continue; // at the cut: filtering decides
+                        }
+                        total += 1;
+                        agree += usize::from(differs(&albedo.image, &albedo_bare.image, x, y, 2) == (a >= c));
+                    }
+                    (n, None) if n.starts_with("TestOpaque") => {
+                        total += 1;
+                        clear += usize::from(a < 0.05);
+                        agree += usize::from(differs(&albedo.image, &albedo_bare.image, x, y, 2));
+                    }
+                    _ => {
+                        // BLEND: behind shows through unchanged where alpha is 0, and the box
+                        // mixes in where alpha is well between 0 and 1.
+                        if a < 0.01 {
+                            total += 1;
+                            clear += 1;
+                            agree += usize::from(!differs(&lit.image, &lit_bare.image, x, y, 3));
+                        } else if (0.3..0.7).contains(&a) {
+                            total += 1;
+                            mixed += 1;
+                            agree += usize::from(differs(&lit.image, &lit_bare.image, x, y, 6));
+                        }
+                    }
+                }
+            }
+        }
+        let enough = match cutoff {
+            Some(_) => total > 500,
+            None if name.starts_with("TestOpaque") => clear > 100,
+            None => clear > 100 && mixed > 100,
+        };
+        if !enough || agree * 100 < total * 98 {
+            report.push(format!("{name}: {agree} of {total} points as the mode says ({clear} clear, {mixed} mixed)"));
+        }
+    }
+    assert!(report.is_empty(), "{}", report.join("\n"));
+}
+
+#[test]
+fn unlit_materials_show_their_exact_base_colour() {
+    // UnlitTest (upstream README): KHR_materials_unlit (required by the file) shows the base
+    // colour whatever the lights: with tonemapping off and exposure 1, every pixel well inside
+    // each object is the sRGB encoding of its baseColorFactor (read from the JSON here),
+    // however it faces the light.
+    let path = gltf_dir().join("UnlitTest/glTF/UnlitTest.gltf");
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let m = load("UnlitTest/glTF/UnlitTest.gltf");
+    let (lo, hi) = m.bounds;
+    let cam = vkdefer::scene::Camera {
+        position: (lo + hi) * 0.5 + Vec3::new(0.8, 1.2, 4.0),
+        target: (lo + hi) * 0.5,
+        up: Vec3::Y,
+        fov_y_deg: 50.0,
+        near: 0.01,
+    };
+    let (w, h) = (320, 180);
+    let mut settings = plain_settings(DebugView::Final);
+    settings.tonemap = vkdefer::render::Tonemap::None;
+    let gpu = Gpu::new();
+    let frame = gpu.render(&settings, &lone_scene(m.clone(), cam, Vec3::new(-1.0, -0.5, -0.3)), w, h);
+    gpu.finish();
+    for (part, &(_, material)) in m.parts.iter().enumerate() {
+        let name = &m.material_names[material];
+        let factor = json["materials"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|j| j["name"] == name.as_str())
+            .map(|j| j["pbrMetallicRoughness"]["baseColorFactor"].clone())
+            .unwrap();
+        let want: Vec<i32> =
+            (0..3).map(|i| (oracle::srgb_encode(factor[i].as_f64().unwrap() as f32) * 255.0).round() as i32).collect();
+        let (x, y) = oracle::pixel(&cam, centroid(&m, part), w, h);
+        // The 5x5 pixels around the object's centre, which faces the camera and the light
+        // at different angles across the object's faces.
+        for dy in -2..=2i32 {
+            for dx in -2..=2i32 {
+                let p = frame.image.get_pixel((x as i32 + dx) as u32, (y as i32 + dy) as u32).0;
+                for i in 0..3 {
+                    assert!((p[i] as i32 - want[i]).abs() <= 1, "{name} at ({x}+{dx}, {y}+{dy}): {p:?}, want {want:?}");
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn sparse_accessor_moves_the_vertices_it_names() {
     // SimpleSparseAccessor: POSITION is a base grid of 14 vertices with a sparse override

@@ -24,6 +24,7 @@ struct MaterialSample {
 #define MAP_SPECULAR 4u
 #define MAP_NORMAL 8u
 #define MAP_BLEND_ALPHA 16u
+#define MAP_UNLIT 32u // not a map: the translucency subpass shows the albedo unlit
 MaterialSample sample_material(vec2 uv) {
     uint maps = uint(draw.albedo.w + 0.5);
     if ((maps & MAP_ALPHA) != 0u && texture(alpha_map, uv).a < 0.5) {

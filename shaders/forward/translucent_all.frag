@@ -15,5 +15,8 @@ layout(location = 0) out vec4 out_accum;
 void main() {
     MaterialSample m = sample_material(v_uv);
     vec3 n = gl_FrontFacing ? v_normal : -v_normal;
-    out_accum = vec4(forward_shade(v_position, n, v_tangent, m), draw.params.x * m.alpha);
+    // Unlit materials (glTF KHR_materials_unlit) show their colour, whatever the lights.
+    bool unlit = (uint(draw.albedo.w + 0.5) & MAP_UNLIT) != 0u;
+    vec3 c = unlit ? m.albedo : forward_shade(v_position, n, v_tangent, m);
+    out_accum = vec4(c, draw.params.x * m.alpha);
 }

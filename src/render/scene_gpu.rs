@@ -151,9 +151,11 @@ impl SceneGpu {
             .filter(|o| o.mesh < ranges.len() && ranges[o.mesh].index_count > 0)
             .map(|o| {
                 let m = &o.material;
-                // Which maps to sample; mirrors MAP_* in shaders/common/material.glsl.
+                // Which maps to sample (and whether the draw is unlit); mirrors MAP_* in
+                // shaders/common/material.glsl. Bits from 16 up mark translucency-subpass draws.
                 let blend_alpha = if m.blend { m.albedo_map } else { None };
-                let maps = [m.alpha_map, m.albedo_map, m.specular_map, m.normal_map, blend_alpha]
+                let unlit = m.unlit.then_some(0);
+                let maps = [m.alpha_map, m.albedo_map, m.specular_map, m.normal_map, blend_alpha, unlit]
                     .iter()
                     .enumerate()
                     .filter(|(_, t)| t.is_some())

@@ -44,6 +44,9 @@ pub struct Material {
     /// Alpha-blended whatever `opacity` says (glTF alphaMode BLEND): drawn in the
     /// translucency subpass with opacity × the albedo map's alpha.
     pub blend: bool,
+    /// Shown in its albedo (× maps), unaffected by lights, shadows and ambient (glTF
+    /// KHR_materials_unlit): drawn in the translucency subpass, with `opacity`.
+    pub unlit: bool,
     /// sRGB colour map (`map_Kd`).
     pub albedo_map: Option<usize>,
     /// Specular colour/intensity map (`map_Ks`), linear.
@@ -95,6 +98,7 @@ impl Default for Material {
             shininess: 32.0,
             opacity: 1.0,
             blend: false,
+            unlit: false,
             albedo_map: None,
             specular_map: None,
             normal_map: None,
@@ -147,7 +151,7 @@ impl Scene {
     }
     /// Whether the material is drawn in the translucency subpass.
     pub fn is_translucent(m: &Material) -> bool {
-        m.opacity < 1.0 || m.blend
+        m.opacity < 1.0 || m.blend || m.unlit
     }
     pub fn add_object(&mut self, mesh: usize, material: Material, transform: Mat4) {
         self.objects.push(Object { mesh, material, transform });

@@ -15,7 +15,7 @@
 //!   filter puts on the cutoff's contour); a material below the cutoff without a texture
 //!   is cut out entirely. BLEND: drawn in the translucency subpass, sorted, with the base
 //!   colour factor's alpha × the texture's as opacity;
-//! * KHR_materials_unlit: the base colour as a plain diffuse surface without specular;
+//! * KHR_materials_unlit: the base colour (× texture) as it is, unaffected by lights;
 //! * one sampler (wrapping, magnification filter) per material, the base colour
 //!   texture's; minification is always trilinear, over mips generated at upload;
 //! * one texture-coordinate set and one KHR_texture_transform per material (the base
@@ -159,6 +159,7 @@ impl Materials {
             shininess: (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 1024.0),
             opacity: 1.0,
             blend: false,
+            unlit: false,
             albedo_map: None,
             specular_map: None,
             normal_map: None,
@@ -168,7 +169,7 @@ impl Materials {
         if m.unlit() {
             material.albedo = color;
             material.specular = Vec3::ZERO;
-            self.warnings.push(format!("{who}: KHR_materials_unlit is shaded as a diffuse surface for now"));
+            material.unlit = true;
         }
         if m.occlusion_texture().is_some() {
             self.warnings.push(format!("{who}: the occlusion texture is not shaded yet"));
