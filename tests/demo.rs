@@ -436,3 +436,32 @@ fn demo_switches_msaa_live_with_key_m() {
     let apart = settings_apart(&["--msaa", n], &[]);
     assert!(apart > 0.005, "MSAA changes only {:.3}% of the pixels", apart * 100.0);
 }
+
+/// A model file dropped on the window replaces the scene: the demo loads it on the default
+/// stage with the settings it runs with (the built-in scene's: SSAO, bloom, bulbs, shadows),
+/// and its last frame is the headless render of that model with those settings. A file that
+/// cannot be loaded is reported and the scene kept.
+#[test]
+fn demo_loads_a_dropped_model() {
+    let duck = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/assets/gltf/Duck/glTF/Duck.gltf");
+    assert!(Path::new(duck).exists(), "the shared glTF assets (../shared/assets/gltf)");
+    let drop = format!("{duck}@8");
+    let same = [
+        "--model",
+        duck,
+        "--ssao",
+        "on",
+        "--bloom",
+        "on",
+        "--bloom-intensity",
+        "0.4",
+        "--bulbs",
+        "on",
+        "--shadows",
+        "on",
+    ];
+    let (stderr, _) = scripted_demo("drop", 40, &["--drop-script", &drop], &same);
+    assert!(stderr.contains(&format!("demo: loaded {duck}")), "{stderr}");
+    let (stderr, _) = scripted_demo("drop-bad", 40, &["--drop-script", "/nonexistent/model.gltf@8"], &[]);
+    assert!(stderr.contains("demo: cannot load the dropped file: /nonexistent/model.gltf:"), "{stderr}");
+}

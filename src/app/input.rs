@@ -246,6 +246,44 @@ impl State {
     /// Rebuilds the renderer with another G-buffer preset, keeping scene, camera and view.
     /// Rebuilds the renderer with new settings (preset, anti-aliasing), keeping scene, camera
     /// and view; `what` says what changed.
+    /// A model file dropped on the window (OBJ or glTF): shown on the default stage in place
+    /// of the scene, seen from its framing camera, with the current settings and random
+    /// lights. A file that cannot be loaded is reported and the scene is kept.
+    pub(super) fn load_dropped(&mut self, path: &std::path::Path) -> Result<()> {
+        let opts = vkdefer::scene::LoadOptions::default();
+        let model = match vkdefer::scene::load_model(path, &opts) {
+            Ok(m) => m,
+            Err(e) => {
+                eprintln!("demo: cannot load the dropped file: {e}");
+                return Ok(());
+            }
+        };
+        for w in &model.warnings {
+            eprintln!("warning: {}: {w}", path.display());
+        }
+        let mut scene = vkdefer::scene::builtin::stage_with_model(model, false);
+        self.fixed_lights = scene.lights.clone();
+        scene.lights.extend(vkdefer::scene::builtin::random_lights(self.random_lights.0, self.random_lights.1));
+        self.base_lights = scene.lights.clone();
+        self.camera = super::FlyCamera::from_camera(&scene.camera);
+        self.scene = scene;
+        self.device.wait_idle()?;
+        self.idle = true;
+        let format = self.swapchain.as_ref().map(|s| s.format).unwrap_or(vk::Format::B8G8R8A8_SRGB);
+        let settings = self.renderer.settings().clone();
+        self.renderer = Renderer::with_output(
+            &self.device,
+            &settings,
+            &self.scene,
+            Output::Swapchain { format },
+            FRAMES_IN_FLIGHT,
+        )?;
+        self.slot_written = [false; FRAMES_IN_FLIGHT];
+        self.needs_recreate = true;
+        eprintln!("demo: loaded {} ({} objects)", path.display(), self.scene.objects.len());
+        Ok(())
+    }
+
     pub(super) fn rebuild(&mut self, settings: Settings, what: &str) -> Result<()> {
         self.device.wait_idle()?;
         self.idle = true;

@@ -67,6 +67,8 @@ pub struct DemoOptions {
     pub click_script: Vec<(String, u64)>,
     /// The random lights of `--lights` (count, seed): the overlay's light slider starts there.
     pub random_lights: (usize, u64),
+    /// A model file to load at a frame as if dropped on the window (for tests).
+    pub drop_script: Option<(PathBuf, u64)>,
 }
 
 /// Runs the demo until the window closes (or `frames` have been drawn).
@@ -300,6 +302,7 @@ impl ApplicationHandler for App {
                 WindowEvent::CloseRequested => el.exit(),
                 WindowEvent::Resized(_) | WindowEvent::ScaleFactorChanged { .. } => s.needs_recreate = true,
                 WindowEvent::ModifiersChanged(m) => s.shift = m.state().shift_key(),
+                WindowEvent::DroppedFile(path) => s.load_dropped(&path)?,
                 WindowEvent::MouseInput { state, button: MouseButton::Right, .. } => {
                     s.looking = state == ElementState::Pressed
                 }
@@ -342,6 +345,11 @@ impl ApplicationHandler for App {
                     }
                     for (label, at) in &self.opts.click_script {
                         script_click(s, label, *at)?;
+                    }
+                    if let Some((path, at)) = &self.opts.drop_script {
+                        if s.frame == *at {
+                            s.load_dropped(path)?;
+                        }
                     }
                     if let Some(n) = self.opts.frames {
                         if s.frame + 1 == n {

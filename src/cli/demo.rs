@@ -2,6 +2,7 @@
 
 use super::args::{FrameArgs, OnOff};
 use crate::cli::Result;
+use anyhow::Context as _;
 use clap::Args;
 use std::path::PathBuf;
 use vkdefer::settings::Settings;
@@ -37,6 +38,9 @@ pub(crate) struct DemoArgs {
     /// Scripted clicks on overlay widgets, e.g. `SSAO@8,FXAA@16` (widget label @ frame), for tests.
     #[arg(long, hide = true, default_value = "")]
     pub(crate) click_script: String,
+    /// Load a model file at a frame as if dropped on the window, e.g. `model.gltf@8`, for tests.
+    #[arg(long, hide = true, value_name = "FILE@FRAME")]
+    pub(crate) drop_script: Option<String>,
     /// With --frames: afterwards show every debug view once and write DIR/<view>.png of each.
     #[arg(long, value_name = "DIR", requires = "frames")]
     pub(crate) view_screenshots: Option<PathBuf>,
@@ -71,5 +75,12 @@ pub(crate) fn demo(args: &DemoArgs) -> Result<()> {
         screenshot_overlay: args.screenshot_overlay == OnOff::On,
         click_script: crate::app::parse_click_script(&args.click_script)?,
         random_lights: (f.src.lights, f.src.seed),
+        drop_script: match &args.drop_script {
+            Some(text) => {
+                let (file, frame) = text.rsplit_once('@').context("--drop-script: use FILE@FRAME")?;
+                Some((PathBuf::from(file), frame.parse().context("--drop-script: the frame")?))
+            }
+            None => None,
+        },
     })
 }

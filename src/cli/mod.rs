@@ -7,6 +7,7 @@ pub(crate) mod args;
 pub(crate) mod bench;
 pub(crate) mod demo;
 pub(crate) mod devices;
+pub(crate) mod gallery;
 pub(crate) mod profile;
 pub(crate) mod render;
 
@@ -53,6 +54,9 @@ enum Command {
     Profile(profile::ProfileArgs),
     /// List the Vulkan devices vkdefer can use (indices and names for --device).
     Devices(args::GpuArgs),
+    /// Render every glTF model of a folder in the Khronos sample layout on the default stage,
+    /// each beside its reference screenshot, into one labelled contact sheet (PNG).
+    Gallery(gallery::GalleryArgs),
 }
 
 /// Parses the command line, runs the subcommand and exits with 1 (after printing the error
@@ -66,6 +70,7 @@ pub fn main() {
         Command::Bench(a) => bench::bench_cmd(a),
         Command::Profile(a) => profile::profile(a),
         Command::Devices(a) => devices::devices(a),
+        Command::Gallery(a) => gallery::gallery(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
