@@ -26,13 +26,10 @@ pub enum SceneError {
     #[error("{}:{line}:{column}: {message}", path.display())]
     SceneFile { path: PathBuf, line: usize, column: usize, message: String },
 
-    /// A file could not be read at all.
-    #[error("{}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    /// A file could not be read at all. The I/O error is part of the message, not a
+    /// separate source, so an error chain (`{:#}`) does not print it twice.
+    #[error("{}: {error}", path.display())]
+    Io { path: PathBuf, error: std::io::Error },
 }
 
 fn json_prefix(json_path: &str) -> String {

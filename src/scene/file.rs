@@ -106,7 +106,7 @@ pub const DEFAULT_BACKGROUND: Vec3 = Vec3::new(0.02, 0.025, 0.04);
 
 /// Loads a scene file and every model it names (see the module docs for the format).
 pub fn load_scene_file(path: &Path, opts: &LoadOptions) -> Result<(Scene, SceneSettings), SceneError> {
-    let bytes = std::fs::read(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+    let bytes = std::fs::read(path).map_err(|error| SceneError::Io { path: path.into(), error })?;
     let text = match std::str::from_utf8(&bytes) {
         Ok(t) => t,
         Err(e) => {

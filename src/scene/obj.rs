@@ -94,7 +94,7 @@ impl Model {
 /// is an error too. Missing MTL/texture files are warnings in [`Model::warnings`] unless
 /// `opts.strict`.
 pub fn load_obj(path: &Path, opts: &LoadOptions) -> Result<Model, SceneError> {
-    let bytes = std::fs::read(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+    let bytes = std::fs::read(path).map_err(|error| SceneError::Io { path: path.into(), error })?;
     let err = |line, message| SceneError::Obj { path: path.into(), line, message };
     if bytes.starts_with(&[0xfe, 0xff]) || bytes.starts_with(&[0xff, 0xfe]) {
         return Err(err(Some(1), "the file is UTF-16 text; OBJ files must be UTF-8 or ASCII".into()));

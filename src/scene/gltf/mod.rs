@@ -70,7 +70,7 @@ pub fn is_gltf(path: &Path) -> bool {
 /// `opts.strict` an image that cannot be read is an error, otherwise a warning (the map is
 /// left out).
 pub fn load_gltf(path: &Path, opts: &LoadOptions) -> Result<Model, SceneError> {
-    let bytes = std::fs::read(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+    let bytes = std::fs::read(path).map_err(|error| SceneError::Io { path: path.into(), error })?;
     let fail = |f: Fail| SceneError::Gltf { path: path.into(), json_path: f.json_path, message: f.message };
     let ::gltf::Gltf { document, blob } = parse(&bytes).map_err(fail)?;
     let dir = path.parent().unwrap_or(Path::new(""));
