@@ -2,14 +2,15 @@
 //!
 //! This module sits below both [`crate::scene`] (scene files choose settings) and
 //! the renderer (`render`, which re-exports everything here), and imports neither. The enums
-//! derive serde with the names the command line and scene files use; the command line
-//! (`src/cli/`) builds its parsers from [`Choice`], so no library type derives clap traits.
+//! derive serde with the names the command line and scene files use; their command-line
+//! parsers are built from [`Choice`] ([`choice`]). [`SettingsPatch`] derives clap's `Args`:
+//! it is the one description of each setting's flag, scene-file key and limits.
 
 use ash::vk;
 use serde::{Deserialize, Serialize};
 
 pub mod patch;
-pub use patch::{limits, Exposure, SettingsPatch, SizeChoice};
+pub use patch::{limits, parse_msaa, Exposure, Invalid, SettingsPatch, SizeChoice};
 
 /// A setting chosen by name on the command line or in a scene file: its variants, and the
 /// name and `--help` line of each. `name` is also the serde name.
@@ -31,6 +32,17 @@ pub trait Choice: Copy + PartialEq + 'static {
         let i = Self::VARIANTS.iter().position(|v| *v == self).map_or(0, |i| i + 1);
         Self::VARIANTS[i % Self::VARIANTS.len()]
     }
+}
+
+/// The command-line parser of a [`Choice`]: its names are the possible values (listed with
+/// their help by `--help`, and by clap's error for a wrong value).
+pub fn choice<T: Choice + Send + Sync>() -> impl clap::builder::TypedValueParser<Value = T> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    let values = T::VARIANTS.iter().map(|v| match v.help() {
+        "" => PossibleValue::new(v.name()),
+        help => PossibleValue::new(v.name()).help(help),
+    });
+    PossibleValuesParser::new(values).map(|name| T::from_name(&name).expect("clap checked the name"))
 }
 
 /// `Display` and `FromStr` through [`Choice`]'s names.

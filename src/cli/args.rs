@@ -3,7 +3,6 @@
 
 use crate::cli::Result;
 use anyhow::bail;
-use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::Args;
 use std::path::PathBuf;
 use vkdefer::render::Renderer;
@@ -11,26 +10,8 @@ use vkdefer::scene::file::load_scene_file;
 use vkdefer::scene::load_model;
 use vkdefer::scene::obj::LoadOptions;
 use vkdefer::scene::{builtin, Scene};
-use vkdefer::settings::{
-    limits, Antialias, Choice, Exposure, FormatOverride, LightVolumes, MsaaShading, Preset, RendererKind, Settings,
-    SettingsPatch, ShadowSize, SizeChoice, Tonemap, MSAA_COUNTS,
-};
+use vkdefer::settings::{choice, FormatOverride, Invalid, RendererKind, Settings, SettingsPatch, ShadowSize};
 use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc};
-
-/// The parser of a settings enum: its names are the possible values (listed with their help
-/// by `--help`, and by clap's error for a wrong value).
-pub(crate) fn choice<T: Choice + Send + Sync>() -> impl TypedValueParser<Value = T> {
-    let values = T::VARIANTS.iter().map(|v| match v.help() {
-        "" => PossibleValue::new(v.name()),
-        help => PossibleValue::new(v.name()).help(help),
-    });
-    PossibleValuesParser::new(values).map(|name| T::from_name(&name).expect("clap checked the name"))
-}
-
-/// The parser of a count setting: a `u32` within its limits (`vkdefer::settings::limits`).
-fn count_in(limits: std::ops::RangeInclusive<u32>) -> clap::builder::RangedI64ValueParser<u32> {
-    clap::value_parser!(u32).range(i64::from(*limits.start())..=i64::from(*limits.end()))
-}
 
 /// Image or window size.
 #[derive(Args, Clone, Copy)]
@@ -108,116 +89,13 @@ pub(crate) struct FrameArgs {
     /// Renderer: deferred (G-buffer + light volumes) or forward (reference, all lights per fragment).
     #[arg(long, value_parser = choice::<RendererKind>(), default_value_t = RendererKind::Deferred)]
     pub(crate) renderer: RendererKind,
-    /// G-buffer layout (see --list-gbuffers of `render`) [default: compact, or the scene file's].
-    #[arg(long, value_parser = choice::<Preset>())]
-    pub(crate) gbuffer: Option<Preset>,
     /// Override one G-buffer target's format, e.g. `normal=R16G16B16A16_UNORM` (repeatable);
     /// checked against what the target stores and what the device supports.
     #[arg(long = "gbuffer-format", value_name = "TARGET=FORMAT")]
     pub(crate) gbuffer_formats: Vec<FormatOverride>,
-    /// How point and spot lights find their pixels [default: clustered, or the scene file's].
-    #[arg(long, value_parser = choice::<LightVolumes>())]
-    pub(crate) light_volumes: Option<LightVolumes>,
-    /// Cluster tile size in pixels, 1..=256 (clustered lights; translucent surfaces' light
-    /// lists) [default: 32, or the scene file's].
-    #[arg(long, value_parser = count_in(limits::CLUSTER_TILE))]
-    pub(crate) cluster_tile: Option<u32>,
-    /// Exponential view-depth slices of the cluster grid, 1..=256 [default: 128, or the scene
-    /// file's].
-    #[arg(long, value_parser = count_in(limits::CLUSTER_SLICES))]
-    pub(crate) cluster_slices: Option<u32>,
-    /// Anti-aliasing of the tonemapped image: FXAA in a post pass, or none [default: none,
-    /// or the scene file's].
-    #[arg(long, value_parser = choice::<Antialias>())]
-    pub(crate) aa: Option<Antialias>,
-    /// Samples per pixel of the G-buffer, depth/stencil and HDR accumulation: 1 (off), 2, 4
-    /// or 8, checked against every attachment format (lavapipe: 1 and 4). Complex pixels
-    /// (samples differ) are lit per sample, the rest once; the resolve tonemaps each sample
-    /// before averaging. Combines with --aa fxaa [default: 1, or the scene file's].
-    #[arg(long, value_parser = parse_msaa, value_name = "1|2|4|8")]
-    pub(crate) msaa: Option<u32>,
-    /// With MSAA on: light per sample only at complex pixels (`edges`), or every sample of
-    /// every pixel (`all`); `auto` picks by device: `all` on a CPU device, `edges` on a GPU
-    /// [default: auto].
-    #[arg(long, value_parser = choice::<MsaaShading>())]
-    pub(crate) msaa_shading: Option<MsaaShading>,
-    /// Tonemapping operator [default: aces, or the scene file's].
-    #[arg(long, value_parser = choice::<Tonemap>())]
-    pub(crate) tonemap: Option<Tonemap>,
-    /// Exposure before tonemapping: a multiplier, or `auto` (the frame's geometric-mean
-    /// luminance mapped to 0.18; headless renders meter a first frame) [default: 1, or the
-    /// scene file's].
-    #[arg(long, value_parser = parse_exposure, value_name = "auto|FACTOR")]
-    pub(crate) exposure: Option<Exposure>,
-    /// Screen-space ambient occlusion on the ambient and directional light (deferred
-    /// renderer) [default: on in the built-in scene, else the scene file's, else off].
-    #[arg(long, value_enum)]
-    pub(crate) ssao: Option<OnOff>,
-    /// SSAO hemisphere samples per pixel, 1..=64 [default: 16].
-    #[arg(long, value_parser = count_in(limits::SSAO_SAMPLES))]
-    pub(crate) ssao_samples: Option<u32>,
-    /// SSAO hemisphere radius in world units [default: 0.6].
-    #[arg(long)]
-    pub(crate) ssao_radius: Option<f32>,
-    /// HDR bloom of what is brighter than the threshold [default: on in the built-in scene,
-    /// else the scene file's, else off].
-    #[arg(long, value_enum)]
-    pub(crate) bloom: Option<OnOff>,
-    /// Bloom luminance threshold [default: 1].
-    #[arg(long)]
-    pub(crate) bloom_threshold: Option<f32>,
-    /// Fraction of the bright energy the bloom spreads into the halo [default: 0.2; 0.4 in the
-    /// built-in scene, or the scene file's].
-    #[arg(long)]
-    pub(crate) bloom_intensity: Option<f32>,
-    /// Draw each point and spot light as a small sphere emitting its radiance [default: on in
-    /// the built-in scene, else the scene file's, else off].
-    #[arg(long, value_enum)]
-    pub(crate) bulbs: Option<OnOff>,
-    /// Shadow maps: cascaded for the sun, perspective for spot lights, six cube faces for
-    /// point lights (lights with `shadows = false` in a scene file cast none; see
-    /// --shadow-budget) [default: on in the built-in scene, else the scene file's, else off].
-    #[arg(long, value_enum)]
-    pub(crate) shadows: Option<OnOff>,
-    /// Cascades of the sun's shadow map, 1..=4 (practical split over the view range that has
-    /// geometry) [default: 4].
-    #[arg(long, value_parser = count_in(limits::SHADOW_CASCADES))]
-    pub(crate) shadow_cascades: Option<u32>,
-    /// Texels per side of a cascade, and of a spot light's map at full size (point and spot
-    /// maps are sized by the light's size on screen, and the least important shrink to fit
-    /// the atlas), 16..=16384, or `auto`: the frame's longer side rounded up to a power of
-    /// two, 512..=2048 (1280x720: 2048, 640x360: 1024, 320x180: 512); the atlas must fit the
-    /// device's maximum image dimension [default: auto].
-    #[arg(long, value_parser = parse_shadow_size)]
-    pub(crate) shadow_size: Option<SizeChoice>,
-    /// Point and spot lights with a shadow map per frame, 0..=8 (at most 4 spot and 4 point
-    /// lights): those with the largest estimated screen contribution, intensity times the
-    /// screen area of the light's range sphere; the sun's cascades do not count [default: 4].
-    #[arg(long, value_parser = count_in(limits::SHADOW_BUDGET))]
-    pub(crate) shadow_budget: Option<u32>,
-    /// Keep the shadow map of a light (or cascade) that did not move since the last frame
-    /// instead of rendering it again (the casters never move); off renders every map every
-    /// frame [default: on].
-    #[arg(long, value_enum)]
-    pub(crate) shadow_cache: Option<OnOff>,
-}
-
-/// `--msaa`: one of [`MSAA_COUNTS`].
-pub(crate) fn parse_msaa(s: &str) -> Result<u32, String> {
-    match s.parse::<u32>() {
-        Ok(n) if MSAA_COUNTS.contains(&n) => Ok(n),
-        _ => Err(format!("{s:?} is not a sample count; one of 1, 2, 4, 8")),
-    }
-}
-
-/// `--shadow-size`: `auto` or a count within [`limits::SHADOW_SIZE`].
-pub(crate) fn parse_shadow_size(s: &str) -> Result<SizeChoice, String> {
-    let range = limits::SHADOW_SIZE;
-    match s.parse::<u32>() {
-        _ if s == "auto" => Ok(SizeChoice::Auto),
-        Ok(n) if range.contains(&n) => Ok(SizeChoice::Texels(n.into())),
-        _ => Err(format!("expected `auto` or a count of texels in {}..={}, got {s:?}", range.start(), range.end())),
-    }
+    // The settings flags: one per field of `SettingsPatch`, described there.
+    #[command(flatten)]
+    pub(crate) settings: SettingsPatch,
 }
 
 /// `on` or `off`.
@@ -227,14 +105,11 @@ pub(crate) enum OnOff {
     Off,
 }
 
-pub(crate) fn parse_exposure(s: &str) -> std::result::Result<Exposure, String> {
-    if s == "auto" {
-        return Ok(Exposure::Auto);
-    }
-    match s.parse::<f32>() {
-        Ok(e) if e.is_finite() && e > 0.0 => Ok(Exposure::Fixed(e)),
-        _ => Err(format!("expected `auto` or a positive number, got {s:?}")),
-    }
+/// A settings error in the command line's words: the key written as its flag
+/// (`bloom_intensity must be ...` is `--bloom-intensity must be ...`).
+pub(crate) fn flag_error(e: Invalid) -> anyhow::Error {
+    let flag = format!("--{}", e.key.replace('_', "-"));
+    anyhow::anyhow!("{}", e.message.replacen(e.key, &flag, 1))
 }
 
 /// A scene ready to render, and what loading it cost.
@@ -250,48 +125,11 @@ pub(crate) struct LoadedScene {
 impl FrameArgs {
     pub(crate) fn check(&self) -> Result<()> {
         self.size.check()?;
-        for (name, v) in [("--ssao-radius", self.ssao_radius), ("--bloom-intensity", self.bloom_intensity)] {
-            if v.is_some_and(|v| !v.is_finite() || v <= 0.0) {
-                bail!("{name} must be a positive number (got {})", v.unwrap_or_default());
-            }
-        }
-        if self.bloom_threshold.is_some_and(|v| !v.is_finite() || v < 0.0) {
-            bail!("--bloom-threshold must be a number >= 0 (got {})", self.bloom_threshold.unwrap_or_default());
-        }
-        if self.ssao == Some(OnOff::On) && self.renderer == RendererKind::Forward {
+        self.settings.validate().map_err(flag_error)?;
+        if self.settings.ssao == Some(true) && self.renderer == RendererKind::Forward {
             bail!("--ssao on needs the deferred renderer (the forward reference has no G-buffer to sample)");
         }
         Ok(())
-    }
-
-    /// What the flags choose of the settings (clap checked their limits).
-    pub(crate) fn patch(&self) -> SettingsPatch {
-        let on = |flag: Option<OnOff>| flag.map(|f| f == OnOff::On);
-        let count = |n: Option<u32>| n.map(i64::from);
-        SettingsPatch {
-            gbuffer: self.gbuffer,
-            light_volumes: self.light_volumes,
-            cluster_tile: count(self.cluster_tile),
-            cluster_slices: count(self.cluster_slices),
-            tonemap: self.tonemap,
-            aa: self.aa,
-            msaa: count(self.msaa),
-            msaa_shading: self.msaa_shading,
-            exposure: self.exposure,
-            background: None,
-            ssao: on(self.ssao),
-            ssao_samples: count(self.ssao_samples),
-            ssao_radius: self.ssao_radius,
-            bloom: on(self.bloom),
-            bloom_threshold: self.bloom_threshold,
-            bloom_intensity: self.bloom_intensity,
-            bulbs: on(self.bulbs),
-            shadows: on(self.shadows),
-            shadow_cascades: count(self.shadow_cascades),
-            shadow_size: self.shadow_size,
-            shadow_budget: count(self.shadow_budget),
-            shadow_cache: on(self.shadow_cache),
-        }
     }
 
     /// Loads the scene and the settings: defaults, then the scene file's, then the command line's.
@@ -300,7 +138,7 @@ impl FrameArgs {
         let settings = &mut loaded.settings;
         settings.renderer = self.renderer;
         settings.gbuffer_formats = self.gbuffer_formats.clone();
-        self.patch().apply(settings);
+        self.settings.apply(settings);
         loaded.shadow_size = settings.shadows.size;
         settings.shadows.size = settings.shadows.size.for_frame(self.size.width, self.size.height);
         if settings.renderer == RendererKind::Forward {

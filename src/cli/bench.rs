@@ -344,7 +344,7 @@ pub(crate) struct BenchArgs {
     /// Each of these sample counts in turn, e.g. `1,4` (overrides --msaa); every count above
     /// 1 also runs with --msaa-shading all, so edge-only and every-sample shading compare in
     /// one sitting. The table's `complex %` is the share of pixels lit per sample.
-    #[arg(long, value_delimiter = ',', value_parser = super::args::parse_msaa, value_name = "N,N,...")]
+    #[arg(long, value_delimiter = ',', value_parser = vkdefer::settings::parse_msaa, value_name = "N,N,...")]
     pub(crate) msaa_sweep: Vec<u32>,
     /// Also write the rows as CSV.
     #[arg(long, value_name = "FILE.csv")]

@@ -1,7 +1,8 @@
 //! The `vkdefer` command line: one file per subcommand ([`render`], [`demo`], [`bench`],
-//! [`profile`], [`devices`]) and the arguments they share ([`args`]). This is the only
-//! layer that knows clap: settings enums are parsed through [`vkdefer::settings::Choice`]
-//! ([`args::choice`]), and errors become `anyhow` here, at the binary's edge.
+//! [`profile`], [`devices`]) and the arguments they share ([`args`]). The settings flags are
+//! not declared here: [`vkdefer::settings::SettingsPatch`] derives them (help, parsers and
+//! limits beside its fields), flattened into `render`, `demo`, `bench` and `profile`. Errors
+//! become `anyhow` here, at the binary's edge.
 
 pub(crate) mod args;
 pub(crate) mod bench;
@@ -53,6 +54,12 @@ enum Command {
     Profile(profile::ProfileArgs),
     /// List the Vulkan devices vkdefer can use (indices and names for --device).
     Devices(args::GpuArgs),
+}
+
+/// The command tree: every subcommand with its flags, as `--help` shows them.
+#[cfg(test)]
+pub(crate) fn command() -> clap::Command {
+    <Cli as clap::CommandFactory>::command()
 }
 
 /// Parses the command line, runs the subcommand and exits with 1 (after printing the error

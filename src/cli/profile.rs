@@ -2,7 +2,7 @@
 //! frame per attachment under the immediate and tiled models, GPU time per pass, PSNR
 //! against the `report` preset; a table, CSV, JSON and an SVG chart.
 
-use super::args::{check_validation, choice, open_device, GpuArgs, OnOff, SceneArgs, SizeArgs};
+use super::args::{check_validation, flag_error, open_device, GpuArgs, SceneArgs, SizeArgs};
 use super::bench::median;
 use anyhow::{bail, Context as _, Result};
 use clap::Args;
@@ -11,7 +11,7 @@ use std::sync::Arc;
 use vkdefer::profile::{self, FrameCounts, FrameTraffic, Model, PresetProfile};
 use vkdefer::render::{psnr, Preset, Renderer, RendererKind, Settings};
 use vkdefer::scene::Scene;
-use vkdefer::settings::{LightVolumes, SettingsPatch};
+use vkdefer::settings::SettingsPatch;
 use vkdefer::vk::Device;
 
 pub struct ProfileConfig {
@@ -190,27 +190,70 @@ pub(crate) struct ProfileArgs {
     /// Folder for profile.csv, profile.json and profile.svg.
     #[arg(long, default_value = ".")]
     pub(crate) out_dir: PathBuf,
-    /// How point and spot lights find their pixels [default: clustered, or the scene file's].
-    #[arg(long, value_parser = choice::<LightVolumes>())]
-    pub(crate) light_volumes: Option<LightVolumes>,
     /// Profile each preset without SSAO, with it (`<preset>+ssao` rows), or both, to show what
     /// SSAO's split of the frame costs.
     #[arg(long, value_enum, default_value_t = SsaoProfile::Both)]
     pub(crate) ssao: SsaoProfile,
-    /// Bloom in the profiled frames [default: the scene's: on in the built-in scene].
-    #[arg(long, value_enum)]
-    pub(crate) bloom: Option<OnOff>,
-    /// Shadow maps in the profiled frames (the shadow pass's atlas is counted like any
-    /// attachment) [default: the scene's: on in the built-in scene].
-    #[arg(long, value_enum)]
-    pub(crate) shadows: Option<OnOff>,
     /// Sample counts to profile every preset at, e.g. `1,4` (rows `<preset>+msaa4`): the
     /// multisampled G-buffer, depth and accumulation cost N times the bytes per pixel in the
     /// immediate model; the tiled model keeps them on chip while bits × samples fit the tile.
-    #[arg(long, value_delimiter = ',', value_parser = super::args::parse_msaa, default_value = "1")]
+    #[arg(long, value_delimiter = ',', value_parser = vkdefer::settings::parse_msaa, default_value = "1")]
     pub(crate) msaa: Vec<u32>,
     #[command(flatten)]
     pub(crate) src: SceneArgs,
+    #[command(flatten)]
+    pub(crate) settings: ProfileSettings,
+}
+
+/// The settings flags of `render` (described by [`SettingsPatch`]) but those `profile`
+/// takes lists of: `--gbuffer`, `--ssao` and `--msaa` above.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct ProfileSettings(pub(crate) SettingsPatch);
+
+impl ProfileSettings {
+    /// The [`SettingsPatch`] fields (flag ids) that `profile` sweeps.
+    const SWEPT: [&'static str; 3] = ["gbuffer", "ssao", "msaa"];
+
+    /// The patch's own flags.
+    fn patch_command() -> clap::Command {
+        SettingsPatch::augment_args(clap::Command::new("settings"))
+    }
+
+    /// The patch's flags that `profile` has.
+    fn kept() -> impl Iterator<Item = clap::Arg> {
+        let cmd = Self::patch_command();
+        let args: Vec<clap::Arg> = cmd.get_arguments().cloned().collect();
+        args.into_iter().filter(|a| !Self::SWEPT.contains(&a.get_id().as_str()))
+    }
+}
+
+impl Args for ProfileSettings {
+    fn augment_args(cmd: clap::Command) -> clap::Command {
+        Self::kept().fold(cmd, |cmd, a| cmd.arg(a.display_order(None)))
+    }
+    fn augment_args_for_update(cmd: clap::Command) -> clap::Command {
+        Self::augment_args(cmd)
+    }
+}
+
+impl clap::FromArgMatches for ProfileSettings {
+    /// The values given, parsed again by the patch's own derived parser (which reads every
+    /// field's flag, the swept ones absent).
+    fn from_arg_matches(m: &clap::ArgMatches) -> Result<Self, clap::Error> {
+        let mut argv = vec![std::ffi::OsString::from("settings")];
+        for a in Self::kept() {
+            let (Some(long), Some(values)) = (a.get_long(), m.get_raw(a.get_id().as_str())) else { continue };
+            for v in values {
+                argv.extend([format!("--{long}").into(), v.to_owned()]);
+            }
+        }
+        let matches = Self::patch_command().try_get_matches_from(argv)?;
+        Ok(ProfileSettings(SettingsPatch::from_arg_matches(&matches)?))
+    }
+    fn update_from_arg_matches(&mut self, m: &clap::ArgMatches) -> Result<(), clap::Error> {
+        *self = Self::from_arg_matches(m)?;
+        Ok(())
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -225,19 +268,13 @@ pub(crate) fn profile(args: &ProfileArgs) -> Result<()> {
     if args.tile_bits == 0 {
         bail!("--tile-bits must be at least 1");
     }
+    args.settings.0.validate().map_err(flag_error)?;
     let presets = parse_presets(&args.gbuffer)?;
     let loaded = args.src.load()?;
     let device = open_device(&args.gpu)?;
     let scene = loaded.scene;
     let mut base = loaded.settings;
-    let on = |flag: Option<OnOff>| flag.map(|f| f == OnOff::On);
-    let flags = SettingsPatch {
-        light_volumes: args.light_volumes,
-        bloom: on(args.bloom),
-        shadows: on(args.shadows),
-        ..Default::default()
-    };
-    flags.apply(&mut base);
+    args.settings.0.apply(&mut base);
     base.shadows.size = base.shadows.size.for_frame(args.size.width, args.size.height);
     let ssao = match args.ssao {
         SsaoProfile::Off => vec![false],

@@ -1,13 +1,13 @@
 //! `vkdefer render`: one frame offscreen, written as a PNG (and optionally the decoded
 //! G-buffer and the frame's statistics).
 
-use super::args::{check_validation, choice, FrameArgs};
+use super::args::{check_validation, FrameArgs};
 use crate::cli::Result;
 use anyhow::{bail, Context as _};
 use clap::Args;
 use std::path::PathBuf;
 use vkdefer::render::Renderer;
-use vkdefer::settings::{Antialias, DebugView, RendererKind, Settings};
+use vkdefer::settings::{choice, Antialias, DebugView, RendererKind, Settings};
 
 #[derive(Args, Clone)]
 pub(crate) struct RenderArgs {

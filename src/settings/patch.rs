@@ -3,11 +3,14 @@
 //! from its `[settings]` table (the field names are the keys), the command line builds one
 //! from its flags, [`SettingsPatch::apply`] writes one over [`Settings`], and
 //! [`SettingsPatch::validate`] checks one against the limits in [`limits`], which the command
-//! line's parsers and the overlay's sliders use as well.
+//! line's parsers and the overlay's sliders use as well. The flags are clap's `Args` derive
+//! on [`SettingsPatch`] itself: help text, parser and limits beside each field.
 
-use super::{Antialias, LightVolumes, MsaaShading, Preset, Settings, ShadowSize, Tonemap, MSAA_COUNTS};
+use super::{choice, Antialias, LightVolumes, MsaaShading, Preset, Settings, ShadowSize, Tonemap, MSAA_COUNTS};
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 use serde::de::{self, Deserializer, Visitor};
 use serde::Deserialize;
+use std::ops::RangeInclusive;
 
 /// The ranges of the numeric settings.
 pub mod limits {
@@ -25,6 +28,19 @@ pub mod limits {
     pub const SHADOW_SIZE: RangeInclusive<u32> = 16..=16384;
     /// Point and spot lights with a shadow map per frame (`shadow_budget`).
     pub const SHADOW_BUDGET: RangeInclusive<u32> = 0..=super::super::MAX_BUDGET;
+
+    // The settings below have open limits (`validate` takes any positive `ssao_radius`,
+    // `bloom_intensity` and `exposure`, any `bloom_threshold` >= 0); these are the spans the
+    // overlay's sliders offer, each end within those limits.
+    /// The overlay's span of `ssao_radius` (world units).
+    pub const SSAO_RADIUS: RangeInclusive<f32> = 0.05..=3.0;
+    /// The overlay's span of `bloom_threshold` (luminance).
+    pub const BLOOM_THRESHOLD: RangeInclusive<f32> = 0.0..=8.0;
+    /// The overlay's span of `bloom_intensity` (a fraction of the bright energy; 0 is
+    /// outside the limits: bloom off is `bloom = false`).
+    pub const BLOOM_INTENSITY: RangeInclusive<f32> = 0.01..=2.0;
+    /// The overlay's span of a fixed `exposure` (a factor).
+    pub const EXPOSURE: RangeInclusive<f32> = 1.0 / 64.0..=64.0;
 }
 
 /// A fixed exposure, or metered from the frame (`"auto"`).
@@ -142,33 +158,153 @@ impl<'de> Deserialize<'de> for SizeChoice {
 /// below. Counts are `i64` so that a negative one is a range error of [`validate`], not a
 /// type error.
 ///
+/// Each field is described here once: its name is the scene file's `[settings]` key, its
+/// doc comment the `--help` line of its flag (the key with `-` for `_`; clap's `Args`
+/// derive, flattened into `render`, `demo`, `bench` and `profile`), its parser the
+/// command line's, with the ranges of [`limits`]. `background` is the one field without
+/// a flag (`#[arg(skip)]`). A new setting is a field here, its line in [`validate`] and
+/// [`apply`], its overlay control, and its row in the surfaces test of `src/app/overlay/ui.rs`.
+///
 /// [`validate`]: SettingsPatch::validate
-#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+/// [`apply`]: SettingsPatch::apply
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, clap::Args)]
 #[serde(deny_unknown_fields)]
 pub struct SettingsPatch {
+    /// G-buffer layout (see --list-gbuffers of `render`) [default: compact, or the scene file's].
+    #[arg(long, value_parser = choice::<Preset>())]
     pub gbuffer: Option<Preset>,
+    /// How point and spot lights find their pixels [default: clustered, or the scene file's].
+    #[arg(long, value_parser = choice::<LightVolumes>())]
     pub light_volumes: Option<LightVolumes>,
+    /// Cluster tile size in pixels, 1..=256 (clustered lights; translucent surfaces' light
+    /// lists) [default: 32, or the scene file's].
+    #[arg(long, value_parser = count_in(limits::CLUSTER_TILE))]
     pub cluster_tile: Option<i64>,
+    /// Exponential view-depth slices of the cluster grid, 1..=256 [default: 128, or the scene
+    /// file's].
+    #[arg(long, value_parser = count_in(limits::CLUSTER_SLICES))]
     pub cluster_slices: Option<i64>,
-    pub tonemap: Option<Tonemap>,
+    /// Anti-aliasing of the tonemapped image: FXAA in a post pass, or none [default: none,
+    /// or the scene file's].
+    #[arg(long, value_parser = choice::<Antialias>())]
     pub aa: Option<Antialias>,
+    /// Samples per pixel of the G-buffer, depth/stencil and HDR accumulation: 1 (off), 2, 4
+    /// or 8, checked against every attachment format (lavapipe: 1 and 4). Complex pixels
+    /// (samples differ) are lit per sample, the rest once; the resolve tonemaps each sample
+    /// before averaging. Combines with --aa fxaa [default: 1, or the scene file's].
+    #[arg(long, value_parser = msaa_count, value_name = "1|2|4|8")]
     pub msaa: Option<i64>,
+    /// With MSAA on: which pixels are lit per sample (each choice below); `auto` picks by
+    /// device: `list` on a CPU device, `edges` on a GPU [default: auto].
+    #[arg(long, value_parser = choice::<MsaaShading>())]
     pub msaa_shading: Option<MsaaShading>,
+    /// Tonemapping operator [default: aces, or the scene file's].
+    #[arg(long, value_parser = choice::<Tonemap>())]
+    pub tonemap: Option<Tonemap>,
+    /// Exposure before tonemapping: a multiplier, or `auto` (the frame's geometric-mean
+    /// luminance mapped to 0.18; headless renders meter a first frame) [default: 1, or the
+    /// scene file's].
+    #[arg(long, value_parser = parse_exposure, value_name = "auto|FACTOR")]
     pub exposure: Option<Exposure>,
     /// The scene's background radiance (scene files; not a render setting: the scene keeps it).
+    #[arg(skip)]
     pub background: Option<[f32; 3]>,
+    /// Screen-space ambient occlusion on the ambient and directional light (deferred
+    /// renderer) [default: on in the built-in scene, else the scene file's, else off].
+    #[arg(long, value_parser = on_off())]
     pub ssao: Option<bool>,
+    /// SSAO hemisphere samples per pixel, 1..=64 [default: 16].
+    #[arg(long, value_parser = count_in(limits::SSAO_SAMPLES))]
     pub ssao_samples: Option<i64>,
+    /// SSAO hemisphere radius in world units [default: 0.6].
+    #[arg(long)]
     pub ssao_radius: Option<f32>,
+    /// HDR bloom of what is brighter than the threshold [default: on in the built-in scene,
+    /// else the scene file's, else off].
+    #[arg(long, value_parser = on_off())]
     pub bloom: Option<bool>,
+    /// Bloom luminance threshold [default: 1].
+    #[arg(long)]
     pub bloom_threshold: Option<f32>,
+    /// Fraction of the bright energy the bloom spreads into the halo [default: 0.2; 0.4 in the
+    /// built-in scene, or the scene file's].
+    #[arg(long)]
     pub bloom_intensity: Option<f32>,
+    /// Draw each point and spot light as a small sphere emitting its radiance [default: on in
+    /// the built-in scene, else the scene file's, else off].
+    #[arg(long, value_parser = on_off())]
     pub bulbs: Option<bool>,
+    /// Shadow maps: cascaded for the sun, perspective for spot lights, six cube faces for
+    /// point lights (lights with `shadows = false` in a scene file cast none; see
+    /// --shadow-budget) [default: on in the built-in scene, else the scene file's, else off].
+    #[arg(long, value_parser = on_off())]
     pub shadows: Option<bool>,
+    /// Cascades of the sun's shadow map, 1..=4 (practical split over the view range that has
+    /// geometry) [default: 4].
+    #[arg(long, value_parser = count_in(limits::SHADOW_CASCADES))]
     pub shadow_cascades: Option<i64>,
+    /// Texels per side of a cascade, and of a spot light's map at full size (point and spot
+    /// maps are sized by the light's size on screen, and the least important shrink to fit
+    /// the atlas), 16..=16384, or `auto`: the frame's longer side rounded up to a power of
+    /// two, 512..=2048 (1280x720: 2048, 640x360: 1024, 320x180: 512); the atlas must fit the
+    /// device's maximum image dimension [default: auto].
+    #[arg(long, value_parser = parse_shadow_size)]
     pub shadow_size: Option<SizeChoice>,
+    /// Point and spot lights with a shadow map per frame, 0..=8 (at most 4 spot and 4 point
+    /// lights): those with the largest estimated screen contribution, intensity times the
+    /// screen area of the light's range sphere; the sun's cascades do not count [default: 4].
+    #[arg(long, value_parser = count_in(limits::SHADOW_BUDGET))]
     pub shadow_budget: Option<i64>,
+    /// Keep the shadow map of a light (or cascade) that did not move since the last frame
+    /// instead of rendering it again (the casters never move); off renders every map every
+    /// frame [default: on].
+    #[arg(long, value_parser = on_off())]
     pub shadow_cache: Option<bool>,
+}
+
+/// The parser of a count flag: an integer within `limits` (clap's error names the range).
+fn count_in(limits: RangeInclusive<u32>) -> clap::builder::RangedI64ValueParser<i64> {
+    clap::value_parser!(i64).range(i64::from(*limits.start())..=i64::from(*limits.end()))
+}
+
+/// The parser of an on/off flag.
+fn on_off() -> impl TypedValueParser<Value = bool> {
+    PossibleValuesParser::new(["on", "off"]).map(|v| v == "on")
+}
+
+/// A sample count: one of [`MSAA_COUNTS`] (`--msaa`, and the lists of `bench --msaa-sweep`
+/// and `profile --msaa`).
+pub fn parse_msaa(s: &str) -> Result<u32, String> {
+    match s.parse::<u32>() {
+        Ok(n) if MSAA_COUNTS.contains(&n) => Ok(n),
+        _ => Err(format!("{s:?} is not a sample count; one of 1, 2, 4, 8")),
+    }
+}
+
+/// `--msaa`: [`parse_msaa`] as the patch's count.
+fn msaa_count(s: &str) -> Result<i64, String> {
+    parse_msaa(s).map(i64::from)
+}
+
+/// `--shadow-size`: `auto` or a count within [`limits::SHADOW_SIZE`].
+fn parse_shadow_size(s: &str) -> Result<SizeChoice, String> {
+    let range = limits::SHADOW_SIZE;
+    match s.parse::<u32>() {
+        _ if s == "auto" => Ok(SizeChoice::Auto),
+        Ok(n) if range.contains(&n) => Ok(SizeChoice::Texels(n.into())),
+        _ => Err(format!("expected `auto` or a count of texels in {}..={}, got {s:?}", range.start(), range.end())),
+    }
+}
+
+/// `--exposure`: `auto` or a positive number.
+fn parse_exposure(s: &str) -> Result<Exposure, String> {
+    if s == "auto" {
+        return Ok(Exposure::Auto);
+    }
+    match s.parse::<f32>() {
+        Ok(e) if e.is_finite() && e > 0.0 => Ok(Exposure::Fixed(e)),
+        _ => Err(format!("expected `auto` or a positive number, got {s:?}")),
+    }
 }
 
 /// A setting of a [`SettingsPatch`] outside its limits: its key and what is wrong.
@@ -211,18 +347,12 @@ impl SettingsPatch {
             }
         }
         for (key, value) in [("ssao_radius", self.ssao_radius), ("bloom_intensity", self.bloom_intensity)] {
-            match value {
-                Some(v) if !v.is_finite() => return fail(key, format!("{key} must be a finite number")),
-                Some(v) if v <= 0.0 => return fail(key, format!("{key} must be positive")),
-                _ => {}
+            if let Some(v) = value.filter(|v| !(v.is_finite() && *v > 0.0)) {
+                return fail(key, format!("{key} must be a positive number (got {v})"));
             }
         }
-        match self.bloom_threshold {
-            Some(v) if !v.is_finite() => {
-                return fail("bloom_threshold", "bloom_threshold must be a finite number".into())
-            }
-            Some(v) if v < 0.0 => return fail("bloom_threshold", "bloom_threshold must not be negative".into()),
-            _ => {}
+        if let Some(v) = self.bloom_threshold.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+            return fail("bloom_threshold", format!("bloom_threshold must be a number >= 0 (got {v})"));
         }
         match self.background {
             Some(v) if !v.iter().all(|c| c.is_finite()) => {
@@ -335,6 +465,27 @@ mod tests {
         assert!(e.contains("a whole number of texels or \"auto\""), "{e}");
     }
 
+    /// Both ends of every range the overlay's sliders offer pass `validate` (a bloom
+    /// intensity of 0 did not).
+    #[test]
+    fn every_overlay_span_is_within_the_limits() {
+        let ok = |p: SettingsPatch| assert_eq!(p.validate(), Ok(()), "{p:?}");
+        let ends = |r: &RangeInclusive<f32>| [*r.start(), *r.end()];
+        for v in ends(&limits::SSAO_RADIUS) {
+            ok(SettingsPatch { ssao_radius: Some(v), ..Default::default() });
+        }
+        for v in ends(&limits::BLOOM_THRESHOLD) {
+            ok(SettingsPatch { bloom_threshold: Some(v), ..Default::default() });
+        }
+        for v in ends(&limits::BLOOM_INTENSITY) {
+            ok(SettingsPatch { bloom_intensity: Some(v), ..Default::default() });
+        }
+        for v in ends(&limits::EXPOSURE) {
+            ok(SettingsPatch { exposure: Some(Exposure::Fixed(v)), ..Default::default() });
+        }
+        assert!(SettingsPatch { bloom_intensity: Some(0.0), ..Default::default() }.validate().is_err());
+    }
+
     #[test]
     fn every_limit_is_checked_at_both_ends() {
         let key = |p: SettingsPatch| p.validate().err().map(|e| (e.key, e.message));
@@ -375,10 +526,13 @@ mod tests {
             for (p, k) in [
                 (SettingsPatch { ssao_radius: Some(v), ..Default::default() }, "ssao_radius"),
                 (SettingsPatch { bloom_intensity: Some(v), ..Default::default() }, "bloom_intensity"),
-                (SettingsPatch { bloom_threshold: Some(v), ..Default::default() }, "bloom_threshold"),
             ] {
-                assert_eq!(key(p), Some((k, format!("{k} must be a finite number"))), "{v}");
+                assert_eq!(key(p), Some((k, format!("{k} must be a positive number (got {v})"))), "{v}");
             }
+            assert_eq!(
+                key(SettingsPatch { bloom_threshold: Some(v), ..Default::default() }),
+                Some(("bloom_threshold", format!("bloom_threshold must be a number >= 0 (got {v})")))
+            );
         }
         for v in [f32::NAN, f32::NEG_INFINITY] {
             assert_eq!(
@@ -393,12 +547,12 @@ mod tests {
         );
         assert_eq!(
             key(SettingsPatch { bloom_threshold: Some(-0.5), ..Default::default() }),
-            Some(("bloom_threshold", "bloom_threshold must not be negative".into()))
+            Some(("bloom_threshold", "bloom_threshold must be a number >= 0 (got -0.5)".into()))
         );
         assert!(SettingsPatch { bloom_threshold: Some(0.0), ..Default::default() }.validate().is_ok());
         assert_eq!(
             key(SettingsPatch { ssao_radius: Some(0.0), ..Default::default() }),
-            Some(("ssao_radius", "ssao_radius must be positive".into()))
+            Some(("ssao_radius", "ssao_radius must be a positive number (got 0)".into()))
         );
         assert_eq!(
             key(SettingsPatch { background: Some([0.1, -0.1, 0.0]), ..Default::default() }),
