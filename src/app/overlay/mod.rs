@@ -17,6 +17,8 @@
 //! * **Cost.** Two timestamps around the pass per slot; [`Overlay::median_ms`] is the median
 //!   over the frames drawn.
 
+#[cfg(test)]
+mod surfaces;
 mod ui;
 
 use ui::panels;

@@ -163,7 +163,10 @@ fn choices(ui: &mut egui::Ui, snap: &Snapshot, actions: &mut Vec<Action>) {
         actions.push(Action::Tonemap(tm));
     }
     let mut exposure = s.exposure;
-    if ui.add(egui::Slider::new(&mut exposure, 1.0 / 64.0..=64.0).logarithmic(true).text("exposure")).changed() {
+    if ui
+        .add(egui::Slider::new(&mut exposure, vkdefer::settings::limits::EXPOSURE).logarithmic(true).text("exposure"))
+        .changed()
+    {
         actions.push(Action::Exposure(exposure));
     }
 }
@@ -250,25 +253,25 @@ fn parameters(ui: &mut egui::Ui, snap: &Snapshot, actions: &mut Vec<Action>, wid
     };
     sub(ui, "SSAO and bloom", &mut |ui| {
         let mut radius = s.ssao.radius;
-        let r = ui.add(egui::Slider::new(&mut radius, 0.05..=3.0).text("SSAO radius"));
+        let r = ui.add(egui::Slider::new(&mut radius, limits::SSAO_RADIUS).text("SSAO radius"));
         if released(&r) && radius != s.ssao.radius {
             let what = format!("SSAO radius {radius:.2}");
             actions.push(change(s, SettingsPatch { ssao_radius: Some(radius), ..none() }, what));
         }
         let mut samples = s.ssao.samples;
-        let r = ui.add(egui::Slider::new(&mut samples, 4..=*limits::SSAO_SAMPLES.end()).text("SSAO samples"));
+        let r = ui.add(egui::Slider::new(&mut samples, limits::SSAO_SAMPLES).text("SSAO samples"));
         if released(&r) && samples != s.ssao.samples {
             let what = format!("SSAO samples {samples}");
             actions.push(change(s, SettingsPatch { ssao_samples: Some(samples.into()), ..none() }, what));
         }
         let mut threshold = s.bloom.threshold;
-        let r = ui.add(egui::Slider::new(&mut threshold, 0.0..=8.0).text("bloom threshold"));
+        let r = ui.add(egui::Slider::new(&mut threshold, limits::BLOOM_THRESHOLD).text("bloom threshold"));
         if released(&r) && threshold != s.bloom.threshold {
             let what = format!("bloom threshold {threshold:.2}");
             actions.push(change(s, SettingsPatch { bloom_threshold: Some(threshold), ..none() }, what));
         }
         let mut intensity = s.bloom.intensity;
-        let r = ui.add(egui::Slider::new(&mut intensity, 0.0..=2.0).text("bloom intensity"));
+        let r = ui.add(egui::Slider::new(&mut intensity, limits::BLOOM_INTENSITY).text("bloom intensity"));
         if released(&r) && intensity != s.bloom.intensity {
             let what = format!("bloom intensity {intensity:.2}");
             actions.push(change(s, SettingsPatch { bloom_intensity: Some(intensity), ..none() }, what));
@@ -292,6 +295,17 @@ fn parameters(ui: &mut egui::Ui, snap: &Snapshot, actions: &mut Vec<Action>, wid
         if size != now {
             let patch = SettingsPatch { shadow_size: Some(SizeChoice::Texels(size.into())), ..none() };
             actions.push(change(s, patch, format!("shadow size {size}")));
+        }
+        let mut budget = s.shadows.budget;
+        let r = ui.add(egui::Slider::new(&mut budget, limits::SHADOW_BUDGET).text("shadowed lights"));
+        if released(&r) && budget != s.shadows.budget {
+            let what = format!("shadow budget {budget}");
+            actions.push(change(s, SettingsPatch { shadow_budget: Some(budget.into()), ..none() }, what));
+        }
+        let mut cache = s.shadows.cache;
+        if ui.checkbox(&mut cache, "keep still maps").changed() {
+            let what = format!("shadow cache {}", if cache { "on" } else { "off" });
+            actions.push(change(s, SettingsPatch { shadow_cache: Some(cache), ..none() }, what));
         }
     });
     sub(ui, "Cluster grid", &mut |ui| {
