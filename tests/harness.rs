@@ -1,5 +1,6 @@
 //! The harness itself: validation messages are caught (API misuse, a synchronization
-//! hazard, a leaked object, a leaked allocation), and a normal frame shuts down clean.
+//! hazard, a leaked object, a leaked allocation), and a normal frame shuts down clean (no
+//! leak report at device destruction, where one leaked fence is reported).
 
 mod common;
 use ash::vk;
@@ -95,17 +96,50 @@ fn reports_leaked_allocation() {
     );
 }
 
+/// One frame with every query and readback on, then the shutdown: the renderer, then the
+/// device and instance (the validation layer's object tracker reports, at vkDestroyDevice,
+/// every object still alive). With `leak_fence`, one fence is left alive on purpose. Returns
+/// every message recorded, the teardown's included.
+fn frame_then_shutdown(leak_fence: bool) -> Vec<ValidationMessage> {
+    let (device, log) = validated_device();
+    let settings = Settings { stats: true, counters: true, capture: true, ..Default::default() };
+    let frame = {
+        let mut r = vkdefer::render::Renderer::new(&device, &settings, &builtin::default_scene()).expect("renderer");
+        r.render(96, 64).expect("render")
+    };
+    assert_eq!(frame.image.dimensions(), (96, 64));
+    let first = *frame.image.get_pixel(0, 0);
+    assert!(frame.image.pixels().any(|p| *p != first), "the frame is one colour");
+    assert!(frame.stats.is_some(), "no statistics from a frame with stats on");
+    if leak_fence {
+        // SAFETY: valid create info; the fence is leaked on purpose.
+        let _fence = unsafe { device.raw().create_fence(&vk::FenceCreateInfo::default(), None) }.unwrap();
+    }
+    assert_eq!(std::sync::Arc::strong_count(&device), 1, "the dropped renderer still holds the device");
+    drop(device);
+    log.messages()
+}
+
+/// A frame's renderer leaves nothing alive: no message at all, the leak report at device
+/// destruction included; and the same shutdown with one fence left alive does report it
+/// (the check above is not vacuous: the object tracker is on and its report reaches the log).
 #[test]
 fn frame_shuts_down_clean() {
-    let gpu = Gpu::new();
-    let frame = gpu.render(
-        &Settings { stats: true, counters: true, capture: true, ..Default::default() },
-        &builtin::default_scene(),
-        96,
-        64,
+    let msgs = frame_then_shutdown(false);
+    assert!(
+        msgs.is_empty(),
+        "the frame's shutdown reported:\n{}",
+        msgs.iter().map(|m| format!("{m}\n")).collect::<String>()
     );
-    assert_eq!(frame.image.dimensions(), (96, 64));
-    gpu.finish();
+    let msgs = frame_then_shutdown(true);
+    assert!(
+        msgs.iter().any(|m| m.text.contains("VkFence") || m.text.contains("OBJECT_TYPE_FENCE")),
+        "the leaked fence was not reported at shutdown: {msgs:?}"
+    );
+    assert!(
+        msgs.iter().all(|m| m.text.contains("VkFence") || m.text.contains("OBJECT_TYPE_FENCE")),
+        "the shutdown reported more than the leaked fence: {msgs:?}"
+    );
 }
 
 fn injected() -> ValidationMessage {
