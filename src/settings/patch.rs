@@ -162,8 +162,11 @@ impl<'de> Deserialize<'de> for SizeChoice {
 /// doc comment the `--help` line of its flag (the key with `-` for `_`; clap's `Args`
 /// derive, flattened into `render`, `demo`, `bench` and `profile`), its parser the
 /// command line's, with the ranges of [`limits`]. `background` is the one field without
-/// a flag (`#[arg(skip)]`). A new setting is a field here, its line in [`validate`] and
-/// [`apply`], its overlay control, and its row in the surfaces test of `src/app/overlay/ui.rs`.
+/// a flag (`#[arg(skip)]`). A new setting is: its field in [`Settings`] (`src/settings.rs`),
+/// its field here (help, parser, limits), its line in [`validate`] and [`apply`], its overlay
+/// control (`src/app/overlay/ui.rs`) and row in `src/app/overlay/surfaces.rs` (the test that
+/// every field has a flag, a key and a control, or a reason), its README flags-table row,
+/// and its use.
 ///
 /// [`validate`]: SettingsPatch::validate
 /// [`apply`]: SettingsPatch::apply
