@@ -1,7 +1,8 @@
 //! The `vkdefer` command line: one file per subcommand ([`render`], [`demo`], [`bench`],
-//! [`profile`], [`devices`]) and the arguments they share ([`args`]). This is the only
-//! layer that knows clap: settings enums are parsed through [`vkdefer::settings::Choice`]
-//! ([`args::choice`]), and errors become `anyhow` here, at the binary's edge.
+//! [`profile`], [`devices`]) and the arguments they share ([`args`]). The settings flags are
+//! not declared here: [`vkdefer::settings::SettingsPatch`] derives them (help, parsers and
+//! limits beside its fields), flattened into `render`, `demo`, `bench` and `profile`. Errors
+//! become `anyhow` here, at the binary's edge.
 
 pub(crate) mod args;
 pub(crate) mod bench;
@@ -57,6 +58,12 @@ enum Command {
     /// Render every glTF model of a folder in the Khronos sample layout on the default stage,
     /// each beside its reference screenshot, into one labelled contact sheet (PNG).
     Gallery(gallery::GalleryArgs),
+}
+
+/// The command tree: every subcommand with its flags, as `--help` shows them.
+#[cfg(test)]
+pub(crate) fn command() -> clap::Command {
+    <Cli as clap::CommandFactory>::command()
 }
 
 /// Parses the command line, runs the subcommand and exits with 1 (after printing the error
