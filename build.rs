@@ -21,7 +21,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 /// G-buffer presets; the Rust side lists the same names in `render::gbuffer`.
-const GBUFFER_PRESETS: &[&str] = &["compact", "wide", "report"];
+const GBUFFER_PRESETS: &[&str] = &["compact", "standard", "wide", "report"];
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());

@@ -98,20 +98,27 @@ choice_str!(RendererKind);
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Preset {
-    /// albedo+spec RGBA8 sRGB, octahedral normal + shininess A2B10G10R10; position from depth (64 bits).
+    /// Base colour × occlusion + metallic RGBA8 sRGB, octahedral normal + roughness + specular
+    /// A2B10G10R10; position from depth (64 bits).
     Compact,
-    /// position RGBA16F, normal+shininess RGBA16F, albedo+spec RGBA8 sRGB (160 bits).
+    /// Base colour + metallic RGBA8 sRGB, octahedral normal + roughness A2B10G10R10, occlusion +
+    /// specular RG8; position from depth (80 bits).
+    Standard,
+    /// Position + occlusion RGBA16F, octahedral normal + roughness + specular RGBA16F, base
+    /// colour + metallic RGBA8 sRGB (160 bits).
     Wide,
-    /// The original report: position, colour, normal, specular, tangent, binormal, normal map, all RGBA32F (896 bits).
+    /// The original report's layout: position, base colour, normal, metallic/roughness/occlusion/
+    /// specular, tangent, binormal, normal map, all RGBA32F (896 bits).
     Report,
 }
 
 impl Preset {
-    pub const ALL: [Preset; 3] = [Preset::Compact, Preset::Wide, Preset::Report];
+    pub const ALL: [Preset; 4] = [Preset::Compact, Preset::Standard, Preset::Wide, Preset::Report];
 
     pub fn name(self) -> &'static str {
         match self {
             Preset::Compact => "compact",
+            Preset::Standard => "standard",
             Preset::Wide => "wide",
             Preset::Report => "report",
         }
@@ -126,11 +133,16 @@ impl Choice for Preset {
     fn help(self) -> &'static str {
         match self {
             Preset::Compact => {
-                "albedo+spec RGBA8 sRGB, octahedral normal + shininess A2B10G10R10; position from depth (64 bits)"
+                "base colour x occlusion + metallic RGBA8 sRGB, octahedral normal + roughness + specular A2B10G10R10; position from depth (64 bits)"
             }
-            Preset::Wide => "position RGBA16F, normal+shininess RGBA16F, albedo+spec RGBA8 sRGB (160 bits)",
+            Preset::Standard => {
+                "base colour + metallic RGBA8 sRGB, octahedral normal + roughness A2B10G10R10, occlusion + specular RG8; position from depth (80 bits)"
+            }
+            Preset::Wide => {
+                "position + occlusion RGBA16F, octahedral normal + roughness + specular RGBA16F, base colour + metallic RGBA8 sRGB (160 bits)"
+            }
             Preset::Report => {
-                "The original report: position, colour, normal, specular, tangent, binormal, normal map, all RGBA32F (896 bits)"
+                "The original report's layout: position, base colour, normal, metallic/roughness/occlusion/specular, tangent, binormal, normal map, all RGBA32F (896 bits)"
             }
         }
     }
@@ -192,10 +204,12 @@ pub enum DebugView {
     /// The lit, tonemapped image.
     #[default]
     Final = 0,
+    /// Base colour.
     Albedo = 1,
     /// View-space normal × 0.5 + 0.5.
     Normal = 2,
-    Specular = 3,
+    /// Metallic (red), roughness (green) and occlusion (blue) of the material.
+    Material = 3,
     /// Linear view distance: white at the eye, black at 30 units.
     Depth = 4,
     /// View-space position reconstructed from the G-buffer: 0.05 per unit around 0.5.
@@ -227,7 +241,7 @@ impl DebugView {
         DebugView::Final,
         DebugView::Albedo,
         DebugView::Normal,
-        DebugView::Specular,
+        DebugView::Material,
         DebugView::Depth,
         DebugView::Position,
         DebugView::Accumulation,
@@ -244,7 +258,7 @@ impl DebugView {
     pub fn shows_gbuffer(self) -> bool {
         matches!(
             self,
-            DebugView::Albedo | DebugView::Normal | DebugView::Specular | DebugView::Depth | DebugView::Position
+            DebugView::Albedo | DebugView::Normal | DebugView::Material | DebugView::Depth | DebugView::Position
         )
     }
 
@@ -292,7 +306,7 @@ impl Choice for DebugView {
             DebugView::Final => "final",
             DebugView::Albedo => "albedo",
             DebugView::Normal => "normal",
-            DebugView::Specular => "specular",
+            DebugView::Material => "material",
             DebugView::Depth => "depth",
             DebugView::Position => "position",
             DebugView::Accumulation => "accumulation",
@@ -308,7 +322,8 @@ impl Choice for DebugView {
     fn help(self) -> &'static str {
         match self {
             DebugView::Final => "The lit, tonemapped image",
-            DebugView::Albedo | DebugView::Specular => "",
+            DebugView::Albedo => "Base colour",
+            DebugView::Material => "Metallic (red), roughness (green) and occlusion (blue)",
             DebugView::Normal => "View-space normal × 0.5 + 0.5",
             DebugView::Depth => "Linear view distance: white at the eye, black at 30 units",
             DebugView::Position => "View-space position reconstructed from the G-buffer: 0.05 per unit around 0.5",
@@ -739,7 +754,7 @@ mod tests {
     #[test]
     fn debug_views_say_what_they_draw_and_need() {
         use DebugView as V;
-        let g = [V::Albedo, V::Normal, V::Specular, V::Depth, V::Position];
+        let g = [V::Albedo, V::Normal, V::Material, V::Depth, V::Position];
         let replaces = [V::Ao, V::Complex, V::ShadowCascades, V::ShadowAtlas];
         for v in DebugView::ALL {
             assert_eq!(v.shows_gbuffer(), g.contains(&v), "{v:?}");
@@ -836,7 +851,7 @@ mod tests {
         let l = distinct::<LightVolumes>(&[]);
         assert!(l[0].contains("stencil") && l[1].contains("Front-face") && l[3].contains("rectangle"), "{l:?}");
         assert!(l[4].contains("list"), "{l:?}");
-        let d = distinct::<DebugView>(&[V::Albedo, V::Specular]);
+        let d = distinct::<DebugView>(&[V::Albedo, V::Material]);
         assert!(d[0].contains("tonemapped") && d.iter().any(|h| h.contains("needs shadows on")), "{d:?}");
         assert_eq!(distinct::<Antialias>(&[Antialias::None]), ["FXAA in a post pass over the tonemapped image"]);
         let m = distinct::<MsaaShading>(&[]);

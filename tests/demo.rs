@@ -170,7 +170,7 @@ fn demo_survives_resizes_and_matches_headless_renders() {
     assert!(frac < 0.002, "screenshot vs headless: max diff {max}, {:.3}% pixels > 1/255", frac * 100.0);
 
     // Each G-buffer debug view (decoded on the GPU) equals the CPU-decoded dump.
-    for v in ["albedo", "normal", "specular", "depth", "position"] {
+    for v in ["albedo", "normal", "material", "depth", "position"] {
         let (max, frac) = compare(&load(&views.join(format!("{v}.png"))), &load(&dump.join(format!("{v}.png"))), 2);
         assert!(frac < 0.002 && max <= 8, "view {v}: max diff {max}, {:.3}% pixels > 2/255", frac * 100.0);
     }

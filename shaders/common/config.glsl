@@ -18,4 +18,6 @@ layout(constant_id = 5) const bool CFG_COUNTERS = false;
 // The shadow atlas's compare sampler filters LINEAR (each tap a 2x2 bilinear comparison);
 // NEAREST where the device cannot filter D32_SFLOAT (lavapipe): `ShadowAtlas::linear`.
 layout(constant_id = 6) const bool CFG_SHADOW_LINEAR = false;
+// An environment map lights the scene (ibl.glsl); false: the flat ambient radiance.
+layout(constant_id = 7) const bool CFG_IBL = false;
 #endif

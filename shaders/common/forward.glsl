@@ -7,6 +7,7 @@
 #include "material.glsl"
 #include "lights.glsl"
 #include "shadows.glsl"
+#include "ibl.glsl"
 #ifdef LIGHT_LISTS
 #include "clusters.glsl"
 #include "list_meter.glsl"
@@ -18,13 +19,15 @@ vec3 forward_shade(vec3 position, vec3 normal, vec4 tangent, MaterialSample m) {
     Surface s;
     s.position = position;
     s.normal = normalize(mat3(t, b, n) * m.normal_ts);
-    s.albedo = m.albedo;
+    s.base_color = m.base_color;
+    s.metallic = m.metallic;
+    s.roughness = m.roughness;
+    s.occlusion = m.occlusion;
     s.specular = m.specular;
-    s.shininess = m.shininess;
-    vec3 c = ambient_term(s, frame.ambient.rgb);
+    vec3 c = ambient_light(s) + m.emissive; // ibl.glsl
     if (frame.sun_color.w > 0.0) {
         vec3 l = normalize(frame.sun_dir.xyz);
-        c += blinn_phong(s, l, frame.sun_color.rgb) * sun_shadow(s.position, s.normal, l); // shadows.glsl
+        c += surface_light(s, l, frame.sun_color.rgb) * sun_shadow(s.position, s.normal, l); // shadows.glsl
     }
 #ifdef LIGHT_LISTS
     uvec2 list = cluster_list(gl_FragCoord.xy, position.z);

@@ -10,6 +10,8 @@ layout(set = 0, binding = 0, std140) uniform Frame {
     vec4 sun_color;    // rgb: radiance; w > 0 when a directional light exists
     vec4 viewport;     // xy: size in pixels, zw: 1 / size
     uvec4 msaa;        // x: samples per pixel of the multisampled attachments (1: none)
+    vec4 env_sh[9];    // the environment's irradiance / pi as SH9 (ibl.glsl), world space
+    vec4 env_params;   // x: mips of the prefiltered cube - 1, y: intensity
 } frame;
 
 // View-space position from a reverse-Z depth value and the pixel centre.

@@ -7,7 +7,7 @@
 #ifndef GBUFFER_GLSL
 #define GBUFFER_GLSL
 #include "config.glsl"
-#include "lighting.glsl"
+#include "brdf.glsl"
 
 // Everything the geometry pass knows about a visible surface.
 struct GeometrySample {
@@ -16,9 +16,11 @@ struct GeometrySample {
     vec3 tangent;    // view space, unit
     vec3 bitangent;  // view space, unit
     vec3 normal_map; // tangent-space normal, unit ((0,0,1) when the material has none)
-    vec3 albedo;
-    vec3 specular;
-    float shininess;
+    vec3 base_color;
+    float metallic;
+    float roughness;
+    float occlusion;
+    float specular;
 };
 
 vec3 perturbed_normal(vec3 n, vec3 t, vec3 b, vec3 nm) {
@@ -42,23 +44,31 @@ vec3 oct_decode(vec2 e) {
     return normalize(n);
 }
 
-// Shininess 1..2048 on a log scale in [0,1].
-float shininess_encode(float s) { return clamp(log2(max(s, 1.0)) / 11.0, 0.0, 1.0); }
-float shininess_decode(float e) { return exp2(e * 11.0); }
-
 #if defined(GBUFFER_COMPACT)
-// 0: R8G8B8A8_SRGB        albedo.rgb, specular intensity (grey)
-// 1: A2B10G10R10_UNORM    octahedral normal.xy, log shininess, unused
+// 64 bits. Occlusion is multiplied into the base colour (it then darkens direct light in
+// creases too); the dielectric specular factor keeps 2 bits (0, 1/3, 2/3, 1: 0 and the
+// default 1 exactly).
+// 0: R8G8B8A8_SRGB        base colour x occlusion, metallic
+// 1: A2B10G10R10_UNORM    octahedral normal.xy, roughness, specular
 #define GBUFFER_TARGETS 2
 #define GBUFFER_POSITION_FROM_DEPTH
+#elif defined(GBUFFER_STANDARD)
+// 80 bits, in the manner of UE4's GBufferA-C.
+// 0: R8G8B8A8_SRGB        base colour, metallic
+// 1: A2B10G10R10_UNORM    octahedral normal.xy, roughness, unused
+// 2: R8G8_UNORM           occlusion, specular
+#define GBUFFER_TARGETS 3
+#define GBUFFER_POSITION_FROM_DEPTH
 #elif defined(GBUFFER_WIDE)
-// 0: R16G16B16A16_SFLOAT  view position.xyz
-// 1: R16G16B16A16_SFLOAT  normal.xyz, shininess
-// 2: R8G8B8A8_SRGB        albedo.rgb, specular intensity
+// 160 bits, half floats.
+// 0: R16G16B16A16_SFLOAT  view position.xyz, occlusion
+// 1: R16G16B16A16_SFLOAT  octahedral normal.xy, roughness, specular
+// 2: R8G8B8A8_SRGB        base colour, metallic
 #define GBUFFER_TARGETS 3
 #elif defined(GBUFFER_REPORT)
 // The original report's prototype: seven RGBA32F targets; normal mapping in the lighting pass.
-// 0 position, 1 colour, 2 normal (w: shininess), 3 specular, 4 tangent, 5 binormal, 6 normal map
+// 0 position, 1 base colour, 2 geometric normal, 3 metallic/roughness/occlusion/specular,
+// 4 tangent, 5 binormal, 6 normal map
 #define GBUFFER_TARGETS 7
 #else
 #error "no GBUFFER_<PRESET> defined"
@@ -67,7 +77,7 @@ float shininess_decode(float e) { return exp2(e * 11.0); }
 // The view-space normal stored in the preset's normal target (`Preset::normal_target`),
 // from a sampled texel (the report preset's geometric normal, before normal mapping).
 vec3 gbuffer_normal_texel(vec4 t) {
-#if defined(GBUFFER_COMPACT)
+#if !defined(GBUFFER_REPORT)
     return oct_decode(t.xy);
 #else
     return normalize(t.xyz);
@@ -75,43 +85,42 @@ vec3 gbuffer_normal_texel(vec4 t) {
 }
 
 #ifdef GBUFFER_WRITE
-#if defined(GBUFFER_COMPACT)
 layout(location = 0) out vec4 gb0;
 layout(location = 1) out vec4 gb1;
-void gbuffer_write(GeometrySample g) {
-    vec3 n = perturbed_normal(g.normal, g.tangent, g.bitangent, g.normal_map);
-    float spec = dot(g.specular, vec3(1.0 / 3.0));
-    gb0 = vec4(g.albedo, spec);
-    gb1 = vec4(oct_encode(n), shininess_encode(g.shininess), 0.0);
-}
-#elif defined(GBUFFER_WIDE)
-layout(location = 0) out vec4 gb0;
-layout(location = 1) out vec4 gb1;
+#if GBUFFER_TARGETS > 2
 layout(location = 2) out vec4 gb2;
-void gbuffer_write(GeometrySample g) {
-    vec3 n = perturbed_normal(g.normal, g.tangent, g.bitangent, g.normal_map);
-    gb0 = vec4(g.position, 1.0);
-    gb1 = vec4(n, g.shininess);
-    gb2 = vec4(g.albedo, dot(g.specular, vec3(1.0 / 3.0)));
-}
-#elif defined(GBUFFER_REPORT)
-layout(location = 0) out vec4 gb0;
-layout(location = 1) out vec4 gb1;
-layout(location = 2) out vec4 gb2;
+#endif
+#if GBUFFER_TARGETS > 3
 layout(location = 3) out vec4 gb3;
 layout(location = 4) out vec4 gb4;
 layout(location = 5) out vec4 gb5;
 layout(location = 6) out vec4 gb6;
+#endif
 void gbuffer_write(GeometrySample g) {
+#if defined(GBUFFER_REPORT)
     gb0 = vec4(g.position, 1.0);
-    gb1 = vec4(g.albedo, 1.0);
-    gb2 = vec4(g.normal, g.shininess);
-    gb3 = vec4(g.specular, 1.0);
+    gb1 = vec4(g.base_color, 1.0);
+    gb2 = vec4(g.normal, 0.0);
+    gb3 = vec4(g.metallic, g.roughness, g.occlusion, g.specular);
     gb4 = vec4(g.tangent, 0.0);
     gb5 = vec4(g.bitangent, 0.0);
     gb6 = vec4(g.normal_map, 0.0);
-}
+#else
+    vec3 n = perturbed_normal(g.normal, g.tangent, g.bitangent, g.normal_map);
+#if defined(GBUFFER_COMPACT)
+    gb0 = vec4(g.base_color * g.occlusion, g.metallic);
+    gb1 = vec4(oct_encode(n), g.roughness, g.specular);
+#elif defined(GBUFFER_STANDARD)
+    gb0 = vec4(g.base_color, g.metallic);
+    gb1 = vec4(oct_encode(n), g.roughness, 0.0);
+    gb2 = vec4(g.occlusion, g.specular, 0.0, 0.0);
+#elif defined(GBUFFER_WIDE)
+    gb0 = vec4(g.position, g.occlusion);
+    gb1 = vec4(oct_encode(n), g.roughness, g.specular);
+    gb2 = vec4(g.base_color, g.metallic);
 #endif
+#endif
+}
 #endif // GBUFFER_WRITE
 
 #ifdef GBUFFER_READ
@@ -215,25 +224,42 @@ Surface gbuffer_read(vec2 frag_coord) {
     vec4 b = GB_LOAD(gb_in1);
     s.position = view_position_from_depth(frag_coord, gbuffer_depth());
     s.normal = oct_decode(b.xy);
-    s.albedo = a.rgb;
-    s.specular = vec3(a.a);
-    s.shininess = shininess_decode(b.z);
+    s.base_color = a.rgb;
+    s.metallic = a.a;
+    s.roughness = b.z;
+    s.occlusion = 1.0;
+    s.specular = b.w;
+#elif defined(GBUFFER_STANDARD)
+    vec4 a = GB_LOAD(gb_in0);
+    vec4 b = GB_LOAD(gb_in1);
+    vec4 c = GB_LOAD(gb_in2);
+    s.position = view_position_from_depth(frag_coord, gbuffer_depth());
+    s.normal = oct_decode(b.xy);
+    s.base_color = a.rgb;
+    s.metallic = a.a;
+    s.roughness = b.z;
+    s.occlusion = c.r;
+    s.specular = c.g;
 #elif defined(GBUFFER_WIDE)
     vec4 p = GB_LOAD(gb_in0);
     vec4 n = GB_LOAD(gb_in1);
     vec4 c = GB_LOAD(gb_in2);
     s.position = p.xyz;
-    s.normal = normalize(n.xyz);
-    s.albedo = c.rgb;
-    s.specular = vec3(c.a);
-    s.shininess = n.w;
+    s.normal = oct_decode(n.xy);
+    s.base_color = c.rgb;
+    s.metallic = c.a;
+    s.roughness = n.z;
+    s.occlusion = p.w;
+    s.specular = n.w;
 #elif defined(GBUFFER_REPORT)
-    vec4 n = GB_LOAD(gb_in2);
+    vec4 m = GB_LOAD(gb_in3);
     s.position = GB_LOAD(gb_in0).xyz;
-    s.albedo = GB_LOAD(gb_in1).rgb;
-    s.specular = GB_LOAD(gb_in3).rgb;
-    s.shininess = n.w;
-    s.normal = perturbed_normal(normalize(n.xyz), normalize(GB_LOAD(gb_in4).xyz),
+    s.base_color = GB_LOAD(gb_in1).rgb;
+    s.metallic = m.x;
+    s.roughness = m.y;
+    s.occlusion = m.z;
+    s.specular = m.w;
+    s.normal = perturbed_normal(normalize(GB_LOAD(gb_in2).xyz), normalize(GB_LOAD(gb_in4).xyz),
                                 normalize(GB_LOAD(gb_in5).xyz), normalize(GB_LOAD(gb_in6).xyz));
 #endif
     return s;

@@ -2,7 +2,7 @@
 // contribution of one light to a surface. Mirrors `render::frame::GpuLight`.
 #ifndef LIGHTS_GLSL
 #define LIGHTS_GLSL
-#include "lighting.glsl"
+#include "brdf.glsl"
 #include "shadows.glsl"
 
 #define LIGHT_POINT 1.0
@@ -127,7 +127,7 @@ vec3 point_contribution(Surface s, GpuLight l) {
         return vec3(0.0);
     }
     att *= point_shadow(l.spot.y, -to_light, s.position, s.normal, L); // shadows.glsl
-    return blinn_phong(s, L, l.radiance_type.rgb * att);
+    return surface_light(s, L, l.radiance_type.rgb * att);
 }
 
 // The same for spot light `l`; zero outside its range and cone.
@@ -138,7 +138,7 @@ vec3 spot_contribution(Surface s, GpuLight l) {
     if (!local_falloff(s, l, to_light, L, att) || !spot_cone(s, l, L, radiance, att)) {
         return vec3(0.0);
     }
-    return blinn_phong(s, L, radiance * att);
+    return surface_light(s, L, radiance * att);
 }
 
 // Radiance of light `l` of any kind arriving at `s`, shaded with the one BRDF (one call of
@@ -163,6 +163,6 @@ vec3 light_contribution(Surface s, GpuLight l) {
         }
         radiance *= att;
     }
-    return blinn_phong(s, L, radiance);
+    return surface_light(s, L, radiance);
 }
 #endif

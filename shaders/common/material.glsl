@@ -4,15 +4,20 @@
 #define MATERIAL_GLSL
 #include "draw.glsl"
 
-layout(set = 1, binding = 0) uniform sampler2D albedo_map;   // sRGB: sampled linear
-layout(set = 1, binding = 1) uniform sampler2D specular_map; // linear, multiplies Ks
-layout(set = 1, binding = 2) uniform sampler2D normal_map;   // tangent space, 128 = 0, green up
-layout(set = 1, binding = 3) uniform sampler2D alpha_map;    // alpha: cut-out below 0.5
+layout(set = 1, binding = 0) uniform sampler2D albedo_map;    // base colour, sRGB: sampled linear
+layout(set = 1, binding = 1) uniform sampler2D metal_rough_map; // linear: G roughness, B metallic
+layout(set = 1, binding = 2) uniform sampler2D normal_map;    // tangent space, 128 = 0, green up
+layout(set = 1, binding = 3) uniform sampler2D alpha_map;     // alpha: cut-out below 0.5
+layout(set = 1, binding = 4) uniform sampler2D occlusion_map; // linear: R ambient occlusion
+layout(set = 1, binding = 5) uniform sampler2D emissive_map;  // sRGB: sampled linear
 
 struct MaterialSample {
-    vec3 albedo;
-    vec3 specular;
-    float shininess;
+    vec3 base_color;
+    float metallic;
+    float roughness;
+    float occlusion;
+    float specular;
+    vec3 emissive;
     vec3 normal_ts; // unit tangent-space normal
     float alpha;    // the albedo map's alpha where MAP_BLEND_ALPHA, else 1 (translucent draws)
 };
@@ -21,30 +26,44 @@ struct MaterialSample {
 // are not sampled at all (sampling costs, on CPU devices most of all).
 #define MAP_ALPHA 1u
 #define MAP_ALBEDO 2u
-#define MAP_SPECULAR 4u
+#define MAP_METAL_ROUGH 4u
 #define MAP_NORMAL 8u
-#define MAP_BLEND_ALPHA 16u
-#define MAP_UNLIT 32u // not a map: the translucency subpass shows the albedo unlit
+#define MAP_OCCLUSION 16u
+#define MAP_EMISSIVE 32u
+// From 64 up, bits of the translucency subpass's draws only.
+#define MAP_BLEND_ALPHA 64u
+#define MAP_UNLIT 128u // not a map: the translucency subpass shows the albedo unlit
 MaterialSample sample_material(vec2 uv) {
     uint maps = uint(draw.albedo.w + 0.5);
     if ((maps & MAP_ALPHA) != 0u && texture(alpha_map, uv).a < 0.5) {
         discard;
     }
     MaterialSample m;
-    m.albedo = draw.albedo.rgb;
+    m.base_color = draw.albedo.rgb;
     m.alpha = 1.0;
     if ((maps & MAP_ALBEDO) != 0u) {
         vec4 c = texture(albedo_map, uv);
-        m.albedo *= c.rgb;
+        m.base_color *= c.rgb;
         if ((maps & MAP_BLEND_ALPHA) != 0u) {
             m.alpha = c.a;
         }
     }
-    m.specular = draw.specular.rgb;
-    if ((maps & MAP_SPECULAR) != 0u) {
-        m.specular *= texture(specular_map, uv).rgb;
+    m.metallic = draw.material.x;
+    m.roughness = draw.material.y;
+    if ((maps & MAP_METAL_ROUGH) != 0u) {
+        vec4 t = texture(metal_rough_map, uv);
+        m.roughness *= t.g;
+        m.metallic *= t.b;
     }
-    m.shininess = draw.specular.a;
+    m.specular = draw.material.z;
+    m.occlusion = 1.0;
+    if ((maps & MAP_OCCLUSION) != 0u) {
+        m.occlusion = 1.0 + draw.material.w * (texture(occlusion_map, uv).r - 1.0);
+    }
+    m.emissive = draw.emissive.rgb;
+    if ((maps & MAP_EMISSIVE) != 0u) {
+        m.emissive *= texture(emissive_map, uv).rgb;
+    }
     m.normal_ts = vec3(0.0, 0.0, 1.0);
     if ((maps & MAP_NORMAL) != 0u) {
         // 8-bit normal maps: 128 is zero (so the flat 128,128,255 is exactly +Z), 255 is +1.

@@ -17,6 +17,6 @@ void main() {
     vec3 n = gl_FrontFacing ? v_normal : -v_normal;
     // Unlit materials (glTF KHR_materials_unlit) show their colour, whatever the lights.
     bool unlit = (uint(draw.albedo.w + 0.5) & MAP_UNLIT) != 0u;
-    vec3 c = unlit ? m.albedo : forward_shade(v_position, n, v_tangent, m);
+    vec3 c = unlit ? m.base_color : forward_shade(v_position, n, v_tangent, m);
     out_accum = vec4(c, draw.params.x * m.alpha);
 }

@@ -27,9 +27,11 @@ void main() {
 #endif
     tangent_frame(v_normal, v_tangent, g.normal, g.tangent, g.bitangent);
     g.normal_map = m.normal_ts;
-    g.albedo = m.albedo;
+    g.base_color = m.base_color;
+    g.metallic = m.metallic;
+    g.roughness = m.roughness;
+    g.occlusion = m.occlusion;
     g.specular = m.specular;
-    g.shininess = m.shininess;
     gbuffer_write(g);
 #ifdef MSAA
     sample_depth = gl_FragCoord.z;

@@ -50,7 +50,7 @@ void main() {
     if (dbg.view == VIEW_SHADOW_CASCADES) {
         // The sun's cascade holding the pixel (the one sun_shadow() starts from), tinted
         // over the grey-scale albedo; grey beyond the last cascade or without a sun shadow.
-        float grey = 0.3 + 0.7 * dot(s.albedo, vec3(0.2126, 0.7152, 0.0722));
+        float grey = 0.3 + 0.7 * dot(s.base_color, vec3(0.2126, 0.7152, 0.0722));
         vec3 tint = vec3(0.6);
         for (int i = 0; i < int(shadows.params.x); ++i) {
             if (-s.position.z < shadows.splits[i]) {
@@ -60,10 +60,10 @@ void main() {
         }
         c = tint * grey;
     } else if (dbg.view == VIEW_ALBEDO) {
-        out_accum = vec4(s.albedo, 1.0); // colours: shown as colours (the output encodes sRGB)
+        out_accum = vec4(s.base_color, 1.0); // colours: shown as colours (the output encodes sRGB)
         return;
     } else if (dbg.view == VIEW_SPECULAR) {
-        out_accum = vec4(s.specular, 1.0);
+        out_accum = vec4(s.metallic, s.roughness, s.occlusion, 1.0); // linear values, shown as colours
         return;
     } else if (dbg.view == VIEW_NORMAL) {
         c = s.normal * 0.5 + 0.5;
@@ -78,7 +78,7 @@ void main() {
 #ifdef PER_SAMPLE
         c = vec3(1.0, 0.15, 0.1);
 #else
-        c = vec3(0.15 + 0.35 * dot(s.albedo, vec3(0.2126, 0.7152, 0.0722)));
+        c = vec3(0.15 + 0.35 * dot(s.base_color, vec3(0.2126, 0.7152, 0.0722)));
 #endif
     } else if (dbg.view == VIEW_POSITION) {
         // View-space position: 0.05 per unit, the eye at 0.5.

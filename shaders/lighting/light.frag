@@ -13,7 +13,7 @@ layout(location = 0) out vec4 out_accum;
 // The kind of light the pipeline draws (`passes::lighting::rates::Kind`): 1 point, 2 spot,
 // 3 directional. Each draw holds lights of one kind, so the other kinds' code is compiled
 // out (lavapipe would run it under masks for every light); 0 tests the light's own type.
-layout(constant_id = 7) const int LIGHT_KIND = 0;
+layout(constant_id = 8) const int LIGHT_KIND = 0;
 
 vec3 contribution(Surface s, GpuLight l) {
     if (LIGHT_KIND == 1) {
@@ -21,7 +21,7 @@ vec3 contribution(Surface s, GpuLight l) {
     } else if (LIGHT_KIND == 2) {
         return spot_contribution(s, l);
     } else if (LIGHT_KIND == 3) {
-        return blinn_phong(s, -l.direction_cos_outer.xyz, l.radiance_type.rgb);
+        return surface_light(s, -l.direction_cos_outer.xyz, l.radiance_type.rgb);
     }
     return light_contribution(s, l);
 }

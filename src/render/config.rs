@@ -14,7 +14,7 @@ use super::Settings;
 
 /// The `constant_id` of the per-pipeline light kind of `lighting/light.frag`, the first after
 /// the frame's constants.
-pub const LIGHT_KIND_ID: usize = 7;
+pub const LIGHT_KIND_ID: usize = 8;
 
 /// What the shaders are specialised by (see the module note).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -36,10 +36,18 @@ pub struct ShaderConfig {
     /// The shadow atlas's compare sampler filters LINEAR (each tap a 2x2 bilinear
     /// comparison); NEAREST where the device cannot filter its depth format (lavapipe).
     pub shadow_linear: bool,
+    /// An environment map lights the scene (`CFG_IBL`).
+    pub ibl: bool,
 }
 
 impl ShaderConfig {
-    pub fn new(settings: &Settings, plan: &Plan, atlas: Option<&AtlasLayout>, shadow_linear: bool) -> ShaderConfig {
+    pub fn new(
+        settings: &Settings,
+        plan: &Plan,
+        atlas: Option<&AtlasLayout>,
+        shadow_linear: bool,
+        ibl: bool,
+    ) -> ShaderConfig {
         ShaderConfig {
             words: [0; LIGHT_KIND_ID],
             sun_cascades: atlas.map_or(0, |a| a.cascades),
@@ -49,6 +57,7 @@ impl ShaderConfig {
             msaa_samples: settings.msaa.max(1),
             counters: settings.counters,
             shadow_linear: atlas.is_some() && shadow_linear,
+            ibl,
         }
         .sealed()
     }
@@ -84,6 +93,7 @@ impl ShaderConfig {
             self.msaa_samples,
             self.counters as u32,
             self.shadow_linear as u32,
+            self.ibl as u32,
         ]
     }
 }

@@ -14,8 +14,10 @@ use glam::{Vec3, Vec4};
 pub struct DecodedSurface {
     pub position: Vec3,
     pub normal: Vec3,
+    /// Base colour.
     pub albedo: Vec3,
-    pub specular: Vec3,
+    /// Metallic, roughness, occlusion.
+    pub material: Vec3,
 }
 
 fn f16(bits: u16) -> f32 {
@@ -48,6 +50,7 @@ pub fn texel(c: &Capture, x: u32, y: u32) -> Option<Vec4> {
             let u = |shift: u32, bits: u32| ((p >> shift) & ((1 << bits) - 1)) as f32 / ((1 << bits) - 1) as f32;
             Vec4::new(u(0, 10), u(10, 10), u(20, 10), u(30, 2))
         }
+        vk::Format::R8G8_UNORM => Vec4::new(t[0] as f32 / 255.0, t[1] as f32 / 255.0, 0.0, 1.0),
         vk::Format::R16G16_UNORM => Vec4::new(u16s(0) as f32 / 65535.0, u16s(1) as f32 / 65535.0, 0.0, 1.0),
         vk::Format::R16G16_SNORM => {
             Vec4::new(snorm(u16s(0) as i16 as f32, 32767.0), snorm(u16s(1) as i16 as f32, 32767.0), 0.0, 1.0)
@@ -82,25 +85,37 @@ pub fn decode_pixel(frame: &RenderedFrame, preset: Preset, camera: &Camera, x: u
     let (w, h) = (depth.width, depth.height);
     let get = |name: &str| frame.capture(&format!("gbuffer.{name}"));
     let get = |name: &str| get(name).and_then(|c| texel(c, x, y));
+    let from_depth = || {
+        let inv = camera.projection(w as f32 / h as f32).inverse();
+        let ndc = Vec3::new((x as f32 + 0.5) / w as f32 * 2.0 - 1.0, (y as f32 + 0.5) / h as f32 * 2.0 - 1.0, d);
+        inv.project_point3(ndc)
+    };
     match preset {
         Preset::Compact => {
-            let (a, n) = (get("albedo_spec")?, get("normal_shininess")?);
-            let inv = camera.projection(w as f32 / h as f32).inverse();
-            let ndc = Vec3::new((x as f32 + 0.5) / w as f32 * 2.0 - 1.0, (y as f32 + 0.5) / h as f32 * 2.0 - 1.0, d);
+            let (a, n) = (get("base_metallic")?, get("normal_roughness")?);
             Some(DecodedSurface {
-                position: inv.project_point3(ndc),
+                position: from_depth(),
                 normal: oct_decode(n.x, n.y),
                 albedo: a.truncate(),
-                specular: Vec3::splat(a.w),
+                material: Vec3::new(a.w, n.z, 1.0),
+            })
+        }
+        Preset::Standard => {
+            let (a, n, o) = (get("base_metallic")?, get("normal_roughness")?, get("occlusion_specular")?);
+            Some(DecodedSurface {
+                position: from_depth(),
+                normal: oct_decode(n.x, n.y),
+                albedo: a.truncate(),
+                material: Vec3::new(a.w, n.z, o.x),
             })
         }
         Preset::Wide => {
-            let (p, n, a) = (get("position")?, get("normal_shininess")?, get("albedo_spec")?);
+            let (p, n, a) = (get("position_occlusion")?, get("normal_roughness")?, get("base_metallic")?);
             Some(DecodedSurface {
                 position: p.truncate(),
-                normal: n.truncate().normalize(),
+                normal: oct_decode(n.x, n.y),
                 albedo: a.truncate(),
-                specular: Vec3::splat(a.w),
+                material: Vec3::new(a.w, n.z, p.w),
             })
         }
         Preset::Report => {
@@ -115,7 +130,7 @@ pub fn decode_pixel(frame: &RenderedFrame, preset: Preset, camera: &Camera, x: u
                 position: v("position")?,
                 normal: (t * nm.x + b * nm.y + n * nm.z).normalize(),
                 albedo: v("colour")?,
-                specular: v("specular")?,
+                material: v("material")?,
             })
         }
     }
@@ -125,7 +140,7 @@ pub fn decode_pixel(frame: &RenderedFrame, preset: Preset, camera: &Camera, x: u
 pub fn view_value(view: DebugView, s: &DecodedSurface) -> Vec3 {
     match view {
         DebugView::Albedo => s.albedo.map(linear_to_srgb),
-        DebugView::Specular => s.specular.map(linear_to_srgb),
+        DebugView::Material => s.material.map(linear_to_srgb),
         DebugView::Normal => s.normal * 0.5 + 0.5,
         DebugView::Depth => Vec3::splat(1.0 - (-s.position.z / 30.0).clamp(0.0, 1.0)),
         DebugView::Position => (s.position * 0.05 + 0.5).clamp(Vec3::ZERO, Vec3::ONE),

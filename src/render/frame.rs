@@ -5,6 +5,7 @@
 
 use super::clusters::{self, ClusterLists};
 use super::cookies::Cookies;
+use super::environment::Environment;
 use super::lights::{pack_lights, FrameScene, GpuLight, LightCounts};
 use super::queries::{FrameQueries, QueryDecl};
 use super::shadows::{ShadowAtlas, ShadowFrame, ShadowUniforms};
@@ -28,6 +29,10 @@ pub struct FrameUniforms {
     pub viewport: [f32; 4],
     /// x: samples per pixel of the multisampled attachments (1: no MSAA).
     pub msaa: [u32; 4],
+    /// The environment's irradiance / π as SH9 (`render::environment`).
+    pub env_sh: [[f32; 4]; 9],
+    /// x: the prefiltered cube's last mip, y: the environment's intensity.
+    pub env_params: [f32; 4],
 }
 
 /// Frame uniforms for `scene` seen by its camera at `width × height`.
@@ -52,6 +57,8 @@ pub fn frame_uniforms_for(scene: &FrameScene, width: u32, height: u32) -> FrameU
         sun_color: sun_color.into(),
         viewport: [width as f32, height as f32, 1.0 / width as f32, 1.0 / height as f32],
         msaa: [1, 0, 0, 0],
+        env_sh: [[0.0; 4]; 9],
+        env_params: [0.0; 4],
     }
 }
 
@@ -82,7 +89,8 @@ pub struct FrameParams {
 }
 
 /// The bindings of the frame set (set 0), as the shaders number them (`shaders/common/`:
-/// frame.glsl, lights.glsl, meter.glsl and list_meter.glsl, clusters.glsl, shadows.glsl).
+/// frame.glsl, lights.glsl, meter.glsl and list_meter.glsl, clusters.glsl, shadows.glsl,
+/// ibl.glsl).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FrameBinding {
     /// The frame uniform block ([`FrameUniforms`]).
@@ -99,10 +107,14 @@ pub enum FrameBinding {
     ShadowUniforms = 5,
     /// The spot-light cookie strip with its sampler.
     Cookies = 6,
+    /// The split-sum BRDF table (`render::environment`).
+    BrdfLut = 7,
+    /// The prefiltered environment cube.
+    Environment = 8,
 }
 
 impl FrameBinding {
-    pub const ALL: [FrameBinding; 7] = [
+    pub const ALL: [FrameBinding; 9] = [
         FrameBinding::Uniforms,
         FrameBinding::Lights,
         FrameBinding::Meter,
@@ -110,6 +122,8 @@ impl FrameBinding {
         FrameBinding::ShadowAtlas,
         FrameBinding::ShadowUniforms,
         FrameBinding::Cookies,
+        FrameBinding::BrdfLut,
+        FrameBinding::Environment,
     ];
 
     pub fn index(self) -> u32 {
@@ -124,7 +138,10 @@ impl FrameBinding {
             // nothing").
             FrameBinding::Lights | FrameBinding::ClusterLists => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
             FrameBinding::Meter => vk::DescriptorType::STORAGE_BUFFER,
-            FrameBinding::ShadowAtlas | FrameBinding::Cookies => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            FrameBinding::ShadowAtlas
+            | FrameBinding::Cookies
+            | FrameBinding::BrdfLut
+            | FrameBinding::Environment => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
         }
     }
 
@@ -190,6 +207,10 @@ pub struct FrameSlot {
     /// light's cookie (−1: none).
     cookies: (vk::ImageView, vk::Sampler),
     cookie_of: Vec<i32>,
+    /// The BRDF table and environment cube with their sampler (bindings 7 and 8; owned by
+    /// the renderer), and the environment's uniforms.
+    environment: [(vk::ImageView, vk::Sampler); 2],
+    env_uniforms: ([[f32; 4]; 9], [f32; 4]),
 }
 
 impl FrameSlot {
@@ -216,6 +237,7 @@ impl FrameSlot {
         queries: Option<(&QueryDecl, usize, bool)>,
         shadow_atlas: &ShadowAtlas,
         cookies: &Cookies,
+        environment: &Environment,
     ) -> gpu::Result<FrameSlot> {
         let pool =
             DescriptorPool::new(device, 1, &FrameBinding::pool_sizes(1), &format!("frame descriptor pool {index}"))?;
@@ -265,6 +287,11 @@ impl FrameSlot {
             shadow: ShadowFrame::default(),
             cookies: (cookies.image.view.raw, cookies.sampler.raw),
             cookie_of: cookies.of_light.clone(),
+            environment: [
+                (environment.lut.view.raw, environment.sampler.raw),
+                (environment.cube.view.raw, environment.sampler.raw),
+            ],
+            env_uniforms: environment.uniforms(1.0),
         };
         slot.write_set(device);
         Ok(slot)
@@ -285,6 +312,7 @@ impl FrameSlot {
         let extent = params.extent;
         let mut u = frame_uniforms_for(scene, extent.width, extent.height);
         u.msaa[0] = params.samples;
+        (u.env_sh, u.env_params) = self.env_uniforms;
         self.ubo.write(0, &[u])?;
         let (all, counts) = pack_lights(&scene.lights, &scene.camera.view(), &shadow.light_tile, &self.cookie_of);
         self.counts = counts;
@@ -375,6 +403,7 @@ impl FrameSlot {
             buffer(&self.shadow_ubo),
         );
         let (atlas, cookies) = (image(self.shadow_atlas), image(self.cookies));
+        let (lut, environment) = (image(self.environment[0]), image(self.environment[1]));
         let writes: Vec<_> = FrameBinding::ALL
             .iter()
             .map(|&b| {
@@ -390,6 +419,8 @@ impl FrameSlot {
                     FrameBinding::ShadowUniforms => w.buffer_info(&shadow_ubo),
                     FrameBinding::ShadowAtlas => w.image_info(&atlas),
                     FrameBinding::Cookies => w.image_info(&cookies),
+                    FrameBinding::BrdfLut => w.image_info(&lut),
+                    FrameBinding::Environment => w.image_info(&environment),
                 }
             })
             .collect();

@@ -34,19 +34,24 @@ const fn t(name: &'static str, format: vk::Format, channels: u32, range: ValueRa
 
 use ValueRange::{Signed, Unbounded, Unit};
 const COMPACT: &[Target] = &[
-    t("albedo_spec", vk::Format::R8G8B8A8_SRGB, 4, Unit),
-    t("normal_shininess", vk::Format::A2B10G10R10_UNORM_PACK32, 3, Unit),
+    t("base_metallic", vk::Format::R8G8B8A8_SRGB, 4, Unit),
+    t("normal_roughness", vk::Format::A2B10G10R10_UNORM_PACK32, 4, Unit),
+];
+const STANDARD: &[Target] = &[
+    t("base_metallic", vk::Format::R8G8B8A8_SRGB, 4, Unit),
+    t("normal_roughness", vk::Format::A2B10G10R10_UNORM_PACK32, 3, Unit),
+    t("occlusion_specular", vk::Format::R8G8_UNORM, 2, Unit),
 ];
 const WIDE: &[Target] = &[
-    t("position", vk::Format::R16G16B16A16_SFLOAT, 3, Unbounded),
-    t("normal_shininess", vk::Format::R16G16B16A16_SFLOAT, 4, Unbounded),
-    t("albedo_spec", vk::Format::R8G8B8A8_SRGB, 4, Unit),
+    t("position_occlusion", vk::Format::R16G16B16A16_SFLOAT, 4, Unbounded),
+    t("normal_roughness", vk::Format::R16G16B16A16_SFLOAT, 4, Unit),
+    t("base_metallic", vk::Format::R8G8B8A8_SRGB, 4, Unit),
 ];
 const REPORT: &[Target] = &[
     t("position", vk::Format::R32G32B32A32_SFLOAT, 3, Unbounded),
     t("colour", vk::Format::R32G32B32A32_SFLOAT, 3, Unit),
-    t("normal", vk::Format::R32G32B32A32_SFLOAT, 4, Unbounded),
-    t("specular", vk::Format::R32G32B32A32_SFLOAT, 3, Unit),
+    t("normal", vk::Format::R32G32B32A32_SFLOAT, 3, Signed),
+    t("material", vk::Format::R32G32B32A32_SFLOAT, 4, Unit),
     t("tangent", vk::Format::R32G32B32A32_SFLOAT, 3, Signed),
     t("binormal", vk::Format::R32G32B32A32_SFLOAT, 3, Signed),
     t("normal_map", vk::Format::R32G32B32A32_SFLOAT, 3, Signed),
@@ -57,6 +62,7 @@ impl Preset {
     pub fn targets(self) -> &'static [Target] {
         match self {
             Preset::Compact => COMPACT,
+            Preset::Standard => STANDARD,
             Preset::Wide => WIDE,
             Preset::Report => REPORT,
         }
@@ -70,7 +76,7 @@ impl Preset {
     /// The target holding the normal (the geometric one for `report`).
     pub fn normal_target(self) -> usize {
         match self {
-            Preset::Compact | Preset::Wide => 1,
+            Preset::Compact | Preset::Standard | Preset::Wide => 1,
             Preset::Report => 2,
         }
     }
@@ -79,7 +85,7 @@ impl Preset {
     /// `report` (normal mapping in the lighting pass) also tangent, binormal and normal map.
     pub fn normal_targets(self) -> &'static [usize] {
         match self {
-            Preset::Compact | Preset::Wide => &[1],
+            Preset::Compact | Preset::Standard | Preset::Wide => &[1],
             Preset::Report => &[2, 4, 5, 6],
         }
     }
@@ -183,6 +189,7 @@ mod tests {
     #[test]
     fn presets_have_the_documented_sizes() {
         assert_eq!(Preset::Compact.bits_per_pixel(), 64);
+        assert_eq!(Preset::Standard.bits_per_pixel(), 80);
         assert_eq!(Preset::Wide.bits_per_pixel(), 160);
         assert_eq!(Preset::Report.bits_per_pixel(), 896);
     }
@@ -190,13 +197,13 @@ mod tests {
     #[test]
     fn overrides_are_validated() {
         let o = |s: &str| s.parse::<FormatOverride>().unwrap();
-        let wide = layout(Preset::Wide, &[o("position=R32G32B32A32_SFLOAT")]).unwrap();
+        let wide = layout(Preset::Wide, &[o("position_occlusion=R32G32B32A32_SFLOAT")]).unwrap();
         assert_eq!(wide[0].format, vk::Format::R32G32B32A32_SFLOAT);
-        // Prefix match: normal → normal_shininess.
+        // Prefix match: normal → normal_roughness.
         let compact = layout(Preset::Compact, &[o("normal=R16G16B16A16_UNORM")]).unwrap();
         assert_eq!(compact[1].format, vk::Format::R16G16B16A16_UNORM);
         let e = layout(Preset::Compact, &[o("normal=R16G16_SNORM")]).unwrap_err();
-        assert!(e.contains("needs 3 channels"), "{e}");
+        assert!(e.contains("needs 4 channels"), "{e}");
         let e = layout(Preset::Wide, &[o("position=R8G8B8A8_UNORM")]).unwrap_err();
         assert!(e.contains("cannot store"), "{e}");
         let e = layout(Preset::Compact, &[o("depth=R8G8B8A8_UNORM")]).unwrap_err();

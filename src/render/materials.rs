@@ -1,5 +1,6 @@
-//! Materials on the GPU: one descriptor set per distinct material (albedo, specular, normal
-//! and alpha maps, defaults where absent), built once per scene.
+//! Materials on the GPU: one descriptor set per distinct material (base colour,
+//! metallic-roughness, normal, alpha, occlusion and emissive maps, defaults where absent),
+//! built once per scene.
 
 use super::textures::{DefaultTexture, TextureSet};
 use crate::scene::{Material, Scene, TextureData};
@@ -8,7 +9,7 @@ use ash::vk;
 use std::sync::Arc;
 
 /// Bindings of set 1 of the scene pipelines; mirrors `shaders/common/material.glsl`.
-const BINDINGS: u32 = 4;
+const BINDINGS: u32 = 6;
 
 pub struct Materials {
     /// The distinct materials of the scene, in first-use order.
@@ -67,9 +68,11 @@ impl Materials {
             // Every binding is written (lavapipe requires it): defaults where a map is absent.
             let views = [
                 textures.view(m.albedo_map, DefaultTexture::White),
-                textures.view(m.specular_map, DefaultTexture::White),
+                textures.view(m.metal_rough_map, DefaultTexture::White),
                 textures.view(m.normal_map, DefaultTexture::FlatNormal),
                 textures.view(m.alpha_map, DefaultTexture::White),
+                textures.view(m.occlusion_map, DefaultTexture::White),
+                textures.view(m.emissive_map, DefaultTexture::White),
             ];
             let (ty, layout) = (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
             let sampler = textures.sampler(m.sampler);

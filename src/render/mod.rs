@@ -7,6 +7,7 @@ pub mod clusters;
 pub mod config;
 pub mod cookies;
 pub mod decode;
+pub mod environment;
 pub mod exposure;
 pub mod frame;
 pub mod gbuffer;

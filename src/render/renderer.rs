@@ -6,6 +6,7 @@
 
 use super::caps::check_device;
 use super::cookies::Cookies;
+use super::environment::Environment;
 use super::frame::{FrameParams, FrameSlot};
 use super::lights::FrameScene;
 use super::passes::{self, BuildCtx, FrameCtx, Pass, PrepareCtx, Samplers, SizeCtx};
@@ -64,6 +65,8 @@ pub struct Renderer {
     shadow_atlas: ShadowAtlas,
     /// The spot lights' cookies (a 1×1 stand-in without any).
     _cookies: Cookies,
+    /// Image-based lighting's BRDF table and prefiltered cube (stand-ins without one).
+    _environment: Environment,
     samplers: Samplers,
     /// Set 0 of every pipeline layout (the frame slots' sets).
     frame_layout: DescriptorSetLayout,
@@ -159,7 +162,8 @@ impl Renderer {
             .find(plan::Slot::ShadowAtlas)
             .map_or(vk::ImageUsageFlags::empty(), |a| plan.attachments[a as usize].usage);
         let shadow_atlas = ShadowAtlas::new(device, atlas_layout, atlas_usage)?;
-        let config = ShaderConfig::new(settings, &plan, atlas_layout.as_ref(), shadow_atlas.linear);
+        let config =
+            ShaderConfig::new(settings, &plan, atlas_layout.as_ref(), shadow_atlas.linear, scene.environment.is_some());
         let t0 = std::time::Instant::now();
         let mut queries = QueryDecl::default();
         let mut passes = Vec::with_capacity(plan.subpasses.len());
@@ -193,11 +197,12 @@ impl Renderer {
         ctx.submit_and_wait()?;
 
         let cookies = Cookies::new(device, &scene.cookies, scene.lights.len())?;
+        let environment = Environment::new(device, scene.environment.as_deref())?;
         let counting = settings.stats || settings.counters;
         let slots = (0..frames_in_flight.max(1) as u32)
             .map(|i| {
                 let q = counting.then_some((&queries, plan.subpasses.len(), settings.counters));
-                FrameSlot::new(device, i, &frame_layout, scene.lights.len(), q, &shadow_atlas, &cookies)
+                FrameSlot::new(device, i, &frame_layout, scene.lights.len(), q, &shadow_atlas, &cookies, &environment)
             })
             .collect::<gpu::Result<Vec<_>>>()?;
         let t = scene_gpu.timings;
@@ -208,6 +213,7 @@ impl Renderer {
             scene: scene_gpu,
             shadow_atlas,
             _cookies: cookies,
+            _environment: environment,
             samplers: Samplers::new(device)?,
             frame_layout,
             render_passes,

@@ -14,11 +14,18 @@ use std::sync::Arc;
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct DrawPush {
     pub model: [[f32; 4]; 4],
+    /// rgb base colour, w the MAP_* bits.
     pub albedo: [f32; 4],
-    pub specular: [f32; 4],
+    /// Metallic, roughness, specular, occlusion strength.
+    pub material: [f32; 4],
     /// x opacity; translucent draws: y, z the first index and count of its light list (bits).
     pub params: [f32; 4],
+    /// rgb emitted radiance.
+    pub emissive: [f32; 4],
 }
+
+/// The first MAP_* bit of draws that belong to the translucency subpass (blend alpha, unlit).
+pub const TRANSLUCENT_MAP_BITS: f32 = 64.0;
 
 /// Stages that see the scene push constants and the frame set.
 pub const SCENE_STAGES: vk::ShaderStageFlags =
@@ -152,10 +159,19 @@ impl SceneGpu {
             .map(|o| {
                 let m = &o.material;
                 // Which maps to sample (and whether the draw is unlit); mirrors MAP_* in
-                // shaders/common/material.glsl. Bits from 16 up mark translucency-subpass draws.
+                // shaders/common/material.glsl. Bits from 64 up mark translucency-subpass draws.
                 let blend_alpha = if m.blend { m.albedo_map } else { None };
                 let unlit = m.unlit.then_some(0);
-                let maps = [m.alpha_map, m.albedo_map, m.specular_map, m.normal_map, blend_alpha, unlit]
+                let maps = [
+                    m.alpha_map,
+                    m.albedo_map,
+                    m.metal_rough_map,
+                    m.normal_map,
+                    m.occlusion_map,
+                    m.emissive_map,
+                    blend_alpha,
+                    unlit,
+                ]
                     .iter()
                     .enumerate()
                     .filter(|(_, t)| t.is_some())
@@ -173,12 +189,13 @@ impl SceneGpu {
                     push: DrawPush {
                         model: o.transform.to_cols_array_2d(),
                         albedo: m.albedo.extend(maps as f32).into(),
-                        specular: m.specular.extend(m.shininess).into(),
+                        material: [m.metallic, m.roughness, m.specular, m.occlusion_strength],
                         params: [m.opacity.clamp(0.0, 1.0), 0.0, 0.0, 0.0],
+                        emissive: m.emissive.extend(0.0).into(),
                     },
                 }
             })
-            .partition(|d| d.push.params[0] >= 1.0 && d.push.albedo[3] < 16.0);
+            .partition(|d| d.push.params[0] >= 1.0 && d.push.albedo[3] < TRANSLUCENT_MAP_BITS);
         // State-sorted submission: one pipeline per pass, then material, then mesh.
         opaque.sort_by_key(|d| (d.material, d.mesh.first_index));
         translucent.sort_by_key(|d| (d.material, d.mesh.first_index));

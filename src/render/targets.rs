@@ -52,6 +52,7 @@ impl Targets {
                     mip_levels: 1,
                     samples: a.samples,
                     lazy: a.transient(),
+                    cube: false,
                 },
             )?));
         }

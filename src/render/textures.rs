@@ -133,6 +133,7 @@ pub(super) fn upload(device: &Arc<Device>, enc: &Encoder, t: &TextureData) -> gp
             mip_levels: levels,
             samples: 1,
             lazy: false,
+            cube: false,
         },
     )?;
     // Level data: level 0 always; every level on the CPU when the GPU cannot blit the format.

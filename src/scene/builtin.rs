@@ -2,6 +2,7 @@
 
 use super::{Attenuation, Camera, Light, LightKind, Material, MeshData, Scene};
 use glam::{Mat4, Quat, Vec3};
+use std::f32::consts::PI;
 
 /// Direction the built-in sun travels (world space).
 pub const SUN_DIRECTION: Vec3 = Vec3::new(-0.4, -1.0, -0.3);
@@ -17,12 +18,7 @@ pub fn basic_scene() -> Scene {
     let plane = s.add_mesh(MeshData::plane(40.0, 20.0));
     let cube = s.add_mesh(MeshData::cube());
     let sphere = s.add_mesh(MeshData::sphere(48, 24));
-    let ground = Material {
-        albedo: Vec3::new(0.35, 0.35, 0.32),
-        specular: Vec3::splat(0.15),
-        shininess: 16.0,
-        ..Default::default()
-    };
+    let ground = Material { albedo: Vec3::new(0.35, 0.35, 0.32), roughness: 0.8, ..Default::default() };
     s.add_object(plane, ground, Mat4::IDENTITY);
     let boxes = [
         (Vec3::new(-2.5, 0.75, -1.0), Vec3::new(1.5, 1.5, 1.5), 0.4, Vec3::new(0.7, 0.2, 0.15)),
@@ -31,18 +27,21 @@ pub fn basic_scene() -> Scene {
     ];
     for (pos, size, yaw, albedo) in boxes {
         let m = Mat4::from_scale_rotation_translation(size, Quat::from_rotation_y(yaw), pos);
-        s.add_object(cube, Material { albedo, specular: Vec3::splat(0.3), shininess: 24.0, ..Default::default() }, m);
+        s.add_object(cube, Material { albedo, roughness: 0.6, ..Default::default() }, m);
     }
+    // A gold metal, a rough green dielectric and a polished silver metal.
     let spheres = [
-        (Vec3::new(0.0, 0.8, 0.5), 0.8, Vec3::new(0.85, 0.75, 0.3), 96.0),
-        (Vec3::new(-1.0, 0.4, 2.0), 0.4, Vec3::new(0.3, 0.75, 0.35), 48.0),
-        (Vec3::new(1.8, 0.6, 1.2), 0.6, Vec3::new(0.75, 0.75, 0.8), 256.0),
+        (Vec3::new(0.0, 0.8, 0.5), 0.8, Vec3::new(0.85, 0.75, 0.3), 1.0, 0.35),
+        (Vec3::new(-1.0, 0.4, 2.0), 0.4, Vec3::new(0.3, 0.75, 0.35), 0.0, 0.7),
+        (Vec3::new(1.8, 0.6, 1.2), 0.6, Vec3::new(0.75, 0.75, 0.8), 1.0, 0.15),
     ];
-    for (pos, r, albedo, shininess) in spheres {
+    for (pos, r, albedo, metallic, roughness) in spheres {
         let m = Mat4::from_scale_rotation_translation(Vec3::splat(r), Quat::IDENTITY, pos);
-        s.add_object(sphere, Material { albedo, specular: Vec3::splat(0.6), shininess, ..Default::default() }, m);
+        s.add_object(sphere, Material { albedo, metallic, roughness, ..Default::default() }, m);
     }
-    s.lights.push(Light::directional(SUN_DIRECTION, Vec3::new(1.0, 0.95, 0.85), 0.9));
+    // Light intensities are illuminance (lux) or candela: a white Lambertian surface facing
+    // E shows E / pi, so pi x the old Blinn-Phong values keeps the stage as bright as it was.
+    s.lights.push(Light::directional(SUN_DIRECTION, Vec3::new(1.0, 0.95, 0.85), 0.9 * PI));
     s
 }
 
@@ -74,24 +73,22 @@ pub fn default_scene() -> Scene {
     let checker = add_maps(super::texture::checker(256));
     let textured = |m: &mut super::Material, (a, n, sp): (usize, usize, usize)| {
         m.albedo = Vec3::ONE;
-        m.specular = Vec3::ONE;
+        m.metallic = 0.0;
+        m.roughness = 1.0;
         m.albedo_map = Some(a);
         m.normal_map = Some(n);
-        m.specular_map = Some(sp);
+        m.metal_rough_map = Some(sp);
     };
     // Ground: tiles; the two front boxes: brick; the big sphere: checker.
     textured(&mut s.objects[0].material, tiles);
     s.objects[0].material.albedo = Vec3::splat(0.5);
-    s.objects[0].material.specular = Vec3::splat(0.6);
-    s.objects[0].material.shininess = 64.0;
     for i in [1, 2] {
         textured(&mut s.objects[i].material, brick);
-        s.objects[i].material.shininess = 16.0;
     }
     textured(&mut s.objects[4].material, checker);
     // The small green sphere is translucent glass (drawn after lighting, blended).
     s.objects[5].material.opacity = 0.45;
-    s.objects[5].material.shininess = 128.0;
+    s.objects[5].material.roughness = 0.05;
     let att = Attenuation { constant: 1.0, linear: 0.35, quadratic: 0.44 };
     for (p, c) in [
         (Vec3::new(-1.2, 0.6, 1.2), Vec3::new(1.0, 0.35, 0.1)),
@@ -100,7 +97,7 @@ pub fn default_scene() -> Scene {
     ] {
         // The 1/256 rule would give these a 40 m range; 4.5 m (with the shader's smooth
         // window) keeps each a local pool of light.
-        let mut l = Light::point(p, c, 3.0, att);
+        let mut l = Light::point(p, c, 3.0 * PI, att);
         if let super::LightKind::Point { radius, .. } = &mut l.kind {
             *radius = Some(4.5);
         }
@@ -121,7 +118,7 @@ pub fn default_scene() -> Scene {
                 exponent: None,
             },
             color: c,
-            intensity: 4.0,
+            intensity: 4.0 * PI,
             shadows: true,
         });
     }
@@ -168,7 +165,7 @@ pub fn random_lights(n: usize, seed: u64) -> Vec<Light> {
             let radius = rng.range(0.8, 3.0);
             // Attenuation that reaches 1/256 at `radius`: c=1, l=0, q=255/r².
             let attenuation = Attenuation { constant: 1.0, linear: 0.0, quadratic: 255.0 / (radius * radius) };
-            let intensity = rng.range(1.5, 4.0);
+            let intensity = rng.range(1.5, 4.0) * PI;
             if rng.next_u32() % 4 == 0 {
                 let direction =
                     Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, -0.3), rng.range(-1.0, 1.0)).normalize();

@@ -2,6 +2,7 @@
 
 pub mod builtin;
 pub mod camera;
+pub mod environment;
 pub mod error;
 pub mod file;
 pub mod gltf;
@@ -30,16 +31,25 @@ pub fn load_model(path: &std::path::Path, opts: &LoadOptions) -> Result<Model, S
 
 use glam::{Mat4, Vec3};
 
-/// Blinn-Phong material: constants, optionally modulated by maps (indices into
-/// [`Scene::textures`]).
+/// Metallic-roughness material (glTF 2.0's model, `shaders/common/brdf.glsl`): constants,
+/// optionally modulated by maps (indices into [`Scene::textures`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
-    /// Linear albedo (multiplies `albedo_map`).
+    /// Linear base colour (multiplies `albedo_map`): the albedo of a dielectric, the
+    /// reflectance of a metal.
     pub albedo: Vec3,
-    /// Linear specular colour × intensity (multiplies `specular_map`).
-    pub specular: Vec3,
-    pub shininess: f32,
-    /// Opacity `d` (1 opaque). Below 1 the material is translucent.
+    /// 0 dielectric .. 1 metal (multiplies the blue channel of `metal_rough_map`).
+    pub metallic: f32,
+    /// Perceptual roughness 0..1, GGX α = roughness² (multiplies the green channel).
+    pub roughness: f32,
+    /// Dielectric reflectance scale (KHR_materials_specular's factor): F0 = 0.04 × specular,
+    /// 0 a purely diffuse surface.
+    pub specular: f32,
+    /// Linear emitted radiance (multiplies `emissive_map`), added whatever the lights.
+    pub emissive: Vec3,
+    /// How much of `occlusion_map` applies (glTF occlusion strength).
+    pub occlusion_strength: f32,
+/// Opacity `d` (1 opaque). Below 1 the material is translucent.
     pub opacity: f32,
     /// Alpha-blended whatever `opacity` says (glTF alphaMode BLEND): drawn in the
     /// translucency subpass with opacity × the albedo map's alpha.
@@ -49,12 +59,17 @@ pub struct Material {
     pub unlit: bool,
     /// sRGB colour map (`map_Kd`).
     pub albedo_map: Option<usize>,
-    /// Specular colour/intensity map (`map_Ks`), linear.
-    pub specular_map: Option<usize>,
+    /// Roughness (green) and metallic (blue) map, linear (glTF metallicRoughnessTexture;
+    /// MTL `map_Pr`/`map_Pm` merged).
+    pub metal_rough_map: Option<usize>,
     /// Tangent-space normal map (`map_bump`/`bump`/`norm`), linear, RGB = (n + 1) / 2.
     pub normal_map: Option<usize>,
     /// Alpha map (`map_d`): texels with alpha below 0.5 are cut out in the geometry pass.
     pub alpha_map: Option<usize>,
+    /// Ambient occlusion in the red channel, linear; it darkens the ambient light only.
+    pub occlusion_map: Option<usize>,
+    /// Emissive colour map, sRGB (`map_Ke`).
+    pub emissive_map: Option<usize>,
     /// How the maps are sampled (glTF samplers; OBJ: repeat, linear).
     pub sampler: SamplerDesc,
 }
@@ -94,17 +109,36 @@ impl Default for Material {
     fn default() -> Self {
         Material {
             albedo: Vec3::splat(0.8),
-            specular: Vec3::splat(0.5),
-            shininess: 32.0,
+            metallic: 0.0,
+            roughness: 0.5,
+            specular: 1.0,
+            emissive: Vec3::ZERO,
+            occlusion_strength: 1.0,
             opacity: 1.0,
             blend: false,
             unlit: false,
             albedo_map: None,
-            specular_map: None,
+            metal_rough_map: None,
             normal_map: None,
             alpha_map: None,
+            occlusion_map: None,
+            emissive_map: None,
             sampler: SamplerDesc::default(),
         }
+    }
+}
+
+impl Material {
+    /// The map slots, each an index into [`Scene::textures`] or `None`.
+    pub fn maps_mut(&mut self) -> [&mut Option<usize>; 6] {
+        [
+            &mut self.albedo_map,
+            &mut self.metal_rough_map,
+            &mut self.normal_map,
+            &mut self.alpha_map,
+            &mut self.occlusion_map,
+            &mut self.emissive_map,
+        ]
     }
 }
 
@@ -131,6 +165,9 @@ pub struct Scene {
     pub textures: Vec<TextureData>,
     /// Projected textures of spot lights (at most one per light).
     pub cookies: Vec<Cookie>,
+    /// The environment that lights the scene (image-based lighting) and shows behind it;
+    /// `None`: the flat `ambient` radiance and `background`.
+    pub environment: Option<std::sync::Arc<environment::Equirect>>,
 }
 
 /// A spot light's projected texture ("cookie"): the image modulates the light inside the

@@ -79,7 +79,7 @@ impl Model {
             .enumerate()
             .map(|(i, &(mesh, material))| {
                 let mut m = self.materials.get(material).copied().unwrap_or_default();
-                for map in [&mut m.albedo_map, &mut m.specular_map, &mut m.normal_map, &mut m.alpha_map] {
+                for map in m.maps_mut() {
                     shift(map);
                 }
                 (mesh_base + mesh, m, self.transforms.get(i).copied().unwrap_or(Mat4::IDENTITY))
@@ -609,33 +609,51 @@ fn uv_directions(a: &Vertex, b: &Vertex, c: &Vertex) -> Option<(Vec3, Vec3)> {
 // ---------------------------------------------------------------------------------------
 // Materials and textures
 
-/// A map slot of [`Material`].
+/// A map statement of an MTL material.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum Slot {
     Albedo,
-    Specular,
     Normal,
     Alpha,
+    Emissive,
+    /// `map_Pr` / `map_Pm` (MTL PBR extension): one channel (`-imfchan`, default red) of the
+    /// file, merged into the material's roughness (green) / metallic (blue) map.
+    Roughness(usize),
+    Metallic(usize),
 }
 
 impl Slot {
     fn keyword(self) -> &'static str {
         match self {
             Slot::Albedo => "map_Kd",
-            Slot::Specular => "map_Ks",
             Slot::Normal => "normal map (norm/map_Bump/bump)",
             Slot::Alpha => "map_d",
+            Slot::Emissive => "map_Ke",
+            Slot::Roughness(_) => "map_Pr",
+            Slot::Metallic(_) => "map_Pm",
         }
     }
 
     fn set(self, m: &mut Material, texture: usize) {
         let slot = match self {
             Slot::Albedo => &mut m.albedo_map,
-            Slot::Specular => &mut m.specular_map,
             Slot::Normal => &mut m.normal_map,
             Slot::Alpha => &mut m.alpha_map,
+            Slot::Emissive => &mut m.emissive_map,
+            Slot::Roughness(_) | Slot::Metallic(_) => &mut m.metal_rough_map,
         };
         *slot = Some(texture);
+    }
+}
+
+/// The channel an `-imfchan` option of a texture statement names (r g b m l z: 0..2, red
+/// for the rest).
+fn imfchan(spec: &str) -> usize {
+    let words: Vec<&str> = spec.split_whitespace().collect();
+    match words.iter().position(|w| *w == "-imfchan").and_then(|i| words.get(i + 1)) {
+        Some(&"g") => 1,
+        Some(&"b") => 2,
+        _ => 0,
     }
 }
 
@@ -691,12 +709,22 @@ impl<'a> Materials<'a> {
 
     fn request_maps(&mut self, index: usize, mtl: &Path, m: &tobj::Material, warnings: &mut Vec<String>) {
         let normal = m.unknown_param.get("norm").or(m.normal_texture.as_ref());
+        let param = |k: &str| m.unknown_param.get(k);
         let maps = [
             (Slot::Albedo, m.diffuse_texture.as_ref()),
-            (Slot::Specular, m.specular_texture.as_ref()),
             (Slot::Normal, normal),
             (Slot::Alpha, m.dissolve_texture.as_ref()),
+            (Slot::Emissive, param("map_Ke")),
+            (Slot::Roughness(param("map_Pr").map_or(0, |s| imfchan(s))), param("map_Pr")),
+            (Slot::Metallic(param("map_Pm").map_or(0, |s| imfchan(s))), param("map_Pm")),
         ];
+        if m.specular_texture.is_some() {
+            warnings.push(format!(
+                "material \"{}\" in {}: map_Ks has no place in the metallic-roughness model; it is left out",
+                m.name,
+                mtl.display()
+            ));
+        }
         let dir = mtl.parent().unwrap_or(Path::new(""));
         for (slot, raw) in maps {
             let Some(raw) = raw else { continue };
@@ -717,20 +745,49 @@ impl<'a> Materials<'a> {
     }
 }
 
-/// The constants of an MTL material. Kd and Ks are taken as linear colours; absent or
-/// non-finite values keep [`Material::default`]'s. Ns is clamped to at least 1; opacity is
-/// `d`, or `1 − Tr` where only `Tr` is given.
+/// The constants of an MTL material, in the metallic-roughness model. With any statement of
+/// the MTL PBR extension (`Pr`, `Pm`, `map_Pr`, `map_Pm`) it is taken as written: Kd is the
+/// base colour, `Pr` the roughness and `Pm` the metallic factor (1 where only a map is given),
+/// Ks ignored. A classic (Blinn-Phong) material converts: Kd the base colour, a dielectric
+/// (metallic 0), roughness (2 / (Ns + 2))^(1/4) (the GGX α whose lobe matches the Phong
+/// exponent's, α² = 2 / (Ns + 2)), and Ks as dielectric specular: F0 = min(max(Ks), 0.04),
+/// so Ks 0 is a purely diffuse surface and any visible Ks the usual 4%. `Ke` is the emissive
+/// colour either way. Colours are linear; absent or non-finite values keep
+/// [`Material::default`]'s; opacity is `d`, or `1 − Tr` where only `Tr` is given.
 fn constants(m: &tobj::Material) -> Material {
     let d = Material::default();
     let colour = |c: Option<[f32; 3]>, fallback: Vec3| {
         c.map(Vec3::from).filter(|c| c.is_finite()).map_or(fallback, |c| c.max(Vec3::ZERO))
     };
-    let tr = m.unknown_param.get("Tr").and_then(|t| t.split_whitespace().next()?.parse::<f32>().ok());
+    let number = |k: &str| {
+        m.unknown_param.get(k).and_then(|t| t.split_whitespace().next()?.parse::<f32>().ok()).filter(|v| v.is_finite())
+    };
+    let words = |k: &str| {
+        m.unknown_param.get(k).map(|t| t.split_whitespace().filter_map(|w| w.parse::<f32>().ok()).collect::<Vec<_>>())
+    };
+    let tr = number("Tr");
     let opacity = m.dissolve.or(tr.map(|t| 1.0 - t)).filter(|o| o.is_finite()).map_or(1.0, |o| o.clamp(0.0, 1.0));
+    let emissive = match words("Ke").as_deref() {
+        Some([v]) => Vec3::splat(*v),
+        Some([r, g, b, ..]) => Vec3::new(*r, *g, *b),
+        _ => Vec3::ZERO,
+    };
+    let emissive = if emissive.is_finite() { emissive.max(Vec3::ZERO) } else { Vec3::ZERO };
+    let has = |k: &str| m.unknown_param.contains_key(k);
+    let (metallic, roughness, specular) = if ["Pr", "Pm", "map_Pr", "map_Pm"].iter().any(|k| has(k)) {
+        let factor = |k: &str, map: &str| number(k).unwrap_or(if has(map) { 1.0 } else { 0.0 });
+        (factor("Pm", "map_Pm"), number("Pr").unwrap_or(if has("map_Pr") { 1.0 } else { d.roughness }), d.specular)
+    } else {
+        let ns = m.shininess.filter(|s| s.is_finite()).map_or(32.0, |s| s.max(0.0));
+        let ks = colour(m.specular, Vec3::splat(0.04)).max_element();
+        (0.0, (2.0 / (ns + 2.0)).powf(0.25), (ks / 0.04).min(1.0))
+    };
     Material {
         albedo: colour(m.diffuse, d.albedo),
-        specular: colour(m.specular, d.specular),
-        shininess: m.shininess.filter(|s| s.is_finite()).map_or(d.shininess, |s| s.max(1.0)),
+        metallic: metallic.clamp(0.0, 1.0),
+        roughness: roughness.clamp(0.0, 1.0),
+        specular,
+        emissive,
         opacity,
         ..d
     }
@@ -821,10 +878,23 @@ fn load_textures(
         files.par_iter().map(|k| (*k, texture::decode(k, false))).collect();
     let mut textures = Vec::new();
     let mut variants: HashMap<(&PathBuf, bool, bool), usize> = HashMap::new();
+    // Per material: the (texture, channel) of its roughness and metallic maps, merged below.
+    let mut merges: Vec<(usize, [Option<(&TextureData, usize, &Path)>; 2])> = Vec::new();
     for (r, key) in requests.iter().zip(&keys) {
         match &decoded[key] {
+            Ok(t) if matches!(r.slot, Slot::Roughness(_) | Slot::Metallic(_)) => {
+                let i = merges.iter().position(|m| m.0 == r.material).unwrap_or_else(|| {
+                    merges.push((r.material, [None, None]));
+                    merges.len() - 1
+                });
+                match r.slot {
+                    Slot::Roughness(c) => merges[i].1[0] = Some((t, c, &r.path)),
+                    Slot::Metallic(c) => merges[i].1[1] = Some((t, c, &r.path)),
+                    _ => {}
+                }
+            }
             Ok(t) => {
-                let (srgb, alpha) = (r.slot == Slot::Albedo, r.slot == Slot::Alpha);
+                let (srgb, alpha) = (matches!(r.slot, Slot::Albedo | Slot::Emissive), r.slot == Slot::Alpha);
                 let index = *variants.entry((key, srgb, alpha)).or_insert_with(|| {
                     textures.push(variant(t, &r.path, srgb, alpha));
                     textures.len() - 1
@@ -849,7 +919,35 @@ fn load_textures(
             )),
         }
     }
+    for (material, [rough, metal]) in merges {
+        textures.push(metal_rough(rough, metal));
+        model.materials[material].metal_rough_map = Some(textures.len() - 1);
+    }
     Ok(textures)
+}
+
+/// A roughness (green) and metallic (blue) map from one channel of each file (255 where a
+/// map is absent: its factor applies as it is). The files may differ in size: the result has
+/// the first one's, the other sampled at the nearest texel.
+fn metal_rough(rough: Option<(&TextureData, usize, &Path)>, metal: Option<(&TextureData, usize, &Path)>) -> TextureData {
+    let first = rough.or(metal).map(|r| r.0);
+    let (width, height) = first.map_or((1, 1), |t| (t.width, t.height));
+    let mut rgba = vec![255u8; (width * height * 4) as usize];
+    let name = [rough, metal].iter().flatten().map(|r| r.2.display().to_string()).collect::<Vec<_>>().join(" + ");
+    for (out, source) in [(1usize, rough), (2, metal)] {
+        let Some((t, channel, _)) = source else { continue };
+        for y in 0..height {
+            for x in 0..width {
+                let (sx, sy) = (x * t.width / width, y * t.height / height);
+                let v = t.rgba[((sy * t.width + sx) * 4) as usize + channel];
+                rgba[((y * width + x) * 4) as usize + out] = v;
+            }
+        }
+    }
+    for p in rgba.chunks_exact_mut(4) {
+        p[0] = 0;
+    }
+    TextureData { name, width, height, rgba, srgb: false }
 }
 
 /// A decoded file as used by one slot. An alpha map without transparency (a grey-scale mask)

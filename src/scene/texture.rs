@@ -108,14 +108,15 @@ pub fn black() -> TextureData {
     solid("black", [0, 0, 0, 255], false)
 }
 
-/// The three maps of a procedural material: albedo (sRGB), normal (linear), specular (linear).
+/// The three maps of a procedural material: base colour (sRGB), normal (linear), and
+/// roughness in green (linear; red 0, blue 0: a dielectric).
 pub type MaterialMaps = (TextureData, TextureData, TextureData);
 
 /// What a procedural pattern says about one texel.
 struct Texel {
     /// Linear albedo.
     albedo: Vec3,
-    /// Linear specular intensity (grey).
+    /// How glossy the texel is, 0..1: the map's roughness is 1 − gloss.
     specular: f32,
     /// Height in texels (the normal map is its gradient).
     height: f32,
@@ -131,12 +132,12 @@ fn build(name: &str, size: u32, texel: impl Fn(u32, u32, u32) -> Texel) -> Mater
     let n = size as usize;
     let texels: Vec<Texel> = (0..size * size).map(|i| texel(i % size, i / size, size)).collect();
     let albedo = texels.iter().flat_map(|t| rgb8(t.albedo.to_array().map(linear_to_srgb))).collect();
-    let specular = texels.iter().flat_map(|t| rgb8([t.specular; 3])).collect();
+    let specular = texels.iter().flat_map(|t| rgb8([0.0, 1.0 - t.specular, 0.0])).collect();
     let heights: Vec<f32> = texels.iter().map(|t| t.height).collect();
     let normal = normals_from_heights(&heights, n).iter().flat_map(|v| rgb8((*v * 0.5 + 0.5).to_array())).collect();
     let tex =
         |kind: &str, rgba, srgb| TextureData { name: format!("{name} {kind}"), width: size, height: size, rgba, srgb };
-    (tex("albedo", albedo, true), tex("normal", normal, false), tex("specular", specular, false))
+    (tex("albedo", albedo, true), tex("normal", normal, false), tex("roughness", specular, false))
 }
 
 fn rgb8(c: [f32; 3]) -> [u8; 4] {

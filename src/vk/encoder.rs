@@ -324,6 +324,34 @@ impl<'a> Encoder<'a> {
         };
     }
 
+    /// Copies `buffer` from byte `offset` (the layers one after another, tightly packed) into
+    /// colour mip `level` (of size `extent`) of every one of the `layers` layers of `image`,
+    /// which is in TRANSFER_DST_OPTIMAL.
+    pub fn copy_buffer_to_layers(
+        &self,
+        buffer: &Buffer,
+        offset: u64,
+        image: vk::Image,
+        level: u32,
+        layers: u32,
+        extent: vk::Extent2D,
+    ) {
+        let region = vk::BufferImageCopy::default()
+            .buffer_offset(offset)
+            .image_subresource(layers_at(vk::ImageAspectFlags::COLOR, level).layer_count(layers))
+            .image_extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 });
+        // SAFETY: the image is in TRANSFER_DST_OPTIMAL and the buffer holds the region.
+        unsafe {
+            self.device.raw.cmd_copy_buffer_to_image(
+                self.cmd,
+                buffer.raw,
+                image,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+            )
+        };
+    }
+
     /// Linearly filtered blit of colour mip `level - 1` (size `from`, TRANSFER_SRC_OPTIMAL) into
     /// mip `level` (size `to`, TRANSFER_DST_OPTIMAL) of the same image.
     pub fn blit_mip(&self, image: vk::Image, level: u32, from: vk::Extent2D, to: vk::Extent2D) {
@@ -347,6 +375,10 @@ impl<'a> Encoder<'a> {
             )
         };
     }
+}
+
+fn layers_at(aspect: vk::ImageAspectFlags, level: u32) -> vk::ImageSubresourceLayers {
+    layers(aspect, level)
 }
 
 fn layers(aspect: vk::ImageAspectFlags, level: u32) -> vk::ImageSubresourceLayers {

@@ -203,6 +203,8 @@ pub struct ImageDesc<'a> {
     /// (tile-based GPUs: the memory may never be committed). gpu-allocator has no location for
     /// it, so such images get a dedicated `vkAllocateMemory`.
     pub lazy: bool,
+    /// A cube map: six square layers (+X, −X, +Y, −Y, +Z, −Z) seen through a cube view.
+    pub cube: bool,
 }
 
 /// Where an image's memory came from.
@@ -222,6 +224,8 @@ pub struct Image {
     pub extent: vk::Extent2D,
     pub aspect: vk::ImageAspectFlags,
     pub mip_levels: u32,
+    /// 6 for a cube map, else 1.
+    pub layers: u32,
     pub name: String,
 }
 
@@ -238,12 +242,15 @@ pub fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
 impl Image {
     pub fn new(device: &Arc<Device>, desc: &ImageDesc<'_>) -> Result<Image> {
         let name = desc.name;
+        let layers = if desc.cube { 6 } else { 1 };
+        let flags = if desc.cube { vk::ImageCreateFlags::CUBE_COMPATIBLE } else { vk::ImageCreateFlags::empty() };
         let info = vk::ImageCreateInfo::default()
+            .flags(flags)
             .image_type(vk::ImageType::TYPE_2D)
             .format(desc.format)
             .extent(vk::Extent3D { width: desc.extent.width, height: desc.extent.height, depth: 1 })
             .mip_levels(desc.mip_levels.max(1))
-            .array_layers(1)
+            .array_layers(layers)
             .samples(vk::SampleCountFlags::from_raw(desc.samples.max(1)))
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(desc.usage)
@@ -280,8 +287,14 @@ impl Image {
         }
         device.name(raw, name);
         let aspect = aspect_of(desc.format);
+        let view_name = format!("{name} view");
+        let view = if desc.cube {
+            ImageView::cube(device, raw, desc.format, desc.mip_levels.max(1), &view_name)
+        } else {
+            ImageView::new(device, raw, desc.format, aspect, desc.mip_levels.max(1), &view_name)
+        };
         let view =
-            match ImageView::new(device, raw, desc.format, aspect, desc.mip_levels.max(1), &format!("{name} view")) {
+            match view {
                 Ok(v) => v,
                 Err(e) => {
                     // SAFETY: not used yet.
@@ -299,6 +312,7 @@ impl Image {
             extent: desc.extent,
             aspect,
             mip_levels: desc.mip_levels.max(1),
+            layers,
             name: name.into(),
         })
     }
@@ -309,7 +323,10 @@ impl Image {
     }
 
     pub fn full_range(&self) -> vk::ImageSubresourceRange {
-        vk::ImageSubresourceRange::default().aspect_mask(self.aspect).level_count(self.mip_levels).layer_count(1)
+        vk::ImageSubresourceRange::default()
+            .aspect_mask(self.aspect)
+            .level_count(self.mip_levels)
+            .layer_count(self.layers)
     }
 }
 

@@ -91,6 +91,7 @@ impl egui_ash_renderer::allocator::Allocator for NamedAllocator {
             mip_levels: 1,
             samples: 1,
             lazy: false,
+            cube: false,
         };
         let image = Image::new(&self.device, &desc).map_err(renderer_err)?;
         Ok((image.raw, OverlayMemory::Image(image)))

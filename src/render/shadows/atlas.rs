@@ -55,6 +55,7 @@ impl ShadowAtlas {
                 mip_levels: 1,
                 samples: 1,
                 lazy: false,
+                cube: false,
             },
         )?;
         let filter = if linear { vk::Filter::LINEAR } else { vk::Filter::NEAREST };

@@ -1,15 +1,10 @@
 //! glTF materials onto the renderer's [`Material`], and the textures they use.
 //!
-//! The renderer shades Blinn-Phong until physically based shading lands, so the
-//! metallic-roughness model is mapped as well as that allows:
-//! * albedo = base colour × (1 − metallic), specular colour = mix(0.04, base colour,
-//!   metallic), shininess = 2/α² − 2 with α = roughness² (the Blinn-Phong exponent whose
-//!   lobe matches GGX's width), clamped to 1..=1024;
-//! * the base colour texture is the albedo map (sRGB); the normal texture is the normal
-//!   map, its `scale` baked into the texels;
-//! * a metallic-roughness texture cannot be expressed per texel: the surface is taken as a
-//!   dielectric with the roughness factor (a warning says so); occlusion and emissive are
-//!   not shaded yet (warnings);
+//! The material is glTF's metallic-roughness model as it is (`shaders/common/brdf.glsl`):
+//! * base colour, metallic and roughness factors × their textures (base colour sRGB;
+//!   metallic B and roughness G linear); occlusion R × strength (ambient light only);
+//!   emissive factor × KHR_materials_emissive_strength × texture (sRGB);
+//! * the normal texture is the normal map, its `scale` baked into the texels;
 //! * alphaMode MASK: an alpha map baked from the base colour alpha × factor, 255 where it
 //!   reaches `alphaCutoff` and 0 below (the geometry pass cuts at 0.5, which the bilinear
 //!   filter puts on the cutoff's contour); a material below the cutoff without a texture
@@ -19,7 +14,8 @@
 //! * one sampler (wrapping, magnification filter) per material, the base colour
 //!   texture's; minification is always trilinear, over mips generated at upload;
 //! * one texture-coordinate set and one KHR_texture_transform per material (the base
-//!   colour's, else the normal map's), baked into the vertices by the caller.
+//!   colour's, else the first other texture's; a texture with other ones gets a warning),
+//!   baked into the vertices by the caller.
 
 use super::{source, Fail};
 use crate::scene::{Material, SamplerDesc, TextureData, Wrap};
@@ -40,6 +36,8 @@ pub const MAX_IMAGE_BYTES: u64 = 1 << 30;
 enum Use {
     /// Colour data, sampled through an sRGB format.
     Color,
+    /// Linear data (metallic-roughness, occlusion).
+    Linear,
     /// A tangent-space normal map with the material's scale applied.
     Normal { scale: f32 },
     /// A cut-out mask: alpha × factor ≥ cutoff.
@@ -142,40 +140,28 @@ impl Materials {
             }
         }
         let color = Vec3::new(base[0], base[1], base[2]);
-        let metallic = if pbr.metallic_roughness_texture().is_some() {
-            self.warnings.push(format!(
-                "{who}: the metallic-roughness texture is not shaded yet: a dielectric with roughness {}",
-                pbr.roughness_factor()
-            ));
-            0.0
-        } else {
-            pbr.metallic_factor().clamp(0.0, 1.0)
+        let finite = |v: f32, what: &str| -> Result<f32, Fail> {
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(Fail::at(format!("{path}.{what}"), "is not a finite number"))
+            }
         };
-        let roughness = pbr.roughness_factor().clamp(0.0, 1.0);
-        let alpha = (roughness * roughness).max(0.03);
+        let emissive_factor = m.emissive_factor();
+        for (i, c) in emissive_factor.iter().enumerate() {
+            finite(*c, &format!("emissiveFactor[{i}]"))?;
+        }
+        let strength = finite(m.emissive_strength().unwrap_or(1.0), "extensions.KHR_materials_emissive_strength")?;
         let mut material = Material {
-            albedo: color * (1.0 - metallic),
-            specular: Vec3::splat(0.04).lerp(color, metallic),
-            shininess: (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 1024.0),
-            opacity: 1.0,
-            blend: false,
-            unlit: false,
-            albedo_map: None,
-            specular_map: None,
-            normal_map: None,
-            alpha_map: None,
-            sampler: SamplerDesc::default(),
+            albedo: color,
+            metallic: finite(pbr.metallic_factor(), "pbrMetallicRoughness.metallicFactor")?.clamp(0.0, 1.0),
+            roughness: finite(pbr.roughness_factor(), "pbrMetallicRoughness.roughnessFactor")?.clamp(0.0, 1.0),
+            emissive: Vec3::from(emissive_factor).max(Vec3::ZERO) * strength.max(0.0),
+            occlusion_strength: m.occlusion_texture().map_or(1.0, |o| o.strength().clamp(0.0, 1.0)),
+            ..Material::default()
         };
         if m.unlit() {
-            material.albedo = color;
-            material.specular = Vec3::ZERO;
             material.unlit = true;
-        }
-        if m.occlusion_texture().is_some() {
-            self.warnings.push(format!("{who}: the occlusion texture is not shaded yet"));
-        }
-        if m.emissive_texture().is_some() || m.emissive_factor() != [0.0; 3] {
-            self.warnings.push(format!("{who}: emission is not shaded yet"));
         }
 
         // The texture-coordinate set and transform of the material: the base colour's, else
@@ -204,6 +190,15 @@ impl Materials {
         if let Some(n) = m.normal_texture() {
             choose(n.tex_coord(), None, "normal texture", &mut self.warnings);
         }
+        if let Some(t) = pbr.metallic_roughness_texture() {
+            choose(t.tex_coord(), t.texture_transform(), "metallic-roughness texture", &mut self.warnings);
+        }
+        if let Some(t) = m.occlusion_texture() {
+            choose(t.tex_coord(), None, "occlusion texture", &mut self.warnings);
+        }
+        if let Some(t) = m.emissive_texture() {
+            choose(t.tex_coord(), t.texture_transform(), "emissive texture", &mut self.warnings);
+        }
 
         // One sampler per material: the base colour texture's, else the normal texture's.
         let sampled = base_info.as_ref().map(|i| i.texture()).or_else(|| m.normal_texture().map(|n| n.texture()));
@@ -218,6 +213,16 @@ impl Materials {
             let scale = if n.scale().is_finite() { n.scale() } else { 1.0 };
             material.normal_map =
                 Some(self.request(n.texture(), Use::Normal { scale }, format!("{path}.normalTexture")));
+        }
+        if let Some(t) = pbr.metallic_roughness_texture() {
+            let p = format!("{path}.pbrMetallicRoughness.metallicRoughnessTexture");
+            material.metal_rough_map = Some(self.request(t.texture(), Use::Linear, p));
+        }
+        if let Some(t) = m.occlusion_texture() {
+            material.occlusion_map = Some(self.request(t.texture(), Use::Linear, format!("{path}.occlusionTexture")));
+        }
+        if let Some(t) = m.emissive_texture() {
+            material.emissive_map = Some(self.request(t.texture(), Use::Color, format!("{path}.emissiveTexture")));
         }
         match m.alpha_mode() {
             AlphaMode::Opaque => {}
@@ -290,9 +295,9 @@ impl Materials {
             .into_iter()
             .map(|e| {
                 let mut m = e.material;
-                m.albedo_map = map(m.albedo_map);
-                m.normal_map = map(m.normal_map);
-                m.alpha_map = map(m.alpha_map);
+                for slot in m.maps_mut() {
+                    *slot = map(*slot);
+                }
                 (e.name, m)
             })
             .collect();
@@ -359,6 +364,7 @@ fn bake(name: &str, img: &image::RgbaImage, usage: Use) -> TextureData {
     let mut rgba = img.as_raw().clone();
     let srgb = match usage {
         Use::Color => true,
+        Use::Linear => false,
         Use::Normal { scale } => {
             if scale != 1.0 {
                 for p in rgba.chunks_exact_mut(4) {
@@ -380,6 +386,7 @@ fn bake(name: &str, img: &image::RgbaImage, usage: Use) -> TextureData {
     };
     let kind = match usage {
         Use::Color => "",
+        Use::Linear => " (linear)",
         Use::Normal { .. } => " (normal)",
         Use::Mask { .. } => " (mask)",
     };
