@@ -93,7 +93,7 @@ fn textured_assets_have_their_maps() {
     let normal = &m.textures[mat.normal_map.expect("a normal map")];
     assert!(!normal.srgb && (normal.width, normal.height) == (2048, 2048));
     assert!(albedo_texture(&m).srgb);
-    assert!(mat.specular_map.is_none() && mat.alpha_map.is_none());
+    assert!(mat.metal_rough_map.is_none() && mat.alpha_map.is_none());
     assert!(handedness_agreement(&m.meshes[0]) > 0.95);
 }
 

@@ -225,8 +225,7 @@ fn translucent_scene() -> Scene {
     for (i, x) in [-2.5f32, 0.0, 2.5].into_iter().enumerate() {
         let m = Material {
             albedo: Vec3::new(0.8, 0.7, 0.6),
-            specular: Vec3::splat(0.3),
-            shininess: 32.0,
+            roughness: 0.4,
             opacity: 0.5 + 0.2 * i as f32,
             ..Default::default()
         };

@@ -37,7 +37,7 @@ fn scene(cookie: bool) -> Scene {
     let camera = Camera { position: Vec3::new(0.6, 1.9, 6.5), target: Vec3::new(0.0, 1.5, 0.0), ..Default::default() };
     let mut s = Scene { camera, ambient: Vec3::ZERO, background: Vec3::ZERO, ..Default::default() };
     let plane = s.add_mesh(MeshData::plane(12.0, 1.0));
-    let grey = Material { albedo: Vec3::splat(0.7), specular: Vec3::ZERO, shininess: 8.0, ..Default::default() };
+    let grey = Material { albedo: Vec3::splat(0.7), specular: 0.0, ..Default::default() };
     let wall = Mat4::from_rotation_translation(Quat::from_rotation_arc(Vec3::Y, Vec3::Z), Vec3::new(0.0, 1.5, 0.0));
     s.add_object(plane, grey, wall);
     s.lights.push(Light {

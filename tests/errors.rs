@@ -44,6 +44,7 @@ fn image_larger_than_the_heap_is_out_of_memory_with_sizes() {
         mip_levels: 1,
         samples: 1,
         lazy: false,
+        cube: false,
     };
     let err = match Image::new(&device, &desc) {
         Ok(_) => panic!("a {} image was created on a {} heap", mib(bytes), mib(heap)),

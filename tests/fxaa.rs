@@ -24,7 +24,7 @@ fn edge_scene() -> Scene {
     let rot = Quat::from_rotation_z(30f32.to_radians()) * Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
     // Shifted so that one edge passes near the image centre.
     let m = Mat4::from_rotation_translation(rot, rot * Vec3::new(5.0, 0.0, 0.0));
-    s.add_object(plane, Material { albedo: Vec3::ONE, specular: Vec3::ZERO, ..Default::default() }, m);
+    s.add_object(plane, Material { albedo: Vec3::ONE, specular: 0.0, ..Default::default() }, m);
     s
 }
 

@@ -58,7 +58,7 @@ fn normals() -> [Vec3; 3] {
 }
 
 fn material() -> Material {
-    Material { albedo: Vec3::new(0.6, 0.3, 0.1), specular: Vec3::splat(0.4), shininess: 64.0, ..Default::default() }
+    Material { albedo: Vec3::new(0.6, 0.3, 0.1), metallic: 0.4, roughness: 0.7, ..Default::default() }
 }
 
 #[test]
@@ -68,8 +68,8 @@ fn compact_normals_albedo_and_depth_positions() {
         let scene = plane_scene(n, material());
         let frame =
             gpu.render(&Settings { gbuffer: Preset::Compact, capture: true, ..Default::default() }, &scene, W, H);
-        let a = frame.capture("gbuffer.albedo_spec").unwrap();
-        let b = frame.capture("gbuffer.normal_shininess").unwrap();
+        let a = frame.capture("gbuffer.base_metallic").unwrap();
+        let b = frame.capture("gbuffer.normal_roughness").unwrap();
         for (x, y) in PIXELS {
             let p = analytic_position(&scene.camera, n, x, y);
             let q = position_from_depth(&scene.camera, &frame, x, y);
@@ -80,8 +80,9 @@ fn compact_normals_albedo_and_depth_positions() {
             let decoded = oct_decode([unorm(0), unorm(10)]);
             // 10-bit octahedral encoding: about 0.1 degree worst case.
             assert!(decoded.angle_between(n) < 0.003, "pixel ({x},{y}): normal {decoded} vs {n}");
-            let shininess = (unorm(20) * 11.0).exp2();
-            assert!((shininess / 64.0 - 1.0).abs() < 0.01, "shininess {shininess}");
+            // Roughness in 10 bits; the default specular 1 in the 2-bit alpha.
+            assert!((unorm(20) - 0.7).abs() <= 0.5 / 1023.0, "roughness {}", unorm(20));
+            assert_eq!(packed >> 30, 3, "specular 1");
 
             let t = a.texel(x, y);
             let m = material();
@@ -89,7 +90,7 @@ fn compact_normals_albedo_and_depth_positions() {
                 let got = oracle::srgb_decode(t[c] as f32 / 255.0);
                 assert!((got - want).abs() < 0.004, "albedo channel {c}: {got} vs {want}");
             }
-            assert!((t[3] as f32 / 255.0 - 0.4).abs() <= 1.0 / 255.0, "specular intensity {}", t[3]);
+            assert!((t[3] as f32 / 255.0 - 0.4).abs() <= 0.5 / 255.0, "metallic {}", t[3]);
         }
     }
     gpu.finish();
@@ -105,11 +106,12 @@ fn wide_and_report_store_positions_and_normals() {
             gpu.render(&Settings { gbuffer: Preset::Report, capture: true, ..Default::default() }, &scene, W, H);
         for (x, y) in PIXELS {
             let p = analytic_position(&scene.camera, n, x, y);
-            let wp = rgba16f(wide.capture("gbuffer.position").unwrap(), x, y);
+            let wp = rgba16f(wide.capture("gbuffer.position_occlusion").unwrap(), x, y);
             assert!((Vec3::new(wp[0], wp[1], wp[2]) - p).length() <= 4e-3 * p.length(), "wide position {wp:?} vs {p}");
-            let wn = rgba16f(wide.capture("gbuffer.normal_shininess").unwrap(), x, y);
-            assert!(Vec3::new(wn[0], wn[1], wn[2]).normalize().angle_between(n) < 0.002, "wide normal {wn:?} vs {n}");
-            assert!((wn[3] - 64.0).abs() < 0.1);
+            let wn = rgba16f(wide.capture("gbuffer.normal_roughness").unwrap(), x, y);
+            let decoded = oct_decode([wn[0], wn[1]]);
+            assert!(decoded.angle_between(n) < 0.002, "wide normal {wn:?} vs {n}");
+            assert!((wn[2] - 0.7).abs() < 1e-3 && wn[3] == 1.0 && wp[3] == 1.0, "wide roughness, specular, occlusion {wn:?}");
 
             let rp = rgba32f(report.capture("gbuffer.position").unwrap(), x, y);
             assert!(

@@ -117,7 +117,7 @@ fn normal_map_perturbs_the_normal_analytically() {
         let ts = Vec3::new(texel[0] as f32, texel[1] as f32, texel[2] as f32).map(|v| (v - 128.0) / 127.0).normalize();
         // Green points up the image, the bitangent down it (+v): n = T·x − B·y + N·z.
         let expected = (t * ts.x - b * ts.y + n * ts.z).normalize();
-        let g = frame.capture("gbuffer.normal_shininess").unwrap();
+        let g = frame.capture("gbuffer.normal_roughness").unwrap();
         let packed = u32::from_le_bytes(g.texel(32, 24).try_into().unwrap());
         let unorm = |shift: u32| ((packed >> shift) & 0x3ff) as f32 / 1023.0;
         let got = oct_decode(unorm(0), unorm(10));
@@ -176,54 +176,55 @@ fn two_halves_plane(ambient: Vec3, name: &str, [left, right]: [[u8; 4]; 2], srgb
     s
 }
 
-/// Black albedo, white specular (shininess 32), lit by a sun from just above the camera, no
-/// ambient: its light is the specular highlight alone. With `map`, a 64x2 specular map: its
-/// left half 128/255, its right half 1.
-fn specular_plane(map: bool) -> Scene {
+/// White base colour, no dielectric specular (so a metal reflects and a dielectric only
+/// diffuses), roughness 0.5, metallic factor `metallic`, lit by a sun from just above the
+/// camera, no ambient. With `map`, a 64x2 metallic-roughness map: blue 0 on its left half,
+/// 255 on its right, green 255 (roughness = the factor) on both.
+fn metal_plane(map: bool, metallic: f32) -> Scene {
     let material = Material {
-        albedo: Vec3::ZERO,
-        specular: Vec3::ONE,
-        shininess: 32.0,
-        specular_map: map.then_some(0),
+        albedo: Vec3::ONE,
+        specular: 0.0,
+        metallic,
+        roughness: 0.5,
+        metal_rough_map: map.then_some(0),
         ..Default::default()
     };
-    let halves = [[128, 128, 128, 255], [255; 4]];
-    let mut s = two_halves_plane(Vec3::ZERO, "specular map", halves, false, material);
+    let halves = [[0, 255, 0, 255], [0, 255, 255, 255]];
+    let mut s = two_halves_plane(Vec3::ZERO, "metallic-roughness map", halves, false, material);
     s.lights.push(Light::directional(Vec3::new(0.0, 0.2, -1.0), Vec3::ONE, 1.0));
     s
 }
 
 #[test]
-fn specular_map_scales_the_highlight() {
-    // By the Blinn-Phong oracle the highlight is linear in the specular colour, and with a
-    // black albedo and no ambient it is all the light: each pixel of the plane with the map
-    // has its highlight without the map times the map's value, 128/255 on the left half and
-    // 1 on the right (the same pixel, so the same n·h whatever its sensitivity at shininess
-    // 32). Deferred (every preset: 8-bit grey or 32-bit RGB specular) and forward.
+fn metallic_roughness_map_sets_metallic_per_texel() {
+    // glTF keeps metallic in the map's blue channel, roughness in its green. With the map
+    // (blue 0 | 255) and metallic factor 1, the left half must light as the same plane with
+    // metallic 0 everywhere (diffuse only) and the right half as metallic 1 (a white metal's
+    // reflection): the two differ by far (checked), so each half shows which channel drove
+    // it. Deferred (every preset) and forward.
     let gpu = Gpu::new();
     let (w, h) = (64u32, 48u32);
-    let configs = [
-        (vkdefer::render::RendererKind::Deferred, vkdefer::render::Preset::Compact),
-        (vkdefer::render::RendererKind::Deferred, vkdefer::render::Preset::Wide),
-        (vkdefer::render::RendererKind::Deferred, vkdefer::render::Preset::Report),
-        (vkdefer::render::RendererKind::Forward, vkdefer::render::Preset::Compact),
-    ];
+    use vkdefer::render::Preset;
+    let mut configs: Vec<_> = Preset::ALL.iter().map(|&p| (vkdefer::render::RendererKind::Deferred, p)).collect();
+    configs.push((vkdefer::render::RendererKind::Forward, Preset::Compact));
     for (renderer, gbuffer) in configs {
         let settings = Settings { renderer, gbuffer, capture: true, ..Default::default() };
-        let [with, without] = [true, false].map(|map| gpu.render(&settings, &specular_plane(map), w, h));
-        let (with, without) = (with.capture("accum").unwrap(), without.capture("accum").unwrap());
+        let [mapped, dielectric, metal] =
+            [(true, 1.0), (false, 0.0), (false, 1.0)].map(|(map, m)| gpu.render(&settings, &metal_plane(map, m), w, h));
+        let accum = |f: &vkdefer::render::RenderedFrame| f.capture("accum").unwrap().clone();
+        let (mapped, dielectric, metal) = (accum(&mapped), accum(&dielectric), accum(&metal));
         // Pixels well inside each half (the plane spans x ≈ 11..52; the halves of the map
         // blend only near its middle, x ≈ 32).
         let mut checked = 0;
         for y in [18, 24, 30] {
-            for (xs, want) in [(14u32..27, 128.0 / 255.0), (38..51, 1.0)] {
+            for (xs, want) in [(14u32..27, &dielectric), (38..51, &metal)] {
                 for x in xs {
-                    let (a, b) = (common::rgba16f(with, x, y)[1], common::rgba16f(without, x, y)[1]);
-                    assert!(b > 0.2, "{renderer:?} {gbuffer:?}: no highlight at ({x},{y}): {b}");
-                    let ratio = a / b;
+                    let (a, b) = (common::rgba16f(&mapped, x, y)[1], common::rgba16f(want, x, y)[1]);
+                    let (d, m) = (common::rgba16f(&dielectric, x, y)[1], common::rgba16f(&metal, x, y)[1]);
+                    assert!((d - m).abs() > 0.05 * d.max(m), "{renderer:?} {gbuffer:?}: metal and dielectric alike");
                     assert!(
-                        (ratio - want).abs() < 3e-3,
-                        "{renderer:?} {gbuffer:?} ({x},{y}): with the map {a}, without {b}: ratio {ratio}, want {want}"
+                        (a / b - 1.0).abs() < 1e-2,
+                        "{renderer:?} {gbuffer:?} ({x},{y}): with the map {a}, want {b} (dielectric {d}, metal {m})"
                     );
                     checked += 1;
                 }
@@ -237,7 +238,7 @@ fn specular_map_scales_the_highlight() {
 /// Lit by ambient radiance 1 alone, albedo `tint`, with (or without) a 64x2 sRGB albedo map
 /// of two colours, one per half.
 fn albedo_plane(map: bool, tint: Vec3) -> Scene {
-    let material = Material { albedo: tint, specular: Vec3::ZERO, albedo_map: map.then_some(0), ..Default::default() };
+    let material = Material { albedo: tint, specular: 0.0, albedo_map: map.then_some(0), ..Default::default() };
     two_halves_plane(Vec3::ONE, "albedo map", [ALBEDO_LEFT, ALBEDO_RIGHT], true, material)
 }
 

@@ -147,7 +147,7 @@ fn slanted_quad(radiance: f32) -> Scene {
     };
     let plane = s.add_mesh(MeshData::plane(2.0, 1.0));
     let m = Mat4::from_quat(Quat::from_rotation_z(0.17)) * Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2);
-    s.add_object(plane, Material { albedo: Vec3::ONE, specular: Vec3::ZERO, ..Default::default() }, m);
+    s.add_object(plane, Material { albedo: Vec3::ONE, specular: 0.0, ..Default::default() }, m);
     s
 }
 
@@ -284,7 +284,7 @@ fn edge_cases() -> Scene {
         * Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2);
     s.add_object(plane, Material { albedo: Vec3::splat(0.8), ..Default::default() }, wall);
     let bar = Mat4::from_translation(Vec3::new(0.3, 1.0, -1.0)) * Mat4::from_scale(Vec3::new(0.04, 1.6, 0.04));
-    s.add_object(cube, Material { albedo: Vec3::splat(0.02), specular: Vec3::ZERO, ..Default::default() }, bar);
+    s.add_object(cube, Material { albedo: Vec3::splat(0.02), specular: 0.0, ..Default::default() }, bar);
     s.lights.push(point(Vec3::new(0.3, 1.0, -2.0), Vec3::new(40.0, 36.0, 30.0), 1.5));
     s
 }

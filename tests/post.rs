@@ -30,7 +30,7 @@ fn corner_scene() -> Scene {
     };
     let plane = s.add_mesh(MeshData::plane(1.0, 1.0));
     let cube = s.add_mesh(MeshData::cube());
-    let m = Material { albedo: Vec3::splat(ALBEDO), specular: Vec3::ZERO, ..Default::default() };
+    let m = Material { albedo: Vec3::splat(ALBEDO), specular: 0.0, ..Default::default() };
     let scale = Vec3::splat(12.0);
     s.add_object(plane, m, Mat4::from_scale(scale));
     // Back wall (z = -2, facing +Z) and left wall (x = -2, facing +X).
@@ -105,7 +105,7 @@ fn panel_before_wall(gap: f32) -> Scene {
     let camera =
         Camera { position: Vec3::ZERO, target: Vec3::new(0.0, 0.0, -1.0), up: Vec3::Y, fov_y_deg: 40.0, near: 0.1 };
     let mut s = Scene { camera, ambient: Vec3::splat(AMBIENT), background: Vec3::ZERO, ..Default::default() };
-    let m = Material { albedo: Vec3::splat(ALBEDO), specular: Vec3::ZERO, ..Default::default() };
+    let m = Material { albedo: Vec3::splat(ALBEDO), specular: 0.0, ..Default::default() };
     let facing_camera = Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2); // the plane's +Y to +Z
     let wall = s.add_mesh(MeshData::plane(40.0, 1.0));
     s.add_object(wall, m, Mat4::from_translation(Vec3::new(0.0, 0.0, -10.0)) * facing_camera);
@@ -225,8 +225,8 @@ fn ssao_plan_stores_depth_and_normal_and_adds_its_passes() {
     use vkdefer::vk::Created;
     let depth_format = gpu.device.depth_format;
     for (preset, normals) in [
-        (vkdefer::render::Preset::Compact, &["gbuffer.normal_shininess"][..]),
-        (vkdefer::render::Preset::Wide, &["gbuffer.normal_shininess"][..]),
+        (vkdefer::render::Preset::Compact, &["gbuffer.normal_roughness"][..]),
+        (vkdefer::render::Preset::Wide, &["gbuffer.normal_roughness"][..]),
         (
             vkdefer::render::Preset::Report,
             &["gbuffer.normal", "gbuffer.tangent", "gbuffer.binormal", "gbuffer.normal_map"][..],
@@ -295,7 +295,7 @@ fn bright_quad(w: u32, h: u32, centre: (f32, f32), size_px: f32, value: f32) -> 
     let at = origin + dir * (5.0 / -dir.z);
     let pixel_size = 2.0 * 5.0 * (20f32).to_radians().tan() / h as f32;
     let facing = Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
-    let m = Material { albedo: Vec3::ONE, specular: Vec3::ZERO, ..Default::default() };
+    let m = Material { albedo: Vec3::ONE, specular: 0.0, ..Default::default() };
     s.add_object(plane, m, Mat4::from_scale_rotation_translation(Vec3::splat(pixel_size * size_px), facing, at));
     s
 }
@@ -413,7 +413,7 @@ fn wall(ambient: f32) -> Scene {
         Camera { position: Vec3::new(0.0, 0.0, 3.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 40.0, near: 0.1 };
     let mut s = Scene { camera, ambient: Vec3::splat(ambient), background: Vec3::ZERO, ..Default::default() };
     let plane = s.add_mesh(MeshData::plane(20.0, 1.0));
-    let m = Material { albedo: Vec3::splat(0.5), specular: Vec3::ZERO, ..Default::default() };
+    let m = Material { albedo: Vec3::splat(0.5), specular: 0.0, ..Default::default() };
     s.add_object(plane, m, Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2));
     s
 }

@@ -60,7 +60,7 @@ fn format_overrides_keep_the_image() {
     let o: FormatOverride = "normal=R16G16B16A16_UNORM".parse().unwrap();
     let settings = Settings { gbuffer_formats: vec![o], capture: true, ..Default::default() };
     let f = gpu.render(&settings, &s, W, H);
-    assert_eq!(f.capture("gbuffer.normal_shininess").unwrap().format, ash::vk::Format::R16G16B16A16_UNORM);
+    assert_eq!(f.capture("gbuffer.normal_roughness").unwrap().format, ash::vk::Format::R16G16B16A16_UNORM);
     let d = diff(&f.image, &base.image, |_, _| true);
     assert!(d.psnr > 45.0 && d.max <= 6, "16-bit normals vs 10-bit: PSNR {:.1}, max {}", d.psnr, d.max);
     // A format that cannot hold the target is refused with a message naming both.
@@ -193,7 +193,7 @@ fn profile_reports_traffic_per_preset() {
     // Validation-clean to the end, device and instance destruction included.
     common::assert_clean_run(&out, "profile");
     let table = String::from_utf8_lossy(&out.stdout);
-    for name in ["compact", "wide", "report", "gbuffer.normal_shininess", "gbuffer.binormal", "PSNR"] {
+    for name in ["compact", "wide", "report", "gbuffer.normal_roughness", "gbuffer.binormal", "PSNR"] {
         assert!(table.contains(name), "table lacks {name}:\n{table}");
     }
     let json: serde_json::Value =

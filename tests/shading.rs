@@ -19,9 +19,11 @@ fn stage(lights: Vec<Light>) -> Scene {
 }
 
 #[test]
-fn lit_ground_pixel_matches_analytic_blinn_phong() {
+fn lit_ground_pixel_matches_the_analytic_brdf() {
+    // The sun alone (no ambient): the GGX + Smith + Schlick + Lambert value written in the
+    // oracle from the glTF specification, at four ground pixels of different n·v and n·h.
     let gpu = Gpu::new();
-    let scene = builtin::basic_scene();
+    let scene = Scene { ambient: Vec3::ZERO, ..builtin::basic_scene() };
     let settings = Settings { capture: true, ..Default::default() };
     let frame = gpu.render(&settings, &scene, W, H);
     let ground = scene.objects[0].material;
@@ -42,13 +44,9 @@ fn lit_ground_pixel_matches_analytic_blinn_phong() {
         let n = Vec3::Y;
         let l = -builtin::SUN_DIRECTION.normalize();
         let v = (cam.position - p).normalize();
-        let h = (l + v).normalize();
-        let ndl = n.dot(l).max(0.0);
         let sun = scene.lights[0].color * scene.lights[0].intensity;
-        let spec = if ndl > 0.0 { n.dot(h).max(0.0).powf(ground.shininess) } else { 0.0 };
-        // The compact G-buffer keeps the mean specular intensity (grey).
-        let spec_i = (ground.specular.x + ground.specular.y + ground.specular.z) / 3.0;
-        let hdr = ground.albedo * scene.ambient + sun * (ground.albedo * ndl + Vec3::splat(spec_i * spec));
+        let g = ground;
+        let hdr = oracle::pbr(n, l, v, g.albedo, g.metallic, g.roughness, g.specular, sun);
         let px = frame.image.get_pixel(x, y);
         for c in 0..3 {
             let want = oracle::srgb_encode(oracle::aces(hdr[c])) * 255.0;
@@ -417,10 +415,10 @@ fn spot_cones_light_exactly_the_forward_pixels() {
     gpu.finish();
 }
 
-/// The wall of the hand-computed light tests: albedo, grey specular (every preset keeps it
-/// exactly), shininess 24.
+/// The wall of the hand-computed light tests: a fairly glossy dielectric (the default
+/// specular 1, which every preset keeps exactly).
 fn wall_material() -> Material {
-    Material { albedo: Vec3::new(0.7, 0.5, 0.3), specular: Vec3::splat(0.4), shininess: 24.0, ..Default::default() }
+    Material { albedo: Vec3::new(0.7, 0.5, 0.3), roughness: 0.4, ..Default::default() }
 }
 
 const WALL_Z: f32 = -5.0;
@@ -444,7 +442,7 @@ fn wall_scene(lights: Vec<Light>) -> Scene {
 }
 
 /// The HDR value of pixel (x, y) of `wall_scene(lights)`, from first principles: the pixel's
-/// ray meets the wall; each light gives Blinn-Phong × colour × intensity × attenuation
+/// ray meets the wall; each light gives the BRDF × n·l × colour × intensity × attenuation
 /// (1/(c + l·d + q·d²) in the range window) × the spot's cone factor.
 fn wall_oracle(s: &Scene, x: u32, y: u32, w: u32, h: u32) -> Vec3 {
     let (o, d) = oracle::ray(&s.camera, x as f32, y as f32, w, h);
@@ -465,7 +463,7 @@ fn wall_oracle(s: &Scene, x: u32, y: u32, w: u32, h: u32) -> Vec3 {
         let dist = (position - p).length();
         let att = oracle::point_attenuation(a.constant, a.linear, a.quadratic, range, dist);
         let radiance = l.color * l.intensity * att * cone;
-        sum += oracle::blinn_phong(n, (position - p) / dist, v, m.albedo, m.specular, m.shininess, radiance);
+        sum += oracle::pbr(n, (position - p) / dist, v, m.albedo, m.metallic, m.roughness, m.specular, radiance);
     }
     sum
 }
@@ -594,7 +592,7 @@ fn every_tonemap_operator_maps_radiance_by_its_formula() {
             ..Default::default()
         };
         let plane = scene.add_mesh(MeshData::plane(10.0, 1.0));
-        let m = Material { albedo: Vec3::ONE, specular: Vec3::ZERO, ..Default::default() };
+        let m = Material { albedo: Vec3::ONE, specular: 0.0, ..Default::default() };
         scene.add_object(plane, m, Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2));
         for (op, curve) in curves {
             let mut s = Settings { tonemap: op, exposure: 1.0, auto_exposure: false, ..Default::default() };
@@ -624,7 +622,7 @@ fn deferred_matches_forward_where_view_space_normals_point_away_from_the_camera(
     };
     let plane = scene.add_mesh(MeshData::plane(8.0, 1.0));
     let wall = Mat4::from_rotation_translation(Quat::from_rotation_arc(Vec3::Y, n), Vec3::new(-3.0, 0.0, -4.0));
-    let m = Material { albedo: Vec3::splat(0.8), specular: Vec3::splat(0.3), shininess: 16.0, ..Default::default() };
+    let m = Material { albedo: Vec3::splat(0.8), roughness: 0.5, ..Default::default() };
     scene.add_object(plane, m, wall);
     let dark = scene.clone();
     scene.lights.push(Light::directional(Vec3::new(-1.0, -0.2, 0.5), Vec3::ONE, 1.0));

@@ -30,7 +30,7 @@ type Aabb = (Vec3, Vec3);
 fn scene(camera: Camera, ground: f32, boxed: Option<Aabb>, light: Light) -> Scene {
     let mut s = Scene { camera, ..Default::default() };
     let plane = s.add_mesh(MeshData::plane(ground, 1.0));
-    let grey = Material { albedo: Vec3::splat(0.6), specular: Vec3::ZERO, shininess: 8.0, ..Default::default() };
+    let grey = Material { albedo: Vec3::splat(0.6), specular: 0.0, ..Default::default() };
     s.add_object(plane, grey, Mat4::IDENTITY);
     if let Some((lo, hi)) = boxed {
         let cube = s.add_mesh(MeshData::cube());
@@ -366,7 +366,7 @@ fn point_shadow_footprints_on_the_six_cube_faces() {
     let mut s = Scene::default();
     let plane = s.add_mesh(MeshData::plane(6.0, 1.0));
     let cube = s.add_mesh(MeshData::cube());
-    let grey = Material { albedo: Vec3::splat(0.6), specular: Vec3::ZERO, shininess: 8.0, ..Default::default() };
+    let grey = Material { albedo: Vec3::splat(0.6), specular: 0.0, ..Default::default() };
     for &a in &axes {
         // The wall facing the light, its normal pointing back along -a.
         let centre = (room.0 + room.1) * 0.5 + a * 3.0;

@@ -20,7 +20,7 @@ fn quad_scene(eye: Vec3, wall: bool, quads: &[(f32, Vec3, f32)]) -> Scene {
     };
     let plane = s.add_mesh(MeshData::plane(2.0, 1.0));
     let facing = Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
-    let flat = |albedo: Vec3, opacity: f32| Material { albedo, specular: Vec3::ZERO, opacity, ..Default::default() };
+    let flat = |albedo: Vec3, opacity: f32| Material { albedo, specular: 0.0, opacity, ..Default::default() };
     if wall {
         let m = Mat4::from_scale_rotation_translation(Vec3::splat(10.0), facing, Vec3::new(0.0, 0.0, -3.0));
         s.add_object(plane, flat(Vec3::ONE, 1.0), m);
@@ -88,8 +88,7 @@ fn sphere_among_lights(opacity: f32) -> Scene {
     let sphere = s.add_mesh(MeshData::sphere(48, 24));
     let m = Material {
         albedo: Vec3::new(0.8, 0.7, 0.6),
-        specular: Vec3::splat(0.3),
-        shininess: 32.0,
+        roughness: 0.4,
         opacity,
         ..Default::default()
     };

@@ -6,9 +6,9 @@
 layout(push_constant) uniform Caster {
     mat4 model;
     vec4 albedo;   // w: the material's maps (MAP_ALPHA: cut-out)
-    vec4 specular;
+    vec4 material;
     vec4 params;
-    uint tile;     // index into the shadow uniforms' tiles
+    vec4 emissive; // w: the bits of the tile's index into the shadow uniforms' tiles
 } caster;
 
 layout(location = 0) in vec3 in_position;
@@ -17,5 +17,5 @@ layout(location = 3) out vec2 v_uv;
 
 void main() {
     v_uv = in_uv;
-    gl_Position = shadows.from_world[caster.tile] * caster.model * vec4(in_position, 1.0);
+    gl_Position = shadows.from_world[floatBitsToUint(caster.emissive.w)] * caster.model * vec4(in_position, 1.0);
 }

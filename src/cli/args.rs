@@ -9,6 +9,7 @@ use vkdefer::render::Renderer;
 use vkdefer::scene::file::load_scene_file;
 use vkdefer::scene::load_model;
 use vkdefer::scene::obj::LoadOptions;
+use vkdefer::scene::environment::Equirect;
 use vkdefer::scene::{builtin, Scene};
 use vkdefer::settings::{choice, FormatOverride, Invalid, RendererKind, Settings, SettingsPatch, ShadowSize};
 use vkdefer::vk::{Device, DeviceChoice, Instance, InstanceDesc};
@@ -75,6 +76,20 @@ pub(crate) struct SceneArgs {
     /// Seed of --lights.
     #[arg(long, default_value_t = 1)]
     pub(crate) seed: u64,
+    /// Image-based lighting: an equirectangular Radiance HDR that lights the scene (diffuse
+    /// irradiance, GGX-prefiltered reflections) and shows behind it, or `none` for the flat
+    /// ambient light. Default: a scene file's `environment`; with --model the staged
+    /// ../shared/assets/gltf/environment/royal_esplanade_1k.hdr where it exists; else none.
+    #[arg(long, value_name = "FILE.hdr|none")]
+    pub(crate) environment: Option<PathBuf>,
+}
+
+/// The environment `--model` gets when none is given (where it exists).
+pub(crate) const STAGED_ENVIRONMENT: &str = "../shared/assets/gltf/environment/royal_esplanade_1k.hdr";
+
+/// Loads an environment map, the error naming the file.
+pub(crate) fn load_environment(path: &std::path::Path) -> Result<std::sync::Arc<Equirect>> {
+    Equirect::load(path).map(std::sync::Arc::new).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
 /// What every rendering subcommand accepts: size, scene lights and renderer settings.
@@ -185,6 +200,17 @@ impl SceneArgs {
             builtin::default_settings().apply(&mut settings);
             builtin::default_scene()
         };
+        match self.environment.as_deref() {
+            Some(p) if p.as_os_str() == "none" => scene.environment = None,
+            Some(p) => {
+                spinner.set_message(format!("loading {}", p.display()));
+                scene.environment = Some(load_environment(p)?);
+            }
+            None if self.model.is_some() && std::path::Path::new(STAGED_ENVIRONMENT).is_file() => {
+                scene.environment = Some(load_environment(std::path::Path::new(STAGED_ENVIRONMENT))?);
+            }
+            None => {}
+        }
         spinner.finish_and_clear();
         scene.lights.extend(builtin::random_lights(self.lights, self.seed));
         let shadow_size = settings.shadows.size;

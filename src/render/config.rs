@@ -107,7 +107,7 @@ mod tests {
     fn constants_follow_the_ids_of_config_glsl() {
         let text = include_str!("../../shaders/common/config.glsl");
         let c = ShaderConfig {
-            words: [0; 7],
+            words: [0; 8],
             sun_cascades: 3,
             spot_shadows: true,
             point_shadows: false,
@@ -115,6 +115,7 @@ mod tests {
             msaa_samples: 4,
             counters: false,
             shadow_linear: true,
+            ibl: true,
         }
         .sealed();
         let words = c.constants();
@@ -127,6 +128,7 @@ mod tests {
             "CFG_MSAA_SAMPLES",
             "CFG_COUNTERS",
             "CFG_SHADOW_LINEAR",
+            "CFG_IBL",
         ]
         .iter()
         .enumerate()
@@ -135,7 +137,7 @@ mod tests {
             let line = text.lines().find(|l| l.contains(name)).unwrap_or_else(|| panic!("{name} not declared"));
             assert!(line.starts_with(&decl), "{name}: {line}");
         }
-        assert_eq!(words, [3, 1, 0, 1, 4, 0, 1]);
+        assert_eq!(words, [3, 1, 0, 1, 4, 0, 1, 1]);
         assert_eq!(text.matches("constant_id").count(), words.len(), "every constant has a word");
     }
 
@@ -155,6 +157,6 @@ mod tests {
         let decl = format!("layout(constant_id = {LIGHT_KIND_ID}) const int LIGHT_KIND");
         assert!(text.lines().any(|l| l.starts_with(&decl)), "light.frag declares {decl}");
         let c = ShaderConfig { sun_cascades: 2, msaa_samples: 4, ..ShaderConfig::default() }.sealed();
-        assert_eq!(c.with_light_kind(2), [2, 0, 0, 0, 4, 0, 0, 2]);
+        assert_eq!(c.with_light_kind(2), [2, 0, 0, 0, 4, 0, 0, 0, 2]);
     }
 }

@@ -1066,17 +1066,21 @@ mod tests {
         );
         let p = write(&d, "quad.obj", &format!("mtllib mat/quad.mtl\n{QUAD}usemtl wood\nf 1/1 2/2 3/3 4/4\n"));
         let m = load_obj(&p, &LoadOptions { strict: true }).unwrap();
-        assert!(m.warnings.is_empty(), "{:?}", m.warnings);
+        assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
+        assert!(m.warnings[0].contains("map_Ks has no place"), "{:?}", m.warnings);
         assert_eq!((m.meshes.len(), m.triangles, m.parts.as_slice()), (1, 2, &[(0, 0)][..]));
         let mat = m.materials[0];
+        // Classic MTL: Ns 0 is the roughest surface (α² = 2 / (0 + 2)), Ks 0.2 a 4% dielectric.
         assert_eq!(
-            (mat.albedo, mat.specular, mat.shininess, mat.opacity),
-            (Vec3::new(0.5, 0.4, 0.3), Vec3::splat(0.2), 1.0, 0.75)
+            (mat.albedo, mat.metallic, mat.roughness, mat.specular, mat.opacity),
+            (Vec3::new(0.5, 0.4, 0.3), 0.0, 1.0, 1.0, 0.75)
         );
         // One file decoded once, but used as sRGB colour and as linear data: two textures.
-        let [a, s, n, alpha] = [mat.albedo_map, mat.specular_map, mat.normal_map, mat.alpha_map].map(Option::unwrap);
-        assert_eq!((a, s, n), (0, 1, 1));
-        assert!(m.textures[a].srgb && !m.textures[s].srgb);
+        let [a, n, alpha] = [mat.albedo_map, mat.normal_map, mat.alpha_map].map(Option::unwrap);
+        assert_eq!((a, n), (0, 1));
+        assert!(m.textures[a].srgb && !m.textures[n].srgb);
+        assert_eq!(mat.metal_rough_map, None);
+        assert!(m.warnings.is_empty() || m.warnings.iter().all(|w| w.contains("map_Ks")), "{:?}", m.warnings);
         // A grey-scale mask moves into alpha.
         assert_eq!(&m.textures[alpha].rgba[..4], &[90, 90, 90, 90]);
         assert_eq!(m.material_names, ["wood"]);

@@ -83,15 +83,30 @@ pub fn view_position_from_depth(cam: &Camera, x: u32, y: u32, w: u32, h: u32, de
     Vec3::new(sx * z, sy * z, -z)
 }
 
-/// Blinn-Phong as in the original report: radiance × (albedo · max(n·l, 0) + Ks · (n·h)^s),
-/// nothing where n·l <= 0. `n`, `l` (towards the light) and `v` (towards the eye) unit.
-pub fn blinn_phong(n: Vec3, l: Vec3, v: Vec3, albedo: Vec3, specular: Vec3, shininess: f32, radiance: Vec3) -> Vec3 {
+/// glTF 2.0's metallic-roughness BRDF (specification, Appendix B) times n·l times the
+/// illuminance `e` a surface facing the light receives, written from the specification:
+/// F0 = mix(0.04 · specular, base, metallic), F90 = mix(specular, 1, metallic), Schlick's F on
+/// v·h, GGX D with α = roughness² (roughness at least 0.045), the height-correlated Smith
+/// visibility, Lambert diffuse (1 − F)(1 − metallic) base / π. `n`, `l` (towards the light)
+/// and `v` (towards the eye) unit; nothing where n·l <= 0.
+#[allow(clippy::too_many_arguments)]
+pub fn pbr(n: Vec3, l: Vec3, v: Vec3, base: Vec3, metallic: f32, roughness: f32, specular: f32, e: Vec3) -> Vec3 {
     let ndl = n.dot(l);
     if ndl <= 0.0 {
         return Vec3::ZERO;
     }
+    let pi = std::f32::consts::PI;
     let h = (l + v).normalize();
-    radiance * (albedo * ndl + specular * n.dot(h).max(0.0).powf(shininess))
+    let (ndv, ndh, vdh) = (n.dot(v).max(1e-4), n.dot(h).max(0.0), v.dot(h).max(0.0));
+    let r = roughness.max(0.045);
+    let a2 = (r * r) * (r * r);
+    let d = a2 / (pi * ((ndh * ndh) * (a2 - 1.0) + 1.0).powi(2));
+    let vis = 0.5 / (ndl * (ndv * ndv * (1.0 - a2) + a2).sqrt() + ndv * (ndl * ndl * (1.0 - a2) + a2).sqrt());
+    let f0 = Vec3::splat(0.04 * specular).lerp(base, metallic);
+    let f90 = specular + (1.0 - specular) * metallic;
+    let f = f0 + (Vec3::splat(f90) - f0) * (1.0 - vdh).powi(5);
+    let diffuse = (Vec3::ONE - f) * base * (1.0 - metallic) / pi;
+    (diffuse + f * d * vis) * ndl * e
 }
 
 /// Point-light attenuation at distance `d`: 1 / (c + l·d + q·d²), times the smooth range

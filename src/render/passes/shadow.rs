@@ -3,7 +3,7 @@
 //!
 //! One viewport and scissor per tile that renders this frame (`shadows::TileCache`: the
 //! others keep their maps in the loaded atlas), cleared first; the opaque draws whose
-//! bounding sphere may touch the tile's volume (culled when the frame is prepared), with the tile index in the push constants (after the draw's own), so the
+//! bounding sphere may touch the tile's volume (culled when the frame is prepared), with the tile index in the push constants (in the draw's unused emissive.w), so the
 //! caster vertex shader picks the tile's world → light-clip matrix from the frame set.
 //! Alpha-tested materials get a fragment shader that discards their cut-outs; the rest have
 //! none. Faces of both sides cast (no culling: open meshes and planes cast too); a slope-scaled
@@ -21,12 +21,13 @@ use ash::vk;
 /// Bit of `DrawPush::albedo.w` for an alpha map (`MAP_ALPHA` in material.glsl).
 const MAP_ALPHA: u32 = 1;
 
-/// The caster push constants: the draw's, then its tile. Mirrors `shadow/caster.vert`.
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct CasterPush {
-    draw: DrawPush,
-    tile: u32,
+/// The caster push constants: the draw's, with its tile's index in the bits of the unused
+/// `emissive.w` (the draw's block is the 128 bytes every device takes). Mirrors
+/// `shadow/caster.vert`.
+fn caster_push(draw: &DrawPush, tile: u32) -> DrawPush {
+    let mut p = *draw;
+    p.emissive[3] = f32::from_bits(tile);
+    p
 }
 
 /// The scene's vertices as the casters read them: position (location 0) and uv (1) only.
@@ -57,7 +58,7 @@ impl Shadow {
     pub fn new(ctx: &mut BuildCtx) -> gpu::Result<Shadow> {
         let device = ctx.device;
         let push =
-            [vk::PushConstantRange::default().stage_flags(SCENE_STAGES).size(std::mem::size_of::<CasterPush>() as u32)];
+            [vk::PushConstantRange::default().stage_flags(SCENE_STAGES).size(std::mem::size_of::<DrawPush>() as u32)];
         let layout = PipelineLayout::new(
             device,
             &[ctx.frame_layout.raw, ctx.scene.materials.layout.raw],
@@ -139,7 +140,7 @@ impl Shadow {
                     enc.bind_sets(&self.layout, 1, &[scene.materials.sets[draw.material]]);
                 }
                 bound = Some((alpha, if alpha { draw.material } else { usize::MAX }));
-                enc.push(&self.layout, SCENE_STAGES, &CasterPush { draw: draw.push, tile: tile.index });
+                enc.push(&self.layout, SCENE_STAGES, &caster_push(&draw.push, tile.index));
                 let m = draw.mesh;
                 enc.draw_indexed(m.index_count, 1, m.first_index, m.vertex_offset, 0);
             }
