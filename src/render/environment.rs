@@ -175,11 +175,7 @@ fn sh_basis(d: Vec3) -> [f32; 9] {
 /// The prefiltered cube: per mip (`CUBE_SIZE` >> mip texels per side), six faces of RGB
 /// texels, face after face, rows top-down.
 pub fn prefilter(env: &Equirect) -> Vec<Vec<Vec3>> {
-    let mut levels = vec![env.clone()];
-    while levels.last().is_some_and(|l| l.width > 1) {
-        let next = levels.last().map(Equirect::half).unwrap_or_else(|| env.clone());
-        levels.push(next);
-    }
+    let levels = mip_chain(env);
     (0..CUBE_MIPS)
         .map(|mip| {
             let size = (CUBE_SIZE >> mip).max(1);
@@ -195,6 +191,16 @@ pub fn prefilter(env: &Equirect) -> Vec<Vec<Vec3>> {
                 .collect()
         })
         .collect()
+}
+
+/// `env` and its halvings down to one texel across: what the prefilter's samples read.
+pub fn mip_chain(env: &Equirect) -> Vec<Equirect> {
+    let mut levels = vec![env.clone()];
+    while levels.last().is_some_and(|l| l.width > 1) {
+        let next = levels.last().map(Equirect::half).unwrap_or_else(|| env.clone());
+        levels.push(next);
+    }
+    levels
 }
 
 /// Trilinear read of the equirectangular mip chain at fractional level `lod`.

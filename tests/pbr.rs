@@ -1,0 +1,178 @@
+//! Physically based shading and image-based lighting, against oracles worked out here:
+//! the white furnace, the split-sum table and the prefiltered environment against
+//! brute-force integration (the BRDF itself against its formula: shading.rs).
+
+mod common;
+
+use common::{rgba16f, Gpu};
+use glam::{Mat4, Vec3};
+use std::f32::consts::PI;
+use std::sync::Arc;
+use vkdefer::render::environment::{brdf_scale_bias, mip_chain, prefiltered, uv_to_direction, Equirect};
+use vkdefer::render::{RendererKind, Settings};
+use vkdefer::scene::{Camera, Material, MeshData, Scene};
+
+/// A row of spheres of base colour 1 (metallic `metallic`, roughness 0.05 .. 1) under a
+/// uniform environment of radiance 1: flat ambient, or an environment map when `map`.
+fn furnace(metallic: f32, map: bool) -> Scene {
+    let mut s = Scene {
+        camera: Camera { position: Vec3::new(0.0, 0.0, 9.0), target: Vec3::ZERO, fov_y_deg: 40.0, ..Default::default() },
+        ambient: if map { Vec3::ZERO } else { Vec3::ONE },
+        background: Vec3::ZERO,
+        environment: map.then(|| Arc::new(Equirect::uniform(Vec3::ONE))),
+        ..Default::default()
+    };
+    let sphere = s.add_mesh(MeshData::sphere(48, 24));
+    for (i, roughness) in [0.05f32, 0.25, 0.5, 0.75, 1.0].into_iter().enumerate() {
+        let m = Material { albedo: Vec3::ONE, metallic, roughness, ..Default::default() };
+        let at = Mat4::from_translation(Vec3::new(i as f32 * 1.4 - 2.8, 0.0, 0.0)) * Mat4::from_scale(Vec3::splat(0.6));
+        s.add_object(sphere, m, at);
+    }
+    s
+}
+
+#[test]
+fn white_furnace_returns_what_it_receives() {
+    // A non-absorbing surface (base colour 1) in a uniform environment of radiance 1 sends
+    // back radiance 1 in every direction, whatever its roughness or metalness, once the
+    // energy single scattering loses is added back (multiple-scattering compensation). The
+    // accumulation (HDR, before tonemapping) of every sphere pixel: never above 1, within
+    // 2% of it. Flat ambient and an environment map (SH irradiance, prefiltered cube), the
+    // deferred presets and the forward renderer.
+    let gpu = Gpu::new();
+    let (w, h) = (160, 48);
+    for map in [false, true] {
+        for metallic in [0.0, 1.0] {
+            let scene = furnace(metallic, map);
+            let mut configs: Vec<Settings> = vkdefer::render::Preset::ALL
+                .iter()
+                .map(|&p| Settings { gbuffer: p, capture: true, ..Default::default() })
+                .collect();
+            configs.push(Settings { renderer: RendererKind::Forward, capture: true, ..Default::default() });
+            for mut settings in configs {
+                settings.ssao.enabled = false;
+                settings.bloom.enabled = false;
+                let frame = gpu.render(&settings, &scene, w, h);
+                let (depth, accum) = (frame.capture("depth").unwrap(), frame.capture("accum").unwrap());
+                let (mut n, mut worst) = (0, 0.0f32);
+                for y in 0..h {
+                    for x in 0..w {
+                        if depth.depth(x, y) <= 0.0 {
+                            continue;
+                        }
+                        let v = rgba16f(accum, x, y);
+                        for c in &v[..3] {
+                            assert!(
+                                *c <= 1.0 + 2e-3,
+                                "{:?} {:?} metallic {metallic} map {map}: ({x},{y}) returns {c} > 1",
+                                settings.renderer,
+                                settings.gbuffer
+                            );
+                            worst = worst.max((c - 1.0).abs());
+                        }
+                        n += 1;
+                    }
+                }
+                assert!(n > 1000, "the spheres cover {n} pixels");
+                assert!(
+                    worst <= 0.02,
+                    "{:?} {:?} metallic {metallic} map {map}: off by up to {worst}",
+                    settings.renderer,
+                    settings.gbuffer
+                );
+            }
+        }
+    }
+    gpu.finish();
+}
+
+/// GGX with α = r², the Smith height-correlated visibility, Schlick's weight: the
+/// specular lobe's directional albedo split into what multiplies F0 and F90, integrated
+/// over the hemisphere by the midpoint rule in (cos θ, φ) (not importance sampling, as the
+/// renderer's table is made).
+fn brute_scale_bias(ndv: f32, roughness: f32) -> (f32, f32) {
+    let a = roughness.max(0.045).powi(2);
+    let a2 = a * a;
+    let v = Vec3::new((1.0 - ndv * ndv).sqrt(), 0.0, ndv);
+    let (nt, np) = (400, 200);
+    let (mut sa, mut sb) = (0.0f64, 0.0f64);
+    for i in 0..nt {
+        let ct = (i as f32 + 0.5) / nt as f32; // cos θ of l, uniform: dω = dcosθ dφ
+        let st = (1.0 - ct * ct).sqrt();
+        for j in 0..np {
+            let phi = (j as f32 + 0.5) / np as f32 * 2.0 * PI;
+            let l = Vec3::new(st * phi.cos(), st * phi.sin(), ct);
+            let hv = (l + v).normalize();
+            let ndh = hv.z;
+            let d = a2 / (PI * (ndh * ndh * (a2 - 1.0) + 1.0).powi(2));
+            let vis = 0.5 / (ct * (ndv * ndv * (1.0 - a2) + a2).sqrt() + ndv * (ct * ct * (1.0 - a2) + a2).sqrt());
+            let fc = (1.0 - v.dot(hv)).powi(5);
+            let f = (d * vis * ct) as f64 * (1.0 / nt as f64) * (2.0 * PI as f64 / np as f64);
+            sa += (1.0 - fc) as f64 * f;
+            sb += fc as f64 * f;
+        }
+    }
+    (sa as f32, sb as f32)
+}
+
+#[test]
+fn split_sum_table_matches_brute_force_integration() {
+    for roughness in [0.1f32, 0.3, 0.6, 1.0] {
+        for ndv in [0.1f32, 0.5, 0.9] {
+            let [a, b] = brdf_scale_bias(ndv, roughness, 512);
+            let (ea, eb) = brute_scale_bias(ndv, roughness);
+            assert!(
+                (a - ea).abs() < 0.01 + 0.02 * ea && (b - eb).abs() < 0.01 + 0.02 * eb,
+                "n.v {ndv} roughness {roughness}: table ({a}, {b}), integral ({ea}, {eb})"
+            );
+            assert!(a + b <= 1.0 + 1e-3, "single scattering reflects at most what arrives");
+        }
+    }
+    // Rough surfaces lose energy to single scattering: what the compensation adds back.
+    let [a, b] = brdf_scale_bias(0.5, 1.0, 512);
+    assert!(a + b < 0.9, "a rough lobe loses energy: {}", a + b);
+}
+
+#[test]
+fn prefiltered_environment_matches_brute_force_integration() {
+    // An environment with a bright band above and a dark ground, coloured by azimuth. The
+    // split-sum prefilter (n = v = r) is ∫ L(l) D(h) n·l dl / ∫ D(h) n·l dl over the upper
+    // hemisphere of n; here summed over every texel of the map with its solid angle.
+    let (w, h) = (128u32, 64u32);
+    let texels = (0..w * h)
+        .map(|i| {
+            let d = uv_to_direction(glam::Vec2::new(((i % w) as f32 + 0.5) / w as f32, ((i / w) as f32 + 0.5) / h as f32));
+            let sky = (d.y.max(0.0) * 4.0).min(1.0) * 3.0 + 0.1;
+            Vec3::new(sky * (1.0 + 0.5 * d.x), sky, sky * (1.0 + 0.5 * d.z))
+        })
+        .collect();
+    let env = Equirect { width: w, height: h, texels };
+    let levels = mip_chain(&env);
+    for n in [Vec3::Y, Vec3::new(0.6, 0.3, -0.74).normalize(), Vec3::new(-0.2, -0.9, 0.38).normalize()] {
+        for roughness in [0.4f32, 0.7, 1.0] {
+            let a = roughness * roughness;
+            let a2 = a * a;
+            let (mut sum, mut weight) = (Vec3::ZERO, 0.0f32);
+            for y in 0..h {
+                let theta = (y as f32 + 0.5) / h as f32 * PI;
+                let d_omega = (2.0 * PI / w as f32) * (PI / h as f32) * theta.sin();
+                for x in 0..w {
+                    let uv = glam::Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);
+                    let l = uv_to_direction(uv);
+                    let ndl = n.dot(l);
+                    if ndl <= 0.0 {
+                        continue;
+                    }
+                    let ndh = (n + l).normalize().dot(n);
+                    let d = a2 / (PI * (ndh * ndh * (a2 - 1.0) + 1.0).powi(2));
+                    sum += env.texels[(y * w + x) as usize] * d * ndl * d_omega;
+                    weight += d * ndl * d_omega;
+                }
+            }
+            let want = sum / weight;
+            let got = prefiltered(&levels, n, roughness, 16);
+            let err = ((got - want) / want).abs().max_element();
+            assert!(err < 0.06, "n {n} roughness {roughness}: prefiltered {got}, integral {want} ({:.1}%)", err * 100.0);
+        }
+    }
+}
