@@ -83,7 +83,7 @@ mod tests {
 
     #[test]
     fn a_plane_gets_tangents_along_u_and_bitangents_along_v() {
-        // The XZ plane facing +Y: u runs along +X, top-down v along +Z (MeshData::plane).
+        // The XZ plane facing +Y: u runs along +X, v along -Z (MeshData::plane).
         let mut m = MeshData::plane(2.0, 1.0);
         for v in &mut m.vertices {
             v.tangent = [0.0; 4];
@@ -94,7 +94,7 @@ mod tests {
             let (n, t) = (Vec3::from(v.normal), Vec3::from_slice(&v.tangent[..3]));
             assert!((t - Vec3::X).length() < 1e-4, "tangent {t}");
             let b = n.cross(t) * v.tangent[3];
-            assert!((b - Vec3::Z).length() < 1e-4, "bitangent {b}");
+            assert!((b - Vec3::NEG_Z).length() < 1e-4, "bitangent {b}");
         }
     }
 
