@@ -842,16 +842,16 @@ mod tests {
             }
             lines
         }
-        use DebugView as V;
         let r = distinct::<RendererKind>(&[]);
         assert!(r[0].contains("G-buffer") && r[1].contains("reference"), "{r:?}");
         // The G-buffer bits per pixel of each preset, as in its documentation.
         let p = distinct::<Preset>(&[]);
-        assert!(p[0].ends_with("(64 bits)") && p[1].ends_with("(160 bits)") && p[2].ends_with("(896 bits)"), "{p:?}");
+        let bits = ["(64 bits)", "(80 bits)", "(160 bits)", "(896 bits)"];
+        assert!(p.iter().zip(bits).all(|(h, b)| h.ends_with(b)), "{p:?}");
         let l = distinct::<LightVolumes>(&[]);
         assert!(l[0].contains("stencil") && l[1].contains("Front-face") && l[3].contains("rectangle"), "{l:?}");
         assert!(l[4].contains("list"), "{l:?}");
-        let d = distinct::<DebugView>(&[V::Albedo, V::Material]);
+        let d = distinct::<DebugView>(&[]);
         assert!(d[0].contains("tonemapped") && d.iter().any(|h| h.contains("needs shadows on")), "{d:?}");
         assert_eq!(distinct::<Antialias>(&[Antialias::None]), ["FXAA in a post pass over the tonemapped image"]);
         let m = distinct::<MsaaShading>(&[]);

@@ -746,7 +746,8 @@ mod tests {
         assert_eq!(v[0]["traffic_tiled"]["fits_tile"], true);
         assert_eq!(v[0]["gpu_ms"][1][0], "lighting");
         // The report's infinite PSNR is written as null.
-        assert!(v[2]["psnr_vs_report"].is_null());
+        let report = Preset::ALL.iter().position(|&p| p == Preset::Report).unwrap();
+        assert!(v[report]["psnr_vs_report"].is_null());
         let back: Vec<PresetProfile> = serde_json::from_value(v).unwrap();
         assert_eq!(back[0], ps[0]);
     }

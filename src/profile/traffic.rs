@@ -894,8 +894,8 @@ pub(crate) mod tests {
         // lighting input (6+5)×4 read; marks 7×4 depth read + 7×1 stencil read + 7×1 write.
         assert_eq!(bytes(&t, "depth"), [40, 0, 0, 40 + 7, 40 + 44 + 28 + 7, 0, 206]);
         // G-buffer 4 B targets: geometry writes 10×4, lighting reads (6+5)×4.
-        assert_eq!(bytes(&t, "gbuffer.albedo_spec"), [0, 0, 0, 40, 44, 0, 84]);
-        assert_eq!(bytes(&t, "gbuffer.normal_shininess"), [0, 0, 0, 40, 44, 0, 84]);
+        assert_eq!(bytes(&t, "gbuffer.base_metallic"), [0, 0, 0, 40, 44, 0, 84]);
+        assert_eq!(bytes(&t, "gbuffer.normal_roughness"), [0, 0, 0, 40, 44, 0, 84]);
         assert_eq!(t.total_bytes, 64 + 256 + 206 + 84 + 84);
         assert!((t.mib_per_s_at_60 - 694.0 * 60.0 / 1048576.0).abs() < 1e-12);
         let depth = t.attachment("depth").unwrap();
@@ -908,7 +908,7 @@ pub(crate) mod tests {
         let tiled = estimate(&p, 4, 2, &COUNTS, Model::TILED, false);
         assert_eq!((tiled.model.as_str(), tiled.tile_bits, tiled.fits_tile), ("tiled", Some(128), true));
         assert_eq!(bytes(&tiled, "output"), [0, 0, 32, 0, 0, 0, 32]);
-        for name in ["accum", "depth", "gbuffer.albedo_spec", "gbuffer.normal_shininess"] {
+        for name in ["accum", "depth", "gbuffer.base_metallic", "gbuffer.normal_roughness"] {
             assert_eq!(bytes(&tiled, name), [0; 7], "{name}");
         }
         assert_eq!(tiled.total_bytes, 32);
@@ -926,7 +926,7 @@ pub(crate) mod tests {
         // depth: CLEAR 8×4×5; geometry 10×4 read + write; lighting input (6+5)×4 (sample 0);
         // marks as without MSAA.
         assert_eq!(bytes(&t, "depth"), [160, 0, 0, 40 + 7, 40 + 44 + 28 + 7, 0, 326]);
-        assert_eq!(bytes(&t, "gbuffer.albedo_spec"), [0, 0, 0, 40, 44, 0, 84]);
+        assert_eq!(bytes(&t, "gbuffer.base_metallic"), [0, 0, 0, 40, 44, 0, 84]);
         let allocations: Vec<u64> = t.per_attachment.iter().map(|a| a.allocation_bytes).collect();
         assert_eq!(allocations, vec![32, 256, 160, 128, 128]);
         // Tiled: (64 + 64) bits × 4 samples = 512 spills a 128-bit tile and fits a 512-bit one,
@@ -961,12 +961,12 @@ pub(crate) mod tests {
         assert_eq!(bytes(&t, "depth.pixel"), [8, 0, 0, 40 + 7, 32 + 35, 0, 122]);
         // Each target: geometry writes 10×4; its resolve reads 8×4×4; compose reads 2×4
         // samples × 4; the normals' sample 0 is read by the classification, 8×4.
-        assert_eq!(bytes(&t, "gbuffer.albedo_spec"), [0, 0, 0, 40, 128 + 32, 0, 200]);
-        assert_eq!(bytes(&t, "gbuffer.normal_shininess"), [0, 0, 0, 40, 128 + 32 + 32, 0, 232]);
+        assert_eq!(bytes(&t, "gbuffer.base_metallic"), [0, 0, 0, 40, 128 + 32, 0, 200]);
+        assert_eq!(bytes(&t, "gbuffer.normal_roughness"), [0, 0, 0, 40, 128 + 32 + 32, 0, 232]);
         // The resolved targets: written 8×4 by the resolve; read by the lighting fragments,
         // 11×4, the normals and the mean depth by the classification too, 8×4.
-        assert_eq!(bytes(&t, "gbuffer.albedo_spec.pixel"), [0, 0, 0, 32, 44, 0, 76]);
-        assert_eq!(bytes(&t, "gbuffer.normal_shininess.pixel"), [0, 0, 0, 32, 76, 0, 108]);
+        assert_eq!(bytes(&t, "gbuffer.base_metallic.pixel"), [0, 0, 0, 32, 44, 0, 76]);
+        assert_eq!(bytes(&t, "gbuffer.normal_roughness.pixel"), [0, 0, 0, 32, 76, 0, 108]);
         // The depths as a colour: CLEAR 8×4×4 (the sky's samples keep 0), geometry writes
         // 10×4, the resolve reads 8×4×4; their mean written 8×4, read (11 + 8)×4.
         assert_eq!(bytes(&t, "depth.samples"), [128, 0, 0, 40, 128, 0, 296]);
@@ -981,7 +981,7 @@ pub(crate) mod tests {
         let samples: Vec<(&str, u32)> = p.attachments.iter().map(|a| (a.name.as_str(), a.samples)).collect();
         assert_eq!(
             samples,
-            [("output", 1), ("accum", 4), ("depth", 4), ("gbuffer.albedo_spec", 4), ("gbuffer.normal_shininess", 4)]
+            [("output", 1), ("accum", 4), ("depth", 4), ("gbuffer.base_metallic", 4), ("gbuffer.normal_roughness", 4)]
         );
         let raster = |k| p.raster_samples(p.subpass_of(k).unwrap());
         assert_eq!(
@@ -1059,7 +1059,7 @@ pub(crate) mod tests {
         let p = Plan::new(&settings);
         let tiled = estimate(&p, 4, 2, &COUNTS, Model::TILED, true);
         // Not transient any more: allocated, and their STOREs leave the chip (depth: 4 + 0 stencil bytes).
-        assert_eq!(bytes(&tiled, "gbuffer.albedo_spec"), [0, 0, 32, 0, 0, 0, 32]);
+        assert_eq!(bytes(&tiled, "gbuffer.base_metallic"), [0, 0, 32, 0, 0, 0, 32]);
         assert_eq!(bytes(&tiled, "depth"), [0, 0, 32, 0, 0, 0, 32]);
         assert_eq!(tiled.attachment("accum").unwrap().allocation_bytes, 64);
     }
@@ -1157,8 +1157,8 @@ pub(crate) mod tests {
         assert_eq!(bytes(&t, "depth"), [160, 0, 0, 40, 40 + 40 + 16 + 16, 0, 312]);
         // Targets: geometry writes 10×4; resolve reads 8×4×4 = 128; compose reads 1×4×4 = 16;
         // the normals' sample 0 by the classification, 8×4.
-        assert_eq!(bytes(&t, "gbuffer.albedo_spec"), [0, 0, 0, 40, 128 + 16, 0, 184]);
-        assert_eq!(bytes(&t, "gbuffer.normal_shininess"), [0, 0, 0, 40, 128 + 16 + 32, 0, 216]);
+        assert_eq!(bytes(&t, "gbuffer.base_metallic"), [0, 0, 0, 40, 128 + 16, 0, 184]);
+        assert_eq!(bytes(&t, "gbuffer.normal_roughness"), [0, 0, 0, 40, 128 + 16 + 32, 0, 216]);
     }
 
     /// Which attachments are transient is reported per row: in the compact deferred plan all
@@ -1174,8 +1174,8 @@ pub(crate) mod tests {
                 ("output", false),
                 ("accum", true),
                 ("depth", true),
-                ("gbuffer.albedo_spec", true),
-                ("gbuffer.normal_shininess", true)
+                ("gbuffer.base_metallic", true),
+                ("gbuffer.normal_roughness", true)
             ]
         );
     }

@@ -124,11 +124,15 @@ pub fn irradiance_sh(env: &Equirect) -> [Vec3; 9] {
         level = level.half();
     }
     let (w, h) = (level.width, level.height);
+    // The midpoint rule's solid angles, scaled to sum to exactly 4π (a coarse map's rows
+    // would otherwise over-count the sphere by a few percent).
+    let row_omega = |y: u32| (2.0 * PI / w as f32) * (PI / h as f32) * ((y as f32 + 0.5) / h as f32 * PI).sin();
+    let total: f32 = (0..h).map(|y| row_omega(y) * w as f32).sum();
+    let norm = 4.0 * PI / total;
     let rows: Vec<[Vec3; 9]> = (0..h)
         .into_par_iter()
         .map(|y| {
-            let theta = (y as f32 + 0.5) / h as f32 * PI;
-            let d_omega = (2.0 * PI / w as f32) * (PI / h as f32) * theta.sin();
+            let d_omega = row_omega(y) * norm;
             let mut acc = [Vec3::ZERO; 9];
             for x in 0..w {
                 let uv = Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);

@@ -455,6 +455,7 @@ mod tests {
             ("list_meter.glsl", include_str!("../../shaders/common/list_meter.glsl")),
             ("clusters.glsl", include_str!("../../shaders/common/clusters.glsl")),
             ("shadows.glsl", include_str!("../../shaders/common/shadows.glsl")),
+            ("ibl.glsl", include_str!("../../shaders/common/ibl.glsl")),
         ];
         let mut seen = Vec::new();
         for (file, text) in files {

@@ -41,7 +41,7 @@ impl Equirect {
 
     /// A constant environment of radiance `c` (tests: the white furnace).
     pub fn uniform(c: Vec3) -> Equirect {
-        Equirect { width: 8, height: 4, texels: vec![c; 32] }
+        Equirect { width: 64, height: 32, texels: vec![c; 64 * 32] }
     }
 
     /// Half the size, each texel the mean of the 2×2 it covers.
