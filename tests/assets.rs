@@ -93,7 +93,14 @@ fn textured_assets_have_their_maps() {
     let normal = &m.textures[mat.normal_map.expect("a normal map")];
     assert!(!normal.srgb && (normal.width, normal.height) == (2048, 2048));
     assert!(albedo_texture(&m).srgb);
-    assert!(mat.metal_rough_map.is_none() && mat.alpha_map.is_none());
+    // Its MTL uses the PBR extension: map_Pr (-imfchan g) and map_Pm (-imfchan b) of the
+    // glTF occlusion-roughness-metallic file merge into one linear map, green roughness and
+    // blue metallic, as glTF packs them; map_Ke is the emissive map (sRGB).
+    let orm = &m.textures[mat.metal_rough_map.expect("a metallic-roughness map")];
+    assert!(!orm.srgb && (orm.width, orm.height) == (2048, 2048));
+    assert!(orm.rgba.chunks_exact(4).all(|p| p[0] == 0 && p[3] == 255), "red unused, opaque");
+    assert!(m.textures[mat.emissive_map.expect("an emissive map")].srgb);
+    assert!(mat.alpha_map.is_none() && (mat.metallic, mat.roughness) == (1.0, 1.0));
     assert!(handedness_agreement(&m.meshes[0]) > 0.95);
 }
 

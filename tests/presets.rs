@@ -33,7 +33,7 @@ fn every_preset_matches_the_report_preset() {
             ..Default::default()
         };
         let reference = gpu.render(&Settings { gbuffer: Preset::Report, ..base.clone() }, &s, W, H);
-        for preset in [Preset::Compact, Preset::Wide] {
+        for preset in [Preset::Compact, Preset::Standard, Preset::Wide] {
             let f = gpu.render(&Settings { gbuffer: preset, ..base.clone() }, &s, W, H);
             let d = diff(&f.image, &reference.image, |_, _| true);
             let name = format!("{}{}", preset.name(), if ssao { "+ssao" } else { "" });
@@ -41,8 +41,10 @@ fn every_preset_matches_the_report_preset() {
             // 8-bit albedo and 10-bit octahedral normals (compact) or half floats (wide) against
             // 32-bit floats: small differences, largest in tight specular highlights. With
             // SSAO a hemisphere sample at a grazing angle can flip with the normal's precision
-            // (one more level at the worst pixel).
-            let max = if ssao { 4 } else { 3 };
+            // (one more level at the worst pixel). GGX's peak on the glossy tiles (roughness
+            // 0.25 x the map) is steeper than the Blinn-Phong lobe these bounds were first
+            // set for: one level more.
+            let max = if ssao { 5 } else { 4 };
             if d.psnr < 50.0 || d.max > max {
                 let dir = save_diff(&name, &f.image, &reference.image);
                 panic!("{name} vs report: PSNR {:.1} dB, max {} (images in {})", d.psnr, d.max, dir.display());
@@ -66,7 +68,7 @@ fn format_overrides_keep_the_image() {
     // A format that cannot hold the target is refused with a message naming both.
     let bad = Settings { gbuffer_formats: vec!["normal=R16G16_SNORM".parse().unwrap()], ..Default::default() };
     let err = Renderer::new(&gpu.device, &bad, &s).err().expect("refused").to_string();
-    assert!(err.contains("normal_shininess") && err.contains("R16G16_SNORM"), "{err}");
+    assert!(err.contains("normal_roughness") && err.contains("R16G16_SNORM"), "{err}");
     gpu.finish();
 }
 
@@ -113,7 +115,13 @@ fn merged_render_pass_stores_only_the_output() {
                 assert_eq!(stored.len(), atts.len(), "{label}: {atts:?}");
                 // Not frame attachments: the default textures and, with shadows off, the 1x1
                 // stand-in the frame set's shadow binding points at.
-                let attachment = |n: &str| !n.starts_with("default") && n != "shadow atlas (off)";
+                // Nor image-based lighting's BRDF table and environment cube.
+                let attachment = |n: &str| {
+                    !n.starts_with("default")
+                        && n != "shadow atlas (off)"
+                        && n != "BRDF table"
+                        && n != "environment cube"
+                };
                 for (name, _, usage) in images.iter().filter(|i| attachment(i.0)) {
                     assert!(
                         usage.contains(U::TRANSFER_SRC) && !usage.contains(U::TRANSIENT_ATTACHMENT),
@@ -285,6 +293,7 @@ fn profile_charges_only_the_shadow_tiles_a_frame_renders() {
 fn format_bits(format: &str) -> u64 {
     match format {
         "R8_UNORM" => 8,
+        "R8G8_UNORM" => 16,
         "R8G8B8A8_SRGB" | "R8G8B8A8_UNORM" | "A2B10G10R10_UNORM_PACK32" | "R16G16_SFLOAT" => 32,
         "D32_SFLOAT_S8_UINT" => 40,
         "D24_UNORM_S8_UINT" => 32,
@@ -377,16 +386,18 @@ fn check_traffic_by_hand(json: &serde_json::Value, px: u64) {
             // DESIGN.md §4: colour bits per pixel of each preset's G-buffer.
             let want_bits = match preset.trim_end_matches("+ssao") {
                 "compact" => 64,
+                "standard" => 80,
                 "wide" => 160,
                 "report" => 896,
                 other => panic!("unknown preset {other}"),
             };
             assert_eq!(gbuffer_bits, want_bits, "{preset}: G-buffer bits per pixel");
             assert_eq!(u(&m["gbuffer_bits_per_pixel"]), want_bits, "{preset} {model}: gbuffer_bits_per_pixel");
-            // The 128-bit tile budget: compact fits, wide and report spill.
+            // The 128-bit tile budget holds the G-buffer and the 64-bit accumulation: compact
+            // fits, standard, wide and report spill.
             if model == "tiled" {
-                assert_eq!(m["fits_tile"] == true, want_bits <= 128, "{preset}: fits_tile");
-                if want_bits > 128 && !ssao {
+                assert_eq!(m["fits_tile"] == true, want_bits + 64 <= 128, "{preset}: fits_tile");
+                if want_bits + 64 > 128 && !ssao {
                     assert_eq!(frame, u(&imm["total_bytes"]), "{preset}: a spilled tile counts as immediate");
                 }
             }

@@ -32,7 +32,11 @@ pub const CUBE_SIZE: u32 = 128;
 pub const CUBE_MIPS: u32 = 6;
 /// Importance samples per texel of the BRDF table and of each prefiltered texel.
 const LUT_SAMPLES: u32 = 512;
-const PREFILTER_SAMPLES: u32 = 128;
+const PREFILTER_SAMPLES: u32 = 256;
+/// The coarsest level of the equirectangular chain a prefilter sample reads: 32 texels
+/// across (11° each). Coarser levels average the sky with the ground, and the lobe's rare
+/// tail samples (which the mip filter sends there) would carry that mix far below the horizon.
+const PREFILTER_MIN_WIDTH: u32 = 32;
 /// Smallest perceptual roughness the BRDF takes (`MIN_ROUGHNESS` of brdf.glsl).
 pub const MIN_ROUGHNESS: f32 = 0.045;
 
@@ -209,7 +213,8 @@ pub fn mip_chain(env: &Equirect) -> Vec<Equirect> {
 
 /// Trilinear read of the equirectangular mip chain at fractional level `lod`.
 fn sample_levels(levels: &[Equirect], d: Vec3, lod: f32) -> Vec3 {
-    let lod = lod.clamp(0.0, (levels.len() - 1) as f32);
+    let coarsest = levels.iter().rposition(|l| l.width >= PREFILTER_MIN_WIDTH).unwrap_or(0);
+    let lod = lod.clamp(0.0, coarsest as f32);
     let (l0, f) = (lod.floor() as usize, lod.fract());
     let a = levels[l0].sample(d);
     if f <= 0.0 || l0 + 1 >= levels.len() {
@@ -243,7 +248,7 @@ pub fn prefiltered(levels: &[Equirect], n: Vec3, roughness: f32, size: u32) -> V
             // pdf(l) = D n·h / (4 v·h) = D / 4 with n = v; the texel level covering 1 / (N pdf).
             let pdf = d_ggx(ndh, alpha) / 4.0;
             let sample_omega = 1.0 / (PREFILTER_SAMPLES as f32 * pdf + 1e-6);
-            let lod = 0.5 * (sample_omega / texel_omega).log2() + 1.0;
+            let lod = 0.5 * (sample_omega / texel_omega).log2();
             sum += sample_levels(levels, l, lod) * ndl;
             weight += ndl;
         }
