@@ -58,7 +58,7 @@ fn lit_ground_pixel_matches_the_analytic_brdf() {
     gpu.finish();
 }
 
-/// Renders deferred and forward and compares them: PSNR >= 45 dB and max difference <= 3/255.
+/// Renders deferred and forward and compares them: PSNR >= 45 dB and max difference <= 4/255.
 /// Each of `bases` is the same scene without (some of) the lights under test: they must
 /// visibly change the frame against it (over 1% of the pixels, by more than 20/255
 /// somewhere), or the comparison proves nothing.
@@ -66,7 +66,9 @@ fn assert_deferred_matches_forward(gpu: &Gpu, label: &str, scene: &Scene, bases:
     let deferred = gpu.render(&Settings { gbuffer: preset, ..Default::default() }, scene, W, H);
     let forward = gpu.render(&Settings { renderer: RendererKind::Forward, ..Default::default() }, scene, W, H);
     let d = diff(&deferred.image, &forward.image, |_, _| true);
-    if d.psnr < 45.0 || d.max > 3 {
+    // 3/255 under Blinn-Phong; GGX's steeper highlights on 8-bit base colour and 10-bit
+    // normals (compact) reach one level more.
+    if d.psnr < 45.0 || d.max > 4 {
         let dir = save_diff(label, &deferred.image, &forward.image);
         panic!(
             "{label}: deferred vs forward PSNR {:.1} dB, max diff {}/255 over {} pixels (images in {})",
@@ -239,7 +241,9 @@ fn quad_rectangles_light_what_forward_lights() {
         s.lights.push(point(centre, Vec3::new(0.9, 0.6, 1.0), range));
         let (q, f) = (gpu.render(&quad, &s, W, H), gpu.render(&forward, &s, W, H));
         let d = diff(&q.image, &f.image, |_, _| true);
-        if d.psnr < 45.0 || d.max > 3 {
+        // 3/255 under Blinn-Phong; GGX's steeper highlights on 8-bit base colour and 10-bit
+    // normals (compact) reach one level more.
+    if d.psnr < 45.0 || d.max > 4 {
             let dir = save_diff(&format!("quad-{label}"), &q.image, &f.image);
             panic!(
                 "quad {label}: PSNR {:.1} dB, max {}/255 against forward (images in {})",
@@ -515,7 +519,7 @@ fn point_light_matches_hand_computed_attenuation_and_range() {
             radius: Some(2.8),
         },
         color: Vec3::new(1.0, 0.8, 0.6),
-        intensity: 3.0,
+        intensity: 3.0 * std::f32::consts::PI,
         shadows: false,
     };
     let s = wall_scene(vec![light]);
