@@ -115,7 +115,10 @@ fn translucent_light_lists_keep_every_light_that_reaches() {
     // The report preset keeps full-precision albedo, specular colour and normals, as forward shading has.
     let settings = Settings { capture: true, gbuffer: vkdefer::render::Preset::Report, ..Default::default() };
     let opaque = gpu.render(&settings, &sphere_among_lights(1.0), w, h);
-    let translucent = gpu.render(&settings, &sphere_among_lights(0.999), w, h);
+    // 0.01% of the back face shows through: the back face, lit on its inner side, has GGX's
+    // grazing peaks at the silhouette (several units of radiance where n.v is near 0), so a
+    // larger share would show them.
+    let translucent = gpu.render(&settings, &sphere_among_lights(0.9999), w, h);
     let (a, b) = (opaque.capture("accum").unwrap(), translucent.capture("accum").unwrap());
     let mut lit = 0;
     for y in 0..h {
@@ -125,7 +128,7 @@ fn translucent_light_lists_keep_every_light_that_reaches() {
             if p.max_element() > 0.1 {
                 lit += 1;
             }
-            // 0.1% of the back face shows through; half floats hold ~3 digits.
+            // Half floats hold ~3 digits.
             assert!((p - q).abs().max_element() <= 0.01 * p.max_element().max(0.1), "({x},{y}): {p} vs {q}");
         }
     }

@@ -262,6 +262,14 @@ impl State {
             eprintln!("warning: {}: {w}", path.display());
         }
         let mut scene = vkdefer::scene::builtin::stage_with_model(model, false);
+        // As `--model` has it: the environment the scene had, else the staged one.
+        scene.environment = match self.scene.environment.clone() {
+            Some(e) => Some(e),
+            None => vkdefer::scene::environment::staged().unwrap_or_else(|e| {
+                eprintln!("warning: {e}; the dropped model is lit by the flat ambient light");
+                None
+            }),
+        };
         self.fixed_lights = scene.lights.clone();
         scene.lights.extend(vkdefer::scene::builtin::random_lights(self.random_lights.0, self.random_lights.1));
         self.base_lights = scene.lights.clone();

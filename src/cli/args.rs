@@ -84,9 +84,6 @@ pub(crate) struct SceneArgs {
     pub(crate) environment: Option<PathBuf>,
 }
 
-/// The environment `--model` gets when none is given (where it exists).
-pub(crate) const STAGED_ENVIRONMENT: &str = "../shared/assets/gltf/environment/royal_esplanade_1k.hdr";
-
 /// Loads an environment map, the error naming the file.
 pub(crate) fn load_environment(path: &std::path::Path) -> Result<std::sync::Arc<Equirect>> {
     Equirect::load(path).map(std::sync::Arc::new).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
@@ -206,8 +203,8 @@ impl SceneArgs {
                 spinner.set_message(format!("loading {}", p.display()));
                 scene.environment = Some(load_environment(p)?);
             }
-            None if self.model.is_some() && std::path::Path::new(STAGED_ENVIRONMENT).is_file() => {
-                scene.environment = Some(load_environment(std::path::Path::new(STAGED_ENVIRONMENT))?);
+            None if self.model.is_some() => {
+                scene.environment = vkdefer::scene::environment::staged().map_err(anyhow::Error::msg)?;
             }
             None => {}
         }

@@ -5,6 +5,19 @@ use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 use std::path::Path;
 
+/// The environment a model on the default stage gets when none is chosen (`--environment`):
+/// the staged Khronos sample environment, where it exists.
+pub const STAGED: &str = "../shared/assets/gltf/environment/royal_esplanade_1k.hdr";
+
+/// [`STAGED`] loaded, `None` where the file is not there; errors name the file.
+pub fn staged() -> Result<Option<std::sync::Arc<Equirect>>, String> {
+    let path = Path::new(STAGED);
+    if !path.is_file() {
+        return Ok(None);
+    }
+    Equirect::load(path).map(|e| Some(std::sync::Arc::new(e))).map_err(|e| format!("{}: {e}", path.display()))
+}
+
 /// An equirectangular HDR image (linear RGB, row 0 at the top: +Y up).
 #[derive(Clone, Debug)]
 pub struct Equirect {
