@@ -179,3 +179,87 @@ fn prefiltered_environment_matches_brute_force_integration() {
         }
     }
 }
+
+/// A black plane facing the camera that emits `emissive`, half hidden behind a non-emissive
+/// grey box; no lights, no ambient.
+fn emissive_scene(emissive: Vec3) -> Scene {
+    let mut s = Scene {
+        camera: Camera { position: Vec3::new(0.0, 0.0, 4.0), target: Vec3::ZERO, fov_y_deg: 50.0, ..Default::default() },
+        ambient: Vec3::ZERO,
+        background: Vec3::ZERO,
+        ..Default::default()
+    };
+    let plane = s.add_mesh(MeshData::plane(6.0, 1.0));
+    let m = Material { albedo: Vec3::ZERO, specular: 0.0, emissive, ..Default::default() };
+    s.add_object(plane, m, Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2));
+    let cube = s.add_mesh(MeshData::cube());
+    let grey = Material { albedo: Vec3::splat(0.5), ..Default::default() };
+    s.add_object(cube, grey, Mat4::from_translation(Vec3::new(1.5, 0.0, 1.0)) * Mat4::from_scale(Vec3::new(3.0, 6.0, 1.0)));
+    s
+}
+
+#[test]
+fn emission_reaches_the_accumulation_where_the_surface_is_seen() {
+    // The deferred path adds emission in its FORWARD subpass over the G-buffer pass's depth:
+    // the visible emitter's pixels hold exactly its radiance, those behind the box none (the
+    // box is lit by nothing). Every preset and the forward reference, which shades emission
+    // in its opaque pass.
+    let gpu = Gpu::new();
+    let e = Vec3::new(0.5, 0.25, 0.125);
+    let scene = emissive_scene(e);
+    let (w, h) = (64, 48);
+    let mut configs: Vec<Settings> =
+        vkdefer::render::Preset::ALL.iter().map(|&p| Settings { gbuffer: p, capture: true, ..Default::default() }).collect();
+    configs.push(Settings { renderer: RendererKind::Forward, capture: true, ..Default::default() });
+    for mut settings in configs {
+        settings.ssao.enabled = false;
+        settings.bloom.enabled = false;
+        settings.bulbs = false;
+        let frame = gpu.render(&settings, &scene, w, h);
+        let accum = frame.capture("accum").unwrap();
+        let label = format!("{:?} {:?}", settings.renderer, settings.gbuffer);
+        // Left of centre: the emitter; right: the box in front of it.
+        for y in [12, 24, 36] {
+            let v = rgba16f(accum, 8, y);
+            for c in 0..3 {
+                assert!((v[c] - e[c]).abs() <= 1e-3 * e[c].max(1.0), "{label}: emitter at (8,{y}) shows {v:?}");
+            }
+            let v = rgba16f(accum, 56, y);
+            assert!(v[..3].iter().all(|&c| c == 0.0), "{label}: the box at (56,{y}) shows {v:?}");
+        }
+    }
+    gpu.finish();
+}
+
+#[test]
+fn the_sky_shows_the_environment() {
+    // Behind the scene the environment map replaces the background colour, seen along each
+    // pixel's ray: a map bright above the horizon (radiance 2) and dark below (0.25), split
+    // at the horizon, seen by a camera looking along -Z: the top rows show 2, the bottom rows
+    // 0.25 (away from the horizon, where the cube's bilinear filter blends the two).
+    let gpu = Gpu::new();
+    let (w, h) = (64u32, 32u32);
+    let texels = (0..w * h).map(|i| if (i / w) < h / 2 { Vec3::splat(2.0) } else { Vec3::splat(0.25) }).collect();
+    let mut scene = Scene {
+        camera: Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, fov_y_deg: 60.0, ..Default::default() },
+        background: Vec3::new(0.0, 1.0, 0.0),
+        environment: Some(Arc::new(Equirect { width: w, height: h, texels })),
+        ..Default::default()
+    };
+    let far = scene.add_mesh(MeshData::cube());
+    scene.add_object(far, Material::default(), Mat4::from_translation(Vec3::new(0.0, 0.0, 50.0)));
+    let settings = Settings { capture: true, ..Default::default() };
+    let frame = gpu.render(&settings, &scene, 48, 32);
+    let accum = frame.capture("accum").unwrap();
+    for x in [4, 24, 44] {
+        let (top, bottom) = (rgba16f(accum, x, 2), rgba16f(accum, x, 29));
+        assert!((top[0] - 2.0).abs() < 0.03 && (top[1] - 2.0).abs() < 0.03, "sky above at x {x}: {top:?}");
+        assert!((bottom[1] - 0.25).abs() < 0.01, "ground below at x {x}: {bottom:?}");
+    }
+    // Without the environment: the background colour.
+    scene.environment = None;
+    let frame = gpu.render(&settings, &scene, 48, 32);
+    let v = rgba16f(frame.capture("accum").unwrap(), 24, 2);
+    assert_eq!([v[0], v[1], v[2]], [0.0, 1.0, 0.0], "the background");
+    gpu.finish();
+}

@@ -127,7 +127,8 @@ impl Renderer {
             gbuffer: settings.gbuffer,
             gbuffer_targets,
             fxaa: settings.aa == super::Antialias::Fxaa,
-            forward_subpass: settings.bulbs || scene.objects.iter().any(|o| Scene::is_translucent(&o.material)),
+            forward_subpass: settings.bulbs
+                || scene.objects.iter().any(|o| Scene::is_translucent(&o.material) || o.material.emissive != glam::Vec3::ZERO),
             ssao: settings.ssao.enabled,
             bloom_levels: if settings.bloom.enabled { settings.bloom.levels.clamp(1, 8) } else { 0 },
             output_format,

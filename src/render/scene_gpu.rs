@@ -116,6 +116,8 @@ pub struct SceneGpu {
     pub opaque: Vec<Draw>,
     /// Translucent draws; sorted back to front per frame.
     pub translucent: Vec<Draw>,
+    /// The opaque draws that emit light (their emission is added in the FORWARD subpass).
+    pub emissive: Vec<Draw>,
     pub materials: Materials,
     pub volumes: Volumes,
     /// Set 0 the frame set, set 1 a material; [`DrawPush`] constants.
@@ -213,11 +215,13 @@ impl SceneGpu {
         )?;
         let volumes = Volumes::new(device)?;
         let buffers_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let emissive = opaque.iter().filter(|d| d.push.emissive[..3].iter().any(|&e| e > 0.0)).cloned().collect();
         Ok(SceneGpu {
             vertices,
             indices,
             opaque,
             translucent,
+            emissive,
             materials,
             volumes,
             layout,
@@ -261,6 +265,14 @@ pub fn scene_vertex() -> gpu::VertexLayout {
             (vk::Format::R32G32B32A32_SFLOAT, 32),
         ],
     }
+}
+
+/// The scene's vertices with position (location 0) and uv (1) only: shadow casters and the
+/// emission draw.
+pub fn position_uv_vertex() -> gpu::VertexLayout {
+    let mut v = scene_vertex();
+    v.attributes = vec![v.attributes[0], v.attributes[2]];
+    v
 }
 
 /// The light-volume vertex layout (position only).

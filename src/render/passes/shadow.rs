@@ -12,7 +12,7 @@
 use super::{desc, BuildCtx, FrameCtx, Pass, PrepareCtx};
 use crate::render::frame::FrameSlot;
 use crate::render::queries::{Counter, QueryResults};
-use crate::render::scene_gpu::{scene_vertex, DrawPush, SCENE_STAGES};
+use crate::render::scene_gpu::{DrawPush, SCENE_STAGES};
 use crate::render::shadows::{self, AtlasLayout, TileCache, CASTER_DEPTH_BIAS};
 use crate::render::FrameStats;
 use crate::vk::{self as gpu, BlendMode, DepthMode, Encoder, Pipeline, PipelineLayout, ShaderModule};
@@ -32,9 +32,7 @@ fn caster_push(draw: &DrawPush, tile: u32) -> DrawPush {
 
 /// The scene's vertices as the casters read them: position (location 0) and uv (1) only.
 fn caster_vertex() -> gpu::VertexLayout {
-    let mut v = scene_vertex();
-    v.attributes = vec![v.attributes[0], v.attributes[2]];
-    v
+    crate::render::scene_gpu::position_uv_vertex()
 }
 
 pub struct Shadow {

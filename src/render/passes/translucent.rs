@@ -1,6 +1,8 @@
-//! The deferred FORWARD subpass: light bulbs (small emissive spheres at the point and spot
-//! lights) and translucent surfaces, forward-lit, over the accumulation with depth
-//! read-only. The forward reference draws the same after its opaque pass.
+//! The deferred FORWARD subpass: the emission of emissive opaque surfaces (drawn again over
+//! the G-buffer pass's depth, additive), light bulbs (small emissive spheres at the point and
+//! spot lights) and translucent surfaces, forward-lit, over the accumulation with depth
+//! read-only. The forward reference draws bulbs and translucent surfaces after its opaque
+//! pass (which shades emission itself).
 
 use super::{desc, lit_shader, BuildCtx, FrameCtx, Pass};
 use crate::render::frame::FrameSlot;
@@ -23,6 +25,8 @@ pub struct Translucent {
     counter: Option<Counter>,
     /// Translucent surfaces to draw, looping over their cluster lists (forward+).
     reads_lists: bool,
+    /// The deferred subpass with emissive opaque draws: their emission, additive.
+    emissive: Option<Pipeline>,
 }
 
 impl Translucent {
@@ -66,7 +70,21 @@ impl Translucent {
             faces("translucent front faces", vk::CullModeFlags::BACK)?,
         ];
         let reads_lists = cluster_lists && !ctx.scene.translucent.is_empty();
-        Ok(Translucent { bulbs, faces, counter, reads_lists })
+        // The deferred subpass only (cluster_lists): the forward reference's opaque pass
+        // shades emission with the rest.
+        let emissive = if cluster_lists && !ctx.scene.emissive.is_empty() {
+            let vs = ShaderModule::new(ctx.device, "forward/emission.vert")?;
+            let fs = ShaderModule::new(ctx.device, "forward/emissive.frag")?;
+            let mut d = desc(ctx, "emission", layout, vs.raw, Some(fs.raw));
+            d.vertex = Some(crate::render::scene_gpu::position_uv_vertex());
+            d.depth = DepthMode::REVERSE_Z_READ;
+            d.blend = BlendMode::Additive;
+            d.cull = vk::CullModeFlags::BACK;
+            Some(Pipeline::graphics(ctx.device, &d)?)
+        } else {
+            None
+        };
+        Ok(Translucent { bulbs, faces, counter, reads_lists, emissive })
     }
 
     /// A small emissive sphere at every point and spot light.
@@ -96,8 +114,12 @@ impl Translucent {
         }
     }
 
-    /// Bulbs and translucent surfaces (what the forward reference also draws).
+    /// Emission, bulbs and translucent surfaces (the forward reference: the last two).
     pub fn draw(&self, enc: &Encoder, frame: &FrameCtx) {
+        if let Some(pipeline) = &self.emissive {
+            let _l = enc.label("emission");
+            frame.scene.draw_list(enc, pipeline, frame.frame_set(), frame.scene.emissive.iter());
+        }
         self.draw_bulbs(enc, frame);
         self.draw_translucent(enc, frame);
     }

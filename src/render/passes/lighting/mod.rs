@@ -105,6 +105,8 @@ pub struct Lighting {
     floor: Option<Pipeline>,
     /// Light volumes as lines (needs fillModeNonSolid).
     wireframe: Option<Pipeline>,
+    /// The environment over the sky (image-based lighting on).
+    sky: Option<Pipeline>,
     samples: u32,
     edge_counter: Option<Counter>,
     ambient_counter: Counter,
@@ -145,6 +147,8 @@ impl Lighting {
         let atlas_view = atlas_view(&kit)?;
         let wireframe = if device.caps.fill_mode_non_solid { Some(wireframe(&kit)?) } else { None };
         let floor = if ctx.settings.lighting_floor { Some(floor(&kit, samples)?) } else { None };
+        // Only with an environment: without one the sky is the accumulation's clear colour.
+        let sky = if ctx.config.ibl { Some(sky(&kit)?) } else { None };
         drop(kit);
         Ok(Lighting {
             edge_counter: rates.edges().then(|| ctx.queries.counter("msaa_edge_mark", false, true)),
@@ -163,6 +167,7 @@ impl Lighting {
             atlas_view,
             floor,
             wireframe,
+            sky,
             samples,
         })
     }
@@ -216,6 +221,17 @@ fn atlas_view(kit: &Kit) -> gpu::Result<Pipeline> {
     let mut d = kit.desc("shadow atlas view", Vertex::Fullscreen, Some(&fs));
     d.depth = DepthMode::OFF;
     d.sample_shading = per_pixel.per_sample;
+    Pipeline::graphics(kit.ctx.device, &d)
+}
+
+/// The environment over the sky pixels (image-based lighting on): a full-screen triangle at
+/// the far plane, depth EQUAL, once per pixel (every sky sample of the pixel takes it).
+fn sky(kit: &Kit) -> gpu::Result<Pipeline> {
+    let fs = gpu::ShaderModule::new(kit.ctx.device, "lighting/sky.frag")?;
+    let mut d = kit.desc("sky", Vertex::Fullscreen, Some(&fs));
+    d.depth = DepthMode { test: true, write: false, compare: vk::CompareOp::EQUAL };
+    d.stencil = StencilMode::Off;
+    d.blend = BlendMode::Replace;
     Pipeline::graphics(kit.ctx.device, &d)
 }
 
@@ -330,6 +346,11 @@ impl Pass for Lighting {
                 self.directional.draw(enc, &self.rates, heat, c.volumes(), c.directional);
             }
         });
+        if let (Some(sky), DebugView::Final | DebugView::Accumulation | DebugView::LightVolumes) = (&self.sky, view) {
+            let _l = enc.label("sky");
+            enc.bind_pipeline(sky);
+            enc.draw(3, 1, 0, 0);
+        }
         if let (DebugView::LightVolumes, Some(wire)) = (view, &self.wireframe) {
             let _l = enc.label("light volume wireframes");
             enc.bind_pipeline(wire);
