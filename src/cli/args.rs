@@ -208,6 +208,11 @@ impl SceneArgs {
             }
             None => {}
         }
+        // A model lit by an outdoor environment is far brighter than the stage's lights alone:
+        // meter it (a scene file or the command line may still fix the exposure).
+        if self.model.is_some() && scene.environment.is_some() {
+            settings.auto_exposure = true;
+        }
         spinner.finish_and_clear();
         scene.lights.extend(builtin::random_lights(self.lights, self.seed));
         let shadow_size = settings.shadows.size;

@@ -133,6 +133,9 @@ struct SceneDef {
     model: Vec<ModelDef>,
     #[serde(default)]
     light: Vec<LightDef>,
+    /// An equirectangular HDR that lights the scene and shows behind it (relative to the
+    /// scene file), or "none".
+    environment: Option<Spanned<String>>,
     settings: Option<SettingsPatch>,
 }
 
@@ -299,6 +302,12 @@ fn build(src: &Source, def: SceneDef, opts: &LoadOptions) -> Result<(Scene, Scen
         settings.patch = patch;
     }
     scene.background = settings.background.map_or(DEFAULT_BACKGROUND, Vec3::from);
+    if let Some(env) = def.environment.as_ref().filter(|e| e.get_ref() != "none") {
+        let file = src.path.parent().unwrap_or(Path::new("")).join(env.get_ref());
+        let loaded = super::environment::Equirect::load(&file)
+            .map_err(|e| src.err(env.span(), format!("cannot load environment {}: {e}", file.display())))?;
+        scene.environment = Some(std::sync::Arc::new(loaded));
+    }
     scene.camera = camera(src, def.camera.as_ref(), bounds)?;
     Ok((scene, settings))
 }
@@ -572,6 +581,24 @@ mod tests {
             }
             other => panic!("expected a scene-file error, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn environment_loads_relative_to_the_file_or_names_what_failed() {
+        let d = dir("environment");
+        let model = "[[model]]\npath = \"models/tri.obj\"\n";
+        let (s, _) = load(&d, &format!("environment = \"none\"\n{model}")).unwrap();
+        assert!(s.environment.is_none());
+        // A 4x2 Radiance file of radiance 0.5 beside the scene file.
+        let img = image::Rgb32FImage::from_pixel(4, 2, image::Rgb([0.5, 0.5, 0.5]));
+        img.save(d.join("sky.hdr")).unwrap();
+        let (s, _) = load(&d, &format!("environment = \"sky.hdr\"\n{model}")).unwrap();
+        let e = s.environment.expect("loaded");
+        assert_eq!((e.width, e.height), (4, 2));
+        assert!(e.texels.iter().all(|t| (t.x - 0.5).abs() < 0.01), "{:?}", e.texels[0]);
+        let (line, column, message) = error_at(&d, &format!("environment = \"gone.hdr\"\n{model}"));
+        assert_eq!((line, column), (1, 15));
+        assert!(message.contains("cannot load environment") && message.contains("gone.hdr"), "{message}");
     }
 
     #[test]

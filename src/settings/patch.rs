@@ -205,8 +205,8 @@ pub struct SettingsPatch {
     #[arg(long, value_parser = choice::<Tonemap>())]
     pub tonemap: Option<Tonemap>,
     /// Exposure before tonemapping: a multiplier, or `auto` (the frame's geometric-mean
-    /// luminance mapped to 0.18; headless renders meter a first frame) [default: 1, or the
-    /// scene file's].
+    /// luminance mapped to 0.18; headless renders meter a first frame) [default: 1; auto for
+    /// a --model lit by an environment; or the scene file's].
     #[arg(long, value_parser = parse_exposure, value_name = "auto|FACTOR")]
     pub exposure: Option<Exposure>,
     /// The scene's background radiance (scene files; not a render setting: the scene keeps it).
