@@ -240,10 +240,11 @@ impl SceneArgs {
         if self.timings {
             let b = r.build_timings();
             eprintln!(
-                "timings: load+decode {:.0} ms, texture upload {:.0} ms, buffers {:.0} ms, pipelines {:.0} ms, first frame {:.0} ms; start to first frame {:.0} ms ({} triangles, {} textures)",
+                "timings: load+decode {:.0} ms, texture upload {:.0} ms, buffers {:.0} ms, environment {:.0} ms, pipelines {:.0} ms, first frame {:.0} ms; start to first frame {:.0} ms ({} triangles, {} textures)",
                 loaded.load_ms,
                 b.textures_ms,
                 b.buffers_ms,
+                b.environment_ms,
                 b.pipelines_ms,
                 first_frame_ms,
                 total_ms,

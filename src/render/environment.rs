@@ -10,6 +10,9 @@
 //!   mip-filtered samples (each sample reads the level of the equirectangular map whose
 //!   texel covers the sample's solid angle; Křivánek & Colbert 2008).
 //!
+//! The SH and the prefiltered cube are cached on disk by the map's content hash
+//! (`cache_dir`), so a second start with the same environment skips the precompute.
+//!
 //! On a CPU device the device *is* the CPU: the precompute runs here, in parallel (rayon),
 //! in well under a second for the staged 1k map, and its result is deterministic, so tests
 //! can check it against brute-force integration. Without an environment the table is still
@@ -260,6 +263,83 @@ pub fn prefiltered(levels: &[Equirect], n: Vec3, roughness: f32, size: u32) -> V
     }
 }
 
+/// Bumped whenever what the precompute writes changes, so older cache files are not read.
+const CACHE_VERSION: u64 = 1;
+
+/// Where precomputed environments are kept: `$VKDEFER_CACHE_DIR`, else
+/// `$XDG_CACHE_HOME/vkdefer`, else `~/.cache/vkdefer`.
+fn cache_dir() -> Option<std::path::PathBuf> {
+    if let Some(d) = std::env::var_os("VKDEFER_CACHE_DIR") {
+        return Some(d.into());
+    }
+    let base = std::env::var_os("XDG_CACHE_HOME")
+        .map(std::path::PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| std::path::Path::new(&h).join(".cache")))?;
+    Some(base.join("vkdefer"))
+}
+
+/// FNV-1a over the map's size and texels and the precompute's parameters.
+fn content_hash(env: &Equirect) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for b in bytes {
+            h = (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for v in [CACHE_VERSION, env.width as u64, env.height as u64, CUBE_SIZE as u64, CUBE_MIPS as u64, PREFILTER_SAMPLES as u64]
+    {
+        eat(&v.to_le_bytes());
+    }
+    for t in &env.texels {
+        for c in t.to_array() {
+            eat(&c.to_le_bytes());
+        }
+    }
+    h
+}
+
+type Precomputed = ([Vec3; 9], Vec<Vec<Vec3>>);
+
+/// The SH and prefiltered cube of `env` from the disk cache (by content hash), or computed
+/// by `compute` and written there. A cache that cannot be read or written is skipped.
+fn cached_or(env: &Equirect, compute: impl FnOnce() -> Precomputed) -> Precomputed {
+    let path = cache_dir().map(|d| d.join(format!("environment-{:016x}.bin", content_hash(env))));
+    let floats_per_level = |mip: u32| 6 * ((CUBE_SIZE >> mip).max(1) as usize).pow(2) * 3;
+    let expected = 27 + (0..CUBE_MIPS).map(floats_per_level).sum::<usize>();
+    if let Some(bytes) = path.as_ref().and_then(|p| std::fs::read(p).ok()).filter(|b| b.len() == expected * 4) {
+        let f: Vec<f32> = bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+        let sh = std::array::from_fn(|i| Vec3::from_slice(&f[i * 3..i * 3 + 3]));
+        let mut at = 27;
+        let levels = (0..CUBE_MIPS)
+            .map(|mip| {
+                let n = floats_per_level(mip);
+                let level = f[at..at + n].chunks_exact(3).map(Vec3::from_slice).collect();
+                at += n;
+                level
+            })
+            .collect();
+        return (sh, levels);
+    }
+    let (sh, levels) = compute();
+    if let Some(p) = &path {
+        let mut bytes = Vec::with_capacity(expected * 4);
+        for v in sh.iter().chain(levels.iter().flatten()) {
+            for c in v.to_array() {
+                bytes.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        // Written whole under a temporary name, then renamed: a reader never sees half a file.
+        let tmp = p.with_extension(format!("tmp{}", std::process::id()));
+        let written = p.parent().is_some_and(|d| std::fs::create_dir_all(d).is_ok())
+            && std::fs::write(&tmp, &bytes).is_ok()
+            && std::fs::rename(&tmp, p).is_ok();
+        if !written {
+            let _ = std::fs::remove_file(&tmp);
+        }
+    }
+    (sh, levels)
+}
+
 /// The environment on the device: the BRDF table, the prefiltered cube and the SH
 /// coefficients for the frame uniforms.
 pub struct Environment {
@@ -284,7 +364,10 @@ impl Environment {
         let start = std::time::Instant::now();
         let lut = brdf_lut();
         let (sh, levels, size) = match env {
-            Some(e) => (irradiance_sh(e), prefilter(e), CUBE_SIZE),
+            Some(e) => {
+                let (sh, levels) = cached_or(e, || (irradiance_sh(e), prefilter(e)));
+                (sh, levels, CUBE_SIZE)
+            }
             None => ([Vec3::ZERO; 9], vec![vec![Vec3::ZERO; 6]], 1),
         };
         let precompute_ms = start.elapsed().as_secs_f64() * 1e3;

@@ -198,7 +198,9 @@ impl Renderer {
         ctx.submit_and_wait()?;
 
         let cookies = Cookies::new(device, &scene.cookies, scene.lights.len())?;
+        let t_env = std::time::Instant::now();
         let environment = Environment::new(device, scene.environment.as_deref())?;
+        let environment_ms = t_env.elapsed().as_secs_f64() * 1e3;
         let counting = settings.stats || settings.counters;
         let slots = (0..frames_in_flight.max(1) as u32)
             .map(|i| {
@@ -227,7 +229,12 @@ impl Renderer {
             view: FrameScene::of(scene),
             output,
             auto_exposure: None,
-            build_timings: BuildTimings { textures_ms: t.textures_ms, pipelines_ms, buffers_ms: t.buffers_ms },
+            build_timings: BuildTimings {
+                textures_ms: t.textures_ms,
+                pipelines_ms,
+                buffers_ms: t.buffers_ms,
+                environment_ms,
+            },
             device: device.clone(),
         })
     }

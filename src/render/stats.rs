@@ -10,6 +10,8 @@ pub struct BuildTimings {
     pub pipelines_ms: f64,
     /// Vertex and index buffers.
     pub buffers_ms: f64,
+    /// Image-based lighting's precompute (BRDF table, SH9, prefiltered cube) and upload.
+    pub environment_ms: f64,
 }
 
 /// GPU time and counters of one frame (`--stats`).
