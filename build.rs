@@ -12,6 +12,8 @@
 //!   `#msaa`, after the cookies'), `per-sample` one with `MSAA` + `PER_SAMPLE`
 //!   (`#msaa-sample`), the per-sample shading of MSAA complex pixels; `msaa-only` compiles
 //!   the `#msaa` variant alone, `per-sample-only` the `#msaa-sample` one alone. The words combine: `// variants: cookies msaa per-sample`.
+//! * `motion` in the `// variants:` line adds a variant with `MOTION` defined (TAA's motion
+//!   vectors; key suffix `+motion`, after the cookies', never with MSAA).
 //! * A compile error fails the build with `shaders/<file>:<line>: <message>`.
 //! * `OUT_DIR/shaders.rs` holds a table of `(key, bytes)` the crate embeds.
 
@@ -58,12 +60,16 @@ fn main() {
         };
         let cookie_variants: &[bool] =
             if variant_words(&text).contains(&"cookies") { &[false, true] } else { &[false] };
-        let variants: Vec<(Option<&str>, bool, Msaa)> = presets
+        let motion_variants: &[bool] =
+            if variant_words(&text).contains(&"motion") { &[false, true] } else { &[false] };
+        let variants: Vec<(Option<&str>, bool, Msaa, bool)> = presets
             .iter()
             .flat_map(|&p| cookie_variants.iter().map(move |&c| (p, c)))
             .flat_map(|(p, c)| msaa_variants(&text).into_iter().map(move |m| (p, c, m)))
+            .flat_map(|(p, c, m)| motion_variants.iter().map(move |&mo| (p, c, m, mo)))
+            .filter(|&(_, _, m, mo)| !(mo && m != Msaa::Off))
             .collect();
-        for (variant, cookies, msaa) in variants {
+        for (variant, cookies, msaa, motion) in variants {
             let included = std::rc::Rc::new(std::cell::RefCell::new(BTreeSet::new()));
             let mut opts = shaderc::CompileOptions::new().unwrap();
             opts.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
@@ -81,6 +87,9 @@ fn main() {
             }
             if cookies {
                 opts.add_macro_definition("SPOT_COOKIES", Some("1"));
+            }
+            if motion {
+                opts.add_macro_definition("MOTION", Some("1"));
             }
             if msaa != Msaa::Off {
                 opts.add_macro_definition("MSAA", Some("1"));
@@ -119,6 +128,7 @@ fn main() {
                         Some(p) => format!("{rel}#{p}"),
                         None => rel.clone(),
                     } + if cookies { "+cookies" } else { "" };
+                    key.push_str(if motion { "+motion" } else { "" });
                     key.push_str(msaa.suffix());
                     let file = out_dir.join(format!("{}.spv", key.replace(['/', '#', '+'], "_")));
                     fs::write(&file, artifact.as_binary_u8()).unwrap();
@@ -127,6 +137,7 @@ fn main() {
                 Err(e) => {
                     let v = variant.map(|p| format!(" [preset {p}]")).unwrap_or_default()
                         + if cookies { " [cookies]" } else { "" }
+                        + if motion { " [motion]" } else { "" }
                         + msaa.suffix();
                     for line in e.to_string().lines().filter(|l| !l.trim().is_empty()) {
                         errors.push(format!("shaders/{}{v}", line.trim()));

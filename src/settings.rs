@@ -220,10 +220,13 @@ pub enum DebugView {
     /// The shadow atlas, fitted to the window: each map's depth (white: the far plane,
     /// darker: nearer casters); needs shadows on and the deferred renderer.
     ShadowAtlas = 13,
+    /// Screen-space motion of each pixel since the last frame (red: right, green: down, grey:
+    /// still); needs `--aa taa`.
+    Motion = 14,
 }
 
 impl DebugView {
-    pub const ALL: [DebugView; 14] = [
+    pub const ALL: [DebugView; 15] = [
         DebugView::Final,
         DebugView::Albedo,
         DebugView::Normal,
@@ -238,6 +241,7 @@ impl DebugView {
         DebugView::Complex,
         DebugView::ShadowCascades,
         DebugView::ShadowAtlas,
+        DebugView::Motion,
     ];
 
     /// Views that replace lighting by a decoded G-buffer target.
@@ -274,6 +278,9 @@ impl DebugView {
             {
                 Some("the shadow views need shadows on (--shadows on) and the deferred renderer")
             }
+            DebugView::Motion if s.aa != Antialias::Taa || s.renderer != RendererKind::Deferred => {
+                Some("the motion view needs TAA on (--aa taa) and the deferred renderer")
+            }
             _ => None,
         }
     }
@@ -303,6 +310,7 @@ impl Choice for DebugView {
             DebugView::Complex => "complex-pixels",
             DebugView::ShadowCascades => "shadow-cascades",
             DebugView::ShadowAtlas => "shadow-atlas",
+            DebugView::Motion => "motion",
         }
     }
     fn help(self) -> &'static str {
@@ -324,6 +332,7 @@ impl Choice for DebugView {
             DebugView::ShadowAtlas => {
                 "The shadow atlas fitted to the window, depth per map (white: far plane); needs shadows on"
             }
+            DebugView::Motion => "Screen-space motion since the last frame (red: right, green: down); needs --aa taa",
         }
     }
 }
@@ -337,20 +346,26 @@ pub enum Antialias {
     None,
     /// FXAA in a post pass over the tonemapped image.
     Fxaa,
+    /// Temporal anti-aliasing: jittered frames, motion vectors, a resolve against the history.
+    Taa,
 }
 
 impl Choice for Antialias {
-    const VARIANTS: &'static [Self] = &[Antialias::None, Antialias::Fxaa];
+    const VARIANTS: &'static [Self] = &[Antialias::None, Antialias::Fxaa, Antialias::Taa];
     fn name(self) -> &'static str {
         match self {
             Antialias::None => "none",
             Antialias::Fxaa => "fxaa",
+            Antialias::Taa => "taa",
         }
     }
     fn help(self) -> &'static str {
         match self {
             Antialias::None => "",
             Antialias::Fxaa => "FXAA in a post pass over the tonemapped image",
+            Antialias::Taa => {
+                "Temporal: Halton-jittered frames resolved against a reprojected history (deferred, no MSAA)"
+            }
         }
     }
 }
@@ -748,12 +763,15 @@ mod tests {
         }
         let plain = Settings::default();
         let mut on = Settings { msaa: 4, ..Settings::default() };
+        let taa = Settings { aa: Antialias::Taa, ..Settings::default() };
         (on.ssao.enabled, on.bloom.enabled, on.shadows.enabled) = (true, true, true);
         let forward = Settings { renderer: RendererKind::Forward, ..on.clone() };
         for v in DebugView::ALL {
-            let needs = matches!(v, V::Ao | V::Bloom | V::Complex | V::ShadowCascades | V::ShadowAtlas);
+            let needs = matches!(v, V::Ao | V::Bloom | V::Complex | V::ShadowCascades | V::ShadowAtlas | V::Motion);
             assert_eq!(v.requirement(&plain).is_some(), needs, "{v:?} with everything off");
-            assert_eq!(v.requirement(&on), None, "{v:?} with everything on");
+            // The motion view needs TAA, which excludes MSAA: it is checked on its own.
+            assert_eq!(v.requirement(&on).is_some(), v == V::Motion, "{v:?} with everything on");
+            assert_eq!(v.requirement(&taa).is_some(), needs && v != V::Motion, "{v:?} with TAA on");
             let deferred_only = needs && v != V::Bloom;
             assert_eq!(v.requirement(&forward).is_some(), deferred_only, "{v:?} with the forward renderer");
             if let Some(m) = v.requirement(&plain) {
@@ -838,7 +856,8 @@ mod tests {
         assert!(l[4].contains("list"), "{l:?}");
         let d = distinct::<DebugView>(&[V::Albedo, V::Specular]);
         assert!(d[0].contains("tonemapped") && d.iter().any(|h| h.contains("needs shadows on")), "{d:?}");
-        assert_eq!(distinct::<Antialias>(&[Antialias::None]), ["FXAA in a post pass over the tonemapped image"]);
+        let aa = distinct::<Antialias>(&[Antialias::None]);
+        assert!(aa[0] == "FXAA in a post pass over the tonemapped image" && aa[1].starts_with("Temporal"), "{aa:?}");
         let m = distinct::<MsaaShading>(&[]);
         assert!(m[0].starts_with("The default") && m[2].starts_with("Every sample"), "{m:?}");
         distinct::<Tonemap>(&[Tonemap::None, Tonemap::Reinhard, Tonemap::Aces]);

@@ -10,6 +10,9 @@ layout(set = 0, binding = 0, std140) uniform Frame {
     vec4 sun_color;    // rgb: radiance; w > 0 when a directional light exists
     vec4 viewport;     // xy: size in pixels, zw: 1 / size
     uvec4 msaa;        // x: samples per pixel of the multisampled attachments (1: none)
+    mat4 view_proj;      // unjittered proj * view (proj and inv_proj carry TAA's jitter)
+    mat4 prev_view_proj; // the last frame's unjittered proj * view (TAA's motion)
+    vec4 jitter;         // xy: the jitter of proj in NDC units
 } frame;
 
 // View-space position from a reverse-Z depth value and the pixel centre.

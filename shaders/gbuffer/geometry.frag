@@ -1,7 +1,9 @@
 #version 460
-// variants: msaa
+// variants: msaa motion
 // The `#msaa` variant (`--msaa-shading list`) also writes each sample's depth as a colour
-// after the targets, which the subpass resolves to the mean depth the lighting reads.
+// after the targets, which the subpass resolves to the mean depth the lighting reads. The
+// `+motion` variant (TAA) writes the screen-space motion there instead: this frame's UV
+// minus the last frame's, both unjittered.
 #include "frame.glsl"
 #include "material.glsl"
 #define GBUFFER_WRITE
@@ -15,6 +17,11 @@ layout(location = 2) in vec4 v_tangent;
 layout(location = 3) in vec2 v_uv;
 #ifdef MSAA
 layout(location = GBUFFER_TARGETS) out float sample_depth;
+#endif
+#ifdef MOTION
+layout(location = 4) in vec4 v_clip;
+layout(location = 5) in vec4 v_prev_clip;
+layout(location = GBUFFER_TARGETS) out vec2 motion;
 #endif
 
 void main() {
@@ -33,5 +40,8 @@ void main() {
     gbuffer_write(g);
 #ifdef MSAA
     sample_depth = gl_FragCoord.z;
+#endif
+#ifdef MOTION
+    motion = (v_clip.xy / v_clip.w - v_prev_clip.xy / v_prev_clip.w) * 0.5;
 #endif
 }

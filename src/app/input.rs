@@ -11,12 +11,12 @@ use vkdefer::settings::Choice as _;
 use winit::keyboard::KeyCode;
 
 pub const KEYS: &str =
-    "keys: WASD move, Q/E down/up, right mouse drag look, scroll speed, Shift faster, R reset camera,
+    "keys: WASD move, Q/E down/up, right mouse drag look, scroll speed, Shift faster, R reset camera (and the TAA history),
   1 final image, 2 albedo, 3 normal, 4 specular, 5 depth (linear), 6 position, 7 light accumulation (before tonemap),
   8 light volumes (wireframe), 9 light heat map (lights per pixel), 0 ambient occlusion (SSAO term),
-  - bloom buffer, Tab next view (then MSAA complex pixels, shadow cascades, shadow atlas; the AO, bloom, complex-pixel and shadow views switch their effect on),
+  - bloom buffer, Tab next view (then MSAA complex pixels, shadow cascades, shadow atlas, motion; the AO, bloom, complex-pixel, shadow and motion views switch their effect on),
   O toggles SSAO, B toggles bloom, L toggles light bulbs, H toggles shadows, X toggles auto exposure, T next tonemap operator, [ and ] exposure down/up (compensation with auto),
-  G next G-buffer preset, V next light-volume method, F toggles FXAA, M next MSAA sample count, N next MSAA shading (edges, all, list), Space pause lights, F1 shows/hides the overlay,
+  G next G-buffer preset, V next light-volume method, F next anti-aliasing (none, FXAA, TAA), M next MSAA sample count, N next MSAA shading (edges, all, list), Space pause lights, F1 shows/hides the overlay,
   F12 screenshot, Esc quit";
 
 impl State {
@@ -67,7 +67,11 @@ impl State {
     /// What a pressed key does (`repeat`: held down); Escape is handled by the event loop.
     pub(super) fn press(&mut self, code: KeyCode, repeat: bool) -> Result<()> {
         match code {
-            KeyCode::KeyR => self.camera.reset(),
+            KeyCode::KeyR => {
+                self.camera.reset();
+                // A camera cut: the TAA history shows another view.
+                self.renderer.reset_history();
+            }
             KeyCode::F1 if !repeat => {
                 if let Some(o) = &mut self.overlay {
                     o.visible = !o.visible;
@@ -147,6 +151,9 @@ impl State {
             KeyCode::KeyM if !repeat => {
                 let mut settings = self.renderer.settings().clone();
                 settings.msaa = self.next_msaa(settings.msaa);
+                if settings.msaa > 1 && settings.aa == Antialias::Taa {
+                    settings.aa = Antialias::None; // TAA does not combine with MSAA
+                }
                 if settings.debug_view.requirement(&settings).is_some() {
                     settings.debug_view = DebugView::Final;
                 }
@@ -162,11 +169,18 @@ impl State {
                 self.rebuild(Settings { msaa_shading, ..settings }, &what)?;
             }
             KeyCode::KeyF if !repeat => {
-                let aa = match self.renderer.settings().aa {
+                let mut settings = self.renderer.settings().clone();
+                // TAA needs the deferred renderer without MSAA: it is skipped otherwise.
+                let taa_ok = settings.msaa == 1 && settings.renderer == vkdefer::render::RendererKind::Deferred;
+                settings.aa = match settings.aa {
                     Antialias::None => Antialias::Fxaa,
-                    Antialias::Fxaa => Antialias::None,
+                    Antialias::Fxaa if taa_ok => Antialias::Taa,
+                    Antialias::Fxaa | Antialias::Taa => Antialias::None,
                 };
-                let settings = Settings { aa, ..self.renderer.settings().clone() };
+                if settings.debug_view.requirement(&settings).is_some() {
+                    settings.debug_view = DebugView::Final;
+                }
+                let aa = settings.aa;
                 self.rebuild(settings, &format!("anti-aliasing {aa:?}"))?;
             }
             _ => {}
@@ -184,12 +198,18 @@ impl State {
                 }
                 DebugView::Bloom => settings.bloom.enabled = true,
                 DebugView::Complex if settings.renderer == vkdefer::render::RendererKind::Deferred => {
-                    settings.msaa = self.next_msaa(1)
+                    settings.msaa = self.next_msaa(1);
+                    if settings.aa == Antialias::Taa {
+                        settings.aa = Antialias::None; // TAA does not combine with MSAA
+                    }
                 }
                 DebugView::ShadowCascades | DebugView::ShadowAtlas
                     if settings.renderer == vkdefer::render::RendererKind::Deferred =>
                 {
                     settings.shadows.enabled = true
+                }
+                DebugView::Motion if settings.renderer == vkdefer::render::RendererKind::Deferred => {
+                    (settings.aa, settings.msaa) = (Antialias::Taa, 1)
                 }
                 _ => {
                     eprintln!("demo: {}", v.requirement(&settings).unwrap_or_default());

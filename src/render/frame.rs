@@ -28,6 +28,21 @@ pub struct FrameUniforms {
     pub viewport: [f32; 4],
     /// x: samples per pixel of the multisampled attachments (1: no MSAA).
     pub msaa: [u32; 4],
+    /// The unjittered projection times the view (`proj` and `inv_proj` carry the TAA jitter).
+    pub view_proj: [[f32; 4]; 4],
+    /// The last frame's unjittered `view_proj` (TAA's motion; this frame's without TAA).
+    pub prev_view_proj: [[f32; 4]; 4],
+    /// xy: the sub-pixel jitter of `proj` in NDC units (0 without TAA).
+    pub jitter: [f32; 4],
+}
+
+/// What TAA adds to a frame: the jitter of its projection and the camera of the last frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TemporalFrame {
+    /// The projection's offset in NDC units (2 / size per pixel).
+    pub jitter: glam::Vec2,
+    /// The last frame's unjittered projection times view (this frame's after a cut).
+    pub prev_view_proj: glam::Mat4,
 }
 
 /// Frame uniforms for `scene` seen by its camera at `width × height`.
@@ -52,7 +67,22 @@ pub fn frame_uniforms_for(scene: &FrameScene, width: u32, height: u32) -> FrameU
         sun_color: sun_color.into(),
         viewport: [width as f32, height as f32, 1.0 / width as f32, 1.0 / height as f32],
         msaa: [1, 0, 0, 0],
+        view_proj: (proj * view).to_cols_array_2d(),
+        prev_view_proj: (proj * view).to_cols_array_2d(),
+        jitter: [0.0; 4],
     }
+}
+
+/// `u` with TAA's jitter on its projection (in clip space: x += jitter.x * w, so the image
+/// moves by the sub-pixel offset and reconstructions through `inv_proj` stay exact) and the
+/// last frame's camera.
+pub fn with_temporal(mut u: FrameUniforms, t: &TemporalFrame) -> FrameUniforms {
+    let jittered = glam::Mat4::from_translation(t.jitter.extend(0.0)) * glam::Mat4::from_cols_array_2d(&u.proj);
+    u.proj = jittered.to_cols_array_2d();
+    u.inv_proj = jittered.inverse().to_cols_array_2d();
+    u.prev_view_proj = t.prev_view_proj.to_cols_array_2d();
+    u.jitter = [t.jitter.x, t.jitter.y, 0.0, 0.0];
+    u
 }
 
 // --- frame slots ------------------------------------------------------------------------
@@ -79,6 +109,8 @@ pub struct FrameParams {
     /// Samples per pixel of the multisampled attachments (1: no MSAA).
     pub samples: u32,
     pub msaa_shading: MsaaShading,
+    /// TAA on: the frame's jitter and last camera.
+    pub temporal: Option<TemporalFrame>,
 }
 
 /// The bindings of the frame set (set 0), as the shaders number them (`shaders/common/`:
@@ -99,10 +131,13 @@ pub enum FrameBinding {
     ShadowUniforms = 5,
     /// The spot-light cookie strip with its sampler.
     Cookies = 6,
+    /// TAA: the opaque draws' model matrices of the last frame (4 texels each; a stand-in
+    /// without TAA), read by the geometry subpass's motion variant.
+    PrevModels = 7,
 }
 
 impl FrameBinding {
-    pub const ALL: [FrameBinding; 7] = [
+    pub const ALL: [FrameBinding; 8] = [
         FrameBinding::Uniforms,
         FrameBinding::Lights,
         FrameBinding::Meter,
@@ -110,6 +145,7 @@ impl FrameBinding {
         FrameBinding::ShadowAtlas,
         FrameBinding::ShadowUniforms,
         FrameBinding::Cookies,
+        FrameBinding::PrevModels,
     ];
 
     pub fn index(self) -> u32 {
@@ -122,7 +158,9 @@ impl FrameBinding {
             // Read-only and indexed per pixel: texel fetches, which lavapipe gathers in one
             // go where a storage-buffer read loops over the lanes (README: "What is off costs
             // nothing").
-            FrameBinding::Lights | FrameBinding::ClusterLists => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+            FrameBinding::Lights | FrameBinding::ClusterLists | FrameBinding::PrevModels => {
+                vk::DescriptorType::UNIFORM_TEXEL_BUFFER
+            }
             FrameBinding::Meter => vk::DescriptorType::STORAGE_BUFFER,
             FrameBinding::ShadowAtlas | FrameBinding::Cookies => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
         }
@@ -135,6 +173,7 @@ impl FrameBinding {
             FrameBinding::Uniforms | FrameBinding::Lights | FrameBinding::ShadowUniforms => {
                 vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT
             }
+            FrameBinding::PrevModels => vk::ShaderStageFlags::VERTEX,
             _ => vk::ShaderStageFlags::FRAGMENT,
         }
     }
@@ -165,6 +204,10 @@ pub struct FrameSlot {
     /// The cluster grid and light lists (`render::clusters`), as `R32_UINT` texels.
     clusters: TexelBuffer,
     cluster_capacity: usize,
+    /// The last frame's model matrices of the opaque draws (TAA), as `R32G32B32A32_UINT`
+    /// texels, four per draw.
+    prev_models: TexelBuffer,
+    prev_model_capacity: usize,
     /// Auto-exposure meter: (log2 luminance sum in 1/64 stops, samples), then the light
     /// indices the clustered pass read and those the translucent surfaces read (counted
     /// with `Settings::counters`), a u64 each.
@@ -234,6 +277,8 @@ impl FrameSlot {
             light_capacity,
             clusters: cluster_buffer(device, cluster_capacity, index)?,
             cluster_capacity,
+            prev_models: prev_model_buffer(device, 1, index)?,
+            prev_model_capacity: 1,
             meter: Buffer::new(
                 device,
                 24,
@@ -270,8 +315,8 @@ impl FrameSlot {
         Ok(slot)
     }
 
-    /// Writes the uniforms, the light array and the cluster light lists for a frame
-    /// of `scene` with `params`. The slot's previous frame has completed (its fence was
+    /// Writes the uniforms, the light array, the cluster light lists and (TAA) the draws'
+    /// last model matrices `prev_models` for a frame of `scene` with `params`. The slot's previous frame has completed (its fence was
     /// waited): what it retired is dropped now, and buffers that must grow are replaced and
     /// retired.
     pub fn update(
@@ -280,10 +325,14 @@ impl FrameSlot {
         scene: &FrameScene,
         params: FrameParams,
         shadow: ShadowFrame,
+        prev_models: &[[[f32; 4]; 4]],
     ) -> gpu::Result<()> {
         self.retired.drain();
         let extent = params.extent;
         let mut u = frame_uniforms_for(scene, extent.width, extent.height);
+        if let Some(t) = &params.temporal {
+            u = with_temporal(u, t);
+        }
         u.msaa[0] = params.samples;
         self.ubo.write(0, &[u])?;
         let (all, counts) = pack_lights(&scene.lights, &scene.camera.view(), &shadow.light_tile, &self.cookie_of);
@@ -313,6 +362,13 @@ impl FrameSlot {
             self.retired.retire(old);
             rewrite = true;
         }
+        if prev_models.len() > self.prev_model_capacity {
+            self.prev_model_capacity = prev_models.len().next_power_of_two();
+            let buffer = prev_model_buffer(device, self.prev_model_capacity, self.index)?;
+            let old = std::mem::replace(&mut self.prev_models, buffer);
+            self.retired.retire(old);
+            rewrite = true;
+        }
         if rewrite {
             // The set is not in use: this slot's last frame has completed.
             self.write_set(device);
@@ -323,6 +379,9 @@ impl FrameSlot {
             }
         }
         self.clusters.buffer.write(0, &words)?;
+        if !prev_models.is_empty() {
+            self.prev_models.buffer.write(0, prev_models)?;
+        }
         self.lights.buffer.write(0, &[all.len() as u32, 0, 0, 0])?;
         self.lights.buffer.write(LIGHT_HEADER, &all)?;
         self.meter.write(0, &[0u32; 6])?;
@@ -367,6 +426,7 @@ impl FrameSlot {
                 .image_view(view)
                 .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
         };
+        let prev_models = [self.prev_models.view];
         let (ubo, lights, meter, lists, shadow_ubo) = (
             buffer(&self.ubo),
             [self.lights.view],
@@ -390,6 +450,7 @@ impl FrameSlot {
                     FrameBinding::ShadowUniforms => w.buffer_info(&shadow_ubo),
                     FrameBinding::ShadowAtlas => w.image_info(&atlas),
                     FrameBinding::Cookies => w.image_info(&cookies),
+                    FrameBinding::PrevModels => w.texel_buffer_view(&prev_models),
                 }
             })
             .collect();
@@ -401,6 +462,12 @@ fn cluster_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Resu
     let size = (capacity.max(clusters::HEADER_WORDS) * 4) as u64;
     let name = format!("cluster light lists {slot}");
     TexelBuffer::new(device, size, vk::Format::R32_UINT, MemoryLocation::CpuToGpu, &name)
+}
+
+fn prev_model_buffer(device: &Arc<Device>, draws: usize, slot: u32) -> gpu::Result<TexelBuffer> {
+    let size = (draws.max(1) * 64) as u64;
+    let name = format!("previous model matrices {slot}");
+    TexelBuffer::new(device, size, vk::Format::R32G32B32A32_UINT, MemoryLocation::CpuToGpu, &name)
 }
 
 fn lights_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<TexelBuffer> {
@@ -424,6 +491,7 @@ mod tests {
             ("list_meter.glsl", include_str!("../../shaders/common/list_meter.glsl")),
             ("clusters.glsl", include_str!("../../shaders/common/clusters.glsl")),
             ("shadows.glsl", include_str!("../../shaders/common/shadows.glsl")),
+            ("motion.glsl", include_str!("../../shaders/common/motion.glsl")),
         ];
         let mut seen = Vec::new();
         for (file, text) in files {

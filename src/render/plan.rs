@@ -28,6 +28,10 @@ pub struct PlanSettings {
     /// FXAA after the tonemap: the tonemap writes a stored, sampled LDR image and an FXAA
     /// pass writes the output from it.
     pub fxaa: bool,
+    /// TAA after the tonemap (deferred, single-sampled): the geometry subpass also writes
+    /// screen-space motion ([`Slot::Motion`]), the tonemap writes a stored, sampled LDR image,
+    /// and a TAA pass writes the output from it, depth, motion and its own history.
+    pub taa: bool,
     /// The scene has translucent surfaces or light bulbs: the deferred plan gets a FORWARD
     /// subpass after lighting that draws them over the accumulation (depth read-only).
     pub forward_subpass: bool,
@@ -66,6 +70,10 @@ pub struct PlanSettings {
 /// (LINEAR filtering of D32_SFLOAT_S8_UINT is not supported everywhere, lavapipe included).
 pub const SHADOW_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
+/// The format of [`Slot::Motion`]: UV units, half floats (exact to 1/2048 of the image for
+/// motion below a quarter of it).
+pub const MOTION_FORMAT: vk::Format = vk::Format::R16G16_SFLOAT;
+
 /// The format of [`Slot::SampleDepth`] and [`Slot::MeanDepth`]: the depth buffer's 32-bit
 /// float depth, as a colour that resolves to the mean of its samples.
 pub const MEAN_DEPTH_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
@@ -85,8 +93,11 @@ pub enum Slot {
     BloomDown(u32),
     /// Bloom upsample level `n` (size / 2^n): its own level plus the blurred levels below.
     BloomUp(u32),
-    /// The tonemapped image FXAA reads.
+    /// The tonemapped image FXAA or TAA reads.
     Ldr,
+    /// `PlanSettings::taa`: each pixel's screen-space motion since the last frame (current
+    /// minus previous UV, unjittered), written by the geometry subpass.
+    Motion,
     /// Every shadow map of the frame, one tile each (fixed size, owned by the renderer).
     ShadowAtlas,
     /// `PlanSettings::msaa_list`: the single-sampled accumulation the lighting writes.
@@ -150,6 +161,8 @@ pub enum PostKind {
     /// Accumulation plus bloom, exposure, tonemap.
     Tonemap,
     Fxaa,
+    /// The tonemapped frame resolved against the reprojected history.
+    Taa,
 }
 
 /// What a subpass does: the renderer builds its pass object, and the traffic profiler
@@ -179,7 +192,7 @@ pub enum SubpassKind {
 
 impl SubpassKind {
     /// Timing group (`--stats`, bench): shadow, geometry, lighting, compose, forward, resolve,
-    /// ssao, bloom, tonemap, fxaa.
+    /// ssao, bloom, tonemap, fxaa, taa.
     pub fn group(self) -> &'static str {
         match self {
             SubpassKind::Shadow => "shadow",
@@ -192,6 +205,7 @@ impl SubpassKind {
             SubpassKind::Post(PostKind::BloomDown(_) | PostKind::BloomUp(_)) => "bloom",
             SubpassKind::Post(PostKind::Tonemap) => "tonemap",
             SubpassKind::Post(PostKind::Fxaa) => "fxaa",
+            SubpassKind::Post(PostKind::Taa) => "taa",
         }
     }
 }
@@ -644,8 +658,10 @@ impl Plan {
             f.samples = a.shadow.clone();
         }
         resolve(&mut b, s.bloom_levels, &a.down, &a.up, a.ldr.unwrap_or(OUTPUT));
-        if let Some(ldr) = a.ldr {
-            b.post("fxaa", PostKind::Fxaa, OUTPUT, &[ldr]);
+        match (a.ldr, a.motion) {
+            (Some(ldr), Some(motion)) => b.post("taa", PostKind::Taa, OUTPUT, &[ldr, DEPTH, motion]),
+            (Some(ldr), None) => b.post("fxaa", PostKind::Fxaa, OUTPUT, &[ldr]),
+            _ => {}
         }
         b.finish(s)
     }
@@ -800,8 +816,10 @@ struct Attachments {
     /// Bloom's downsample levels 1..=levels and upsample levels 1..levels.
     down: Vec<u32>,
     up: Vec<u32>,
-    /// FXAA's input: the tonemapped image.
+    /// FXAA's or TAA's input: the tonemapped image.
     ldr: Option<u32>,
+    /// TAA: the motion target the geometry subpass writes.
+    motion: Option<u32>,
     /// `--msaa-shading list`: the single-sampled accumulation and depth/stencil.
     pixel: Option<(u32, u32)>,
     /// With it: (multisampled, resolved) per target, then (sample depths, mean depth).
@@ -842,7 +860,9 @@ impl Attachments {
         // up[k - 1] is level k; the deepest level has no upsample image (its downsample is used).
         let up: Vec<u32> =
             (1..levels).map(|k| b.att(Slot::BloomUp(k), format!("bloom.up.{k}"), s.accum_format, k)).collect();
-        let ldr = s.fxaa.then(|| b.att(Slot::Ldr, "ldr", vk::Format::R8G8B8A8_SRGB, 0));
+        let taa = s.taa && deferred && s.samples <= 1;
+        let ldr = (s.fxaa || taa).then(|| b.att(Slot::Ldr, "ldr", vk::Format::R8G8B8A8_SRGB, 0));
+        let motion = taa.then(|| b.att(Slot::Motion, "motion", MOTION_FORMAT, 0));
         // --msaa-shading list: the single-sampled accumulation and depth/stencil of the lighting.
         let pixel = (deferred && s.msaa_list).then(|| {
             (
@@ -878,7 +898,7 @@ impl Attachments {
             })
             .into_iter()
             .collect();
-        Attachments { deferred, gb, ao, down, up, ldr, pixel, resolved, shadow }
+        Attachments { deferred, gb, ao, down, up, ldr, motion, pixel, resolved, shadow }
     }
 }
 
@@ -892,6 +912,8 @@ fn deferred_subpasses(b: &mut Builder, s: &PlanSettings, a: &Attachments) {
     let g = b.subpass("geometry", SubpassKind::Geometry);
     g.colors = gb.iter().map(|&a| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect();
     g.depth = Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
+    // TAA: the motion target after the G-buffer's (location GBUFFER_TARGETS).
+    g.colors.extend(a.motion.map(|m| (m, L::COLOR_ATTACHMENT_OPTIMAL)));
     g.depth_resolve = pixel.map(|p| p.1);
     if !resolved.is_empty() {
         g.colors = resolved.iter().map(|&(a, _)| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect();

@@ -82,8 +82,21 @@ pub struct Renderer {
     output: Output,
     /// The exposure of the next frame with auto exposure (metered, adapted).
     auto_exposure: Option<f32>,
+    /// TAA on: the jitter sequence and the last frame's camera.
+    temporal: Option<Temporal>,
+    /// The next frame starts a new history (TAA): set by [`Renderer::reset_history`].
+    history_reset: bool,
     build_timings: BuildTimings,
     device: Arc<Device>,
+}
+
+/// TAA's state between frames.
+#[derive(Clone, Copy, Debug, Default)]
+struct Temporal {
+    /// Frames prepared (the jitter phase).
+    frame: u64,
+    /// The unjittered projection times view of the last prepared frame.
+    shown: Option<glam::Mat4>,
 }
 
 /// `settings` with what depends on the device made concrete: `--msaa-shading auto`
@@ -124,6 +137,7 @@ impl Renderer {
             gbuffer: settings.gbuffer,
             gbuffer_targets,
             fxaa: settings.aa == super::Antialias::Fxaa,
+            taa: settings.aa == super::Antialias::Taa,
             forward_subpass: settings.bulbs || scene.objects.iter().any(|o| Scene::is_translucent(&o.material)),
             ssao: settings.ssao.enabled,
             bloom_levels: if settings.bloom.enabled { settings.bloom.levels.clamp(1, 8) } else { 0 },
@@ -147,6 +161,18 @@ impl Renderer {
         frames_in_flight: usize,
     ) -> gpu::Result<Renderer> {
         let settings = &resolve_for_device(device, settings);
+        let taa = settings.aa == super::Antialias::Taa;
+        if taa && settings.msaa > 1 {
+            return Err(gpu::Error::Misuse(format!(
+                "--aa taa does not combine with --msaa {} (TAA resolves the edges MSAA would; use --msaa 1, or --aa fxaa with MSAA)",
+                settings.msaa
+            )));
+        }
+        if taa && settings.renderer != super::RendererKind::Deferred {
+            return Err(gpu::Error::Misuse(
+                "--aa taa needs the deferred renderer (its motion vectors come from the geometry subpass)".into(),
+            ));
+        }
         let plan = Renderer::plan_for(device, settings, scene, output)?;
         check_device(device, settings, &plan)?;
         let render_passes =
@@ -220,6 +246,8 @@ impl Renderer {
             view: FrameScene::of(scene),
             output,
             auto_exposure: None,
+            temporal: taa.then(Temporal::default),
+            history_reset: true,
             build_timings: BuildTimings { textures_ms: t.textures_ms, pipelines_ms, buffers_ms: t.buffers_ms },
             device: device.clone(),
         })
@@ -231,17 +259,32 @@ impl Renderer {
     pub fn settings(&self) -> &Settings {
         &self.settings
     }
-    /// Changes what the next frames show (no pipelines are rebuilt).
+    /// Changes what the next frames show (no pipelines are rebuilt; the TAA history restarts).
     pub fn set_debug_view(&mut self, view: DebugView) {
         self.settings.debug_view = view;
+        self.reset_history();
     }
-    /// Changes the tonemapping operator of the next frames (a push constant).
+    /// Changes the tonemapping operator of the next frames (a push constant; the TAA history
+    /// restarts).
     pub fn set_tonemap(&mut self, tonemap: super::Tonemap) {
         self.settings.tonemap = tonemap;
+        self.reset_history();
     }
-    /// Changes the exposure (with auto exposure: the compensation factor) of the next frames.
+    /// Changes the exposure (with auto exposure: the compensation factor) of the next frames
+    /// (the TAA history restarts).
     pub fn set_exposure(&mut self, exposure: f32) {
         self.settings.exposure = exposure;
+        self.reset_history();
+    }
+    /// The next frame keeps nothing of earlier ones (TAA's history, the last camera for motion
+    /// vectors): a camera cut. Resizes and settings changes do this themselves.
+    pub fn reset_history(&mut self) {
+        self.history_reset = true;
+    }
+    /// Moves scene object `object` (an index into the scene's objects) to `transform` from
+    /// the next frame on; its motion vectors see the move. False when no draw shows it.
+    pub fn set_object_transform(&mut self, object: usize, transform: glam::Mat4) -> bool {
+        self.scene.set_transform(object, transform)
     }
     /// Changes the light-volume method of the next frames, first building its pipelines if
     /// no frame used it yet (the renderer builds only its settings' method). Nothing is
@@ -267,6 +310,7 @@ impl Renderer {
             })?;
         }
         self.settings = settings;
+        self.reset_history();
         Ok(())
     }
     pub fn plan(&self) -> &Plan {
@@ -318,6 +362,7 @@ impl Renderer {
         }
         let readback = if offscreen { Some(Readback::new(device, plan, extent, self.settings.capture)?) } else { None };
         let old = self.sized.replace(Sized { targets, framebuffers, readback });
+        self.reset_history();
         retire_into_all(self.slots.iter_mut().map(|s| &mut s.retired), (old, retired));
         Ok(())
     }
@@ -353,6 +398,7 @@ impl Renderer {
             clusters: None,
             samples: s.msaa,
             msaa_shading: s.msaa_shading,
+            temporal: None,
         }
     }
 
@@ -362,12 +408,32 @@ impl Renderer {
         if self.passes.iter().any(|p| p.reads_cluster_lists(&params)) {
             params.clusters = Some(self.settings.clusters);
         }
+        let reset = std::mem::take(&mut self.history_reset);
+        if let Some(t) = &mut self.temporal {
+            let camera = &self.view.camera;
+            let view_proj = camera.projection(extent.width as f32 / extent.height as f32) * camera.view();
+            let prev_view_proj = if reset { view_proj } else { t.shown.unwrap_or(view_proj) };
+            t.shown = Some(view_proj);
+            // Pixels to NDC: 2 / size per pixel.
+            let size = glam::Vec2::new(extent.width as f32, extent.height as f32);
+            let jitter = passes::taa::jitter(t.frame) * 2.0 / size;
+            t.frame += 1;
+            params.temporal = Some(super::frame::TemporalFrame { jitter, prev_view_proj });
+            self.scene.advance_motion(reset);
+        }
         let mut shadow = ShadowFrame::default();
-        let mut prep = PrepareCtx { view: &self.view, scene: &self.scene, extent, shadow: &mut shadow };
+        let mut prep = PrepareCtx {
+            view: &self.view,
+            scene: &self.scene,
+            extent,
+            shadow: &mut shadow,
+            history_reset: reset,
+        };
         for pass in &mut self.passes {
             pass.prepare(&mut prep);
         }
-        self.slots[slot].update(&self.device, &self.view, params, shadow)
+        let prev_models = if self.temporal.is_some() { self.scene.prev_models() } else { Vec::new() };
+        self.slots[slot].update(&self.device, &self.view, params, shadow, &prev_models)
     }
 
     /// The shadows (tiles, matrices, cascade splits and texel sizes) of the last frame
@@ -475,6 +541,9 @@ impl Renderer {
             q.timestamp(enc, 0);
         }
         sized.targets.reset_complex_list(enc);
+        for pass in &self.passes {
+            pass.begin_frame(enc, &frame);
+        }
         let bg = params.background;
         for (pi, pass) in self.plan.passes.iter().enumerate() {
             let clears: Vec<vk::ClearValue> = pass

@@ -34,6 +34,12 @@ pub struct Draw {
     pub radius: f32,
     pub mesh: MeshRange,
     pub push: DrawPush,
+    /// The scene object it draws (`Scene::objects` index).
+    pub object: usize,
+    /// The model matrix the last frame drew with (TAA's object motion; `push.model` after a
+    /// history reset), and the one the frame before it used: [`SceneGpu::advance_motion`].
+    pub prev_model: [[f32; 4]; 4],
+    shown_model: [[f32; 4]; 4],
 }
 
 /// Where one mesh lies in the shared vertex and index buffers.
@@ -148,8 +154,9 @@ impl SceneGpu {
         let (mut opaque, mut translucent): (Vec<Draw>, Vec<Draw>) = scene
             .objects
             .iter()
-            .filter(|o| o.mesh < ranges.len() && ranges[o.mesh].index_count > 0)
-            .map(|o| {
+            .enumerate()
+            .filter(|(_, o)| o.mesh < ranges.len() && ranges[o.mesh].index_count > 0)
+            .map(|(object, o)| {
                 let m = &o.material;
                 // Which maps to sample (and whether the draw is unlit); mirrors MAP_* in
                 // shaders/common/material.glsl. Bits from 16 up mark translucency-subpass draws.
@@ -176,6 +183,9 @@ impl SceneGpu {
                         specular: m.specular.extend(m.shininess).into(),
                         params: [m.opacity.clamp(0.0, 1.0), 0.0, 0.0, 0.0],
                     },
+                    object,
+                    prev_model: o.transform.to_cols_array_2d(),
+                    shown_model: o.transform.to_cols_array_2d(),
                 }
             })
             .partition(|d| d.push.params[0] >= 1.0 && d.push.albedo[3] < 16.0);
@@ -209,6 +219,33 @@ impl SceneGpu {
         })
     }
 
+    /// Moves scene object `object` to `transform` from the next frame on (its draws' model
+    /// matrices; bounds centres follow). Returns false when no draw shows it.
+    pub fn set_transform(&mut self, object: usize, transform: glam::Mat4) -> bool {
+        let mut found = false;
+        for d in self.opaque.iter_mut().chain(self.translucent.iter_mut()).filter(|d| d.object == object) {
+            let old = glam::Mat4::from_cols_array_2d(&d.push.model);
+            d.centre = (transform * old.inverse()).transform_point3(d.centre);
+            d.push.model = transform.to_cols_array_2d();
+            found = true;
+        }
+        found
+    }
+
+    /// The opaque draws' last model matrices, in draw order (what the motion variant reads).
+    pub fn prev_models(&self) -> Vec<[[f32; 4]; 4]> {
+        self.opaque.iter().map(|d| d.prev_model).collect()
+    }
+
+    /// Before a frame: each draw's `prev_model` becomes the model the last frame drew with
+    /// (with `reset`, its current one: no motion).
+    pub fn advance_motion(&mut self, reset: bool) {
+        for d in self.opaque.iter_mut().chain(self.translucent.iter_mut()) {
+            d.prev_model = if reset { d.push.model } else { d.shown_model };
+            d.shown_model = d.push.model;
+        }
+    }
+
     /// Draws `draws` with `pipeline` (set 0 `frame_set`), binding each material set once per run.
     pub fn draw_list<'a>(
         &self,
@@ -217,18 +254,33 @@ impl SceneGpu {
         frame_set: vk::DescriptorSet,
         draws: impl IntoIterator<Item = &'a Draw>,
     ) {
+        self.draw_list_numbered(enc, pipeline, frame_set, draws, false);
+    }
+
+    /// [`SceneGpu::draw_list`] with each draw's position in `draws` as its first instance (the
+    /// geometry subpass's motion variant finds the draw's last model matrix by it:
+    /// [`SceneGpu::prev_models`]).
+    pub fn draw_list_numbered<'a>(
+        &self,
+        enc: &Encoder,
+        pipeline: &Pipeline,
+        frame_set: vk::DescriptorSet,
+        draws: impl IntoIterator<Item = &'a Draw>,
+        numbered: bool,
+    ) {
         enc.bind(pipeline, &self.layout, &[frame_set]);
         enc.bind_vertex_buffer(&self.vertices);
         enc.bind_index_buffer(&self.indices);
         let mut bound = usize::MAX;
-        for draw in draws {
+        for (i, draw) in draws.into_iter().enumerate() {
             if draw.material != bound {
                 enc.bind_sets(&self.layout, 1, &[self.materials.sets[draw.material]]);
                 bound = draw.material;
             }
             enc.push(&self.layout, SCENE_STAGES, &draw.push);
             let m = draw.mesh;
-            enc.draw_indexed(m.index_count, 1, m.first_index, m.vertex_offset, 0);
+            let first_instance = if numbered { i as u32 } else { 0 };
+            enc.draw_indexed(m.index_count, 1, m.first_index, m.vertex_offset, first_instance);
         }
     }
 }

@@ -187,8 +187,9 @@ pub struct SettingsPatch {
     /// file's].
     #[arg(long, value_parser = count_in(limits::CLUSTER_SLICES))]
     pub cluster_slices: Option<i64>,
-    /// Anti-aliasing of the tonemapped image: FXAA in a post pass, or none [default: none,
-    /// or the scene file's].
+    /// Anti-aliasing of the tonemapped image: FXAA in a post pass, TAA (jittered frames
+    /// resolved against a reprojected history; deferred renderer, not with --msaa), or none
+    /// [default: none, or the scene file's].
     #[arg(long, value_parser = choice::<Antialias>())]
     pub aa: Option<Antialias>,
     /// Samples per pixel of the G-buffer, depth/stencil and HDR accumulation: 1 (off), 2, 4

@@ -15,6 +15,7 @@ mod lighting;
 mod post;
 mod resolve;
 mod shadow;
+pub mod taa;
 mod translucent;
 
 use super::frame::FrameSlot;
@@ -82,6 +83,9 @@ pub struct PrepareCtx<'a> {
     pub extent: vk::Extent2D,
     /// The frame's shadow tiles and matrices (the shadow pass's).
     pub shadow: &'a mut ShadowFrame,
+    /// The frame must not use what earlier frames left (TAA's history): a camera cut or a
+    /// settings change.
+    pub history_reset: bool,
 }
 
 /// What a pass is resized with: the new size-dependent attachments.
@@ -149,6 +153,10 @@ pub trait Pass {
         Ok(())
     }
 
+    /// Records what the frame needs before its first render pass (barriers on the pass's own
+    /// images); called once per recorded frame, for every pass.
+    fn begin_frame(&self, _enc: &Encoder, _frame: &FrameCtx) {}
+
     /// Records the subpass (the render pass and subpass are current).
     fn record(&self, enc: &Encoder, frame: &FrameCtx);
 
@@ -172,6 +180,7 @@ pub fn build(ctx: &mut BuildCtx) -> gpu::Result<Box<dyn Pass>> {
         SubpassKind::Translucent => Box::new(translucent::Translucent::new(ctx)?),
         SubpassKind::ForwardReference => Box::new(forward_reference::ForwardReference::new(ctx)?),
         SubpassKind::Resolve => Box::new(resolve::Resolve::new(ctx)?),
+        SubpassKind::Post(super::plan::PostKind::Taa) => Box::new(taa::Taa::new(ctx)?),
         SubpassKind::Post(post) => Box::new(post::Post::new(ctx, post)?),
     })
 }

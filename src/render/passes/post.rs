@@ -39,6 +39,7 @@ fn shader(kind: PostKind, preset: crate::render::Preset) -> String {
         PostKind::BloomUp(_) => "post/bloom_up.frag".into(),
         PostKind::Tonemap => "post/composite.frag".into(),
         PostKind::Fxaa => "post/fxaa.frag".into(),
+        PostKind::Taa => "post/taa.frag".into(),
     }
 }
 
@@ -118,6 +119,8 @@ impl Post {
                 let t = texel(self.target_shift);
                 push[..2].copy_from_slice(&[f(t[0]), f(t[1])]);
             }
+            // Built by `passes::taa`, never here.
+            PostKind::Taa => {}
         }
         push
     }

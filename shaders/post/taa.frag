@@ -1,0 +1,135 @@
+#version 460
+// TAA resolve (after the tonemap, so the history lives in the bounded display range where a
+// bright sample cannot outweigh its neighbours; Karis 2014, Salvi 2016, Pedersen 2016):
+// 1. the 3x3 neighbourhood of the current (jittered) frame: YCoCg mean and variance, and the
+//    nearest depth (reverse-Z: the largest);
+// 2. reproject: the previous UV is this one minus the motion of the nearest-depth neighbour
+//    (so edges of moving objects take the object's motion);
+// 3. fetch the history there with a 5-tap Catmull-Rom filter (sharper than bilinear);
+// 4. clip it towards the neighbourhood mean into the variance box (ghosting bound);
+// 5. drop it where it is disoccluded: its stored depth is outside this neighbourhood's depth
+//    range, or it lies off the screen;
+// 6. blend with weight 1 / frames of history (up to MAX_FRAMES), luminance-weighted.
+// The history (colour, frames) and its depth are storage images, ping-ponged per frame.
+layout(set = 1, binding = 0) uniform sampler2D ldr;
+layout(set = 1, binding = 1) uniform sampler2D depth_tex;
+layout(set = 1, binding = 2) uniform sampler2D motion_tex;
+layout(set = 1, binding = 3) uniform sampler2D history;
+layout(set = 1, binding = 4) uniform sampler2D history_depth;
+layout(set = 1, binding = 5, rgba16f) uniform writeonly image2D history_out;
+layout(set = 1, binding = 6, r32f) uniform writeonly image2D history_depth_out;
+layout(push_constant) uniform Taa {
+    vec2 texel; // 1 / size
+    uint valid; // 0: no history (first frame, cut, resize, settings change)
+    uint view;  // 1: show the motion instead (debug view `motion`)
+} taa;
+layout(location = 0) out vec4 out_color;
+
+const float MAX_FRAMES = 16.0;
+// Half-width of the variance box in standard deviations.
+const float GAMMA = 1.25;
+// Relative depth tolerance of the disocclusion test (camera motion changes depth a little).
+const float DEPTH_TOLERANCE = 0.1;
+
+vec3 to_ycocg(vec3 c) {
+    return vec3(0.25 * c.r + 0.5 * c.g + 0.25 * c.b, 0.5 * c.r - 0.5 * c.b, -0.25 * c.r + 0.5 * c.g - 0.25 * c.b);
+}
+
+vec3 from_ycocg(vec3 c) {
+    return vec3(c.x + c.y - c.z, c.x + c.z, c.x - c.y - c.z);
+}
+
+// Catmull-Rom through bilinear taps: the 4x4 footprint's middle 2x2 as one tap, the centre
+// cross's outer rows and columns as one tap each; the four corners (the smallest weights)
+// are left out and the rest renormalised.
+vec3 catmull_rom(vec2 uv, vec2 size) {
+    vec2 pos = uv * size;
+    vec2 c = floor(pos - 0.5) + 0.5;
+    vec2 f = pos - c;
+    vec2 w0 = f * (-0.5 + f * (1.0 - 0.5 * f));
+    vec2 w1 = 1.0 + f * f * (-2.5 + 1.5 * f);
+    vec2 w2 = f * (0.5 + f * (2.0 - 1.5 * f));
+    vec2 w3 = f * f * (-0.5 + 0.5 * f);
+    vec2 w12 = w1 + w2;
+    vec2 t0 = (c - 1.0) * taa.texel;
+    vec2 t3 = (c + 2.0) * taa.texel;
+    vec2 t12 = (c + w2 / w12) * taa.texel;
+    vec3 sum = texture(history, vec2(t12.x, t0.y)).rgb * (w12.x * w0.y)
+             + texture(history, vec2(t0.x, t12.y)).rgb * (w0.x * w12.y)
+             + texture(history, t12).rgb * (w12.x * w12.y)
+             + texture(history, vec2(t3.x, t12.y)).rgb * (w3.x * w12.y)
+             + texture(history, vec2(t12.x, t3.y)).rgb * (w12.x * w3.y);
+    float weight = w12.x * w0.y + w0.x * w12.y + w12.x * w12.y + w3.x * w12.y + w12.x * w3.y;
+    return max(sum / weight, vec3(0.0));
+}
+
+// `h` moved towards the box centre until it lies inside the box.
+vec3 clip_to_box(vec3 h, vec3 lo, vec3 hi) {
+    vec3 centre = 0.5 * (lo + hi);
+    vec3 extent = 0.5 * (hi - lo) + 1e-5;
+    vec3 v = h - centre;
+    vec3 a = abs(v / extent);
+    float m = max(a.x, max(a.y, a.z));
+    return m > 1.0 ? centre + v / m : h;
+}
+
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    ivec2 last = textureSize(ldr, 0) - 1;
+    vec2 size = vec2(textureSize(ldr, 0));
+    vec3 m1 = vec3(0.0);
+    vec3 m2 = vec3(0.0);
+    float nearest = -1.0;
+    ivec2 nearest_at = p;
+    float lo_depth = 1e30;
+    float hi_depth = 0.0;
+    for (int dy = -1; dy <= 1; dy++) {
+        for (int dx = -1; dx <= 1; dx++) {
+            ivec2 q = clamp(p + ivec2(dx, dy), ivec2(0), last);
+            vec3 c = to_ycocg(texelFetch(ldr, q, 0).rgb);
+            m1 += c;
+            m2 += c * c;
+            float d = texelFetch(depth_tex, q, 0).r;
+            if (d > nearest) {
+                nearest = d;
+                nearest_at = q;
+            }
+            lo_depth = min(lo_depth, d);
+            hi_depth = max(hi_depth, d);
+        }
+    }
+    vec2 motion = texelFetch(motion_tex, nearest_at, 0).xy;
+    if (taa.view == 1u) {
+        out_color = vec4(clamp(0.5 + motion * 10.0, 0.0, 1.0), 0.5, 1.0);
+        return;
+    }
+    vec3 current = texelFetch(ldr, p, 0).rgb;
+    float depth = texelFetch(depth_tex, p, 0).r;
+    vec2 uv = gl_FragCoord.xy * taa.texel;
+    vec2 prev_uv = uv - motion;
+    float frames = 1.0;
+    vec3 result = current;
+    bool on_screen = all(greaterThanEqual(prev_uv, vec2(0.0))) && all(lessThanEqual(prev_uv, vec2(1.0)));
+    if (taa.valid != 0u && on_screen) {
+        vec4 h = textureLod(history, prev_uv, 0.0);
+        float h_depth = texelFetch(history_depth, clamp(ivec2(prev_uv * size), ivec2(0), last), 0).r;
+        bool disoccluded = h_depth < lo_depth * (1.0 - DEPTH_TOLERANCE) - 1e-7
+                        || h_depth > hi_depth * (1.0 + DEPTH_TOLERANCE) + 1e-7;
+        if (!disoccluded) {
+            vec3 mean = m1 / 9.0;
+            vec3 sigma = sqrt(max(m2 / 9.0 - mean * mean, vec3(0.0)));
+            vec3 hist = to_ycocg(catmull_rom(prev_uv, size));
+            hist = clip_to_box(hist, mean - GAMMA * sigma, mean + GAMMA * sigma);
+            frames = min(h.a + 1.0, MAX_FRAMES);
+            float alpha = 1.0 / frames;
+            vec3 cur = to_ycocg(current);
+            // Luminance weights (Karis): a bright sample counts less, against fireflies.
+            float wc = alpha / (1.0 + cur.x);
+            float wh = (1.0 - alpha) / (1.0 + hist.x);
+            result = max(from_ycocg((cur * wc + hist * wh) / (wc + wh)), vec3(0.0));
+        }
+    }
+    imageStore(history_out, p, vec4(result, frames));
+    imageStore(history_depth_out, p, vec4(depth));
+    out_color = vec4(result, 1.0);
+}
