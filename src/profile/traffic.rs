@@ -733,6 +733,7 @@ pub(crate) mod tests {
             gbuffer_targets: gbuffer.targets().to_vec(),
             forward_subpass: false,
             fxaa: false,
+            taa: false,
             ssao: false,
             bloom_levels: 0,
             output_format: vk::Format::R8G8B8A8_SRGB,

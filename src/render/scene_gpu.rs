@@ -39,7 +39,7 @@ pub struct Draw {
     /// The model matrix the last frame drew with (TAA's object motion; `push.model` after a
     /// history reset), and the one the frame before it used: [`SceneGpu::advance_motion`].
     pub prev_model: [[f32; 4]; 4],
-    shown_model: [[f32; 4]; 4],
+    pub shown_model: [[f32; 4]; 4],
 }
 
 /// Where one mesh lies in the shared vertex and index buffers.

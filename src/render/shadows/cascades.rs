@@ -94,7 +94,9 @@ mod tests {
     use crate::render::scene_gpu::MeshRange;
 
     fn draw(centre: Vec3, radius: f32) -> Draw {
-        Draw { material: 0, centre, radius, mesh: MeshRange::default(), push: bytemuck::Zeroable::zeroed() }
+        let m = [[0.0; 4]; 4];
+        let push = bytemuck::Zeroable::zeroed();
+        Draw { material: 0, centre, radius, mesh: MeshRange::default(), push, object: 0, prev_model: m, shown_model: m }
     }
 
     /// The bounds of the draws' spheres, by hand; without draws a unit box around the origin.
