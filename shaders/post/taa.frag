@@ -30,6 +30,8 @@ const float MAX_FRAMES = 16.0;
 const float GAMMA = 1.25;
 // Relative depth tolerance of the disocclusion test (camera motion changes depth a little).
 const float DEPTH_TOLERANCE = 0.1;
+// Strength of the luminance weights.
+const float LUMA_WEIGHT = 0.25;
 
 vec3 to_ycocg(vec3 c) {
     return vec3(0.25 * c.r + 0.5 * c.g + 0.25 * c.b, 0.5 * c.r - 0.5 * c.b, -0.25 * c.r + 0.5 * c.g - 0.25 * c.b);
@@ -124,8 +126,8 @@ void main() {
             float alpha = 1.0 / frames;
             vec3 cur = to_ycocg(current);
             // Luminance weights (Karis): a bright sample counts less, against fireflies.
-            float wc = alpha / (1.0 + cur.x);
-            float wh = (1.0 - alpha) / (1.0 + hist.x);
+            float wc = alpha / (1.0 + LUMA_WEIGHT * cur.x);
+            float wh = (1.0 - alpha) / (1.0 + LUMA_WEIGHT * hist.x);
             result = max(from_ycocg((cur * wc + hist * wh) / (wc + wh)), vec3(0.0));
         }
     }

@@ -507,10 +507,13 @@ impl Builder {
         let composed = subs.iter().find(|sp| sp.references(a)).is_some_and(|sp| sp.kind == SubpassKind::Compose);
         let load = if written_before || persistent {
             vk::AttachmentLoadOp::LOAD
-        } else if matches!(slot, Slot::Accum | Slot::PixelAccum | Slot::Depth | Slot::ShadowAtlas | Slot::SampleDepth)
-            && !composed
+        } else if matches!(
+            slot,
+            Slot::Accum | Slot::PixelAccum | Slot::Depth | Slot::ShadowAtlas | Slot::SampleDepth | Slot::Motion
+        ) && !composed
         {
-            // (SampleDepth: the sky's samples keep the far plane, 0, in the mean.)
+            // (SampleDepth: the sky's samples keep the far plane, 0, in the mean; Motion: the
+            // sky does not move.)
             vk::AttachmentLoadOp::CLEAR
         } else {
             vk::AttachmentLoadOp::DONT_CARE
