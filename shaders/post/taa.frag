@@ -1,31 +1,35 @@
 #version 460
 // TAA resolve (after the tonemap, so the history lives in the bounded display range where a
 // bright sample cannot outweigh its neighbours; Karis 2014, Salvi 2016, Pedersen 2016):
-// 1. the 3x3 neighbourhood of the current (jittered) frame: YCoCg mean and variance, and the
-//    nearest depth (reverse-Z: the largest);
+// 1. the neighbourhood of the current (jittered) frame (the pixel and its 4 edge neighbours):
+//    YCoCg mean and variance, and the nearest depth (reverse-Z: the largest);
 // 2. reproject: the previous UV is this one minus the motion of the nearest-depth neighbour
 //    (so edges of moving objects take the object's motion);
-// 3. fetch the history there with a 5-tap Catmull-Rom filter (sharper than bilinear);
+// 3. fetch the history there with a 5-tap Catmull-Rom filter (sharper than bilinear; one
+//    texel where the pixel did not move);
 // 4. clip it towards the neighbourhood mean into the variance box (ghosting bound);
 // 5. drop it where it is disoccluded: its stored depth is outside this neighbourhood's depth
 //    range, or it lies off the screen;
 // 6. blend with weight 1 / frames of history (up to MAX_FRAMES), luminance-weighted.
-// The history (colour, frames) and its depth are storage images, ping-ponged per frame.
+// The history (colour, frames) and its depth are written beside the output and copied to
+// the images this pass samples after the frame (`render::passes::taa`).
 layout(set = 1, binding = 0) uniform sampler2D ldr;
 layout(set = 1, binding = 1) uniform sampler2D depth_tex;
 layout(set = 1, binding = 2) uniform sampler2D motion_tex;
 layout(set = 1, binding = 3) uniform sampler2D history;
-layout(set = 1, binding = 4) uniform sampler2D history_depth;
-layout(set = 1, binding = 5, rgba16f) uniform writeonly image2D history_out;
-layout(set = 1, binding = 6, r32f) uniform writeonly image2D history_depth_out;
+
 layout(push_constant) uniform Taa {
     vec2 texel; // 1 / size
     uint valid; // 0: no history (first frame, cut, resize, settings change)
     uint view;  // 1: show the motion instead (debug view `motion`)
 } taa;
 layout(location = 0) out vec4 out_color;
+// rgb: colour; a: frames of history (whole) + depth * HISTORY_DEPTH_SCALE.
+layout(location = 1) out vec4 history_out;
 
 const float MAX_FRAMES = 16.0;
+// Mirrors `render::plan::HISTORY_DEPTH_SCALE`: the depth stays below the next whole frame.
+const float HISTORY_DEPTH_SCALE = 0.99;
 // Half-width of the variance box in standard deviations.
 const float GAMMA = 1.25;
 // Relative depth tolerance of the disocclusion test (camera motion changes depth a little).
@@ -75,63 +79,75 @@ vec3 clip_to_box(vec3 h, vec3 lo, vec3 hi) {
     return m > 1.0 ? centre + v / m : h;
 }
 
+// The neighbourhood: the pixel and its four edge neighbours (the plus pattern; the corners
+// add little to the box and cost four more taps of each image on a CPU device).
+const ivec2 PLUS[5] = ivec2[5](ivec2(0, 0), ivec2(-1, 0), ivec2(1, 0), ivec2(0, -1), ivec2(0, 1));
+
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
     ivec2 last = textureSize(ldr, 0) - 1;
     vec2 size = vec2(textureSize(ldr, 0));
     vec3 m1 = vec3(0.0);
     vec3 m2 = vec3(0.0);
+    vec3 current = vec3(0.0);
+    float depth = 0.0;
     float nearest = -1.0;
     ivec2 nearest_at = p;
     float lo_depth = 1e30;
     float hi_depth = 0.0;
-    for (int dy = -1; dy <= 1; dy++) {
-        for (int dx = -1; dx <= 1; dx++) {
-            ivec2 q = clamp(p + ivec2(dx, dy), ivec2(0), last);
-            vec3 c = to_ycocg(texelFetch(ldr, q, 0).rgb);
-            m1 += c;
-            m2 += c * c;
-            float d = texelFetch(depth_tex, q, 0).r;
-            if (d > nearest) {
-                nearest = d;
-                nearest_at = q;
-            }
-            lo_depth = min(lo_depth, d);
-            hi_depth = max(hi_depth, d);
+    for (int i = 0; i < 5; i++) {
+        ivec2 q = clamp(p + PLUS[i], ivec2(0), last);
+        vec3 rgb = texelFetch(ldr, q, 0).rgb;
+        vec3 c = to_ycocg(rgb);
+        m1 += c;
+        m2 += c * c;
+        float d = texelFetch(depth_tex, q, 0).r;
+        if (i == 0) {
+            current = rgb;
+            depth = d;
         }
+        if (d > nearest) {
+            nearest = d;
+            nearest_at = q;
+        }
+        lo_depth = min(lo_depth, d);
+        hi_depth = max(hi_depth, d);
     }
     vec2 motion = texelFetch(motion_tex, nearest_at, 0).xy;
     if (taa.view == 1u) {
         out_color = vec4(clamp(0.5 + motion * 10.0, 0.0, 1.0), 0.5, 1.0);
+        history_out = vec4(current, 1.0 + depth * HISTORY_DEPTH_SCALE);
         return;
     }
-    vec3 current = texelFetch(ldr, p, 0).rgb;
-    float depth = texelFetch(depth_tex, p, 0).r;
     vec2 uv = gl_FragCoord.xy * taa.texel;
     vec2 prev_uv = uv - motion;
     float frames = 1.0;
     vec3 result = current;
     bool on_screen = all(greaterThanEqual(prev_uv, vec2(0.0))) && all(lessThanEqual(prev_uv, vec2(1.0)));
     if (taa.valid != 0u && on_screen) {
-        vec4 h = textureLod(history, prev_uv, 0.0);
-        float h_depth = texelFetch(history_depth, clamp(ivec2(prev_uv * size), ivec2(0), last), 0).r;
+        ivec2 prev_p = clamp(ivec2(prev_uv * size), ivec2(0), last);
+        vec4 h = texelFetch(history, prev_p, 0);
+        float h_frames = floor(h.a);
+        float h_depth = (h.a - h_frames) / HISTORY_DEPTH_SCALE;
         bool disoccluded = h_depth < lo_depth * (1.0 - DEPTH_TOLERANCE) - 1e-7
                         || h_depth > hi_depth * (1.0 + DEPTH_TOLERANCE) + 1e-7;
         if (!disoccluded) {
-            vec3 mean = m1 / 9.0;
-            vec3 sigma = sqrt(max(m2 / 9.0 - mean * mean, vec3(0.0)));
-            vec3 hist = to_ycocg(catmull_rom(prev_uv, size));
+            // A still pixel's history lies on a texel centre, where Catmull-Rom is the texel.
+            bool still = all(lessThan(abs(motion * size), vec2(1e-3)));
+            vec3 hist = to_ycocg(still ? h.rgb : catmull_rom(prev_uv, size));
+            vec3 mean = m1 / 5.0;
+            vec3 sigma = sqrt(max(m2 / 5.0 - mean * mean, vec3(0.0)));
             hist = clip_to_box(hist, mean - GAMMA * sigma, mean + GAMMA * sigma);
-            frames = min(h.a + 1.0, MAX_FRAMES);
+            frames = min(h_frames + 1.0, MAX_FRAMES);
             float alpha = 1.0 / frames;
             vec3 cur = to_ycocg(current);
-            // Luminance weights (Karis): a bright sample counts less, against fireflies.
+            // Luminance weights (Karis), mild: the tonemap before this pass already bounds
+            // what a bright sample can add, and a strong weight darkens anti-aliased edges.
             float wc = alpha / (1.0 + LUMA_WEIGHT * cur.x);
             float wh = (1.0 - alpha) / (1.0 + LUMA_WEIGHT * hist.x);
             result = max(from_ycocg((cur * wc + hist * wh) / (wc + wh)), vec3(0.0));
         }
     }
-    imageStore(history_out, p, vec4(result, frames));
-    imageStore(history_depth_out, p, vec4(depth));
+    history_out = vec4(result, frames + depth * HISTORY_DEPTH_SCALE);
     out_color = vec4(result, 1.0);
 }

@@ -74,6 +74,14 @@ pub const SHADOW_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 /// motion below a quarter of it).
 pub const MOTION_FORMAT: vk::Format = vk::Format::R16G16_SFLOAT;
 
+/// The format of [`Slot::History`]: colour, and in alpha the frames of history (a whole
+/// number, 1..=16) plus the depth times [`HISTORY_DEPTH_SCALE`] (32-bit floats keep the depth
+/// to 2e-6 beside the count; one attachment costs a CPU device much less than two).
+pub const HISTORY_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// What [`Slot::History`]'s alpha scales the (reverse-Z, at most 1) depth by, so it stays
+/// below the next whole number of frames; mirrors `shaders/post/taa.frag`.
+pub const HISTORY_DEPTH_SCALE: f32 = 0.99;
+
 /// The format of [`Slot::SampleDepth`] and [`Slot::MeanDepth`]: the depth buffer's 32-bit
 /// float depth, as a colour that resolves to the mean of its samples.
 pub const MEAN_DEPTH_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
@@ -98,6 +106,11 @@ pub enum Slot {
     /// `PlanSettings::taa`: each pixel's screen-space motion since the last frame (current
     /// minus previous UV, unjittered), written by the geometry subpass.
     Motion,
+    /// `PlanSettings::taa`: the resolved frame the TAA subpass writes beside the output
+    /// (colour; alpha: the frames of history plus the depth the texel was resolved at, times
+    /// [`HISTORY_DEPTH_SCALE`]), copied into the TAA pass's own image after the frame (stored,
+    /// left in TRANSFER_SRC), which the next frame samples.
+    History,
     /// Every shadow map of the frame, one tile each (fixed size, owned by the renderer).
     ShadowAtlas,
     /// `PlanSettings::msaa_list`: the single-sampled accumulation the lighting writes.
@@ -518,7 +531,9 @@ impl Builder {
         } else {
             vk::AttachmentLoadOp::DONT_CARE
         };
-        let keep = used_after || slot == Slot::Output || captured;
+        // The TAA history is copied out after the frame.
+        let history = matches!(slot, Slot::History);
+        let keep = used_after || slot == Slot::Output || captured || history;
         // The layout of its last reference in this pass.
         let in_pass = subs.iter().rev().find_map(|sp| sp.layout_of(a)).expect("used in this pass");
         let final_layout = if slot == Slot::Output {
@@ -527,7 +542,7 @@ impl Builder {
             L::DEPTH_STENCIL_READ_ONLY_OPTIMAL
         } else if used_after {
             L::SHADER_READ_ONLY_OPTIMAL
-        } else if captured {
+        } else if captured || history {
             L::TRANSFER_SRC_OPTIMAL
         } else {
             in_pass
@@ -572,6 +587,7 @@ impl Builder {
                     | Slot::PixelGBuffer(_)
                     | Slot::SampleDepth
                     | Slot::MeanDepth
+                    | Slot::History
             )
     }
 
@@ -595,6 +611,7 @@ impl Builder {
         }
         let slot = self.attachments[a as usize].slot;
         if self.captured(s, a)
+            || matches!(slot, Slot::History)
             || (slot == Slot::Output && s.output_final_layout == vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
         {
             usage |= U::TRANSFER_SRC;
@@ -662,7 +679,12 @@ impl Plan {
         }
         resolve(&mut b, s.bloom_levels, &a.down, &a.up, a.ldr.unwrap_or(OUTPUT));
         match (a.ldr, a.motion) {
-            (Some(ldr), Some(motion)) => b.post("taa", PostKind::Taa, OUTPUT, &[ldr, DEPTH, motion]),
+            (Some(ldr), Some(motion)) => {
+                b.post("taa", PostKind::Taa, OUTPUT, &[ldr, DEPTH, motion]);
+                let t = b.subpasses.last_mut().expect("just added");
+                let history = a.history.expect("with the motion target");
+                t.colors.push((history, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL));
+            }
             (Some(ldr), None) => b.post("fxaa", PostKind::Fxaa, OUTPUT, &[ldr]),
             _ => {}
         }
@@ -823,6 +845,8 @@ struct Attachments {
     ldr: Option<u32>,
     /// TAA: the motion target the geometry subpass writes.
     motion: Option<u32>,
+    /// TAA: the history its subpass writes.
+    history: Option<u32>,
     /// `--msaa-shading list`: the single-sampled accumulation and depth/stencil.
     pixel: Option<(u32, u32)>,
     /// With it: (multisampled, resolved) per target, then (sample depths, mean depth).
@@ -866,6 +890,7 @@ impl Attachments {
         let taa = s.taa && deferred && s.samples <= 1;
         let ldr = (s.fxaa || taa).then(|| b.att(Slot::Ldr, "ldr", vk::Format::R8G8B8A8_SRGB, 0));
         let motion = taa.then(|| b.att(Slot::Motion, "motion", MOTION_FORMAT, 0));
+        let history = taa.then(|| b.att(Slot::History, "taa.history", HISTORY_FORMAT, 0));
         // --msaa-shading list: the single-sampled accumulation and depth/stencil of the lighting.
         let pixel = (deferred && s.msaa_list).then(|| {
             (
@@ -901,7 +926,7 @@ impl Attachments {
             })
             .into_iter()
             .collect();
-        Attachments { deferred, gb, ao, down, up, ldr, motion, pixel, resolved, shadow }
+        Attachments { deferred, gb, ao, down, up, ldr, motion, history, pixel, resolved, shadow }
     }
 }
 

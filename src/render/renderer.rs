@@ -575,6 +575,9 @@ impl Renderer {
             }
             enc.end_render_pass();
         }
+        for pass in &self.passes {
+            pass.end_frame(enc, &frame);
+        }
         if self.settings.auto_exposure {
             // The meter's atomics before the CPU reads it (after the slot's fence).
             let barrier = vk::MemoryBarrier::default()

@@ -270,6 +270,26 @@ impl<'a> Encoder<'a> {
         unsafe { self.device.raw.cmd_update_buffer(self.cmd, buffer.raw, 0, bytemuck::cast_slice(words)) };
     }
 
+    /// Copies mip 0 of colour image `src` (in TRANSFER_SRC_OPTIMAL) into `dst` (in
+    /// TRANSFER_DST_OPTIMAL, the same format), `extent` from the corner.
+    pub fn copy_color_image(&self, src: vk::Image, dst: vk::Image, extent: vk::Extent2D) {
+        let region = vk::ImageCopy::default()
+            .src_subresource(layers(vk::ImageAspectFlags::COLOR, 0))
+            .dst_subresource(layers(vk::ImageAspectFlags::COLOR, 0))
+            .extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 });
+        // SAFETY: outside a render pass; both images hold the region and are in the layouts named.
+        unsafe {
+            self.device.raw.cmd_copy_image(
+                self.cmd,
+                src,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                dst,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+            )
+        };
+    }
+
     /// Copies one aspect of mip 0 of `image` (in TRANSFER_SRC_OPTIMAL) into `buffer`.
     pub fn copy_image_to_buffer(
         &self,

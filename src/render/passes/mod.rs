@@ -160,6 +160,10 @@ pub trait Pass {
     /// Records the subpass (the render pass and subpass are current).
     fn record(&self, enc: &Encoder, frame: &FrameCtx);
 
+    /// Records what the frame needs after its last render pass (TAA copies its history
+    /// out); called once per recorded frame, for every pass.
+    fn end_frame(&self, _enc: &Encoder, _frame: &FrameCtx) {}
+
     /// Per-light occlusion queries the last frame recorded (read back with the counters).
     fn light_queries(&self, _slot: &FrameSlot) -> u32 {
         0

@@ -2,17 +2,21 @@
 //! tonemap that blends the jittered, tonemapped frame with the history reprojected by the
 //! motion target, and writes the output and the next history.
 //!
-//! The pass owns its history: two colour images (RGBA16F: colour, frames of history) and two
-//! depth images (R32F: the depth each history texel was resolved at), used in turn; frame
-//! `n` samples pair `(n + 1) % 2` and stores into pair `n % 2` (storage images, GENERAL
-//! layout). They are made at each resize (the history starts empty), and a barrier before
-//! each frame orders the last frame's stores before this frame's reads and the frame
-//! before's reads before this frame's stores ([`Pass::begin_frame`]). A history reset (camera
-//! cut, settings change: [`PrepareCtx::history_reset`]) makes the next frame ignore it.
+//! The history is two images in turn: the plan's [`Slot::History`], which the subpass writes
+//! as a second colour attachment (colour; alpha: frames of history plus the depth each texel
+//! was resolved at), and this pass's own copy of it, which the subpass samples. After the
+//! frame's render passes the written image is copied over the sampled one
+//! ([`Pass::end_frame`]), so the framebuffers need no second set for a swap.
+//! The copies are made at each resize (the history starts empty, [`Pass::begin_frame`]
+//! moves them out of UNDEFINED), and a history reset (camera cut, settings change:
+//! [`PrepareCtx::history_reset`]) makes the next frame ignore them.
 //!
 //! The jitter is Halton(2, 3) over [`JITTER_PHASES`] frames ([`jitter`]).
+//!
+//! [`Slot::History`]: crate::render::plan::Slot::History
 
 use super::{desc, BuildCtx, FrameCtx, Pass, PrepareCtx, SizeCtx};
+use crate::render::plan::{self, Slot};
 use crate::render::DebugView;
 use crate::vk::{
     self as gpu, image_barrier, DescriptorPool, DescriptorSetLayout, Encoder, Image, ImageDesc, Pipeline,
@@ -23,11 +27,6 @@ use std::cell::Cell;
 
 /// Frames of the jitter sequence before it repeats.
 pub const JITTER_PHASES: u64 = 16;
-
-/// The history's colour format (colour, frames of history in alpha).
-pub const HISTORY_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
-/// The history's depth format.
-pub const HISTORY_DEPTH_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
 
 /// The radical inverse of `i` in base `b` (the Halton sequence's `i`-th value, in [0, 1)).
 pub fn halton(mut i: u64, b: u64) -> f32 {
@@ -47,23 +46,10 @@ pub fn jitter(n: u64) -> glam::Vec2 {
     glam::Vec2::new(halton(i, 2), halton(i, 3)) - 0.5
 }
 
-/// The set-1 bindings, as `taa.frag` numbers them.
-const BINDINGS: [vk::DescriptorType; 7] = [
-    vk::DescriptorType::COMBINED_IMAGE_SAMPLER, // ldr
-    vk::DescriptorType::COMBINED_IMAGE_SAMPLER, // depth
-    vk::DescriptorType::COMBINED_IMAGE_SAMPLER, // motion
-    vk::DescriptorType::COMBINED_IMAGE_SAMPLER, // history (last frame's)
-    vk::DescriptorType::COMBINED_IMAGE_SAMPLER, // history depth (last frame's)
-    vk::DescriptorType::STORAGE_IMAGE,          // history out
-    vk::DescriptorType::STORAGE_IMAGE,          // history depth out
-];
-
-/// The size-dependent history: images and the two sets that read one pair and write the other.
+/// The size-dependent part: the sampled copy of the history and the set that reads it.
 struct History {
-    colour: [Image; 2],
-    depth: [Image; 2],
-    /// `sets[i]` writes pair `i` and reads the other.
-    sets: [vk::DescriptorSet; 2],
+    copy: Image,
+    set: vk::DescriptorSet,
     _pool: DescriptorPool,
 }
 
@@ -73,13 +59,14 @@ pub struct Taa {
     pipeline: Pipeline,
     /// Plan attachments sampled: the tonemapped frame, depth, motion.
     samples: Vec<u32>,
+    /// The plan's history attachment the subpass writes.
+    written: u32,
     history: Option<History>,
-    /// The history images were just made (UNDEFINED until the next frame's barrier).
+    /// The copies were just made (UNDEFINED until the next frame's barrier).
     fresh: Cell<bool>,
     /// A reset was asked for since the last recorded frame.
     reset: Cell<bool>,
-    /// The pair the frame being recorded writes, and whether it may read the other.
-    current: Cell<usize>,
+    /// Whether the frame being recorded may read the history.
     valid: Cell<bool>,
 }
 
@@ -87,33 +74,28 @@ impl Taa {
     pub fn new(ctx: &mut BuildCtx) -> gpu::Result<Taa> {
         let device = ctx.device;
         let sp = &ctx.plan.subpasses[ctx.subpass];
-        let bindings: Vec<_> = BINDINGS
-            .iter()
-            .enumerate()
-            .map(|(i, &ty)| {
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(i as u32)
-                    .descriptor_type(ty)
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::FRAGMENT)
-            })
-            .collect();
-        let set_layout = DescriptorSetLayout::new(device, &bindings, "taa set layout")?;
+        let written =
+            ctx.plan.find(Slot::History).ok_or_else(|| gpu::Error::Misuse("TAA without its history".into()))?;
+        // The sampled attachments, then the history copy.
+        let set_layout =
+            DescriptorSetLayout::fragment_samplers(device, sp.samples.len() as u32 + 1, "taa set layout")?;
         let push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(16)];
         let layout =
             PipelineLayout::new(device, &[ctx.frame_layout.raw, set_layout.raw], &push, "taa pipeline layout")?;
         let vs = ShaderModule::new(device, "lighting/fullscreen.vert")?;
         let fs = ShaderModule::new(device, "post/taa.frag")?;
-        let pipeline = Pipeline::graphics(device, &desc(ctx, &sp.name, layout.raw, vs.raw, Some(fs.raw)))?;
+        let mut d = desc(ctx, &sp.name, layout.raw, vs.raw, Some(fs.raw));
+        d.color_attachments = sp.colors.len() as u32;
+        let pipeline = Pipeline::graphics(device, &d)?;
         Ok(Taa {
             set_layout,
             layout,
             pipeline,
             samples: sp.samples.clone(),
+            written,
             history: None,
             fresh: Cell::new(false),
             reset: Cell::new(true),
-            current: Cell::new(0),
             valid: Cell::new(false),
         })
     }
@@ -129,47 +111,33 @@ impl Pass for Taa {
     fn resize(&mut self, ctx: &mut SizeCtx) -> gpu::Result<()> {
         let device = ctx.device;
         let extent = ctx.targets.extent;
-        let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED;
-        let image = |format, name: &str| {
-            Image::new(device, &ImageDesc { name, extent, format, usage, mip_levels: 1, samples: 1, lazy: false })
-        };
-        let colour = [image(HISTORY_FORMAT, "taa.history.0")?, image(HISTORY_FORMAT, "taa.history.1")?];
-        let depth =
-            [image(HISTORY_DEPTH_FORMAT, "taa.history_depth.0")?, image(HISTORY_DEPTH_FORMAT, "taa.history_depth.1")?];
+        let usage = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED;
+        let format = ctx.plan.attachments[self.written as usize].format;
+        let name = "taa.history.copy";
+        let copy = Image::new(device, &ImageDesc { name, extent, format, usage, mip_levels: 1, samples: 1, lazy: false })?;
+        let n = self.samples.len() as u32 + 1;
         let pool = DescriptorPool::new(
             device,
-            2,
-            &[
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 10 },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_IMAGE, descriptor_count: 4 },
-            ],
+            1,
+            &[vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: n }],
             "taa descriptor pool",
         )?;
-        let sets = pool.allocate(&[self.set_layout.raw, self.set_layout.raw])?;
-        let sampled = |a: u32| {
-            let view = ctx.targets.sampled_view(a).expect("sampled attachments are owned");
-            let layout = if a == crate::render::plan::DEPTH {
-                vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL
-            } else {
-                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL
-            };
-            (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, view, layout, ctx.samplers.nearest.raw)
-        };
-        let general = vk::ImageLayout::GENERAL;
-        for (i, &set) in sets.iter().enumerate() {
-            let (read, write) = (1 - i, i);
-            let mut images: Vec<_> = self.samples.iter().map(|&a| sampled(a)).collect();
-            images.extend([
-                (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, colour[read].view.raw, general, ctx.samplers.linear.raw),
-                (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, depth[read].view.raw, general, ctx.samplers.nearest.raw),
-                (vk::DescriptorType::STORAGE_IMAGE, colour[write].view.raw, general, vk::Sampler::null()),
-                (vk::DescriptorType::STORAGE_IMAGE, depth[write].view.raw, general, vk::Sampler::null()),
-            ]);
-            debug_assert_eq!(images.len(), BINDINGS.len());
-            device.write_image_set(set, &images);
-        }
-        let history = History { colour, depth, sets: [sets[0], sets[1]], _pool: pool };
-        if let Some(old) = self.history.replace(history) {
+        let set = pool.allocate(&[self.set_layout.raw])?[0];
+        let sampler = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+        let read = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
+        let mut images: Vec<_> = self
+            .samples
+            .iter()
+            .map(|&a| {
+                let view = ctx.targets.sampled_view(a).expect("sampled attachments are owned");
+                let layout = if a == plan::DEPTH { vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL } else { read };
+                (sampler, view, layout, ctx.samplers.nearest.raw)
+            })
+            .collect();
+        // Bilinear: the taps of the Catmull-Rom filter.
+        images.push((sampler, copy.view.raw, read, ctx.samplers.linear.raw));
+        device.write_image_set(set, &images);
+        if let Some(old) = self.history.replace(History { copy, set, _pool: pool }) {
             ctx.retired.retire(old);
         }
         self.fresh.set(true);
@@ -180,18 +148,16 @@ impl Pass for Taa {
         let Some(h) = &self.history else { return };
         let fresh = self.fresh.replace(false);
         let reset = self.reset.replace(false);
-        self.current.set(1 - self.current.get());
         self.valid.set(!fresh && !reset);
-        use vk::{AccessFlags as A, ImageLayout as L, PipelineStageFlags as S};
-        let old = if fresh { L::UNDEFINED } else { L::GENERAL };
-        let range = gpu::color_levels(0, 1);
-        let barriers: Vec<_> = h
-            .colour
-            .iter()
-            .chain(&h.depth)
-            .map(|i| image_barrier(i.raw, range, (old, L::GENERAL), (A::SHADER_WRITE, A::SHADER_READ | A::SHADER_WRITE)))
-            .collect();
-        enc.barrier(S::FRAGMENT_SHADER, S::FRAGMENT_SHADER, &[], &barriers);
+        if fresh {
+            // A new copy: into the layout the subpass samples it in (its contents unused).
+            use vk::{AccessFlags as A, ImageLayout as L, PipelineStageFlags as S};
+            let range = gpu::color_levels(0, 1);
+            let to_read = |i: &Image| {
+                image_barrier(i.raw, range, (L::UNDEFINED, L::SHADER_READ_ONLY_OPTIMAL), (A::empty(), A::SHADER_READ))
+            };
+            enc.barrier(S::TOP_OF_PIPE, S::FRAGMENT_SHADER, &[], &[to_read(&h.copy)]);
+        }
     }
 
     fn record(&self, enc: &Encoder, frame: &FrameCtx) {
@@ -204,9 +170,24 @@ impl Pass for Taa {
             u32::from(self.valid.get()),
             view,
         ];
-        enc.bind(&self.pipeline, &self.layout, &[frame.frame_set(), h.sets[self.current.get()]]);
+        enc.bind(&self.pipeline, &self.layout, &[frame.frame_set(), h.set]);
         enc.push_bytes(&self.layout, vk::ShaderStageFlags::FRAGMENT, bytemuck::cast_slice(&push));
         enc.draw(3, 1, 0, 0);
+    }
+
+    /// The written history over the copy: after this frame's subpass sampled it (and the
+    /// render pass left the written image in TRANSFER_SRC), before the next frame samples it.
+    fn end_frame(&self, enc: &Encoder, frame: &FrameCtx) {
+        let Some(h) = &self.history else { return };
+        use vk::{AccessFlags as A, ImageLayout as L, PipelineStageFlags as S};
+        let range = gpu::color_levels(0, 1);
+        let (read, dst) = (L::SHADER_READ_ONLY_OPTIMAL, L::TRANSFER_DST_OPTIMAL);
+        let before = image_barrier(h.copy.raw, range, (read, dst), (A::empty(), A::TRANSFER_WRITE));
+        enc.barrier(S::FRAGMENT_SHADER, S::TRANSFER, &[], &[before]);
+        let src = frame.targets.image(self.written).expect("the history attachment is owned");
+        enc.copy_color_image(src.raw, h.copy.raw, frame.targets.extent);
+        let after = image_barrier(h.copy.raw, range, (dst, read), (A::TRANSFER_WRITE, A::SHADER_READ));
+        enc.barrier(S::TRANSFER, S::FRAGMENT_SHADER, &[], &[after]);
     }
 }
 
