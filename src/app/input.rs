@@ -169,17 +169,7 @@ impl State {
                 self.rebuild(Settings { msaa_shading, ..settings }, &what)?;
             }
             KeyCode::KeyF if !repeat => {
-                let mut settings = self.renderer.settings().clone();
-                // TAA needs the deferred renderer without MSAA: it is skipped otherwise.
-                let taa_ok = settings.msaa == 1 && settings.renderer == vkdefer::render::RendererKind::Deferred;
-                settings.aa = match settings.aa {
-                    Antialias::None => Antialias::Fxaa,
-                    Antialias::Fxaa if taa_ok => Antialias::Taa,
-                    Antialias::Fxaa | Antialias::Taa => Antialias::None,
-                };
-                if settings.debug_view.requirement(&settings).is_some() {
-                    settings.debug_view = DebugView::Final;
-                }
+                let settings = next_aa(self.renderer.settings().clone());
                 let aa = settings.aa;
                 self.rebuild(settings, &format!("anti-aliasing {aa:?}"))?;
             }
@@ -318,6 +308,22 @@ impl State {
         eprintln!("demo: {what}");
         Ok(())
     }
+}
+
+/// `settings` with the next anti-aliasing (none, FXAA, TAA; TAA only where it runs: the
+/// deferred renderer without MSAA); a debug view that needs what was switched off falls back
+/// to the final image.
+fn next_aa(mut settings: Settings) -> Settings {
+    let taa_ok = settings.msaa == 1 && settings.renderer == vkdefer::render::RendererKind::Deferred;
+    settings.aa = match settings.aa {
+        Antialias::None => Antialias::Fxaa,
+        Antialias::Fxaa if taa_ok => Antialias::Taa,
+        Antialias::Fxaa | Antialias::Taa => Antialias::None,
+    };
+    if settings.debug_view.requirement(&settings).is_some() {
+        settings.debug_view = DebugView::Final;
+    }
+    settings
 }
 
 fn digit_view(code: KeyCode) -> Option<DebugView> {

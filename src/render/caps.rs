@@ -6,6 +6,37 @@ use super::Settings;
 use crate::vk::{self as gpu, Device};
 use ash::vk;
 
+/// Refuses `--aa taa` where it cannot run: with MSAA, with the forward renderer (no geometry
+/// subpass for the motion vectors), or where the history's format cannot be rendered to,
+/// filtered and copied.
+pub fn check_taa(device: &Device, settings: &Settings) -> gpu::Result<()> {
+    if settings.aa != super::Antialias::Taa {
+        return Ok(());
+    }
+    if settings.msaa > 1 {
+        return Err(gpu::Error::Misuse(format!(
+            "--aa taa does not combine with --msaa {} (TAA resolves the edges MSAA would; use --msaa 1, or --aa fxaa with MSAA)",
+            settings.msaa
+        )));
+    }
+    if settings.renderer != RendererKind::Deferred {
+        return Err(gpu::Error::Misuse(
+            "--aa taa needs the deferred renderer (its motion vectors come from the geometry subpass)".into(),
+        ));
+    }
+    use vk::FormatFeatureFlags as F;
+    let need = F::COLOR_ATTACHMENT | F::SAMPLED_IMAGE_FILTER_LINEAR | F::TRANSFER_SRC | F::TRANSFER_DST;
+    let format = super::plan::HISTORY_FORMAT;
+    if !device.format_features(format).contains(need) {
+        return Err(gpu::Error::Unsupported(format!(
+            "--aa taa keeps its history in {} (a colour attachment, filtered and copied), which {} cannot; use --aa fxaa",
+            super::gbuffer::format_name(format),
+            device.info.name
+        )));
+    }
+    Ok(())
+}
+
 /// Refuses settings and plans the device cannot run, naming the limit.
 pub fn check_device(device: &Device, settings: &Settings, plan: &Plan) -> gpu::Result<()> {
     let unsupported = |m: String| Err(gpu::Error::Unsupported(m));

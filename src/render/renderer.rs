@@ -161,18 +161,8 @@ impl Renderer {
         frames_in_flight: usize,
     ) -> gpu::Result<Renderer> {
         let settings = &resolve_for_device(device, settings);
+        super::caps::check_taa(device, settings)?;
         let taa = settings.aa == super::Antialias::Taa;
-        if taa && settings.msaa > 1 {
-            return Err(gpu::Error::Misuse(format!(
-                "--aa taa does not combine with --msaa {} (TAA resolves the edges MSAA would; use --msaa 1, or --aa fxaa with MSAA)",
-                settings.msaa
-            )));
-        }
-        if taa && settings.renderer != super::RendererKind::Deferred {
-            return Err(gpu::Error::Misuse(
-                "--aa taa needs the deferred renderer (its motion vectors come from the geometry subpass)".into(),
-            ));
-        }
         let plan = Renderer::plan_for(device, settings, scene, output)?;
         check_device(device, settings, &plan)?;
         let render_passes =

@@ -208,6 +208,13 @@ fn switches(ui: &mut egui::Ui, snap: &Snapshot, actions: &mut Vec<Action>, widge
             let aa = if v { Antialias::Fxaa } else { Antialias::None };
             actions.push(change(s, SettingsPatch { aa: Some(aa), ..none() }, format!("anti-aliasing {aa:?}")));
         }
+        // TAA needs the deferred renderer without MSAA: the box is there only then.
+        if s.msaa == 1 && s.renderer == vkdefer::render::RendererKind::Deferred {
+            if let Some(v) = check(ui, "TAA", s.aa == Antialias::Taa) {
+                let aa = if v { Antialias::Taa } else { Antialias::None };
+                actions.push(change(s, SettingsPatch { aa: Some(aa), ..none() }, format!("anti-aliasing {aa:?}")));
+            }
+        }
     });
 }
 
