@@ -392,7 +392,7 @@ fn overlay_click_toggles_the_setting_it_names() {
     }
     assert!(
         stderr.contains(
-            "final settings: preset compact ssao false bloom true fxaa true bulbs true lights 22 shadows false msaa 4"
+            "final settings: preset compact ssao false bloom true aa fxaa bulbs true lights 22 shadows false msaa 4"
         ),
         "{stderr}"
     );

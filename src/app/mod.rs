@@ -252,10 +252,15 @@ impl App {
             fixed_lights,
             random_lights: o.random_lights,
             shadow_size: o.settings.shadows.size,
-            // Every view (the complex-pixel view only when MSAA is on: it would switch MSAA on
-            // for the views captured after it).
+            // Every view (the complex-pixel view only when MSAA is on, the motion view only
+            // with TAA: each would switch its effect on for the views captured after it).
             view_queue: if o.view_screenshots.is_some() {
-                DebugView::ALL.into_iter().filter(|&v| v != DebugView::Complex || o.settings.msaa > 1).collect()
+                let taa = o.settings.aa == vkdefer::render::Antialias::Taa;
+                DebugView::ALL
+                    .into_iter()
+                    .filter(|&v| v != DebugView::Complex || o.settings.msaa > 1)
+                    .filter(|&v| v != DebugView::Motion || taa)
+                    .collect()
             } else {
                 Vec::new()
             },

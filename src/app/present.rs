@@ -9,7 +9,7 @@ use super::{State, FRAMES_IN_FLIGHT};
 use anyhow::Result;
 use ash::vk;
 use std::time::Instant;
-use vkdefer::render::{Antialias, Settings, ShadowSettings};
+use vkdefer::render::{Settings, ShadowSettings};
 use vkdefer::scene::LightKind;
 use vkdefer::vk::{Acquired, Swapchain};
 use winit::keyboard::KeyCode;
@@ -276,11 +276,11 @@ impl State {
         }
         let s = self.renderer.settings();
         eprintln!(
-            "demo: final settings: preset {} ssao {} bloom {} fxaa {} bulbs {} lights {} shadows {} msaa {}",
+            "demo: final settings: preset {} ssao {} bloom {} aa {} bulbs {} lights {} shadows {} msaa {}",
             s.gbuffer.name(),
             s.ssao.enabled,
             s.bloom.enabled,
-            s.aa == Antialias::Fxaa,
+            s.aa,
             s.bulbs,
             self.renderer.scene().lights.len(),
             s.shadows.enabled,
