@@ -238,6 +238,34 @@ fn a_moving_object_leaves_no_trail() {
     gpu.finish();
 }
 
+/// With TAA off the plan has no motion target, no history and no TAA pass, and the geometry
+/// subpass writes the G-buffer only; with it, the motion target follows the G-buffer's
+/// targets and the last pass writes the output and the history.
+#[test]
+fn the_motion_target_and_history_exist_only_with_taa() {
+    use vkdefer::render::plan::{Slot, SubpassKind};
+    let gpu = Gpu::new();
+    let s = motion_scene();
+    for aa in [Antialias::None, Antialias::Fxaa, Antialias::Taa] {
+        let r = Renderer::new(&gpu.device, &Settings { aa, ..Default::default() }, &s).expect("renderer");
+        let plan = r.plan();
+        let on = aa == Antialias::Taa;
+        assert_eq!(plan.find(Slot::Motion).is_some(), on, "{aa:?}");
+        assert_eq!(plan.find(Slot::History).is_some(), on, "{aa:?}");
+        let geometry = &plan.subpasses[plan.subpass_of(SubpassKind::Geometry).unwrap()];
+        let targets = plan.attachments.iter().filter(|a| matches!(a.slot, Slot::GBuffer(_))).count();
+        assert_eq!(geometry.colors.len(), targets + usize::from(on), "{aa:?}");
+        if on {
+            let motion = plan.find(Slot::Motion).unwrap();
+            assert_eq!(geometry.colors.last().unwrap().0, motion);
+            let last = plan.subpasses.last().unwrap();
+            assert_eq!(last.name, "taa");
+            assert_eq!(last.colors.iter().map(|c| c.0).collect::<Vec<_>>(), [0, plan.find(Slot::History).unwrap()]);
+        }
+    }
+    gpu.finish();
+}
+
 #[test]
 fn resets_resizes_and_view_changes_are_validation_clean() {
     let gpu = Gpu::new();

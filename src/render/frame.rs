@@ -131,8 +131,9 @@ pub enum FrameBinding {
     ShadowUniforms = 5,
     /// The spot-light cookie strip with its sampler.
     Cookies = 6,
-    /// TAA: the opaque draws' model matrices of the last frame (4 texels each; a stand-in
-    /// without TAA), read by the geometry subpass's motion variant.
+    /// TAA: the opaque draws' model matrices of the last frame (4 texels each; without TAA
+    /// the light array's view stands in: no buffer), read by the geometry subpass's motion
+    /// variant.
     PrevModels = 7,
 }
 
@@ -205,8 +206,8 @@ pub struct FrameSlot {
     clusters: TexelBuffer,
     cluster_capacity: usize,
     /// The last frame's model matrices of the opaque draws (TAA), as `R32G32B32A32_UINT`
-    /// texels, four per draw.
-    prev_models: TexelBuffer,
+    /// texels, four per draw; made by the first frame that has any.
+    prev_models: Option<TexelBuffer>,
     prev_model_capacity: usize,
     /// Auto-exposure meter: (log2 luminance sum in 1/64 stops, samples), then the light
     /// indices the clustered pass read and those the translucent surfaces read (counted
@@ -277,8 +278,8 @@ impl FrameSlot {
             light_capacity,
             clusters: cluster_buffer(device, cluster_capacity, index)?,
             cluster_capacity,
-            prev_models: prev_model_buffer(device, 1, index)?,
-            prev_model_capacity: 1,
+            prev_models: None,
+            prev_model_capacity: 0,
             meter: Buffer::new(
                 device,
                 24,
@@ -365,8 +366,9 @@ impl FrameSlot {
         if prev_models.len() > self.prev_model_capacity {
             self.prev_model_capacity = prev_models.len().next_power_of_two();
             let buffer = prev_model_buffer(device, self.prev_model_capacity, self.index)?;
-            let old = std::mem::replace(&mut self.prev_models, buffer);
-            self.retired.retire(old);
+            if let Some(old) = self.prev_models.replace(buffer) {
+                self.retired.retire(old);
+            }
             rewrite = true;
         }
         if rewrite {
@@ -379,8 +381,8 @@ impl FrameSlot {
             }
         }
         self.clusters.buffer.write(0, &words)?;
-        if !prev_models.is_empty() {
-            self.prev_models.buffer.write(0, prev_models)?;
+        if let Some(buffer) = self.prev_models.as_mut().filter(|_| !prev_models.is_empty()) {
+            buffer.buffer.write(0, prev_models)?;
         }
         self.lights.buffer.write(0, &[all.len() as u32, 0, 0, 0])?;
         self.lights.buffer.write(LIGHT_HEADER, &all)?;
@@ -426,7 +428,7 @@ impl FrameSlot {
                 .image_view(view)
                 .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
         };
-        let prev_models = [self.prev_models.view];
+        let prev_models = [self.prev_models.as_ref().map_or(self.lights.view, |b| b.view)];
         let (ubo, lights, meter, lists, shadow_ubo) = (
             buffer(&self.ubo),
             [self.lights.view],
@@ -465,7 +467,7 @@ fn cluster_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Resu
 }
 
 fn prev_model_buffer(device: &Arc<Device>, draws: usize, slot: u32) -> gpu::Result<TexelBuffer> {
-    let size = (draws.max(1) * 64) as u64;
+    let size = (draws * 64) as u64;
     let name = format!("previous model matrices {slot}");
     TexelBuffer::new(device, size, vk::Format::R32G32B32A32_UINT, MemoryLocation::CpuToGpu, &name)
 }
