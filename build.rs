@@ -60,8 +60,7 @@ fn main() {
         };
         let cookie_variants: &[bool] =
             if variant_words(&text).contains(&"cookies") { &[false, true] } else { &[false] };
-        let motion_variants: &[bool] =
-            if variant_words(&text).contains(&"motion") { &[false, true] } else { &[false] };
+        let motion_variants: &[bool] = if variant_words(&text).contains(&"motion") { &[false, true] } else { &[false] };
         let variants: Vec<(Option<&str>, bool, Msaa, bool)> = presets
             .iter()
             .flat_map(|&p| cookie_variants.iter().map(move |&c| (p, c)))

@@ -133,9 +133,8 @@ fn edge_scene() -> Scene {
         background: Vec3::ZERO,
         ..Default::default()
     };
-    for (i, (deg, centre)) in [(30f32, Vec3::new(-0.6, 0.2, 0.0)), (-12.0, Vec3::new(0.7, -0.3, 0.5))]
-        .into_iter()
-        .enumerate()
+    for (i, (deg, centre)) in
+        [(30f32, Vec3::new(-0.6, 0.2, 0.0)), (-12.0, Vec3::new(0.7, -0.3, 0.5))].into_iter().enumerate()
     {
         let rot = Quat::from_rotation_z(deg.to_radians()) * Quat::from_rotation_arc(Vec3::Y, Vec3::Z);
         let mesh = s.add_mesh(MeshData::plane(1.0 + 0.3 * i as f32, 1.0));
@@ -194,12 +193,18 @@ fn a_still_camera_converges_towards_the_supersampled_frame() {
         reference.enumerate_pixels().filter(|(_, _, p)| p[0] > 30 && p[0] < 225).map(|(x, y, _)| (x, y)).collect();
     let coverage = |v: u8| vkdefer::render::srgb_to_linear(v as f32 / 255.0);
     let error = |img: &image::RgbaImage| {
-        let e: f32 =
-            edge.iter().map(|&(x, y)| (coverage(img.get_pixel(x, y)[0]) - coverage(reference.get_pixel(x, y)[0])).abs()).sum();
+        let e: f32 = edge
+            .iter()
+            .map(|&(x, y)| (coverage(img.get_pixel(x, y)[0]) - coverage(reference.get_pixel(x, y)[0])).abs())
+            .sum();
         e / edge.len() as f32
     };
     let (e_plain, e_taa) = (error(&plain), error(&frames[15]));
-    println!("mean coverage error on {} edge pixels: no AA {e_plain:.3}, FXAA {:.3}, TAA {e_taa:.3}", edge.len(), error(&fxaa));
+    println!(
+        "mean coverage error on {} edge pixels: no AA {e_plain:.3}, FXAA {:.3}, TAA {e_taa:.3}",
+        edge.len(),
+        error(&fxaa)
+    );
     assert!(edge.len() > 100 && e_taa < e_plain / 3.0, "edge coverage error: TAA {e_taa:.3}, no AA {e_plain:.3}");
     gpu.finish();
 }
@@ -211,8 +216,9 @@ fn a_moving_object_leaves_no_trail() {
     let (square, at) = facing(1.0, Vec3::new(-2.0, 0.0, 0.0));
     let square = s.add_mesh(square);
     s.add_object(square, white(), at);
-    let mut r = Renderer::new(&gpu.device, &Settings { aa: Antialias::Taa, tonemap: Tonemap::None, ..Default::default() }, &s)
-        .expect("renderer");
+    let mut r =
+        Renderer::new(&gpu.device, &Settings { aa: Antialias::Taa, tonemap: Tonemap::None, ..Default::default() }, &s)
+            .expect("renderer");
     // Eight still frames build a history of the square at x = -2 (NDC -0.4 ± 0.1: columns
     // 16..=22 of 64), then it moves by 0.1 per frame (0.02 NDC, 0.64 px) for 24 frames, to
     // x = 0.4 (NDC 0.08 ± 0.1: columns 31..=37 at the end).
@@ -283,7 +289,11 @@ fn resets_resizes_and_view_changes_are_validation_clean() {
     // 188 in sRGB).
     r.set_debug_view(DebugView::Motion);
     let view = r.render(72, 50).expect("motion view").image;
-    assert!(view.pixels().all(|p| (187..=189).contains(&p[0]) && (187..=189).contains(&p[1])), "{:?}", view.get_pixel(0, 0));
+    assert!(
+        view.pixels().all(|p| (187..=189).contains(&p[0]) && (187..=189).contains(&p[1])),
+        "{:?}",
+        view.get_pixel(0, 0)
+    );
     r.set_debug_view(DebugView::Final);
     r.render(72, 50).expect("frame");
     r.render(48, 40).expect("frame after a shrink");

@@ -412,13 +412,8 @@ impl Renderer {
             self.scene.advance_motion(reset);
         }
         let mut shadow = ShadowFrame::default();
-        let mut prep = PrepareCtx {
-            view: &self.view,
-            scene: &self.scene,
-            extent,
-            shadow: &mut shadow,
-            history_reset: reset,
-        };
+        let mut prep =
+            PrepareCtx { view: &self.view, scene: &self.scene, extent, shadow: &mut shadow, history_reset: reset };
         for pass in &mut self.passes {
             pass.prepare(&mut prep);
         }

@@ -77,8 +77,7 @@ impl Taa {
         let written =
             ctx.plan.find(Slot::History).ok_or_else(|| gpu::Error::Misuse("TAA without its history".into()))?;
         // The sampled attachments, then the history copy.
-        let set_layout =
-            DescriptorSetLayout::fragment_samplers(device, sp.samples.len() as u32 + 1, "taa set layout")?;
+        let set_layout = DescriptorSetLayout::fragment_samplers(device, sp.samples.len() as u32 + 1, "taa set layout")?;
         let push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::FRAGMENT).size(16)];
         let layout =
             PipelineLayout::new(device, &[ctx.frame_layout.raw, set_layout.raw], &push, "taa pipeline layout")?;
@@ -114,7 +113,8 @@ impl Pass for Taa {
         let usage = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED;
         let format = ctx.plan.attachments[self.written as usize].format;
         let name = "taa.history.copy";
-        let copy = Image::new(device, &ImageDesc { name, extent, format, usage, mip_levels: 1, samples: 1, lazy: false })?;
+        let copy =
+            Image::new(device, &ImageDesc { name, extent, format, usage, mip_levels: 1, samples: 1, lazy: false })?;
         let n = self.samples.len() as u32 + 1;
         let pool = DescriptorPool::new(
             device,
@@ -164,12 +164,8 @@ impl Pass for Taa {
         let h = self.history.as_ref().expect("resized before the first frame");
         let e = frame.params.extent;
         let view = u32::from(frame.params.debug_view == DebugView::Motion);
-        let push = [
-            (1.0 / e.width as f32).to_bits(),
-            (1.0 / e.height as f32).to_bits(),
-            u32::from(self.valid.get()),
-            view,
-        ];
+        let push =
+            [(1.0 / e.width as f32).to_bits(), (1.0 / e.height as f32).to_bits(), u32::from(self.valid.get()), view];
         enc.bind(&self.pipeline, &self.layout, &[frame.frame_set(), h.set]);
         enc.push_bytes(&self.layout, vk::ShaderStageFlags::FRAGMENT, bytemuck::cast_slice(&push));
         enc.draw(3, 1, 0, 0);
