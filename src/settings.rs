@@ -681,6 +681,9 @@ pub struct Settings {
     /// [`MSAA_COUNTS`]). The resolve tonemaps each sample before averaging.
     pub msaa: u32,
     pub msaa_shading: MsaaShading,
+    /// The scene renders at this fraction of the output size per side (in the top-left of
+    /// images allocated at the output size), then TAA or a bilinear upscale fills the output.
+    pub render_scale: f32,
     /// Draw every point and spot light as a small emissive sphere (its radiance).
     pub bulbs: bool,
     /// Keep G-buffer and depth for readback.
@@ -715,6 +718,7 @@ impl Default for Settings {
             aa: Antialias::None,
             msaa: 1,
             msaa_shading: MsaaShading::Auto,
+            render_scale: 1.0,
             bulbs: false,
             capture: false,
             debug_view: DebugView::Final,

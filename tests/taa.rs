@@ -1,7 +1,8 @@
 //! TAA (`--aa taa`): the motion vectors are exact for a camera translation, a camera rotation
 //! and an object moved between two frames (expected values by hand); a still camera
 //! converges towards an 8x8-supersampled reference (PSNR against no-AA and FXAA); a moving
-//! object leaves no trail; history resets, resizes and view changes are validation-clean.
+//! object leaves no trail; half the render size with TAA stays close to native; history
+//! resets, resizes, scale changes and view changes are validation-clean.
 
 mod common;
 use common::{f16_to_f32, Gpu};
@@ -301,5 +302,62 @@ fn resets_resizes_and_view_changes_are_validation_clean() {
     // TAA with MSAA is a clear error, not a panic.
     let e = Renderer::new(&gpu.device, &Settings { msaa: 4, ..taa() }, &s).err().expect("an error");
     assert!(e.to_string().contains("--aa taa does not combine with --msaa 4"), "{e}");
+    gpu.finish();
+}
+
+/// Render scale 0.5 with TAA, converged, against native TAA and the supersampled reference;
+/// and without TAA, the bilinear upscale against native. Changing the scale makes no image.
+#[test]
+fn half_the_render_size_with_taa_stays_close_to_native() {
+    let gpu = Gpu::new();
+    let s = edge_scene();
+    let (w, h) = (96, 64);
+    let base = Settings { tonemap: Tonemap::None, ..Default::default() };
+    let reference = downsample(&gpu.render(&base, &s, w * 8, h * 8).image, 8);
+    let converged = |settings: &Settings, frames: usize| {
+        let mut r = Renderer::new(&gpu.device, settings, &s).expect("renderer");
+        let mut last = None;
+        for _ in 0..frames {
+            last = Some(r.render(w, h).expect("frame").image);
+        }
+        last.unwrap()
+    };
+    let taa = Settings { aa: Antialias::Taa, ..base.clone() };
+    let native = converged(&taa, 32);
+    let half = converged(&Settings { render_scale: 0.5, ..taa.clone() }, 32);
+    let upscaled = converged(&Settings { render_scale: 0.5, ..base.clone() }, 1);
+    let plain = converged(&base, 1);
+    let (p_half, p_up) = (psnr(&half, &native), psnr(&upscaled, &native));
+    println!(
+        "scale 0.5 ({}x{} of {w}x{h}): TAA after 32 frames {p_half:.2} dB against native TAA ({:.2} dB against 8x8 \
+         supersampled; native TAA {:.2} dB, no AA {:.2} dB); bilinear upscale {p_up:.2} dB",
+        w / 2,
+        h / 2,
+        psnr(&half, &reference),
+        psnr(&native, &reference),
+        psnr(&plain, &reference)
+    );
+    let _ = half.save(common::out_dir().join("taa_half.png"));
+    // Measured: 25.75 dB against native, the upscale 21.96 dB (docs/taa.md).
+    assert!(p_half > p_up + 2.5, "TAA at half size {p_half:.2} dB is not 2.5 dB above the upscale {p_up:.2} dB");
+    assert!(p_half > 24.5, "TAA at half size: {p_half:.2} dB against native");
+
+    // A scale change allocates nothing: no image is created between the frames.
+    let mut r = Renderer::new(&gpu.device, &taa, &s).expect("renderer");
+    r.render(w, h).expect("frame");
+    gpu.device.record_creations(true);
+    for scale in [0.5, 0.25, 0.75, 1.0] {
+        r.set_render_scale(scale).expect("a scale in range");
+        r.render(w, h).expect("frame");
+    }
+    let made = gpu.device.creations();
+    gpu.device.record_creations(false);
+    assert!(made.is_empty(), "a scale change created {made:?}");
+    assert!(r.set_render_scale(2.0).is_err());
+    drop(r);
+    // Without TAA or a starting scale below 1 there is no upscale pass to change it with.
+    let mut plain_r = Renderer::new(&gpu.device, &base, &s).expect("renderer");
+    assert!(plain_r.set_render_scale(0.5).is_err());
+    drop(plain_r);
     gpu.finish();
 }

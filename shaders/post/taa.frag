@@ -13,13 +13,14 @@
 // 6. blend with weight 1 / frames of history (up to MAX_FRAMES), luminance-weighted.
 // The history (colour, frames) and its depth are written beside the output and copied to
 // the images this pass samples after the frame (`render::passes::taa`).
+#include "frame.glsl"
 layout(set = 1, binding = 0) uniform sampler2D ldr;
 layout(set = 1, binding = 1) uniform sampler2D depth_tex;
 layout(set = 1, binding = 2) uniform sampler2D motion_tex;
 layout(set = 1, binding = 3) uniform sampler2D history;
 
 layout(push_constant) uniform Taa {
-    vec2 texel; // 1 / size
+    vec2 texel; // 1 / output size
     uint valid; // 0: no history (first frame, cut, resize, settings change)
     uint view;  // 1: show the motion instead (debug view `motion`)
 } taa;
@@ -32,6 +33,7 @@ const float MAX_FRAMES = 16.0;
 const float HISTORY_DEPTH_SCALE = 0.99;
 // Half-width of the variance box in standard deviations.
 const float GAMMA = 1.25;
+const float UPSAMPLE_GAMMA = 2.5;
 // Relative depth tolerance of the disocclusion test (camera motion changes depth a little).
 const float DEPTH_TOLERANCE = 0.1;
 // Strength of the luminance weights.
@@ -84,9 +86,14 @@ vec3 clip_to_box(vec3 h, vec3 lo, vec3 hi) {
 const ivec2 PLUS[5] = ivec2[5](ivec2(0, 0), ivec2(-1, 0), ivec2(1, 0), ivec2(0, -1), ivec2(0, 1));
 
 void main() {
-    ivec2 p = ivec2(gl_FragCoord.xy);
-    ivec2 last = textureSize(ldr, 0) - 1;
-    vec2 size = vec2(textureSize(ldr, 0));
+    // With a render scale below 1 the scene filled the top-left `render` texels of the
+    // images; this pixel's current sample is the scene texel it falls in.
+    vec2 size = 1.0 / taa.texel;
+    vec2 render = frame.viewport.xy;
+    vec2 uv = gl_FragCoord.xy * taa.texel;
+    ivec2 last = ivec2(render) - 1;
+    ivec2 p = clamp(ivec2(uv * render), ivec2(0), last);
+    ivec2 out_last = ivec2(size) - 1;
     vec3 m1 = vec3(0.0);
     vec3 m2 = vec3(0.0);
     vec3 current = vec3(0.0);
@@ -119,13 +126,12 @@ void main() {
         history_out = vec4(current, 1.0 + depth * HISTORY_DEPTH_SCALE);
         return;
     }
-    vec2 uv = gl_FragCoord.xy * taa.texel;
     vec2 prev_uv = uv - motion;
     float frames = 1.0;
     vec3 result = current;
     bool on_screen = all(greaterThanEqual(prev_uv, vec2(0.0))) && all(lessThanEqual(prev_uv, vec2(1.0)));
     if (taa.valid != 0u && on_screen) {
-        ivec2 prev_p = clamp(ivec2(prev_uv * size), ivec2(0), last);
+        ivec2 prev_p = clamp(ivec2(prev_uv * size), ivec2(0), out_last);
         vec4 h = texelFetch(history, prev_p, 0);
         float h_frames = floor(h.a);
         float h_depth = (h.a - h_frames) / HISTORY_DEPTH_SCALE;
@@ -137,9 +143,18 @@ void main() {
             vec3 hist = to_ycocg(still ? h.rgb : catmull_rom(prev_uv, size));
             vec3 mean = m1 / 5.0;
             vec3 sigma = sqrt(max(m2 / 5.0 - mean * mean, vec3(0.0)));
-            hist = clip_to_box(hist, mean - GAMMA * sigma, mean + GAMMA * sigma);
+            // Upsampling: the box of a few scene texels is coarser than the pixel; widen it.
+            float gamma = render.x < size.x ? UPSAMPLE_GAMMA : GAMMA;
+            hist = clip_to_box(hist, mean - gamma * sigma, mean + gamma * sigma);
             frames = min(h_frames + 1.0, MAX_FRAMES);
             float alpha = 1.0 / frames;
+            if (render.x < size.x) {
+                // Upsampling: the current sample counts by how near its (unjittered) position
+                // lies to this pixel's centre, in output pixels (a Gaussian of 0.5 px).
+                vec2 jitter_px = frame.jitter.xy * render * 0.5;
+                vec2 d = ((vec2(p) + 0.5 - jitter_px) / render - uv) * size;
+                alpha *= exp(-2.0 * dot(d, d));
+            }
             vec3 cur = to_ycocg(current);
             // Luminance weights (Karis), mild: the tonemap before this pass already bounds
             // what a bright sample can add, and a strong weight darkens anti-aliased edges.

@@ -734,6 +734,7 @@ pub(crate) mod tests {
             forward_subpass: false,
             fxaa: false,
             taa: false,
+            upscale: false,
             ssao: false,
             bloom_levels: 0,
             output_format: vk::Format::R8G8B8A8_SRGB,

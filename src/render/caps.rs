@@ -10,6 +10,12 @@ use ash::vk;
 /// subpass for the motion vectors), or where the history's format cannot be rendered to,
 /// filtered and copied.
 pub fn check_taa(device: &Device, settings: &Settings) -> gpu::Result<()> {
+    if settings.aa == super::Antialias::Fxaa && settings.render_scale < 1.0 {
+        return Err(gpu::Error::Misuse(format!(
+            "--aa fxaa does not combine with --render-scale {} (the upscale replaces the FXAA pass); use --aa taa",
+            settings.render_scale
+        )));
+    }
     if settings.aa != super::Antialias::Taa {
         return Ok(());
     }

@@ -32,6 +32,9 @@ pub struct PlanSettings {
     /// screen-space motion ([`Slot::Motion`]), the tonemap writes a stored, sampled LDR image,
     /// and a TAA pass writes the output from it, depth, motion and its own history.
     pub taa: bool,
+    /// A render scale below 1 without TAA: the tonemap writes the LDR image and a bilinear
+    /// upscale pass writes the output from its scaled top-left corner.
+    pub upscale: bool,
     /// The scene has translucent surfaces or light bulbs: the deferred plan gets a FORWARD
     /// subpass after lighting that draws them over the accumulation (depth read-only).
     pub forward_subpass: bool,
@@ -176,6 +179,8 @@ pub enum PostKind {
     Fxaa,
     /// The tonemapped frame resolved against the reprojected history.
     Taa,
+    /// The tonemapped frame's scaled corner, bilinearly upscaled to the output.
+    Upscale,
 }
 
 /// What a subpass does: the renderer builds its pass object, and the traffic profiler
@@ -219,6 +224,7 @@ impl SubpassKind {
             SubpassKind::Post(PostKind::Tonemap) => "tonemap",
             SubpassKind::Post(PostKind::Fxaa) => "fxaa",
             SubpassKind::Post(PostKind::Taa) => "taa",
+            SubpassKind::Post(PostKind::Upscale) => "upscale",
         }
     }
 }
@@ -297,6 +303,8 @@ pub struct PassPlan {
     pub shift: u32,
     /// Their own size (the shadow pass), whatever the frame size.
     pub fixed: Option<vk::Extent2D>,
+    /// It renders at the output size (TAA, the upscale), not the scene's render size.
+    pub output_size: bool,
 }
 
 impl PassPlan {
@@ -654,6 +662,7 @@ impl Builder {
                 dependencies: chain_dependencies(range.len() as u32, &sampling, composing),
                 shift,
                 fixed,
+                output_size: subs.iter().any(|sp| matches!(sp.kind, SubpassKind::Post(PostKind::Taa | PostKind::Upscale))),
             });
         }
         for a in 0..n_att {
@@ -685,6 +694,7 @@ impl Plan {
                 let history = a.history.expect("with the motion target");
                 t.colors.push((history, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL));
             }
+            (Some(ldr), None) if s.upscale => b.post("upscale", PostKind::Upscale, OUTPUT, &[ldr]),
             (Some(ldr), None) => b.post("fxaa", PostKind::Fxaa, OUTPUT, &[ldr]),
             _ => {}
         }
@@ -888,7 +898,7 @@ impl Attachments {
         let up: Vec<u32> =
             (1..levels).map(|k| b.att(Slot::BloomUp(k), format!("bloom.up.{k}"), s.accum_format, k)).collect();
         let taa = s.taa && deferred && s.samples <= 1;
-        let ldr = (s.fxaa || taa).then(|| b.att(Slot::Ldr, "ldr", vk::Format::R8G8B8A8_SRGB, 0));
+        let ldr = (s.fxaa || taa || s.upscale).then(|| b.att(Slot::Ldr, "ldr", vk::Format::R8G8B8A8_SRGB, 0));
         let motion = taa.then(|| b.att(Slot::Motion, "motion", MOTION_FORMAT, 0));
         let history = taa.then(|| b.att(Slot::History, "taa.history", HISTORY_FORMAT, 0));
         // --msaa-shading list: the single-sampled accumulation and depth/stencil of the lighting.

@@ -138,6 +138,7 @@ impl Renderer {
             gbuffer_targets,
             fxaa: settings.aa == super::Antialias::Fxaa,
             taa: settings.aa == super::Antialias::Taa,
+            upscale: settings.render_scale < 1.0 && settings.aa != super::Antialias::Taa,
             forward_subpass: settings.bulbs || scene.objects.iter().any(|o| Scene::is_translucent(&o.material)),
             ssao: settings.ssao.enabled,
             bloom_levels: if settings.bloom.enabled { settings.bloom.levels.clamp(1, 8) } else { 0 },
@@ -266,6 +267,29 @@ impl Renderer {
         self.settings.exposure = exposure;
         self.reset_history();
     }
+    /// Renders the next frames' scene at `scale` of the output size per side (TAA or the
+    /// upscale fill the output): no image is made or freed, nothing waits. The renderer must
+    /// have been built with TAA or a scale below 1 (else the frame has no upscale pass).
+    pub fn set_render_scale(&mut self, scale: f32) -> gpu::Result<()> {
+        let r = crate::settings::limits::RENDER_SCALE;
+        if !r.contains(&scale) {
+            return Err(gpu::Error::Misuse(format!("render scale {scale} is outside {}..={}", r.start(), r.end())));
+        }
+        if !self.plan.passes.iter().any(|p| p.output_size) {
+            return Err(gpu::Error::Misuse(
+                "a render scale needs TAA (--aa taa) or a renderer built with --render-scale below 1".into(),
+            ));
+        }
+        self.settings.render_scale = scale;
+        Ok(())
+    }
+
+    /// The scene's size for an output of `extent`: the render scale of each side, at least 1.
+    pub fn render_extent(&self, extent: vk::Extent2D) -> vk::Extent2D {
+        let scaled = |n: u32| ((n as f32 * self.settings.render_scale).round() as u32).clamp(1, n.max(1));
+        vk::Extent2D { width: scaled(extent.width), height: scaled(extent.height) }
+    }
+
     /// The next frame keeps nothing of earlier ones (TAA's history, the last camera for motion
     /// vectors): a camera cut. Resizes and settings changes do this themselves.
     pub fn reset_history(&mut self) {
@@ -393,7 +417,9 @@ impl Renderer {
     }
 
     /// Writes frame slot `slot`'s uniforms, lights and parameters.
-    fn update_frame_data(&mut self, slot: usize, extent: vk::Extent2D) -> gpu::Result<()> {
+    fn update_frame_data(&mut self, slot: usize, output: vk::Extent2D) -> gpu::Result<()> {
+        // Everything before the output-size passes renders at the scaled size.
+        let extent = self.render_extent(output);
         let mut params = self.frame_params(extent);
         if self.passes.iter().any(|p| p.reads_cluster_lists(&params)) {
             params.clusters = Some(self.settings.clusters);
@@ -547,7 +573,8 @@ impl Renderer {
             let fbs = &sized.framebuffers[pi];
             let _pass_label = enc.label(&format!("{} render pass", pass.name));
             let framebuffer = fbs[image.min(fbs.len() - 1)].raw;
-            enc.begin_render_pass(self.render_passes[pi].raw, framebuffer, pass.extent(params.extent), &clears);
+            let area = if pass.output_size { sized.targets.extent } else { pass.extent(params.extent) };
+            enc.begin_render_pass(self.render_passes[pi].raw, framebuffer, area, &clears);
             for si in pass.subpasses() {
                 if si > pass.first_subpass {
                     enc.next_subpass();

@@ -41,6 +41,8 @@ pub mod limits {
     pub const BLOOM_INTENSITY: RangeInclusive<f32> = 0.01..=2.0;
     /// The overlay's span of a fixed `exposure` (a factor).
     pub const EXPOSURE: RangeInclusive<f32> = 1.0 / 64.0..=64.0;
+    /// The scene's size per side as a fraction of the output's (`render_scale`).
+    pub const RENDER_SCALE: RangeInclusive<f32> = 0.25..=1.0;
 }
 
 /// A fixed exposure, or metered from the frame (`"auto"`).
@@ -202,6 +204,11 @@ pub struct SettingsPatch {
     /// device: `list` on a CPU device, `edges` on a GPU [default: auto].
     #[arg(long, value_parser = choice::<MsaaShading>())]
     pub msaa_shading: Option<MsaaShading>,
+    /// Render the scene at this fraction of the output size per side, 0.25..=1.0, into the
+    /// top-left of full-size images (a new scale reallocates nothing); TAA upsamples to the
+    /// output, else a bilinear upscale [default: 1].
+    #[arg(long, value_parser = parse_render_scale)]
+    pub render_scale: Option<f32>,
     /// Tonemapping operator [default: aces, or the scene file's].
     #[arg(long, value_parser = choice::<Tonemap>())]
     pub tonemap: Option<Tonemap>,
@@ -300,6 +307,15 @@ fn parse_shadow_size(s: &str) -> Result<SizeChoice, String> {
     }
 }
 
+/// `--render-scale`: a number within [`limits::RENDER_SCALE`].
+fn parse_render_scale(s: &str) -> Result<f32, String> {
+    let r = limits::RENDER_SCALE;
+    match s.parse::<f32>() {
+        Ok(v) if r.contains(&v) => Ok(v),
+        _ => Err(format!("expected a scale in {}..={}, got {s:?}", r.start(), r.end())),
+    }
+}
+
 /// `--exposure`: `auto` or a positive number.
 fn parse_exposure(s: &str) -> Result<Exposure, String> {
     if s == "auto" {
@@ -355,6 +371,10 @@ impl SettingsPatch {
                 return fail(key, format!("{key} must be a positive number (got {v})"));
             }
         }
+        if let Some(v) = self.render_scale.filter(|v| !limits::RENDER_SCALE.contains(v)) {
+            let r = limits::RENDER_SCALE;
+            return fail("render_scale", format!("render_scale must be between {} and {} (got {v})", r.start(), r.end()));
+        }
         if let Some(v) = self.bloom_threshold.filter(|v| !(v.is_finite() && *v >= 0.0)) {
             return fail("bloom_threshold", format!("bloom_threshold must be a number >= 0 (got {v})"));
         }
@@ -386,6 +406,7 @@ impl SettingsPatch {
         set(&mut s.aa, self.aa);
         set(&mut s.msaa, count(self.msaa));
         set(&mut s.msaa_shading, self.msaa_shading);
+        set(&mut s.render_scale, self.render_scale);
         match self.exposure {
             Some(Exposure::Auto) => s.auto_exposure = true,
             Some(Exposure::Fixed(e)) => (s.exposure, s.auto_exposure) = (e, false),
@@ -486,6 +507,12 @@ mod tests {
         }
         for v in ends(&limits::EXPOSURE) {
             ok(SettingsPatch { exposure: Some(Exposure::Fixed(v)), ..Default::default() });
+        }
+        for v in ends(&limits::RENDER_SCALE) {
+            ok(SettingsPatch { render_scale: Some(v), ..Default::default() });
+        }
+        for v in [0.2, 1.01, 2.0, f32::NAN] {
+            assert!(SettingsPatch { render_scale: Some(v), ..Default::default() }.validate().is_err(), "{v}");
         }
         assert!(SettingsPatch { bloom_intensity: Some(0.0), ..Default::default() }.validate().is_err());
     }

@@ -33,6 +33,7 @@ const SURFACES: &[Surface] = &[
     row("aa", "\"fxaa\"", "fxaa", "FXAA"),
     row("msaa", "4", "4", "MSAA"),
     row("msaa_shading", "\"all\"", "all", "per-sample shading"),
+    row("render_scale", "0.5", "0.5", "render scale"),
     row("tonemap", "\"reinhard\"", "reinhard", "tonemap"),
     row("exposure", "\"auto\"", "auto", "auto exposure"),
     Surface {

@@ -271,6 +271,12 @@ fn parameters(ui: &mut egui::Ui, snap: &Snapshot, actions: &mut Vec<Action>, wid
             let what = format!("SSAO samples {samples}");
             actions.push(change(s, SettingsPatch { ssao_samples: Some(samples.into()), ..none() }, what));
         }
+        let mut scale = s.render_scale;
+        let r = ui.add(egui::Slider::new(&mut scale, limits::RENDER_SCALE).text("render scale"));
+        if released(&r) && scale != s.render_scale {
+            let what = format!("render scale {scale:.2}");
+            actions.push(change(s, SettingsPatch { render_scale: Some(scale), ..none() }, what));
+        }
         let mut threshold = s.bloom.threshold;
         let r = ui.add(egui::Slider::new(&mut threshold, limits::BLOOM_THRESHOLD).text("bloom threshold"));
         if released(&r) && threshold != s.bloom.threshold {

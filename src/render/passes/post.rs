@@ -40,6 +40,7 @@ fn shader(kind: PostKind, preset: crate::render::Preset) -> String {
         PostKind::Tonemap => "post/composite.frag".into(),
         PostKind::Fxaa => "post/fxaa.frag".into(),
         PostKind::Taa => "post/taa.frag".into(),
+        PostKind::Upscale => "post/upscale.frag".into(),
     }
 }
 
@@ -89,9 +90,12 @@ impl Post {
     /// The effect's push constants for a frame.
     fn push(&self, frame: &FrameCtx) -> [u32; 8] {
         let p = frame.params;
+        // Texel sizes of the images (the output's size, shifted), which with a render scale
+        // below 1 are larger than the part the scene fills.
+        let image = frame.targets.extent;
         let texel = |shift: u32| {
-            let w = (p.extent.width >> shift).max(1);
-            let h = (p.extent.height >> shift).max(1);
+            let w = (image.width >> shift).max(1);
+            let h = (image.height >> shift).max(1);
             [1.0 / w as f32, 1.0 / h as f32]
         };
         let f = |v: f32| v.to_bits();
@@ -121,6 +125,11 @@ impl Post {
             }
             // Built by `passes::taa`, never here.
             PostKind::Taa => {}
+            PostKind::Upscale => {
+                let t = texel(0);
+                let scale = [p.extent.width as f32 * t[0], p.extent.height as f32 * t[1]];
+                push[..4].copy_from_slice(&[f(t[0]), f(t[1]), f(scale[0]), f(scale[1])]);
+            }
         }
         push
     }

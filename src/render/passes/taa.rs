@@ -162,7 +162,8 @@ impl Pass for Taa {
 
     fn record(&self, enc: &Encoder, frame: &FrameCtx) {
         let h = self.history.as_ref().expect("resized before the first frame");
-        let e = frame.params.extent;
+        // The output's texel (the scene's size is the frame's viewport).
+        let e = frame.targets.extent;
         let view = u32::from(frame.params.debug_view == DebugView::Motion);
         let push =
             [(1.0 / e.width as f32).to_bits(), (1.0 / e.height as f32).to_bits(), u32::from(self.valid.get()), view];
