@@ -7,6 +7,7 @@
 //! events instead of rendering.
 
 mod camera;
+mod dynres;
 mod input;
 mod overlay;
 mod present;
@@ -69,6 +70,8 @@ pub struct DemoOptions {
     pub random_lights: (usize, u64),
     /// A model file to load at a frame as if dropped on the window (for tests).
     pub drop_script: Option<(PathBuf, u64)>,
+    /// Dynamic resolution towards this many frames per second.
+    pub target_fps: Option<f32>,
 }
 
 /// Runs the demo until the window closes (or `frames` have been drawn).
@@ -153,6 +156,8 @@ struct State {
     gpu_ms: (f64, u32),
     /// Every frame's GPU milliseconds and when the first frame started, for the exit summary.
     gpu_all: Vec<f64>,
+    /// `--target-fps`: the render scale's controller.
+    dynres: Option<dynres::DynamicResolution>,
     started: Option<Instant>,
     /// The last completed frame's stats (the overlay shows them).
     last_stats: Option<FrameStats>,
@@ -246,6 +251,7 @@ impl App {
             slot_written: [false; FRAMES_IN_FLIGHT],
             gpu_ms: (0.0, 0),
             gpu_all: Vec::new(),
+            dynres: o.target_fps.map(|fps| dynres::DynamicResolution::new(fps, o.settings.render_scale)),
             started: None,
             last_stats: None,
             screenshot_overlay: o.screenshot_overlay,

@@ -98,6 +98,13 @@ impl State {
                 self.gpu_ms.0 += st.gpu_total_ms;
                 self.gpu_ms.1 += 1;
                 self.gpu_all.push(st.gpu_total_ms);
+                if let Some(scale) = self.dynres.as_mut().and_then(|d| d.observe(st.gpu_total_ms)) {
+                    // No image is made or freed: the next frame renders a smaller or larger corner.
+                    // (A rebuild to settings without TAA or a scale has no upscale pass: it stays.)
+                    if let Err(e) = self.renderer.set_render_scale(scale) {
+                        eprintln!("demo: render scale {scale:.2} not applied: {e}");
+                    }
+                }
                 self.last_stats = Some(st);
             }
         }
@@ -256,6 +263,7 @@ impl State {
             auto_exposure_supported: self.device.caps.fragment_stores,
             msaa_counts: self.msaa_counts(),
             overlay_ms: self.overlay.as_ref().and_then(Overlay::median_ms),
+            dynres: self.dynres.as_ref().map(|d| (d.target_ms, d.measured_ms.unwrap_or(0.0))),
         }
     }
 
@@ -273,6 +281,15 @@ impl State {
         );
         if let Some(ms) = self.overlay.as_ref().and_then(Overlay::median_ms) {
             eprintln!("demo: overlay pass median GPU {ms:.3} ms");
+        }
+        let scale = self.renderer.settings().render_scale;
+        match &self.dynres {
+            Some(d) => eprintln!(
+                "demo: render scale {scale:.2} (target {:.1} ms, last measured {:.1} ms)",
+                d.target_ms,
+                d.measured_ms.unwrap_or(0.0)
+            ),
+            None => eprintln!("demo: render scale {scale:.2}"),
         }
         let s = self.renderer.settings();
         eprintln!(

@@ -103,7 +103,7 @@ fn patch_fields() -> &'static [&'static str] {
 #[test]
 fn every_field_has_a_row() {
     let fields = patch_fields();
-    assert_eq!(fields.len(), 22, "{fields:?}");
+    assert_eq!(fields.len(), 23, "{fields:?}");
     let rows: Vec<&str> = SURFACES.iter().map(|s| s.field).collect();
     assert_eq!(rows, fields, "SURFACES lists the fields of SettingsPatch in order");
 }
@@ -170,6 +170,7 @@ fn the_overlay_draws_a_control_for_each_field() {
         auto_exposure_supported: true,
         msaa_counts: vec![1, 4],
         overlay_ms: None,
+        dynres: None,
     };
     let ctx = egui::Context::default();
     ctx.all_styles_mut(|s| s.animation_time = 0.0);

@@ -25,6 +25,8 @@ pub struct Snapshot {
     /// The MSAA sample counts the device allows (1 first).
     pub msaa_counts: Vec<u32>,
     pub overlay_ms: Option<f64>,
+    /// Dynamic resolution: (target, last measured) GPU frame ms.
+    pub dynres: Option<(f64, f64)>,
 }
 
 /// A change the panels ask for; the demo applies it after the UI frame.
@@ -64,6 +66,13 @@ pub(super) fn panels(
         ui.label(format!("target   {:.2} {:.2} {:.2}", c.target.x, c.target.y, c.target.z));
         ui.label(format!("fov {:.1}°  near {:.3}  fly speed {:.2}/s", c.fov_y_deg, c.near, snap.fly_speed));
         ui.label(format!("exposure {:.2}", snap.exposure));
+        let scale = snap.settings.render_scale;
+        ui.label(match snap.dynres {
+            Some((target, measured)) => {
+                format!("render scale {scale:.2}: target {target:.1} ms, measured {measured:.1} ms")
+            }
+            None => format!("render scale {scale:.2}"),
+        });
         let r = ui.button("copy as scene-file [camera]");
         named.push(("copy camera".into(), r.rect));
         if r.clicked() {

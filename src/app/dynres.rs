@@ -1,0 +1,78 @@
+//! Dynamic resolution (`demo --target-fps`): the render scale follows the measured GPU frame
+//! time towards a target, once every few frames, with hysteresis.
+//!
+//! The GPU time of a frame is about proportional to its pixels, so the scale that meets the
+//! target is `scale * sqrt(target / measured)` (the median of the last [`WINDOW`] frames).
+//! The scale moves only when that is more than [`DEAD_BAND`] away (no back and forth around
+//! the target), in steps of [`STEP`], within [`limits::RENDER_SCALE`].
+
+use vkdefer::settings::limits;
+
+/// Frames measured between decisions.
+pub const WINDOW: usize = 8;
+/// The relative change of the scale below which it stays.
+pub const DEAD_BAND: f32 = 0.08;
+/// The scale moves in these steps.
+pub const STEP: f32 = 0.05;
+
+pub struct DynamicResolution {
+    pub target_ms: f64,
+    pub scale: f32,
+    /// The median GPU frame time of the last decision's window.
+    pub measured_ms: Option<f64>,
+    window: Vec<f64>,
+}
+
+impl DynamicResolution {
+    /// Towards `fps` frames per second, starting from `scale`.
+    pub fn new(fps: f32, scale: f32) -> DynamicResolution {
+        DynamicResolution { target_ms: 1000.0 / f64::from(fps), scale, measured_ms: None, window: Vec::new() }
+    }
+
+    /// One completed frame's GPU time; the new scale when this frame ends a window and the
+    /// scale moves.
+    pub fn observe(&mut self, gpu_ms: f64) -> Option<f32> {
+        self.window.push(gpu_ms);
+        if self.window.len() < WINDOW {
+            return None;
+        }
+        let mut w = std::mem::take(&mut self.window);
+        w.sort_by(f64::total_cmp);
+        let median = w[w.len() / 2];
+        self.measured_ms = Some(median);
+        let ideal = self.scale * (self.target_ms / median.max(1e-3)).sqrt() as f32;
+        if (ideal / self.scale - 1.0).abs() < DEAD_BAND {
+            return None;
+        }
+        let (lo, hi) = (*limits::RENDER_SCALE.start(), *limits::RENDER_SCALE.end());
+        let next = ((ideal / STEP).round() * STEP).clamp(lo, hi);
+        (next != self.scale).then(|| {
+            self.scale = next;
+            next
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn feed(d: &mut DynamicResolution, ms: f64) -> Option<f32> {
+        (0..WINDOW).map(|_| d.observe(ms)).last().flatten()
+    }
+
+    /// By hand: at scale 1, 400 ms against a 100 ms target is sqrt(1/4) = 0.5; then at 0.5,
+    /// 104 ms is within the dead band (sqrt(100/104) = 0.98); 25 ms is sqrt(4) = 2x: clamped
+    /// to 1; far too slow clamps at 0.25.
+    #[test]
+    fn the_scale_follows_the_time_with_hysteresis() {
+        let mut d = DynamicResolution::new(10.0, 1.0);
+        assert_eq!((0..WINDOW - 1).map(|_| d.observe(400.0)).find(|s| s.is_some()), None, "one decision a window");
+        assert_eq!(d.observe(400.0), Some(0.5));
+        assert_eq!(feed(&mut d, 104.0), None);
+        assert_eq!(d.measured_ms, Some(104.0));
+        assert_eq!(feed(&mut d, 25.0), Some(1.0));
+        assert_eq!(feed(&mut d, 10_000.0), Some(0.25));
+        assert_eq!(feed(&mut d, 10_000.0), None, "already at the lower limit");
+    }
+}
