@@ -74,6 +74,18 @@ pub struct DemoOptions {
     pub target_fps: Option<f32>,
 }
 
+/// The views `--view-screenshots` captures: every one, but the complex-pixel view only when
+/// MSAA is on and the motion view only with TAA (each would switch its effect on for the
+/// views captured after it).
+fn views_to_capture(s: &Settings) -> Vec<DebugView> {
+    let taa = s.aa == vkdefer::render::Antialias::Taa;
+    DebugView::ALL
+        .into_iter()
+        .filter(|&v| v != DebugView::Complex || s.msaa > 1)
+        .filter(|&v| v != DebugView::Motion || taa)
+        .collect()
+}
+
 /// Runs the demo until the window closes (or `frames` have been drawn).
 pub fn run(opts: DemoOptions) -> Result<()> {
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
@@ -258,18 +270,7 @@ impl App {
             fixed_lights,
             random_lights: o.random_lights,
             shadow_size: o.settings.shadows.size,
-            // Every view (the complex-pixel view only when MSAA is on, the motion view only
-            // with TAA: each would switch its effect on for the views captured after it).
-            view_queue: if o.view_screenshots.is_some() {
-                let taa = o.settings.aa == vkdefer::render::Antialias::Taa;
-                DebugView::ALL
-                    .into_iter()
-                    .filter(|&v| v != DebugView::Complex || o.settings.msaa > 1)
-                    .filter(|&v| v != DebugView::Motion || taa)
-                    .collect()
-            } else {
-                Vec::new()
-            },
+            view_queue: if o.view_screenshots.is_some() { views_to_capture(&o.settings) } else { Vec::new() },
         });
         if let Some(s) = &mut self.state {
             s.paused = self.opts.paused;

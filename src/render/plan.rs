@@ -662,7 +662,9 @@ impl Builder {
                 dependencies: chain_dependencies(range.len() as u32, &sampling, composing),
                 shift,
                 fixed,
-                output_size: subs.iter().any(|sp| matches!(sp.kind, SubpassKind::Post(PostKind::Taa | PostKind::Upscale))),
+                output_size: subs
+                    .iter()
+                    .any(|sp| matches!(sp.kind, SubpassKind::Post(PostKind::Taa | PostKind::Upscale))),
             });
         }
         for a in 0..n_att {

@@ -373,7 +373,10 @@ impl SettingsPatch {
         }
         if let Some(v) = self.render_scale.filter(|v| !limits::RENDER_SCALE.contains(v)) {
             let r = limits::RENDER_SCALE;
-            return fail("render_scale", format!("render_scale must be between {} and {} (got {v})", r.start(), r.end()));
+            return fail(
+                "render_scale",
+                format!("render_scale must be between {} and {} (got {v})", r.start(), r.end()),
+            );
         }
         if let Some(v) = self.bloom_threshold.filter(|v| !(v.is_finite() && *v >= 0.0)) {
             return fail("bloom_threshold", format!("bloom_threshold must be a number >= 0 (got {v})"));

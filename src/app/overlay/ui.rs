@@ -280,12 +280,7 @@ fn parameters(ui: &mut egui::Ui, snap: &Snapshot, actions: &mut Vec<Action>, wid
             let what = format!("SSAO samples {samples}");
             actions.push(change(s, SettingsPatch { ssao_samples: Some(samples.into()), ..none() }, what));
         }
-        let mut scale = s.render_scale;
-        let r = ui.add(egui::Slider::new(&mut scale, limits::RENDER_SCALE).text("render scale"));
-        if released(&r) && scale != s.render_scale {
-            let what = format!("render scale {scale:.2}");
-            actions.push(change(s, SettingsPatch { render_scale: Some(scale), ..none() }, what));
-        }
+        render_scale(ui, s, actions);
         let mut threshold = s.bloom.threshold;
         let r = ui.add(egui::Slider::new(&mut threshold, limits::BLOOM_THRESHOLD).text("bloom threshold"));
         if released(&r) && threshold != s.bloom.threshold {
@@ -446,4 +441,15 @@ fn frame_graph(ui: &mut egui::Ui, history: &VecDeque<(f32, f32)>) {
         egui::FontId::proportional(10.0),
         egui::Color32::LIGHT_GRAY,
     );
+}
+
+/// The render scale's slider (a rebuild: a renderer built at scale 1 without TAA has no
+/// upscale pass to change it with).
+fn render_scale(ui: &mut egui::Ui, s: &vkdefer::render::Settings, actions: &mut Vec<Action>) {
+    let mut scale = s.render_scale;
+    let r = ui.add(egui::Slider::new(&mut scale, vkdefer::settings::limits::RENDER_SCALE).text("render scale"));
+    if released(&r) && scale != s.render_scale {
+        let what = format!("render scale {scale:.2}");
+        actions.push(change(s, SettingsPatch { render_scale: Some(scale), ..none() }, what));
+    }
 }
