@@ -389,8 +389,16 @@ pub(crate) fn bench_cmd(args: &BenchArgs) -> Result<()> {
             })
             .collect()
     };
+    // With a render scale below 1 the scene's size beside the output's.
+    let scaled = match base.render_scale {
+        r if r < 1.0 => {
+            let side = |n: u32| ((n as f32 * r).round() as u32).clamp(1, n.max(1));
+            format!(" (render scale {r:.2}: the scene at {}x{})", side(f.size.width), side(f.size.height))
+        }
+        _ => String::new(),
+    };
     eprintln!(
-        "bench: {} configuration(s) on {}, {}x{}, {} frames each",
+        "bench: {} configuration(s) on {}, {}x{}{scaled}, {} frames each",
         runs.len(),
         device.info.name,
         f.size.width,
