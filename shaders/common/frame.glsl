@@ -12,6 +12,9 @@ layout(set = 0, binding = 0, std140) uniform Frame {
     uvec4 msaa;        // x: samples per pixel of the multisampled attachments (1: none)
     vec4 env_sh[9];    // the environment's irradiance / pi as SH9 (ibl.glsl), world space
     vec4 env_params;   // x: mips of the prefiltered cube - 1, y: intensity
+    mat4 view_proj;      // unjittered proj * view (proj and inv_proj carry TAA's jitter)
+    mat4 prev_view_proj; // the last frame's unjittered proj * view (TAA's motion)
+    vec4 jitter;         // xy: the jitter of proj in NDC units
 } frame;
 
 // View-space position from a reverse-Z depth value and the pixel centre.

@@ -7,6 +7,7 @@
 //! events instead of rendering.
 
 mod camera;
+mod dynres;
 mod input;
 mod overlay;
 mod present;
@@ -69,6 +70,20 @@ pub struct DemoOptions {
     pub random_lights: (usize, u64),
     /// A model file to load at a frame as if dropped on the window (for tests).
     pub drop_script: Option<(PathBuf, u64)>,
+    /// Dynamic resolution towards this many frames per second.
+    pub target_fps: Option<f32>,
+}
+
+/// The views `--view-screenshots` captures: every one, but the complex-pixel view only when
+/// MSAA is on and the motion view only with TAA (each would switch its effect on for the
+/// views captured after it).
+fn views_to_capture(s: &Settings) -> Vec<DebugView> {
+    let taa = s.aa == vkdefer::render::Antialias::Taa;
+    DebugView::ALL
+        .into_iter()
+        .filter(|&v| v != DebugView::Complex || s.msaa > 1)
+        .filter(|&v| v != DebugView::Motion || taa)
+        .collect()
 }
 
 /// Runs the demo until the window closes (or `frames` have been drawn).
@@ -153,6 +168,8 @@ struct State {
     gpu_ms: (f64, u32),
     /// Every frame's GPU milliseconds and when the first frame started, for the exit summary.
     gpu_all: Vec<f64>,
+    /// `--target-fps`: the render scale's controller.
+    dynres: Option<dynres::DynamicResolution>,
     started: Option<Instant>,
     /// The last completed frame's stats (the overlay shows them).
     last_stats: Option<FrameStats>,
@@ -246,19 +263,14 @@ impl App {
             slot_written: [false; FRAMES_IN_FLIGHT],
             gpu_ms: (0.0, 0),
             gpu_all: Vec::new(),
+            dynres: o.target_fps.map(|fps| dynres::DynamicResolution::new(fps, o.settings.render_scale)),
             started: None,
             last_stats: None,
             screenshot_overlay: o.screenshot_overlay,
             fixed_lights,
             random_lights: o.random_lights,
             shadow_size: o.settings.shadows.size,
-            // Every view (the complex-pixel view only when MSAA is on: it would switch MSAA on
-            // for the views captured after it).
-            view_queue: if o.view_screenshots.is_some() {
-                DebugView::ALL.into_iter().filter(|&v| v != DebugView::Complex || o.settings.msaa > 1).collect()
-            } else {
-                Vec::new()
-            },
+            view_queue: if o.view_screenshots.is_some() { views_to_capture(&o.settings) } else { Vec::new() },
         });
         if let Some(s) = &mut self.state {
             s.paused = self.opts.paused;

@@ -33,6 +33,21 @@ pub struct FrameUniforms {
     pub env_sh: [[f32; 4]; 9],
     /// x: the prefiltered cube's last mip, y: the environment's intensity.
     pub env_params: [f32; 4],
+    /// The unjittered projection times the view (`proj` and `inv_proj` carry the TAA jitter).
+    pub view_proj: [[f32; 4]; 4],
+    /// The last frame's unjittered `view_proj` (TAA's motion; this frame's without TAA).
+    pub prev_view_proj: [[f32; 4]; 4],
+    /// xy: the sub-pixel jitter of `proj` in NDC units (0 without TAA).
+    pub jitter: [f32; 4],
+}
+
+/// What TAA adds to a frame: the jitter of its projection and the camera of the last frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TemporalFrame {
+    /// The projection's offset in NDC units (2 / size per pixel).
+    pub jitter: glam::Vec2,
+    /// The last frame's unjittered projection times view (this frame's after a cut).
+    pub prev_view_proj: glam::Mat4,
 }
 
 /// Frame uniforms for `scene` seen by its camera at `width × height`.
@@ -59,7 +74,22 @@ pub fn frame_uniforms_for(scene: &FrameScene, width: u32, height: u32) -> FrameU
         msaa: [1, 0, 0, 0],
         env_sh: [[0.0; 4]; 9],
         env_params: [0.0; 4],
+        view_proj: (proj * view).to_cols_array_2d(),
+        prev_view_proj: (proj * view).to_cols_array_2d(),
+        jitter: [0.0; 4],
     }
+}
+
+/// `u` with TAA's jitter on its projection (in clip space: x += jitter.x * w, so the image
+/// moves by the sub-pixel offset and reconstructions through `inv_proj` stay exact) and the
+/// last frame's camera.
+pub fn with_temporal(mut u: FrameUniforms, t: &TemporalFrame) -> FrameUniforms {
+    let jittered = glam::Mat4::from_translation(t.jitter.extend(0.0)) * glam::Mat4::from_cols_array_2d(&u.proj);
+    u.proj = jittered.to_cols_array_2d();
+    u.inv_proj = jittered.inverse().to_cols_array_2d();
+    u.prev_view_proj = t.prev_view_proj.to_cols_array_2d();
+    u.jitter = [t.jitter.x, t.jitter.y, 0.0, 0.0];
+    u
 }
 
 // --- frame slots ------------------------------------------------------------------------
@@ -86,6 +116,8 @@ pub struct FrameParams {
     /// Samples per pixel of the multisampled attachments (1: no MSAA).
     pub samples: u32,
     pub msaa_shading: MsaaShading,
+    /// TAA on: the frame's jitter and last camera.
+    pub temporal: Option<TemporalFrame>,
 }
 
 /// The bindings of the frame set (set 0), as the shaders number them (`shaders/common/`:
@@ -111,10 +143,14 @@ pub enum FrameBinding {
     BrdfLut = 7,
     /// The prefiltered environment cube.
     Environment = 8,
+    /// TAA: the opaque draws' model matrices of the last frame (4 texels each; without TAA
+    /// the light array's view stands in: no buffer), read by the geometry subpass's motion
+    /// variant.
+    PrevModels = 9,
 }
 
 impl FrameBinding {
-    pub const ALL: [FrameBinding; 9] = [
+    pub const ALL: [FrameBinding; 10] = [
         FrameBinding::Uniforms,
         FrameBinding::Lights,
         FrameBinding::Meter,
@@ -124,6 +160,7 @@ impl FrameBinding {
         FrameBinding::Cookies,
         FrameBinding::BrdfLut,
         FrameBinding::Environment,
+        FrameBinding::PrevModels,
     ];
 
     pub fn index(self) -> u32 {
@@ -136,7 +173,9 @@ impl FrameBinding {
             // Read-only and indexed per pixel: texel fetches, which lavapipe gathers in one
             // go where a storage-buffer read loops over the lanes (README: "What is off costs
             // nothing").
-            FrameBinding::Lights | FrameBinding::ClusterLists => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+            FrameBinding::Lights | FrameBinding::ClusterLists | FrameBinding::PrevModels => {
+                vk::DescriptorType::UNIFORM_TEXEL_BUFFER
+            }
             FrameBinding::Meter => vk::DescriptorType::STORAGE_BUFFER,
             FrameBinding::ShadowAtlas
             | FrameBinding::Cookies
@@ -152,6 +191,7 @@ impl FrameBinding {
             FrameBinding::Uniforms | FrameBinding::Lights | FrameBinding::ShadowUniforms => {
                 vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT
             }
+            FrameBinding::PrevModels => vk::ShaderStageFlags::VERTEX,
             _ => vk::ShaderStageFlags::FRAGMENT,
         }
     }
@@ -182,6 +222,10 @@ pub struct FrameSlot {
     /// The cluster grid and light lists (`render::clusters`), as `R32_UINT` texels.
     clusters: TexelBuffer,
     cluster_capacity: usize,
+    /// The last frame's model matrices of the opaque draws (TAA), as `R32G32B32A32_UINT`
+    /// texels, four per draw; made by the first frame that has any.
+    prev_models: Option<TexelBuffer>,
+    prev_model_capacity: usize,
     /// Auto-exposure meter: (log2 luminance sum in 1/64 stops, samples), then the light
     /// indices the clustered pass read and those the translucent surfaces read (counted
     /// with `Settings::counters`), a u64 each.
@@ -256,6 +300,8 @@ impl FrameSlot {
             light_capacity,
             clusters: cluster_buffer(device, cluster_capacity, index)?,
             cluster_capacity,
+            prev_models: None,
+            prev_model_capacity: 0,
             meter: Buffer::new(
                 device,
                 24,
@@ -297,8 +343,8 @@ impl FrameSlot {
         Ok(slot)
     }
 
-    /// Writes the uniforms, the light array and the cluster light lists for a frame
-    /// of `scene` with `params`. The slot's previous frame has completed (its fence was
+    /// Writes the uniforms, the light array, the cluster light lists and (TAA) the draws'
+    /// last model matrices `prev_models` for a frame of `scene` with `params`. The slot's previous frame has completed (its fence was
     /// waited): what it retired is dropped now, and buffers that must grow are replaced and
     /// retired.
     pub fn update(
@@ -307,10 +353,14 @@ impl FrameSlot {
         scene: &FrameScene,
         params: FrameParams,
         shadow: ShadowFrame,
+        prev_models: &[[[f32; 4]; 4]],
     ) -> gpu::Result<()> {
         self.retired.drain();
         let extent = params.extent;
         let mut u = frame_uniforms_for(scene, extent.width, extent.height);
+        if let Some(t) = &params.temporal {
+            u = with_temporal(u, t);
+        }
         u.msaa[0] = params.samples;
         (u.env_sh, u.env_params) = self.env_uniforms;
         self.ubo.write(0, &[u])?;
@@ -341,6 +391,14 @@ impl FrameSlot {
             self.retired.retire(old);
             rewrite = true;
         }
+        if prev_models.len() > self.prev_model_capacity {
+            self.prev_model_capacity = prev_models.len().next_power_of_two();
+            let buffer = prev_model_buffer(device, self.prev_model_capacity, self.index)?;
+            if let Some(old) = self.prev_models.replace(buffer) {
+                self.retired.retire(old);
+            }
+            rewrite = true;
+        }
         if rewrite {
             // The set is not in use: this slot's last frame has completed.
             self.write_set(device);
@@ -351,6 +409,9 @@ impl FrameSlot {
             }
         }
         self.clusters.buffer.write(0, &words)?;
+        if let Some(buffer) = self.prev_models.as_mut().filter(|_| !prev_models.is_empty()) {
+            buffer.buffer.write(0, prev_models)?;
+        }
         self.lights.buffer.write(0, &[all.len() as u32, 0, 0, 0])?;
         self.lights.buffer.write(LIGHT_HEADER, &all)?;
         self.meter.write(0, &[0u32; 6])?;
@@ -395,6 +456,7 @@ impl FrameSlot {
                 .image_view(view)
                 .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
         };
+        let prev_models = [self.prev_models.as_ref().map_or(self.lights.view, |b| b.view)];
         let (ubo, lights, meter, lists, shadow_ubo) = (
             buffer(&self.ubo),
             [self.lights.view],
@@ -421,6 +483,7 @@ impl FrameSlot {
                     FrameBinding::Cookies => w.image_info(&cookies),
                     FrameBinding::BrdfLut => w.image_info(&lut),
                     FrameBinding::Environment => w.image_info(&environment),
+                    FrameBinding::PrevModels => w.texel_buffer_view(&prev_models),
                 }
             })
             .collect();
@@ -432,6 +495,12 @@ fn cluster_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Resu
     let size = (capacity.max(clusters::HEADER_WORDS) * 4) as u64;
     let name = format!("cluster light lists {slot}");
     TexelBuffer::new(device, size, vk::Format::R32_UINT, MemoryLocation::CpuToGpu, &name)
+}
+
+fn prev_model_buffer(device: &Arc<Device>, draws: usize, slot: u32) -> gpu::Result<TexelBuffer> {
+    let size = (draws * 64) as u64;
+    let name = format!("previous model matrices {slot}");
+    TexelBuffer::new(device, size, vk::Format::R32G32B32A32_UINT, MemoryLocation::CpuToGpu, &name)
 }
 
 fn lights_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<TexelBuffer> {
@@ -456,6 +525,7 @@ mod tests {
             ("clusters.glsl", include_str!("../../shaders/common/clusters.glsl")),
             ("shadows.glsl", include_str!("../../shaders/common/shadows.glsl")),
             ("ibl.glsl", include_str!("../../shaders/common/ibl.glsl")),
+            ("motion.glsl", include_str!("../../shaders/common/motion.glsl")),
         ];
         let mut seen = Vec::new();
         for (file, text) in files {

@@ -28,6 +28,13 @@ pub struct PlanSettings {
     /// FXAA after the tonemap: the tonemap writes a stored, sampled LDR image and an FXAA
     /// pass writes the output from it.
     pub fxaa: bool,
+    /// TAA after the tonemap (deferred, single-sampled): the geometry subpass also writes
+    /// screen-space motion ([`Slot::Motion`]), the tonemap writes a stored, sampled LDR image,
+    /// and a TAA pass writes the output from it, depth, motion and its own history.
+    pub taa: bool,
+    /// A render scale below 1 without TAA: the tonemap writes the LDR image and a bilinear
+    /// upscale pass writes the output from its scaled top-left corner.
+    pub upscale: bool,
     /// The scene has translucent surfaces or light bulbs: the deferred plan gets a FORWARD
     /// subpass after lighting that draws them over the accumulation (depth read-only).
     pub forward_subpass: bool,
@@ -66,6 +73,18 @@ pub struct PlanSettings {
 /// (LINEAR filtering of D32_SFLOAT_S8_UINT is not supported everywhere, lavapipe included).
 pub const SHADOW_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
+/// The format of [`Slot::Motion`]: UV units, half floats (exact to 1/2048 of the image for
+/// motion below a quarter of it).
+pub const MOTION_FORMAT: vk::Format = vk::Format::R16G16_SFLOAT;
+
+/// The format of [`Slot::History`]: colour, and in alpha the frames of history (a whole
+/// number, 1..=16) plus the depth times [`HISTORY_DEPTH_SCALE`] (32-bit floats keep the depth
+/// to 2e-6 beside the count; one attachment costs a CPU device much less than two).
+pub const HISTORY_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// What [`Slot::History`]'s alpha scales the (reverse-Z, at most 1) depth by, so it stays
+/// below the next whole number of frames; mirrors `shaders/post/taa.frag`.
+pub const HISTORY_DEPTH_SCALE: f32 = 0.99;
+
 /// The format of [`Slot::SampleDepth`] and [`Slot::MeanDepth`]: the depth buffer's 32-bit
 /// float depth, as a colour that resolves to the mean of its samples.
 pub const MEAN_DEPTH_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
@@ -85,8 +104,16 @@ pub enum Slot {
     BloomDown(u32),
     /// Bloom upsample level `n` (size / 2^n): its own level plus the blurred levels below.
     BloomUp(u32),
-    /// The tonemapped image FXAA reads.
+    /// The tonemapped image FXAA or TAA reads.
     Ldr,
+    /// `PlanSettings::taa`: each pixel's screen-space motion since the last frame (current
+    /// minus previous UV, unjittered), written by the geometry subpass.
+    Motion,
+    /// `PlanSettings::taa`: the resolved frame the TAA subpass writes beside the output
+    /// (colour; alpha: the frames of history plus the depth the texel was resolved at, times
+    /// [`HISTORY_DEPTH_SCALE`]), copied into the TAA pass's own image after the frame (stored,
+    /// left in TRANSFER_SRC), which the next frame samples.
+    History,
     /// Every shadow map of the frame, one tile each (fixed size, owned by the renderer).
     ShadowAtlas,
     /// `PlanSettings::msaa_list`: the single-sampled accumulation the lighting writes.
@@ -150,6 +177,10 @@ pub enum PostKind {
     /// Accumulation plus bloom, exposure, tonemap.
     Tonemap,
     Fxaa,
+    /// The tonemapped frame resolved against the reprojected history.
+    Taa,
+    /// The tonemapped frame's scaled corner, bilinearly upscaled to the output.
+    Upscale,
 }
 
 /// What a subpass does: the renderer builds its pass object, and the traffic profiler
@@ -179,7 +210,7 @@ pub enum SubpassKind {
 
 impl SubpassKind {
     /// Timing group (`--stats`, bench): shadow, geometry, lighting, compose, forward, resolve,
-    /// ssao, bloom, tonemap, fxaa.
+    /// ssao, bloom, tonemap, fxaa, taa.
     pub fn group(self) -> &'static str {
         match self {
             SubpassKind::Shadow => "shadow",
@@ -192,6 +223,8 @@ impl SubpassKind {
             SubpassKind::Post(PostKind::BloomDown(_) | PostKind::BloomUp(_)) => "bloom",
             SubpassKind::Post(PostKind::Tonemap) => "tonemap",
             SubpassKind::Post(PostKind::Fxaa) => "fxaa",
+            SubpassKind::Post(PostKind::Taa) => "taa",
+            SubpassKind::Post(PostKind::Upscale) => "upscale",
         }
     }
 }
@@ -270,6 +303,8 @@ pub struct PassPlan {
     pub shift: u32,
     /// Their own size (the shadow pass), whatever the frame size.
     pub fixed: Option<vk::Extent2D>,
+    /// It renders at the output size (TAA, the upscale), not the scene's render size.
+    pub output_size: bool,
 }
 
 impl PassPlan {
@@ -493,15 +528,20 @@ impl Builder {
         let composed = subs.iter().find(|sp| sp.references(a)).is_some_and(|sp| sp.kind == SubpassKind::Compose);
         let load = if written_before || persistent {
             vk::AttachmentLoadOp::LOAD
-        } else if matches!(slot, Slot::Accum | Slot::PixelAccum | Slot::Depth | Slot::ShadowAtlas | Slot::SampleDepth)
-            && !composed
+        } else if matches!(
+            slot,
+            Slot::Accum | Slot::PixelAccum | Slot::Depth | Slot::ShadowAtlas | Slot::SampleDepth | Slot::Motion
+        ) && !composed
         {
-            // (SampleDepth: the sky's samples keep the far plane, 0, in the mean.)
+            // (SampleDepth: the sky's samples keep the far plane, 0, in the mean; Motion: the
+            // sky does not move.)
             vk::AttachmentLoadOp::CLEAR
         } else {
             vk::AttachmentLoadOp::DONT_CARE
         };
-        let keep = used_after || slot == Slot::Output || captured;
+        // The TAA history is copied out after the frame.
+        let history = matches!(slot, Slot::History);
+        let keep = used_after || slot == Slot::Output || captured || history;
         // The layout of its last reference in this pass.
         let in_pass = subs.iter().rev().find_map(|sp| sp.layout_of(a)).expect("used in this pass");
         let final_layout = if slot == Slot::Output {
@@ -510,7 +550,7 @@ impl Builder {
             L::DEPTH_STENCIL_READ_ONLY_OPTIMAL
         } else if used_after {
             L::SHADER_READ_ONLY_OPTIMAL
-        } else if captured {
+        } else if captured || history {
             L::TRANSFER_SRC_OPTIMAL
         } else {
             in_pass
@@ -555,6 +595,7 @@ impl Builder {
                     | Slot::PixelGBuffer(_)
                     | Slot::SampleDepth
                     | Slot::MeanDepth
+                    | Slot::History
             )
     }
 
@@ -578,6 +619,7 @@ impl Builder {
         }
         let slot = self.attachments[a as usize].slot;
         if self.captured(s, a)
+            || matches!(slot, Slot::History)
             || (slot == Slot::Output && s.output_final_layout == vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
         {
             usage |= U::TRANSFER_SRC;
@@ -620,6 +662,9 @@ impl Builder {
                 dependencies: chain_dependencies(range.len() as u32, &sampling, composing),
                 shift,
                 fixed,
+                output_size: subs
+                    .iter()
+                    .any(|sp| matches!(sp.kind, SubpassKind::Post(PostKind::Taa | PostKind::Upscale))),
             });
         }
         for a in 0..n_att {
@@ -644,8 +689,16 @@ impl Plan {
             f.samples = a.shadow.clone();
         }
         resolve(&mut b, s.bloom_levels, &a.down, &a.up, a.ldr.unwrap_or(OUTPUT));
-        if let Some(ldr) = a.ldr {
-            b.post("fxaa", PostKind::Fxaa, OUTPUT, &[ldr]);
+        match (a.ldr, a.motion) {
+            (Some(ldr), Some(motion)) => {
+                b.post("taa", PostKind::Taa, OUTPUT, &[ldr, DEPTH, motion]);
+                let t = b.subpasses.last_mut().expect("just added");
+                let history = a.history.expect("with the motion target");
+                t.colors.push((history, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL));
+            }
+            (Some(ldr), None) if s.upscale => b.post("upscale", PostKind::Upscale, OUTPUT, &[ldr]),
+            (Some(ldr), None) => b.post("fxaa", PostKind::Fxaa, OUTPUT, &[ldr]),
+            _ => {}
         }
         b.finish(s)
     }
@@ -800,8 +853,12 @@ struct Attachments {
     /// Bloom's downsample levels 1..=levels and upsample levels 1..levels.
     down: Vec<u32>,
     up: Vec<u32>,
-    /// FXAA's input: the tonemapped image.
+    /// FXAA's or TAA's input: the tonemapped image.
     ldr: Option<u32>,
+    /// TAA: the motion target the geometry subpass writes.
+    motion: Option<u32>,
+    /// TAA: the history its subpass writes.
+    history: Option<u32>,
     /// `--msaa-shading list`: the single-sampled accumulation and depth/stencil.
     pixel: Option<(u32, u32)>,
     /// With it: (multisampled, resolved) per target, then (sample depths, mean depth).
@@ -842,7 +899,10 @@ impl Attachments {
         // up[k - 1] is level k; the deepest level has no upsample image (its downsample is used).
         let up: Vec<u32> =
             (1..levels).map(|k| b.att(Slot::BloomUp(k), format!("bloom.up.{k}"), s.accum_format, k)).collect();
-        let ldr = s.fxaa.then(|| b.att(Slot::Ldr, "ldr", vk::Format::R8G8B8A8_SRGB, 0));
+        let taa = s.taa && deferred && s.samples <= 1;
+        let ldr = (s.fxaa || taa || s.upscale).then(|| b.att(Slot::Ldr, "ldr", vk::Format::R8G8B8A8_SRGB, 0));
+        let motion = taa.then(|| b.att(Slot::Motion, "motion", MOTION_FORMAT, 0));
+        let history = taa.then(|| b.att(Slot::History, "taa.history", HISTORY_FORMAT, 0));
         // --msaa-shading list: the single-sampled accumulation and depth/stencil of the lighting.
         let pixel = (deferred && s.msaa_list).then(|| {
             (
@@ -878,7 +938,7 @@ impl Attachments {
             })
             .into_iter()
             .collect();
-        Attachments { deferred, gb, ao, down, up, ldr, pixel, resolved, shadow }
+        Attachments { deferred, gb, ao, down, up, ldr, motion, history, pixel, resolved, shadow }
     }
 }
 
@@ -892,6 +952,8 @@ fn deferred_subpasses(b: &mut Builder, s: &PlanSettings, a: &Attachments) {
     let g = b.subpass("geometry", SubpassKind::Geometry);
     g.colors = gb.iter().map(|&a| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect();
     g.depth = Some((DEPTH, L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL));
+    // TAA: the motion target after the G-buffer's (location GBUFFER_TARGETS).
+    g.colors.extend(a.motion.map(|m| (m, L::COLOR_ATTACHMENT_OPTIMAL)));
     g.depth_resolve = pixel.map(|p| p.1);
     if !resolved.is_empty() {
         g.colors = resolved.iter().map(|&(a, _)| (a, L::COLOR_ATTACHMENT_OPTIMAL)).collect();

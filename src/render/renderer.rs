@@ -85,8 +85,21 @@ pub struct Renderer {
     output: Output,
     /// The exposure of the next frame with auto exposure (metered, adapted).
     auto_exposure: Option<f32>,
+    /// TAA on: the jitter sequence and the last frame's camera.
+    temporal: Option<Temporal>,
+    /// The next frame starts a new history (TAA): set by [`Renderer::reset_history`].
+    history_reset: bool,
     build_timings: BuildTimings,
     device: Arc<Device>,
+}
+
+/// TAA's state between frames.
+#[derive(Clone, Copy, Debug, Default)]
+struct Temporal {
+    /// Frames prepared (the jitter phase).
+    frame: u64,
+    /// The unjittered projection times view of the last prepared frame.
+    shown: Option<glam::Mat4>,
 }
 
 /// `settings` with what depends on the device made concrete: `--msaa-shading auto`
@@ -127,6 +140,8 @@ impl Renderer {
             gbuffer: settings.gbuffer,
             gbuffer_targets,
             fxaa: settings.aa == super::Antialias::Fxaa,
+            taa: settings.aa == super::Antialias::Taa,
+            upscale: settings.render_scale < 1.0 && settings.aa != super::Antialias::Taa,
             forward_subpass: settings.bulbs
                 || scene.objects.iter().any(|o| Scene::is_translucent(&o.material) || o.material.emissive != glam::Vec3::ZERO),
             ssao: settings.ssao.enabled,
@@ -151,6 +166,8 @@ impl Renderer {
         frames_in_flight: usize,
     ) -> gpu::Result<Renderer> {
         let settings = &resolve_for_device(device, settings);
+        super::caps::check_taa(device, settings)?;
+        let taa = settings.aa == super::Antialias::Taa;
         let plan = Renderer::plan_for(device, settings, scene, output)?;
         check_device(device, settings, &plan)?;
         let render_passes =
@@ -229,6 +246,8 @@ impl Renderer {
             view: FrameScene::of(scene),
             output,
             auto_exposure: None,
+            temporal: taa.then(Temporal::default),
+            history_reset: true,
             build_timings: BuildTimings {
                 textures_ms: t.textures_ms,
                 pipelines_ms,
@@ -245,17 +264,55 @@ impl Renderer {
     pub fn settings(&self) -> &Settings {
         &self.settings
     }
-    /// Changes what the next frames show (no pipelines are rebuilt).
+    /// Changes what the next frames show (no pipelines are rebuilt; the TAA history restarts).
     pub fn set_debug_view(&mut self, view: DebugView) {
         self.settings.debug_view = view;
+        self.reset_history();
     }
-    /// Changes the tonemapping operator of the next frames (a push constant).
+    /// Changes the tonemapping operator of the next frames (a push constant; the TAA history
+    /// restarts).
     pub fn set_tonemap(&mut self, tonemap: super::Tonemap) {
         self.settings.tonemap = tonemap;
+        self.reset_history();
     }
-    /// Changes the exposure (with auto exposure: the compensation factor) of the next frames.
+    /// Changes the exposure (with auto exposure: the compensation factor) of the next frames
+    /// (the TAA history restarts).
     pub fn set_exposure(&mut self, exposure: f32) {
         self.settings.exposure = exposure;
+        self.reset_history();
+    }
+    /// Renders the next frames' scene at `scale` of the output size per side (TAA or the
+    /// upscale fill the output): no image is made or freed, nothing waits. The renderer must
+    /// have been built with TAA or a scale below 1 (else the frame has no upscale pass).
+    pub fn set_render_scale(&mut self, scale: f32) -> gpu::Result<()> {
+        let r = crate::settings::limits::RENDER_SCALE;
+        if !r.contains(&scale) {
+            return Err(gpu::Error::Misuse(format!("render scale {scale} is outside {}..={}", r.start(), r.end())));
+        }
+        if !self.plan.passes.iter().any(|p| p.output_size) {
+            return Err(gpu::Error::Misuse(
+                "a render scale needs TAA (--aa taa) or a renderer built with --render-scale below 1".into(),
+            ));
+        }
+        self.settings.render_scale = scale;
+        Ok(())
+    }
+
+    /// The scene's size for an output of `extent`: the render scale of each side, at least 1.
+    pub fn render_extent(&self, extent: vk::Extent2D) -> vk::Extent2D {
+        let scaled = |n: u32| ((n as f32 * self.settings.render_scale).round() as u32).clamp(1, n.max(1));
+        vk::Extent2D { width: scaled(extent.width), height: scaled(extent.height) }
+    }
+
+    /// The next frame keeps nothing of earlier ones (TAA's history, the last camera for motion
+    /// vectors): a camera cut. Resizes and settings changes do this themselves.
+    pub fn reset_history(&mut self) {
+        self.history_reset = true;
+    }
+    /// Moves scene object `object` (an index into the scene's objects) to `transform` from
+    /// the next frame on; its motion vectors see the move. False when no draw shows it.
+    pub fn set_object_transform(&mut self, object: usize, transform: glam::Mat4) -> bool {
+        self.scene.set_transform(object, transform)
     }
     /// Changes the light-volume method of the next frames, first building its pipelines if
     /// no frame used it yet (the renderer builds only its settings' method). Nothing is
@@ -281,6 +338,7 @@ impl Renderer {
             })?;
         }
         self.settings = settings;
+        self.reset_history();
         Ok(())
     }
     pub fn plan(&self) -> &Plan {
@@ -332,6 +390,7 @@ impl Renderer {
         }
         let readback = if offscreen { Some(Readback::new(device, plan, extent, self.settings.capture)?) } else { None };
         let old = self.sized.replace(Sized { targets, framebuffers, readback });
+        self.reset_history();
         retire_into_all(self.slots.iter_mut().map(|s| &mut s.retired), (old, retired));
         Ok(())
     }
@@ -367,21 +426,39 @@ impl Renderer {
             clusters: None,
             samples: s.msaa,
             msaa_shading: s.msaa_shading,
+            temporal: None,
         }
     }
 
     /// Writes frame slot `slot`'s uniforms, lights and parameters.
-    fn update_frame_data(&mut self, slot: usize, extent: vk::Extent2D) -> gpu::Result<()> {
+    fn update_frame_data(&mut self, slot: usize, output: vk::Extent2D) -> gpu::Result<()> {
+        // Everything before the output-size passes renders at the scaled size.
+        let extent = self.render_extent(output);
         let mut params = self.frame_params(extent);
         if self.passes.iter().any(|p| p.reads_cluster_lists(&params)) {
             params.clusters = Some(self.settings.clusters);
         }
+        let reset = std::mem::take(&mut self.history_reset);
+        if let Some(t) = &mut self.temporal {
+            let camera = &self.view.camera;
+            let view_proj = camera.projection(extent.width as f32 / extent.height as f32) * camera.view();
+            let prev_view_proj = if reset { view_proj } else { t.shown.unwrap_or(view_proj) };
+            t.shown = Some(view_proj);
+            // Pixels to NDC: 2 / size per pixel.
+            let size = glam::Vec2::new(extent.width as f32, extent.height as f32);
+            let jitter = passes::taa::jitter(t.frame) * 2.0 / size;
+            t.frame += 1;
+            params.temporal = Some(super::frame::TemporalFrame { jitter, prev_view_proj });
+            self.scene.advance_motion(reset);
+        }
         let mut shadow = ShadowFrame::default();
-        let mut prep = PrepareCtx { view: &self.view, scene: &self.scene, extent, shadow: &mut shadow };
+        let mut prep =
+            PrepareCtx { view: &self.view, scene: &self.scene, extent, shadow: &mut shadow, history_reset: reset };
         for pass in &mut self.passes {
             pass.prepare(&mut prep);
         }
-        self.slots[slot].update(&self.device, &self.view, params, shadow)
+        let prev_models = if self.temporal.is_some() { self.scene.prev_models() } else { Vec::new() };
+        self.slots[slot].update(&self.device, &self.view, params, shadow, &prev_models)
     }
 
     /// The shadows (tiles, matrices, cascade splits and texel sizes) of the last frame
@@ -489,6 +566,9 @@ impl Renderer {
             q.timestamp(enc, 0);
         }
         sized.targets.reset_complex_list(enc);
+        for pass in &self.passes {
+            pass.begin_frame(enc, &frame);
+        }
         let bg = params.background;
         for (pi, pass) in self.plan.passes.iter().enumerate() {
             let clears: Vec<vk::ClearValue> = pass
@@ -507,7 +587,8 @@ impl Renderer {
             let fbs = &sized.framebuffers[pi];
             let _pass_label = enc.label(&format!("{} render pass", pass.name));
             let framebuffer = fbs[image.min(fbs.len() - 1)].raw;
-            enc.begin_render_pass(self.render_passes[pi].raw, framebuffer, pass.extent(params.extent), &clears);
+            let area = if pass.output_size { sized.targets.extent } else { pass.extent(params.extent) };
+            enc.begin_render_pass(self.render_passes[pi].raw, framebuffer, area, &clears);
             for si in pass.subpasses() {
                 if si > pass.first_subpass {
                     enc.next_subpass();
@@ -519,6 +600,9 @@ impl Renderer {
                 }
             }
             enc.end_render_pass();
+        }
+        for pass in &self.passes {
+            pass.end_frame(enc, &frame);
         }
         if self.settings.auto_exposure {
             // The meter's atomics before the CPU reads it (after the slot's fence).

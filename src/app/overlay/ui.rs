@@ -25,6 +25,8 @@ pub struct Snapshot {
     /// The MSAA sample counts the device allows (1 first).
     pub msaa_counts: Vec<u32>,
     pub overlay_ms: Option<f64>,
+    /// Dynamic resolution: (target, last measured) GPU frame ms.
+    pub dynres: Option<(f64, f64)>,
 }
 
 /// A change the panels ask for; the demo applies it after the UI frame.
@@ -64,6 +66,13 @@ pub(super) fn panels(
         ui.label(format!("target   {:.2} {:.2} {:.2}", c.target.x, c.target.y, c.target.z));
         ui.label(format!("fov {:.1}°  near {:.3}  fly speed {:.2}/s", c.fov_y_deg, c.near, snap.fly_speed));
         ui.label(format!("exposure {:.2}", snap.exposure));
+        let scale = snap.settings.render_scale;
+        ui.label(match snap.dynres {
+            Some((target, measured)) => {
+                format!("render scale {scale:.2}: target {target:.1} ms, measured {measured:.1} ms")
+            }
+            None => format!("render scale {scale:.2}"),
+        });
         let r = ui.button("copy as scene-file [camera]");
         named.push(("copy camera".into(), r.rect));
         if r.clicked() {
@@ -208,6 +217,13 @@ fn switches(ui: &mut egui::Ui, snap: &Snapshot, actions: &mut Vec<Action>, widge
             let aa = if v { Antialias::Fxaa } else { Antialias::None };
             actions.push(change(s, SettingsPatch { aa: Some(aa), ..none() }, format!("anti-aliasing {aa:?}")));
         }
+        // TAA needs the deferred renderer without MSAA: the box is there only then.
+        if s.msaa == 1 && s.renderer == vkdefer::render::RendererKind::Deferred {
+            if let Some(v) = check(ui, "TAA", s.aa == Antialias::Taa) {
+                let aa = if v { Antialias::Taa } else { Antialias::None };
+                actions.push(change(s, SettingsPatch { aa: Some(aa), ..none() }, format!("anti-aliasing {aa:?}")));
+            }
+        }
     });
 }
 
@@ -264,6 +280,7 @@ fn parameters(ui: &mut egui::Ui, snap: &Snapshot, actions: &mut Vec<Action>, wid
             let what = format!("SSAO samples {samples}");
             actions.push(change(s, SettingsPatch { ssao_samples: Some(samples.into()), ..none() }, what));
         }
+        render_scale(ui, s, actions);
         let mut threshold = s.bloom.threshold;
         let r = ui.add(egui::Slider::new(&mut threshold, limits::BLOOM_THRESHOLD).text("bloom threshold"));
         if released(&r) && threshold != s.bloom.threshold {
@@ -424,4 +441,15 @@ fn frame_graph(ui: &mut egui::Ui, history: &VecDeque<(f32, f32)>) {
         egui::FontId::proportional(10.0),
         egui::Color32::LIGHT_GRAY,
     );
+}
+
+/// The render scale's slider (a rebuild: a renderer built at scale 1 without TAA has no
+/// upscale pass to change it with).
+fn render_scale(ui: &mut egui::Ui, s: &vkdefer::render::Settings, actions: &mut Vec<Action>) {
+    let mut scale = s.render_scale;
+    let r = ui.add(egui::Slider::new(&mut scale, vkdefer::settings::limits::RENDER_SCALE).text("render scale"));
+    if released(&r) && scale != s.render_scale {
+        let what = format!("render scale {scale:.2}");
+        actions.push(change(s, SettingsPatch { render_scale: Some(scale), ..none() }, what));
+    }
 }
