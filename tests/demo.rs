@@ -438,8 +438,9 @@ fn demo_switches_msaa_live_with_key_m() {
 }
 
 /// A model file dropped on the window replaces the scene: the demo loads it on the default
-/// stage with the settings it runs with (the built-in scene's: SSAO, bloom, bulbs, shadows),
-/// and its last frame is the headless render of that model with those settings. A file that
+/// stage with the settings it runs with (the built-in scene's: SSAO, bloom, bulbs, shadows,
+/// exposure 1, where `render --model` would meter the environment-lit model) and the staged
+/// environment, and its last frame is the headless render of that model with those settings. A file that
 /// cannot be loaded is reported and the scene kept.
 #[test]
 fn demo_loads_a_dropped_model() {
@@ -459,6 +460,8 @@ fn demo_loads_a_dropped_model() {
         "on",
         "--shadows",
         "on",
+        "--exposure",
+        "1",
     ];
     let (stderr, _) = scripted_demo("drop", 40, &["--drop-script", &drop], &same);
     assert!(stderr.contains(&format!("demo: loaded {duck}")), "{stderr}");
