@@ -263,3 +263,92 @@ fn the_sky_shows_the_environment() {
     assert_eq!([v[0], v[1], v[2]], [0.0, 1.0, 0.0], "the background");
     gpu.finish();
 }
+
+#[test]
+fn metal_rough_spheres_highlights_fall_with_roughness() {
+    // MetalRoughSpheresNoTextures (staged): spheres of metallic x roughness factors. Lit by
+    // one directional light from the camera, no ambient, the specular peak at each sphere's
+    // centre is GGX's D(1) = 1 / (pi alpha^2) times F and V: it must fall with roughness
+    // along every row of equal metallic. The spheres' centres come from the model's own
+    // node transforms (projected here), their roughness from their materials. From
+    // roughness 1/3 up: below it the peak is narrower than a pixel at this size.
+    let path = common::assets(&["gltf/MetalRoughSpheresNoTextures/glTF/MetalRoughSpheresNoTextures.gltf"])
+        .join("gltf/MetalRoughSpheresNoTextures/glTF/MetalRoughSpheresNoTextures.gltf");
+    let model = vkdefer::scene::load_model(&path, &vkdefer::scene::LoadOptions { strict: true }).unwrap();
+    let (lo, hi) = model.bounds;
+    let centre = (lo + hi) * 0.5;
+    let mut scene = Scene {
+        camera: Camera {
+            position: centre + Vec3::new(0.0, 0.0, 0.02),
+            target: centre,
+            fov_y_deg: 30.0,
+            near: 1e-3,
+            ..Default::default()
+        },
+        ambient: Vec3::ZERO,
+        background: Vec3::ZERO,
+        ..Default::default()
+    };
+    let parts = model.append_to(&mut scene);
+    let mut spheres = Vec::new();
+    for (mesh, material, transform) in parts {
+        let (a, b) = scene.meshes[mesh].bounds();
+        // The sphere meshes (the labels are flat text meshes).
+        if ((b - a).x - (b - a).z).abs() < 1e-5 && (b - a).x > 5e-4 {
+            spheres.push((transform.transform_point3((a + b) * 0.5), material));
+        }
+        scene.add_object(mesh, material, transform);
+    }
+    assert!(spheres.len() >= 49, "{} spheres", spheres.len());
+    scene.lights.push(vkdefer::scene::Light::directional(Vec3::NEG_Z, Vec3::ONE, 3.0));
+    let (w, h) = (512u32, 512u32);
+    let gpu = Gpu::new();
+    let mut settings = Settings { capture: true, ..Default::default() };
+    settings.ssao.enabled = false;
+    let frame = gpu.render(&settings, &scene, w, h);
+    let accum = frame.capture("accum").unwrap();
+    // The brightest green value within 3 pixels of each sphere's projected centre.
+    let cam = scene.camera;
+    let peak = |p: Vec3| {
+        let (x, y, _) = common::oracle::project(&cam, p, w, h).expect("in front of the camera");
+        let (x, y) = (x as i32, y as i32);
+        let mut best = 0.0f32;
+        for dy in -3..=3 {
+            for dx in -3..=3 {
+                let (px, py) = ((x + dx).clamp(0, w as i32 - 1) as u32, (y + dy).clamp(0, h as i32 - 1) as u32);
+                best = best.max(rgba16f(accum, px, py)[1]);
+            }
+        }
+        best
+    };
+    let mut rows: Vec<(f32, Vec<(f32, f32)>)> = Vec::new();
+    for (p, m) in &spheres {
+        if m.roughness < 0.3 {
+            continue;
+        }
+        let key = (m.metallic * 100.0).round() / 100.0;
+        let v = peak(*p);
+        match rows.iter_mut().find(|r| r.0 == key && r.1.len() < 16) {
+            Some(r) => r.1.push((m.roughness, v)),
+            None => rows.push((key, vec![(m.roughness, v)])),
+        }
+    }
+    let mut checked = 0;
+    for (metallic, mut row) in rows {
+        row.sort_by(|a, b| a.0.total_cmp(&b.0));
+        row.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-4);
+        for pair in row.windows(2) {
+            assert!(
+                pair[1].1 < pair[0].1,
+                "metallic {metallic}: the peak rises from roughness {} ({}) to {} ({})",
+                pair[0].0,
+                pair[0].1,
+                pair[1].0,
+                pair[1].1
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 6, "{checked} roughness steps compared");
+    gpu.finish();
+}

@@ -329,19 +329,7 @@ impl<'a> Encoder<'a> {
     /// Copies `buffer` (tightly packed) into colour mip `level` (of size `extent`) of `image`,
     /// which is in TRANSFER_DST_OPTIMAL.
     pub fn copy_buffer_to_level(&self, buffer: &Buffer, image: vk::Image, level: u32, extent: vk::Extent2D) {
-        let region = vk::BufferImageCopy::default()
-            .image_subresource(layers(vk::ImageAspectFlags::COLOR, level))
-            .image_extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 });
-        // SAFETY: the image is in TRANSFER_DST_OPTIMAL and the buffer holds the region.
-        unsafe {
-            self.device.raw.cmd_copy_buffer_to_image(
-                self.cmd,
-                buffer.raw,
-                image,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &[region],
-            )
-        };
+        self.copy_buffer_to_layers(buffer, 0, image, level, 1, extent);
     }
 
     /// Copies `buffer` from byte `offset` (the layers one after another, tightly packed) into
@@ -358,7 +346,7 @@ impl<'a> Encoder<'a> {
     ) {
         let region = vk::BufferImageCopy::default()
             .buffer_offset(offset)
-            .image_subresource(layers_at(vk::ImageAspectFlags::COLOR, level).layer_count(layers))
+            .image_subresource(self::layers(vk::ImageAspectFlags::COLOR, level).layer_count(layers))
             .image_extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 });
         // SAFETY: the image is in TRANSFER_DST_OPTIMAL and the buffer holds the region.
         unsafe {
@@ -395,10 +383,6 @@ impl<'a> Encoder<'a> {
             )
         };
     }
-}
-
-fn layers_at(aspect: vk::ImageAspectFlags, level: u32) -> vk::ImageSubresourceLayers {
-    layers(aspect, level)
 }
 
 fn layers(aspect: vk::ImageAspectFlags, level: u32) -> vk::ImageSubresourceLayers {
