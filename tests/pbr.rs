@@ -352,3 +352,49 @@ fn metal_rough_spheres_highlights_fall_with_roughness() {
     assert!(checked >= 6, "{checked} roughness steps compared");
     gpu.finish();
 }
+
+#[test]
+fn grazing_light_matches_the_brdf_where_fresnel_dominates() {
+    // A glossy dielectric floor seen at a grazing angle, lit by a directional light from the
+    // mirror direction: at the centre h = n and v.h = n.v = sin(7 degrees), where Schlick's
+    // (1 - v.h)^5 lifts F from 4% to about 45%. Each pixel's HDR value against the BRDF
+    // written from the specification (oracle::pbr), deferred (report) and forward.
+    let camera = Camera { position: Vec3::new(0.0, 1.0, 8.0), target: Vec3::ZERO, fov_y_deg: 30.0, near: 0.1, ..Default::default() };
+    let v0 = (camera.position - camera.target).normalize();
+    let l = Vec3::new(-v0.x, v0.y, -v0.z); // v reflected about +Y
+    let mut scene = Scene { camera, ambient: Vec3::ZERO, background: Vec3::ZERO, ..Default::default() };
+    let plane = scene.add_mesh(MeshData::plane(40.0, 1.0));
+    let m = Material { albedo: Vec3::splat(0.5), roughness: 0.3, ..Default::default() };
+    scene.add_object(plane, m, Mat4::IDENTITY);
+    scene.lights.push(vkdefer::scene::Light::directional(-l, Vec3::ONE, 2.0));
+    let (w, h) = (64u32, 48u32);
+    let gpu = Gpu::new();
+    for settings in [
+        Settings { gbuffer: vkdefer::render::Preset::Report, capture: true, ..Default::default() },
+        Settings { renderer: RendererKind::Forward, capture: true, ..Default::default() },
+    ] {
+        let mut settings = settings;
+        settings.ssao.enabled = false;
+        settings.bloom.enabled = false;
+        let frame = gpu.render(&settings, &scene, w, h);
+        let accum = frame.capture("accum").unwrap();
+        let mut checked = 0;
+        for (x, y) in [(32, 25), (20, 26), (44, 26), (32, 30), (32, 36)] {
+            let (o, d) = common::oracle::ray(&scene.camera, x as f32, y as f32, w, h);
+            let p = o + d * (-o.y / d.y);
+            let v = (scene.camera.position - p).normalize();
+            let want = common::oracle::pbr(Vec3::Y, l, v, m.albedo, m.metallic, m.roughness, m.specular, Vec3::splat(2.0));
+            let got = rgba16f(accum, x, y);
+            for c in 0..3 {
+                assert!(
+                    (got[c] - want[c]).abs() <= 0.01 * want[c] + 1e-3,
+                    "{:?}: ({x},{y}) {got:?} vs the BRDF {want}",
+                    settings.renderer
+                );
+            }
+            checked += 1;
+        }
+        assert_eq!(checked, 5);
+    }
+    gpu.finish();
+}

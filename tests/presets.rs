@@ -231,6 +231,8 @@ fn profile_reports_traffic_per_preset() {
     check_traffic_by_hand(&json, px);
     check_csv_matches_json(&csv, &json);
     assert!(std::fs::read_to_string(dir.join("profile.svg")).unwrap().contains("<svg"));
+    let tradeoff = std::fs::read_to_string(dir.join("profile-tradeoff.svg")).unwrap();
+    assert!(tradeoff.contains("compact ") && tradeoff.contains(" dB"), "the trade-off chart names the presets");
 }
 
 #[test]

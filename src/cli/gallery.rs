@@ -60,6 +60,8 @@ fn models(dir: &Path) -> Result<Vec<(String, PathBuf, Option<PathBuf>)>> {
 pub(crate) fn gallery(args: &GalleryArgs) -> Result<()> {
     let list = models(&args.models)?;
     let device = open_device(&args.gpu)?;
+    // Lit as `render --model` lights a model: the staged environment where it exists, metered.
+    let environment = vkdefer::scene::environment::staged().map_err(anyhow::Error::msg)?;
     let cell = args.cell;
     let label = 2 * GLYPH_H + 8;
     let columns = args.columns.min(list.len() as u32);
@@ -71,8 +73,9 @@ pub(crate) fn gallery(args: &GalleryArgs) -> Result<()> {
         draw_text(&mut sheet, x0 + 4, y0 + 4, 2, &name.to_uppercase());
         let picture = match load_gltf(file, &LoadOptions::default()) {
             Ok(model) => {
-                let scene = stage_with_model(model, false);
-                let mut settings = Settings::default();
+                let mut scene = stage_with_model(model, false);
+                scene.environment = environment.clone();
+                let mut settings = Settings { auto_exposure: environment.is_some(), ..Settings::default() };
                 settings.shadows.size = settings.shadows.size.for_frame(cell, cell);
                 let mut renderer = Renderer::new(&device, &settings, &scene)?;
                 renderer.render(cell, cell)?.image

@@ -169,6 +169,9 @@ pub fn run(
     write("profile.json", serde_json::to_string_pretty(&profile::json(&results))?)?;
     let svg = out_dir.join("profile.svg");
     profile::svg_chart(&results, &svg).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", svg.display()))?;
+    if results.iter().filter(|p| p.psnr_vs_report.is_some_and(f64::is_finite)).count() > 0 {
+        write("profile-tradeoff.svg", profile::tradeoff_svg("G-buffer presets: bytes per frame against image quality", &results))?;
+    }
     Ok(results)
 }
 
@@ -187,7 +190,8 @@ pub(crate) struct ProfileArgs {
     /// On-chip tile budget of the tiled model, in colour bits per pixel.
     #[arg(long, default_value_t = vkdefer::profile::DEFAULT_TILE_BITS)]
     pub(crate) tile_bits: u32,
-    /// Folder for profile.csv, profile.json and profile.svg.
+    /// Folder for profile.csv, profile.json, profile.svg and profile-tradeoff.svg (each
+    /// preset's bytes per frame against its PSNR to `report`).
     #[arg(long, default_value = ".")]
     pub(crate) out_dir: PathBuf,
     /// Profile each preset without SSAO, with it (`<preset>+ssao` rows), or both, to show what
@@ -292,6 +296,6 @@ pub(crate) fn profile(args: &ProfileArgs) -> Result<()> {
     let results = run(&device, &base, &scene, &presets, &cfg, &args.out_dir)?;
     check_validation(&device)?;
     print!("{}", vkdefer::profile::table(&results));
-    eprintln!("profile: wrote profile.csv, profile.json and profile.svg in {}", args.out_dir.display());
+    eprintln!("profile: wrote profile.csv, profile.json, profile.svg and profile-tradeoff.svg in {}", args.out_dir.display());
     Ok(())
 }

@@ -14,5 +14,5 @@ pub mod report;
 pub mod svg;
 pub mod traffic;
 
-pub use report::{chart_svg, csv, json, svg_chart, sweep_svg, table, FrameTraffic, PresetProfile};
+pub use report::{chart_svg, csv, json, svg_chart, sweep_svg, table, tradeoff_svg, FrameTraffic, PresetProfile};
 pub use traffic::{estimate, AttachmentTraffic, FrameCounts, Model, Traffic, DEFAULT_TILE_BITS};

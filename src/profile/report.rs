@@ -559,6 +559,69 @@ pub fn svg_chart(profiles: &[PresetProfile], path: &Path) -> Result<(), String> 
     std::fs::write(path, chart_svg(profiles)).map_err(|e| format!("chart {}: {e}", path.display()))
 }
 
+/// The G-buffer trade-off as SVG text: for each preset with a finite PSNR against `report`,
+/// its bytes per frame (immediate model) across and that PSNR up, a labelled point; `report`
+/// itself (the reference, infinite PSNR) is named under the plot with its bytes.
+pub fn tradeoff_svg(title: &str, profiles: &[PresetProfile]) -> String {
+    const MIB: f64 = KIB * KIB;
+    let points: Vec<(&str, f64, f64)> = profiles
+        .iter()
+        .filter_map(|p| {
+            let psnr = p.psnr_vs_report.filter(|v| v.is_finite())?;
+            Some((p.preset.as_str(), p.traffic_immediate.total_bytes as f64 / MIB, psnr))
+        })
+        .collect();
+    let (plot_w, plot_h, top): (f64, f64, f64) = (560.0, 360.0, 56.0);
+    let x_hi = points.iter().map(|p| p.1).fold(1.0, f64::max) * 1.15;
+    let (y_lo, y_hi) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.2), hi.max(p.2)));
+    let (y_lo, y_hi) = if y_lo.is_finite() { ((y_lo - 3.0).floor(), (y_hi + 3.0).ceil()) } else { (30.0, 60.0) };
+    let plot = svg::Rect { x0: LEFT, y0: top, x1: LEFT + plot_w, y1: top + plot_h };
+    let xs = |v: f64| plot.x0 + v / x_hi * plot_w;
+    let ys = |v: f64| plot.y1 - (v - y_lo) / (y_hi - y_lo) * plot_h;
+    let mut s = Svg::new(LEFT + plot_w + 40.0, top + plot_h + 90.0);
+    s.text("caption", (LEFT + plot_w) / 2.0, 22.0, 20.0, Anchor::Middle, false, title);
+    s.rect("plot", plot.x0, plot.y0, plot_w, plot_h, "#fcfcfc", None);
+    let x_ticks = svg::nice_ticks(0.0, x_hi, 6);
+    let x_step = x_ticks.get(1).map_or(1.0, |t| t - x_ticks[0]);
+    for t in x_ticks {
+        let x = xs(t);
+        s.line("grid", (x, plot.y0), (x, plot.y1), "#e0e0e0", 1.0);
+        s.text("tick", x, plot.y1 + 14.0, 12.0, Anchor::Middle, false, &svg::tick_label(t, x_step));
+    }
+    for t in svg::nice_ticks(y_lo, y_hi, 6) {
+        let y = ys(t);
+        s.line("grid", (plot.x0, y), (plot.x1, y), "#e0e0e0", 1.0);
+        s.text("tick", plot.x0 - 8.0, y, 12.0, Anchor::End, false, &svg::tick_label(t, 1.0));
+    }
+    s.line("axis", (plot.x0, plot.y0), (plot.x0, plot.y1), "#000000", 1.0);
+    s.line("axis", (plot.x0, plot.y1), (plot.x1, plot.y1), "#000000", 1.0);
+    s.text("axis-title", 18.0, (plot.y0 + plot.y1) / 2.0, 14.0, Anchor::Middle, true, "PSNR vs report (dB)");
+    let x_title = "MiB moved per frame (immediate model)";
+    s.text("axis-title", plot.x0 + plot_w / 2.0, plot.y1 + 40.0, 14.0, Anchor::Middle, false, x_title);
+    // Labels beside their points, moved down a line while they would touch an earlier one.
+    let mut placed: Vec<svg::Rect> = Vec::new();
+    for (i, (name, mib, psnr)) in points.iter().enumerate() {
+        let (x, y) = (xs(*mib), ys(*psnr));
+        let color = CATEGORICAL[i % CATEGORICAL.len()];
+        s.circle("point", (x, y), 5.0, color);
+        let label = format!("{name} {psnr:.1} dB");
+        let mut ly = y - 8.0;
+        let mut b = svg::text_box(&label, x + 9.0, ly, 12.0, Anchor::Start, false);
+        while placed.iter().any(|p| p.overlaps(&b)) {
+            ly += 15.0;
+            b = svg::text_box(&label, x + 9.0, ly, 12.0, Anchor::Start, false);
+        }
+        placed.push(b);
+        s.text("point-label", x + 9.0, ly, 12.0, Anchor::Start, false, &label);
+    }
+    if let Some(r) = profiles.iter().find(|p| p.psnr_vs_report.is_some_and(|v| v.is_infinite())) {
+        let mib = r.traffic_immediate.total_bytes as f64 / MIB;
+        let note = format!("{}: the reference, {mib:.1} MiB per frame", r.preset);
+        s.text("note", plot.x0, plot.y1 + 66.0, 12.0, Anchor::Start, false, &note);
+    }
+    s.finish()
+}
+
 /// The `bench --sweep` chart as SVG text: median GPU frame time against light count, log-log,
 /// one line per method (`series`: method, (lights, ms) points), the legend right of the plot.
 pub fn sweep_svg(title: &str, series: &[(String, Vec<(f64, f64)>)]) -> String {
@@ -735,6 +798,20 @@ mod tests {
         assert_eq!(compact_output_tiled[3], "128");
         assert_eq!(compact_output_tiled[16], (1920u64 * 1080 * 4).to_string());
         assert_eq!(field("a,\"b\""), "\"a,\"\"b\"\"\"");
+    }
+
+    #[test]
+    fn tradeoff_chart_places_each_preset_by_bytes_and_psnr() {
+        let ps = profiles();
+        let chart = tradeoff_svg("trade-off", &ps);
+        assert!(svg::layout_problems(&chart).is_empty(), "{:?}", svg::layout_problems(&chart));
+        let texts: Vec<String> = svg::elements(&chart).into_iter().map(|e| e.text).collect();
+        // Every preset but the reference (and the forward row, which has no PSNR) is a point.
+        for p in ps.iter().filter(|p| p.psnr_vs_report.is_some_and(f64::is_finite)) {
+            assert!(texts.iter().any(|t| *t == format!("{} 48.5 dB", p.preset)), "{}: {texts:?}", p.preset);
+        }
+        assert!(texts.iter().any(|t| t.starts_with("report: the reference")), "{texts:?}");
+        assert_eq!(chart.matches("<circle").count(), Preset::ALL.len() - 1);
     }
 
     #[test]
