@@ -439,3 +439,48 @@ fn msaa_sample_counts_are_checked() {
     let o = vkdefer(&["render", "--msaa", "4", "--dump-gbuffer", &dump, "--out", &tmp("msaa-dump.png")], &[]);
     assert_clean_failure(&o, "use --msaa 1");
 }
+
+#[test]
+fn render_with_taa_writes_the_converged_frame() {
+    // `render --aa taa` draws one jitter cycle of the still camera and writes its last frame,
+    // which approaches a supersampled render: a flat white triangle over a dark background at
+    // 320x180 against the same at 1280x720 box-filtered down 4x4 (its edges are all there is
+    // to resolve). TAA must be well above one frame without anti-aliasing.
+    let obj = tmp("aa-triangle.obj");
+    std::fs::write(&obj, "v -1 -0.8 0\nv 1.2 -0.5 0\nv -0.3 0.9 0\nvn 0 0 1\nf 1//1 2//1 3//1\n").unwrap();
+    let scene = tmp("aa-triangle.toml");
+    std::fs::write(
+        &scene,
+        format!(
+            "[camera]\nposition = [0, 0, 3]\ntarget = [0, 0, 0]\n\n[[model]]\npath = {obj:?}\n\n\
+             [[light]]\ntype = \"ambient\"\ncolor = [1, 1, 1]\nintensity = 1\n\n\
+             [settings]\ntonemap = \"none\"\n"
+        ),
+    )
+    .unwrap();
+    let (none, taa, big) = (tmp("aa-none.png"), tmp("aa-taa.png"), tmp("aa-4x.png"));
+    for (out, w, h, aa) in [(&none, "320", "180", "none"), (&taa, "320", "180", "taa"), (&big, "1280", "720", "none")] {
+        let o = vkdefer(&["render", "--scene", &scene, "--out", out, "--width", w, "--height", h, "--aa", aa], &[]);
+        assert_clean_success(&o, out);
+    }
+    let big = image::open(&big).unwrap().to_rgba8();
+    // The 4x4 box filter, in linear light (the images are sRGB-encoded).
+    let lin = |c: u8| vkdefer::render::srgb_to_linear(c as f32 / 255.0);
+    let reference = image::RgbaImage::from_fn(320, 180, |x, y| {
+        let mut sum = [0.0f32; 3];
+        for dy in 0..4 {
+            for dx in 0..4 {
+                let p = big.get_pixel(x * 4 + dx, y * 4 + dy);
+                for c in 0..3 {
+                    sum[c] += lin(p[c]) / 16.0;
+                }
+            }
+        }
+        let e = |v: f32| (vkdefer::render::linear_to_srgb(v) * 255.0).round() as u8;
+        image::Rgba([e(sum[0]), e(sum[1]), e(sum[2]), 255])
+    });
+    let psnr = |p: &str| vkdefer::render::psnr(&image::open(p).unwrap().to_rgba8(), &reference);
+    let (p_none, p_taa) = (psnr(&none), psnr(&taa));
+    println!("against the 4x4-supersampled frame: no AA {p_none:.2} dB, TAA {p_taa:.2} dB");
+    assert!(p_taa > p_none + 3.0, "TAA {p_taa:.2} dB is not well above no AA {p_none:.2} dB");
+}

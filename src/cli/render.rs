@@ -82,6 +82,13 @@ fn render_to_out(args: &RenderArgs) -> Result<()> {
     let result = (|| -> Result<()> {
         let mut renderer = Renderer::new(&device, &settings, scene)?;
         let t1 = std::time::Instant::now();
+        // TAA resolves each frame against the ones before it: a still camera converges over
+        // one jitter cycle, so a headless TAA render draws the cycle and writes its last frame.
+        if settings.aa == Antialias::Taa {
+            for _ in 1..vkdefer::render::JITTER_PHASES {
+                renderer.render(f.size.width, f.size.height)?;
+            }
+        }
         let frame = renderer.render(f.size.width, f.size.height)?;
         exposure = renderer.exposure();
         f.src.print_timings(&loaded, &renderer, t1.elapsed().as_secs_f64() * 1e3, t0.elapsed().as_secs_f64() * 1e3);
