@@ -265,7 +265,7 @@ fn the_sky_shows_the_environment() {
 }
 
 #[test]
-fn metal_rough_spheres_highlights_fall_with_roughness() {
+fn metal_rough_spheres_highlights_fall_with_roughness_and_metals_tint_them() {
     // MetalRoughSpheresNoTextures (staged): spheres of metallic x roughness factors. Lit by
     // one directional light from the camera, no ambient, the specular peak at each sphere's
     // centre is GGX's D(1) = 1 / (pi alpha^2) times F and V: it must fall with roughness
@@ -333,6 +333,37 @@ fn metal_rough_spheres_highlights_fall_with_roughness() {
             None => rows.push((key, vec![(m.roughness, v)])),
         }
     }
+    // A yellow sphere's highlight (base colour 0.60, 0.44, 0.012): a metal reflects with its
+    // base colour (F0 = base: blue / red = 0.012 / 0.60, 2%), a dielectric with the light's
+    // (F0 = 4% grey, the same in every channel, over a yellow diffuse of about 0.55 in red):
+    // at roughness 1/3 to 1/2 the grey peak is 0.15 to 0.8, so blue / red is 0.2 or more.
+    let peak_rgb = |p: Vec3| {
+        let (x, y, _) = common::oracle::project(&cam, p, w, h).expect("in front of the camera");
+        let mut best = [0.0f32; 4];
+        for dy in -3..=3 {
+            for dx in -3..=3 {
+                let (px, py) = ((x as i32 + dx).clamp(0, w as i32 - 1) as u32, (y as i32 + dy).clamp(0, h as i32 - 1) as u32);
+                let v = rgba16f(accum, px, py);
+                if v[0] > best[0] {
+                    best = v;
+                }
+            }
+        }
+        best
+    };
+    let (mut metals, mut dielectrics) = (0, 0);
+    for (p, m) in spheres.iter().filter(|(_, m)| m.albedo.z < 0.1 * m.albedo.x && (0.3..0.55).contains(&m.roughness)) {
+        let v = peak_rgb(*p);
+        let blue = v[2] / v[0];
+        if m.metallic > 0.99 {
+            assert!(blue < 0.05, "a yellow metal's highlight takes its colour: {v:?}");
+            metals += 1;
+        } else if m.metallic < 0.01 {
+            assert!(blue > 0.15, "a yellow dielectric's highlight is the light's white: {v:?}");
+            dielectrics += 1;
+        }
+    }
+    assert!(metals >= 1 && dielectrics >= 1, "{metals} yellow metals and {dielectrics} yellow dielectrics checked");
     let mut checked = 0;
     for (metallic, mut row) in rows {
         row.sort_by(|a, b| a.0.total_cmp(&b.0));
