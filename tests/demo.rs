@@ -291,7 +291,8 @@ fn demo_toggles_every_effect_live() {
     // up, next G-buffer preset, the final view, auto exposure off, exposure down (back to 1),
     // shadows off; with resizes in between. Every rebuild is validation-clean, and the last
     // frame is the headless render of the settings the keys reached.
-    let reached = ["--bulbs", "off", "--tonemap", "reinhard", "--aa", "fxaa", "--gbuffer", "standard", "--shadows", "off"];
+    let reached =
+        ["--bulbs", "off", "--tonemap", "reinhard", "--aa", "fxaa", "--gbuffer", "standard", "--shadows", "off"];
     let (stderr, _) = scripted_demo("keys", 64, &["--key-script", "OBLXTF0-]G1X[H"], &reached);
     for line in [
         "demo: SSAO off",
@@ -327,7 +328,13 @@ fn overlay_survives_resizes_preset_changes_and_hiding() {
     // pass is the headless frame of the settings reached.
     let keys = ["--overlay", "on", "--screenshot-overlay", "off", "--key-script", "G!F!G"];
     let (stderr, _) = scripted_demo("overlay", 48, &keys, &["--gbuffer", "wide", "--aa", "fxaa"]);
-    for line in ["demo: G-buffer preset standard", "demo: G-buffer preset wide", "demo: overlay hidden", "demo: overlay shown", "demo: overlay panel"] {
+    for line in [
+        "demo: G-buffer preset standard",
+        "demo: G-buffer preset wide",
+        "demo: overlay hidden",
+        "demo: overlay shown",
+        "demo: overlay panel",
+    ] {
         assert!(stderr.contains(line), "no {line:?} in: {stderr}");
     }
 }

@@ -111,7 +111,10 @@ fn wide_and_report_store_positions_and_normals() {
             let wn = rgba16f(wide.capture("gbuffer.normal_roughness").unwrap(), x, y);
             let decoded = oct_decode([wn[0], wn[1]]);
             assert!(decoded.angle_between(n) < 0.002, "wide normal {wn:?} vs {n}");
-            assert!((wn[2] - 0.7).abs() < 1e-3 && wn[3] == 1.0 && wp[3] == 1.0, "wide roughness, specular, occlusion {wn:?}");
+            assert!(
+                (wn[2] - 0.7).abs() < 1e-3 && wn[3] == 1.0 && wp[3] == 1.0,
+                "wide roughness, specular, occlusion {wn:?}"
+            );
 
             let rp = rgba32f(report.capture("gbuffer.position").unwrap(), x, y);
             assert!(

@@ -16,7 +16,12 @@ use vkdefer::scene::{Camera, Material, MeshData, Scene};
 /// uniform environment of radiance 1: flat ambient, or an environment map when `map`.
 fn furnace(metallic: f32, map: bool) -> Scene {
     let mut s = Scene {
-        camera: Camera { position: Vec3::new(0.0, 0.0, 6.0), target: Vec3::ZERO, fov_y_deg: 40.0, ..Default::default() },
+        camera: Camera {
+            position: Vec3::new(0.0, 0.0, 6.0),
+            target: Vec3::ZERO,
+            fov_y_deg: 40.0,
+            ..Default::default()
+        },
         ambient: if map { Vec3::ZERO } else { Vec3::ONE },
         background: Vec3::ZERO,
         environment: map.then(|| Arc::new(Equirect::uniform(Vec3::ONE))),
@@ -142,7 +147,8 @@ fn prefiltered_environment_matches_brute_force_integration() {
     let (w, h) = (128u32, 64u32);
     let texels = (0..w * h)
         .map(|i| {
-            let d = uv_to_direction(glam::Vec2::new(((i % w) as f32 + 0.5) / w as f32, ((i / w) as f32 + 0.5) / h as f32));
+            let d =
+                uv_to_direction(glam::Vec2::new(((i % w) as f32 + 0.5) / w as f32, ((i / w) as f32 + 0.5) / h as f32));
             let sky = (d.y.max(0.0) * 4.0).min(1.0) * 3.0 + 0.1;
             Vec3::new(sky * (1.0 + 0.5 * d.x), sky, sky * (1.0 + 0.5 * d.z))
         })
@@ -175,7 +181,11 @@ fn prefiltered_environment_matches_brute_force_integration() {
             let err = ((got - want) / want).abs().max_element();
             // Mip-filtered samples trade noise for bias: the lobe's rare tail samples read
             // blurred levels, which on this 30:1 sky over ground mix sky across the horizon.
-            assert!(err < 0.10, "n {n} roughness {roughness}: prefiltered {got}, integral {want} ({:.1}%)", err * 100.0);
+            assert!(
+                err < 0.10,
+                "n {n} roughness {roughness}: prefiltered {got}, integral {want} ({:.1}%)",
+                err * 100.0
+            );
         }
     }
 }
@@ -184,7 +194,12 @@ fn prefiltered_environment_matches_brute_force_integration() {
 /// grey box; no lights, no ambient.
 fn emissive_scene(emissive: Vec3) -> Scene {
     let mut s = Scene {
-        camera: Camera { position: Vec3::new(0.0, 0.0, 4.0), target: Vec3::ZERO, fov_y_deg: 50.0, ..Default::default() },
+        camera: Camera {
+            position: Vec3::new(0.0, 0.0, 4.0),
+            target: Vec3::ZERO,
+            fov_y_deg: 50.0,
+            ..Default::default()
+        },
         ambient: Vec3::ZERO,
         background: Vec3::ZERO,
         ..Default::default()
@@ -194,7 +209,11 @@ fn emissive_scene(emissive: Vec3) -> Scene {
     s.add_object(plane, m, Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2));
     let cube = s.add_mesh(MeshData::cube());
     let grey = Material { albedo: Vec3::splat(0.5), ..Default::default() };
-    s.add_object(cube, grey, Mat4::from_translation(Vec3::new(1.5, 0.0, 1.0)) * Mat4::from_scale(Vec3::new(3.0, 6.0, 1.0)));
+    s.add_object(
+        cube,
+        grey,
+        Mat4::from_translation(Vec3::new(1.5, 0.0, 1.0)) * Mat4::from_scale(Vec3::new(3.0, 6.0, 1.0)),
+    );
     s
 }
 
@@ -208,8 +227,10 @@ fn emission_reaches_the_accumulation_where_the_surface_is_seen() {
     let e = Vec3::new(0.5, 0.25, 0.125);
     let scene = emissive_scene(e);
     let (w, h) = (64, 48);
-    let mut configs: Vec<Settings> =
-        vkdefer::render::Preset::ALL.iter().map(|&p| Settings { gbuffer: p, capture: true, ..Default::default() }).collect();
+    let mut configs: Vec<Settings> = vkdefer::render::Preset::ALL
+        .iter()
+        .map(|&p| Settings { gbuffer: p, capture: true, ..Default::default() })
+        .collect();
     configs.push(Settings { renderer: RendererKind::Forward, capture: true, ..Default::default() });
     for mut settings in configs {
         settings.ssao.enabled = false;
@@ -342,7 +363,8 @@ fn metal_rough_spheres_highlights_fall_with_roughness_and_metals_tint_them() {
         let mut best = [0.0f32; 4];
         for dy in -3..=3 {
             for dx in -3..=3 {
-                let (px, py) = ((x as i32 + dx).clamp(0, w as i32 - 1) as u32, (y as i32 + dy).clamp(0, h as i32 - 1) as u32);
+                let (px, py) =
+                    ((x as i32 + dx).clamp(0, w as i32 - 1) as u32, (y as i32 + dy).clamp(0, h as i32 - 1) as u32);
                 let v = rgba16f(accum, px, py);
                 if v[0] > best[0] {
                     best = v;
@@ -390,7 +412,13 @@ fn grazing_light_matches_the_brdf_where_fresnel_dominates() {
     // mirror direction: at the centre h = n and v.h = n.v = sin(7 degrees), where Schlick's
     // (1 - v.h)^5 lifts F from 4% to about 45%. Each pixel's HDR value against the BRDF
     // written from the specification (oracle::pbr), deferred (report) and forward.
-    let camera = Camera { position: Vec3::new(0.0, 1.0, 8.0), target: Vec3::ZERO, fov_y_deg: 30.0, near: 0.1, ..Default::default() };
+    let camera = Camera {
+        position: Vec3::new(0.0, 1.0, 8.0),
+        target: Vec3::ZERO,
+        fov_y_deg: 30.0,
+        near: 0.1,
+        ..Default::default()
+    };
     let v0 = (camera.position - camera.target).normalize();
     let l = Vec3::new(-v0.x, v0.y, -v0.z); // v reflected about +Y
     let mut scene = Scene { camera, ambient: Vec3::ZERO, background: Vec3::ZERO, ..Default::default() };
@@ -414,7 +442,8 @@ fn grazing_light_matches_the_brdf_where_fresnel_dominates() {
             let (o, d) = common::oracle::ray(&scene.camera, x as f32, y as f32, w, h);
             let p = o + d * (-o.y / d.y);
             let v = (scene.camera.position - p).normalize();
-            let want = common::oracle::pbr(Vec3::Y, l, v, m.albedo, m.metallic, m.roughness, m.specular, Vec3::splat(2.0));
+            let want =
+                common::oracle::pbr(Vec3::Y, l, v, m.albedo, m.metallic, m.roughness, m.specular, Vec3::splat(2.0));
             let got = rgba16f(accum, x, y);
             for c in 0..3 {
                 assert!(

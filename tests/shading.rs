@@ -242,8 +242,8 @@ fn quad_rectangles_light_what_forward_lights() {
         let (q, f) = (gpu.render(&quad, &s, W, H), gpu.render(&forward, &s, W, H));
         let d = diff(&q.image, &f.image, |_, _| true);
         // 3/255 under Blinn-Phong; GGX's steeper highlights on 8-bit base colour and 10-bit
-    // normals (compact) reach one level more.
-    if d.psnr < 45.0 || d.max > 4 {
+        // normals (compact) reach one level more.
+        if d.psnr < 45.0 || d.max > 4 {
             let dir = save_diff(&format!("quad-{label}"), &q.image, &f.image);
             panic!(
                 "quad {label}: PSNR {:.1} dB, max {}/255 against forward (images in {})",

@@ -86,12 +86,7 @@ fn sphere_among_lights(opacity: f32) -> Scene {
         ..Default::default()
     };
     let sphere = s.add_mesh(MeshData::sphere(48, 24));
-    let m = Material {
-        albedo: Vec3::new(0.8, 0.7, 0.6),
-        roughness: 0.4,
-        opacity,
-        ..Default::default()
-    };
+    let m = Material { albedo: Vec3::new(0.8, 0.7, 0.6), roughness: 0.4, opacity, ..Default::default() };
     s.add_object(sphere, m, Mat4::IDENTITY);
     // Lights on a grid 10 x 10 at y = 0.5: range 1.5, so only those near the sphere reach it.
     for i in 0..100 {

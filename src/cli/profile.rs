@@ -170,7 +170,10 @@ pub fn run(
     let svg = out_dir.join("profile.svg");
     profile::svg_chart(&results, &svg).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", svg.display()))?;
     if results.iter().filter(|p| p.psnr_vs_report.is_some_and(f64::is_finite)).count() > 0 {
-        write("profile-tradeoff.svg", profile::tradeoff_svg("G-buffer presets: bytes per frame against image quality", &results))?;
+        write(
+            "profile-tradeoff.svg",
+            profile::tradeoff_svg("G-buffer presets: bytes per frame against image quality", &results),
+        )?;
     }
     Ok(results)
 }
@@ -296,6 +299,9 @@ pub(crate) fn profile(args: &ProfileArgs) -> Result<()> {
     let results = run(&device, &base, &scene, &presets, &cfg, &args.out_dir)?;
     check_validation(&device)?;
     print!("{}", vkdefer::profile::table(&results));
-    eprintln!("profile: wrote profile.csv, profile.json, profile.svg and profile-tradeoff.svg in {}", args.out_dir.display());
+    eprintln!(
+        "profile: wrote profile.csv, profile.json, profile.svg and profile-tradeoff.svg in {}",
+        args.out_dir.display()
+    );
     Ok(())
 }

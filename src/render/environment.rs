@@ -166,7 +166,8 @@ pub fn irradiance_sh(env: &Equirect) -> [Vec3; 9] {
 
 /// Constants of the real SH basis in `irradiance_sh`'s order (ibl.glsl multiplies the
 /// polynomials only).
-const SH_CONSTANTS: [f32; 9] = [0.282095, 0.488603, 0.488603, 0.488603, 1.092548, 1.092548, 0.315392, 1.092548, 0.546274];
+const SH_CONSTANTS: [f32; 9] =
+    [0.282095, 0.488603, 0.488603, 0.488603, 1.092548, 1.092548, 0.315392, 1.092548, 0.546274];
 
 fn sh_basis(d: Vec3) -> [f32; 9] {
     let k = SH_CONSTANTS;
@@ -286,8 +287,14 @@ fn content_hash(env: &Equirect) -> u64 {
             h = (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3);
         }
     };
-    for v in [CACHE_VERSION, env.width as u64, env.height as u64, CUBE_SIZE as u64, CUBE_MIPS as u64, PREFILTER_SAMPLES as u64]
-    {
+    for v in [
+        CACHE_VERSION,
+        env.width as u64,
+        env.height as u64,
+        CUBE_SIZE as u64,
+        CUBE_MIPS as u64,
+        PREFILTER_SAMPLES as u64,
+    ] {
         eat(&v.to_le_bytes());
     }
     for t in &env.texels {
@@ -412,7 +419,8 @@ impl Environment {
         {
             use vk::{AccessFlags as A, ImageLayout as L, PipelineStageFlags as S};
             let enc = ctx.begin()?;
-            let to = |img: &Image, from, to, access: (A, A)| image_barrier(img.raw, img.full_range(), (from, to), access);
+            let to =
+                |img: &Image, from, to, access: (A, A)| image_barrier(img.raw, img.full_range(), (from, to), access);
             enc.barrier(
                 S::TOP_OF_PIPE,
                 S::TRANSFER,

@@ -177,10 +177,9 @@ impl FrameBinding {
                 vk::DescriptorType::UNIFORM_TEXEL_BUFFER
             }
             FrameBinding::Meter => vk::DescriptorType::STORAGE_BUFFER,
-            FrameBinding::ShadowAtlas
-            | FrameBinding::Cookies
-            | FrameBinding::BrdfLut
-            | FrameBinding::Environment => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            FrameBinding::ShadowAtlas | FrameBinding::Cookies | FrameBinding::BrdfLut | FrameBinding::Environment => {
+                vk::DescriptorType::COMBINED_IMAGE_SAMPLER
+            }
         }
     }
 

@@ -31,8 +31,8 @@ pub use crate::settings::{
 };
 pub use crate::vk::{Error, OutOfMemory};
 pub use config::ShaderConfig;
-pub use passes::taa::JITTER_PHASES;
 pub use lights::FrameScene;
+pub use passes::taa::JITTER_PHASES;
 pub use plan::{Plan, PlanSettings};
 pub use readback::{psnr, Capture, RenderedFrame};
 pub use renderer::{Output, Renderer};

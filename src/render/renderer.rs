@@ -143,7 +143,10 @@ impl Renderer {
             taa: settings.aa == super::Antialias::Taa,
             upscale: settings.render_scale < 1.0 && settings.aa != super::Antialias::Taa,
             forward_subpass: settings.bulbs
-                || scene.objects.iter().any(|o| Scene::is_translucent(&o.material) || o.material.emissive != glam::Vec3::ZERO),
+                || scene
+                    .objects
+                    .iter()
+                    .any(|o| Scene::is_translucent(&o.material) || o.material.emissive != glam::Vec3::ZERO),
             ssao: settings.ssao.enabled,
             bloom_levels: if settings.bloom.enabled { settings.bloom.levels.clamp(1, 8) } else { 0 },
             output_format,

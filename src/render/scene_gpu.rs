@@ -181,10 +181,10 @@ impl SceneGpu {
                     blend_alpha,
                     unlit,
                 ]
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, t)| t.is_some())
-                    .fold(0u32, |bits, (i, _)| bits | (1 << i));
+                .iter()
+                .enumerate()
+                .filter(|(_, t)| t.is_some())
+                .fold(0u32, |bits, (i, _)| bits | (1 << i));
                 let (lo, hi) = scene.meshes[o.mesh].bounds();
                 // The Frobenius norm of the linear part bounds how far it stretches.
                 let l = glam::Mat3::from_mat4(o.transform);

@@ -102,4 +102,3 @@ pub fn uv_to_direction(uv: Vec2) -> Vec3 {
     let theta = uv.y * PI;
     Vec3::new(theta.sin() * phi.sin(), theta.cos(), -theta.sin() * phi.cos())
 }
-

@@ -49,7 +49,7 @@ pub struct Material {
     pub emissive: Vec3,
     /// How much of `occlusion_map` applies (glTF occlusion strength).
     pub occlusion_strength: f32,
-/// Opacity `d` (1 opaque). Below 1 the material is translucent.
+    /// Opacity `d` (1 opaque). Below 1 the material is translucent.
     pub opacity: f32,
     /// Alpha-blended whatever `opacity` says (glTF alphaMode BLEND): drawn in the
     /// translucency subpass with opacity × the albedo map's alpha.

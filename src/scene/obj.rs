@@ -929,7 +929,10 @@ fn load_textures(
 /// A roughness (green) and metallic (blue) map from one channel of each file (255 where a
 /// map is absent: its factor applies as it is). The files may differ in size: the result has
 /// the first one's, the other sampled at the nearest texel.
-fn metal_rough(rough: Option<(&TextureData, usize, &Path)>, metal: Option<(&TextureData, usize, &Path)>) -> TextureData {
+fn metal_rough(
+    rough: Option<(&TextureData, usize, &Path)>,
+    metal: Option<(&TextureData, usize, &Path)>,
+) -> TextureData {
     let first = rough.or(metal).map(|r| r.0);
     let (width, height) = first.map_or((1, 1), |t| (t.width, t.height));
     let mut rgba = vec![255u8; (width * height * 4) as usize];

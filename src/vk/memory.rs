@@ -293,16 +293,15 @@ impl Image {
         } else {
             ImageView::new(device, raw, desc.format, aspect, desc.mip_levels.max(1), &view_name)
         };
-        let view =
-            match view {
-                Ok(v) => v,
-                Err(e) => {
-                    // SAFETY: not used yet.
-                    unsafe { device.raw.destroy_image(raw, None) };
-                    free_image_memory(device, memory);
-                    return Err(e);
-                }
-            };
+        let view = match view {
+            Ok(v) => v,
+            Err(e) => {
+                // SAFETY: not used yet.
+                unsafe { device.raw.destroy_image(raw, None) };
+                free_image_memory(device, memory);
+                return Err(e);
+            }
+        };
         Ok(Image {
             device: device.clone(),
             raw,

@@ -59,13 +59,23 @@ impl Semaphore {
 
 impl ImageView {
     /// A cube view of the six layers and `levels` mips of a CUBE_COMPATIBLE colour image.
-    pub fn cube(device: &Arc<Device>, image: vk::Image, format: vk::Format, levels: u32, name: &str) -> Result<ImageView> {
-        let info = vk::ImageViewCreateInfo::default().image(image).view_type(vk::ImageViewType::CUBE).format(format).subresource_range(
-            vk::ImageSubresourceRange::default()
-                .aspect_mask(vk::ImageAspectFlags::COLOR)
-                .level_count(levels)
-                .layer_count(6),
-        );
+    pub fn cube(
+        device: &Arc<Device>,
+        image: vk::Image,
+        format: vk::Format,
+        levels: u32,
+        name: &str,
+    ) -> Result<ImageView> {
+        let info = vk::ImageViewCreateInfo::default()
+            .image(image)
+            .view_type(vk::ImageViewType::CUBE)
+            .format(format)
+            .subresource_range(
+                vk::ImageSubresourceRange::default()
+                    .aspect_mask(vk::ImageAspectFlags::COLOR)
+                    .level_count(levels)
+                    .layer_count(6),
+            );
         // SAFETY: valid image of this device, created with six layers and CUBE_COMPATIBLE.
         let raw = unsafe { device.raw.create_image_view(&info, None) }.ctx(format!("vkCreateImageView {name}"))?;
         Ok(ImageView::from_raw(device, raw, name))

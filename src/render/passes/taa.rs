@@ -113,8 +113,10 @@ impl Pass for Taa {
         let usage = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED;
         let format = ctx.plan.attachments[self.written as usize].format;
         let name = "taa.history.copy";
-        let copy =
-            Image::new(device, &ImageDesc { name, extent, format, usage, mip_levels: 1, samples: 1, lazy: false, cube: false })?;
+        let copy = Image::new(
+            device,
+            &ImageDesc { name, extent, format, usage, mip_levels: 1, samples: 1, lazy: false, cube: false },
+        )?;
         let n = self.samples.len() as u32 + 1;
         let pool = DescriptorPool::new(
             device,
