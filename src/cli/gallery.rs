@@ -86,13 +86,13 @@ pub(crate) fn gallery(args: &GalleryArgs) -> Result<()> {
             }
         };
         image::imageops::overlay(&mut sheet, &picture, x0 as i64, (y0 + label) as i64);
-        match shot.as_ref().map(|p| image::open(p).map(|i| i.to_rgba8())) {
-            Some(Ok(reference)) => {
+        match shot.as_ref().map(|p| (p, image::open(p).map(|i| i.to_rgba8()))) {
+            Some((_, Ok(reference))) => {
                 let fitted = fit(&reference, cell);
                 let (dx, dy) = ((cell - fitted.width()) / 2, (cell - fitted.height()) / 2);
                 image::imageops::overlay(&mut sheet, &fitted, (x0 + cell + dx) as i64, (y0 + label + dy) as i64);
             }
-            Some(Err(e)) => eprintln!("gallery: {}: {e}", shot.as_ref().unwrap().display()),
+            Some((p, Err(e))) => eprintln!("gallery: {}: {e}", p.display()),
             None => draw_text(&mut sheet, x0 + cell + 8, y0 + label + cell / 2, 1, "NO REFERENCE"),
         }
         eprintln!("gallery: {}/{} {name} ({:.1} s)", i + 1, list.len(), t0.elapsed().as_secs_f64());
