@@ -369,7 +369,10 @@ impl Environment {
     /// Precomputes and uploads `env` (None: the flat ambient's table and a black stand-in).
     pub fn new(device: &Arc<Device>, env: Option<&Equirect>) -> gpu::Result<Environment> {
         let start = std::time::Instant::now();
-        let lut = brdf_lut();
+        // The table depends on nothing but the BRDF: made once per process (the demo builds a
+        // renderer for every settings change).
+        static LUT: std::sync::OnceLock<Vec<[f32; 2]>> = std::sync::OnceLock::new();
+        let lut = LUT.get_or_init(brdf_lut);
         let (sh, levels, size) = match env {
             Some(e) => {
                 let (sh, levels) = cached_or(e, || (irradiance_sh(e), prefilter(e)));
