@@ -455,8 +455,14 @@ impl Renderer {
             self.scene.advance_motion(reset);
         }
         let mut shadow = ShadowFrame::default();
-        let mut prep =
-            PrepareCtx { view: &self.view, scene: &self.scene, extent, shadow: &mut shadow, history_reset: reset };
+        let mut prep = PrepareCtx {
+            view: &self.view,
+            scene: &self.scene,
+            extent,
+            render_scale: self.settings.render_scale,
+            shadow: &mut shadow,
+            history_reset: reset,
+        };
         for pass in &mut self.passes {
             pass.prepare(&mut prep);
         }

@@ -80,7 +80,10 @@ pub struct PrepareCtx<'a> {
     /// The camera and the lights of the frame.
     pub view: &'a FrameScene,
     pub scene: &'a SceneGpu,
+    /// The scene's size (the render scale times the output's).
     pub extent: vk::Extent2D,
+    /// The render scale of this frame (`Settings::render_scale`).
+    pub render_scale: f32,
     /// The frame's shadow tiles and matrices (the shadow pass's).
     pub shadow: &'a mut ShadowFrame,
     /// The frame must not use what earlier frames left (TAA's history): a camera cut or a

@@ -89,10 +89,12 @@ impl Shadow {
 }
 
 impl Pass for Shadow {
-    /// The frame's maps: which lights get one, where, with what matrices; then which tiles
-    /// still hold theirs and which casters the others draw.
+    /// The frame's maps: which lights get one, where, with what matrices (smaller with a
+    /// render scale below 1); then which tiles still hold theirs and which casters the others
+    /// draw.
     fn prepare(&mut self, ctx: &mut PrepareCtx) {
-        let mut frame = shadows::frame(&self.atlas, ctx.view, self.bounds, ctx.extent);
+        let atlas = self.atlas.at_render_scale(ctx.render_scale);
+        let mut frame = shadows::frame(&atlas, ctx.view, self.bounds, ctx.extent);
         self.cache.plan(&mut frame, &ctx.scene.opaque, self.keep_maps);
         *ctx.shadow = frame;
     }

@@ -10,6 +10,8 @@ use ash::vk;
 const ATLAS_COLUMNS: u32 = 4;
 /// Cells per side of a block: point and spot maps are whole, power-of-two numbers of cells.
 pub(super) const BLOCK_CELLS: u32 = 16;
+/// The smallest block a lower render scale shrinks the maps to ([`AtlasLayout::at_render_scale`]).
+pub const MIN_LIVE_TILE: u32 = 128;
 /// A spot map at full size, in cells per side: one block.
 pub(super) const SPOT_CELLS: u32 = BLOCK_CELLS;
 /// A cube face at full size: half a block per side.
@@ -19,8 +21,12 @@ pub(super) const FACE_CELLS: u32 = BLOCK_CELLS / 2;
 /// each), then `blocks` shared by the point and spot maps of each frame ([`pack`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct AtlasLayout {
-    /// Texels per side of one block: a cascade, or a spot map at full size (`--shadow-size`).
+    /// Texels per side of one block this frame: a cascade, or a spot map at full size
+    /// (`--shadow-size` at render scale 1; smaller below it: [`AtlasLayout::at_render_scale`]).
     pub tile: u32,
+    /// Texels per side of one block as allocated (`--shadow-size`): blocks lie `stride` apart,
+    /// and a smaller `tile` uses the top-left corner of each.
+    pub stride: u32,
     /// Tiles `0..cascades`: the sun's cascades (0: no directional light casts shadows).
     pub cascades: u32,
     /// Tile indices after the cascades: spot lights.
@@ -59,14 +65,18 @@ impl AtlasLayout {
         // six faces: one and a half), at most one atlas row: beyond that, maps shrink.
         let half_blocks = (0..=spots).map(|s| 2 * s + 3 * points.min(budget - s)).max().unwrap_or(0);
         let blocks = half_blocks.div_ceil(2).min(ATLAS_COLUMNS);
-        (cascades + blocks > 0).then_some(AtlasLayout {
-            tile: settings.size.texels(),
-            cascades,
-            spots,
-            points,
-            budget,
-            blocks,
-        })
+        let tile = settings.size.texels();
+        (cascades + blocks > 0).then_some(AtlasLayout { tile, stride: tile, cascades, spots, points, budget, blocks })
+    }
+
+    /// The layout of a frame rendered at `scale` of the output per side: the maps shrink with
+    /// the pixels, a halving of `tile` per halving of the side (rounded in log2), never below
+    /// [`MIN_LIVE_TILE`] texels; the blocks stay where the allocation put them, so a scale
+    /// change reallocates nothing. Scale 1 is this layout.
+    pub fn at_render_scale(&self, scale: f32) -> AtlasLayout {
+        let halvings = if scale > 0.0 && scale < 1.0 { (1.0 / scale).log2().round() as u32 } else { 0 };
+        let tile = (self.stride >> halvings.min(16)).max(MIN_LIVE_TILE).min(self.stride);
+        AtlasLayout { tile, ..*self }
     }
 
     /// Point and spot lights that may have a map in one frame: the budget.
@@ -92,17 +102,17 @@ impl AtlasLayout {
     pub fn extent(&self) -> vk::Extent2D {
         let n = self.cascades + self.blocks;
         vk::Extent2D {
-            width: (n.min(ATLAS_COLUMNS) * self.tile).max(1),
-            height: (n.div_ceil(ATLAS_COLUMNS) * self.tile).max(1),
+            width: (n.min(ATLAS_COLUMNS) * self.stride).max(1),
+            height: (n.div_ceil(ATLAS_COLUMNS) * self.stride).max(1),
         }
     }
 
-    /// Block `b` (cascades first) in atlas texels.
+    /// Block `b` (cascades first) in atlas texels: this frame's `tile` at the block's corner.
     pub fn block(&self, b: u32) -> vk::Rect2D {
         vk::Rect2D {
             offset: vk::Offset2D {
-                x: ((b % ATLAS_COLUMNS) * self.tile) as i32,
-                y: ((b / ATLAS_COLUMNS) * self.tile) as i32,
+                x: ((b % ATLAS_COLUMNS) * self.stride) as i32,
+                y: ((b / ATLAS_COLUMNS) * self.stride) as i32,
             },
             extent: vk::Extent2D { width: self.tile, height: self.tile },
         }

@@ -313,6 +313,37 @@ mod tests {
         assert_eq!((l.cascades, l.blocks, l.extent().width, l.extent().height), (0, 2, 1024, 512));
     }
 
+    /// A lower render scale shrinks the maps in their blocks (a halving per halving of the
+    /// side, rounded in log2, at least 128 texels) and moves no block: the atlas's size and the
+    /// blocks' corners stay those of the allocation; the cascades and the point and spot maps
+    /// of a frame at that scale lie inside the top-left corner of their blocks.
+    #[test]
+    fn render_scale_shrinks_the_maps_in_their_blocks() {
+        let settings = ShadowSettings { enabled: true, size: ShadowSize::Texels(2048), ..Default::default() };
+        let sun = Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0);
+        let l = AtlasLayout::for_scene(&settings, &[sun, spot_at(Vec3::new(0.0, 3.0, -4.0), 1.0)]).expect("a layout");
+        let tiles: Vec<u32> = [1.0, 0.75, 0.7, 0.5, 0.35, 0.25].iter().map(|&s| l.at_render_scale(s).tile).collect();
+        // log2(1 / s): 0, 0.42, 0.51, 1, 1.51, 2.
+        assert_eq!(tiles, [2048, 2048, 1024, 1024, 512, 512]);
+        let small = AtlasLayout { stride: 256, tile: 256, ..l };
+        assert_eq!(small.at_render_scale(0.25).tile, 128, "never below 128 texels");
+        let q = l.at_render_scale(0.25);
+        assert_eq!(q.extent(), l.extent());
+        assert_eq!(q.block(5).offset, l.block(5).offset);
+        assert_eq!(q.block(5).extent, vk::Extent2D { width: 512, height: 512 });
+        let (scene, _) = sun_down_the_axis(4);
+        let scene = FrameScene { lights: vec![sun, spot_at(Vec3::new(0.0, 3.0, -4.0), 1.0)], ..scene };
+        let f = frame(&q, &scene, (Vec3::splat(-5.0), Vec3::splat(5.0)), vk::Extent2D { width: 320, height: 180 });
+        let indices: Vec<u32> = f.tiles.iter().map(|t| t.index).collect();
+        assert_eq!(indices, [0, 1, 2, 3, 4], "four cascades and the spot map");
+        for t in &f.tiles {
+            let b = (t.rect.offset.x as u32 / 2048, t.rect.offset.y as u32 / 2048);
+            let corner = (b.0 * 2048, b.1 * 2048);
+            let end = (t.rect.offset.x as u32 + t.rect.extent.width, t.rect.offset.y as u32 + t.rect.extent.height);
+            assert!(end.0 <= corner.0 + 512 && end.1 <= corner.1 + 512, "tile {}: {:?}", t.index, t.rect);
+        }
+    }
+
     /// The blocks for the point and spot maps hold the budget's worst mix at full size (a
     /// spot: one block, a point light's six half-block faces: one and a half), at most a
     /// row of four; tiles number the cascades, then spots, then six faces per point light.
@@ -360,7 +391,7 @@ mod tests {
     /// blocks without overlap, inside the blocks, and a mix that does not fit is refused.
     #[test]
     fn packing_fills_blocks_without_overlap() {
-        let layout = AtlasLayout { tile: 512, cascades: 3, spots: 4, points: 4, budget: 8, blocks: 2 };
+        let layout = AtlasLayout { tile: 512, stride: 512, cascades: 3, spots: 4, points: 4, budget: 8, blocks: 2 };
         let cell = 512 / BLOCK_CELLS as i32;
         let sides = [2, 16, 8, 8, 8, 4, 4, 1, 1, 1, 1, 2, 2];
         let area: u32 = sides.iter().map(|s| s * s).sum();
@@ -425,7 +456,7 @@ mod tests {
         let light = Light::directional(Vec3::new(-0.4, -1.0, -0.3), Vec3::ONE, 1.0);
         let mut scene =
             FrameScene { camera: Camera::default(), lights: vec![light], ambient: Vec3::ZERO, background: Vec3::ZERO };
-        let layout = AtlasLayout { tile: 1024, cascades: 4, spots: 0, points: 0, budget: 0, blocks: 0 };
+        let layout = AtlasLayout { tile: 1024, stride: 1024, cascades: 4, spots: 0, points: 0, budget: 0, blocks: 0 };
         let bounds = (Vec3::splat(-10.0), Vec3::splat(10.0));
         let viewport = vk::Extent2D { width: 1600, height: 900 };
         let a = frame(&layout, &scene, bounds, viewport);
@@ -467,7 +498,7 @@ mod tests {
     #[test]
     fn budget_ranks_by_screen_contribution() {
         let camera = Camera { position: Vec3::new(0.0, 2.0, 10.0), target: Vec3::ZERO, ..Default::default() };
-        let layout = AtlasLayout { tile: 256, cascades: 0, spots: 4, points: 0, budget: 1, blocks: 1 };
+        let layout = AtlasLayout { tile: 256, stride: 256, cascades: 0, spots: 4, points: 0, budget: 1, blocks: 1 };
         let near = spot_at(Vec3::new(0.0, 2.0, 2.0), 4.0);
         let far = spot_at(Vec3::new(0.0, 2.0, -30.0), 4.0);
         assert_eq!(select(&layout, &[far, near], &camera, 1.5), [1]);
@@ -529,7 +560,7 @@ mod tests {
         };
         let sun = Light::directional(Vec3::NEG_Y, Vec3::ONE, 1.0);
         let scene = FrameScene { camera, lights: vec![sun], ambient: Vec3::ZERO, background: Vec3::ZERO };
-        let layout = AtlasLayout { tile: 512, cascades, spots: 0, points: 0, budget: 0, blocks: 0 };
+        let layout = AtlasLayout { tile: 512, stride: 512, cascades, spots: 0, points: 0, budget: 0, blocks: 0 };
         (scene, layout)
     }
 
@@ -575,9 +606,10 @@ mod tests {
         let spot = spot_at(Vec3::new(0.0, 2.0, 0.0), 1.0);
         let bounds = (Vec3::splat(-10.0), Vec3::splat(10.0));
         let viewport = vk::Extent2D { width: 160, height: 90 };
-        let no_cascades = AtlasLayout { tile: 512, cascades: 0, spots: 1, points: 0, budget: 1, blocks: 1 };
+        let no_cascades =
+            AtlasLayout { tile: 512, stride: 512, cascades: 0, spots: 1, points: 0, budget: 1, blocks: 1 };
         let dark_sun = Light { shadows: false, ..sun };
-        let two = AtlasLayout { tile: 512, cascades: 2, spots: 0, points: 0, budget: 0, blocks: 0 };
+        let two = AtlasLayout { tile: 512, stride: 512, cascades: 2, spots: 0, points: 0, budget: 0, blocks: 0 };
         for (layout, lights, light_tile) in
             [(no_cascades, vec![sun, spot], vec![-1, 0]), (two, vec![dark_sun], vec![-1])]
         {

@@ -294,7 +294,15 @@ mod tests {
             point(Vec3::new(0.0, 0.0, 5.0), 1.0),                 // 6: behind: scores 0
             Light { intensity: 0.0, ..point(on_axis(5.0), 1.0) }, // 7: black: scores 0
         ];
-        let layout = |spots, points, budget| AtlasLayout { tile: 256, cascades: 0, spots, points, budget, blocks: 4 };
+        let layout = |spots, points, budget| AtlasLayout {
+            tile: 256,
+            stride: 256,
+            cascades: 0,
+            spots,
+            points,
+            budget,
+            blocks: 4,
+        };
         // Room for everything: the four that score, best first; 0 before 4 (scene order).
         assert_eq!(select(&layout(4, 4, 8), &lights, &cam, 1.5), [2, 0, 4, 1]);
         // The budget stops it after two.
@@ -314,7 +322,7 @@ mod tests {
     fn sized_maps_keep_the_screen_sizes_when_they_fit() {
         let cam = camera();
         // Tile 256: a cell is 16 texels; a spot map is 16 cells (256 texels), a face 8 (128).
-        let layout = AtlasLayout { tile: 256, cascades: 1, spots: 2, points: 2, budget: 2, blocks: 2 };
+        let layout = AtlasLayout { tile: 256, stride: 256, cascades: 1, spots: 2, points: 2, budget: 2, blocks: 2 };
         // At distance 5 with range 3: r/d = 0.6, a disc of 0.6/0.8/tan 30° = 1.299 screen
         // heights; 90 rows: a spot map spans 116.9 texels, a face 58.5. Spot: 128 >= 116.9
         // but 64 < 116.9: one halving (8 cells); face: 64 >= 58.5, 32 < 58.5: one (4 cells).
@@ -367,7 +375,7 @@ mod tests {
     #[test]
     fn sized_maps_halve_the_least_important_first_then_drop() {
         let cam = camera();
-        let layout = AtlasLayout { tile: 256, cascades: 0, spots: 2, points: 2, budget: 2, blocks: 1 };
+        let layout = AtlasLayout { tile: 256, stride: 256, cascades: 0, spots: 2, points: 2, budget: 2, blocks: 1 };
         // Range 3 at 5: 1.299 screen heights, 1000 rows: 1299 texels, full size for both.
         let c = Vec3::new(0.0, 0.0, -5.0);
         let lights = [spot(c, 3.0), spot(c, 3.0)];
