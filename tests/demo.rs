@@ -124,6 +124,9 @@ fn demo_survives_resizes_and_matches_headless_renders() {
             "320",
             "--height",
             "200",
+            // At full size: the frames are compared with headless renders.
+            "--target-fps",
+            "off",
             "--frames",
             "40",
             "--resize-script",
@@ -216,6 +219,8 @@ fn scripted_demo(name: &str, frames: u32, extra: &[&str], same: &[&str]) -> (Str
         "320",
         "--height",
         "200",
+        "--target-fps",
+        "off",
         "--frames",
         &frames,
         "--resize-script",
@@ -345,7 +350,20 @@ fn overlay_demo(dir: &Path, name: &str, frames: u32, extra: &[&str]) -> (String,
     let display = Display::open();
     let shot = dir.join(format!("{name}.png"));
     let frames = frames.to_string();
-    let base = ["demo", "--width", "640", "--height", "720", "--frames", &frames, "--paused", "--lights", "16"];
+    let base = [
+        "demo",
+        "--width",
+        "640",
+        "--height",
+        "720",
+        "--target-fps",
+        "off",
+        "--frames",
+        &frames,
+        "--paused",
+        "--lights",
+        "16",
+    ];
     let out = vkdefer(&[&base[..], &["--screenshot", shot.to_str().unwrap()], extra].concat(), Some(&display.name));
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success() && !stderr.contains("validation"), "demo failed: {stderr}");
@@ -474,4 +492,33 @@ fn demo_loads_a_dropped_model() {
     assert!(stderr.contains(&format!("demo: loaded {duck}")), "{stderr}");
     let (stderr, _) = scripted_demo("drop-bad", 40, &["--drop-script", "/nonexistent/model.gltf@8"], &[]);
     assert!(stderr.contains("demo: cannot load the dropped file: /nonexistent/model.gltf:"), "{stderr}");
+}
+
+/// `--target-fps`: by default on a CPU device (lavapipe) the demo holds 12 fps by the render
+/// scale, starting at half the size; a target no frame can meet drives the scale to its lower
+/// limit (0.25) and one every frame meets to full size, each by the exit line; `off` keeps
+/// the scale at 1 and names no target.
+#[test]
+fn dynamic_resolution_is_the_cpu_default_and_follows_its_target() {
+    let display = Display::open();
+    let run = |extra: &[&str]| {
+        let base = ["demo", "--width", "320", "--height", "200", "--frames", "40", "--paused"];
+        let out = vkdefer(&[&base[..], extra].concat(), Some(&display.name));
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(out.status.success() && !stderr.contains("validation"), "demo {extra:?} failed: {stderr}");
+        stderr
+    };
+    let default = run(&[]);
+    assert!(
+        default.contains("demo: dynamic resolution towards 12 fps (--target-fps), from render scale 0.5"),
+        "{default}"
+    );
+    assert!(default.contains("(target 83.3 ms, last measured frame "), "{default}");
+    // 1000 fps: no lavapipe frame takes 1 ms; 0.5 fps: every one is faster than 2 s.
+    let fast = run(&["--target-fps", "1000"]);
+    assert!(fast.contains("demo: render scale 0.25 (target 1.0 ms"), "{fast}");
+    let slow = run(&["--target-fps", "0.5"]);
+    assert!(slow.contains("demo: render scale 1.00 (target 2000.0 ms"), "{slow}");
+    let off = run(&["--target-fps", "off"]);
+    assert!(!off.contains("dynamic resolution") && off.contains("demo: render scale 1.00\n"), "{off}");
 }

@@ -217,31 +217,34 @@ fn a_moving_object_leaves_no_trail() {
     let (square, at) = facing(1.0, Vec3::new(-2.0, 0.0, 0.0));
     let square = s.add_mesh(square);
     s.add_object(square, white(), at);
-    let mut r =
-        Renderer::new(&gpu.device, &Settings { aa: Antialias::Taa, tonemap: Tonemap::None, ..Default::default() }, &s)
-            .expect("renderer");
-    // Eight still frames build a history of the square at x = -2 (NDC -0.4 ± 0.1: columns
-    // 16..=22 of 64), then it moves by 0.1 per frame (0.02 NDC, 0.64 px) for 24 frames, to
-    // x = 0.4 (NDC 0.08 ± 0.1: columns 31..=37 at the end).
-    for _ in 0..8 {
-        r.render(SIZE, SIZE).expect("frame");
+    // Natively and upsampling from half the size.
+    for scale in [1.0, 0.5] {
+        let settings =
+            Settings { aa: Antialias::Taa, tonemap: Tonemap::None, render_scale: scale, ..Default::default() };
+        let mut r = Renderer::new(&gpu.device, &settings, &s).expect("renderer");
+        // Eight still frames build a history of the square at x = -2 (NDC -0.4 ± 0.1: columns
+        // 16..=22 of 64), then it moves by 0.1 per frame (0.02 NDC, 0.64 px) for 24 frames, to
+        // x = 0.4 (NDC 0.08 ± 0.1: columns 31..=37 at the end).
+        for _ in 0..8 {
+            r.render(SIZE, SIZE).expect("frame");
+        }
+        let mut last = None;
+        for i in 1..=24 {
+            let x = -2.0 + 0.1 * i as f32;
+            r.set_object_transform(0, facing(1.0, Vec3::new(x, 0.0, 0.0)).1);
+            last = Some(r.render(SIZE, SIZE).expect("frame").image);
+        }
+        drop(r);
+        let img = last.unwrap();
+        let _ = img.save(common::out_dir().join(format!("taa_trail_{scale}.png")));
+        // Where it stood, and where it passed 10 or more frames ago (column 24 spans NDC -0.25
+        // to -0.22; the square last covered it at x = -0.6, frame 14 of 24): columns 0..=24 are
+        // background again, every row.
+        let worst = (0..SIZE).flat_map(|y| (0..=24).map(move |x| (x, y))).map(|(x, y)| img.get_pixel(x, y)[0]).max();
+        assert!(worst.unwrap() <= 8, "scale {scale}: a trail: {worst:?} of 255 behind the square");
+        // And the square itself is there, white.
+        assert!(img.get_pixel(34, 32)[0] > 240, "scale {scale}: the square at its end: {:?}", img.get_pixel(34, 32));
     }
-    let mut last = None;
-    for i in 1..=24 {
-        let x = -2.0 + 0.1 * i as f32;
-        r.set_object_transform(0, facing(1.0, Vec3::new(x, 0.0, 0.0)).1);
-        last = Some(r.render(SIZE, SIZE).expect("frame").image);
-    }
-    drop(r);
-    let img = last.unwrap();
-    let _ = img.save(common::out_dir().join("taa_trail.png"));
-    // Where it stood, and where it passed 10 or more frames ago (column 24 spans NDC -0.25 to
-    // -0.22; the square last covered it at x = -0.6, frame 14 of 24): columns 0..=24 are
-    // background again, every row.
-    let worst = (0..SIZE).flat_map(|y| (0..=24).map(move |x| (x, y))).map(|(x, y)| img.get_pixel(x, y)[0]).max();
-    assert!(worst.unwrap() <= 8, "a trail: {worst:?} of 255 behind the square");
-    // And the square itself is there, white.
-    assert!(img.get_pixel(34, 32)[0] > 240, "the square at its end: {:?}", img.get_pixel(34, 32));
     gpu.finish();
 }
 
@@ -324,13 +327,16 @@ fn half_the_render_size_with_taa_stays_close_to_native() {
     };
     let taa = Settings { aa: Antialias::Taa, ..base.clone() };
     let native = converged(&taa, 32);
-    let half = converged(&Settings { render_scale: 0.5, ..taa.clone() }, 32);
+    // One jitter cycle at each scale: 64 frames at 0.5, 256 at 0.25 (16 / scale²).
+    let half = converged(&Settings { render_scale: 0.5, ..taa.clone() }, 64);
+    let quarter = converged(&Settings { render_scale: 0.25, ..taa.clone() }, 256);
     let upscaled = converged(&Settings { render_scale: 0.5, ..base.clone() }, 1);
     let plain = converged(&base, 1);
-    let (p_half, p_up) = (psnr(&half, &native), psnr(&upscaled, &native));
+    let (p_half, p_quarter, p_up) = (psnr(&half, &native), psnr(&quarter, &native), psnr(&upscaled, &native));
     println!(
-        "scale 0.5 ({}x{} of {w}x{h}): TAA after 32 frames {p_half:.2} dB against native TAA ({:.2} dB against 8x8 \
-         supersampled; native TAA {:.2} dB, no AA {:.2} dB); bilinear upscale {p_up:.2} dB",
+        "scale 0.5 ({}x{} of {w}x{h}): TAA after 64 frames {p_half:.2} dB against native TAA ({:.2} dB against 8x8 \
+         supersampled; native TAA {:.2} dB, no AA {:.2} dB); bilinear upscale {p_up:.2} dB; scale 0.25 after 256 \
+         frames {p_quarter:.2} dB",
         w / 2,
         h / 2,
         psnr(&half, &reference),
@@ -338,9 +344,11 @@ fn half_the_render_size_with_taa_stays_close_to_native() {
         psnr(&plain, &reference)
     );
     let _ = half.save(common::out_dir().join("taa_half.png"));
-    // Measured: 25.75 dB against native, the upscale 21.96 dB (docs/taa.md).
-    assert!(p_half > p_up + 2.5, "TAA at half size {p_half:.2} dB is not 2.5 dB above the upscale {p_up:.2} dB");
-    assert!(p_half > 24.5, "TAA at half size: {p_half:.2} dB against native");
+    // Measured: 31.21 dB against native at 0.5, 26.19 at 0.25, the upscale 21.96 dB
+    // (docs/taa.md).
+    assert!(p_half > p_up + 8.0, "TAA at half size {p_half:.2} dB is not 8 dB above the upscale {p_up:.2} dB");
+    assert!(p_half > 30.5, "TAA at half size: {p_half:.2} dB against native");
+    assert!(p_quarter > 25.5 && p_quarter < p_half, "TAA at a quarter: {p_quarter:.2} dB against native");
 
     // A scale change allocates nothing: no image is created between the frames.
     let mut r = Renderer::new(&gpu.device, &taa, &s).expect("renderer");

@@ -10,8 +10,10 @@
 // 4. clip it towards the neighbourhood mean into the variance box (ghosting bound);
 // 5. drop it where it is disoccluded: its stored depth is outside this neighbourhood's depth
 //    range, or it lies off the screen;
-// 6. blend with weight 1 / frames of history (up to MAX_FRAMES), luminance-weighted.
-// The history (colour, frames) and its depth are written beside the output and copied to
+// 6. blend as a running weighted mean: the history counts by the samples it holds (up to
+//    MAX_WEIGHT), this frame by its own (one natively; upsampling, the Gaussian weights of
+//    the neighbourhood's samples around this output pixel), luminance-weighted.
+// The history (colour, weight) and its depth are written beside the output and copied to
 // the images this pass samples after the frame (`render::passes::taa`).
 #include "frame.glsl"
 layout(set = 1, binding = 0) uniform sampler2D ldr;
@@ -25,12 +27,17 @@ layout(push_constant) uniform Taa {
     uint view;  // 1: show the motion instead (debug view `motion`)
 } taa;
 layout(location = 0) out vec4 out_color;
-// rgb: colour; a: frames of history (whole) + depth * HISTORY_DEPTH_SCALE.
+// rgb: colour; a: the history's weight and depth (pack_history).
 layout(location = 1) out vec4 history_out;
 
-const float MAX_FRAMES = 16.0;
-// Mirrors `render::plan::HISTORY_DEPTH_SCALE`: the depth stays below the next whole frame.
+// History weight (in whole current samples) at most: a still image converges over 16.
+const float MAX_WEIGHT = 16.0;
+// The alpha of the history is floor(weight * WEIGHT_STEPS) + 0.99 * depth code (below 1):
+// the weight to 1/64 of a sample, the depth as log2 over 24 octaves in the fraction (0.2%
+// relative, as good near as far). Mirrors `render::plan::HISTORY_*`.
+const float WEIGHT_STEPS = 64.0;
 const float HISTORY_DEPTH_SCALE = 0.99;
+const float DEPTH_OCTAVES = 24.0;
 // Half-width of the variance box in standard deviations.
 const float GAMMA = 1.25;
 const float UPSAMPLE_GAMMA = 2.5;
@@ -38,6 +45,22 @@ const float UPSAMPLE_GAMMA = 2.5;
 const float DEPTH_TOLERANCE = 0.1;
 // Strength of the luminance weights.
 const float LUMA_WEIGHT = 0.25;
+// Upsampling: a sample counts towards an output pixel by a Gaussian of its distance from
+// the pixel's centre, in output pixels: exp(-UPSAMPLE_K d^2), sigma 0.3 px (0.4: 1.6 dB
+// less at scale 0.5; a box of the pixel: 0.5 dB more at 0.5, 1 dB less at 0.25).
+const float UPSAMPLE_K = 1.0 / (2.0 * 0.3 * 0.3);
+
+float encode_depth(float depth) {
+    return clamp(1.0 + log2(max(depth, 1e-30)) / DEPTH_OCTAVES, 0.0, 1.0);
+}
+
+float decode_depth(float code) {
+    return code <= 0.0 ? 0.0 : exp2((code - 1.0) * DEPTH_OCTAVES);
+}
+
+float pack_history(float weight, float depth) {
+    return floor(weight * WEIGHT_STEPS + 0.5) + HISTORY_DEPTH_SCALE * encode_depth(depth);
+}
 
 vec3 to_ycocg(vec3 c) {
     return vec3(0.25 * c.r + 0.5 * c.g + 0.25 * c.b, 0.5 * c.r - 0.5 * c.b, -0.25 * c.r + 0.5 * c.g - 0.25 * c.b);
@@ -87,16 +110,22 @@ const ivec2 PLUS[5] = ivec2[5](ivec2(0, 0), ivec2(-1, 0), ivec2(1, 0), ivec2(0, 
 
 void main() {
     // With a render scale below 1 the scene filled the top-left `render` texels of the
-    // images; this pixel's current sample is the scene texel it falls in.
+    // images; this pixel lies in scene texel p.
     vec2 size = 1.0 / taa.texel;
     vec2 render = frame.viewport.xy;
+    bool upsampling = render.x < size.x;
     vec2 uv = gl_FragCoord.xy * taa.texel;
     ivec2 last = ivec2(render) - 1;
     ivec2 p = clamp(ivec2(uv * render), ivec2(0), last);
     ivec2 out_last = ivec2(size) - 1;
+    // Where this frame's samples lie: a scene texel's centre minus the jitter (the projection
+    // moved the image by it), in scene texels.
+    vec2 jitter_px = frame.jitter.xy * render * 0.5;
     vec3 m1 = vec3(0.0);
     vec3 m2 = vec3(0.0);
     vec3 current = vec3(0.0);
+    vec3 gathered = vec3(0.0);
+    float gathered_w = 0.0;
     float depth = 0.0;
     float nearest = -1.0;
     ivec2 nearest_at = p;
@@ -119,22 +148,33 @@ void main() {
         }
         lo_depth = min(lo_depth, d);
         hi_depth = max(hi_depth, d);
+        // Upsampling: each sample weighted by its distance from this pixel's centre.
+        vec2 off = ((vec2(q) + 0.5 - jitter_px) / render - uv) * size;
+        float w = exp(-UPSAMPLE_K * dot(off, off));
+        gathered += c * w;
+        gathered_w += w;
     }
     vec2 motion = texelFetch(motion_tex, nearest_at, 0).xy;
     if (taa.view == 1u) {
         out_color = vec4(clamp(0.5 + motion * 10.0, 0.0, 1.0), 0.5, 1.0);
-        history_out = vec4(current, 1.0 + depth * HISTORY_DEPTH_SCALE);
+        history_out = vec4(current, pack_history(1.0, depth));
         return;
     }
+    // This frame's estimate of the pixel and how many samples' worth it is: natively the
+    // pixel's own sample (it always lies inside the pixel), one sample; upsampling, the
+    // weighted mean of the neighbourhood's samples, worth their summed weight.
+    vec3 cur = upsampling ? gathered / max(gathered_w, 1e-30) : to_ycocg(current);
+    float cur_w = upsampling ? gathered_w : 1.0;
     vec2 prev_uv = uv - motion;
-    float frames = 1.0;
-    vec3 result = current;
+    float weight = cur_w;
+    vec3 result = cur;
     bool on_screen = all(greaterThanEqual(prev_uv, vec2(0.0))) && all(lessThanEqual(prev_uv, vec2(1.0)));
     if (taa.valid != 0u && on_screen) {
         ivec2 prev_p = clamp(ivec2(prev_uv * size), ivec2(0), out_last);
         vec4 h = texelFetch(history, prev_p, 0);
-        float h_frames = floor(h.a);
-        float h_depth = (h.a - h_frames) / HISTORY_DEPTH_SCALE;
+        float h_steps = floor(h.a);
+        float h_weight = h_steps / WEIGHT_STEPS;
+        float h_depth = decode_depth((h.a - h_steps) / HISTORY_DEPTH_SCALE);
         bool disoccluded = h_depth < lo_depth * (1.0 - DEPTH_TOLERANCE) - 1e-7
                         || h_depth > hi_depth * (1.0 + DEPTH_TOLERANCE) + 1e-7;
         if (!disoccluded) {
@@ -144,25 +184,19 @@ void main() {
             vec3 mean = m1 / 5.0;
             vec3 sigma = sqrt(max(m2 / 5.0 - mean * mean, vec3(0.0)));
             // Upsampling: the box of a few scene texels is coarser than the pixel; widen it.
-            float gamma = render.x < size.x ? UPSAMPLE_GAMMA : GAMMA;
+            float gamma = upsampling ? UPSAMPLE_GAMMA : GAMMA;
             hist = clip_to_box(hist, mean - gamma * sigma, mean + gamma * sigma);
-            frames = min(h_frames + 1.0, MAX_FRAMES);
-            float alpha = 1.0 / frames;
-            if (render.x < size.x) {
-                // Upsampling: the current sample counts by how near its (unjittered) position
-                // lies to this pixel's centre, in output pixels (a Gaussian of 0.5 px).
-                vec2 jitter_px = frame.jitter.xy * render * 0.5;
-                vec2 d = ((vec2(p) + 0.5 - jitter_px) / render - uv) * size;
-                alpha *= exp(-2.0 * dot(d, d));
-            }
-            vec3 cur = to_ycocg(current);
-            // Luminance weights (Karis), mild: the tonemap before this pass already bounds
-            // what a bright sample can add, and a strong weight darkens anti-aliased edges.
-            float wc = alpha / (1.0 + LUMA_WEIGHT * cur.x);
-            float wh = (1.0 - alpha) / (1.0 + LUMA_WEIGHT * hist.x);
-            result = max(from_ycocg((cur * wc + hist * wh) / (wc + wh)), vec3(0.0));
+            // A running weighted mean: the history counts by the samples it holds (at most
+            // MAX_WEIGHT), the current estimate by its own; with luminance weights (Karis),
+            // mild: the tonemap before this pass already bounds what a bright sample can add,
+            // and a strong weight darkens anti-aliased edges.
+            float wc = cur_w / (1.0 + LUMA_WEIGHT * cur.x);
+            float wh = h_weight / (1.0 + LUMA_WEIGHT * hist.x);
+            result = (cur * wc + hist * wh) / max(wc + wh, 1e-30);
+            weight = min(h_weight + cur_w, MAX_WEIGHT);
         }
     }
-    history_out = vec4(result, frames + depth * HISTORY_DEPTH_SCALE);
-    out_color = vec4(result, 1.0);
+    vec3 rgb = max(from_ycocg(result), vec3(0.0));
+    history_out = vec4(rgb, pack_history(weight, depth));
+    out_color = vec4(rgb, 1.0);
 }

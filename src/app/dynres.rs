@@ -1,8 +1,13 @@
-//! Dynamic resolution (`demo --target-fps`): the render scale follows the measured GPU frame
+//! Dynamic resolution (`demo --target-fps`): the render scale follows the measured frame
 //! time towards a target, once every few frames, with hysteresis.
 //!
-//! The GPU time of a frame is about proportional to its pixels, so the scale that meets the
-//! target is `scale * sqrt(target / measured)` (the median of the last [`WINDOW`] frames).
+//! The measured time is the wall-clock interval between frames (what the user sees: on a
+//! CPU device the GPU's time and the CPU's compete for the same cores, and presenting costs
+//! too), not the GPU time alone. Most of a frame's time is about proportional to its
+//! pixels, so the scale that meets the target is about `scale * sqrt(target / measured)`
+//! (the median of the last [`WINDOW`] frames); the part that does not shrink (the output-size
+//! passes, presenting) makes that step too small, never too large, so it approaches the
+//! target from one side over a few windows.
 //! The scale moves only when that is more than [`DEAD_BAND`] away (no back and forth around
 //! the target), in steps of [`STEP`], within [`limits::RENDER_SCALE`].
 
@@ -14,11 +19,13 @@ pub const WINDOW: usize = 8;
 pub const DEAD_BAND: f32 = 0.08;
 /// The scale moves in these steps.
 pub const STEP: f32 = 0.05;
+/// The scale the demo starts at when dynamic resolution chooses it.
+pub const START_SCALE: f32 = 0.5;
 
 pub struct DynamicResolution {
     pub target_ms: f64,
     pub scale: f32,
-    /// The median GPU frame time of the last decision's window.
+    /// The median frame time of the last decision's window.
     pub measured_ms: Option<f64>,
     window: Vec<f64>,
 }
@@ -29,10 +36,10 @@ impl DynamicResolution {
         DynamicResolution { target_ms: 1000.0 / f64::from(fps), scale, measured_ms: None, window: Vec::new() }
     }
 
-    /// One completed frame's GPU time; the new scale when this frame ends a window and the
-    /// scale moves.
-    pub fn observe(&mut self, gpu_ms: f64) -> Option<f32> {
-        self.window.push(gpu_ms);
+    /// One frame's time (milliseconds since the last); the new scale when this frame ends a
+    /// window and the scale moves.
+    pub fn observe(&mut self, frame_ms: f64) -> Option<f32> {
+        self.window.push(frame_ms);
         if self.window.len() < WINDOW {
             return None;
         }

@@ -40,6 +40,29 @@ use winit::window::{Window, WindowId};
 
 const FRAMES_IN_FLIGHT: usize = 2;
 
+/// `demo --target-fps`: dynamic resolution's goal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TargetFps {
+    /// [`AUTO_CPU_FPS`] on a CPU device, off on a GPU.
+    Auto,
+    Off,
+    Fps(f32),
+}
+
+/// `--target-fps auto` on a CPU device: what makes the fly camera usable.
+pub const AUTO_CPU_FPS: f32 = 12.0;
+
+impl TargetFps {
+    /// The frames per second to hold on a device that is (`cpu`) or is not a CPU, if any.
+    pub fn resolve(self, cpu: bool) -> Option<f32> {
+        match self {
+            TargetFps::Auto => cpu.then_some(AUTO_CPU_FPS),
+            TargetFps::Off => None,
+            TargetFps::Fps(f) => Some(f),
+        }
+    }
+}
+
 pub struct DemoOptions {
     pub validation: bool,
     pub device: DeviceChoice,
@@ -71,7 +94,7 @@ pub struct DemoOptions {
     /// A model file to load at a frame as if dropped on the window (for tests).
     pub drop_script: Option<(PathBuf, u64)>,
     /// Dynamic resolution towards this many frames per second.
-    pub target_fps: Option<f32>,
+    pub target_fps: TargetFps,
 }
 
 /// The views `--view-screenshots` captures: every one, but the complex-pixel view only when
@@ -210,6 +233,19 @@ impl App {
         let probe =
             Swapchain::new(&device, &surface, vk::Extent2D { width: o.width, height: o.height }, o.vsync, None)?;
         let mut settings = o.settings.clone();
+        let target_fps = o.target_fps.resolve(device.info.kind == vk::PhysicalDeviceType::CPU);
+        // Dynamic resolution needs a frame that can change its scale: TAA, or the upscale. It
+        // starts at half the size (a full-size first window would take seconds on a CPU).
+        if target_fps.is_some() && settings.render_scale >= 1.0 {
+            settings.aa = vkdefer::render::Antialias::Taa;
+            settings.render_scale = dynres::START_SCALE;
+        }
+        if let Some(fps) = target_fps {
+            eprintln!(
+                "demo: dynamic resolution towards {fps} fps (--target-fps), from render scale {}",
+                settings.render_scale
+            );
+        }
         settings.shadows.size = o.settings.shadows.size.for_frame(probe.extent.width, probe.extent.height);
         let renderer = Renderer::with_output(
             &device,
@@ -218,6 +254,7 @@ impl App {
             Output::Swapchain { format: probe.format },
             FRAMES_IN_FLIGHT,
         )?;
+        let renderer_scale = settings.render_scale;
         let probe_format = probe.format;
         drop(probe);
         let mut frames = Vec::new();
@@ -263,7 +300,7 @@ impl App {
             slot_written: [false; FRAMES_IN_FLIGHT],
             gpu_ms: (0.0, 0),
             gpu_all: Vec::new(),
-            dynres: o.target_fps.map(|fps| dynres::DynamicResolution::new(fps, o.settings.render_scale)),
+            dynres: target_fps.map(|fps| dynres::DynamicResolution::new(fps, renderer_scale)),
             started: None,
             last_stats: None,
             screenshot_overlay: o.screenshot_overlay,

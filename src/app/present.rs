@@ -98,13 +98,6 @@ impl State {
                 self.gpu_ms.0 += st.gpu_total_ms;
                 self.gpu_ms.1 += 1;
                 self.gpu_all.push(st.gpu_total_ms);
-                if let Some(scale) = self.dynres.as_mut().and_then(|d| d.observe(st.gpu_total_ms)) {
-                    // No image is made or freed: the next frame renders a smaller or larger corner.
-                    // (A rebuild to settings without TAA or a scale has no upscale pass: it stays.)
-                    if let Err(e) = self.renderer.set_render_scale(scale) {
-                        eprintln!("demo: render scale {scale:.2} not applied: {e}");
-                    }
-                }
                 self.last_stats = Some(st);
             }
         }
@@ -119,8 +112,17 @@ impl State {
     /// be recreated after them.
     fn advance(&mut self, slot: usize, vsync: bool) -> Result<bool> {
         let now = Instant::now();
-        let dt = (now - self.last).as_secs_f32().min(0.1);
+        let frame_ms = (now - self.last).as_secs_f64() * 1e3;
+        let dt = (frame_ms as f32 * 1e-3).min(0.1);
         self.last = now;
+        // The first frame's interval is the start-up's.
+        if let Some(scale) = self.dynres.as_mut().filter(|_| self.frame > 0).and_then(|d| d.observe(frame_ms)) {
+            // No image is made or freed: the next frame renders a smaller or larger corner.
+            // (A rebuild to settings without TAA or a scale has no upscale pass: it stays.)
+            if let Err(e) = self.renderer.set_render_scale(scale) {
+                eprintln!("demo: render scale {scale:.2} not applied: {e}");
+            }
+        }
         let m = Moves {
             forward: self.key(KeyCode::KeyW) - self.key(KeyCode::KeyS),
             right: self.key(KeyCode::KeyD) - self.key(KeyCode::KeyA),
@@ -285,7 +287,7 @@ impl State {
         let scale = self.renderer.settings().render_scale;
         match &self.dynres {
             Some(d) => eprintln!(
-                "demo: render scale {scale:.2} (target {:.1} ms, last measured {:.1} ms)",
+                "demo: render scale {scale:.2} (target {:.1} ms, last measured frame {:.1} ms)",
                 d.target_ms,
                 d.measured_ms.unwrap_or(0.0)
             ),

@@ -1,6 +1,7 @@
 //! `vkdefer demo`: the windowed demo (the window and event loop are in `crate::app`).
 
 use super::args::{FrameArgs, OnOff};
+use crate::app::TargetFps;
 use crate::cli::Result;
 use anyhow::Context as _;
 use clap::Args;
@@ -45,17 +46,22 @@ pub(crate) struct DemoArgs {
     #[arg(long, value_name = "DIR", requires = "frames")]
     pub(crate) view_screenshots: Option<PathBuf>,
     /// Dynamic resolution: every 8 frames the render scale (0.25..=1) follows the measured
-    /// GPU frame time towards this many frames per second, with hysteresis; switches TAA on
-    /// unless --render-scale is below 1 [default: off].
-    #[arg(long, value_name = "FPS", value_parser = parse_fps)]
-    pub(crate) target_fps: Option<f32>,
+    /// frame time towards this many frames per second, with hysteresis; switches TAA on unless
+    /// --render-scale is below 1. `auto`: 12 on a CPU device (lavapipe, SwiftShader), off on a
+    /// GPU; `off`: the scale stays.
+    #[arg(long, value_name = "auto|off|FPS", value_parser = parse_fps, default_value = "auto")]
+    pub(crate) target_fps: TargetFps,
 }
 
-/// `--target-fps`: a positive number of frames per second, at most 1000.
-fn parse_fps(s: &str) -> std::result::Result<f32, String> {
-    match s.parse::<f32>() {
-        Ok(v) if v > 0.0 && v <= 1000.0 => Ok(v),
-        _ => Err(format!("expected frames per second in (0, 1000], got {s:?}")),
+/// `--target-fps`: auto, off, or a positive number of frames per second, at most 1000.
+fn parse_fps(s: &str) -> std::result::Result<TargetFps, String> {
+    match s {
+        "auto" => Ok(TargetFps::Auto),
+        "off" => Ok(TargetFps::Off),
+        _ => match s.parse::<f32>() {
+            Ok(v) if v > 0.0 && v <= 1000.0 => Ok(TargetFps::Fps(v)),
+            _ => Err(format!("expected auto, off or frames per second in (0, 1000], got {s:?}")),
+        },
     }
 }
 
@@ -74,10 +80,6 @@ pub(crate) fn demo(args: &DemoArgs) -> Result<()> {
         settings: {
             let mut s = Settings { stats: true, counters: args.overlay == OnOff::On, ..loaded.settings };
             s.shadows.size = loaded.shadow_size;
-            // Dynamic resolution needs a frame that can change its scale: TAA, or the upscale.
-            if args.target_fps.is_some() && s.render_scale >= 1.0 {
-                s.aa = vkdefer::render::Antialias::Taa;
-            }
             s
         },
         target_fps: args.target_fps,

@@ -83,9 +83,10 @@ fn render_to_out(args: &RenderArgs) -> Result<()> {
         let mut renderer = Renderer::new(&device, &settings, scene)?;
         let t1 = std::time::Instant::now();
         // TAA resolves each frame against the ones before it: a still camera converges over
-        // one jitter cycle, so a headless TAA render draws the cycle and writes its last frame.
+        // one jitter cycle (longer at a lower render scale), so a headless TAA render draws the
+        // cycle and writes its last frame.
         if settings.aa == Antialias::Taa {
-            for _ in 1..vkdefer::render::JITTER_PHASES {
+            for _ in 1..renderer.jitter_phases() {
                 renderer.render(f.size.width, f.size.height)?;
             }
         }

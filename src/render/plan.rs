@@ -77,13 +77,11 @@ pub const SHADOW_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 /// motion below a quarter of it).
 pub const MOTION_FORMAT: vk::Format = vk::Format::R16G16_SFLOAT;
 
-/// The format of [`Slot::History`]: colour, and in alpha the frames of history (a whole
-/// number, 1..=16) plus the depth times [`HISTORY_DEPTH_SCALE`] (32-bit floats keep the depth
-/// to 2e-6 beside the count; one attachment costs a CPU device much less than two).
+/// The format of [`Slot::History`]: colour, and in alpha the history's weight (in current
+/// samples, to 1/64, at most 16) as the whole part and a log2 code of the depth below 1 as the
+/// fraction (`pack_history` in `shaders/post/taa.frag`; 32-bit floats keep the depth to 0.2%
+/// beside the weight; one attachment costs a CPU device much less than two).
 pub const HISTORY_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
-/// What [`Slot::History`]'s alpha scales the (reverse-Z, at most 1) depth by, so it stays
-/// below the next whole number of frames; mirrors `shaders/post/taa.frag`.
-pub const HISTORY_DEPTH_SCALE: f32 = 0.99;
 
 /// The format of [`Slot::SampleDepth`] and [`Slot::MeanDepth`]: the depth buffer's 32-bit
 /// float depth, as a colour that resolves to the mean of its samples.
@@ -110,8 +108,8 @@ pub enum Slot {
     /// minus previous UV, unjittered), written by the geometry subpass.
     Motion,
     /// `PlanSettings::taa`: the resolved frame the TAA subpass writes beside the output
-    /// (colour; alpha: the frames of history plus the depth the texel was resolved at, times
-    /// [`HISTORY_DEPTH_SCALE`]), copied into the TAA pass's own image after the frame (stored,
+    /// (colour; alpha: the history's weight and the depth the texel was resolved at:
+    /// [`HISTORY_FORMAT`]), copied into the TAA pass's own image after the frame (stored,
     /// left in TRANSFER_SRC), which the next frame samples.
     History,
     /// Every shadow map of the frame, one tile each (fixed size, owned by the renderer).

@@ -301,6 +301,12 @@ impl Renderer {
         Ok(())
     }
 
+    /// Frames of TAA's jitter cycle at the current render scale: a still camera converges over
+    /// one ([`passes::taa::jitter_phases`]).
+    pub fn jitter_phases(&self) -> u64 {
+        passes::taa::jitter_phases(self.settings.render_scale)
+    }
+
     /// The scene's size for an output of `extent`: the render scale of each side, at least 1.
     pub fn render_extent(&self, extent: vk::Extent2D) -> vk::Extent2D {
         let scaled = |n: u32| ((n as f32 * self.settings.render_scale).round() as u32).clamp(1, n.max(1));
@@ -442,6 +448,7 @@ impl Renderer {
             params.clusters = Some(self.settings.clusters);
         }
         let reset = std::mem::take(&mut self.history_reset);
+        let phases = self.jitter_phases();
         if let Some(t) = &mut self.temporal {
             let camera = &self.view.camera;
             let view_proj = camera.projection(extent.width as f32 / extent.height as f32) * camera.view();
@@ -449,7 +456,7 @@ impl Renderer {
             t.shown = Some(view_proj);
             // Pixels to NDC: 2 / size per pixel.
             let size = glam::Vec2::new(extent.width as f32, extent.height as f32);
-            let jitter = passes::taa::jitter(t.frame) * 2.0 / size;
+            let jitter = passes::taa::jitter(t.frame, phases) * 2.0 / size;
             t.frame += 1;
             params.temporal = Some(super::frame::TemporalFrame { jitter, prev_view_proj });
             self.scene.advance_motion(reset);

@@ -25,7 +25,7 @@ pub struct Snapshot {
     /// The MSAA sample counts the device allows (1 first).
     pub msaa_counts: Vec<u32>,
     pub overlay_ms: Option<f64>,
-    /// Dynamic resolution: (target, last measured) GPU frame ms.
+    /// Dynamic resolution: (target, last measured) frame ms (wall clock).
     pub dynres: Option<(f64, f64)>,
 }
 
@@ -69,7 +69,7 @@ pub(super) fn panels(
         let scale = snap.settings.render_scale;
         ui.label(match snap.dynres {
             Some((target, measured)) => {
-                format!("render scale {scale:.2}: target {target:.1} ms, measured {measured:.1} ms")
+                format!("render scale {scale:.2}: target {target:.1} ms, frame {measured:.1} ms")
             }
             None => format!("render scale {scale:.2}"),
         });

@@ -25,8 +25,16 @@ use crate::vk::{
 use ash::vk;
 use std::cell::Cell;
 
-/// Frames of the jitter sequence before it repeats.
+/// Frames of the jitter sequence before it repeats at render scale 1.
 pub const JITTER_PHASES: u64 = 16;
+
+/// Frames of the jitter sequence at render `scale`: [`JITTER_PHASES`] per output pixel, so
+/// 16 / scale² (a scene texel covers 1 / scale² output pixels, and each of them should see
+/// as many samples as natively), at most 256 (scale 0.25).
+pub fn jitter_phases(scale: f32) -> u64 {
+    let s = scale.clamp(0.25, 1.0);
+    ((JITTER_PHASES as f32 / (s * s)).round() as u64).clamp(JITTER_PHASES, 16 * JITTER_PHASES)
+}
 
 /// The radical inverse of `i` in base `b` (the Halton sequence's `i`-th value, in [0, 1)).
 pub fn halton(mut i: u64, b: u64) -> f32 {
@@ -40,9 +48,9 @@ pub fn halton(mut i: u64, b: u64) -> f32 {
 }
 
 /// The sub-pixel offset of frame `n`, in pixels within (-0.5, 0.5): Halton(2, 3) from index 1
-/// (index 0 is the pixel corner), repeating every [`JITTER_PHASES`] frames.
-pub fn jitter(n: u64) -> glam::Vec2 {
-    let i = n % JITTER_PHASES + 1;
+/// (index 0 is the pixel corner), repeating every `phases` frames ([`jitter_phases`]).
+pub fn jitter(n: u64, phases: u64) -> glam::Vec2 {
+    let i = n % phases.max(1) + 1;
     glam::Vec2::new(halton(i, 2), halton(i, 3)) - 0.5
 }
 
@@ -208,11 +216,19 @@ mod tests {
     /// The jitter stays inside the pixel, averages near its centre over a cycle, and repeats.
     #[test]
     fn jitter_covers_the_pixel_and_repeats() {
-        let all: Vec<glam::Vec2> = (0..JITTER_PHASES).map(jitter).collect();
+        let all: Vec<glam::Vec2> = (0..JITTER_PHASES).map(|n| jitter(n, JITTER_PHASES)).collect();
         assert!(all.iter().all(|j| j.abs().max_element() < 0.5), "{all:?}");
         let mean = all.iter().copied().sum::<glam::Vec2>() / all.len() as f32;
         assert!(mean.abs().max_element() < 0.05, "mean {mean}");
-        assert_eq!(jitter(0), glam::Vec2::new(0.0, 1.0 / 3.0 - 0.5));
-        assert_eq!(jitter(JITTER_PHASES + 3), jitter(3));
+        assert_eq!(jitter(0, JITTER_PHASES), glam::Vec2::new(0.0, 1.0 / 3.0 - 0.5));
+        assert_eq!(jitter(JITTER_PHASES + 3, JITTER_PHASES), jitter(3, JITTER_PHASES));
+        assert_ne!(jitter(JITTER_PHASES + 3, 64), jitter(3, 64));
+    }
+
+    /// 16 / scale², rounded: 16 at 1 (and above 0.9), 64 at 0.5, 131 at 0.35, 256 at 0.25.
+    #[test]
+    fn phases_grow_as_the_scale_shrinks() {
+        let got: Vec<u64> = [1.0, 0.9, 0.5, 0.35, 0.25, 0.1].iter().map(|&s| jitter_phases(s)).collect();
+        assert_eq!(got, [16, 20, 64, 131, 256, 256]);
     }
 }
