@@ -210,6 +210,38 @@ fn a_still_camera_converges_towards_the_supersampled_frame() {
     gpu.finish();
 }
 
+/// A panning camera keeps the anti-aliasing: after 16 still frames the camera moves 1.5 px a
+/// frame (0.085 units at depth 5) for 8 frames; the history follows the motion vectors, so
+/// the last frame stays close to the supersampled frame at the final position (measured
+/// 30.24 dB; with the history read at the same pixel as if nothing moved: 23.02 dB, below no
+/// AA at 23.86).
+#[test]
+fn a_panning_camera_keeps_the_anti_aliasing() {
+    let gpu = Gpu::new();
+    let s = edge_scene();
+    let (w, h) = (96, 64);
+    let base = Settings { tonemap: Tonemap::None, ..Default::default() };
+    let mut r = Renderer::new(&gpu.device, &Settings { aa: Antialias::Taa, ..base.clone() }, &s).expect("renderer");
+    for _ in 0..16 {
+        r.render(w, h).expect("frame");
+    }
+    let mut last = None;
+    for _ in 0..8 {
+        let c = &mut r.scene_mut().camera;
+        c.position.x += 0.085;
+        c.target.x += 0.085;
+        last = Some(r.render(w, h).expect("frame").image);
+    }
+    let moved = Scene { camera: r.scene().camera, ..s.clone() };
+    drop(r);
+    let reference = downsample(&gpu.render(&base, &moved, w * 8, h * 8).image, 8);
+    let plain = gpu.render(&base, &moved, w, h).image;
+    let (p_taa, p_plain) = (psnr(last.as_ref().unwrap(), &reference), psnr(&plain, &reference));
+    println!("panning: TAA {p_taa:.2} dB, no AA {p_plain:.2} dB against the 8x8-supersampled frame");
+    assert!(p_taa > p_plain + 4.0, "panning: TAA {p_taa:.2} dB is not 4 dB above no AA {p_plain:.2} dB");
+    gpu.finish();
+}
+
 #[test]
 fn a_moving_object_leaves_no_trail() {
     let gpu = Gpu::new();

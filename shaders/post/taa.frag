@@ -16,6 +16,9 @@
 // The history (colour, weight) and its depth are written beside the output and copied to
 // the images this pass samples after the frame (`render::passes::taa`).
 #include "frame.glsl"
+// False when nothing moved since the last frame (`render::passes::taa`): no motion is read
+// and the history is fetched at this pixel (the constant id after config.glsl's).
+layout(constant_id = 8) const bool TAA_MOVING = true;
 layout(set = 1, binding = 0) uniform sampler2D ldr;
 layout(set = 1, binding = 1) uniform sampler2D depth_tex;
 layout(set = 1, binding = 2) uniform sampler2D motion_tex;
@@ -154,7 +157,7 @@ void main() {
         gathered += c * w;
         gathered_w += w;
     }
-    vec2 motion = texelFetch(motion_tex, nearest_at, 0).xy;
+    vec2 motion = TAA_MOVING ? texelFetch(motion_tex, nearest_at, 0).xy : vec2(0.0);
     if (taa.view == 1u) {
         out_color = vec4(clamp(0.5 + motion * 10.0, 0.0, 1.0), 0.5, 1.0);
         history_out = vec4(current, pack_history(1.0, depth));
@@ -179,7 +182,7 @@ void main() {
                         || h_depth > hi_depth * (1.0 + DEPTH_TOLERANCE) + 1e-7;
         if (!disoccluded) {
             // A still pixel's history lies on a texel centre, where Catmull-Rom is the texel.
-            bool still = all(lessThan(abs(motion * size), vec2(1e-3)));
+            bool still = !TAA_MOVING || all(lessThan(abs(motion * size), vec2(1e-3)));
             vec3 hist = to_ycocg(still ? h.rgb : catmull_rom(prev_uv, size));
             vec3 mean = m1 / 5.0;
             vec3 sigma = sqrt(max(m2 / 5.0 - mean * mean, vec3(0.0)));

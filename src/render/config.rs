@@ -77,9 +77,16 @@ impl ShaderConfig {
     /// `lighting/light.frag`, 1 point, 2 spot, 3 directional): a light-shading pipeline that
     /// draws one kind of light only.
     pub fn with_light_kind(&self, kind: u32) -> [u32; LIGHT_KIND_ID + 1] {
+        self.with_pass_word(kind)
+    }
+
+    /// The frame's constants followed by one of the pass's own at `constant_id`
+    /// [`LIGHT_KIND_ID`] (the light kind of `lighting/light.frag`, `TAA_MOVING` of
+    /// `post/taa.frag`).
+    pub fn with_pass_word(&self, word: u32) -> [u32; LIGHT_KIND_ID + 1] {
         let mut words = [0; LIGHT_KIND_ID + 1];
         words[..LIGHT_KIND_ID].copy_from_slice(&self.words);
-        words[LIGHT_KIND_ID] = kind;
+        words[LIGHT_KIND_ID] = word;
         words
     }
 

@@ -48,6 +48,9 @@ pub struct TemporalFrame {
     pub jitter: glam::Vec2,
     /// The last frame's unjittered projection times view (this frame's after a cut).
     pub prev_view_proj: glam::Mat4,
+    /// Neither the camera nor any draw moved since the last frame: every motion vector is 0
+    /// (the TAA pass then binds its variant without reprojection).
+    pub still: bool,
 }
 
 /// Frame uniforms for `scene` seen by its camera at `width × height`.

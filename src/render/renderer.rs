@@ -458,8 +458,9 @@ impl Renderer {
             let size = glam::Vec2::new(extent.width as f32, extent.height as f32);
             let jitter = passes::taa::jitter(t.frame, phases) * 2.0 / size;
             t.frame += 1;
-            params.temporal = Some(super::frame::TemporalFrame { jitter, prev_view_proj });
-            self.scene.advance_motion(reset);
+            let moved = self.scene.advance_motion(reset);
+            let still = !moved && prev_view_proj == view_proj;
+            params.temporal = Some(super::frame::TemporalFrame { jitter, prev_view_proj, still });
         }
         let mut shadow = ShadowFrame::default();
         let mut prep = PrepareCtx {

@@ -259,12 +259,15 @@ impl SceneGpu {
     }
 
     /// Before a frame: each draw's `prev_model` becomes the model the last frame drew with
-    /// (with `reset`, its current one: no motion).
-    pub fn advance_motion(&mut self, reset: bool) {
+    /// (with `reset`, its current one: no motion). True when some draw moved since then.
+    pub fn advance_motion(&mut self, reset: bool) -> bool {
+        let mut moved = false;
         for d in self.opaque.iter_mut().chain(self.translucent.iter_mut()) {
             d.prev_model = if reset { d.push.model } else { d.shown_model };
             d.shown_model = d.push.model;
+            moved |= d.prev_model != d.push.model;
         }
+        moved
     }
 
     /// Draws `draws` with `pipeline` (set 0 `frame_set`), binding each material set once per run.

@@ -64,7 +64,11 @@ struct History {
 pub struct Taa {
     set_layout: DescriptorSetLayout,
     layout: PipelineLayout,
-    pipeline: Pipeline,
+    /// Reprojecting by the motion target (something moved since the last frame).
+    moving: Pipeline,
+    /// With nothing moved: no motion read, no Catmull-Rom (`TAA_MOVING` false compiles them
+    /// out; on a CPU device a branch no pixel takes still costs).
+    still: Pipeline,
     /// Plan attachments sampled: the tonemapped frame, depth, motion.
     samples: Vec<u32>,
     /// The plan's history attachment the subpass writes.
@@ -91,13 +95,19 @@ impl Taa {
             PipelineLayout::new(device, &[ctx.frame_layout.raw, set_layout.raw], &push, "taa pipeline layout")?;
         let vs = ShaderModule::new(device, "lighting/fullscreen.vert")?;
         let fs = ShaderModule::new(device, "post/taa.frag")?;
-        let mut d = desc(ctx, &sp.name, layout.raw, vs.raw, Some(fs.raw));
-        d.color_attachments = sp.colors.len() as u32;
-        let pipeline = Pipeline::graphics(device, &d)?;
+        let variant = |moving: bool| {
+            let mut d = desc(ctx, &sp.name, layout.raw, vs.raw, Some(fs.raw));
+            d.color_attachments = sp.colors.len() as u32;
+            let words = ctx.config.with_pass_word(u32::from(moving));
+            d.specialization = &words;
+            Pipeline::graphics(device, &d)
+        };
+        let (moving, still) = (variant(true)?, variant(false)?);
         Ok(Taa {
             set_layout,
             layout,
-            pipeline,
+            moving,
+            still,
             samples: sp.samples.clone(),
             written,
             history: None,
@@ -177,7 +187,8 @@ impl Pass for Taa {
         let view = u32::from(frame.params.debug_view == DebugView::Motion);
         let push =
             [(1.0 / e.width as f32).to_bits(), (1.0 / e.height as f32).to_bits(), u32::from(self.valid.get()), view];
-        enc.bind(&self.pipeline, &self.layout, &[frame.frame_set(), h.set]);
+        let still = frame.params.temporal.as_ref().is_some_and(|t| t.still);
+        enc.bind(if still { &self.still } else { &self.moving }, &self.layout, &[frame.frame_set(), h.set]);
         enc.push_bytes(&self.layout, vk::ShaderStageFlags::FRAGMENT, bytemuck::cast_slice(&push));
         enc.draw(3, 1, 0, 0);
     }
