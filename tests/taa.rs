@@ -401,3 +401,34 @@ fn half_the_render_size_with_taa_stays_close_to_native() {
     drop(plain_r);
     gpu.finish();
 }
+
+/// Every effect of the built-in scene (SSAO, bloom, shadows, bulbs) at render scale 0.5:
+/// with the bilinear upscale and with TAA the frame stays close to the native one. Their
+/// filtered reads stop inside the part of each image the scene filled; beyond it the images
+/// hold texels of no frame (uninitialised, possibly NaN: this once showed as a magenta floor
+/// from NaN green in the bloom chain, and SSAO read its half-size term at the wrong texels).
+#[test]
+fn every_effect_at_half_the_render_size_stays_close_to_native() {
+    let gpu = Gpu::new();
+    let scene = vkdefer::scene::builtin::default_scene();
+    let mut base = Settings::default();
+    vkdefer::scene::builtin::default_settings().apply(&mut base);
+    assert!(base.ssao.enabled && base.bloom.enabled && base.shadows.enabled && base.bulbs, "the effects are on");
+    let (w, h) = (256, 144);
+    let native = gpu.render(&base, &scene, w, h).image;
+    let up = gpu.render(&Settings { render_scale: 0.5, ..base.clone() }, &scene, w, h).image;
+    let taa = Settings { aa: Antialias::Taa, render_scale: 0.5, ..base.clone() };
+    let mut r = Renderer::new(&gpu.device, &taa, &scene).expect("renderer");
+    let mut last = None;
+    for _ in 0..r.jitter_phases() {
+        last = Some(r.render(w, h).expect("frame").image);
+    }
+    drop(r);
+    let taa_img = last.unwrap();
+    let (p_up, p_taa) = (psnr(&up, &native), psnr(&taa_img, &native));
+    println!("built-in scene at scale 0.5 ({w}x{h}): upscale {p_up:.2} dB, TAA {p_taa:.2} dB against native no AA");
+    let _ = up.save(common::out_dir().join("scale_half_upscale.png"));
+    let _ = taa_img.save(common::out_dir().join("scale_half_taa.png"));
+    assert!(p_up > 24.0 && p_taa > 24.0, "upscale {p_up:.2} dB, TAA {p_taa:.2} dB against native");
+    gpu.finish();
+}

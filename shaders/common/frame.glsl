@@ -23,4 +23,17 @@ vec3 view_position_from_depth(vec2 frag_coord, float depth) {
     vec4 p = frame.inv_proj * vec4(ndc, depth, 1.0);
     return p.xyz / p.w;
 }
+
+// The texels this frame's scene fills of an image at 1 / 2^shift of the output: with a render
+// scale below 1 the images keep the output's size and the scene fills their top-left corner,
+// so filtered and neighbour reads clamp to this, not to the image's size.
+ivec2 scene_region(int shift) {
+    return max(ivec2(frame.viewport.xy) >> shift, ivec2(1));
+}
+
+// How far before a region's end a bilinear read may go, in texels: a tap at a texel's centre
+// still fetches the next texel (with weight 0, and 0 x NaN is NaN), so filtered reads stop
+// 1/64 texel before the centre of the region's last texel; beyond it the image holds texels
+// of no frame, possibly NaN.
+const float LAST_TEXEL_INSET = 0.5 + 1.0 / 64.0;
 #endif

@@ -192,10 +192,11 @@ float gbuffer_ao(vec2 frag_coord) {
     if (!CFG_SSAO) {
         return 1.0;
     }
-    ivec2 size = textureSize(gb_ao, 0);
-    if (size == ivec2(1)) {
+    if (textureSize(gb_ao, 0) == ivec2(1)) {
         return texelFetch(gb_ao, ivec2(0), 0).r;
     }
+    // The half-resolution texels this frame filled (all of the image at render scale 1).
+    ivec2 size = scene_region(1);
     float d = gbuffer_depth();
     float z = d <= 0.0 ? -65000.0 : -frame.proj[3][2] / d;
     vec2 t = frag_coord * vec2(size) * frame.viewport.zw - 0.5;

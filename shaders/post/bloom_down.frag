@@ -15,6 +15,7 @@ layout(push_constant) uniform Down {
     vec2 src_texel;  // 1 / source size
     float threshold; // level 1: luminance kept above this
     uint first;      // 1: level 1 (bright pass)
+    vec2 src_region; // the source texels this frame's scene filled (render scale)
 } down;
 layout(location = 0) out vec4 out_color;
 
@@ -26,8 +27,7 @@ vec3 bright_part(vec3 c) {
 
 vec3 bright(ivec2 px) {
 #ifdef MSAA
-    ivec2 size = textureSize(src);
-    ivec2 p = clamp(px, ivec2(0), size - 1);
+    ivec2 p = clamp(px, ivec2(0), ivec2(down.src_region) - 1);
     int n = int(frame.msaa.x);
     vec3 sum = vec3(0.0);
     for (int i = 0; i < n; ++i) {
@@ -35,8 +35,7 @@ vec3 bright(ivec2 px) {
     }
     return sum / float(n);
 #else
-    ivec2 size = textureSize(src, 0);
-    return bright_part(texelFetch(src, clamp(px, ivec2(0), size - 1), 0).rgb);
+    return bright_part(texelFetch(src, clamp(px, ivec2(0), ivec2(down.src_region) - 1), 0).rgb);
 #endif
 }
 
@@ -67,7 +66,7 @@ void main() {
 #ifdef MSAA
         out_color = vec4(0.0); // level 1 only reads the multisampled accumulation
 #else
-        out_color = vec4(bloom_down(src, uv, down.src_texel), 1.0);
+        out_color = vec4(bloom_down(src, uv, down.src_texel, (down.src_region - LAST_TEXEL_INSET) * down.src_texel), 1.0);
 #endif
     }
 }

@@ -19,13 +19,14 @@ layout(push_constant) uniform Post {
     uint meter_stride;
     float bloom_scale;   // intensity / levels
     vec2 texel;          // 1 / output size
+    vec2 bloom_region;   // the bloom texels this frame's scene filled (render scale)
 } post;
 layout(location = 0) out vec4 out_color;
 
 void main() {
     // One bilinear tap of the (already tent-filtered) top level: keeps the sum, and costs a
     // ninth of a tent at full resolution.
-    vec3 b = textureLod(bloom, gl_FragCoord.xy * post.texel, 0.0).rgb * post.bloom_scale;
+    vec3 b = textureLod(bloom, min(gl_FragCoord.xy * post.texel, (post.bloom_region - LAST_TEXEL_INSET) / vec2(textureSize(bloom, 0))), 0.0).rgb * post.bloom_scale;
     if (post.op == DISPLAY_BLOOM) {
         out_color = vec4(clamp(b, 0.0, 1.0), 1.0); // the bloom buffer alone, as it is added
         return;

@@ -22,7 +22,7 @@ float view_z(ivec2 q) {
 
 void main() {
     ivec2 c = ivec2(gl_FragCoord.xy);
-    ivec2 size = textureSize(ao_raw, 0);
+    ivec2 size = scene_region(1);
     float zc = view_z(c);
     if (zc < -1e29) {
         out_ao = vec4(1.0, -65000.0, 0.0, 0.0); // sky

@@ -98,6 +98,12 @@ impl Post {
             let h = (image.height >> shift).max(1);
             [1.0 / w as f32, 1.0 / h as f32]
         };
+        // The part of an image at `shift` the scene fills (all of it at render scale 1).
+        let region = |shift: u32| {
+            let w = (p.extent.width >> shift).max(1);
+            let h = (p.extent.height >> shift).max(1);
+            [w as f32, h as f32]
+        };
         let f = |v: f32| v.to_bits();
         let mut push = [0u32; 8];
         match self.kind {
@@ -107,17 +113,35 @@ impl Post {
             }
             PostKind::SsaoBlur => {}
             PostKind::BloomDown(k) => {
-                let t = texel(self.shifts[0]);
-                push[..4].copy_from_slice(&[f(t[0]), f(t[1]), f(self.bloom.threshold), u32::from(k == 1)]);
+                let (t, r) = (texel(self.shifts[0]), region(self.shifts[0]));
+                push[..6].copy_from_slice(&[
+                    f(t[0]),
+                    f(t[1]),
+                    f(self.bloom.threshold),
+                    u32::from(k == 1),
+                    f(r[0]),
+                    f(r[1]),
+                ]);
             }
             PostKind::BloomUp(_) => {
-                let (b, t) = (texel(self.shifts[1]), texel(self.target_shift));
-                push[..4].copy_from_slice(&[f(b[0]), f(b[1]), f(t[0]), f(t[1])]);
+                let (b, t, r) = (texel(self.shifts[1]), texel(self.target_shift), region(self.shifts[1]));
+                push[..6].copy_from_slice(&[f(b[0]), f(b[1]), f(t[0]), f(t[1]), f(r[0]), f(r[1])]);
             }
             PostKind::Tonemap => {
                 let scale = self.bloom.intensity / self.bloom_levels.max(1) as f32;
                 let t = texel(self.target_shift);
-                push[..6].copy_from_slice(&[f(p.exposure), p.display_op, p.meter_stride, f(scale), f(t[0]), f(t[1])]);
+                // The bloom's top level: the second image sampled.
+                let r = region(self.shifts.get(1).copied().unwrap_or(1));
+                push[..8].copy_from_slice(&[
+                    f(p.exposure),
+                    p.display_op,
+                    p.meter_stride,
+                    f(scale),
+                    f(t[0]),
+                    f(t[1]),
+                    f(r[0]),
+                    f(r[1]),
+                ]);
             }
             PostKind::Fxaa => {
                 let t = texel(self.target_shift);
