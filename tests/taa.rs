@@ -403,7 +403,8 @@ fn half_the_render_size_with_taa_stays_close_to_native() {
 }
 
 /// Every effect of the built-in scene (SSAO, bloom, shadows, bulbs) at render scale 0.5:
-/// with the bilinear upscale and with TAA the frame stays close to the native one. Their
+/// with the bilinear upscale and with TAA the frame stays close to the native one, TAA the
+/// closer. Their
 /// filtered reads stop inside the part of each image the scene filled; beyond it the images
 /// hold texels of no frame (uninitialised, possibly NaN: this once showed as a magenta floor
 /// from NaN green in the bloom chain, and SSAO read its half-size term at the wrong texels).
@@ -430,5 +431,8 @@ fn every_effect_at_half_the_render_size_stays_close_to_native() {
     let _ = up.save(common::out_dir().join("scale_half_upscale.png"));
     let _ = taa_img.save(common::out_dir().join("scale_half_taa.png"));
     assert!(p_up > 24.0 && p_taa > 24.0, "upscale {p_up:.2} dB, TAA {p_taa:.2} dB against native");
+    // TAA recovers detail the upscale cannot, its textures read one mip finer (the mip bias
+    // of log2 0.5): measured 28.62 against 26.05 dB (27.28 without the bias).
+    assert!(p_taa > p_up + 2.0, "TAA {p_taa:.2} dB is not 2 dB above the upscale {p_up:.2} dB");
     gpu.finish();
 }

@@ -33,16 +33,25 @@ struct MaterialSample {
 // From 64 up, bits of the translucency subpass's draws only.
 #define MAP_BLEND_ALPHA 64u
 #define MAP_UNLIT 128u // not a map: the translucency subpass shows the albedo unlit
+// TAA's mip bias (the `+motion` geometry variant only: with a render scale below 1 the
+// scene's texels are larger than the output's pixels, and TAA's upsampling recovers the
+// detail of the finer mip, log2(scale) levels down; frame.jitter.z). Elsewhere none, and no
+// operand: the bias is compiled out.
+#ifdef MOTION
+#define MATERIAL_TEXTURE(map, uv) texture(map, uv, frame.jitter.z)
+#else
+#define MATERIAL_TEXTURE(map, uv) texture(map, uv)
+#endif
 MaterialSample sample_material(vec2 uv) {
     uint maps = uint(draw.albedo.w + 0.5);
-    if ((maps & MAP_ALPHA) != 0u && texture(alpha_map, uv).a < 0.5) {
+    if ((maps & MAP_ALPHA) != 0u && MATERIAL_TEXTURE(alpha_map, uv).a < 0.5) {
         discard;
     }
     MaterialSample m;
     m.base_color = draw.albedo.rgb;
     m.alpha = 1.0;
     if ((maps & MAP_ALBEDO) != 0u) {
-        vec4 c = texture(albedo_map, uv);
+        vec4 c = MATERIAL_TEXTURE(albedo_map, uv);
         m.base_color *= c.rgb;
         if ((maps & MAP_BLEND_ALPHA) != 0u) {
             m.alpha = c.a;
@@ -51,25 +60,25 @@ MaterialSample sample_material(vec2 uv) {
     m.metallic = draw.material.x;
     m.roughness = draw.material.y;
     if ((maps & MAP_METAL_ROUGH) != 0u) {
-        vec4 t = texture(metal_rough_map, uv);
+        vec4 t = MATERIAL_TEXTURE(metal_rough_map, uv);
         m.roughness *= t.g;
         m.metallic *= t.b;
     }
     m.specular = draw.material.z;
     m.occlusion = 1.0;
     if ((maps & MAP_OCCLUSION) != 0u) {
-        m.occlusion = 1.0 + draw.material.w * (texture(occlusion_map, uv).r - 1.0);
+        m.occlusion = 1.0 + draw.material.w * (MATERIAL_TEXTURE(occlusion_map, uv).r - 1.0);
     }
     m.emissive = draw.emissive.rgb;
     if ((maps & MAP_EMISSIVE) != 0u) {
-        m.emissive *= texture(emissive_map, uv).rgb;
+        m.emissive *= MATERIAL_TEXTURE(emissive_map, uv).rgb;
     }
     m.normal_ts = vec3(0.0, 0.0, 1.0);
     if ((maps & MAP_NORMAL) != 0u) {
         // 8-bit normal maps: 128 is zero (so the flat 128,128,255 is exactly +Z), 255 is +1.
         // Maps follow the OpenGL convention (green points up the image) while the bitangent
         // points along +v, down the image (UVs are stored top-down): flip green.
-        vec3 n = (texture(normal_map, uv).xyz * 255.0 - 128.0) / 127.0;
+        vec3 n = (MATERIAL_TEXTURE(normal_map, uv).xyz * 255.0 - 128.0) / 127.0;
         n.y = -n.y;
         m.normal_ts = length(n) > 1e-4 ? normalize(n) : vec3(0.0, 0.0, 1.0);
     }

@@ -37,7 +37,8 @@ pub struct FrameUniforms {
     pub view_proj: [[f32; 4]; 4],
     /// The last frame's unjittered `view_proj` (TAA's motion; this frame's without TAA).
     pub prev_view_proj: [[f32; 4]; 4],
-    /// xy: the sub-pixel jitter of `proj` in NDC units (0 without TAA).
+    /// xy: the sub-pixel jitter of `proj` in NDC units (0 without TAA); z: the mip bias of
+    /// material textures with TAA (log2 of the render scale: 0 at full size).
     pub jitter: [f32; 4],
 }
 
@@ -48,6 +49,8 @@ pub struct TemporalFrame {
     pub jitter: glam::Vec2,
     /// The last frame's unjittered projection times view (this frame's after a cut).
     pub prev_view_proj: glam::Mat4,
+    /// The material textures' mip bias: log2 of the render scale (TAA upsamples the detail).
+    pub lod_bias: f32,
     /// Neither the camera nor any draw moved since the last frame: every motion vector is 0
     /// (the TAA pass then binds its variant without reprojection).
     pub still: bool,
@@ -91,7 +94,7 @@ pub fn with_temporal(mut u: FrameUniforms, t: &TemporalFrame) -> FrameUniforms {
     u.proj = jittered.to_cols_array_2d();
     u.inv_proj = jittered.inverse().to_cols_array_2d();
     u.prev_view_proj = t.prev_view_proj.to_cols_array_2d();
-    u.jitter = [t.jitter.x, t.jitter.y, 0.0, 0.0];
+    u.jitter = [t.jitter.x, t.jitter.y, t.lod_bias, 0.0];
     u
 }
 

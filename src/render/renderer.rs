@@ -460,7 +460,8 @@ impl Renderer {
             t.frame += 1;
             let moved = self.scene.advance_motion(reset);
             let still = !moved && prev_view_proj == view_proj;
-            params.temporal = Some(super::frame::TemporalFrame { jitter, prev_view_proj, still });
+            let lod_bias = self.settings.render_scale.min(1.0).log2();
+            params.temporal = Some(super::frame::TemporalFrame { jitter, prev_view_proj, lod_bias, still });
         }
         let mut shadow = ShadowFrame::default();
         let mut prep = PrepareCtx {
