@@ -12,7 +12,7 @@ use winit::keyboard::KeyCode;
 
 pub const KEYS: &str =
     "keys: WASD move, Q/E down/up, right mouse drag look, scroll speed, Shift faster, R reset camera (and the TAA history),
-  1 final image, 2 albedo, 3 normal, 4 specular, 5 depth (linear), 6 position, 7 light accumulation (before tonemap),
+  1 final image, 2 albedo, 3 normal, 4 material, 5 depth (linear), 6 position, 7 light accumulation (before tonemap),
   8 light volumes (wireframe), 9 light heat map (lights per pixel), 0 ambient occlusion (SSAO term),
   - bloom buffer, Tab next view (then MSAA complex pixels, shadow cascades, shadow atlas, motion; the AO, bloom, complex-pixel, shadow and motion views switch their effect on),
   O toggles SSAO, B toggles bloom, L toggles light bulbs, H toggles shadows, X toggles auto exposure, T next tonemap operator, [ and ] exposure down/up (compensation with auto),
