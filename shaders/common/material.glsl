@@ -33,12 +33,13 @@ struct MaterialSample {
 // From 64 up, bits of the translucency subpass's draws only.
 #define MAP_BLEND_ALPHA 64u
 #define MAP_UNLIT 128u // not a map: the translucency subpass shows the albedo unlit
-// TAA's mip bias (the `+motion` geometry variant only: with a render scale below 1 the
-// scene's texels are larger than the output's pixels, and TAA's upsampling recovers the
-// detail of the finer mip, log2(scale) levels down; frame.jitter.z). Elsewhere none, and no
-// operand: the bias is compiled out.
+// TAA's mip bias (the `+motion` geometry variant, where geometry_variant.glsl turns it on:
+// with a render scale below 1 the scene's texels are larger than the output's pixels, and
+// TAA's upsampling recovers the detail of the finer mip, log2(scale) levels down). Elsewhere
+// no bias operand at all.
 #ifdef MOTION
-#define MATERIAL_TEXTURE(map, uv) texture(map, uv, frame.jitter.z)
+#include "geometry_variant.glsl"
+#define MATERIAL_TEXTURE(map, uv) (MATERIAL_LOD_BIAS ? texture(map, uv, frame.jitter.z) : texture(map, uv))
 #else
 #define MATERIAL_TEXTURE(map, uv) texture(map, uv)
 #endif

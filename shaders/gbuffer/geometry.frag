@@ -19,6 +19,7 @@ layout(location = 3) in vec2 v_uv;
 layout(location = GBUFFER_TARGETS) out float sample_depth;
 #endif
 #ifdef MOTION
+#include "geometry_variant.glsl"
 layout(location = 4) in vec4 v_clip;
 layout(location = 5) in vec4 v_prev_clip;
 layout(location = GBUFFER_TARGETS) out vec2 motion;
@@ -44,6 +45,6 @@ void main() {
     sample_depth = gl_FragCoord.z;
 #endif
 #ifdef MOTION
-    motion = (v_clip.xy / v_clip.w - v_prev_clip.xy / v_prev_clip.w) * 0.5;
+    motion = WRITE_MOTION ? (v_clip.xy / v_clip.w - v_prev_clip.xy / v_prev_clip.w) * 0.5 : vec2(0.0);
 #endif
 }

@@ -11,6 +11,7 @@
 
 #ifdef MOTION
 #include "motion.glsl"
+#include "geometry_variant.glsl"
 layout(location = 4) out vec4 v_clip;
 layout(location = 5) out vec4 v_prev_clip;
 #endif
@@ -18,7 +19,12 @@ layout(location = 5) out vec4 v_prev_clip;
 void main() {
     scene_vertex();
 #ifdef MOTION
-    v_clip = frame.view_proj * (draw.model * vec4(in_position, 1.0));
-    v_prev_clip = frame.prev_view_proj * (prev_model(gl_InstanceIndex) * vec4(in_position, 1.0));
+    if (WRITE_MOTION) {
+        v_clip = frame.view_proj * (draw.model * vec4(in_position, 1.0));
+        v_prev_clip = frame.prev_view_proj * (prev_model(gl_InstanceIndex) * vec4(in_position, 1.0));
+    } else {
+        v_clip = vec4(0.0, 0.0, 0.0, 1.0);
+        v_prev_clip = v_clip;
+    }
 #endif
 }

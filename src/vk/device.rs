@@ -80,6 +80,9 @@ pub struct Capabilities {
     /// Per-sample shading (`gl_SampleID`), for MSAA's complex pixels.
     pub sample_rate_shading: bool,
     pub sampler_anisotropy: bool,
+    /// Colour attachments of one pipeline may blend (and mask) differently: TAA's still
+    /// geometry pipeline leaves the motion target unwritten.
+    pub independent_blend: bool,
     /// Fragment shaders may write storage buffers (the auto-exposure meter).
     pub fragment_stores: bool,
     pub timestamp_period_ns: f32,
@@ -153,6 +156,7 @@ impl Device {
             .fill_mode_non_solid(caps.fill_mode_non_solid)
             .sample_rate_shading(caps.sample_rate_shading)
             .sampler_anisotropy(caps.sampler_anisotropy)
+            .independent_blend(caps.independent_blend)
             .fragment_stores_and_atomics(caps.fragment_stores);
 
         // SAFETY: as above.
@@ -483,6 +487,7 @@ fn capabilities(
         fill_mode_non_solid: feats.fill_mode_non_solid == vk::TRUE,
         sample_rate_shading: feats.sample_rate_shading == vk::TRUE,
         sampler_anisotropy: feats.sampler_anisotropy == vk::TRUE,
+        independent_blend: feats.independent_blend == vk::TRUE,
         fragment_stores: feats.fragment_stores_and_atomics == vk::TRUE,
         timestamp_period_ns: props.limits.timestamp_period,
         timestamps: qprops[queue_family as usize].timestamp_valid_bits > 0,

@@ -261,6 +261,9 @@ pub struct GraphicsPipelineDesc<'a> {
     pub stencil: StencilMode,
     pub blend: BlendMode,
     pub color_attachments: u32,
+    /// The last this many colour attachments are not written (write mask 0; the fragment
+    /// shader has no output for them): they keep what the render pass loaded or cleared.
+    pub unwritten_attachments: u32,
     pub polygon_mode: vk::PolygonMode,
     pub topology: vk::PrimitiveTopology,
     /// Rasterizer depth bias (constant factor, slope factor); no clamp.
@@ -296,6 +299,7 @@ impl<'a> GraphicsPipelineDesc<'a> {
             stencil: StencilMode::Off,
             blend: BlendMode::Replace,
             color_attachments: 1,
+            unwritten_attachments: 0,
             polygon_mode: vk::PolygonMode::FILL,
             topology: vk::PrimitiveTopology::TRIANGLE_LIST,
             depth_bias: None,
@@ -440,7 +444,11 @@ impl Pipeline {
             .stencil_test_enable(stencil_on)
             .front(front)
             .back(back);
-        let blends = vec![blend_state(d.blend); d.color_attachments as usize];
+        let written = d.color_attachments.saturating_sub(d.unwritten_attachments) as usize;
+        let mut blends = vec![blend_state(d.blend); d.color_attachments as usize];
+        for b in &mut blends[written..] {
+            *b = vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::empty());
+        }
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blends);
         let mut dynamic_states = vec![vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         if stencil_on {
