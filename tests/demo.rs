@@ -495,7 +495,7 @@ fn demo_loads_a_dropped_model() {
 }
 
 /// `--target-fps`: by default on a CPU device (lavapipe) the demo holds 12 fps by the render
-/// scale, starting at half the size; a target no frame can meet drives the scale to its lower
+/// scale, starting at 0.35; a target no frame can meet drives the scale to its lower
 /// limit (0.25) and one every frame meets to full size, each by the exit line; `off` keeps
 /// the scale at 1 and names no target.
 #[test]
@@ -510,7 +510,7 @@ fn dynamic_resolution_is_the_cpu_default_and_follows_its_target() {
     };
     let default = run(&[]);
     assert!(
-        default.contains("demo: dynamic resolution towards 12 fps (--target-fps), from render scale 0.5"),
+        default.contains("demo: dynamic resolution towards 12 fps (--target-fps), from render scale 0.35"),
         "{default}"
     );
     assert!(default.contains("(target 83.3 ms, last measured frame "), "{default}");

@@ -24,8 +24,9 @@ pub const DEAD_BAND: f32 = 0.08;
 pub const SLOW_BY: f64 = 0.03;
 /// The scale moves in these steps.
 pub const STEP: f32 = 0.05;
-/// The scale the demo starts at when dynamic resolution chooses it.
-pub const START_SCALE: f32 = 0.5;
+/// The scale the demo starts at when dynamic resolution chooses it: where a 2-core CPU device
+/// holds 12 fps (0.30-0.35 measured); faster devices climb from it within a few windows.
+pub const START_SCALE: f32 = 0.35;
 
 pub struct DynamicResolution {
     pub target_ms: f64,

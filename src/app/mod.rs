@@ -235,7 +235,7 @@ impl App {
         let mut settings = o.settings.clone();
         let target_fps = o.target_fps.resolve(device.info.kind == vk::PhysicalDeviceType::CPU);
         // Dynamic resolution needs a frame that can change its scale: TAA, or the upscale. It
-        // starts at half the size (a full-size first window would take seconds on a CPU).
+        // starts at `dynres::START_SCALE` (a full-size first window would take seconds on a CPU).
         if target_fps.is_some() && settings.render_scale >= 1.0 {
             settings.aa = vkdefer::render::Antialias::Taa;
             settings.render_scale = dynres::START_SCALE;
