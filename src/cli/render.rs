@@ -86,6 +86,10 @@ fn render_to_out(args: &RenderArgs) -> Result<()> {
         // one jitter cycle (longer at a lower render scale), so a headless TAA render draws the
         // cycle and writes its last frame.
         if settings.aa == Antialias::Taa {
+            if !f.src.quiet {
+                let (n, scale) = (renderer.jitter_phases(), settings.render_scale);
+                eprintln!("render: TAA converges over {n} frames (one jitter cycle at render scale {scale})");
+            }
             for _ in 1..renderer.jitter_phases() {
                 renderer.render(f.size.width, f.size.height)?;
             }
