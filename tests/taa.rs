@@ -376,7 +376,7 @@ fn half_the_render_size_with_taa_stays_close_to_native() {
         psnr(&plain, &reference)
     );
     let _ = half.save(common::out_dir().join("taa_half.png"));
-    // Measured: 31.21 dB against native at 0.5, 26.19 at 0.25, the upscale 21.96 dB
+    // Measured: 31.42 dB against native at 0.5, 26.10 at 0.25, the upscale 21.96 dB
     // (docs/taa.md).
     assert!(p_half > p_up + 8.0, "TAA at half size {p_half:.2} dB is not 8 dB above the upscale {p_up:.2} dB");
     assert!(p_half > 30.5, "TAA at half size: {p_half:.2} dB against native");

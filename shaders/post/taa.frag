@@ -48,10 +48,12 @@ const float UPSAMPLE_GAMMA = 2.5;
 const float DEPTH_TOLERANCE = 0.1;
 // Strength of the luminance weights.
 const float LUMA_WEIGHT = 0.25;
-// Upsampling: a sample counts towards an output pixel by a Gaussian of its distance from
-// the pixel's centre, in output pixels: exp(-UPSAMPLE_K d^2), sigma 0.3 px (0.4: 1.6 dB
-// less at scale 0.5; a box of the pixel: 0.5 dB more at 0.5, 1 dB less at 0.25).
-const float UPSAMPLE_K = 1.0 / (2.0 * 0.3 * 0.3);
+// Upsampling: a sample counts towards an output pixel by its distance d from the pixel's
+// centre, in output pixels: (1 - d^2 / r^2)^2 within r^2 = 0.72, the compact kernel with a
+// Gaussian's sigma of 0.3 px (its variance per axis is r^2 / 8) and no exp (the Gaussian
+// itself gave the same PSNR and cost 0.9 ms more at 1280x720; sigma 0.4: 1.6 dB less at
+// scale 0.5; a box of the pixel: 0.5 dB more at 0.5, 1 dB less at 0.25).
+const float UPSAMPLE_R2_INV = 1.0 / 0.72;
 
 float encode_depth(float depth) {
     return clamp(1.0 + log2(max(depth, 1e-30)) / DEPTH_OCTAVES, 0.0, 1.0);
@@ -153,7 +155,9 @@ void main() {
         hi_depth = max(hi_depth, d);
         // Upsampling: each sample weighted by its distance from this pixel's centre.
         vec2 off = ((vec2(q) + 0.5 - jitter_px) / render - uv) * size;
-        float w = exp(-UPSAMPLE_K * dot(off, off));
+        float t = max(1.0 - dot(off, off) * UPSAMPLE_R2_INV, 0.0);
+        // (never 0: a pixel no sample reaches still has this frame's estimate)
+        float w = t * t + 1e-6;
         gathered += c * w;
         gathered_w += w;
     }
