@@ -432,7 +432,7 @@ fn every_effect_at_half_the_render_size_stays_close_to_native() {
     let _ = taa_img.save(common::out_dir().join("scale_half_taa.png"));
     assert!(p_up > 24.0 && p_taa > 24.0, "upscale {p_up:.2} dB, TAA {p_taa:.2} dB against native");
     // TAA recovers detail the upscale cannot, its textures read one mip finer (the mip bias
-    // of log2 0.5): measured 28.62 against 26.05 dB (27.28 without the bias).
+    // of log2 0.5): measured 28.58 against 26.05 dB (27.28 without the bias).
     assert!(p_taa > p_up + 2.0, "TAA {p_taa:.2} dB is not 2 dB above the upscale {p_up:.2} dB");
     gpu.finish();
 }
