@@ -215,28 +215,137 @@ impl FrameBinding {
 }
 
 /// Bytes before the light array in the lights buffer (the count, padded).
-const LIGHT_HEADER: usize = 16;
+pub const LIGHT_HEADER: usize = 16;
+
+/// How a buffer binding of the frame set holds its data in each slot.
+#[derive(Clone, Copy, Debug)]
+enum Block {
+    /// A uniform buffer of this many bytes.
+    Uniform(usize),
+    /// A storage buffer of this many bytes the CPU reads back (the meter).
+    Readback(usize),
+    /// A texel buffer of this format, at first this many bytes; it grows to what a frame puts.
+    Texels(vk::Format, usize),
+}
+
+impl FrameBinding {
+    /// How its data is held; `None` for the images (owned by the renderer).
+    fn block(self) -> Option<Block> {
+        use vk::Format as F;
+        match self {
+            FrameBinding::Uniforms => Some(Block::Uniform(std::mem::size_of::<FrameUniforms>())),
+            FrameBinding::ShadowUniforms => Some(Block::Uniform(std::mem::size_of::<ShadowUniforms>())),
+            FrameBinding::Meter => Some(Block::Readback(METER_BYTES)),
+            FrameBinding::Lights => {
+                Some(Block::Texels(F::R32G32B32A32_UINT, LIGHT_HEADER + 16 * std::mem::size_of::<GpuLight>()))
+            }
+            FrameBinding::ClusterLists => Some(Block::Texels(F::R32_UINT, 4 * 64)),
+            FrameBinding::PrevModels => Some(Block::Texels(F::R32G32B32A32_UINT, 64)),
+            FrameBinding::ShadowAtlas | FrameBinding::Cookies | FrameBinding::BrdfLut | FrameBinding::Environment => {
+                None
+            }
+        }
+    }
+}
+
+/// The meter: (log2 luminance sum in 1/64 stops, samples), then the light indices the
+/// clustered pass read and those the translucent surfaces read, a u64 each.
+const METER_BYTES: usize = 24;
+
+/// The set-0 data one frame's passes prepared (`Pass::prepare`), merged for its slot: each
+/// buffer binding's bytes come from the one pass that puts them first (passes that read the
+/// same data prepare it alike, and skip it once it is there: [`FrameWrites::has`]), with what
+/// they report beside it. [`FrameSlot::update`] uploads them; a binding no pass puts keeps
+/// what it holds.
+#[derive(Default)]
+pub struct FrameWrites {
+    blocks: Vec<(FrameBinding, Vec<u8>)>,
+    /// With [`FrameBinding::Lights`]: the light array's counts by kind.
+    pub counts: LightCounts,
+    /// With [`FrameBinding::ClusterLists`]: light indices in the lists, and the CPU
+    /// milliseconds the binning took.
+    pub cluster_entries: usize,
+    pub cluster_bin_ms: f64,
+    /// With [`FrameBinding::ShadowUniforms`]: the tiles the shadow pass renders and each
+    /// light's first tile (the light array names them).
+    pub shadow: ShadowFrame,
+}
+
+impl FrameWrites {
+    /// Whether some pass put `binding`'s data this frame.
+    pub fn has(&self, binding: FrameBinding) -> bool {
+        self.blocks.iter().any(|(b, _)| *b == binding)
+    }
+
+    /// `binding`'s data this frame (a buffer binding, put once).
+    pub fn put<T: bytemuck::Pod>(&mut self, binding: FrameBinding, data: &[T]) {
+        debug_assert!(binding.block().is_some(), "{binding:?} is not a buffer");
+        debug_assert!(!self.has(binding), "{binding:?} put twice in a frame");
+        self.blocks.push((binding, bytemuck::cast_slice(data).to_vec()));
+    }
+}
+
+/// One buffer binding of a slot.
+enum SlotBuffer {
+    Plain(Buffer),
+    Texels(TexelBuffer),
+}
+
+impl SlotBuffer {
+    fn new(device: &Arc<Device>, binding: FrameBinding, bytes: usize, slot: u32) -> gpu::Result<SlotBuffer> {
+        let name = format!("frame {binding:?} {slot}");
+        Ok(match binding.block().expect("a buffer binding") {
+            Block::Uniform(n) => SlotBuffer::Plain(Buffer::new(
+                device,
+                n as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                MemoryLocation::CpuToGpu,
+                &name,
+            )?),
+            Block::Readback(n) => SlotBuffer::Plain(Buffer::new(
+                device,
+                n as u64,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::GpuToCpu,
+                &name,
+            )?),
+            Block::Texels(format, first) => SlotBuffer::Texels(TexelBuffer::new(
+                device,
+                bytes.max(first) as u64,
+                format,
+                MemoryLocation::CpuToGpu,
+                &name,
+            )?),
+        })
+    }
+
+    fn buffer(&self) -> &Buffer {
+        match self {
+            SlotBuffer::Plain(b) => b,
+            SlotBuffer::Texels(t) => &t.buffer,
+        }
+    }
+
+    fn buffer_mut(&mut self) -> &mut Buffer {
+        match self {
+            SlotBuffer::Plain(b) => b,
+            SlotBuffer::Texels(t) => &mut t.buffer,
+        }
+    }
+
+    fn capacity(&self) -> usize {
+        self.buffer().size as usize
+    }
+}
 
 /// Per-frame-in-flight data: the CPU writes one slot while the GPU may read another's.
 pub struct FrameSlot {
     index: u32,
-    ubo: Buffer,
-    /// The light count and array, as `R32G32B32A32_UINT` texels.
-    lights: TexelBuffer,
-    light_capacity: usize,
-    /// The cluster grid and light lists (`render::clusters`), as `R32_UINT` texels.
-    clusters: TexelBuffer,
-    cluster_capacity: usize,
-    /// The last frame's model matrices of the opaque draws (TAA), as `R32G32B32A32_UINT`
-    /// texels, four per draw; made by the first frame that has any.
-    prev_models: Option<TexelBuffer>,
-    prev_model_capacity: usize,
-    /// Auto-exposure meter: (log2 luminance sum in 1/64 stops, samples), then the light
-    /// indices the clustered pass read and those the translucent surfaces read (counted
-    /// with `Settings::counters`), a u64 each.
-    pub meter: Buffer,
+    /// One per buffer binding of [`FrameBinding::ALL`], in that order.
+    buffers: Vec<(FrameBinding, SlotBuffer)>,
     pub set: vk::DescriptorSet,
     _pool: DescriptorPool,
+    /// The light array's counts by kind (`FrameWrites::counts`).
     pub counts: LightCounts,
     /// Light indices in the cluster lists (the light-list reads of the traffic model).
     pub cluster_entries: usize,
@@ -246,19 +355,12 @@ pub struct FrameSlot {
     pub queries: Option<FrameQueries>,
     /// Objects this slot's last frame may still use; drained after its fence.
     pub retired: RetireQueue,
-    /// Shadow matrices and tiles (binding 5), and the atlas with its compare sampler
-    /// (binding 4; owned by the renderer).
-    shadow_ubo: Buffer,
-    shadow_atlas: (vk::ImageView, vk::Sampler),
     /// The tiles this slot's frame renders (`passes/shadow.rs`).
     pub shadow: ShadowFrame,
-    /// The cookie strip and its sampler (binding 6; owned by the renderer), and each scene
-    /// light's cookie (−1: none).
-    cookies: (vk::ImageView, vk::Sampler),
-    cookie_of: Vec<i32>,
-    /// The BRDF table and environment cube with their sampler (bindings 7 and 8; owned by
-    /// the renderer), and the environment's uniforms.
-    environment: [(vk::ImageView, vk::Sampler); 2],
+    /// The image bindings (owned by the renderer): the shadow atlas, the cookie strip, the
+    /// BRDF table and the environment cube, each with its sampler.
+    images: Vec<(FrameBinding, (vk::ImageView, vk::Sampler))>,
+    /// The environment's uniforms (in the frame block).
     env_uniforms: ([[f32; 4]; 9], [f32; 4]),
 }
 
@@ -290,30 +392,14 @@ impl FrameSlot {
     ) -> gpu::Result<FrameSlot> {
         let pool =
             DescriptorPool::new(device, 1, &FrameBinding::pool_sizes(1), &format!("frame descriptor pool {index}"))?;
-        let light_capacity = lights.max(16);
-        let cluster_capacity = 64;
+        let buffers = FrameBinding::ALL
+            .iter()
+            .filter(|b| b.block().is_some())
+            .map(|&b| Ok((b, SlotBuffer::new(device, b, 0, index)?)))
+            .collect::<gpu::Result<Vec<_>>>()?;
         let slot = FrameSlot {
             index,
-            ubo: Buffer::new(
-                device,
-                std::mem::size_of::<FrameUniforms>() as u64,
-                vk::BufferUsageFlags::UNIFORM_BUFFER,
-                MemoryLocation::CpuToGpu,
-                &format!("frame uniforms {index}"),
-            )?,
-            lights: lights_buffer(device, light_capacity, index)?,
-            light_capacity,
-            clusters: cluster_buffer(device, cluster_capacity, index)?,
-            cluster_capacity,
-            prev_models: None,
-            prev_model_capacity: 0,
-            meter: Buffer::new(
-                device,
-                24,
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-                MemoryLocation::GpuToCpu,
-                &format!("exposure meter {index}"),
-            )?,
+            buffers,
             set: pool.allocate(&[layout.raw])?[0],
             _pool: pool,
             counts: LightCounts::default(),
@@ -327,20 +413,12 @@ impl FrameSlot {
                 None => None,
             },
             retired: RetireQueue::default(),
-            shadow_ubo: Buffer::new(
-                device,
-                std::mem::size_of::<ShadowUniforms>() as u64,
-                vk::BufferUsageFlags::UNIFORM_BUFFER,
-                MemoryLocation::CpuToGpu,
-                &format!("shadow uniforms {index}"),
-            )?,
-            shadow_atlas: (shadow_atlas.image.view.raw, shadow_atlas.sampler.raw),
             shadow: ShadowFrame::default(),
-            cookies: (cookies.image.view.raw, cookies.sampler.raw),
-            cookie_of: cookies.of_light.clone(),
-            environment: [
-                (environment.lut.view.raw, environment.sampler.raw),
-                (environment.cube.view.raw, environment.sampler.raw),
+            images: vec![
+                (FrameBinding::ShadowAtlas, (shadow_atlas.image.view.raw, shadow_atlas.sampler.raw)),
+                (FrameBinding::Cookies, (cookies.image.view.raw, cookies.sampler.raw)),
+                (FrameBinding::BrdfLut, (environment.lut.view.raw, environment.sampler.raw)),
+                (FrameBinding::Environment, (environment.cube.view.raw, environment.sampler.raw)),
             ],
             env_uniforms: environment.uniforms(1.0),
         };
@@ -348,17 +426,17 @@ impl FrameSlot {
         Ok(slot)
     }
 
-    /// Writes the uniforms, the light array, the cluster light lists and (TAA) the draws'
-    /// last model matrices `prev_models` for a frame of `scene` with `params`. The slot's previous frame has completed (its fence was
-    /// waited): what it retired is dropped now, and buffers that must grow are replaced and
-    /// retired.
+    /// Writes the frame uniforms for a frame of `scene` with `params`, then uploads what the
+    /// passes prepared (`writes`), `lights` being the scene's light count (the queries).
+    /// The slot's previous frame has completed (its fence was waited): what it retired is
+    /// dropped now, and buffers that must grow are replaced and retired.
     pub fn update(
         &mut self,
         device: &Arc<Device>,
         scene: &FrameScene,
         params: FrameParams,
-        shadow: ShadowFrame,
-        prev_models: &[[[f32; 4]; 4]],
+        mut writes: FrameWrites,
+        lights: usize,
     ) -> gpu::Result<()> {
         self.retired.drain();
         let extent = params.extent;
@@ -368,62 +446,42 @@ impl FrameSlot {
         }
         u.msaa[0] = params.samples;
         (u.env_sh, u.env_params) = self.env_uniforms;
-        self.ubo.write(0, &[u])?;
-        let (all, counts) = pack_lights(&scene.lights, &scene.camera.view(), &shadow.light_tile, &self.cookie_of);
-        self.counts = counts;
-        let binning = std::time::Instant::now();
-        let lists = match params.clusters {
-            Some(grid) => {
-                let proj = scene.camera.projection(extent.width as f32 / extent.height as f32);
-                let volumes = &all[..self.counts.volumes() as usize];
-                clusters::bin(volumes, &proj, extent.width, extent.height, scene.camera.near, grid)
-            }
-            None => ClusterLists::empty(),
-        };
-        self.cluster_bin_ms = binning.elapsed().as_secs_f64() * 1e3;
-        self.cluster_entries = lists.indices.len();
-        let words = lists.to_words((self.counts.volumes(), self.counts.directional), self.counts.points);
+        writes.put(FrameBinding::Uniforms, &[u]);
         let mut rewrite = false;
-        if words.len() > self.cluster_capacity {
-            self.cluster_capacity = words.len().next_power_of_two();
-            let old = std::mem::replace(&mut self.clusters, cluster_buffer(device, self.cluster_capacity, self.index)?);
-            self.retired.retire(old);
-            rewrite = true;
-        }
-        if all.len() > self.light_capacity {
-            self.light_capacity = all.len().next_power_of_two();
-            let old = std::mem::replace(&mut self.lights, lights_buffer(device, self.light_capacity, self.index)?);
-            self.retired.retire(old);
-            rewrite = true;
-        }
-        if prev_models.len() > self.prev_model_capacity {
-            self.prev_model_capacity = prev_models.len().next_power_of_two();
-            let buffer = prev_model_buffer(device, self.prev_model_capacity, self.index)?;
-            if let Some(old) = self.prev_models.replace(buffer) {
-                self.retired.retire(old);
+        for (binding, bytes) in std::mem::take(&mut writes.blocks) {
+            let (_, buffer) = self.buffers.iter_mut().find(|(b, _)| *b == binding).expect("every buffer binding");
+            if bytes.len() > buffer.capacity() {
+                let grown = SlotBuffer::new(device, binding, bytes.len().next_power_of_two(), self.index)?;
+                self.retired.retire(std::mem::replace(buffer, grown));
+                rewrite = true;
             }
-            rewrite = true;
+            buffer.buffer_mut().write(0, &bytes)?;
         }
         if rewrite {
             // The set is not in use: this slot's last frame has completed.
             self.write_set(device);
         }
         if let Some(q) = &mut self.queries {
-            if let Some(old) = q.grow_lights(device, all.len())? {
+            if let Some(old) = q.grow_lights(device, lights)? {
                 self.retired.retire(old);
             }
         }
-        self.clusters.buffer.write(0, &words)?;
-        if let Some(buffer) = self.prev_models.as_mut().filter(|_| !prev_models.is_empty()) {
-            buffer.buffer.write(0, prev_models)?;
-        }
-        self.lights.buffer.write(0, &[all.len() as u32, 0, 0, 0])?;
-        self.lights.buffer.write(LIGHT_HEADER, &all)?;
-        self.meter.write(0, &[0u32; 6])?;
-        self.shadow_ubo.write(0, &[shadow.uniforms])?;
-        self.shadow = shadow;
+        self.counts = writes.counts;
+        self.cluster_entries = writes.cluster_entries;
+        self.cluster_bin_ms = writes.cluster_bin_ms;
+        self.shadow = writes.shadow;
         self.params = Some(params);
         Ok(())
+    }
+
+    /// The bytes the GPU wrote into the meter (auto exposure, light-list counters) by the
+    /// slot's last completed frame.
+    pub fn meter(&self) -> Option<&[u8]> {
+        self.buffer(FrameBinding::Meter).mapped()
+    }
+
+    fn buffer(&self, binding: FrameBinding) -> &Buffer {
+        self.buffers.iter().find(|(b, _)| *b == binding).expect("every buffer binding").1.buffer()
     }
 
     /// Light indices the last frame's clustered pass read (0 unless it counted them).
@@ -439,14 +497,14 @@ impl FrameSlot {
 
     /// The 64-bit counter at words `i`, `i + 1` of the meter buffer.
     fn meter_u64(&self, i: usize) -> u64 {
-        let Some(m) = self.meter.mapped() else { return 0 };
+        let Some(m) = self.meter() else { return 0 };
         let word = |i: usize| u32::from_ne_bytes([m[4 * i], m[4 * i + 1], m[4 * i + 2], m[4 * i + 3]]) as u64;
         word(i) | word(i + 1) << 32
     }
 
     /// The cluster lists of the last frame, read back from the buffer the GPU read.
     pub fn cluster_lists(&self) -> Option<ClusterLists> {
-        let bytes = self.clusters.buffer.mapped()?;
+        let bytes = self.buffer(FrameBinding::ClusterLists).mapped()?;
         let words: Vec<u32> = bytes.chunks_exact(4).map(|b| u32::from_ne_bytes([b[0], b[1], b[2], b[3]])).collect();
         ClusterLists::from_words(&words)
     }
@@ -454,23 +512,29 @@ impl FrameSlot {
     /// Points the slot's descriptor set at its buffers and images: every binding, always
     /// (lavapipe faults on a bound set with a binding never written).
     fn write_set(&self, device: &Device) {
-        let buffer = |b: &Buffer| [vk::DescriptorBufferInfo::default().buffer(b.raw).range(vk::WHOLE_SIZE)];
-        let image = |(view, sampler): (vk::ImageView, vk::Sampler)| {
-            [vk::DescriptorImageInfo::default()
-                .sampler(sampler)
-                .image_view(view)
-                .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
-        };
-        let prev_models = [self.prev_models.as_ref().map_or(self.lights.view, |b| b.view)];
-        let (ubo, lights, meter, lists, shadow_ubo) = (
-            buffer(&self.ubo),
-            [self.lights.view],
-            buffer(&self.meter),
-            [self.clusters.view],
-            buffer(&self.shadow_ubo),
-        );
-        let (atlas, cookies) = (image(self.shadow_atlas), image(self.cookies));
-        let (lut, environment) = (image(self.environment[0]), image(self.environment[1]));
+        let buffers: Vec<(FrameBinding, [vk::DescriptorBufferInfo; 1], [vk::BufferView; 1])> = self
+            .buffers
+            .iter()
+            .map(|(b, buf)| {
+                let info = [vk::DescriptorBufferInfo::default().buffer(buf.buffer().raw).range(vk::WHOLE_SIZE)];
+                let view = [match buf {
+                    SlotBuffer::Texels(t) => t.view,
+                    SlotBuffer::Plain(_) => vk::BufferView::null(),
+                }];
+                (*b, info, view)
+            })
+            .collect();
+        let images: Vec<(FrameBinding, [vk::DescriptorImageInfo; 1])> = self
+            .images
+            .iter()
+            .map(|&(b, (view, sampler))| {
+                let info = [vk::DescriptorImageInfo::default()
+                    .sampler(sampler)
+                    .image_view(view)
+                    .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
+                (b, info)
+            })
+            .collect();
         let writes: Vec<_> = FrameBinding::ALL
             .iter()
             .map(|&b| {
@@ -478,17 +542,13 @@ impl FrameSlot {
                     .dst_set(self.set)
                     .dst_binding(b.index())
                     .descriptor_type(b.descriptor_type());
-                match b {
-                    FrameBinding::Uniforms => w.buffer_info(&ubo),
-                    FrameBinding::Lights => w.texel_buffer_view(&lights),
-                    FrameBinding::Meter => w.buffer_info(&meter),
-                    FrameBinding::ClusterLists => w.texel_buffer_view(&lists),
-                    FrameBinding::ShadowUniforms => w.buffer_info(&shadow_ubo),
-                    FrameBinding::ShadowAtlas => w.image_info(&atlas),
-                    FrameBinding::Cookies => w.image_info(&cookies),
-                    FrameBinding::BrdfLut => w.image_info(&lut),
-                    FrameBinding::Environment => w.image_info(&environment),
-                    FrameBinding::PrevModels => w.texel_buffer_view(&prev_models),
+                if let Some((_, info)) = images.iter().find(|(i, _)| *i == b) {
+                    return w.image_info(info);
+                }
+                let (_, info, view) = buffers.iter().find(|(i, ..)| *i == b).expect("a buffer or an image");
+                match b.descriptor_type() {
+                    vk::DescriptorType::UNIFORM_TEXEL_BUFFER => w.texel_buffer_view(view),
+                    _ => w.buffer_info(info),
                 }
             })
             .collect();
@@ -496,22 +556,45 @@ impl FrameSlot {
     }
 }
 
-fn cluster_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<TexelBuffer> {
-    let size = (capacity.max(clusters::HEADER_WORDS) * 4) as u64;
-    let name = format!("cluster light lists {slot}");
-    TexelBuffer::new(device, size, vk::Format::R32_UINT, MemoryLocation::CpuToGpu, &name)
+/// The frame's lights and their cluster lists into `writes` (binding 1 and, with `grid`,
+/// binding 3; empty lists without), unless a pass put them already this frame: every pass
+/// that reads the lights calls this in its `prepare`, and the first one packs. The shadow
+/// pass has put its tiles before (it comes first), which the light array names.
+pub fn prepare_lights(ctx: &mut super::passes::PrepareCtx) {
+    if ctx.writes.has(FrameBinding::Lights) {
+        return;
+    }
+    let scene = ctx.view;
+    let shadow_tiles = &ctx.writes.shadow.light_tile;
+    let (all, counts) = pack_lights(&scene.lights, &scene.camera.view(), shadow_tiles, ctx.cookie_of);
+    let binning = std::time::Instant::now();
+    let extent = ctx.extent;
+    let lists = match ctx.clusters {
+        Some(grid) => {
+            let proj = scene.camera.projection(extent.width as f32 / extent.height as f32);
+            let volumes = &all[..counts.volumes() as usize];
+            clusters::bin(volumes, &proj, extent.width, extent.height, scene.camera.near, grid)
+        }
+        None => ClusterLists::empty(),
+    };
+    let w = &mut *ctx.writes;
+    w.cluster_bin_ms = binning.elapsed().as_secs_f64() * 1e3;
+    w.cluster_entries = lists.indices.len();
+    w.put(FrameBinding::ClusterLists, &lists.to_words((counts.volumes(), counts.directional), counts.points));
+    let mut bytes = vec![0u8; LIGHT_HEADER];
+    bytes[..4].copy_from_slice(&(all.len() as u32).to_ne_bytes());
+    bytes.extend_from_slice(bytemuck::cast_slice(&all));
+    w.put(FrameBinding::Lights, &bytes);
+    w.counts = counts;
 }
 
-fn prev_model_buffer(device: &Arc<Device>, draws: usize, slot: u32) -> gpu::Result<TexelBuffer> {
-    let size = (draws * 64) as u64;
-    let name = format!("previous model matrices {slot}");
-    TexelBuffer::new(device, size, vk::Format::R32G32B32A32_UINT, MemoryLocation::CpuToGpu, &name)
-}
-
-fn lights_buffer(device: &Arc<Device>, capacity: usize, slot: u32) -> gpu::Result<TexelBuffer> {
-    let size = (LIGHT_HEADER + capacity * std::mem::size_of::<GpuLight>()) as u64;
-    let name = format!("lights {slot}");
-    TexelBuffer::new(device, size, vk::Format::R32G32B32A32_UINT, MemoryLocation::CpuToGpu, &name)
+/// The meter's counters from 0 (binding 2), unless a pass did so this frame: every pass that
+/// writes the meter (the tonemap's exposure metering, the light-list counters) calls this in
+/// its `prepare`.
+pub fn reset_meter(ctx: &mut super::passes::PrepareCtx) {
+    if !ctx.writes.has(FrameBinding::Meter) {
+        ctx.writes.put(FrameBinding::Meter, &[0u8; METER_BYTES]);
+    }
 }
 
 #[cfg(test)]

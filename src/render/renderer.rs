@@ -64,7 +64,7 @@ pub struct Renderer {
     /// it and the frame set samples it; where the maps go is the shadow pass's.
     shadow_atlas: ShadowAtlas,
     /// The spot lights' cookies (a 1×1 stand-in without any).
-    _cookies: Cookies,
+    cookies: Cookies,
     /// Image-based lighting's BRDF table and prefiltered cube (stand-ins without one).
     _environment: Environment,
     samplers: Samplers,
@@ -127,8 +127,15 @@ impl Renderer {
         Renderer::with_output(device, settings, scene, Output::Offscreen, 1)
     }
 
-    /// The plan of `settings` for `scene` rendering into `output`.
-    fn plan_for(device: &Device, settings: &Settings, scene: &Scene, output: Output) -> gpu::Result<Plan> {
+    /// The plan of `settings` for `scene` rendering into `output`, with the shadow atlas of
+    /// `atlas` (none: no shadow pass).
+    fn plan_for(
+        device: &Device,
+        settings: &Settings,
+        scene: &Scene,
+        output: Output,
+        atlas: Option<&AtlasLayout>,
+    ) -> gpu::Result<Plan> {
         let (output_format, output_final_layout) = match output {
             Output::Offscreen => (vk::Format::R8G8B8A8_SRGB, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
             Output::Swapchain { format } => (format, vk::ImageLayout::PRESENT_SRC_KHR),
@@ -154,7 +161,7 @@ impl Renderer {
             depth_format: device.depth_format,
             accum_format: vk::Format::R16G16B16A16_SFLOAT,
             capture: settings.capture,
-            shadow_atlas: AtlasLayout::for_scene(&settings.shadows, &scene.lights).map(|l| l.extent()),
+            shadow_atlas: atlas.map(|l| l.extent()),
             samples: settings.msaa,
             msaa_list: settings.msaa > 1 && settings.msaa_shading == super::MsaaShading::List,
         }))
@@ -171,14 +178,14 @@ impl Renderer {
         let settings = &resolve_for_device(device, settings);
         super::caps::check_taa(device, settings)?;
         let taa = settings.aa == super::Antialias::Taa;
-        let plan = Renderer::plan_for(device, settings, scene, output)?;
+        let atlas_layout = AtlasLayout::for_scene(&settings.shadows, &scene.lights);
+        let plan = Renderer::plan_for(device, settings, scene, output, atlas_layout.as_ref())?;
         check_device(device, settings, &plan)?;
         let render_passes =
             (0..plan.passes.len()).map(|i| plan.create_render_pass(device, i)).collect::<gpu::Result<Vec<_>>>()?;
         let frame_layout = FrameSlot::set_layout(device)?;
         let scene_gpu = SceneGpu::new(device, scene, &frame_layout)?;
 
-        let atlas_layout = AtlasLayout::for_scene(&settings.shadows, &scene.lights);
         let atlas_usage = plan
             .find(plan::Slot::ShadowAtlas)
             .map_or(vk::ImageUsageFlags::empty(), |a| plan.attachments[a as usize].usage);
@@ -235,7 +242,7 @@ impl Renderer {
             passes,
             scene: scene_gpu,
             shadow_atlas,
-            _cookies: cookies,
+            cookies,
             _environment: environment,
             samplers: Samplers::new(device)?,
             frame_layout,
@@ -463,20 +470,22 @@ impl Renderer {
             let lod_bias = self.settings.render_scale.min(1.0).log2();
             params.temporal = Some(super::frame::TemporalFrame { jitter, prev_view_proj, lod_bias, still });
         }
-        let mut shadow = ShadowFrame::default();
+        let mut writes = super::frame::FrameWrites::default();
         let mut prep = PrepareCtx {
             view: &self.view,
             scene: &self.scene,
             extent,
             render_scale: self.settings.render_scale,
-            shadow: &mut shadow,
+            writes: &mut writes,
+            cookie_of: &self.cookies.of_light,
+            clusters: params.clusters,
             history_reset: reset,
         };
         for pass in &mut self.passes {
             pass.prepare(&mut prep);
         }
-        let prev_models = if self.temporal.is_some() { self.scene.prev_models() } else { Vec::new() };
-        self.slots[slot].update(&self.device, &self.view, params, shadow, &prev_models)
+        let lights = self.view.lights.len();
+        self.slots[slot].update(&self.device, &self.view, params, writes, lights)
     }
 
     /// The shadows (tiles, matrices, cascade splits and texel sizes) of the last frame
@@ -556,7 +565,7 @@ impl Renderer {
         if !self.settings.auto_exposure {
             return;
         }
-        let Some(m) = self.slots[slot].meter.mapped() else { return };
+        let Some(m) = self.slots[slot].meter() else { return };
         let log_sum = i32::from_le_bytes([m[0], m[1], m[2], m[3]]);
         let samples = u32::from_le_bytes([m[4], m[5], m[6], m[7]]);
         if let Some(target) = super::exposure::from_meter(log_sum, samples) {
@@ -666,12 +675,9 @@ impl Renderer {
             stats.forward_list_entries = slot.forward_list_entries();
         }
         stats.extra_directional = slot.counts.directional;
-        let rendered = slot.shadow.tiles.iter().filter(|t| t.render);
-        stats.shadow_tiles_rendered = rendered.clone().count() as u32;
-        stats.shadow_tiles_cached = slot.shadow.tiles.len() as u32 - stats.shadow_tiles_rendered;
-        stats.shadow_draws = rendered.clone().map(|t| t.draws.len() as u32).sum();
-        stats.shadow_texels_rendered =
-            rendered.map(|t| u64::from(t.rect.extent.width) * u64::from(t.rect.extent.height)).sum();
+        for pass in &self.passes {
+            pass.frame_stats(slot, &mut stats);
+        }
         stats.cluster_bin_ms = slot.cluster_bin_ms;
         stats.lights = params.scene_lights;
         Ok(Some(stats))

@@ -165,6 +165,13 @@ impl Compose {
 }
 
 impl Pass for Compose {
+    /// Reads the lights (the first such pass packs them) and counts light-list reads into
+    /// the meter (`frame::prepare_lights`, `frame::reset_meter`).
+    fn prepare(&mut self, ctx: &mut super::PrepareCtx) {
+        crate::render::frame::prepare_lights(ctx);
+        crate::render::frame::reset_meter(ctx);
+    }
+
     /// The complex samples light from their own clusters' lists, whatever the method.
     fn reads_cluster_lists(&self, _params: &FrameParams) -> bool {
         true

@@ -33,6 +33,13 @@ impl ForwardReference {
 }
 
 impl Pass for ForwardReference {
+    /// Reads the lights (the first such pass packs them) and counts light-list reads into
+    /// the meter (`frame::prepare_lights`, `frame::reset_meter`).
+    fn prepare(&mut self, ctx: &mut super::PrepareCtx) {
+        crate::render::frame::prepare_lights(ctx);
+        crate::render::frame::reset_meter(ctx);
+    }
+
     fn record(&self, enc: &Encoder, frame: &FrameCtx) {
         frame.counted(enc, self.counter, || {
             frame.scene.draw_list(enc, &self.pipeline, frame.frame_set(), &frame.scene.opaque)

@@ -61,6 +61,13 @@ impl Geometry {
 }
 
 impl Pass for Geometry {
+    /// With TAA: the draws' last model matrices (the motion variant reads them).
+    fn prepare(&mut self, ctx: &mut super::PrepareCtx) {
+        if self.motion {
+            ctx.writes.put(crate::render::frame::FrameBinding::PrevModels, &ctx.scene.prev_models());
+        }
+    }
+
     fn record(&self, enc: &Encoder, frame: &FrameCtx) {
         let (scene, set) = (frame.scene, frame.frame_set());
         let want =

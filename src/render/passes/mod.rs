@@ -18,12 +18,12 @@ mod shadow;
 pub mod taa;
 mod translucent;
 
-use super::frame::FrameSlot;
+use super::frame::{FrameSlot, FrameWrites};
 use super::lights::FrameScene;
 use super::plan::{Plan, SubpassKind};
 use super::queries::{QueryDecl, QueryResults};
 use super::scene_gpu::SceneGpu;
-use super::shadows::{AtlasLayout, ShadowFrame};
+use super::shadows::AtlasLayout;
 use super::targets::Targets;
 use super::{FrameStats, Settings, ShaderConfig};
 use crate::vk::{self as gpu, DescriptorSetLayout, Device, Encoder, RetireQueue, Sampler};
@@ -84,8 +84,13 @@ pub struct PrepareCtx<'a> {
     pub extent: vk::Extent2D,
     /// The render scale of this frame (`Settings::render_scale`).
     pub render_scale: f32,
-    /// The frame's shadow tiles and matrices (the shadow pass's).
-    pub shadow: &'a mut ShadowFrame,
+    /// The set-0 data the passes put for this frame (each the bindings it owns: the shadow
+    /// block, the lights and cluster lists, the meter's reset, the last model matrices).
+    pub writes: &'a mut FrameWrites,
+    /// Each scene light's cookie in the strip (-1: none), for the light array.
+    pub cookie_of: &'a [i32],
+    /// Bin the lights into this cluster grid (some pass reads the lists this frame).
+    pub clusters: Option<super::ClusterGrid>,
     /// The frame must not use what earlier frames left (TAA's history): a camera cut or a
     /// settings change.
     pub history_reset: bool,
@@ -171,6 +176,10 @@ pub trait Pass {
     fn light_queries(&self, _slot: &FrameSlot) -> u32 {
         0
     }
+
+    /// What the pass did in slot `slot`'s completed frame, without queries (the shadow pass's
+    /// tiles), into `stats`; called whenever the frame has stats.
+    fn frame_stats(&self, _slot: &FrameSlot, _stats: &mut FrameStats) {}
 
     /// Moves the pass's counters of a completed frame into `stats`.
     fn stats(&self, _results: &QueryResults, _slot: &FrameSlot, _stats: &mut FrameStats) {}

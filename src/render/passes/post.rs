@@ -160,6 +160,11 @@ impl Post {
 }
 
 impl Pass for Post {
+    /// Meters the exposure into the meter (`frame::reset_meter`).
+    fn prepare(&mut self, ctx: &mut super::PrepareCtx) {
+        crate::render::frame::reset_meter(ctx);
+    }
+
     fn resize(&mut self, ctx: &mut SizeCtx) -> gpu::Result<()> {
         let n = self.samples.len() as u32;
         let pool = DescriptorPool::new(

@@ -52,6 +52,11 @@ impl Resolve {
 }
 
 impl Pass for Resolve {
+    /// Meters the exposure into the meter (`frame::reset_meter`).
+    fn prepare(&mut self, ctx: &mut super::PrepareCtx) {
+        crate::render::frame::reset_meter(ctx);
+    }
+
     fn resize(&mut self, ctx: &mut SizeCtx) -> gpu::Result<()> {
         let pool = DescriptorPool::new(
             ctx.device,

@@ -10,7 +10,7 @@
 //! rasterizer bias plus the receivers' normal offset keep lit surfaces free of acne.
 
 use super::{desc, BuildCtx, FrameCtx, Pass, PrepareCtx};
-use crate::render::frame::FrameSlot;
+use crate::render::frame::{FrameBinding, FrameSlot};
 use crate::render::queries::{Counter, QueryResults};
 use crate::render::scene_gpu::{DrawPush, SCENE_STAGES};
 use crate::render::shadows::{self, AtlasLayout, TileCache, CASTER_DEPTH_BIAS};
@@ -96,7 +96,8 @@ impl Pass for Shadow {
         let atlas = self.atlas.at_render_scale(ctx.render_scale);
         let mut frame = shadows::frame(&atlas, ctx.view, self.bounds, ctx.extent);
         self.cache.plan(&mut frame, &ctx.scene.opaque, self.keep_maps);
-        *ctx.shadow = frame;
+        ctx.writes.put(FrameBinding::ShadowUniforms, &[frame.uniforms]);
+        ctx.writes.shadow = frame;
     }
 
     fn record(&self, enc: &Encoder, frame: &FrameCtx) {
@@ -107,6 +108,16 @@ impl Pass for Shadow {
 
     fn stats(&self, results: &QueryResults, _slot: &FrameSlot, stats: &mut FrameStats) {
         stats.shadow_samples = results.samples(self.counter).unwrap_or(0);
+    }
+
+    /// The tiles rendered and kept, their casters and texels.
+    fn frame_stats(&self, slot: &FrameSlot, stats: &mut FrameStats) {
+        let rendered = slot.shadow.tiles.iter().filter(|t| t.render);
+        stats.shadow_tiles_rendered = rendered.clone().count() as u32;
+        stats.shadow_tiles_cached = slot.shadow.tiles.len() as u32 - stats.shadow_tiles_rendered;
+        stats.shadow_draws = rendered.clone().map(|t| t.draws.len() as u32).sum();
+        stats.shadow_texels_rendered =
+            rendered.map(|t| u64::from(t.rect.extent.width) * u64::from(t.rect.extent.height)).sum();
     }
 }
 

@@ -126,6 +126,13 @@ impl Translucent {
 }
 
 impl Pass for Translucent {
+    /// Reads the lights (the first such pass packs them) and counts light-list reads into
+    /// the meter (`frame::prepare_lights`, `frame::reset_meter`).
+    fn prepare(&mut self, ctx: &mut super::PrepareCtx) {
+        crate::render::frame::prepare_lights(ctx);
+        crate::render::frame::reset_meter(ctx);
+    }
+
     /// Forward+: every translucent draw loops over its pixel's cluster list.
     fn reads_cluster_lists(&self, _params: &super::super::frame::FrameParams) -> bool {
         self.reads_lists

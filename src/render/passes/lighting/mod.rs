@@ -261,6 +261,13 @@ fn draw_volumes_instanced(enc: &Encoder, frame: &FrameCtx) {
 }
 
 impl Pass for Lighting {
+    /// Reads the lights (the first such pass packs them) and counts light-list reads into
+    /// the meter (`frame::prepare_lights`, `frame::reset_meter`).
+    fn prepare(&mut self, ctx: &mut super::PrepareCtx) {
+        crate::render::frame::prepare_lights(ctx);
+        crate::render::frame::reset_meter(ctx);
+    }
+
     /// Builds the pipelines of the settings' light-volume method when it is not built yet.
     fn configure(&mut self, ctx: &mut BuildCtx) -> gpu::Result<()> {
         let method = ctx.settings.light_volumes;
