@@ -1,12 +1,14 @@
-//! Per-frame data: the frame uniform block and the light array (layouts mirror
-//! `shaders/common/frame.glsl` and `shaders/common/lights.glsl`), and the frame slots that
-//! hold them with everything else that belongs to one frame in flight (cluster light lists,
-//! counts, the settings it was recorded with, its queries and its retire queue).
+//! Per-frame data: the frame uniform block (its layout mirrors `shaders/common/frame.glsl`),
+//! the bindings of the frame set ([`FrameBinding`]: each buffer binding's type, stages and
+//! how a slot holds it, in one place), the data the passes put for a frame
+//! ([`FrameWrites`]: each pass's `prepare` puts the bindings it owns), and the frame slots
+//! that upload it and hold everything else that belongs to one frame in flight (the
+//! settings it was recorded with, its queries and its retire queue).
 
-use super::clusters::{self, ClusterLists};
+use super::clusters::ClusterLists;
 use super::cookies::Cookies;
 use super::environment::Environment;
-use super::lights::{pack_lights, FrameScene, GpuLight, LightCounts};
+use super::lights::{FrameScene, GpuLight, LightCounts};
 use super::queries::{FrameQueries, QueryDecl};
 use super::shadows::{ShadowAtlas, ShadowFrame, ShadowUniforms};
 use super::{ClusterGrid, DebugView, LightVolumes, MsaaShading};
@@ -250,7 +252,7 @@ impl FrameBinding {
 
 /// The meter: (log2 luminance sum in 1/64 stops, samples), then the light indices the
 /// clustered pass read and those the translucent surfaces read, a u64 each.
-const METER_BYTES: usize = 24;
+pub const METER_BYTES: usize = 24;
 
 /// The set-0 data one frame's passes prepared (`Pass::prepare`), merged for its slot: each
 /// buffer binding's bytes come from the one pass that puts them first (passes that read the
@@ -553,47 +555,6 @@ impl FrameSlot {
             })
             .collect();
         device.update_descriptor_sets(&writes);
-    }
-}
-
-/// The frame's lights and their cluster lists into `writes` (binding 1 and, with `grid`,
-/// binding 3; empty lists without), unless a pass put them already this frame: every pass
-/// that reads the lights calls this in its `prepare`, and the first one packs. The shadow
-/// pass has put its tiles before (it comes first), which the light array names.
-pub fn prepare_lights(ctx: &mut super::passes::PrepareCtx) {
-    if ctx.writes.has(FrameBinding::Lights) {
-        return;
-    }
-    let scene = ctx.view;
-    let shadow_tiles = &ctx.writes.shadow.light_tile;
-    let (all, counts) = pack_lights(&scene.lights, &scene.camera.view(), shadow_tiles, ctx.cookie_of);
-    let binning = std::time::Instant::now();
-    let extent = ctx.extent;
-    let lists = match ctx.clusters {
-        Some(grid) => {
-            let proj = scene.camera.projection(extent.width as f32 / extent.height as f32);
-            let volumes = &all[..counts.volumes() as usize];
-            clusters::bin(volumes, &proj, extent.width, extent.height, scene.camera.near, grid)
-        }
-        None => ClusterLists::empty(),
-    };
-    let w = &mut *ctx.writes;
-    w.cluster_bin_ms = binning.elapsed().as_secs_f64() * 1e3;
-    w.cluster_entries = lists.indices.len();
-    w.put(FrameBinding::ClusterLists, &lists.to_words((counts.volumes(), counts.directional), counts.points));
-    let mut bytes = vec![0u8; LIGHT_HEADER];
-    bytes[..4].copy_from_slice(&(all.len() as u32).to_ne_bytes());
-    bytes.extend_from_slice(bytemuck::cast_slice(&all));
-    w.put(FrameBinding::Lights, &bytes);
-    w.counts = counts;
-}
-
-/// The meter's counters from 0 (binding 2), unless a pass did so this frame: every pass that
-/// writes the meter (the tonemap's exposure metering, the light-list counters) calls this in
-/// its `prepare`.
-pub fn reset_meter(ctx: &mut super::passes::PrepareCtx) {
-    if !ctx.writes.has(FrameBinding::Meter) {
-        ctx.writes.put(FrameBinding::Meter, &[0u8; METER_BYTES]);
     }
 }
 

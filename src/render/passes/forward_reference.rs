@@ -34,10 +34,10 @@ impl ForwardReference {
 
 impl Pass for ForwardReference {
     /// Reads the lights (the first such pass packs them) and counts light-list reads into
-    /// the meter (`frame::prepare_lights`, `frame::reset_meter`).
+    /// the meter (`frame_data::prepare_lights`, `frame_data::reset_meter`).
     fn prepare(&mut self, ctx: &mut super::PrepareCtx) {
-        crate::render::frame::prepare_lights(ctx);
-        crate::render::frame::reset_meter(ctx);
+        crate::render::passes::frame_data::prepare_lights(ctx);
+        crate::render::passes::frame_data::reset_meter(ctx);
     }
 
     fn record(&self, enc: &Encoder, frame: &FrameCtx) {

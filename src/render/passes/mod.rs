@@ -9,6 +9,7 @@
 
 mod compose;
 mod forward_reference;
+pub(super) mod frame_data;
 mod geometry;
 mod inputs;
 mod lighting;

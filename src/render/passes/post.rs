@@ -160,9 +160,9 @@ impl Post {
 }
 
 impl Pass for Post {
-    /// Meters the exposure into the meter (`frame::reset_meter`).
+    /// Meters the exposure into the meter (`frame_data::reset_meter`).
     fn prepare(&mut self, ctx: &mut super::PrepareCtx) {
-        crate::render::frame::reset_meter(ctx);
+        crate::render::passes::frame_data::reset_meter(ctx);
     }
 
     fn resize(&mut self, ctx: &mut SizeCtx) -> gpu::Result<()> {

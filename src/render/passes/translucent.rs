@@ -127,10 +127,10 @@ impl Translucent {
 
 impl Pass for Translucent {
     /// Reads the lights (the first such pass packs them) and counts light-list reads into
-    /// the meter (`frame::prepare_lights`, `frame::reset_meter`).
+    /// the meter (`frame_data::prepare_lights`, `frame_data::reset_meter`).
     fn prepare(&mut self, ctx: &mut super::PrepareCtx) {
-        crate::render::frame::prepare_lights(ctx);
-        crate::render::frame::reset_meter(ctx);
+        crate::render::passes::frame_data::prepare_lights(ctx);
+        crate::render::passes::frame_data::reset_meter(ctx);
     }
 
     /// Forward+: every translucent draw loops over its pixel's cluster list.
