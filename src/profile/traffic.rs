@@ -155,12 +155,18 @@ pub struct FrameCounts {
     /// list` shades per sample in the compose subpass.
     #[serde(default)]
     pub complex_pixels: u64,
+    /// The scene's size where it renders at a render scale below 1 (the passes before TAA or
+    /// the upscale move that many pixels; the images keep the output's size); `None`: the
+    /// output's.
+    #[serde(default)]
+    pub scene_size: Option<[u32; 2]>,
 }
 
 impl FrameCounts {
     /// The fragment counts of a frame measured with queries (`Settings::counters`).
     pub fn measured(s: &FrameStats, width: u32, height: u32, renderer: RendererKind) -> FrameCounts {
-        let pixels = width as u64 * height as u64;
+        let scene_size = (s.scene_size != [width, height] && s.scene_size[0] > 0).then_some(s.scene_size);
+        let pixels = scene_size.map_or(width as u64 * height as u64, |[w, h]| u64::from(w) * u64::from(h));
         let forward = renderer == RendererKind::Forward;
         FrameCounts {
             pixels,
@@ -178,6 +184,7 @@ impl FrameCounts {
             shadow_texels: s.shadow_texels_rendered,
             shadow_fragments: s.shadow_samples,
             complex_pixels: s.complex_pixels,
+            scene_size,
         }
     }
 
@@ -196,6 +203,7 @@ impl FrameCounts {
         shadow_texels: 0,
         shadow_fragments: 0,
         complex_pixels: 0,
+        scene_size: None,
     };
 }
 
@@ -653,7 +661,13 @@ pub fn estimate(
     let mut fits_tile = matches!(model, Model::Tiled { .. });
     for (pi, pass) in plan.passes.iter().enumerate() {
         let mut pass_rows = empty_rows(plan, width, height, lazy_memory);
-        pass_traffic(Frame { plan, width, height, counts }, pi, &mut pass_rows);
+        // The scene's passes move the scaled part of their images; the output-size ones
+        // (TAA, the upscale) the output's.
+        let (w, h) = match counts.scene_size {
+            Some([w, h]) if !pass.output_size => (w, h),
+            _ => (width, height),
+        };
+        pass_traffic(Frame { plan, width: w, height: h, counts }, pi, &mut pass_rows);
         if let Model::Tiled { tile_bits } = model {
             let colour_bits = pass
                 .attachments
@@ -916,6 +930,24 @@ pub(crate) mod tests {
         assert_eq!(tiled.total_bytes, 32);
     }
 
+    /// With a render scale the scene's passes clear, load and store the scaled part of their
+    /// images, the output-size ones (TAA) the output: at 8x4 from a 4x2 scene, the
+    /// accumulation's CLEAR is 4x2x8 bytes, the output's STORE 8x4x4 and the history's (RGBA32F,
+    /// stored for the next frame) 8x4x16; the images' allocations stay the output's.
+    #[test]
+    fn a_render_scale_charges_the_scene_passes_the_scaled_part() {
+        let base = plan(RendererKind::Deferred, Preset::Compact);
+        let p = Plan::new(&PlanSettings { taa: true, ..base.settings.clone() });
+        let scaled = FrameCounts { scene_size: Some([4, 2]), ..FrameCounts::ZERO };
+        let t = estimate(&p, 8, 4, &scaled, Model::Immediate, false);
+        assert_eq!(bytes(&t, "accum")[0], 4 * 2 * 8, "the accumulation's clear");
+        assert_eq!(bytes(&t, "output")[2], 8 * 4 * 4, "the output's store");
+        assert_eq!(bytes(&t, "taa.history")[2], 8 * 4 * 16, "the history's store");
+        assert_eq!(t.attachment("accum").unwrap().allocation_bytes, 8 * 4 * 8);
+        let native = estimate(&p, 8, 4, &FrameCounts::ZERO, Model::Immediate, false);
+        assert_eq!(bytes(&native, "accum")[0], 8 * 4 * 8);
+    }
+
     #[test]
     fn msaa_by_hand() {
         // The counts of the query-measured subpasses are in samples already; the ambient pass
@@ -1113,12 +1145,20 @@ pub(crate) mod tests {
                 shadow_texels: 31,
                 shadow_fragments: 37,
                 complex_pixels: 41,
+                scene_size: None,
             }
         );
         // Forward: no geometry subpass; its one pass's samples are the forward fragments.
         let forward = FrameCounts::measured(&s, 5, 3, RendererKind::Forward);
         assert_eq!((forward.geometry_fragments, forward.forward_fragments), (0, 11));
         assert_eq!((forward.pixels, forward.resolve_fragments, forward.light_fragments), (15, 15, 27));
+        // A 5x3 scene under a 10x6 output (render scale 0.5): the scene's pixels and size.
+        let scaled =
+            FrameCounts::measured(&FrameStats { scene_size: [5, 3], ..s.clone() }, 10, 6, RendererKind::Deferred);
+        assert_eq!((scaled.pixels, scaled.resolve_fragments, scaled.scene_size), (15, 15, Some([5, 3])));
+        let native =
+            FrameCounts::measured(&FrameStats { scene_size: [10, 6], ..s.clone() }, 10, 6, RendererKind::Deferred);
+        assert_eq!((native.pixels, native.scene_size), (60, None));
     }
 
     /// A forward subpass samples the shadow atlas once per forward fragment, besides the

@@ -680,6 +680,7 @@ impl Renderer {
         }
         stats.cluster_bin_ms = slot.cluster_bin_ms;
         stats.lights = params.scene_lights;
+        stats.scene_size = [params.extent.width, params.extent.height];
         Ok(Some(stats))
     }
 }

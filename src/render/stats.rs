@@ -53,6 +53,8 @@ pub struct FrameStats {
     /// CPU milliseconds spent binning the lights into the cluster lists (0 without lists).
     pub cluster_bin_ms: f64,
     pub lights: usize,
+    /// The scene's size (the output's times the render scale).
+    pub scene_size: [u32; 2],
     /// Shadow atlas tiles rendered this frame, and kept from an earlier frame (the light and
     /// its casters did not move).
     pub shadow_tiles_rendered: u32,
