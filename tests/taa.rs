@@ -436,3 +436,49 @@ fn every_effect_at_half_the_render_size_stays_close_to_native() {
     assert!(p_taa > p_up + 2.0, "TAA {p_taa:.2} dB is not 2 dB above the upscale {p_up:.2} dB");
     gpu.finish();
 }
+
+/// The sky moves with the camera's rotation: under an environment of stripes (16 across the
+/// horizon's 360°), after 16 still frames the camera turns 1.5° a frame for 8 frames; the sky
+/// pixels take the motion of their direction at infinity, so the last frame stays close to a
+/// frame without AA at the final camera (measured 35.71 dB; with the sky treated as still, its
+/// motion target being 0: 21.82).
+#[test]
+fn a_turning_camera_keeps_the_sky_in_place() {
+    let gpu = Gpu::new();
+    let (ew, eh) = (256u32, 64u32);
+    let texels = (0..ew * eh)
+        .map(|i| if (i % ew) / (ew / 32) % 2 == 0 { Vec3::splat(0.8) } else { Vec3::new(0.1, 0.2, 0.4) })
+        .collect();
+    let mut scene = Scene {
+        camera: Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, fov_y_deg: 60.0, ..Default::default() },
+        environment: Some(std::sync::Arc::new(vkdefer::render::environment::Equirect {
+            width: ew,
+            height: eh,
+            texels,
+        })),
+        ..Default::default()
+    };
+    // Something to draw, behind the camera.
+    let cube = scene.add_mesh(MeshData::cube());
+    scene.add_object(cube, white(), Mat4::from_translation(Vec3::new(0.0, 0.0, 50.0)));
+    let (w, h) = (96, 64);
+    let base = Settings { tonemap: Tonemap::None, ..Default::default() };
+    let mut r = Renderer::new(&gpu.device, &Settings { aa: Antialias::Taa, ..base.clone() }, &scene).expect("renderer");
+    for _ in 0..16 {
+        r.render(w, h).expect("frame");
+    }
+    let mut last = None;
+    for i in 1..=8 {
+        let a = (1.5 * i as f32).to_radians();
+        r.scene_mut().camera.target = Vec3::new(-a.sin(), 0.0, -a.cos());
+        last = Some(r.render(w, h).expect("frame").image);
+    }
+    let turned = Scene { camera: r.scene().camera, ..scene.clone() };
+    drop(r);
+    let plain = gpu.render(&base, &turned, w, h).image;
+    let p = psnr(last.as_ref().unwrap(), &plain);
+    println!("turning camera, sky: TAA {p:.2} dB against no AA at the final camera");
+    let _ = last.unwrap().save(common::out_dir().join("taa_sky_turn.png"));
+    assert!(p > 30.0, "the sky smears: {p:.2} dB against no AA");
+    gpu.finish();
+}

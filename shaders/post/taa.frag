@@ -109,6 +109,22 @@ vec3 clip_to_box(vec3 h, vec3 lo, vec3 hi) {
     return m > 1.0 ? centre + v / m : h;
 }
 
+// The motion of the sky at `uv` (every neighbour at the far plane, where the motion target
+// holds 0): the direction through the pixel moves with the camera's rotation alone, so it is
+// projected at infinity (w = 0) by this frame's and the last frame's unjittered
+// view-projections. A direction behind the last camera was off its screen: no history.
+vec2 sky_motion(vec2 uv) {
+    vec4 p = frame.inv_proj * vec4(uv * 2.0 - 1.0, 1.0, 1.0);
+    // The view is rigid: its inverse rotation is its transpose.
+    vec3 dir = transpose(mat3(frame.view)) * (p.xyz / p.w);
+    vec4 now = frame.view_proj * vec4(dir, 0.0);
+    vec4 before = frame.prev_view_proj * vec4(dir, 0.0);
+    if (before.w <= 1e-6 || now.w <= 1e-6) {
+        return vec2(2.0);
+    }
+    return (now.xy / now.w - before.xy / before.w) * 0.5;
+}
+
 // The neighbourhood: the pixel and its four edge neighbours (the plus pattern; the corners
 // add little to the box and cost four more taps of each image on a CPU device).
 const ivec2 PLUS[5] = ivec2[5](ivec2(0, 0), ivec2(-1, 0), ivec2(1, 0), ivec2(0, -1), ivec2(0, 1));
@@ -162,6 +178,9 @@ void main() {
         gathered_w += w;
     }
     vec2 motion = TAA_MOVING ? texelFetch(motion_tex, nearest_at, 0).xy : vec2(0.0);
+    if (TAA_MOVING && nearest <= 0.0) {
+        motion = sky_motion(uv);
+    }
     if (taa.view == 1u) {
         out_color = vec4(clamp(0.5 + motion * 10.0, 0.0, 1.0), 0.5, 1.0);
         history_out = vec4(current, pack_history(1.0, depth));
