@@ -20,4 +20,8 @@ layout(constant_id = 5) const bool CFG_COUNTERS = false;
 layout(constant_id = 6) const bool CFG_SHADOW_LINEAR = false;
 // An environment map lights the scene (ibl.glsl); false: the flat ambient radiance.
 layout(constant_id = 7) const bool CFG_IBL = false;
+// The scene may fill only the top-left part of its images (a render scale below 1 is
+// possible: the plan has TAA or the upscale): filtered reads clamp to it (frame.glsl's
+// scene_region); false compiles the clamps out.
+layout(constant_id = 8) const bool CFG_SCALED = false;
 #endif

@@ -6,7 +6,7 @@
 // seventh of the subpass, so scale 1 goes without).
 #ifndef GEOMETRY_VARIANT_GLSL
 #define GEOMETRY_VARIANT_GLSL
-layout(constant_id = 8) const uint GEOMETRY_VARIANT = 1u;
+layout(constant_id = 9) const uint GEOMETRY_VARIANT = 1u;
 const bool WRITE_MOTION = (GEOMETRY_VARIANT & 1u) != 0u;
 const bool MATERIAL_LOD_BIAS = (GEOMETRY_VARIANT & 2u) != 0u;
 #endif

@@ -13,7 +13,7 @@ layout(location = 0) out vec4 out_accum;
 // The kind of light the pipeline draws (`passes::lighting::rates::Kind`): 1 point, 2 spot,
 // 3 directional. Each draw holds lights of one kind, so the other kinds' code is compiled
 // out (lavapipe would run it under masks for every light); 0 tests the light's own type.
-layout(constant_id = 8) const int LIGHT_KIND = 0;
+layout(constant_id = 9) const int LIGHT_KIND = 0;
 
 vec3 contribution(Surface s, GpuLight l) {
     if (LIGHT_KIND == 1) {

@@ -5,6 +5,7 @@
 // luminance for auto exposure. With MSAA the accumulation is multisampled: each sample is
 // tonemapped (with the bloom added) before averaging, as in the resolve subpass.
 #include "frame.glsl"
+#include "bloom.glsl"
 #include "tonemap.glsl"
 #include "meter.glsl"
 #ifdef MSAA
@@ -26,7 +27,7 @@ layout(location = 0) out vec4 out_color;
 void main() {
     // One bilinear tap of the (already tent-filtered) top level: keeps the sum, and costs a
     // ninth of a tent at full resolution.
-    vec3 b = textureLod(bloom, min(gl_FragCoord.xy * post.texel, (post.bloom_region - LAST_TEXEL_INSET) / vec2(textureSize(bloom, 0))), 0.0).rgb * post.bloom_scale;
+    vec3 b = textureLod(bloom, SCENE_CLAMP(gl_FragCoord.xy * post.texel, (post.bloom_region - LAST_TEXEL_INSET) / vec2(textureSize(bloom, 0))), 0.0).rgb * post.bloom_scale;
     if (post.op == DISPLAY_BLOOM) {
         out_color = vec4(clamp(b, 0.0, 1.0), 1.0); // the bloom buffer alone, as it is added
         return;

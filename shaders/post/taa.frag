@@ -18,7 +18,7 @@
 #include "frame.glsl"
 // False when nothing moved since the last frame (`render::passes::taa`): no motion is read
 // and the history is fetched at this pixel (the constant id after config.glsl's).
-layout(constant_id = 8) const bool TAA_MOVING = true;
+layout(constant_id = 9) const bool TAA_MOVING = true;
 layout(set = 1, binding = 0) uniform sampler2D ldr;
 layout(set = 1, binding = 1) uniform sampler2D depth_tex;
 layout(set = 1, binding = 2) uniform sampler2D motion_tex;

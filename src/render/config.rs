@@ -14,7 +14,7 @@ use super::Settings;
 
 /// The `constant_id` of the per-pipeline light kind of `lighting/light.frag`, the first after
 /// the frame's constants.
-pub const LIGHT_KIND_ID: usize = 8;
+pub const LIGHT_KIND_ID: usize = 9;
 
 /// What the shaders are specialised by (see the module note).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -38,6 +38,10 @@ pub struct ShaderConfig {
     pub shadow_linear: bool,
     /// An environment map lights the scene (`CFG_IBL`).
     pub ibl: bool,
+    /// The scene may fill only the top-left part of its images (the plan has a pass at the
+    /// output size: TAA or the upscale, so a render scale below 1 is possible): filtered
+    /// reads clamp to that part (`CFG_SCALED`); without, the clamps are compiled out.
+    pub scaled: bool,
 }
 
 impl ShaderConfig {
@@ -58,6 +62,7 @@ impl ShaderConfig {
             counters: settings.counters,
             shadow_linear: atlas.is_some() && shadow_linear,
             ibl,
+            scaled: plan.passes.iter().any(|p| p.output_size),
         }
         .sealed()
     }
@@ -101,6 +106,7 @@ impl ShaderConfig {
             self.counters as u32,
             self.shadow_linear as u32,
             self.ibl as u32,
+            self.scaled as u32,
         ]
     }
 }
@@ -114,7 +120,7 @@ mod tests {
     fn constants_follow_the_ids_of_config_glsl() {
         let text = include_str!("../../shaders/common/config.glsl");
         let c = ShaderConfig {
-            words: [0; 8],
+            words: [0; LIGHT_KIND_ID],
             sun_cascades: 3,
             spot_shadows: true,
             point_shadows: false,
@@ -123,6 +129,7 @@ mod tests {
             counters: false,
             shadow_linear: true,
             ibl: true,
+            scaled: true,
         }
         .sealed();
         let words = c.constants();
@@ -136,6 +143,7 @@ mod tests {
             "CFG_COUNTERS",
             "CFG_SHADOW_LINEAR",
             "CFG_IBL",
+            "CFG_SCALED",
         ]
         .iter()
         .enumerate()
@@ -144,7 +152,7 @@ mod tests {
             let line = text.lines().find(|l| l.contains(name)).unwrap_or_else(|| panic!("{name} not declared"));
             assert!(line.starts_with(&decl), "{name}: {line}");
         }
-        assert_eq!(words, [3, 1, 0, 1, 4, 0, 1, 1]);
+        assert_eq!(words, [3, 1, 0, 1, 4, 0, 1, 1, 1]);
         assert_eq!(text.matches("constant_id").count(), words.len(), "every constant has a word");
     }
 
@@ -164,6 +172,6 @@ mod tests {
         let decl = format!("layout(constant_id = {LIGHT_KIND_ID}) const int LIGHT_KIND");
         assert!(text.lines().any(|l| l.starts_with(&decl)), "light.frag declares {decl}");
         let c = ShaderConfig { sun_cascades: 2, msaa_samples: 4, ..ShaderConfig::default() }.sealed();
-        assert_eq!(c.with_light_kind(2), [2, 0, 0, 0, 4, 0, 0, 0, 2]);
+        assert_eq!(c.with_light_kind(2), [2, 0, 0, 0, 4, 0, 0, 0, 0, 2]);
     }
 }
