@@ -18,7 +18,7 @@ use vkdefer::settings::Settings;
 pub(crate) struct GalleryArgs {
     #[command(flatten)]
     pub(crate) gpu: GpuArgs,
-    /// Folder of models in the Khronos sample layout [default: ../shared/assets/gltf].
+    /// Folder of models in the Khronos sample layout.
     #[arg(long, value_name = "DIR", default_value = "../shared/assets/gltf")]
     pub(crate) models: PathBuf,
     /// Output PNG: pairs of (vkdefer, reference) under each model's name.
